@@ -1,0 +1,28 @@
+cmake_minimum_required(VERSION 3.18)
+project(adrrs_core LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
+execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+                OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
+find_package(nanobind CONFIG REQUIRED)
+
+# Embree is not linked: embree_adapter.cpp loads it at run time (see the comment there), so only libdl.
+nanobind_add_module(_core NB_STATIC
+  src/bindings.cpp
+  src/camera.cpp
+  src/embree_adapter.cpp
+  src/film.cpp
+  src/path_tracer.cpp
+  src/ray_benchmark.cpp
+  src/render_session.cpp
+  src/scene.cpp)
+target_compile_options(_core PRIVATE -Wall -Wextra -O3)
+target_link_libraries(_core PRIVATE ${CMAKE_DL_LIBS} pthread)
+
+install(TARGETS _core LIBRARY DESTINATION adrrs_core)

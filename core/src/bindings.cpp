@@ -1,0 +1,427 @@
+// Python boundary (nanobind). Arrays come in as numpy arrays and are checked here, with errors that name
+// the argument and the problem; C++ exceptions become Python exceptions (invalid_argument -> ValueError,
+// runtime_error -> RuntimeError), never a crash. Long calls release the GIL.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+
+#include <optional>
+#include <sstream>
+
+#include "embree_adapter.h"
+#include "ray_benchmark.h"
+#include "render_session.h"
+#include "scene.h"
+
+namespace nb = nanobind;
+using namespace adrrs;
+
+namespace {
+
+// ---- Array intake -----------------------------------------------------------------------------------
+
+using AnyArray = nb::ndarray<nb::ro, nb::device::cpu>;
+
+std::string dtype_name(nb::dlpack::dtype dt) {
+    const char* kind = "unknown";
+    switch (nb::dlpack::dtype_code(dt.code)) {
+        case nb::dlpack::dtype_code::Int: kind = "int"; break;
+        case nb::dlpack::dtype_code::UInt: kind = "uint"; break;
+        case nb::dlpack::dtype_code::Float: kind = "float"; break;
+        case nb::dlpack::dtype_code::Bool: return "bool";
+        case nb::dlpack::dtype_code::Complex: kind = "complex"; break;
+        default: break;
+    }
+    return kind + std::to_string(int(dt.bits));
+}
+
+std::string shape_text(const AnyArray& a) {
+    std::ostringstream s;
+    s << "(";
+    for (size_t i = 0; i < a.ndim(); ++i) s << (i ? ", " : "") << a.shape(i);
+    s << (a.ndim() == 1 ? ",)" : ")");
+    return s.str();
+}
+
+AnyArray as_array(nb::handle h, const char* name) {
+    AnyArray a;
+    if (!nb::try_cast(h, a, false))
+        throw nb::type_error((std::string(name) + ": expected a numpy array, got " +
+                              nb::type_name(h.type()).c_str()).c_str());
+    return a;
+}
+
+// Reads an array whose dtype is T and whose shape matches `pattern` (-1: any length), honouring strides.
+// Returns the values in C order.
+template <typename T>
+std::vector<T> read_array(nb::handle h, const char* name, std::initializer_list<int64_t> pattern,
+                          const char* expected) {
+    const AnyArray a = as_array(h, name);
+    bool shape_ok = a.ndim() == pattern.size();
+    size_t k = 0;
+    for (int64_t want : pattern) {
+        if (shape_ok && want >= 0 && int64_t(a.shape(k)) != want) shape_ok = false;
+        ++k;
+    }
+    const bool dtype_ok = a.dtype() == nb::dtype<T>();
+    if (!shape_ok || !dtype_ok)
+        throw nb::value_error((std::string(name) + ": expected " + expected + ", got " + dtype_name(a.dtype()) +
+                               " array of shape " + shape_text(a))
+                                  .c_str());
+    std::vector<T> out(a.size());
+    const auto* base = static_cast<const T*>(a.data_handle()) + a.byte_offset() / sizeof(T);
+    std::vector<size_t> idx(a.ndim(), 0);
+    for (size_t i = 0; i < out.size(); ++i) {
+        int64_t off = 0;
+        for (size_t d = 0; d < a.ndim(); ++d) off += int64_t(idx[d]) * a.stride(d);
+        out[i] = base[off];
+        for (size_t d = a.ndim(); d-- > 0;) {
+            if (++idx[d] < a.shape(d)) break;
+            idx[d] = 0;
+        }
+    }
+    return out;
+}
+
+void require_finite(const std::vector<float>& v, size_t per_row, const char* name) {
+    for (size_t i = 0; i < v.size(); ++i)
+        if (!std::isfinite(v[i]))
+            throw nb::value_error((std::string(name) + "[" + std::to_string(i / per_row) + "] is not finite (" +
+                                   std::to_string(v[i]) + ")")
+                                      .c_str());
+}
+
+std::vector<Vec3> to_vec3(const std::vector<float>& v) {
+    std::vector<Vec3> out(v.size() / 3);
+    for (size_t i = 0; i < out.size(); ++i) out[i] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
+    return out;
+}
+
+// 4x4 affine matrix, float32 or float64 (Blender matrices arrive as either).
+Transform read_matrix(nb::handle h, const char* name) {
+    const AnyArray a = as_array(h, name);
+    std::vector<double> m;
+    if (a.dtype() == nb::dtype<double>()) {
+        m = read_array<double>(h, name, {4, 4}, "a float32 or float64 array of shape (4, 4)");
+    } else {
+        const auto f = read_array<float>(h, name, {4, 4}, "a float32 or float64 array of shape (4, 4)");
+        m.assign(f.begin(), f.end());
+    }
+    Transform t;
+    for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) {
+            const double v = m[4 * r + c];
+            if (!std::isfinite(v)) throw nb::value_error((std::string(name) + " is not finite").c_str());
+            if (r < 3) t.m[r][c] = float(v);
+        }
+    if (m[12] != 0.0 || m[13] != 0.0 || m[14] != 0.0 || m[15] != 1.0)
+        throw nb::value_error((std::string(name) + ": last row must be (0, 0, 0, 1) (affine transform)").c_str());
+    return t;
+}
+
+Color read_color(const std::tuple<float, float, float>& c, const char* name, bool at_most_one) {
+    const Color col(std::get<0>(c), std::get<1>(c), std::get<2>(c));
+    if (!col.is_finite() || col.r < 0.f || col.g < 0.f || col.b < 0.f)
+        throw nb::value_error((std::string(name) + " must be finite and non-negative").c_str());
+    if (at_most_one && col.max_component() > 1.f)
+        throw nb::value_error((std::string(name) + " must be at most 1 per channel (energy conservation)").c_str());
+    return col;
+}
+
+template <typename T>
+nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& v, std::initializer_list<size_t> shape) {
+    auto* heap = new std::vector<T>(std::move(v));
+    nb::capsule owner(heap, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
+    return nb::ndarray<nb::numpy, T>(heap->data(), shape, owner);
+}
+
+// ---- Enum <-> string --------------------------------------------------------------------------------
+
+template <typename E, size_t N>
+E parse_enum(const std::string& s, const char* field, const std::pair<const char*, E> (&options)[N]) {
+    std::string names;
+    for (const auto& o : options) {
+        if (s == o.first) return o.second;
+        names += std::string(names.empty() ? "" : ", ") + "'" + o.first + "'";
+    }
+    throw nb::value_error((std::string(field) + ": unknown value '" + s + "' (choose from " + names + ")").c_str());
+}
+template <typename E, size_t N>
+std::string enum_name(E e, const std::pair<const char*, E> (&options)[N]) {
+    for (const auto& o : options)
+        if (o.second == e) return o.first;
+    return "?";
+}
+
+const std::pair<const char*, Projection> kProjections[] = {{"perspective", Projection::Perspective},
+                                                           {"orthographic", Projection::Orthographic}};
+const std::pair<const char*, SensorFit> kSensorFits[] = {
+    {"auto", SensorFit::Auto}, {"horizontal", SensorFit::Horizontal}, {"vertical", SensorFit::Vertical}};
+const std::pair<const char*, RouletteMode> kRoulette[] = {{"none", RouletteMode::None},
+                                                          {"classic", RouletteMode::Classic}};
+const std::pair<const char*, PixelFilter> kFilters[] = {{"box", PixelFilter::Box},
+                                                        {"blackman_harris", PixelFilter::BlackmanHarris}};
+const std::pair<const char*, MaterialKind> kMaterialKinds[] = {{"diffuse", MaterialKind::Diffuse},
+                                                               {"emission", MaterialKind::Emission}};
+
+nb::dict counts_dict(const SceneCounts& c) {
+    nb::dict d;
+    d["meshes"] = c.meshes;
+    d["instances"] = c.instances;
+    d["triangles"] = c.triangles;
+    d["instanced_triangles"] = c.instanced_triangles;
+    d["degenerate_triangles"] = c.degenerate_triangles;
+    d["emitters"] = c.emitters;
+    d["zero_area_emitters"] = c.zero_area_emitters;
+    d["baked_instances"] = c.baked_instances;
+    d["shared_meshes"] = c.shared_meshes;
+    return d;
+}
+
+}  // namespace
+
+NB_MODULE(_core, m) {
+    m.doc() = "ADRRS render core: Embree 4 path tracer (see adrrs_core for the documented Python API)";
+
+    m.def("load_embree", &load_embree, nb::arg("library_path"),
+          "Load Embree 4 from the given shared library (once per process). Returns a version description.");
+    m.def("embree_loaded", &embree_loaded);
+
+    // ---- Scene ----
+    nb::class_<Scene>(m, "Scene")
+        .def(nb::init<>())
+        .def(
+            "add_mesh",
+            [](Scene& s, nb::handle positions, nb::handle triangles, nb::handle material_ids, nb::handle normals,
+               nb::handle uvs, const std::string& name) {
+                Mesh mesh;
+                mesh.name = name;
+                auto pos = read_array<float>(positions, "positions", {-1, 3}, "a float32 array of shape (N, 3)");
+                require_finite(pos, 3, "positions");
+                mesh.positions = to_vec3(pos);
+                mesh.indices = read_array<uint32_t>(triangles, "triangles", {-1, 3}, "a uint32 array of shape (M, 3)");
+                const size_t num_tris = mesh.indices.size() / 3;
+                for (size_t i = 0; i < mesh.indices.size(); ++i)
+                    if (mesh.indices[i] >= mesh.positions.size())
+                        throw nb::value_error(("triangles[" + std::to_string(i / 3) + "] references vertex " +
+                                               std::to_string(mesh.indices[i]) + " but positions has " +
+                                               std::to_string(mesh.positions.size()) + " rows")
+                                                  .c_str());
+                mesh.material_ids = read_array<uint32_t>(material_ids, "material_ids", {-1}, "a uint32 array of shape (M,)");
+                if (mesh.material_ids.size() != num_tris)
+                    throw nb::value_error(("material_ids: has " + std::to_string(mesh.material_ids.size()) +
+                                           " entries for " + std::to_string(num_tris) + " triangles")
+                                              .c_str());
+                if (!normals.is_none()) {
+                    auto n = read_array<float>(normals, "normals", {int64_t(num_tris), 3, 3},
+                                               "a float32 array of shape (M, 3, 3) (one normal per triangle corner)");
+                    require_finite(n, 9, "normals");
+                    mesh.corner_normals = to_vec3(n);
+                }
+                if (!uvs.is_none()) {
+                    mesh.corner_uvs = read_array<float>(uvs, "uvs", {int64_t(num_tris), 3, 2},
+                                                        "a float32 array of shape (M, 3, 2) (one uv per triangle corner)");
+                    require_finite(mesh.corner_uvs, 6, "uvs");
+                }
+                return s.add_mesh(std::move(mesh));
+            },
+            nb::arg("positions"), nb::arg("triangles"), nb::arg("material_ids"), nb::arg("normals") = nb::none(),
+            nb::arg("uvs") = nb::none(), nb::arg("name") = "",
+            "Add a mesh in object space; returns its id. It is not visible until instanced.")
+        .def(
+            "add_instance",
+            [](Scene& s, uint32_t mesh, nb::handle transform) {
+                return s.add_instance(mesh, read_matrix(transform, "transform"));
+            },
+            nb::arg("mesh"), nb::arg("transform"), "Place mesh `mesh` with a 4x4 object-to-world matrix; returns its id.")
+        .def(
+            "add_material",
+            [](Scene& s, const std::string& kind, std::tuple<float, float, float> albedo,
+               std::tuple<float, float, float> emission, const std::string& name) {
+                Material mat;
+                mat.name = name;
+                mat.kind = parse_enum(kind, "kind", kMaterialKinds);
+                mat.albedo = mat.kind == MaterialKind::Emission ? Color(0.f) : read_color(albedo, "albedo", true);
+                mat.emission = read_color(emission, "emission", false);
+                return s.add_material(std::move(mat));
+            },
+            nb::arg("kind") = "diffuse", nb::arg("albedo") = std::make_tuple(0.8f, 0.8f, 0.8f),
+            nb::arg("emission") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("name") = "",
+            "Append a material; returns its index for material_ids.")
+        .def(
+            "set_background",
+            [](Scene& s, std::tuple<float, float, float> rgb) { s.set_background(read_color(rgb, "background", false)); },
+            nb::arg("radiance"))
+        .def_prop_ro("num_meshes", &Scene::num_meshes)
+        .def_prop_ro("num_instances", &Scene::num_instances)
+        .def_prop_ro("num_materials", &Scene::num_materials)
+        .def(
+            "commit",
+            [](const Scene& s) {
+                std::shared_ptr<const CompiledScene> c;
+                {
+                    nb::gil_scoped_release release;
+                    c = s.compile();
+                }
+                return counts_dict(c->counts());
+            },
+            "Validate and build the acceleration structure now (renders do it on demand); returns counts.")
+        .def(
+            "intersect",
+            [](const Scene& s, nb::handle origins, nb::handle directions, float tnear, float tfar) {
+                const auto o = read_array<float>(origins, "origins", {-1, 3}, "a float32 array of shape (R, 3)");
+                const auto d = read_array<float>(directions, "directions", {-1, 3}, "a float32 array of shape (R, 3)");
+                if (o.size() != d.size()) throw nb::value_error("origins and directions differ in length");
+                const size_t n = o.size() / 3;
+                std::vector<float> t(n), u(n), v(n);
+                std::vector<int64_t> tri(n), inst(n);
+                {
+                    nb::gil_scoped_release release;
+                    auto c = s.compile();
+                    for (size_t i = 0; i < n; ++i) {
+                        RayHit h;
+                        const bool hit = c->accel().intersect({o[3 * i], o[3 * i + 1], o[3 * i + 2]},
+                                                              {d[3 * i], d[3 * i + 1], d[3 * i + 2]}, tnear, tfar, h);
+                        t[i] = hit ? h.t : kInfinity;
+                        u[i] = hit ? h.u : 0.f;
+                        v[i] = hit ? h.v : 0.f;
+                        tri[i] = hit ? int64_t(h.triangle) : -1;
+                        inst[i] = hit ? int64_t(h.instance) : -1;
+                    }
+                }
+                nb::dict r;
+                r["t"] = to_numpy(std::move(t), {n});
+                r["u"] = to_numpy(std::move(u), {n});
+                r["v"] = to_numpy(std::move(v), {n});
+                r["triangle"] = to_numpy(std::move(tri), {n});
+                r["instance"] = to_numpy(std::move(inst), {n});
+                return r;
+            },
+            nb::arg("origins"), nb::arg("directions"), nb::arg("tnear") = 0.f, nb::arg("tfar") = kInfinity,
+            "Closest hits of rays (one per row); misses have t = inf and ids -1.");
+
+    // ---- Camera ----
+    nb::class_<Camera>(m, "Camera")
+        .def(nb::init<>())
+        .def_prop_rw(
+            "projection", [](const Camera& c) { return enum_name(c.projection, kProjections); },
+            [](Camera& c, const std::string& s) { c.projection = parse_enum(s, "projection", kProjections); })
+        .def_prop_rw(
+            "sensor_fit", [](const Camera& c) { return enum_name(c.sensor_fit, kSensorFits); },
+            [](Camera& c, const std::string& s) { c.sensor_fit = parse_enum(s, "sensor_fit", kSensorFits); })
+        .def_prop_rw(
+            "matrix",
+            [](const Camera& c) {
+                std::vector<float> m(16, 0.f);
+                for (int r = 0; r < 3; ++r)
+                    for (int k = 0; k < 4; ++k) m[4 * r + k] = c.camera_to_world.m[r][k];
+                m[15] = 1.f;
+                return to_numpy(std::move(m), {4, 4});
+            },
+            [](Camera& c, nb::handle h) { c.camera_to_world = read_matrix(h, "matrix"); },
+            "Camera-to-world 4x4 matrix (the camera looks down its local -Z, +Y up).")
+        .def_rw("fov", &Camera::fov, "Field of view in radians across the sensor-fit axis.")
+        .def_rw("ortho_scale", &Camera::ortho_scale)
+        .def_rw("shift_x", &Camera::shift_x)
+        .def_rw("shift_y", &Camera::shift_y)
+        .def_rw("clip_start", &Camera::clip_start)
+        .def_rw("clip_end", &Camera::clip_end)
+        .def_rw("width", &Camera::width)
+        .def_rw("height", &Camera::height)
+        .def_prop_rw(
+            "border",
+            [](const Camera& c) { return std::make_tuple(c.border_x0, c.border_y0, c.border_x1, c.border_y1); },
+            [](Camera& c, std::tuple<uint32_t, uint32_t, uint32_t, uint32_t> b) {
+                std::tie(c.border_x0, c.border_y0, c.border_x1, c.border_y1) = b;
+            },
+            "Pixel rectangle (x0, y0, x1, y1), raster coordinates with y down, x1/y1 exclusive; "
+            "(0, 0, 0, 0) renders the whole frame.");
+
+    // ---- Settings ----
+    nb::class_<RenderSettings>(m, "RenderSettings")
+        .def(nb::init<>())
+        .def_rw("samples", &RenderSettings::samples)
+        .def_rw("seed", &RenderSettings::seed)
+        .def_rw("threads", &RenderSettings::threads)
+        .def_rw("max_depth", &RenderSettings::max_depth)
+        .def_rw("rr_min_depth", &RenderSettings::rr_min_depth)
+        .def_rw("filter_width", &RenderSettings::filter_width)
+        .def_rw("transparent_background", &RenderSettings::transparent_background)
+        .def_rw("record_rays", &RenderSettings::record_rays)
+        .def_prop_rw(
+            "roulette", [](const RenderSettings& s) { return enum_name(s.roulette, kRoulette); },
+            [](RenderSettings& s, const std::string& v) { s.roulette = parse_enum(v, "roulette", kRoulette); })
+        .def_prop_rw(
+            "pixel_filter", [](const RenderSettings& s) { return enum_name(s.filter, kFilters); },
+            [](RenderSettings& s, const std::string& v) { s.filter = parse_enum(v, "pixel_filter", kFilters); });
+
+    // ---- Render session ----
+    nb::class_<RenderSession>(m, "RenderSession")
+        .def(
+            "__init__",
+            [](RenderSession* self, const Scene& scene, const Camera& camera, const RenderSettings& settings) {
+                std::shared_ptr<const CompiledScene> compiled;
+                {
+                    nb::gil_scoped_release release;
+                    compiled = scene.compile();
+                }
+                new (self) RenderSession(std::move(compiled), camera, settings);
+            },
+            nb::arg("scene"), nb::arg("camera"), nb::arg("settings"))
+        .def("start", &RenderSession::start)
+        .def("cancel", &RenderSession::cancel)
+        .def(
+            "wait",
+            [](RenderSession& s, std::optional<double> timeout) {
+                nb::gil_scoped_release release;
+                return s.wait(timeout ? *timeout : -1.0);
+            },
+            nb::arg("timeout") = nb::none(), "Block (GIL released) until done or timeout; True when finished.")
+        .def_prop_ro("finished", &RenderSession::finished)
+        .def_prop_ro("progress", &RenderSession::progress)
+        .def("image",
+             [](const RenderSession& s) {
+                 const Film& f = s.film();
+                 std::vector<float> img(size_t(f.width()) * f.height() * 4);
+                 f.resolve(img.data());
+                 return to_numpy(std::move(img), {f.height(), f.width(), 4});
+             },
+             "Current mean RGBA as float32 (H, W, 4), rows top to bottom.")
+        .def("sample_counts",
+             [](const RenderSession& s) {
+                 const Film& f = s.film();
+                 std::vector<uint32_t> n(size_t(f.width()) * f.height());
+                 f.sample_counts(n.data());
+                 return to_numpy(std::move(n), {f.height(), f.width()});
+             })
+        .def("stats",
+             [](const RenderSession& s) {
+                 const RenderStats st = s.stats();
+                 nb::dict d;
+                 d["samples_per_pixel"] = st.samples_per_pixel;
+                 d["paths"] = st.paths;
+                 d["rays"] = st.rays;
+                 d["shadow_rays"] = st.shadow_rays;
+                 d["nonfinite_samples"] = st.nonfinite_samples;
+                 d["seconds"] = st.seconds;
+                 d["rays_per_second"] = st.seconds > 0.0 ? double(st.rays) / st.seconds : 0.0;
+                 d["threads"] = st.threads;
+                 d["cancelled"] = st.cancelled;
+                 d["scene"] = counts_dict(s.scene().counts());
+                 return d;
+             })
+        .def(
+            "time_recorded_rays",
+            [](const RenderSession& s, uint32_t threads) {
+                const RayRecorder* r = s.recorder();
+                if (!r) throw nb::value_error("this render did not record rays (set settings.record_rays)");
+                if (!s.finished()) throw nb::value_error("wait for the render to finish first");
+                nb::gil_scoped_release release;
+                const size_t n = r->size();
+                return std::make_tuple(n, time_raw_queries(s.scene().accel(), r->rays(), n, threads));
+            },
+            nb::arg("threads"),
+            "Replay the recorded rays through Embree alone; returns (ray count, seconds).");
+}

@@ -1,0 +1,68 @@
+#include "camera.h"
+
+#include <stdexcept>
+
+namespace adrrs {
+
+void Camera::validate() {
+    auto fail = [](const std::string& what) { throw std::invalid_argument("camera: " + what); };
+    if (width == 0 || height == 0) fail("resolution must be at least 1x1");
+    if (width > 65536 || height > 65536) fail("resolution above 65536 pixels per side");
+    if (projection == Projection::Perspective && !(fov > 0.f && fov < kPi))
+        fail("fov must be in (0, pi) radians, got " + std::to_string(fov));
+    if (projection == Projection::Orthographic && !(ortho_scale > 0.f && std::isfinite(ortho_scale)))
+        fail("ortho_scale must be positive, got " + std::to_string(ortho_scale));
+    if (!std::isfinite(shift_x) || !std::isfinite(shift_y)) fail("shift must be finite");
+    if (!(clip_start >= 0.f) || !(clip_end > clip_start))
+        fail("clipping needs 0 <= clip_start < clip_end, got " + std::to_string(clip_start) + ", " +
+             std::to_string(clip_end));
+    if (border_x1 == 0 && border_y1 == 0) {
+        border_x0 = border_y0 = 0;
+        border_x1 = width;
+        border_y1 = height;
+    }
+    if (!(border_x0 < border_x1 && border_x1 <= width && border_y0 < border_y1 && border_y1 <= height))
+        fail("border must be a non-empty pixel rectangle inside the frame");
+
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c)
+            if (!std::isfinite(camera_to_world.m[r][c])) fail("matrix is not finite");
+    const Vec3 x{camera_to_world.m[0][0], camera_to_world.m[1][0], camera_to_world.m[2][0]};
+    const Vec3 y{camera_to_world.m[0][1], camera_to_world.m[1][1], camera_to_world.m[2][1]};
+    const Vec3 z{camera_to_world.m[0][2], camera_to_world.m[1][2], camera_to_world.m[2][2]};
+    if (!(length(x) > 0.f && length(y) > 0.f && length(z) > 0.f)) fail("matrix has a zero axis");
+    right_ = normalize(x);
+    up_ = normalize(y);
+    back_ = normalize(z);
+    origin_ = {camera_to_world.m[0][3], camera_to_world.m[1][3], camera_to_world.m[2][3]};
+
+    const float aspect = float(width) / float(height);
+    const bool horizontal = sensor_fit == SensorFit::Horizontal || (sensor_fit == SensorFit::Auto && width >= height);
+    const float span = projection == Projection::Perspective ? 2.f * std::tan(0.5f * fov) : ortho_scale;
+    span_x_ = horizontal ? span : span * aspect;
+    span_y_ = horizontal ? span / aspect : span;
+    shift_span_ = span;
+}
+
+CameraRay Camera::generate_ray(float x, float y) const {
+    const float sx = (x / float(width) - 0.5f) * span_x_ + shift_x * shift_span_;
+    const float sy = (0.5f - y / float(height)) * span_y_ + shift_y * shift_span_;
+    CameraRay ray;
+    if (projection == Projection::Perspective) {
+        const Vec3 d = right_ * sx + up_ * sy - back_;
+        const float inv_len = 1.f / length(d);
+        ray.origin = origin_;
+        ray.dir = d * inv_len;
+        // Along the unit ray the view-axis distance is t * inv_len, so planar clipping divides by it.
+        ray.tnear = clip_start / inv_len;
+        ray.tfar = clip_end / inv_len;
+    } else {
+        ray.origin = origin_ + right_ * sx + up_ * sy;
+        ray.dir = -back_;
+        ray.tnear = clip_start;
+        ray.tfar = clip_end;
+    }
+    return ray;
+}
+
+}  // namespace adrrs

@@ -1,0 +1,48 @@
+// Cameras, following Blender's conventions so the add-on can pass its values through unchanged:
+// camera space looks down -Z with +Y up; the field of view (or orthographic scale) spans the sensor-fit
+// axis; shift moves the image plane in units of that same span; clipping distances are measured along
+// the view axis (planes, not spheres). Raster coordinates: x right, y down, (0, 0) the top-left corner.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "math.h"
+
+namespace adrrs {
+
+enum class Projection : uint8_t { Perspective, Orthographic };
+enum class SensorFit : uint8_t { Auto, Horizontal, Vertical };
+
+struct CameraRay {
+    Vec3 origin, dir;  // dir is unit length
+    float tnear = 0.f, tfar = kInfinity;
+};
+
+struct Camera {
+    Projection projection = Projection::Perspective;
+    Transform camera_to_world;   // rotation + translation; any scale is ignored
+    float fov = 0.8575f;         // radians across the fit axis (Blender's 50 mm lens on a 36 mm sensor)
+    float ortho_scale = 7.f;     // scene units across the fit axis
+    SensorFit sensor_fit = SensorFit::Auto;
+    float shift_x = 0.f, shift_y = 0.f;
+    float clip_start = 0.1f, clip_end = 1000.f;
+    uint32_t width = 640, height = 480;
+    // Render border in pixels, [x0, x1) x [y0, y1) in raster coordinates; the image covers just this.
+    uint32_t border_x0 = 0, border_y0 = 0, border_x1 = 0, border_y1 = 0;  // x1 == 0: whole frame
+
+    // Throws std::invalid_argument naming the bad field; fills in the border default.
+    void validate();
+
+    uint32_t image_width() const { return border_x1 - border_x0; }
+    uint32_t image_height() const { return border_y1 - border_y0; }
+
+    // Ray through raster position (x, y) (continuous, pixel (i, j) covers [i, i+1) x [j, j+1)).
+    CameraRay generate_ray(float x, float y) const;
+
+private:
+    Vec3 right_, up_, back_, origin_;
+    float span_x_ = 1.f, span_y_ = 1.f, shift_span_ = 1.f;
+};
+
+}  // namespace adrrs

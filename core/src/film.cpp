@@ -1,0 +1,69 @@
+#include "film.h"
+
+#include <stdexcept>
+
+namespace adrrs {
+
+namespace {
+// Blackman-Harris window over [-width/2, width/2] (the four-term coefficients of Harris 1978).
+double blackman_harris(double x, double width) {
+    const double t = x / width + 0.5;
+    if (t < 0.0 || t > 1.0) return 0.0;
+    const double two_pi_t = 2.0 * 3.14159265358979323846 * t;
+    return 0.35875 - 0.48829 * std::cos(two_pi_t) + 0.14128 * std::cos(2.0 * two_pi_t) -
+           0.01168 * std::cos(3.0 * two_pi_t);
+}
+}  // namespace
+
+FilterSampler::FilterSampler(PixelFilter filter, float width) : filter_(filter), width_(width) {
+    if (!(width > 0.f && width <= 16.f)) throw std::invalid_argument("filter_width must be in (0, 16] pixels");
+    if (filter_ == PixelFilter::Box) return;
+    // Tabulate the CDF on a fine grid and invert it at equally spaced probabilities.
+    constexpr int kGrid = 4096, kTable = 1024;
+    std::vector<double> cdf(kGrid + 1, 0.0);
+    for (int i = 0; i < kGrid; ++i) {
+        const double x0 = (double(i) / kGrid - 0.5) * width, x1 = (double(i + 1) / kGrid - 0.5) * width;
+        cdf[i + 1] = cdf[i] + 0.5 * (blackman_harris(x0, width) + blackman_harris(x1, width));
+    }
+    for (double& c : cdf) c /= cdf.back();
+    inverse_cdf_.resize(kTable + 1);
+    int j = 0;
+    for (int k = 0; k <= kTable; ++k) {
+        const double u = double(k) / kTable;
+        while (j < kGrid - 1 && cdf[j + 1] < u) ++j;
+        const double span = cdf[j + 1] - cdf[j];
+        const double f = span > 0.0 ? std::min(1.0, std::max(0.0, (u - cdf[j]) / span)) : 0.0;
+        inverse_cdf_[k] = float(((j + f) / kGrid - 0.5) * width);
+    }
+}
+
+float FilterSampler::sample(float u) const {
+    if (filter_ == PixelFilter::Box) return u - 0.5f;
+    const float x = u * float(inverse_cdf_.size() - 1);
+    const size_t i = std::min(size_t(x), inverse_cdf_.size() - 2);
+    const float f = x - float(i);
+    return inverse_cdf_[i] * (1.f - f) + inverse_cdf_[i + 1] * f;
+}
+
+Film::Film(uint32_t width, uint32_t height)
+    : width_(width), height_(height), pixels_(new Pixel[size_t(width) * height]) {}
+
+void Film::resolve(float* out) const {
+    const size_t n = size_t(width_) * height_;
+    for (size_t i = 0; i < n; ++i) {
+        const Pixel& p = pixels_[i];
+        const uint32_t count = p.n.load(std::memory_order_relaxed);
+        const double inv = count ? 1.0 / count : 0.0;
+        out[4 * i + 0] = float(p.r.load(std::memory_order_relaxed) * inv);
+        out[4 * i + 1] = float(p.g.load(std::memory_order_relaxed) * inv);
+        out[4 * i + 2] = float(p.b.load(std::memory_order_relaxed) * inv);
+        out[4 * i + 3] = float(p.a.load(std::memory_order_relaxed) * inv);
+    }
+}
+
+void Film::sample_counts(uint32_t* out) const {
+    const size_t n = size_t(width_) * height_;
+    for (size_t i = 0; i < n; ++i) out[i] = pixels_[i].n.load(std::memory_order_relaxed);
+}
+
+}  // namespace adrrs

@@ -1,0 +1,146 @@
+#include "scene.h"
+
+#include <stdexcept>
+
+namespace adrrs {
+
+uint32_t Scene::add_mesh(Mesh mesh) {
+    meshes_.push_back(std::move(mesh));
+    compiled_.reset();
+    return uint32_t(meshes_.size() - 1);
+}
+
+uint32_t Scene::add_instance(uint32_t mesh, const Transform& to_world) {
+    if (mesh >= meshes_.size())
+        throw std::invalid_argument("add_instance: mesh " + std::to_string(mesh) + " does not exist (the scene has " +
+                                    std::to_string(meshes_.size()) + " meshes)");
+    const float det = to_world.determinant();
+    if (!std::isfinite(det) || std::fabs(det) < 1e-30f)
+        throw std::invalid_argument("add_instance: transform is singular (determinant " + std::to_string(det) +
+                                    "); a zero scale flattens the object");
+    instances_.push_back({mesh, to_world, to_world.normal_matrix()});
+    compiled_.reset();
+    return uint32_t(instances_.size() - 1);
+}
+
+uint32_t Scene::add_material(Material material) {
+    materials_.push_back(std::move(material));
+    compiled_.reset();
+    return uint32_t(materials_.size() - 1);
+}
+
+void Scene::set_background(Color radiance) {
+    background_ = radiance;
+    compiled_.reset();
+}
+
+std::shared_ptr<const CompiledScene> Scene::compile() const {
+    if (compiled_) return compiled_;
+    for (const Mesh& mesh : meshes_)
+        for (size_t t = 0; t < mesh.material_ids.size(); ++t)
+            if (mesh.material_ids[t] >= materials_.size())
+                throw std::invalid_argument("mesh '" + mesh.name + "': triangle " + std::to_string(t) +
+                                            " uses material " + std::to_string(mesh.material_ids[t]) +
+                                            " but the scene has " + std::to_string(materials_.size()) +
+                                            " materials");
+    compiled_ = std::make_shared<CompiledScene>(meshes_, instances_, materials_, background_);
+    return compiled_;
+}
+
+CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> instances,
+                             std::vector<Material> materials, Color background)
+    : meshes_(std::move(meshes)),
+      instances_(std::move(instances)),
+      materials_(std::move(materials)),
+      background_(background) {
+    counts_.meshes = meshes_.size();
+    counts_.instances = instances_.size();
+
+    std::vector<AccelMesh> accel_meshes;
+    accel_meshes.reserve(meshes_.size());
+    for (const Mesh& m : meshes_) {
+        accel_meshes.push_back({m.positions.data(), m.positions.size(), m.indices.data(), m.num_triangles()});
+        counts_.triangles += m.num_triangles();
+        for (size_t t = 0; t < m.num_triangles(); ++t) {
+            const Vec3 a = m.positions[m.indices[3 * t]], b = m.positions[m.indices[3 * t + 1]],
+                       c = m.positions[m.indices[3 * t + 2]];
+            if (!(length(cross(b - a, c - a)) > 0.f)) ++counts_.degenerate_triangles;
+        }
+    }
+    std::vector<AccelInstance> accel_instances;
+    accel_instances.reserve(instances_.size());
+    for (const Instance& inst : instances_) {
+        accel_instances.push_back({inst.mesh, inst.to_world});
+        counts_.instanced_triangles += meshes_[inst.mesh].num_triangles();
+    }
+    accel_ = std::make_unique<Accelerator>(accel_meshes, accel_instances);
+    counts_.baked_instances = accel_->baked_instances();
+    counts_.shared_meshes = accel_->shared_meshes();
+
+    // Emitters live in world space: an instanced lamp is one emitter per instance.
+    std::vector<double> power;
+    for (uint32_t i = 0; i < instances_.size(); ++i) {
+        const Instance& inst = instances_[i];
+        const Mesh& m = meshes_[inst.mesh];
+        for (uint32_t t = 0; t < m.num_triangles(); ++t) {
+            const Material& mat = materials_[m.material_ids[t]];
+            if (!mat.emits()) continue;
+            Emitter e;
+            e.instance = i;
+            e.triangle = t;
+            e.p0 = inst.to_world.point(m.positions[m.indices[3 * t]]);
+            e.e1 = inst.to_world.point(m.positions[m.indices[3 * t + 1]]) - e.p0;
+            e.e2 = inst.to_world.point(m.positions[m.indices[3 * t + 2]]) - e.p0;
+            const Vec3 n = cross(e.e1, e.e2);
+            e.area = 0.5f * length(n);
+            e.radiance = mat.emission;
+            if (!(e.area > 0.f) || !std::isfinite(e.area)) {
+                ++counts_.zero_area_emitters;
+                continue;
+            }
+            e.normal = n / (2.f * e.area);
+            emitters_.push_back(e);
+            power.push_back(double(e.area) * double(e.radiance.mean()));
+        }
+    }
+    emitter_dist_ = Distribution1D(power);
+    counts_.emitters = emitters_.size();
+    if (emitter_dist_.total() > 0.0) inv_total_power_ = float(1.0 / emitter_dist_.total());
+}
+
+SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
+    const Instance& inst = instances_[hit.instance];
+    const Mesh& mesh = meshes_[inst.mesh];
+    const uint32_t t = hit.triangle;
+    const Vec3 p0 = inst.to_world.point(mesh.positions[mesh.indices[3 * t]]);
+    const Vec3 p1 = inst.to_world.point(mesh.positions[mesh.indices[3 * t + 1]]);
+    const Vec3 p2 = inst.to_world.point(mesh.positions[mesh.indices[3 * t + 2]]);
+    const float b0 = 1.f - hit.u - hit.v;
+
+    SurfaceHit s;
+    // Interpolating the triangle (rather than marching origin + t*dir) keeps the point on the surface
+    // to within rounding of the vertex coordinates, which is what ray_offset.h's bound assumes.
+    s.p = p0 * b0 + p1 * hit.u + p2 * hit.v;
+    const Vec3 n = cross(p1 - p0, p2 - p0);
+    const float len = length(n);
+    s.area = 0.5f * len;
+    s.ng = len > 0.f ? n / len : Vec3(0.f, 0.f, 1.f);
+    const bool flip = dot(s.ng, ray_dir) > 0.f;
+    if (flip) s.ng = -s.ng;
+    s.ns = s.ng;
+    if (!mesh.corner_normals.empty()) {
+        const Vec3 n0 = mesh.corner_normals[3 * t], n1 = mesh.corner_normals[3 * t + 1],
+                   n2 = mesh.corner_normals[3 * t + 2];
+        Vec3 ns = inst.normal_to_world.vector(n0 * b0 + n1 * hit.u + n2 * hit.v);
+        const float l = length(ns);
+        if (l > 0.f && std::isfinite(l)) {
+            ns = ns / l;
+            if (dot(ns, s.ng) < 0.f) ns = -ns;  // keep shading and geometric normal on one side
+            s.ns = ns;
+        }
+    }
+    s.material = &materials_[mesh.material_ids[t]];
+    return s;
+}
+
+}  // namespace adrrs

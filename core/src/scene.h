@@ -1,0 +1,137 @@
+// Scene data as the core sees it: meshes (object space), instances (mesh + transform), a material table,
+// a constant world background, and, after compile(), the acceleration structure and the emitter list.
+//
+// Materials are a table indexed per triangle. A Material row holds a kind and the parameters every kind
+// may read; new kinds (GGX conductor/dielectric) and texture references extend the row without changing
+// how meshes point at materials.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "embree_adapter.h"
+#include "math.h"
+#include "sampling.h"
+
+namespace adrrs {
+
+enum class MaterialKind : uint8_t {
+    Diffuse,   // Lambertian reflection with `albedo`, plus optional `emission`
+    Emission,  // pure emitter: radiance `emission`, reflects nothing
+};
+
+struct Material {
+    std::string name;
+    MaterialKind kind = MaterialKind::Diffuse;
+    Color albedo{0.8f};
+    Color emission{0.f};  // emitted radiance (W sr^-1 m^-2 in scene units), both sides of the surface
+    bool emits() const { return !emission.is_black(); }
+    bool reflects() const { return kind == MaterialKind::Diffuse && !albedo.is_black(); }
+};
+
+struct Mesh {
+    std::string name;
+    std::vector<Vec3> positions;
+    std::vector<uint32_t> indices;        // 3 per triangle
+    std::vector<uint32_t> material_ids;   // 1 per triangle
+    std::vector<Vec3> corner_normals;     // 3 per triangle, or empty (flat shading)
+    std::vector<float> corner_uvs;        // 6 per triangle, or empty (kept for textures)
+    size_t num_triangles() const { return material_ids.size(); }
+};
+
+struct Instance {
+    uint32_t mesh = 0;
+    Transform to_world;
+    Transform normal_to_world;
+};
+
+// An emissive triangle in world space, sampled for next-event estimation.
+struct Emitter {
+    uint32_t instance = 0, triangle = 0;
+    Vec3 p0, e1, e2;  // p0 and edges to p1, p2
+    Vec3 normal;      // unit; emission is two-sided, so its sign does not matter
+    float area = 0.f;
+    Color radiance;
+};
+
+// Everything the integrator needs to know about a ray's hit point.
+struct SurfaceHit {
+    Vec3 p;        // world position
+    Vec3 ng;       // unit geometric normal, flipped to the side the ray came from
+    Vec3 ns;       // unit shading normal, on the same side as ng
+    float area = 0.f;
+    const Material* material = nullptr;
+};
+
+struct SceneCounts {
+    size_t meshes = 0, instances = 0, triangles = 0, instanced_triangles = 0;
+    size_t degenerate_triangles = 0;   // zero-area triangles (never hit; excluded from light sampling)
+    size_t emitters = 0;               // emissive triangles used for light sampling
+    size_t zero_area_emitters = 0;     // emissive triangles dropped from light sampling (no area)
+    size_t baked_instances = 0, shared_meshes = 0;
+};
+
+class CompiledScene;
+
+// The builder Python fills. Arrays are validated on the way in (bindings.cpp); cross references
+// (material ids, mesh ids) are validated by compile().
+class Scene {
+public:
+    uint32_t add_mesh(Mesh mesh);
+    uint32_t add_instance(uint32_t mesh, const Transform& to_world);
+    uint32_t add_material(Material material);
+    void set_background(Color radiance);
+
+    size_t num_meshes() const { return meshes_.size(); }
+    size_t num_instances() const { return instances_.size(); }
+    size_t num_materials() const { return materials_.size(); }
+
+    // Builds (or returns the cached) immutable render-ready scene. Throws std::invalid_argument naming the
+    // bad reference. Renders keep their CompiledScene alive, so editing the builder mid-render is safe.
+    std::shared_ptr<const CompiledScene> compile() const;
+
+private:
+    std::vector<Mesh> meshes_;
+    std::vector<Instance> instances_;
+    std::vector<Material> materials_;
+    Color background_{0.f};
+    mutable std::shared_ptr<const CompiledScene> compiled_;
+};
+
+class CompiledScene {
+public:
+    CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> instances, std::vector<Material> materials,
+                  Color background);
+
+    const Accelerator& accel() const { return *accel_; }
+    const SceneCounts& counts() const { return counts_; }
+    Color background() const { return background_; }
+    const std::vector<Emitter>& emitters() const { return emitters_; }
+    const Distribution1D& emitter_distribution() const { return emitter_dist_; }
+    bool has_lights() const { return !emitters_.empty(); }
+
+    // World-space hit record for `hit`; `ray_dir` orients the normals towards the ray's origin.
+    SurfaceHit surface(const RayHit& hit, Vec3 ray_dir) const;
+
+    // Solid-angle density with which next-event estimation picks a point of an emitter of radiance `le`
+    // seen at distance^2 `dist2` under |cos| `cos_light`. Emitters are chosen with probability
+    // proportional to area * mean(radiance) and then uniformly by area, so the area cancels.
+    float light_pdf(Color le, float dist2, float cos_light) const {
+        if (!(inv_total_power_ > 0.f) || !(cos_light > 0.f)) return 0.f;
+        return le.mean() * inv_total_power_ * dist2 / cos_light;
+    }
+
+private:
+    std::vector<Mesh> meshes_;
+    std::vector<Instance> instances_;
+    std::vector<Material> materials_;
+    Color background_;
+    std::unique_ptr<Accelerator> accel_;
+    std::vector<Emitter> emitters_;
+    Distribution1D emitter_dist_;
+    float inv_total_power_ = 0.f;
+    SceneCounts counts_;
+};
+
+}  // namespace adrrs

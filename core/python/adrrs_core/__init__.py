@@ -76,14 +76,13 @@ def render(scene: Scene, camera: Camera, settings: RenderSettings, progress: boo
         from tqdm import tqdm
         bar = tqdm(total=settings.samples, unit="spp", desc="render")
     try:
-        last = 0.0
         while not session.wait(poll_seconds):
             if bar is not None:
-                now = session.progress * settings.samples
-                bar.update(now - last)
-                last = now
+                bar.n = int(session.progress * settings.samples)
+                bar.refresh()
         if bar is not None:
-            bar.update(settings.samples - last)
+            bar.n = settings.samples
+            bar.refresh()
     except KeyboardInterrupt:
         session.cancel()
         session.wait()

@@ -1,0 +1,225 @@
+#!/usr/bin/env python3
+"""ADRRS build entry point: set-up, build, test, render, bench, package.
+
+    python3 build.py render      # render the default scene (Cornell box); prints where the EXR/PNG went
+    python3 build.py test        # all tests (core + Blender)
+
+Every sub-command first does whatever earlier step is missing (setup -> build) and skips what is up to
+date. The environment lives in ./.venv (created with CPython 3.11, which bpy 5.0.1 requires).
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+VENV = ROOT / ".venv"
+VENV_PYTHON = VENV / "bin" / "python"
+DIST = ROOT / "dist"
+OUT = ROOT / "out"
+REQUIREMENTS = ROOT / "requirements.txt"
+SETUP_STAMP = VENV / ".adrrs-setup"
+BUILD_STAMP = VENV / ".adrrs-build"
+CORE = ROOT / "core"
+
+
+class BuildError(Exception):
+    pass
+
+
+def step(message: str):
+    """Context manager printing a step and how long it took."""
+    class _Step:
+        def __enter__(self):
+            self.t0 = time.monotonic()
+            print(f"[build.py] {message} ...", flush=True)
+
+        def __exit__(self, exc_type, exc, tb):
+            status = "done" if exc_type is None else "FAILED"
+            print(f"[build.py] {message}: {status} ({time.monotonic() - self.t0:.1f} s)", flush=True)
+    return _Step()
+
+
+def run(cmd, **kwargs):
+    print("  $ " + " ".join(str(c) for c in cmd), flush=True)
+    result = subprocess.run([str(c) for c in cmd], **kwargs)
+    if result.returncode != 0:
+        raise BuildError(f"command failed with exit code {result.returncode}: {' '.join(map(str, cmd))}")
+    return result
+
+
+def digest(paths) -> str:
+    h = hashlib.sha256()
+    for p in sorted(paths):
+        h.update(str(p.relative_to(ROOT)).encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+# ---- Prerequisites ----------------------------------------------------------------------------------
+
+def find_python311() -> str:
+    """A CPython 3.11 interpreter to create the venv with."""
+    if sys.implementation.name == "cpython" and sys.version_info[:2] == (3, 11):
+        return sys.executable
+    for name in ("python3.11", "python3"):
+        exe = shutil.which(name)
+        if not exe:
+            continue
+        out = subprocess.run([exe, "-c", "import sys;print(sys.implementation.name, *sys.version_info[:2])"],
+                             capture_output=True, text=True)
+        if out.stdout.split() == ["cpython", "3", "11"]:
+            return exe
+    raise BuildError(
+        f"CPython 3.11 is required (bpy 5.0.1 is published for 3.11 only), but this is "
+        f"{sys.implementation.name} {sys.version.split()[0]} and no python3.11 is on PATH. "
+        "On Debian 12: apt-get install python3.11 python3.11-venv")
+
+
+def check_compiler():
+    cxx = os.environ.get("CXX") or shutil.which("c++") or shutil.which("g++") or shutil.which("clang++")
+    if not cxx:
+        raise BuildError("no C++ compiler found (need a C++17 compiler): on Debian 12, apt-get install g++")
+    probe = ROOT / "build" / "cxx17_probe.cpp"
+    probe.parent.mkdir(exist_ok=True)
+    probe.write_text("#include <optional>\nint main(){std::optional<int> x{1};return *x-1;}\n")
+    result = subprocess.run([cxx, "-std=c++17", "-fsyntax-only", str(probe)], capture_output=True, text=True)
+    if result.returncode != 0:
+        raise BuildError(f"{cxx} cannot compile C++17:\n{result.stderr}")
+
+
+def cmake_ok() -> bool:
+    exe = shutil.which("cmake")
+    if not exe:
+        return False
+    out = subprocess.run([exe, "--version"], capture_output=True, text=True).stdout.split()
+    try:
+        major, minor = (int(v) for v in out[2].split(".")[:2])
+    except (IndexError, ValueError):
+        return False
+    return (major, minor) >= (3, 18)
+
+
+# ---- Steps ------------------------------------------------------------------------------------------
+
+def setup():
+    wanted = digest([REQUIREMENTS])
+    if SETUP_STAMP.exists() and SETUP_STAMP.read_text() == wanted and VENV_PYTHON.exists():
+        print("[build.py] setup: up to date")
+        return
+    python = find_python311()
+    check_compiler()
+    if not VENV_PYTHON.exists():
+        with step(f"creating {VENV.name} with {python}"):
+            result = subprocess.run([python, "-m", "venv", str(VENV)], capture_output=True, text=True)
+            if result.returncode != 0:
+                raise BuildError("could not create the virtual environment (on Debian 12: apt-get install "
+                                 f"python3.11-venv):\n{result.stderr}")
+    with step("installing pinned dependencies (requirements.txt)"):
+        run([VENV_PYTHON, "-m", "pip", "install", "--upgrade", "--quiet", "pip"])
+        extra = [] if cmake_ok() else ["cmake>=3.18"]  # pip's cmake when the system has none or an old one
+        run([VENV_PYTHON, "-m", "pip", "install", "--quiet", "-r", REQUIREMENTS, *extra])
+    SETUP_STAMP.write_text(wanted)
+
+
+def core_sources():
+    return [p for p in CORE.rglob("*") if p.is_file() and "build" not in p.relative_to(CORE).parts
+            and "__pycache__" not in p.parts and p.suffix in {".cpp", ".h", ".py", ".txt", ".toml"}
+            and "tests" not in p.relative_to(CORE).parts and "benchmarks" not in p.relative_to(CORE).parts]
+
+
+def build():
+    setup()
+    wanted = digest(core_sources())
+    if BUILD_STAMP.exists() and BUILD_STAMP.read_text() == wanted:
+        print("[build.py] build: up to date")
+        return
+    check_compiler()
+    with step("building the core wheel (C++17, nanobind)"):
+        DIST.mkdir(exist_ok=True)
+        for old in DIST.glob("adrrs_core-*.whl"):
+            old.unlink()
+        env = dict(os.environ, PATH=f"{VENV / 'bin'}{os.pathsep}{os.environ.get('PATH', '')}")
+        env.setdefault("CMAKE_BUILD_PARALLEL_LEVEL", str(os.cpu_count() or 2))
+        run([VENV_PYTHON, "-m", "pip", "wheel", "--quiet", "--no-build-isolation", "--no-deps", "-w", DIST, CORE],
+            env=env)
+    wheel = next(DIST.glob("adrrs_core-*.whl"))
+    with step(f"installing {wheel.name} into {VENV.name}"):
+        run([VENV_PYTHON, "-m", "pip", "install", "--quiet", "--no-deps", "--force-reinstall", wheel])
+    BUILD_STAMP.write_text(wanted)
+
+
+def test(pytest_args):
+    build()
+    with step("running tests (core/tests, blender_tests)"):
+        run([VENV_PYTHON, "-m", "pytest", "core/tests", "blender_tests", *pytest_args], cwd=ROOT)
+
+
+def render(args):
+    build()
+    OUT.mkdir(exist_ok=True)
+    cmd = [VENV_PYTHON, "-m", "scenes.render_default", "--samples", str(args.samples), "--out", OUT,
+           "--width", str(args.width), "--height", str(args.height), "--roulette", args.roulette]
+    run(cmd, cwd=ROOT)
+
+
+def bench(args):
+    build()
+    OUT.mkdir(exist_ok=True)
+    run([VENV_PYTHON, str(CORE / "benchmarks" / "bench_rays.py"), "--out", OUT, *args.extra], cwd=ROOT)
+
+
+def package():
+    build()
+    wheel = next(DIST.glob("adrrs_core-*.whl"))
+    print(f"[build.py] core wheel: {wheel}")
+    if (ROOT / "addon" / "__init__.py").exists():
+        with step("zipping the add-on"):
+            archive = shutil.make_archive(str(DIST / "adrrs_addon"), "zip", root_dir=ROOT, base_dir="addon")
+        print(f"[build.py] add-on: {archive}")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("setup", help="create .venv and install pinned dependencies")
+    sub.add_parser("build", help="build the core wheel and install it into .venv")
+    p_test = sub.add_parser("test", help="run all tests (extra arguments go to pytest)")
+    p_test.add_argument("pytest_args", nargs=argparse.REMAINDER)
+    p_render = sub.add_parser("render", help="render the default scene to out/ (EXR + PNG)")
+    p_render.add_argument("--samples", type=int, default=128)
+    p_render.add_argument("--width", type=int, default=512)
+    p_render.add_argument("--height", type=int, default=512)
+    p_render.add_argument("--roulette", default="classic", choices=["none", "classic"])
+    p_bench = sub.add_parser("bench", help="run the benchmarks (not part of the tests)")
+    p_bench.add_argument("extra", nargs=argparse.REMAINDER)
+    sub.add_parser("package", help="build the distributable wheel (and add-on zip)")
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "setup":
+            setup()
+        elif args.command == "build":
+            build()
+        elif args.command == "test":
+            test(args.pytest_args)
+        elif args.command == "render":
+            render(args)
+        elif args.command == "bench":
+            bench(args)
+        elif args.command == "package":
+            package()
+    except BuildError as error:
+        print(f"[build.py] error: {error}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

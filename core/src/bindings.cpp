@@ -188,6 +188,17 @@ NB_MODULE(_core, m) {
     m.def("load_embree", &load_embree, nb::arg("library_path"),
           "Load Embree 4 from the given shared library (once per process). Returns a version description.");
     m.def("embree_loaded", &embree_loaded);
+    m.def(
+        "sample_pixel_filter",
+        [](const std::string& filter, float width, nb::handle u) {
+            const auto values = read_array<float>(u, "u", {-1}, "a float32 array of shape (K,)");
+            const FilterSampler sampler(parse_enum(filter, "filter", kFilters), width);
+            std::vector<float> out(values.size());
+            for (size_t i = 0; i < values.size(); ++i) out[i] = sampler.sample(values[i]);
+            return to_numpy(std::move(out), {out.size()});
+        },
+        nb::arg("filter"), nb::arg("width"), nb::arg("u"),
+        "Test hook: pixel-filter offsets (pixels from the centre) for uniform numbers u in [0, 1).");
 
     // ---- Scene ----
     nb::class_<Scene>(m, "Scene")

@@ -44,8 +44,8 @@ Color PathTracer::next_event(const SurfaceHit& s, Color beta, Rng& rng, PathCoun
     if (contribution.is_black()) return Color(0.f);
 
     // Offset both ends off their surfaces; the segment [origin, target] then excludes both triangles.
-    const Vec3 origin = offset_ray_origin(s.p, s.ng);
-    const Vec3 target = offset_ray_origin(pl, dot(e.normal, wi) < 0.f ? e.normal : -e.normal);
+    const Vec3 origin = offset_ray_origin(s.p, s.ng, s.ray_epsilon);
+    const Vec3 target = offset_ray_origin(pl, dot(e.normal, wi) < 0.f ? e.normal : -e.normal, e.ray_epsilon);
     if (occluded(origin, target - origin, 0.f, 1.f, c)) return Color(0.f);
     return contribution;
 }
@@ -57,6 +57,7 @@ PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters
     Vec3 origin = camera_ray.origin, dir = camera_ray.dir;
     float tnear = camera_ray.tnear, tfar = camera_ray.tfar;
     float prev_bsdf_pdf = 0.f;
+    Vec3 prev_p;  // previous scattering point (not the offset ray origin: MIS needs NEE's exact geometry)
 
     for (uint32_t depth = 0;; ++depth) {
         RayHit hit;
@@ -75,8 +76,9 @@ PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters
         if (m.emits()) {
             float w = 1.f;
             if (depth > 0) {
+                const Vec3 seg = s.p - prev_p;
                 const float cos_light = -dot(s.ng, dir);
-                w = power_heuristic(prev_bsdf_pdf, scene_.light_pdf(m.emission, hit.t * hit.t, cos_light));
+                w = power_heuristic(prev_bsdf_pdf, scene_.light_pdf(m.emission, dot(seg, seg), cos_light));
             }
             L += beta * m.emission * w;
         }
@@ -100,7 +102,8 @@ PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters
             beta = beta / q;
         }
 
-        origin = offset_ray_origin(s.p, s.ng);
+        prev_p = s.p;
+        origin = offset_ray_origin(s.p, s.ng, s.ray_epsilon);
         dir = wi;
         tnear = 0.f;
         tfar = kInfinity;

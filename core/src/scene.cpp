@@ -99,6 +99,7 @@ CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> ins
                 continue;
             }
             e.normal = n / (2.f * e.area);
+            e.ray_epsilon = ray_offset_epsilon(e.p0, e.p0 + e.e1, e.p0 + e.e2);
             emitters_.push_back(e);
             power.push_back(double(e.area) * double(e.radiance.mean()));
         }
@@ -124,6 +125,7 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
     const Vec3 n = cross(p1 - p0, p2 - p0);
     const float len = length(n);
     s.area = 0.5f * len;
+    s.ray_epsilon = ray_offset_epsilon(p0, p1, p2);
     s.ng = len > 0.f ? n / len : Vec3(0.f, 0.f, 1.f);
     const bool flip = dot(s.ng, ray_dir) > 0.f;
     if (flip) s.ng = -s.ng;

@@ -12,6 +12,7 @@
 
 #include "embree_adapter.h"
 #include "math.h"
+#include "ray_offset.h"
 #include "sampling.h"
 
 namespace adrrs {
@@ -52,6 +53,7 @@ struct Emitter {
     Vec3 p0, e1, e2;  // p0 and edges to p1, p2
     Vec3 normal;      // unit; emission is two-sided, so its sign does not matter
     float area = 0.f;
+    float ray_epsilon = 0.f;  // see ray_offset.h
     Color radiance;
 };
 
@@ -61,6 +63,7 @@ struct SurfaceHit {
     Vec3 ng;       // unit geometric normal, flipped to the side the ray came from
     Vec3 ns;       // unit shading normal, on the same side as ng
     float area = 0.f;
+    float ray_epsilon = 0.f;  // origin offset for rays leaving this point (ray_offset.h)
     const Material* material = nullptr;
 };
 

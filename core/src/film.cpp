@@ -1,5 +1,6 @@
 #include "film.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace adrrs {
@@ -18,31 +19,25 @@ double blackman_harris(double x, double width) {
 FilterSampler::FilterSampler(PixelFilter filter, float width) : filter_(filter), width_(width) {
     if (!(width > 0.f && width <= 16.f)) throw std::invalid_argument("filter_width must be in (0, 16] pixels");
     if (filter_ == PixelFilter::Box) return;
-    // Tabulate the CDF on a fine grid and invert it at equally spaced probabilities.
-    constexpr int kGrid = 4096, kTable = 1024;
-    std::vector<double> cdf(kGrid + 1, 0.0);
+    // Tabulate the CDF on a fine grid (trapezoids); sampling inverts it exactly per cell, so the density
+    // is the filter's, piecewise constant at 1/4096 of its width (a coarse inverse table would put
+    // visible uniform plateaus in the tails).
+    constexpr int kGrid = 4096;
+    cdf_.assign(kGrid + 1, 0.0);
     for (int i = 0; i < kGrid; ++i) {
         const double x0 = (double(i) / kGrid - 0.5) * width, x1 = (double(i + 1) / kGrid - 0.5) * width;
-        cdf[i + 1] = cdf[i] + 0.5 * (blackman_harris(x0, width) + blackman_harris(x1, width));
+        cdf_[i + 1] = cdf_[i] + 0.5 * (blackman_harris(x0, width) + blackman_harris(x1, width));
     }
-    for (double& c : cdf) c /= cdf.back();
-    inverse_cdf_.resize(kTable + 1);
-    int j = 0;
-    for (int k = 0; k <= kTable; ++k) {
-        const double u = double(k) / kTable;
-        while (j < kGrid - 1 && cdf[j + 1] < u) ++j;
-        const double span = cdf[j + 1] - cdf[j];
-        const double f = span > 0.0 ? std::min(1.0, std::max(0.0, (u - cdf[j]) / span)) : 0.0;
-        inverse_cdf_[k] = float(((j + f) / kGrid - 0.5) * width);
-    }
+    for (double& c : cdf_) c /= cdf_.back();
 }
 
 float FilterSampler::sample(float u) const {
     if (filter_ == PixelFilter::Box) return u - 0.5f;
-    const float x = u * float(inverse_cdf_.size() - 1);
-    const size_t i = std::min(size_t(x), inverse_cdf_.size() - 2);
-    const float f = x - float(i);
-    return inverse_cdf_[i] * (1.f - f) + inverse_cdf_[i + 1] * f;
+    const auto it = std::upper_bound(cdf_.begin(), cdf_.end(), double(u));
+    const size_t i = std::min<size_t>(std::max<std::ptrdiff_t>(0, (it - cdf_.begin()) - 1), cdf_.size() - 2);
+    const double span = cdf_[i + 1] - cdf_[i];
+    const double f = span > 0.0 ? std::min(1.0, std::max(0.0, (double(u) - cdf_[i]) / span)) : 0.5;
+    return float(((double(i) + f) / double(cdf_.size() - 1) - 0.5) * width_);
 }
 
 Film::Film(uint32_t width, uint32_t height)

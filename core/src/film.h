@@ -28,7 +28,7 @@ public:
 private:
     PixelFilter filter_;
     float width_;
-    std::vector<float> inverse_cdf_;  // tabulated, linearly interpolated
+    std::vector<double> cdf_;  // of the filter over [-width/2, width/2], on a fine uniform grid
 };
 
 class Film {

@@ -1,0 +1,84 @@
+"""The core's Embree adapter and embreex's own Python API must agree on the same rays and mesh."""
+import numpy as np
+from embreex import rtcore_scene as rtcs
+from embreex.mesh_construction import TriangleMesh
+
+import adrrs_core as core
+
+
+def random_mesh(rng, triangles=400):
+    # A jittered sphere-like cloud of triangles: overlapping, varied orientation and size.
+    centers = rng.normal(size=(triangles, 3))
+    centers /= np.linalg.norm(centers, axis=1, keepdims=True)
+    corners = centers[:, None, :] + 0.25 * rng.normal(size=(triangles, 3, 3))
+    positions = corners.reshape(-1, 3).astype(np.float32)
+    return positions, np.arange(3 * triangles, dtype=np.uint32).reshape(-1, 3)
+
+
+def rays(rng, count=20000):
+    origins = rng.uniform(-3, 3, size=(count, 3)).astype(np.float32)
+    targets = rng.uniform(-1, 1, size=(count, 3))
+    dirs = targets - origins
+    return origins, (dirs / np.linalg.norm(dirs, axis=1, keepdims=True)).astype(np.float32)
+
+
+def embreex_hits(positions, triangles, origins, dirs):
+    scene = rtcs.EmbreeScene()
+    TriangleMesh(scene, positions, triangles.astype(np.int32))
+    result = scene.run(origins, dirs, output=1)
+    t = np.where(result["geomID"] >= 0, result["tfar"], np.inf)
+    return t, result["primID"]
+
+
+def test_same_hits_as_embreex(rng):
+    positions, triangles = random_mesh(rng)
+    origins, dirs = rays(rng)
+    scene = core.Scene()
+    scene.add_material("diffuse")
+    mesh = scene.add_mesh(positions, triangles, np.zeros(len(triangles), np.uint32))
+    scene.add_instance(mesh, np.eye(4))
+    ours = scene.intersect(origins, dirs)
+    t_ref, prim_ref = embreex_hits(positions, triangles, origins, dirs)
+
+    hit = np.isfinite(t_ref)
+    assert 0.2 < hit.mean() < 0.99, "the test rays should both hit and miss"
+    assert np.array_equal(np.isfinite(ours["t"]), hit)
+    np.testing.assert_allclose(ours["t"][hit], t_ref[hit], rtol=1e-5)
+    assert (ours["triangle"][hit] == prim_ref[hit]).mean() > 0.9999
+    assert (ours["triangle"][~hit] == -1).all() and (ours["instance"][hit] == 0).all()
+
+
+def test_instanced_mesh_matches_pre_transformed_geometry(rng):
+    """Two instances of one mesh (an Embree instance each) against embreex with the vertices moved."""
+    positions, triangles = random_mesh(rng, 200)
+    a, b = np.eye(4), np.eye(4)
+    a[:3, 3] = (-2.0, 0.0, 0.0)
+    b[:3, :3] = np.array([[0, -1.5, 0], [1.5, 0, 0], [0, 0, 1.5]])
+    b[:3, 3] = (2.0, 0.5, 0.0)
+    scene = core.Scene()
+    scene.add_material("diffuse")
+    mesh = scene.add_mesh(positions, triangles, np.zeros(len(triangles), np.uint32))
+    scene.add_instance(mesh, a)
+    scene.add_instance(mesh, b)
+    counts = scene.commit()
+    assert counts["shared_meshes"] == 1 and counts["baked_instances"] == 0, "instanced geometry must be shared"
+
+    def moved(m):
+        return (positions @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
+
+    both = np.concatenate([moved(a), moved(b)])
+    both_tris = np.concatenate([triangles, triangles + len(positions)])
+    origins = rng.uniform(-5, 5, size=(20000, 3)).astype(np.float32)
+    targets = rng.uniform((-3.5, -1.5, -1.5), (3.5, 2.0, 1.5), size=(20000, 3))
+    dirs = targets - origins
+    dirs = (dirs / np.linalg.norm(dirs, axis=1, keepdims=True)).astype(np.float32)
+    ours = scene.intersect(origins, dirs)
+    t_ref, prim_ref = embreex_hits(both, both_tris, origins, dirs)
+    hit = np.isfinite(t_ref)
+    assert 0.2 < hit.mean() < 0.99
+    agree = np.isfinite(ours["t"]) == hit
+    assert agree.mean() > 0.9995
+    both_hit = hit & np.isfinite(ours["t"])
+    np.testing.assert_allclose(ours["t"][both_hit], t_ref[both_hit], rtol=1e-4)
+    ours_global = ours["triangle"] + ours["instance"] * len(triangles)
+    assert (ours_global[both_hit] == prim_ref[both_hit]).mean() > 0.999

@@ -1,0 +1,52 @@
+"""Independent reference: the Cornell box rendered by Cycles (bpy 5.0, CPU, Box filter, no clamping or
+denoising) and by the core must agree pixel by pixel in expectation.
+
+Statistic: per 8x8 tile and channel, the mean of the per-pixel difference D = core - cycles over its
+standard error std(D)/8 (under agreement every pixel's D has mean 0, whatever the image content). 256
+tests at |t| <= 5 leave a correct pair of renderers a false alarm well under 1%; a 2% change in the
+light's radiance or a missing bounce fails many tiles."""
+import numpy as np
+
+from adrrs_core.image_io import read_exr
+from conftest import run_bpy_module
+from scenes import cornell_box
+from scenes.spec import to_core
+
+import adrrs_core as core
+
+WIDTH = HEIGHT = 128
+MAX_DEPTH = 64
+
+
+def tile_t(diff, tile=8):
+    h, w = diff.shape[:2]
+    d = diff.reshape(h // tile, tile, w // tile, tile, -1)
+    mean = d.mean(axis=(1, 3))
+    se = d.std(axis=(1, 3), ddof=1) / tile
+    return mean / np.maximum(se, 1e-6)
+
+
+def render_core(samples, seed, emission_scale=1.0):
+    spec = cornell_box.build(WIDTH, HEIGHT)
+    spec.materials[cornell_box.LIGHT].emission = tuple(v * emission_scale for v in spec.materials[cornell_box.LIGHT].emission)
+    scene, camera = to_core(spec)
+    settings = core.RenderSettings()
+    settings.samples, settings.seed, settings.max_depth = samples, seed, MAX_DEPTH
+    return core.render(scene, camera, settings)[0]
+
+
+def test_cornell_box_matches_cycles(tmp_path):
+    out = tmp_path / "cycles.exr"
+    run_bpy_module("cycles_reference.py", "cornell_box", out, WIDTH, HEIGHT, 256, MAX_DEPTH, 1)
+    cycles = read_exr(out)
+    assert cycles.shape == (HEIGHT, WIDTH, 4)
+    ours = render_core(1024, 3)
+
+    t = tile_t(ours[..., :3].astype(np.float64) - cycles[..., :3])
+    assert np.abs(t).max() <= 5.0, f"max |t| {np.abs(t).max():.2f}; tiles over 5: {(np.abs(t) > 5).sum()}"
+    assert abs(ours[..., :3].mean() / cycles[..., :3].mean() - 1) < 0.01
+
+    # Power check: the same statistic flags a 2% brighter light.
+    brighter = render_core(1024, 4, emission_scale=1.02)
+    t_bright = tile_t(brighter[..., :3].astype(np.float64) - cycles[..., :3])
+    assert (np.abs(t_bright) > 5.0).sum() >= 10

@@ -1,0 +1,121 @@
+"""Build a SceneSpec inside a running Blender (bpy 5.0 module or a Blender 3.4+ binary), and set Cycles up
+as an independent reference renderer (settings from shared/TESTING.md: CPU, Box filter, no denoising, no
+adaptive sampling, no clamping, light threshold 0, deep bounces, caustics on).
+
+Only ``bpy`` calls live here; nothing imports the core.
+"""
+from __future__ import annotations
+
+import bpy
+from mathutils import Matrix
+
+
+def _matrix(m) -> Matrix:
+    return Matrix([[float(v) for v in row] for row in m])
+
+
+def _material(spec):
+    mat = bpy.data.materials.new(spec.name)
+    if mat.node_tree is None:  # Blender < 5 creates node trees on request
+        mat.use_nodes = True
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    nodes.clear()
+    out = nodes.new("ShaderNodeOutputMaterial")
+    emission = tuple(spec.emission)
+    diffuse = None
+    if spec.kind == "diffuse":
+        diffuse = nodes.new("ShaderNodeBsdfDiffuse")
+        diffuse.inputs["Color"].default_value = (*spec.albedo, 1.0)
+        diffuse.inputs["Roughness"].default_value = 0.0
+    emit = None
+    if any(v > 0 for v in emission):
+        emit = nodes.new("ShaderNodeEmission")
+        emit.inputs["Color"].default_value = (*emission, 1.0)
+        emit.inputs["Strength"].default_value = 1.0  # strength 1 with colour c has radiance c
+    if diffuse and emit:
+        add = nodes.new("ShaderNodeAddShader")
+        links.new(diffuse.outputs[0], add.inputs[0])
+        links.new(emit.outputs[0], add.inputs[1])
+        links.new(add.outputs[0], out.inputs["Surface"])
+    elif diffuse or emit:
+        links.new((diffuse or emit).outputs[0], out.inputs["Surface"])
+    return mat
+
+
+def build_in_blender(spec, scene=None):
+    """Replace the scene's contents with the spec's objects, camera and world; returns the bpy scene."""
+    scene = scene or bpy.context.scene
+    for obj in list(scene.objects):
+        bpy.data.objects.remove(obj, do_unlink=True)
+
+    materials = [_material(m) for m in spec.materials]
+    meshes = {}
+    for m in spec.meshes:
+        mesh = bpy.data.meshes.new(m.name)
+        mesh.from_pydata(m.positions.tolist(), [], m.triangles.tolist())
+        used = sorted(set(int(i) for i in m.material_ids))
+        for i in used:
+            mesh.materials.append(materials[i])
+        slot = {mat_index: n for n, mat_index in enumerate(used)}
+        mesh.polygons.foreach_set("material_index", [slot[int(i)] for i in m.material_ids])
+        mesh.update()
+        meshes[m.name] = mesh
+    for o in spec.objects:
+        obj = bpy.data.objects.new(o.name, meshes[o.mesh])  # objects sharing a mesh are instances
+        obj.matrix_world = _matrix(o.matrix)
+        scene.collection.objects.link(obj)
+
+    c = spec.camera
+    cam_data = bpy.data.cameras.new("camera")
+    cam_data.type = "PERSP" if c.projection == "perspective" else "ORTHO"
+    cam_data.sensor_fit = c.sensor_fit.upper()
+    cam_data.angle = c.fov
+    cam_data.ortho_scale = c.ortho_scale
+    cam_data.shift_x, cam_data.shift_y = c.shift_x, c.shift_y
+    cam_data.clip_start, cam_data.clip_end = c.clip_start, c.clip_end
+    cam = bpy.data.objects.new("camera", cam_data)
+    cam.matrix_world = _matrix(c.matrix)
+    scene.collection.objects.link(cam)
+    scene.camera = cam
+
+    scene.render.resolution_x, scene.render.resolution_y = c.width, c.height
+    scene.render.resolution_percentage = 100
+    scene.render.pixel_aspect_x = scene.render.pixel_aspect_y = 1.0
+
+    world = scene.world or bpy.data.worlds.new("world")
+    scene.world = world
+    if world.node_tree is None:
+        world.use_nodes = True
+    background = world.node_tree.nodes.get("Background") or world.node_tree.nodes.new("ShaderNodeBackground")
+    background.inputs["Color"].default_value = (*spec.background, 1.0)
+    background.inputs["Strength"].default_value = 1.0
+    return scene
+
+
+def configure_cycles_reference(scene, samples: int, max_depth: int, seed: int = 0):
+    """Cycles as an unbiased reference: our max_depth counts scatterings, Cycles' max bounces one fewer."""
+    scene.render.engine = "CYCLES"
+    cy = scene.cycles
+    cy.device = "CPU"
+    cy.samples = samples
+    cy.seed = seed
+    cy.use_adaptive_sampling = False
+    cy.use_denoising = False
+    cy.pixel_filter_type = "BOX"
+    cy.filter_width = 1.0
+    cy.sample_clamp_direct = 0.0
+    cy.sample_clamp_indirect = 0.0
+    cy.light_sampling_threshold = 0.0
+    bounces = max(0, max_depth - 1)
+    cy.max_bounces = cy.diffuse_bounces = cy.glossy_bounces = cy.transmission_bounces = bounces
+    cy.caustics_reflective = cy.caustics_refractive = True
+    cy.blur_glossy = 0.0
+    scene.render.film_transparent = False
+    scene.view_settings.view_transform = "Standard"
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+
+
+def render_to_exr(scene, path: str):
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)

@@ -173,7 +173,8 @@ def render(args):
 def bench(args):
     build()
     OUT.mkdir(exist_ok=True)
-    run([VENV_PYTHON, str(CORE / "benchmarks" / "bench_rays.py"), "--out", OUT, *args.extra], cwd=ROOT)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))  # benchmarks import the shared `scenes` package
+    run([VENV_PYTHON, str(CORE / "benchmarks" / "bench_rays.py"), "--out", OUT, *args.extra], cwd=ROOT, env=env)
 
 
 def package():

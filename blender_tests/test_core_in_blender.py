@@ -3,7 +3,7 @@ names (bpy 5.0 ships libembree4.so.4; Debian's Blender 3.4 links libembree3), an
 renderer working. The furnace result is checked against its analytic value (4 standard errors)."""
 import pytest
 
-from conftest import run_blender_binary, run_bpy_module
+from blender_helpers import run_blender_binary, run_bpy_module
 
 
 def check_furnace(result):

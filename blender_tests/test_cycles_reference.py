@@ -8,7 +8,7 @@ light's radiance or a missing bounce fails many tiles."""
 import numpy as np
 
 from adrrs_core.image_io import read_exr
-from conftest import run_bpy_module
+from blender_helpers import run_bpy_module
 from scenes import cornell_box
 from scenes.spec import to_core
 

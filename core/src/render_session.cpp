@@ -97,7 +97,9 @@ void RenderSession::render_pass(uint32_t first_sample, uint32_t end_sample, uint
     std::vector<std::string> errors(thread_count);
     auto worker = [&](uint32_t t) {
         try {
-            render_tiles(first_sample, end_sample, next_tile, per_thread[t]);
+            PathCounters local;  // on this thread's stack: counters in a shared vector would false-share
+            render_tiles(first_sample, end_sample, next_tile, local);
+            per_thread[t] = local;
         } catch (const std::exception& e) {
             errors[t] = e.what();
             cancel_.store(true);
@@ -122,8 +124,9 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, std
     const uint32_t num_tiles = tiles_x * tiles_y;
     for (uint32_t tile = next_tile.fetch_add(1); tile < num_tiles; tile = next_tile.fetch_add(1)) {
         const uint32_t x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
-        for (uint32_t y = y0; y < std::min(h, y0 + kTileSize); ++y)
-            for (uint32_t x = x0; x < std::min(w, x0 + kTileSize); ++x) {
+        const uint32_t x1 = std::min(w, x0 + kTileSize), y1 = std::min(h, y0 + kTileSize);
+        for (uint32_t y = y0; y < y1; ++y) {
+            for (uint32_t x = x0; x < x1; ++x) {
                 if (cancel_.load(std::memory_order_relaxed)) return;
                 const uint32_t fx = camera_.border_x0 + x, fy = camera_.border_y0 + y;
                 // Keyed on the full-frame pixel so a border render reproduces the same pixels.
@@ -135,8 +138,10 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, std
                     const PathSample ps = tracer_.trace(ray, rng, counters);
                     film_.add(x, y, ps.radiance, ps.alpha);
                 }
-                done_pixel_samples_.fetch_add(end_sample - first_sample, std::memory_order_relaxed);
             }
+            // Per row, not per pixel: a shared counter touched every few rays costs cache-line traffic.
+            done_pixel_samples_.fetch_add(uint64_t(x1 - x0) * (end_sample - first_sample), std::memory_order_relaxed);
+        }
     }
 }
 

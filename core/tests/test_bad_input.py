@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import adrrs_core as core
-from conftest import make_settings
+from render_helpers import make_settings
 
 TRI_POS = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
 TRI_IDX = np.array([[0, 1, 2]], np.uint32)

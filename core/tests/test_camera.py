@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import render_spec
+from render_helpers import render_spec
 from scenes.spec import CameraSpec, MaterialSpec, ObjectSpec, SceneSpec, quad
 
 LE = 2.0

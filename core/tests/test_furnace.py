@@ -6,7 +6,7 @@ expected value) so a broken estimator cannot hide behind noise.
 """
 import pytest
 
-from conftest import mean_and_standard_error, render_spec
+from render_helpers import mean_and_standard_error, render_spec
 from scenes import furnace
 
 

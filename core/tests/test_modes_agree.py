@@ -9,7 +9,7 @@ reproducible. A biased mode (e.g. roulette without reweighting) moves tiles by t
 import numpy as np
 
 from adrrs_core.metrics import tile_means, welch_t
-from conftest import render_spec
+from render_helpers import render_spec
 from scenes import cornell_box
 
 SEEDS = range(12)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import adrrs_core as core
-from conftest import render_spec
+from render_helpers import render_spec
 
 
 def blackman_harris(x, width):

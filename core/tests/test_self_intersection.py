@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import render_spec
+from render_helpers import render_spec
 from scenes.spec import CameraSpec, MaterialSpec, ObjectSpec, SceneSpec, look_at, unit_cube
 
 ALBEDO = 0.5
@@ -35,11 +35,15 @@ def convex_object_scene(scale, offset):
                      [ObjectSpec("cube", "cube", m)], camera, background=(1.0, 1.0, 1.0))
 
 
-@pytest.mark.parametrize("scale", [1e-3, 1e-1, 1.0, 1e2, 1e4])
-@pytest.mark.parametrize("offset", [(0.0, 0.0, 0.0), (1e2, -3e1, 7.0), (1e4, 1e4, -1e4)])
+# Offsets up to 1e4 scene units, for objects no smaller than 1e-4 of their distance from the origin (below
+# that float32 cannot place the object's vertices apart, whatever the renderer does).
+CASES = [(scale, offset) for scale in (1e-3, 1e-1, 1.0, 1e2, 1e4)
+         for offset in ((0.0, 0.0, 0.0), (1e2, -3e1, 7.0), (1e4, 1e4, -1e4))
+         if max(abs(v) for v in offset) <= 1e4 * scale]
+
+
+@pytest.mark.parametrize("scale,offset", CASES)
 def test_rays_leaving_a_convex_object_escape(scale, offset):
-    if max(abs(v) for v in offset) > 1e4 * scale:
-        pytest.skip("object smaller than 1e-4 of its distance from the origin: float32 cannot place its vertices")
     image, stats = render_spec(convex_object_scene(scale, offset), samples=16, roulette="none", max_depth=2,
                                seed=7)
     rgb = image[..., :3]
@@ -55,7 +59,7 @@ def test_rays_leaving_a_convex_object_escape(scale, offset):
 @pytest.mark.parametrize("scale", [1e-3, 1.0, 1e4])
 def test_shadow_rays_do_not_self_occlude(scale):
     """Convex object (albedo a) in a black enclosure emitting Le: the object's radiance is exactly a*Le."""
-    from conftest import mean_and_standard_error
+    from render_helpers import mean_and_standard_error
 
     le = 1.0
     box = np.eye(4) * 0  # enclosure: big emitting cube, reflecting nothing

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import adrrs_core as core
-from conftest import make_settings
+from render_helpers import make_settings
 from scenes import cornell_box
 from scenes.spec import to_core
 

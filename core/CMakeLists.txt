@@ -19,6 +19,8 @@ nanobind_add_module(_core NB_STATIC
   src/embree_adapter.cpp
   src/film.cpp
   src/path_tracer.cpp
+  src/pixel_estimate.cpp
+  src/radiance_cache.cpp
   src/ray_benchmark.cpp
   src/render_session.cpp
   src/scene.cpp)

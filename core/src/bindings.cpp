@@ -159,8 +159,11 @@ const std::pair<const char*, Projection> kProjections[] = {{"perspective", Proje
                                                            {"orthographic", Projection::Orthographic}};
 const std::pair<const char*, SensorFit> kSensorFits[] = {
     {"auto", SensorFit::Auto}, {"horizontal", SensorFit::Horizontal}, {"vertical", SensorFit::Vertical}};
-const std::pair<const char*, RouletteMode> kRoulette[] = {{"none", RouletteMode::None},
-                                                          {"classic", RouletteMode::Classic}};
+const std::pair<const char*, RouletteMode> kRoulette[] = {
+    {"none", RouletteMode::None}, {"classic", RouletteMode::Classic}, {"adrrs", RouletteMode::Adrrs}};
+const std::pair<const char*, CachePoison> kPoison[] = {{"none", CachePoison::None}, {"zero", CachePoison::Zero},
+                                                       {"scale", CachePoison::Scale}, {"nan", CachePoison::NaN},
+                                                       {"inf", CachePoison::Inf}};
 const std::pair<const char*, PixelFilter> kFilters[] = {{"box", PixelFilter::Box},
                                                         {"blackman_harris", PixelFilter::BlackmanHarris}};
 const std::pair<const char*, MaterialKind> kMaterialKinds[] = {{"diffuse", MaterialKind::Diffuse},
@@ -361,6 +364,24 @@ NB_MODULE(_core, m) {
         .def_rw("filter_width", &RenderSettings::filter_width)
         .def_rw("transparent_background", &RenderSettings::transparent_background)
         .def_rw("record_rays", &RenderSettings::record_rays)
+        .def_rw("time_limit", &RenderSettings::time_limit, "Seconds; 0 = no limit.")
+        .def_rw("window_width", &RenderSettings::window_width)
+        .def_rw("cache_resolution", &RenderSettings::cache_resolution,
+                "Radiance cache cells along the longest axis of the scene bounds.")
+        .def_rw("cache_directions", &RenderSettings::cache_directions)
+        .def_rw("cache_min_samples", &RenderSettings::cache_min_samples)
+        .def_rw("cache_max_relative_error", &RenderSettings::cache_max_relative_error)
+        .def_rw("training_fraction", &RenderSettings::training_fraction)
+        .def_rw("min_survival", &RenderSettings::min_survival)
+        .def_rw("max_split", &RenderSettings::max_split)
+        .def_rw("max_tree_copies", &RenderSettings::max_tree_copies)
+        .def_rw("pixel_estimate_radius", &RenderSettings::pixel_estimate_radius)
+        .def_rw("pixel_estimate_floor", &RenderSettings::pixel_estimate_floor)
+        .def_rw("cache_poison_scale", &RenderSettings::cache_poison_scale)
+        .def_prop_rw(
+            "cache_poison", [](const RenderSettings& s) { return enum_name(s.cache_poison, kPoison); },
+            [](RenderSettings& s, const std::string& v) { s.cache_poison = parse_enum(v, "cache_poison", kPoison); },
+            "Test hook: corrupt the radiance cache after each training pass (none, zero, scale, nan, inf).")
         .def_prop_rw(
             "roulette", [](const RenderSettings& s) { return enum_name(s.roulette, kRoulette); },
             [](RenderSettings& s, const std::string& v) { s.roulette = parse_enum(v, "roulette", kRoulette); })
@@ -400,6 +421,17 @@ NB_MODULE(_core, m) {
                  return to_numpy(std::move(img), {f.height(), f.width(), 4});
              },
              "Current mean RGBA as float32 (H, W, 4), rows top to bottom.")
+        .def("cache_image",
+             [](const RenderSession& s) {
+                 const Film& f = s.film();
+                 std::vector<float> img(size_t(f.width()) * f.height() * 4);
+                 {
+                     nb::gil_scoped_release release;
+                     s.cache_image(img.data());
+                 }
+                 return to_numpy(std::move(img), {f.height(), f.width(), 4});
+             },
+             "Debug view (adrrs): cached L_r at each pixel's primary hit in RGB, 1 in alpha where reliable.")
         .def("sample_counts",
              [](const RenderSession& s) {
                  const Film& f = s.film();
@@ -410,16 +442,36 @@ NB_MODULE(_core, m) {
         .def("stats",
              [](const RenderSession& s) {
                  const RenderStats st = s.stats();
+                 const PathCounters& c = st.counters;
                  nb::dict d;
                  d["samples_per_pixel"] = st.samples_per_pixel;
-                 d["paths"] = st.paths;
-                 d["rays"] = st.rays;
-                 d["shadow_rays"] = st.shadow_rays;
-                 d["nonfinite_samples"] = st.nonfinite_samples;
+                 d["paths"] = c.paths;
+                 d["rays"] = c.rays;
+                 d["shadow_rays"] = c.shadow_rays;
+                 d["nonfinite_samples"] = c.nonfinite_samples;
                  d["seconds"] = st.seconds;
-                 d["rays_per_second"] = st.seconds > 0.0 ? double(st.rays) / st.seconds : 0.0;
+                 d["rays_per_second"] = st.seconds > 0.0 ? double(c.rays) / st.seconds : 0.0;
                  d["threads"] = st.threads;
                  d["cancelled"] = st.cancelled;
+                 d["time_limit_reached"] = st.time_limit_reached;
+                 d["rouletted"] = c.rouletted;
+                 nb::dict a;
+                 a["training_samples"] = st.training_samples;
+                 a["training_seconds"] = st.training_seconds;
+                 a["cache_cells"] = st.cache_cells;
+                 a["cache_bytes"] = st.cache_bytes;
+                 a["cache_reliable_share"] = st.cache_reliable_share;
+                 a["decisions"] = c.adjoint_decisions;
+                 a["fallbacks"] = c.fallbacks;
+                 a["split_events"] = c.split_events;
+                 a["split_copies"] = c.split_copies;
+                 a["largest_tree"] = c.largest_tree;
+                 a["survival_cap_hits"] = c.survival_cap_hits;
+                 a["split_cap_hits"] = c.split_cap_hits;
+                 a["tree_cap_hits"] = c.tree_cap_hits;
+                 a["min_survival_probability"] = c.min_survival_probability;
+                 a["max_split_factor"] = c.max_split_factor;
+                 d["adrrs"] = a;
                  d["scene"] = counts_dict(s.scene().counts());
                  return d;
              })

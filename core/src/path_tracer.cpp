@@ -5,6 +5,15 @@
 
 namespace adrrs {
 
+struct PathTracer::Vertex {
+    Vec3 origin, dir;
+    float tnear = 0.f, tfar = kInfinity;
+    uint32_t depth = 0;       // scatterings before this ray
+    Color weight{1.f};        // nu: the path weight of this ray (f cos / pdf products over RR/split factors)
+    float bsdf_pdf = 0.f;     // solid-angle pdf this ray was sampled with (for MIS at emitters it hits)
+    Vec3 prev_p;              // the scattering point it left (not the offset origin: MIS needs NEE's geometry)
+};
+
 bool PathTracer::intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c) const {
     ++c.rays;
     if (recorder_) recorder_->record(o, d, tnear, tfar, false);
@@ -19,7 +28,8 @@ bool PathTracer::occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters&
 }
 
 // ---- Next-event estimation: one emitter point, weighted against BSDF sampling -----------------------
-Color PathTracer::next_event(const SurfaceHit& s, Color beta, Rng& rng, PathCounters& c) const {
+// Returns the reflected radiance estimate (not yet multiplied by the path weight).
+Color PathTracer::next_event(const SurfaceHit& s, Rng& rng, PathCounters& c) const {
     float pmf = 0.f;
     const float u_pick = rng.uniform();
     const float u1 = rng.uniform(), u2 = rng.uniform();
@@ -40,7 +50,7 @@ Color PathTracer::next_event(const SurfaceHit& s, Color beta, Rng& rng, PathCoun
     const float pdf_light = scene_.light_pdf(e.radiance, dist2, cos_light);
     const float pdf_bsdf = cosine_hemisphere_pdf(cos_surface);
     const Color f = s.material->albedo * (kInvPi * cos_surface);
-    const Color contribution = beta * f * e.radiance * (power_heuristic(pdf_light, pdf_bsdf) / pdf_light);
+    const Color contribution = f * e.radiance * (power_heuristic(pdf_light, pdf_bsdf) / pdf_light);
     if (contribution.is_black()) return Color(0.f);
 
     // Offset both ends off their surfaces; the segment [origin, target] then excludes both triangles.
@@ -50,66 +60,145 @@ Color PathTracer::next_event(const SurfaceHit& s, Color beta, Rng& rng, PathCoun
     return contribution;
 }
 
-PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters& c) const {
-    ++c.paths;
-    PathSample out;
-    Color L(0.f), beta(1.f);
-    Vec3 origin = camera_ray.origin, dir = camera_ray.dir;
-    float tnear = camera_ray.tnear, tfar = camera_ray.tfar;
-    float prev_bsdf_pdf = 0.f;
-    Vec3 prev_p;  // previous scattering point (not the offset ray origin: MIS needs NEE's exact geometry)
-
-    for (uint32_t depth = 0;; ++depth) {
-        RayHit hit;
-        if (!intersect(origin, dir, tnear, tfar, hit, c)) {
-            // The constant background is reached by BSDF sampling only (cosine sampling is already ideal
-            // for it on diffuse surfaces), so its MIS weight is 1.
-            if (depth > 0 || !settings_.transparent_background) L += beta * scene_.background();
-            if (depth == 0 && !settings_.transparent_background) out.alpha = 1.f;
-            break;
+// ---- Roulette and splitting -----------------------------------------------------------------------
+// Decides how the path continues from s: returns q (> 0) and sets `copies` (0 = path ends); each copy
+// then carries weight * (f cos / pdf) / q. `weight` is the path weight arriving at s; `key` the cache key of
+// s (adrrs mode only).
+float PathTracer::continuation_factor(const SurfaceHit& s, const CacheKey* key, Color weight, uint32_t depth,
+                                      Rng& rng, PathCounters& c, SampleContext& adj, uint32_t& copies) const {
+    const Color albedo = s.material->albedo;  // Lambertian: f cos / pdf of every sample
+    copies = 1;
+    const bool classic_eligible = depth + 1 >= settings_.rr_min_depth;
+    auto classic = [&]() -> float {
+        if (!classic_eligible) return 1.f;
+        const float q = std::min(1.f, (weight * albedo).max_component());
+        if (!(rng.uniform() < q)) {
+            copies = 0;
+            ++c.rouletted;
         }
-        if (depth == 0) out.alpha = 1.f;
-        const SurfaceHit s = scene_.surface(hit, dir);
-        const Material& m = *s.material;
+        return q > 0.f ? q : 1.f;
+    };
 
-        // ---- Emission ----
-        if (m.emits()) {
-            float w = 1.f;
-            if (depth > 0) {
-                const Vec3 seg = s.p - prev_p;
-                const float cos_light = -dot(s.ng, dir);
-                w = power_heuristic(prev_bsdf_pdf, scene_.light_pdf(m.emission, dot(seg, seg), cos_light));
-            }
-            L += beta * m.emission * w;
-        }
-        if (depth >= settings_.max_depth || !m.reflects()) break;
+    switch (settings_.roulette) {
+        case RouletteMode::None: return 1.f;
+        case RouletteMode::Classic: return classic();
+        case RouletteMode::Adrrs: break;
+    }
+    // Never at the primary hit: the first decision is at the second vertex (the cache's resolution is
+    // coarser than what a pixel sees directly).
+    if (depth == 0) return 1.f;
+    if (!adj.decide) return classic();
 
-        // ---- Emitter sampling ----
-        if (scene_.has_lights()) L += next_event(s, beta, rng, c);
-
-        // ---- BSDF sampling (Lambertian: f*cos/pdf = albedo) ----
-        const float u1 = rng.uniform(), u2 = rng.uniform();
-        const Vec3 local = sample_cosine_hemisphere(u1, u2);
-        const Vec3 wi = Frame(s.ns).to_world(local);
-        if (local.z <= 0.f || dot(wi, s.ng) <= 0.f) break;  // below the geometric surface: no reflection
-        beta *= m.albedo;
-        prev_bsdf_pdf = cosine_hemisphere_pdf(local.z);
-
-        // ---- Russian roulette ----
-        if (settings_.roulette == RouletteMode::Classic && depth + 1 >= settings_.rr_min_depth) {
-            const float q = std::min(1.f, beta.max_component());
-            if (!(rng.uniform() < q)) break;
-            beta = beta / q;
-        }
-
-        prev_p = s.p;
-        origin = offset_ray_origin(s.p, s.ng, s.ray_epsilon);
-        dir = wi;
-        tnear = 0.f;
-        tfar = kInfinity;
+    // Expected contribution of the continuation: mean over RGB of nu (*) L_r.
+    const RadianceCache::Estimate est = adj.cache->lookup(*key);
+    const float expected = (weight * est.mean).mean();
+    if (!est.reliable || !(expected > 0.f) || !std::isfinite(expected) || !(adj.pixel > 0.f) ||
+        !std::isfinite(adj.pixel)) {
+        ++c.fallbacks;  // an unreliable, zero, missing or NaN estimate never decides: that would be bias
+        return classic();
     }
 
-    if (!L.is_finite() || !std::isfinite(out.alpha)) {
+    ++c.adjoint_decisions;
+    WindowDecision d = window_.decide(expected, adj.pixel);
+    if (d.kind == WindowDecision::Kind::Split) {
+        const uint32_t most = uint32_t(std::ceil(d.factor));
+        if ((adj.tree_paths - 1) + (most - 1) > settings_.max_tree_copies) {
+            ++c.tree_cap_hits;  // tree full: pass instead (q = 1 keeps the weights exact)
+            return 1.f;
+        }
+        if (d.capped) ++c.split_cap_hits;
+        copies = uint32_t(std::floor(d.factor + rng.uniform()));
+        c.max_split_factor = std::max(c.max_split_factor, d.factor);
+        if (copies > 1) {
+            ++c.split_events;
+            c.split_copies += copies - 1;
+            adj.tree_paths += copies - 1;
+            c.largest_tree = std::max<uint64_t>(c.largest_tree, adj.tree_paths);
+        }
+        return d.factor;
+    }
+    if (d.kind == WindowDecision::Kind::Roulette) {
+        if (d.capped) ++c.survival_cap_hits;
+        c.min_survival_probability = std::min(c.min_survival_probability, d.factor);
+        if (!(rng.uniform() < d.factor)) {
+            copies = 0;
+            ++c.rouletted;
+        }
+        return d.factor;
+    }
+    return 1.f;
+}
+
+// ---- One path segment and everything after it ------------------------------------------------------
+// Returns the radiance arriving along v.dir (not multiplied by v.weight).
+Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleContext& adj) const {
+    RayHit hit;
+    if (!intersect(v.origin, v.dir, v.tnear, v.tfar, hit, c)) {
+        // The constant background is reached by BSDF sampling only (cosine sampling is already ideal
+        // for it on diffuse surfaces), so its MIS weight is 1.
+        return (v.depth > 0 || !settings_.transparent_background) ? scene_.background() : Color(0.f);
+    }
+    if (v.depth == 0) adj.camera_ray_hit = true;
+    const SurfaceHit s = scene_.surface(hit, v.dir);
+    const Material& m = *s.material;
+    Color out(0.f);
+
+    // ---- Emission ----
+    if (m.emits()) {
+        float w = 1.f;
+        if (v.depth > 0) {
+            const Vec3 seg = s.p - v.prev_p;
+            w = power_heuristic(v.bsdf_pdf, scene_.light_pdf(m.emission, dot(seg, seg), -dot(s.ng, v.dir)));
+        }
+        out += m.emission * w;
+    }
+    if (v.depth >= settings_.max_depth || !m.reflects()) return out;
+
+    // ---- Emitter sampling ----
+    if (scene_.has_lights()) out += next_event(s, rng, c);
+
+    // ---- Continuation: roulette / splitting, then one BSDF sample per copy ----
+    CacheKey key;
+    const bool adjoint = settings_.roulette == RouletteMode::Adrrs;
+    if (adjoint) key = adj.cache->key(s.p, s.ng, -v.dir);
+    uint32_t copies = 1;
+    const float q = continuation_factor(s, adjoint ? &key : nullptr, v.weight, v.depth, rng, c, adj, copies);
+
+    Color continuation(0.f);
+    const Frame frame(s.ns);
+    for (uint32_t i = 0; i < copies; ++i) {
+        const float u1 = rng.uniform(), u2 = rng.uniform();
+        const Vec3 local = sample_cosine_hemisphere(u1, u2);
+        const Vec3 wi = frame.to_world(local);
+        if (local.z <= 0.f || dot(wi, s.ng) <= 0.f) continue;  // below the geometric surface: no reflection
+        Vertex next;
+        next.origin = offset_ray_origin(s.p, s.ng, s.ray_epsilon);
+        next.dir = wi;
+        next.depth = v.depth + 1;
+        next.weight = v.weight * m.albedo / q;
+        next.bsdf_pdf = cosine_hemisphere_pdf(local.z);
+        next.prev_p = s.p;
+        continuation += m.albedo * radiance(next, rng, c, adj);
+    }
+    continuation = continuation / q;
+    // Training: what the continuation from s brought back towards the previous vertex, zeros included.
+    if (adj.records) adj.records->push_back({key, continuation});
+    return out + continuation;
+}
+
+PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters& c, SampleContext& adj) const {
+    ++c.paths;
+    adj.tree_paths = 1;
+    adj.camera_ray_hit = false;
+    PathSample out;
+    Vertex v;
+    v.origin = camera_ray.origin;
+    v.dir = camera_ray.dir;
+    v.tnear = camera_ray.tnear;
+    v.tfar = camera_ray.tfar;
+    const Color L = radiance(v, rng, c, adj);
+    out.alpha = (adj.camera_ray_hit || !settings_.transparent_background) ? 1.f : 0.f;
+    if (!L.is_finite()) {
         ++c.nonfinite_samples;
         out.radiance = Color(0.f);
         return out;

@@ -4,11 +4,22 @@
 #include <stdexcept>
 #include <vector>
 
+#include "ray_offset.h"
+
 namespace adrrs {
 
 namespace {
 constexpr uint32_t kTileSize = 16;
 constexpr uint32_t kMaxPassSamples = 16;
+
+CacheSettings cache_settings(const RenderSettings& s, const CompiledScene& scene) {
+    CacheSettings c;
+    c.resolution = s.cache_resolution;
+    c.directional_bins = s.cache_directions ? s.cache_directions : (scene.diffuse_only() ? 1u : 16u);
+    c.min_samples = s.cache_min_samples;
+    c.max_relative_error = s.cache_max_relative_error;
+    return c;
+}
 }  // namespace
 
 RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera camera, RenderSettings settings)
@@ -18,7 +29,10 @@ RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera 
       filter_(settings_.filter, settings_.filter_width),
       film_(camera_.image_width(), camera_.image_height()),
       recorder_(settings_.record_rays ? std::make_unique<RayRecorder>(settings_.record_rays) : nullptr),
-      tracer_(*scene_, settings_, recorder_.get()) {}
+      tracer_(*scene_, settings_, recorder_.get()) {
+    if (settings_.roulette == RouletteMode::Adrrs)
+        cache_ = std::make_unique<RadianceCache>(scene_->bounds(), cache_settings(settings_, *scene_));
+}
 
 RenderSession::~RenderSession() {
     cancel();
@@ -29,10 +43,23 @@ void RenderSession::start() {
     if (started_.exchange(true)) throw std::runtime_error("this render session was already started");
     thread_count_ = settings_.threads ? settings_.threads : std::max(1u, std::thread::hardware_concurrency());
     start_time_ = std::chrono::steady_clock::now();
+    deadline_ = settings_.time_limit > 0.0
+                    ? start_time_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                        std::chrono::duration<double>(settings_.time_limit))
+                    : std::chrono::steady_clock::time_point::max();
     coordinator_ = std::thread([this] { run(); });
 }
 
 void RenderSession::cancel() { cancel_.store(true); }
+
+bool RenderSession::should_stop() {
+    if (cancel_.load(std::memory_order_relaxed) || time_up_.load(std::memory_order_relaxed)) return true;
+    if (std::chrono::steady_clock::now() >= deadline_) {
+        time_up_.store(true);
+        return true;
+    }
+    return false;
+}
 
 bool RenderSession::wait(double timeout_seconds) {
     if (!started_.load()) throw std::runtime_error("the render session was not started");
@@ -52,30 +79,47 @@ double RenderSession::progress() const {
 }
 
 RenderStats RenderSession::stats() const {
-    std::lock_guard<std::mutex> lock(mutex_);
     RenderStats s;
-    s.samples_per_pixel = completed_spp_.load();
-    s.paths = counters_.paths;
-    s.rays = counters_.rays;
-    s.shadow_rays = counters_.shadow_rays;
-    s.nonfinite_samples = counters_.nonfinite_samples;
-    s.seconds = finished_.load()
-                    ? seconds_
-                    : (started_.load() ? std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count()
-                                       : 0.0);
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        s.samples_per_pixel = completed_spp_.load();
+        s.counters = counters_;
+        s.seconds = finished_.load() ? seconds_
+                    : started_.load()
+                        ? std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count()
+                        : 0.0;
+        s.training_seconds = training_seconds_;
+    }
     s.threads = thread_count_;
     s.cancelled = cancel_.load();
+    s.time_limit_reached = time_up_.load();
+    s.training_samples = settings_.training_samples();
+    if (cache_) {
+        std::lock_guard<std::mutex> lock(cache_mutex_);
+        s.cache_cells = cache_->cells();
+        s.cache_bytes = cache_->bytes();
+        s.cache_reliable_share = cache_->reliable_share();
+    }
     return s;
 }
 
 void RenderSession::run() {
     std::string error;
     try {
+        const uint32_t training = settings_.training_samples();
         uint32_t first = 0, pass = 1;
-        while (first < settings_.samples && !cancel_.load()) {
-            const uint32_t end = std::min(settings_.samples, first + pass);
-            render_pass(first, end, thread_count_);
-            if (!cancel_.load()) completed_spp_.store(end);
+        while (first < settings_.samples && !should_stop()) {
+            uint32_t end = std::min(settings_.samples, first + pass);
+            if (first < training) end = std::min(end, training);  // training ends exactly on its budget
+            const bool is_training = first < training;
+            render_pass(first, end, is_training);
+            if (should_stop()) break;
+            completed_spp_.store(end);
+            if (is_training) finish_training_pass();
+            if (is_training && end == training) {
+                std::lock_guard<std::mutex> lock(mutex_);
+                training_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
+            }
             first = end;
             if (first > 1) pass = std::min(kMaxPassSamples, pass * 2);
         }
@@ -84,21 +128,41 @@ void RenderSession::run() {
     } catch (...) {
         error = "unknown error in the render thread";
     }
+    tile_records_.clear();
+    tile_records_.shrink_to_fit();
     std::lock_guard<std::mutex> lock(mutex_);
     error_ = error;
     seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
+    if (cache_ && training_seconds_ == 0.0 && settings_.training_samples() > 0) training_seconds_ = seconds_;
     finished_.store(true);
     finished_cv_.notify_all();
 }
 
-void RenderSession::render_pass(uint32_t first_sample, uint32_t end_sample, uint32_t thread_count) {
+uint32_t RenderSession::num_tiles() const {
+    return ((film_.width() + kTileSize - 1) / kTileSize) * ((film_.height() + kTileSize - 1) / kTileSize);
+}
+
+void RenderSession::finish_training_pass() {
+    std::lock_guard<std::mutex> lock(cache_mutex_);
+    for (std::vector<CacheRecord>& records : tile_records_) {  // tile order: thread-count independent
+        cache_->add(records);
+        records.clear();
+    }
+    cache_->freeze();
+    if (settings_.cache_poison != CachePoison::None) cache_->poison(settings_.cache_poison, settings_.cache_poison_scale);
+    pixel_estimate_ = PixelEstimate(film_, int(settings_.pixel_estimate_radius), settings_.pixel_estimate_floor);
+    cache_ready_ = true;
+}
+
+void RenderSession::render_pass(uint32_t first_sample, uint32_t end_sample, bool training) {
+    if (training && cache_) tile_records_.resize(num_tiles());
     std::atomic<uint32_t> next_tile{0};
-    std::vector<PathCounters> per_thread(thread_count);
-    std::vector<std::string> errors(thread_count);
+    std::vector<PathCounters> per_thread(thread_count_);
+    std::vector<std::string> errors(thread_count_);
     auto worker = [&](uint32_t t) {
         try {
             PathCounters local;  // on this thread's stack: counters in a shared vector would false-share
-            render_tiles(first_sample, end_sample, next_tile, local);
+            render_tiles(first_sample, end_sample, training, next_tile, local);
             per_thread[t] = local;
         } catch (const std::exception& e) {
             errors[t] = e.what();
@@ -106,8 +170,8 @@ void RenderSession::render_pass(uint32_t first_sample, uint32_t end_sample, uint
         }
     };
     std::vector<std::thread> threads;
-    threads.reserve(thread_count);
-    for (uint32_t t = 1; t < thread_count; ++t) threads.emplace_back(worker, t);
+    threads.reserve(thread_count_);
+    for (uint32_t t = 1; t < thread_count_; ++t) threads.emplace_back(worker, t);
     worker(0);
     for (std::thread& th : threads) th.join();
 
@@ -117,25 +181,30 @@ void RenderSession::render_pass(uint32_t first_sample, uint32_t end_sample, uint
         if (!e.empty()) throw std::runtime_error(e);
 }
 
-void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, std::atomic<uint32_t>& next_tile,
-                                 PathCounters& counters) {
+void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, bool training,
+                                 std::atomic<uint32_t>& next_tile, PathCounters& counters) {
     const uint32_t w = film_.width(), h = film_.height();
-    const uint32_t tiles_x = (w + kTileSize - 1) / kTileSize, tiles_y = (h + kTileSize - 1) / kTileSize;
-    const uint32_t num_tiles = tiles_x * tiles_y;
-    for (uint32_t tile = next_tile.fetch_add(1); tile < num_tiles; tile = next_tile.fetch_add(1)) {
+    const uint32_t tiles_x = (w + kTileSize - 1) / kTileSize;
+    const uint32_t tiles = num_tiles();
+    SampleContext ctx;
+    ctx.cache = cache_.get();
+    ctx.decide = cache_ && cache_ready_;
+    for (uint32_t tile = next_tile.fetch_add(1); tile < tiles; tile = next_tile.fetch_add(1)) {
+        ctx.records = (training && cache_) ? &tile_records_[tile] : nullptr;
         const uint32_t x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
         const uint32_t x1 = std::min(w, x0 + kTileSize), y1 = std::min(h, y0 + kTileSize);
         for (uint32_t y = y0; y < y1; ++y) {
             for (uint32_t x = x0; x < x1; ++x) {
-                if (cancel_.load(std::memory_order_relaxed)) return;
+                if (should_stop()) return;
                 const uint32_t fx = camera_.border_x0 + x, fy = camera_.border_y0 + y;
                 // Keyed on the full-frame pixel so a border render reproduces the same pixels.
                 const uint64_t pixel = uint64_t(fy) * camera_.width + fx;
+                if (ctx.decide) ctx.pixel = pixel_estimate_.at(x, y);
                 for (uint32_t s = first_sample; s < end_sample; ++s) {
                     Rng rng = Rng::for_sample(settings_.seed, pixel, s);
                     const float jx = filter_.sample(rng.uniform()), jy = filter_.sample(rng.uniform());
                     const CameraRay ray = camera_.generate_ray(float(fx) + 0.5f + jx, float(fy) + 0.5f + jy);
-                    const PathSample ps = tracer_.trace(ray, rng, counters);
+                    const PathSample ps = tracer_.trace(ray, rng, counters, ctx);
                     film_.add(x, y, ps.radiance, ps.alpha);
                 }
             }
@@ -143,6 +212,27 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, std
             done_pixel_samples_.fetch_add(uint64_t(x1 - x0) * (end_sample - first_sample), std::memory_order_relaxed);
         }
     }
+}
+
+void RenderSession::cache_image(float* out) const {
+    const uint32_t w = film_.width(), h = film_.height();
+    std::fill(out, out + size_t(w) * h * 4, 0.f);
+    if (!cache_) return;
+    std::lock_guard<std::mutex> lock(cache_mutex_);
+    for (uint32_t y = 0; y < h; ++y)
+        for (uint32_t x = 0; x < w; ++x) {
+            const CameraRay ray = camera_.generate_ray(float(camera_.border_x0 + x) + 0.5f,
+                                                       float(camera_.border_y0 + y) + 0.5f);
+            RayHit hit;
+            if (!scene_->accel().intersect(ray.origin, ray.dir, ray.tnear, ray.tfar, hit)) continue;
+            const SurfaceHit s = scene_->surface(hit, ray.dir);
+            const RadianceCache::Estimate e = cache_->lookup(cache_->key(s.p, s.ng, -ray.dir));
+            float* px = out + 4 * (size_t(y) * w + x);
+            px[0] = e.mean.r;
+            px[1] = e.mean.g;
+            px[2] = e.mean.b;
+            px[3] = e.reliable ? 1.f : 0.f;
+        }
 }
 
 }  // namespace adrrs

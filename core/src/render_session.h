@@ -4,6 +4,12 @@
 // full noisy frame early. Within a pass, threads take 16x16 tiles from a shared counter; every camera
 // sample's random numbers depend only on (seed, pixel, sample index), and a pixel's samples are summed in
 // sample order by one thread, so the result is bit-identical for any thread count.
+//
+// In adrrs mode the first passes (training_fraction of the samples) also train the radiance cache and
+// the pixel estimate: after each training pass the per-tile records are merged in tile order (again
+// independent of the thread count), the cache is frozen, and the pixel estimate is rebuilt from the
+// image so far. The first pass uses classic roulette; later ones already decide with what the earlier
+// passes learned. Training samples are ordinary unbiased samples and stay in the image.
 #pragma once
 
 #include <atomic>
@@ -17,6 +23,8 @@
 #include "camera.h"
 #include "film.h"
 #include "path_tracer.h"
+#include "pixel_estimate.h"
+#include "radiance_cache.h"
 #include "render_settings.h"
 #include "scene.h"
 
@@ -24,10 +32,15 @@ namespace adrrs {
 
 struct RenderStats {
     uint32_t samples_per_pixel = 0;  // samples every pixel has received
-    uint64_t paths = 0, rays = 0, shadow_rays = 0, nonfinite_samples = 0;
+    PathCounters counters;
     double seconds = 0.0;
     uint32_t threads = 0;
-    bool cancelled = false;
+    bool cancelled = false, time_limit_reached = false;
+    // ADRRS
+    uint32_t training_samples = 0;   // samples per pixel spent training
+    double training_seconds = 0.0;
+    size_t cache_cells = 0, cache_bytes = 0;
+    double cache_reliable_share = 0.0;
 };
 
 class RenderSession {
@@ -43,6 +56,10 @@ public:
     double progress() const;  // 0..1 of all pixel samples
     RenderStats stats() const;
 
+    // Debug view of what the cache learned: L_r at each pixel's primary hit (RGB) and 1 in alpha where the
+    // entry is reliable. out[height][width][4]; zero where there is no hit or no cache.
+    void cache_image(float* out) const;
+
     const Film& film() const { return film_; }
     const Camera& camera() const { return camera_; }
     const CompiledScene& scene() const { return *scene_; }
@@ -50,9 +67,12 @@ public:
 
 private:
     void run();
-    void render_pass(uint32_t first_sample, uint32_t end_sample, uint32_t thread_count);
-    void render_tiles(uint32_t first_sample, uint32_t end_sample, std::atomic<uint32_t>& next_tile,
+    void render_pass(uint32_t first_sample, uint32_t end_sample, bool training);
+    void render_tiles(uint32_t first_sample, uint32_t end_sample, bool training, std::atomic<uint32_t>& next_tile,
                       PathCounters& counters);
+    void finish_training_pass();
+    bool should_stop();
+    uint32_t num_tiles() const;
 
     std::shared_ptr<const CompiledScene> scene_;
     Camera camera_;
@@ -62,16 +82,23 @@ private:
     std::unique_ptr<RayRecorder> recorder_;
     PathTracer tracer_;
 
+    // ADRRS state: written by the coordinator between passes, read by workers during passes.
+    std::unique_ptr<RadianceCache> cache_;
+    bool cache_ready_ = false;
+    PixelEstimate pixel_estimate_;
+    std::vector<std::vector<CacheRecord>> tile_records_;
+    mutable std::mutex cache_mutex_;  // cache_image() against merges
+
     std::thread coordinator_;
-    std::atomic<bool> started_{false}, cancel_{false}, finished_{false};
+    std::atomic<bool> started_{false}, cancel_{false}, finished_{false}, time_up_{false};
     std::atomic<uint64_t> done_pixel_samples_{0};
     std::atomic<uint32_t> completed_spp_{0};
-    mutable std::mutex mutex_;  // guards counters_, error_, seconds_, and the finished condition
+    mutable std::mutex mutex_;  // guards counters_, error_, seconds_, training_seconds_, and the finished condition
     std::condition_variable finished_cv_;
     PathCounters counters_;
     std::string error_;
-    std::chrono::steady_clock::time_point start_time_;
-    double seconds_ = 0.0;
+    std::chrono::steady_clock::time_point start_time_, deadline_;
+    double seconds_ = 0.0, training_seconds_ = 0.0;
     uint32_t thread_count_ = 1;
 };
 

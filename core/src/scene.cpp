@@ -54,6 +54,8 @@ CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> ins
       materials_(std::move(materials)),
       background_(background) {
     counts_.meshes = meshes_.size();
+    for (const Material& m : materials_)
+        if (m.kind != MaterialKind::Diffuse && m.kind != MaterialKind::Emission) diffuse_only_ = false;
     counts_.instances = instances_.size();
 
     std::vector<AccelMesh> accel_meshes;
@@ -71,6 +73,7 @@ CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> ins
     accel_instances.reserve(instances_.size());
     for (const Instance& inst : instances_) {
         accel_instances.push_back({inst.mesh, inst.to_world});
+        for (const Vec3& p : meshes_[inst.mesh].positions) bounds_.extend(inst.to_world.point(p));
         counts_.instanced_triangles += meshes_[inst.mesh].num_triangles();
     }
     accel_ = std::make_unique<Accelerator>(accel_meshes, accel_instances);

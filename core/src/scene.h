@@ -12,6 +12,7 @@
 
 #include "embree_adapter.h"
 #include "math.h"
+#include "radiance_cache.h"
 #include "ray_offset.h"
 #include "sampling.h"
 
@@ -113,6 +114,9 @@ public:
     const std::vector<Emitter>& emitters() const { return emitters_; }
     const Distribution1D& emitter_distribution() const { return emitter_dist_; }
     bool has_lights() const { return !emitters_.empty(); }
+    const Bounds& bounds() const { return bounds_; }  // world bounds of all instanced geometry
+    // No glossy or specular material: the radiance cache then needs no directional bins.
+    bool diffuse_only() const { return diffuse_only_; }
 
     // World-space hit record for `hit`; `ray_dir` orients the normals towards the ray's origin.
     SurfaceHit surface(const RayHit& hit, Vec3 ray_dir) const;
@@ -135,6 +139,8 @@ private:
     Distribution1D emitter_dist_;
     float inv_total_power_ = 0.f;
     SceneCounts counts_;
+    Bounds bounds_;
+    bool diffuse_only_ = true;
 };
 
 }  // namespace adrrs

@@ -462,6 +462,8 @@ NB_MODULE(_core, m) {
                  a["cache_bytes"] = st.cache_bytes;
                  a["cache_reliable_share"] = st.cache_reliable_share;
                  a["decisions"] = c.adjoint_decisions;
+                 a["coarse_decisions"] = c.coarse_decisions;
+                 a["cache_levels"] = st.cache_levels;
                  a["fallbacks"] = c.fallbacks;
                  a["split_events"] = c.split_events;
                  a["split_copies"] = c.split_copies;

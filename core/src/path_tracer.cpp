@@ -64,7 +64,8 @@ Color PathTracer::next_event(const SurfaceHit& s, Rng& rng, PathCounters& c) con
 // Decides how the path continues from s: returns q (> 0) and sets `copies` (0 = path ends); each copy
 // then carries weight * (f cos / pdf) / q. `weight` is the path weight arriving at s; `key` the cache key of
 // s (adrrs mode only).
-float PathTracer::continuation_factor(const SurfaceHit& s, const CacheKey* key, Color weight, uint32_t depth,
+// In adrrs mode a decision answered by a coarser cache level than the finest is counted in coarse_decisions.
+float PathTracer::continuation_factor(const SurfaceHit& s, const CachePoint* where, Color weight, uint32_t depth,
                                       Rng& rng, PathCounters& c, SampleContext& adj, uint32_t& copies) const {
     const Color albedo = s.material->albedo;  // Lambertian: f cos / pdf of every sample
     copies = 1;
@@ -90,7 +91,7 @@ float PathTracer::continuation_factor(const SurfaceHit& s, const CacheKey* key, 
     if (!adj.decide) return classic();
 
     // Expected contribution of the continuation: mean over RGB of nu (*) L_r.
-    const RadianceCache::Estimate est = adj.cache->lookup(*key);
+    const RadianceCache::Estimate est = adj.cache->lookup(*where);
     const float expected = (weight * est.mean).mean();
     if (!est.reliable || !(expected > 0.f) || !std::isfinite(expected) || !(adj.pixel > 0.f) ||
         !std::isfinite(adj.pixel)) {
@@ -99,6 +100,7 @@ float PathTracer::continuation_factor(const SurfaceHit& s, const CacheKey* key, 
     }
 
     ++c.adjoint_decisions;
+    if (est.level > 0) ++c.coarse_decisions;
     WindowDecision d = window_.decide(expected, adj.pixel);
     if (d.kind == WindowDecision::Kind::Split) {
         const uint32_t most = uint32_t(std::ceil(d.factor));
@@ -158,11 +160,11 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     if (scene_.has_lights()) out += next_event(s, rng, c);
 
     // ---- Continuation: roulette / splitting, then one BSDF sample per copy ----
-    CacheKey key;
+    CachePoint where;
     const bool adjoint = settings_.roulette == RouletteMode::Adrrs;
-    if (adjoint) key = adj.cache->key(s.p, s.ng, -v.dir);
+    if (adjoint) where = adj.cache->point(s.p, s.ng, -v.dir);
     uint32_t copies = 1;
-    const float q = continuation_factor(s, adjoint ? &key : nullptr, v.weight, v.depth, rng, c, adj, copies);
+    const float q = continuation_factor(s, adjoint ? &where : nullptr, v.weight, v.depth, rng, c, adj, copies);
 
     Color continuation(0.f);
     const Frame frame(s.ns);
@@ -182,7 +184,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     }
     continuation = continuation / q;
     // Training: what the continuation from s brought back towards the previous vertex, zeros included.
-    if (adj.records) adj.records->push_back({key, continuation});
+    if (adj.records) adj.records->push_back({where, continuation});
     return out + continuation;
 }
 

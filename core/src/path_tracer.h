@@ -25,6 +25,7 @@ struct PathCounters {
     uint64_t paths = 0, rays = 0, shadow_rays = 0, nonfinite_samples = 0;
     // ADRRS decisions
     uint64_t adjoint_decisions = 0;  // vertices where the weight window was applied
+    uint64_t coarse_decisions = 0;   // ...of which answered by a coarser cache level
     uint64_t fallbacks = 0;          // vertices past the primary hit where cache or I was not usable
     uint64_t rouletted = 0;          // paths ended by roulette (any mode)
     uint64_t split_events = 0, split_copies = 0;  // vertices that split; extra copies they made
@@ -39,6 +40,7 @@ struct PathCounters {
         shadow_rays += o.shadow_rays;
         nonfinite_samples += o.nonfinite_samples;
         adjoint_decisions += o.adjoint_decisions;
+        coarse_decisions += o.coarse_decisions;
         fallbacks += o.fallbacks;
         rouletted += o.rouletted;
         split_events += o.split_events;
@@ -101,7 +103,7 @@ public:
 private:
     struct Vertex;  // the state a path carries to its next vertex
     Color radiance(const Vertex& from, Rng& rng, PathCounters& c, SampleContext& adj) const;
-    float continuation_factor(const SurfaceHit& s, const CacheKey* key, Color weight, uint32_t depth, Rng& rng,
+    float continuation_factor(const SurfaceHit& s, const CachePoint* where, Color weight, uint32_t depth, Rng& rng,
                               PathCounters& c, SampleContext& adj, uint32_t& copies) const;
     bool intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c) const;
     bool occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters& c) const;

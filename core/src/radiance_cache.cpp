@@ -4,6 +4,16 @@
 
 namespace adrrs {
 
+namespace {
+// Packed key: x, y, z cell (17 bits each: resolution <= 65536 needs at most 65537 cells per axis),
+// orientation (3 bits), directional bin (10 bits: at most 1024 bins).
+constexpr int kAxisBits = 17;
+constexpr uint32_t kAxisCells = 1u << kAxisBits;
+constexpr uint64_t kAxisMask = kAxisCells - 1;
+constexpr int kOrientationShift = 3 * kAxisBits;
+constexpr int kDirectionShift = kOrientationShift + 3;
+}  // namespace
+
 RadianceCache::RadianceCache(const Bounds& b, const CacheSettings& settings) : settings_(settings) {
     if (settings.resolution < 1 || settings.resolution > 65536)
         throw std::invalid_argument("settings: cache_resolution must be in [1, 65536]");
@@ -11,32 +21,27 @@ RadianceCache::RadianceCache(const Bounds& b, const CacheSettings& settings) : s
     if (bounds.empty()) bounds.extend({0.f, 0.f, 0.f});
     const Vec3 extent = bounds.hi - bounds.lo;
     const float longest = std::max({extent.x, extent.y, extent.z});
-    // Pad so points on the upper faces fall inside the last cell; a flat scene still gets cubic cells.
-    cell_size_ = longest > 0.f ? longest / float(settings.resolution) : 1.f;
-    inv_cell_size_ = 1.f / cell_size_;
     origin_ = bounds.lo;
-    for (int a = 0; a < 3; ++a)
-        dims_[a] = std::max<uint32_t>(1, std::min<uint32_t>(uint32_t(std::ceil(extent[a] * inv_cell_size_)) + 1,
-                                                            (1u << 20) - 1));
+    for (uint32_t res = settings.resolution;; res = std::max(1u, res / 4)) {
+        Level level;
+        level.resolution = res;
+        const float cell = longest > 0.f ? longest / float(res) : 1.f;
+        level.inv_cell_size = 1.f / cell;
+        for (int a = 0; a < 3; ++a)  // +1: points on the upper faces fall inside the last cell
+            level.dims[a] = std::max<uint32_t>(1, std::min<uint32_t>(uint32_t(std::ceil(extent[a] / cell)) + 1, kAxisCells));
+        levels_.push_back(std::move(level));
+        if (res == 1) break;
+    }
 }
 
-CacheKey RadianceCache::key(Vec3 p, Vec3 ng, Vec3 towards_previous) const {
-    uint64_t cell = 0;
-    for (int a = 0; a < 3; ++a) {
-        const float f = (p[a] - origin_[a]) * inv_cell_size_;
-        const uint32_t i = f > 0.f ? std::min<uint32_t>(uint32_t(f), dims_[a] - 1) : 0u;  // NaN -> 0
-        cell |= uint64_t(i) << (20 * a);
-    }
-    // Normal orientation: dominant axis (0..2) and its sign.
+CachePoint RadianceCache::point(Vec3 p, Vec3 ng, Vec3 towards_previous) const {
+    CachePoint q;
+    q.p = p;
     const float ax = std::fabs(ng.x), ay = std::fabs(ng.y), az = std::fabs(ng.z);
     const int axis = (ax >= ay && ax >= az) ? 0 : (ay >= az ? 1 : 2);
-    const uint64_t side = ng[axis] < 0.f ? 1u : 0u;
-    cell |= uint64_t(axis * 2 + side) << 60;
-
-    CacheKey k;
-    k.cell = cell;
+    q.orientation = uint32_t(axis * 2 + (ng[axis] < 0.f ? 1 : 0));
     if (settings_.directional_bins > 1) {
-        // Octahedral map of the unit direction to [0,1]^2, then a K x K grid.
+        // Octahedral map of the unit direction to [-1,1]^2, then a K x K grid.
         const uint32_t res = uint32_t(std::lround(std::sqrt(double(settings_.directional_bins))));
         const Vec3 d = towards_previous;
         const float l1 = std::fabs(d.x) + std::fabs(d.y) + std::fabs(d.z);
@@ -49,67 +54,120 @@ CacheKey RadianceCache::key(Vec3 p, Vec3 ng, Vec3 towards_previous) const {
         }
         const uint32_t iu = std::min(res - 1, uint32_t(std::max(0.f, (u * 0.5f + 0.5f) * float(res))));
         const uint32_t iv = std::min(res - 1, uint32_t(std::max(0.f, (v * 0.5f + 0.5f) * float(res))));
-        k.direction = iv * res + iu;
+        q.direction = iv * res + iu;
     }
-    return k;
+    return q;
+}
+
+uint64_t RadianceCache::key(const Level& level, const CachePoint& q) const {
+    uint64_t k = 0;
+    for (int a = 0; a < 3; ++a) {
+        const float f = (q.p[a] - origin_[a]) * level.inv_cell_size;
+        const uint32_t i = f > 0.f ? std::min<uint32_t>(uint32_t(f), level.dims[a] - 1) : 0u;  // NaN -> 0
+        k |= uint64_t(i) << (kAxisBits * a);
+    }
+    return k | (uint64_t(q.orientation) << kOrientationShift) | (uint64_t(q.direction) << kDirectionShift);
 }
 
 void RadianceCache::add(const std::vector<CacheRecord>& records) {
-    for (const CacheRecord& r : records) {
-        auto [it, inserted] = index_.try_emplace(r.key, uint32_t(entries_.size()));
-        if (inserted) entries_.emplace_back();
-        Entry& e = entries_[it->second];
-        const double y = double(r.value.mean());
-        e.sum_r += r.value.r;
-        e.sum_g += r.value.g;
-        e.sum_b += r.value.b;
-        e.sum_y += y;
-        e.sum_yy += y * y;
-        ++e.count;
-    }
+    for (Level& level : levels_)
+        for (const CacheRecord& r : records) {
+            auto [it, inserted] = level.index.try_emplace(key(level, r.point), uint32_t(level.entries.size()));
+            if (inserted) level.entries.emplace_back();
+            Entry& e = level.entries[it->second];
+            const double y = double(r.value.mean());
+            e.sum_r += r.value.r;
+            e.sum_g += r.value.g;
+            e.sum_b += r.value.b;
+            e.sum_y += y;
+            e.sum_yy += y * y;
+            ++e.count;
+        }
 }
 
 void RadianceCache::freeze() {
-    frozen_.resize(entries_.size());
-    for (size_t i = 0; i < entries_.size(); ++i) {
-        const Entry& e = entries_[i];
-        Estimate& f = frozen_[i];
-        const double n = double(e.count);
-        f.mean = Color(float(e.sum_r / n), float(e.sum_g / n), float(e.sum_b / n));
-        const double mean_y = e.sum_y / n;
-        f.reliable = false;
-        if (e.count >= std::max<uint32_t>(2, settings_.min_samples) && mean_y > 0.0) {
-            const double var = std::max(0.0, (e.sum_yy - n * mean_y * mean_y) / (n - 1.0));
-            const double rel_err = std::sqrt(var / n) / mean_y;
-            f.reliable = std::isfinite(rel_err) && rel_err <= settings_.max_relative_error && f.mean.is_finite();
+    for (Level& level : levels_) {
+        level.own.resize(level.entries.size());
+        for (size_t i = 0; i < level.entries.size(); ++i) {
+            const Entry& e = level.entries[i];
+            Estimate& f = level.own[i];
+            const double n = double(e.count);
+            f.mean = Color(float(e.sum_r / n), float(e.sum_g / n), float(e.sum_b / n));
+            f.level = uint8_t(&level - levels_.data());
+            const double mean_y = e.sum_y / n;
+            f.reliable = false;
+            if (e.count >= std::max<uint32_t>(2, settings_.min_samples) && mean_y > 0.0) {
+                const double var = std::max(0.0, (e.sum_yy - n * mean_y * mean_y) / (n - 1.0));
+                const double rel_err = std::sqrt(var / n) / mean_y;
+                f.reliable = std::isfinite(rel_err) && rel_err <= settings_.max_relative_error && f.mean.is_finite();
+            }
         }
     }
+    // Resolve each entry to the finest reliable level at or above it, coarsest first.
+    for (size_t l = levels_.size(); l-- > 0;) {
+        Level& level = levels_[l];
+        level.resolved = level.own;
+        if (l + 1 == levels_.size()) continue;
+        const Level& parent = levels_[l + 1];
+        for (const auto& [k, i] : level.index) {
+            if (level.own[i].reliable) continue;
+            // Any point of the cell maps to the same parent cell (parent cells are 4x larger, aligned).
+            CachePoint q;
+            for (int a = 0; a < 3; ++a)
+                q.p[a] = origin_[a] + (float((k >> (kAxisBits * a)) & kAxisMask) + 0.5f) / level.inv_cell_size;
+            q.orientation = uint32_t((k >> kOrientationShift) & 7u);
+            q.direction = uint32_t(k >> kDirectionShift);
+            const auto it = parent.index.find(key(parent, q));
+            if (it != parent.index.end()) level.resolved[i] = parent.resolved[it->second];
+        }
+    }
+}
+
+RadianceCache::Estimate RadianceCache::lookup(const CachePoint& q) const {
+    for (const Level& level : levels_) {
+        const auto it = level.index.find(key(level, q));
+        if (it != level.index.end()) return level.resolved[it->second];  // already the finest reliable
+    }
+    return {};
 }
 
 void RadianceCache::poison(CachePoison mode, float scale) {
-    for (Estimate& f : frozen_) {
-        switch (mode) {
-            case CachePoison::None: break;
-            case CachePoison::Zero: f.mean = Color(0.f); break;
-            case CachePoison::Scale: f.mean = f.mean * scale; break;
-            case CachePoison::NaN: f.mean = Color(std::nanf("")); break;
-            case CachePoison::Inf: f.mean = Color(kInfinity); break;
-        }
-    }
+    for (Level& level : levels_)
+        for (std::vector<Estimate>* table : {&level.own, &level.resolved})
+            for (Estimate& f : *table) {
+                switch (mode) {
+                    case CachePoison::None: break;
+                    case CachePoison::Zero: f.mean = Color(0.f); break;
+                    case CachePoison::Scale: f.mean = f.mean * scale; break;
+                    case CachePoison::NaN: f.mean = Color(std::nanf("")); break;
+                    case CachePoison::Inf: f.mean = Color(kInfinity); break;
+                }
+            }
+}
+
+size_t RadianceCache::cells() const {
+    size_t n = 0;
+    for (const Level& level : levels_) n += level.entries.size();
+    return n;
 }
 
 size_t RadianceCache::bytes() const {
-    // Entries and lookup table, plus the hash map's buckets and nodes (key, value, next pointer, hash).
-    const size_t node = sizeof(CacheKey) + sizeof(uint32_t) + 2 * sizeof(void*);
-    return entries_.capacity() * sizeof(Entry) + frozen_.capacity() * sizeof(Estimate) +
-           index_.bucket_count() * sizeof(void*) + index_.size() * node;
+    // Entries and lookup tables, plus the hash maps' buckets and nodes (key, value, next pointer, hash).
+    const size_t node = sizeof(uint64_t) + sizeof(uint32_t) + 2 * sizeof(void*);
+    size_t b = 0;
+    for (const Level& level : levels_)
+        b += level.entries.capacity() * sizeof(Entry) +
+             (level.own.capacity() + level.resolved.capacity()) * sizeof(Estimate) +
+             level.index.bucket_count() * sizeof(void*) + level.index.size() * node;
+    return b;
 }
 
 double RadianceCache::reliable_share() const {
-    if (frozen_.empty()) return 0.0;
+    const Level& finest = levels_.front();
+    if (finest.own.empty()) return 0.0;
     size_t n = 0;
-    for (const Estimate& f : frozen_) n += f.reliable;
-    return double(n) / double(frozen_.size());
+    for (const Estimate& f : finest.own) n += f.reliable;
+    return double(n) / double(finest.own.size());
 }
 
 }  // namespace adrrs

@@ -31,28 +31,20 @@ struct Bounds {
     bool empty() const { return !(lo.x <= hi.x); }
 };
 
-struct CacheKey {
-    uint64_t cell = 0;  // grid x, y, z (20 bits each) and normal orientation (3 bits)
-    uint32_t direction = 0;
-    bool operator==(const CacheKey& o) const { return cell == o.cell && direction == o.direction; }
-};
-
-struct CacheKeyHash {
-    size_t operator()(const CacheKey& k) const {
-        uint64_t z = k.cell ^ (uint64_t(k.direction) * 0x9e3779b97f4a7c15ull);
-        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-        return size_t(z ^ (z >> 31));
-    }
+// Where a cache sample or query is: position, normal orientation bucket, directional bin.
+struct CachePoint {
+    Vec3 p;
+    uint32_t orientation = 0;  // dominant axis of the geometric normal (0..2) * 2 + sign
+    uint32_t direction = 0;    // octahedral bin of the direction towards the previous vertex
 };
 
 struct CacheRecord {
-    CacheKey key;
+    CachePoint point;
     Color value;
 };
 
 struct CacheSettings {
-    uint32_t resolution = 32;         // cells along the longest axis of the scene bounds
+    uint32_t resolution = 32;         // cells along the longest axis of the scene bounds (finest level)
     uint32_t directional_bins = 1;    // 1, or K*K octahedral bins of the outgoing direction
     uint32_t min_samples = 16;        // an entry needs this many samples...
     float max_relative_error = 0.3f;  // ...and a relative standard error of its mean at most this
@@ -60,16 +52,20 @@ struct CacheSettings {
 
 enum class CachePoison : uint8_t { None, Zero, Scale, NaN, Inf };
 
+// Levels: the finest grid has `resolution` cells along the longest axis; each coarser level has 4x
+// fewer per axis, down to a single cell. Every sample trains every level. A query uses the finest level
+// whose entry is reliable, so sparsely visited regions still get a (coarser) adjoint estimate instead of
+// no decision at all; only when no level is reliable does the caller fall back.
 class RadianceCache {
 public:
     RadianceCache(const Bounds& scene_bounds, const CacheSettings& settings);
 
-    CacheKey key(Vec3 p, Vec3 ng, Vec3 towards_previous) const;
+    CachePoint point(Vec3 p, Vec3 ng, Vec3 towards_previous) const;
 
-    // Adds training samples (single-threaded; the session merges per-tile buffers in tile order so the
-    // result does not depend on the thread count).
+    // Adds training samples (single-threaded per level; the session merges per-tile buffers in tile
+    // order so the result does not depend on the thread count).
     void add(const std::vector<CacheRecord>& records);
-    // Recomputes the lookup table (means, reliability) from the accumulated sums.
+    // Recomputes the lookup tables (means, reliability, finest reliable level) from the sums.
     void freeze();
     // Test hook: overwrite every entry's value (reliability kept) to check the estimator stays unbiased.
     void poison(CachePoison mode, float scale);
@@ -77,18 +73,15 @@ public:
     struct Estimate {
         Color mean;
         bool reliable = false;
+        uint8_t level = 0;  // which level answered (0 = finest)
     };
-    // Thread-safe between freeze() calls. Missing cells come back unreliable.
-    Estimate lookup(const CacheKey& key) const {
-        const auto it = index_.find(key);
-        if (it == index_.end()) return {};
-        return frozen_[it->second];
-    }
+    // Thread-safe between freeze() calls. Unreliable when no level has a reliable entry.
+    Estimate lookup(const CachePoint& q) const;
 
-    size_t cells() const { return entries_.size(); }
+    size_t levels() const { return levels_.size(); }
+    size_t cells() const;          // entries over all levels
     size_t bytes() const;
-    double reliable_share() const;
-    float cell_size() const { return cell_size_; }
+    double reliable_share() const;  // of the finest level's entries
     const CacheSettings& settings() const { return settings_; }
 
 private:
@@ -97,13 +90,20 @@ private:
         double sum_y = 0, sum_yy = 0;            // of the samples' RGB mean, for the variance
         uint64_t count = 0;
     };
+    struct Level {
+        uint32_t resolution = 1;
+        float inv_cell_size = 1.f;
+        uint32_t dims[3] = {1, 1, 1};
+        std::unordered_map<uint64_t, uint32_t> index;  // packed key -> entry
+        std::vector<Entry> entries;
+        std::vector<Estimate> own;       // this entry's estimate
+        std::vector<Estimate> resolved;  // finest reliable estimate at or above this entry
+    };
+    uint64_t key(const Level& level, const CachePoint& q) const;
+
     CacheSettings settings_;
     Vec3 origin_;
-    float cell_size_ = 1.f, inv_cell_size_ = 1.f;
-    uint32_t dims_[3] = {1, 1, 1};
-    std::unordered_map<CacheKey, uint32_t, CacheKeyHash> index_;
-    std::vector<Entry> entries_;
-    std::vector<Estimate> frozen_;
+    std::vector<Level> levels_;
 };
 
 }  // namespace adrrs

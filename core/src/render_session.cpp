@@ -89,14 +89,15 @@ RenderStats RenderSession::stats() const {
                         ? std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count()
                         : 0.0;
         s.training_seconds = training_seconds_;
+        s.training_samples = training_samples_;
     }
     s.threads = thread_count_;
     s.cancelled = cancel_.load();
     s.time_limit_reached = time_up_.load();
-    s.training_samples = settings_.training_samples();
     if (cache_) {
         std::lock_guard<std::mutex> lock(cache_mutex_);
         s.cache_cells = cache_->cells();
+        s.cache_levels = cache_->levels();
         s.cache_bytes = cache_->bytes();
         s.cache_reliable_share = cache_->reliable_share();
     }
@@ -106,19 +107,27 @@ RenderStats RenderSession::stats() const {
 void RenderSession::run() {
     std::string error;
     try {
-        const uint32_t training = settings_.training_samples();
+        // Training budget: training_fraction of the samples, and with a time limit also of the time
+        // (checked between passes, so at least one pass trains).
+        const uint32_t budget = settings_.training_samples();
+        const double training_time = settings_.time_limit > 0.0 ? settings_.training_fraction * settings_.time_limit : 0.0;
+        bool training = budget > 0;
         uint32_t first = 0, pass = 1;
         while (first < settings_.samples && !should_stop()) {
             uint32_t end = std::min(settings_.samples, first + pass);
-            if (first < training) end = std::min(end, training);  // training ends exactly on its budget
-            const bool is_training = first < training;
-            render_pass(first, end, is_training);
+            if (training) end = std::min(end, budget);  // training ends exactly on its budget
+            render_pass(first, end, training);
             if (should_stop()) break;
             completed_spp_.store(end);
-            if (is_training) finish_training_pass();
-            if (is_training && end == training) {
-                std::lock_guard<std::mutex> lock(mutex_);
-                training_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
+            if (training) {
+                finish_training_pass();
+                const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
+                if (end >= budget || (training_time > 0.0 && elapsed >= training_time)) {
+                    training = false;
+                    std::lock_guard<std::mutex> lock(mutex_);
+                    training_seconds_ = elapsed;
+                    training_samples_ = end;
+                }
             }
             first = end;
             if (first > 1) pass = std::min(kMaxPassSamples, pass * 2);
@@ -133,7 +142,10 @@ void RenderSession::run() {
     std::lock_guard<std::mutex> lock(mutex_);
     error_ = error;
     seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
-    if (cache_ && training_seconds_ == 0.0 && settings_.training_samples() > 0) training_seconds_ = seconds_;
+    if (cache_ && training_samples_ == 0) {  // stopped while still training
+        training_seconds_ = seconds_;
+        training_samples_ = completed_spp_.load();
+    }
     finished_.store(true);
     finished_cv_.notify_all();
 }
@@ -226,7 +238,7 @@ void RenderSession::cache_image(float* out) const {
             RayHit hit;
             if (!scene_->accel().intersect(ray.origin, ray.dir, ray.tnear, ray.tfar, hit)) continue;
             const SurfaceHit s = scene_->surface(hit, ray.dir);
-            const RadianceCache::Estimate e = cache_->lookup(cache_->key(s.p, s.ng, -ray.dir));
+            const RadianceCache::Estimate e = cache_->lookup(cache_->point(s.p, s.ng, -ray.dir));
             float* px = out + 4 * (size_t(y) * w + x);
             px[0] = e.mean.r;
             px[1] = e.mean.g;

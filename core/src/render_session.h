@@ -39,7 +39,7 @@ struct RenderStats {
     // ADRRS
     uint32_t training_samples = 0;   // samples per pixel spent training
     double training_seconds = 0.0;
-    size_t cache_cells = 0, cache_bytes = 0;
+    size_t cache_cells = 0, cache_bytes = 0, cache_levels = 0;
     double cache_reliable_share = 0.0;
 };
 
@@ -99,6 +99,7 @@ private:
     std::string error_;
     std::chrono::steady_clock::time_point start_time_, deadline_;
     double seconds_ = 0.0, training_seconds_ = 0.0;
+    uint32_t training_samples_ = 0;  // samples per pixel that trained (set when training ends)
     uint32_t thread_count_ = 1;
 };
 

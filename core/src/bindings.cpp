@@ -370,6 +370,7 @@ NB_MODULE(_core, m) {
                 "Radiance cache cells along the longest axis of the scene bounds.")
         .def_rw("cache_directions", &RenderSettings::cache_directions)
         .def_rw("cache_min_samples", &RenderSettings::cache_min_samples)
+        .def_rw("cache_max_megabytes", &RenderSettings::cache_max_megabytes)
         .def_rw("cache_max_relative_error", &RenderSettings::cache_max_relative_error)
         .def_rw("training_fraction", &RenderSettings::training_fraction)
         .def_rw("min_survival", &RenderSettings::min_survival)
@@ -464,6 +465,7 @@ NB_MODULE(_core, m) {
                  a["decisions"] = c.adjoint_decisions;
                  a["coarse_decisions"] = c.coarse_decisions;
                  a["cache_levels"] = st.cache_levels;
+                 a["cache_cells_dropped"] = st.cache_cells_dropped;
                  a["fallbacks"] = c.fallbacks;
                  a["split_events"] = c.split_events;
                  a["split_copies"] = c.split_copies;
@@ -471,7 +473,10 @@ NB_MODULE(_core, m) {
                  a["survival_cap_hits"] = c.survival_cap_hits;
                  a["split_cap_hits"] = c.split_cap_hits;
                  a["tree_cap_hits"] = c.tree_cap_hits;
+                 a["window_roulettes"] = c.window_roulettes;
+                 a["window_kills"] = c.window_kills;
                  a["min_survival_probability"] = c.min_survival_probability;
+                 a["max_survival_probability"] = c.max_survival_probability;
                  a["max_split_factor"] = c.max_split_factor;
                  d["adrrs"] = a;
                  d["scene"] = counts_dict(s.scene().counts());

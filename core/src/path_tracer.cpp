@@ -121,10 +121,13 @@ float PathTracer::continuation_factor(const SurfaceHit& s, const CachePoint* whe
     }
     if (d.kind == WindowDecision::Kind::Roulette) {
         if (d.capped) ++c.survival_cap_hits;
+        ++c.window_roulettes;
         c.min_survival_probability = std::min(c.min_survival_probability, d.factor);
+        c.max_survival_probability = std::max(c.max_survival_probability, d.factor);
         if (!(rng.uniform() < d.factor)) {
             copies = 0;
             ++c.rouletted;
+            ++c.window_kills;
         }
         return d.factor;
     }

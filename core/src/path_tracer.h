@@ -28,10 +28,13 @@ struct PathCounters {
     uint64_t coarse_decisions = 0;   // ...of which answered by a coarser cache level
     uint64_t fallbacks = 0;          // vertices past the primary hit where cache or I was not usable
     uint64_t rouletted = 0;          // paths ended by roulette (any mode)
+    uint64_t window_roulettes = 0;   // adjoint decisions that rouletted (survivors included)
+    uint64_t window_kills = 0;       // ...and ended the path
     uint64_t split_events = 0, split_copies = 0;  // vertices that split; extra copies they made
     uint64_t survival_cap_hits = 0, split_cap_hits = 0, tree_cap_hits = 0;
     uint64_t largest_tree = 1;       // most paths in one camera sample's tree
-    float min_survival_probability = 1.f;
+    float min_survival_probability = 1.f;  // over adjoint roulette decisions
+    float max_survival_probability = 0.f;
     float max_split_factor = 1.f;
 
     void operator+=(const PathCounters& o) {
@@ -43,6 +46,8 @@ struct PathCounters {
         coarse_decisions += o.coarse_decisions;
         fallbacks += o.fallbacks;
         rouletted += o.rouletted;
+        window_roulettes += o.window_roulettes;
+        window_kills += o.window_kills;
         split_events += o.split_events;
         split_copies += o.split_copies;
         survival_cap_hits += o.survival_cap_hits;
@@ -50,6 +55,7 @@ struct PathCounters {
         tree_cap_hits += o.tree_cap_hits;
         largest_tree = std::max(largest_tree, o.largest_tree);
         min_survival_probability = std::min(min_survival_probability, o.min_survival_probability);
+        max_survival_probability = std::max(max_survival_probability, o.max_survival_probability);
         max_split_factor = std::max(max_split_factor, o.max_split_factor);
     }
 };

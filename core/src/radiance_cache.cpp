@@ -70,10 +70,21 @@ uint64_t RadianceCache::key(const Level& level, const CachePoint& q) const {
 }
 
 void RadianceCache::add(const std::vector<CacheRecord>& records) {
-    for (Level& level : levels_)
+    size_t cells_now = cells();
+    for (Level& level : levels_) {
+        const bool coarsest = &level == &levels_.back();  // tiny, always kept: queries always find an answer
         for (const CacheRecord& r : records) {
-            auto [it, inserted] = level.index.try_emplace(key(level, r.point), uint32_t(level.entries.size()));
-            if (inserted) level.entries.emplace_back();
+            const uint64_t k = key(level, r.point);
+            auto it = level.index.find(k);
+            if (it == level.index.end()) {
+                if (!coarsest && (cells_now + 1) * kBytesPerCell > settings_.max_bytes) {
+                    ++dropped_;
+                    continue;
+                }
+                it = level.index.emplace(k, uint32_t(level.entries.size())).first;
+                level.entries.emplace_back();
+                ++cells_now;
+            }
             Entry& e = level.entries[it->second];
             const double y = double(r.value.mean());
             e.sum_r += r.value.r;
@@ -83,6 +94,7 @@ void RadianceCache::add(const std::vector<CacheRecord>& records) {
             e.sum_yy += y * y;
             ++e.count;
         }
+    }
 }
 
 void RadianceCache::freeze() {
@@ -92,7 +104,7 @@ void RadianceCache::freeze() {
             const Entry& e = level.entries[i];
             Estimate& f = level.own[i];
             const double n = double(e.count);
-            f.mean = Color(float(e.sum_r / n), float(e.sum_g / n), float(e.sum_b / n));
+            f.mean = Color(float(double(e.sum_r) / n), float(double(e.sum_g) / n), float(double(e.sum_b) / n));
             f.level = uint8_t(&level - levels_.data());
             const double mean_y = e.sum_y / n;
             f.reliable = false;
@@ -152,12 +164,11 @@ size_t RadianceCache::cells() const {
 }
 
 size_t RadianceCache::bytes() const {
-    // Entries and lookup tables, plus the hash maps' buckets and nodes (key, value, next pointer, hash).
-    const size_t node = sizeof(uint64_t) + sizeof(uint32_t) + 2 * sizeof(void*);
+    // Entries and lookup tables, plus the hash maps' buckets and nodes (key, value, next pointer).
+    const size_t node = sizeof(uint64_t) + sizeof(uint32_t) + sizeof(void*) + 4;
     size_t b = 0;
     for (const Level& level : levels_)
-        b += level.entries.capacity() * sizeof(Entry) +
-             (level.own.capacity() + level.resolved.capacity()) * sizeof(Estimate) +
+        b += level.entries.size() * sizeof(Entry) + (level.own.size() + level.resolved.size()) * sizeof(Estimate) +
              level.index.bucket_count() * sizeof(void*) + level.index.size() * node;
     return b;
 }

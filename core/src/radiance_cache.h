@@ -48,6 +48,7 @@ struct CacheSettings {
     uint32_t directional_bins = 1;    // 1, or K*K octahedral bins of the outgoing direction
     uint32_t min_samples = 16;        // an entry needs this many samples...
     float max_relative_error = 0.3f;  // ...and a relative standard error of its mean at most this
+    size_t max_bytes = size_t(256) << 20;  // beyond it the finer levels stop adding cells
 };
 
 enum class CachePoison : uint8_t { None, Zero, Scale, NaN, Inf };
@@ -80,16 +81,18 @@ public:
 
     size_t levels() const { return levels_.size(); }
     size_t cells() const;          // entries over all levels
+    size_t cells_dropped() const { return dropped_; }  // cells not created because of max_bytes
     size_t bytes() const;
     double reliable_share() const;  // of the finest level's entries
     const CacheSettings& settings() const { return settings_; }
 
 private:
     struct Entry {
-        double sum_r = 0, sum_g = 0, sum_b = 0;  // of the RGB samples
-        double sum_y = 0, sum_yy = 0;            // of the samples' RGB mean, for the variance
-        uint64_t count = 0;
+        double sum_y = 0, sum_yy = 0;          // of the samples' RGB mean: the mean and its variance
+        float sum_r = 0, sum_g = 0, sum_b = 0;  // of the RGB samples (only their ratios to sum_y matter)
+        uint32_t count = 0;
     };
+    static constexpr size_t kBytesPerCell = sizeof(Entry) + 2 * 16 /* estimates */ + 48 /* hash node, bucket */;
     struct Level {
         uint32_t resolution = 1;
         float inv_cell_size = 1.f;
@@ -104,6 +107,7 @@ private:
     CacheSettings settings_;
     Vec3 origin_;
     std::vector<Level> levels_;
+    size_t dropped_ = 0;
 };
 
 }  // namespace adrrs

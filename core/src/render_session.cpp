@@ -18,6 +18,7 @@ CacheSettings cache_settings(const RenderSettings& s, const CompiledScene& scene
     c.directional_bins = s.cache_directions ? s.cache_directions : (scene.diffuse_only() ? 1u : 16u);
     c.min_samples = s.cache_min_samples;
     c.max_relative_error = s.cache_max_relative_error;
+    c.max_bytes = size_t(double(s.cache_max_megabytes) * double(1 << 20));
     return c;
 }
 }  // namespace
@@ -98,6 +99,7 @@ RenderStats RenderSession::stats() const {
         std::lock_guard<std::mutex> lock(cache_mutex_);
         s.cache_cells = cache_->cells();
         s.cache_levels = cache_->levels();
+        s.cache_cells_dropped = cache_->cells_dropped();
         s.cache_bytes = cache_->bytes();
         s.cache_reliable_share = cache_->reliable_share();
     }

@@ -39,7 +39,7 @@ struct RenderStats {
     // ADRRS
     uint32_t training_samples = 0;   // samples per pixel spent training
     double training_seconds = 0.0;
-    size_t cache_cells = 0, cache_bytes = 0, cache_levels = 0;
+    size_t cache_cells = 0, cache_bytes = 0, cache_levels = 0, cache_cells_dropped = 0;
     double cache_reliable_share = 0.0;
 };
 

@@ -36,6 +36,7 @@ struct RenderSettings {
     uint32_t cache_resolution = 32;      // radiance cache cells along the longest axis of the scene bounds
     uint32_t cache_directions = 0;       // directional bins (K*K); 0 = automatic (1 for diffuse-only scenes)
     uint32_t cache_min_samples = 16;     // samples before a cache entry may be used
+    float cache_max_megabytes = 256.f;   // memory cap of the cache (finer levels stop growing beyond it)
     float cache_max_relative_error = 0.3f;  // relative standard error above which an entry is not used
     float training_fraction = 0.15f;     // share of the samples spent training (they count in the image)
     float min_survival = 0.05f;          // roulette never keeps a path with lower probability
@@ -67,6 +68,8 @@ struct RenderSettings {
         if (cache_directions > 1024 || k * k != cache_directions)
             fail("cache_directions must be 0 (automatic) or a square K*K <= 1024");
         if (cache_min_samples < 2) fail("cache_min_samples must be at least 2");
+        if (!(cache_max_megabytes >= 0.01f && cache_max_megabytes <= 65536.f))
+            fail("cache_max_megabytes must be in [0.01, 65536]");
         if (!(cache_max_relative_error > 0.f)) fail("cache_max_relative_error must be positive");
         if (!(training_fraction > 0.f && training_fraction <= 1.f)) fail("training_fraction must be in (0, 1]");
         if (!(min_survival > 0.f && min_survival <= 1.f)) fail("min_survival must be in (0, 1]");

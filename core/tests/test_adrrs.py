@@ -1,0 +1,204 @@
+"""ADRRS: unbiased for any window width, cache resolution or cache content; bounded work; measured.
+
+Statistical comparisons use Welch's t on the per-seed means of 16x16-pixel tiles (per channel). With 20
+seeds per estimator (~38 degrees of freedom) |t| > 4 has probability ~3e-4 per test; the ~600 tests in
+this file then raise a false alarm with probability ~15% over all configurations together, but seeds are
+fixed so the outcome is reproducible, and a real bias (e.g. survivors not reweighted) moves tiles by tens
+of standard errors. The roulette-free and classic references share the depth cap, so all estimators
+target the same truncated image.
+"""
+import math
+import time
+
+import numpy as np
+import pytest
+
+import adrrs_core as core
+from adrrs_core.metrics import tile_means, welch_t
+from render_helpers import make_settings, mean_and_standard_error, render_spec
+from scenes import cornell_box, furnace, two_rooms
+from scenes.spec import look_at, to_core
+
+SEEDS = 20
+MAX_DEPTH = 24
+TILE = 16
+SCENES = {"cornell_box": (cornell_box, 32, 32), "two_rooms": (two_rooms, 48, 32)}
+
+
+def tiles(scene_name, samples=32, seeds=SEEDS, **settings):
+    module, w, h = SCENES[scene_name]
+    out = []
+    for seed in range(seeds):
+        image, stats = render_spec(module.build(w, h), samples=samples, seed=7919 * seed + 1, max_depth=MAX_DEPTH,
+                                   **settings)
+        assert stats["nonfinite_samples"] == 0 and np.isfinite(image).all()
+        out.append(tile_means(image, TILE))
+    return np.stack(out), stats
+
+
+_references = {}
+
+
+def reference(scene_name, roulette):
+    if (scene_name, roulette) not in _references:
+        _references[scene_name, roulette] = tiles(scene_name, roulette=roulette)[0]
+    return _references[scene_name, roulette]
+
+
+def assert_agrees(scene_name, candidate, label):
+    for mode in ("none", "classic"):
+        t = welch_t(candidate, reference(scene_name, mode))
+        worst = np.abs(t).max()
+        assert worst <= 4.0, f"{label} vs {mode} on {scene_name}: max |t| = {worst:.2f}"
+
+
+@pytest.mark.parametrize("scene_name", sorted(SCENES))
+@pytest.mark.parametrize("resolution", [1, 16, 128])
+@pytest.mark.parametrize("width", [1.5, 5.0, 50.0])
+def test_unbiased_for_any_window_and_resolution(scene_name, resolution, width):
+    candidate, stats = tiles(scene_name, roulette="adrrs", window_width=width, cache_resolution=resolution)
+    a = stats["adrrs"]
+    assert a["decisions"] > 0, "the adjoint must actually decide"
+    assert_agrees(scene_name, candidate, f"adrrs(s={width}, res={resolution})")
+
+
+def test_directional_bins_stay_unbiased():
+    candidate, stats = tiles("cornell_box", roulette="adrrs", cache_directions=16)
+    _, one_bin = tiles("cornell_box", seeds=1, roulette="adrrs")
+    assert stats["adrrs"]["cache_cells"] > one_bin["adrrs"]["cache_cells"]
+    assert_agrees("cornell_box", candidate, "adrrs with 16 directional bins")
+
+
+@pytest.mark.parametrize("width", [1.5, 5.0, 50.0])
+def test_furnace(width):
+    image, stats = render_spec(furnace.build(0.8), samples=128, roulette="adrrs", window_width=width,
+                               max_depth=64, seed=3)
+    expected = furnace.expected_radiance(0.8)  # 0.8^65 < 1e-6: the cap is invisible
+    mean, se = mean_and_standard_error(image[..., :3])
+    assert stats["adrrs"]["decisions"] > 0 and stats["nonfinite_samples"] == 0
+    assert se < 0.005 * expected
+    assert abs(mean - expected) <= 4 * se, (mean, expected, se)
+
+
+@pytest.mark.parametrize("poison,scale", [("zero", 1.0), ("scale", 100.0), ("scale", 0.01), ("nan", 1.0),
+                                          ("inf", 1.0)])
+@pytest.mark.parametrize("scene_name", sorted(SCENES))
+def test_poisoned_cache_is_unbiased_and_finite(scene_name, poison, scale):
+    candidate, stats = tiles(scene_name, roulette="adrrs", cache_poison=poison, cache_poison_scale=scale)
+    a = stats["adrrs"]
+    if poison in ("zero", "nan", "inf"):
+        # An entry saying 0, NaN or Inf never decides (killing paths because the cache says zero is bias).
+        assert a["decisions"] == 0 and a["fallbacks"] > 0
+    elif scale > 1:
+        assert a["split_events"] > 0 and a["max_split_factor"] <= 20.0
+    else:
+        assert a["window_kills"] > 0 and a["min_survival_probability"] >= 0.05
+    assert_agrees(scene_name, candidate, f"adrrs with a cache poisoned by {poison} x{scale}")
+
+
+def render_two_rooms(camera_matrix=None, border=None, samples=64, **settings):
+    spec = two_rooms.build(64, 48)
+    if camera_matrix is not None:
+        spec.camera.matrix = camera_matrix
+    scene, camera = to_core(spec)
+    if border:
+        camera.border = border
+    return core.render(scene, camera, make_settings(samples=samples, roulette="adrrs", max_depth=MAX_DEPTH, seed=5,
+                                                    **settings))
+
+
+def test_window_splits_towards_light_and_roulettes_towards_dark():
+    # Looking into the dim room: paths that reach the lamp's room carry far more than the dim pixels'
+    # value and are split.
+    _, dim = render_two_rooms()
+    assert dim["adrrs"]["split_events"] > 0 and dim["adrrs"]["split_copies"] >= dim["adrrs"]["split_events"]
+    # Looking at the lamp-lit floor of the bright room: paths that wander into the dim room bring back
+    # little compared with those bright pixels and are rouletted.
+    _, bright = render_two_rooms(camera_matrix=look_at((-1.9, -0.9, 1.5), (-1.0, 0.2, 0.0)))
+    assert bright["adrrs"]["window_kills"] > 0
+    for stats in (dim, bright):
+        a = stats["adrrs"]
+        assert a["max_survival_probability"] < 1.0  # roulette only below the window
+        assert a["min_survival_probability"] >= 0.05 - 1e-7
+        assert a["max_split_factor"] <= 20.0
+        assert a["largest_tree"] <= 1000 + 1
+
+
+def test_caps_bound_the_work_and_are_counted():
+    _, stats = render_two_rooms(max_split=2.0, max_tree_copies=3, min_survival=0.5, cache_poison="scale",
+                                cache_poison_scale=1e4)
+    a = stats["adrrs"]
+    assert a["split_cap_hits"] > 0 and a["tree_cap_hits"] > 0
+    assert a["max_split_factor"] <= 2.0 and a["largest_tree"] <= 3 + 1
+    _, low = render_two_rooms(min_survival=0.5, cache_poison="scale", cache_poison_scale=1e-4)
+    assert low["adrrs"]["survival_cap_hits"] > 0 and low["adrrs"]["min_survival_probability"] >= 0.5 - 1e-7
+
+
+@pytest.mark.parametrize("field,value", [("window_width", 1.0001), ("window_width", 1e6), ("cache_resolution", 1),
+                                         ("cache_resolution", 1024)])
+def test_extreme_settings_finish_in_bounded_time_and_memory(field, value):
+    """Bounds: at most 20x the time of a classic render of the same frame plus 5 s, a cache under 128 MiB,
+    path trees within the cap."""
+    t0 = time.monotonic()
+    scene, camera = to_core(two_rooms.build(64, 48))
+    _, classic = core.render(scene, camera, make_settings(samples=64, roulette="classic", max_depth=MAX_DEPTH, seed=5))
+    image, stats = render_two_rooms(**{field: value})
+    assert np.isfinite(image).all() and stats["nonfinite_samples"] == 0
+    assert stats["seconds"] <= 20 * classic["seconds"] + 5.0, (stats["seconds"], classic["seconds"])
+    assert stats["adrrs"]["cache_bytes"] < 128 * 2 ** 20
+    assert stats["adrrs"]["largest_tree"] <= 1000 + 1
+    assert time.monotonic() - t0 < 60
+
+
+def test_training_counts_in_the_image_and_statistics_are_reported():
+    image, stats = render_two_rooms(samples=40, training_fraction=0.25)
+    a = stats["adrrs"]
+    assert stats["samples_per_pixel"] == 40 and a["training_samples"] == 10
+    for key in ("training_seconds", "cache_cells", "cache_bytes", "cache_reliable_share", "split_events",
+                "split_copies", "largest_tree", "survival_cap_hits", "split_cap_hits", "tree_cap_hits", "fallbacks"):
+        assert key in a
+    assert 0 < a["training_seconds"] <= stats["seconds"]
+    assert a["cache_cells"] > 0 and a["cache_bytes"] > 0 and 0 < a["cache_reliable_share"] <= 1
+    assert stats["rouletted"] > 0
+
+
+def test_cache_memory_follows_the_visited_surface():
+    """A hashed grid stores visited cells only: at resolution 1024 a dense grid over the two rooms' bounds
+    would hold 1024 x 512 x 512 cells; the cache holds at most one cell per training sample per level."""
+    _, stats = render_two_rooms(samples=16, cache_resolution=1024)
+    a = stats["adrrs"]
+    assert a["cache_cells"] < 64 * 48 * a["training_samples"] * MAX_DEPTH * a["cache_levels"]
+    assert a["cache_cells"] < 1024 * 512 * 512 / 100
+
+
+def test_cache_memory_cap_is_honoured():
+    image, stats = render_two_rooms(samples=32, cache_resolution=1024, cache_max_megabytes=1.0)
+    a = stats["adrrs"]
+    assert a["cache_bytes"] <= 1.25 * 2 ** 20 and a["cache_cells_dropped"] > 0
+    assert np.isfinite(image).all() and a["decisions"] > 0
+
+
+def test_cache_debug_image_shows_what_was_learned():
+    scene, camera = to_core(two_rooms.build(64, 48))
+    session = core.RenderSession(scene, camera, make_settings(samples=32, roulette="adrrs", max_depth=MAX_DEPTH))
+    session.start()
+    session.wait()
+    view = session.cache_image()
+    assert view.shape == (48, 64, 4) and np.isfinite(view).all()
+    assert view[..., :3].max() > 0 and (view[..., 3] == 1).mean() > 0.5
+    # Not an adrrs render: nothing learned.
+    plain = core.RenderSession(scene, camera, make_settings(samples=1))
+    plain.start()
+    plain.wait()
+    assert (plain.cache_image() == 0).all()
+
+
+def test_adrrs_is_deterministic_for_any_thread_count():
+    scene, camera = to_core(two_rooms.build(40, 32))
+    images = []
+    for threads in (1, 3):
+        image, stats = core.render(scene, camera, make_settings(samples=24, roulette="adrrs", threads=threads, seed=9,
+                                                                max_depth=MAX_DEPTH))
+        images.append((image, stats["rays"], stats["adrrs"]["cache_cells"]))
+    assert np.array_equal(images[0][0], images[1][0])
+    assert images[0][1:] == images[1][1:]

@@ -28,6 +28,7 @@ REQUIREMENTS = ROOT / "requirements.txt"
 SETUP_STAMP = VENV / ".adrrs-setup"
 BUILD_STAMP = VENV / ".adrrs-build"
 CORE = ROOT / "core"
+BENCHMARKS = {"rays": "bench_rays.py", "adrrs": "bench_adrrs.py"}
 
 
 class BuildError(Exception):
@@ -174,7 +175,11 @@ def bench(args):
     build()
     OUT.mkdir(exist_ok=True)
     env = dict(os.environ, PYTHONPATH=str(ROOT))  # benchmarks import the shared `scenes` package
-    run([VENV_PYTHON, str(CORE / "benchmarks" / "bench_rays.py"), "--out", OUT, *args.extra], cwd=ROOT, env=env)
+    names = [args.name] if args.name != "all" else list(BENCHMARKS)
+    for name in names:
+        with step(f"benchmark {name}"):
+            run([VENV_PYTHON, str(CORE / "benchmarks" / BENCHMARKS[name]), "--out", OUT, *args.extra], cwd=ROOT,
+                env=env)
 
 
 def package():
@@ -200,7 +205,9 @@ def main(argv=None) -> int:
     p_render.add_argument("--height", type=int, default=512)
     p_render.add_argument("--roulette", default="classic", choices=["none", "classic"])
     p_bench = sub.add_parser("bench", help="run the benchmarks (not part of the tests)")
-    p_bench.add_argument("extra", nargs=argparse.REMAINDER)
+    p_bench.add_argument("name", nargs="?", default="all", choices=["all", *BENCHMARKS],
+                         help="rays: tracer vs raw Embree throughput; adrrs: relMSE at equal time")
+    p_bench.add_argument("extra", nargs=argparse.REMAINDER, help="options for the benchmark script")
     sub.add_parser("package", help="build the distributable wheel (and add-on zip)")
     args = parser.parse_args(argv)
     try:

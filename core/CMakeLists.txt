@@ -13,7 +13,11 @@ execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
 find_package(nanobind CONFIG REQUIRED)
 
 # Embree is not linked: embree_adapter.cpp loads it at run time (see the comment there), so only libdl.
-nanobind_add_module(_core NB_STATIC
+option(ADRRS_KEEP_SYMBOLS "keep symbols in the module (for profilers)" OFF)
+if(ADRRS_KEEP_SYMBOLS)
+  set(ADRRS_STRIP NOSTRIP)
+endif()
+nanobind_add_module(_core NB_STATIC ${ADRRS_STRIP}
   src/bindings.cpp
   src/camera.cpp
   src/embree_adapter.cpp

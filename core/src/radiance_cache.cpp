@@ -12,6 +12,13 @@ constexpr uint32_t kAxisCells = 1u << kAxisBits;
 constexpr uint64_t kAxisMask = kAxisCells - 1;
 constexpr int kOrientationShift = 3 * kAxisBits;
 constexpr int kDirectionShift = kOrientationShift + 3;
+constexpr uint64_t kEmptyKey = ~uint64_t(0);  // orientation bits 111 never occur (6 orientations)
+
+inline uint64_t hash_key(uint64_t z) {
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+}
 }  // namespace
 
 RadianceCache::RadianceCache(const Bounds& b, const CacheSettings& settings) : settings_(settings) {
@@ -115,6 +122,19 @@ void RadianceCache::freeze() {
             }
         }
     }
+    for (Level& level : levels_) {
+        size_t capacity = 16;
+        while (capacity < 2 * level.index.size()) capacity *= 2;
+        level.flat_keys.assign(capacity, kEmptyKey);
+        level.flat_values.assign(capacity, 0);
+        level.flat_mask = capacity - 1;
+        for (const auto& [k, i] : level.index) {
+            uint64_t slot = hash_key(k) & level.flat_mask;
+            while (level.flat_keys[slot] != kEmptyKey) slot = (slot + 1) & level.flat_mask;
+            level.flat_keys[slot] = k;
+            level.flat_values[slot] = i;
+        }
+    }
     // Resolve each entry to the finest reliable level at or above it, coarsest first.
     for (size_t l = levels_.size(); l-- > 0;) {
         Level& level = levels_[l];
@@ -129,17 +149,23 @@ void RadianceCache::freeze() {
                 q.p[a] = origin_[a] + (float((k >> (kAxisBits * a)) & kAxisMask) + 0.5f) / level.inv_cell_size;
             q.orientation = uint32_t((k >> kOrientationShift) & 7u);
             q.direction = uint32_t(k >> kDirectionShift);
-            const auto it = parent.index.find(key(parent, q));
-            if (it != parent.index.end()) level.resolved[i] = parent.resolved[it->second];
+            if (const uint32_t* p = find(parent, key(parent, q))) level.resolved[i] = parent.resolved[*p];
         }
     }
 }
 
-RadianceCache::Estimate RadianceCache::lookup(const CachePoint& q) const {
-    for (const Level& level : levels_) {
-        const auto it = level.index.find(key(level, q));
-        if (it != level.index.end()) return level.resolved[it->second];  // already the finest reliable
+const uint32_t* RadianceCache::find(const Level& level, uint64_t k) {
+    if (level.flat_keys.empty()) return nullptr;
+    for (uint64_t slot = hash_key(k) & level.flat_mask;; slot = (slot + 1) & level.flat_mask) {
+        const uint64_t stored = level.flat_keys[slot];
+        if (stored == k) return &level.flat_values[slot];
+        if (stored == kEmptyKey) return nullptr;
     }
+}
+
+RadianceCache::Estimate RadianceCache::lookup(const CachePoint& q) const {
+    for (const Level& level : levels_)
+        if (const uint32_t* i = find(level, key(level, q))) return level.resolved[*i];  // finest reliable
     return {};
 }
 
@@ -169,7 +195,8 @@ size_t RadianceCache::bytes() const {
     size_t b = 0;
     for (const Level& level : levels_)
         b += level.entries.size() * sizeof(Entry) + (level.own.size() + level.resolved.size()) * sizeof(Estimate) +
-             level.index.bucket_count() * sizeof(void*) + level.index.size() * node;
+             level.index.bucket_count() * sizeof(void*) + level.index.size() * node +
+             level.flat_keys.size() * (sizeof(uint64_t) + sizeof(uint32_t));
     return b;
 }
 

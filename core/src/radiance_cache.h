@@ -92,17 +92,24 @@ private:
         float sum_r = 0, sum_g = 0, sum_b = 0;  // of the RGB samples (only their ratios to sum_y matter)
         uint32_t count = 0;
     };
-    static constexpr size_t kBytesPerCell = sizeof(Entry) + 2 * 16 /* estimates */ + 48 /* hash node, bucket */;
+    static constexpr size_t kBytesPerCell = sizeof(Entry) + 2 * 16 /* estimates */ + 48 /* hash node, bucket */ +
+                                            24 /* open-addressing slots */;
     struct Level {
         uint32_t resolution = 1;
         float inv_cell_size = 1.f;
         uint32_t dims[3] = {1, 1, 1};
-        std::unordered_map<uint64_t, uint32_t> index;  // packed key -> entry
+        std::unordered_map<uint64_t, uint32_t> index;  // packed key -> entry (training)
+        // The same map as an open-addressing table (linear probing), rebuilt by freeze(): lookups sit on
+        // the hot path of every decision.
+        std::vector<uint64_t> flat_keys;
+        std::vector<uint32_t> flat_values;
+        uint64_t flat_mask = 0;
         std::vector<Entry> entries;
         std::vector<Estimate> own;       // this entry's estimate
         std::vector<Estimate> resolved;  // finest reliable estimate at or above this entry
     };
     uint64_t key(const Level& level, const CachePoint& q) const;
+    static const uint32_t* find(const Level& level, uint64_t key);
 
     CacheSettings settings_;
     Vec3 origin_;

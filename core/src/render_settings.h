@@ -40,7 +40,7 @@ struct RenderSettings {
     float cache_max_relative_error = 0.3f;  // relative standard error above which an entry is not used
     float training_fraction = 0.15f;     // share of the samples spent training (they count in the image)
     float min_survival = 0.05f;          // roulette never keeps a path with lower probability
-    float max_split = 20.f;              // split factor cap per vertex
+    float max_split = 8.f;               // split factor cap per vertex (8 measured better than 20: bench adrrs)
     uint32_t max_tree_copies = 1000;     // extra copies per camera sample; beyond it no more splitting
     uint32_t pixel_estimate_radius = 1;  // box filter radius (pixels) of the pixel estimate I
     float pixel_estimate_floor = 0.05f;  // I + floor * (image mean): a black pixel cannot force endless splits

@@ -23,6 +23,7 @@ SEEDS = 20
 MAX_DEPTH = 24
 TILE = 16
 SCENES = {"cornell_box": (cornell_box, 32, 32), "two_rooms": (two_rooms, 48, 32)}
+DEFAULTS = core.RenderSettings()
 
 
 def tiles(scene_name, samples=32, seeds=SEEDS, **settings):
@@ -90,9 +91,9 @@ def test_poisoned_cache_is_unbiased_and_finite(scene_name, poison, scale):
         # An entry saying 0, NaN or Inf never decides (killing paths because the cache says zero is bias).
         assert a["decisions"] == 0 and a["fallbacks"] > 0
     elif scale > 1:
-        assert a["split_events"] > 0 and a["max_split_factor"] <= 20.0
+        assert a["split_events"] > 0 and a["max_split_factor"] <= DEFAULTS.max_split
     else:
-        assert a["window_kills"] > 0 and a["min_survival_probability"] >= 0.05
+        assert a["window_kills"] > 0 and a["min_survival_probability"] >= DEFAULTS.min_survival - 1e-7
     assert_agrees(scene_name, candidate, f"adrrs with a cache poisoned by {poison} x{scale}")
 
 
@@ -119,9 +120,9 @@ def test_window_splits_towards_light_and_roulettes_towards_dark():
     for stats in (dim, bright):
         a = stats["adrrs"]
         assert a["max_survival_probability"] < 1.0  # roulette only below the window
-        assert a["min_survival_probability"] >= 0.05 - 1e-7
-        assert a["max_split_factor"] <= 20.0
-        assert a["largest_tree"] <= 1000 + 1
+        assert a["min_survival_probability"] >= DEFAULTS.min_survival - 1e-7
+        assert a["max_split_factor"] <= DEFAULTS.max_split
+        assert a["largest_tree"] <= DEFAULTS.max_tree_copies + 1
 
 
 def test_caps_bound_the_work_and_are_counted():
@@ -146,7 +147,7 @@ def test_extreme_settings_finish_in_bounded_time_and_memory(field, value):
     assert np.isfinite(image).all() and stats["nonfinite_samples"] == 0
     assert stats["seconds"] <= 20 * classic["seconds"] + 5.0, (stats["seconds"], classic["seconds"])
     assert stats["adrrs"]["cache_bytes"] < 128 * 2 ** 20
-    assert stats["adrrs"]["largest_tree"] <= 1000 + 1
+    assert stats["adrrs"]["largest_tree"] <= DEFAULTS.max_tree_copies + 1
     assert time.monotonic() - t0 < 60
 
 

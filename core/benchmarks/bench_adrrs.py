@@ -1,0 +1,108 @@
+"""ADRRS against classic roulette at equal wall time (training included), against a long reference.
+
+For each scene: a reference (the mean of one long classic and one long adrrs render, independent
+seeds; cached in out/), then `--seeds` renders per mode, each stopped by the same time limit. Reported
+per mode: relMSE (epsilon 0.01), relMSE with the 0.1% worst pixels dropped, seconds, samples per pixel,
+efficiency 1/(relMSE * seconds), as mean and standard deviation over seeds; and the ratio of classic's
+relMSE to adrrs'. The reference's own error adds to every relMSE; its share is reported too.
+
+    python3 build.py bench adrrs [--time 10 --seeds 3 --reference-time 120]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import adrrs_core as core
+from adrrs_core.image_io import read_exr, write_exr, write_png_preview
+from adrrs_core.metrics import rel_mse
+from scenes import cornell_box, two_rooms
+from scenes.spec import to_core
+
+SCENES = {"two_rooms": (two_rooms, 128, 96), "cornell_box": (cornell_box, 128, 128)}
+MAX_DEPTH = 64
+
+
+def render(scene_name, roulette, seconds, seed, **extra):
+    module, w, h = SCENES[scene_name]
+    scene, camera = to_core(module.build(w, h))
+    settings = core.RenderSettings()
+    settings.samples, settings.time_limit, settings.seed = 1 << 24, seconds, seed
+    settings.roulette, settings.max_depth = roulette, MAX_DEPTH
+    for k, v in extra.items():
+        setattr(settings, k, v)
+    return core.render(scene, camera, settings)
+
+
+def reference(scene_name, seconds, out: Path):
+    """(reference image, estimate of the reference's own relMSE)."""
+    module, w, h = SCENES[scene_name]
+    paths = [out / f"reference_{scene_name}_{w}x{h}_{int(seconds)}s_{mode}.exr" for mode in ("classic", "adrrs")]
+    if not all(p.exists() for p in paths):
+        print(f"[{scene_name}] reference: {seconds:.0f} s classic + {seconds:.0f} s adrrs ...", file=sys.stderr)
+        for p, mode, seed in zip(paths, ("classic", "adrrs"), (1_000_001, 1_000_002)):
+            write_exr(p, render(scene_name, mode, seconds, seed)[0])
+    a, b = (read_exr(p) for p in paths)
+    ref = 0.5 * (a + b)
+    # Two independent unbiased renders: E[(a - b)^2] is the sum of their variances, and their mean has a
+    # quarter of that sum as its own squared error.
+    own_error = float((((a[..., :3] - b[..., :3]) ** 2) / (ref[..., :3] ** 2 + 0.01)).mean() / 4.0)
+    return ref, own_error
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--time", type=float, default=10.0, help="seconds per render (training included)")
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--reference-time", type=float, default=120.0, help="seconds per reference half")
+    parser.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
+    parser.add_argument("--out", type=Path, default=Path("out"))
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    results = {"benchmark": "adrrs", "time_per_render": args.time, "seeds": args.seeds, "scenes": {}}
+    for scene_name in args.scenes:
+        ref, ref_error = reference(scene_name, args.reference_time, args.out)
+        scene_result = {"reference_rel_mse_estimate": ref_error}
+        for mode in ("classic", "adrrs"):
+            runs = []
+            for seed in range(args.seeds):
+                image, stats = render(scene_name, mode, args.time, seed)
+                runs.append({"rel_mse": rel_mse(image, ref), "rel_mse_drop_0.1%": rel_mse(image, ref, drop_worst=0.001),
+                             "seconds": stats["seconds"], "spp": stats["samples_per_pixel"],
+                             "training_seconds": stats["adrrs"]["training_seconds"]})
+                if seed == 0:
+                    write_png_preview(args.out / f"bench_{scene_name}_{mode}.png", image)
+                print(f"[{scene_name}] {mode} seed {seed}: relMSE {runs[-1]['rel_mse']:.5f}, "
+                      f"{runs[-1]['spp']} spp in {runs[-1]['seconds']:.1f} s", file=sys.stderr)
+            summary = {}
+            for key in ("rel_mse", "rel_mse_drop_0.1%", "seconds", "spp"):
+                values = [r[key] for r in runs]
+                summary[key] = {"mean": statistics.mean(values),
+                                "std": statistics.stdev(values) if len(values) > 1 else 0.0}
+            eff = [1.0 / (r["rel_mse"] * r["seconds"]) for r in runs]
+            summary["efficiency"] = {"mean": statistics.mean(eff), "std": statistics.stdev(eff) if len(eff) > 1 else 0.0}
+            summary["runs"] = runs
+            scene_result[mode] = summary
+        scene_result["rel_mse_ratio_classic_over_adrrs"] = (scene_result["classic"]["rel_mse"]["mean"] /
+                                                           scene_result["adrrs"]["rel_mse"]["mean"])
+        scene_result["efficiency_ratio_adrrs_over_classic"] = (scene_result["adrrs"]["efficiency"]["mean"] /
+                                                              scene_result["classic"]["efficiency"]["mean"])
+        results["scenes"][scene_name] = scene_result
+        print(f"[{scene_name}] relMSE classic/adrrs = {scene_result['rel_mse_ratio_classic_over_adrrs']:.2f}",
+              file=sys.stderr)
+
+    (args.out / "bench_adrrs.json").write_text(json.dumps(results, indent=2))
+    print(json.dumps({name: {"rel_mse_classic": r["classic"]["rel_mse"]["mean"],
+                             "rel_mse_adrrs": r["adrrs"]["rel_mse"]["mean"],
+                             "ratio": r["rel_mse_ratio_classic_over_adrrs"]} for name, r in results["scenes"].items()}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

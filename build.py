@@ -203,7 +203,7 @@ def main(argv=None) -> int:
     p_render.add_argument("--samples", type=int, default=128)
     p_render.add_argument("--width", type=int, default=512)
     p_render.add_argument("--height", type=int, default=512)
-    p_render.add_argument("--roulette", default="classic", choices=["none", "classic"])
+    p_render.add_argument("--roulette", default="classic", choices=["none", "classic", "adrrs"])
     p_bench = sub.add_parser("bench", help="run the benchmarks (not part of the tests)")
     p_bench.add_argument("name", nargs="?", default="all", choices=["all", *BENCHMARKS],
                          help="rays: tracer vs raw Embree throughput; adrrs: relMSE at equal time")

@@ -23,7 +23,7 @@ def main(argv=None) -> int:
     parser.add_argument("--samples", type=int, default=128)
     parser.add_argument("--width", type=int, default=512)
     parser.add_argument("--height", type=int, default=512)
-    parser.add_argument("--roulette", default="classic", choices=["none", "classic"])
+    parser.add_argument("--roulette", default="classic", choices=["none", "classic", "adrrs"])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("out"))
@@ -38,14 +38,21 @@ def main(argv=None) -> int:
     settings.threads = args.threads
     print(f"Rendering the Cornell box at {args.width}x{args.height}, {args.samples} spp ({core.EMBREE_DESCRIPTION})",
           file=sys.stderr)
-    image, stats = core.render(scene, camera, settings, progress=True)
+    session = core.RenderSession(scene, camera, settings)
+    image, stats = core.render(scene, camera, settings, progress=True, session=session)
 
     args.out.mkdir(parents=True, exist_ok=True)
     exr, png = args.out / "cornell_box.exr", args.out / "cornell_box.png"
     write_exr(exr, image)
     write_png_preview(png, image)
     print(f"Wrote {exr.resolve()} and {png.resolve()}", file=sys.stderr)
-    print(json.dumps({"output": str(exr.resolve()), "preview": str(png.resolve()),
+    extra = {}
+    if args.roulette == "adrrs":  # what the radiance cache learned, at each pixel's primary hit
+        cache_png = args.out / "cornell_box_cache.png"
+        write_png_preview(cache_png, session.cache_image())
+        extra["cache_view"] = str(cache_png.resolve())
+        print(f"Wrote the radiance cache view {cache_png.resolve()}", file=sys.stderr)
+    print(json.dumps({"output": str(exr.resolve()), "preview": str(png.resolve()), **extra,
                       "seconds": round(time.monotonic() - t0, 3), "samples_per_pixel": stats["samples_per_pixel"],
                       "stats": stats}))
     return 0

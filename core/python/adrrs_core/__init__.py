@@ -63,13 +63,14 @@ except RuntimeError as error:  # a clear ImportError instead of a half-working m
 
 
 def render(scene: Scene, camera: Camera, settings: RenderSettings, progress: bool = False,
-           poll_seconds: float = 0.1):
+           poll_seconds: float = 0.1, session: RenderSession | None = None):
     """Render to completion; returns (image float32 (H, W, 4), stats dict).
 
     With ``progress=True`` a tqdm bar shows samples done. Ctrl-C cancels the render (within 0.5 s) and
-    re-raises KeyboardInterrupt.
+    re-raises KeyboardInterrupt. Pass an unstarted ``session`` to keep it afterwards (e.g. for
+    ``session.cache_image()``).
     """
-    session = RenderSession(scene, camera, settings)
+    session = session or RenderSession(scene, camera, settings)
     session.start()
     bar = None
     if progress:

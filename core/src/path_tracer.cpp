@@ -62,9 +62,9 @@ Color PathTracer::next_event(const SurfaceHit& s, Rng& rng, PathCounters& c) con
 
 // ---- Roulette and splitting -----------------------------------------------------------------------
 // Decides how the path continues from s: returns q (> 0) and sets `copies` (0 = path ends); each copy
-// then carries weight * (f cos / pdf) / q. `weight` is the path weight arriving at s; `key` the cache key of
-// s (adrrs mode only).
-// In adrrs mode a decision answered by a coarser cache level than the finest is counted in coarse_decisions.
+// then carries weight * (f cos / pdf) / q. `weight` is the path weight arriving at s; `where` the cache
+// point of s (adrrs mode only). Every material so far is Lambertian: when delta (specular) materials
+// arrive, their vertices must skip the adjoint decision (the cache cannot predict them) and use classic().
 float PathTracer::continuation_factor(const SurfaceHit& s, const CachePoint* where, Color weight, uint32_t depth,
                                       Rng& rng, PathCounters& c, SampleContext& adj, uint32_t& copies) const {
     const Color albedo = s.material->albedo;  // Lambertian: f cos / pdf of every sample

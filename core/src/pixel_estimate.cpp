@@ -19,33 +19,27 @@ PixelEstimate::PixelEstimate(const Film& film, int radius, float relative_floor)
     // Absolute floor too: an all-black training image still yields a usable (tiny) estimate.
     const double floor = std::max(double(relative_floor) * mean, 1e-12);
 
-    // Separable box filter with clamped window at the borders.
-    std::vector<double> tmp(lum.size());
-    for (uint32_t y = 0; y < h; ++y)
-        for (uint32_t x = 0; x < w; ++x) {
-            double s = 0.0;
-            int n = 0;
-            for (int dx = -radius; dx <= radius; ++dx) {
-                const int xx = int(x) + dx;
-                if (xx < 0 || xx >= int(w)) continue;
-                s += lum[size_t(y) * w + xx];
-                ++n;
+    // Separable box filter; the window is clamped at the borders. Along x (stride 1) or along y (stride w).
+    auto box_1d = [&](const std::vector<double>& in, std::vector<double>& out, bool along_x) {
+        const uint32_t n = along_x ? w : h;
+        const size_t stride = along_x ? 1 : w;
+        for (size_t i = 0; i < in.size(); ++i) {
+            const int pos = int(along_x ? i % w : i / w);
+            double sum = 0.0;
+            int count = 0;
+            for (int d = -radius; d <= radius; ++d) {
+                if (pos + d < 0 || pos + d >= int(n)) continue;
+                sum += in[size_t(int64_t(i) + int64_t(d) * int64_t(stride))];
+                ++count;
             }
-            tmp[size_t(y) * w + x] = s / n;
+            out[i] = sum / count;
         }
+    };
+    std::vector<double> along_x(lum.size()), both(lum.size());
+    box_1d(lum, along_x, true);
+    box_1d(along_x, both, false);
     values_.resize(lum.size());
-    for (uint32_t y = 0; y < h; ++y)
-        for (uint32_t x = 0; x < w; ++x) {
-            double s = 0.0;
-            int n = 0;
-            for (int dy = -radius; dy <= radius; ++dy) {
-                const int yy = int(y) + dy;
-                if (yy < 0 || yy >= int(h)) continue;
-                s += tmp[size_t(yy) * w + x];
-                ++n;
-            }
-            values_[size_t(y) * w + x] = float(s / n + floor);
-        }
+    for (size_t i = 0; i < lum.size(); ++i) values_[i] = float(both[i] + floor);
 }
 
 }  // namespace adrrs

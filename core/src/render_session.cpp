@@ -156,12 +156,22 @@ uint32_t RenderSession::num_tiles() const {
     return ((film_.width() + kTileSize - 1) / kTileSize) * ((film_.height() + kTileSize - 1) / kTileSize);
 }
 
+void RenderSession::tile_finished(uint32_t tile) {
+    // Workers add to the training sums while others look up the frozen tables: the two are separate
+    // structures, and freeze() runs only between passes.
+    std::lock_guard<std::mutex> lock(cache_mutex_);
+    tile_done_[tile] = 1;
+    while (merge_cursor_ < tile_done_.size() && tile_done_[merge_cursor_]) {
+        std::vector<CacheRecord>& records = tile_records_[merge_cursor_];
+        cache_->add(records);
+        std::vector<CacheRecord>().swap(records);
+        ++merge_cursor_;
+    }
+}
+
 void RenderSession::finish_training_pass() {
     std::lock_guard<std::mutex> lock(cache_mutex_);
-    for (std::vector<CacheRecord>& records : tile_records_) {  // tile order: thread-count independent
-        cache_->add(records);
-        records.clear();
-    }
+    if (merge_cursor_ != tile_done_.size()) throw std::logic_error("training pass finished with unmerged tiles");
     cache_->freeze();
     if (settings_.cache_poison != CachePoison::None) cache_->poison(settings_.cache_poison, settings_.cache_poison_scale);
     pixel_estimate_ = PixelEstimate(film_, int(settings_.pixel_estimate_radius), settings_.pixel_estimate_floor);
@@ -169,7 +179,11 @@ void RenderSession::finish_training_pass() {
 }
 
 void RenderSession::render_pass(uint32_t first_sample, uint32_t end_sample, bool training) {
-    if (training && cache_) tile_records_.resize(num_tiles());
+    if (training && cache_) {
+        tile_records_.assign(num_tiles(), {});
+        tile_done_.assign(num_tiles(), 0);
+        merge_cursor_ = 0;
+    }
     std::atomic<uint32_t> next_tile{0};
     std::vector<PathCounters> per_thread(thread_count_);
     std::vector<std::string> errors(thread_count_);
@@ -225,6 +239,7 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
             // Per row, not per pixel: a shared counter touched every few rays costs cache-line traffic.
             done_pixel_samples_.fetch_add(uint64_t(x1 - x0) * (end_sample - first_sample), std::memory_order_relaxed);
         }
+        if (ctx.records) tile_finished(tile);
     }
 }
 

@@ -71,6 +71,7 @@ private:
     void render_tiles(uint32_t first_sample, uint32_t end_sample, bool training, std::atomic<uint32_t>& next_tile,
                       PathCounters& counters);
     void finish_training_pass();
+    void tile_finished(uint32_t tile);
     bool should_stop();
     uint32_t num_tiles() const;
 
@@ -86,8 +87,12 @@ private:
     std::unique_ptr<RadianceCache> cache_;
     bool cache_ready_ = false;
     PixelEstimate pixel_estimate_;
+    // Training records per tile, merged into the cache in tile order as soon as every earlier tile is
+    // merged (memory stays at a few tiles' records, and the order is thread-count independent).
     std::vector<std::vector<CacheRecord>> tile_records_;
-    mutable std::mutex cache_mutex_;  // cache_image() against merges
+    std::vector<char> tile_done_;
+    uint32_t merge_cursor_ = 0;
+    mutable std::mutex cache_mutex_;  // the cache's training sums, tile_done_/merge_cursor_, cache_image()
 
     std::thread coordinator_;
     std::atomic<bool> started_{false}, cancel_{false}, finished_{false}, time_up_{false};

@@ -61,18 +61,27 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--reference-time", type=float, default=120.0, help="seconds per reference half")
     parser.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
+    parser.add_argument("--adrrs", nargs="*", default=[], metavar="SETTING=VALUE",
+                        help="extra RenderSettings for the adrrs runs, e.g. window_width=3 max_split=4")
     parser.add_argument("--out", type=Path, default=Path("out"))
     args = parser.parse_args(argv)
+    adrrs_extra = {}
+    for item in args.adrrs:
+        name, _, value = item.partition("=")
+        if not hasattr(core.RenderSettings(), name) or not value:
+            parser.error(f"--adrrs {item}: expected SETTING=VALUE with a RenderSettings field")
+        adrrs_extra[name] = type(getattr(core.RenderSettings(), name))(value)
     args.out.mkdir(parents=True, exist_ok=True)
 
-    results = {"benchmark": "adrrs", "time_per_render": args.time, "seeds": args.seeds, "scenes": {}}
+    results = {"benchmark": "adrrs", "time_per_render": args.time, "seeds": args.seeds, "adrrs_settings": adrrs_extra,
+               "scenes": {}}
     for scene_name in args.scenes:
         ref, ref_error = reference(scene_name, args.reference_time, args.out)
         scene_result = {"reference_rel_mse_estimate": ref_error}
         for mode in ("classic", "adrrs"):
             runs = []
             for seed in range(args.seeds):
-                image, stats = render(scene_name, mode, args.time, seed)
+                image, stats = render(scene_name, mode, args.time, seed, **(adrrs_extra if mode == "adrrs" else {}))
                 runs.append({"rel_mse": rel_mse(image, ref), "rel_mse_drop_0.1%": rel_mse(image, ref, drop_worst=0.001),
                              "seconds": stats["seconds"], "spp": stats["samples_per_pixel"],
                              "training_seconds": stats["adrrs"]["training_seconds"]})
@@ -97,7 +106,8 @@ def main(argv=None) -> int:
         print(f"[{scene_name}] relMSE classic/adrrs = {scene_result['rel_mse_ratio_classic_over_adrrs']:.2f}",
               file=sys.stderr)
 
-    (args.out / "bench_adrrs.json").write_text(json.dumps(results, indent=2))
+    suffix = "".join(f"_{k}={v}" for k, v in adrrs_extra.items())
+    (args.out / f"bench_adrrs{suffix}.json").write_text(json.dumps(results, indent=2))
     print(json.dumps({name: {"rel_mse_classic": r["classic"]["rel_mse"]["mean"],
                              "rel_mse_adrrs": r["adrrs"]["rel_mse"]["mean"],
                              "ratio": r["rel_mse_ratio_classic_over_adrrs"]} for name, r in results["scenes"].items()}))

@@ -14,6 +14,7 @@
 #include "ray_benchmark.h"
 #include "render_session.h"
 #include "scene.h"
+#include "weight_window.h"
 
 namespace nb = nanobind;
 using namespace adrrs;
@@ -202,6 +203,17 @@ NB_MODULE(_core, m) {
         },
         nb::arg("filter"), nb::arg("width"), nb::arg("u"),
         "Test hook: pixel-filter offsets (pixels from the centre) for uniform numbers u in [0, 1).");
+    m.def(
+        "weight_window_decision",
+        [](float expected, float pixel, float width, float min_survival, float max_split) {
+            const WindowDecision d = WeightWindow{width, min_survival, max_split}.decide(expected, pixel);
+            const char* kind = d.kind == WindowDecision::Kind::Split      ? "split"
+                               : d.kind == WindowDecision::Kind::Roulette ? "roulette"
+                                                                          : "pass";
+            return std::make_tuple(std::string(kind), d.factor, d.capped);
+        },
+        nb::arg("expected"), nb::arg("pixel"), nb::arg("width"), nb::arg("min_survival"), nb::arg("max_split"),
+        "Test hook: the weight window's decision (kind, factor q, capped) for an expected contribution.");
 
     // ---- Scene ----
     nb::class_<Scene>(m, "Scene")

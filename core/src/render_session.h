@@ -6,8 +6,9 @@
 // sample order by one thread, so the result is bit-identical for any thread count.
 //
 // In adrrs mode the first passes (training_fraction of the samples) also train the radiance cache and
-// the pixel estimate: after each training pass the per-tile records are merged in tile order (again
-// independent of the thread count), the cache is frozen, and the pixel estimate is rebuilt from the
+// the pixel estimate: each tile's records are merged into the cache's training sums in tile order as
+// soon as all earlier tiles are merged (independent of the thread count, and only a few tiles' records
+// are held at once); after the pass the cache is frozen and the pixel estimate is rebuilt from the
 // image so far. The first pass uses classic roulette; later ones already decide with what the earlier
 // passes learned. Training samples are ordinary unbiased samples and stay in the image.
 #pragma once

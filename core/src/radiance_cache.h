@@ -10,7 +10,9 @@
 // previous vertex, measured after y's own emission and next-event estimate were added (so it is exactly
 // the quantity a decision at y is about). Zero-valued samples are recorded too: leaving them out would
 // bias the mean high. An entry keeps count, the RGB mean, and the variance of the RGB mean; it is used only
-// when reliable (enough samples and a small relative standard error); otherwise the caller falls back.
+// when reliable (enough samples and a small relative standard error). Every sample also trains coarser
+// levels (see RadianceCache), so an unreliable fine cell can defer to a reliable coarse one; only when no
+// level is reliable does the caller fall back to classic roulette.
 #pragma once
 
 #include <cstdint>

@@ -26,7 +26,7 @@ struct WindowDecision {
 struct WeightWindow {
     float width = 5.f;         // s > 1
     float min_survival = 0.05f;
-    float max_split = 20.f;
+    float max_split = 8.f;
 
     // expected: e = mean(nu (*) L_r) > 0; pixel: I > 0. Both finite (callers fall back otherwise).
     WindowDecision decide(float expected, float pixel) const {

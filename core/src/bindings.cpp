@@ -156,6 +156,15 @@ std::string enum_name(E e, const std::pair<const char*, E> (&options)[N]) {
     return "?";
 }
 
+// Binds enum member `field` of C as a string property with the given name/value table.
+template <typename C, typename E, size_t N>
+void def_enum(nb::class_<C>& cls, const char* name, E C::*field, const std::pair<const char*, E> (&options)[N],
+              const char* doc = "") {
+    cls.def_prop_rw(
+        name, [field, &options](const C& c) { return enum_name(c.*field, options); },
+        [field, &options, name](C& c, const std::string& v) { c.*field = parse_enum(v, name, options); }, doc);
+}
+
 const std::pair<const char*, Projection> kProjections[] = {{"perspective", Projection::Perspective},
                                                            {"orthographic", Projection::Orthographic}};
 const std::pair<const char*, SensorFit> kSensorFits[] = {
@@ -329,14 +338,10 @@ NB_MODULE(_core, m) {
             "Closest hits of rays (one per row); misses have t = inf and ids -1.");
 
     // ---- Camera ----
-    nb::class_<Camera>(m, "Camera")
-        .def(nb::init<>())
-        .def_prop_rw(
-            "projection", [](const Camera& c) { return enum_name(c.projection, kProjections); },
-            [](Camera& c, const std::string& s) { c.projection = parse_enum(s, "projection", kProjections); })
-        .def_prop_rw(
-            "sensor_fit", [](const Camera& c) { return enum_name(c.sensor_fit, kSensorFits); },
-            [](Camera& c, const std::string& s) { c.sensor_fit = parse_enum(s, "sensor_fit", kSensorFits); })
+    nb::class_<Camera> camera(m, "Camera");
+    def_enum(camera, "projection", &Camera::projection, kProjections);
+    def_enum(camera, "sensor_fit", &Camera::sensor_fit, kSensorFits);
+    camera.def(nb::init<>())
         .def_prop_rw(
             "matrix",
             [](const Camera& c) {
@@ -366,8 +371,12 @@ NB_MODULE(_core, m) {
             "(0, 0, 0, 0) renders the whole frame.");
 
     // ---- Settings ----
-    nb::class_<RenderSettings>(m, "RenderSettings")
-        .def(nb::init<>())
+    nb::class_<RenderSettings> settings(m, "RenderSettings");
+    def_enum(settings, "roulette", &RenderSettings::roulette, kRoulette);
+    def_enum(settings, "pixel_filter", &RenderSettings::filter, kFilters);
+    def_enum(settings, "cache_poison", &RenderSettings::cache_poison, kPoison,
+             "Test hook: corrupt the radiance cache after each training pass (none, zero, scale, nan, inf).");
+    settings.def(nb::init<>())
         .def_rw("samples", &RenderSettings::samples)
         .def_rw("seed", &RenderSettings::seed)
         .def_rw("threads", &RenderSettings::threads)
@@ -390,17 +399,7 @@ NB_MODULE(_core, m) {
         .def_rw("max_tree_copies", &RenderSettings::max_tree_copies)
         .def_rw("pixel_estimate_radius", &RenderSettings::pixel_estimate_radius)
         .def_rw("pixel_estimate_floor", &RenderSettings::pixel_estimate_floor)
-        .def_rw("cache_poison_scale", &RenderSettings::cache_poison_scale)
-        .def_prop_rw(
-            "cache_poison", [](const RenderSettings& s) { return enum_name(s.cache_poison, kPoison); },
-            [](RenderSettings& s, const std::string& v) { s.cache_poison = parse_enum(v, "cache_poison", kPoison); },
-            "Test hook: corrupt the radiance cache after each training pass (none, zero, scale, nan, inf).")
-        .def_prop_rw(
-            "roulette", [](const RenderSettings& s) { return enum_name(s.roulette, kRoulette); },
-            [](RenderSettings& s, const std::string& v) { s.roulette = parse_enum(v, "roulette", kRoulette); })
-        .def_prop_rw(
-            "pixel_filter", [](const RenderSettings& s) { return enum_name(s.filter, kFilters); },
-            [](RenderSettings& s, const std::string& v) { s.filter = parse_enum(v, "pixel_filter", kFilters); });
+        .def_rw("cache_poison_scale", &RenderSettings::cache_poison_scale);
 
     // ---- Render session ----
     nb::class_<RenderSession>(m, "RenderSession")

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 
 namespace adrrs {
 
@@ -103,10 +102,6 @@ struct Transform {
             }
         c.m[0][3] = c.m[1][3] = c.m[2][3] = 0.f;
         return c;
-    }
-    bool is_identity() const {
-        static const Transform identity;
-        return std::memcmp(m, identity.m, sizeof(m)) == 0;
     }
 };
 

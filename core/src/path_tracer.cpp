@@ -165,7 +165,8 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     // ---- Continuation: roulette / splitting, then one BSDF sample per copy ----
     CachePoint where;
     const bool adjoint = settings_.roulette == RouletteMode::Adrrs;
-    if (adjoint) where = adj.cache->point(s.p, s.ng, -v.dir);
+    // Needed for a decision (past the primary hit) or for a training record; not otherwise.
+    if (adjoint && (v.depth > 0 || adj.records)) where = adj.cache->point(s.p, s.ng, -v.dir);
     uint32_t copies = 1;
     const float q = continuation_factor(s, adjoint ? &where : nullptr, v.weight, v.depth, rng, c, adj, copies);
 

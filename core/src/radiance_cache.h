@@ -86,7 +86,6 @@ public:
     size_t cells_dropped() const { return dropped_; }  // cells not created because of max_bytes
     size_t bytes() const;
     double reliable_share() const;  // of the finest level's entries
-    const CacheSettings& settings() const { return settings_; }
 
 private:
     struct Entry {

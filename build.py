@@ -163,12 +163,43 @@ def test(pytest_args):
         run([VENV_PYTHON, "-m", "pytest", "core/tests", "blender_tests", *pytest_args], cwd=ROOT)
 
 
-def render(args):
+def blender_command(blender: str | None, script: Path, script_args) -> list:
+    """How to run a script inside Blender: the bpy module of the venv, or `PATH -b` of a Blender binary."""
+    if blender is None:
+        return [VENV_PYTHON, script, *script_args]
+    exe = shutil.which(blender) or blender
+    if not Path(exe).exists():
+        raise BuildError(f"no Blender binary at {blender}")
+    return [exe, "-b", "--factory-startup", "--python-exit-code", "1", "--python", script, "--", *script_args]
+
+
+def render(args, script_args):
     build()
     OUT.mkdir(exist_ok=True)
-    cmd = [VENV_PYTHON, "-m", "scenes.render_default", "--samples", str(args.samples), "--out", OUT,
-           "--width", str(args.width), "--height", str(args.height), "--roulette", args.roulette]
-    run(cmd, cwd=ROOT)
+    script = ROOT / "scenes" / "render_in_blender.py"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    if args.blender:  # a Blender binary finds the core in the venv, after its own paths
+        env["ADRRS_SITE_PACKAGES"] = venv_site_packages()
+    cmd = blender_command(args.blender, script, script_args)
+    print("  $ " + " ".join(str(c) for c in cmd), flush=True)
+    if {"-h", "--help"} & set(script_args):
+        subprocess.run([str(c) for c in cmd], cwd=ROOT, env=env)
+        return
+    proc = subprocess.run([str(c) for c in cmd], cwd=ROOT, env=env, stdout=subprocess.PIPE, text=True)
+    lines = [line for line in proc.stdout.splitlines() if line.startswith("{")]
+    if proc.returncode != 0 or not lines:
+        sys.stdout.write(proc.stdout[-4000:])
+        raise BuildError(f"the render failed (exit code {proc.returncode})")
+    result = json.loads(lines[-1])
+    if "handoff" in result:
+        run([VENV_PYTHON, "-c", "import sys; from scenes.render_outputs import finish_handoff; "
+             "finish_handoff(sys.argv[1])", result.pop("handoff")], cwd=ROOT, env=env)
+    print(json.dumps(result), flush=True)
+
+
+def venv_site_packages() -> str:
+    return subprocess.run([VENV_PYTHON, "-c", "import site; print(site.getsitepackages()[0])"], capture_output=True,
+                          text=True, check=True).stdout.strip()
 
 
 def bench(args):
@@ -199,17 +230,18 @@ def main(argv=None) -> int:
     sub.add_parser("build", help="build the core wheel and install it into .venv")
     p_test = sub.add_parser("test", help="run all tests (extra arguments go to pytest)")
     p_test.add_argument("pytest_args", nargs=argparse.REMAINDER)
-    p_render = sub.add_parser("render", help="render the default scene to out/ (EXR + PNG)")
-    p_render.add_argument("--samples", type=int, default=128)
-    p_render.add_argument("--width", type=int, default=512)
-    p_render.add_argument("--height", type=int, default=512)
-    p_render.add_argument("--roulette", default="classic", choices=["none", "classic", "adrrs"])
+    p_render = sub.add_parser(
+        "render", add_help=False,
+        help="render a scene through the add-on in headless Blender (`render --help` lists the options)")
+    p_render.add_argument("--blender", metavar="PATH", help="render in this Blender binary instead of the bpy module")
     p_bench = sub.add_parser("bench", help="run the benchmarks (not part of the tests)")
     p_bench.add_argument("name", nargs="?", default="all", choices=["all", *BENCHMARKS],
                          help="rays: tracer vs raw Embree throughput; adrrs: relMSE at equal time")
     p_bench.add_argument("extra", nargs=argparse.REMAINDER, help="options for the benchmark script")
     sub.add_parser("package", help="build the distributable wheel (and add-on zip)")
-    args = parser.parse_args(argv)
+    args, rest = parser.parse_known_args(argv)
+    if rest and args.command != "render":
+        parser.error(f"unrecognized arguments: {' '.join(rest)}")
     try:
         if args.command == "setup":
             setup()
@@ -218,7 +250,7 @@ def main(argv=None) -> int:
         elif args.command == "test":
             test(args.pytest_args)
         elif args.command == "render":
-            render(args)
+            render(args, rest)
         elif args.command == "bench":
             bench(args)
         elif args.command == "package":

@@ -467,9 +467,12 @@ NB_MODULE(_core, m) {
                  d["cancelled"] = st.cancelled;
                  d["time_limit_reached"] = st.time_limit_reached;
                  d["rouletted"] = c.rouletted;
+                 d["passes_done"] = st.passes_done;
+                 d["training"] = st.training;
                  nb::dict a;
                  a["training_samples"] = st.training_samples;
                  a["training_seconds"] = st.training_seconds;
+                 a["training_passes"] = st.training_passes;
                  a["cache_cells"] = st.cache_cells;
                  a["cache_bytes"] = st.cache_bytes;
                  a["cache_reliable_share"] = st.cache_reliable_share;

@@ -21,6 +21,24 @@ CacheSettings cache_settings(const RenderSettings& s, const CompiledScene& scene
     c.max_bytes = size_t(double(s.cache_max_megabytes) * double(1 << 20));
     return c;
 }
+
+// The pass schedule: 1, 1, 2, 4, ... kMaxPassSamples samples per pass; a training pass ends exactly on
+// the training budget. Shared by the render loop and the planned pass count the progress display shows.
+uint32_t pass_end(uint32_t first, uint32_t size, bool training, uint32_t budget, uint32_t samples) {
+    uint32_t end = std::min(samples, first + size);
+    return training ? std::min(end, budget) : end;
+}
+
+uint32_t next_pass_size(uint32_t end, uint32_t size) { return end > 1 ? std::min(kMaxPassSamples, size * 2) : size; }
+
+uint32_t count_training_passes(uint32_t budget, uint32_t samples) {
+    uint32_t passes = 0;
+    for (uint32_t first = 0, size = 1; first < budget; ++passes) {
+        first = pass_end(first, size, true, budget, samples);
+        size = next_pass_size(first, size);
+    }
+    return passes;
+}
 }  // namespace
 
 RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera camera, RenderSettings settings)
@@ -43,6 +61,7 @@ RenderSession::~RenderSession() {
 void RenderSession::start() {
     if (started_.exchange(true)) throw std::runtime_error("this render session was already started");
     thread_count_ = settings_.threads ? settings_.threads : std::max(1u, std::thread::hardware_concurrency());
+    training_passes_ = count_training_passes(settings_.training_samples(), settings_.samples);
     start_time_ = std::chrono::steady_clock::now();
     deadline_ = settings_.time_limit > 0.0
                     ? start_time_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -91,7 +110,10 @@ RenderStats RenderSession::stats() const {
                         : 0.0;
         s.training_seconds = training_seconds_;
         s.training_samples = training_samples_;
+        s.training_passes = training_passes_;
     }
+    s.passes_done = passes_done_.load();
+    s.training = training_.load() && !finished_.load();
     s.threads = thread_count_;
     s.cancelled = cancel_.load();
     s.time_limit_reached = time_up_.load();
@@ -114,13 +136,14 @@ void RenderSession::run() {
         const uint32_t budget = settings_.training_samples();
         const double training_time = settings_.time_limit > 0.0 ? settings_.training_fraction * settings_.time_limit : 0.0;
         bool training = budget > 0;
+        training_.store(training);
         uint32_t first = 0, pass = 1;
         while (first < settings_.samples && !should_stop()) {
-            uint32_t end = std::min(settings_.samples, first + pass);
-            if (training) end = std::min(end, budget);  // training ends exactly on its budget
+            const uint32_t end = pass_end(first, pass, training, budget, settings_.samples);
             render_pass(first, end, training);
             if (should_stop()) break;
             completed_spp_.store(end);
+            passes_done_.fetch_add(1);
             if (training) {
                 finish_training_pass();
                 const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
@@ -129,10 +152,12 @@ void RenderSession::run() {
                     std::lock_guard<std::mutex> lock(mutex_);
                     training_seconds_ = elapsed;
                     training_samples_ = end;
+                    training_passes_ = passes_done_.load();
+                    training_.store(false);
                 }
             }
             first = end;
-            if (first > 1) pass = std::min(kMaxPassSamples, pass * 2);
+            pass = next_pass_size(end, pass);
         }
     } catch (const std::exception& e) {
         error = e.what();

@@ -39,6 +39,9 @@ struct RenderStats {
     bool cancelled = false, time_limit_reached = false;
     // ADRRS
     uint32_t training_samples = 0;   // samples per pixel spent training
+    uint32_t passes_done = 0;        // complete passes over the image
+    uint32_t training_passes = 0;    // passes that train (planned; the actual count once training ended)
+    bool training = false;           // a training pass is running
     double training_seconds = 0.0;
     size_t cache_cells = 0, cache_bytes = 0, cache_levels = 0, cache_cells_dropped = 0;
     double cache_reliable_share = 0.0;
@@ -98,7 +101,8 @@ private:
     std::thread coordinator_;
     std::atomic<bool> started_{false}, cancel_{false}, finished_{false}, time_up_{false};
     std::atomic<uint64_t> done_pixel_samples_{0};
-    std::atomic<uint32_t> completed_spp_{0};
+    std::atomic<uint32_t> completed_spp_{0}, passes_done_{0};
+    std::atomic<bool> training_{false};
     mutable std::mutex mutex_;  // guards counters_, error_, seconds_, training_seconds_, and the finished condition
     std::condition_variable finished_cv_;
     PathCounters counters_;
@@ -106,6 +110,7 @@ private:
     std::chrono::steady_clock::time_point start_time_, deadline_;
     double seconds_ = 0.0, training_seconds_ = 0.0;
     uint32_t training_samples_ = 0;  // samples per pixel that trained (set when training ends)
+    uint32_t training_passes_ = 0;   // planned at start, the actual count when training ends
     uint32_t thread_count_ = 1;
 };
 

@@ -1,38 +1,64 @@
-"""The README's render command end to end (small): EXR + PNG written, one JSON line with the statistics."""
+"""The README's render command end to end (small): `build.py render` renders through the add-on in the
+bpy module and in a Blender binary, writes the EXR (settings and statistics in its header) and a PNG, and
+prints one JSON line with the statistics."""
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
-from adrrs_core.image_io import read_exr
+from adrrs_core.image_io import read_exr, read_exr_header
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "blender_tests"))
+from blender_helpers import blender_binary  # noqa: E402
 
 
 def run_render(tmp_path, *extra):
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.run([sys.executable, "-m", "scenes.render_default", "--samples", "4", "--width", "48",
-                           "--height", "40", "--out", str(tmp_path), *extra], capture_output=True, text=True,
-                          cwd=ROOT, env=env, timeout=120)
-    assert proc.returncode == 0, proc.stderr
-    last = proc.stdout.strip().splitlines()[-1]
-    return json.loads(last)
+    out = tmp_path / "two_rooms.exr"
+    proc = subprocess.run([sys.executable, str(ROOT / "build.py"), "render", "--samples", "4", "--width", "48",
+                           "--height", "40", "--out", str(out), *extra], capture_output=True, text=True, cwd=ROOT,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def test_render_writes_exr_png_and_a_json_line(tmp_path):
-    result = run_render(tmp_path)
+def check_outputs(result, blender_version_prefix):
     exr = Path(result["output"])
     assert exr.exists() and Path(result["preview"]).exists()
+    assert not exr.with_suffix(".npz").exists()
     image = read_exr(exr)
     assert image.shape == (40, 48, 4) and np.isfinite(image).all() and image[..., :3].mean() > 0.01
     assert result["samples_per_pixel"] == 4 and result["seconds"] > 0
-    assert result["stats"]["nonfinite_samples"] == 0 and result["stats"]["rays"] > 0
+    assert result["blender"].startswith(blender_version_prefix)
+    stats = result["stats"]
+    assert stats["nonfinite_samples"] == 0 and stats["rays"] > 0
+    header = read_exr_header(exr)
+    assert json.loads(header["adrrs_stats"])["rays"] == stats["rays"]
+    assert json.loads(header["adrrs_settings"])["samples"] == 4
+    return image
 
 
-def test_render_with_adrrs_writes_the_cache_view(tmp_path):
-    result = run_render(tmp_path, "--roulette", "adrrs")
-    assert Path(result["cache_view"]).exists()
+def test_render_in_the_bpy_module(tmp_path):
+    result = run_render(tmp_path, "--rr", "adrrs", "--window-width", "3", "--cache-resolution", "8")
+    check_outputs(result, "5.")
+    settings = json.loads(read_exr_header(result["output"])["adrrs_settings"])
+    assert settings["roulette"] == "adrrs" and settings["window_width"] == 3.0 and settings["cache_resolution"] == 8
     assert result["stats"]["adrrs"]["training_samples"] >= 1
+
+
+def test_render_in_a_blender_binary_gives_the_same_image(tmp_path):
+    exe = blender_binary()
+    binary = check_outputs(run_render(tmp_path / "binary", "--blender", exe, "--seed", "3"), "")
+    module = check_outputs(run_render(tmp_path / "module", "--seed", "3"), "5.")
+    # Same export, same core, same seed: bit-identical whichever Blender exported the scene.
+    assert np.array_equal(binary, module)
+
+
+def test_render_reports_a_bad_scene_name(tmp_path):
+    proc = subprocess.run([sys.executable, str(ROOT / "build.py"), "render", "no_such_scene"], capture_output=True,
+                          text=True, cwd=ROOT, timeout=300)
+    assert proc.returncode != 0
+    assert "neither a .blend file nor a scene script" in proc.stdout + proc.stderr

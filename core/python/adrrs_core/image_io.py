@@ -1,23 +1,47 @@
 """Writing and reading renders: scene-linear float EXR (OpenEXR) and an sRGB PNG preview."""
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 
-def write_exr(path: str, rgba: np.ndarray) -> None:
-    """Write float32 (H, W, 4) scene-linear RGBA, rows top to bottom, ZIP-compressed."""
+def _import_openexr():
+    """The OpenEXR wheel, refused inside a Blender binary: there Blender's own OpenEXR library (Debian's
+    Blender 3.4 links libOpenEXR-3_1) takes the wheel's symbols and writing crashes the process. The bpy
+    module is fine (its libOpenEXR is compatible: tested)."""
+    bpy = sys.modules.get("bpy")
+    if bpy is not None and getattr(getattr(bpy, "app", None), "binary_path", ""):
+        raise RuntimeError("the OpenEXR package cannot be used inside a Blender binary (its OpenEXR library "
+                           "clashes with Blender's); write EXRs with Blender or outside it")
     import OpenEXR
+    return OpenEXR
+
+
+def write_exr(path: str, rgba: np.ndarray, attributes: dict | None = None) -> None:
+    """Write float32 (H, W, 4) scene-linear RGBA, rows top to bottom, ZIP-compressed; `attributes` are
+    extra string header attributes (e.g. the settings and statistics as JSON)."""
+    OpenEXR = _import_openexr()
 
     rgba = np.ascontiguousarray(rgba, dtype=np.float32)
     if rgba.ndim != 3 or rgba.shape[2] != 4:
         raise ValueError(f"write_exr: expected an (H, W, 4) image, got shape {rgba.shape}")
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    for name, value in (attributes or {}).items():
+        header[name] = str(value)
     with OpenEXR.File(header, {"RGBA": rgba}) as exr:
         exr.write(str(path))
 
 
+def read_exr_header(path: str) -> dict:
+    OpenEXR = _import_openexr()
+
+    with OpenEXR.File(str(path)) as exr:
+        return dict(exr.header())
+
+
 def read_exr(path: str) -> np.ndarray:
-    import OpenEXR
+    OpenEXR = _import_openexr()
 
     with OpenEXR.File(str(path)) as exr:
         channels = exr.channels()

@@ -1,0 +1,51 @@
+"""ExportedScene + settings values -> the core's Scene, Camera and RenderSettings. No bpy here."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def build_core_scene(core, exported):
+    """A core Scene from exported arrays. The core validates the arrays; its ValueError names the mesh."""
+    scene = core.Scene()
+    for m in exported.materials:
+        scene.add_material(m.kind, albedo=tuple(m.albedo), emission=tuple(m.emission), name=m.name)
+    mesh_ids = []
+    for mesh in exported.meshes:
+        try:
+            mesh_ids.append(scene.add_mesh(mesh.positions, mesh.triangles, mesh.material_ids, normals=mesh.normals,
+                                           uvs=mesh.uvs, name=mesh.name))
+        except (ValueError, TypeError) as error:
+            raise ValueError(f"Object '{mesh.name}': {error}") from error
+    for mesh_index, matrix in exported.instances:
+        scene.add_instance(mesh_ids[mesh_index], matrix)
+    scene.set_background(tuple(exported.background))
+    return scene
+
+
+def build_core_camera(core, c):
+    camera = core.Camera()
+    camera.matrix = np.asarray(c.matrix, dtype=np.float64)
+    camera.projection = c.projection
+    camera.fov = c.fov
+    camera.ortho_scale = c.ortho_scale
+    camera.sensor_fit = c.sensor_fit
+    camera.shift_x, camera.shift_y = c.shift_x, c.shift_y
+    camera.clip_start, camera.clip_end = c.clip_start, c.clip_end
+    camera.width, camera.height = c.width, c.height
+    camera.border = c.border
+    return camera
+
+
+def build_core_settings(core, values: dict):
+    settings = core.RenderSettings()
+    for name, value in values.items():
+        setattr(settings, name, value)
+    return settings
+
+
+def to_blender_pixels(image: np.ndarray) -> np.ndarray:
+    """Core image (H, W, 4), rows top to bottom -> Blender's pass layout (W*H, 4), rows bottom to top.
+
+    With a render border the core's image covers just the border, which is also the size of the result
+    Blender hands the engine (it pastes it into the full frame unless "Crop to Render Region" is on)."""
+    return np.ascontiguousarray(image[::-1].reshape(-1, 4), dtype=np.float32)

@@ -1,0 +1,193 @@
+"""The ADRRS render engine: F12 in Blender and `blender -b ... -E ADRRS`.
+
+render() exports the depsgraph (export.py), hands the arrays to the core (core_bridge.py) and drives the
+core's background RenderSession: every 0.1 s it checks Esc (test_break), every second it shows the image
+so far, and it keeps the stats line and progress bar moving. Any error reaches the artist through
+self.report and ends the render cleanly; nothing here may take Blender down.
+"""
+from __future__ import annotations
+
+import time
+import traceback
+
+import bpy
+import numpy as np
+
+from . import core_bridge, core_loader
+from .export import ExportError, export_scene
+from .properties import core_settings_values
+
+POLL_SECONDS = 0.1
+DISPLAY_SECONDS = 1.0
+
+# The last finished render of this process (image as the core returned it, stats, settings): read by the
+# command-line renderer (scenes/render_in_blender.py) to write the EXR with its header.
+last_render = None
+
+
+class _Cancelled(Exception):
+    pass
+
+
+def _clock(seconds: float) -> str:
+    minutes, secs = divmod(int(seconds), 60)
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours:d}:{minutes:02d}:{secs:02d}" if hours else f"{minutes:02d}:{secs:02d}"
+
+
+def status_line(stats: dict, samples: int, elapsed: float) -> str:
+    """'Training 2/4 | Sample 48/256 | 00:12' while training, 'Sample 48/256 | 00:12' after."""
+    parts = []
+    if stats.get("training"):
+        total = max(1, stats["adrrs"]["training_passes"])
+        parts.append(f"Training {min(stats['passes_done'] + 1, total)}/{total}")
+    parts.append(f"Sample {stats['samples_per_pixel']}/{samples}")
+    parts.append(_clock(elapsed))
+    return " | ".join(parts)
+
+
+class ADRRSRenderEngine(bpy.types.RenderEngine):
+    bl_idname = "ADRRS"
+    bl_label = "ADRRS"
+    bl_use_preview = False          # material previews use EEVEE
+    bl_use_postprocess = True       # compositor and sequencer work on our result
+    bl_use_eevee_viewport = True    # material preview in the viewport uses EEVEE
+    bl_use_shading_nodes_custom = False  # artists build materials from Blender's standard shader nodes
+
+    def render(self, depsgraph):
+        global last_render
+        last_render = None
+        started = time.monotonic()
+        try:
+            last_render = self._render(depsgraph, started)
+        except _Cancelled:
+            self.report({"INFO"}, "ADRRS: render cancelled")
+        except (ExportError, core_loader.CoreUnavailable, ValueError, TypeError, RuntimeError) as error:
+            self.report({"ERROR"}, f"ADRRS: {error}")
+            print(f"ADRRS error: {error}")
+        except Exception as error:  # a bug of ours: tell the artist, keep Blender alive
+            traceback.print_exc()
+            self.report({"ERROR"}, f"ADRRS internal error ({type(error).__name__}): {error}")
+
+    # ---- steps ------------------------------------------------------------------------------------------
+
+    def _check_cancel(self):
+        if self.test_break():
+            raise _Cancelled()
+
+    def _render(self, depsgraph, started: float):
+        scene = depsgraph.scene
+        props = scene.adrrs
+        self.update_stats("ADRRS", "Loading the render core")
+        core = core_loader.core()
+
+        self.update_stats("ADRRS", "Exporting the scene")
+        exported = export_scene(depsgraph, check_cancel=self._check_cancel)
+        for warning in exported.warnings:
+            self.report({"WARNING"}, f"ADRRS: {warning}")
+            print(f"ADRRS warning: {warning}")
+
+        values = core_settings_values(props, scene.render)
+        skipped = None
+        if not exported.has_light():
+            # Nothing emits: the image is black (alpha still shows coverage), no need to trace paths.
+            message = "the scene has no light (no emissive surface, black world): the image is black"
+            self.report({"WARNING"}, f"ADRRS: {message}")
+            print(f"ADRRS warning: {message}")
+            skipped = "no light in the scene"
+            values.update(samples=1, max_depth=1, roulette="classic", time_limit=0.0)
+
+        self.update_stats("ADRRS", f"Building the BVH ({exported.triangles:,} triangles)")
+        core_scene = core_bridge.build_core_scene(core, exported)
+        camera = core_bridge.build_core_camera(core, exported.camera)
+        settings = core_bridge.build_core_settings(core, values)
+        self._check_cancel()
+        session = core.RenderSession(core_scene, camera, settings)
+
+        result = self.begin_result(0, 0, exported.camera.width, exported.camera.height)
+        try:
+            image, stats, cancelled = self._drive(session, result, values, started)
+            self._show(result, image)
+        finally:
+            self.end_result(result)
+        stats["export_seconds"] = exported.seconds
+        stats["warnings"] = list(exported.warnings)
+        if skipped:
+            stats["skipped"] = skipped
+        self.update_stats("ADRRS", ("Cancelled | " if cancelled else "Done | ") +
+                          status_line(stats, values["samples"], time.monotonic() - started))
+        return {"image": image, "stats": stats, "settings": values, "border": exported.camera.border,
+                "cancelled": cancelled}
+
+    def _drive(self, session, result, values, started):
+        """Run the session to its end (or Esc); returns (image, stats, cancelled)."""
+        session.start()
+        samples, time_limit = values["samples"], values["time_limit"]
+        last_display = time.monotonic()
+        complete_spp, complete_image = 0, None
+        cancelled = False
+        while not session.wait(POLL_SECONDS):
+            if self.test_break():
+                session.cancel()
+                cancelled = True
+                session.wait()
+                break
+            stats = session.stats()
+            if stats["samples_per_pixel"] > complete_spp:
+                # Every pixel now has this many samples: what Esc leaves on screen.
+                complete_spp, complete_image = stats["samples_per_pixel"], session.image()
+            now = time.monotonic()
+            progress = session.progress
+            if time_limit > 0:
+                progress = max(progress, min(1.0, stats["seconds"] / time_limit))
+            self.update_progress(progress)
+            self.update_stats("ADRRS", status_line(stats, samples, now - started))
+            if now - last_display >= DISPLAY_SECONDS and complete_image is not None:
+                self._show(result, complete_image)
+                self.update_result(result)
+                last_display = now
+        stats = session.stats()
+        if cancelled and complete_image is not None and stats["samples_per_pixel"] <= complete_spp:
+            image = complete_image
+        else:
+            image = session.image()
+        self.update_progress(1.0)
+        return image, stats, cancelled
+
+    @staticmethod
+    def _show(result, image):
+        pixels = core_bridge.to_blender_pixels(image)
+        rect = result.layers[0].passes["Combined"].rect
+        if len(rect) != len(pixels):
+            raise RuntimeError(f"render result has {len(rect)} pixels, the core rendered {len(pixels)}")
+        try:
+            rect.foreach_set(pixels.ravel())  # Blender 4.x and later take a flat float buffer
+        except TypeError:
+            rect.foreach_set(pixels)          # Blender 3.x wants one row per pixel
+
+
+# Panels of the built-in engines that work for any engine besides those tagged BLENDER_RENDER (camera,
+# light, output, colour management, ...): material slots and node-based surfaces, the world's surface.
+EXTRA_PANELS = ("EEVEE_MATERIAL_PT_context_material", "EEVEE_MATERIAL_PT_surface", "EEVEE_WORLD_PT_surface")
+# BLENDER_RENDER panels that describe EEVEE/Workbench-only settings.
+EXCLUDED_PANELS = ("VIEWLAYER_PT_filter", "VIEWLAYER_PT_layer_passes")
+
+
+def compatible_panels():
+    """Blender's own panels that stay usable while ADRRS is the engine."""
+    panels = [p for p in bpy.types.Panel.__subclasses__()
+              if "BLENDER_RENDER" in getattr(p, "COMPAT_ENGINES", ()) and p.__name__ not in EXCLUDED_PANELS]
+    panels += [getattr(bpy.types, name) for name in EXTRA_PANELS if hasattr(bpy.types, name)]
+    return [p for p in dict.fromkeys(panels) if isinstance(getattr(p, "COMPAT_ENGINES", None), set)]
+
+
+def register():
+    bpy.utils.register_class(ADRRSRenderEngine)
+    for panel in compatible_panels():
+        panel.COMPAT_ENGINES.add(ADRRSRenderEngine.bl_idname)
+
+
+def unregister():
+    for panel in compatible_panels():
+        panel.COMPAT_ENGINES.discard(ADRRSRenderEngine.bl_idname)
+    bpy.utils.unregister_class(ADRRSRenderEngine)

@@ -1,0 +1,271 @@
+"""Blender's evaluated depsgraph as flat numpy arrays: meshes, instances, materials, world, camera.
+
+All bpy access for a render happens here (and in materials.py); the result, ``ExportedScene``, holds only
+numpy arrays and plain values, which ``core_bridge`` hands to the core. Meshes are read with
+``foreach_get`` (no per-vertex Python); a mesh shared by several objects or instances is exported once
+and placed several times.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .materials import MaterialDescription, describe_material, describe_world
+
+# Object types whose evaluated geometry is a mesh (curves, text, surfaces and metaballs via to_mesh).
+GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT", "CURVES"}
+
+
+class ExportError(Exception):
+    """A scene the core cannot render, with a message for the artist."""
+
+
+@dataclass
+class ExportedMesh:
+    name: str
+    positions: np.ndarray          # float32 (N, 3), object space
+    triangles: np.ndarray          # uint32 (M, 3)
+    material_ids: np.ndarray       # uint32 (M,), indices into ExportedScene.materials
+    normals: np.ndarray | None     # float32 (M, 3, 3) per triangle corner; None: flat shaded
+    uvs: np.ndarray | None         # float32 (M, 3, 2) per triangle corner; None: no UV map
+
+
+@dataclass
+class ExportedCamera:
+    matrix: np.ndarray             # camera to world, float64 (4, 4), scale removed
+    projection: str                # "perspective" | "orthographic"
+    fov: float                     # radians across the sensor-fit axis
+    ortho_scale: float
+    sensor_fit: str                # "auto" | "horizontal" | "vertical"
+    shift_x: float
+    shift_y: float
+    clip_start: float
+    clip_end: float
+    width: int                     # full frame in pixels (resolution x percentage)
+    height: int
+    border: tuple                  # (x0, y0, x1, y1) raster, y down, exclusive; (0, 0, 0, 0): full frame
+    crop_to_border: bool
+
+
+@dataclass
+class ExportedScene:
+    materials: list = field(default_factory=list)   # MaterialDescription
+    meshes: list = field(default_factory=list)      # ExportedMesh
+    instances: list = field(default_factory=list)   # (mesh index, float64 (4, 4) object to world)
+    background: tuple = (0.0, 0.0, 0.0)
+    camera: ExportedCamera | None = None
+    warnings: list = field(default_factory=list)
+    seconds: float = 0.0
+    ignored_lights: list = field(default_factory=list)
+
+    @property
+    def triangles(self) -> int:
+        return sum(len(m.triangles) for m in self.meshes)
+
+    def has_light(self) -> bool:
+        """Whether anything emits: a visible emissive triangle or a non-black world."""
+        if max(self.background) > 0.0:
+            return True
+        emissive = {i for i, m in enumerate(self.materials) if max(m.emission) > 0.0}
+        if not emissive:
+            return False
+        used = set()
+        for mesh_index, _ in self.instances:
+            used.update(np.unique(self.meshes[mesh_index].material_ids).tolist())
+        return bool(used & emissive)
+
+
+# ---- Materials ----------------------------------------------------------------------------------------
+
+class MaterialTable:
+    """Global material list; each Blender material (and 'no material') described once."""
+
+    def __init__(self, exported: ExportedScene):
+        self.exported = exported
+        self.index = {}
+
+    def id_of(self, material) -> int:
+        key = None if material is None else material.original.name if hasattr(material, "original") else material.name
+        if key not in self.index:
+            desc = describe_material(material)
+            self.index[key] = len(self.exported.materials)
+            self.exported.materials.append(desc)
+            if desc.notes:
+                self.exported.warnings.append(f"Material '{desc.name}': " + "; ".join(dict.fromkeys(desc.notes)))
+        return self.index[key]
+
+
+# ---- Meshes -------------------------------------------------------------------------------------------
+
+def _foreach(collection, attribute: str, count: int, dtype, width: int = 1) -> np.ndarray:
+    out = np.empty(count * width, dtype=dtype)
+    if count:
+        collection.foreach_get(attribute, out)
+    return out
+
+
+def mesh_arrays(mesh, name: str, slot_material_ids) -> ExportedMesh:
+    """Triangulated arrays of a Blender mesh; slot_material_ids maps material slots to global ids."""
+    mesh.calc_loop_triangles()
+    tris = mesh.loop_triangles
+    m = len(tris)
+    positions = _foreach(mesh.vertices, "co", len(mesh.vertices), np.float32, 3).reshape(-1, 3)
+    triangles = _foreach(tris, "vertices", m, np.int32, 3).reshape(-1, 3).view(np.uint32)
+    slots = _foreach(tris, "material_index", m, np.int32)
+    lut = np.asarray(slot_material_ids, dtype=np.uint32)
+    material_ids = lut[np.clip(slots, 0, len(lut) - 1)]
+
+    normals = None
+    smooth = m and (bool(getattr(mesh, "has_custom_normals", False)) or
+                    bool(_foreach(mesh.polygons, "use_smooth", len(mesh.polygons), bool).any()))
+    if smooth:
+        if hasattr(mesh, "calc_normals_split"):  # Blender < 4.1 computes corner normals on request
+            mesh.calc_normals_split()
+        normals = _foreach(tris, "split_normals", m, np.float32, 9).reshape(-1, 3, 3)
+        if not np.isfinite(normals).all():
+            normals = None  # degenerate geometry: fall back to flat shading rather than fail
+
+    uvs = None
+    uv_layer = mesh.uv_layers.active if len(mesh.uv_layers) else None
+    if uv_layer is not None and m:
+        corner_uv = _foreach(uv_layer.data, "uv", len(mesh.loops), np.float32, 2).reshape(-1, 2)
+        loops = _foreach(tris, "loops", m, np.int32, 3)
+        uvs = corner_uv[loops].reshape(-1, 3, 2)
+    return ExportedMesh(name, positions, triangles, material_ids, normals, uvs)
+
+
+def _slot_materials(obj, mesh):
+    slots = [s.material for s in obj.material_slots] if len(obj.material_slots) else list(mesh.materials)
+    return slots or [None]
+
+
+def _mesh_key(obj):
+    """Objects whose evaluated geometry and materials are the same share one exported mesh."""
+    materials = tuple(s.material.name if s.material else "" for s in obj.material_slots)
+    if obj.type == "MESH" and obj.data is not None:
+        return ("mesh", obj.data.as_pointer(), materials)
+    return ("object", obj.original.name if obj.original else obj.name, materials)
+
+
+def _matrix(m) -> np.ndarray:
+    return np.array([[m[r][c] for c in range(4)] for r in range(4)], dtype=np.float64)
+
+
+def export_meshes(depsgraph, exported: ExportedScene, materials: MaterialTable, check_cancel=None) -> None:
+    shared = {}
+    for n, instance in enumerate(depsgraph.object_instances):
+        if check_cancel is not None and n % 256 == 0:
+            check_cancel()
+        obj = instance.object
+        if obj.type == "LIGHT":
+            exported.ignored_lights.append(obj.name)
+            continue
+        if obj.type not in GEOMETRY_TYPES:
+            continue
+        if not instance.is_instance and not getattr(instance, "show_self", True):
+            continue  # an instancer whose own geometry is hidden
+        if getattr(obj, "is_holdout", False):
+            continue
+        key = _mesh_key(obj)
+        if key not in shared:
+            shared[key] = _export_object_mesh(obj, materials, exported)
+        if shared[key] is not None:
+            exported.instances.append((shared[key], _matrix(instance.matrix_world)))
+
+
+def _export_object_mesh(obj, materials: MaterialTable, exported: ExportedScene):
+    temporary = obj.type != "MESH"
+    try:
+        mesh = obj.to_mesh() if temporary else obj.data
+    except RuntimeError:
+        mesh = None
+    if mesh is None:
+        return None
+    try:
+        ids = [materials.id_of(m) for m in _slot_materials(obj, mesh)]
+        arrays = mesh_arrays(mesh, obj.name, ids)
+    finally:
+        if temporary:
+            obj.to_mesh_clear()
+    if not len(arrays.triangles):
+        return None
+    bad = ~np.isfinite(arrays.positions).all(axis=1)
+    if bad.any():
+        raise ExportError(f"Object '{obj.name}' has {int(bad.sum())} vertices with NaN or infinite coordinates "
+                          f"(first: vertex {int(np.argmax(bad))}); fix or delete them")
+    exported.meshes.append(arrays)
+    return len(exported.meshes) - 1
+
+
+# ---- Camera -------------------------------------------------------------------------------------------
+
+def render_size(render) -> tuple:
+    scale = render.resolution_percentage / 100.0
+    return max(1, int(render.resolution_x * scale)), max(1, int(render.resolution_y * scale))
+
+
+def _border(render, width: int, height: int) -> tuple:
+    if not render.use_border:
+        return (0, 0, 0, 0)
+    # Blender's border is in [0, 1] with y up; the core's in pixels with y down.
+    x0, x1 = round(render.border_min_x * width), round(render.border_max_x * width)
+    y0_up, y1_up = round(render.border_min_y * height), round(render.border_max_y * height)
+    x0, x1 = max(0, min(width, x0)), max(0, min(width, x1))
+    y0, y1 = max(0, min(height, height - y1_up)), max(0, min(height, height - y0_up))
+    if x1 <= x0 or y1 <= y0:
+        return (0, 0, 0, 0)
+    if (x0, y0, x1, y1) == (0, 0, width, height):
+        return (0, 0, 0, 0)
+    return (x0, y0, x1, y1)
+
+
+def export_camera(scene, camera_object, exported: ExportedScene) -> ExportedCamera:
+    if camera_object is None or camera_object.type != "CAMERA":
+        raise ExportError("the scene has no active camera: add one and make it active (Scene properties > Camera)")
+    cam = camera_object.data
+    render = scene.render
+    width, height = render_size(render)
+    if cam.type == "PANO":
+        raise ExportError(f"camera '{camera_object.name}' is panoramic, which ADRRS does not render yet")
+    if abs(render.pixel_aspect_x - render.pixel_aspect_y) > 1e-6:
+        exported.warnings.append("non-square pixel aspect is not supported yet: rendered with square pixels")
+    matrix = _matrix(camera_object.matrix_world)
+    for axis in range(3):  # Blender ignores the camera object's scale
+        length = np.linalg.norm(matrix[:3, axis])
+        if not length > 0.0 or not math.isfinite(length):
+            raise ExportError(f"camera '{camera_object.name}' has a degenerate (zero or non-finite) transform")
+        matrix[:3, axis] /= length
+    fit = cam.sensor_fit.lower()
+    return ExportedCamera(
+        matrix=matrix,
+        projection="orthographic" if cam.type == "ORTHO" else "perspective",
+        fov=float(cam.angle_y if fit == "vertical" else cam.angle_x),
+        ortho_scale=float(cam.ortho_scale), sensor_fit=fit,
+        shift_x=float(cam.shift_x), shift_y=float(cam.shift_y),
+        clip_start=float(cam.clip_start), clip_end=float(cam.clip_end),
+        width=width, height=height, border=_border(render, width, height),
+        crop_to_border=bool(render.use_crop_to_border))
+
+
+# ---- Everything ---------------------------------------------------------------------------------------
+
+def export_scene(depsgraph, check_cancel=None) -> ExportedScene:
+    """Read a render depsgraph into an ExportedScene; raises ExportError for scenes the core cannot render."""
+    t0 = time.perf_counter()
+    scene = depsgraph.scene_eval if hasattr(depsgraph, "scene_eval") else depsgraph.scene
+    exported = ExportedScene()
+    materials = MaterialTable(exported)
+    materials.id_of(None)  # id 0: objects without a material
+    exported.camera = export_camera(scene, scene.camera, exported)
+    export_meshes(depsgraph, exported, materials, check_cancel)
+    exported.background, notes = describe_world(scene.world)
+    exported.warnings.extend(f"World: {n}" for n in notes)
+    if exported.ignored_lights:
+        names = ", ".join(exported.ignored_lights[:5]) + (" ..." if len(exported.ignored_lights) > 5 else "")
+        exported.warnings.append(f"{len(exported.ignored_lights)} lamp object(s) ignored ({names}): lamps are not "
+                                 "supported yet; use emissive meshes or the world")
+    exported.seconds = time.perf_counter() - t0
+    return exported

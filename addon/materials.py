@@ -1,0 +1,173 @@
+"""Blender materials and worlds as the core's materials: what a node tree means for a diffuse + emission
+renderer, and a warning for whatever it has to approximate.
+
+Shader closures combine linearly (Add adds, Mix blends by its factor), so a tree of Diffuse, Principled,
+Emission, Add and Mix nodes reduces exactly to one albedo and one emitted radiance. Anything else becomes
+a grey diffuse (what Cycles shows for a material it cannot compile) with one warning naming the node.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+DEFAULT_ALBEDO = (0.8, 0.8, 0.8)  # Cycles' grey for objects without a material
+
+
+@dataclass
+class MaterialDescription:
+    name: str
+    albedo: tuple = DEFAULT_ALBEDO
+    emission: tuple = (0.0, 0.0, 0.0)   # emitted radiance (colour x strength)
+    notes: list = field(default_factory=list)  # what was approximated, for the artist
+
+    @property
+    def kind(self) -> str:
+        return "emission" if max(self.albedo) <= 0.0 and max(self.emission) > 0.0 else "diffuse"
+
+
+def _rgb(values) -> tuple:
+    return tuple(float(v) for v in tuple(values)[:3])
+
+
+def _scale(rgb, s):
+    return tuple(c * s for c in rgb)
+
+
+def _add(a, b):
+    return tuple(x + y for x, y in zip(a, b))
+
+
+def _active_output(tree, node_type: str):
+    outputs = [n for n in tree.nodes if n.type == node_type]
+    # Cycles uses the active output whose target is All or Cycles.
+    for n in outputs:
+        if getattr(n, "is_active_output", False) and getattr(n, "target", "ALL") in ("ALL", "CYCLES"):
+            return n
+    for n in outputs:
+        if getattr(n, "target", "ALL") in ("ALL", "CYCLES"):
+            return n
+    return None
+
+
+def _linked_node(socket):
+    """The node feeding a socket, through reroutes and muted nodes' pass-through; None if unlinked."""
+    seen = 0
+    while socket is not None and socket.is_linked and seen < 256:
+        link = socket.links[0]
+        if not getattr(link, "is_valid", True) or getattr(link, "is_muted", False):
+            return None
+        node = link.from_node
+        if node.type == "REROUTE":
+            socket = node.inputs[0]
+            seen += 1
+            continue
+        return node
+    return None
+
+
+def _input(node, *names):
+    for name in names:
+        socket = node.inputs.get(name)
+        if socket is not None:
+            return socket
+    return None
+
+
+def _value(node, notes, *names, default=None):
+    """An input's unconnected value; a connected input is noted (textures arrive with the material issue)."""
+    socket = _input(node, *names)
+    if socket is None:
+        return default
+    if socket.is_linked:
+        source = _linked_node(socket)
+        if source is not None:
+            notes.append(f"'{node.name}' input '{socket.name}' is driven by '{source.name}' ({source.bl_idname}): "
+                         "its unconnected value is used")
+    return socket.default_value
+
+
+def _closure(node, notes, depth=0):
+    """(albedo, emission) of the shader closure a node outputs."""
+    black = (0.0, 0.0, 0.0)
+    if node is None:
+        return black, black
+    if depth > 64:
+        notes.append("shader tree deeper than 64 nodes: the rest is ignored")
+        return black, black
+    t = node.type
+    if getattr(node, "mute", False):
+        return black, black
+    if t == "BSDF_DIFFUSE":
+        return _rgb(_value(node, notes, "Color")), black
+    if t == "BSDF_PRINCIPLED":
+        base = _rgb(_value(node, notes, "Base Color"))
+        metallic = float(_value(node, notes, "Metallic", default=0.0))
+        transmission = float(_value(node, notes, "Transmission Weight", "Transmission", default=0.0))
+        if metallic > 0.0 or transmission > 0.0:
+            notes.append(f"'{node.name}': metallic/transmission are approximated as diffuse base colour")
+        emission = _rgb(_value(node, notes, "Emission Color", "Emission", default=(0.0, 0.0, 0.0, 1.0)))
+        strength = float(_value(node, notes, "Emission Strength", default=1.0))
+        return base, _scale(emission, strength)
+    if t == "EMISSION":
+        color = _rgb(_value(node, notes, "Color"))
+        return black, _scale(color, float(_value(node, notes, "Strength", default=1.0)))
+    if t == "ADD_SHADER":
+        a = _closure(_linked_node(node.inputs[0]), notes, depth + 1)
+        b = _closure(_linked_node(node.inputs[1]), notes, depth + 1)
+        return _add(a[0], b[0]), _add(a[1], b[1])
+    if t == "MIX_SHADER":
+        fac = float(_value(node, notes, "Fac", default=0.5))
+        fac = min(1.0, max(0.0, fac))
+        a = _closure(_linked_node(node.inputs[1]), notes, depth + 1)
+        b = _closure(_linked_node(node.inputs[2]), notes, depth + 1)
+        return (_add(_scale(a[0], 1 - fac), _scale(b[0], fac)), _add(_scale(a[1], 1 - fac), _scale(b[1], fac)))
+    notes.append(f"'{node.name}' ({node.bl_idname}) is not supported yet: rendered as grey diffuse")
+    return DEFAULT_ALBEDO, black
+
+
+def _clean(rgb, upper=None):
+    out = []
+    for c in rgb:
+        c = c if c == c and abs(c) != float("inf") else 0.0  # NaN / Inf from drivers or scripts
+        c = max(0.0, c)
+        out.append(min(upper, c) if upper is not None else c)
+    return tuple(out)
+
+
+def describe_material(material) -> MaterialDescription:
+    """What the core renders for a Blender material (None: the default grey)."""
+    if material is None:
+        return MaterialDescription("(no material)")
+    desc = MaterialDescription(material.name)
+    tree = material.node_tree if getattr(material, "use_nodes", True) else None
+    if tree is None:
+        desc.albedo = _clean(_rgb(material.diffuse_color), 1.0)
+        return desc
+    output = _active_output(tree, "OUTPUT_MATERIAL")
+    if output is None:
+        desc.notes.append("no Material Output node: rendered black")
+        desc.albedo = (0.0, 0.0, 0.0)
+        return desc
+    albedo, emission = _closure(_linked_node(output.inputs["Surface"]), desc.notes)
+    if any(c > 1.0 for c in albedo):
+        desc.notes.append("reflects more light than it receives (albedo above 1): clamped to 1")
+    desc.albedo, desc.emission = _clean(albedo, 1.0), _clean(emission)
+    return desc
+
+
+def describe_world(world):
+    """(background radiance, notes) of a world: Background colour x strength, or the world colour."""
+    notes = []
+    if world is None:
+        return (0.0, 0.0, 0.0), notes
+    tree = world.node_tree if getattr(world, "use_nodes", True) else None
+    if tree is None:
+        return _clean(_rgb(world.color)), notes
+    output = _active_output(tree, "OUTPUT_WORLD")
+    node = _linked_node(output.inputs["Surface"]) if output is not None else None
+    if node is None:
+        return (0.0, 0.0, 0.0), notes
+    if node.type != "BACKGROUND":
+        notes.append(f"world shader '{node.name}' ({node.bl_idname}) is not supported yet: the world is black")
+        return (0.0, 0.0, 0.0), notes
+    color = _rgb(_value(node, notes, "Color"))
+    return _clean(_scale(color, float(_value(node, notes, "Strength", default=1.0)))), notes

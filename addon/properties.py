@@ -1,0 +1,108 @@
+"""The render settings artists and scripts set: ``scene.adrrs`` (saved in the .blend).
+
+The identifiers are a public interface (pipeline scripts set them): keep them stable. Each maps onto one
+field of the core's ``RenderSettings`` (see ``core_bridge.render_settings``).
+"""
+import bpy
+from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty
+
+RR_MODES = (
+    ("NONE", "None", "No Russian roulette: paths end only at the maximum depth (slow, the baseline)"),
+    ("CLASSIC", "Classic", "Classic Russian roulette driven by the path throughput"),
+    ("ADRRS", "ADRRS", "Adjoint-driven Russian roulette and splitting: a radiance cache trained in the first "
+                       "samples decides where paths are worth following"),
+)
+
+PIXEL_FILTERS = (
+    ("BOX", "Box", "Each sample counts for the pixel it falls in (what Cycles' Box filter does)"),
+    ("BLACKMAN_HARRIS", "Blackman-Harris", "Smooth filter spanning neighbouring pixels (Cycles' default)"),
+)
+
+
+class ADRRSRenderSettings(bpy.types.PropertyGroup):
+    samples: IntProperty(
+        name="Samples", default=128, min=1, max=1 << 24, soft_max=8192,
+        description="Samples per pixel; the render stops when every pixel has them (or at the time limit)")
+    time_limit: FloatProperty(
+        name="Time Limit", default=0.0, min=0.0, soft_max=3600.0, subtype="TIME_ABSOLUTE", unit="TIME_ABSOLUTE",
+        description="Stop rendering after this many seconds (0 = no limit); training counts in the time")
+    max_depth: IntProperty(
+        name="Max Depth", default=16, min=1, max=1024, soft_max=128,
+        description="Maximum number of surface scatterings of a path (Cycles' Max Bounces + 1)")
+    rr_mode: EnumProperty(
+        name="Russian Roulette", items=RR_MODES, default="ADRRS",
+        description="How paths are ended early (roulette) or multiplied (splitting); all modes give the same "
+                    "image on average, they differ in noise per second")
+    cache_resolution: IntProperty(
+        name="Cache Resolution", default=32, min=1, max=65536, soft_max=512,
+        description="Radiance cache cells along the longest side of the scene's bounding box. Finer caches "
+                    "resolve light better but need more training samples")
+    window_width: FloatProperty(
+        name="Window Width", default=5.0, min=1.0001, max=1e9, soft_min=1.5, soft_max=50.0,
+        description="Width s of the weight window: paths whose expected contribution is within a factor of s "
+                    "around the pixel value pass unchanged; below are rouletted, above are split")
+    training_budget: FloatProperty(
+        name="Training Budget", default=0.15, min=0.01, max=1.0, subtype="FACTOR",
+        description="Share of the samples (and of the time limit) spent training the radiance cache. "
+                    "Training samples are unbiased and stay in the image")
+    seed: IntProperty(
+        name="Seed", default=0, min=0,
+        description="Random seed; the same seed renders the same image on any number of threads")
+    pixel_filter: EnumProperty(
+        name="Pixel Filter", items=PIXEL_FILTERS, default="BOX",
+        description="Reconstruction filter of the film")
+    filter_width: FloatProperty(
+        name="Filter Width", default=1.5, min=0.01, max=16.0, subtype="PIXEL",
+        description="Width of the Blackman-Harris filter in pixels")
+    # Advanced: the caps that keep ADRRS bounded where the cache is wrong.
+    max_split: FloatProperty(
+        name="Max Split", default=8.0, min=1.0, max=1000.0, soft_max=64.0,
+        description="Most copies one path vertex may split into")
+    min_survival: FloatProperty(
+        name="Min Survival", default=0.05, min=0.0001, max=1.0, subtype="FACTOR",
+        description="Lowest survival probability roulette may give a path (bounds the weight of survivors)")
+    max_tree_copies: IntProperty(
+        name="Max Copies per Sample", default=1000, min=0, max=1000000,
+        description="Most extra paths one camera sample may split into; beyond it paths stop splitting")
+    cache_max_megabytes: FloatProperty(
+        name="Cache Memory", default=256.0, min=0.01, max=65536.0, soft_max=4096.0,
+        description="Memory cap of the radiance cache in MiB; finer levels stop growing beyond it")
+
+
+def core_settings_values(props, render) -> dict:
+    """The RenderSettings field values for these properties and Blender's render settings."""
+    threads = render.threads if render.threads_mode == "FIXED" else 0
+    return {
+        "samples": int(props.samples),
+        "time_limit": float(props.time_limit),
+        "max_depth": int(props.max_depth),
+        "roulette": props.rr_mode.lower(),
+        "cache_resolution": int(props.cache_resolution),
+        "window_width": float(props.window_width),
+        "training_fraction": float(props.training_budget),
+        "seed": int(props.seed),
+        "pixel_filter": props.pixel_filter.lower(),
+        "filter_width": float(props.filter_width) if props.pixel_filter != "BOX" else 1.0,
+        "max_split": float(props.max_split),
+        "min_survival": float(props.min_survival),
+        "max_tree_copies": int(props.max_tree_copies),
+        "cache_max_megabytes": float(props.cache_max_megabytes),
+        "threads": int(threads),
+        "transparent_background": bool(render.film_transparent),
+    }
+
+
+classes = (ADRRSRenderSettings,)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    bpy.types.Scene.adrrs = PointerProperty(type=ADRRSRenderSettings, name="ADRRS",
+                                            description="ADRRS render settings")
+
+
+def unregister():
+    del bpy.types.Scene.adrrs
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

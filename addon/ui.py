@@ -1,0 +1,107 @@
+"""Render properties panels for ``scene.adrrs``."""
+import bpy
+
+
+class ADRRSPanel:
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "render"
+    COMPAT_ENGINES = {"ADRRS"}
+
+    @classmethod
+    def poll(cls, context):
+        return context.engine in cls.COMPAT_ENGINES
+
+
+class ADRRS_PT_sampling(ADRRSPanel, bpy.types.Panel):
+    bl_label = "Sampling"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        props = context.scene.adrrs
+        col = layout.column()
+        col.prop(props, "samples")
+        col.prop(props, "time_limit")
+        col.prop(props, "seed")
+        col.prop(props, "max_depth")
+
+
+class ADRRS_PT_roulette(ADRRSPanel, bpy.types.Panel):
+    bl_label = "Roulette and Splitting"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        props = context.scene.adrrs
+        layout.prop(props, "rr_mode")
+        col = layout.column()
+        col.active = props.rr_mode == "ADRRS"
+        col.prop(props, "cache_resolution")
+        col.prop(props, "window_width")
+        col.prop(props, "training_budget")
+
+
+class ADRRS_PT_advanced(ADRRSPanel, bpy.types.Panel):
+    bl_label = "Advanced"
+    bl_parent_id = "ADRRS_PT_roulette"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        props = context.scene.adrrs
+        layout.active = props.rr_mode == "ADRRS"
+        col = layout.column()
+        col.prop(props, "max_split")
+        col.prop(props, "min_survival")
+        col.prop(props, "max_tree_copies")
+        col.prop(props, "cache_max_megabytes")
+
+
+class ADRRS_PT_film(ADRRSPanel, bpy.types.Panel):
+    bl_label = "Film"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        props = context.scene.adrrs
+        layout.prop(props, "pixel_filter")
+        row = layout.row()
+        row.active = props.pixel_filter != "BOX"
+        row.prop(props, "filter_width")
+        layout.prop(context.scene.render, "film_transparent", text="Transparent")
+
+
+class ADRRS_PT_performance(ADRRSPanel, bpy.types.Panel):
+    bl_label = "Performance"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        render = context.scene.render
+        col = layout.column()
+        col.prop(render, "threads_mode")
+        sub = col.column()
+        sub.enabled = render.threads_mode == "FIXED"
+        sub.prop(render, "threads")
+
+
+classes = (ADRRS_PT_sampling, ADRRS_PT_roulette, ADRRS_PT_advanced, ADRRS_PT_film, ADRRS_PT_performance)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,148 @@
+"""Render a .blend file or a scene script of scenes/ with the ADRRS add-on inside headless Blender.
+
+Runs under the bpy module (``python scenes/render_in_blender.py ARGS``) or a Blender binary
+(``blender -b --python scenes/render_in_blender.py -- ARGS``); ``python3 build.py render`` starts it.
+Writes a float32 scene-linear EXR (settings and statistics as JSON in its header: ``adrrs_settings``,
+``adrrs_stats``) and a PNG preview, and prints one JSON line: output paths, seconds, samples per pixel
+and the core's statistics. Exit code 1 (and the artist-facing message on stderr) when the render fails.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+if os.environ.get("ADRRS_SITE_PACKAGES") and os.environ["ADRRS_SITE_PACKAGES"] not in sys.path:
+    sys.path.append(os.environ["ADRRS_SITE_PACKAGES"])  # after Blender's own paths: Blender keeps its numpy
+
+import bpy  # noqa: E402
+
+DEFAULT_SCENE = "two_rooms"
+RR = {"none": "NONE", "classic": "CLASSIC", "adrrs": "ADRRS"}
+
+
+def parse(argv):
+    parser = argparse.ArgumentParser(prog="build.py render", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("scene", nargs="?", default=DEFAULT_SCENE,
+                        help=f"a .blend file, or a scene script in scenes/ (name or path); default {DEFAULT_SCENE}")
+    parser.add_argument("--samples", type=int)
+    parser.add_argument("--time", type=float, help="time limit in seconds (0: none)")
+    parser.add_argument("--rr", choices=sorted(RR), help="roulette mode")
+    parser.add_argument("--cache-resolution", type=int)
+    parser.add_argument("--window-width", type=float)
+    parser.add_argument("--max-depth", type=int)
+    parser.add_argument("--seed", type=int)
+    parser.add_argument("--threads", type=int, help="render threads (0: all cores)")
+    parser.add_argument("--width", type=int, help="override the resolution (pixels at 100%%)")
+    parser.add_argument("--height", type=int)
+    parser.add_argument("--out", type=Path, help="output EXR path (default out/<scene>.exr)")
+    return parser.parse_args(argv)
+
+
+def load_scene(name: str):
+    """Open a .blend, or build a scene script's scene (module with build() -> SceneSpec)."""
+    from scenes.blender_scene import build_in_blender
+
+    if name.endswith(".blend"):
+        path = Path(name).resolve()
+        if not path.is_file():
+            raise SystemExit(f"render: no such .blend file: {path}")
+        bpy.ops.wm.open_mainfile(filepath=str(path))
+        return bpy.context.scene, path.stem
+    module_name = Path(name).stem if name.endswith(".py") else name
+    try:
+        module = importlib.import_module(f"scenes.{module_name}")
+        build = module.build
+    except (ImportError, AttributeError):
+        scripts = sorted(p.stem for p in (ROOT / "scenes").glob("*.py")
+                         if "def build(" in p.read_text() and p.stem != "spec")
+        raise SystemExit(f"render: '{name}' is neither a .blend file nor a scene script in scenes/ "
+                         f"(scene scripts: {', '.join(scripts)})")
+    return build_in_blender(build()), module_name
+
+
+def apply_settings(scene, args):
+    props = scene.adrrs
+    if args.samples is not None:
+        props.samples = args.samples
+    if args.time is not None:
+        props.time_limit = args.time
+    if args.rr is not None:
+        props.rr_mode = RR[args.rr]
+    if args.cache_resolution is not None:
+        props.cache_resolution = args.cache_resolution
+    if args.window_width is not None:
+        props.window_width = args.window_width
+    if args.max_depth is not None:
+        props.max_depth = args.max_depth
+    if args.seed is not None:
+        props.seed = args.seed
+    if args.threads is not None:
+        scene.render.threads_mode = "FIXED" if args.threads > 0 else "AUTO"
+        if args.threads > 0:
+            scene.render.threads = args.threads
+    if args.width:
+        scene.render.resolution_x = args.width
+    if args.height:
+        scene.render.resolution_y = args.height
+
+
+def main(argv) -> int:
+    from scenes.blender_addon import enable_addon, engine_module
+
+    args = parse(argv)
+    t0 = time.monotonic()
+    scene, stem = load_scene(args.scene)
+    source = enable_addon()
+    scene.render.engine = "ADRRS"
+    if scene.render.engine != "ADRRS":
+        raise SystemExit("render: the ADRRS engine is not registered")
+    apply_settings(scene, args)
+    out = (args.out or ROOT / "out" / f"{stem}.exr").resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    print(f"Rendering {args.scene} with ADRRS in Blender {bpy.app.version_string} (add-on: {source})",
+          file=sys.stderr)
+    try:
+        bpy.ops.render.render(write_still=False)
+    except RuntimeError as error:  # the engine's self.report({'ERROR'}) arrives here
+        print(f"render failed: {error}", file=sys.stderr)
+        return 1
+    last = engine_module().last_render
+    if last is None:
+        print("render failed: the ADRRS engine produced no image (see the messages above)", file=sys.stderr)
+        return 1
+
+    result = {"output": str(out), "preview": str(out.with_suffix(".png")), "seconds": round(time.monotonic() - t0, 3),
+              "samples_per_pixel": last["stats"]["samples_per_pixel"], "blender": bpy.app.version_string,
+              "stats": last["stats"]}
+    attributes = {"adrrs_settings": json.dumps(last["settings"]), "adrrs_stats": json.dumps(last["stats"]),
+                  "adrrs_blender": bpy.app.version_string}
+    try:
+        from scenes.render_outputs import write_outputs
+        write_outputs(out, last["image"], attributes)
+        print(f"Wrote {out} and {out.with_suffix('.png')}", file=sys.stderr)
+    except (ImportError, RuntimeError, OSError) as error:
+        # Inside a Blender binary whose own OpenEXR library clashes with the OpenEXR wheel (Debian's 3.4):
+        # hand the image over; `build.py render` writes the EXR and PNG outside Blender.
+        handoff = out.with_suffix(".npz")
+        import numpy as np
+        np.savez(handoff, image=last["image"], attributes=json.dumps(attributes))
+        result["handoff"] = str(handoff)
+        print(f"Could not write the EXR inside this Blender ({error}); image saved to {handoff}", file=sys.stderr)
+    print(json.dumps(result), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
+    code = main(argv)
+    if code:
+        sys.exit(code)

@@ -7,6 +7,7 @@ self.report and ends the render cleanly; nothing here may take Blender down.
 """
 from __future__ import annotations
 
+import os
 import time
 import traceback
 
@@ -27,6 +28,15 @@ last_render = None
 
 class _Cancelled(Exception):
     pass
+
+
+def _test_break_after() -> float:
+    """Test hook: $ADRRS_TEST_BREAK_AFTER seconds after render() starts count as Esc (tests cannot press
+    Esc in a background Blender). Unset in normal use."""
+    try:
+        return float(os.environ.get("ADRRS_TEST_BREAK_AFTER", "0"))
+    except ValueError:
+        return 0.0
 
 
 def _clock(seconds: float) -> str:
@@ -57,7 +67,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
     def render(self, depsgraph):
         global last_render
         last_render = None
-        started = time.monotonic()
+        started = self._started = time.monotonic()
         try:
             last_render = self._render(depsgraph, started)
         except _Cancelled:
@@ -71,8 +81,14 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
 
     # ---- steps ------------------------------------------------------------------------------------------
 
-    def _check_cancel(self):
+    def _break_requested(self) -> bool:
         if self.test_break():
+            return True
+        after = _test_break_after()
+        return after > 0 and time.monotonic() - self._started >= after
+
+    def _check_cancel(self):
+        if self._break_requested():
             raise _Cancelled()
 
     def _render(self, depsgraph, started: float):
@@ -110,7 +126,9 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             self._show(result, image)
         finally:
             self.end_result(result)
-        stats["export_seconds"] = exported.seconds
+        stats["export"] = {"seconds": exported.seconds, "meshes": len(exported.meshes),
+                           "instances": len(exported.instances), "triangles": exported.triangles,
+                           "materials": len(exported.materials), "ignored_lights": len(exported.ignored_lights)}
         stats["warnings"] = list(exported.warnings)
         if skipped:
             stats["skipped"] = skipped
@@ -127,7 +145,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         complete_spp, complete_image = 0, None
         cancelled = False
         while not session.wait(POLL_SECONDS):
-            if self.test_break():
+            if self._break_requested():
                 session.cancel()
                 cancelled = True
                 session.wait()

@@ -210,16 +210,16 @@ def render_size(render) -> tuple:
 def _border(render, width: int, height: int) -> tuple:
     if not render.use_border:
         return (0, 0, 0, 0)
-    # Blender's border is in [0, 1] with y up; the core's in pixels with y down.
-    x0, x1 = round(render.border_min_x * width), round(render.border_max_x * width)
-    y0_up, y1_up = round(render.border_min_y * height), round(render.border_max_y * height)
-    x0, x1 = max(0, min(width, x0)), max(0, min(width, x1))
-    y0, y1 = max(0, min(height, height - y1_up)), max(0, min(height, height - y0_up))
-    if x1 <= x0 or y1 <= y0:
-        return (0, 0, 0, 0)
-    if (x0, y0, x1, y1) == (0, 0, width, height):
-        return (0, 0, 0, 0)
-    return (x0, y0, x1, y1)
+    # Blender's border is in [0, 1] with y up; it truncates border * size in single precision (checked
+    # against the result sizes Blender 3.4 and 5.0 hand an engine). The core's border is in pixels, y down.
+    def edge(fraction, size):
+        return max(0, min(size, int(np.float32(fraction) * np.float32(size))))
+    x0, x1 = edge(render.border_min_x, width), edge(render.border_max_x, width)
+    y0_up, y1_up = edge(render.border_min_y, height), edge(render.border_max_y, height)
+    if x1 <= x0 or y1_up <= y0_up:
+        raise ExportError("the render region (border) is empty: widen it or turn Render Region off")
+    border = (x0, height - y1_up, x1, height - y0_up)
+    return (0, 0, 0, 0) if border == (0, 0, width, height) else border
 
 
 def export_camera(scene, camera_object, exported: ExportedScene) -> ExportedCamera:

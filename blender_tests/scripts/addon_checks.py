@@ -1,0 +1,349 @@
+"""Checks of the add-on inside Blender (the bpy 5.0 module or `blender -b` 3.4). Usage:
+addon_checks.py CHECK TMPDIR. Each check reports facts as JSON; the assertions live in test_addon.py."""
+import math
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import _bootstrap  # noqa: E402
+
+_bootstrap.add_core_to_path()
+import bpy  # noqa: E402
+import numpy as np  # noqa: E402
+
+from scenes import cornell_box  # noqa: E402
+from scenes.blender_addon import enable_addon, engine_module  # noqa: E402
+from scenes.blender_scene import build_in_blender  # noqa: E402
+
+CHECKS = {}
+
+
+def check(fn):
+    CHECKS[fn.__name__] = fn
+    return fn
+
+
+def cornell(width=32, height=32, samples=8):
+    scene = build_in_blender(cornell_box.build(width, height))
+    scene.render.engine = "ADRRS"
+    scene.adrrs.samples = samples
+    return scene
+
+
+def render(scene, path=None):
+    """Render with F12's operator; returns (last_render or None, error message or None, seconds)."""
+    t0 = time.monotonic()
+    error = None
+    if path:
+        scene.render.filepath = str(path)
+        scene.render.image_settings.file_format = "OPEN_EXR"
+        scene.render.image_settings.color_depth = "32"
+    try:
+        bpy.ops.render.render(write_still=bool(path))
+    except RuntimeError as e:
+        error = str(e)
+    return engine_module().last_render, error, time.monotonic() - t0
+
+
+def load_pixels(path):
+    """An EXR read by Blender itself, as (H, W, 4) rows top to bottom."""
+    image = bpy.data.images.load(str(path))
+    w, h = image.size
+    pixels = np.empty(w * h * 4, np.float32)
+    image.pixels.foreach_get(pixels)
+    bpy.data.images.remove(image)
+    return pixels.reshape(h, w, 4)[::-1]
+
+
+@check
+def engine(tmp):
+    enable_addon(prefer_installed=False)
+    scene = cornell()
+    last, error, _ = render(scene, os.path.join(tmp, "cornell.exr"))
+    written = load_pixels(os.path.join(tmp, "cornell.exr"))
+    import addon_panel_probe  # noqa: F401  (lists the panels ADRRS shows)
+    return {"engine": scene.render.engine, "error": error, "rendered": last is not None,
+            "stats_spp": last["stats"]["samples_per_pixel"] if last else None,
+            "max_abs_diff_written_vs_engine": float(np.abs(written - last["image"]).max()) if last else None,
+            "image_mean": float(last["image"][..., :3].mean()) if last else None,
+            "panels": addon_panel_probe.panels_for("ADRRS"),
+            "defaults": {k: getattr(bpy.types.Scene.bl_rna.properties["adrrs"].fixed_type.properties[k], "default", None)
+                         for k in ("samples", "time_limit", "max_depth", "rr_mode", "cache_resolution",
+                                   "window_width", "training_budget", "seed")}}
+
+
+@check
+def roundtrip(tmp):
+    enable_addon(prefer_installed=False)
+    scene = cornell()
+    values = {"samples": 77, "time_limit": 12.5, "max_depth": 9, "rr_mode": "CLASSIC", "cache_resolution": 123,
+              "window_width": 2.5, "training_budget": 0.3, "seed": 42, "max_split": 4.0, "min_survival": 0.1,
+              "max_tree_copies": 50, "pixel_filter": "BLACKMAN_HARRIS", "filter_width": 2.0,
+              "cache_max_megabytes": 64.0}
+    for k, v in values.items():
+        setattr(scene.adrrs, k, v)
+    path = os.path.join(tmp, "roundtrip.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    loaded = bpy.context.scene
+    back = {k: getattr(loaded.adrrs, k) for k in values}
+    loaded.adrrs.samples, loaded.adrrs.time_limit = 2, 0.0
+    last, error, _ = render(loaded)
+    return {"saved": values, "loaded": back, "engine": loaded.render.engine, "error": error,
+            "settings": last["settings"] if last else None}
+
+
+@check
+def cancel(tmp):
+    enable_addon(prefer_installed=False)
+    scene = cornell(48, 48, samples=1 << 20)
+    os.environ["ADRRS_TEST_BREAK_AFTER"] = "2.0"
+    try:
+        last, error, seconds = render(scene)
+    finally:
+        del os.environ["ADRRS_TEST_BREAK_AFTER"]
+    image = last["image"] if last else None
+    return {"error": error, "seconds": seconds, "cancelled": last["cancelled"] if last else None,
+            "spp": last["stats"]["samples_per_pixel"] if last else None,
+            "min_alpha": float(image[..., 3].min()) if image is not None else None,
+            "mean": float(image[..., :3].mean()) if image is not None else None}
+
+
+@check
+def empty_and_unlit(tmp):
+    enable_addon(prefer_installed=False)
+    out = {}
+    # Only a camera, black world: black image and a warning, no exception.
+    scene = cornell()
+    for obj in [o for o in scene.objects if o.type != "CAMERA"]:
+        bpy.data.objects.remove(obj, do_unlink=True)
+    last, error, _ = render(scene)
+    out["empty"] = {"error": error, "rendered": last is not None, "max": float(last["image"][..., :3].max()),
+                    "skipped": last["stats"].get("skipped"), "warnings": last["stats"]["warnings"]}
+    # Only a camera and a grey world: the image is the world's radiance (analytic).
+    background = scene.world.node_tree.nodes["Background"]
+    background.inputs["Color"].default_value = (0.25, 0.5, 0.75, 1.0)
+    background.inputs["Strength"].default_value = 2.0
+    last, error, _ = render(scene)
+    out["world_only"] = {"error": error, "mean_rgb": last["image"][..., :3].mean(axis=(0, 1)).tolist(),
+                         "std_rgb": last["image"][..., :3].std(axis=(0, 1)).tolist()}
+    # The Cornell box with its lamp material made black and a lamp object instead: black with warnings.
+    scene = cornell()
+    scene.world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
+    for mat in bpy.data.materials:
+        for node in mat.node_tree.nodes if mat.node_tree else ():
+            if node.type == "EMISSION":
+                node.inputs["Strength"].default_value = 0.0
+    light = bpy.data.objects.new("Point", bpy.data.lights.new("Point", "POINT"))
+    scene.collection.objects.link(light)
+    last, error, _ = render(scene)
+    out["unlit"] = {"error": error, "max": float(last["image"][..., :3].max()), "warnings": last["stats"]["warnings"],
+                    "skipped": last["stats"].get("skipped"), "alpha_mean": float(last["image"][..., 3].mean())}
+    # No camera: a clear error, the render stops.
+    scene.camera = None
+    for obj in [o for o in scene.objects if o.type == "CAMERA"]:
+        bpy.data.objects.remove(obj, do_unlink=True)
+    engine_module().last_render = None
+    last, error, _ = render(scene)
+    out["no_camera"] = {"error": error, "rendered": last is not None}
+    return out
+
+
+@check
+def bad_geometry(tmp):
+    enable_addon(prefer_installed=False)
+    scene = cornell()
+    mesh = bpy.data.meshes.new("broken")
+    mesh.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 0), (0, 0, 0), (0, 0, 0)], [], [(0, 1, 2), (3, 4, 5)])
+    mesh.vertices[1].co = (float("nan"), 0.0, 0.0)
+    obj = bpy.data.objects.new("BrokenObject", mesh)
+    scene.collection.objects.link(obj)
+    last, nan_error, _ = render(scene)
+    mesh.vertices[1].co = (1.0, 0.0, 0.0)  # now only a zero-area triangle is left: renders, counted
+    last, error, _ = render(scene)
+    return {"nan_error": nan_error, "error": error, "rendered": last is not None,
+            "degenerate": last["stats"]["scene"]["degenerate_triangles"] if last else None,
+            "finite": bool(np.isfinite(last["image"]).all()) if last else None}
+
+
+def _export(scene):
+    from importlib import import_module
+    export = import_module(engine_module().__name__.rsplit(".", 1)[0] + ".export")
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    return export.export_scene(depsgraph)
+
+
+def _principled(name, base, emission=(0, 0, 0), strength=0.0, metallic=0.0):
+    mat = bpy.data.materials.new(name)
+    if mat.node_tree is None:
+        mat.use_nodes = True
+    node = next(n for n in mat.node_tree.nodes if n.type == "BSDF_PRINCIPLED")
+    node.inputs["Base Color"].default_value = (*base, 1.0)
+    emission_socket = node.inputs.get("Emission Color") or node.inputs["Emission"]
+    emission_socket.default_value = (*emission, 1.0)
+    node.inputs["Emission Strength"].default_value = strength
+    node.inputs["Metallic"].default_value = metallic
+    return mat
+
+
+def _nodes_material(name, build):
+    mat = bpy.data.materials.new(name)
+    if mat.node_tree is None:
+        mat.use_nodes = True
+    tree = mat.node_tree
+    tree.nodes.clear()
+    out = tree.nodes.new("ShaderNodeOutputMaterial")
+    tree.links.new(build(tree).outputs[0], out.inputs["Surface"])
+    return mat
+
+
+@check
+def materials(tmp):
+    enable_addon(prefer_installed=False)
+    scene = cornell()
+    mats = {}
+    mats["principled"] = _principled("principled", (0.2, 0.4, 0.6))
+    mats["principled_emit"] = _principled("principled_emit", (0.5, 0.5, 0.5), (1.0, 0.5, 0.25), 4.0)
+    mats["principled_metal"] = _principled("principled_metal", (0.9, 0.9, 0.9), metallic=1.0)
+
+    def diffuse(tree):
+        n = tree.nodes.new("ShaderNodeBsdfDiffuse")
+        n.inputs["Color"].default_value = (0.1, 0.2, 0.3, 1)
+        return n
+
+    def emission(tree):
+        n = tree.nodes.new("ShaderNodeEmission")
+        n.inputs["Color"].default_value = (1, 1, 0.5, 1)
+        n.inputs["Strength"].default_value = 3.0
+        return n
+
+    def mix(tree):
+        m = tree.nodes.new("ShaderNodeMixShader")
+        m.inputs["Fac"].default_value = 0.25
+        tree.links.new(diffuse(tree).outputs[0], m.inputs[1])
+        tree.links.new(emission(tree).outputs[0], m.inputs[2])
+        return m
+
+    def add(tree):
+        a = tree.nodes.new("ShaderNodeAddShader")
+        tree.links.new(diffuse(tree).outputs[0], a.inputs[0])
+        tree.links.new(emission(tree).outputs[0], a.inputs[1])
+        return a
+
+    def glossy(tree):
+        n = tree.nodes.new("ShaderNodeBsdfGlossy")
+        n.name = "ShinyNode"
+        return n
+
+    def textured(tree):
+        n = diffuse(tree)
+        tex = tree.nodes.new("ShaderNodeTexChecker")
+        tree.links.new(tex.outputs["Color"], n.inputs["Color"])
+        return n
+
+    for name, build in (("diffuse", diffuse), ("emission", emission), ("mix", mix), ("add", add),
+                        ("glossy", glossy), ("textured", textured)):
+        mats[name] = _nodes_material(name, build)
+    for i, (name, mat) in enumerate(mats.items()):
+        mesh = bpy.data.meshes.new(f"m_{name}")
+        mesh.from_pydata([(i, 0, 5), (i + 0.5, 0, 5), (i, 0.5, 5)], [], [(0, 1, 2)])
+        mesh.materials.append(mat)
+        obj = bpy.data.objects.new(f"o_{name}", mesh)
+        scene.collection.objects.link(obj)
+    exported = _export(scene)
+    described = {m.name: {"kind": m.kind, "albedo": list(m.albedo), "emission": list(m.emission)}
+                 for m in exported.materials}
+    return {"materials": described, "warnings": exported.warnings}
+
+
+@check
+def instances(tmp):
+    enable_addon(prefer_installed=False)
+    scene = cornell()
+    # A collection with one subdivided cube, instanced three times by empties.
+    collection = bpy.data.collections.new("props")
+    cube_mesh = bpy.data.meshes.new("cube")
+    import bmesh
+    bm = bmesh.new()
+    bmesh.ops.create_cube(bm, size=0.2)
+    bm.to_mesh(cube_mesh)
+    bm.free()
+    cube = bpy.data.objects.new("cube", cube_mesh)
+    cube.modifiers.new("subsurf", "SUBSURF").levels = 1
+    cube.modifiers["subsurf"].render_levels = 2
+    collection.objects.link(cube)
+    for i in range(3):
+        empty = bpy.data.objects.new(f"instancer{i}", None)
+        empty.instance_type = "COLLECTION"
+        empty.instance_collection = collection
+        empty.location = (0.5 + 0.1 * i, 0.5, 0.3)
+        scene.collection.objects.link(empty)
+    # Two linked duplicates share one mesh; a render-hidden and a holdout object are left out.
+    shared = bpy.data.meshes.new("shared")
+    shared.from_pydata([(0, 0, 0), (0.1, 0, 0), (0, 0.1, 0)], [], [(0, 1, 2)])
+    for name in ("dup_a", "dup_b", "hidden", "holdout"):
+        obj = bpy.data.objects.new(name, shared)
+        scene.collection.objects.link(obj)
+    bpy.data.objects["hidden"].hide_render = True
+    bpy.data.objects["holdout"].is_holdout = True
+    scene.adrrs.samples = 1
+    last, error, _ = render(scene)
+    base_scene = cornell()
+    base_scene.adrrs.samples = 1
+    base, _, _ = render(base_scene)
+    return {"error": error, "export": last["stats"]["export"], "scene": last["stats"]["scene"],
+            "base_export": base["stats"]["export"]}
+
+
+@check
+def normals_and_uvs(tmp):
+    enable_addon(prefer_installed=False)
+    scene = cornell()
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=16, ring_count=8, radius=0.3, location=(0, 0, 0))
+    sphere = bpy.context.active_object
+    sphere.name = "sphere"
+    for p in sphere.data.polygons:
+        p.use_smooth = True
+    flat_exported = None
+    exported = _export(scene)
+    mesh = next(m for m in exported.meshes if m.name == "sphere")
+    positions = mesh.positions[mesh.triangles.astype(np.int64)]  # (M, 3, 3)
+    radial = positions / np.linalg.norm(positions, axis=2, keepdims=True)
+    cosines = np.sum(radial * mesh.normals, axis=2) if mesh.normals is not None else None
+    for p in sphere.data.polygons:
+        p.use_smooth = False
+    flat_exported = _export(scene)
+    flat = next(m for m in flat_exported.meshes if m.name == "sphere")
+    return {"has_normals": mesh.normals is not None, "min_cos_normal_radial": float(cosines.min()),
+            "has_uvs": mesh.uvs is not None,
+            "uv_range": [float(mesh.uvs.min()), float(mesh.uvs.max())] if mesh.uvs is not None else None,
+            "flat_has_normals": flat.normals is not None}
+
+
+@check
+def camera(tmp):
+    enable_addon(prefer_installed=False)
+    scene = cornell(40, 30)
+    cam = scene.camera.data
+    cam.sensor_fit = "VERTICAL"
+    cam.sensor_height = 20.0
+    cam.lens = 30.0
+    cam.shift_x, cam.shift_y = 0.1, -0.05
+    cam.clip_start, cam.clip_end = 0.5, 50.0
+    scene.camera.scale = (2.0, 2.0, 2.0)  # Blender ignores camera scale
+    scene.render.resolution_percentage = 50
+    scene.render.use_border = True
+    scene.render.border_min_x, scene.render.border_max_x = 0.25, 0.75
+    scene.render.border_min_y, scene.render.border_max_y = 0.0, 0.5
+    c = _export(scene).camera
+    expected_fov = 2 * math.atan(20.0 / 2 / 30.0)
+    return {"fov": c.fov, "expected_fov": expected_fov, "fit": c.sensor_fit, "shift": [c.shift_x, c.shift_y],
+            "clip": [c.clip_start, c.clip_end], "size": [c.width, c.height], "border": list(c.border),
+            "matrix_column_norms": np.linalg.norm(c.matrix[:3, :3], axis=0).tolist(), "projection": c.projection}
+
+
+if __name__ == "__main__":
+    name, tmp = _bootstrap.script_args()[:2]
+    _bootstrap.report(blender=bpy.app.version_string, **CHECKS[name](tmp))

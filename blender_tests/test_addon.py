@@ -1,0 +1,125 @@
+"""The add-on inside both Blenders (the bpy 5.0 module and Debian's `blender -b` 3.4): engine registration,
+the written result, settings round trip, cancel, empty/unlit scenes, bad input, export of materials,
+instances, normals, UVs and the camera. The facts are gathered by scripts/addon_checks.py."""
+import math
+
+import pytest
+
+from blender_helpers import run_blender_binary, run_bpy_module
+
+BLENDERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
+
+
+@pytest.fixture(params=sorted(BLENDERS))
+def blender(request, tmp_path):
+    def run(check, reports_errors=False):
+        return BLENDERS[request.param]("addon_checks.py", check, tmp_path, reports_errors=reports_errors)
+    return run
+
+
+def test_engine_is_registered_used_and_writes_the_combined_pass(blender):
+    r = blender("engine")
+    # Blender silently renders with another engine when ours is missing: check ours really ran.
+    assert r["engine"] == "ADRRS" and r["rendered"] and r["error"] is None
+    assert r["stats_spp"] == 8 and r["image_mean"] > 0.05
+    # The EXR Blender wrote from the Combined pass is exactly the core's scene-linear image.
+    assert r["max_abs_diff_written_vs_engine"] == 0.0
+    panels = r["panels"]
+    assert {"ADRRS_PT_sampling", "ADRRS_PT_roulette", "ADRRS_PT_advanced"} <= set(panels["render"])
+    assert "RENDER_PT_color_management" in panels["render"]
+    assert {"EEVEE_MATERIAL_PT_surface", "EEVEE_MATERIAL_PT_context_material"} <= set(panels["material"])
+    assert "EEVEE_WORLD_PT_surface" in panels["world"]
+    assert {"DATA_PT_camera", "DATA_PT_lens", "DATA_PT_light"} <= set(panels["data"])
+    assert not any(p.startswith("CYCLES_") for ps in panels.values() for p in ps)
+    assert r["defaults"] == {"samples": 128, "time_limit": 0.0, "max_depth": 16, "rr_mode": "ADRRS",
+                             "cache_resolution": 32, "window_width": 5.0,
+                             "training_budget": pytest.approx(0.15), "seed": 0}
+
+
+def test_settings_survive_save_and_load(blender):
+    r = blender("roundtrip")
+    assert r["engine"] == "ADRRS" and r["error"] is None
+    for key, value in r["saved"].items():
+        assert r["loaded"][key] == pytest.approx(value), key
+    s = r["settings"]  # and they reach the core
+    assert s["roulette"] == "classic" and s["max_depth"] == 9 and s["cache_resolution"] == 123
+    assert s["window_width"] == 2.5 and s["seed"] == 42 and s["pixel_filter"] == "blackman_harris"
+    assert s["max_split"] == 4.0 and s["max_tree_copies"] == 50
+
+
+def test_cancel_stops_within_a_second_and_keeps_a_complete_image(blender):
+    r = blender("cancel")  # Esc (the test hook) 2 s into a render of 2^20 samples per pixel
+    assert r["error"] is None and r["cancelled"] is True
+    assert r["seconds"] < 2.0 + 1.0
+    assert r["spp"] >= 1 and r["min_alpha"] == 1.0 and r["mean"] > 0.05  # every pixel has its samples
+
+
+def test_empty_and_unlit_scenes_give_the_documented_results(blender):
+    r = blender("empty_and_unlit", reports_errors=True)
+    assert r["empty"]["error"] is None and r["empty"]["rendered"] and r["empty"]["max"] == 0.0
+    assert r["empty"]["skipped"] == "no light in the scene"
+    # Nothing but a constant world: every pixel is the world's radiance (colour x strength 2).
+    assert r["world_only"]["error"] is None
+    assert r["world_only"]["mean_rgb"] == pytest.approx([0.5, 1.0, 1.5], rel=1e-6)
+    assert max(r["world_only"]["std_rgb"]) < 1e-6
+    unlit = r["unlit"]
+    assert unlit["error"] is None and unlit["max"] == 0.0 and unlit["alpha_mean"] == 1.0
+    assert unlit["skipped"] == "no light in the scene"
+    assert any("lamp" in w and "Point" in w for w in unlit["warnings"])
+    assert "camera" in r["no_camera"]["error"].lower() and not r["no_camera"]["rendered"]
+
+
+def test_bad_geometry_is_a_clear_error_or_counted(blender):
+    r = blender("bad_geometry", reports_errors=True)
+    assert "BrokenObject" in r["nan_error"] and "NaN" in r["nan_error"]
+    assert r["error"] is None and r["rendered"] and r["degenerate"] == 1 and r["finite"]
+
+
+def test_materials_reduce_to_albedo_and_emission(blender):
+    r = blender("materials")
+    m = r["materials"]
+
+    def close(a, b):
+        return a == pytest.approx(b, abs=1e-6)
+
+    assert close(m["principled"]["albedo"], [0.2, 0.4, 0.6]) and close(m["principled"]["emission"], [0, 0, 0])
+    assert close(m["principled_emit"]["emission"], [4.0, 2.0, 1.0])  # colour x strength, either socket naming
+    assert close(m["diffuse"]["albedo"], [0.1, 0.2, 0.3])
+    assert m["emission"]["kind"] == "emission" and close(m["emission"]["emission"], [3.0, 3.0, 1.5])
+    assert close(m["mix"]["albedo"], [0.075, 0.15, 0.225]) and close(m["mix"]["emission"], [0.75, 0.75, 0.375])
+    assert close(m["add"]["albedo"], [0.1, 0.2, 0.3]) and close(m["add"]["emission"], [3.0, 3.0, 1.5])
+    assert close(m["glossy"]["albedo"], [0.8, 0.8, 0.8])
+    warnings = " ".join(r["warnings"])
+    assert "'glossy'" in warnings and "ShinyNode" in warnings
+    assert "'principled_metal'" in warnings and "metallic" in warnings
+    assert "'textured'" in warnings and "Checker" in warnings
+    assert sum("'glossy'" in w for w in r["warnings"]) == 1  # one warning per material
+
+
+def test_instances_modifiers_and_visibility(blender):
+    r = blender("instances")
+    base, export, scene = r["base_export"], r["export"], r["scene"]
+    # +1 subdivided cube (render levels 2: 6 x 16 quads) shared by 3 collection instances,
+    # +1 triangle shared by 2 linked duplicates; the render-hidden and the holdout object are left out.
+    assert export["meshes"] == base["meshes"] + 2
+    assert export["instances"] == base["instances"] + 3 + 2
+    assert export["triangles"] == 24 + 6 * 16 * 2 + 1
+    assert scene["instances"] == export["instances"] and r["error"] is None
+
+
+def test_smooth_normals_and_uvs(blender):
+    r = blender("normals_and_uvs")
+    assert r["has_normals"] and r["min_cos_normal_radial"] > 0.999  # a smooth sphere's normals are radial
+    assert r["has_uvs"] and 0.0 <= r["uv_range"][0] < r["uv_range"][1] <= 1.0
+    assert not r["flat_has_normals"]
+
+
+def test_camera_export(blender):
+    r = blender("camera")
+    assert r["projection"] == "perspective" and r["fit"] == "vertical"
+    assert r["fov"] == pytest.approx(r["expected_fov"], rel=1e-6)
+    assert r["shift"] == pytest.approx([0.1, -0.05]) and r["clip"] == pytest.approx([0.5, 50.0])
+    assert r["size"] == [20, 15]  # 40 x 30 at 50 %
+    # Border x 0.25-0.75, y 0-0.5 (y up) of 20 x 15, truncated like Blender: rows 8-15 from the top.
+    assert r["border"] == [5, 8, 15, 15]
+    assert r["matrix_column_norms"] == pytest.approx([1.0, 1.0, 1.0])

@@ -11,10 +11,29 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = Path(__file__).resolve().parent / "scripts"
+
+# The Cornell box reference (conftest.cycles_cornell): 128 x 128, Cycles in bpy 5.0 with the reference
+# settings, 1024 samples, deep bounces (our max depth 64 = Cycles' 63 bounces).
+CORNELL_SIZE = 128
+CORNELL_CYCLES_SAMPLES = 1024
+MAX_DEPTH = 64
+
+
+def tile_t(diff, tile=8):
+    """Per tile x tile block and channel: mean of the per-pixel difference over its standard error.
+
+    Under agreement every pixel's difference has mean 0 whatever the image content, so |t| is about
+    N(0, 1) per block once pixels average enough samples. Edges not filling a block are left out."""
+    h, w = (diff.shape[0] // tile) * tile, (diff.shape[1] // tile) * tile
+    d = diff[:h, :w].reshape(h // tile, tile, w // tile, tile, -1)
+    mean = d.mean(axis=(1, 3))
+    se = d.std(axis=(1, 3), ddof=1) / tile
+    return mean / np.maximum(se, 1e-6)
 
 
 def _result(proc: subprocess.CompletedProcess, what: str, ok_codes=(0,)) -> dict:

@@ -8,26 +8,16 @@ a 2% change in the light's radiance fails many tiles. Checked for both classic r
 import numpy as np
 import pytest
 
-from adrrs_core.image_io import read_exr
-from blender_helpers import run_bpy_module
+from blender_helpers import CORNELL_SIZE, MAX_DEPTH, tile_t
 from scenes import cornell_box
 from scenes.spec import to_core
 
 import adrrs_core as core
 
-WIDTH = HEIGHT = 128
-MAX_DEPTH = 64
+WIDTH = HEIGHT = CORNELL_SIZE
 # Enough samples on both sides that per-pixel errors are close to Gaussian (roulette and splitting make
-# single samples heavy-tailed); Cycles takes ~25 s for this on 2 cores.
-CYCLES_SAMPLES, CORE_SAMPLES = 1024, 2048
-
-
-def tile_t(diff, tile=8):
-    h, w = diff.shape[:2]
-    d = diff.reshape(h // tile, tile, w // tile, tile, -1)
-    mean = d.mean(axis=(1, 3))
-    se = d.std(axis=(1, 3), ddof=1) / tile
-    return mean / np.maximum(se, 1e-6)
+# single samples heavy-tailed); Cycles takes ~25 s for its 1024 on 2 cores (conftest.cycles_cornell).
+CORE_SAMPLES = 2048
 
 
 def render_core(samples, seed, emission_scale=1.0, roulette="classic"):
@@ -39,13 +29,9 @@ def render_core(samples, seed, emission_scale=1.0, roulette="classic"):
     return core.render(scene, camera, settings)[0]
 
 
-@pytest.fixture(scope="module")
-def cycles(tmp_path_factory):
-    out = tmp_path_factory.mktemp("cycles") / "cornell_box.exr"
-    run_bpy_module("cycles_reference.py", "cornell_box", out, WIDTH, HEIGHT, CYCLES_SAMPLES, MAX_DEPTH, 1)
-    image = read_exr(out)
-    assert image.shape == (HEIGHT, WIDTH, 4)
-    return image
+@pytest.fixture
+def cycles(cycles_cornell):
+    return cycles_cornell
 
 
 def test_adrrs_matches_cycles(cycles):

@@ -1,0 +1,62 @@
+"""Render a scene of scenes/ with the ADRRS add-on or with Cycles (reference settings) to an EXR written by
+Blender itself. Arguments: renderer (cycles | classic | adrrs), camera variant, scene module, output path,
+width, height, samples, max_depth, seed.
+
+Camera variants exercise the export's camera mapping against Cycles' own: 'default' (the scene's camera),
+'vertical_shift' (portrait frame, vertical sensor fit, lens shift, 50 % resolution), 'ortho_border'
+(orthographic, horizontal fit, a cropped render region)."""
+import importlib
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import _bootstrap  # noqa: E402
+
+_bootstrap.add_core_to_path()
+import bpy  # noqa: E402
+
+from scenes.blender_addon import enable_addon, engine_module  # noqa: E402
+from scenes.blender_scene import build_in_blender, configure_cycles_reference  # noqa: E402
+
+
+def apply_variant(scene, variant):
+    cam = scene.camera.data
+    if variant == "vertical_shift":
+        scene.render.resolution_x, scene.render.resolution_y = scene.render.resolution_y, scene.render.resolution_x * 2
+        scene.render.resolution_percentage = 50
+        cam.sensor_fit = "VERTICAL"
+        cam.sensor_height = 24.0
+        cam.lens = 30.0
+        cam.shift_x, cam.shift_y = 0.12, -0.08
+    elif variant == "ortho_border":
+        cam.type = "ORTHO"
+        cam.sensor_fit = "HORIZONTAL"
+        cam.ortho_scale = 2.4
+        scene.render.use_border = True
+        scene.render.use_crop_to_border = True
+        scene.render.border_min_x, scene.render.border_max_x = 0.15, 0.8
+        scene.render.border_min_y, scene.render.border_max_y = 0.3, 0.95
+    elif variant != "default":
+        raise SystemExit(f"unknown camera variant {variant}")
+
+
+renderer, variant, name, out, width, height, samples, max_depth, seed = _bootstrap.script_args()
+spec = importlib.import_module(f"scenes.{name}").build(int(width), int(height))
+scene = build_in_blender(spec)
+apply_variant(scene, variant)
+if renderer == "cycles":
+    configure_cycles_reference(scene, int(samples), int(max_depth), int(seed))
+else:
+    enable_addon(prefer_installed=False)
+    scene.render.engine = "ADRRS"
+    assert scene.render.engine == "ADRRS"
+    props = scene.adrrs
+    props.samples, props.max_depth, props.seed = int(samples), int(max_depth), int(seed)
+    props.rr_mode = renderer.upper()
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+scene.render.filepath = out
+bpy.ops.render.render(write_still=True)
+stats = engine_module().last_render["stats"] if renderer != "cycles" else {}
+_bootstrap.report(blender=bpy.app.version_string, output=out, engine=scene.render.engine,
+                  spp=stats.get("samples_per_pixel"), warnings=stats.get("warnings"))

@@ -163,6 +163,24 @@ def test(pytest_args):
         run([VENV_PYTHON, "-m", "pytest", "core/tests", "blender_tests", *pytest_args], cwd=ROOT)
 
 
+def blender_env(env: dict) -> dict:
+    """Environment for a Blender binary: without this Python's directories on PATH.
+
+    A Blender built against the system Python (Debian's) finds its Python home through the `python3.11`
+    on PATH; a pyenv or venv interpreter first on PATH (as `pyenv exec` arranges) would hand Blender
+    that interpreter's standard library and none of its own packages (numpy)."""
+    ours = set()
+    for exe in (sys.executable, getattr(sys, "_base_executable", sys.executable)):
+        for p in (Path(exe), Path(exe).resolve()):
+            ours.add(str(p.parent))
+    ours.add(str(VENV / "bin"))
+    env = dict(env)
+    env["PATH"] = os.pathsep.join(d for d in env.get("PATH", "").split(os.pathsep) if d and d not in ours)
+    for key in ("PYTHONHOME", "VIRTUAL_ENV", "PYTHONPATH"):
+        env.pop(key, None)
+    return env
+
+
 def blender_command(blender: str | None, script: Path, script_args) -> list:
     """How to run a script inside Blender: the bpy module of the venv, or `PATH -b` of a Blender binary."""
     if blender is None:
@@ -179,7 +197,7 @@ def render(args, script_args):
     script = ROOT / "scenes" / "render_in_blender.py"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     if args.blender:  # a Blender binary finds the core in the venv, after its own paths
-        env["ADRRS_SITE_PACKAGES"] = venv_site_packages()
+        env = dict(blender_env(os.environ), ADRRS_SITE_PACKAGES=venv_site_packages())
     cmd = blender_command(args.blender, script, script_args)
     print("  $ " + " ".join(str(c) for c in cmd), flush=True)
     if {"-h", "--help"} & set(script_args):
@@ -213,14 +231,114 @@ def bench(args):
                 env=env)
 
 
-def package():
+# ---- Packaging ------------------------------------------------------------------------------------
+
+ADDON = ROOT / "addon"
+ADDON_ID = "adrrs"
+BUNDLED = ("embreex", "OpenEXR")  # runtime wheels the add-on ships besides the core (numpy comes with Blender)
+WHEEL_CACHE = ROOT / "build" / "wheels"
+INSTALL_SCRIPT = ROOT / "scenes" / "install_in_blender.py"
+
+
+def addon_version() -> str:
+    import ast
+    tree = ast.parse((ADDON / "__init__.py").read_text())
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and getattr(node.targets[0], "id", None) == "bl_info":
+            return ".".join(map(str, ast.literal_eval(node.value)["version"]))
+    raise BuildError("addon/__init__.py has no bl_info version")
+
+
+def pinned(name: str) -> str:
+    for line in REQUIREMENTS.read_text().splitlines():
+        if line.split("==")[0].strip().lower() == name.lower():
+            return line.split("#")[0].strip()
+    raise BuildError(f"requirements.txt pins no version of {name}")
+
+
+def bundled_wheels() -> list:
+    """The pinned runtime wheels, downloaded once into build/wheels (offline afterwards)."""
+    WHEEL_CACHE.mkdir(parents=True, exist_ok=True)
+    wheels = []
+    for name in BUNDLED:
+        spec = pinned(name)
+        version = spec.split("==")[1]
+        found = [w for w in WHEEL_CACHE.glob("*.whl")
+                 if w.name.lower().startswith(f"{name.lower()}-{version}-") and "cp311" in w.name]
+        if not found:
+            with step(f"downloading the {spec} wheel"):
+                run([VENV_PYTHON, "-m", "pip", "download", "--quiet", "--no-deps", "--only-binary=:all:",
+                     "-d", WHEEL_CACHE, spec])
+            found = [w for w in WHEEL_CACHE.glob("*.whl") if w.name.lower().startswith(f"{name.lower()}-{version}-")]
+        if not found:
+            raise BuildError(f"pip gave no cp311 wheel for {spec}")
+        wheels.append(sorted(found)[-1])
+    return wheels
+
+
+def manifest(version: str, wheels) -> str:
+    """blender_manifest.toml for Blender 4.2+ (extensions); Blender 3.4-4.1 read bl_info instead."""
+    wheel_list = ", ".join(f'"./wheels/{w.name}"' for w in wheels)
+    return f"""schema_version = "1.0.0"
+id = "{ADDON_ID}"
+version = "{version}"
+name = "ADRRS Render Engine"
+tagline = "Path tracer with adjoint-driven Russian roulette and splitting"
+maintainer = "ADRRS developers"
+type = "add-on"
+tags = ["Render"]
+blender_version_min = "4.2.0"
+license = ["SPDX:Apache-2.0"]
+platforms = ["linux-x64"]
+wheels = [{wheel_list}]
+
+[permissions]
+files = "Reads the scene's files and writes renders"
+"""
+
+
+def package() -> Path:
+    """dist/adrrs-<version>.zip: one folder `adrrs/` with the add-on, its manifest and the cp311 wheels;
+    installs offline as an extension (4.2-5.0) and as a legacy add-on (3.4-4.1)."""
     build()
-    wheel = next(DIST.glob("adrrs_core-*.whl"))
-    print(f"[build.py] core wheel: {wheel}")
-    if (ROOT / "addon" / "__init__.py").exists():
-        with step("zipping the add-on"):
-            archive = shutil.make_archive(str(DIST / "adrrs_addon"), "zip", root_dir=ROOT, base_dir="addon")
-        print(f"[build.py] add-on: {archive}")
+    version = addon_version()
+    core_wheel = next(DIST.glob("adrrs_core-*.whl"))
+    wheels = [core_wheel, *bundled_wheels()]
+    archive = DIST / f"{ADDON_ID}-{version}.zip"
+    sources = sorted(p for p in ADDON.rglob("*") if p.is_file() and "__pycache__" not in p.parts
+                     and p.relative_to(ADDON).parts[0] not in ("_vendor", "wheels"))
+    wanted = digest(sources + wheels)
+    stamp = archive.with_suffix(".sha256")
+    if archive.exists() and stamp.exists() and stamp.read_text() == wanted:
+        print(f"[build.py] package: up to date ({archive})")
+        return archive
+    import zipfile
+    with step(f"zipping {archive.name}"):
+        with zipfile.ZipFile(archive.with_suffix(".partial"), "w", zipfile.ZIP_DEFLATED) as z:
+            for path in sources:
+                z.write(path, f"{ADDON_ID}/{path.relative_to(ADDON).as_posix()}")
+            z.writestr(f"{ADDON_ID}/blender_manifest.toml", manifest(version, wheels))
+            z.write(ROOT / "LICENSE", f"{ADDON_ID}/LICENSE")
+            for wheel in wheels:  # wheels are zips already
+                z.write(wheel, f"{ADDON_ID}/wheels/{wheel.name}", compress_type=zipfile.ZIP_STORED)
+        archive.with_suffix(".partial").replace(archive)
+    stamp.write_text(wanted)
+    print(f"[build.py] add-on: {archive} ({archive.stat().st_size / 2**20:.1f} MiB)")
+    return archive
+
+
+def install(args):
+    """Install the packaged zip into a Blender binary's user profile and enable it."""
+    archive = package()
+    blender = args.blender or shutil.which("blender")
+    if not blender:
+        raise BuildError("no Blender binary given (--blender PATH) and none on PATH")
+    cmd = blender_command(blender, INSTALL_SCRIPT, [archive])
+    # Not --factory-startup: the user's preferences are loaded, extended by the add-on and saved.
+    cmd.remove("--factory-startup")
+    env = blender_env(os.environ)
+    env.pop("ADRRS_SITE_PACKAGES", None)
+    run(cmd, env=env)
 
 
 def main(argv=None) -> int:
@@ -238,7 +356,9 @@ def main(argv=None) -> int:
     p_bench.add_argument("name", nargs="?", default="all", choices=["all", *BENCHMARKS],
                          help="rays: tracer vs raw Embree throughput; adrrs: relMSE at equal time")
     p_bench.add_argument("extra", nargs=argparse.REMAINDER, help="options for the benchmark script")
-    sub.add_parser("package", help="build the distributable wheel (and add-on zip)")
+    sub.add_parser("package", help="build dist/adrrs-<version>.zip (add-on + bundled wheels)")
+    p_install = sub.add_parser("install", help="install and enable the packaged add-on in a Blender's user profile")
+    p_install.add_argument("--blender", metavar="PATH", help="the Blender binary (default: `blender` on PATH)")
     args, rest = parser.parse_known_args(argv)
     if rest and args.command != "render":
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
@@ -255,6 +375,8 @@ def main(argv=None) -> int:
             bench(args)
         elif args.command == "package":
             package()
+        elif args.command == "install":
+            install(args)
     except BuildError as error:
         print(f"[build.py] error: {error}", file=sys.stderr)
         return 1

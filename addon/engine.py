@@ -81,6 +81,10 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
 
     # ---- steps ------------------------------------------------------------------------------------------
 
+    def _status(self, text: str):
+        # Blender shows only the info part in its header and in `blender -b` output.
+        self.update_stats("", f"ADRRS | {text}")
+
     def _break_requested(self) -> bool:
         if self.test_break():
             return True
@@ -94,10 +98,10 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
     def _render(self, depsgraph, started: float):
         scene = depsgraph.scene
         props = scene.adrrs
-        self.update_stats("ADRRS", "Loading the render core")
+        self._status("Loading the render core")
         core = core_loader.core()
 
-        self.update_stats("ADRRS", "Exporting the scene")
+        self._status("Exporting the scene")
         exported = export_scene(depsgraph, check_cancel=self._check_cancel)
         for warning in exported.warnings:
             self.report({"WARNING"}, f"ADRRS: {warning}")
@@ -113,7 +117,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             skipped = "no light in the scene"
             values.update(samples=1, max_depth=1, roulette="classic", time_limit=0.0)
 
-        self.update_stats("ADRRS", f"Building the BVH ({exported.triangles:,} triangles)")
+        self._status(f"Building the BVH ({exported.triangles:,} triangles)")
         core_scene = core_bridge.build_core_scene(core, exported)
         camera = core_bridge.build_core_camera(core, exported.camera)
         settings = core_bridge.build_core_settings(core, values)
@@ -132,7 +136,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         stats["warnings"] = list(exported.warnings)
         if skipped:
             stats["skipped"] = skipped
-        self.update_stats("ADRRS", ("Cancelled | " if cancelled else "Done | ") +
+        self._status(("Cancelled | " if cancelled else "Done | ") +
                           status_line(stats, values["samples"], time.monotonic() - started))
         return {"image": image, "stats": stats, "settings": values, "border": exported.camera.border,
                 "cancelled": cancelled}
@@ -159,7 +163,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             if time_limit > 0:
                 progress = max(progress, min(1.0, stats["seconds"] / time_limit))
             self.update_progress(progress)
-            self.update_stats("ADRRS", status_line(stats, samples, now - started))
+            self._status(status_line(stats, samples, now - started))
             if now - last_display >= DISPLAY_SECONDS and complete_image is not None:
                 self._show(result, complete_image)
                 self.update_result(result)

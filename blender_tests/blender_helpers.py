@@ -15,6 +15,8 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+from build import blender_env  # noqa: E402  (the one rule for a Blender binary's environment)
 SCRIPTS = Path(__file__).resolve().parent / "scripts"
 
 # The Cornell box reference (conftest.cycles_cornell): 128 x 128, Cycles in bpy 5.0 with the reference
@@ -76,6 +78,6 @@ def run_blender_binary(script: str, *args, timeout: float = 600, reports_errors:
     exe = blender_binary()
     cmd = [exe, "-b", "--factory-startup", "--python-exit-code", "1", "--python", str(SCRIPTS / script), "--",
            *map(str, args)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
-                          env=_env(ADRRS_SITE_PACKAGES=site.getsitepackages()[0]))
+    env = dict(blender_env(os.environ), PYTHONPATH=str(ROOT), ADRRS_SITE_PACKAGES=site.getsitepackages()[0])
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     return _result(proc, f"`blender -b` script {script}", (0, 1) if reports_errors else (0,))

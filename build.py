@@ -28,7 +28,8 @@ REQUIREMENTS = ROOT / "requirements.txt"
 SETUP_STAMP = VENV / ".adrrs-setup"
 BUILD_STAMP = VENV / ".adrrs-build"
 CORE = ROOT / "core"
-BENCHMARKS = {"rays": "bench_rays.py", "adrrs": "bench_adrrs.py"}
+BENCHMARKS = {"rays": CORE / "benchmarks" / "bench_rays.py", "adrrs": CORE / "benchmarks" / "bench_adrrs.py",
+              "export": ROOT / "blender_tests" / "benchmarks" / "bench_export.py"}
 
 
 class BuildError(Exception):
@@ -227,8 +228,7 @@ def bench(args):
     names = [args.name] if args.name != "all" else list(BENCHMARKS)
     for name in names:
         with step(f"benchmark {name}"):
-            run([VENV_PYTHON, str(CORE / "benchmarks" / BENCHMARKS[name]), "--out", OUT, *args.extra], cwd=ROOT,
-                env=env)
+            run([VENV_PYTHON, BENCHMARKS[name], "--out", OUT, *args.extra], cwd=ROOT, env=env)
 
 
 # ---- Packaging ------------------------------------------------------------------------------------
@@ -354,12 +354,15 @@ def main(argv=None) -> int:
     p_render.add_argument("--blender", metavar="PATH", help="render in this Blender binary instead of the bpy module")
     p_bench = sub.add_parser("bench", help="run the benchmarks (not part of the tests)")
     p_bench.add_argument("name", nargs="?", default="all", choices=["all", *BENCHMARKS],
-                         help="rays: tracer vs raw Embree throughput; adrrs: relMSE at equal time")
+                         help="rays: tracer vs raw Embree throughput; adrrs: relMSE at equal time; "
+                              "export: add-on export time of a 1M-triangle scene")
     p_bench.add_argument("extra", nargs=argparse.REMAINDER, help="options for the benchmark script")
     sub.add_parser("package", help="build dist/adrrs-<version>.zip (add-on + bundled wheels)")
     p_install = sub.add_parser("install", help="install and enable the packaged add-on in a Blender's user profile")
     p_install.add_argument("--blender", metavar="PATH", help="the Blender binary (default: `blender` on PATH)")
     args, rest = parser.parse_known_args(argv)
+    if args.command == "test":  # everything after `test` goes to pytest, options included
+        args.pytest_args, rest = [*rest, *args.pytest_args], []
     if rest and args.command != "render":
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
     try:

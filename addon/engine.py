@@ -45,13 +45,20 @@ def _clock(seconds: float) -> str:
     return f"{hours:d}:{minutes:02d}:{secs:02d}" if hours else f"{minutes:02d}:{secs:02d}"
 
 
-def status_line(stats: dict, samples: int, elapsed: float) -> str:
-    """'Training 2/4 | Sample 48/256 | 00:12' while training, 'Sample 48/256 | 00:12' after."""
+def status_line(stats: dict, values: dict, elapsed: float) -> str:
+    """'Training 2/4 | Sample 48/256 | 00:12' while training, 'Sample 48/256 | 00:12' after.
+
+    With a time limit training ends at its share of the time or of the samples, whichever comes first,
+    so the number of training passes is not known ahead: 'Training 6 (until 00:02)'."""
     parts = []
     if stats.get("training"):
-        total = max(1, stats["adrrs"]["training_passes"])
-        parts.append(f"Training {min(stats['passes_done'] + 1, total)}/{total}")
-    parts.append(f"Sample {stats['samples_per_pixel']}/{samples}")
+        current = stats["passes_done"] + 1
+        if values.get("time_limit", 0) > 0:
+            parts.append(f"Training {current} (until {_clock(values['training_fraction'] * values['time_limit'])})")
+        else:
+            total = max(1, stats["adrrs"]["training_passes"])
+            parts.append(f"Training {min(current, total)}/{total}")
+    parts.append(f"Sample {stats['samples_per_pixel']}/{values['samples']}")
     parts.append(_clock(elapsed))
     return " | ".join(parts)
 
@@ -68,6 +75,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         global last_render
         last_render = None
         started = self._started = time.monotonic()
+        self._status_log, self._display_updates = [], 0  # kept with the result: what the artist was shown
         try:
             last_render = self._render(depsgraph, started)
         except _Cancelled:
@@ -83,7 +91,10 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
 
     def _status(self, text: str):
         # Blender shows only the info part in its header and in `blender -b` output.
-        self.update_stats("", f"ADRRS | {text}")
+        line = f"ADRRS | {text}"
+        self.update_stats("", line)
+        if len(self._status_log) < 10000:
+            self._status_log.append(line)
 
     def _break_requested(self) -> bool:
         if self.test_break():
@@ -137,14 +148,14 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         if skipped:
             stats["skipped"] = skipped
         self._status(("Cancelled | " if cancelled else "Done | ") +
-                          status_line(stats, values["samples"], time.monotonic() - started))
+                          status_line(stats, values, time.monotonic() - started))
         return {"image": image, "stats": stats, "settings": values, "border": exported.camera.border,
-                "cancelled": cancelled}
+                "cancelled": cancelled, "status_log": self._status_log, "display_updates": self._display_updates}
 
     def _drive(self, session, result, values, started):
         """Run the session to its end (or Esc); returns (image, stats, cancelled)."""
         session.start()
-        samples, time_limit = values["samples"], values["time_limit"]
+        time_limit = values["time_limit"]
         last_display = time.monotonic()
         complete_spp, complete_image = 0, None
         cancelled = False
@@ -163,10 +174,11 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             if time_limit > 0:
                 progress = max(progress, min(1.0, stats["seconds"] / time_limit))
             self.update_progress(progress)
-            self._status(status_line(stats, samples, now - started))
+            self._status(status_line(stats, values, now - started))
             if now - last_display >= DISPLAY_SECONDS and complete_image is not None:
                 self._show(result, complete_image)
                 self.update_result(result)
+                self._display_updates += 1
                 last_display = now
         stats = session.stats()
         if cancelled and complete_image is not None and stats["samples_per_pixel"] <= complete_spp:

@@ -70,7 +70,8 @@ def blender_binary() -> str:
     return exe
 
 
-def run_blender_binary(script: str, *args, timeout: float = 600, reports_errors: bool = False) -> dict:
+def run_blender_binary(script: str, *args, timeout: float = 600, reports_errors: bool = False,
+                       core_on_path: bool = True) -> dict:
     """Run a script inside `blender -b`; the core and embreex come from this venv's site-packages.
 
     reports_errors: the script provokes render errors on purpose; Blender 3.4 then exits with code 1
@@ -78,6 +79,8 @@ def run_blender_binary(script: str, *args, timeout: float = 600, reports_errors:
     exe = blender_binary()
     cmd = [exe, "-b", "--factory-startup", "--python-exit-code", "1", "--python", str(SCRIPTS / script), "--",
            *map(str, args)]
-    env = dict(blender_env(os.environ), PYTHONPATH=str(ROOT), ADRRS_SITE_PACKAGES=site.getsitepackages()[0])
+    env = dict(blender_env(os.environ), PYTHONPATH=str(ROOT))
+    if core_on_path:
+        env["ADRRS_SITE_PACKAGES"] = site.getsitepackages()[0]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     return _result(proc, f"`blender -b` script {script}", (0, 1) if reports_errors else (0,))

@@ -1,7 +1,7 @@
 """The add-on inside both Blenders (the bpy 5.0 module and Debian's `blender -b` 3.4): engine registration,
 the written result, settings round trip, cancel, empty/unlit scenes, bad input, export of materials,
 instances, normals, UVs and the camera. The facts are gathered by scripts/addon_checks.py."""
-import math
+import re
 
 import pytest
 
@@ -52,6 +52,45 @@ def test_cancel_stops_within_a_second_and_keeps_a_complete_image(blender):
     assert r["error"] is None and r["cancelled"] is True
     assert r["seconds"] < 2.0 + 1.0
     assert r["spp"] >= 1 and r["min_alpha"] == 1.0 and r["mean"] > 0.05  # every pixel has its samples
+
+
+def test_progress_display_and_stats_line(blender):
+    r = blender("progress")
+    timed = r["timed"]  # 4 s time limit, half of it training
+    assert timed["error"] is None and timed["time_limit_reached"]
+    assert timed["seconds"] < 4.0 + 1.5
+    assert timed["display_updates"] >= 2  # the Render Result refreshed every second or so
+    log = timed["status_log"]
+    training = [line for line in log if re.fullmatch(r"ADRRS \| Training \d+ \(until 00:02\) \| Sample \d+/65536 \| 00:0\d", line)]
+    rendering = [line for line in log if re.fullmatch(r"ADRRS \| Sample \d+/65536 \| 00:0\d", line)]
+    assert training and rendering and log.index(training[-1]) < log.index(rendering[0])
+    assert log[-1].startswith("ADRRS | Done | Sample ")
+    # Without a time limit the training passes are known ahead: 1, 1, 2, 4, 8, 16, 16, ... samples up to
+    # the 1024 training samples = 6 passes for the first 32, then 62 of 16.
+    counted = r["counted"]
+    assert counted["error"] is None and counted["training_samples"] == 1024
+    passes = [tuple(map(int, m.groups())) for m in
+              (re.fullmatch(r"ADRRS \| Training (\d+)/(\d+) \| Sample \d+/2048 \| 00:\d\d", line)
+               for line in counted["status_log"]) if m]
+    assert passes and all(total == 68 for _, total in passes)
+    assert [k for k, _ in passes] == sorted(k for k, _ in passes) and all(1 <= k <= 68 for k, _ in passes)
+    assert counted["status_log"][-1] == "ADRRS | Done | Sample 2048/2048 | " + counted["status_log"][-1][-5:]
+
+
+def test_missing_core_is_reported_to_the_artist():
+    r = run_blender_binary("addon_checks.py", "core_missing", "/tmp", reports_errors=True, core_on_path=False)
+    assert not r["rendered"]
+    assert "render core is not installed" in r["error"] and "build.py package" in r["error"]
+
+
+def test_particles_and_custom_normals(blender):
+    r = blender("particles_and_custom_normals")
+    assert r["error"] is None
+    # + the particle cube (also visible itself), the emitter plane and the sphere: 3 meshes;
+    # + 25 particle instances of the one cube mesh + those 3 objects.
+    assert r["export"]["meshes"] == r["base"]["meshes"] + 3
+    assert r["export"]["instances"] == r["base"]["instances"] + 25 + 3
+    assert r["custom_min_z"] > 0.999  # custom normals (all +Z) are exported as set
 
 
 def test_empty_and_unlit_scenes_give_the_documented_results(blender):

@@ -112,6 +112,35 @@ def cancel(tmp):
 
 
 @check
+def progress(tmp):
+    """A 4 s ADRRS render (time limit) with half of it training: what the artist sees meanwhile."""
+    enable_addon(prefer_installed=False)
+    scene = cornell(64, 64, samples=1 << 16)
+    scene.adrrs.time_limit = 4.0
+    scene.adrrs.training_budget = 0.5
+    last, error, seconds = render(scene)
+    timed = {"error": error, "seconds": seconds, "status_log": last["status_log"],
+             "display_updates": last["display_updates"], "time_limit_reached": last["stats"]["time_limit_reached"],
+             "training_samples": last["stats"]["adrrs"]["training_samples"]}
+    # Sample-limited: 2048 samples, half of them training.
+    scene = cornell(32, 32, samples=2048)
+    scene.adrrs.training_budget, scene.adrrs.time_limit = 0.5, 0.0
+    last, error, seconds = render(scene)
+    counted = {"error": error, "status_log": last["status_log"],
+               "training_samples": last["stats"]["adrrs"]["training_samples"]}
+    return {"timed": timed, "counted": counted}
+
+
+@check
+def core_missing(tmp):
+    """The repository add-on in a Blender where the core is not importable and no wheels are bundled."""
+    enable_addon(prefer_installed=False)
+    scene = cornell()
+    last, error, _ = render(scene)
+    return {"error": error, "rendered": last is not None}
+
+
+@check
 def empty_and_unlit(tmp):
     enable_addon(prefer_installed=False)
     out = {}
@@ -295,6 +324,43 @@ def instances(tmp):
     base, _, _ = render(base_scene)
     return {"error": error, "export": last["stats"]["export"], "scene": last["stats"]["scene"],
             "base_export": base["stats"]["export"]}
+
+
+@check
+def particles_and_custom_normals(tmp):
+    enable_addon(prefer_installed=False)
+    scene = cornell()
+    scene.adrrs.samples = 1
+    base, _, _ = render(scene)
+    # 25 hair particles rendered as instances of one small cube: one mesh, 25 instances.
+    bpy.ops.mesh.primitive_cube_add(size=0.05, location=(5, 5, 5))
+    particle = bpy.context.active_object
+    particle.name = "particle"
+    bpy.ops.mesh.primitive_plane_add(size=1.0, location=(0, 0, 0.01))
+    emitter = bpy.context.active_object
+    emitter.name = "emitter"
+    emitter.modifiers.new("hair", "PARTICLE_SYSTEM")
+    settings = emitter.particle_systems[0].settings
+    settings.type = "HAIR"
+    settings.count = 25
+    settings.render_type = "OBJECT"
+    settings.instance_object = particle
+    settings.particle_size = 1.0
+    settings.use_emit_random = True
+    emitter.show_instancer_for_render = True
+    # Custom normals on a sphere: all pointing up.
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=12, ring_count=6, radius=0.2, location=(0, 0, 1))
+    sphere = bpy.context.active_object
+    sphere.name = "custom_sphere"
+    mesh = sphere.data
+    if hasattr(mesh, "use_auto_smooth"):  # Blender < 4.1 uses custom normals only with auto smooth
+        mesh.use_auto_smooth = True
+    mesh.normals_split_custom_set([(0.0, 0.0, 1.0)] * len(mesh.loops))
+    last, error, _ = render(scene)
+    exported = _export(scene)
+    custom = next(m for m in exported.meshes if m.name == "custom_sphere")
+    return {"error": error, "export": last["stats"]["export"], "base": base["stats"]["export"],
+            "custom_min_z": float(custom.normals[..., 2].min()) if custom.normals is not None else None}
 
 
 @check

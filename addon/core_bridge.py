@@ -18,6 +18,11 @@ def build_core_scene(core, exported):
             raise ValueError(f"Object '{mesh.name}': {error}") from error
     for mesh_index, matrix in exported.instances:
         scene.add_instance(mesh_ids[mesh_index], matrix)
+    for lamp in exported.lamps:
+        try:
+            scene.add_lamp(lamp.kind, **lamp.params)
+        except (ValueError, TypeError) as error:
+            raise ValueError(f"Light '{lamp.name}': {error}") from error
     scene.set_background(tuple(exported.background))
     return scene
 

@@ -143,7 +143,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             self.end_result(result)
         stats["export"] = {"seconds": exported.seconds, "meshes": len(exported.meshes),
                            "instances": len(exported.instances), "triangles": exported.triangles,
-                           "materials": len(exported.materials), "ignored_lights": len(exported.ignored_lights)}
+                           "materials": len(exported.materials), "lamps": len(exported.lamps)}
         stats["warnings"] = list(exported.warnings)
         if skipped:
             stats["skipped"] = skipped

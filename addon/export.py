@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .lights import describe_lamp
 from .materials import MaterialDescription, describe_material, describe_world
 
 # Object types whose evaluated geometry is a mesh (curves, text, surfaces and metaballs via to_mesh).
@@ -55,19 +56,19 @@ class ExportedScene:
     materials: list = field(default_factory=list)   # MaterialDescription
     meshes: list = field(default_factory=list)      # ExportedMesh
     instances: list = field(default_factory=list)   # (mesh index, float64 (4, 4) object to world)
+    lamps: list = field(default_factory=list)       # lights.ExportedLamp
     background: tuple = (0.0, 0.0, 0.0)
     camera: ExportedCamera | None = None
     warnings: list = field(default_factory=list)
     seconds: float = 0.0
-    ignored_lights: list = field(default_factory=list)
 
     @property
     def triangles(self) -> int:
         return sum(len(m.triangles) for m in self.meshes)
 
     def has_light(self) -> bool:
-        """Whether anything emits: a visible emissive triangle or a non-black world."""
-        if max(self.background) > 0.0:
+        """Whether anything emits: a lamp, a visible emissive triangle or a non-black world."""
+        if max(self.background) > 0.0 or any(lamp.emits() for lamp in self.lamps):
             return True
         emissive = {i for i, m in enumerate(self.materials) if max(m.emission) > 0.0}
         if not emissive:
@@ -155,13 +156,21 @@ def _matrix(m) -> np.ndarray:
 
 
 def export_meshes(depsgraph, exported: ExportedScene, materials: MaterialTable, check_cancel=None) -> None:
+    """Meshes and their instances, and lamps (lamp objects are instances too: particles may scatter them)."""
+    import bpy
+
     shared = {}
     for n, instance in enumerate(depsgraph.object_instances):
         if check_cancel is not None and n % 256 == 0:
             check_cancel()
         obj = instance.object
         if obj.type == "LIGHT":
-            exported.ignored_lights.append(obj.name)
+            notes = []
+            lamp = describe_lamp(obj, _matrix(instance.matrix_world), tuple(bpy.app.version), notes)
+            if lamp is not None:
+                exported.lamps.append(lamp)
+            if notes:
+                exported.warnings.append(f"Light '{obj.name}': " + "; ".join(notes))
             continue
         if obj.type not in GEOMETRY_TYPES:
             continue
@@ -263,9 +272,5 @@ def export_scene(depsgraph, check_cancel=None) -> ExportedScene:
     export_meshes(depsgraph, exported, materials, check_cancel)
     exported.background, notes = describe_world(scene.world)
     exported.warnings.extend(f"World: {n}" for n in notes)
-    if exported.ignored_lights:
-        names = ", ".join(exported.ignored_lights[:5]) + (" ..." if len(exported.ignored_lights) > 5 else "")
-        exported.warnings.append(f"{len(exported.ignored_lights)} lamp object(s) ignored ({names}): lamps are not "
-                                 "supported yet; use emissive meshes or the world")
     exported.seconds = time.perf_counter() - t0
     return exported

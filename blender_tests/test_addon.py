@@ -104,7 +104,6 @@ def test_empty_and_unlit_scenes_give_the_documented_results(blender):
     unlit = r["unlit"]
     assert unlit["error"] is None and unlit["max"] == 0.0 and unlit["alpha_mean"] == 1.0
     assert unlit["skipped"] == "no light in the scene"
-    assert any("lamp" in w and "Point" in w for w in unlit["warnings"])
     assert "camera" in r["no_camera"]["error"].lower() and not r["no_camera"]["rendered"]
 
 

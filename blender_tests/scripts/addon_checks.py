@@ -158,14 +158,16 @@ def empty_and_unlit(tmp):
     last, error, _ = render(scene)
     out["world_only"] = {"error": error, "mean_rgb": last["image"][..., :3].mean(axis=(0, 1)).tolist(),
                          "std_rgb": last["image"][..., :3].std(axis=(0, 1)).tolist()}
-    # The Cornell box with its lamp material made black and a lamp object instead: black with warnings.
+    # The Cornell box with its lamp material made black and a lamp of zero power: black, with a warning.
     scene = cornell()
     scene.world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
     for mat in bpy.data.materials:
         for node in mat.node_tree.nodes if mat.node_tree else ():
             if node.type == "EMISSION":
                 node.inputs["Strength"].default_value = 0.0
-    light = bpy.data.objects.new("Point", bpy.data.lights.new("Point", "POINT"))
+    dark = bpy.data.lights.new("Point", "POINT")
+    dark.energy = 0.0
+    light = bpy.data.objects.new("Point", dark)
     scene.collection.objects.link(light)
     last, error, _ = render(scene)
     out["unlit"] = {"error": error, "max": float(last["image"][..., :3].max()), "warnings": last["stats"]["warnings"],

@@ -188,6 +188,8 @@ nb::dict counts_dict(const SceneCounts& c) {
     d["degenerate_triangles"] = c.degenerate_triangles;
     d["emitters"] = c.emitters;
     d["zero_area_emitters"] = c.zero_area_emitters;
+    d["lamps"] = c.lamps;
+    d["dark_lamps"] = c.dark_lamps;
     d["baked_instances"] = c.baked_instances;
     d["shared_meshes"] = c.shared_meshes;
     return d;
@@ -212,6 +214,32 @@ NB_MODULE(_core, m) {
         },
         nb::arg("filter"), nb::arg("width"), nb::arg("u"),
         "Test hook: pixel-filter offsets (pixels from the centre) for uniform numbers u in [0, 1).");
+    m.def(
+        "sample_lamp",
+        [](const Scene& scene, size_t index, std::tuple<float, float, float> x, std::tuple<float, float, float> n,
+           nb::handle u) {
+            if (index >= scene.num_lamps()) throw nb::value_error("sample_lamp: no such lamp");
+            const auto uv = read_array<float>(u, "u", {-1, 2}, "a float32 array of shape (K, 2)");
+            const size_t k = uv.size() / 2;
+            const Vec3 px(std::get<0>(x), std::get<1>(x), std::get<2>(x)), pn(std::get<0>(n), std::get<1>(n), std::get<2>(n));
+            std::vector<float> wi(3 * k), dist(k), value(3 * k), pdf(k);
+            for (size_t i = 0; i < k; ++i) {
+                const LampSample ls = sample_lamp(scene.lamp(index), px, pn, uv[2 * i], uv[2 * i + 1]);
+                wi[3 * i] = ls.wi.x, wi[3 * i + 1] = ls.wi.y, wi[3 * i + 2] = ls.wi.z;
+                dist[i] = ls.distance;
+                value[3 * i] = ls.value.r, value[3 * i + 1] = ls.value.g, value[3 * i + 2] = ls.value.b;
+                pdf[i] = ls.pdf;
+            }
+            nb::dict r;
+            r["wi"] = to_numpy(std::move(wi), {k, 3});
+            r["distance"] = to_numpy(std::move(dist), {k});
+            r["value"] = to_numpy(std::move(value), {k, 3});
+            r["pdf"] = to_numpy(std::move(pdf), {k});
+            return r;
+        },
+        nb::arg("scene"), nb::arg("lamp"), nb::arg("x"), nb::arg("n"), nb::arg("u"),
+        "Test hook: samples of lamp `lamp` seen from point x with normal n for uniform pairs u: wi, distance, "
+        "value (incident radiance / pdf), pdf.");
     m.def(
         "weight_window_decision",
         [](float expected, float pixel, float width, float min_survival, float max_split) {
@@ -285,6 +313,66 @@ NB_MODULE(_core, m) {
             nb::arg("kind") = "diffuse", nb::arg("albedo") = std::make_tuple(0.8f, 0.8f, 0.8f),
             nb::arg("emission") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("name") = "",
             "Append a material; returns its index for material_ids.")
+        .def(
+            "add_lamp",
+            [](Scene& s, const std::string& kind, std::tuple<float, float, float> position,
+               std::tuple<float, float, float> direction, std::tuple<float, float, float> intensity,
+               std::tuple<float, float, float> radiance, std::tuple<float, float, float> irradiance, float radius,
+               bool sphere, nb::handle spot_frame, float spot_cos_half, float spot_smooth, bool spot_cosine,
+               float half_angle, bool tangent_disk, std::tuple<float, float, float> axis_u, std::tuple<float, float, float> axis_v,
+               bool ellipse, float spread) {
+                auto vec = [](const std::tuple<float, float, float>& t) {
+                    return Vec3(std::get<0>(t), std::get<1>(t), std::get<2>(t));
+                };
+                Lamp l;
+                if (kind == "point" || kind == "spot") {
+                    l.kind = LampKind::Point;
+                    l.spot = kind == "spot";
+                } else if (kind == "sun") {
+                    l.kind = LampKind::Sun;
+                } else if (kind == "area") {
+                    l.kind = LampKind::Area;
+                } else {
+                    throw nb::value_error(("kind: unknown value '" + kind + "' (choose from 'point', 'spot', 'sun', 'area')").c_str());
+                }
+                l.position = vec(position);
+                l.direction = vec(direction);
+                l.intensity = read_color(intensity, "intensity", false);
+                l.radiance = read_color(radiance, "radiance", false);
+                l.irradiance = read_color(irradiance, "irradiance", false);
+                l.radius = radius;
+                l.sphere = sphere;
+                if (!spot_frame.is_none()) {
+                    const auto m = read_array<float>(spot_frame, "spot_frame", {3, 3}, "a float32 array of shape (3, 3)");
+                    for (int r = 0; r < 3; ++r) l.spot_frame[r] = {m[3 * r], m[3 * r + 1], m[3 * r + 2]};
+                }
+                l.spot_cos_half = spot_cos_half;
+                l.spot_smooth = spot_smooth;
+                l.spot_cosine = spot_cosine;
+                l.half_angle = half_angle;
+                l.tangent_disk = tangent_disk;
+                l.axis_u = vec(axis_u);
+                l.axis_v = vec(axis_v);
+                l.ellipse = ellipse;
+                l.spread = spread;
+                try {
+                    return s.add_lamp(l);
+                } catch (const std::invalid_argument& e) {
+                    throw nb::value_error(e.what());
+                }
+            },
+            nb::arg("kind"), nb::arg("position") = std::make_tuple(0.f, 0.f, 0.f),
+            nb::arg("direction") = std::make_tuple(0.f, 0.f, 1.f), nb::arg("intensity") = std::make_tuple(0.f, 0.f, 0.f),
+            nb::arg("radiance") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("irradiance") = std::make_tuple(0.f, 0.f, 0.f),
+            nb::arg("radius") = 0.f, nb::arg("sphere") = false, nb::arg("spot_frame") = nb::none(),
+            nb::arg("spot_cos_half") = -1.f, nb::arg("spot_smooth") = 0.f, nb::arg("spot_cosine") = false,
+            nb::arg("half_angle") = 0.f, nb::arg("tangent_disk") = false, nb::arg("axis_u") = std::make_tuple(0.5f, 0.f, 0.f),
+            nb::arg("axis_v") = std::make_tuple(0.f, 0.5f, 0.f), nb::arg("ellipse") = false, nb::arg("spread") = kPi,
+            "Add a lamp (see core/src/lamp.h for the units): 'point' / 'spot' (position, intensity W/sr, radius, "
+            "sphere, spot_frame, spot_cos_half, spot_smooth, spot_cosine), 'sun' (direction towards the sun, "
+            "half_angle, irradiance or radiance, tangent_disk), 'area' (position, axis_u, axis_v half extents, direction of "
+            "emission, radiance, ellipse, spread). Returns its index.")
+        .def_prop_ro("num_lamps", &Scene::num_lamps)
         .def(
             "set_background",
             [](Scene& s, std::tuple<float, float, float> rgb) { s.set_background(read_color(rgb, "background", false)); },

@@ -27,13 +27,17 @@ bool PathTracer::occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters&
     return scene_.accel().occluded(o, d, tnear, tfar);
 }
 
-// ---- Next-event estimation: one emitter point, weighted against BSDF sampling -----------------------
+// ---- Next-event estimation: one light point, triangles weighted against BSDF sampling --------------
 // Returns the reflected radiance estimate (not yet multiplied by the path weight).
 Color PathTracer::next_event(const SurfaceHit& s, Rng& rng, PathCounters& c) const {
     float pmf = 0.f;
     const float u_pick = rng.uniform();
     const float u1 = rng.uniform(), u2 = rng.uniform();
-    const Emitter& e = scene_.emitters()[scene_.emitter_distribution().sample(u_pick, pmf)];
+    const size_t pick = scene_.light_distribution().sample(u_pick, pmf);
+    if (!(pmf > 0.f)) return Color(0.f);
+    if (pick >= scene_.emitters().size()) return lamp_event(s, scene_.lamps()[pick - scene_.emitters().size()], pmf,
+                                                            u1, u2, c);
+    const Emitter& e = scene_.emitters()[pick];
     float b1, b2;
     sample_uniform_triangle(u1, u2, b1, b2);
     const Vec3 pl = e.p0 + e.e1 * b1 + e.e2 * b2;
@@ -57,6 +61,22 @@ Color PathTracer::next_event(const SurfaceHit& s, Rng& rng, PathCounters& c) con
     const Vec3 origin = offset_ray_origin(s.p, s.ng, s.ray_epsilon);
     const Vec3 target = offset_ray_origin(pl, dot(e.normal, wi) < 0.f ? e.normal : -e.normal, e.ray_epsilon);
     if (occluded(origin, target - origin, 0.f, 1.f, c)) return Color(0.f);
+    return contribution;
+}
+
+// A lamp is reached by next-event estimation only (lamp.h), so its sample needs no MIS weight.
+Color PathTracer::lamp_event(const SurfaceHit& s, const Lamp& lamp, float pmf, float u1, float u2,
+                             PathCounters& c) const {
+    const LampSample ls = sample_lamp(lamp, s.p, s.ns, u1, u2);
+    if (!ls.valid()) return Color(0.f);
+    const float cos_surface = dot(s.ns, ls.wi);
+    if (cos_surface <= 0.f || dot(s.ng, ls.wi) <= 0.f) return Color(0.f);
+    const Color contribution = s.material->albedo * ls.value * (kInvPi * cos_surface / pmf);
+    if (contribution.is_black()) return Color(0.f);
+    // The lamp point is not on any surface: the shadow ray may run all the way to it.
+    const Vec3 origin = offset_ray_origin(s.p, s.ng, s.ray_epsilon);
+    const float tfar = std::isfinite(ls.distance) ? length(s.p + ls.wi * ls.distance - origin) : kInfinity;
+    if (occluded(origin, ls.wi, 0.f, tfar, c)) return Color(0.f);
     return contribution;
 }
 

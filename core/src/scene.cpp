@@ -29,6 +29,13 @@ uint32_t Scene::add_material(Material material) {
     return uint32_t(materials_.size() - 1);
 }
 
+uint32_t Scene::add_lamp(Lamp lamp) {
+    lamp.validate();
+    lamps_.push_back(lamp);
+    compiled_.reset();
+    return uint32_t(lamps_.size() - 1);
+}
+
 void Scene::set_background(Color radiance) {
     background_ = radiance;
     compiled_.reset();
@@ -43,12 +50,12 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
                                             " uses material " + std::to_string(mesh.material_ids[t]) +
                                             " but the scene has " + std::to_string(materials_.size()) +
                                             " materials");
-    compiled_ = std::make_shared<CompiledScene>(meshes_, instances_, materials_, background_);
+    compiled_ = std::make_shared<CompiledScene>(meshes_, instances_, materials_, lamps_, background_);
     return compiled_;
 }
 
 CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> instances,
-                             std::vector<Material> materials, Color background)
+                             std::vector<Material> materials, std::vector<Lamp> lamps, Color background)
     : meshes_(std::move(meshes)),
       instances_(std::move(instances)),
       materials_(std::move(materials)),
@@ -104,12 +111,24 @@ CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> ins
             e.normal = n / (2.f * e.area);
             e.ray_epsilon = ray_offset_epsilon(e.p0, e.p0 + e.e1, e.p0 + e.e2);
             emitters_.push_back(e);
-            power.push_back(double(e.area) * double(e.radiance.mean()));
+            power.push_back(double(kPi) * double(e.area) * double(e.radiance.mean()));
         }
     }
-    emitter_dist_ = Distribution1D(power);
     counts_.emitters = emitters_.size();
-    if (emitter_dist_.total() > 0.0) inv_total_power_ = float(1.0 / emitter_dist_.total());
+    // Lamps after the triangles. A sun's power depends on how much of the scene it lights.
+    const float scene_radius = bounds_.empty() ? 1.f : std::max(1e-6f, 0.5f * length(bounds_.hi - bounds_.lo));
+    for (const Lamp& l : lamps) {
+        const float p = l.power(scene_radius);
+        if (!(p > 0.f) || !std::isfinite(p)) {
+            ++counts_.dark_lamps;
+            continue;
+        }
+        lamps_.push_back(l);
+        power.push_back(double(p));
+    }
+    counts_.lamps = lamps_.size();
+    light_dist_ = Distribution1D(power);
+    if (light_dist_.total() > 0.0) inv_total_power_ = float(1.0 / light_dist_.total());
 }
 
 SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {

@@ -1,5 +1,6 @@
 // Scene data as the core sees it: meshes (object space), instances (mesh + transform), a material table,
-// a constant world background, and, after compile(), the acceleration structure and the emitter list.
+// lamps (lamp.h), a constant world background, and, after compile(), the acceleration structure and the
+// light list (emissive triangles and lamps, chosen by power for next-event estimation).
 //
 // Materials are a table indexed per triangle. A Material row holds a kind and the parameters every kind
 // may read; new kinds (GGX conductor/dielectric) and texture references extend the row without changing
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "embree_adapter.h"
+#include "lamp.h"
 #include "math.h"
 #include "radiance_cache.h"
 #include "ray_offset.h"
@@ -73,6 +75,8 @@ struct SceneCounts {
     size_t degenerate_triangles = 0;   // zero-area triangles (never hit; excluded from light sampling)
     size_t emitters = 0;               // emissive triangles used for light sampling
     size_t zero_area_emitters = 0;     // emissive triangles dropped from light sampling (no area)
+    size_t lamps = 0;                  // lamps used for light sampling
+    size_t dark_lamps = 0;             // lamps left out: they emit nothing
     size_t baked_instances = 0, shared_meshes = 0;
 };
 
@@ -85,11 +89,14 @@ public:
     uint32_t add_mesh(Mesh mesh);
     uint32_t add_instance(uint32_t mesh, const Transform& to_world);
     uint32_t add_material(Material material);
+    uint32_t add_lamp(Lamp lamp);  // validates it (std::invalid_argument)
     void set_background(Color radiance);
 
     size_t num_meshes() const { return meshes_.size(); }
     size_t num_instances() const { return instances_.size(); }
     size_t num_materials() const { return materials_.size(); }
+    size_t num_lamps() const { return lamps_.size(); }
+    const Lamp& lamp(size_t i) const { return lamps_.at(i); }
 
     // Builds (or returns the cached) immutable render-ready scene. Throws std::invalid_argument naming the
     // bad reference. Renders keep their CompiledScene alive, so editing the builder mid-render is safe.
@@ -99,6 +106,7 @@ private:
     std::vector<Mesh> meshes_;
     std::vector<Instance> instances_;
     std::vector<Material> materials_;
+    std::vector<Lamp> lamps_;
     Color background_{0.f};
     mutable std::shared_ptr<const CompiledScene> compiled_;
 };
@@ -106,14 +114,16 @@ private:
 class CompiledScene {
 public:
     CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> instances, std::vector<Material> materials,
-                  Color background);
+                  std::vector<Lamp> lamps, Color background);
 
     const Accelerator& accel() const { return *accel_; }
     const SceneCounts& counts() const { return counts_; }
     Color background() const { return background_; }
     const std::vector<Emitter>& emitters() const { return emitters_; }
-    const Distribution1D& emitter_distribution() const { return emitter_dist_; }
-    bool has_lights() const { return !emitters_.empty(); }
+    const std::vector<Lamp>& lamps() const { return lamps_; }  // the ones that emit
+    // Over all lights: emissive triangles first (indices into emitters()), then lamps (index - emitters).
+    const Distribution1D& light_distribution() const { return light_dist_; }
+    bool has_lights() const { return light_dist_.total() > 0.0; }
     const Bounds& bounds() const { return bounds_; }  // world bounds of all instanced geometry
     // No glossy or specular material: the radiance cache then needs no directional bins.
     bool diffuse_only() const { return diffuse_only_; }
@@ -121,12 +131,13 @@ public:
     // World-space hit record for `hit`; `ray_dir` orients the normals towards the ray's origin.
     SurfaceHit surface(const RayHit& hit, Vec3 ray_dir) const;
 
-    // Solid-angle density with which next-event estimation picks a point of an emitter of radiance `le`
-    // seen at distance^2 `dist2` under |cos| `cos_light`. Emitters are chosen with probability
-    // proportional to area * mean(radiance) and then uniformly by area, so the area cancels.
+    // Solid-angle density with which next-event estimation picks a point of an emissive triangle of
+    // radiance `le` seen at distance^2 `dist2` under |cos| `cos_light`. Lights are chosen with
+    // probability proportional to their power (a triangle's: pi * area * mean(radiance)) and then a
+    // triangle's point uniformly by area, so the area cancels.
     float light_pdf(Color le, float dist2, float cos_light) const {
         if (!(inv_total_power_ > 0.f) || !(cos_light > 0.f)) return 0.f;
-        return le.mean() * inv_total_power_ * dist2 / cos_light;
+        return kPi * le.mean() * inv_total_power_ * dist2 / cos_light;
     }
 
 private:
@@ -136,7 +147,8 @@ private:
     Color background_;
     std::unique_ptr<Accelerator> accel_;
     std::vector<Emitter> emitters_;
-    Distribution1D emitter_dist_;
+    std::vector<Lamp> lamps_;
+    Distribution1D light_dist_;
     float inv_total_power_ = 0.f;
     SceneCounts counts_;
     Bounds bounds_;

@@ -1,0 +1,130 @@
+"""Blender lamp objects as the core's lamps, in Cycles' units.
+
+Cycles changed its lamp conventions in Blender 4.0; both sets below were measured against Cycles renders
+in Blender 3.4 and 5.0 (4.x is assumed to follow 5.0). With P = colour x Power (x 2^exposure in 4.x+):
+- point/spot: intensity P / (4 pi) W/sr; a radius r makes it a disk of radiance I / (pi r^2) facing the
+  shaded point (4.x+ without Soft Falloff: a sphere). Without Normalize (4.x+): intensity P r^2
+  (P / pi at r = 0). Spot mask: smoothstep over the blend region; 3.x multiplies by cos(theta) and
+  ignores the object's scale, 4.x+ stretches the cone with it.
+- sun: Strength is the irradiance; with an angle the radiance is S / (pi sin^2 a) in 4.x+ (a: half
+  the angle); 3.x spreads it over the disk of radius tan a at unit distance (lamp.h: tangent_disk), so a
+  surface facing it receives 2 cos a / (1 + cos a) of S.
+- area: one-sided (local -Z), radiance P / (pi A) in 4.x+ (P / pi without Normalize), P / (4 A) in 3.x;
+  the object's scale scales the shape; Spread as Cycles (at least 1 degree in 3.x).
+Cycles hides lamps from camera rays by default; so does the core (a lamp seen by the camera is noted).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class ExportedLamp:
+    name: str
+    kind: str        # "point" | "spot" | "sun" | "area"
+    params: dict     # keyword arguments of adrrs_core.Scene.add_lamp
+
+    def emits(self) -> bool:
+        for key in ("intensity", "radiance", "irradiance"):
+            if max(self.params.get(key, (0.0, 0.0, 0.0))) > 0.0:
+                return True
+        return False
+
+
+def _colour(light, new_conventions: bool) -> np.ndarray:
+    c = np.array(light.color[:3], dtype=np.float64) * float(light.energy)
+    if new_conventions:
+        c *= 2.0 ** float(getattr(light, "exposure", 0.0))
+    return np.where(np.isfinite(c), np.maximum(c, 0.0), 0.0)
+
+
+def _rgb(v) -> tuple:
+    return tuple(float(x) for x in v)
+
+
+def describe_lamp(obj, matrix: np.ndarray, blender_version: tuple, notes: list) -> ExportedLamp | None:
+    """The core lamp for a Blender light object (None when it cannot light diffuse surfaces)."""
+    light = obj.data
+    new = tuple(blender_version) >= (4, 0, 0)
+    if not getattr(obj, "visible_diffuse", True):
+        return None  # Cycles: the lamp does not light diffuse surfaces, the only kind we have
+    if getattr(getattr(light, "cycles", None), "is_portal", False):
+        return None  # portals guide sampling, they emit nothing
+    if getattr(obj, "visible_camera", False):
+        notes.append("visible to the camera: the lamp itself is not drawn, its light is")
+    if getattr(light, "use_temperature", False):
+        notes.append("colour temperature is not supported yet: the plain colour is used")
+    strength = _colour(light, new)
+    normalize = bool(getattr(light, "normalize", True)) if new else True
+    m3 = matrix[:3, :3]
+    position = _rgb(matrix[:3, 3])
+
+    if light.type in ("POINT", "SPOT"):
+        r = max(0.0, float(light.shadow_soft_size))
+        if normalize:
+            intensity = strength / (4.0 * math.pi)
+        else:
+            intensity = strength * r * r if r > 0.0 else strength / math.pi
+        params = {"position": position, "intensity": _rgb(intensity), "radius": r,
+                  "sphere": bool(new and not getattr(light, "use_soft_falloff", True))}
+        if light.type == "POINT":
+            return ExportedLamp(obj.name, "point", params)
+        if new:
+            frame = np.linalg.inv(m3)  # the cone stretches with the object's scale
+        else:
+            rotation = m3 / np.linalg.norm(m3, axis=0)
+            frame = rotation.T
+        cos_half = math.cos(0.5 * float(light.spot_size))
+        params.update(spot_frame=np.ascontiguousarray(frame, dtype=np.float32), spot_cos_half=cos_half,
+                      spot_smooth=(1.0 - cos_half) * float(light.spot_blend), spot_cosine=not new)
+        return ExportedLamp(obj.name, "spot", params)
+
+    if light.type == "SUN":
+        towards_sun = m3[:, 2] / np.linalg.norm(m3[:, 2])
+        half = 0.5 * float(getattr(light, "angle", 0.0))
+        limit = 0.5 * math.pi - 1e-3
+        if half > limit:
+            notes.append("sun angle above 180 degrees: limited to 180")
+            half = limit
+        params = {"direction": _rgb(towards_sun), "half_angle": half}
+        if half <= 0.0:
+            params["irradiance"] = _rgb(strength)
+        elif not new:
+            params.update(irradiance=_rgb(strength), tangent_disk=True)
+        elif not normalize:
+            params["radiance"] = _rgb(strength)
+        else:
+            params["radiance"] = _rgb(strength / (math.pi * math.sin(half) ** 2))
+        return ExportedLamp(obj.name, "sun", params)
+
+    if light.type == "AREA":
+        shape = light.shape
+        size_x = float(light.size)
+        size_y = float(light.size_y) if shape in ("RECTANGLE", "ELLIPSE") else size_x
+        axis_u = m3[:, 0] * (0.5 * size_x)
+        axis_v = m3[:, 1] * (0.5 * size_y)
+        normal = np.cross(m3[:, 0], m3[:, 1])
+        area = 4.0 * float(np.linalg.norm(np.cross(axis_u, axis_v)))
+        ellipse = shape in ("DISK", "ELLIPSE")
+        if ellipse:
+            area *= math.pi / 4.0
+        if not (area > 0.0) or not np.isfinite(area) or not np.linalg.norm(normal) > 0.0:
+            notes.append("has no area (zero size or scale): left out")
+            return None
+        if new:
+            radiance = strength / (math.pi * area) if normalize else strength / math.pi
+        else:
+            radiance = strength / (4.0 * area)
+        spread = float(getattr(light, "spread", math.pi))
+        if not new:
+            spread = max(spread, math.radians(1.0))
+        return ExportedLamp(obj.name, "area", {
+            "position": position, "axis_u": _rgb(axis_u), "axis_v": _rgb(axis_v),
+            "direction": _rgb(-normal / np.linalg.norm(normal)), "radiance": _rgb(radiance),
+            "ellipse": ellipse, "spread": min(math.pi, spread)})
+
+    notes.append(f"light type {light.type} is not supported: left out")
+    return None

@@ -7,8 +7,11 @@ import numpy as np
 def build_core_scene(core, exported):
     """A core Scene from exported arrays. The core validates the arrays; its ValueError names the mesh."""
     scene = core.Scene()
-    for m in exported.materials:
-        scene.add_material(m.kind, albedo=tuple(m.albedo), emission=tuple(m.emission), name=m.name)
+    texture_ids = [scene.add_texture(t.pixels, srgb=t.srgb, wrap=t.wrap, filter=t.filter) for t in exported.textures]
+    for i, m in enumerate(exported.materials):
+        texture = exported.material_textures.get(i)
+        scene.add_material(m.kind, albedo=tuple(m.albedo), emission=tuple(m.emission), name=m.name,
+                           albedo_texture=-1 if texture is None else texture_ids[texture])
     mesh_ids = []
     for mesh in exported.meshes:
         try:

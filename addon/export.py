@@ -35,6 +35,15 @@ class ExportedMesh:
 
 
 @dataclass
+class ExportedTexture:
+    name: str
+    pixels: np.ndarray            # (H, W, 3), rows bottom to top: uint8 (8-bit images) or float32 (linear)
+    srgb: bool                    # uint8 texels are sRGB-encoded (else linear)
+    wrap: str                     # "repeat" | "extend" | "clip"
+    filter: str                   # "linear" | "closest"
+
+
+@dataclass
 class ExportedCamera:
     matrix: np.ndarray             # camera to world, float64 (4, 4), scale removed
     projection: str                # "perspective" | "orthographic"
@@ -57,6 +66,8 @@ class ExportedScene:
     meshes: list = field(default_factory=list)      # ExportedMesh
     instances: list = field(default_factory=list)   # (mesh index, float64 (4, 4) object to world)
     lamps: list = field(default_factory=list)       # lights.ExportedLamp
+    textures: list = field(default_factory=list)    # ExportedTexture
+    material_textures: dict = field(default_factory=dict)  # material index -> texture index
     background: tuple = (0.0, 0.0, 0.0)
     camera: ExportedCamera | None = None
     warnings: list = field(default_factory=list)
@@ -87,16 +98,61 @@ class MaterialTable:
     def __init__(self, exported: ExportedScene):
         self.exported = exported
         self.index = {}
+        self.textures = {}
 
     def id_of(self, material) -> int:
         key = None if material is None else material.original.name if hasattr(material, "original") else material.name
         if key not in self.index:
             desc = describe_material(material)
             self.index[key] = len(self.exported.materials)
+            if desc.texture is not None:
+                texture = self.texture_of(desc.texture, desc.notes)
+                if texture is None:
+                    desc.texture, desc.albedo = None, DEFAULT_TEXTURE_FALLBACK
+                else:
+                    self.exported.material_textures[self.index[key]] = texture
             self.exported.materials.append(desc)
             if desc.notes:
                 self.exported.warnings.append(f"Material '{desc.name}': " + "; ".join(dict.fromkeys(desc.notes)))
         return self.index[key]
+
+    def texture_of(self, ref, notes):
+        """Index of the exported texture for an Image Texture reference (each image read once)."""
+        if ref.key not in self.textures:
+            pixels, srgb = image_texels(ref.image, notes)
+            if pixels is None:
+                self.textures[ref.key] = None
+            else:
+                self.textures[ref.key] = len(self.exported.textures)
+                self.exported.textures.append(ExportedTexture(ref.image.name, pixels, srgb, ref.extension,
+                                                              ref.interpolation))
+        return self.textures[ref.key]
+
+
+DEFAULT_TEXTURE_FALLBACK = (0.8, 0.8, 0.8)
+LINEAR_COLOR_SPACES = ("Non-Color", "Raw", "Generic Data")
+
+
+def image_texels(image, notes):
+    """(H, W, 3) texels of a Blender image, rows bottom to top, and whether uint8 texels are sRGB; (None,
+    None) with a note when the image has no pixels (missing file)."""
+    width, height = (int(v) for v in image.size)
+    channels = int(image.channels)
+    if width == 0 or height == 0 or channels == 0:
+        notes.append(f"image '{image.name}' has no pixels (missing file?): rendered grey")
+        return None, None
+    buf = np.empty(width * height * channels, dtype=np.float32)
+    image.pixels.foreach_get(buf)
+    buf = buf.reshape(height, width, channels)
+    rgb = buf[..., :3] if channels >= 3 else np.repeat(buf[..., :1], 3, axis=2)
+    if image.is_float:  # Blender keeps float images in scene-linear already
+        return np.ascontiguousarray(rgb, dtype=np.float32), False
+    space = image.colorspace_settings.name
+    linear = space in LINEAR_COLOR_SPACES or space.startswith("Linear")
+    if not linear and space != "sRGB":
+        notes.append(f"image '{image.name}': colour space '{space}' is decoded as sRGB")
+    texels = np.clip(np.rint(rgb * 255.0), 0, 255).astype(np.uint8)
+    return np.ascontiguousarray(texels), not linear
 
 
 # ---- Meshes -------------------------------------------------------------------------------------------
@@ -130,7 +186,8 @@ def mesh_arrays(mesh, name: str, slot_material_ids) -> ExportedMesh:
             normals = None  # degenerate geometry: fall back to flat shading rather than fail
 
     uvs = None
-    uv_layer = mesh.uv_layers.active if len(mesh.uv_layers) else None
+    # Cycles' default texture coordinates: the UV map marked for rendering.
+    uv_layer = next((layer for layer in mesh.uv_layers if layer.active_render), None) if len(mesh.uv_layers) else None
     if uv_layer is not None and m:
         corner_uv = _foreach(uv_layer.data, "uv", len(mesh.loops), np.float32, 2).reshape(-1, 2)
         loops = _foreach(tris, "loops", m, np.int32, 3)

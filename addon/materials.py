@@ -13,10 +13,23 @@ DEFAULT_ALBEDO = (0.8, 0.8, 0.8)  # Cycles' grey for objects without a material
 
 
 @dataclass
+class TextureRef:
+    """An Image Texture node feeding a colour: the image and how it is sampled."""
+    image: object                 # bpy.types.Image
+    interpolation: str            # "linear" | "closest"
+    extension: str                # "repeat" | "extend" | "clip"
+
+    @property
+    def key(self):
+        return (self.image.name, self.interpolation, self.extension)
+
+
+@dataclass
 class MaterialDescription:
     name: str
-    albedo: tuple = DEFAULT_ALBEDO
+    albedo: tuple = DEFAULT_ALBEDO      # with a texture: the factor it is multiplied by
     emission: tuple = (0.0, 0.0, 0.0)   # emitted radiance (colour x strength)
+    texture: TextureRef | None = None   # albedo texture
     notes: list = field(default_factory=list)  # what was approximated, for the artist
 
     @property
@@ -85,43 +98,98 @@ def _value(node, notes, *names, default=None):
     return socket.default_value
 
 
+INTERPOLATIONS = {"Linear": "linear", "Closest": "closest"}
+EXTENSIONS = {"REPEAT": "repeat", "EXTEND": "extend", "CLIP": "clip"}
+
+
+def _texture(node, notes, *names):
+    """A TextureRef when the colour input is driven by an Image Texture node we can sample, else None."""
+    socket = _input(node, *names)
+    if socket is None or not socket.is_linked:
+        return None
+    source = _linked_node(socket)
+    if source is None or source.type != "TEX_IMAGE":
+        return None
+    if source.image is None:
+        notes.append(f"Image Texture '{source.name}' has no image: its unconnected colour is used")
+        return None
+    interpolation = INTERPOLATIONS.get(source.interpolation)
+    if interpolation is None:
+        notes.append(f"Image Texture '{source.name}': {source.interpolation} interpolation is rendered as Linear")
+        interpolation = "linear"
+    extension = EXTENSIONS.get(source.extension)
+    if extension is None:
+        notes.append(f"Image Texture '{source.name}': {source.extension} extension is rendered as Repeat")
+        extension = "repeat"
+    if getattr(source, "projection", "FLAT") != "FLAT":
+        notes.append(f"Image Texture '{source.name}': {source.projection} projection is rendered as Flat")
+    vector = source.inputs.get("Vector")
+    coords = _linked_node(vector) if vector is not None else None
+    if coords is not None and coords.type not in ("UVMAP", "TEX_COORD"):
+        notes.append(f"Image Texture '{source.name}': coordinates from '{coords.name}' ({coords.bl_idname}) are "
+                     "not supported: the UV map is used")
+    elif coords is not None and coords.type == "TEX_COORD":
+        link = vector.links[0]
+        if link.from_socket.name != "UV":
+            notes.append(f"Image Texture '{source.name}': '{link.from_socket.name}' coordinates are not supported: "
+                         "the UV map is used")
+    return TextureRef(source.image, interpolation, extension)
+
+
 def _closure(node, notes, depth=0):
-    """(albedo, emission) of the shader closure a node outputs."""
+    """(albedo, emission, texture) of the shader closure a node outputs; texture is (TextureRef, weight)
+    when the albedo comes from an image (then `albedo` holds what else adds to it)."""
     black = (0.0, 0.0, 0.0)
     if node is None:
-        return black, black
+        return black, black, None
     if depth > 64:
         notes.append("shader tree deeper than 64 nodes: the rest is ignored")
-        return black, black
+        return black, black, None
     t = node.type
     if getattr(node, "mute", False):
-        return black, black
+        return black, black, None
     if t == "BSDF_DIFFUSE":
-        return _rgb(_value(node, notes, "Color")), black
+        texture = _texture(node, notes, "Color")
+        if texture is not None:
+            return black, black, (texture, 1.0)
+        return _rgb(_value(node, notes, "Color")), black, None
     if t == "BSDF_PRINCIPLED":
-        base = _rgb(_value(node, notes, "Base Color"))
+        texture = _texture(node, notes, "Base Color")
+        base = black if texture is not None else _rgb(_value(node, notes, "Base Color"))
         metallic = float(_value(node, notes, "Metallic", default=0.0))
         transmission = float(_value(node, notes, "Transmission Weight", "Transmission", default=0.0))
         if metallic > 0.0 or transmission > 0.0:
             notes.append(f"'{node.name}': metallic/transmission are approximated as diffuse base colour")
         emission = _rgb(_value(node, notes, "Emission Color", "Emission", default=(0.0, 0.0, 0.0, 1.0)))
         strength = float(_value(node, notes, "Emission Strength", default=1.0))
-        return base, _scale(emission, strength)
+        return base, _scale(emission, strength), (texture, 1.0) if texture is not None else None
     if t == "EMISSION":
         color = _rgb(_value(node, notes, "Color"))
-        return black, _scale(color, float(_value(node, notes, "Strength", default=1.0)))
+        return black, _scale(color, float(_value(node, notes, "Strength", default=1.0))), None
     if t == "ADD_SHADER":
         a = _closure(_linked_node(node.inputs[0]), notes, depth + 1)
         b = _closure(_linked_node(node.inputs[1]), notes, depth + 1)
-        return _add(a[0], b[0]), _add(a[1], b[1])
+        return _add(a[0], b[0]), _add(a[1], b[1]), _combine_textures(a[2], b[2], 1.0, 1.0, notes)
     if t == "MIX_SHADER":
         fac = float(_value(node, notes, "Fac", default=0.5))
         fac = min(1.0, max(0.0, fac))
         a = _closure(_linked_node(node.inputs[1]), notes, depth + 1)
         b = _closure(_linked_node(node.inputs[2]), notes, depth + 1)
-        return (_add(_scale(a[0], 1 - fac), _scale(b[0], fac)), _add(_scale(a[1], 1 - fac), _scale(b[1], fac)))
+        return (_add(_scale(a[0], 1 - fac), _scale(b[0], fac)), _add(_scale(a[1], 1 - fac), _scale(b[1], fac)),
+                _combine_textures(a[2], b[2], 1 - fac, fac, notes))
     notes.append(f"'{node.name}' ({node.bl_idname}) is not supported yet: rendered as grey diffuse")
-    return DEFAULT_ALBEDO, black
+    return DEFAULT_ALBEDO, black, None
+
+
+def _combine_textures(a, b, weight_a, weight_b, notes):
+    if a is not None and b is not None:
+        notes.append("two image textures are mixed: only the first is rendered")
+        return (a[0], a[1] * weight_a)
+    if a is not None:
+        return (a[0], a[1] * weight_a)
+    if b is not None:
+        return (b[0], b[1] * weight_b)
+    return None
 
 
 def _clean(rgb, upper=None):
@@ -147,7 +215,12 @@ def describe_material(material) -> MaterialDescription:
         desc.notes.append("no Material Output node: rendered black")
         desc.albedo = (0.0, 0.0, 0.0)
         return desc
-    albedo, emission = _closure(_linked_node(output.inputs["Surface"]), desc.notes)
+    albedo, emission, texture = _closure(_linked_node(output.inputs["Surface"]), desc.notes)
+    if texture is not None:
+        ref, weight = texture
+        if max(albedo) > 0.0:
+            desc.notes.append("an image texture is mixed with plain colours: rendered as the texture alone")
+        desc.texture, albedo = ref, (weight, weight, weight)
     if any(c > 1.0 for c in albedo):
         desc.notes.append("reflects more light than it receives (albedo above 1): clamped to 1")
     desc.albedo, desc.emission = _clean(albedo, 1.0), _clean(emission)

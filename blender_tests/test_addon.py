@@ -132,6 +132,17 @@ def test_materials_reduce_to_albedo_and_emission(blender):
     assert "'principled_metal'" in warnings and "metallic" in warnings
     assert "'textured'" in warnings and "Checker" in warnings
     assert sum("'glossy'" in w for w in r["warnings"]) == 1  # one warning per material
+    # Image textures: Principled base colour, Diffuse colour (through a Mapping node, noted), mixed.
+    tex = m["principled_image"]["texture"]
+    assert tex == {"name": "base_image", "shape": [2, 4, 3], "dtype": "uint8", "srgb": True, "wrap": "repeat",
+                   "filter": "linear"}
+    assert m["principled_image"]["albedo"] == [1.0, 1.0, 1.0]
+    mapped = m["mapped_image"]["texture"]
+    assert mapped["wrap"] == "clip" and mapped["filter"] == "linear"  # Cubic is rendered as Linear (noted)
+    assert "MyMapping" in warnings and "Cubic interpolation" in warnings
+    assert m["missing_image"]["texture"] is None and "has no image" in warnings
+    assert m["mixed_image"]["texture"]["name"] == "mixed_image"
+    assert close(m["mixed_image"]["albedo"], [0.5, 0.5, 0.5]) and close(m["mixed_image"]["emission"], [1.5, 1.5, 0.75])
 
 
 def test_instances_modifiers_and_visibility(blender):

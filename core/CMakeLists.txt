@@ -23,6 +23,7 @@ nanobind_add_module(_core NB_STATIC ${ADRRS_STRIP}
   src/embree_adapter.cpp
   src/film.cpp
   src/lamp.cpp
+  src/texture.cpp
   src/path_tracer.cpp
   src/pixel_estimate.cpp
   src/radiance_cache.cpp

@@ -274,8 +274,50 @@ def materials(tmp):
         tree.links.new(tex.outputs["Color"], n.inputs["Color"])
         return n
 
+    def image(name, width=4, height=2):
+        img = bpy.data.images.new(name, width, height)
+        img.pixels.foreach_set(np.full(width * height * 4, 0.5, np.float32))
+        return img
+
+    def image_node(tree, img, interpolation="Linear", extension="REPEAT"):
+        tex = tree.nodes.new("ShaderNodeTexImage")
+        tex.image, tex.interpolation, tex.extension = img, interpolation, extension
+        return tex
+
+    def principled_image(tree):
+        p = tree.nodes.new("ShaderNodeBsdfPrincipled")
+        p.inputs["Metallic"].default_value = 0.0
+        tree.links.new(image_node(tree, image("base_image")).outputs["Color"], p.inputs["Base Color"])
+        return p
+
+    def mapped_image(tree):
+        n = diffuse(tree)
+        tex = image_node(tree, image("mapped_image"), "Cubic", "CLIP")
+        mapping = tree.nodes.new("ShaderNodeMapping")
+        mapping.name = "MyMapping"
+        tree.links.new(mapping.outputs[0], tex.inputs["Vector"])
+        tree.links.new(tex.outputs["Color"], n.inputs["Color"])
+        return n
+
+    def missing_image(tree):
+        n = diffuse(tree)
+        tex = image_node(tree, None)
+        tree.links.new(tex.outputs["Color"], n.inputs["Color"])
+        return n
+
+    def mixed_image(tree):  # half textured diffuse, half emission
+        m = tree.nodes.new("ShaderNodeMixShader")
+        m.inputs["Fac"].default_value = 0.5
+        d = tree.nodes.new("ShaderNodeBsdfDiffuse")
+        tree.links.new(image_node(tree, image("mixed_image")).outputs["Color"], d.inputs["Color"])
+        tree.links.new(d.outputs[0], m.inputs[1])
+        tree.links.new(emission(tree).outputs[0], m.inputs[2])
+        return m
+
     for name, build in (("diffuse", diffuse), ("emission", emission), ("mix", mix), ("add", add),
-                        ("glossy", glossy), ("textured", textured)):
+                        ("glossy", glossy), ("textured", textured), ("principled_image", principled_image),
+                        ("mapped_image", mapped_image), ("missing_image", missing_image),
+                        ("mixed_image", mixed_image)):
         mats[name] = _nodes_material(name, build)
     for i, (name, mat) in enumerate(mats.items()):
         mesh = bpy.data.meshes.new(f"m_{name}")
@@ -283,9 +325,17 @@ def materials(tmp):
         mesh.materials.append(mat)
         obj = bpy.data.objects.new(f"o_{name}", mesh)
         scene.collection.objects.link(obj)
+    for obj in scene.objects:  # textures need UVs to be looked up
+        if obj.type == "MESH" and obj.name.startswith("o_") and not obj.data.uv_layers:
+            obj.data.uv_layers.new(name="UVMap")
     exported = _export(scene)
-    described = {m.name: {"kind": m.kind, "albedo": list(m.albedo), "emission": list(m.emission)}
-                 for m in exported.materials}
+    textures = {i: exported.textures[t] for i, t in exported.material_textures.items()}
+    described = {m.name: {"kind": m.kind, "albedo": list(m.albedo), "emission": list(m.emission),
+                          "texture": None if i not in textures else {
+                              "name": textures[i].name, "shape": list(textures[i].pixels.shape),
+                              "dtype": str(textures[i].pixels.dtype), "srgb": textures[i].srgb,
+                              "wrap": textures[i].wrap, "filter": textures[i].filter}}
+                 for i, m in enumerate(exported.materials)}
     return {"materials": described, "warnings": exported.warnings}
 
 

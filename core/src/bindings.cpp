@@ -73,6 +73,15 @@ std::vector<T> read_array(nb::handle h, const char* name, std::initializer_list<
                                   .c_str());
     std::vector<T> out(a.size());
     const auto* base = static_cast<const T*>(a.data_handle()) + a.byte_offset() / sizeof(T);
+    bool c_order = true;  // the common case (numpy's default layout): one copy
+    for (size_t d = a.ndim(), expect = 1; d-- > 0;) {
+        if (a.shape(d) != 1 && a.stride(d) != int64_t(expect)) c_order = false;
+        expect *= a.shape(d);
+    }
+    if (c_order) {
+        std::copy(base, base + out.size(), out.begin());
+        return out;
+    }
     std::vector<size_t> idx(a.ndim(), 0);
     for (size_t i = 0; i < out.size(); ++i) {
         int64_t off = 0;
@@ -302,17 +311,44 @@ NB_MODULE(_core, m) {
         .def(
             "add_material",
             [](Scene& s, const std::string& kind, std::tuple<float, float, float> albedo,
-               std::tuple<float, float, float> emission, const std::string& name) {
+               std::tuple<float, float, float> emission, const std::string& name, int32_t albedo_texture) {
                 Material mat;
                 mat.name = name;
                 mat.kind = parse_enum(kind, "kind", kMaterialKinds);
                 mat.albedo = mat.kind == MaterialKind::Emission ? Color(0.f) : read_color(albedo, "albedo", true);
                 mat.emission = read_color(emission, "emission", false);
+                if (albedo_texture < -1) throw nb::value_error("albedo_texture must be a texture index or -1");
+                mat.albedo_texture = mat.kind == MaterialKind::Emission ? -1 : albedo_texture;
                 return s.add_material(std::move(mat));
             },
             nb::arg("kind") = "diffuse", nb::arg("albedo") = std::make_tuple(0.8f, 0.8f, 0.8f),
-            nb::arg("emission") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("name") = "",
-            "Append a material; returns its index for material_ids.")
+            nb::arg("emission") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("name") = "", nb::arg("albedo_texture") = -1,
+            "Append a material; returns its index for material_ids. With albedo_texture (from add_texture) the "
+            "albedo is the texture times `albedo`.")
+        .def(
+            "add_texture",
+            [](Scene& s, nb::handle pixels, bool srgb, const std::string& wrap, const std::string& filter) {
+                static const std::pair<const char*, TextureWrap> wraps[] = {
+                    {"repeat", TextureWrap::Repeat}, {"extend", TextureWrap::Extend}, {"clip", TextureWrap::Clip}};
+                static const std::pair<const char*, TextureFilter> filters[] = {{"linear", TextureFilter::Linear},
+                                                                                {"closest", TextureFilter::Closest}};
+                const TextureWrap w = parse_enum(wrap, "wrap", wraps);
+                const TextureFilter f = parse_enum(filter, "filter", filters);
+                const AnyArray a = as_array(pixels, "pixels");
+                if (a.ndim() != 3 || a.shape(2) != 3 || a.shape(0) == 0 || a.shape(1) == 0)
+                    throw nb::value_error(("pixels: expected an (H, W, 3) uint8 or float32 array, got shape " +
+                                           shape_text(a)).c_str());
+                const uint32_t h = uint32_t(a.shape(0)), wd = uint32_t(a.shape(1));
+                const char* expected = "a uint8 or float32 array of shape (H, W, 3), rows bottom to top";
+                if (a.dtype() == nb::dtype<uint8_t>())
+                    return s.add_texture(Texture::from_bytes(wd, h, read_array<uint8_t>(pixels, "pixels", {-1, -1, 3}, expected),
+                                                             srgb, w, f));
+                return s.add_texture(Texture::from_floats(wd, h, read_array<float>(pixels, "pixels", {-1, -1, 3}, expected),
+                                                          w, f));
+            },
+            nb::arg("pixels"), nb::arg("srgb") = true, nb::arg("wrap") = "repeat", nb::arg("filter") = "linear",
+            "Add an image texture (rows bottom to top, as Blender stores them): uint8 texels are decoded with the "
+            "sRGB transfer function when srgb (else as linear), float32 texels are linear. Returns its index.")
         .def(
             "add_lamp",
             [](Scene& s, const std::string& kind, std::tuple<float, float, float> position,

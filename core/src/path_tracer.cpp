@@ -53,7 +53,7 @@ Color PathTracer::next_event(const SurfaceHit& s, Rng& rng, PathCounters& c) con
 
     const float pdf_light = scene_.light_pdf(e.radiance, dist2, cos_light);
     const float pdf_bsdf = cosine_hemisphere_pdf(cos_surface);
-    const Color f = s.material->albedo * (kInvPi * cos_surface);
+    const Color f = s.albedo * (kInvPi * cos_surface);
     const Color contribution = f * e.radiance * (power_heuristic(pdf_light, pdf_bsdf) / pdf_light);
     if (contribution.is_black()) return Color(0.f);
 
@@ -71,7 +71,7 @@ Color PathTracer::lamp_event(const SurfaceHit& s, const Lamp& lamp, float pmf, f
     if (!ls.valid()) return Color(0.f);
     const float cos_surface = dot(s.ns, ls.wi);
     if (cos_surface <= 0.f || dot(s.ng, ls.wi) <= 0.f) return Color(0.f);
-    const Color contribution = s.material->albedo * ls.value * (kInvPi * cos_surface / pmf);
+    const Color contribution = s.albedo * ls.value * (kInvPi * cos_surface / pmf);
     if (contribution.is_black()) return Color(0.f);
     // The lamp point is not on any surface: the shadow ray may run all the way to it.
     const Vec3 origin = offset_ray_origin(s.p, s.ng, s.ray_epsilon);
@@ -87,7 +87,7 @@ Color PathTracer::lamp_event(const SurfaceHit& s, const Lamp& lamp, float pmf, f
 // arrive, their vertices must skip the adjoint decision (the cache cannot predict them) and use classic().
 float PathTracer::continuation_factor(const SurfaceHit& s, const CachePoint* where, Color weight, uint32_t depth,
                                       Rng& rng, PathCounters& c, SampleContext& adj, uint32_t& copies) const {
-    const Color albedo = s.material->albedo;  // Lambertian: f cos / pdf of every sample
+    const Color albedo = s.albedo;  // Lambertian: f cos / pdf of every sample
     copies = 1;
     const bool classic_eligible = depth + 1 >= settings_.rr_min_depth;
     auto classic = [&]() -> float {
@@ -177,7 +177,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         }
         out += m.emission * w;
     }
-    if (v.depth >= settings_.max_depth || !m.reflects()) return out;
+    if (v.depth >= settings_.max_depth || !m.reflects() || s.albedo.is_black()) return out;
 
     // ---- Emitter sampling ----
     if (scene_.has_lights()) out += next_event(s, rng, c);
@@ -201,10 +201,10 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         next.origin = offset_ray_origin(s.p, s.ng, s.ray_epsilon);
         next.dir = wi;
         next.depth = v.depth + 1;
-        next.weight = v.weight * m.albedo / q;
+        next.weight = v.weight * s.albedo / q;
         next.bsdf_pdf = cosine_hemisphere_pdf(local.z);
         next.prev_p = s.p;
-        continuation += m.albedo * radiance(next, rng, c, adj);
+        continuation += s.albedo * radiance(next, rng, c, adj);
     }
     continuation = continuation / q;
     // Training: what the continuation from s brought back towards the previous vertex, zeros included.

@@ -36,6 +36,12 @@ uint32_t Scene::add_lamp(Lamp lamp) {
     return uint32_t(lamps_.size() - 1);
 }
 
+uint32_t Scene::add_texture(Texture texture) {
+    textures_.push_back(std::move(texture));
+    compiled_.reset();
+    return uint32_t(textures_.size() - 1);
+}
+
 void Scene::set_background(Color radiance) {
     background_ = radiance;
     compiled_.reset();
@@ -50,15 +56,21 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
                                             " uses material " + std::to_string(mesh.material_ids[t]) +
                                             " but the scene has " + std::to_string(materials_.size()) +
                                             " materials");
-    compiled_ = std::make_shared<CompiledScene>(meshes_, instances_, materials_, lamps_, background_);
+    for (const Material& m : materials_)
+        if (m.albedo_texture >= 0 && size_t(m.albedo_texture) >= textures_.size())
+            throw std::invalid_argument("material '" + m.name + "' uses texture " + std::to_string(m.albedo_texture) +
+                                        " but the scene has " + std::to_string(textures_.size()) + " textures");
+    compiled_ = std::make_shared<CompiledScene>(meshes_, instances_, materials_, lamps_, textures_, background_);
     return compiled_;
 }
 
 CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> instances,
-                             std::vector<Material> materials, std::vector<Lamp> lamps, Color background)
+                             std::vector<Material> materials, std::vector<Lamp> lamps, std::vector<Texture> textures,
+                             Color background)
     : meshes_(std::move(meshes)),
       instances_(std::move(instances)),
       materials_(std::move(materials)),
+      textures_(std::move(textures)),
       background_(background) {
     counts_.meshes = meshes_.size();
     for (const Material& m : materials_)
@@ -164,6 +176,13 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
         }
     }
     s.material = &materials_[mesh.material_ids[t]];
+    if (!mesh.corner_uvs.empty()) {
+        const float* uv = &mesh.corner_uvs[6 * size_t(t)];
+        s.u = uv[0] * b0 + uv[2] * hit.u + uv[4] * hit.v;
+        s.v = uv[1] * b0 + uv[3] * hit.u + uv[5] * hit.v;
+    }
+    s.albedo = s.material->albedo;
+    if (s.material->albedo_texture >= 0) s.albedo *= textures_[size_t(s.material->albedo_texture)].lookup(s.u, s.v);
     return s;
 }
 

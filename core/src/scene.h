@@ -17,6 +17,7 @@
 #include "radiance_cache.h"
 #include "ray_offset.h"
 #include "sampling.h"
+#include "texture.h"
 
 namespace adrrs {
 
@@ -28,7 +29,8 @@ enum class MaterialKind : uint8_t {
 struct Material {
     std::string name;
     MaterialKind kind = MaterialKind::Diffuse;
-    Color albedo{0.8f};
+    Color albedo{0.8f};   // with a texture: the factor the texture is multiplied by
+    int32_t albedo_texture = -1;  // index into the scene's textures, or -1
     Color emission{0.f};  // emitted radiance (W sr^-1 m^-2 in scene units), both sides of the surface
     bool emits() const { return !emission.is_black(); }
     bool reflects() const { return kind == MaterialKind::Diffuse && !albedo.is_black(); }
@@ -67,6 +69,8 @@ struct SurfaceHit {
     Vec3 ns;       // unit shading normal, on the same side as ng
     float area = 0.f;
     float ray_epsilon = 0.f;  // origin offset for rays leaving this point (ray_offset.h)
+    float u = 0.f, v = 0.f;   // texture coordinates (0 without a UV map)
+    Color albedo{0.f};        // the material's albedo here (textured or not)
     const Material* material = nullptr;
 };
 
@@ -90,6 +94,7 @@ public:
     uint32_t add_instance(uint32_t mesh, const Transform& to_world);
     uint32_t add_material(Material material);
     uint32_t add_lamp(Lamp lamp);  // validates it (std::invalid_argument)
+    uint32_t add_texture(Texture texture);
     void set_background(Color radiance);
 
     size_t num_meshes() const { return meshes_.size(); }
@@ -107,6 +112,7 @@ private:
     std::vector<Instance> instances_;
     std::vector<Material> materials_;
     std::vector<Lamp> lamps_;
+    std::vector<Texture> textures_;
     Color background_{0.f};
     mutable std::shared_ptr<const CompiledScene> compiled_;
 };
@@ -114,7 +120,7 @@ private:
 class CompiledScene {
 public:
     CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> instances, std::vector<Material> materials,
-                  std::vector<Lamp> lamps, Color background);
+                  std::vector<Lamp> lamps, std::vector<Texture> textures, Color background);
 
     const Accelerator& accel() const { return *accel_; }
     const SceneCounts& counts() const { return counts_; }
@@ -148,6 +154,7 @@ private:
     std::unique_ptr<Accelerator> accel_;
     std::vector<Emitter> emitters_;
     std::vector<Lamp> lamps_;
+    std::vector<Texture> textures_;
     Distribution1D light_dist_;
     float inv_total_power_ = 0.f;
     SceneCounts counts_;

@@ -1,0 +1,95 @@
+#include "texture.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace adrrs {
+
+namespace {
+float srgb_to_linear(float c) {  // IEC 61966-2-1
+    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+void check_size(uint32_t w, uint32_t h, size_t n) {
+    if (w == 0 || h == 0) throw std::invalid_argument("texture: empty image");
+    if (n != size_t(w) * h * 3)
+        throw std::invalid_argument("texture: expected " + std::to_string(size_t(w) * h * 3) + " values, got " +
+                                    std::to_string(n));
+}
+}  // namespace
+
+Texture Texture::from_bytes(uint32_t width, uint32_t height, std::vector<uint8_t> texels, bool srgb, TextureWrap wrap,
+                            TextureFilter filter) {
+    check_size(width, height, texels.size());
+    Texture t;
+    t.width_ = width;
+    t.height_ = height;
+    t.wrap_ = wrap;
+    t.filter_ = filter;
+    t.bytes_ = std::move(texels);
+    t.srgb_ = srgb;
+    return t;
+}
+
+Texture Texture::from_floats(uint32_t width, uint32_t height, std::vector<float> texels, TextureWrap wrap,
+                             TextureFilter filter) {
+    check_size(width, height, texels.size());
+    for (float& v : texels)
+        if (!std::isfinite(v) || v < 0.f) v = 0.f;  // HDR images with NaN/Inf/negative texels: black, not a crash
+    Texture t;
+    t.width_ = width;
+    t.height_ = height;
+    t.wrap_ = wrap;
+    t.filter_ = filter;
+    t.floats_ = std::move(texels);
+    return t;
+}
+
+Color Texture::texel(int64_t x, int64_t y) const {
+    const int64_t w = width_, h = height_;
+    switch (wrap_) {
+        case TextureWrap::Repeat:
+            x = ((x % w) + w) % w;
+            y = ((y % h) + h) % h;
+            break;
+        case TextureWrap::Extend:
+            x = std::min(std::max<int64_t>(x, 0), w - 1);
+            y = std::min(std::max<int64_t>(y, 0), h - 1);
+            break;
+        case TextureWrap::Clip:
+            if (x < 0 || y < 0 || x >= w || y >= h) return Color(0.f);
+            break;
+    }
+    const size_t i = 3 * (size_t(y) * width_ + size_t(x));
+    constexpr float k = 1.f / 255.f;
+    if (!bytes_.empty()) return {bytes_[i] * k, bytes_[i + 1] * k, bytes_[i + 2] * k};
+    return {floats_[i], floats_[i + 1], floats_[i + 2]};
+}
+
+Color Texture::lookup(float u, float v) const {
+    const Color c = filtered(u, v);
+    return srgb_ ? Color(srgb_to_linear(c.r), srgb_to_linear(c.g), srgb_to_linear(c.b)) : c;
+}
+
+Color Texture::filtered(float u, float v) const {
+    if (!std::isfinite(u) || !std::isfinite(v)) return Color(0.f);
+    // Keep the texel coordinates in range of int64 for absurd UVs (Repeat makes them periodic anyway).
+    if (wrap_ == TextureWrap::Repeat) {
+        u -= std::floor(u);
+        v -= std::floor(v);
+    } else {
+        u = std::min(std::max(u, -1.f), 2.f);
+        v = std::min(std::max(v, -1.f), 2.f);
+    }
+    const float x = u * float(width_), y = v * float(height_);
+    if (filter_ == TextureFilter::Closest) return texel(int64_t(std::floor(x)), int64_t(std::floor(y)));
+    const float fx = x - 0.5f, fy = y - 0.5f;
+    const float x0 = std::floor(fx), y0 = std::floor(fy);
+    const float tx = fx - x0, ty = fy - y0;
+    const int64_t ix = int64_t(x0), iy = int64_t(y0);
+    return texel(ix, iy) * ((1.f - tx) * (1.f - ty)) + texel(ix + 1, iy) * (tx * (1.f - ty)) +
+           texel(ix, iy + 1) * ((1.f - tx) * ty) + texel(ix + 1, iy + 1) * (tx * ty);
+}
+
+}  // namespace adrrs

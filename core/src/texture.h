@@ -1,0 +1,44 @@
+// Image textures: RGB texels looked up at a surface's UV coordinates, as Blender's Image Texture node
+// does (texel centres at (i + 0.5) / width, v = 0 at the bottom row, Linear = bilinear, Closest).
+//
+// 8-bit images keep their bytes (a 4K texture is 48 MiB, not 200). Like Cycles (which keeps sRGB byte
+// images "compressed as sRGB"), sRGB bytes are filtered as encoded values and the result decoded with
+// the sRGB transfer function; linear bytes are filtered as byte / 255. Float images keep linear floats.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "math.h"
+
+namespace adrrs {
+
+enum class TextureWrap : uint8_t { Repeat, Extend, Clip };  // Blender's extension modes
+enum class TextureFilter : uint8_t { Linear, Closest };
+
+class Texture {
+public:
+    // texels: width * height * 3, rows bottom to top (Blender's order).
+    static Texture from_bytes(uint32_t width, uint32_t height, std::vector<uint8_t> texels, bool srgb,
+                              TextureWrap wrap, TextureFilter filter);
+    static Texture from_floats(uint32_t width, uint32_t height, std::vector<float> texels, TextureWrap wrap,
+                               TextureFilter filter);
+
+    Color lookup(float u, float v) const;
+    uint32_t width() const { return width_; }
+    uint32_t height() const { return height_; }
+    size_t bytes() const { return bytes_.size() + floats_.size() * sizeof(float); }
+
+private:
+    Color filtered(float u, float v) const;   // before sRGB decoding
+    Color texel(int64_t x, int64_t y) const;  // wrapped; black outside for Clip
+
+    uint32_t width_ = 0, height_ = 0;
+    TextureWrap wrap_ = TextureWrap::Repeat;
+    TextureFilter filter_ = TextureFilter::Linear;
+    std::vector<uint8_t> bytes_;
+    std::vector<float> floats_;
+    bool srgb_ = false;
+};
+
+}  // namespace adrrs

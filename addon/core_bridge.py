@@ -27,6 +27,10 @@ def build_core_scene(core, exported):
         except (ValueError, TypeError) as error:
             raise ValueError(f"Light '{lamp.name}': {error}") from error
     scene.set_background(tuple(exported.background))
+    env = exported.environment
+    if env is not None:
+        scene.set_environment(env.pixels, srgb=env.srgb, strength=tuple(env.strength), rotation=env.rotation,
+                              filter=env.filter)
     return scene
 
 

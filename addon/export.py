@@ -44,6 +44,19 @@ class ExportedTexture:
 
 
 @dataclass
+class ExportedEnvironment:
+    name: str
+    pixels: np.ndarray            # (H, W, 3) rows bottom to top, uint8 or float32 as for textures
+    srgb: bool
+    strength: tuple
+    rotation: np.ndarray          # float32 (3, 3): world direction -> image frame
+    filter: str
+
+    def emits(self) -> bool:
+        return max(self.strength) > 0.0 and bool(np.asarray(self.pixels).max() > 0)
+
+
+@dataclass
 class ExportedCamera:
     matrix: np.ndarray             # camera to world, float64 (4, 4), scale removed
     projection: str                # "perspective" | "orthographic"
@@ -67,6 +80,7 @@ class ExportedScene:
     instances: list = field(default_factory=list)   # (mesh index, float64 (4, 4) object to world)
     lamps: list = field(default_factory=list)       # lights.ExportedLamp
     textures: list = field(default_factory=list)    # ExportedTexture
+    environment: "ExportedEnvironment | None" = None
     material_textures: dict = field(default_factory=dict)  # material index -> texture index
     background: tuple = (0.0, 0.0, 0.0)
     camera: ExportedCamera | None = None
@@ -80,6 +94,8 @@ class ExportedScene:
     def has_light(self) -> bool:
         """Whether anything emits: a lamp, a visible emissive triangle or a non-black world."""
         if max(self.background) > 0.0 or any(lamp.emits() for lamp in self.lamps):
+            return True
+        if self.environment is not None and self.environment.emits():
             return True
         emissive = {i for i, m in enumerate(self.materials) if max(m.emission) > 0.0}
         if not emissive:
@@ -327,7 +343,13 @@ def export_scene(depsgraph, check_cancel=None) -> ExportedScene:
     materials.id_of(None)  # id 0: objects without a material
     exported.camera = export_camera(scene, scene.camera, exported)
     export_meshes(depsgraph, exported, materials, check_cancel)
-    exported.background, notes = describe_world(scene.world)
-    exported.warnings.extend(f"World: {n}" for n in notes)
+    exported.background, environment, notes = describe_world(scene.world)
+    if environment is not None:
+        pixels, srgb = image_texels(environment.image, notes)
+        if pixels is not None:
+            exported.environment = ExportedEnvironment(environment.image.name, pixels, srgb, environment.strength,
+                                                       np.asarray(environment.rotation, dtype=np.float32),
+                                                       environment.interpolation)
+    exported.warnings.extend(f"World: {n}" for n in dict.fromkeys(notes))
     exported.seconds = time.perf_counter() - t0
     return exported

@@ -26,16 +26,22 @@ CORNELL_CYCLES_SAMPLES = 1024
 MAX_DEPTH = 64
 
 
-def tile_t(diff, tile=8):
+def tile_t(diff, tile=8, reference=None):
     """Per tile x tile block and channel: mean of the per-pixel difference over its standard error.
 
     Under agreement every pixel's difference has mean 0 whatever the image content, so |t| is about
-    N(0, 1) per block once pixels average enough samples. Edges not filling a block are left out."""
+    N(0, 1) per block once pixels average enough samples. Edges not filling a block are left out.
+    Noise-free blocks (a constant background seen by both renderers) have no standard error: the floor
+    is then float rounding, 1e-5 of the block's `reference` values (or 1e-6 without a reference)."""
     h, w = (diff.shape[0] // tile) * tile, (diff.shape[1] // tile) * tile
     d = diff[:h, :w].reshape(h // tile, tile, w // tile, tile, -1)
     mean = d.mean(axis=(1, 3))
     se = d.std(axis=(1, 3), ddof=1) / tile
-    return mean / np.maximum(se, 1e-6)
+    floor = 1e-6
+    if reference is not None:
+        ref = np.abs(np.asarray(reference, dtype=np.float64)[:h, :w, :d.shape[-1]])
+        floor = np.maximum(1e-6, 1e-5 * ref.reshape(h // tile, tile, w // tile, tile, -1).mean(axis=(1, 3)))
+    return mean / np.maximum(se, floor)
 
 
 def _result(proc: subprocess.CompletedProcess, what: str, ok_codes=(0,)) -> dict:

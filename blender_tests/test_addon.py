@@ -3,6 +3,7 @@ the written result, settings round trip, cancel, empty/unlit scenes, bad input, 
 instances, normals, UVs and the camera. The facts are gathered by scripts/addon_checks.py."""
 import re
 
+import numpy as np
 import pytest
 
 from blender_helpers import run_blender_binary, run_bpy_module
@@ -161,6 +162,16 @@ def test_smooth_normals_and_uvs(blender):
     assert r["has_normals"] and r["min_cos_normal_radial"] > 0.999  # a smooth sphere's normals are radial
     assert r["has_uvs"] and 0.0 <= r["uv_range"][0] < r["uv_range"][1] <= 1.0
     assert not r["flat_has_normals"]
+
+
+def test_world_environment_export(blender):
+    r = blender("world_environment")
+    assert r["has_environment"] and r["has_light"]
+    assert r["strength"] == pytest.approx([1.5, 1.5, 1.5])
+    assert r["shape"] == [4, 8, 3] and r["dtype"] == "float32" and r["filter"] == "linear"
+    # Mapping rotation 90 degrees about Z: world +x goes to the map's +y (rows of the rotation).
+    assert np.allclose(r["rotation"], [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-6)
+    assert any("SkyMapping" in w and "location" in w for w in r["warnings"])
 
 
 def test_camera_export(blender):

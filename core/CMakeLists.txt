@@ -21,6 +21,7 @@ nanobind_add_module(_core NB_STATIC ${ADRRS_STRIP}
   src/bindings.cpp
   src/camera.cpp
   src/embree_adapter.cpp
+  src/environment.cpp
   src/film.cpp
   src/lamp.cpp
   src/texture.cpp

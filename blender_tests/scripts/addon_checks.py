@@ -441,6 +441,32 @@ def normals_and_uvs(tmp):
 
 
 @check
+def world_environment(tmp):
+    enable_addon(prefer_installed=False)
+    scene = cornell()
+    img = bpy.data.images.new("sky", 8, 4, float_buffer=True)
+    img.pixels.foreach_set(np.full(8 * 4 * 4, 2.0, np.float32))
+    tree = scene.world.node_tree
+    background = tree.nodes["Background"]
+    background.inputs["Strength"].default_value = 1.5
+    env = tree.nodes.new("ShaderNodeTexEnvironment")
+    env.image = img
+    mapping = tree.nodes.new("ShaderNodeMapping")
+    mapping.name = "SkyMapping"
+    mapping.inputs["Rotation"].default_value = (0.0, 0.0, math.radians(90.0))
+    mapping.inputs["Location"].default_value = (1.0, 0.0, 0.0)
+    coords = tree.nodes.new("ShaderNodeTexCoord")
+    tree.links.new(coords.outputs["Generated"], mapping.inputs["Vector"])
+    tree.links.new(mapping.outputs["Vector"], env.inputs["Vector"])
+    tree.links.new(env.outputs["Color"], background.inputs["Color"])
+    exported = _export(scene)
+    e = exported.environment
+    return {"has_environment": e is not None, "strength": list(e.strength), "rotation": e.rotation.tolist(),
+            "shape": list(e.pixels.shape), "dtype": str(e.pixels.dtype), "filter": e.filter,
+            "warnings": exported.warnings, "has_light": exported.has_light()}
+
+
+@check
 def camera(tmp):
     enable_addon(prefer_installed=False)
     scene = cornell(40, 30)

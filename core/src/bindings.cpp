@@ -204,6 +204,21 @@ nb::dict counts_dict(const SceneCounts& c) {
     return d;
 }
 
+// An (H, W, 3) uint8 or float32 image as a Texture (rows bottom to top, Blender's order).
+Texture read_texture(nb::handle pixels, bool srgb, TextureWrap wrap, const std::string& filter) {
+    static const std::pair<const char*, TextureFilter> filters[] = {{"linear", TextureFilter::Linear},
+                                                                    {"closest", TextureFilter::Closest}};
+    const TextureFilter f = parse_enum(filter, "filter", filters);
+    const AnyArray a = as_array(pixels, "pixels");
+    if (a.ndim() != 3 || a.shape(2) != 3 || a.shape(0) == 0 || a.shape(1) == 0)
+        throw nb::value_error(("pixels: expected an (H, W, 3) uint8 or float32 array, got shape " + shape_text(a)).c_str());
+    const uint32_t h = uint32_t(a.shape(0)), w = uint32_t(a.shape(1));
+    const char* expected = "a uint8 or float32 array of shape (H, W, 3), rows bottom to top";
+    if (a.dtype() == nb::dtype<uint8_t>())
+        return Texture::from_bytes(w, h, read_array<uint8_t>(pixels, "pixels", {-1, -1, 3}, expected), srgb, wrap, f);
+    return Texture::from_floats(w, h, read_array<float>(pixels, "pixels", {-1, -1, 3}, expected), wrap, f);
+}
+
 }  // namespace
 
 NB_MODULE(_core, m) {
@@ -249,6 +264,33 @@ NB_MODULE(_core, m) {
         nb::arg("scene"), nb::arg("lamp"), nb::arg("x"), nb::arg("n"), nb::arg("u"),
         "Test hook: samples of lamp `lamp` seen from point x with normal n for uniform pairs u: wi, distance, "
         "value (incident radiance / pdf), pdf.");
+    m.def(
+        "sample_environment",
+        [](const Scene& scene, nb::handle u) {
+            const auto compiled = scene.compile();
+            const EnvironmentMap* env = compiled->environment();
+            if (!env) throw nb::value_error("sample_environment: the scene has no environment map");
+            const auto uv = read_array<float>(u, "u", {-1, 2}, "a float32 array of shape (K, 2)");
+            const size_t k = uv.size() / 2;
+            std::vector<float> dirs(3 * k), radiance(3 * k), pdf(k), pdf_eval(k);
+            for (size_t i = 0; i < k; ++i) {
+                Vec3 d{0.f, 0.f, 0.f};
+                Color l{0.f};
+                float p = 0.f;
+                if (env->sample(uv[2 * i], uv[2 * i + 1], d, l, p)) pdf_eval[i] = env->pdf(d);
+                dirs[3 * i] = d.x, dirs[3 * i + 1] = d.y, dirs[3 * i + 2] = d.z;
+                radiance[3 * i] = l.r, radiance[3 * i + 1] = l.g, radiance[3 * i + 2] = l.b;
+                pdf[i] = p;
+            }
+            nb::dict r;
+            r["dir"] = to_numpy(std::move(dirs), {k, 3});
+            r["radiance"] = to_numpy(std::move(radiance), {k, 3});
+            r["pdf"] = to_numpy(std::move(pdf), {k});
+            r["pdf_eval"] = to_numpy(std::move(pdf_eval), {k});
+            return r;
+        },
+        nb::arg("scene"), nb::arg("u"),
+        "Test hook: environment map samples for uniform pairs u: dir, radiance, pdf, and pdf() evaluated at dir.");
     m.def(
         "weight_window_decision",
         [](float expected, float pixel, float width, float min_survival, float max_split) {
@@ -330,21 +372,7 @@ NB_MODULE(_core, m) {
             [](Scene& s, nb::handle pixels, bool srgb, const std::string& wrap, const std::string& filter) {
                 static const std::pair<const char*, TextureWrap> wraps[] = {
                     {"repeat", TextureWrap::Repeat}, {"extend", TextureWrap::Extend}, {"clip", TextureWrap::Clip}};
-                static const std::pair<const char*, TextureFilter> filters[] = {{"linear", TextureFilter::Linear},
-                                                                                {"closest", TextureFilter::Closest}};
-                const TextureWrap w = parse_enum(wrap, "wrap", wraps);
-                const TextureFilter f = parse_enum(filter, "filter", filters);
-                const AnyArray a = as_array(pixels, "pixels");
-                if (a.ndim() != 3 || a.shape(2) != 3 || a.shape(0) == 0 || a.shape(1) == 0)
-                    throw nb::value_error(("pixels: expected an (H, W, 3) uint8 or float32 array, got shape " +
-                                           shape_text(a)).c_str());
-                const uint32_t h = uint32_t(a.shape(0)), wd = uint32_t(a.shape(1));
-                const char* expected = "a uint8 or float32 array of shape (H, W, 3), rows bottom to top";
-                if (a.dtype() == nb::dtype<uint8_t>())
-                    return s.add_texture(Texture::from_bytes(wd, h, read_array<uint8_t>(pixels, "pixels", {-1, -1, 3}, expected),
-                                                             srgb, w, f));
-                return s.add_texture(Texture::from_floats(wd, h, read_array<float>(pixels, "pixels", {-1, -1, 3}, expected),
-                                                          w, f));
+                return s.add_texture(read_texture(pixels, srgb, parse_enum(wrap, "wrap", wraps), filter));
             },
             nb::arg("pixels"), nb::arg("srgb") = true, nb::arg("wrap") = "repeat", nb::arg("filter") = "linear",
             "Add an image texture (rows bottom to top, as Blender stores them): uint8 texels are decoded with the "
@@ -409,6 +437,30 @@ NB_MODULE(_core, m) {
             "half_angle, irradiance or radiance, tangent_disk), 'area' (position, axis_u, axis_v half extents, direction of "
             "emission, radiance, ellipse, spread). Returns its index.")
         .def_prop_ro("num_lamps", &Scene::num_lamps)
+        .def(
+            "set_environment",
+            [](Scene& s, nb::handle pixels, bool srgb, std::tuple<float, float, float> strength, nb::handle rotation,
+               const std::string& filter) {
+                Texture texture = read_texture(pixels, srgb, TextureWrap::Equirect, filter);
+                Vec3 rows[3] = {{1.f, 0.f, 0.f}, {0.f, 1.f, 0.f}, {0.f, 0.f, 1.f}};
+                if (!rotation.is_none()) {
+                    const auto m = read_array<float>(rotation, "rotation", {3, 3}, "a float32 array of shape (3, 3)");
+                    require_finite(m, 9, "rotation");
+                    for (int r = 0; r < 3; ++r) rows[r] = {m[3 * r], m[3 * r + 1], m[3 * r + 2]};
+                }
+                const Color k = read_color(strength, "strength", false);
+                std::shared_ptr<const EnvironmentMap> env;
+                {
+                    nb::gil_scoped_release release;  // building the sampling distribution reads every texel
+                    env = std::make_shared<const EnvironmentMap>(std::move(texture), k, rows);
+                }
+                s.set_environment(std::move(env));
+            },
+            nb::arg("pixels"), nb::arg("srgb") = false, nb::arg("strength") = std::make_tuple(1.f, 1.f, 1.f),
+            nb::arg("rotation") = nb::none(), nb::arg("filter") = "linear",
+            "World radiance from an equirectangular image (rows bottom to top; see environment.h for the mapping) "
+            "times strength; rotation (3x3, rows) takes world directions into the map's frame. Replaces the "
+            "constant background; set_background() replaces it again.")
         .def(
             "set_background",
             [](Scene& s, std::tuple<float, float, float> rgb) { s.set_background(read_color(rgb, "background", false)); },

@@ -35,6 +35,7 @@ Color PathTracer::next_event(const SurfaceHit& s, Rng& rng, PathCounters& c) con
     const float u1 = rng.uniform(), u2 = rng.uniform();
     const size_t pick = scene_.light_distribution().sample(u_pick, pmf);
     if (!(pmf > 0.f)) return Color(0.f);
+    if (pick == scene_.environment_light()) return environment_event(s, pmf, u1, u2, c);
     if (pick >= scene_.emitters().size()) return lamp_event(s, scene_.lamps()[pick - scene_.emitters().size()], pmf,
                                                             u1, u2, c);
     const Emitter& e = scene_.emitters()[pick];
@@ -77,6 +78,23 @@ Color PathTracer::lamp_event(const SurfaceHit& s, const Lamp& lamp, float pmf, f
     const Vec3 origin = offset_ray_origin(s.p, s.ng, s.ray_epsilon);
     const float tfar = std::isfinite(ls.distance) ? length(s.p + ls.wi * ls.distance - origin) : kInfinity;
     if (occluded(origin, ls.wi, 0.f, tfar, c)) return Color(0.f);
+    return contribution;
+}
+
+// The environment map is sampled by next-event estimation and reached by BSDF rays: MIS between them.
+Color PathTracer::environment_event(const SurfaceHit& s, float pmf, float u1, float u2, PathCounters& c) const {
+    Vec3 wi;
+    Color li;
+    float pdf_env = 0.f;
+    if (!scene_.environment()->sample(u1, u2, wi, li, pdf_env)) return Color(0.f);
+    const float cos_surface = dot(s.ns, wi);
+    if (cos_surface <= 0.f || dot(s.ng, wi) <= 0.f || li.is_black()) return Color(0.f);
+    const float pdf_light = pmf * pdf_env;
+    const Color contribution = s.albedo * li *
+                               (kInvPi * cos_surface * power_heuristic(pdf_light, cosine_hemisphere_pdf(cos_surface)) /
+                                pdf_light);
+    if (contribution.is_black()) return Color(0.f);
+    if (occluded(offset_ray_origin(s.p, s.ng, s.ray_epsilon), wi, 0.f, kInfinity, c)) return Color(0.f);
     return contribution;
 }
 
@@ -159,9 +177,14 @@ float PathTracer::continuation_factor(const SurfaceHit& s, const CachePoint* whe
 Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleContext& adj) const {
     RayHit hit;
     if (!intersect(v.origin, v.dir, v.tnear, v.tfar, hit, c)) {
-        // The constant background is reached by BSDF sampling only (cosine sampling is already ideal
-        // for it on diffuse surfaces), so its MIS weight is 1.
-        return (v.depth > 0 || !settings_.transparent_background) ? scene_.background() : Color(0.f);
+        if (v.depth == 0 && settings_.transparent_background) return Color(0.f);
+        // A constant background is reached by BSDF sampling only (cosine sampling is already ideal for it
+        // on diffuse surfaces), so its MIS weight is 1; an environment map is also sampled by NEE.
+        const EnvironmentMap* env = scene_.environment();
+        if (!env) return scene_.background();
+        const Color le = env->eval(v.dir);
+        if (v.depth == 0) return le;
+        return le * power_heuristic(v.bsdf_pdf, scene_.environment_pick() * env->pdf(v.dir));
     }
     if (v.depth == 0) adj.camera_ray_hit = true;
     const SurfaceHit s = scene_.surface(hit, v.dir);

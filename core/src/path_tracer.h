@@ -114,6 +114,7 @@ private:
     bool intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c) const;
     bool occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters& c) const;
     Color next_event(const SurfaceHit& s, Rng& rng, PathCounters& c) const;
+    Color environment_event(const SurfaceHit& s, float pmf, float u1, float u2, PathCounters& c) const;
     Color lamp_event(const SurfaceHit& s, const Lamp& lamp, float pmf, float u1, float u2, PathCounters& c) const;
 
     const CompiledScene& scene_;

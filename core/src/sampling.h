@@ -59,6 +59,7 @@ public:
     size_t size() const { return cdf_.empty() ? 0 : cdf_.size() - 1; }
     double total() const { return total_; }
     float pmf(size_t i) const { return float(cdf_[i + 1] - cdf_[i]); }
+    float cdf(size_t i) const { return float(cdf_[i]); }  // probability of the entries before i
 
     // Returns an index with probability pmf(i); u in [0, 1).
     size_t sample(float u, float& pmf_out) const {

@@ -44,6 +44,12 @@ uint32_t Scene::add_texture(Texture texture) {
 
 void Scene::set_background(Color radiance) {
     background_ = radiance;
+    environment_.reset();
+    compiled_.reset();
+}
+
+void Scene::set_environment(std::shared_ptr<const EnvironmentMap> environment) {
+    environment_ = std::move(environment);
     compiled_.reset();
 }
 
@@ -60,18 +66,20 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
         if (m.albedo_texture >= 0 && size_t(m.albedo_texture) >= textures_.size())
             throw std::invalid_argument("material '" + m.name + "' uses texture " + std::to_string(m.albedo_texture) +
                                         " but the scene has " + std::to_string(textures_.size()) + " textures");
-    compiled_ = std::make_shared<CompiledScene>(meshes_, instances_, materials_, lamps_, textures_, background_);
+    compiled_ = std::make_shared<CompiledScene>(meshes_, instances_, materials_, lamps_, textures_, background_,
+                                                environment_);
     return compiled_;
 }
 
 CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> instances,
                              std::vector<Material> materials, std::vector<Lamp> lamps, std::vector<Texture> textures,
-                             Color background)
+                             Color background, std::shared_ptr<const EnvironmentMap> environment)
     : meshes_(std::move(meshes)),
       instances_(std::move(instances)),
       materials_(std::move(materials)),
       textures_(std::move(textures)),
-      background_(background) {
+      background_(background),
+      environment_(std::move(environment)) {
     counts_.meshes = meshes_.size();
     for (const Material& m : materials_)
         if (m.kind != MaterialKind::Diffuse && m.kind != MaterialKind::Emission) diffuse_only_ = false;
@@ -139,7 +147,13 @@ CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> ins
         power.push_back(double(p));
     }
     counts_.lamps = lamps_.size();
+    environment_light_ = power.size();
+    if (environment_ && !environment_->black()) {
+        const double p = environment_->power(scene_radius);
+        power.push_back(p > 0.0 && std::isfinite(p) ? p : 1.0);
+    }
     light_dist_ = Distribution1D(power);
+    if (environment_light_ < light_dist_.size()) environment_pick_ = light_dist_.pmf(environment_light_);
     if (light_dist_.total() > 0.0) inv_total_power_ = float(1.0 / light_dist_.total());
 }
 

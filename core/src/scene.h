@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "embree_adapter.h"
+#include "environment.h"
 #include "lamp.h"
 #include "math.h"
 #include "radiance_cache.h"
@@ -96,6 +97,7 @@ public:
     uint32_t add_lamp(Lamp lamp);  // validates it (std::invalid_argument)
     uint32_t add_texture(Texture texture);
     void set_background(Color radiance);
+    void set_environment(std::shared_ptr<const EnvironmentMap> environment);  // replaces the constant
 
     size_t num_meshes() const { return meshes_.size(); }
     size_t num_instances() const { return instances_.size(); }
@@ -114,20 +116,30 @@ private:
     std::vector<Lamp> lamps_;
     std::vector<Texture> textures_;
     Color background_{0.f};
+    std::shared_ptr<const EnvironmentMap> environment_;
     mutable std::shared_ptr<const CompiledScene> compiled_;
 };
 
 class CompiledScene {
 public:
     CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> instances, std::vector<Material> materials,
-                  std::vector<Lamp> lamps, std::vector<Texture> textures, Color background);
+                  std::vector<Lamp> lamps, std::vector<Texture> textures, Color background,
+                  std::shared_ptr<const EnvironmentMap> environment);
 
     const Accelerator& accel() const { return *accel_; }
     const SceneCounts& counts() const { return counts_; }
     Color background() const { return background_; }
+    const EnvironmentMap* environment() const { return environment_.get(); }
+    // Radiance from the world in direction dir: the environment map, or the constant background.
+    Color world(Vec3 dir) const { return environment_ ? environment_->eval(dir) : background_; }
+    // Index of the environment map in light_distribution() (== its size when there is none) and the
+    // probability next-event estimation picks it.
+    size_t environment_light() const { return environment_light_; }
+    float environment_pick() const { return environment_pick_; }
     const std::vector<Emitter>& emitters() const { return emitters_; }
     const std::vector<Lamp>& lamps() const { return lamps_; }  // the ones that emit
-    // Over all lights: emissive triangles first (indices into emitters()), then lamps (index - emitters).
+    // Over all lights: emissive triangles first (indices into emitters()), then lamps (index - emitters),
+    // then the environment map.
     const Distribution1D& light_distribution() const { return light_dist_; }
     bool has_lights() const { return light_dist_.total() > 0.0; }
     const Bounds& bounds() const { return bounds_; }  // world bounds of all instanced geometry
@@ -151,6 +163,9 @@ private:
     std::vector<Instance> instances_;
     std::vector<Material> materials_;
     Color background_;
+    std::shared_ptr<const EnvironmentMap> environment_;
+    size_t environment_light_ = 0;
+    float environment_pick_ = 0.f;
     std::unique_ptr<Accelerator> accel_;
     std::vector<Emitter> emitters_;
     std::vector<Lamp> lamps_;

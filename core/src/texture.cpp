@@ -60,11 +60,20 @@ Color Texture::texel(int64_t x, int64_t y) const {
         case TextureWrap::Clip:
             if (x < 0 || y < 0 || x >= w || y >= h) return Color(0.f);
             break;
+        case TextureWrap::Equirect:
+            x = ((x % w) + w) % w;
+            y = std::min(std::max<int64_t>(y, 0), h - 1);
+            break;
     }
     const size_t i = 3 * (size_t(y) * width_ + size_t(x));
     constexpr float k = 1.f / 255.f;
     if (!bytes_.empty()) return {bytes_[i] * k, bytes_[i + 1] * k, bytes_[i + 2] * k};
     return {floats_[i], floats_[i + 1], floats_[i + 2]};
+}
+
+Color Texture::texel_value(uint32_t x, uint32_t y) const {
+    const Color c = texel(x, y);
+    return srgb_ ? Color(srgb_to_linear(c.r), srgb_to_linear(c.g), srgb_to_linear(c.b)) : c;
 }
 
 Color Texture::lookup(float u, float v) const {
@@ -78,6 +87,9 @@ Color Texture::filtered(float u, float v) const {
     if (wrap_ == TextureWrap::Repeat) {
         u -= std::floor(u);
         v -= std::floor(v);
+    } else if (wrap_ == TextureWrap::Equirect) {
+        u -= std::floor(u);
+        v = std::min(std::max(v, -1.f), 2.f);
     } else {
         u = std::min(std::max(u, -1.f), 2.f);
         v = std::min(std::max(v, -1.f), 2.f);

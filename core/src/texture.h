@@ -13,7 +13,8 @@
 
 namespace adrrs {
 
-enum class TextureWrap : uint8_t { Repeat, Extend, Clip };  // Blender's extension modes
+// Blender's extension modes, and Equirect for environment maps (repeat across u, extend along v).
+enum class TextureWrap : uint8_t { Repeat, Extend, Clip, Equirect };
 enum class TextureFilter : uint8_t { Linear, Closest };
 
 class Texture {
@@ -25,6 +26,7 @@ public:
                                TextureFilter filter);
 
     Color lookup(float u, float v) const;
+    Color texel_value(uint32_t x, uint32_t y) const;  // one texel, decoded to linear (no filtering)
     uint32_t width() const { return width_; }
     uint32_t height() const { return height_; }
     size_t bytes() const { return bytes_.size() + floats_.size() * sizeof(float); }

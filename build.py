@@ -158,10 +158,61 @@ def build():
     BUILD_STAMP.write_text(wanted)
 
 
-def test(pytest_args):
+SANITIZE_DIR = ROOT / "build" / "sanitize"
+# Tests that drive build.py or Blender processes themselves: they would not load the sanitized core.
+SANITIZE_SKIP = ("core/tests/test_render_command.py", "core/tests/test_build_script.py")
+
+
+def sanitizer_runtime() -> str:
+    cxx = os.environ.get("CXX") or shutil.which("g++") or shutil.which("c++")
+    path = subprocess.run([cxx, "-print-file-name=libasan.so"], capture_output=True, text=True).stdout.strip()
+    if not path or not Path(path).is_file():
+        raise BuildError(f"{cxx} has no AddressSanitizer runtime (libasan.so); on Debian 12: apt-get install g++")
+    return str(Path(path).resolve())
+
+
+def build_sanitized() -> Path:
+    """The core built with AddressSanitizer + UndefinedBehaviorSanitizer into build/sanitize/site."""
+    build()
+    site_dir = SANITIZE_DIR / "site"
+    stamp = SANITIZE_DIR / ".stamp"
+    wanted = digest(core_sources())
+    if stamp.exists() and stamp.read_text() == wanted and (site_dir / "adrrs_core").is_dir():
+        print("[build.py] sanitized build: up to date")
+        return site_dir
+    with step("building the core with AddressSanitizer + UndefinedBehaviorSanitizer"):
+        shutil.rmtree(SANITIZE_DIR, ignore_errors=True)
+        env = dict(os.environ, PATH=f"{VENV / 'bin'}{os.pathsep}{os.environ.get('PATH', '')}")
+        env.setdefault("CMAKE_BUILD_PARALLEL_LEVEL", str(os.cpu_count() or 2))
+        run([VENV_PYTHON, "-m", "pip", "wheel", "--quiet", "--no-build-isolation", "--no-deps",
+             "-C", "cmake.define.ADRRS_SANITIZE=ON", "-C", "cmake.build-type=RelWithDebInfo",
+             "-C", f"build-dir={SANITIZE_DIR / 'cmake'}", "-w", SANITIZE_DIR / "dist", CORE], env=env)
+        wheel = next((SANITIZE_DIR / "dist").glob("adrrs_core-*.whl"))
+        run([VENV_PYTHON, "-m", "pip", "install", "--quiet", "--no-deps", "--target", site_dir, wheel])
+    stamp.write_text(wanted)
+    return site_dir
+
+
+def test_sanitized(pytest_args):
+    site_dir = build_sanitized()
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(site_dir), str(ROOT)]),
+               LD_PRELOAD=sanitizer_runtime(),
+               # CPython itself is not instrumented: its allocations are not leaks we can fix.
+               ASAN_OPTIONS="detect_leaks=0:halt_on_error=1:abort_on_error=1:detect_stack_use_after_return=0",
+               UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1", ADRRS_SANITIZED="1")
+    ignores = [f"--ignore={p}" for p in SANITIZE_SKIP]
+    with step("running the core's tests on the sanitized build"):
+        run([VENV_PYTHON, "-m", "pytest", "core/tests", *ignores, "-p", "no:cacheprovider", *pytest_args], cwd=ROOT,
+            env=env)
+
+
+def test(pytest_args, sanitize=True):
+    """All tests: the core and Blender suites, then the core's tests again on the sanitized build."""
     build()
     with step("running tests (core/tests, blender_tests)"):
         run([VENV_PYTHON, "-m", "pytest", "core/tests", "blender_tests", *pytest_args], cwd=ROOT)
+    if sanitize:
+        test_sanitized([a for a in pytest_args if a in ("-q", "-x", "-v")])
 
 
 def blender_env(env: dict) -> dict:
@@ -347,6 +398,9 @@ def main(argv=None) -> int:
     sub.add_parser("setup", help="create .venv and install pinned dependencies")
     sub.add_parser("build", help="build the core wheel and install it into .venv")
     p_test = sub.add_parser("test", help="run all tests (extra arguments go to pytest)")
+    p_test.add_argument("--sanitize", action="store_true",
+                        help="only the core's tests on an AddressSanitizer + UndefinedBehaviorSanitizer build")
+    p_test.add_argument("--no-sanitize", action="store_true", help="skip the sanitizer run")
     p_test.add_argument("pytest_args", nargs=argparse.REMAINDER)
     p_render = sub.add_parser(
         "render", add_help=False,
@@ -371,7 +425,10 @@ def main(argv=None) -> int:
         elif args.command == "build":
             build()
         elif args.command == "test":
-            test(args.pytest_args)
+            if args.sanitize:
+                test_sanitized(args.pytest_args)
+            else:
+                test(args.pytest_args, sanitize=not args.no_sanitize)
         elif args.command == "render":
             render(args, rest)
         elif args.command == "bench":

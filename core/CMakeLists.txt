@@ -31,7 +31,16 @@ nanobind_add_module(_core NB_STATIC ${ADRRS_STRIP}
   src/ray_benchmark.cpp
   src/render_session.cpp
   src/scene.cpp)
-target_compile_options(_core PRIVATE -Wall -Wextra -O3)
+# AddressSanitizer + UndefinedBehaviorSanitizer build for `build.py test --sanitize` (never shipped).
+option(ADRRS_SANITIZE "build with -fsanitize=address,undefined" OFF)
+if(ADRRS_SANITIZE)
+  target_compile_options(_core PRIVATE -Wall -Wextra -O1 -g -fno-omit-frame-pointer
+                         -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+  target_link_options(_core PRIVATE -fsanitize=address,undefined)
+  target_compile_definitions(_core PRIVATE ADRRS_SANITIZE=1)
+else()
+  target_compile_options(_core PRIVATE -Wall -Wextra -O3)
+endif()
 target_link_libraries(_core PRIVATE ${CMAKE_DL_LIBS} pthread)
 
 install(TARGETS _core LIBRARY DESTINATION adrrs_core)

@@ -142,7 +142,13 @@ std::string load_embree(const std::string& path) {
     if (g_api) return g_api->description;
     if (path.empty()) throw std::runtime_error("no Embree library path given");
 
+#ifdef ADRRS_SANITIZE
+    // The sanitizer runtime refuses RTLD_DEEPBIND; sanitizer runs are plain Python processes, where no
+    // other Embree is loaded, so binding to our own symbols first is not needed there.
+    void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+#else
     void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND);
+#endif
     if (!handle) {
         const char* err = dlerror();
         throw std::runtime_error("cannot load Embree 4 from " + path + ": " + (err ? err : "unknown dlopen error"));

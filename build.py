@@ -164,11 +164,16 @@ SANITIZE_SKIP = ("core/tests/test_render_command.py", "core/tests/test_build_scr
 
 
 def sanitizer_runtime() -> str:
+    """LD_PRELOAD for an uninstrumented Python: the ASan runtime first, and libstdc++ with it so ASan's
+    exception interceptor finds the real __cxa_throw (Python itself does not link libstdc++)."""
     cxx = os.environ.get("CXX") or shutil.which("g++") or shutil.which("c++")
-    path = subprocess.run([cxx, "-print-file-name=libasan.so"], capture_output=True, text=True).stdout.strip()
-    if not path or not Path(path).is_file():
-        raise BuildError(f"{cxx} has no AddressSanitizer runtime (libasan.so); on Debian 12: apt-get install g++")
-    return str(Path(path).resolve())
+    libs = []
+    for name in ("libasan.so", "libstdc++.so"):
+        path = subprocess.run([cxx, "-print-file-name=" + name], capture_output=True, text=True).stdout.strip()
+        if not path or not Path(path).is_file():
+            raise BuildError(f"{cxx} has no {name} (AddressSanitizer needs it); on Debian 12: apt-get install g++")
+        libs.append(str(Path(path).resolve()))
+    return ":".join(libs)
 
 
 def build_sanitized() -> Path:

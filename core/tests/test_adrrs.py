@@ -53,6 +53,7 @@ def assert_agrees(scene_name, candidate, label):
         assert worst <= 4.0, f"{label} vs {mode} on {scene_name}: max |t| = {worst:.2f}"
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("scene_name", sorted(SCENES))
 @pytest.mark.parametrize("resolution", [1, 16, 128])
 @pytest.mark.parametrize("width", [1.5, 5.0, 50.0])
@@ -63,6 +64,7 @@ def test_unbiased_for_any_window_and_resolution(scene_name, resolution, width):
     assert_agrees(scene_name, candidate, f"adrrs(s={width}, res={resolution})")
 
 
+@pytest.mark.statistical
 def test_directional_bins_stay_unbiased():
     candidate, stats = tiles("cornell_box", roulette="adrrs", cache_directions=16)
     _, one_bin = tiles("cornell_box", seeds=1, roulette="adrrs")
@@ -70,6 +72,7 @@ def test_directional_bins_stay_unbiased():
     assert_agrees("cornell_box", candidate, "adrrs with 16 directional bins")
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("width", [1.5, 5.0, 50.0])
 def test_furnace(width):
     image, stats = render_spec(furnace.build(0.8), samples=128, roulette="adrrs", window_width=width,
@@ -81,6 +84,7 @@ def test_furnace(width):
     assert abs(mean - expected) <= 4 * se, (mean, expected, se)
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("poison,scale", [("zero", 1.0), ("scale", 100.0), ("scale", 0.01), ("nan", 1.0),
                                           ("inf", 1.0)])
 @pytest.mark.parametrize("scene_name", sorted(SCENES))
@@ -106,6 +110,16 @@ def render_two_rooms(camera_matrix=None, border=None, samples=64, **settings):
         camera.border = border
     return core.render(scene, camera, make_settings(samples=samples, roulette="adrrs", max_depth=MAX_DEPTH, seed=5,
                                                     **settings))
+
+
+@pytest.mark.parametrize("poison", ["zero", "scale", "nan", "inf"])
+def test_poisoned_caches_render_finite(poison):
+    """The poisoned-cache code paths on a small image (what the sanitizer build runs of the above)."""
+    scene, camera = to_core(two_rooms.build(), 24, 18)
+    image, stats = core.render(scene, camera, make_settings(samples=24, roulette="adrrs", cache_poison=poison,
+                                                            cache_poison_scale=100.0, seed=5))
+    assert np.isfinite(image).all() and stats["nonfinite_samples"] == 0
+    assert stats["adrrs"]["training_samples"] >= 1
 
 
 def test_window_splits_towards_light_and_roulettes_towards_dark():

@@ -28,7 +28,8 @@ REQUIREMENTS = ROOT / "requirements.txt"
 SETUP_STAMP = VENV / ".adrrs-setup"
 BUILD_STAMP = VENV / ".adrrs-build"
 CORE = ROOT / "core"
-BENCHMARKS = {"rays": CORE / "benchmarks" / "bench_rays.py", "adrrs": CORE / "benchmarks" / "bench_adrrs.py",
+BENCHMARKS = {"error": CORE / "benchmarks" / "bench_error.py", "rays": CORE / "benchmarks" / "bench_rays.py",
+              "adrrs": CORE / "benchmarks" / "bench_adrrs.py",
               "export": ROOT / "blender_tests" / "benchmarks" / "bench_export.py"}
 
 
@@ -284,7 +285,8 @@ def bench(args):
     names = [args.name] if args.name != "all" else list(BENCHMARKS)
     for name in names:
         with step(f"benchmark {name}"):
-            run([VENV_PYTHON, BENCHMARKS[name], "--out", OUT, *args.extra], cwd=ROOT, env=env)
+            out_dir = ROOT / "bench" if name == "error" else OUT
+            run([VENV_PYTHON, BENCHMARKS[name], "--out", out_dir, *args.extra], cwd=ROOT, env=env)
 
 
 # ---- Packaging ------------------------------------------------------------------------------------
@@ -413,8 +415,9 @@ def main(argv=None) -> int:
     p_render.add_argument("--blender", metavar="PATH", help="render in this Blender binary instead of the bpy module")
     p_bench = sub.add_parser("bench", help="run the benchmarks (not part of the tests)")
     p_bench.add_argument("name", nargs="?", default="all", choices=["all", *BENCHMARKS],
-                         help="rays: tracer vs raw Embree throughput; adrrs: relMSE at equal time; "
-                              "export: add-on export time of a 1M-triangle scene")
+                         help="error: run time against error (none/classic/adrrs/Cycles, bench/); rays: tracer vs "
+                              "raw Embree throughput; adrrs: classic vs adrrs at one budget; export: add-on export "
+                              "time of a 1M-triangle scene")
     p_bench.add_argument("extra", nargs=argparse.REMAINDER, help="options for the benchmark script")
     sub.add_parser("package", help="build dist/adrrs-<version>.zip (add-on + bundled wheels)")
     p_install = sub.add_parser("install", help="install and enable the packaged add-on in a Blender's user profile")

@@ -72,7 +72,9 @@ def main(argv):
         camera = bridge.build_core_camera(core, exported.camera)
         core.RenderSession(core_scene, camera, core.RenderSettings())
         build_times.append(time.perf_counter() - t0)
-    result = {"blender": bpy.app.version_string, "triangles": exported.triangles,
+    import resource
+    peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # KiB on Linux
+    result = {"blender": bpy.app.version_string, "triangles": exported.triangles, "peak_rss_mib": peak_mib,
               "meshes": len(exported.meshes), "instances": len(exported.instances),
               "export_seconds_median": statistics.median(times), "export_seconds": times,
               "core_build_seconds_median": statistics.median(build_times)}
@@ -81,6 +83,7 @@ def main(argv):
     print(f"  export (depsgraph -> arrays): median {result['export_seconds_median']:.3f} s of "
           f"{', '.join(f'{t:.3f}' for t in times)}")
     print(f"  core scene + BVH:            median {result['core_build_seconds_median']:.3f} s")
+    print(f"  peak memory of the process:  {peak_mib:.0f} MiB (Blender, the scene, {args.repeats} exports and BVHs)")
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / f"bench_export_{bpy.app.version_string.split()[0]}.json").write_text(json.dumps(result, indent=1))
     print(json.dumps(result))

@@ -1,0 +1,193 @@
+"""Run time against error: for each benchmark scene, renders at several equal wall-time budgets with
+roulette none / classic / adrrs (training included in the time) and with Cycles in the bpy module on the
+same scene, each against a long reference render.
+
+Reference: the mean of a long classic and a long adrrs render with independent seeds (their difference
+also estimates the reference's own error), cached in bench/ under a key of the scene, its resolution and
+the engine's source digest, so it is re-used while neither changes. Metrics per render: relMSE
+(epsilon 0.01), relMSE with the 0.1% worst pixels dropped, mean absolute relative error, seconds,
+samples per pixel, efficiency 1 / (relMSE x seconds); mean and standard deviation over seeds.
+
+Writes bench/results.json, bench/results.csv and bench/<scene>_error_vs_time.png (log-log, one line per
+method).
+
+    python3 build.py bench error            # budgets 2, 5, 10, 20 s, 3 seeds, 2 x 120 s references
+    python3 build.py bench error --quick    # budgets 1, 3 s, 2 seeds, 2 x 20 s references: < 5 minutes
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+import adrrs_core as core
+from adrrs_core.image_io import read_exr, write_exr
+from adrrs_core.metrics import rel_mse
+from scenes import cornell_box, two_rooms
+from scenes.spec import to_core
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENES = {"two_rooms": (two_rooms, 128, 96), "cornell_box": (cornell_box, 128, 128)}
+MODES = ("none", "classic", "adrrs", "cycles")
+MAX_DEPTH = 64
+
+
+def engine_digest() -> str:
+    stamp = ROOT / ".venv" / ".adrrs-build"
+    return stamp.read_text()[:16] if stamp.exists() else "unknown"
+
+
+def mean_abs_rel_error(image, reference, epsilon=0.01):
+    x = np.asarray(image, np.float64)[..., :3]
+    r = np.asarray(reference, np.float64)[..., :3]
+    return float((np.abs(x - r) / (r + epsilon)).mean())
+
+
+def render_core(scene_name, mode, seconds, seed):
+    module, w, h = SCENES[scene_name]
+    scene, camera = to_core(module.build(w, h))
+    settings = core.RenderSettings()
+    settings.samples, settings.time_limit, settings.seed = 1 << 24, seconds, seed
+    settings.roulette, settings.max_depth = mode, MAX_DEPTH
+    image, stats = core.render(scene, camera, settings)
+    return image, stats["seconds"], stats["samples_per_pixel"]
+
+
+def render_cycles(scene_name, seconds, seed, tmp: Path):
+    module, w, h = SCENES[scene_name]
+    out = tmp / f"cycles_{scene_name}_{seconds}_{seed}.exr"
+    proc = subprocess.run([sys.executable, str(Path(__file__).with_name("cycles_timed.py")), scene_name, str(w),
+                           str(h), str(seconds), str(seed), str(MAX_DEPTH), str(out)], capture_output=True, text=True,
+                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    lines = [line for line in proc.stdout.splitlines() if line.startswith("CYCLES_RESULT ")]
+    if proc.returncode != 0 or not lines:
+        raise RuntimeError(f"Cycles render failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
+    return read_exr(out), json.loads(lines[-1][len("CYCLES_RESULT "):])["seconds"], None
+
+
+def reference(scene_name, seconds, out: Path):
+    """(reference image, estimate of its own relMSE), cached under scene, resolution and engine digest."""
+    module, w, h = SCENES[scene_name]
+    key = hashlib.sha256(f"{scene_name}-{w}x{h}-{seconds}-{MAX_DEPTH}-{engine_digest()}".encode()).hexdigest()[:12]
+    paths = [out / f"reference_{scene_name}_{key}_{mode}.exr" for mode in ("classic", "adrrs")]
+    if not all(p.exists() for p in paths):
+        for p, mode, seed in zip(paths, ("classic", "adrrs"), (1_000_001, 1_000_002)):
+            tqdm.write(f"[{scene_name}] reference: {seconds:g} s {mode}")
+            write_exr(p, render_core(scene_name, mode, seconds, seed)[0])
+        (out / f"reference_{scene_name}_{key}.json").write_text(json.dumps(
+            {"scene": scene_name, "size": [w, h], "seconds_each": seconds, "max_depth": MAX_DEPTH,
+             "engine": engine_digest()}))
+    a, b = (read_exr(p) for p in paths)
+    ref = 0.5 * (a + b)
+    own = float((((a[..., :3] - b[..., :3]) ** 2) / (ref[..., :3] ** 2 + 0.01)).mean() / 4.0)
+    return ref, own
+
+
+def summarize(values):
+    return {"mean": statistics.mean(values), "std": statistics.stdev(values) if len(values) > 1 else 0.0}
+
+
+def plot(results, out: Path):
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    for scene_name, per_mode in results["scenes"].items():
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        for mode, points in per_mode["methods"].items():
+            xs = [p["seconds"]["mean"] for p in points]
+            ys = [p["rel_mse"]["mean"] for p in points]
+            es = [p["rel_mse"]["std"] for p in points]
+            ax.errorbar(xs, ys, yerr=es, marker="o", capsize=3, label=mode)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall time per render (s)")
+        ax.set_ylabel("relMSE (eps 0.01)")
+        ax.set_title(f"{scene_name} ({results['machine']['cpus']} threads)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(out / f"{scene_name}_error_vs_time.png", dpi=110)
+        plt.close(fig)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="small budgets, 2 seeds, short references (< 5 min)")
+    parser.add_argument("--budgets", type=float, nargs="+", help="seconds per render")
+    parser.add_argument("--seeds", type=int)
+    parser.add_argument("--reference-time", type=float, help="seconds per reference half")
+    parser.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
+    parser.add_argument("--modes", nargs="+", default=list(MODES), choices=list(MODES))
+    parser.add_argument("--out", type=Path, default=ROOT / "bench")
+    args = parser.parse_args(argv)
+    budgets = args.budgets or ([1.0, 3.0] if args.quick else [2.0, 5.0, 10.0, 20.0])
+    seeds = args.seeds or (2 if args.quick else 3)
+    ref_time = args.reference_time or (20.0 if args.quick else 120.0)
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    results = {"benchmark": "error_vs_time", "budgets": budgets, "seeds": seeds, "reference_seconds": ref_time,
+               "machine": {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
+                           "python": platform.python_version(), "embree": core.EMBREE_DESCRIPTION},
+               "engine": engine_digest(), "scenes": {}}
+    rows = []
+    total = len(args.scenes) * len(budgets) * seeds * len(args.modes)
+    with tempfile.TemporaryDirectory() as tmp, tqdm(total=total, unit="render", desc="bench error") as bar:
+        for scene_name in args.scenes:
+            ref, ref_error = reference(scene_name, ref_time, args.out)
+            methods = {}
+            for mode in args.modes:
+                points = []
+                for budget in budgets:
+                    runs = []
+                    for seed in range(seeds):
+                        if mode == "cycles":
+                            image, seconds, spp = render_cycles(scene_name, budget, seed + 1, Path(tmp))
+                        else:
+                            image, seconds, spp = render_core(scene_name, mode, budget, seed)
+                        run = {"rel_mse": rel_mse(image, ref), "rel_mse_drop_0.1%": rel_mse(image, ref, drop_worst=0.001),
+                               "mare": mean_abs_rel_error(image, ref), "seconds": seconds, "spp": spp}
+                        run["efficiency"] = 1.0 / (run["rel_mse"] * seconds)
+                        runs.append(run)
+                        rows.append({"scene": scene_name, "method": mode, "budget": budget, "seed": seed, **run})
+                        bar.update(1)
+                        bar.set_postfix_str(f"{scene_name} {mode} {budget:g}s relMSE {run['rel_mse']:.4g}")
+                    point = {"budget": budget}
+                    for key in ("rel_mse", "rel_mse_drop_0.1%", "mare", "seconds", "efficiency"):
+                        point[key] = summarize([r[key] for r in runs])
+                    spps = [r["spp"] for r in runs if r["spp"] is not None]
+                    point["spp"] = summarize(spps) if spps else None
+                    points.append(point)
+                methods[mode] = points
+            # Ratios at the largest budget (efficiency: higher is better).
+            last = {m: p[-1]["efficiency"]["mean"] for m, p in methods.items()}
+            ratios = {}
+            if "adrrs" in last:
+                for other in ("cycles", "classic", "none"):
+                    if other in last:
+                        ratios[f"adrrs_over_{other}"] = last["adrrs"] / last[other]
+            results["scenes"][scene_name] = {"reference_rel_mse_estimate": ref_error, "methods": methods,
+                                             "efficiency_ratios_at_largest_budget": ratios}
+    (args.out / "results.json").write_text(json.dumps(results, indent=1))
+    with open(args.out / "results.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    plot(results, args.out)
+    print(json.dumps({s: r["efficiency_ratios_at_largest_budget"] for s, r in results["scenes"].items()}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

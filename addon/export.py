@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .lights import describe_lamp
-from .materials import MaterialDescription, describe_material, describe_world
+from .materials import describe_material, describe_world
 
 # Object types whose evaluated geometry is a mesh (curves, text, surfaces and metaballs via to_mesh).
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT", "CURVES"}

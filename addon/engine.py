@@ -146,9 +146,11 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
                            "materials": len(exported.materials), "lamps": len(exported.lamps)}
         stats["warnings"] = list(exported.warnings)
         if skipped:
-            stats["skipped"] = skipped
-        self._status(("Cancelled | " if cancelled else "Done | ") +
-                          status_line(stats, values, time.monotonic() - started))
+            stats["skipped"] = [skipped, *stats.get("skipped", [])]
+        # What was skipped shows in the final stats line, briefly (the full reasons are in the statistics).
+        short = ", ".join(reason.split(":")[0] for reason in stats.get("skipped", []))
+        self._status(("Cancelled | " if cancelled else "Done | ") + (f"Skipped {short} | " if short else "") +
+                     status_line(stats, values, time.monotonic() - started))
         return {"image": image, "stats": stats, "settings": values, "border": exported.camera.border,
                 "cancelled": cancelled, "status_log": self._status_log, "display_updates": self._display_updates}
 

@@ -97,14 +97,14 @@ def test_particles_and_custom_normals(blender):
 def test_empty_and_unlit_scenes_give_the_documented_results(blender):
     r = blender("empty_and_unlit", reports_errors=True)
     assert r["empty"]["error"] is None and r["empty"]["rendered"] and r["empty"]["max"] == 0.0
-    assert r["empty"]["skipped"] == "no light in the scene"
+    assert "no light in the scene" in r["empty"]["skipped"]
     # Nothing but a constant world: every pixel is the world's radiance (colour x strength 2).
     assert r["world_only"]["error"] is None
     assert r["world_only"]["mean_rgb"] == pytest.approx([0.5, 1.0, 1.5], rel=1e-6)
     assert max(r["world_only"]["std_rgb"]) < 1e-6
     unlit = r["unlit"]
     assert unlit["error"] is None and unlit["max"] == 0.0 and unlit["alpha_mean"] == 1.0
-    assert unlit["skipped"] == "no light in the scene"
+    assert "no light in the scene" in unlit["skipped"]
     assert "camera" in r["no_camera"]["error"].lower() and not r["no_camera"]["rendered"]
 
 

@@ -669,6 +669,9 @@ NB_MODULE(_core, m) {
                  a["max_survival_probability"] = c.max_survival_probability;
                  a["max_split_factor"] = c.max_split_factor;
                  d["adrrs"] = a;
+                 nb::list skipped;
+                 if (!s.skipped_training().empty()) skipped.append(s.skipped_training());
+                 d["skipped"] = skipped;
                  d["scene"] = counts_dict(s.scene().counts());
                  return d;
              })

@@ -39,12 +39,25 @@ uint32_t count_training_passes(uint32_t budget, uint32_t samples) {
     }
     return passes;
 }
+// ADRRS decides at vertices past the primary hit. When no path can reach one (max_depth <= 1: the
+// primary hit's continuation ends at the next surface; or nothing reflects), training the cache is pure
+// cost: render with classic roulette instead (the same expected image) and say why.
+RenderSettings effective_settings(const RenderSettings& s, const CompiledScene& scene, std::string& skipped) {
+    RenderSettings out = s;
+    if (s.roulette != RouletteMode::Adrrs) return out;
+    if (s.max_depth <= 1)
+        skipped = "adrrs training: max_depth <= 1 leaves no vertex to decide at (classic roulette used)";
+    else if (!scene.reflective())
+        skipped = "adrrs training: no material reflects light (classic roulette used)";
+    if (!skipped.empty()) out.roulette = RouletteMode::Classic;
+    return out;
+}
 }  // namespace
 
 RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera camera, RenderSettings settings)
     : scene_(std::move(scene)),
       camera_((camera.validate(), camera)),
-      settings_((settings.validate(), settings)),
+      settings_((settings.validate(), effective_settings(settings, *scene_, skipped_training_))),
       filter_(settings_.filter, settings_.filter_width),
       film_(camera_.image_width(), camera_.image_height()),
       recorder_(settings_.record_rays ? std::make_unique<RayRecorder>(settings_.record_rays) : nullptr),

@@ -68,6 +68,8 @@ public:
     const Camera& camera() const { return camera_; }
     const CompiledScene& scene() const { return *scene_; }
     const RayRecorder* recorder() const { return recorder_.get(); }
+    // Why work the settings asked for was skipped (empty: nothing skipped).
+    const std::string& skipped_training() const { return skipped_training_; }
 
 private:
     void run();
@@ -80,6 +82,7 @@ private:
     uint32_t num_tiles() const;
 
     std::shared_ptr<const CompiledScene> scene_;
+    std::string skipped_training_;  // before settings_: effective_settings() fills it
     Camera camera_;
     RenderSettings settings_;
     FilterSampler filter_;

@@ -83,6 +83,8 @@ CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> ins
     counts_.meshes = meshes_.size();
     for (const Material& m : materials_)
         if (m.kind != MaterialKind::Diffuse && m.kind != MaterialKind::Emission) diffuse_only_ = false;
+    for (const Material& m : materials_)
+        if (m.reflects()) reflective_ = true;
     counts_.instances = instances_.size();
 
     std::vector<AccelMesh> accel_meshes;

@@ -145,6 +145,8 @@ public:
     const Bounds& bounds() const { return bounds_; }  // world bounds of all instanced geometry
     // No glossy or specular material: the radiance cache then needs no directional bins.
     bool diffuse_only() const { return diffuse_only_; }
+    // Some material reflects light (else no path ever continues past its first surface).
+    bool reflective() const { return reflective_; }
 
     // World-space hit record for `hit`; `ray_dir` orients the normals towards the ray's origin.
     SurfaceHit surface(const RayHit& hit, Vec3 ray_dir) const;
@@ -175,6 +177,7 @@ private:
     SceneCounts counts_;
     Bounds bounds_;
     bool diffuse_only_ = true;
+    bool reflective_ = false;
 };
 
 }  // namespace adrrs

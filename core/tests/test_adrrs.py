@@ -217,3 +217,29 @@ def test_adrrs_is_deterministic_for_any_thread_count():
         images.append((image, stats["rays"], stats["adrrs"]["cache_cells"]))
     assert np.array_equal(images[0][0], images[1][0])
     assert images[0][1:] == images[1][1:]
+
+
+def test_training_is_skipped_when_no_vertex_can_decide():
+    """Skip what the scene does not need: with max_depth 1 (or nothing reflective) ADRRS could never decide,
+    so the session renders with classic roulette, bit-identical to asking for classic, and says so."""
+    scene, camera = to_core(cornell_box.build(), 24, 24)
+    adrrs_image, adrrs = core.render(scene, camera, make_settings(samples=16, roulette="adrrs", max_depth=1, seed=3))
+    classic_image, classic = core.render(scene, camera, make_settings(samples=16, roulette="classic", max_depth=1,
+                                                                      seed=3))
+    assert len(adrrs["skipped"]) == 1 and "max_depth <= 1" in adrrs["skipped"][0]
+    assert adrrs["adrrs"]["training_samples"] == 0 and adrrs["adrrs"]["cache_cells"] == 0
+    assert np.array_equal(adrrs_image, classic_image) and classic["skipped"] == []
+    # Nothing reflects: only an emitter in view.
+    glow = core.Scene()
+    lamp = glow.add_material("emission", emission=(2.0, 2.0, 2.0))
+    quad = glow.add_mesh(np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32),
+                         np.array([[0, 1, 2], [0, 2, 3]], np.uint32), np.array([lamp, lamp], np.uint32))
+    glow.add_instance(quad, np.eye(4))
+    cam = core.Camera()
+    cam.matrix = look_at((0, 0, 3), (0, 0, 0), up=(0, 1, 0))
+    cam.width = cam.height = 8
+    image, stats = core.render(glow, cam, make_settings(samples=4, roulette="adrrs"))
+    assert "no material reflects" in stats["skipped"][0] and stats["adrrs"]["training_samples"] == 0
+    # A scene that needs the work still gets it.
+    _, needed = core.render(scene, camera, make_settings(samples=16, roulette="adrrs", max_depth=4, seed=3))
+    assert needed["skipped"] == [] and needed["adrrs"]["training_samples"] > 0

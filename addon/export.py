@@ -180,8 +180,9 @@ def _foreach(collection, attribute: str, count: int, dtype, width: int = 1) -> n
     return out
 
 
-def mesh_arrays(mesh, name: str, slot_material_ids) -> ExportedMesh:
-    """Triangulated arrays of a Blender mesh; slot_material_ids maps material slots to global ids."""
+def mesh_arrays(mesh, name: str, slot_material_ids, with_uvs: bool = True) -> ExportedMesh:
+    """Triangulated arrays of a Blender mesh; slot_material_ids maps material slots to global ids. UVs only
+    `with_uvs` (a material of the mesh samples a texture): otherwise nothing would read them."""
     mesh.calc_loop_triangles()
     tris = mesh.loop_triangles
     m = len(tris)
@@ -204,7 +205,7 @@ def mesh_arrays(mesh, name: str, slot_material_ids) -> ExportedMesh:
     uvs = None
     # Cycles' default texture coordinates: the UV map marked for rendering.
     uv_layer = next((layer for layer in mesh.uv_layers if layer.active_render), None) if len(mesh.uv_layers) else None
-    if uv_layer is not None and m:
+    if with_uvs and uv_layer is not None and m:
         corner_uv = _foreach(uv_layer.data, "uv", len(mesh.loops), np.float32, 2).reshape(-1, 2)
         loops = _foreach(tris, "loops", m, np.int32, 3)
         uvs = corner_uv[loops].reshape(-1, 3, 2)
@@ -268,7 +269,8 @@ def _export_object_mesh(obj, materials: MaterialTable, exported: ExportedScene):
         return None
     try:
         ids = [materials.id_of(m) for m in _slot_materials(obj, mesh)]
-        arrays = mesh_arrays(mesh, obj.name, ids)
+        textured = any(i in materials.exported.material_textures for i in ids)
+        arrays = mesh_arrays(mesh, obj.name, ids, with_uvs=textured)
     finally:
         if temporary:
             obj.to_mesh_clear()

@@ -161,6 +161,7 @@ def test_smooth_normals_and_uvs(blender):
     r = blender("normals_and_uvs")
     assert r["has_normals"] and r["min_cos_normal_radial"] > 0.999  # a smooth sphere's normals are radial
     assert r["has_uvs"] and 0.0 <= r["uv_range"][0] < r["uv_range"][1] <= 1.0
+    assert not r["untextured_has_uvs"]  # skipped: no texture reads them
     assert not r["flat_has_normals"]
 
 

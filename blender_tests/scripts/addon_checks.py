@@ -424,7 +424,17 @@ def normals_and_uvs(tmp):
     sphere.name = "sphere"
     for p in sphere.data.polygons:
         p.use_smooth = True
-    flat_exported = None
+    untextured = next(m for m in _export(scene).meshes if m.name == "sphere")
+    # UVs are exported only for meshes with a textured material (nothing else reads them).
+    img = bpy.data.images.new("sphere_tex", 4, 4)
+    mat = bpy.data.materials.new("sphere_mat")
+    if mat.node_tree is None:
+        mat.use_nodes = True
+    tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
+    tex.image = img
+    principled = next(n for n in mat.node_tree.nodes if n.type == "BSDF_PRINCIPLED")
+    mat.node_tree.links.new(tex.outputs["Color"], principled.inputs["Base Color"])
+    sphere.data.materials.append(mat)
     exported = _export(scene)
     mesh = next(m for m in exported.meshes if m.name == "sphere")
     positions = mesh.positions[mesh.triangles.astype(np.int64)]  # (M, 3, 3)
@@ -434,7 +444,8 @@ def normals_and_uvs(tmp):
         p.use_smooth = False
     flat_exported = _export(scene)
     flat = next(m for m in flat_exported.meshes if m.name == "sphere")
-    return {"has_normals": mesh.normals is not None, "min_cos_normal_radial": float(cosines.min()),
+    return {"untextured_has_uvs": untextured.uvs is not None,
+            "has_normals": mesh.normals is not None, "min_cos_normal_radial": float(cosines.min()),
             "has_uvs": mesh.uvs is not None,
             "uv_range": [float(mesh.uvs.min()), float(mesh.uvs.max())] if mesh.uvs is not None else None,
             "flat_has_normals": flat.normals is not None}

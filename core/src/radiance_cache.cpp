@@ -122,6 +122,11 @@ void RadianceCache::freeze() {
             }
         }
     }
+    // Kept, not recounted: progress displays ask for it several times a second, under the session's lock.
+    const Level& finest = levels_.front();
+    size_t reliable = 0;
+    for (const Estimate& f : finest.own) reliable += f.reliable;
+    reliable_share_ = finest.own.empty() ? 0.0 : double(reliable) / double(finest.own.size());
     for (Level& level : levels_) {
         size_t capacity = 16;
         while (capacity < 2 * level.index.size()) capacity *= 2;
@@ -200,12 +205,5 @@ size_t RadianceCache::bytes() const {
     return b;
 }
 
-double RadianceCache::reliable_share() const {
-    const Level& finest = levels_.front();
-    if (finest.own.empty()) return 0.0;
-    size_t n = 0;
-    for (const Estimate& f : finest.own) n += f.reliable;
-    return double(n) / double(finest.own.size());
-}
 
 }  // namespace adrrs

@@ -85,7 +85,7 @@ public:
     size_t cells() const;          // entries over all levels
     size_t cells_dropped() const { return dropped_; }  // cells not created because of max_bytes
     size_t bytes() const;
-    double reliable_share() const;  // of the finest level's entries
+    double reliable_share() const { return reliable_share_; }  // of the finest level's entries, at freeze()
 
 private:
     struct Entry {
@@ -116,6 +116,7 @@ private:
     Vec3 origin_;
     std::vector<Level> levels_;
     size_t dropped_ = 0;
+    double reliable_share_ = 0.0;
 };
 
 }  // namespace adrrs

@@ -12,14 +12,17 @@ class ADRRSPanel:
     def poll(cls, context):
         return context.engine in cls.COMPAT_ENGINES
 
+    def split_layout(self):
+        """Blender's property-split layout (labels left, fields right), no animation decorators."""
+        layout = self.split_layout()
+        return layout
+
 
 class ADRRS_PT_sampling(ADRRSPanel, bpy.types.Panel):
     bl_label = "Sampling"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.split_layout()
         props = context.scene.adrrs
         col = layout.column()
         col.prop(props, "samples")
@@ -32,9 +35,7 @@ class ADRRS_PT_roulette(ADRRSPanel, bpy.types.Panel):
     bl_label = "Roulette and Splitting"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.split_layout()
         props = context.scene.adrrs
         layout.prop(props, "rr_mode")
         col = layout.column()
@@ -50,9 +51,7 @@ class ADRRS_PT_advanced(ADRRSPanel, bpy.types.Panel):
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.split_layout()
         props = context.scene.adrrs
         layout.active = props.rr_mode == "ADRRS"
         col = layout.column()
@@ -67,9 +66,7 @@ class ADRRS_PT_film(ADRRSPanel, bpy.types.Panel):
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.split_layout()
         props = context.scene.adrrs
         layout.prop(props, "pixel_filter")
         row = layout.row()
@@ -83,9 +80,7 @@ class ADRRS_PT_performance(ADRRSPanel, bpy.types.Panel):
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.split_layout()
         render = context.scene.render
         col = layout.column()
         col.prop(render, "threads_mode")

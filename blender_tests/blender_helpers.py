@@ -44,6 +44,16 @@ def tile_t(diff, tile=8, reference=None):
     return mean / np.maximum(se, floor)
 
 
+def assert_matches_cycles(ours, cycles, t_max=5.0, mean_tolerance=0.01):
+    """The Cycles comparisons' statistic: every 8x8 tile and channel within |t| <= t_max (tile_t, with
+    noise-free tiles compared to float rounding), and the image means within mean_tolerance."""
+    assert ours.shape == cycles.shape and np.isfinite(ours).all()
+    t = tile_t(ours[..., :3].astype(np.float64) - cycles[..., :3], reference=cycles[..., :3])
+    assert np.abs(t).max() <= t_max, f"max |t| {np.abs(t).max():.2f}; tiles over {t_max}: {(np.abs(t) > t_max).sum()}"
+    ratio = ours[..., :3].mean() / cycles[..., :3].mean()
+    assert abs(ratio - 1) < mean_tolerance, f"image mean ratio {ratio:.4f}"
+
+
 def _result(proc: subprocess.CompletedProcess, what: str, ok_codes=(0,)) -> dict:
     lines = [line for line in proc.stdout.splitlines() if line.startswith("ADRRS_RESULT ")]
     if proc.returncode not in ok_codes or not lines:

@@ -8,14 +8,12 @@ its standard error. Under agreement |t| is about N(0, 1) per tile once pixels av
 mapping, a missing bounce or a 2% light error fails many tiles (shown in test_cycles_reference.py).
 Cycles: bpy 5.0, CPU, Box filter, no denoising/adaptive sampling/clamping, light threshold 0, caustics on,
 bounces 63, Standard view transform (scenes/blender_scene.py)."""
-import numpy as np
 import pytest
 
 from adrrs_core.image_io import read_exr
-from blender_helpers import CORNELL_SIZE, MAX_DEPTH, run_blender_binary, run_bpy_module, tile_t
+from blender_helpers import CORNELL_SIZE, MAX_DEPTH, assert_matches_cycles, run_blender_binary, run_bpy_module
 
 RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
-T_MAX = 5.0
 
 
 def render(runner, renderer, variant, tmp_path, size, samples, seed):
@@ -28,19 +26,10 @@ def render(runner, renderer, variant, tmp_path, size, samples, seed):
     return read_exr(out)
 
 
-def assert_agrees(ours, cycles):
-    assert ours.shape == cycles.shape
-    assert np.isfinite(ours).all()
-    t = tile_t(ours[..., :3].astype(np.float64) - cycles[..., :3])
-    assert np.abs(t).max() <= T_MAX, f"max |t| {np.abs(t).max():.2f}; tiles over {T_MAX}: {(np.abs(t) > T_MAX).sum()}"
-    ratio = ours[..., :3].mean() / cycles[..., :3].mean()
-    assert abs(ratio - 1) < 0.01, f"image mean ratio {ratio:.4f}"
-
-
 @pytest.mark.parametrize("runner", sorted(RUNNERS))
 def test_adrrs_engine_matches_cycles_on_the_cornell_box(runner, tmp_path, cycles_cornell):
     ours = render(runner, "adrrs", "default", tmp_path, CORNELL_SIZE, 2048, 11)
-    assert_agrees(ours, cycles_cornell)
+    assert_matches_cycles(ours, cycles_cornell)
 
 
 # Camera mappings: portrait frame with vertical sensor fit, lens shift and 50 % resolution; orthographic
@@ -50,4 +39,4 @@ def test_adrrs_engine_matches_cycles_on_the_cornell_box(runner, tmp_path, cycles
 def test_camera_mappings_match_cycles(variant, runner, renderer, tmp_path):
     cycles = render("bpy5", "cycles", variant, tmp_path, 64, 512, 1)
     ours = render(runner, renderer, variant, tmp_path, 64, 1024, 5)
-    assert_agrees(ours, cycles)
+    assert_matches_cycles(ours, cycles)

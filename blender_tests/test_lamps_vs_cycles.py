@@ -6,11 +6,10 @@ rendered by the ADRRS engine and by Cycles with the reference settings.
 Statistic as in test_addon_vs_cycles.py: per 8x8 tile and channel, mean per-pixel difference over its
 standard error, |t| <= 5 over 192 tiles x channels (a false alarm for a correct pair well under 1%), and
 the image means within 1%."""
-import numpy as np
 import pytest
 
 from adrrs_core.image_io import read_exr
-from blender_helpers import run_blender_binary, run_bpy_module, tile_t
+from blender_helpers import assert_matches_cycles, run_blender_binary, run_bpy_module
 
 RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 CASES = ["point", "point_sharp", "spot", "sun", "area", "area_disk_spread"]
@@ -30,8 +29,5 @@ def render(runner, renderer, case, tmp_path, samples, seed):
 def test_lamp_matches_cycles(runner, case, tmp_path):
     cycles = render(runner, "cycles", case, tmp_path, 256, 1)
     ours = render(runner, "adrrs", case, tmp_path, 512, 7)
-    assert np.isfinite(ours).all() and ours[..., :3].mean() > 0.01
-    t = tile_t(ours[..., :3].astype(np.float64) - cycles[..., :3])
-    assert np.abs(t).max() <= 5.0, f"max |t| {np.abs(t).max():.2f}; tiles over 5: {(np.abs(t) > 5).sum()}"
-    ratio = ours[..., :3].mean() / cycles[..., :3].mean()
-    assert abs(ratio - 1) < 0.01, f"image mean ratio {ratio:.4f}"
+    assert ours[..., :3].mean() > 0.01
+    assert_matches_cycles(ours, cycles)

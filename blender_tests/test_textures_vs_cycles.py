@@ -2,11 +2,10 @@
 (Linear, Repeat, twice across) and a float texture on the back wall (Closest, Extend, through a UV Map
 node, UVs past the image's edge), rendered by the ADRRS engine and by Cycles with the reference settings.
 Statistic as in test_lamps_vs_cycles.py: per 8x8 tile and channel |t| <= 5, image means within 1%."""
-import numpy as np
 import pytest
 
 from adrrs_core.image_io import read_exr
-from blender_helpers import run_blender_binary, run_bpy_module, tile_t
+from blender_helpers import assert_matches_cycles, run_blender_binary, run_bpy_module
 
 RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 
@@ -22,7 +21,4 @@ def test_textured_cornell_box_matches_cycles(runner, tmp_path):
 
     cycles = render("cycles", 256, 1)
     ours = render("adrrs", 512, 9)
-    t = tile_t(ours[..., :3].astype(np.float64) - cycles[..., :3])
-    assert np.abs(t).max() <= 5.0, f"max |t| {np.abs(t).max():.2f}; tiles over 5: {(np.abs(t) > 5).sum()}"
-    ratio = ours[..., :3].mean() / cycles[..., :3].mean()
-    assert abs(ratio - 1) < 0.01, f"image mean ratio {ratio:.4f}"
+    assert_matches_cycles(ours, cycles)

@@ -15,8 +15,8 @@ import _bootstrap  # noqa: E402
 _bootstrap.add_core_to_path()
 import bpy  # noqa: E402
 
-from scenes.blender_addon import enable_addon, engine_module  # noqa: E402
-from scenes.blender_scene import build_in_blender, configure_cycles_reference  # noqa: E402
+from _compare import render_and_report  # noqa: E402
+from scenes.blender_scene import build_in_blender  # noqa: E402
 
 
 def apply_variant(scene, variant):
@@ -44,19 +44,4 @@ renderer, variant, name, out, width, height, samples, max_depth, seed = _bootstr
 spec = importlib.import_module(f"scenes.{name}").build(int(width), int(height))
 scene = build_in_blender(spec)
 apply_variant(scene, variant)
-if renderer == "cycles":
-    configure_cycles_reference(scene, int(samples), int(max_depth), int(seed))
-else:
-    enable_addon(prefer_installed=False)
-    scene.render.engine = "ADRRS"
-    assert scene.render.engine == "ADRRS"
-    props = scene.adrrs
-    props.samples, props.max_depth, props.seed = int(samples), int(max_depth), int(seed)
-    props.rr_mode = renderer.upper()
-    scene.render.image_settings.file_format = "OPEN_EXR"
-    scene.render.image_settings.color_depth = "32"
-scene.render.filepath = out
-bpy.ops.render.render(write_still=True)
-stats = engine_module().last_render["stats"] if renderer != "cycles" else {}
-_bootstrap.report(blender=bpy.app.version_string, output=out, engine=scene.render.engine,
-                  spp=stats.get("samples_per_pixel"), warnings=stats.get("warnings"))
+render_and_report(scene, renderer, out, samples, max_depth, seed)

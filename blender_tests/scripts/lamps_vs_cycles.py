@@ -12,8 +12,8 @@ _bootstrap.add_core_to_path()
 import bpy  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
-from scenes.blender_addon import enable_addon, engine_module  # noqa: E402
-from scenes.blender_scene import build_in_blender, configure_cycles_reference  # noqa: E402
+from _compare import render_and_report  # noqa: E402
+from scenes.blender_scene import build_in_blender  # noqa: E402
 
 # Each case: light type, location, rotation (radians, XYZ Euler), scale, data settings.
 CASES = {
@@ -43,17 +43,4 @@ lamp = bpy.data.objects.new(case, data)
 lamp.location, lamp.rotation_euler, lamp.scale = location, rotation, scale
 scene.collection.objects.link(lamp)
 
-if renderer == "cycles":
-    configure_cycles_reference(scene, int(samples), int(max_depth), int(seed))
-else:
-    enable_addon(prefer_installed=False)
-    scene.render.engine = "ADRRS"
-    props = scene.adrrs
-    props.samples, props.max_depth, props.seed, props.rr_mode = int(samples), int(max_depth), int(seed), renderer.upper()
-    scene.render.image_settings.file_format = "OPEN_EXR"
-    scene.render.image_settings.color_depth = "32"
-scene.render.filepath = out
-bpy.ops.render.render(write_still=True)
-stats = engine_module().last_render["stats"] if renderer != "cycles" else {}
-_bootstrap.report(blender=bpy.app.version_string, engine=scene.render.engine, spp=stats.get("samples_per_pixel"),
-                  lamps=stats.get("scene", {}).get("lamps"), warnings=stats.get("warnings"))
+render_and_report(scene, renderer, out, samples, max_depth, seed)

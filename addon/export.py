@@ -101,7 +101,7 @@ class ExportedScene:
         if not emissive:
             return False
         used = set()
-        for mesh_index, _ in self.instances:
+        for mesh_index in {mesh_index for mesh_index, _ in self.instances}:  # once per mesh, not per placement
             used.update(np.unique(self.meshes[mesh_index].material_ids).tolist())
         return bool(used & emissive)
 

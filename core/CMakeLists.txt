@@ -19,6 +19,7 @@ if(ADRRS_KEEP_SYMBOLS)
 endif()
 nanobind_add_module(_core NB_STATIC ${ADRRS_STRIP}
   src/bindings.cpp
+  src/bsdf.cpp
   src/camera.cpp
   src/embree_adapter.cpp
   src/environment.cpp

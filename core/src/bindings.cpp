@@ -7,6 +7,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
 
+#include <limits>
 #include <optional>
 #include <sstream>
 
@@ -185,8 +186,71 @@ const std::pair<const char*, CachePoison> kPoison[] = {{"none", CachePoison::Non
                                                        {"inf", CachePoison::Inf}};
 const std::pair<const char*, PixelFilter> kFilters[] = {{"box", PixelFilter::Box},
                                                         {"blackman_harris", PixelFilter::BlackmanHarris}};
-const std::pair<const char*, MaterialKind> kMaterialKinds[] = {{"diffuse", MaterialKind::Diffuse},
-                                                               {"emission", MaterialKind::Emission}};
+const std::pair<const char*, MaterialKind> kMaterialKinds[] = {
+    {"diffuse", MaterialKind::Surface}, {"surface", MaterialKind::Surface}, {"emission", MaterialKind::Emission}};
+const std::pair<const char*, ClosureType> kClosureTypes[] = {{"diffuse", ClosureType::Diffuse},
+                                                             {"glossy", ClosureType::Glossy},
+                                                             {"glass", ClosureType::Glass},
+                                                             {"principled", ClosureType::Principled}};
+
+// One closure from a dict {"type": ..., "weight": (r, g, b), "color": ..., "roughness": ..., ...}; unknown
+// keys are an error (a typo would otherwise silently render the default).
+ClosureSpec read_closure(nb::handle item, size_t index) {
+    const std::string where = "closures[" + std::to_string(index) + "]";
+    if (!nb::isinstance<nb::dict>(item)) throw nb::type_error((where + ": must be a dict").c_str());
+    nb::dict d = nb::borrow<nb::dict>(item);
+    ClosureSpec c;
+    bool has_type = false;
+    for (auto [key_obj, value] : d) {
+        const std::string key = nb::cast<std::string>(key_obj);
+        const std::string field = where + "." + key;
+        auto number = [&]() {
+            try {
+                return nb::cast<float>(value);
+            } catch (const nb::cast_error&) {
+                throw nb::type_error((field + ": must be a number").c_str());
+            }
+        };
+        auto color = [&]() {
+            std::tuple<float, float, float> t;
+            try {
+                t = nb::cast<std::tuple<float, float, float>>(value);
+            } catch (const nb::cast_error&) {
+                throw nb::type_error((field + ": must be 3 numbers (r, g, b)").c_str());
+            }
+            return read_color(t, field.c_str(), false);
+        };
+        auto index_of = [&]() {
+            try {
+                return nb::cast<int32_t>(value);
+            } catch (const nb::cast_error&) {
+                throw nb::type_error((field + ": must be a texture index (int) or -1").c_str());
+            }
+        };
+        if (key == "type") {
+            c.type = parse_enum(nb::cast<std::string>(value), field.c_str(), kClosureTypes);
+            has_type = true;
+        } else if (key == "weight") c.weight = color();
+        else if (key == "color") c.color = color();
+        else if (key == "specular_tint") c.specular_tint = color();
+        else if (key == "roughness") c.roughness = number();
+        else if (key == "ior") c.ior = number();
+        else if (key == "metallic") c.metallic = number();
+        else if (key == "specular_level") c.specular_level = number();
+        else if (key == "transmission") c.transmission = number();
+        else if (key == "color_texture") c.color_texture = index_of();
+        else if (key == "roughness_texture") c.roughness_texture = index_of();
+        else if (key == "energy_compensation") c.energy_compensation = nb::cast<bool>(value);
+        else throw nb::value_error((field + ": unknown closure parameter").c_str());
+    }
+    if (!has_type) throw nb::value_error((where + ": needs a 'type'").c_str());
+    try {
+        validate_closure(c, std::numeric_limits<size_t>::max());
+    } catch (const std::invalid_argument& e) {
+        throw nb::value_error((where + ": " + e.what()).c_str());
+    }
+    return c;
+}
 
 nb::dict counts_dict(const SceneCounts& c) {
     nb::dict d;
@@ -292,6 +356,70 @@ NB_MODULE(_core, m) {
         nb::arg("scene"), nb::arg("u"),
         "Test hook: environment map samples for uniform pairs u: dir, radiance, pdf, and pdf() evaluated at dir.");
     m.def(
+        "bsdf_samples",
+        [](nb::handle closures, std::tuple<float, float, float> wo, nb::handle u, bool front) {
+            std::vector<ClosureSpec> specs;
+            size_t n = 0;
+            for (nb::handle item : closures) specs.push_back(read_closure(item, n++));
+            for (const ClosureSpec& c : specs) validate_closure(c, 0);
+            const auto us = read_array<float>(u, "u", {-1, 3}, "a float32 array of shape (K, 3)");
+            const size_t k = us.size() / 3;
+            const std::vector<Texture> no_textures;
+            const Vec3 w(std::get<0>(wo), std::get<1>(wo), std::get<2>(wo));
+            const Bsdf bsdf(specs, no_textures, 0.f, 0.f, {0.f, 0.f, 1.f}, {0.f, 0.f, 1.f}, normalize(w), front);
+            std::vector<float> wi(3 * k), weight(3 * k), pdf(k), pdf_eval(k), f_eval(3 * k);
+            std::vector<uint8_t> delta(k), transmitted(k);
+            for (size_t i = 0; i < k; ++i) {
+                const BsdfSample bs = bsdf.sample(us[3 * i], us[3 * i + 1], us[3 * i + 2]);
+                float pe = 0.f;
+                const Color f = bs.valid() ? bsdf.eval(bs.wi, pe) : Color(0.f);
+                wi[3 * i] = bs.wi.x, wi[3 * i + 1] = bs.wi.y, wi[3 * i + 2] = bs.wi.z;
+                weight[3 * i] = bs.weight.r, weight[3 * i + 1] = bs.weight.g, weight[3 * i + 2] = bs.weight.b;
+                f_eval[3 * i] = f.r, f_eval[3 * i + 1] = f.g, f_eval[3 * i + 2] = f.b;
+                pdf[i] = bs.pdf;
+                pdf_eval[i] = pe;
+                delta[i] = bs.delta ? 1 : 0;
+                transmitted[i] = bs.transmitted ? 1 : 0;
+            }
+            nb::dict r;
+            r["wi"] = to_numpy(std::move(wi), {k, 3});
+            r["weight"] = to_numpy(std::move(weight), {k, 3});
+            r["pdf"] = to_numpy(std::move(pdf), {k});
+            r["pdf_eval"] = to_numpy(std::move(pdf_eval), {k});
+            r["f_eval"] = to_numpy(std::move(f_eval), {k, 3});
+            r["delta"] = to_numpy(std::move(delta), {k});
+            r["transmitted"] = to_numpy(std::move(transmitted), {k});
+            return r;
+        },
+        nb::arg("closures"), nb::arg("wo"), nb::arg("u"), nb::arg("front") = true,
+        "Test hook: a BSDF of `closures` (add_material's dicts, no textures) at a surface with normal +z seen "
+        "from wo; samples for uniform triples u: wi, weight (f cos / pdf), pdf, delta, transmitted, and eval() at wi "
+        "(f_eval = f cos, pdf_eval).");
+    m.def(
+        "bsdf_eval",
+        [](nb::handle closures, std::tuple<float, float, float> wo, nb::handle wi, bool front) {
+            std::vector<ClosureSpec> specs;
+            size_t n = 0;
+            for (nb::handle item : closures) specs.push_back(read_closure(item, n++));
+            for (const ClosureSpec& c : specs) validate_closure(c, 0);
+            const auto ws = read_array<float>(wi, "wi", {-1, 3}, "a float32 array of shape (K, 3)");
+            const size_t k = ws.size() / 3;
+            const std::vector<Texture> no_textures;
+            const Vec3 w(std::get<0>(wo), std::get<1>(wo), std::get<2>(wo));
+            const Bsdf bsdf(specs, no_textures, 0.f, 0.f, {0.f, 0.f, 1.f}, {0.f, 0.f, 1.f}, normalize(w), front);
+            std::vector<float> f(3 * k), pdf(k);
+            for (size_t i = 0; i < k; ++i) {
+                const Color c = bsdf.eval(Vec3(ws[3 * i], ws[3 * i + 1], ws[3 * i + 2]), pdf[i]);
+                f[3 * i] = c.r, f[3 * i + 1] = c.g, f[3 * i + 2] = c.b;
+            }
+            nb::dict r;
+            r["f"] = to_numpy(std::move(f), {k, 3});
+            r["pdf"] = to_numpy(std::move(pdf), {k});
+            return r;
+        },
+        nb::arg("closures"), nb::arg("wo"), nb::arg("wi"), nb::arg("front") = true,
+        "Test hook: eval() of a BSDF (as bsdf_samples) for directions wi: f cos and the mixture pdf.");
+    m.def(
         "weight_window_decision",
         [](float expected, float pixel, float width, float min_survival, float max_split) {
             const WindowDecision d = WeightWindow{width, min_survival, max_split}.decide(expected, pixel);
@@ -353,20 +481,38 @@ NB_MODULE(_core, m) {
         .def(
             "add_material",
             [](Scene& s, const std::string& kind, std::tuple<float, float, float> albedo,
-               std::tuple<float, float, float> emission, const std::string& name, int32_t albedo_texture) {
+               std::tuple<float, float, float> emission, const std::string& name, int32_t albedo_texture,
+               nb::handle closures) {
                 Material mat;
                 mat.name = name;
                 mat.kind = parse_enum(kind, "kind", kMaterialKinds);
-                mat.albedo = mat.kind == MaterialKind::Emission ? Color(0.f) : read_color(albedo, "albedo", true);
                 mat.emission = read_color(emission, "emission", false);
                 if (albedo_texture < -1) throw nb::value_error("albedo_texture must be a texture index or -1");
-                mat.albedo_texture = mat.kind == MaterialKind::Emission ? -1 : albedo_texture;
+                if (!closures.is_none()) {
+                    if (kind != "surface")
+                        throw nb::value_error("closures need kind='surface' (albedo and albedo_texture then do not apply)");
+                    if (!nb::isinstance<nb::sequence>(closures) || nb::isinstance<nb::str>(closures))
+                        throw nb::type_error("closures must be a list of dicts");
+                    size_t i = 0;
+                    for (nb::handle item : closures) mat.closures.push_back(read_closure(item, i++));
+                } else if (mat.kind == MaterialKind::Surface) {
+                    ClosureSpec diffuse;  // the plain albedo form: one Lambertian closure
+                    diffuse.type = ClosureType::Diffuse;
+                    diffuse.color = read_color(albedo, "albedo", true);
+                    diffuse.color_texture = albedo_texture;
+                    mat.closures.push_back(diffuse);
+                }
                 return s.add_material(std::move(mat));
             },
             nb::arg("kind") = "diffuse", nb::arg("albedo") = std::make_tuple(0.8f, 0.8f, 0.8f),
             nb::arg("emission") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("name") = "", nb::arg("albedo_texture") = -1,
-            "Append a material; returns its index for material_ids. With albedo_texture (from add_texture) the "
-            "albedo is the texture times `albedo`.")
+            nb::arg("closures") = nb::none(),
+            "Append a material; returns its index for material_ids. kind='diffuse': Lambertian with `albedo` "
+            "(times the texture albedo_texture from add_texture, if given). kind='surface' with `closures`: a "
+            "list of dicts, each {'type': 'diffuse'|'glossy'|'glass'|'principled', 'weight': rgb, 'color': rgb, "
+            "'roughness', 'ior', 'metallic', 'specular_level', 'specular_tint': rgb, 'transmission', "
+            "'color_texture', 'roughness_texture', 'energy_compensation'} (Blender's shader nodes; Mix/Add "
+            "folded into the weights). kind='emission': emits only.")
         .def(
             "add_texture",
             [](Scene& s, nb::handle pixels, bool srgb, const std::string& wrap, const std::string& filter) {
@@ -657,6 +803,7 @@ NB_MODULE(_core, m) {
                  a["cache_levels"] = st.cache_levels;
                  a["cache_cells_dropped"] = st.cache_cells_dropped;
                  a["fallbacks"] = c.fallbacks;
+                 a["delta_vertices"] = c.delta_vertices;
                  a["split_events"] = c.split_events;
                  a["split_copies"] = c.split_copies;
                  a["largest_tree"] = c.largest_tree;

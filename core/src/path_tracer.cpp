@@ -12,6 +12,7 @@ struct PathTracer::Vertex {
     Color weight{1.f};        // nu: the path weight of this ray (f cos / pdf products over RR/split factors)
     float bsdf_pdf = 0.f;     // solid-angle pdf this ray was sampled with (for MIS at emitters it hits)
     Vec3 prev_p;              // the scattering point it left (not the offset origin: MIS needs NEE's geometry)
+    bool specular = false;    // sampled from a delta lobe: emitters it hits get no MIS weight (NEE cannot)
 };
 
 bool PathTracer::intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c) const {
@@ -27,17 +28,23 @@ bool PathTracer::occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters&
     return scene_.accel().occluded(o, d, tnear, tfar);
 }
 
-// ---- Next-event estimation: one light point, triangles weighted against BSDF sampling --------------
-// Returns the reflected radiance estimate (not yet multiplied by the path weight).
-Color PathTracer::next_event(const SurfaceHit& s, Rng& rng, PathCounters& c) const {
+// ---- Next-event estimation: one light point, weighted against BSDF sampling by MIS ---------------
+// Returns the reflected radiance estimate (not yet multiplied by the path weight). Only non-delta lobes
+// can be reached this way: the caller skips NEE when the BSDF has none.
+namespace {
+// Shadow rays leave on the side of the surface wi points to (reflection or transmission).
+Vec3 leave(const SurfaceHit& s, Vec3 wi) { return offset_ray_origin(s.p, dot(s.ng, wi) > 0.f ? s.ng : -s.ng, s.ray_epsilon); }
+}  // namespace
+
+Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, Rng& rng, PathCounters& c) const {
     float pmf = 0.f;
     const float u_pick = rng.uniform();
     const float u1 = rng.uniform(), u2 = rng.uniform();
     const size_t pick = scene_.light_distribution().sample(u_pick, pmf);
     if (!(pmf > 0.f)) return Color(0.f);
-    if (pick == scene_.environment_light()) return environment_event(s, pmf, u1, u2, c);
-    if (pick >= scene_.emitters().size()) return lamp_event(s, scene_.lamps()[pick - scene_.emitters().size()], pmf,
-                                                            u1, u2, c);
+    if (pick == scene_.environment_light()) return environment_event(s, bsdf, pmf, u1, u2, c);
+    if (pick >= scene_.emitters().size())
+        return lamp_event(s, bsdf, scene_.lamps()[pick - scene_.emitters().size()], pmf, u1, u2, c);
     const Emitter& e = scene_.emitters()[pick];
     float b1, b2;
     sample_uniform_triangle(u1, u2, b1, b2);
@@ -47,65 +54,64 @@ Color PathTracer::next_event(const SurfaceHit& s, Rng& rng, PathCounters& c) con
     const float dist2 = dot(to_light, to_light);
     if (!(dist2 > 0.f)) return Color(0.f);
     const Vec3 wi = to_light / std::sqrt(dist2);
-    const float cos_surface = dot(s.ns, wi);
     const float cos_light = std::fabs(dot(e.normal, wi));
-    // A reflective surface cannot be lit through its own geometric back side.
-    if (cos_surface <= 0.f || dot(s.ng, wi) <= 0.f || cos_light <= 0.f) return Color(0.f);
+    if (cos_light <= 0.f) return Color(0.f);
+    float pdf_bsdf = 0.f;
+    const Color f = bsdf.eval(wi, pdf_bsdf);
+    if (f.is_black()) return Color(0.f);
 
     const float pdf_light = scene_.light_pdf(e.radiance, dist2, cos_light);
-    const float pdf_bsdf = cosine_hemisphere_pdf(cos_surface);
-    const Color f = s.albedo * (kInvPi * cos_surface);
     const Color contribution = f * e.radiance * (power_heuristic(pdf_light, pdf_bsdf) / pdf_light);
     if (contribution.is_black()) return Color(0.f);
 
     // Offset both ends off their surfaces; the segment [origin, target] then excludes both triangles.
-    const Vec3 origin = offset_ray_origin(s.p, s.ng, s.ray_epsilon);
+    const Vec3 origin = leave(s, wi);
     const Vec3 target = offset_ray_origin(pl, dot(e.normal, wi) < 0.f ? e.normal : -e.normal, e.ray_epsilon);
     if (occluded(origin, target - origin, 0.f, 1.f, c)) return Color(0.f);
     return contribution;
 }
 
 // A lamp is reached by next-event estimation only (lamp.h), so its sample needs no MIS weight.
-Color PathTracer::lamp_event(const SurfaceHit& s, const Lamp& lamp, float pmf, float u1, float u2,
+Color PathTracer::lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const Lamp& lamp, float pmf, float u1, float u2,
                              PathCounters& c) const {
     const LampSample ls = sample_lamp(lamp, s.p, s.ns, u1, u2);
     if (!ls.valid()) return Color(0.f);
-    const float cos_surface = dot(s.ns, ls.wi);
-    if (cos_surface <= 0.f || dot(s.ng, ls.wi) <= 0.f) return Color(0.f);
-    const Color contribution = s.albedo * ls.value * (kInvPi * cos_surface / pmf);
+    float pdf_bsdf = 0.f;
+    const Color f = bsdf.eval(ls.wi, pdf_bsdf);
+    const Color contribution = f * ls.value / pmf;
     if (contribution.is_black()) return Color(0.f);
     // The lamp point is not on any surface: the shadow ray may run all the way to it.
-    const Vec3 origin = offset_ray_origin(s.p, s.ng, s.ray_epsilon);
+    const Vec3 origin = leave(s, ls.wi);
     const float tfar = std::isfinite(ls.distance) ? length(s.p + ls.wi * ls.distance - origin) : kInfinity;
     if (occluded(origin, ls.wi, 0.f, tfar, c)) return Color(0.f);
     return contribution;
 }
 
 // The environment map is sampled by next-event estimation and reached by BSDF rays: MIS between them.
-Color PathTracer::environment_event(const SurfaceHit& s, float pmf, float u1, float u2, PathCounters& c) const {
+Color PathTracer::environment_event(const SurfaceHit& s, const Bsdf& bsdf, float pmf, float u1, float u2,
+                                    PathCounters& c) const {
     Vec3 wi;
     Color li;
     float pdf_env = 0.f;
     if (!scene_.environment()->sample(u1, u2, wi, li, pdf_env)) return Color(0.f);
-    const float cos_surface = dot(s.ns, wi);
-    if (cos_surface <= 0.f || dot(s.ng, wi) <= 0.f || li.is_black()) return Color(0.f);
+    if (li.is_black()) return Color(0.f);
+    float pdf_bsdf = 0.f;
+    const Color f = bsdf.eval(wi, pdf_bsdf);
     const float pdf_light = pmf * pdf_env;
-    const Color contribution = s.albedo * li *
-                               (kInvPi * cos_surface * power_heuristic(pdf_light, cosine_hemisphere_pdf(cos_surface)) /
-                                pdf_light);
+    const Color contribution = f * li * (power_heuristic(pdf_light, pdf_bsdf) / pdf_light);
     if (contribution.is_black()) return Color(0.f);
-    if (occluded(offset_ray_origin(s.p, s.ng, s.ray_epsilon), wi, 0.f, kInfinity, c)) return Color(0.f);
+    if (occluded(leave(s, wi), wi, 0.f, kInfinity, c)) return Color(0.f);
     return contribution;
 }
 
 // ---- Roulette and splitting -----------------------------------------------------------------------
 // Decides how the path continues from s: returns q (> 0) and sets `copies` (0 = path ends); each copy
 // then carries weight * (f cos / pdf) / q. `weight` is the path weight arriving at s; `where` the cache
-// point of s (adrrs mode only). Every material so far is Lambertian: when delta (specular) materials
-// arrive, their vertices must skip the adjoint decision (the cache cannot predict them) and use classic().
-float PathTracer::continuation_factor(const SurfaceHit& s, const CachePoint* where, Color weight, uint32_t depth,
+// point of s (adrrs mode only). A vertex whose BSDF is all delta lobes (a mirror, smooth glass) skips the
+// adjoint decision: the cache's bins cannot resolve where one exact direction leads, so classic().
+float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where, Color weight, uint32_t depth,
                                       Rng& rng, PathCounters& c, SampleContext& adj, uint32_t& copies) const {
-    const Color albedo = s.albedo;  // Lambertian: f cos / pdf of every sample
+    const Color albedo = bsdf.albedo_estimate();  // roughly the mean f cos / pdf of a sample
     copies = 1;
     const bool classic_eligible = depth + 1 >= settings_.rr_min_depth;
     auto classic = [&]() -> float {
@@ -127,6 +133,10 @@ float PathTracer::continuation_factor(const SurfaceHit& s, const CachePoint* whe
     // coarser than what a pixel sees directly).
     if (depth == 0) return 1.f;
     if (!adj.decide) return classic();
+    if (bsdf.all_delta()) {
+        ++c.delta_vertices;
+        return classic();
+    }
 
     // Expected contribution of the continuation: mean over RGB of nu (*) L_r.
     const RadianceCache::Estimate est = adj.cache->lookup(*where);
@@ -183,7 +193,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         const EnvironmentMap* env = scene_.environment();
         if (!env) return scene_.background();
         const Color le = env->eval(v.dir);
-        if (v.depth == 0) return le;
+        if (v.depth == 0 || v.specular) return le;
         return le * power_heuristic(v.bsdf_pdf, scene_.environment_pick() * env->pdf(v.dir));
     }
     if (v.depth == 0) adj.camera_ray_hit = true;
@@ -194,16 +204,18 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     // ---- Emission ----
     if (m.emits()) {
         float w = 1.f;
-        if (v.depth > 0) {
+        if (v.depth > 0 && !v.specular) {
             const Vec3 seg = s.p - v.prev_p;
             w = power_heuristic(v.bsdf_pdf, scene_.light_pdf(m.emission, dot(seg, seg), -dot(s.ng, v.dir)));
         }
         out += m.emission * w;
     }
-    if (v.depth >= settings_.max_depth || !m.reflects() || s.albedo.is_black()) return out;
+    if (v.depth >= settings_.max_depth || !m.reflects()) return out;
+    const Bsdf bsdf(m.closures, scene_.textures(), s.u, s.v, s.ns, s.ng, -v.dir, s.front);
+    if (bsdf.empty()) return out;
 
-    // ---- Emitter sampling ----
-    if (scene_.has_lights()) out += next_event(s, rng, c);
+    // ---- Emitter sampling (delta lobes cannot be reached by it) ----
+    if (scene_.has_lights() && bsdf.has_non_delta()) out += next_event(s, bsdf, rng, c);
 
     // ---- Continuation: roulette / splitting, then one BSDF sample per copy ----
     CachePoint where;
@@ -211,27 +223,27 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     // Needed for a decision (past the primary hit) or for a training record; not otherwise.
     if (adjoint && (v.depth > 0 || adj.records)) where = adj.cache->point(s.p, s.ng, -v.dir);
     uint32_t copies = 1;
-    const float q = continuation_factor(s, adjoint ? &where : nullptr, v.weight, v.depth, rng, c, adj, copies);
+    const float q = continuation_factor(bsdf, adjoint ? &where : nullptr, v.weight, v.depth, rng, c, adj, copies);
 
     Color continuation(0.f);
-    const Frame frame(s.ns);
     for (uint32_t i = 0; i < copies; ++i) {
-        const float u1 = rng.uniform(), u2 = rng.uniform();
-        const Vec3 local = sample_cosine_hemisphere(u1, u2);
-        const Vec3 wi = frame.to_world(local);
-        if (local.z <= 0.f || dot(wi, s.ng) <= 0.f) continue;  // below the geometric surface: no reflection
+        const float u_lobe = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform();
+        const BsdfSample bs = bsdf.sample(u_lobe, u1, u2);
+        if (!bs.valid()) continue;  // below the surface, or a lobe that sends nothing there
         Vertex next;
-        next.origin = offset_ray_origin(s.p, s.ng, s.ray_epsilon);
-        next.dir = wi;
+        next.origin = offset_ray_origin(s.p, bs.transmitted ? -s.ng : s.ng, s.ray_epsilon);
+        next.dir = bs.wi;
         next.depth = v.depth + 1;
-        next.weight = v.weight * s.albedo / q;
-        next.bsdf_pdf = cosine_hemisphere_pdf(local.z);
+        next.weight = v.weight * bs.weight / q;
+        next.bsdf_pdf = bs.pdf;
+        next.specular = bs.delta;
         next.prev_p = s.p;
-        continuation += s.albedo * radiance(next, rng, c, adj);
+        continuation += bs.weight * radiance(next, rng, c, adj);
     }
     continuation = continuation / q;
     // Training: what the continuation from s brought back towards the previous vertex, zeros included.
-    if (adj.records) adj.records->push_back({where, continuation});
+    // All-delta vertices never ask the cache, so they do not train it.
+    if (adj.records && !bsdf.all_delta()) adj.records->push_back({where, continuation});
     return out + continuation;
 }
 

@@ -27,6 +27,7 @@ struct PathCounters {
     uint64_t adjoint_decisions = 0;  // vertices where the weight window was applied
     uint64_t coarse_decisions = 0;   // ...of which answered by a coarser cache level
     uint64_t fallbacks = 0;          // vertices past the primary hit where cache or I was not usable
+    uint64_t delta_vertices = 0;     // vertices with only delta lobes: classic roulette (the cache cannot say)
     uint64_t rouletted = 0;          // paths ended by roulette (any mode)
     uint64_t window_roulettes = 0;   // adjoint decisions that rouletted (survivors included)
     uint64_t window_kills = 0;       // ...and ended the path
@@ -45,6 +46,7 @@ struct PathCounters {
         adjoint_decisions += o.adjoint_decisions;
         coarse_decisions += o.coarse_decisions;
         fallbacks += o.fallbacks;
+        delta_vertices += o.delta_vertices;
         rouletted += o.rouletted;
         window_roulettes += o.window_roulettes;
         window_kills += o.window_kills;
@@ -109,13 +111,15 @@ public:
 private:
     struct Vertex;  // the state a path carries to its next vertex
     Color radiance(const Vertex& from, Rng& rng, PathCounters& c, SampleContext& adj) const;
-    float continuation_factor(const SurfaceHit& s, const CachePoint* where, Color weight, uint32_t depth, Rng& rng,
+    float continuation_factor(const Bsdf& bsdf, const CachePoint* where, Color weight, uint32_t depth, Rng& rng,
                               PathCounters& c, SampleContext& adj, uint32_t& copies) const;
     bool intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c) const;
     bool occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters& c) const;
-    Color next_event(const SurfaceHit& s, Rng& rng, PathCounters& c) const;
-    Color environment_event(const SurfaceHit& s, float pmf, float u1, float u2, PathCounters& c) const;
-    Color lamp_event(const SurfaceHit& s, const Lamp& lamp, float pmf, float u1, float u2, PathCounters& c) const;
+    Color next_event(const SurfaceHit& s, const Bsdf& bsdf, Rng& rng, PathCounters& c) const;
+    Color environment_event(const SurfaceHit& s, const Bsdf& bsdf, float pmf, float u1, float u2,
+                            PathCounters& c) const;
+    Color lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const Lamp& lamp, float pmf, float u1, float u2,
+                     PathCounters& c) const;
 
     const CompiledScene& scene_;
     const RenderSettings& settings_;

@@ -62,10 +62,18 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
                                             " uses material " + std::to_string(mesh.material_ids[t]) +
                                             " but the scene has " + std::to_string(materials_.size()) +
                                             " materials");
-    for (const Material& m : materials_)
-        if (m.albedo_texture >= 0 && size_t(m.albedo_texture) >= textures_.size())
-            throw std::invalid_argument("material '" + m.name + "' uses texture " + std::to_string(m.albedo_texture) +
-                                        " but the scene has " + std::to_string(textures_.size()) + " textures");
+    for (const Material& m : materials_) {
+        for (const ClosureSpec& c : m.closures) {
+            try {
+                validate_closure(c, textures_.size());
+            } catch (const std::invalid_argument& e) {
+                throw std::invalid_argument("material '" + m.name + "': " + e.what());
+            }
+        }
+        if (m.max_lobes() > size_t(Bsdf::kMaxLobes))
+            throw std::invalid_argument("material '" + m.name + "' combines more than " +
+                                        std::to_string(Bsdf::kMaxLobes) + " BSDF lobes (a Principled BSDF counts 4)");
+    }
     compiled_ = std::make_shared<CompiledScene>(meshes_, instances_, materials_, lamps_, textures_, background_,
                                                 environment_);
     return compiled_;
@@ -82,7 +90,7 @@ CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> ins
       environment_(std::move(environment)) {
     counts_.meshes = meshes_.size();
     for (const Material& m : materials_)
-        if (m.kind != MaterialKind::Diffuse && m.kind != MaterialKind::Emission) diffuse_only_ = false;
+        if (!m.diffuse_only()) diffuse_only_ = false;
     for (const Material& m : materials_)
         if (m.reflects()) reflective_ = true;
     counts_.instances = instances_.size();
@@ -178,6 +186,7 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
     s.ray_epsilon = ray_offset_epsilon(p0, p1, p2);
     s.ng = len > 0.f ? n / len : Vec3(0.f, 0.f, 1.f);
     const bool flip = dot(s.ng, ray_dir) > 0.f;
+    s.front = !flip;
     if (flip) s.ng = -s.ng;
     s.ns = s.ng;
     if (!mesh.corner_normals.empty()) {
@@ -197,8 +206,6 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
         s.u = uv[0] * b0 + uv[2] * hit.u + uv[4] * hit.v;
         s.v = uv[1] * b0 + uv[3] * hit.u + uv[5] * hit.v;
     }
-    s.albedo = s.material->albedo;
-    if (s.material->albedo_texture >= 0) s.albedo *= textures_[size_t(s.material->albedo_texture)].lookup(s.u, s.v);
     return s;
 }
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "embree_adapter.h"
+#include "bsdf.h"
 #include "environment.h"
 #include "lamp.h"
 #include "math.h"
@@ -23,18 +24,31 @@
 namespace adrrs {
 
 enum class MaterialKind : uint8_t {
-    Diffuse,   // Lambertian reflection with `albedo`, plus optional `emission`
+    Surface,   // closures (bsdf.h) plus optional `emission`
     Emission,  // pure emitter: radiance `emission`, reflects nothing
 };
 
 struct Material {
     std::string name;
-    MaterialKind kind = MaterialKind::Diffuse;
-    Color albedo{0.8f};   // with a texture: the factor the texture is multiplied by
-    int32_t albedo_texture = -1;  // index into the scene's textures, or -1
+    MaterialKind kind = MaterialKind::Surface;
+    std::vector<ClosureSpec> closures;  // what it reflects and transmits; empty: black
     Color emission{0.f};  // emitted radiance (W sr^-1 m^-2 in scene units), both sides of the surface
     bool emits() const { return !emission.is_black(); }
-    bool reflects() const { return kind == MaterialKind::Diffuse && !albedo.is_black(); }
+    bool reflects() const {
+        for (const ClosureSpec& c : closures)
+            if (!c.weight.is_black() && (c.type != ClosureType::Diffuse || !c.color.is_black())) return true;
+        return false;
+    }
+    bool diffuse_only() const {
+        for (const ClosureSpec& c : closures)
+            if (c.type != ClosureType::Diffuse) return false;
+        return true;
+    }
+    size_t max_lobes() const {
+        size_t n = 0;
+        for (const ClosureSpec& c : closures) n += size_t(c.max_lobes());
+        return n;
+    }
 };
 
 struct Mesh {
@@ -71,7 +85,7 @@ struct SurfaceHit {
     float area = 0.f;
     float ray_epsilon = 0.f;  // origin offset for rays leaving this point (ray_offset.h)
     float u = 0.f, v = 0.f;   // texture coordinates (0 without a UV map)
-    Color albedo{0.f};        // the material's albedo here (textured or not)
+    bool front = true;        // the ray hit the side the triangle's winding normal faces
     const Material* material = nullptr;
 };
 
@@ -138,6 +152,7 @@ public:
     float environment_pick() const { return environment_pick_; }
     const std::vector<Emitter>& emitters() const { return emitters_; }
     const std::vector<Lamp>& lamps() const { return lamps_; }  // the ones that emit
+    const std::vector<Texture>& textures() const { return textures_; }
     // Over all lights: emissive triangles first (indices into emitters()), then lamps (index - emitters),
     // then the environment map.
     const Distribution1D& light_distribution() const { return light_dist_; }

@@ -1,0 +1,522 @@
+#include "bsdf.h"
+
+#include <array>
+#include <stdexcept>
+
+#include "microfacet.h"
+#include "sampling.h"
+#include "texture.h"
+
+namespace adrrs {
+
+namespace {
+float luminance(Color c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
+bool finite_color(Color c) { return c.is_finite() && c.r >= 0.f && c.g >= 0.f && c.b >= 0.f; }
+float clamp01(float x) { return std::clamp(x, 0.f, 1.f); }
+Color clamp01(Color c) { return {clamp01(c.r), clamp01(c.g), clamp01(c.b)}; }
+Color lerp(Color a, Color b, float t) { return a * (1.f - t) + b * t; }
+Color csqrt(Color c) { return {std::sqrt(c.r), std::sqrt(c.g), std::sqrt(c.b)}; }
+Color cmin(Color c, float m) { return {std::min(c.r, m), std::min(c.g, m), std::min(c.b, m)}; }
+
+float f0_of(float eta) {
+    const float r = (eta - 1.f) / (eta + 1.f);
+    return r * r;
+}
+
+// The Schlick remap of the exact Fresnel: 0 at normal incidence, 1 at grazing / total internal reflection.
+float schlick_remap(float cos_h, float eta) {
+    const float f0 = f0_of(eta);
+    return f0 < 1.f ? clamp01((fresnel_dielectric(cos_h, eta) - f0) / (1.f - f0)) : 1.f;
+}
+
+// Multiscatter GGX (Kulla-Conty style, as Blender 4): a lobe is scaled by 1 / E(mu) so that a white lobe
+// keeps all energy, and darkened by E + F_ms (1 - E), F_ms the average Fresnel after many bounces.
+Color multiscatter_factor(float e, float e_avg, Color f_ss) {
+    e = std::max(e, 1e-4f);
+    auto channel = [&](float f) {
+        const float f_ms = f * e_avg / std::max(1e-6f, 1.f - f * (1.f - e_avg));
+        return (e + f_ms * (1.f - e)) / e;
+    };
+    return {channel(f_ss.r), channel(f_ss.g), channel(f_ss.b)};
+}
+
+// Average Fresnel of a dielectric interface over the hemisphere (cosine weighted): published rational fits.
+float fresnel_dielectric_average(float eta) {
+    if (eta < 1.f) return 0.997118f + eta * (0.1014f - eta * (0.965241f + eta * 0.130607f));
+    return (eta - 1.f) / (4.08567f + 1.00071f * eta);
+}
+}  // namespace
+
+void validate_closure(const ClosureSpec& c, size_t num_textures) {
+    auto fail = [](const std::string& what) { throw std::invalid_argument("closure: " + what); };
+    if (!finite_color(c.weight)) fail("weight must be finite and non-negative");
+    if (!finite_color(c.color)) fail("color must be finite and non-negative");
+    if (!finite_color(c.specular_tint)) fail("specular_tint must be finite and non-negative");
+    for (float x : {c.roughness, c.ior, c.metallic, c.specular_level, c.transmission})
+        if (!std::isfinite(x)) fail("roughness, ior, metallic, specular_level and transmission must be finite");
+    if (!(c.ior > 0.f)) fail("ior must be positive");
+    for (int32_t t : {c.color_texture, c.roughness_texture})
+        if (t < -1 || (t >= 0 && size_t(t) >= num_textures))
+            fail("uses texture " + std::to_string(t) + " but the scene has " + std::to_string(num_textures) +
+                 " textures");
+}
+
+Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v, Vec3 ns,
+           Vec3 ng, Vec3 wo_world, bool front)
+    : frame_(ns), ng_local_(frame_.to_local(ng)), wo_(frame_.to_local(wo_world)) {
+    const float mu = clamp01(wo_.z);
+    for (const ClosureSpec& c : closures) {
+        if (c.weight.is_black()) continue;
+        Color base = c.color;
+        if (c.color_texture >= 0) base *= textures[size_t(c.color_texture)].lookup(u, v);
+        float roughness = c.roughness;
+        if (c.roughness_texture >= 0) roughness = luminance(textures[size_t(c.roughness_texture)].lookup(u, v));
+        roughness = clamp01(std::isfinite(roughness) ? roughness : 0.f);
+        const float alpha = roughness * roughness;
+        const bool delta = alpha < kDeltaAlpha;
+        const bool compensate = c.energy_compensation && !delta;
+        Lobe l;
+        l.alpha = alpha;
+        l.delta = delta;
+        switch (c.type) {
+            case ClosureType::Diffuse:
+                l.kind = LobeKind::Diffuse;
+                l.weight = c.weight * base;
+                add(l, Color(1.f));
+                break;
+            case ClosureType::Glossy:  // F = 1: the colour is the reflectance
+                l.kind = LobeKind::Reflection;
+                l.weight = c.weight * base;
+                if (compensate)
+                    l.weight *= multiscatter_factor(ggx_albedo(roughness, mu), ggx_average_albedo(roughness), base);
+                add(l, Color(1.f));
+                break;
+            case ClosureType::Glass: {  // colour tints reflection and refraction alike
+                l.kind = LobeKind::Glass;
+                l.fresnel = FresnelKind::Dielectric;
+                const float ior = std::max(c.ior, 1e-5f);
+                l.eta = front ? ior : 1.f / ior;
+                l.weight = c.weight * base;
+                if (compensate)
+                    l.weight *= multiscatter_factor(ggx_glass_albedo(roughness, mu, l.eta),
+                                                    ggx_glass_average_albedo(roughness, l.eta), base);
+                add(l, Color(1.f));
+                break;
+            }
+            case ClosureType::Principled: expand_principled(c, base, roughness, mu, front); break;
+        }
+    }
+    for (int i = 0; i < n_; ++i) total_sample_weight_ += lobes_[i].sample_weight;
+}
+
+void Bsdf::add(const Lobe& lobe, Color albedo) {
+    if (n_ == kMaxLobes || lobe.weight.is_black()) return;
+    Lobe l = lobe;
+    l.sample_weight = std::fabs(l.weight.mean()) * albedo.mean();
+    if (!(l.sample_weight > 1e-7f) || !std::isfinite(l.sample_weight)) return;
+    lobes_[n_++] = l;
+    if (!l.delta) ++non_delta_;
+    if (l.kind != LobeKind::Diffuse) glossy_ = true;
+    albedo_ += l.weight * albedo;
+}
+
+// Blender 4's Principled BSDF (without coat, sheen, subsurface): a metal lobe blended by `metallic`, then
+// glass blended by `transmission`, then a dielectric specular layer over a Lambertian base. The base gets
+// what the layer does not reflect: weight x (1 - max over RGB of the layer's reflectance estimate at mu).
+void Bsdf::expand_principled(const ClosureSpec& c, Color base, float roughness, float mu, bool front) {
+    const float alpha = roughness * roughness;
+    const bool delta = alpha < kDeltaAlpha;
+    const bool compensate = c.energy_compensation && !delta;
+    const float metallic = clamp01(c.metallic), transmission = clamp01(c.transmission);
+    const Color clamped_base = cmin(base, 1.f);
+    const float ior = std::max(c.ior, 1e-5f);
+    Color w = c.weight;
+
+    if (metallic > 0.f) {
+        Lobe l;
+        l.kind = LobeKind::Reflection;
+        l.fresnel = FresnelKind::F82;
+        l.weight = w * metallic;
+        l.f0 = clamped_base;
+        l.f82 = cmin(c.specular_tint, 1.f);
+        l.alpha = alpha;
+        l.delta = delta;
+        if (compensate) {
+            // Average of the F82 Fresnel over the hemisphere, in closed form.
+            const Color b = fresnel_f82(1.f / 7.f, l.f0, Color(1.f)) * (7.f / std::pow(6.f / 7.f, 6.f));
+            const Color tint_term = Color(1.f - l.f82.r, 1.f - l.f82.g, 1.f - l.f82.b);
+            const Color f_ss = lerp(l.f0, Color(1.f), 1.f / 21.f) + (b * tint_term) * (-1.f / 126.f);
+            l.weight *= multiscatter_factor(ggx_albedo(roughness, mu), ggx_average_albedo(roughness), f_ss);
+        }
+        add(l, fresnel_f82(mu, l.f0, l.f82));
+        w = w * (1.f - metallic);
+    }
+    if (w.is_black()) return;
+
+    if (transmission > 0.f) {
+        Lobe l;
+        l.kind = LobeKind::Glass;
+        l.fresnel = FresnelKind::Schlick;
+        l.eta = front ? ior : 1.f / ior;
+        l.f0 = clamp01(c.specular_tint * f0_of(ior));
+        l.transmit_tint = csqrt(clamped_base);
+        l.weight = w * transmission;
+        l.alpha = alpha;
+        l.delta = delta;
+        if (compensate)
+            l.weight *= multiscatter_factor(ggx_glass_albedo(roughness, mu, l.eta),
+                                            ggx_glass_average_albedo(roughness, l.eta), l.transmit_tint);
+        add(l, Color(1.f));
+        w = w * (1.f - transmission);
+    }
+    if (w.is_black()) return;
+
+    // "Specular IOR Level" scales F0 by 2 x level (0.5 keeps the IOR); the layer's eta follows from it.
+    // An opaque layer has no inside, so its eta is the same from both sides.
+    const float f0 = std::min(f0_of(ior) * 2.f * std::max(0.f, c.specular_level), 0.99f);
+    float eta_spec = (1.f + std::sqrt(f0)) / (1.f - std::sqrt(f0));
+    if (ior < 1.f) eta_spec = 1.f / eta_spec;
+    Color diffuse_weight = w;
+    if (std::fabs(eta_spec - 1.f) > 1e-6f) {
+        Lobe l;
+        l.kind = LobeKind::Reflection;
+        l.fresnel = FresnelKind::Schlick;
+        l.eta = eta_spec;
+        l.f0 = clamp01(c.specular_tint * f0);
+        l.weight = w;
+        l.alpha = alpha;
+        l.delta = delta;
+        const float s = delta ? schlick_remap(mu, eta_spec) : ggx_schlick_remap_mean(roughness, mu, eta_spec);
+        const Color reflectance = lerp(l.f0, Color(1.f), s);
+        Color darkening(1.f);
+        if (compensate) {
+            const float e = ggx_albedo(roughness, mu), e_avg = ggx_average_albedo(roughness);
+            const float s_avg = clamp01((fresnel_dielectric_average(eta_spec) - f0) / (1.f - f0));
+            const Color factor = multiscatter_factor(e, e_avg, lerp(l.f0, Color(1.f), s_avg));
+            l.weight *= factor;
+            darkening = factor * e;  // E + F_ms (1 - E): the layer's albedo without the 1/E renormalisation
+        }
+        add(l, reflectance);
+        const Color k = darkening * reflectance;
+        diffuse_weight = w * clamp01(1.f - k.max_component());
+    }
+    Lobe d;
+    d.kind = LobeKind::Diffuse;
+    d.weight = diffuse_weight * base;
+    add(d, Color(1.f));
+}
+
+// ---- Evaluation -----------------------------------------------------------------------------------
+Color Bsdf::fresnel(const Lobe& l, float cos_h) {
+    switch (l.fresnel) {
+        case FresnelKind::None: return l.reflect_tint;
+        case FresnelKind::Dielectric: return l.reflect_tint * fresnel_dielectric(cos_h, l.eta);
+        case FresnelKind::Schlick: return l.reflect_tint * lerp(l.f0, Color(1.f), schlick_remap(cos_h, l.eta));
+        case FresnelKind::F82: return l.reflect_tint * fresnel_f82(cos_h, l.f0, l.f82);
+    }
+    return Color(0.f);
+}
+
+namespace {
+// Glass: reflectance R and transmittance T at a microfacet, and the probability of choosing reflection.
+struct GlassSplit {
+    Color r, t;
+    float p_reflect;
+};
+GlassSplit glass_split(const Bsdf::Lobe& l, float cos_h) {
+    GlassSplit g;
+    const Color f = Bsdf::fresnel(l, cos_h);
+    const float tir = fresnel_dielectric(cos_h, l.eta) >= 1.f ? 0.f : 1.f;
+    g.r = f;
+    g.t = Color(1.f - f.r, 1.f - f.g, 1.f - f.b) * l.transmit_tint * tir;
+    const float sum = g.r.mean() + g.t.mean();
+    g.p_reflect = sum > 0.f ? g.r.mean() / sum : 1.f;
+    return g;
+}
+}  // namespace
+
+Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const {
+    pdf = 0.f;
+    if (wo.z <= 0.f) return Color(0.f);
+    switch (l.kind) {
+        case LobeKind::Diffuse:
+            if (transmitted || wi.z <= 0.f) return Color(0.f);
+            pdf = wi.z * kInvPi;
+            return l.weight * (wi.z * kInvPi);
+        case LobeKind::Reflection:
+        case LobeKind::Glass: {
+            if (!transmitted) {
+                if (wi.z <= 0.f) return Color(0.f);
+                const Vec3 h = normalize(wo + wi);
+                const float oh = dot(wo, h);
+                if (!(oh > 0.f)) return Color(0.f);
+                float p_branch = 1.f;
+                Color r = fresnel(l, oh);
+                if (l.kind == LobeKind::Glass) {
+                    const GlassSplit g = glass_split(l, oh);
+                    r = g.r;
+                    p_branch = g.p_reflect;
+                }
+                pdf = p_branch * ggx_visible_D(wo, h, l.alpha) / (4.f * oh);
+                return l.weight * r * (ggx_D(h.z, l.alpha) * ggx_G2(wo.z, wi.z, l.alpha) / (4.f * wo.z));
+            }
+            if (l.kind != LobeKind::Glass || wi.z >= 0.f) return Color(0.f);
+            Vec3 h = wo + wi * l.eta;
+            const float hl = length(h);
+            if (!(hl > 0.f)) return Color(0.f);
+            h = h / hl;
+            if (h.z < 0.f) h = -h;
+            const float oh = dot(wo, h), ih = dot(wi, h);
+            if (!(oh > 0.f) || !(ih < 0.f)) return Color(0.f);
+            const float denom = ih + oh / l.eta;
+            const GlassSplit g = glass_split(l, oh);
+            const float jacobian = -ih / (denom * denom);  // d(omega_h) / d(omega_i)
+            pdf = (1.f - g.p_reflect) * ggx_visible_D(wo, h, l.alpha) * jacobian;
+            // As Blender: no 1/eta^2 radiance compression (it cancels for closed objects anyway).
+            const float value = ggx_D(h.z, l.alpha) * ggx_G2(wo.z, wi.z, l.alpha) * oh * jacobian / wo.z;
+            return l.weight * g.t * value;
+        }
+    }
+    return Color(0.f);
+}
+
+Color Bsdf::eval(Vec3 wi_world, float& pdf) const {
+    pdf = 0.f;
+    if (non_delta_ == 0) return Color(0.f);
+    const Vec3 wi = frame_.to_local(wi_world);
+    const bool transmitted = dot(wi, ng_local_) < 0.f;
+    Color f(0.f);
+    for (int i = 0; i < n_; ++i) {
+        const Lobe& l = lobes_[i];
+        if (l.delta) continue;
+        float p = 0.f;
+        f += eval_lobe(l, wo_, wi, transmitted, p);
+        pdf += p * (l.sample_weight / total_sample_weight_);
+    }
+    return f;
+}
+
+BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
+    BsdfSample out;
+    if (n_ == 0 || wo_.z <= 0.f) return out;
+    // Pick a lobe; the leftover of u_lobe within the lobe's interval is a fresh uniform number.
+    float target = u_lobe * total_sample_weight_;
+    int pick = n_ - 1;
+    for (int i = 0; i < n_; ++i) {
+        if (target < lobes_[i].sample_weight) {
+            pick = i;
+            break;
+        }
+        target -= lobes_[i].sample_weight;
+    }
+    const Lobe& l = lobes_[pick];
+    const float pick_probability = l.sample_weight / total_sample_weight_;
+    const float u_rest = std::clamp(target / l.sample_weight, 0.f, 0.99999994f);
+
+    Vec3 wi;
+    if (l.delta) {
+        Color value(0.f);
+        const Vec3 mirror(-wo_.x, -wo_.y, wo_.z);
+        if (l.kind == LobeKind::Reflection) {
+            wi = mirror;
+            value = l.weight * fresnel(l, wo_.z);
+        } else {  // smooth glass: reflect with probability p_reflect, else refract
+            const GlassSplit g = glass_split(l, wo_.z);
+            if (u_rest < g.p_reflect || !refract(wo_, {0.f, 0.f, 1.f}, l.eta, wi)) {
+                wi = mirror;
+                value = l.weight * g.r / g.p_reflect;
+            } else {
+                value = l.weight * g.t / (1.f - g.p_reflect);
+            }
+        }
+        out.transmitted = dot(wi, ng_local_) < 0.f;
+        if ((wi.z > 0.f) == out.transmitted) return BsdfSample{};  // crosses the geometric surface wrongly
+        out.wi = frame_.to_world(wi);
+        out.weight = value / pick_probability;
+        out.delta = true;
+        return out;
+    }
+
+    switch (l.kind) {
+        case LobeKind::Diffuse: wi = sample_cosine_hemisphere(u1, u2); break;
+        case LobeKind::Reflection: wi = reflect(wo_, ggx_sample_visible_normal(wo_, l.alpha, u1, u2)); break;
+        case LobeKind::Glass: {
+            const Vec3 m = ggx_sample_visible_normal(wo_, l.alpha, u1, u2);
+            const GlassSplit g = glass_split(l, dot(wo_, m));
+            const bool reflected = u_rest < g.p_reflect || !refract(wo_, m, l.eta, wi);
+            if (reflected) wi = reflect(wo_, m);
+            // A microfacet can send either branch to the wrong hemisphere; eval() would read such a direction
+            // as the other branch, so it is no sample.
+            if ((wi.z > 0.f) != reflected) return out;
+            break;
+        }
+    }
+    float pdf = 0.f;
+    const Color f = eval(frame_.to_world(wi), pdf);
+    if (!(pdf > 0.f) || f.is_black()) return out;
+    out.wi = frame_.to_world(wi);
+    out.transmitted = dot(wi, ng_local_) < 0.f;
+    out.pdf = pdf;
+    out.weight = f / pdf;
+    return out;
+}
+
+// ---- Albedo tables ------------------------------------------------------------------------------------
+// Deterministic: a stratified midpoint rule over the visible-normal sampler (the same every run). Grid
+// nodes sit at i / (n - 1) on each axis and lookups interpolate linearly between them.
+namespace {
+constexpr int kStrata = 32;  // 32 x 32 visible normals per table entry
+constexpr float kMinAxis = 1e-4f;
+
+float node(int i, int n) { return std::max(kMinAxis, float(i) / float(n - 1)); }
+float eta_of_z(float z) {
+    z = std::clamp(z, kMinAxis, 0.99f);
+    return (1.f + z * z) / (1.f - z * z);
+}
+float z_of_eta(float eta) {
+    if (eta < 1.f) eta = 1.f / eta;
+    return std::sqrt((eta - 1.f) / (eta + 1.f));
+}
+
+Vec3 view(float mu) { return {std::sqrt(std::max(0.f, 1.f - mu * mu)), 0.f, mu}; }
+
+// Mean of fn(m, wo) over the visible normals of wo.
+template <typename Fn>
+float visible_normal_mean(float mu, float alpha, Fn fn) {
+    const Vec3 wo = view(mu);
+    double sum = 0.0;
+    for (int a = 0; a < kStrata; ++a)
+        for (int b = 0; b < kStrata; ++b)
+            sum += double(fn(ggx_sample_visible_normal(wo, alpha, (a + 0.5f) / kStrata, (b + 0.5f) / kStrata), wo));
+    return float(sum / double(kStrata * kStrata));
+}
+
+float reflection_weight(Vec3 m, Vec3 wo, float alpha) {
+    const Vec3 wi = reflect(wo, m);
+    return wi.z > 0.f ? ggx_G2(wo.z, wi.z, alpha) / ggx_G1(wo.z, alpha) : 0.f;
+}
+
+float glass_weight(Vec3 m, Vec3 wo, float alpha, float eta) {
+    const float f = fresnel_dielectric(dot(wo, m), eta);
+    float w = f * reflection_weight(m, wo, alpha);
+    Vec3 wi;
+    if (f < 1.f && refract(wo, m, eta, wi) && wi.z < 0.f)
+        w += (1.f - f) * ggx_G2(wo.z, wi.z, alpha) / ggx_G1(wo.z, alpha);
+    return w;
+}
+
+struct Table {
+    std::array<int, 3> dims{1, 1, 1};
+    std::vector<float> values;
+    float at(int i, int j, int k) const { return values[(size_t(k) * dims[1] + j) * dims[0] + i]; }
+    // Separable linear interpolation; coordinates in [0, 1].
+    float lookup(float x, float y = 0.f, float z = 0.f) const {
+        const float c[3] = {x, y, z};
+        int i0[3], i1[3];
+        float f[3];
+        for (int a = 0; a < 3; ++a) {
+            const float t = clamp01(std::isfinite(c[a]) ? c[a] : 0.f) * float(dims[a] - 1);
+            i0[a] = std::min(int(t), std::max(0, dims[a] - 2));
+            i1[a] = std::min(i0[a] + 1, dims[a] - 1);
+            f[a] = t - float(i0[a]);
+        }
+        float out = 0.f;
+        for (int corner = 0; corner < 8; ++corner) {
+            float w = 1.f;
+            int idx[3];
+            for (int a = 0; a < 3; ++a) {
+                const bool hi = (corner >> a) & 1;
+                w *= hi ? f[a] : 1.f - f[a];
+                idx[a] = hi ? i1[a] : i0[a];
+            }
+            if (w > 0.f) out += w * at(idx[0], idx[1], idx[2]);
+        }
+        return out;
+    }
+};
+
+template <typename Fn>
+Table build(std::array<int, 3> dims, Fn fn) {
+    Table t;
+    t.dims = dims;
+    t.values.resize(size_t(dims[0]) * dims[1] * dims[2]);
+    for (int k = 0; k < dims[2]; ++k)
+        for (int j = 0; j < dims[1]; ++j)
+            for (int i = 0; i < dims[0]; ++i) t.values[(size_t(k) * dims[1] + j) * dims[0] + i] = clamp01(fn(i, j, k));
+    return t;
+}
+
+// Average over mu with the 2 mu weight, from the table's own entries (trapezoid on the mu nodes).
+template <typename Lookup>
+float average_over_mu(Lookup e) {
+    constexpr int n = 64;
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) {
+        const float mu = (float(i) + 0.5f) / float(n);
+        sum += 2.0 * mu * e(mu);
+    }
+    return float(sum / n);
+}
+
+const Table& e_table() {  // (roughness, mu)
+    static const Table t = build({32, 32, 1}, [](int i, int j, int) {
+        const float alpha = node(i, 32) * node(i, 32);
+        return visible_normal_mean(node(j, 32), alpha, [alpha](Vec3 m, Vec3 wo) { return reflection_weight(m, wo, alpha); });
+    });
+    return t;
+}
+const Table& e_avg_table() {  // (roughness)
+    static const Table t = build({32, 1, 1}, [](int i, int, int) {
+        const float r = node(i, 32);
+        return average_over_mu([r](float mu) { return e_table().lookup(r, mu); });
+    });
+    return t;
+}
+const Table& glass_table(bool inside) {  // (roughness, mu, z)
+    auto make = [](bool inv) {
+        return build({16, 16, 16}, [inv](int i, int j, int k) {
+            const float alpha = node(i, 16) * node(i, 16);
+            const float eta = inv ? 1.f / eta_of_z(node(k, 16)) : eta_of_z(node(k, 16));
+            return visible_normal_mean(node(j, 16), alpha,
+                                       [alpha, eta](Vec3 m, Vec3 wo) { return glass_weight(m, wo, alpha, eta); });
+        });
+    };
+    static const Table outside_table = make(false);
+    static const Table inside_table = make(true);
+    return inside ? inside_table : outside_table;
+}
+const Table& glass_avg_table(bool inside) {  // (roughness, z)
+    auto make = [](bool inv) {
+        return build({16, 16, 1}, [inv](int i, int k, int) {
+            const float r = node(i, 16), z = node(k, 16);
+            return average_over_mu([r, z, inv](float mu) { return glass_table(inv).lookup(r, mu, z); });
+        });
+    };
+    static const Table outside_table = make(false);
+    static const Table inside_table = make(true);
+    return inside ? inside_table : outside_table;
+}
+const Table& remap_table() {  // (roughness, mu, z)
+    static const Table t = build({16, 16, 16}, [](int i, int j, int k) {
+        const float alpha = node(i, 16) * node(i, 16), eta = eta_of_z(node(k, 16));
+        return visible_normal_mean(node(j, 16), alpha, [eta](Vec3 m, Vec3 wo) {
+            return reflect(wo, m).z > 0.f ? schlick_remap(dot(wo, m), eta) : 0.f;
+        });
+    });
+    return t;
+}
+}  // namespace
+
+float ggx_albedo(float roughness, float mu) { return e_table().lookup(roughness, mu); }
+float ggx_average_albedo(float roughness) { return e_avg_table().lookup(roughness); }
+float ggx_glass_albedo(float roughness, float mu, float eta) {
+    return glass_table(eta < 1.f).lookup(roughness, mu, z_of_eta(eta));
+}
+float ggx_glass_average_albedo(float roughness, float eta) {
+    return glass_avg_table(eta < 1.f).lookup(roughness, z_of_eta(eta));
+}
+float ggx_schlick_remap_mean(float roughness, float mu, float eta) {
+    return remap_table().lookup(roughness, mu, z_of_eta(eta));
+}
+
+}  // namespace adrrs

@@ -1,0 +1,134 @@
+// Surface scattering: what a material's shader nodes become at one shading point.
+//
+// A material is a weighted sum of closures (Blender's Diffuse, Glossy, Glass and Principled BSDF nodes,
+// combined by Mix and Add shaders). At a hit, each closure expands into lobes - Lambertian, GGX
+// reflection with a Fresnel term, GGX glass (reflection + refraction) - with textures looked up and, for
+// the Principled layering, weights that depend on the view direction. The Bsdf then evaluates the sum of
+// its lobes and samples one lobe chosen by its sample weight (so its pdf is the mixture's pdf, which MIS
+// needs). Perfectly smooth lobes are delta lobes: eval() and pdf() ignore them, sample() flags them.
+//
+// Everything is in the shading frame (normal ns at +z) with wo the direction towards the previous vertex.
+// Reflection needs wi on wo's side of the geometric normal, transmission the other side: a shading
+// normal never lets light through an opaque surface or reflect through glass.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "math.h"
+
+namespace adrrs {
+
+class Texture;
+
+enum class ClosureType : uint8_t {
+    Diffuse,     // Lambertian: color / pi
+    Glossy,      // GGX reflection, color x single-scattering GGX (no Fresnel), as Blender's Glossy BSDF
+    Glass,       // GGX dielectric: reflection and refraction with exact Fresnel, color tints both
+    Principled,  // Blender 4's Principled BSDF (metallic, dielectric specular over diffuse, transmission)
+};
+
+// One closure of a material, as exported from Blender. Parameters a type does not use are ignored.
+struct ClosureSpec {
+    ClosureType type = ClosureType::Diffuse;
+    Color weight{1.f};             // from Mix/Add shaders
+    Color color{0.8f};             // base colour (multiplied by color_texture when set)
+    int32_t color_texture = -1;
+    float roughness = 0.5f;        // replaced by roughness_texture's luminance when set
+    int32_t roughness_texture = -1;
+    float ior = 1.5f;
+    float metallic = 0.f;          // Principled
+    float specular_level = 0.5f;   // Principled "Specular IOR Level": 0.5 leaves the IOR as it is
+    Color specular_tint{1.f};      // Principled: tints dielectric reflection; metals' edge (F82) tint
+    float transmission = 0.f;      // Principled
+    bool energy_compensation = false;  // Multiscatter GGX: add back the energy single scattering loses
+
+    // How many lobes the closure can expand into (a material holds at most Bsdf::kMaxLobes).
+    int max_lobes() const { return type == ClosureType::Principled ? 4 : 1; }
+};
+
+// Validates a closure (finite, in range); throws std::invalid_argument naming the parameter.
+void validate_closure(const ClosureSpec& c, size_t num_textures);
+
+struct BsdfSample {
+    Vec3 wi;                  // world space
+    Color weight{0.f};        // f |cos| / pdf (for a delta lobe: its reflectance over its pick probability)
+    float pdf = 0.f;          // solid-angle pdf of the mixture (0 for delta lobes)
+    bool delta = false;
+    bool transmitted = false;  // wi is on the other side of the geometric normal
+    bool valid() const { return !weight.is_black(); }
+};
+
+class Bsdf {
+public:
+    static constexpr int kMaxLobes = 8;
+
+    // Expands a material's closures at a shading point. front: the ray hit the side the geometric
+    // normal faces (glass then refracts into the inside); wo: towards the previous vertex (world).
+    Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v, Vec3 ns,
+         Vec3 ng, Vec3 wo, bool front);
+
+    // f |cos(wi)| summed over non-delta lobes, and the mixture pdf of sampling wi.
+    Color eval(Vec3 wi, float& pdf) const;
+    BsdfSample sample(float u_lobe, float u1, float u2) const;
+
+    bool empty() const { return n_ == 0; }
+    bool has_non_delta() const { return non_delta_ > 0; }
+    bool all_delta() const { return n_ > 0 && non_delta_ == 0; }
+    bool has_glossy() const { return glossy_; }
+    // An estimate of the fraction of light it reflects or transmits per channel (the lobes' weights
+    // times their albedos): what classic roulette multiplies the path weight by.
+    Color albedo_estimate() const { return albedo_; }
+
+    // Test hooks work in the local frame.
+    Vec3 to_local(Vec3 w) const { return frame_.to_local(w); }
+    Vec3 to_world(Vec3 w) const { return frame_.to_world(w); }
+
+    enum class LobeKind : uint8_t { Diffuse, Reflection, Glass };
+    // None: F = 1. Dielectric: exact unpolarised Fresnel at eta. Schlick: Blender 4's generalised form,
+    // lerp(f0, 1, remap) with remap = (F_dielectric(eta) - F0(eta)) / (1 - F0(eta)), which is the exact
+    // Fresnel when f0 = F0(eta) and otherwise keeps its angular shape. F82: metals (microfacet.h).
+    enum class FresnelKind : uint8_t { None, Dielectric, Schlick, F82 };
+    struct Lobe {
+        LobeKind kind = LobeKind::Diffuse;
+        FresnelKind fresnel = FresnelKind::None;
+        Color weight{0.f};         // closure weight x colour (x Multiscatter GGX energy factor)
+        Color reflect_tint{1.f};   // what reflection is multiplied by (after Fresnel)
+        Color transmit_tint{1.f};  // glass: what refraction is multiplied by (after 1 - Fresnel)
+        Color f0{0.f}, f82{1.f};   // Schlick / F82 parameters
+        float eta = 1.5f;          // index beyond the surface / index on wo's side
+        float alpha = 0.f;
+        float sample_weight = 0.f;
+        bool delta = false;
+    };
+    // Reflectance at a microfacet seen under cos_h: Fresnel times the reflection tint.
+    static Color fresnel(const Lobe& l, float cos_h);
+
+private:
+    void add(const Lobe& lobe, Color albedo);
+    void expand_principled(const ClosureSpec& c, Color base, float roughness, float cos_o, bool front);
+    Color eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const;
+
+    Frame frame_;
+    Vec3 ng_local_;  // geometric normal in the shading frame (on wo's side)
+    Vec3 wo_;        // local
+    Lobe lobes_[kMaxLobes];
+    int n_ = 0, non_delta_ = 0;
+    float total_sample_weight_ = 0.f;
+    Color albedo_{0.f};
+    bool glossy_ = false;
+};
+
+// Tables integrated once (on first use) from this file's own lobes, for Multiscatter GGX energy
+// compensation and the Principled layering. Axes: roughness r and mu = cos(theta_o) in [0, 1]; for
+// dielectrics z = sqrt(|eta - 1| / (eta + 1)), so that F0(eta) = z^4.
+float ggx_albedo(float roughness, float mu);             // E: single-scattering GGX, F = 1
+float ggx_average_albedo(float roughness);                // E_avg = integral of 2 mu E(mu)
+float ggx_glass_albedo(float roughness, float mu, float eta);          // reflection + refraction, F exact
+float ggx_glass_average_albedo(float roughness, float eta);
+// Mean over visible normals of the Schlick remap (F_dielectric(eta) - F0) / (1 - F0): the reflectance
+// estimate lerp(f0, 1, s) of a generalised-Schlick layer, which sets how much reaches the layer below.
+float ggx_schlick_remap_mean(float roughness, float mu, float eta);
+
+}  // namespace adrrs

@@ -1,0 +1,197 @@
+"""BSDFs (core/src/bsdf.h): sampling against the pdf, eval/pdf/weight consistency, energy.
+
+Each case is a closure list (add_material's dicts) seen from a few directions, at a surface with normal +z.
+- chi-square: sampled directions binned on the sphere (theta x phi, uniform in angle so that narrow lobes
+  near the pole are resolved) against the pdf integrated over each bin by a midpoint rule; cells with expected count < 5 pooled; p >= 0.01 / number of chi-square tests
+  (Bonferroni). The test also fails outright on any non-delta sample whose pdf() is 0.
+- normalisation: the share of non-delta samples that are valid equals the pdf's integral over the sphere,
+  within 5 binomial standard errors plus 0.004, the midpoint rule's error where the pdf jumps (horizon,
+  total internal reflection; measured <= 0.003 at this resolution). Chi-square alone rescales the
+  expectation and would miss a wrong normalisation; the 1/eta^2 of refraction, say, is 0.56.
+- weight: every non-delta sample's weight equals eval() / pdf() at its direction (float rounding).
+- white furnace: the mean sample weight (the directional albedo) is at most 1.01 for white colours, from
+  both sides for glass (refraction carries no 1/eta^2 radiance factor, as in Blender).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from adrrs_core import _core
+from adrrs_core.metrics import chi_square_p_value
+
+N = 200_000
+THETA_BINS, PHI_BINS, SUB = 24, 48, 32
+
+WHITE = (1.0, 1.0, 1.0)
+CASES = {
+    "diffuse": [{"type": "diffuse", "color": WHITE}],
+    "glossy_0.2": [{"type": "glossy", "color": WHITE, "roughness": 0.2}],
+    "glossy_0.5": [{"type": "glossy", "color": WHITE, "roughness": 0.5}],
+    "glossy_1.0": [{"type": "glossy", "color": WHITE, "roughness": 1.0}],
+    "glossy_multiscatter": [{"type": "glossy", "color": WHITE, "roughness": 0.7, "energy_compensation": True}],
+    "glass_0.3": [{"type": "glass", "color": WHITE, "roughness": 0.3, "ior": 1.5}],
+    "glass_0.7": [{"type": "glass", "color": WHITE, "roughness": 0.7, "ior": 1.45}],
+    "principled_plastic": [{"type": "principled", "color": (0.8, 0.3, 0.2), "roughness": 0.3}],
+    "principled_metal": [{"type": "principled", "color": (0.9, 0.6, 0.3), "roughness": 0.4, "metallic": 1.0}],
+    "principled_glass": [{"type": "principled", "color": WHITE, "roughness": 0.4, "transmission": 1.0}],
+    "mix_diffuse_glossy_mirror": [
+        {"type": "diffuse", "color": WHITE, "weight": (0.4, 0.4, 0.4)},
+        {"type": "glossy", "color": WHITE, "roughness": 0.35, "weight": (0.3, 0.3, 0.3)},
+        {"type": "glossy", "color": WHITE, "roughness": 0.0, "weight": (0.3, 0.3, 0.3)},
+    ],
+    "mix_diffuse_smooth_glass": [
+        {"type": "diffuse", "color": WHITE, "weight": (0.5, 0.5, 0.5)},
+        {"type": "glass", "color": WHITE, "roughness": 0.0, "weight": (0.5, 0.5, 0.5)},
+    ],
+}
+ANGLES = [0.0, 45.0, 80.0]
+SIDES = {"front": True, "back": False}
+# Glass is tested from both sides (entering and leaving the medium); everything else from the front.
+PARAMS = [(name, angle, side) for name in CASES for angle in ANGLES
+          for side in (SIDES if "glass" in name else ["front"])]
+P_MIN = 0.01 / len(PARAMS)
+
+
+def wo_of(angle):
+    t = math.radians(angle)
+    return (math.sin(t), 0.0, math.cos(t))
+
+
+def samples(closures, wo, front, seed):
+    u = np.random.default_rng(seed).random((N, 3), dtype=np.float32)
+    return _core.bsdf_samples(closures, wo, u, front)
+
+
+def bin_index(wi):
+    theta = np.arccos(np.clip(wi[:, 2], -1.0, 1.0))
+    phi = np.mod(np.arctan2(wi[:, 1], wi[:, 0]), 2 * math.pi)
+    i = np.minimum((theta / math.pi * THETA_BINS).astype(int), THETA_BINS - 1)
+    j = np.minimum((phi / (2 * math.pi) * PHI_BINS).astype(int), PHI_BINS - 1)
+    return i * PHI_BINS + j
+
+
+def pdf_integrals(closures, wo, front):
+    """Integral of pdf() over each (theta, phi) bin by a SUB x SUB midpoint rule (d omega = sin dtheta dphi)."""
+    nt, nphi = THETA_BINS * SUB, PHI_BINS * SUB
+    theta = (np.arange(nt) + 0.5) * (math.pi / nt)
+    phi = (np.arange(nphi) + 0.5) * (2 * math.pi / nphi)
+    t, p = np.meshgrid(theta, phi, indexing="ij")
+    s = np.sin(t)
+    wi = np.stack([s * np.cos(p), s * np.sin(p), np.cos(t)], axis=-1).reshape(-1, 3).astype(np.float32)
+    pdf = _core.bsdf_eval(closures, wo, wi, front)["pdf"].astype(np.float64).reshape(nt, nphi)
+    cell = s * (math.pi / nt) * (2 * math.pi / nphi)
+    return (pdf * cell).reshape(THETA_BINS, SUB, PHI_BINS, SUB).sum(axis=(1, 3)).ravel()
+
+
+@pytest.mark.parametrize("name,angle,side", PARAMS)
+def test_sampling_matches_pdf(name, angle, side):
+    closures, wo, front = CASES[name], wo_of(angle), SIDES[side]
+    d = samples(closures, wo, front, seed=hash((name, angle, side)) & 0xFFFF)
+    valid = d["weight"].max(axis=1) > 0
+    smooth = valid & (d["delta"] == 0)
+    # Hard failure: a non-delta sample whose density the BSDF claims is zero (or disagrees with sample()).
+    assert np.all(d["pdf"][smooth] > 0), "sample() returned pdf 0 for a non-delta direction"
+    assert np.all(d["pdf_eval"][smooth] > 0), "pdf() is 0 where sample() put a direction"
+    np.testing.assert_allclose(d["pdf_eval"][smooth], d["pdf"][smooth], rtol=2e-4)
+    # Weight = eval / pdf for non-delta samples.
+    ratio = d["f_eval"][smooth] / d["pdf_eval"][smooth, None]
+    np.testing.assert_allclose(d["weight"][smooth], ratio, rtol=2e-4, atol=1e-7)
+
+    expected = pdf_integrals(closures, wo, front)
+    mass = expected.sum()
+    share = smooth.mean()
+    sigma = math.sqrt(max(mass * (1 - mass), 1e-12) / N)
+    assert abs(share - mass) <= 5 * sigma + 4e-3, f"valid non-delta share {share:.4f} but the pdf integrates to {mass:.4f}"
+    if smooth.sum() < 1000:
+        return
+    counts = np.bincount(bin_index(d["wi"][smooth]), minlength=expected.size).astype(np.float64)
+    expected = expected * N
+    # Pool every bin expecting fewer than 5 samples into one cell.
+    small = expected < 5
+    assert counts[expected <= 0].sum() <= 0.0005 * N, "samples land where the pdf integrates to zero"
+    c = np.append(counts[~small], counts[small].sum())
+    e = np.append(expected[~small], expected[small].sum())
+    keep = e > 0
+    p = chi_square_p_value(c[keep], e[keep])
+    assert p >= P_MIN, f"chi-square p = {p:.2e} < {P_MIN:.1e}"
+
+
+@pytest.mark.parametrize("name", list(CASES))
+@pytest.mark.parametrize("angle", [0.0, 30.0, 60.0, 85.0])
+def test_white_furnace(name, angle):
+    """No white BSDF returns more energy than it receives (mean weight <= 1.01)."""
+    for front in ([True, False] if "glass" in name else [True]):
+        d = samples(CASES[name], wo_of(angle), front, seed=7)
+        weight = d["weight"][:, 0].astype(np.float64)
+        mean, err = weight.mean(), weight.std() / math.sqrt(N)
+        assert mean <= 1.01 + 3 * err, f"albedo {mean:.4f} ± {err:.4f} > 1.01 ({'front' if front else 'back'})"
+        assert np.all(np.isfinite(d["weight"]))
+
+
+def test_white_diffuse_and_smooth_glass_are_exact():
+    """Closed forms: Lambertian albedo 1; smooth glass at normal incidence reflects with probability
+    F = ((n-1)/(n+1))^2 and refracts otherwise, each with weight 1 (R/F and T/(1-F))."""
+    d = samples(CASES["diffuse"], (0, 0, 1), True, seed=3)
+    assert abs(d["weight"][:, 0].mean() - 1.0) < 1e-5
+    glass = [{"type": "glass", "color": WHITE, "roughness": 0.0, "ior": 1.5}]
+    d = samples(glass, (0, 0, 1), True, seed=3)
+    f = (0.5 / 2.5) ** 2
+    reflected = d["transmitted"] == 0
+    assert abs(reflected.mean() - f) < 5 * math.sqrt(f * (1 - f) / N)
+    np.testing.assert_allclose(d["weight"][reflected, 0], 1.0, rtol=1e-6)
+    np.testing.assert_allclose(d["weight"][~reflected, 0], 1.0, rtol=1e-5)
+    np.testing.assert_allclose(np.abs(d["wi"][~reflected, 2]), 1.0, rtol=1e-6)
+
+
+def test_rough_glass_total_internal_reflection():
+    """From inside past the critical angle almost everything reflects (rough normals let a little out)."""
+    glass = [{"type": "glass", "color": WHITE, "roughness": 0.05, "ior": 1.5}]
+    d = samples(glass, wo_of(70.0), False, seed=5)
+    assert (d["transmitted"] == 1).mean() < 0.01
+
+
+def test_metal_fresnel_f82_limits():
+    """F82-tinted Schlick: normal incidence gives the base colour; white tint at 1/7 gives Schlick's value."""
+    metal = [{"type": "principled", "color": (0.9, 0.5, 0.1), "roughness": 0.0, "metallic": 1.0,
+              "specular_tint": WHITE}]
+    d = samples(metal, (0, 0, 1), True, seed=1)
+    np.testing.assert_allclose(d["weight"][0], (0.9, 0.5, 0.1), rtol=1e-5)
+    mu = 1 / 7
+    d = samples(metal, (math.sqrt(1 - mu * mu), 0, mu), True, seed=1)
+    schlick = np.array([0.9, 0.5, 0.1]) + (1 - np.array([0.9, 0.5, 0.1])) * (1 - mu) ** 5
+    np.testing.assert_allclose(d["weight"][0], schlick, rtol=1e-4)
+
+
+def test_mirror_reflects_exactly():
+    d = samples([{"type": "glossy", "color": (0.5, 0.6, 0.7), "roughness": 0.0}], wo_of(30.0), True, seed=1)
+    assert np.all(d["delta"] == 1)
+    np.testing.assert_allclose(d["wi"], np.tile([-0.5, 0.0, math.cos(math.radians(30))], (N, 1)), atol=1e-6)
+    np.testing.assert_allclose(d["weight"], np.tile([0.5, 0.6, 0.7], (N, 1)), rtol=1e-6)
+
+
+@pytest.mark.parametrize("bad,match", [
+    ({"type": "velvet"}, "unknown value 'velvet'"),
+    ({"color": (1, 1, 1)}, "needs a 'type'"),
+    ({"type": "glossy", "roughnes": 0.2}, "unknown closure parameter"),
+    ({"type": "glass", "ior": 0.0}, "ior must be positive"),
+    ({"type": "glossy", "roughness": float("nan")}, "must be finite"),
+    ({"type": "diffuse", "color": (1, -1, 1)}, "finite and non-negative"),
+])
+def test_bad_closures_are_clear_errors(bad, match):
+    scene = _core.Scene()
+    with pytest.raises(ValueError, match=match):
+        scene.add_material("surface", closures=[bad])
+
+
+def test_too_many_lobes_and_missing_textures_are_errors():
+    scene = _core.Scene()
+    scene.add_material("surface", closures=[{"type": "principled"}] * 3, name="layered")
+    with pytest.raises(ValueError, match="'layered' combines more than 8 BSDF lobes"):
+        scene.commit()
+    scene = _core.Scene()
+    scene.add_material("surface", closures=[{"type": "diffuse", "color_texture": 2}], name="textured")
+    with pytest.raises(ValueError, match="'textured'.*uses texture 2 but the scene has 0 textures"):
+        scene.commit()

@@ -8,10 +8,12 @@ def build_core_scene(core, exported):
     """A core Scene from exported arrays. The core validates the arrays; its ValueError names the mesh."""
     scene = core.Scene()
     texture_ids = [scene.add_texture(t.pixels, srgb=t.srgb, wrap=t.wrap, filter=t.filter) for t in exported.textures]
-    for i, m in enumerate(exported.materials):
-        texture = exported.material_textures.get(i)
-        scene.add_material(m.kind, albedo=tuple(m.albedo), emission=tuple(m.emission), name=m.name,
-                           albedo_texture=-1 if texture is None else texture_ids[texture])
+    for m in exported.materials:
+        if m.kind == "emission":
+            scene.add_material("emission", emission=tuple(m.emission), name=m.name)
+        else:
+            scene.add_material("surface", emission=tuple(m.emission), name=m.name,
+                               closures=[c.core_dict(texture_ids) for c in m.closures])
     mesh_ids = []
     for mesh in exported.meshes:
         try:

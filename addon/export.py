@@ -81,7 +81,6 @@ class ExportedScene:
     lamps: list = field(default_factory=list)       # lights.ExportedLamp
     textures: list = field(default_factory=list)    # ExportedTexture
     environment: "ExportedEnvironment | None" = None
-    material_textures: dict = field(default_factory=dict)  # material index -> texture index
     background: tuple = (0.0, 0.0, 0.0)
     camera: ExportedCamera | None = None
     warnings: list = field(default_factory=list)
@@ -121,12 +120,15 @@ class MaterialTable:
         if key not in self.index:
             desc = describe_material(material)
             self.index[key] = len(self.exported.materials)
-            if desc.texture is not None:
-                texture = self.texture_of(desc.texture, desc.notes)
-                if texture is None:
-                    desc.texture, desc.albedo = None, DEFAULT_TEXTURE_FALLBACK
-                else:
-                    self.exported.material_textures[self.index[key]] = texture
+            for closure in desc.closures:
+                if closure.color_texture is not None:
+                    closure.color_texture_index = self.texture_of(closure.color_texture, desc.notes)
+                    if closure.color_texture_index is None:  # no pixels: Cycles' grey for a missing image
+                        closure.color_texture, closure.color = None, DEFAULT_TEXTURE_FALLBACK
+                if closure.roughness_texture is not None:
+                    closure.roughness_texture_index = self.texture_of(closure.roughness_texture, desc.notes)
+                    if closure.roughness_texture_index is None:
+                        closure.roughness_texture = None
             self.exported.materials.append(desc)
             if desc.notes:
                 self.exported.warnings.append(f"Material '{desc.name}': " + "; ".join(dict.fromkeys(desc.notes)))
@@ -269,7 +271,7 @@ def _export_object_mesh(obj, materials: MaterialTable, exported: ExportedScene):
         return None
     try:
         ids = [materials.id_of(m) for m in _slot_materials(obj, mesh)]
-        textured = any(i in materials.exported.material_textures for i in ids)
+        textured = any(materials.exported.materials[i].textured for i in ids)
         arrays = mesh_arrays(mesh, obj.name, ids, with_uvs=textured)
     finally:
         if temporary:

@@ -1,9 +1,11 @@
-"""Blender materials and worlds as the core's materials: what a node tree means for a diffuse + emission
-renderer, and a warning for whatever it has to approximate.
+"""Blender materials and worlds as the core's materials: what a node tree means for the core's closures
+(bsdf.h), and a warning for whatever it has to approximate.
 
-Shader closures combine linearly (Add adds, Mix blends by its factor), so a tree of Diffuse, Principled,
-Emission, Add and Mix nodes reduces exactly to one albedo and one emitted radiance. Anything else becomes
-a grey diffuse (what Cycles shows for a material it cannot compile) with one warning naming the node.
+Shader closures combine linearly (Add adds, Mix blends by its factor), so a tree of BSDF, Emission, Add
+and Mix nodes reduces exactly to a weighted list of closures plus one emitted radiance. Diffuse, Glossy,
+Glass and Principled BSDFs (Blender 4's layered model, or 3.x's v1 model in a 3.x Blender) become core
+closures, with Image Textures on their colour and roughness; anything else becomes a grey diffuse (what
+Cycles shows for a material it cannot compile) with one warning naming the node.
 """
 from __future__ import annotations
 
@@ -12,11 +14,12 @@ import math
 from dataclasses import dataclass, field
 
 DEFAULT_ALBEDO = (0.8, 0.8, 0.8)  # Cycles' grey for objects without a material
+MAX_CLOSURES = 8                  # the core's lobe budget per material (a Principled BSDF uses 4)
 
 
 @dataclass
 class TextureRef:
-    """An Image Texture node feeding a colour: the image and how it is sampled."""
+    """An Image Texture node feeding a colour or a value: the image and how it is sampled."""
     image: object                 # bpy.types.Image
     interpolation: str            # "linear" | "closest"
     extension: str                # "repeat" | "extend" | "clip"
@@ -27,16 +30,52 @@ class TextureRef:
 
 
 @dataclass
+class Closure:
+    """One BSDF node with its Mix/Add weight, in the core's terms (add_material's closure dicts)."""
+    type: str                           # "diffuse" | "glossy" | "glass" | "principled" | "principled_v1"
+    weight: tuple = (1.0, 1.0, 1.0)
+    color: tuple = DEFAULT_ALBEDO
+    color_texture: TextureRef | None = None
+    roughness: float = 0.5
+    roughness_texture: TextureRef | None = None
+    params: dict = field(default_factory=dict)   # ior, metallic, specular_level, specular_tint, ...
+    # Indices into ExportedScene.textures, set by the export once the images are read.
+    color_texture_index: int | None = None
+    roughness_texture_index: int | None = None
+
+    def lobes(self) -> int:
+        return {"principled": 4, "principled_v1": 3}.get(self.type, 1)
+
+    def core_dict(self, core_texture_ids) -> dict:
+        """The dict add_material takes; core_texture_ids maps exported texture indices to the core's ids."""
+        d = {"type": self.type, "weight": _clean(self.weight), "color": _clean(self.color),
+             "roughness": _finite(self.roughness), **{k: (_clean(v) if isinstance(v, tuple) else
+                                                         v if isinstance(v, bool) else _finite(v))
+                                                      for k, v in self.params.items()}}
+        for key, index in (("color_texture", self.color_texture_index),
+                           ("roughness_texture", self.roughness_texture_index)):
+            if index is not None:
+                d[key] = core_texture_ids[index]
+        return d
+
+
+@dataclass
 class MaterialDescription:
     name: str
-    albedo: tuple = DEFAULT_ALBEDO      # with a texture: the factor it is multiplied by
+    closures: list = field(default_factory=lambda: [Closure("diffuse")])
     emission: tuple = (0.0, 0.0, 0.0)   # emitted radiance (colour x strength)
-    texture: TextureRef | None = None   # albedo texture
     notes: list = field(default_factory=list)  # what was approximated, for the artist
 
     @property
+    def textured(self) -> bool:
+        """Whether any closure reads a texture (the mesh then needs its UVs)."""
+        return any(c.color_texture_index is not None or c.roughness_texture_index is not None
+                   for c in self.closures)
+
+    @property
     def kind(self) -> str:
-        return "emission" if max(self.albedo) <= 0.0 and max(self.emission) > 0.0 else "diffuse"
+        reflects = any(max(c.weight) > 0.0 for c in self.closures)
+        return "surface" if reflects or max(self.emission) <= 0.0 else "emission"
 
 
 def _rgb(values) -> tuple:
@@ -49,6 +88,11 @@ def _scale(rgb, s):
 
 def _add(a, b):
     return tuple(x + y for x, y in zip(a, b))
+
+
+def _finite(x) -> float:
+    x = float(x)
+    return x if x == x and abs(x) != float("inf") else 0.0
 
 
 def _active_output(tree, node_type: str):
@@ -87,14 +131,15 @@ def _input(node, *names):
     return None
 
 
-def _value(node, notes, *names, default=None):
-    """An input's unconnected value; a connected input is noted (textures arrive with the material issue)."""
+def _value(node, notes, *names, default=None, textured_ok=False):
+    """An input's unconnected value; a connected input (other than an Image Texture where the caller reads
+    one) is noted: its unconnected value is what renders."""
     socket = _input(node, *names)
     if socket is None:
         return default
     if socket.is_linked:
         source = _linked_node(socket)
-        if source is not None:
+        if source is not None and not (textured_ok and source.type == "TEX_IMAGE"):
             notes.append(f"'{node.name}' input '{socket.name}' is driven by '{source.name}' ({source.bl_idname}): "
                          "its unconnected value is used")
     return socket.default_value
@@ -105,7 +150,7 @@ EXTENSIONS = {"REPEAT": "repeat", "EXTEND": "extend", "CLIP": "clip"}
 
 
 def _texture(node, notes, *names):
-    """A TextureRef when the colour input is driven by an Image Texture node we can sample, else None."""
+    """A TextureRef when the input is driven by an Image Texture node we can sample, else None."""
     socket = _input(node, *names)
     if socket is None or not socket.is_linked:
         return None
@@ -113,7 +158,7 @@ def _texture(node, notes, *names):
     if source is None or source.type != "TEX_IMAGE":
         return None
     if source.image is None:
-        notes.append(f"Image Texture '{source.name}' has no image: its unconnected colour is used")
+        notes.append(f"Image Texture '{source.name}' has no image: its unconnected value is used")
         return None
     interpolation = INTERPOLATIONS.get(source.interpolation)
     if interpolation is None:
@@ -135,63 +180,189 @@ def _texture(node, notes, *names):
         if link.from_socket.name != "UV":
             notes.append(f"Image Texture '{source.name}': '{link.from_socket.name}' coordinates are not supported: "
                          "the UV map is used")
+    if len(socket.links) and socket.links[0].from_socket.name == "Alpha":
+        notes.append(f"Image Texture '{source.name}': its Alpha output is read as its Color")
     return TextureRef(source.image, interpolation, extension)
 
 
-def _closure(node, notes, depth=0):
-    """(albedo, emission, texture) of the shader closure a node outputs; texture is (TextureRef, weight)
-    when the albedo comes from an image (then `albedo` holds what else adds to it)."""
-    black = (0.0, 0.0, 0.0)
-    if node is None:
-        return black, black, None
-    if depth > 64:
-        notes.append("shader tree deeper than 64 nodes: the rest is ignored")
-        return black, black, None
-    t = node.type
-    if getattr(node, "mute", False):
-        return black, black, None
-    if t == "BSDF_DIFFUSE":
-        texture = _texture(node, notes, "Color")
-        if texture is not None:
-            return black, black, (texture, 1.0)
-        return _rgb(_value(node, notes, "Color")), black, None
-    if t == "BSDF_PRINCIPLED":
-        texture = _texture(node, notes, "Base Color")
-        base = black if texture is not None else _rgb(_value(node, notes, "Base Color"))
-        metallic = float(_value(node, notes, "Metallic", default=0.0))
-        transmission = float(_value(node, notes, "Transmission Weight", "Transmission", default=0.0))
-        if metallic > 0.0 or transmission > 0.0:
-            notes.append(f"'{node.name}': metallic/transmission are approximated as diffuse base colour")
-        emission = _rgb(_value(node, notes, "Emission Color", "Emission", default=(0.0, 0.0, 0.0, 1.0)))
+def _color_input(node, notes, *names):
+    """(colour, texture): the texture multiplies nothing - it replaces the colour (factor 1)."""
+    texture = _texture(node, notes, *names)
+    if texture is not None:
+        return (1.0, 1.0, 1.0), texture
+    return _rgb(_value(node, notes, *names, default=DEFAULT_ALBEDO)), None
+
+
+def _roughness_input(node, notes, name="Roughness"):
+    texture = _texture(node, notes, name)
+    value = float(_value(node, notes, name, default=0.5, textured_ok=True))
+    return value, texture
+
+
+def _blender_3x() -> bool:
+    import bpy
+    return bpy.app.version[0] < 4
+
+
+def _distribution(node, notes, allowed=("GGX", "MULTI_GGX", "SHARP")):
+    """(microfacet params, forced roughness or None) for a node's distribution. Blender 4+ compensates
+    Multiscatter GGX's lost energy with tables (as the core does); 3.x traces a random walk instead, which
+    the same compensation approximates. 3.x's GGX shadowing is the separable G1 G1."""
+    d = getattr(node, "distribution", "GGX")
+    if d not in allowed:
+        notes.append(f"'{node.name}': the {d} distribution is rendered as GGX")
+    params = {"energy_compensation": d == "MULTI_GGX"}
+    if _blender_3x():
+        params["separable_shadowing"] = True
+    return params, (0.0 if d == "SHARP" else None)
+
+
+def _normal_note(node, notes):
+    socket = _input(node, "Normal")
+    source = _linked_node(socket) if socket is not None else None
+    if source is not None:
+        notes.append(f"'{node.name}': its Normal input ('{source.name}', {source.bl_idname}) is not supported yet: "
+                     "the surface normal is used")
+
+
+def _nonzero(node, notes, what, *names):
+    value = _value(node, notes, *names, default=0.0)
+    if value is not None and float(value) > 0.0:
+        notes.append(f"'{node.name}': {what} is not supported yet and is left out")
+
+
+def _principled(node, notes):
+    """Blender 4's Principled BSDF (sockets 'Specular IOR Level', 'Transmission Weight'), or 3.x's v1."""
+    _normal_note(node, notes)
+    color, color_texture = _color_input(node, notes, "Base Color")
+    roughness, roughness_texture = _roughness_input(node, notes)
+    microfacet, _ = _distribution(node, notes, allowed=("GGX", "MULTI_GGX"))
+    metallic = float(_value(node, notes, "Metallic", default=0.0))
+    ior = float(_value(node, notes, "IOR", default=1.5))
+    v2 = _input(node, "Specular IOR Level") is not None
+    if v2:
+        transmission = float(_value(node, notes, "Transmission Weight", default=0.0))
+        tint = _rgb(_value(node, notes, "Specular Tint", default=(1.0, 1.0, 1.0, 1.0)))
+        params = {"metallic": metallic, "ior": ior, "transmission": transmission, "specular_tint": tint,
+                  "specular_level": float(_value(node, notes, "Specular IOR Level", default=0.5)), **microfacet}
+        kind = "principled"
+        for what, names in (("coat", ("Coat Weight",)), ("sheen", ("Sheen Weight",)),
+                            ("subsurface", ("Subsurface Weight",))):
+            _nonzero(node, notes, what, *names)
+        emission = _rgb(_value(node, notes, "Emission Color", default=(1.0, 1.0, 1.0, 1.0)))
+        strength = float(_value(node, notes, "Emission Strength", default=0.0))
+    else:
+        transmission = float(_value(node, notes, "Transmission", default=0.0))
+        tint = float(_value(node, notes, "Specular Tint", default=0.0))
+        params = {"metallic": metallic, "ior": ior, "transmission": transmission, "specular_tint": (tint,) * 3,
+                  "specular_level": float(_value(node, notes, "Specular", default=0.5)), **microfacet}
+        kind = "principled_v1"
+        for what, names in (("clearcoat", ("Clearcoat",)), ("sheen", ("Sheen",)), ("subsurface", ("Subsurface",))):
+            _nonzero(node, notes, what, *names)
+        transmission_roughness = float(_value(node, notes, "Transmission Roughness", default=0.0))
+        if transmission > 0.0 and transmission_roughness > 0.0:
+            notes.append(f"'{node.name}': Transmission Roughness is not supported: the Roughness is used")
+        emission = _rgb(_value(node, notes, "Emission", default=(0.0, 0.0, 0.0, 1.0)))
         strength = float(_value(node, notes, "Emission Strength", default=1.0))
-        return base, _scale(emission, strength), (texture, 1.0) if texture is not None else None
+    anisotropic = _value(node, notes, "Anisotropic", default=0.0)
+    if anisotropic and float(anisotropic) != 0.0:
+        notes.append(f"'{node.name}': anisotropy is not supported yet: rendered isotropic")
+    alpha = _value(node, notes, "Alpha", default=1.0)
+    if alpha is not None and float(alpha) < 1.0:
+        notes.append(f"'{node.name}': Alpha below 1 is not supported yet: rendered opaque")
+    closure = Closure(kind, color=color, color_texture=color_texture, roughness=roughness,
+                      roughness_texture=roughness_texture, params=params)
+    return [closure], _scale(emission, strength)
+
+
+def _bsdf(node, notes):
+    """([Closure], emission) of one BSDF / emission node; None if the node type is not one we render."""
+    t = node.type
+    black = (0.0, 0.0, 0.0)
+    if t == "BSDF_DIFFUSE":
+        _normal_note(node, notes)
+        color, texture = _color_input(node, notes, "Color")
+        roughness = _value(node, notes, "Roughness", default=0.0)
+        if roughness and float(roughness) > 0.0:
+            notes.append(f"'{node.name}': Oren-Nayar roughness is not supported yet: rendered Lambertian")
+        return [Closure("diffuse", color=color, color_texture=texture)], black
+    if t == "BSDF_GLOSSY" or t == "BSDF_ANISOTROPIC":
+        _normal_note(node, notes)
+        color, texture = _color_input(node, notes, "Color")
+        roughness, roughness_texture = _roughness_input(node, notes)
+        microfacet, forced = _distribution(node, notes)
+        anisotropy = _value(node, notes, "Anisotropy", default=0.0)
+        if anisotropy and float(anisotropy) != 0.0:
+            notes.append(f"'{node.name}': anisotropy is not supported yet: rendered isotropic")
+        if forced is not None:
+            roughness, roughness_texture = forced, None
+        return [Closure("glossy", color=color, color_texture=texture, roughness=roughness,
+                        roughness_texture=roughness_texture, params=microfacet)], black
+    if t == "BSDF_GLASS":
+        _normal_note(node, notes)
+        color, texture = _color_input(node, notes, "Color")
+        roughness, roughness_texture = _roughness_input(node, notes)
+        microfacet, forced = _distribution(node, notes)
+        if forced is not None:
+            roughness, roughness_texture = forced, None
+        ior = float(_value(node, notes, "IOR", default=1.5))
+        return [Closure("glass", color=color, color_texture=texture, roughness=roughness,
+                        roughness_texture=roughness_texture, params={"ior": ior, **microfacet})], black
+    if t == "BSDF_PRINCIPLED":
+        return _principled(node, notes)
     if t == "EMISSION":
         color = _rgb(_value(node, notes, "Color"))
-        return black, _scale(color, float(_value(node, notes, "Strength", default=1.0))), None
-    if t == "ADD_SHADER":
-        a = _closure(_linked_node(node.inputs[0]), notes, depth + 1)
-        b = _closure(_linked_node(node.inputs[1]), notes, depth + 1)
-        return _add(a[0], b[0]), _add(a[1], b[1]), _combine_textures(a[2], b[2], 1.0, 1.0, notes)
-    if t == "MIX_SHADER":
-        fac = float(_value(node, notes, "Fac", default=0.5))
-        fac = min(1.0, max(0.0, fac))
-        a = _closure(_linked_node(node.inputs[1]), notes, depth + 1)
-        b = _closure(_linked_node(node.inputs[2]), notes, depth + 1)
-        return (_add(_scale(a[0], 1 - fac), _scale(b[0], fac)), _add(_scale(a[1], 1 - fac), _scale(b[1], fac)),
-                _combine_textures(a[2], b[2], 1 - fac, fac, notes))
-    notes.append(f"'{node.name}' ({node.bl_idname}) is not supported yet: rendered as grey diffuse")
-    return DEFAULT_ALBEDO, black, None
-
-
-def _combine_textures(a, b, weight_a, weight_b, notes):
-    if a is not None and b is not None:
-        notes.append("two image textures are mixed: only the first is rendered")
-        return (a[0], a[1] * weight_a)
-    if a is not None:
-        return (a[0], a[1] * weight_a)
-    if b is not None:
-        return (b[0], b[1] * weight_b)
+        return [], _scale(color, float(_value(node, notes, "Strength", default=1.0)))
     return None
+
+
+def _closures(node, notes, depth=0):
+    """([Closure], emission) of the shader closure a node outputs."""
+    black = (0.0, 0.0, 0.0)
+    if node is None or getattr(node, "mute", False):
+        return [], black
+    if depth > 64:
+        notes.append("shader tree deeper than 64 nodes: the rest is ignored")
+        return [], black
+    if node.type == "ADD_SHADER":
+        a = _closures(_linked_node(node.inputs[0]), notes, depth + 1)
+        b = _closures(_linked_node(node.inputs[1]), notes, depth + 1)
+        return a[0] + b[0], _add(a[1], b[1])
+    if node.type == "MIX_SHADER":
+        fac = min(1.0, max(0.0, float(_value(node, notes, "Fac", default=0.5))))
+        a = _closures(_linked_node(node.inputs[1]), notes, depth + 1)
+        b = _closures(_linked_node(node.inputs[2]), notes, depth + 1)
+        return (_weighted(a[0], 1.0 - fac) + _weighted(b[0], fac),
+                _add(_scale(a[1], 1.0 - fac), _scale(b[1], fac)))
+    result = _bsdf(node, notes)
+    if result is not None:
+        return result
+    notes.append(f"'{node.name}' ({node.bl_idname}) is not supported yet: rendered as grey diffuse")
+    return [Closure("diffuse")], black
+
+
+def _weighted(closures, factor):
+    out = []
+    for c in closures:
+        if factor <= 0.0:
+            continue
+        out.append(Closure(c.type, _scale(c.weight, factor), c.color, c.color_texture, c.roughness,
+                           c.roughness_texture, dict(c.params)))
+    return out
+
+
+def _within_budget(closures, notes):
+    """At most the core's lobe budget: the closures with the smallest weights go first (noted)."""
+    ranked = sorted(closures, key=lambda c: -max(c.weight))
+    kept, lobes = [], 0
+    for c in ranked:
+        if lobes + c.lobes() > MAX_CLOSURES:
+            notes.append(f"more BSDFs than the renderer combines ({MAX_CLOSURES} lobes): a {c.type} with weight "
+                         f"{max(c.weight):.3g} is left out")
+            continue
+        kept.append(c)
+        lobes += c.lobes()
+    return [c for c in closures if any(c is k for k in kept)]
 
 
 def _clean(rgb, upper=None):
@@ -210,22 +381,21 @@ def describe_material(material) -> MaterialDescription:
     desc = MaterialDescription(material.name)
     tree = material.node_tree if getattr(material, "use_nodes", True) else None
     if tree is None:
-        desc.albedo = _clean(_rgb(material.diffuse_color), 1.0)
+        desc.closures = [Closure("diffuse", color=_clean(_rgb(material.diffuse_color), 1.0))]
         return desc
     output = _active_output(tree, "OUTPUT_MATERIAL")
     if output is None:
         desc.notes.append("no Material Output node: rendered black")
-        desc.albedo = (0.0, 0.0, 0.0)
+        desc.closures = []
         return desc
-    albedo, emission, texture = _closure(_linked_node(output.inputs["Surface"]), desc.notes)
-    if texture is not None:
-        ref, weight = texture
-        if max(albedo) > 0.0:
-            desc.notes.append("an image texture is mixed with plain colours: rendered as the texture alone")
-        desc.texture, albedo = ref, (weight, weight, weight)
-    if any(c > 1.0 for c in albedo):
-        desc.notes.append("reflects more light than it receives (albedo above 1): clamped to 1")
-    desc.albedo, desc.emission = _clean(albedo, 1.0), _clean(emission)
+    closures, emission = _closures(_linked_node(output.inputs["Surface"]), desc.notes)
+    for c in closures:
+        if c.type in ("diffuse", "glossy", "glass") and any(x > 1.0 for x in c.color):
+            desc.notes.append(f"a {c.type} colour above 1 reflects more light than it receives: clamped to 1")
+        if c.type in ("diffuse", "glossy", "glass"):
+            c.color = _clean(c.color, 1.0)
+    desc.closures = _within_budget([c for c in closures if max(c.weight) > 0.0], desc.notes)
+    desc.emission = _clean(emission)
     return desc
 
 

@@ -114,36 +114,59 @@ def test_bad_geometry_is_a_clear_error_or_counted(blender):
     assert r["error"] is None and r["rendered"] and r["degenerate"] == 1 and r["finite"]
 
 
-def test_materials_reduce_to_albedo_and_emission(blender):
+def test_materials_reduce_to_closures_and_emission(blender):
     r = blender("materials")
     m = r["materials"]
 
     def close(a, b):
         return a == pytest.approx(b, abs=1e-6)
 
-    assert close(m["principled"]["albedo"], [0.2, 0.4, 0.6]) and close(m["principled"]["emission"], [0, 0, 0])
+    def only(name):
+        closures = m[name]["closures"]
+        assert len(closures) == 1, closures
+        return closures[0]
+
+    principled = only("principled")
+    # Blender 4+ has the layered Principled (Specular IOR Level); 3.x the v1 model.
+    assert principled["type"] == ("principled" if r["blender_version"][0] >= 4 else "principled_v1")
+    assert close(principled["color"], [0.2, 0.4, 0.6]) and close(m["principled"]["emission"], [0, 0, 0])
+    assert close(principled["params"]["ior"], 1.5 if r["blender_version"][0] >= 4 else 1.45)
     assert close(m["principled_emit"]["emission"], [4.0, 2.0, 1.0])  # colour x strength, either socket naming
-    assert close(m["diffuse"]["albedo"], [0.1, 0.2, 0.3])
+    assert only("principled_metal")["params"]["metallic"] == 1.0
+    assert close(only("diffuse")["color"], [0.1, 0.2, 0.3]) and only("diffuse")["type"] == "diffuse"
     assert m["emission"]["kind"] == "emission" and close(m["emission"]["emission"], [3.0, 3.0, 1.5])
-    assert close(m["mix"]["albedo"], [0.075, 0.15, 0.225]) and close(m["mix"]["emission"], [0.75, 0.75, 0.375])
-    assert close(m["add"]["albedo"], [0.1, 0.2, 0.3]) and close(m["add"]["emission"], [3.0, 3.0, 1.5])
-    assert close(m["glossy"]["albedo"], [0.8, 0.8, 0.8])
+    assert m["emission"]["closures"] == []
+    mix = only("mix")  # Mix 0.25: diffuse weighted 0.75, emission 0.25
+    assert close(mix["weight"], [0.75] * 3) and close(mix["color"], [0.1, 0.2, 0.3])
+    assert close(m["mix"]["emission"], [0.75, 0.75, 0.375])
+    assert close(only("add")["weight"], [1.0] * 3) and close(m["add"]["emission"], [3.0, 3.0, 1.5])
+    glossy = only("glossy")
+    assert glossy["type"] == "glossy" and close(glossy["roughness"], 0.3)
+    glass = only("glass")
+    assert glass["type"] == "glass" and close(glass["params"]["ior"], 1.33) and close(glass["roughness"], 0.1)
+    rough = only("rough_image")
+    assert rough["roughness_texture"]["name"] == "roughness_image" and rough["roughness_texture"]["srgb"] is False
+    crowded = m["crowded"]["closures"]
+    assert [c["type"] for c in crowded] == ["principled"] * 2 or [c["type"] for c in crowded] == ["principled_v1"] * 2
+    assert sorted(round(c["weight"][0], 6) for c in crowded) == [0.1, 0.8]  # one of the two 0.1s is left out
     warnings = " ".join(r["warnings"])
-    assert "'glossy'" in warnings and "ShinyNode" in warnings
-    assert "'principled_metal'" in warnings and "metallic" in warnings
+    assert "'unsupported'" in warnings and "WaxyNode" in warnings
+    assert "'glossy'" not in warnings and "'glass'" not in warnings and "'principled_metal'" not in warnings
+    assert "MyNormalMap" in warnings and "'crowded'" in warnings and "left out" in warnings
     assert "'textured'" in warnings and "Checker" in warnings
-    assert sum("'glossy'" in w for w in r["warnings"]) == 1  # one warning per material
+    assert sum("'unsupported'" in w for w in r["warnings"]) == 1  # one warning per material
     # Image textures: Principled base colour, Diffuse colour (through a Mapping node, noted), mixed.
-    tex = m["principled_image"]["texture"]
+    tex = only("principled_image")["texture"]
     assert tex == {"name": "base_image", "shape": [2, 4, 3], "dtype": "uint8", "srgb": True, "wrap": "repeat",
                    "filter": "linear"}
-    assert m["principled_image"]["albedo"] == [1.0, 1.0, 1.0]
-    mapped = m["mapped_image"]["texture"]
+    assert only("principled_image")["color"] == [1.0, 1.0, 1.0]
+    mapped = only("mapped_image")["texture"]
     assert mapped["wrap"] == "clip" and mapped["filter"] == "linear"  # Cubic is rendered as Linear (noted)
     assert "MyMapping" in warnings and "Cubic interpolation" in warnings
-    assert m["missing_image"]["texture"] is None and "has no image" in warnings
-    assert m["mixed_image"]["texture"]["name"] == "mixed_image"
-    assert close(m["mixed_image"]["albedo"], [0.5, 0.5, 0.5]) and close(m["mixed_image"]["emission"], [1.5, 1.5, 0.75])
+    assert only("missing_image")["texture"] is None and "has no image" in warnings
+    mixed = only("mixed_image")
+    assert mixed["texture"]["name"] == "mixed_image" and close(mixed["weight"], [0.5] * 3)
+    assert close(m["mixed_image"]["emission"], [1.5, 1.5, 0.75])
 
 
 def test_instances_modifiers_and_visibility(blender):

@@ -14,6 +14,53 @@ def _matrix(m) -> Matrix:
     return Matrix([[float(v) for v in row] for row in m])
 
 
+def _closure_node(nodes, c):
+    """A Blender BSDF node for one of the core's closure dicts (GGX distribution, weight applied by Mix)."""
+    kind = c["type"]
+    color = (*c.get("color", (0.8, 0.8, 0.8)), 1.0)
+    if kind == "diffuse":
+        n = nodes.new("ShaderNodeBsdfDiffuse")
+        n.inputs["Color"].default_value = color
+        n.inputs["Roughness"].default_value = 0.0
+        return n
+    if kind in ("glossy", "glass"):
+        n = nodes.new("ShaderNodeBsdfGlossy" if kind == "glossy" else "ShaderNodeBsdfGlass")
+        n.distribution = "MULTI_GGX" if c.get("energy_compensation") else "GGX"
+        n.inputs["Color"].default_value = color
+        n.inputs["Roughness"].default_value = c.get("roughness", 0.5)
+        if kind == "glass":
+            n.inputs["IOR"].default_value = c.get("ior", 1.5)
+        return n
+    if kind == "principled":
+        n = nodes.new("ShaderNodeBsdfPrincipled")
+        n.distribution = "MULTI_GGX" if c.get("energy_compensation") else "GGX"
+        n.inputs["Base Color"].default_value = color
+        n.inputs["Roughness"].default_value = c.get("roughness", 0.5)
+        n.inputs["Metallic"].default_value = c.get("metallic", 0.0)
+        n.inputs["IOR"].default_value = c.get("ior", 1.5)
+        n.inputs["Transmission Weight" if "Transmission Weight" in n.inputs else "Transmission"].default_value = \
+            c.get("transmission", 0.0)
+        return n
+    raise ValueError(f"closure type {kind!r} has no Blender node here")
+
+
+def _closures_node(nodes, links, closures):
+    """Closures weighted w_i (grey weights summing to at most 1) as a chain of Mix shaders."""
+    weights = [float(c.get("weight", (1.0, 1.0, 1.0))[0]) for c in closures]
+    node = _closure_node(nodes, closures[0])
+    total = weights[0]
+    for c, w in zip(closures[1:], weights[1:]):
+        # mix(acc, new, f) = (1 - f) acc + f new, with acc normalised to its total so far.
+        m = nodes.new("ShaderNodeMixShader")
+        m.inputs["Fac"].default_value = w / (total + w)
+        links.new(node.outputs[0], m.inputs[1])
+        links.new(_closure_node(nodes, c).outputs[0], m.inputs[2])
+        node, total = m, total + w
+    if abs(total - 1.0) > 1e-6:  # a total below 1 is a final mix with black (a Holdout-free "nothing")
+        raise ValueError("closure weights must sum to 1 for the Blender build")
+    return node
+
+
 def _material(spec):
     mat = bpy.data.materials.new(spec.name)
     if mat.node_tree is None:  # Blender < 5 creates node trees on request
@@ -23,7 +70,9 @@ def _material(spec):
     out = nodes.new("ShaderNodeOutputMaterial")
     emission = tuple(spec.emission)
     diffuse = None
-    if spec.kind == "diffuse":
+    if spec.kind == "surface":
+        diffuse = _closures_node(nodes, links, spec.closures)
+    elif spec.kind == "diffuse":
         diffuse = nodes.new("ShaderNodeBsdfDiffuse")
         diffuse.inputs["Color"].default_value = (*spec.albedo, 1.0)
         diffuse.inputs["Roughness"].default_value = 0.0

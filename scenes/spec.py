@@ -14,9 +14,12 @@ import numpy as np
 @dataclass
 class MaterialSpec:
     name: str
-    kind: str = "diffuse"              # "diffuse" or "emission"
+    kind: str = "diffuse"              # "diffuse", "emission" or "surface" (with closures)
     albedo: tuple = (0.8, 0.8, 0.8)
     emission: tuple = (0.0, 0.0, 0.0)  # radiance
+    # kind "surface": the core's closure dicts (add_material), e.g. {"type": "glossy", "roughness": 0.3}.
+    # Blender builds them as Diffuse / Glossy / Glass / Principled nodes (GGX), mixed by their weights.
+    closures: list = field(default_factory=list)
 
 
 @dataclass
@@ -110,7 +113,10 @@ def to_core(spec: SceneSpec, width: int | None = None, height: int | None = None
 
     scene = core.Scene()
     for m in spec.materials:
-        scene.add_material(m.kind, albedo=tuple(m.albedo), emission=tuple(m.emission), name=m.name)
+        if m.kind == "surface":
+            scene.add_material("surface", emission=tuple(m.emission), name=m.name, closures=list(m.closures))
+        else:
+            scene.add_material(m.kind, albedo=tuple(m.albedo), emission=tuple(m.emission), name=m.name)
     mesh_ids = {}
     for m in spec.meshes:
         mesh_ids[m.name] = scene.add_mesh(m.positions, m.triangles, m.material_ids, name=m.name)

@@ -265,8 +265,39 @@ def materials(tmp):
 
     def glossy(tree):
         n = tree.nodes.new("ShaderNodeBsdfGlossy")
-        n.name = "ShinyNode"
+        n.inputs["Roughness"].default_value = 0.3
         return n
+
+    def unsupported(tree):
+        n = tree.nodes.new("ShaderNodeBsdfTranslucent")
+        n.name = "WaxyNode"
+        return n
+
+    def glass(tree):
+        n = tree.nodes.new("ShaderNodeBsdfGlass")
+        n.distribution = "GGX"  # 3.4's default is Beckmann (rendered as GGX, noted)
+        n.inputs["IOR"].default_value = 1.33
+        n.inputs["Roughness"].default_value = 0.1
+        return n
+
+    def rough_image(tree):  # glossy with an image on roughness and a normal map (noted, not rendered)
+        n = tree.nodes.new("ShaderNodeBsdfGlossy")
+        img = image("roughness_image")
+        img.colorspace_settings.name = "Non-Color"
+        tree.links.new(image_node(tree, img).outputs["Color"], n.inputs["Roughness"])
+        normal_map = tree.nodes.new("ShaderNodeNormalMap")
+        normal_map.name = "MyNormalMap"
+        tree.links.new(normal_map.outputs[0], n.inputs["Normal"])
+        return n
+
+    def crowded(tree):  # Principled BSDFs weighted 0.8, 0.1, 0.1 need 12 lobes: one 0.1 is left out
+        a, b = tree.nodes.new("ShaderNodeMixShader"), tree.nodes.new("ShaderNodeMixShader")
+        a.inputs["Fac"].default_value, b.inputs["Fac"].default_value = 0.2, 0.5
+        tree.links.new(tree.nodes.new("ShaderNodeBsdfPrincipled").outputs[0], a.inputs[1])
+        tree.links.new(b.outputs[0], a.inputs[2])
+        tree.links.new(tree.nodes.new("ShaderNodeBsdfPrincipled").outputs[0], b.inputs[1])
+        tree.links.new(tree.nodes.new("ShaderNodeBsdfPrincipled").outputs[0], b.inputs[2])
+        return a
 
     def textured(tree):
         n = diffuse(tree)
@@ -315,7 +346,9 @@ def materials(tmp):
         return m
 
     for name, build in (("diffuse", diffuse), ("emission", emission), ("mix", mix), ("add", add),
-                        ("glossy", glossy), ("textured", textured), ("principled_image", principled_image),
+                        ("glossy", glossy), ("unsupported", unsupported), ("glass", glass),
+                        ("rough_image", rough_image), ("crowded", crowded),
+                        ("textured", textured), ("principled_image", principled_image),
                         ("mapped_image", mapped_image), ("missing_image", missing_image),
                         ("mixed_image", mixed_image)):
         mats[name] = _nodes_material(name, build)
@@ -329,13 +362,21 @@ def materials(tmp):
         if obj.type == "MESH" and obj.name.startswith("o_") and not obj.data.uv_layers:
             obj.data.uv_layers.new(name="UVMap")
     exported = _export(scene)
-    textures = {i: exported.textures[t] for i, t in exported.material_textures.items()}
-    described = {m.name: {"kind": m.kind, "albedo": list(m.albedo), "emission": list(m.emission),
-                          "texture": None if i not in textures else {
-                              "name": textures[i].name, "shape": list(textures[i].pixels.shape),
-                              "dtype": str(textures[i].pixels.dtype), "srgb": textures[i].srgb,
-                              "wrap": textures[i].wrap, "filter": textures[i].filter}}
-                 for i, m in enumerate(exported.materials)}
+    def texture(index):
+        if index is None:
+            return None
+        t = exported.textures[index]
+        return {"name": t.name, "shape": list(t.pixels.shape), "dtype": str(t.pixels.dtype), "srgb": t.srgb,
+                "wrap": t.wrap, "filter": t.filter}
+
+    described = {m.name: {"kind": m.kind, "emission": list(m.emission),
+                          "closures": [{"type": c.type, "weight": list(c.weight), "color": list(c.color),
+                                        "roughness": c.roughness, "params": {k: (list(v) if isinstance(v, tuple)
+                                                                                else v) for k, v in c.params.items()},
+                                        "texture": texture(c.color_texture_index),
+                                        "roughness_texture": texture(c.roughness_texture_index)}
+                                       for c in m.closures]}
+                 for m in exported.materials}
     return {"materials": described, "warnings": exported.warnings}
 
 
@@ -501,4 +542,4 @@ def camera(tmp):
 
 if __name__ == "__main__":
     name, tmp = _bootstrap.script_args()[:2]
-    _bootstrap.report(blender=bpy.app.version_string, **CHECKS[name](tmp))
+    _bootstrap.report(blender=bpy.app.version_string, blender_version=list(bpy.app.version), **CHECKS[name](tmp))

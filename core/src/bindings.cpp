@@ -191,7 +191,8 @@ const std::pair<const char*, MaterialKind> kMaterialKinds[] = {
 const std::pair<const char*, ClosureType> kClosureTypes[] = {{"diffuse", ClosureType::Diffuse},
                                                              {"glossy", ClosureType::Glossy},
                                                              {"glass", ClosureType::Glass},
-                                                             {"principled", ClosureType::Principled}};
+                                                             {"principled", ClosureType::Principled},
+                                                             {"principled_v1", ClosureType::PrincipledV1}};
 
 // One closure from a dict {"type": ..., "weight": (r, g, b), "color": ..., "roughness": ..., ...}; unknown
 // keys are an error (a typo would otherwise silently render the default).
@@ -241,6 +242,7 @@ ClosureSpec read_closure(nb::handle item, size_t index) {
         else if (key == "color_texture") c.color_texture = index_of();
         else if (key == "roughness_texture") c.roughness_texture = index_of();
         else if (key == "energy_compensation") c.energy_compensation = nb::cast<bool>(value);
+        else if (key == "separable_shadowing") c.separable_shadowing = nb::cast<bool>(value);
         else throw nb::value_error((field + ": unknown closure parameter").c_str());
     }
     if (!has_type) throw nb::value_error((where + ": needs a 'type'").c_str());
@@ -509,9 +511,9 @@ NB_MODULE(_core, m) {
             nb::arg("closures") = nb::none(),
             "Append a material; returns its index for material_ids. kind='diffuse': Lambertian with `albedo` "
             "(times the texture albedo_texture from add_texture, if given). kind='surface' with `closures`: a "
-            "list of dicts, each {'type': 'diffuse'|'glossy'|'glass'|'principled', 'weight': rgb, 'color': rgb, "
+            "list of dicts, each {'type': 'diffuse'|'glossy'|'glass'|'principled'|'principled_v1', 'weight': rgb, 'color': rgb, "
             "'roughness', 'ior', 'metallic', 'specular_level', 'specular_tint': rgb, 'transmission', "
-            "'color_texture', 'roughness_texture', 'energy_compensation'} (Blender's shader nodes; Mix/Add "
+            "'color_texture', 'roughness_texture', 'energy_compensation', 'separable_shadowing'} (Blender's shader nodes; Mix/Add "
             "folded into the weights). kind='emission': emits only.")
         .def(
             "add_texture",

@@ -67,6 +67,7 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
     const float mu = clamp01(wo_.z);
     for (const ClosureSpec& c : closures) {
         if (c.weight.is_black()) continue;
+        separable_ = c.separable_shadowing;
         Color base = c.color;
         if (c.color_texture >= 0) base *= textures[size_t(c.color_texture)].lookup(u, v);
         float roughness = c.roughness;
@@ -104,6 +105,7 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
                 break;
             }
             case ClosureType::Principled: expand_principled(c, base, roughness, mu, front); break;
+            case ClosureType::PrincipledV1: expand_principled_v1(c, base, roughness, mu, front); break;
         }
     }
     for (int i = 0; i < n_; ++i) total_sample_weight_ += lobes_[i].sample_weight;
@@ -112,11 +114,12 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
 void Bsdf::add(const Lobe& lobe, Color albedo) {
     if (n_ == kMaxLobes || lobe.weight.is_black()) return;
     Lobe l = lobe;
+    l.separable = separable_;
     l.sample_weight = std::fabs(l.weight.mean()) * albedo.mean();
     if (!(l.sample_weight > 1e-7f) || !std::isfinite(l.sample_weight)) return;
     lobes_[n_++] = l;
     if (!l.delta) ++non_delta_;
-    if (l.kind != LobeKind::Diffuse) glossy_ = true;
+    if (l.kind != LobeKind::Diffuse && l.kind != LobeKind::DisneyDiffuse) glossy_ = true;
     albedo_ += l.weight * albedo;
 }
 
@@ -206,6 +209,54 @@ void Bsdf::expand_principled(const ClosureSpec& c, Color base, float roughness, 
     add(d, Color(1.f));
 }
 
+// Blender 3.x's Principled BSDF: lobes added, not layered. Diffuse (1 - metallic)(1 - transmission) x
+// Disney diffuse; specular GGX with Schlick-remapped Fresnel, F0 = lerp(0.08 specular tint, base,
+// metallic), the eta that gives 0.08 specular; transmission as glass tinted by the base colour.
+void Bsdf::expand_principled_v1(const ClosureSpec& c, Color base, float roughness, float mu, bool front) {
+    const float alpha = roughness * roughness;
+    const bool delta = alpha < kDeltaAlpha;
+    const float metallic = clamp01(c.metallic), transmission = clamp01(c.transmission);
+    const float final_transmission = transmission * (1.f - metallic);
+    const float tint = clamp01(c.specular_tint.r);
+    const float lum = 0.3f * base.r + 0.6f * base.g + 0.1f * base.b;
+    const Color hue = lum > 0.f ? base / lum : Color(1.f);
+    const Color tint_color = lerp(Color(1.f), hue, tint);
+    const float specular = std::max(0.f, c.specular_level);
+
+    Lobe d;
+    d.kind = LobeKind::DisneyDiffuse;
+    d.weight = c.weight * base * ((1.f - metallic) * (1.f - transmission));
+    d.alpha = roughness;
+    add(d, Color(1.f));
+
+    Lobe l;
+    l.kind = LobeKind::Reflection;
+    l.fresnel = FresnelKind::Schlick;
+    const float f0 = std::min(0.08f * specular, 0.99f);
+    l.eta = 2.f / (1.f - std::sqrt(f0)) - 1.f;
+    l.f0 = lerp(tint_color * f0, base, metallic);
+    l.weight = c.weight * (1.f - final_transmission);
+    l.alpha = alpha;
+    l.delta = delta;
+    if (c.energy_compensation && !delta)
+        l.weight *= multiscatter_factor(ggx_albedo(roughness, mu), ggx_average_albedo(roughness), l.f0);
+    add(l, fresnel(l, mu));
+
+    if (final_transmission > 0.f) {
+        Lobe g;
+        g.kind = LobeKind::Glass;
+        g.fresnel = FresnelKind::Dielectric;
+        const float ior = std::max(c.ior, 1e-5f);
+        g.eta = front ? ior : 1.f / ior;
+        g.reflect_tint = lerp(Color(1.f), base, tint);
+        g.transmit_tint = base;
+        g.weight = c.weight * final_transmission;
+        g.alpha = alpha;
+        g.delta = delta;
+        add(g, Color(1.f));
+    }
+}
+
 // ---- Evaluation -----------------------------------------------------------------------------------
 Color Bsdf::fresnel(const Lobe& l, float cos_h) {
     switch (l.fresnel) {
@@ -235,6 +286,12 @@ GlassSplit glass_split(const Bsdf::Lobe& l, float cos_h) {
 }
 }  // namespace
 
+namespace {
+float shadowing(const Bsdf::Lobe& l, float cos_o, float cos_i) {
+    return l.separable ? ggx_G1(cos_o, l.alpha) * ggx_G1(cos_i, l.alpha) : ggx_G2(cos_o, cos_i, l.alpha);
+}
+}  // namespace
+
 Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const {
     pdf = 0.f;
     if (wo.z <= 0.f) return Color(0.f);
@@ -243,6 +300,14 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
             if (transmitted || wi.z <= 0.f) return Color(0.f);
             pdf = wi.z * kInvPi;
             return l.weight * (wi.z * kInvPi);
+        case LobeKind::DisneyDiffuse: {
+            if (transmitted || wi.z <= 0.f) return Color(0.f);
+            pdf = wi.z * kInvPi;
+            const float fl = std::pow(1.f - wi.z, 5.f), fv = std::pow(1.f - std::min(wo.z, 1.f), 5.f);
+            const float rr = l.alpha * (1.f + dot(wi, wo));  // 2 roughness cos^2(half angle)
+            const float shape = (1.f - 0.5f * fv) * (1.f - 0.5f * fl) + rr * (fl + fv + fl * fv * (rr - 1.f));
+            return l.weight * (wi.z * kInvPi * shape);
+        }
         case LobeKind::Reflection:
         case LobeKind::Glass: {
             if (!transmitted) {
@@ -258,7 +323,7 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
                     p_branch = g.p_reflect;
                 }
                 pdf = p_branch * ggx_visible_D(wo, h, l.alpha) / (4.f * oh);
-                return l.weight * r * (ggx_D(h.z, l.alpha) * ggx_G2(wo.z, wi.z, l.alpha) / (4.f * wo.z));
+                return l.weight * r * (ggx_D(h.z, l.alpha) * shadowing(l, wo.z, wi.z) / (4.f * wo.z));
             }
             if (l.kind != LobeKind::Glass || wi.z >= 0.f) return Color(0.f);
             Vec3 h = wo + wi * l.eta;
@@ -273,7 +338,7 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
             const float jacobian = -ih / (denom * denom);  // d(omega_h) / d(omega_i)
             pdf = (1.f - g.p_reflect) * ggx_visible_D(wo, h, l.alpha) * jacobian;
             // As Blender: no 1/eta^2 radiance compression (it cancels for closed objects anyway).
-            const float value = ggx_D(h.z, l.alpha) * ggx_G2(wo.z, wi.z, l.alpha) * oh * jacobian / wo.z;
+            const float value = ggx_D(h.z, l.alpha) * shadowing(l, wo.z, wi.z) * oh * jacobian / wo.z;
             return l.weight * g.t * value;
         }
     }
@@ -338,7 +403,8 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
     }
 
     switch (l.kind) {
-        case LobeKind::Diffuse: wi = sample_cosine_hemisphere(u1, u2); break;
+        case LobeKind::Diffuse:
+        case LobeKind::DisneyDiffuse: wi = sample_cosine_hemisphere(u1, u2); break;
         case LobeKind::Reflection: wi = reflect(wo_, ggx_sample_visible_normal(wo_, l.alpha, u1, u2)); break;
         case LobeKind::Glass: {
             const Vec3 m = ggx_sample_visible_normal(wo_, l.alpha, u1, u2);

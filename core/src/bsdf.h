@@ -27,6 +27,8 @@ enum class ClosureType : uint8_t {
     Glossy,      // GGX reflection, color x single-scattering GGX (no Fresnel), as Blender's Glossy BSDF
     Glass,       // GGX dielectric: reflection and refraction with exact Fresnel, color tints both
     Principled,  // Blender 4's Principled BSDF (metallic, dielectric specular over diffuse, transmission)
+    PrincipledV1,  // Blender 2.8-3.x's Principled BSDF: Disney diffuse plus an added Schlick specular;
+                   // `specular_level` holds its "Specular" (F0 = 0.08 x specular), `specular_tint.r` its tint
 };
 
 // One closure of a material, as exported from Blender. Parameters a type does not use are ignored.
@@ -43,9 +45,10 @@ struct ClosureSpec {
     Color specular_tint{1.f};      // Principled: tints dielectric reflection; metals' edge (F82) tint
     float transmission = 0.f;      // Principled
     bool energy_compensation = false;  // Multiscatter GGX: add back the energy single scattering loses
+    bool separable_shadowing = false;  // G1(wo) G1(wi) instead of the height-correlated G2 (Blender 3.x)
 
     // How many lobes the closure can expand into (a material holds at most Bsdf::kMaxLobes).
-    int max_lobes() const { return type == ClosureType::Principled ? 4 : 1; }
+    int max_lobes() const { return type == ClosureType::Principled ? 4 : type == ClosureType::PrincipledV1 ? 3 : 1; }
 };
 
 // Validates a closure (finite, in range); throws std::invalid_argument naming the parameter.
@@ -85,7 +88,8 @@ public:
     Vec3 to_local(Vec3 w) const { return frame_.to_local(w); }
     Vec3 to_world(Vec3 w) const { return frame_.to_world(w); }
 
-    enum class LobeKind : uint8_t { Diffuse, Reflection, Glass };
+    // DisneyDiffuse: Burley's retro-reflective diffuse (Blender 3.x Principled); `alpha` holds its roughness.
+    enum class LobeKind : uint8_t { Diffuse, DisneyDiffuse, Reflection, Glass };
     // None: F = 1. Dielectric: exact unpolarised Fresnel at eta. Schlick: Blender 4's generalised form,
     // lerp(f0, 1, remap) with remap = (F_dielectric(eta) - F0(eta)) / (1 - F0(eta)), which is the exact
     // Fresnel when f0 = F0(eta) and otherwise keeps its angular shape. F82: metals (microfacet.h).
@@ -101,6 +105,7 @@ public:
         float alpha = 0.f;
         float sample_weight = 0.f;
         bool delta = false;
+        bool separable = false;    // shadowing G1(wo) G1(wi) (Blender 3.x) instead of height-correlated G2
     };
     // Reflectance at a microfacet seen under cos_h: Fresnel times the reflection tint.
     static Color fresnel(const Lobe& l, float cos_h);
@@ -108,6 +113,7 @@ public:
 private:
     void add(const Lobe& lobe, Color albedo);
     void expand_principled(const ClosureSpec& c, Color base, float roughness, float cos_o, bool front);
+    void expand_principled_v1(const ClosureSpec& c, Color base, float roughness, float cos_o, bool front);
     Color eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const;
 
     Frame frame_;
@@ -118,6 +124,7 @@ private:
     float total_sample_weight_ = 0.f;
     Color albedo_{0.f};
     bool glossy_ = false;
+    bool separable_ = false;  // of the closure being expanded
 };
 
 // Tables integrated once (on first use) from this file's own lobes, for Multiscatter GGX energy

@@ -16,13 +16,15 @@ import pytest
 import adrrs_core as core
 from adrrs_core.metrics import tile_means, welch_t
 from render_helpers import make_settings, mean_and_standard_error, render_spec
-from scenes import cornell_box, furnace, two_rooms
+from scenes import cornell_box, furnace, glossy_cornell, two_rooms
 from scenes.spec import look_at, to_core
 
 SEEDS = 20
 MAX_DEPTH = 24
 TILE = 16
-SCENES = {"cornell_box": (cornell_box, 32, 32), "two_rooms": (two_rooms, 48, 32)}
+# glossy_cornell: GGX glossy, smooth glass (delta lobes: classic roulette there) and a Principled plastic.
+SCENES = {"cornell_box": (cornell_box, 32, 32), "two_rooms": (two_rooms, 48, 32),
+          "glossy_cornell": (glossy_cornell, 32, 32)}
 DEFAULTS = core.RenderSettings()
 
 
@@ -70,6 +72,17 @@ def test_directional_bins_stay_unbiased():
     _, one_bin = tiles("cornell_box", seeds=1, roulette="adrrs")
     assert stats["adrrs"]["cache_cells"] > one_bin["adrrs"]["cache_cells"]
     assert_agrees("cornell_box", candidate, "adrrs with 16 directional bins")
+
+
+def test_delta_vertices_take_classic_roulette_and_the_rest_decide():
+    """Smooth glass has only delta lobes: the cache cannot say where one exact direction leads, so those
+    vertices fall back to classic roulette (counted); glossy and diffuse vertices still decide."""
+    image, stats = render_spec(glossy_cornell.build(32, 32), samples=16, roulette="adrrs", max_depth=MAX_DEPTH, seed=5)
+    a = stats["adrrs"]
+    assert a["delta_vertices"] > 0 and a["decisions"] > 1000
+    assert stats["nonfinite_samples"] == 0 and np.isfinite(image).all()
+    _, diffuse_only = render_spec(cornell_box.build(32, 32), samples=16, roulette="adrrs", max_depth=MAX_DEPTH, seed=5)
+    assert diffuse_only["adrrs"]["delta_vertices"] == 0
 
 
 @pytest.mark.statistical

@@ -37,6 +37,10 @@ CASES = {
     "principled_plastic": [{"type": "principled", "color": (0.8, 0.3, 0.2), "roughness": 0.3}],
     "principled_metal": [{"type": "principled", "color": (0.9, 0.6, 0.3), "roughness": 0.4, "metallic": 1.0}],
     "principled_glass": [{"type": "principled", "color": WHITE, "roughness": 0.4, "transmission": 1.0}],
+    "principled_v1": [{"type": "principled_v1", "color": (0.8, 0.3, 0.2), "roughness": 0.4, "specular_level": 0.5,
+                       "specular_tint": (0.5, 0.5, 0.5)}],
+    "principled_v1_glass": [{"type": "principled_v1", "color": WHITE, "roughness": 0.3, "transmission": 1.0,
+                             "ior": 1.45}],
     "mix_diffuse_glossy_mirror": [
         {"type": "diffuse", "color": WHITE, "weight": (0.4, 0.4, 0.4)},
         {"type": "glossy", "color": WHITE, "roughness": 0.35, "weight": (0.3, 0.3, 0.3)},
@@ -122,12 +126,15 @@ def test_sampling_matches_pdf(name, angle, side):
 @pytest.mark.parametrize("name", list(CASES))
 @pytest.mark.parametrize("angle", [0.0, 30.0, 60.0, 85.0])
 def test_white_furnace(name, angle):
-    """No white BSDF returns more energy than it receives (mean weight <= 1.01)."""
+    """No white BSDF returns more energy than it receives (mean weight <= 1.01). Blender 3.x's Principled
+    adds its specular to an undimmed, retro-reflective Disney diffuse, so it exceeds 1 at grazing angles by
+    design (1.015 at 85 degrees here): matched, not fixed, and bounded at 1.03."""
+    bound = 1.03 if name.startswith("principled_v1") else 1.01
     for front in ([True, False] if "glass" in name else [True]):
         d = samples(CASES[name], wo_of(angle), front, seed=7)
         weight = d["weight"][:, 0].astype(np.float64)
         mean, err = weight.mean(), weight.std() / math.sqrt(N)
-        assert mean <= 1.01 + 3 * err, f"albedo {mean:.4f} ± {err:.4f} > 1.01 ({'front' if front else 'back'})"
+        assert mean <= bound + 3 * err, f"albedo {mean:.4f} ± {err:.4f} > {bound} ({'front' if front else 'back'})"
         assert np.all(np.isfinite(d["weight"]))
 
 

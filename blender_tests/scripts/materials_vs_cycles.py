@@ -1,0 +1,167 @@
+"""The Cornell box with one BSDF feature on its blocks (and floor), rendered by ADRRS (the add-on) or by
+Cycles in this Blender, to an EXR written by Blender. Arguments: feature, renderer (cycles | classic |
+adrrs | none), output path, size, samples, max_depth, seed, tmp.
+
+Features (materials built with Blender's own nodes, as an artist would):
+- glossy_metal: tall block a gold Glossy BSDF (roughness 0.3), short block a Principled metal (copper,
+  roughness 0.25, edge tint), floor a blurry white Glossy (roughness 0.6) mixed 50/50 with diffuse.
+- rough_glass: short block a Glass BSDF (roughness 0.3, IOR 1.45), tall block Principled transmission 1
+  (roughness 0.2, tinted): the light's caustics through both.
+- plastic: Principled dielectrics (default specular, roughness 0.4 red / 0.15 blue), the floor's
+  Principled roughness from an image (Non-Color checker of 0.1 / 0.7).
+- smooth: tall block a perfect mirror (Glossy, roughness 0), short block smooth glass (IOR 1.5): delta
+  lobes only, which next-event estimation cannot see and MIS must not weight.
+In Blender 4+ the microfacet nodes use Multiscatter GGX (the default there: energy compensation), in 3.x GGX
+(3.x's Multiscatter is a random walk we do not reproduce).
+"""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import _bootstrap  # noqa: E402
+
+_bootstrap.add_core_to_path()
+import bpy  # noqa: E402
+import numpy as np  # noqa: E402
+
+from scenes import cornell_box  # noqa: E402
+from _compare import render_and_report  # noqa: E402
+from scenes.blender_scene import build_in_blender  # noqa: E402
+
+feature, renderer, out, size, samples, max_depth, seed, tmp = _bootstrap.script_args()
+scene = build_in_blender(cornell_box.build(int(size), int(size)))
+MULTI = bpy.app.version[0] >= 4
+DISTRIBUTION = "MULTI_GGX" if MULTI else "GGX"
+
+
+def material(name, build):
+    mat = bpy.data.materials.new(name)
+    if mat.node_tree is None:
+        mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    nodes.clear()
+    out_node = nodes.new("ShaderNodeOutputMaterial")
+    mat.node_tree.links.new(build(mat.node_tree).outputs[0], out_node.inputs["Surface"])
+    return mat
+
+
+def glossy(color, roughness):
+    def build(tree):
+        n = tree.nodes.new("ShaderNodeBsdfGlossy")
+        n.distribution = DISTRIBUTION
+        n.inputs["Color"].default_value = (*color, 1.0)
+        n.inputs["Roughness"].default_value = roughness
+        return n
+    return build
+
+
+def glass(color, roughness, ior):
+    def build(tree):
+        n = tree.nodes.new("ShaderNodeBsdfGlass")
+        n.distribution = DISTRIBUTION
+        n.inputs["Color"].default_value = (*color, 1.0)
+        n.inputs["Roughness"].default_value = roughness
+        n.inputs["IOR"].default_value = ior
+        return n
+    return build
+
+
+def principled(base, roughness, metallic=0.0, transmission=0.0, tint=None, roughness_image=None):
+    def build(tree):
+        n = tree.nodes.new("ShaderNodeBsdfPrincipled")
+        n.distribution = DISTRIBUTION
+        n.inputs["Base Color"].default_value = (*base, 1.0)
+        n.inputs["Roughness"].default_value = roughness
+        n.inputs["Metallic"].default_value = metallic
+        n.inputs["Transmission Weight" if "Transmission Weight" in n.inputs else "Transmission"].default_value = \
+            transmission
+        if tint is not None and MULTI:
+            n.inputs["Specular Tint"].default_value = (*tint, 1.0)
+        if roughness_image is not None:
+            tex = tree.nodes.new("ShaderNodeTexImage")
+            tex.image, tex.interpolation = roughness_image, "Closest"
+            tree.links.new(tex.outputs["Color"], n.inputs["Roughness"])
+        return n
+    return build
+
+
+def mix(a, b, fac):
+    def build(tree):
+        m = tree.nodes.new("ShaderNodeMixShader")
+        m.inputs["Fac"].default_value = fac
+        tree.links.new(a(tree).outputs[0], m.inputs[1])
+        tree.links.new(b(tree).outputs[0], m.inputs[2])
+        return m
+    return build
+
+
+def diffuse(color):
+    def build(tree):
+        n = tree.nodes.new("ShaderNodeBsdfDiffuse")
+        n.inputs["Color"].default_value = (*color, 1.0)
+        n.inputs["Roughness"].default_value = 0.0
+        return n
+    return build
+
+
+def checker_roughness():
+    """A 4 x 4 Non-Color image of roughness 0.1 / 0.7 checks, saved so both renderers read the same file."""
+    values = np.where((np.add.outer(np.arange(4), np.arange(4)) % 2) == 0, 0.1, 0.7)
+    pixels = np.concatenate([np.repeat(values[..., None], 3, axis=2), np.ones((4, 4, 1))], axis=2)
+    image = bpy.data.images.new("roughness_checks", 4, 4, alpha=True, float_buffer=True)
+    image.pixels.foreach_set(pixels.astype(np.float32).ravel())
+    path = os.path.join(tmp, "roughness_checks.exr")
+    image.filepath_raw, image.file_format = path, "OPEN_EXR"
+    image.save()
+    bpy.data.images.remove(image)
+    image = bpy.data.images.load(path)
+    image.colorspace_settings.name = "Non-Color"
+    return image
+
+
+def floor_uvs(obj):
+    mesh = obj.data
+    layer = mesh.uv_layers.new(name="UVMap")
+    for loop in mesh.loops:
+        co = mesh.vertices[loop.vertex_index].co
+        layer.data[loop.index].uv = ((co.x + 1) / 2, (co.y + 1) / 2)
+
+
+def lift(obj_name, dz=0.02):
+    """Glass resting exactly on the floor makes coplanar faces, where which surface a ray meets first is
+    rounding (Cycles renders a black band there, we do not): lift it off the floor."""
+    bpy.data.objects[obj_name].location.z += dz
+
+
+def assign(obj_name, mat):
+    obj = bpy.data.objects[obj_name]
+    if obj.data.users > 1:  # the blocks share one mesh: give this object its own copy
+        obj.data = obj.data.copy()
+    obj.data.materials.clear()
+    obj.data.materials.append(mat)
+
+
+if feature == "glossy_metal":
+    assign("tall_block", material("gold", glossy((1.0, 0.77, 0.34), 0.3)))
+    assign("short_block", material("copper", principled((0.95, 0.64, 0.54), 0.25, metallic=1.0,
+                                                        tint=(0.9, 0.7, 0.6))))
+    assign("floor", material("glossy_floor", mix(diffuse((0.725, 0.71, 0.68)), glossy((0.9, 0.9, 0.9), 0.6), 0.5)))
+elif feature == "rough_glass":
+    lift("short_block")
+    lift("tall_block")
+    assign("short_block", material("frosted", glass((1.0, 1.0, 1.0), 0.3, 1.45)))
+    assign("tall_block", material("tinted", principled((0.8, 0.9, 1.0), 0.2, transmission=1.0)))
+elif feature == "plastic":
+    assign("tall_block", material("red_plastic", principled((0.7, 0.1, 0.08), 0.4)))
+    assign("short_block", material("blue_plastic", principled((0.1, 0.2, 0.7), 0.15)))
+    floor_uvs(bpy.data.objects["floor"])
+    assign("floor", material("checked_floor", principled((0.725, 0.71, 0.68), 0.5,
+                                                         roughness_image=checker_roughness())))
+elif feature == "smooth":
+    lift("short_block")
+    assign("tall_block", material("mirror", glossy((0.9, 0.9, 0.9), 0.0)))
+    assign("short_block", material("clear_glass", glass((1.0, 1.0, 1.0), 0.0, 1.5)))
+else:
+    raise SystemExit(f"unknown feature {feature!r}")
+
+render_and_report(scene, renderer, out, samples, max_depth, seed, feature=feature)

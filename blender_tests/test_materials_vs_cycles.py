@@ -1,0 +1,35 @@
+"""BSDFs against Cycles in each Blender, one small scene per feature (blender_tests/scripts/
+materials_vs_cycles.py): glossy metal (Glossy + Principled metal + a glossy/diffuse mix), rough glass
+(Glass + Principled transmission), Principled plastic with an image on its roughness, and smooth mirror +
+glass (delta lobes). The Cornell box at 64 x 64, max depth 16, rendered by the ADRRS engine (roulette adrrs)
+and by Cycles with the reference settings (Multiscatter GGX in Blender 4+, GGX in 3.x).
+
+Statistic as in test_lamps_vs_cycles.py: per 8x8 tile and channel, |t| <= 5 for the per-pixel difference's
+mean over its standard error, and the image means within 1%. Rough glass renders caustics of the light
+(fireflies at low sample counts), so it gets 4x the samples. A Fresnel or shadowing term left out, a
+missing 1 / E energy compensation or a wrong Principled layering breaks these (measured while building: a
+glass block resting on the floor gave mean ratio 1.033 from its coplanar bottom face, hence the lift)."""
+import pytest
+
+from adrrs_core.image_io import read_exr
+from blender_helpers import assert_matches_cycles, run_blender_binary, run_bpy_module
+
+RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
+FEATURES = {"glossy_metal": (256, 512), "rough_glass": (1024, 2048), "plastic": (256, 512), "smooth": (256, 512)}
+
+
+@pytest.mark.parametrize("feature", sorted(FEATURES))
+@pytest.mark.parametrize("runner", sorted(RUNNERS))
+def test_bsdf_feature_matches_cycles(runner, feature, tmp_path):
+    cycles_spp, ours_spp = FEATURES[feature]
+
+    def render(renderer, samples, seed):
+        out = tmp_path / f"{renderer}.exr"
+        r = RUNNERS[runner]("materials_vs_cycles.py", feature, renderer, out, 64, samples, 16, seed, tmp_path)
+        if renderer != "cycles":
+            assert r["engine"] == "ADRRS" and r["warnings"] == [], r["warnings"]
+        return read_exr(out)
+
+    cycles = render("cycles", cycles_spp, 1)
+    ours = render("adrrs", ours_spp, 9)
+    assert_matches_cycles(ours, cycles)

@@ -1,7 +1,9 @@
 """Blender lamps against Cycles, in each Blender with its own Cycles (their conventions differ: see
 addon/lights.py): the Cornell box lit by one lamp (point with and without radius, a scaled and rotated
 spot with blend, a sun with an angle through the open ceiling, a scaled rectangle, a disk with spread),
-rendered by the ADRRS engine and by Cycles with the reference settings.
+rendered by the ADRRS engine and by Cycles with the reference settings. The *_mirror cases add a perfect
+mirror and a sharp glossy block: lamps seen in the mirror (BSDF rays hit them) and glossy highlights
+(BSDF hits and light samples weighted by MIS); left to light sampling alone, the mirror shows no lamp.
 
 Statistic as in test_addon_vs_cycles.py: per 8x8 tile and channel, mean per-pixel difference over its
 standard error, |t| <= 5 over 192 tiles x channels (a false alarm for a correct pair well under 1%), and
@@ -12,7 +14,10 @@ from adrrs_core.image_io import read_exr
 from blender_helpers import assert_matches_cycles, run_blender_binary, run_bpy_module
 
 RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
-CASES = ["point", "point_sharp", "spot", "sun", "area", "area_disk_spread"]
+# No spot_mirror: its 5 cm radius makes the mirror's caustic a firefly field in both renderers (the image
+# mean is then noise at these sample counts); the spot's hit code is the point lamp's (core/tests/test_lamps.py).
+CASES = ["point", "point_sharp", "spot", "sun", "area", "area_disk_spread", "point_mirror", "sun_mirror",
+         "area_mirror"]
 SIZE, MAX_DEPTH = 64, 16
 
 

@@ -1,6 +1,8 @@
 """The Cornell box lit by one Blender lamp instead of its emissive quad, rendered by ADRRS (the add-on)
 or Cycles in this Blender, to an EXR written by Blender. Arguments: renderer (cycles | classic | adrrs),
-lamp case, output path, size, samples, max_depth, seed."""
+lamp case, output path, size, samples, max_depth, seed. A case ending in "_mirror" also makes the tall
+block a perfect mirror and the short block a sharp glossy (GGX, roughness 0.15): lamps must then be seen
+by BSDF rays (in the mirror) and weighted by MIS against light sampling (in the highlight)."""
 import math
 import os
 import sys
@@ -31,7 +33,32 @@ CASES = {
 }
 
 renderer, case, out, size, samples, max_depth, seed = _bootstrap.script_args()
+mirror = case.endswith("_mirror")
+case = case[: -len("_mirror")] if mirror else case
 scene = build_in_blender(cornell_box.build(int(size), int(size)))
+
+
+def glossy_material(name, roughness):
+    mat = bpy.data.materials.new(name)
+    if mat.node_tree is None:
+        mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    nodes.clear()
+    out_node = nodes.new("ShaderNodeOutputMaterial")
+    node = nodes.new("ShaderNodeBsdfGlossy")
+    node.distribution = "GGX"
+    node.inputs["Color"].default_value = (0.9, 0.9, 0.9, 1.0)
+    node.inputs["Roughness"].default_value = roughness
+    mat.node_tree.links.new(node.outputs[0], out_node.inputs["Surface"])
+    return mat
+
+
+if mirror:
+    for obj_name, mat in (("tall_block", glossy_material("mirror", 0.0)), ("short_block", glossy_material("sharp", 0.15))):
+        obj = bpy.data.objects[obj_name]
+        obj.data = obj.data.copy()
+        obj.data.materials.clear()
+        obj.data.materials.append(mat)
 bpy.data.objects.remove(bpy.data.objects["light"], do_unlink=True)
 if case == "sun":  # let the sun in
     bpy.data.objects.remove(bpy.data.objects["ceiling"], do_unlink=True)

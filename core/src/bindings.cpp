@@ -331,6 +331,33 @@ NB_MODULE(_core, m) {
         "Test hook: samples of lamp `lamp` seen from point x with normal n for uniform pairs u: wi, distance, "
         "value (incident radiance / pdf), pdf.");
     m.def(
+        "lamp_hits",
+        [](const Scene& scene, size_t index, std::tuple<float, float, float> x, nb::handle dirs) {
+            if (index >= scene.num_lamps()) throw nb::value_error("lamp_hits: no such lamp");
+            const auto d = read_array<float>(dirs, "dirs", {-1, 3}, "a float32 array of shape (K, 3)");
+            const size_t k = d.size() / 3;
+            const Vec3 px(std::get<0>(x), std::get<1>(x), std::get<2>(x));
+            std::vector<float> dist(k), radiance(3 * k), pdf(k);
+            std::vector<uint8_t> hit(k);
+            for (size_t i = 0; i < k; ++i) {
+                LampHit h;
+                hit[i] = lamp_hit(scene.lamp(index), px, normalize(Vec3(d[3 * i], d[3 * i + 1], d[3 * i + 2])),
+                                  kInfinity, h) ? 1 : 0;
+                dist[i] = h.distance;
+                radiance[3 * i] = h.radiance.r, radiance[3 * i + 1] = h.radiance.g, radiance[3 * i + 2] = h.radiance.b;
+                pdf[i] = h.pdf;
+            }
+            nb::dict r;
+            r["hit"] = to_numpy(std::move(hit), {k});
+            r["distance"] = to_numpy(std::move(dist), {k});
+            r["radiance"] = to_numpy(std::move(radiance), {k, 3});
+            r["pdf"] = to_numpy(std::move(pdf), {k});
+            return r;
+        },
+        nb::arg("scene"), nb::arg("lamp"), nb::arg("x"), nb::arg("dirs"),
+        "Test hook: BSDF rays from x along dirs meeting lamp `lamp` (no occluders): hit, distance, radiance, "
+        "and the solid-angle pdf sample_lamp has for that direction.");
+    m.def(
         "sample_environment",
         [](const Scene& scene, nb::handle u) {
             const auto compiled = scene.compile();

@@ -180,7 +180,98 @@ LampSample sample_area(const Lamp& l, Vec3 x, float u1, float u2) {
     return out;
 }
 
+bool hit_point(const Lamp& l, Vec3 x, Vec3 dir, float tmax, LampHit& h) {
+    if (l.radius <= 0.f) return false;
+    const Vec3 to_centre = l.position - x;
+    const float d = length(to_centre);
+    if (!(d > 0.f)) return false;
+    Vec3 q;
+    if (!l.sphere) {
+        const Vec3 normal = to_centre / (-d);  // the disk faces x
+        const float denom = dot(dir, normal);
+        if (!(denom < 0.f)) return false;
+        const float t = dot(l.position - x, normal) / denom;
+        if (!(t > 0.f) || !(t < tmax)) return false;
+        q = x + dir * t;
+        const Vec3 r = q - l.position;
+        if (dot(r, r) > l.radius * l.radius) return false;
+        const float area = kPi * l.radius * l.radius;
+        h.distance = t;
+        h.pdf = t * t / (-denom * area);
+        h.radiance = l.intensity / area;
+    } else {
+        if (d <= l.radius) return false;  // inside: NEE only
+        const float b = dot(to_centre, dir);
+        const float disc = b * b - (d * d - l.radius * l.radius);
+        if (disc < 0.f) return false;
+        const float t = b - std::sqrt(disc);
+        if (!(t > 0.f) || !(t < tmax)) return false;
+        q = x + dir * t;
+        const float sin_max = l.radius / d;
+        const float cos_max = std::sqrt(std::max(0.f, 1.f - sin_max * sin_max));
+        h.distance = t;
+        h.pdf = 1.f / (2.f * kPi * (1.f - cos_max));
+        h.radiance = l.intensity / (kPi * l.radius * l.radius);
+    }
+    if (l.spot) h.radiance *= spot_mask(l, q, x);
+    return !h.radiance.is_black();
+}
+
+bool hit_sun(const Lamp& l, Vec3 dir, float tmax, LampHit& h) {
+    if (l.half_angle <= 0.f || std::isfinite(tmax)) return false;  // only rays that leave the scene
+    const float cos_t = dot(dir, l.direction);
+    h.distance = kInfinity;
+    if (l.tangent_disk) {
+        const float t = std::tan(l.half_angle);
+        if (!(cos_t > 0.f)) return false;
+        const float tan2 = std::max(0.f, 1.f - cos_t * cos_t) / (cos_t * cos_t);
+        if (tan2 > t * t) return false;
+        h.pdf = 1.f / (kPi * t * t * cos_t * cos_t * cos_t);
+        h.radiance = l.irradiance * h.pdf;  // each direction brings the full irradiance (3.x convention)
+    } else {
+        const float cos_max = std::cos(l.half_angle);
+        if (!(cos_t >= cos_max)) return false;
+        h.pdf = 1.f / (2.f * kPi * (1.f - cos_max));
+        h.radiance = l.radiance;
+    }
+    return !h.radiance.is_black();
+}
+
+bool hit_area(const Lamp& l, Vec3 x, Vec3 dir, float tmax, LampHit& h) {
+    const float denom = dot(dir, l.direction);
+    if (!(denom < 0.f)) return false;  // one-sided: seen only from the side it emits to
+    const float t = dot(l.position - x, l.direction) / denom;
+    if (!(t > 0.f) || !(t < tmax)) return false;
+    const Vec3 r = x + dir * t - l.position;
+    // Coordinates in the (axis_u, axis_v) frame; the axes are orthogonal half extents.
+    const float a = dot(r, l.axis_u) / dot(l.axis_u, l.axis_u), b = dot(r, l.axis_v) / dot(l.axis_v, l.axis_v);
+    if (l.ellipse ? a * a + b * b > 1.f : (std::fabs(a) > 1.f || std::fabs(b) > 1.f)) return false;
+    const float cos_l = -denom;
+    h.distance = t;
+    h.pdf = t * t / (cos_l * l.area());
+    h.radiance = l.radiance * spread_factor(l.spread, cos_l);
+    return !h.radiance.is_black();
+}
+
 }  // namespace
+
+bool lamp_has_area(const Lamp& l) {
+    switch (l.kind) {
+        case LampKind::Point: return l.radius > 0.f;
+        case LampKind::Sun: return l.half_angle > 0.f;
+        case LampKind::Area: return true;
+    }
+    return false;
+}
+
+bool lamp_hit(const Lamp& lamp, Vec3 x, Vec3 dir, float tmax, LampHit& hit) {
+    switch (lamp.kind) {
+        case LampKind::Point: return hit_point(lamp, x, dir, tmax, hit);
+        case LampKind::Sun: return hit_sun(lamp, dir, tmax, hit);
+        case LampKind::Area: return hit_area(lamp, x, dir, tmax, hit);
+    }
+    return false;
+}
 
 float Lamp::area() const {
     const float a = 4.f * length(cross(axis_u, axis_v));

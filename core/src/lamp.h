@@ -2,10 +2,11 @@
 // and rectangular or elliptical area lamps, in physical units. How Blender's Power/Strength maps onto
 // these units (it changed between Blender 3.x and 4.x) is the add-on's business (addon/lights.py).
 //
-// Lamps are reached by next-event estimation only: camera and BSDF rays pass through them, as they do
-// through Cycles' lamps by default (invisible to the camera; Cycles' BSDF hits on lamps only reduce
-// variance through MIS, the expected image is the same). So a lamp needs a sampling routine that
-// returns Li / pdf, and no intersection or pdf evaluation for MIS.
+// Lamps are sampled by next-event estimation and, when they have a size, also hit by BSDF rays (so that
+// mirrors and glass show them, and glossy highlights get MIS): lamp_hit() intersects a ray with a lamp and
+// returns the radiance and the solid-angle density sample_lamp() has for that direction. As in Cycles,
+// lamps are invisible to camera rays and transparent to every ray (they neither block rays nor cast
+// shadows). Point lamps without radius and suns without angle are delta lights: NEE only.
 #pragma once
 
 #include <cstdint>
@@ -65,6 +66,19 @@ struct LampSample {
     float pdf = 0.f;         // solid-angle pdf, infinity for delta lamps (tests, never for weighting)
     bool valid() const { return !value.is_black(); }
 };
+
+// A BSDF ray from surface point x (shading normal n) along unit dir, up to distance tmax, meeting the
+// lamp: sets distance, the radiance arriving at x, and sample_lamp()'s solid-angle pdf for dir (the same
+// density, so MIS weights agree). False for delta lamps, misses, and inside a sphere lamp (there the
+// lamp is left to NEE alone, whose cosine sampling is not a density over the lamp).
+struct LampHit {
+    float distance = 0.f;
+    Color radiance{0.f};
+    float pdf = 0.f;
+};
+bool lamp_hit(const Lamp& lamp, Vec3 x, Vec3 dir, float tmax, LampHit& hit);
+// Whether rays can hit the lamp at all (it has a size).
+bool lamp_has_area(const Lamp& lamp);
 
 // One sample of the light a lamp sends towards point x (with shading normal n, used only inside a
 // sphere lamp); u1, u2 in [0, 1). Returns an invalid sample when the lamp sends nothing towards x.

@@ -71,14 +71,18 @@ Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, Rng& rng, Pa
     return contribution;
 }
 
-// A lamp is reached by next-event estimation only (lamp.h), so its sample needs no MIS weight.
+// Lamps with a size are also hit by BSDF rays (lamps_along): MIS between the two; delta lamps (and the
+// inside of a sphere lamp, which BSDF rays do not see) are NEE's alone.
 Color PathTracer::lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const Lamp& lamp, float pmf, float u1, float u2,
                              PathCounters& c) const {
     const LampSample ls = sample_lamp(lamp, s.p, s.ns, u1, u2);
     if (!ls.valid()) return Color(0.f);
     float pdf_bsdf = 0.f;
     const Color f = bsdf.eval(ls.wi, pdf_bsdf);
-    const Color contribution = f * ls.value / pmf;
+    const bool hittable = lamp_has_area(lamp) && std::isfinite(ls.pdf) &&
+                          !(lamp.kind == LampKind::Point && lamp.sphere && length(lamp.position - s.p) <= lamp.radius);
+    const float w = hittable ? power_heuristic(pmf * ls.pdf, pdf_bsdf) : 1.f;
+    const Color contribution = f * ls.value * (w / pmf);
     if (contribution.is_black()) return Color(0.f);
     // The lamp point is not on any surface: the shadow ray may run all the way to it.
     const Vec3 origin = leave(s, ls.wi);
@@ -102,6 +106,18 @@ Color PathTracer::environment_event(const SurfaceHit& s, const Bsdf& bsdf, float
     if (contribution.is_black()) return Color(0.f);
     if (occluded(leave(s, wi), wi, 0.f, kInfinity, c)) return Color(0.f);
     return contribution;
+}
+
+// Radiance from the lamps a BSDF ray meets before `tmax` (lamps are transparent: the ray goes on).
+Color PathTracer::lamps_along(const Vertex& v, float tmax) const {
+    Color sum(0.f);
+    for (uint32_t i : scene_.hittable_lamps()) {
+        LampHit h;
+        if (!lamp_hit(scene_.lamps()[i], v.prev_p, v.dir, tmax, h)) continue;
+        const float w = v.specular ? 1.f : power_heuristic(v.bsdf_pdf, scene_.lamp_pick(i) * h.pdf);
+        sum += h.radiance * w;
+    }
+    return sum;
 }
 
 // ---- Roulette and splitting -----------------------------------------------------------------------
@@ -186,20 +202,25 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
 // Returns the radiance arriving along v.dir (not multiplied by v.weight).
 Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleContext& adj) const {
     RayHit hit;
-    if (!intersect(v.origin, v.dir, v.tnear, v.tfar, hit, c)) {
+    const bool found = intersect(v.origin, v.dir, v.tnear, v.tfar, hit, c);
+    // Lamps are invisible to camera rays (as in Cycles by default) and seen by every later ray.
+    const Color lamps = (v.depth > 0 && !scene_.hittable_lamps().empty())
+                            ? lamps_along(v, found ? hit.t : kInfinity)
+                            : Color(0.f);
+    if (!found) {
         if (v.depth == 0 && settings_.transparent_background) return Color(0.f);
         // A constant background is reached by BSDF sampling only (cosine sampling is already ideal for it
         // on diffuse surfaces), so its MIS weight is 1; an environment map is also sampled by NEE.
         const EnvironmentMap* env = scene_.environment();
-        if (!env) return scene_.background();
+        if (!env) return scene_.background() + lamps;
         const Color le = env->eval(v.dir);
-        if (v.depth == 0 || v.specular) return le;
-        return le * power_heuristic(v.bsdf_pdf, scene_.environment_pick() * env->pdf(v.dir));
+        if (v.depth == 0 || v.specular) return le + lamps;
+        return le * power_heuristic(v.bsdf_pdf, scene_.environment_pick() * env->pdf(v.dir)) + lamps;
     }
     if (v.depth == 0) adj.camera_ray_hit = true;
     const SurfaceHit s = scene_.surface(hit, v.dir);
     const Material& m = *s.material;
-    Color out(0.f);
+    Color out = lamps;
 
     // ---- Emission ----
     if (m.emits()) {

@@ -118,6 +118,7 @@ private:
     Color next_event(const SurfaceHit& s, const Bsdf& bsdf, Rng& rng, PathCounters& c) const;
     Color environment_event(const SurfaceHit& s, const Bsdf& bsdf, float pmf, float u1, float u2,
                             PathCounters& c) const;
+    Color lamps_along(const Vertex& v, float tmax) const;
     Color lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const Lamp& lamp, float pmf, float u1, float u2,
                      PathCounters& c) const;
 

@@ -153,6 +153,7 @@ CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> ins
             ++counts_.dark_lamps;
             continue;
         }
+        if (lamp_has_area(l)) hittable_lamps_.push_back(uint32_t(lamps_.size()));
         lamps_.push_back(l);
         power.push_back(double(p));
     }

@@ -152,6 +152,10 @@ public:
     float environment_pick() const { return environment_pick_; }
     const std::vector<Emitter>& emitters() const { return emitters_; }
     const std::vector<Lamp>& lamps() const { return lamps_; }  // the ones that emit
+    // Indices into lamps() of the lamps BSDF rays can hit (they have a size; lamp.h).
+    const std::vector<uint32_t>& hittable_lamps() const { return hittable_lamps_; }
+    // Probability next-event estimation picks lamps()[i].
+    float lamp_pick(size_t i) const { return light_dist_.pmf(emitters_.size() + i); }
     const std::vector<Texture>& textures() const { return textures_; }
     // Over all lights: emissive triangles first (indices into emitters()), then lamps (index - emitters),
     // then the environment map.
@@ -186,6 +190,7 @@ private:
     std::unique_ptr<Accelerator> accel_;
     std::vector<Emitter> emitters_;
     std::vector<Lamp> lamps_;
+    std::vector<uint32_t> hittable_lamps_;
     std::vector<Texture> textures_;
     Distribution1D light_dist_;
     float inv_total_power_ = 0.f;

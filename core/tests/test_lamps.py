@@ -258,3 +258,60 @@ def test_bad_lamps_are_clear_errors():
     # A lamp that emits nothing is left out of light sampling and counted.
     scene.add_lamp("point", intensity=(0.0, 0.0, 0.0))
     assert scene.commit()["dark_lamps"] == 1
+
+
+# ---- BSDF rays hitting lamps (lamp_hit): the same density as sample_lamp, or MIS would be biased ------
+HITTABLE = {
+    "disk": dict(kind="point", position=(0.3, 0.1, 2), intensity=(4.0, 3.0, 2.0), radius=0.5),
+    "sphere": dict(kind="point", position=(0.3, 0.1, 2), intensity=(3.0, 3.0, 3.0), radius=0.5, sphere=True),
+    "spot_disk": dict(kind="spot", position=(0.0, 0.0, 2), intensity=(2.0, 2.0, 2.0), radius=0.3,
+                      spot_cos_half=math.cos(math.radians(40)), spot_smooth=0.2),
+    "rectangle": dict(kind="area", position=(0.2, 0.0, 1.5), axis_u=(0.4, 0.0, 0.0), axis_v=(0.0, 0.25, 0.0),
+                      direction=(0, 0, -1), radiance=(1.0, 2.0, 3.0)),
+    "ellipse_spread": dict(kind="area", position=(0.2, 0.0, 1.5), axis_u=(0.4, 0.0, 0.0), axis_v=(0.0, 0.25, 0.0),
+                           direction=(0, 0, -1), radiance=(1.0, 1.0, 1.0), ellipse=True, spread=math.radians(60)),
+    "sun_cone": dict(kind="sun", direction=(0.0, 0.6, 0.8), radiance=(5.0, 5.0, 5.0), half_angle=math.radians(10)),
+    "sun_tangent_disk": dict(kind="sun", direction=(0.0, 0.6, 0.8), irradiance=(2.0, 2.0, 2.0),
+                             half_angle=math.radians(10), tangent_disk=True),
+}
+
+
+def hittable_lamp(name):
+    kw = dict(HITTABLE[name])
+    return lamp(kw.pop("kind"), **kw)
+
+
+@pytest.mark.parametrize("name", sorted(HITTABLE))
+def test_lamp_hits_agree_with_lamp_samples(rng, name):
+    """A ray along a sampled direction meets the lamp at the sampled point, with sample_lamp's pdf and
+    radiance = value x pdf."""
+    scene = hittable_lamp(name)
+    x = (0.1, -0.2, 0.0)
+    s = samples(scene, x, (0, 0, 1), rng, 20_000)
+    ok = s["value"].max(axis=1) > 0
+    h = _core.lamp_hits(scene, 0, x, s["wi"][ok].astype(np.float32))
+    assert h["hit"].all()
+    np.testing.assert_allclose(h["pdf"], s["pdf"][ok], rtol=2e-3)
+    np.testing.assert_allclose(h["radiance"], s["value"][ok] * s["pdf"][ok, None], rtol=2e-3, atol=1e-6)
+    if np.isfinite(s["distance"][ok]).all():
+        np.testing.assert_allclose(h["distance"], s["distance"][ok], rtol=1e-3)
+
+
+@pytest.mark.parametrize("name", sorted(HITTABLE))
+def test_lamp_hit_pdf_integrates_to_one(rng, name):
+    """Over uniformly random directions, E[pdf * 4 pi * hit] = 1: the hit region is exactly where the
+    sampler puts its mass (within 5 standard errors)."""
+    scene = hittable_lamp(name)
+    d = rng.normal(size=(400_000, 3)).astype(np.float32)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    h = _core.lamp_hits(scene, 0, (0.1, -0.2, 0.0), d)
+    est = np.where(h["hit"] == 1, h["pdf"].astype(np.float64) * 4 * math.pi, 0.0)
+    mean, se = est.mean(), est.std() / math.sqrt(len(est))
+    assert abs(mean - 1.0) <= 5 * se + 1e-3, (mean, se)
+
+
+def test_delta_lamps_are_never_hit():
+    d = np.array([[0, 0, 1], [0.1, 0, 0.99]], np.float32)
+    for scene in (lamp("point", position=(0, 0, 2), intensity=(1, 1, 1)),
+                  lamp("sun", direction=(0, 0, 1), irradiance=(1, 1, 1))):
+        assert not _core.lamp_hits(scene, 0, (0, 0, 0), d)["hit"].any()

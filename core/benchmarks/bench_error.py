@@ -34,11 +34,12 @@ from tqdm import tqdm
 import adrrs_core as core
 from adrrs_core.image_io import read_exr, write_exr
 from adrrs_core.metrics import rel_mse
-from scenes import cornell_box, two_rooms
+from scenes import cornell_box, glossy_cornell, two_rooms
 from scenes.spec import to_core
 
 ROOT = Path(__file__).resolve().parents[2]
-SCENES = {"two_rooms": (two_rooms, 128, 96), "cornell_box": (cornell_box, 128, 128)}
+SCENES = {"two_rooms": (two_rooms, 128, 96), "cornell_box": (cornell_box, 128, 128),
+          "glossy_cornell": (glossy_cornell, 128, 128)}
 MODES = ("none", "classic", "adrrs", "cycles")
 MAX_DEPTH = 64
 

@@ -30,7 +30,8 @@ BUILD_STAMP = VENV / ".adrrs-build"
 CORE = ROOT / "core"
 BENCHMARKS = {"error": CORE / "benchmarks" / "bench_error.py", "rays": CORE / "benchmarks" / "bench_rays.py",
               "adrrs": CORE / "benchmarks" / "bench_adrrs.py",
-              "export": ROOT / "blender_tests" / "benchmarks" / "bench_export.py"}
+              "export": ROOT / "blender_tests" / "benchmarks" / "bench_export.py",
+              "rerender": ROOT / "blender_tests" / "benchmarks" / "bench_rerender.py"}
 
 
 class BuildError(Exception):

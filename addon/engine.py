@@ -15,10 +15,12 @@ import bpy
 import numpy as np
 
 from . import core_bridge, core_loader
+from . import reuse
 from .export import ExportError, export_scene
 from .properties import core_settings_values
 
 POLL_SECONDS = 0.1
+FIRST_POLL_SECONDS = 0.005  # until the first complete pass is shown
 DISPLAY_SECONDS = 1.0
 
 # The last finished render of this process (image as the core returned it, stats, settings): read by the
@@ -79,11 +81,14 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         try:
             last_render = self._render(depsgraph, started)
         except _Cancelled:
+            self._memory = None  # a cancelled or failed render leaves nothing to build on
             self.report({"INFO"}, "ADRRS: render cancelled")
         except (ExportError, core_loader.CoreUnavailable, ValueError, TypeError, RuntimeError) as error:
+            self._memory = None
             self.report({"ERROR"}, f"ADRRS: {error}")
             print(f"ADRRS error: {error}")
         except Exception as error:  # a bug of ours: tell the artist, keep Blender alive
+            self._memory = None
             traceback.print_exc()
             self.report({"ERROR"}, f"ADRRS internal error ({type(error).__name__}): {error}")
 
@@ -112,28 +117,51 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         self._status("Loading the render core")
         core = core_loader.core()
 
+        # Persistent Data (Render > Performance): Blender keeps this engine between renders and lists
+        # what changed, so unchanged work is reused (reuse.py). Off: everything is built afresh.
+        memory = getattr(self, "_memory", None) if scene.render.use_persistent_data else None
+        changes = None
+        if memory is not None:
+            changes = reuse.changes_since_last_render(depsgraph)
+            if changes.everything:
+                memory = reuse.RenderMemory()
+        elif scene.render.use_persistent_data:
+            memory = reuse.RenderMemory()
+        self._memory = None
+
         self._status("Exporting the scene")
-        exported = export_scene(depsgraph, check_cancel=self._check_cancel)
+        exported = export_scene(depsgraph, check_cancel=self._check_cancel, memory=memory,
+                                changes=changes if memory is not None and memory.exported is not None else None)
         for warning in exported.warnings:
             self.report({"WARNING"}, f"ADRRS: {warning}")
             print(f"ADRRS warning: {warning}")
 
         values = core_settings_values(props, scene.render)
-        skipped = None
+        skipped = []
         if not exported.has_light():
             # Nothing emits: the image is black (alpha still shows coverage), no need to trace paths.
             message = "the scene has no light (no emissive surface, black world): the image is black"
             self.report({"WARNING"}, f"ADRRS: {message}")
             print(f"ADRRS warning: {message}")
-            skipped = "no light in the scene"
+            skipped.append("no light in the scene")
             values.update(samples=1, max_depth=1, roulette="classic", time_limit=0.0)
+        if exported.reused_meshes:
+            skipped.append(f"export: {exported.reused_meshes} of {len(exported.meshes)} meshes unchanged since the "
+                           "last render, not read again")
 
-        self._status(f"Building the BVH ({exported.triangles:,} triangles)")
-        core_scene = core_bridge.build_core_scene(core, exported)
+        signature = reuse.scene_signature(exported) if memory is not None else None
+        if memory is not None and memory.core_scene is not None and signature == memory.signature:
+            core_scene = memory.core_scene
+            skipped.append("BVH: the scene is unchanged since the last render, reused")
+        else:
+            self._status(f"Building the BVH ({exported.triangles:,} triangles)")
+            core_scene = core_bridge.build_core_scene(core, exported)
         camera = core_bridge.build_core_camera(core, exported.camera)
         settings = core_bridge.build_core_settings(core, values)
         self._check_cancel()
-        session = core.RenderSession(core_scene, camera, settings)
+        prior = memory.trained if memory is not None and memory.core_scene is core_scene else None
+        session = core.RenderSession(core_scene, camera, settings, prior=prior)
+        setup_seconds = time.monotonic() - started
 
         result = self.begin_result(0, 0, exported.camera.width, exported.camera.height)
         try:
@@ -145,8 +173,13 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
                            "instances": len(exported.instances), "triangles": exported.triangles,
                            "materials": len(exported.materials), "lamps": len(exported.lamps)}
         stats["warnings"] = list(exported.warnings)
-        if skipped:
-            stats["skipped"] = [skipped, *stats.get("skipped", [])]
+        stats["setup_seconds"] = setup_seconds
+        stats["first_pixel_seconds"] = self._first_pixel_seconds
+        stats["skipped"] = [*skipped, *stats.get("skipped", [])]
+        if memory is not None and not cancelled:
+            memory.exported, memory.signature, memory.core_scene = exported, signature, core_scene
+            memory.trained = session.trained()
+            self._memory = memory
         # What was skipped shows in the final stats line, briefly (the full reasons are in the statistics).
         short = ", ".join(reason.split(":")[0] for reason in stats.get("skipped", []))
         self._status(("Cancelled | " if cancelled else "Done | ") + (f"Skipped {short} | " if short else "") +
@@ -157,11 +190,14 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
     def _drive(self, session, result, values, started):
         """Run the session to its end (or Esc); returns (image, stats, cancelled)."""
         session.start()
+        self._first_pixel_seconds = None
         time_limit = values["time_limit"]
         last_display = time.monotonic()
         complete_spp, complete_image = 0, None
         cancelled = False
-        while not session.wait(POLL_SECONDS):
+        # Until the first complete pass is on screen, poll often and show it at once: that is the artist's
+        # "first pixel" (a re-render that reuses everything gets there in a few milliseconds).
+        while not session.wait(POLL_SECONDS if complete_image is not None else FIRST_POLL_SECONDS):
             if self._break_requested():
                 session.cancel()
                 cancelled = True
@@ -171,17 +207,23 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             if stats["samples_per_pixel"] > complete_spp:
                 # Every pixel now has this many samples: what Esc leaves on screen.
                 complete_spp, complete_image = stats["samples_per_pixel"], session.image()
+
             now = time.monotonic()
             progress = session.progress
             if time_limit > 0:
                 progress = max(progress, min(1.0, stats["seconds"] / time_limit))
             self.update_progress(progress)
             self._status(status_line(stats, values, now - started))
-            if now - last_display >= DISPLAY_SECONDS and complete_image is not None:
+            first = complete_image is not None and self._display_updates == 0
+            if complete_image is not None and (first or now - last_display >= DISPLAY_SECONDS):
                 self._show(result, complete_image)
                 self.update_result(result)
                 self._display_updates += 1
                 last_display = now
+                if self._first_pixel_seconds is None:
+                    self._first_pixel_seconds = time.monotonic() - started
+        if self._first_pixel_seconds is None:
+            self._first_pixel_seconds = time.monotonic() - started
         stats = session.stats()
         if cancelled and complete_image is not None and stats["samples_per_pixel"] <= complete_spp:
             image = complete_image

@@ -85,6 +85,7 @@ class ExportedScene:
     camera: ExportedCamera | None = None
     warnings: list = field(default_factory=list)
     seconds: float = 0.0
+    reused_meshes: int = 0                          # meshes taken from an earlier render (reuse.py)
 
     @property
     def triangles(self) -> int:
@@ -110,10 +111,11 @@ class ExportedScene:
 class MaterialTable:
     """Global material list; each Blender material (and 'no material') described once."""
 
-    def __init__(self, exported: ExportedScene):
+    def __init__(self, exported: ExportedScene, memory=None, changes=None):
         self.exported = exported
         self.index = {}
         self.textures = {}
+        self.memory, self.changes = memory, changes
 
     def id_of(self, material) -> int:
         key = None if material is None else material.original.name if hasattr(material, "original") else material.name
@@ -137,7 +139,7 @@ class MaterialTable:
     def texture_of(self, ref, notes):
         """Index of the exported texture for an Image Texture reference (each image read once)."""
         if ref.key not in self.textures:
-            pixels, srgb = image_texels(ref.image, notes)
+            pixels, srgb = remembered_texels(ref.image, notes, self.memory, self.changes)
             if pixels is None:
                 self.textures[ref.key] = None
             else:
@@ -149,6 +151,20 @@ class MaterialTable:
 
 DEFAULT_TEXTURE_FALLBACK = (0.8, 0.8, 0.8)
 LINEAR_COLOR_SPACES = ("Non-Color", "Raw", "Generic Data")
+
+
+def remembered_texels(image, notes, memory, changes):
+    """image_texels, or the texels read by an earlier render when the image has not changed since."""
+    if memory is None:
+        return image_texels(image, notes)
+    name = image.name_full
+    unchanged = changes is not None and not changes.everything and name not in changes.images
+    if unchanged and name in memory.texels and not getattr(image, "is_dirty", False):
+        return memory.texels[name]
+    texels = image_texels(image, notes)
+    if texels[0] is not None:
+        memory.texels[name] = texels
+    return texels
 
 
 def image_texels(image, notes):
@@ -183,16 +199,20 @@ def _foreach(collection, attribute: str, count: int, dtype, width: int = 1) -> n
 
 
 def mesh_arrays(mesh, name: str, slot_material_ids, with_uvs: bool = True) -> ExportedMesh:
-    """Triangulated arrays of a Blender mesh; slot_material_ids maps material slots to global ids. UVs only
-    `with_uvs` (a material of the mesh samples a texture): otherwise nothing would read them."""
+    """Triangulated arrays of a Blender mesh; slot_material_ids maps material slots to global ids (None:
+    keep the slot indices, clipped to the slots there are). UVs only `with_uvs` (a material of the mesh
+    samples a texture): otherwise nothing would read them."""
     mesh.calc_loop_triangles()
     tris = mesh.loop_triangles
     m = len(tris)
     positions = _foreach(mesh.vertices, "co", len(mesh.vertices), np.float32, 3).reshape(-1, 3)
     triangles = _foreach(tris, "vertices", m, np.int32, 3).reshape(-1, 3).view(np.uint32)
     slots = _foreach(tris, "material_index", m, np.int32)
-    lut = np.asarray(slot_material_ids, dtype=np.uint32)
-    material_ids = lut[np.clip(slots, 0, len(lut) - 1)]
+    if slot_material_ids is None:
+        material_ids = slots.view(np.uint32)
+    else:
+        lut = np.asarray(slot_material_ids, dtype=np.uint32)
+        material_ids = lut[np.clip(slots, 0, len(lut) - 1)]
 
     normals = None
     smooth = m and (bool(getattr(mesh, "has_custom_normals", False)) or
@@ -231,11 +251,15 @@ def _matrix(m) -> np.ndarray:
     return np.array([[m[r][c] for c in range(4)] for r in range(4)], dtype=np.float64)
 
 
-def export_meshes(depsgraph, exported: ExportedScene, materials: MaterialTable, check_cancel=None) -> None:
-    """Meshes and their instances, and lamps (lamp objects are instances too: particles may scatter them)."""
+def export_meshes(depsgraph, exported: ExportedScene, materials: MaterialTable, check_cancel=None,
+                  memory=None, changes=None) -> None:
+    """Meshes and their instances, and lamps (lamp objects are instances too: particles may scatter them).
+    With a reuse.RenderMemory, objects whose geometry did not change (reuse.Changes) are not read again."""
     import bpy
 
     shared = {}
+    kept = {} if memory is not None else None
+    exported.reused_meshes = 0
     for n, instance in enumerate(depsgraph.object_instances):
         if check_cancel is not None and n % 256 == 0:
             check_cancel()
@@ -256,34 +280,94 @@ def export_meshes(depsgraph, exported: ExportedScene, materials: MaterialTable, 
             continue
         key = _mesh_key(obj)
         if key not in shared:
-            shared[key] = _export_object_mesh(obj, materials, exported)
+            # Only top-level objects are remembered across renders: an instance's evaluated object can
+            # stand for generated geometry (geometry nodes) that no stable name identifies.
+            cacheable = kept is not None and not instance.is_instance
+            shared[key] = _export_object_mesh(obj, materials, exported, memory if cacheable else None, changes,
+                                              kept)
         if shared[key] is not None:
             exported.instances.append((shared[key], _matrix(instance.matrix_world)))
+    if memory is not None:
+        memory.meshes = kept  # forget objects that are gone
 
 
-def _export_object_mesh(obj, materials: MaterialTable, exported: ExportedScene):
-    temporary = obj.type != "MESH"
-    try:
-        mesh = obj.to_mesh() if temporary else obj.data
-    except RuntimeError:
-        mesh = None
-    if mesh is None:
-        return None
-    try:
-        ids = [materials.id_of(m) for m in _slot_materials(obj, mesh)]
+def _stable_key(obj, slot_names, textured):
+    """A key that names the same geometry across renders: the mesh data block for a plain mesh object, the
+    object for anything evaluated through modifiers or converted (curves, text...)."""
+    if obj.type == "MESH" and obj.data is not None and not len(obj.modifiers):
+        data = getattr(obj.data, "original", None) or obj.data
+        return ("mesh", data.name_full, slot_names, textured)
+    original = getattr(obj, "original", None) or obj
+    return ("object", original.name_full, slot_names, textured)
+
+
+def _changed(key, obj, changes) -> bool:
+    if changes is None or changes.everything:
+        return True
+    original = getattr(obj, "original", None) or obj
+    if original.name_full in changes.objects:
+        return True
+    return key[0] == "mesh" and key[1] in changes.data
+
+
+def _export_object_mesh(obj, materials: MaterialTable, exported: ExportedScene, memory=None, changes=None,
+                        kept=None):
+    # The slots as the evaluated object has them (no mesh needs to be read for that).
+    slot_materials = _slot_materials(obj, obj.data) if obj.data is not None and hasattr(obj.data, "materials") \
+        else None
+    cached = None
+    if memory is not None and slot_materials is not None:
+        ids = [materials.id_of(m) for m in slot_materials]
         textured = any(materials.exported.materials[i].textured for i in ids)
-        arrays = mesh_arrays(mesh, obj.name, ids, with_uvs=textured)
-    finally:
-        if temporary:
-            obj.to_mesh_clear()
-    if not len(arrays.triangles):
+        stable = _stable_key(obj, tuple(m.name_full if m else "" for m in slot_materials), textured)
+        cached = memory.meshes.get(stable) if not _changed(stable, obj, changes) else None
+    if cached is None:
+        temporary = obj.type != "MESH"
+        try:
+            mesh = obj.to_mesh() if temporary else obj.data
+        except RuntimeError:
+            mesh = None
+        if mesh is None:
+            return None
+        try:
+            ids = [materials.id_of(m) for m in _slot_materials(obj, mesh)]
+            textured = any(materials.exported.materials[i].textured for i in ids)
+            arrays = mesh_arrays(mesh, obj.name, None, with_uvs=textured)
+        finally:
+            if temporary:
+                obj.to_mesh_clear()
+        bad = ~np.isfinite(arrays.positions).all(axis=1)
+        if len(arrays.triangles) and bad.any():
+            raise ExportError(f"Object '{obj.name}' has {int(bad.sum())} vertices with NaN or infinite "
+                              f"coordinates (first: vertex {int(np.argmax(bad))}); fix or delete them")
+        cached = CachedMesh(arrays)
+        if memory is not None and slot_materials is not None:
+            kept[stable] = cached
+    else:
+        exported.reused_meshes += 1
+        kept[stable] = cached
+    if not len(cached.local.triangles):
         return None
-    bad = ~np.isfinite(arrays.positions).all(axis=1)
-    if bad.any():
-        raise ExportError(f"Object '{obj.name}' has {int(bad.sum())} vertices with NaN or infinite coordinates "
-                          f"(first: vertex {int(np.argmax(bad))}); fix or delete them")
-    exported.meshes.append(arrays)
+    exported.meshes.append(cached.placed(ids))
     return len(exported.meshes) - 1
+
+
+@dataclass
+class CachedMesh:
+    """A mesh's arrays with material slot indices; placed() maps them to a render's material table (and
+    keeps the result while the table maps the slots the same way, so the arrays stay the same objects)."""
+    local: ExportedMesh
+    lut: np.ndarray | None = None
+    mesh: ExportedMesh | None = None
+
+    def placed(self, slot_material_ids) -> ExportedMesh:
+        lut = np.asarray(slot_material_ids, dtype=np.uint32)
+        if self.mesh is None or not np.array_equal(lut, self.lut):
+            slots = self.local.material_ids.view(np.int32)
+            ids = lut[np.clip(slots, 0, len(lut) - 1)] if len(slots) else self.local.material_ids
+            m = self.local
+            self.lut, self.mesh = lut, ExportedMesh(m.name, m.positions, m.triangles, ids, m.normals, m.uvs)
+        return self.mesh
 
 
 # ---- Camera -------------------------------------------------------------------------------------------
@@ -338,18 +422,19 @@ def export_camera(scene, camera_object, exported: ExportedScene) -> ExportedCame
 
 # ---- Everything ---------------------------------------------------------------------------------------
 
-def export_scene(depsgraph, check_cancel=None) -> ExportedScene:
-    """Read a render depsgraph into an ExportedScene; raises ExportError for scenes the core cannot render."""
+def export_scene(depsgraph, check_cancel=None, memory=None, changes=None) -> ExportedScene:
+    """Read a render depsgraph into an ExportedScene; raises ExportError for scenes the core cannot render.
+    memory/changes (reuse.py): what an earlier render read, and what changed since; None reads everything."""
     t0 = time.perf_counter()
     scene = depsgraph.scene_eval if hasattr(depsgraph, "scene_eval") else depsgraph.scene
     exported = ExportedScene()
-    materials = MaterialTable(exported)
+    materials = MaterialTable(exported, memory, changes)
     materials.id_of(None)  # id 0: objects without a material
     exported.camera = export_camera(scene, scene.camera, exported)
-    export_meshes(depsgraph, exported, materials, check_cancel)
+    export_meshes(depsgraph, exported, materials, check_cancel, memory, changes)
     exported.background, environment, notes = describe_world(scene.world)
     if environment is not None:
-        pixels, srgb = image_texels(environment.image, notes)
+        pixels, srgb = remembered_texels(environment.image, notes, memory, changes)
         if pixels is not None:
             exported.environment = ExportedEnvironment(environment.image.name, pixels, srgb, environment.strength,
                                                        np.asarray(environment.rotation, dtype=np.float32),

@@ -87,6 +87,9 @@ class ADRRS_PT_performance(ADRRSPanel, bpy.types.Panel):
         sub = col.column()
         sub.enabled = render.threads_mode == "FIXED"
         sub.prop(render, "threads")
+        # Blender's own switch (Cycles uses it too): keep the exported scene, BVH and training between
+        # renders; only what changed is read again.
+        col.prop(render, "use_persistent_data", text="Persistent Data")
 
 
 classes = (ADRRS_PT_sampling, ADRRS_PT_roulette, ADRRS_PT_advanced, ADRRS_PT_film, ADRRS_PT_performance)

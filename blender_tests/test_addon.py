@@ -207,3 +207,29 @@ def test_camera_export(blender):
     # Border x 0.25-0.75, y 0-0.5 (y up) of 20 x 15, truncated like Blender: rows 8-15 from the top.
     assert r["border"] == [5, 8, 15, 15]
     assert r["matrix_column_norms"] == pytest.approx([1.0, 1.0, 1.0])
+
+
+def test_rerenders_reuse_what_did_not_change(blender):
+    """Persistent Data on: the second of two renders skips what the edit in between did not touch, and
+    renders exactly (bit for bit) what a fresh render of the edited scene renders, except when it reuses
+    training (only the window width changed): then its image is another unbiased estimate (mean within 5%
+    at 16 spp on 24x24, a loose bound on noise; core/tests/test_reuse.py tests the unbiasedness)."""
+    r = {name: step for name, step in blender("reuse").items() if isinstance(step, dict)}
+    joined = {name: " | ".join(step["skipped"]) for name, step in r.items()}
+    for name, step in r.items():
+        assert step["fresh_skipped"] == [] or all("export" not in s and "BVH" not in s for s in step["fresh_skipped"])
+    u = r["unchanged"]
+    assert "7 of 7 meshes unchanged" in joined["unchanged"] and "BVH" in joined["unchanged"] and u["reused_training"]
+    assert abs(u["mean"] / u["fresh_mean"] - 1) < 0.05
+    w = r["window_width"]
+    assert w["reused_training"] and "BVH" in joined["window_width"]
+    assert abs(w["mean"] / w["fresh_mean"] - 1) < 0.05
+    c = r["cache_resolution"]  # training must be redone, the scene is the same
+    assert not c["reused_training"] and "BVH" in joined["cache_resolution"] and c["identical_to_fresh"]
+    m = r["moved"]  # a transform: every mesh reused, the BVH rebuilt
+    assert "7 of 7 meshes unchanged" in joined["moved"] and "BVH" not in joined["moved"] and m["identical_to_fresh"]
+    e = r["edited"]  # the edited wall re-read, the 6 other meshes reused
+    assert "6 of 7 meshes unchanged" in joined["edited"] and "BVH" not in joined["edited"] and e["identical_to_fresh"]
+    assert not e["reused_training"]
+    mat = r["material"]
+    assert "BVH" not in joined["material"] and mat["identical_to_fresh"] and not mat["reused_training"]

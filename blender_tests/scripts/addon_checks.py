@@ -519,6 +519,56 @@ def world_environment(tmp):
 
 
 @check
+def reuse(tmp):
+    """Persistent Data: renders after edits reuse what did not change, and each reuse renders exactly what a
+    fresh render of the same scene and seed renders (bit for bit) unless it reused training."""
+    enable_addon(prefer_installed=False)
+    scene = cornell(24, 24, samples=16)
+    scene.adrrs.seed = 5
+    scene.render.use_persistent_data = True
+    out = {}
+
+    def step(name, edit=lambda: None):
+        render(scene)  # with persistent data: builds (or refreshes) what the next render can reuse
+        edit()
+        r, error, _ = render(scene)
+        assert error is None, error
+        image = np.asarray(r["image"])
+        # The same scene from scratch (persistent data off: a fresh engine, full export, BVH, training).
+        scene.render.use_persistent_data = False
+        fresh, error, _ = render(scene)
+        assert error is None, error
+        scene.render.use_persistent_data = True
+        out[name] = {"skipped": r["stats"]["skipped"], "reused_training": r["stats"]["reused_training"],
+                     "identical_to_fresh": bool(np.array_equal(image, fresh["image"])),
+                     "fresh_skipped": fresh["stats"]["skipped"], "mean": float(image[..., :3].mean()),
+                     "fresh_mean": float(np.asarray(fresh["image"])[..., :3].mean())}
+
+    def set_(obj, attr, value):
+        return lambda: setattr(obj, attr, value)
+
+    def move():
+        bpy.data.objects["short_block"].location.x += 0.1
+
+    def edit_mesh():
+        mesh = bpy.data.objects["back"].data
+        mesh.vertices[0].co.z += 0.3
+        mesh.update()
+
+    def recolour():
+        mat = bpy.data.objects["floor"].material_slots[0].material
+        mat.node_tree.nodes["Diffuse BSDF"].inputs["Color"].default_value = (0.2, 0.5, 0.2, 1.0)
+
+    step("unchanged")
+    step("window_width", set_(scene.adrrs, "window_width", 30.0))
+    step("cache_resolution", set_(scene.adrrs, "cache_resolution", 8))
+    step("moved", move)
+    step("edited", edit_mesh)
+    step("material", recolour)
+    return out
+
+
+@check
 def camera(tmp):
     enable_addon(prefer_installed=False)
     scene = cornell(40, 30)

@@ -4,6 +4,7 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/optional.h>
+#include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
 
@@ -750,21 +751,39 @@ NB_MODULE(_core, m) {
         .def_rw("max_tree_copies", &RenderSettings::max_tree_copies)
         .def_rw("pixel_estimate_radius", &RenderSettings::pixel_estimate_radius)
         .def_rw("pixel_estimate_floor", &RenderSettings::pixel_estimate_floor)
+        .def_rw("min_indirect_share", &RenderSettings::min_indirect_share)
         .def_rw("cache_poison_scale", &RenderSettings::cache_poison_scale);
+
+    nb::class_<TrainedAdjoint>(m, "TrainedAdjoint",
+                               "What an adrrs render's training learned (radiance cache and pixel estimate), "
+                               "for RenderSession(..., prior=...): reused when only the weight window changed.")
+        .def_prop_ro("training_samples", [](const TrainedAdjoint& t) { return t.training_samples; })
+        .def("mismatch",
+             [](const TrainedAdjoint& t, const Scene& scene, const Camera& camera, const RenderSettings& settings) {
+                 return t.mismatch(scene.compile().get(), camera, settings);
+             },
+             "Empty when this training serves a render of (scene, camera, settings); else why not.");
 
     // ---- Render session ----
     nb::class_<RenderSession>(m, "RenderSession")
         .def(
             "__init__",
-            [](RenderSession* self, const Scene& scene, const Camera& camera, const RenderSettings& settings) {
+            [](RenderSession* self, const Scene& scene, const Camera& camera, const RenderSettings& settings,
+               std::shared_ptr<const TrainedAdjoint> prior) {
                 std::shared_ptr<const CompiledScene> compiled;
                 {
                     nb::gil_scoped_release release;
                     compiled = scene.compile();
                 }
-                new (self) RenderSession(std::move(compiled), camera, settings);
+                new (self) RenderSession(std::move(compiled), camera, settings, std::move(prior));
             },
-            nb::arg("scene"), nb::arg("camera"), nb::arg("settings"))
+            nb::arg("scene"), nb::arg("camera"), nb::arg("settings"), nb::arg("prior") = nb::none(),
+            "prior: a TrainedAdjoint from an earlier session's trained(); its cache is used and training skipped "
+            "when the scene (the same Scene object, unchanged), camera and settings other than the weight "
+            "window match, else it is ignored (stats()['skipped'] and prior_mismatch say why).")
+        .def("trained", &RenderSession::trained,
+             "This render's training once it ended (or the prior it reused); None before, outside adrrs mode, "
+             "or when cancelled while training.")
         .def("start", &RenderSession::start)
         .def("cancel", &RenderSession::cancel)
         .def(
@@ -846,8 +865,12 @@ NB_MODULE(_core, m) {
                  a["max_split_factor"] = c.max_split_factor;
                  d["adrrs"] = a;
                  nb::list skipped;
-                 if (!s.skipped_training().empty()) skipped.append(s.skipped_training());
+                 for (const std::string& why : s.skipped()) skipped.append(why);
                  d["skipped"] = skipped;
+                 d["reused_training"] = s.reused_training();
+                 d["prior_mismatch"] = s.prior_mismatch();
+                 d["direct_light"] = st.counters.direct_light;
+                 d["indirect_light"] = st.counters.indirect_light;
                  d["scene"] = counts_dict(s.scene().counts());
                  return d;
              })

@@ -34,6 +34,17 @@ struct Camera {
     // Throws std::invalid_argument naming the bad field; fills in the border default.
     void validate();
 
+    // The same rays for every pixel (all the user-facing fields equal).
+    bool same_view(const Camera& o) const {
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 4; ++c)
+                if (camera_to_world.m[r][c] != o.camera_to_world.m[r][c]) return false;
+        return projection == o.projection && fov == o.fov && ortho_scale == o.ortho_scale &&
+               sensor_fit == o.sensor_fit && shift_x == o.shift_x && shift_y == o.shift_y &&
+               clip_start == o.clip_start && clip_end == o.clip_end && width == o.width && height == o.height &&
+               border_x0 == o.border_x0 && border_y0 == o.border_y0 && border_x1 == o.border_x1 &&
+               border_y1 == o.border_y1;
+    }
     uint32_t image_width() const { return border_x1 - border_x0; }
     uint32_t image_height() const { return border_y1 - border_y0; }
 

@@ -207,15 +207,23 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     const Color lamps = (v.depth > 0 && !scene_.hittable_lamps().empty())
                             ? lamps_along(v, found ? hit.t : kInfinity)
                             : Color(0.f);
+    // Light this ray brings (weighted by the path) counts as direct when the ray left the primary hit.
+    auto tally = [&](Color light) {
+        if (v.depth == 0) return;
+        const double e = double((v.weight * light).mean());
+        if (!std::isfinite(e)) return;
+        (v.depth == 1 ? c.direct_light : c.indirect_light) += e;
+    };
     if (!found) {
         if (v.depth == 0 && settings_.transparent_background) return Color(0.f);
         // A constant background is reached by BSDF sampling only (cosine sampling is already ideal for it
         // on diffuse surfaces), so its MIS weight is 1; an environment map is also sampled by NEE.
         const EnvironmentMap* env = scene_.environment();
-        if (!env) return scene_.background() + lamps;
-        const Color le = env->eval(v.dir);
-        if (v.depth == 0 || v.specular) return le + lamps;
-        return le * power_heuristic(v.bsdf_pdf, scene_.environment_pick() * env->pdf(v.dir)) + lamps;
+        Color le = env ? env->eval(v.dir) : scene_.background();
+        if (env && v.depth > 0 && !v.specular)
+            le = le * power_heuristic(v.bsdf_pdf, scene_.environment_pick() * env->pdf(v.dir));
+        tally(le + lamps);
+        return le + lamps;
     }
     if (v.depth == 0) adj.camera_ray_hit = true;
     const SurfaceHit s = scene_.surface(hit, v.dir);
@@ -231,12 +239,18 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         }
         out += m.emission * w;
     }
+    tally(out);
     if (v.depth >= settings_.max_depth || !m.reflects()) return out;
     const Bsdf bsdf(m.closures, scene_.textures(), s.u, s.v, s.ns, s.ng, -v.dir, s.front);
     if (bsdf.empty()) return out;
 
     // ---- Emitter sampling (delta lobes cannot be reached by it) ----
-    if (scene_.has_lights() && bsdf.has_non_delta()) out += next_event(s, bsdf, rng, c);
+    if (scene_.has_lights() && bsdf.has_non_delta()) {
+        const Color direct = next_event(s, bsdf, rng, c);
+        const double e = double((v.weight * direct).mean());
+        if (std::isfinite(e)) (v.depth == 0 ? c.direct_light : c.indirect_light) += e;
+        out += direct;
+    }
 
     // ---- Continuation: roulette / splitting, then one BSDF sample per copy ----
     CachePoint where;

@@ -23,6 +23,9 @@ namespace adrrs {
 // Per-thread counters, summed into the render's statistics after each pass.
 struct PathCounters {
     uint64_t paths = 0, rays = 0, shadow_rays = 0, nonfinite_samples = 0;
+    // Light reaching the camera (path weight x radiance, mean RGB) after one bounce off the primary hit
+    // (direct lighting) and after more (indirect): what decides whether training is worth its passes.
+    double direct_light = 0.0, indirect_light = 0.0;
     // ADRRS decisions
     uint64_t adjoint_decisions = 0;  // vertices where the weight window was applied
     uint64_t coarse_decisions = 0;   // ...of which answered by a coarser cache level
@@ -43,6 +46,8 @@ struct PathCounters {
         rays += o.rays;
         shadow_rays += o.shadow_rays;
         nonfinite_samples += o.nonfinite_samples;
+        direct_light += o.direct_light;
+        indirect_light += o.indirect_light;
         adjoint_decisions += o.adjoint_decisions;
         coarse_decisions += o.coarse_decisions;
         fallbacks += o.fallbacks;

@@ -1,6 +1,7 @@
 #include "render_session.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <stdexcept>
 #include <vector>
 
@@ -54,7 +55,21 @@ RenderSettings effective_settings(const RenderSettings& s, const CompiledScene& 
 }
 }  // namespace
 
-RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera camera, RenderSettings settings)
+std::string TrainedAdjoint::mismatch(const CompiledScene* s, const Camera& c, const RenderSettings& r) const {
+    if (s != scene.get()) return "the scene changed";
+    Camera normalised = c;  // validate() fills in the defaults (the whole frame as border) the session has
+    try {
+        normalised.validate();
+    } catch (const std::exception&) {
+        return "the camera is not valid";
+    }
+    if (!camera.same_view(normalised)) return "the camera or the image size changed";
+    if (!settings.same_training(r)) return "settings other than the weight window changed";
+    return {};
+}
+
+RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera camera, RenderSettings settings,
+                             std::shared_ptr<const TrainedAdjoint> prior)
     : scene_(std::move(scene)),
       camera_((camera.validate(), camera)),
       settings_((settings.validate(), effective_settings(settings, *scene_, skipped_training_))),
@@ -62,8 +77,37 @@ RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera 
       film_(camera_.image_width(), camera_.image_height()),
       recorder_(settings_.record_rays ? std::make_unique<RayRecorder>(settings_.record_rays) : nullptr),
       tracer_(*scene_, settings_, recorder_.get()) {
-    if (settings_.roulette == RouletteMode::Adrrs)
-        cache_ = std::make_unique<RadianceCache>(scene_->bounds(), cache_settings(settings_, *scene_));
+    if (settings_.roulette != RouletteMode::Adrrs) return;
+    if (prior) {
+        prior_note_ = prior->mismatch(scene_.get(), camera_, settings_);
+        if (prior_note_.empty()) {
+            lookup_ = prior->cache;
+            pixel_estimate_ = prior->pixels;
+            cache_ready_ = reused_ = true;
+            // The prior trained on sample indices [0, t) of this seed: decisions must not see the random
+            // numbers the cache was learned from (that would correlate them with the paths they decide on),
+            // so this render's samples continue after them.
+            sample_offset_ = prior->sample_end;
+            trained_ = prior;
+            return;
+        }
+    }
+    cache_ = std::make_shared<RadianceCache>(scene_->bounds(), cache_settings(settings_, *scene_));
+    lookup_ = cache_;
+}
+
+std::vector<std::string> RenderSession::skipped() const {
+    std::vector<std::string> out;
+    if (!skipped_training_.empty()) out.push_back(skipped_training_);
+    if (reused_) out.push_back("adrrs training: reused from the previous render (nothing but the weight window changed)");
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!shortened_.empty()) out.push_back(shortened_);
+    return out;
+}
+
+std::shared_ptr<const TrainedAdjoint> RenderSession::trained() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return trained_;
 }
 
 RenderSession::~RenderSession() {
@@ -130,13 +174,13 @@ RenderStats RenderSession::stats() const {
     s.threads = thread_count_;
     s.cancelled = cancel_.load();
     s.time_limit_reached = time_up_.load();
-    if (cache_) {
+    if (lookup_) {
         std::lock_guard<std::mutex> lock(cache_mutex_);
-        s.cache_cells = cache_->cells();
-        s.cache_levels = cache_->levels();
-        s.cache_cells_dropped = cache_->cells_dropped();
-        s.cache_bytes = cache_->bytes();
-        s.cache_reliable_share = cache_->reliable_share();
+        s.cache_cells = lookup_->cells();
+        s.cache_levels = lookup_->levels();
+        s.cache_cells_dropped = lookup_->cells_dropped();
+        s.cache_bytes = lookup_->bytes();
+        s.cache_reliable_share = lookup_->reliable_share();
     }
     return s;
 }
@@ -146,7 +190,7 @@ void RenderSession::run() {
     try {
         // Training budget: training_fraction of the samples, and with a time limit also of the time
         // (checked between passes, so at least one pass trains).
-        const uint32_t budget = settings_.training_samples();
+        const uint32_t budget = reused_ ? 0 : settings_.training_samples();
         const double training_time = settings_.time_limit > 0.0 ? settings_.training_fraction * settings_.time_limit : 0.0;
         bool training = budget > 0;
         training_.store(training);
@@ -160,13 +204,38 @@ void RenderSession::run() {
             if (training) {
                 finish_training_pass();
                 const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
-                if (end >= budget || (training_time > 0.0 && elapsed >= training_time)) {
+                // Direct light dominating (little came after more than one bounce): the decisions have
+                // little to win, so the first pass is all the training there is.
+                bool direct_dominates = false;
+                double indirect_share = 0.0;
+                if (passes_done_.load() == 1 && end < budget) {
+                    std::lock_guard<std::mutex> lock(mutex_);
+                    const double total = counters_.direct_light + counters_.indirect_light;
+                    indirect_share = total > 0.0 ? counters_.indirect_light / total : 0.0;
+                    direct_dominates = total > 0.0 && indirect_share < settings_.min_indirect_share;
+                }
+                if (end >= budget || direct_dominates || (training_time > 0.0 && elapsed >= training_time)) {
                     training = false;
+                    auto trained = std::make_shared<TrainedAdjoint>();
+                    trained->scene = scene_;
+                    trained->camera = camera_;
+                    trained->settings = settings_;
+                    trained->cache = cache_;
+                    trained->pixels = pixel_estimate_;
+                    trained->training_samples = end;
+                    trained->sample_end = sample_offset_ + end;
                     std::lock_guard<std::mutex> lock(mutex_);
                     training_seconds_ = elapsed;
                     training_samples_ = end;
                     training_passes_ = passes_done_.load();
                     training_.store(false);
+                    trained_ = std::move(trained);
+                    if (direct_dominates) {
+                        char share[32];
+                        std::snprintf(share, sizeof share, "%.1f%%", 100.0 * indirect_share);
+                        shortened_ = std::string("adrrs training: shortened to one pass, direct light dominates "
+                                                 "(indirect share ") + share + ")";
+                    }
                 }
             }
             first = end;
@@ -253,8 +322,8 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
     const uint32_t tiles_x = (w + kTileSize - 1) / kTileSize;
     const uint32_t tiles = num_tiles();
     SampleContext ctx;
-    ctx.cache = cache_.get();
-    ctx.decide = cache_ && cache_ready_;
+    ctx.cache = lookup_.get();
+    ctx.decide = lookup_ && cache_ready_;
     for (uint32_t tile = next_tile.fetch_add(1); tile < tiles; tile = next_tile.fetch_add(1)) {
         ctx.records = (training && cache_) ? &tile_records_[tile] : nullptr;
         const uint32_t x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
@@ -267,7 +336,7 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
                 const uint64_t pixel = uint64_t(fy) * camera_.width + fx;
                 if (ctx.decide) ctx.pixel = pixel_estimate_.at(x, y);
                 for (uint32_t s = first_sample; s < end_sample; ++s) {
-                    Rng rng = Rng::for_sample(settings_.seed, pixel, s);
+                    Rng rng = Rng::for_sample(settings_.seed, pixel, uint64_t(s) + sample_offset_);
                     const float jx = filter_.sample(rng.uniform()), jy = filter_.sample(rng.uniform());
                     const CameraRay ray = camera_.generate_ray(float(fx) + 0.5f + jx, float(fy) + 0.5f + jy);
                     const PathSample ps = tracer_.trace(ray, rng, counters, ctx);
@@ -284,7 +353,7 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
 void RenderSession::cache_image(float* out) const {
     const uint32_t w = film_.width(), h = film_.height();
     std::fill(out, out + size_t(w) * h * 4, 0.f);
-    if (!cache_) return;
+    if (!lookup_) return;
     std::lock_guard<std::mutex> lock(cache_mutex_);
     for (uint32_t y = 0; y < h; ++y)
         for (uint32_t x = 0; x < w; ++x) {
@@ -293,7 +362,7 @@ void RenderSession::cache_image(float* out) const {
             RayHit hit;
             if (!scene_->accel().intersect(ray.origin, ray.dir, ray.tnear, ray.tfar, hit)) continue;
             const SurfaceHit s = scene_->surface(hit, ray.dir);
-            const RadianceCache::Estimate e = cache_->lookup(cache_->point(s.p, s.ng, -ray.dir));
+            const RadianceCache::Estimate e = lookup_->lookup(lookup_->point(s.p, s.ng, -ray.dir));
             float* px = out + 4 * (size_t(y) * w + x);
             px[0] = e.mean.r;
             px[1] = e.mean.g;

@@ -20,6 +20,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "camera.h"
 #include "film.h"
@@ -30,6 +31,20 @@
 #include "scene.h"
 
 namespace adrrs {
+
+// What an adrrs render's training produced, kept so a later render of the same scene from the same
+// camera with only the weight window changed can skip training (RenderSession's `prior`). Immutable.
+struct TrainedAdjoint {
+    std::shared_ptr<const CompiledScene> scene;
+    Camera camera;
+    RenderSettings settings;
+    std::shared_ptr<const RadianceCache> cache;
+    PixelEstimate pixels;
+    uint32_t training_samples = 0;
+    uint64_t sample_end = 0;  // sample indices [.., sample_end) of the seed went into the cache
+    // Empty when this training serves a render of (scene, camera, settings); else why it does not.
+    std::string mismatch(const CompiledScene* scene, const Camera& camera, const RenderSettings& settings) const;
+};
 
 struct RenderStats {
     uint32_t samples_per_pixel = 0;  // samples every pixel has received
@@ -49,7 +64,10 @@ struct RenderStats {
 
 class RenderSession {
 public:
-    RenderSession(std::shared_ptr<const CompiledScene> scene, Camera camera, RenderSettings settings);
+    // prior: an earlier render's training; used (no training passes) when it matches this render in
+    // everything but the weight window, else ignored with the reason in skipped().
+    RenderSession(std::shared_ptr<const CompiledScene> scene, Camera camera, RenderSettings settings,
+                  std::shared_ptr<const TrainedAdjoint> prior = nullptr);
     ~RenderSession();  // cancels and joins
 
     void start();  // returns at once; throws if already started
@@ -68,8 +86,14 @@ public:
     const Camera& camera() const { return camera_; }
     const CompiledScene& scene() const { return *scene_; }
     const RayRecorder* recorder() const { return recorder_.get(); }
-    // Why work the settings asked for was skipped (empty: nothing skipped).
-    const std::string& skipped_training() const { return skipped_training_; }
+    // Why work the settings asked for was skipped or shortened (empty: nothing skipped).
+    std::vector<std::string> skipped() const;
+    // This render's training once it has ended (the prior it reused, if it reused one); null before,
+    // when cancelled during training, and outside adrrs mode.
+    std::shared_ptr<const TrainedAdjoint> trained() const;
+    bool reused_training() const { return reused_; }
+    // Why a prior given to the constructor was not used (empty: none given, or used).
+    const std::string& prior_mismatch() const { return prior_note_; }
 
 private:
     void run();
@@ -91,8 +115,13 @@ private:
     PathTracer tracer_;
 
     // ADRRS state: written by the coordinator between passes, read by workers during passes.
-    std::unique_ptr<RadianceCache> cache_;
+    std::shared_ptr<RadianceCache> cache_;          // trained by this render
+    std::shared_ptr<const RadianceCache> lookup_;   // what decisions read: cache_, or the prior's
     bool cache_ready_ = false;
+    bool reused_ = false;
+    uint64_t sample_offset_ = 0;  // added to sample indices for the random numbers (after a reused prior)
+    std::string prior_note_, shortened_;
+    std::shared_ptr<const TrainedAdjoint> trained_;  // guarded by mutex_
     PixelEstimate pixel_estimate_;
     // Training records per tile, merged into the cache in tile order as soon as every earlier tile is
     // merged (memory stays at a few tiles' records, and the order is thread-count independent).

@@ -44,8 +44,25 @@ struct RenderSettings {
     uint32_t max_tree_copies = 1000;     // extra copies per camera sample; beyond it no more splitting
     uint32_t pixel_estimate_radius = 1;  // box filter radius (pixels) of the pixel estimate I
     float pixel_estimate_floor = 0.05f;  // I + floor * (image mean): a black pixel cannot force endless splits
+    // Training ends after its first pass when less than this share of the light that pass found came
+    // after more than one bounce: with direct light dominating, the decisions have little to win.
+    float min_indirect_share = 0.05f;
     CachePoison cache_poison = CachePoison::None;  // test hook: corrupt the cache after each training pass
     float cache_poison_scale = 100.f;
+
+    // Whether a cache trained under `o` is what training under these settings would build: everything but
+    // the weight window and its caps (and the thread count, which never changes a result) must match.
+    bool same_training(const RenderSettings& o) const {
+        return samples == o.samples && seed == o.seed && max_depth == o.max_depth && roulette == o.roulette &&
+               rr_min_depth == o.rr_min_depth && filter == o.filter && filter_width == o.filter_width &&
+               transparent_background == o.transparent_background && time_limit == o.time_limit &&
+               cache_resolution == o.cache_resolution && cache_directions == o.cache_directions &&
+               cache_min_samples == o.cache_min_samples && cache_max_megabytes == o.cache_max_megabytes &&
+               cache_max_relative_error == o.cache_max_relative_error && training_fraction == o.training_fraction &&
+               pixel_estimate_radius == o.pixel_estimate_radius && pixel_estimate_floor == o.pixel_estimate_floor &&
+               cache_poison == o.cache_poison && cache_poison_scale == o.cache_poison_scale &&
+               min_indirect_share == o.min_indirect_share;
+    }
 
     uint32_t training_samples() const {
         if (roulette != RouletteMode::Adrrs) return 0;
@@ -78,6 +95,7 @@ struct RenderSettings {
         if (pixel_estimate_radius > 16) fail("pixel_estimate_radius above 16");
         if (!(pixel_estimate_floor >= 0.f && pixel_estimate_floor <= 100.f)) fail("pixel_estimate_floor must be in [0, 100]");
         if (!(cache_poison_scale >= 0.f)) fail("cache_poison_scale must be >= 0");
+        if (!(min_indirect_share >= 0.f && min_indirect_share <= 1.f)) fail("min_indirect_share must be in [0, 1]");
     }
 };
 

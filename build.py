@@ -290,6 +290,14 @@ def bench(args):
             run([VENV_PYTHON, BENCHMARKS[name], "--out", out_dir, *args.extra], cwd=ROOT, env=env)
 
 
+def stress(args):
+    build()
+    OUT.mkdir(exist_ok=True)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    with step("stress battery"):
+        run([VENV_PYTHON, CORE / "benchmarks" / "stress.py", "--out", OUT, *args.extra], cwd=ROOT, env=env)
+
+
 # ---- Packaging ------------------------------------------------------------------------------------
 
 ADDON = ROOT / "addon"
@@ -418,8 +426,11 @@ def main(argv=None) -> int:
     p_bench.add_argument("name", nargs="?", default="all", choices=["all", *BENCHMARKS],
                          help="error: run time against error (none/classic/adrrs/Cycles, bench/); rays: tracer vs "
                               "raw Embree throughput; adrrs: classic vs adrrs at one budget; export: add-on export "
-                              "time of a 1M-triangle scene")
+                              "time of a 1M-triangle scene; rerender: F12 to first pixel of re-renders")
     p_bench.add_argument("extra", nargs=argparse.REMAINDER, help="options for the benchmark script")
+    p_stress = sub.add_parser("stress", help="the long numerical-stability stress battery (its fast variants are "
+                                             "part of `test`)")
+    p_stress.add_argument("extra", nargs=argparse.REMAINDER, help="options for core/benchmarks/stress.py")
     sub.add_parser("package", help="build dist/adrrs-<version>.zip (add-on + bundled wheels)")
     p_install = sub.add_parser("install", help="install and enable the packaged add-on in a Blender's user profile")
     p_install.add_argument("--blender", metavar="PATH", help="the Blender binary (default: `blender` on PATH)")
@@ -442,6 +453,8 @@ def main(argv=None) -> int:
             render(args, rest)
         elif args.command == "bench":
             bench(args)
+        elif args.command == "stress":
+            stress(args)
         elif args.command == "package":
             package()
         elif args.command == "install":

@@ -12,6 +12,8 @@ ROOT = Path(__file__).resolve().parents[2]
 TESTS = ROOT / "core" / "tests"
 sys.path.insert(0, str(TESTS))
 
+MAX_SECONDS = 300  # per case, on top of the bounds each case asserts
+
 RUN_ONE = """
 import json, sys, traceback
 sys.path.insert(0, {tests!r})
@@ -47,6 +49,8 @@ def main(argv=None) -> int:
             row = {"ok": False, "error": f"process exited {proc.returncode} without a result: {proc.stderr[-800:]}",
                    "peak_rss_mib": None}
         row["seconds"] = time.monotonic() - t0
+        if row["ok"] and row["seconds"] > MAX_SECONDS:
+            row["ok"], row["error"] = False, f"took {row['seconds']:.0f} s (bound {MAX_SECONDS} s)"
         rows[name] = row
         status = "ok" if row["ok"] else "FAILED"
         peak = f"{row['peak_rss_mib']:.0f} MiB" if row.get("peak_rss_mib") else "?"

@@ -108,7 +108,7 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
             case ClosureType::PrincipledV1: expand_principled_v1(c, base, roughness, mu, front); break;
         }
     }
-    for (int i = 0; i < n_; ++i) total_sample_weight_ += lobes_[i].sample_weight;
+    for (int i = 0; i < n_; ++i) total_sample_weight_ += lobes()[i].sample_weight;
 }
 
 void Bsdf::add(const Lobe& lobe, Color albedo) {
@@ -117,7 +117,9 @@ void Bsdf::add(const Lobe& lobe, Color albedo) {
     l.separable = separable_;
     l.sample_weight = std::fabs(l.weight.mean()) * albedo.mean();
     if (!(l.sample_weight > 1e-7f) || !std::isfinite(l.sample_weight)) return;
-    lobes_[n_++] = l;
+    static_assert(std::is_trivially_copyable<Lobe>::value && std::is_trivially_destructible<Lobe>::value,
+                  "lobes live in raw storage");
+    new (&lobes()[n_++]) Lobe(l);
     if (!l.delta) ++non_delta_;
     if (l.kind != LobeKind::Diffuse && l.kind != LobeKind::DisneyDiffuse) glossy_ = true;
     albedo_ += l.weight * albedo;
@@ -352,7 +354,7 @@ Color Bsdf::eval(Vec3 wi_world, float& pdf) const {
     const bool transmitted = dot(wi, ng_local_) < 0.f;
     Color f(0.f);
     for (int i = 0; i < n_; ++i) {
-        const Lobe& l = lobes_[i];
+        const Lobe& l = lobes()[i];
         if (l.delta) continue;
         float p = 0.f;
         f += eval_lobe(l, wo_, wi, transmitted, p);
@@ -368,13 +370,13 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
     float target = u_lobe * total_sample_weight_;
     int pick = n_ - 1;
     for (int i = 0; i < n_; ++i) {
-        if (target < lobes_[i].sample_weight) {
+        if (target < lobes()[i].sample_weight) {
             pick = i;
             break;
         }
-        target -= lobes_[i].sample_weight;
+        target -= lobes()[i].sample_weight;
     }
-    const Lobe& l = lobes_[pick];
+    const Lobe& l = lobes()[pick];
     const float pick_probability = l.sample_weight / total_sample_weight_;
     const float u_rest = std::clamp(target / l.sample_weight, 0.f, 0.99999994f);
 

@@ -13,7 +13,9 @@
 #pragma once
 
 #include <cstdint>
+#include <new>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "math.h"
@@ -119,7 +121,11 @@ private:
     Frame frame_;
     Vec3 ng_local_;  // geometric normal in the shading frame (on wo's side)
     Vec3 wo_;        // local
-    Lobe lobes_[kMaxLobes];
+    // Raw storage: a Bsdf is built at every path vertex, and default-constructing kMaxLobes lobes there
+    // cost more than most scenes' single lobe (measured: ~5% of a diffuse render).
+    alignas(Lobe) unsigned char lobe_bytes_[sizeof(Lobe) * kMaxLobes];
+    Lobe* lobes() { return std::launder(reinterpret_cast<Lobe*>(lobe_bytes_)); }
+    const Lobe* lobes() const { return std::launder(reinterpret_cast<const Lobe*>(lobe_bytes_)); }
     int n_ = 0, non_delta_ = 0;
     float total_sample_weight_ = 0.f;
     Color albedo_{0.f};

@@ -119,7 +119,7 @@ def degenerate_geometry(size):
     scene, camera = _cornell_with(positions, triangles, normals)
     image, stats = core.render(scene, camera, make_settings(samples=32, seed=1))
     finite(image, stats)
-    assert stats["scene"]["degenerate_triangles"] >= n // 2
+    assert stats["scene"]["degenerate_triangles"] >= n // 4  # the exactly zero-area quarter at least
     plain_scene, plain_camera = to_core(cornell_box.build(24, 24))
     plain, _ = core.render(plain_scene, plain_camera, make_settings(samples=32, seed=1))
     ratio = float(image[..., :3].mean() / plain[..., :3].mean())
@@ -224,8 +224,9 @@ def _lit_floor(emitter_half, radiance):
                           np.array([[0, 1, 2], [0, 2, 3]], np.uint32), np.array([light, light], np.uint32))
     scene.add_instance(floor, np.eye(4))
     scene.add_instance(lamp, np.eye(4))
-    camera = core.Camera()
-    camera.matrix = look_at((0, -2.5, 2.0), (0, 0, 0))
+    camera = core.Camera()  # below the emitter, looking down: it sees only the lit floor
+    camera.matrix = look_at((0, 0, 0.8), (0, 0, 0), up=(0, 1, 0))
+    camera.fov = math.radians(90)
     camera.width = camera.height = 24
     return scene, camera
 

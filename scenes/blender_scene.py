@@ -61,6 +61,17 @@ def _closures_node(nodes, links, closures):
     return node
 
 
+def node_material(name, build):
+    """A material whose Surface is the node build(node_tree) returns (tests build their shaders this way)."""
+    mat = bpy.data.materials.new(name)
+    if mat.node_tree is None:  # Blender < 5 creates node trees on request
+        mat.use_nodes = True
+    mat.node_tree.nodes.clear()
+    out = mat.node_tree.nodes.new("ShaderNodeOutputMaterial")
+    mat.node_tree.links.new(build(mat.node_tree).outputs[0], out.inputs["Surface"])
+    return mat
+
+
 def _material(spec):
     mat = bpy.data.materials.new(spec.name)
     if mat.node_tree is None:  # Blender < 5 creates node trees on request

@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
 from scenes.blender_addon import enable_addon, engine_module  # noqa: E402
-from scenes.blender_scene import build_in_blender  # noqa: E402
+from scenes.blender_scene import build_in_blender, node_material  # noqa: E402
 
 CHECKS = {}
 
@@ -219,17 +219,6 @@ def _principled(name, base, emission=(0, 0, 0), strength=0.0, metallic=0.0):
     return mat
 
 
-def _nodes_material(name, build):
-    mat = bpy.data.materials.new(name)
-    if mat.node_tree is None:
-        mat.use_nodes = True
-    tree = mat.node_tree
-    tree.nodes.clear()
-    out = tree.nodes.new("ShaderNodeOutputMaterial")
-    tree.links.new(build(tree).outputs[0], out.inputs["Surface"])
-    return mat
-
-
 @check
 def materials(tmp):
     enable_addon(prefer_installed=False)
@@ -351,7 +340,7 @@ def materials(tmp):
                         ("textured", textured), ("principled_image", principled_image),
                         ("mapped_image", mapped_image), ("missing_image", missing_image),
                         ("mixed_image", mixed_image)):
-        mats[name] = _nodes_material(name, build)
+        mats[name] = node_material(name, build)
     for i, (name, mat) in enumerate(mats.items()):
         mesh = bpy.data.meshes.new(f"m_{name}")
         mesh.from_pydata([(i, 0, 5), (i + 0.5, 0, 5), (i, 0.5, 5)], [], [(0, 1, 2)])

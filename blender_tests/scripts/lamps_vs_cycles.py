@@ -15,7 +15,7 @@ import bpy  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
 from _compare import render_and_report  # noqa: E402
-from scenes.blender_scene import build_in_blender  # noqa: E402
+from scenes.blender_scene import build_in_blender, node_material  # noqa: E402
 
 # Each case: light type, location, rotation (radians, XYZ Euler), scale, data settings.
 CASES = {
@@ -39,18 +39,13 @@ scene = build_in_blender(cornell_box.build(int(size), int(size)))
 
 
 def glossy_material(name, roughness):
-    mat = bpy.data.materials.new(name)
-    if mat.node_tree is None:
-        mat.use_nodes = True
-    nodes = mat.node_tree.nodes
-    nodes.clear()
-    out_node = nodes.new("ShaderNodeOutputMaterial")
-    node = nodes.new("ShaderNodeBsdfGlossy")
-    node.distribution = "GGX"
-    node.inputs["Color"].default_value = (0.9, 0.9, 0.9, 1.0)
-    node.inputs["Roughness"].default_value = roughness
-    mat.node_tree.links.new(node.outputs[0], out_node.inputs["Surface"])
-    return mat
+    def build(tree):
+        node = tree.nodes.new("ShaderNodeBsdfGlossy")
+        node.distribution = "GGX"
+        node.inputs["Color"].default_value = (0.9, 0.9, 0.9, 1.0)
+        node.inputs["Roughness"].default_value = roughness
+        return node
+    return node_material(name, build)
 
 
 if mirror:

@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
 from _compare import render_and_report  # noqa: E402
-from scenes.blender_scene import build_in_blender  # noqa: E402
+from scenes.blender_scene import build_in_blender, node_material as material  # noqa: E402
 
 feature, renderer, out, size, samples, max_depth, seed, tmp = _bootstrap.script_args()
 scene = build_in_blender(cornell_box.build(int(size), int(size)))
@@ -34,36 +34,25 @@ MULTI = bpy.app.version[0] >= 4
 DISTRIBUTION = "MULTI_GGX" if MULTI else "GGX"
 
 
-def material(name, build):
-    mat = bpy.data.materials.new(name)
-    if mat.node_tree is None:
-        mat.use_nodes = True
-    nodes = mat.node_tree.nodes
-    nodes.clear()
-    out_node = nodes.new("ShaderNodeOutputMaterial")
-    mat.node_tree.links.new(build(mat.node_tree).outputs[0], out_node.inputs["Surface"])
-    return mat
+def microfacet(node_type, color, roughness, **inputs):
+    """A Glossy or Glass BSDF node builder with the distribution of this Blender's test."""
+    def build(tree):
+        n = tree.nodes.new(node_type)
+        n.distribution = DISTRIBUTION
+        n.inputs["Color"].default_value = (*color, 1.0)
+        n.inputs["Roughness"].default_value = roughness
+        for name, value in inputs.items():
+            n.inputs[name].default_value = value
+        return n
+    return build
 
 
 def glossy(color, roughness):
-    def build(tree):
-        n = tree.nodes.new("ShaderNodeBsdfGlossy")
-        n.distribution = DISTRIBUTION
-        n.inputs["Color"].default_value = (*color, 1.0)
-        n.inputs["Roughness"].default_value = roughness
-        return n
-    return build
+    return microfacet("ShaderNodeBsdfGlossy", color, roughness)
 
 
 def glass(color, roughness, ior):
-    def build(tree):
-        n = tree.nodes.new("ShaderNodeBsdfGlass")
-        n.distribution = DISTRIBUTION
-        n.inputs["Color"].default_value = (*color, 1.0)
-        n.inputs["Roughness"].default_value = roughness
-        n.inputs["IOR"].default_value = ior
-        return n
-    return build
+    return microfacet("ShaderNodeBsdfGlass", color, roughness, IOR=ior)
 
 
 def principled(base, roughness, metallic=0.0, transmission=0.0, tint=None, roughness_image=None):

@@ -255,6 +255,17 @@ ClosureSpec read_closure(nb::handle item, size_t index) {
     return c;
 }
 
+// The test hooks' BSDF: closures (add_material's dicts, no textures) at a surface with normal +z seen from wo.
+Bsdf test_bsdf(nb::handle closures, std::tuple<float, float, float> wo, bool front) {
+    std::vector<ClosureSpec> specs;
+    size_t n = 0;
+    for (nb::handle item : closures) specs.push_back(read_closure(item, n++));
+    for (const ClosureSpec& c : specs) validate_closure(c, 0);
+    const std::vector<Texture> no_textures;
+    const Vec3 w(std::get<0>(wo), std::get<1>(wo), std::get<2>(wo));
+    return Bsdf(specs, no_textures, 0.f, 0.f, {0.f, 0.f, 1.f}, {0.f, 0.f, 1.f}, normalize(w), front);
+}
+
 nb::dict counts_dict(const SceneCounts& c) {
     nb::dict d;
     d["meshes"] = c.meshes;
@@ -388,15 +399,9 @@ NB_MODULE(_core, m) {
     m.def(
         "bsdf_samples",
         [](nb::handle closures, std::tuple<float, float, float> wo, nb::handle u, bool front) {
-            std::vector<ClosureSpec> specs;
-            size_t n = 0;
-            for (nb::handle item : closures) specs.push_back(read_closure(item, n++));
-            for (const ClosureSpec& c : specs) validate_closure(c, 0);
+            const Bsdf bsdf = test_bsdf(closures, wo, front);
             const auto us = read_array<float>(u, "u", {-1, 3}, "a float32 array of shape (K, 3)");
             const size_t k = us.size() / 3;
-            const std::vector<Texture> no_textures;
-            const Vec3 w(std::get<0>(wo), std::get<1>(wo), std::get<2>(wo));
-            const Bsdf bsdf(specs, no_textures, 0.f, 0.f, {0.f, 0.f, 1.f}, {0.f, 0.f, 1.f}, normalize(w), front);
             std::vector<float> wi(3 * k), weight(3 * k), pdf(k), pdf_eval(k), f_eval(3 * k);
             std::vector<uint8_t> delta(k), transmitted(k);
             for (size_t i = 0; i < k; ++i) {
@@ -428,15 +433,9 @@ NB_MODULE(_core, m) {
     m.def(
         "bsdf_eval",
         [](nb::handle closures, std::tuple<float, float, float> wo, nb::handle wi, bool front) {
-            std::vector<ClosureSpec> specs;
-            size_t n = 0;
-            for (nb::handle item : closures) specs.push_back(read_closure(item, n++));
-            for (const ClosureSpec& c : specs) validate_closure(c, 0);
+            const Bsdf bsdf = test_bsdf(closures, wo, front);
             const auto ws = read_array<float>(wi, "wi", {-1, 3}, "a float32 array of shape (K, 3)");
             const size_t k = ws.size() / 3;
-            const std::vector<Texture> no_textures;
-            const Vec3 w(std::get<0>(wo), std::get<1>(wo), std::get<2>(wo));
-            const Bsdf bsdf(specs, no_textures, 0.f, 0.f, {0.f, 0.f, 1.f}, {0.f, 0.f, 1.f}, normalize(w), front);
             std::vector<float> f(3 * k), pdf(k);
             for (size_t i = 0; i < k; ++i) {
                 const Color c = bsdf.eval(Vec3(ws[3 * i], ws[3 * i + 1], ws[3 * i + 2]), pdf[i]);

@@ -19,12 +19,14 @@ VERSION = ".".join(map(str, bl_info["version"]))
 
 if "bpy" in locals():  # F8 / reload scripts: pick up edited modules
     import importlib
-    for _module in (properties, materials, export, core_bridge, core_loader, engine, ui):  # noqa: F821
+    for _module in (properties, lights, materials, export, reuse, core_bridge, core_loader, viewport,  # noqa: F821
+                    engine, ui):  # noqa: F821
         importlib.reload(_module)
 
 import bpy  # noqa: E402,F401
 
-from . import core_bridge, core_loader, engine, export, materials, properties, ui  # noqa: E402,F401
+from . import (core_bridge, core_loader, engine, export, lights, materials, properties, reuse, ui,  # noqa: E402,F401
+               viewport)
 
 _modules = (properties, engine, ui)
 

@@ -1,9 +1,12 @@
-"""The ADRRS render engine: F12 in Blender and `blender -b ... -E ADRRS`.
+"""The ADRRS render engine: F12 in Blender, `blender -b ... -E ADRRS`, and the viewport's Rendered shading.
 
 render() exports the depsgraph (export.py), hands the arrays to the core (core_bridge.py) and drives the
 core's background RenderSession: every 0.1 s it checks Esc (test_break), every second it shows the image
 so far, and it keeps the stats line and progress bar moving. Any error reaches the artist through
 self.report and ends the render cleanly; nothing here may take Blender down.
+
+view_update() / view_draw() serve the 3D viewport's Rendered shading through viewport.py (one
+ViewportRender per viewport engine, stopped when Blender frees the engine).
 """
 from __future__ import annotations
 
@@ -15,7 +18,7 @@ import bpy
 import numpy as np
 
 from . import core_bridge, core_loader
-from . import reuse
+from . import reuse, viewport
 from .export import ExportError, export_scene
 from .properties import core_settings_values
 
@@ -72,6 +75,53 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
     bl_use_postprocess = True       # compositor and sequencer work on our result
     bl_use_eevee_viewport = True    # material preview in the viewport uses EEVEE
     bl_use_shading_nodes_custom = False  # artists build materials from Blender's standard shader nodes
+
+    def __del__(self):
+        # Blender frees the viewport's engine when Rendered shading is left (or the area closes): stop
+        # its render and free the core scene now, not at some later garbage collection.
+        render = getattr(self, "_viewport_render", None)
+        if render is not None:
+            render.stop()
+
+    # ---- viewport (Rendered shading) ---------------------------------------------------------------------
+
+    def _viewport(self) -> "viewport.ViewportRender":
+        render = getattr(self, "_viewport_render", None)
+        if render is None:
+            render = self._viewport_render = viewport.ViewportRender()
+        return render
+
+    def view_update(self, context, depsgraph):
+        try:
+            self._viewport().sync(depsgraph)
+        except Exception as error:  # a bug of ours: say so in the viewport, keep Blender alive
+            traceback.print_exc()
+            self._viewport().fail(f"internal error ({type(error).__name__}): {error}")
+        viewport.ensure_timer()
+
+    def view_draw(self, context, depsgraph):
+        render = self._viewport()
+        try:
+            scene = depsgraph.scene
+            render.set_view(viewport.view_spec(context.region, context.region_data, context.space_data, scene))
+            # A new view's coarse level takes milliseconds: wait for it so this very redraw shows the new
+            # view (a software-GL redraw costs a tenth of a second; waiting for the next would double it).
+            render.poll(wait=viewport.FIRST_IMAGE_WAIT)
+            self.update_stats("", render.status())
+            if render.image is not None:
+                from .viewport_draw import DisplayTexture  # the GPU module: only where there is a window
+                display = getattr(self, "_display", None)
+                if display is None:
+                    display = self._display = DisplayTexture()
+                display.update(render.image, render.image_serial)
+                display.draw(self, scene, render.rect, context.region.height)
+                render.drawn(render.image_serial)
+        except Exception as error:
+            traceback.print_exc()
+            render.fail(f"internal error ({type(error).__name__}): {error}")
+        viewport.ensure_timer()
+
+    # ---- F12 and `blender -b` --------------------------------------------------------------------------
 
     def render(self, depsgraph):
         global last_render
@@ -185,6 +235,8 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         self._status(("Cancelled | " if cancelled else "Done | ") + (f"Skipped {short} | " if short else "") +
                      status_line(stats, values, time.monotonic() - started))
         return {"image": image, "stats": stats, "settings": values, "border": exported.camera.border,
+                # time.monotonic() when Esc was seen and when the render handed its image back
+                "break_seen_at": getattr(self, "_break_seen", None), "finished_at": time.monotonic(),
                 "cancelled": cancelled, "status_log": self._status_log, "display_updates": self._display_updates}
 
     def _drive(self, session, result, values, started):
@@ -199,6 +251,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         # "first pixel" (a re-render that reuses everything gets there in a few milliseconds).
         while not session.wait(POLL_SECONDS if complete_image is not None else FIRST_POLL_SECONDS):
             if self._break_requested():
+                self._break_seen = time.monotonic()
                 session.cancel()
                 cancelled = True
                 session.wait()
@@ -263,9 +316,11 @@ def register():
     bpy.utils.register_class(ADRRSRenderEngine)
     for panel in compatible_panels():
         panel.COMPAT_ENGINES.add(ADRRSRenderEngine.bl_idname)
+    viewport.register()
 
 
 def unregister():
+    viewport.unregister()
     for panel in compatible_panels():
         panel.COMPAT_ENGINES.discard(ADRRSRenderEngine.bl_idname)
     bpy.utils.unregister_class(ADRRSRenderEngine)

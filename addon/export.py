@@ -422,15 +422,17 @@ def export_camera(scene, camera_object, exported: ExportedScene) -> ExportedCame
 
 # ---- Everything ---------------------------------------------------------------------------------------
 
-def export_scene(depsgraph, check_cancel=None, memory=None, changes=None) -> ExportedScene:
+def export_scene(depsgraph, check_cancel=None, memory=None, changes=None, with_camera=True) -> ExportedScene:
     """Read a render depsgraph into an ExportedScene; raises ExportError for scenes the core cannot render.
-    memory/changes (reuse.py): what an earlier render read, and what changed since; None reads everything."""
+    memory/changes (reuse.py): what an earlier render read, and what changed since; None reads everything.
+    with_camera=False: the viewport, which renders its own view (viewport.py), needs no scene camera."""
     t0 = time.perf_counter()
     scene = depsgraph.scene_eval if hasattr(depsgraph, "scene_eval") else depsgraph.scene
     exported = ExportedScene()
     materials = MaterialTable(exported, memory, changes)
     materials.id_of(None)  # id 0: objects without a material
-    exported.camera = export_camera(scene, scene.camera, exported)
+    if with_camera:
+        exported.camera = export_camera(scene, scene.camera, exported)
     export_meshes(depsgraph, exported, materials, check_cancel, memory, changes)
     exported.background, environment, notes = describe_world(scene.world)
     if environment is not None:

@@ -1,7 +1,8 @@
 """The render settings artists and scripts set: ``scene.adrrs`` (saved in the .blend).
 
 The identifiers are a public interface (pipeline scripts set them): keep them stable. Each maps onto one
-field of the core's ``RenderSettings`` (see ``core_bridge.render_settings``).
+field of the core's ``RenderSettings`` (``core_settings_values`` below; ``viewport_samples`` is the
+viewport's ``samples``).
 """
 import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty
@@ -23,6 +24,10 @@ class ADRRSRenderSettings(bpy.types.PropertyGroup):
     samples: IntProperty(
         name="Samples", default=128, min=1, max=1 << 24, soft_max=8192,
         description="Samples per pixel; the render stops when every pixel has them (or at the time limit)")
+    viewport_samples: IntProperty(
+        name="Viewport Samples", default=1024, min=0, max=1 << 24, soft_max=8192,
+        description="Samples per pixel in the 3D viewport's Rendered shading; 0 = keep refining until the view "
+                    "changes or Rendered shading is left")
     time_limit: FloatProperty(
         name="Time Limit", default=0.0, min=0.0, soft_max=3600.0, subtype="TIME_ABSOLUTE", unit="TIME_ABSOLUTE",
         description="Stop rendering after this many seconds (0 = no limit); training counts in the time")

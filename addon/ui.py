@@ -1,5 +1,18 @@
-"""Render properties panels for ``scene.adrrs``."""
+"""Render Properties panels for ``scene.adrrs``, laid out as Cycles lays out its own: labels in a left
+column, fields on the right (Blender's property split), so labels are not cut off at the default
+Properties editor width.
+
+Every property of ``ADRRSRenderSettings`` is drawn by exactly one panel here; the panel tests
+(`blender_tests/test_ui.py`) check that with a recording layout and in a real Blender window.
+"""
 import bpy
+
+
+def property_split(layout):
+    """Blender's property-split layout (labels left, fields right), without animation decorators."""
+    layout.use_property_split = True
+    layout.use_property_decorate = False
+    return layout
 
 
 class ADRRSPanel:
@@ -12,20 +25,17 @@ class ADRRSPanel:
     def poll(cls, context):
         return context.engine in cls.COMPAT_ENGINES
 
-    def split_layout(self):
-        """Blender's property-split layout (labels left, fields right), no animation decorators."""
-        layout = self.split_layout()
-        return layout
-
 
 class ADRRS_PT_sampling(ADRRSPanel, bpy.types.Panel):
     bl_label = "Sampling"
 
     def draw(self, context):
-        layout = self.split_layout()
+        layout = property_split(self.layout)
         props = context.scene.adrrs
+        col = layout.column(align=True)  # "Render" and "Viewport" samples, as Cycles 2.8x labelled them
+        col.prop(props, "samples", text="Render")
+        col.prop(props, "viewport_samples", text="Viewport")
         col = layout.column()
-        col.prop(props, "samples")
         col.prop(props, "time_limit")
         col.prop(props, "seed")
         col.prop(props, "max_depth")
@@ -35,14 +45,26 @@ class ADRRS_PT_roulette(ADRRSPanel, bpy.types.Panel):
     bl_label = "Roulette and Splitting"
 
     def draw(self, context):
-        layout = self.split_layout()
+        layout = property_split(self.layout)
         props = context.scene.adrrs
-        layout.prop(props, "rr_mode")
+        layout.prop(props, "rr_mode", text="Roulette")
         col = layout.column()
         col.active = props.rr_mode == "ADRRS"
-        col.prop(props, "cache_resolution")
         col.prop(props, "window_width")
-        col.prop(props, "training_budget")
+        col.prop(props, "training_budget", text="Training")
+
+
+class ADRRS_PT_cache(ADRRSPanel, bpy.types.Panel):
+    bl_label = "Radiance Cache"
+    bl_parent_id = "ADRRS_PT_roulette"
+
+    def draw(self, context):
+        layout = property_split(self.layout)
+        props = context.scene.adrrs
+        layout.active = props.rr_mode == "ADRRS"
+        col = layout.column()
+        col.prop(props, "cache_resolution", text="Resolution")
+        col.prop(props, "cache_max_megabytes", text="Memory")
 
 
 class ADRRS_PT_advanced(ADRRSPanel, bpy.types.Panel):
@@ -51,14 +73,13 @@ class ADRRS_PT_advanced(ADRRSPanel, bpy.types.Panel):
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
-        layout = self.split_layout()
+        layout = property_split(self.layout)
         props = context.scene.adrrs
         layout.active = props.rr_mode == "ADRRS"
         col = layout.column()
         col.prop(props, "max_split")
         col.prop(props, "min_survival")
-        col.prop(props, "max_tree_copies")
-        col.prop(props, "cache_max_megabytes")
+        col.prop(props, "max_tree_copies", text="Max Copies")
 
 
 class ADRRS_PT_film(ADRRSPanel, bpy.types.Panel):
@@ -66,7 +87,7 @@ class ADRRS_PT_film(ADRRSPanel, bpy.types.Panel):
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
-        layout = self.split_layout()
+        layout = property_split(self.layout)
         props = context.scene.adrrs
         layout.prop(props, "pixel_filter")
         row = layout.row()
@@ -80,7 +101,7 @@ class ADRRS_PT_performance(ADRRSPanel, bpy.types.Panel):
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
-        layout = self.split_layout()
+        layout = property_split(self.layout)
         render = context.scene.render
         col = layout.column()
         col.prop(render, "threads_mode")
@@ -92,7 +113,8 @@ class ADRRS_PT_performance(ADRRSPanel, bpy.types.Panel):
         col.prop(render, "use_persistent_data", text="Persistent Data")
 
 
-classes = (ADRRS_PT_sampling, ADRRS_PT_roulette, ADRRS_PT_advanced, ADRRS_PT_film, ADRRS_PT_performance)
+classes = (ADRRS_PT_sampling, ADRRS_PT_roulette, ADRRS_PT_cache, ADRRS_PT_advanced, ADRRS_PT_film,
+           ADRRS_PT_performance)
 
 
 def register():

@@ -100,3 +100,39 @@ def run_blender_binary(script: str, *args, timeout: float = 600, reports_errors:
         env["ADRRS_SITE_PACKAGES"] = site.getsitepackages()[0]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     return _result(proc, f"`blender -b` script {script}", (0, 1) if reports_errors else (0,))
+
+
+class VirtualDisplay:
+    """A virtual X server (Xvfb) for Blender with a window; `with VirtualDisplay() as display:` gives its
+    DISPLAY string. Xvfb picks a free display number itself (-displayfd)."""
+
+    def __init__(self, width=1600, height=1000):
+        self.size = f"{width}x{height}x24"
+        self.proc = None
+
+    def __enter__(self) -> str:
+        exe = shutil.which("Xvfb")
+        if not exe:
+            message = "no Xvfb (Debian: apt-get install xvfb): the GUI tests need a virtual X server"
+            if os.environ.get("CI"):
+                pytest.fail(message + "; CI must install it")
+            pytest.skip(message)
+        read_end, write_end = os.pipe()
+        self.proc = subprocess.Popen([exe, "-displayfd", str(write_end), "-screen", "0", self.size, "-nolisten",
+                                      "tcp", "-noreset"], pass_fds=(write_end,), stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL)
+        os.close(write_end)
+        with os.fdopen(read_end) as pipe:
+            number = pipe.readline().strip()
+        if not number:
+            self.proc.kill()
+            pytest.fail("Xvfb started but reported no display number")
+        return f":{number}"
+
+    def __exit__(self, *exc):
+        if self.proc is not None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()

@@ -62,15 +62,30 @@ def engine(tmp):
     scene = cornell()
     last, error, _ = render(scene, os.path.join(tmp, "cornell.exr"))
     written = load_pixels(os.path.join(tmp, "cornell.exr"))
-    import addon_panel_probe  # noqa: F401  (lists the panels ADRRS shows)
+    import panel_layout_probe  # (lists the panels ADRRS shows)
     return {"engine": scene.render.engine, "error": error, "rendered": last is not None,
             "stats_spp": last["stats"]["samples_per_pixel"] if last else None,
             "max_abs_diff_written_vs_engine": float(np.abs(written - last["image"]).max()) if last else None,
             "image_mean": float(last["image"][..., :3].mean()) if last else None,
-            "panels": addon_panel_probe.panels_for("ADRRS"),
+            "panels": panel_layout_probe.panels_for("ADRRS"),
             "defaults": {k: getattr(bpy.types.Scene.bl_rna.properties["adrrs"].fixed_type.properties[k], "default", None)
                          for k in ("samples", "time_limit", "max_depth", "rr_mode", "cache_resolution",
                                    "window_width", "training_budget", "seed")}}
+
+
+@check
+def panels_draw(tmp):
+    """What each ADRRS panel draws (a recording layout), and the settings it should show."""
+    enable_addon(prefer_installed=False)
+    scene = cornell()
+    import panel_layout_probe
+    drawn = panel_layout_probe.draw_adrrs_panels(bpy.context)
+    settings = bpy.types.Scene.bl_rna.properties["adrrs"].fixed_type.properties
+    scene.render.engine = "CYCLES" if "CYCLES" in bpy.types.RenderSettings.bl_rna.properties["engine"].enum_items.keys() \
+        else "BLENDER_WORKBENCH"
+    other_engine = panel_layout_probe.draw_adrrs_panels(bpy.context)
+    return {"engine": "ADRRS", "drawn": drawn, "with_other_engine": sorted(other_engine),
+            "settings": sorted(k for k in settings.keys() if k not in ("rna_type", "name"))}  # PropertyGroup builtins
 
 
 @check

@@ -306,6 +306,15 @@ NB_MODULE(_core, m) {
           "Load Embree 4 from the given shared library (once per process). Returns a version description.");
     m.def("embree_loaded", &embree_loaded);
     m.def(
+        "session_counts",
+        [] {
+            nb::dict d;
+            d["alive"] = RenderSession::sessions_alive();
+            d["running"] = RenderSession::sessions_running();
+            return d;
+        },
+        "RenderSessions of this process that exist ('alive') and whose render threads run ('running').");
+    m.def(
         "sample_pixel_filter",
         [](const std::string& filter, float width, nb::handle u) {
             const auto values = read_array<float>(u, "u", {-1}, "a float32 array of shape (K,)");
@@ -737,6 +746,8 @@ NB_MODULE(_core, m) {
         .def_rw("transparent_background", &RenderSettings::transparent_background)
         .def_rw("record_rays", &RenderSettings::record_rays)
         .def_rw("time_limit", &RenderSettings::time_limit, "Seconds; 0 = no limit.")
+        .def_rw("max_pass_samples", &RenderSettings::max_pass_samples,
+                "Largest pass in samples per pixel (passes grow 1, 1, 2, 4, ... up to it).")
         .def_rw("window_width", &RenderSettings::window_width)
         .def_rw("cache_resolution", &RenderSettings::cache_resolution,
                 "Radiance cache cells along the longest axis of the scene bounds.")

@@ -11,7 +11,6 @@ namespace adrrs {
 
 namespace {
 constexpr uint32_t kTileSize = 16;
-constexpr uint32_t kMaxPassSamples = 16;
 
 CacheSettings cache_settings(const RenderSettings& s, const CompiledScene& scene) {
     CacheSettings c;
@@ -23,20 +22,22 @@ CacheSettings cache_settings(const RenderSettings& s, const CompiledScene& scene
     return c;
 }
 
-// The pass schedule: 1, 1, 2, 4, ... kMaxPassSamples samples per pass; a training pass ends exactly on
-// the training budget. Shared by the render loop and the planned pass count the progress display shows.
+// The pass schedule: 1, 1, 2, 4, ... max_pass_samples per pass; a training pass ends exactly on the
+// training budget. Shared by the render loop and the planned pass count the progress display shows.
 uint32_t pass_end(uint32_t first, uint32_t size, bool training, uint32_t budget, uint32_t samples) {
     uint32_t end = std::min(samples, first + size);
     return training ? std::min(end, budget) : end;
 }
 
-uint32_t next_pass_size(uint32_t end, uint32_t size) { return end > 1 ? std::min(kMaxPassSamples, size * 2) : size; }
+uint32_t next_pass_size(uint32_t end, uint32_t size, uint32_t max_size) {
+    return end > 1 ? std::min(max_size, size * 2) : size;
+}
 
-uint32_t count_training_passes(uint32_t budget, uint32_t samples) {
+uint32_t count_training_passes(uint32_t budget, uint32_t samples, uint32_t max_size) {
     uint32_t passes = 0;
     for (uint32_t first = 0, size = 1; first < budget; ++passes) {
         first = pass_end(first, size, true, budget, samples);
-        size = next_pass_size(first, size);
+        size = next_pass_size(first, size, max_size);
     }
     return passes;
 }
@@ -54,6 +55,8 @@ RenderSettings effective_settings(const RenderSettings& s, const CompiledScene& 
     return out;
 }
 }  // namespace
+
+std::atomic<uint32_t> RenderSession::alive_{0}, RenderSession::running_{0};
 
 std::string TrainedAdjoint::mismatch(const CompiledScene* s, const Camera& c, const RenderSettings& r) const {
     if (s != scene.get()) return "the scene changed";
@@ -118,12 +121,13 @@ RenderSession::~RenderSession() {
 void RenderSession::start() {
     if (started_.exchange(true)) throw std::runtime_error("this render session was already started");
     thread_count_ = settings_.threads ? settings_.threads : std::max(1u, std::thread::hardware_concurrency());
-    training_passes_ = count_training_passes(settings_.training_samples(), settings_.samples);
+    training_passes_ = count_training_passes(settings_.training_samples(), settings_.samples, settings_.max_pass_samples);
     start_time_ = std::chrono::steady_clock::now();
     deadline_ = settings_.time_limit > 0.0
                     ? start_time_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                         std::chrono::duration<double>(settings_.time_limit))
                     : std::chrono::steady_clock::time_point::max();
+    running_.fetch_add(1);
     coordinator_ = std::thread([this] { run(); });
 }
 
@@ -239,7 +243,7 @@ void RenderSession::run() {
                 }
             }
             first = end;
-            pass = next_pass_size(end, pass);
+            pass = next_pass_size(end, pass, settings_.max_pass_samples);
         }
     } catch (const std::exception& e) {
         error = e.what();
@@ -256,6 +260,7 @@ void RenderSession::run() {
         training_samples_ = completed_spp_.load();
     }
     finished_.store(true);
+    running_.fetch_sub(1);
     finished_cv_.notify_all();
 }
 

@@ -95,7 +95,20 @@ public:
     // Why a prior given to the constructor was not used (empty: none given, or used).
     const std::string& prior_mismatch() const { return prior_note_; }
 
+    // Sessions of this process that exist, and those whose render threads run: what the add-on's tests
+    // check after the artist leaves the viewport's Rendered mode (nothing may keep running or stay alive).
+    static uint32_t sessions_alive() { return alive_.load(); }
+    static uint32_t sessions_running() { return running_.load(); }
+
 private:
+    static std::atomic<uint32_t> alive_, running_;
+    // Counts this session in alive_ from its first member's construction to its last member's destruction
+    // (also when the constructor throws).
+    struct AliveCount {
+        AliveCount() { alive_.fetch_add(1); }
+        ~AliveCount() { alive_.fetch_sub(1); }
+    };
+
     void run();
     void render_pass(uint32_t first_sample, uint32_t end_sample, bool training);
     void render_tiles(uint32_t first_sample, uint32_t end_sample, bool training, std::atomic<uint32_t>& next_tile,
@@ -105,6 +118,7 @@ private:
     bool should_stop();
     uint32_t num_tiles() const;
 
+    AliveCount alive_count_;
     std::shared_ptr<const CompiledScene> scene_;
     std::string skipped_training_;  // before settings_: effective_settings() fills it
     Camera camera_;

@@ -30,6 +30,9 @@ struct RenderSettings {
     bool transparent_background = false;  // background contributes nothing; alpha = coverage
     uint64_t record_rays = 0;       // benchmark hook: keep the first N rays the tracer casts
     double time_limit = 0.0;        // seconds; 0 = none. The render stops (like cancel) when it is reached
+    // Largest pass (samples per pixel added to the whole image at once; passes grow 1, 1, 2, 4, ... up to
+    // it). Between passes the image is complete; the viewport uses 1 so it refines evenly.
+    uint32_t max_pass_samples = 16;
 
     // ---- ADRRS (roulette = adrrs) ----
     float window_width = 5.f;            // s: the window spans [2I/(1+s), 2sI/(1+s)] of expected contribution
@@ -54,7 +57,8 @@ struct RenderSettings {
     // the weight window and its caps (and the thread count, which never changes a result) must match.
     bool same_training(const RenderSettings& o) const {
         return samples == o.samples && seed == o.seed && max_depth == o.max_depth && roulette == o.roulette &&
-               rr_min_depth == o.rr_min_depth && filter == o.filter && filter_width == o.filter_width &&
+               rr_min_depth == o.rr_min_depth && max_pass_samples == o.max_pass_samples && filter == o.filter &&
+               filter_width == o.filter_width &&
                transparent_background == o.transparent_background && time_limit == o.time_limit &&
                cache_resolution == o.cache_resolution && cache_directions == o.cache_directions &&
                cache_min_samples == o.cache_min_samples && cache_max_megabytes == o.cache_max_megabytes &&
@@ -75,6 +79,7 @@ struct RenderSettings {
         if (samples == 0) fail("samples must be at least 1");
         if (samples > (1u << 24)) fail("samples above 16777216");
         if (max_depth > 1024) fail("max_depth above 1024");
+        if (max_pass_samples < 1 || max_pass_samples > 4096) fail("max_pass_samples must be in [1, 4096]");
         if (threads > 1024) fail("threads above 1024");
         if (record_rays > (uint64_t(1) << 28)) fail("record_rays above 2^28");
         if (!(filter_width > 0.f && filter_width <= 16.f)) fail("filter_width must be in (0, 16] pixels");

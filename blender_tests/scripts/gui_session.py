@@ -1,0 +1,351 @@
+"""An artist's session in Blender 3.4 *with a window* (under a virtual X server), driven from a timer:
+the installed ADRRS add-on, the Properties tabs an artist opens, Rendered shading in the viewport, F12
+and Esc. Started by blender_tests/test_gui.py as
+
+    blender FILE.blend --python gui_session.py -- OUT_DIR
+
+Esc is a real key press on the X server (xdotool, through the X test extension), so it reaches Blender
+the way a keyboard's does (Blender stops renders on Esc as it reads X events). Every step prints
+'ADRRS_STEP <name>' to stderr before it runs, so the test can attribute the Python errors Blender prints
+while drawing (it prints them and carries on) to the step that drew. Screenshots go to OUT_DIR; the facts
+go to stdout as one 'ADRRS_RESULT <json>' line, and Blender quits (exit code 1 if the script failed).
+"""
+import json
+import os
+import sys
+import time
+import traceback
+
+import bpy
+import numpy as np
+
+OUT = sys.argv[sys.argv.index("--") + 1] if "--" in sys.argv else os.getcwd()
+ENGINE = "ADRRS"
+RESULT = {"steps": [], "errors": []}
+REDRAW_SECONDS = 0.8  # a window redraw under software OpenGL takes 0.1-0.4 s; give it a few
+
+
+def step(name):
+    print(f"ADRRS_STEP {name}", file=sys.stderr, flush=True)
+    RESULT["steps"].append(name)
+
+
+def addon_module():
+    for name in ("adrrs", "bl_ext.user_default.adrrs"):
+        if name in sys.modules:
+            return sys.modules[name]
+    raise RuntimeError("the ADRRS add-on is not loaded (installed and enabled in this profile?)")
+
+
+def main_window():
+    return bpy.context.window_manager.windows[0]
+
+
+def area_of(kind, window=None):
+    window = window or main_window()
+    return next((a for a in window.screen.areas if a.type == kind), None)
+
+
+def screenshot(name, window=None, area=None):
+    """Save a screenshot of a window (or one of its areas) as OUT/name.png; returns it as an RGB array."""
+    window = window or main_window()
+    path = os.path.join(OUT, f"{name}.png")
+    override = {"window": window, "screen": window.screen}
+    if area is not None:
+        override.update(area=area, region=next(r for r in area.regions if r.type == "WINDOW"))
+        with bpy.context.temp_override(**override):
+            bpy.ops.screen.screenshot_area(filepath=path)
+    else:
+        area = window.screen.areas[0]
+        override.update(area=area)
+        with bpy.context.temp_override(**override):
+            bpy.ops.screen.screenshot(filepath=path)
+    return load_png(path)
+
+
+def load_png(path):
+    image = bpy.data.images.load(path)
+    w, h = image.size
+    pixels = np.empty(w * h * image.channels, np.float32)
+    image.pixels.foreach_get(pixels)
+    bpy.data.images.remove(image)
+    return (pixels.reshape(h, w, -1)[::-1, :, :3] * 255.0).round()  # rows top to bottom, 0..255
+
+
+def redraw_all():
+    for window in bpy.context.window_manager.windows:
+        for area in window.screen.areas:
+            area.tag_redraw()
+
+
+def open_all_panels():
+    """Re-register the Properties panels ADRRS shows without DEFAULT_CLOSED, so their draw() runs.
+
+    Blender draws the contents of open panels only; several of ours (Advanced, Film, Performance) and
+    many of Blender's start closed. The draw code is unchanged, only the panels' initial state."""
+    panels = [p for p in bpy.types.Panel.__subclasses__() if getattr(p, "bl_space_type", "") == "PROPERTIES"
+              and ENGINE in (getattr(p, "COMPAT_ENGINES", None) or ())]
+    by_id = {getattr(p, "bl_idname", p.__name__): p for p in bpy.types.Panel.__subclasses__()}
+
+    def depth(panel):
+        parent = getattr(panel, "bl_parent_id", "")
+        return 0 if not parent or parent not in by_id else 1 + depth(by_id[parent])
+
+    closed = {p for p in panels if "DEFAULT_CLOSED" in getattr(p, "bl_options", set())}
+    # Children of a re-registered panel must be registered again after it.
+    todo = set(closed)
+    for p in bpy.types.Panel.__subclasses__():
+        parent = getattr(p, "bl_parent_id", "")
+        while parent in by_id:
+            if by_id[parent] in closed:
+                todo.add(p)
+                break
+            parent = getattr(by_id[parent], "bl_parent_id", "")
+    ordered = sorted(todo, key=depth)
+    for panel in reversed(ordered):
+        bpy.utils.unregister_class(panel)
+    for panel in ordered:
+        if panel in closed:
+            panel.bl_options = set(panel.bl_options) - {"DEFAULT_CLOSED"}
+        bpy.utils.register_class(panel)
+    return sorted(p.__name__ for p in closed)
+
+
+def label_widths():
+    """Widths in pixels of the labels our panels draw (recorded by the panel-draw probe), with Blender's
+    UI font at this UI scale, and of Cycles-length reference labels."""
+    import blf
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import panel_layout_probe
+    scale = bpy.context.preferences.system.ui_scale
+    blf.size(0, 11 * scale)  # the UI font size at this scale (the dpi argument of 3.x is deprecated)
+    labels = sorted({item["label"] for items in panel_layout_probe.draw_adrrs_panels(bpy.context).values()
+                     for item in items if item.get("label")})
+    return {label: blf.dimensions(0, label)[0] for label in labels}, scale
+
+
+def steps():
+    """The session, one step after another; each `yield seconds` lets Blender run (draw) meanwhile."""
+    yield 1.0
+    addon = addon_module()
+    core = addon.core_loader.core()
+    scene = bpy.context.scene
+    RESULT["addon_file"] = addon.__file__
+    RESULT["blender"] = bpy.app.version_string
+    scene.render.engine = ENGINE  # what picking it in the Render Engine menu does
+    RESULT["engine"] = scene.render.engine
+
+    # A lamp (the Cornell box is lit by an emissive quad) so the Light tab has something to draw.
+    light_data = bpy.data.lights.new("lamp", "POINT")
+    light_data.energy = 5.0
+    lamp = bpy.data.objects.new("lamp", light_data)
+    lamp.location = (0.0, -0.5, 1.7)
+    scene.collection.objects.link(lamp)
+    mesh = bpy.data.objects["tall_block"]
+
+    # ---- 1. The Properties editor: every tab ADRRS touches, all panels open ------------------------
+    step("open panels")
+    RESULT["opened_panels"] = open_all_panels()
+    props_area = area_of("PROPERTIES")
+    RESULT["properties_width"] = props_area.width
+    space = props_area.spaces.active
+    tabs = [("RENDER", None), ("OUTPUT", None), ("VIEW_LAYER", None), ("WORLD", None), ("DATA", lamp),
+            ("DATA", scene.camera), ("MATERIAL", mesh)]
+    for context, obj in tabs:
+        name = f"tab {context.lower()}" + (f" ({obj.type.lower()})" if obj else "")
+        step(name)
+        if obj is not None and bpy.context.view_layer.objects.active != obj:
+            bpy.context.view_layer.objects.active = obj
+            obj.select_set(True)
+            props_area.tag_redraw()
+            yield REDRAW_SECONDS  # the editor lists an object's tabs once it has redrawn with it active
+        space.context = context
+        props_area.tag_redraw()
+        yield REDRAW_SECONDS
+        shot = name.replace(" ", "_").replace("(", "").replace(")", "")
+        screenshot(f"properties_{shot}", area=props_area)
+        RESULT.setdefault("tabs", []).append({"tab": context, "shown": space.context})
+    step("render tab again")
+    space.context = "RENDER"
+    props_area.tag_redraw()
+    yield REDRAW_SECONDS
+    screenshot("properties_render_panels", area=props_area)
+    widths, scale = label_widths()
+    RESULT["label_widths"], RESULT["ui_scale"] = widths, scale
+
+    # ---- 2. The viewport in Rendered shading, looking through the camera ----------------------------
+    step("viewport rendered")
+    view = area_of("VIEW_3D")
+    view_space = view.spaces.active
+    view_space.region_3d.view_perspective = "CAMERA"
+    view_space.shading.type = "RENDERED"
+    view.tag_redraw()
+    viewport = addon.viewport
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 20.0:
+        yield 0.5
+        renders = viewport.live()
+        if renders and renders[0].session is not None and renders[0].divisor == 1 and \
+                renders[0].session.stats()["samples_per_pixel"] >= 2:
+            break
+    yield REDRAW_SECONDS
+    render = viewport.live()[0]
+    RESULT["viewport_first"] = {"first_image_seconds": render.first_image_seconds,
+                                "first_draw_seconds": render.first_draw_seconds, "status": render.status(),
+                                "error": render.error, "updates": list(render.update_log)}
+    before = screenshot("viewport_cornell", area=view)
+    RESULT["viewport_region"] = region_box(view)
+    RESULT["walls"] = wall_stats(before)
+
+    # View changes: orbit a little (out of the camera), several times; nothing is exported again.
+    step("viewport view changes")
+    from mathutils import Quaternion
+    view_space.region_3d.view_perspective = "PERSP"
+    yield REDRAW_SECONDS
+    syncs_before = len(render.update_log)
+    timings = []
+    for _ in range(6):
+        region_3d = view_space.region_3d
+        region_3d.view_rotation = Quaternion((0.0, 0.0, 1.0), 0.04) @ region_3d.view_rotation
+        changed = time.monotonic()
+        view.tag_redraw()
+        yield REDRAW_SECONDS
+        timings.append({"restart_to_image": render.first_image_seconds,
+                        "restart_to_draw": render.first_draw_seconds,
+                        "change_to_draw": (render.first_drawn_at - changed) if render.first_drawn_at else None})
+    RESULT["view_changes"] = {"timings": timings, "syncs": len(render.update_log) - syncs_before,
+                              "restarts": render.restarts}
+    view_space.region_3d.view_perspective = "CAMERA"
+    yield 3.0
+
+    # A moved light (the ceiling's emitter) re-exports no mesh and changes the image.
+    step("viewport move light")
+    before = screenshot("viewport_before_move", area=view)
+    emitter = bpy.data.objects["light"]
+    emitter.location.x += 0.6
+    t0 = time.monotonic()
+    yield 4.0
+    after = screenshot("viewport_light_moved", area=view)
+    RESULT["light_move"] = {"update": render.update_log[-1] if render.update_log else None,
+                            "before": wall_stats(before), "after": wall_stats(after),
+                            "first_image_seconds": render.first_image_seconds}
+    emitter.location.x -= 0.6
+
+    # A material tweak: the red wall turns blue.
+    step("viewport material change")
+    material = bpy.data.materials["red"]
+    node = next(n for n in material.node_tree.nodes if n.type in ("BSDF_DIFFUSE", "BSDF_PRINCIPLED"))
+    node.inputs[0].default_value = (0.05, 0.1, 0.7, 1.0)
+    yield 4.0
+    blue = screenshot("viewport_material_changed", area=view)
+    RESULT["material_change"] = {"update": render.update_log[-1] if render.update_log else None,
+                                 "walls": wall_stats(blue)}
+    node.inputs[0].default_value = (0.63, 0.065, 0.05, 1.0)
+    yield 2.0
+
+    # Leaving Rendered shading stops the core and frees what the viewport held.
+    step("viewport leave")
+    counts_rendering = core.session_counts()
+    view_space.shading.type = "SOLID"
+    view.tag_redraw()
+    yield 1.5
+    RESULT["leave"] = {"while_rendering": counts_rendering, "after": core.session_counts(),
+                       "live_renders_with_scene": sum(r.core_scene is not None for r in viewport.live())}
+
+    # ---- 3. F12: the Render Result refines in its window; Esc stops it, the image stays -------------
+    step("f12")
+    scene.adrrs.samples = 1 << 16  # far more than the seconds this step waits
+    scene.adrrs.time_limit = 0.0
+    window = main_window()
+    with bpy.context.temp_override(window=window, area=view, region=next(r for r in view.regions
+                                                                          if r.type == "WINDOW")):
+        bpy.ops.render.render("INVOKE_DEFAULT")
+    yield 0.5
+    render_window = next((w for w in bpy.context.window_manager.windows if w != window), window)
+    RESULT["render_window"] = render_window != window
+    shots = []
+    for k in range(3):
+        yield 2.5
+        shots.append(screenshot(f"render_window_{k}", window=render_window))
+    RESULT["f12_running_before_esc"] = bpy.app.is_job_running("RENDER")
+    step("esc")
+    pressed = time.monotonic()
+    press_key("Blender Render", "Escape")
+    while bpy.app.is_job_running("RENDER") and time.monotonic() - pressed < 5.0:
+        yield 0.05
+    RESULT["esc_to_stop_seconds"] = time.monotonic() - pressed
+    RESULT["f12_running_after_esc"] = bpy.app.is_job_running("RENDER")
+    yield REDRAW_SECONDS
+    kept = screenshot("render_window_after_esc", window=render_window)
+    last = addon.engine.last_render
+    RESULT["f12"] = {
+        "frames_differ": [float(np.abs(shots[k + 1] - shots[k]).mean()) for k in range(len(shots) - 1)],
+        "kept_vs_last": float(np.abs(kept - shots[-1]).mean()),
+        "kept_mean": float(kept.mean()),
+        "cancelled": None if last is None else last["cancelled"],
+        "spp": None if last is None else last["stats"]["samples_per_pixel"],
+        "display_updates": None if last is None else last["display_updates"],
+        "image_mean": None if last is None else float(last["image"][..., :3].mean()),
+        "status_log_tail": [] if last is None else last["status_log"][-3:],
+        "esc_to_break_seen": None if last is None or last["break_seen_at"] is None else last["break_seen_at"] - pressed,
+        "break_seen_to_finished": None if last is None or last["break_seen_at"] is None
+        else last["finished_at"] - last["break_seen_at"],
+    }
+    screenshot("window_after_render")
+    step("done")
+
+
+def press_key(window_title, key):
+    """A real key press on the X server, in the newest top-level window titled window_title."""
+    import subprocess
+    ids = subprocess.run(["xdotool", "search", "--name", window_title], capture_output=True, text=True,
+                         check=True).stdout.split()
+    subprocess.run(["xdotool", "windowfocus", "--sync", ids[-1], "key", key], check=True, timeout=10)
+
+
+def region_box(area):
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    return {"x": region.x - area.x, "y": region.y - area.y, "width": region.width, "height": region.height}
+
+
+def wall_stats(rgb):
+    """Where the red and the green wall are in a screenshot: pixel counts and mean x of each."""
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    red = (r > 90) & (r > 2.0 * g) & (r > 2.0 * b)
+    green = (g > 70) & (g > 1.6 * r) & (g > 1.3 * b)
+    blue = (b > 70) & (b > 1.6 * r) & (b > 1.3 * g)
+    xs = np.arange(rgb.shape[1])[None, :]
+
+    def centre(mask):
+        return float((mask * xs).sum() / mask.sum()) if mask.any() else None
+    h, w = rgb.shape[:2]
+    left, right = rgb[:, : w // 2].mean(), rgb[:, w // 2:].mean()
+    return {"red": int(red.sum()), "green": int(green.sum()), "blue": int(blue.sum()), "red_x": centre(red),
+            "green_x": centre(green), "blue_x": centre(blue), "width": w, "pixels": h * w,
+            "left_mean": float(left), "right_mean": float(right), "mean": float(rgb.mean())}
+
+
+def run():
+    runner = steps()
+
+    def tick():
+        try:
+            return next(runner)
+        except StopIteration:
+            finish(0)
+        except Exception:
+            RESULT["errors"].append(traceback.format_exc())
+            traceback.print_exc()
+            finish(1)
+        return None
+
+    bpy.app.timers.register(tick, first_interval=0.5)
+
+
+def finish(code):
+    print("ADRRS_RESULT " + json.dumps(RESULT, default=str), flush=True)
+    sys.stdout.flush()
+    os._exit(code)  # at once: quitting through the UI would ask about the unsaved file
+
+
+run()

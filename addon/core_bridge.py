@@ -7,13 +7,6 @@ import numpy as np
 def build_core_scene(core, exported):
     """A core Scene from exported arrays. The core validates the arrays; its ValueError names the mesh."""
     scene = core.Scene()
-    texture_ids = [scene.add_texture(t.pixels, srgb=t.srgb, wrap=t.wrap, filter=t.filter) for t in exported.textures]
-    for m in exported.materials:
-        if m.kind == "emission":
-            scene.add_material("emission", emission=tuple(m.emission), name=m.name)
-        else:
-            scene.add_material("surface", emission=tuple(m.emission), name=m.name,
-                               closures=[c.core_dict(texture_ids) for c in m.closures])
     mesh_ids = []
     for mesh in exported.meshes:
         try:
@@ -23,6 +16,27 @@ def build_core_scene(core, exported):
             raise ValueError(f"Object '{mesh.name}': {error}") from error
     for mesh_index, matrix in exported.instances:
         scene.add_instance(mesh_ids[mesh_index], matrix)
+    add_shading(scene, exported)
+    return scene
+
+
+def replace_shading(scene, exported):
+    """The same core Scene with the exported materials, lamps and world instead of its own: for an edit
+    that left every mesh array and placement as it was (reuse.same_geometry), so the BVH stays."""
+    scene.clear_shading()
+    add_shading(scene, exported)
+    return scene
+
+
+def add_shading(scene, exported):
+    """Textures, materials, lamps and the world of an exported scene into a core Scene."""
+    texture_ids = [scene.add_texture(t.pixels, srgb=t.srgb, wrap=t.wrap, filter=t.filter) for t in exported.textures]
+    for m in exported.materials:
+        if m.kind == "emission":
+            scene.add_material("emission", emission=tuple(m.emission), name=m.name)
+        else:
+            scene.add_material("surface", emission=tuple(m.emission), name=m.name,
+                               closures=[c.core_dict(texture_ids) for c in m.closures])
     for lamp in exported.lamps:
         try:
             scene.add_lamp(lamp.kind, **lamp.params)
@@ -33,7 +47,6 @@ def build_core_scene(core, exported):
     if env is not None:
         scene.set_environment(env.pixels, srgb=env.srgb, strength=tuple(env.strength), rotation=env.rotation,
                               filter=env.filter)
-    return scene
 
 
 def build_core_camera(core, c):

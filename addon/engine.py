@@ -203,6 +203,9 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         if memory is not None and memory.core_scene is not None and signature == memory.signature:
             core_scene = memory.core_scene
             skipped.append("BVH: the scene is unchanged since the last render, reused")
+        elif memory is not None and memory.core_scene is not None and reuse.same_geometry(signature, memory.signature):
+            core_scene = core_bridge.replace_shading(memory.core_scene, exported)
+            skipped.append("BVH: only materials, lamps or the world changed since the last render, reused")
         else:
             self._status(f"Building the BVH ({exported.triangles:,} triangles)")
             core_scene = core_bridge.build_core_scene(core, exported)

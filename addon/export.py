@@ -340,7 +340,13 @@ def _export_object_mesh(obj, materials: MaterialTable, exported: ExportedScene, 
         if len(arrays.triangles) and bad.any():
             raise ExportError(f"Object '{obj.name}' has {int(bad.sum())} vertices with NaN or infinite "
                               f"coordinates (first: vertex {int(np.argmax(bad))}); fix or delete them")
-        cached = CachedMesh(arrays)
+        previous = memory.meshes.get(stable) if memory is not None and slot_materials is not None else None
+        if previous is not None and same_arrays(previous.local, arrays):
+            # Blender flagged the geometry (a material edit can) but it is what was read last time: keep
+            # the same arrays, so the core keeps its BVH.
+            cached = previous
+        else:
+            cached = CachedMesh(arrays)
         if memory is not None and slot_materials is not None:
             kept[stable] = cached
     else:
@@ -350,6 +356,16 @@ def _export_object_mesh(obj, materials: MaterialTable, exported: ExportedScene, 
         return None
     exported.meshes.append(cached.placed(ids))
     return len(exported.meshes) - 1
+
+
+def same_arrays(a: ExportedMesh, b: ExportedMesh) -> bool:
+    """The same triangulated geometry, normals, UVs and slot indices (bit for bit)."""
+    def same(x, y):
+        if x is None or y is None:
+            return x is None and y is None
+        return x.shape == y.shape and x.dtype == y.dtype and np.array_equal(x, y)
+    return all(same(getattr(a, f), getattr(b, f)) for f in ("positions", "triangles", "material_ids", "normals",
+                                                              "uvs"))
 
 
 @dataclass

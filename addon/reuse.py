@@ -96,3 +96,9 @@ def scene_signature(exported) -> tuple:
     world = (exported.background, None if env is None else
              (env.name, id(env.pixels), env.srgb, env.strength, env.rotation.tobytes(), env.filter))
     return (materials, meshes, instances, textures, lamps, world)
+
+
+def same_geometry(signature, other) -> bool:
+    """Two scene signatures with the same meshes and placements: only shading (materials, textures,
+    lamps, world) differs, which the core swaps without rebuilding its BVH (core_bridge.replace_shading)."""
+    return bool(signature) and bool(other) and signature[1:3] == other[1:3]

@@ -16,8 +16,9 @@ The engine's ``view_update`` / ``view_draw`` (engine.py) hand each viewport's de
   tuned) begins again whenever the view or the scene changes. Its first pass is classic roulette and
   unreliable cache entries fall back to it, the same expected image; the status line says which.
 - **Reuse**: a view change re-exports nothing and keeps the core scene and its BVH; a depsgraph update
-  re-reads only objects whose geometry changed (reuse.py's memory, as for re-renders) and keeps the core
-  scene when the exported scene is the same. ``update_log`` records what each update did.
+  re-reads only objects whose geometry changed (reuse.py's memory, as for re-renders), keeps the core
+  scene when the exported scene is the same, and swaps only materials, lamps and world when meshes and
+  placements are unchanged (the BVH stays). ``update_log`` records what each update did.
 - **Nothing left running**: ``stop()`` cancels the render and drops the core scene; the engine calls it
   when Blender frees the viewport engine, and ``poll_all`` also stops every viewport render once no
   3D view shows Rendered shading (the safety net for a file closed or the add-on disabled).
@@ -213,17 +214,21 @@ class ViewportRender:
             if changes is not None and changes.everything:
                 self.memory, changes = reuse.RenderMemory(), None
             exported = export_scene(depsgraph, memory=self.memory, changes=changes, with_camera=False)
-            scene = depsgraph.scene_eval if hasattr(depsgraph, "scene_eval") else depsgraph.scene
+            scene = depsgraph.scene  # the original: its settings as the artist set them (F12 reads them so too)
             values = viewport_settings_values(scene.adrrs, scene.render)
             if not exported.has_light():
                 values.update(samples=1, max_depth=1, roulette="classic", training_fraction=1.0)
             signature = reuse.scene_signature(exported)
             exported_seconds = time.perf_counter() - t0
-            if first or signature != self.signature:
-                self.core_scene = core_bridge.build_core_scene(core, exported)
-                scene_state = "built" if first else "rebuilt"
-            else:
+            if first or self.core_scene is None:
+                self.core_scene, scene_state = core_bridge.build_core_scene(core, exported), "built"
+            elif signature == self.signature:
                 scene_state = "kept"
+            elif reuse.same_geometry(signature, self.signature):
+                core_bridge.replace_shading(self.core_scene, exported)  # the BVH stays
+                scene_state = "shading replaced"
+            else:
+                self.core_scene, scene_state = core_bridge.build_core_scene(core, exported), "rebuilt"
         except (ExportError, core_loader.CoreUnavailable, ValueError, TypeError, RuntimeError) as error:
             self.fail(str(error))
             return
@@ -343,7 +348,9 @@ class ViewportRender:
         values = self.values
         target = "unlimited" if values["samples"] >= UNLIMITED_SAMPLES else str(values["samples"])
         parts = [f"Sample {stats['samples_per_pixel']}/{target}"]
-        if stats["training"]:
+        if stats["passes_done"] == 0 and not stats["training"]:
+            pass  # starting: the roulette the render uses shows once it knows
+        elif stats["training"]:
             total = max(1, stats["adrrs"]["training_passes"])
             parts.insert(0, f"Training {min(stats['passes_done'] + 1, total)}/{total} (classic roulette "
                             "where the cache is not yet reliable)")

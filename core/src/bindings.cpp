@@ -649,6 +649,11 @@ NB_MODULE(_core, m) {
             "set_background",
             [](Scene& s, std::tuple<float, float, float> rgb) { s.set_background(read_color(rgb, "background", false)); },
             nb::arg("radiance"))
+        .def("clear_shading", &Scene::clear_shading,
+             "Forget materials, lamps, textures and the world but keep meshes and instances: the next render "
+             "reuses the acceleration structure (add the new materials, lamps and world first).")
+        .def_prop_ro("geometry_builds", &Scene::geometry_builds,
+                     "How many times this scene built its acceleration structure.")
         .def_prop_ro("num_meshes", &Scene::num_meshes)
         .def_prop_ro("num_instances", &Scene::num_instances)
         .def_prop_ro("num_materials", &Scene::num_materials)

@@ -7,6 +7,7 @@ namespace adrrs {
 uint32_t Scene::add_mesh(Mesh mesh) {
     meshes_.push_back(std::move(mesh));
     compiled_.reset();
+    geometry_.reset();
     return uint32_t(meshes_.size() - 1);
 }
 
@@ -20,6 +21,7 @@ uint32_t Scene::add_instance(uint32_t mesh, const Transform& to_world) {
                                     "); a zero scale flattens the object");
     instances_.push_back({mesh, to_world, to_world.normal_matrix()});
     compiled_.reset();
+    geometry_.reset();
     return uint32_t(instances_.size() - 1);
 }
 
@@ -53,6 +55,15 @@ void Scene::set_environment(std::shared_ptr<const EnvironmentMap> environment) {
     compiled_.reset();
 }
 
+void Scene::clear_shading() {
+    materials_.clear();
+    lamps_.clear();
+    textures_.clear();
+    background_ = Color(0.f);
+    environment_.reset();
+    compiled_.reset();
+}
+
 std::shared_ptr<const CompiledScene> Scene::compile() const {
     if (compiled_) return compiled_;
     for (const Mesh& mesh : meshes_)
@@ -74,54 +85,63 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
             throw std::invalid_argument("material '" + m.name + "' combines more than " +
                                         std::to_string(Bsdf::kMaxLobes) + " BSDF lobes (a Principled BSDF counts 4)");
     }
-    compiled_ = std::make_shared<CompiledScene>(meshes_, instances_, materials_, lamps_, textures_, background_,
-                                                environment_);
+    if (!geometry_) {
+        geometry_ = std::make_shared<const SceneGeometry>(meshes_, instances_);
+        ++geometry_builds_;
+    }
+    compiled_ = std::make_shared<CompiledScene>(geometry_, materials_, lamps_, textures_, background_, environment_);
     return compiled_;
 }
 
-CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> instances,
-                             std::vector<Material> materials, std::vector<Lamp> lamps, std::vector<Texture> textures,
-                             Color background, std::shared_ptr<const EnvironmentMap> environment)
-    : meshes_(std::move(meshes)),
-      instances_(std::move(instances)),
+SceneGeometry::SceneGeometry(std::vector<Mesh> meshes_in, std::vector<Instance> instances_in)
+    : meshes(std::move(meshes_in)), instances(std::move(instances_in)) {
+    counts.meshes = meshes.size();
+    counts.instances = instances.size();
+    std::vector<AccelMesh> accel_meshes;
+    accel_meshes.reserve(meshes.size());
+    for (const Mesh& m : meshes) {
+        accel_meshes.push_back({m.positions.data(), m.positions.size(), m.indices.data(), m.num_triangles()});
+        counts.triangles += m.num_triangles();
+        for (size_t t = 0; t < m.num_triangles(); ++t) {
+            const Vec3 a = m.positions[m.indices[3 * t]], b = m.positions[m.indices[3 * t + 1]],
+                       c = m.positions[m.indices[3 * t + 2]];
+            if (!(length(cross(b - a, c - a)) > 0.f)) ++counts.degenerate_triangles;
+        }
+    }
+    std::vector<AccelInstance> accel_instances;
+    accel_instances.reserve(instances.size());
+    for (const Instance& inst : instances) {
+        accel_instances.push_back({inst.mesh, inst.to_world});
+        for (const Vec3& p : meshes[inst.mesh].positions) bounds.extend(inst.to_world.point(p));
+        counts.instanced_triangles += meshes[inst.mesh].num_triangles();
+    }
+    accel = std::make_unique<Accelerator>(accel_meshes, accel_instances);
+    counts.baked_instances = accel->baked_instances();
+    counts.shared_meshes = accel->shared_meshes();
+}
+
+CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std::vector<Material> materials,
+                             std::vector<Lamp> lamps, std::vector<Texture> textures, Color background,
+                             std::shared_ptr<const EnvironmentMap> environment)
+    : geometry_(std::move(geometry)),
       materials_(std::move(materials)),
       textures_(std::move(textures)),
       background_(background),
       environment_(std::move(environment)) {
-    counts_.meshes = meshes_.size();
+    counts_ = geometry_->counts;
     for (const Material& m : materials_)
         if (!m.diffuse_only()) diffuse_only_ = false;
     for (const Material& m : materials_)
         if (m.reflects()) reflective_ = true;
-    counts_.instances = instances_.size();
-
-    std::vector<AccelMesh> accel_meshes;
-    accel_meshes.reserve(meshes_.size());
-    for (const Mesh& m : meshes_) {
-        accel_meshes.push_back({m.positions.data(), m.positions.size(), m.indices.data(), m.num_triangles()});
-        counts_.triangles += m.num_triangles();
-        for (size_t t = 0; t < m.num_triangles(); ++t) {
-            const Vec3 a = m.positions[m.indices[3 * t]], b = m.positions[m.indices[3 * t + 1]],
-                       c = m.positions[m.indices[3 * t + 2]];
-            if (!(length(cross(b - a, c - a)) > 0.f)) ++counts_.degenerate_triangles;
-        }
-    }
-    std::vector<AccelInstance> accel_instances;
-    accel_instances.reserve(instances_.size());
-    for (const Instance& inst : instances_) {
-        accel_instances.push_back({inst.mesh, inst.to_world});
-        for (const Vec3& p : meshes_[inst.mesh].positions) bounds_.extend(inst.to_world.point(p));
-        counts_.instanced_triangles += meshes_[inst.mesh].num_triangles();
-    }
-    accel_ = std::make_unique<Accelerator>(accel_meshes, accel_instances);
-    counts_.baked_instances = accel_->baked_instances();
-    counts_.shared_meshes = accel_->shared_meshes();
+    const std::vector<Mesh>& meshes = geometry_->meshes;
+    const std::vector<Instance>& instances = geometry_->instances;
+    const Bounds& bounds = geometry_->bounds;
 
     // Emitters live in world space: an instanced lamp is one emitter per instance.
     std::vector<double> power;
-    for (uint32_t i = 0; i < instances_.size(); ++i) {
-        const Instance& inst = instances_[i];
-        const Mesh& m = meshes_[inst.mesh];
+    for (uint32_t i = 0; i < instances.size(); ++i) {
+        const Instance& inst = instances[i];
+        const Mesh& m = meshes[inst.mesh];
         for (uint32_t t = 0; t < m.num_triangles(); ++t) {
             const Material& mat = materials_[m.material_ids[t]];
             if (!mat.emits()) continue;
@@ -146,7 +166,7 @@ CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> ins
     }
     counts_.emitters = emitters_.size();
     // Lamps after the triangles. A sun's power depends on how much of the scene it lights.
-    const float scene_radius = bounds_.empty() ? 1.f : std::max(1e-6f, 0.5f * length(bounds_.hi - bounds_.lo));
+    const float scene_radius = bounds.empty() ? 1.f : std::max(1e-6f, 0.5f * length(bounds.hi - bounds.lo));
     for (const Lamp& l : lamps) {
         const float p = l.power(scene_radius);
         if (!(p > 0.f) || !std::isfinite(p)) {
@@ -169,8 +189,8 @@ CompiledScene::CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> ins
 }
 
 SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
-    const Instance& inst = instances_[hit.instance];
-    const Mesh& mesh = meshes_[inst.mesh];
+    const Instance& inst = geometry_->instances[hit.instance];
+    const Mesh& mesh = geometry_->meshes[inst.mesh];
     const uint32_t t = hit.triangle;
     const Vec3 p0 = inst.to_world.point(mesh.positions[mesh.indices[3 * t]]);
     const Vec3 p1 = inst.to_world.point(mesh.positions[mesh.indices[3 * t + 1]]);

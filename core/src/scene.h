@@ -101,6 +101,18 @@ struct SceneCounts {
 
 class CompiledScene;
 
+// Meshes, their placements and the acceleration structure over them: the part of a compiled scene that
+// costs time to build. Shared by every CompiledScene compiled from the same geometry, so an edit of
+// materials, lamps or the world (Scene::clear_shading) compiles without rebuilding the BVH.
+struct SceneGeometry {
+    SceneGeometry(std::vector<Mesh> meshes, std::vector<Instance> instances);
+    std::vector<Mesh> meshes;
+    std::vector<Instance> instances;
+    std::unique_ptr<Accelerator> accel;
+    Bounds bounds;       // world bounds of all instanced geometry
+    SceneCounts counts;  // the geometric counts (meshes, instances, triangles, degenerate, baked, shared)
+};
+
 // The builder Python fills. Arrays are validated on the way in (bindings.cpp); cross references
 // (material ids, mesh ids) are validated by compile().
 class Scene {
@@ -112,12 +124,17 @@ public:
     uint32_t add_texture(Texture texture);
     void set_background(Color radiance);
     void set_environment(std::shared_ptr<const EnvironmentMap> environment);  // replaces the constant
+    // Forgets materials, lamps, textures and the world, keeping meshes and instances: the next compile()
+    // reuses the last one's geometry and BVH (mesh material ids must then fit the new material table).
+    void clear_shading();
 
     size_t num_meshes() const { return meshes_.size(); }
     size_t num_instances() const { return instances_.size(); }
     size_t num_materials() const { return materials_.size(); }
     size_t num_lamps() const { return lamps_.size(); }
     const Lamp& lamp(size_t i) const { return lamps_.at(i); }
+    // How many times compile() built the acceleration structure (the rest reused it).
+    size_t geometry_builds() const { return geometry_builds_; }
 
     // Builds (or returns the cached) immutable render-ready scene. Throws std::invalid_argument naming the
     // bad reference. Renders keep their CompiledScene alive, so editing the builder mid-render is safe.
@@ -132,15 +149,18 @@ private:
     Color background_{0.f};
     std::shared_ptr<const EnvironmentMap> environment_;
     mutable std::shared_ptr<const CompiledScene> compiled_;
+    mutable std::shared_ptr<const SceneGeometry> geometry_;  // of the last compile; reset by geometry edits
+    mutable size_t geometry_builds_ = 0;
 };
 
 class CompiledScene {
 public:
-    CompiledScene(std::vector<Mesh> meshes, std::vector<Instance> instances, std::vector<Material> materials,
+    CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std::vector<Material> materials,
                   std::vector<Lamp> lamps, std::vector<Texture> textures, Color background,
                   std::shared_ptr<const EnvironmentMap> environment);
 
-    const Accelerator& accel() const { return *accel_; }
+    const Accelerator& accel() const { return *geometry_->accel; }
+    const SceneGeometry& geometry() const { return *geometry_; }
     const SceneCounts& counts() const { return counts_; }
     Color background() const { return background_; }
     const EnvironmentMap* environment() const { return environment_.get(); }
@@ -161,7 +181,7 @@ public:
     // then the environment map.
     const Distribution1D& light_distribution() const { return light_dist_; }
     bool has_lights() const { return light_dist_.total() > 0.0; }
-    const Bounds& bounds() const { return bounds_; }  // world bounds of all instanced geometry
+    const Bounds& bounds() const { return geometry_->bounds; }  // world bounds of all instanced geometry
     // No glossy or specular material: the radiance cache then needs no directional bins.
     bool diffuse_only() const { return diffuse_only_; }
     // Some material reflects light (else no path ever continues past its first surface).
@@ -180,14 +200,12 @@ public:
     }
 
 private:
-    std::vector<Mesh> meshes_;
-    std::vector<Instance> instances_;
+    std::shared_ptr<const SceneGeometry> geometry_;
     std::vector<Material> materials_;
     Color background_;
     std::shared_ptr<const EnvironmentMap> environment_;
     size_t environment_light_ = 0;
     float environment_pick_ = 0.f;
-    std::unique_ptr<Accelerator> accel_;
     std::vector<Emitter> emitters_;
     std::vector<Lamp> lamps_;
     std::vector<uint32_t> hittable_lamps_;
@@ -195,7 +213,6 @@ private:
     Distribution1D light_dist_;
     float inv_total_power_ = 0.f;
     SceneCounts counts_;
-    Bounds bounds_;
     bool diffuse_only_ = true;
     bool reflective_ = false;
 };

@@ -115,3 +115,39 @@ def test_training_is_shortened_when_direct_light_dominates():
     scene, camera = floor_under_a_lamp(0.8)
     _, stats = core.render(scene, camera, make_settings(samples=64, roulette="adrrs", seed=1, min_indirect_share=0.0))
     assert stats["adrrs"]["training_samples"] == round(0.15 * 64)
+
+
+def _cornell_with_shading(scene, spec, red=(0.63, 0.065, 0.05)):
+    for m in spec.materials:
+        albedo = red if m.name == "red" else m.albedo
+        scene.add_material(m.kind, albedo=tuple(albedo), emission=tuple(m.emission), name=m.name)
+    scene.set_background(tuple(spec.background))
+
+
+def test_clear_shading_keeps_the_bvh_and_renders_what_a_fresh_scene_renders():
+    """A material edit (the viewport's and a re-render's) swaps the shading of the same Scene: the
+    acceleration structure is built once, and the image is bit for bit a fresh scene's."""
+    spec = cornell_box.build()
+    scene, camera = to_core(spec, 24, 24)
+    settings = make_settings(samples=4, roulette="classic", seed=3, max_depth=MAX_DEPTH)
+    before, _ = core.render(scene, camera, settings)
+    assert scene.geometry_builds == 1
+    blue = (0.05, 0.1, 0.7)
+    scene.clear_shading()
+    _cornell_with_shading(scene, spec, red=blue)
+    edited, _ = core.render(scene, camera, settings)
+    assert scene.geometry_builds == 1  # no new BVH
+    fresh_scene, _ = to_core(spec, 24, 24)
+    fresh_scene.clear_shading()
+    _cornell_with_shading(fresh_scene, spec, red=blue)
+    fresh, _ = core.render(fresh_scene, camera, settings)
+    assert np.array_equal(edited, fresh) and not np.array_equal(edited, before)
+
+
+def test_clear_shading_then_too_few_materials_is_a_clear_error():
+    spec = cornell_box.build()
+    scene, camera = to_core(spec, 8, 8)
+    scene.clear_shading()
+    scene.add_material("diffuse", albedo=(0.5, 0.5, 0.5), name="only")
+    with pytest.raises(ValueError, match="uses material .* but the scene has 1 materials"):
+        core.render(scene, camera, make_settings(samples=1))

@@ -31,7 +31,8 @@ CORE = ROOT / "core"
 BENCHMARKS = {"error": CORE / "benchmarks" / "bench_error.py", "rays": CORE / "benchmarks" / "bench_rays.py",
               "adrrs": CORE / "benchmarks" / "bench_adrrs.py",
               "export": ROOT / "blender_tests" / "benchmarks" / "bench_export.py",
-              "rerender": ROOT / "blender_tests" / "benchmarks" / "bench_rerender.py"}
+              "rerender": ROOT / "blender_tests" / "benchmarks" / "bench_rerender.py",
+              "viewport": ROOT / "blender_tests" / "benchmarks" / "bench_viewport.py"}
 
 
 class BuildError(Exception):
@@ -290,6 +291,32 @@ def bench(args):
             run([VENV_PYTHON, BENCHMARKS[name], "--out", out_dir, *args.extra], cwd=ROOT, env=env)
 
 
+SCREENSHOTS = {  # what the README shows: the GUI session's screenshot -> docs/, and its reduction factor
+    "properties_render_panels.png": ("ui_render_panels.png", 1),
+    "viewport_cornell.png": ("ui_viewport.png", 2),
+    "render_window_after_esc.png": ("ui_render_window.png", 1),
+}
+
+
+def screenshots(args):
+    """Run the GUI tests (Blender 3.4 with a window under Xvfb), keep their screenshots in out/gui and
+    copy the README's pictures to docs/."""
+    build()
+    shots = OUT / "gui"
+    shutil.rmtree(shots, ignore_errors=True)
+    env = dict(os.environ, ADRRS_GUI_OUT=str(shots))
+    with step("GUI session (blender_tests/test_gui.py)"):
+        run([VENV_PYTHON, "-m", "pytest", "blender_tests/test_gui.py", "-q", "-k", "not panels_hold"], cwd=ROOT,
+            env=env)
+    from PIL import Image  # comes with matplotlib
+    for name, (target, factor) in SCREENSHOTS.items():
+        image = Image.open(shots / name).convert("RGB")
+        if factor > 1:
+            image = image.reduce(factor)  # box-averaged: the README page stays small
+        image.save(ROOT / "docs" / target, optimize=True)
+        print(f"[build.py] docs/{target} <- {shots / name}")
+
+
 def stress(args):
     build()
     OUT.mkdir(exist_ok=True)
@@ -426,11 +453,14 @@ def main(argv=None) -> int:
     p_bench.add_argument("name", nargs="?", default="all", choices=["all", *BENCHMARKS],
                          help="error: run time against error (none/classic/adrrs/Cycles, bench/); rays: tracer vs "
                               "raw Embree throughput; adrrs: classic vs adrrs at one budget; export: add-on export "
-                              "time of a 1M-triangle scene; rerender: F12 to first pixel of re-renders")
+                              "time of a 1M-triangle scene; rerender: F12 to first pixel of re-renders; viewport: "
+                              "Rendered-shading latency after view and material changes (Blender 3.4, a window)")
     p_bench.add_argument("extra", nargs=argparse.REMAINDER, help="options for the benchmark script")
     p_stress = sub.add_parser("stress", help="the long numerical-stability stress battery (its fast variants are "
                                              "part of `test`)")
     p_stress.add_argument("extra", nargs=argparse.REMAINDER, help="options for core/benchmarks/stress.py")
+    sub.add_parser("screenshots", help="run the GUI tests in a Blender window and copy their screenshots to docs/ "
+                                       "(the README's pictures)")
     sub.add_parser("package", help="build dist/adrrs-<version>.zip (add-on + bundled wheels)")
     p_install = sub.add_parser("install", help="install and enable the packaged add-on in a Blender's user profile")
     p_install.add_argument("--blender", metavar="PATH", help="the Blender binary (default: `blender` on PATH)")
@@ -455,6 +485,8 @@ def main(argv=None) -> int:
             bench(args)
         elif args.command == "stress":
             stress(args)
+        elif args.command == "screenshots":
+            screenshots(args)
         elif args.command == "package":
             package()
         elif args.command == "install":

@@ -232,4 +232,7 @@ def test_rerenders_reuse_what_did_not_change(blender):
     assert "6 of 7 meshes unchanged" in joined["edited"] and "BVH" not in joined["edited"] and e["identical_to_fresh"]
     assert not e["reused_training"]
     mat = r["material"]
-    assert "BVH" not in joined["material"] and mat["identical_to_fresh"] and not mat["reused_training"]
+    # A material edit: the meshes and the BVH stay, only the shading is swapped (and renders what a fresh
+    # scene renders, bit for bit); the training is redone.
+    assert "BVH: only materials, lamps or the world changed" in joined["material"]
+    assert mat["identical_to_fresh"] and not mat["reused_training"]

@@ -151,6 +151,16 @@ def test_leaving_rendered_mode_stops_the_core(gui):
     assert leave["live_renders_with_scene"] == 0
 
 
+def test_loading_a_file_or_disabling_the_addon_stops_the_viewport(gui):
+    result, stderr, _ = gui
+    for what in ("reload", "disable"):
+        counts = result[what]
+        assert counts["while_rendering"]["running"] >= 1, (what, counts)
+        assert counts["after"] == {"alive": 0, "running": 0}, (what, counts)
+    for name in ("viewport then open file", "viewport then disable add-on"):
+        assert errors_in(stderr.get(name, [])) == [], stderr.get(name)
+
+
 def test_f12_refines_in_the_render_window_and_esc_keeps_the_image(gui):
     result, stderr, out = gui
     assert result["render_window"], "F12 opened no render window"

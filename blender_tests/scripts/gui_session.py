@@ -292,7 +292,37 @@ def steps():
         else last["finished_at"] - last["break_seen_at"],
     }
     screenshot("window_after_render")
+
+    # ---- 4. Nothing keeps running: loading a file, disabling the add-on ----------------------------
+    step("viewport then open file")
+    yield from rendered_viewport()
+    RESULT["reload"] = {"while_rendering": core.session_counts()}
+    bpy.ops.wm.open_mainfile(filepath=bpy.data.filepath)
+    yield 1.0
+    RESULT["reload"]["after"] = core.session_counts()
+    step("viewport then disable add-on")
+    bpy.context.scene.render.engine = ENGINE
+    yield from rendered_viewport()
+    RESULT["disable"] = {"while_rendering": core.session_counts()}
+    module = addon.__name__
+    bpy.ops.preferences.addon_disable(module=module)
+    yield 1.0
+    RESULT["disable"]["after"] = core.session_counts()
+    RESULT["disable"]["engine_after"] = bpy.context.scene.render.engine
     step("done")
+
+
+def rendered_viewport():
+    """Switch the 3D view to Rendered shading and wait until a render runs."""
+    view = area_of("VIEW_3D")
+    view.spaces.active.shading.type = "RENDERED"
+    view.tag_redraw()
+    viewport = addon_module().viewport
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 15.0:
+        yield 0.3
+        if any(r.session is not None and r.divisor == 1 for r in viewport.live()):
+            break  # the full-resolution render runs (not between two coarse levels)
 
 
 def press_key(window_title, key):
@@ -339,7 +369,7 @@ def run():
             finish(1)
         return None
 
-    bpy.app.timers.register(tick, first_interval=0.5)
+    bpy.app.timers.register(tick, first_interval=0.5, persistent=True)  # survives the file load of step 4
 
 
 def finish(code):

@@ -1,5 +1,6 @@
 #include "scene.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace adrrs {
@@ -66,13 +67,21 @@ void Scene::clear_shading() {
 
 std::shared_ptr<const CompiledScene> Scene::compile() const {
     if (compiled_) return compiled_;
-    for (const Mesh& mesh : meshes_)
+    if (!geometry_) {
+        geometry_ = std::make_shared<const SceneGeometry>(meshes_, instances_);
+        ++geometry_builds_;
+    }
+    for (size_t i = 0; i < meshes_.size(); ++i) {
+        const std::vector<uint32_t>& used = geometry_->mesh_materials[i];
+        if (used.empty() || used.back() < materials_.size()) continue;
+        const Mesh& mesh = meshes_[i];
         for (size_t t = 0; t < mesh.material_ids.size(); ++t)
             if (mesh.material_ids[t] >= materials_.size())
                 throw std::invalid_argument("mesh '" + mesh.name + "': triangle " + std::to_string(t) +
                                             " uses material " + std::to_string(mesh.material_ids[t]) +
                                             " but the scene has " + std::to_string(materials_.size()) +
                                             " materials");
+    }
     for (const Material& m : materials_) {
         for (const ClosureSpec& c : m.closures) {
             try {
@@ -85,10 +94,6 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
             throw std::invalid_argument("material '" + m.name + "' combines more than " +
                                         std::to_string(Bsdf::kMaxLobes) + " BSDF lobes (a Principled BSDF counts 4)");
     }
-    if (!geometry_) {
-        geometry_ = std::make_shared<const SceneGeometry>(meshes_, instances_);
-        ++geometry_builds_;
-    }
     compiled_ = std::make_shared<CompiledScene>(geometry_, materials_, lamps_, textures_, background_, environment_);
     return compiled_;
 }
@@ -100,6 +105,10 @@ SceneGeometry::SceneGeometry(std::vector<Mesh> meshes_in, std::vector<Instance> 
     std::vector<AccelMesh> accel_meshes;
     accel_meshes.reserve(meshes.size());
     for (const Mesh& m : meshes) {
+        std::vector<uint32_t> used(m.material_ids);
+        std::sort(used.begin(), used.end());
+        used.erase(std::unique(used.begin(), used.end()), used.end());
+        mesh_materials.push_back(std::move(used));
         accel_meshes.push_back({m.positions.data(), m.positions.size(), m.indices.data(), m.num_triangles()});
         counts.triangles += m.num_triangles();
         for (size_t t = 0; t < m.num_triangles(); ++t) {
@@ -142,6 +151,9 @@ CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std:
     for (uint32_t i = 0; i < instances.size(); ++i) {
         const Instance& inst = instances[i];
         const Mesh& m = meshes[inst.mesh];
+        bool emissive = false;
+        for (uint32_t id : geometry_->mesh_materials[inst.mesh]) emissive = emissive || materials_[id].emits();
+        if (!emissive) continue;
         for (uint32_t t = 0; t < m.num_triangles(); ++t) {
             const Material& mat = materials_[m.material_ids[t]];
             if (!mat.emits()) continue;

@@ -111,6 +111,9 @@ struct SceneGeometry {
     std::unique_ptr<Accelerator> accel;
     Bounds bounds;       // world bounds of all instanced geometry
     SceneCounts counts;  // the geometric counts (meshes, instances, triangles, degenerate, baked, shared)
+    // Per mesh, the material ids its triangles use (sorted, unique): a shading-only compile checks and
+    // finds emitters per mesh instead of per triangle.
+    std::vector<std::vector<uint32_t>> mesh_materials;
 };
 
 // The builder Python fills. Arrays are validated on the way in (bindings.cpp); cross references

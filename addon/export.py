@@ -32,6 +32,12 @@ class ExportedMesh:
     material_ids: np.ndarray       # uint32 (M,), indices into ExportedScene.materials
     normals: np.ndarray | None     # float32 (M, 3, 3) per triangle corner; None: flat shaded
     uvs: np.ndarray | None         # float32 (M, 3, 2) per triangle corner; None: no UV map
+    used_materials: np.ndarray | None = None  # the distinct material_ids (None: not computed yet)
+
+    def materials_used(self) -> np.ndarray:
+        if self.used_materials is None:
+            self.used_materials = np.unique(self.material_ids)
+        return self.used_materials
 
 
 @dataclass
@@ -102,7 +108,7 @@ class ExportedScene:
             return False
         used = set()
         for mesh_index in {mesh_index for mesh_index, _ in self.instances}:  # once per mesh, not per placement
-            used.update(np.unique(self.meshes[mesh_index].material_ids).tolist())
+            used.update(self.meshes[mesh_index].materials_used().tolist())
         return bool(used & emissive)
 
 
@@ -375,6 +381,7 @@ class CachedMesh:
     local: ExportedMesh
     lut: np.ndarray | None = None
     mesh: ExportedMesh | None = None
+    slots_used: np.ndarray | None = None
 
     def placed(self, slot_material_ids) -> ExportedMesh:
         lut = np.asarray(slot_material_ids, dtype=np.uint32)
@@ -382,7 +389,12 @@ class CachedMesh:
             slots = self.local.material_ids.view(np.int32)
             ids = lut[np.clip(slots, 0, len(lut) - 1)] if len(slots) else self.local.material_ids
             m = self.local
-            self.lut, self.mesh = lut, ExportedMesh(m.name, m.positions, m.triangles, ids, m.normals, m.uvs)
+            # The distinct slots are sorted once per mesh read (a million triangles: tens of milliseconds),
+            # not on every render or viewport update.
+            if self.slots_used is None:
+                self.slots_used = np.unique(np.clip(slots, 0, None)) if len(slots) else np.zeros(0, np.int32)
+            used = np.unique(lut[np.clip(self.slots_used, 0, len(lut) - 1)]) if len(slots) else ids
+            self.lut, self.mesh = lut, ExportedMesh(m.name, m.positions, m.triangles, ids, m.normals, m.uvs, used)
         return self.mesh
 
 

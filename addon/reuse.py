@@ -51,7 +51,9 @@ def changes_since_last_render(depsgraph) -> Changes:
             if update.is_updated_geometry:
                 out.objects.add(name)
         elif kind in GEOMETRY_DATA:
-            out.data.add(name)
+            # Blender 5 also lists the meshes of a material's users, flagged shading only: not geometry.
+            if update.is_updated_geometry or kind == "Key":
+                out.data.add(name)
         elif kind == "Image":
             out.images.add(name)
         elif kind == "GeometryNodeTree" or kind not in HARMLESS:

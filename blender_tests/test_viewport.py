@@ -61,6 +61,7 @@ def test_each_update_reexports_only_what_changed(viewport):
     assert s["move"]["meshes_read"] == 0 and s["move"]["core_scene"] == "rebuilt" and s["move"]["restarted"]
     # A material change: the BVH stays, materials swapped; the image changes.
     assert s["recolour"]["core_scene"] == "shading replaced" and s["recolour"]["restarted"]
+    assert s["recolour"]["meshes_read"] == 0  # Blender 5 flags the meshes of its users, shading only
     assert r["geometry_builds"][2] == 1 and s["recolour"]["mean"] != s["move"]["mean"]
     # A mesh edit: that mesh alone re-read.
     assert s["edit_mesh"]["meshes_read"] == 1 and s["edit_mesh"]["meshes_reused"] == 6

@@ -70,3 +70,18 @@ def test_each_update_reexports_only_what_changed(viewport):
     # Moving the scene camera while not looking through it changes nothing the viewport renders.
     assert not s["camera_object"]["restarted"]
     assert all(step["error"] is None for step in s.values())
+
+
+def test_camera_view_renders_the_render_region_inside_the_frame(viewport):
+    """Output > Render Region x 0.25-0.75, y 0.5-1 (the top half) of a 64 x 48 frame, through the camera:
+    the viewport's border is F12's to within a pixel at each edge (F12 truncates like Blender, the
+    viewport rounds outwards so the border is always covered), and the pixels they share are the same."""
+    r = viewport("camera_border")
+    assert r["f12_border"] == [16, 0, 48, 24]
+    assert all(abs(a - b) <= 1 for a, b in zip(r["f12_border"], r["view_border"])), r
+    assert r["overlap_pixels"] >= 31 * 23 and r["overlap_max_abs_diff"] < 1e-4, r
+
+
+def test_the_gpu_calls_the_viewport_draws_with_exist(viewport):
+    r = viewport("gpu_api")
+    assert r["missing"] == [], r

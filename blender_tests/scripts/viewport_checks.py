@@ -92,6 +92,58 @@ def camera_mapping(tmp):
     return out
 
 
+@check
+def camera_border(tmp):
+    """Looking through the camera with Output > Render Region on: the viewport renders the region inside
+    the camera frame. view_spec() is fed a stand-in region whose view is the camera's own projection
+    (what a viewport whose frame fills the region shows); its border and pixels against F12's border
+    render of the same frame."""
+    from types import SimpleNamespace
+    a = addon()
+    core = a.core_loader.core()
+    scene = build_in_blender(cornell_box.build(64, 48))
+    scene.render.engine = "ADRRS"
+    r = scene.render
+    r.use_border, r.use_crop_to_border = True, True
+    r.border_min_x, r.border_max_x, r.border_min_y, r.border_max_y = 0.25, 0.75, 0.5, 1.0
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    depsgraph.update()
+    view = camera_view(scene, depsgraph, a.viewport)
+    from mathutils import Matrix
+    window, view_matrix = Matrix(view.window_matrix), Matrix(view.view_matrix)
+    region = SimpleNamespace(width=view.width, height=view.height)
+    region_3d = SimpleNamespace(view_matrix=view_matrix, window_matrix=window, perspective_matrix=window @ view_matrix,
+                                is_perspective=True, view_perspective="CAMERA")
+    spec = a.viewport.view_spec(region, region_3d, SimpleNamespace(), scene)
+    exported = a.export.export_scene(depsgraph)
+    core_scene = a.core_bridge.build_core_scene(core, exported)
+    mapped = a.viewport.view_camera(spec)
+    ours, theirs = render_core(core, core_scene, exported.camera), render_core(core, core_scene, mapped)
+    fx0, fy0, fx1, fy1 = exported.camera.border
+    vx0, vy0, vx1, vy1 = mapped.border
+    x0, y0, x1, y1 = max(fx0, vx0), max(fy0, vy0), min(fx1, vx1), min(fy1, vy1)
+    a_crop = ours[y0 - fy0:y1 - fy0, x0 - fx0:x1 - fx0]
+    b_crop = theirs[y0 - vy0:y1 - vy0, x0 - vx0:x1 - vx0]
+    return {"f12_border": list(exported.camera.border), "view_border": list(mapped.border),
+            "overlap_max_abs_diff": float(np.abs(a_crop - b_crop).max()), "overlap_pixels": int(a_crop.size // 4)}
+
+
+@check
+def gpu_api(tmp):
+    """viewport_draw.py imports here and finds every GPU call it makes (there is no window to draw in)."""
+    a = addon()
+    import importlib
+    draw = importlib.import_module(a.__name__ + ".viewport_draw")
+    import gpu
+    needed = {"gpu.types.Buffer": getattr(gpu.types, "Buffer", None),
+              "gpu.types.GPUTexture": getattr(gpu.types, "GPUTexture", None),
+              "gpu.state.blend_set": getattr(gpu.state, "blend_set", None),
+              "draw_texture_2d": getattr(draw, "draw_texture_2d", None),
+              **{f"RenderEngine.{name}": bpy.types.RenderEngine.bl_rna.functions.get(name)
+                 for name in ("bind_display_space_shader", "unbind_display_space_shader", "update_stats")}}
+    return {"missing": sorted(k for k, v in needed.items() if v is None)}
+
+
 def run_to_end(render, timeout=60.0):
     """Poll a ViewportRender as the timer does until its full-resolution render is done."""
     shapes = []

@@ -14,8 +14,12 @@ def build_core_scene(core, exported):
                                            uvs=mesh.uvs, name=mesh.name))
         except (ValueError, TypeError) as error:
             raise ValueError(f"Object '{mesh.name}': {error}") from error
-    for mesh_index, matrix in exported.instances:
-        scene.add_instance(mesh_ids[mesh_index], matrix)
+    for n, (mesh_index, matrix) in enumerate(exported.instances):
+        try:
+            scene.add_instance(mesh_ids[mesh_index], matrix)
+        except (ValueError, TypeError) as error:
+            name = exported.instance_names[n] if n < len(exported.instance_names) else exported.meshes[mesh_index].name
+            raise ValueError(f"Object '{name}': {error}") from error
     add_shading(scene, exported)
     return scene
 
@@ -32,11 +36,14 @@ def add_shading(scene, exported):
     """Textures, materials, lamps and the world of an exported scene into a core Scene."""
     texture_ids = [scene.add_texture(t.pixels, srgb=t.srgb, wrap=t.wrap, filter=t.filter) for t in exported.textures]
     for m in exported.materials:
-        if m.kind == "emission":
-            scene.add_material("emission", emission=tuple(m.emission), name=m.name)
-        else:
-            scene.add_material("surface", emission=tuple(m.emission), name=m.name,
-                               closures=[c.core_dict(texture_ids) for c in m.closures])
+        try:
+            if m.kind == "emission":
+                scene.add_material("emission", emission=tuple(m.emission), name=m.name)
+            else:
+                scene.add_material("surface", emission=tuple(m.emission), name=m.name,
+                                   closures=[c.core_dict(texture_ids) for c in m.closures])
+        except (ValueError, TypeError) as error:
+            raise ValueError(f"Material '{m.name}': {error}") from error
     for lamp in exported.lamps:
         try:
             scene.add_lamp(lamp.kind, **lamp.params)

@@ -195,6 +195,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             print(f"ADRRS warning: {message}")
             skipped.append("no light in the scene")
             values.update(samples=1, max_depth=1, roulette="classic", time_limit=0.0)
+        skipped.extend(exported.skipped)
         if exported.reused_meshes:
             skipped.append(f"export: {exported.reused_meshes} of {len(exported.meshes)} meshes unchanged since the "
                            "last render, not read again")

@@ -17,7 +17,7 @@ from .lights import describe_lamp
 from .materials import describe_material, describe_world
 
 # Object types whose evaluated geometry is a mesh (curves, text, surfaces and metaballs via to_mesh).
-GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT", "CURVES"}
+GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT"}
 
 
 class ExportError(Exception):
@@ -84,6 +84,8 @@ class ExportedScene:
     materials: list = field(default_factory=list)   # MaterialDescription
     meshes: list = field(default_factory=list)      # ExportedMesh
     instances: list = field(default_factory=list)   # (mesh index, float64 (4, 4) object to world)
+    instance_names: list = field(default_factory=list)  # the object each instance places (for messages)
+    skipped: list = field(default_factory=list)     # what was left out because it cannot show (not an error)
     lamps: list = field(default_factory=list)       # lights.ExportedLamp
     textures: list = field(default_factory=list)    # ExportedTexture
     environment: "ExportedEnvironment | None" = None
@@ -131,8 +133,8 @@ class MaterialTable:
             for closure in desc.closures:
                 if closure.color_texture is not None:
                     closure.color_texture_index = self.texture_of(closure.color_texture, desc.notes)
-                    if closure.color_texture_index is None:  # no pixels: Cycles' grey for a missing image
-                        closure.color_texture, closure.color = None, DEFAULT_TEXTURE_FALLBACK
+                    if closure.color_texture_index is None:  # no pixels: Cycles' magenta for a missing image
+                        closure.color_texture, closure.color = None, MISSING_TEXTURE_COLOR
                 if closure.roughness_texture is not None:
                     closure.roughness_texture_index = self.texture_of(closure.roughness_texture, desc.notes)
                     if closure.roughness_texture_index is None:
@@ -155,7 +157,7 @@ class MaterialTable:
         return self.textures[ref.key]
 
 
-DEFAULT_TEXTURE_FALLBACK = (0.8, 0.8, 0.8)
+MISSING_TEXTURE_COLOR = (1.0, 0.0, 1.0)  # what Cycles shows for an image it cannot load
 LINEAR_COLOR_SPACES = ("Non-Color", "Raw", "Generic Data")
 
 
@@ -176,23 +178,36 @@ def remembered_texels(image, notes, memory, changes):
 def image_texels(image, notes):
     """(H, W, 3) texels of a Blender image, rows bottom to top, and whether uint8 texels are sRGB; (None,
     None) with a note when the image has no pixels (missing file)."""
+    if getattr(image, "source", "") == "TILED":
+        notes.append(f"image '{image.name}' has UDIM tiles: only its first tile is read, for every tile")
     width, height = (int(v) for v in image.size)
     channels = int(image.channels)
     if width == 0 or height == 0 or channels == 0:
-        notes.append(f"image '{image.name}' has no pixels (missing file?): rendered grey")
+        notes.append(f"image '{image.name}' has no pixels (missing file?): rendered magenta, as Cycles does")
         return None, None
+    # One float copy of the image is unavoidable (Blender hands pixels out as floats); everything after it
+    # goes in bands of rows, so an 8K texture needs that copy plus a few megabytes, not four copies.
     buf = np.empty(width * height * channels, dtype=np.float32)
     image.pixels.foreach_get(buf)
     buf = buf.reshape(height, width, channels)
-    rgb = buf[..., :3] if channels >= 3 else np.repeat(buf[..., :1], 3, axis=2)
-    if image.is_float:  # Blender keeps float images in scene-linear already
-        return np.ascontiguousarray(rgb, dtype=np.float32), False
-    space = image.colorspace_settings.name
-    linear = space in LINEAR_COLOR_SPACES or space.startswith("Linear")
-    if not linear and space != "sRGB":
-        notes.append(f"image '{image.name}': colour space '{space}' is decoded as sRGB")
-    texels = np.clip(np.rint(rgb * 255.0), 0, 255).astype(np.uint8)
-    return np.ascontiguousarray(texels), not linear
+    to_bytes = not image.is_float  # Blender keeps float images in scene-linear already
+    linear = True
+    if to_bytes:
+        space = image.colorspace_settings.name
+        linear = space in LINEAR_COLOR_SPACES or space.startswith("Linear")
+        if not linear and space != "sRGB":
+            notes.append(f"image '{image.name}': colour space '{space}' is decoded as sRGB")
+    texels = np.empty((height, width, 3), dtype=np.uint8 if to_bytes else np.float32)
+    band = max(1, (1 << 20) // max(1, width))  # about a million texels at a time
+    for y0 in range(0, height, band):
+        rows = buf[y0:y0 + band]
+        rgb = rows[..., :3] if channels >= 3 else np.repeat(rows[..., :1], 3, axis=2)
+        if to_bytes:
+            texels[y0:y0 + band] = np.clip(np.rint(rgb * 255.0), 0, 255)
+        else:
+            texels[y0:y0 + band] = rgb
+    del buf
+    return texels, to_bytes and not linear
 
 
 # ---- Meshes -------------------------------------------------------------------------------------------
@@ -272,11 +287,18 @@ def export_meshes(depsgraph, exported: ExportedScene, materials: MaterialTable, 
         obj = instance.object
         if obj.type == "LIGHT":
             notes = []
-            lamp = describe_lamp(obj, _matrix(instance.matrix_world), tuple(bpy.app.version), notes)
+            matrix = _matrix(instance.matrix_world)
+            if not np.isfinite(matrix).all():
+                raise ExportError(f"Light '{obj.name}' has a transform that is not finite (NaN or infinite "
+                                  "location, rotation or scale): fix it or hide the light from rendering")
+            lamp = describe_lamp(obj, matrix, tuple(bpy.app.version), notes)
             if lamp is not None:
                 exported.lamps.append(lamp)
             if notes:
                 exported.warnings.append(f"Light '{obj.name}': " + "; ".join(notes))
+            continue
+        if obj.type == "CURVES":
+            exported.warnings.append(f"Object '{obj.name}': hair curves are not rendered yet: left out")
             continue
         if obj.type not in GEOMETRY_TYPES:
             continue
@@ -292,7 +314,16 @@ def export_meshes(depsgraph, exported: ExportedScene, materials: MaterialTable, 
             shared[key] = _export_object_mesh(obj, materials, exported, memory if cacheable else None, changes,
                                               kept)
         if shared[key] is not None:
-            exported.instances.append((shared[key], _matrix(instance.matrix_world)))
+            matrix = _matrix(instance.matrix_world)
+            if not np.isfinite(matrix).all():
+                raise ExportError(f"Object '{obj.name}' has a transform that is not finite (NaN or infinite "
+                                  "location, rotation or scale): fix it or hide the object from rendering")
+            if not abs(np.linalg.det(matrix[:3, :3])) > 1e-30:
+                # Scaled to zero along an axis (a scale-to-zero animation): no area, nothing to render.
+                exported.skipped.append(f"Object '{obj.name}' is scaled to zero: left out (it has no area)")
+                continue
+            exported.instances.append((shared[key], matrix))
+            exported.instance_names.append(obj.name)
     if memory is not None:
         memory.meshes = kept  # forget objects that are gone
 
@@ -401,8 +432,10 @@ class CachedMesh:
 # ---- Camera -------------------------------------------------------------------------------------------
 
 def render_size(render) -> tuple:
-    scale = render.resolution_percentage / 100.0
-    return max(1, int(render.resolution_x * scale)), max(1, int(render.resolution_y * scale))
+    """The frame size Blender renders: resolution x percentage / 100 in integer arithmetic (Blender's own
+    rule; a float product would give 503 rows for 720 at 70%)."""
+    pct = int(render.resolution_percentage)
+    return (max(1, int(render.resolution_x) * pct // 100), max(1, int(render.resolution_y) * pct // 100))
 
 
 def _border(render, width: int, height: int) -> tuple:
@@ -469,6 +502,8 @@ def export_scene(depsgraph, check_cancel=None, memory=None, changes=None, with_c
             exported.environment = ExportedEnvironment(environment.image.name, pixels, srgb, environment.strength,
                                                        np.asarray(environment.rotation, dtype=np.float32),
                                                        environment.interpolation)
+        else:  # Cycles lights the scene with magenta from an environment image it cannot load
+            exported.background = tuple(float(c * s) for c, s in zip(MISSING_TEXTURE_COLOR, environment.strength))
     exported.warnings.extend(f"World: {n}" for n in dict.fromkeys(notes))
     exported.seconds = time.perf_counter() - t0
     return exported

@@ -57,6 +57,9 @@ def describe_lamp(obj, matrix: np.ndarray, blender_version: tuple, notes: list) 
         notes.append("visible to the camera: the lamp itself is not drawn, its light is")
     if getattr(light, "use_temperature", False):
         notes.append("colour temperature is not supported yet: the plain colour is used")
+    raw = np.array(light.color[:3], dtype=np.float64) * float(light.energy)
+    if (raw < 0.0).any():
+        notes.append("negative strength: rendered as no light (Cycles subtracts it; not supported yet)")
     strength = _colour(light, new)
     normalize = bool(getattr(light, "normalize", True)) if new else True
     m3 = matrix[:3, :3]
@@ -64,6 +67,9 @@ def describe_lamp(obj, matrix: np.ndarray, blender_version: tuple, notes: list) 
 
     if light.type in ("POINT", "SPOT"):
         r = max(0.0, float(light.shadow_soft_size))
+        if not math.isfinite(r):
+            notes.append("radius is not finite: 0 used")
+            r = 0.0
         if normalize:
             intensity = strength / (4.0 * math.pi)
         else:
@@ -72,6 +78,12 @@ def describe_lamp(obj, matrix: np.ndarray, blender_version: tuple, notes: list) 
                   "sphere": bool(new and not getattr(light, "use_soft_falloff", True))}
         if light.type == "POINT":
             return ExportedLamp(obj.name, "point", params)
+        if not (math.isfinite(float(light.spot_size)) and math.isfinite(float(light.spot_blend))):
+            notes.append("spot size or blend is not a number: left out")
+            return None
+        if not abs(np.linalg.det(m3)) > 1e-30:
+            notes.append("scaled to zero: left out (its cone has no width)")
+            return None
         if new:
             frame = np.linalg.inv(m3)  # the cone stretches with the object's scale
         else:
@@ -83,8 +95,14 @@ def describe_lamp(obj, matrix: np.ndarray, blender_version: tuple, notes: list) 
         return ExportedLamp(obj.name, "spot", params)
 
     if light.type == "SUN":
+        if not np.linalg.norm(m3[:, 2]) > 0.0:
+            notes.append("scaled to zero: left out (it has no direction)")
+            return None
         towards_sun = m3[:, 2] / np.linalg.norm(m3[:, 2])
         half = 0.5 * float(getattr(light, "angle", 0.0))
+        if not math.isfinite(half):
+            notes.append("angle is not a number: 0 used")
+            half = 0.0
         limit = 0.5 * math.pi - 1e-3
         if half > limit:
             notes.append("sun angle above 180 degrees: limited to 180")

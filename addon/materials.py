@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 DEFAULT_ALBEDO = (0.8, 0.8, 0.8)  # Cycles' grey for objects without a material
 MAX_CLOSURES = 8                  # the core's lobe budget per material (a Principled BSDF uses 4)
+MIN_IOR = 1e-5                    # Cycles clamps every IOR socket to at least this
 
 
 @dataclass
@@ -52,6 +53,8 @@ class Closure:
              "roughness": _finite(self.roughness), **{k: (_clean(v) if isinstance(v, tuple) else
                                                          v if isinstance(v, bool) else _finite(v))
                                                       for k, v in self.params.items()}}
+        if "ior" in d:
+            d["ior"] = max(d["ior"], MIN_IOR)  # Cycles: max(ior, 1e-5), so 0 and NaN (here 0) become 1e-5
         for key, index in (("color_texture", self.color_texture_index),
                            ("roughness_texture", self.roughness_texture_index)):
             if index is not None:

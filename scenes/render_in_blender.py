@@ -55,7 +55,11 @@ def load_scene(name: str):
         path = Path(name).resolve()
         if not path.is_file():
             raise SystemExit(f"render: no such .blend file: {path}")
-        bpy.ops.wm.open_mainfile(filepath=str(path))
+        try:
+            bpy.ops.wm.open_mainfile(filepath=str(path))
+        except RuntimeError as error:  # not a .blend, truncated, or from a newer Blender
+            message = str(error).strip().splitlines()[-1] if str(error).strip() else "unreadable"
+            raise SystemExit(f"render: cannot open {path}: {message}")
         return bpy.context.scene, path.stem
     module_name = Path(name).stem if name.endswith(".py") else name
     try:

@@ -47,11 +47,37 @@ def big_scene(triangles: int):
     return scene
 
 
+def _proc_mib(key: str) -> float:
+    import re
+    with open("/proc/self/status") as f:
+        return int(re.search(key + r":\s+(\d+)", f.read()).group(1)) / 1024.0
+
+
+def texture_export(export, size: int) -> dict:
+    """Seconds and peak memory of reading one size x size 8-bit image (export.image_texels): the peak
+    resident size is reset just before (Linux /proc/self/clear_refs), so the peak is this read's."""
+    import numpy as np
+    image = bpy.data.images.new("bench_texture", size, size)
+    image.pixels.foreach_set(np.random.default_rng(1).random(size * size * 4, dtype=np.float32))
+    with open("/proc/self/clear_refs", "w") as f:
+        f.write("5")
+    base = _proc_mib("VmRSS")
+    t0 = time.perf_counter()
+    texels, _ = export.image_texels(image, [])
+    seconds = time.perf_counter() - t0
+    peak = _proc_mib("VmHWM") - base
+    bpy.data.images.remove(image)
+    return {"size": size, "seconds": seconds, "peak_mib": peak, "float_copy_mib": size * size * 16 / 2**20,
+            "texels_mib": texels.nbytes / 2**20}
+
+
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--triangles", type=int, default=1_000_000)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--out", type=Path, default=ROOT / "out")
+    parser.add_argument("--texture-size", type=int, default=8192,
+                        help="also read one 8-bit RGBA image of this size (0: skip), with its peak memory")
     args = parser.parse_args(argv)
 
     enable_addon(prefer_installed=False)
@@ -84,6 +110,11 @@ def main(argv):
           f"{', '.join(f'{t:.3f}' for t in times)}")
     print(f"  core scene + BVH:            median {result['core_build_seconds_median']:.3f} s")
     print(f"  peak memory of the process:  {peak_mib:.0f} MiB (Blender, the scene, {args.repeats} exports and BVHs)")
+    if args.texture_size:
+        result["texture"] = texture_export(export, args.texture_size)
+        t = result["texture"]
+        print(f"  {t['size']}x{t['size']} 8-bit texture: {t['seconds']:.2f} s, peak {t['peak_mib']:.0f} MiB above "
+              f"the memory before reading it (the float copy Blender hands out is {t['float_copy_mib']:.0f} MiB)")
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / f"bench_export_{bpy.app.version_string.split()[0]}.json").write_text(json.dumps(result, indent=1))
     print(json.dumps(result))

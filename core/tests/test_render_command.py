@@ -62,3 +62,13 @@ def test_render_reports_a_bad_scene_name(tmp_path):
                           text=True, cwd=ROOT, timeout=300)
     assert proc.returncode != 0
     assert "neither a .blend file nor a scene script" in proc.stdout + proc.stderr
+
+
+def test_render_reports_a_corrupt_blend_file_in_one_line(tmp_path):
+    corrupt = tmp_path / "shot.blend"
+    corrupt.write_bytes(b"BLENDER-v304" + bytes(range(256)) * 8)  # a header, then garbage
+    proc = subprocess.run([sys.executable, str(ROOT / "build.py"), "render", str(corrupt)], capture_output=True,
+                          text=True, cwd=ROOT, timeout=300)
+    assert proc.returncode != 0
+    out = proc.stdout + proc.stderr
+    assert f"render: cannot open {corrupt}" in out and "Traceback" not in out, out[-2000:]

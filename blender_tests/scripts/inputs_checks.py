@@ -1,0 +1,265 @@
+"""Unusual but legal inputs inside both Blenders (the bpy 5.0 module and `blender -b` 3.4): every value
+Blender accepts renders, with at most a warning naming what was approximated. Usage: inputs_checks.py
+CHECK TMPDIR; facts as JSON, assertions in test_inputs.py."""
+import math
+import os
+import random
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import _bootstrap  # noqa: E402
+
+_bootstrap.add_core_to_path()
+import bpy  # noqa: E402
+import numpy as np  # noqa: E402
+
+from addon_checks import cornell, load_pixels, render  # noqa: E402
+from scenes.blender_addon import enable_addon  # noqa: E402
+from scenes.blender_scene import node_material  # noqa: E402
+
+CHECKS = {}
+
+
+def check(fn):
+    CHECKS[fn.__name__] = fn
+    return fn
+
+
+def outcome(last, error):
+    return {"error": error, "rendered": last is not None,
+            "finite": bool(np.isfinite(last["image"]).all()) if last else None,
+            "mean": float(last["image"][..., :3].mean()) if last else None,
+            "warnings": last["stats"]["warnings"] if last else None,
+            "skipped": last["stats"]["skipped"] if last else None,
+            "shape": list(last["image"].shape[:2]) if last else None}
+
+
+@check
+def frame_sizes(tmp):
+    """Resolution x percentage sweep: the image the engine renders against the file Blender writes from
+    its Render Result (Blender's own size), with and without a cropped render region."""
+    enable_addon(prefer_installed=False)
+    scene = cornell(8, 8, 1)
+    for obj in list(scene.objects):  # nothing emits: each frame renders black at once
+        if obj.name == "light":
+            bpy.data.objects.remove(obj)
+    cases = [(1280, 720, 70), (1920, 1080, 33), (1000, 1000, 1), (7, 3, 99), (4096, 2160, 13), (333, 777, 71),
+             (1080, 1920, 57), (101, 99, 100)]
+    out = []
+    for n, (x, y, pct) in enumerate(cases):
+        for crop in (False, True):
+            scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = x, y, pct
+            scene.render.use_border = crop
+            scene.render.use_crop_to_border = crop
+            scene.render.border_min_x, scene.render.border_max_x = 0.13, 0.71
+            scene.render.border_min_y, scene.render.border_max_y = 0.29, 0.93
+            path = os.path.join(tmp, f"size_{n}_{int(crop)}.exr")
+            last, error, _ = render(scene, path)
+            written = load_pixels(path) if os.path.exists(path) else None
+            out.append({"case": [x, y, pct, crop], "error": error,
+                        "engine": list(last["image"].shape[:2]) if last else None,
+                        "written": list(written.shape[:2]) if written is not None else None})
+    return {"sizes": out}
+
+
+@check
+def zero_scale(tmp):
+    """An object scaled to 0 (or 1e-20) on each axis: skipped (it has no area), the render goes on."""
+    enable_addon(prefer_installed=False)
+    out = {}
+    for axis, value in ((0, 0.0), (1, 0.0), (2, 0.0), (0, 1e-20)):
+        scene = cornell(16, 16, 2)
+        scale = [0.6, 0.6, 0.6]
+        scale[axis] = value
+        bpy.data.objects["short_block"].scale = scale
+        last, error, _ = render(scene)
+        out[f"axis{axis}_{value:g}"] = outcome(last, error)
+    return out
+
+
+@check
+def ior_values(tmp):
+    """IOR 0 and NaN on Glass and Principled (Blender accepts both; Cycles clamps to 1e-5)."""
+    enable_addon(prefer_installed=False)
+    out = {}
+    for node_type in ("ShaderNodeBsdfGlass", "ShaderNodeBsdfPrincipled"):
+        for value in (0.0, float("nan")):
+            scene = cornell(16, 16, 2)
+
+            def build(tree, node_type=node_type, value=value):
+                n = tree.nodes.new(node_type)
+                n.inputs["IOR"].default_value = value
+                if node_type == "ShaderNodeBsdfPrincipled":
+                    socket = n.inputs.get("Transmission Weight") or n.inputs["Transmission"]
+                    socket.default_value = 1.0
+                return n
+            mat = node_material(f"ior_{node_type}_{value}", build)
+            block = bpy.data.objects["tall_block"]
+            block.data = block.data.copy()
+            block.data.materials.clear()
+            block.data.materials.append(mat)
+            last, error, _ = render(scene)
+            out[f"{node_type}_{value}"] = outcome(last, error)
+    return out
+
+
+@check
+def lamps(tmp):
+    """Lamps with values Blender accepts: NaN sun angle, zero-scale sun and spot, negative strength,
+    infinite radius."""
+    enable_addon(prefer_installed=False)
+    out = {}
+
+    def lamp(kind, **settings):
+        scene = cornell(16, 16, 2)
+        data = bpy.data.lights.new(f"lamp_{kind}", kind)
+        obj = bpy.data.objects.new(f"lamp_{kind}", data)
+        obj.location = (0.0, -0.5, 1.5)
+        scene.collection.objects.link(obj)
+        for key, value in settings.items():
+            target = obj if key in ("scale",) else data
+            setattr(target, key, value)
+        return scene
+
+    cases = {"sun_nan_angle": ("SUN", {"angle": float("nan")}), "sun_zero_scale": ("SUN", {"scale": (0, 0, 0)}),
+             "spot_zero_scale": ("SPOT", {"scale": (0, 1, 1)}), "point_negative": ("POINT", {"energy": -100.0}),
+             "area_zero_size": ("AREA", {"size": 0.0}), "point_inf_radius": ("POINT", {"shadow_soft_size": float("inf")})}
+    for name, (kind, settings) in cases.items():
+        last, error, _ = render(lamp(kind, **settings))
+        out[name] = outcome(last, error)
+    return out
+
+
+@check
+def missing_and_tiled_images(tmp):
+    """A missing image on a diffuse colour (Cycles: magenta), a missing environment image (magenta world),
+    and a UDIM (tiled) image (first tile, with a warning)."""
+    enable_addon(prefer_installed=False)
+    out = {}
+    scene = cornell(16, 16, 8)
+    # An image whose file is gone (what a moved texture folder leaves): Blender keeps the data block.
+    missing = bpy.data.images.new("missing", 4, 4)
+    missing.source = "FILE"
+    missing.filepath = os.path.join(tmp, "does_not_exist.png")
+    missing.reload()
+
+    def textured(tree, image=missing):
+        d = tree.nodes.new("ShaderNodeBsdfDiffuse")
+        t = tree.nodes.new("ShaderNodeTexImage")
+        t.image = image
+        tree.links.new(t.outputs["Color"], d.inputs["Color"])
+        return d
+    mat = node_material("missing", textured)
+    back = bpy.data.objects["back"]
+    back.data.materials.clear()
+    back.data.materials.append(mat)
+    last, error, _ = render(scene)
+    out["diffuse"] = outcome(last, error)
+    if last:
+        image = last["image"]
+        out["diffuse"]["centre_rgb"] = image[4:8, 6:10, :3].mean(axis=(0, 1)).tolist()  # the back wall
+
+    scene = cornell(16, 16, 2)
+    world = scene.world
+    tree = world.node_tree
+    env = tree.nodes.new("ShaderNodeTexEnvironment")
+    env.image = missing
+    background = next(n for n in tree.nodes if n.type == "BACKGROUND")
+    tree.links.new(env.outputs["Color"], background.inputs["Color"])
+    bpy.data.objects["back"].hide_render = True  # the camera sees the world through the missing wall
+    last, error, _ = render(scene)
+    out["environment"] = outcome(last, error)
+
+    scene = cornell(16, 16, 2)
+    tiled = bpy.data.images.new("udim", 4, 4, tiled=True)
+    mat = node_material("tiled", lambda tree: textured(tree, tiled))
+    back = bpy.data.objects["back"]
+    back.data.materials.clear()
+    back.data.materials.append(mat)
+    last, error, _ = render(scene)
+    out["udim"] = outcome(last, error)
+    return out
+
+
+@check
+def hair(tmp):
+    """A hair Curves object: not rendered yet, with a warning naming it."""
+    enable_addon(prefer_installed=False)
+    scene = cornell(16, 16, 2)
+    if not hasattr(bpy.data, "hair_curves"):
+        return {"supported": False}
+    curves = bpy.data.hair_curves.new("hair")
+    obj = bpy.data.objects.new("hair", curves)
+    scene.collection.objects.link(obj)
+    last, error, _ = render(scene)
+    return {"supported": True, **outcome(last, error)}
+
+
+# Every supported node and the inputs the add-on reads; the fuzzer sets them to random values Blender
+# accepts (within the socket's hard range) and, sometimes, to NaN, 0 and the range's ends.
+FUZZ_NODES = ("ShaderNodeBsdfDiffuse", "ShaderNodeBsdfGlossy", "ShaderNodeBsdfGlass", "ShaderNodeBsdfPrincipled",
+              "ShaderNodeEmission")
+
+
+def _random_value(socket, rng):
+    prop = socket.bl_rna.properties["default_value"]
+    lo, hi = getattr(prop, "hard_min", -1e9), getattr(prop, "hard_max", 1e9)
+    lo, hi = max(lo, -1e6), min(hi, 1e6)
+    pick = rng.random()
+    if pick < 0.1:
+        x = float("nan")
+    elif pick < 0.2:
+        x = lo
+    elif pick < 0.3:
+        x = hi
+    elif pick < 0.4:
+        x = 0.0
+    else:
+        x = rng.uniform(lo, min(hi, lo + 20.0) if hi - lo > 100 else hi)
+    return x
+
+
+@check
+def fuzz_sockets(tmp):
+    """Random legal socket values on every supported node (seeded): each render finishes, finite."""
+    enable_addon(prefer_installed=False)
+    rng = random.Random(20261216)
+    out = []
+    for trial in range(24):
+        scene = cornell(8, 8, 1)
+        node_type = FUZZ_NODES[trial % len(FUZZ_NODES)]
+        values = {}
+
+        def build(tree, node_type=node_type, values=values):
+            mix = tree.nodes.new("ShaderNodeMixShader")
+            mix.inputs["Fac"].default_value = _random_value(mix.inputs["Fac"], rng)
+            n = tree.nodes.new(node_type)
+            for socket in n.inputs:
+                if not getattr(socket, "enabled", True) or not hasattr(socket, "default_value"):
+                    continue
+                if socket.type == "VALUE":
+                    socket.default_value = values[socket.name] = _random_value(socket, rng)
+                elif socket.type == "RGBA":
+                    socket.default_value = (*[rng.choice([0.0, 1.0, rng.uniform(0, 2), float("nan")])
+                                              for _ in range(3)], 1.0)
+                    values[socket.name] = list(socket.default_value)[:3]
+            d = tree.nodes.new("ShaderNodeBsdfDiffuse")
+            tree.links.new(n.outputs[0], mix.inputs[1])
+            tree.links.new(d.outputs[0], mix.inputs[2])
+            return mix
+        mat = node_material(f"fuzz{trial}", build)
+        block = bpy.data.objects["tall_block"]
+        block.data = block.data.copy()
+        block.data.materials.clear()
+        block.data.materials.append(mat)
+        last, error, _ = render(scene)
+        result = outcome(last, error)
+        result.update(node=node_type, values={k: (None if isinstance(v, float) and math.isnan(v) else v)
+                                              for k, v in values.items() if not isinstance(v, list)})
+        out.append(result)
+    return {"trials": out}
+
+
+if __name__ == "__main__":
+    name, tmp = _bootstrap.script_args()[:2]
+    _bootstrap.report(blender=bpy.app.version_string, **CHECKS[name](tmp))

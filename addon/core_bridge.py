@@ -16,7 +16,8 @@ def build_core_scene(core, exported):
             raise ValueError(f"Object '{mesh.name}': {error}") from error
     for n, (mesh_index, matrix) in enumerate(exported.instances):
         try:
-            scene.add_instance(mesh_ids[mesh_index], matrix)
+            visibility = exported.instance_visibility[n] if n < len(exported.instance_visibility) else {}
+            scene.add_instance(mesh_ids[mesh_index], matrix, **visibility)
         except (ValueError, TypeError) as error:
             name = exported.instance_names[n] if n < len(exported.instance_names) else exported.meshes[mesh_index].name
             raise ValueError(f"Object '{name}': {error}") from error

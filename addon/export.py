@@ -85,6 +85,7 @@ class ExportedScene:
     meshes: list = field(default_factory=list)      # ExportedMesh
     instances: list = field(default_factory=list)   # (mesh index, float64 (4, 4) object to world)
     instance_names: list = field(default_factory=list)  # the object each instance places (for messages)
+    instance_visibility: list = field(default_factory=list)  # per instance: dict(holdout, camera, shadow)
     skipped: list = field(default_factory=list)     # what was left out because it cannot show (not an error)
     lamps: list = field(default_factory=list)       # lights.ExportedLamp
     textures: list = field(default_factory=list)    # ExportedTexture
@@ -304,8 +305,6 @@ def export_meshes(depsgraph, exported: ExportedScene, materials: MaterialTable, 
             continue
         if not instance.is_instance and not getattr(instance, "show_self", True):
             continue  # an instancer whose own geometry is hidden
-        if getattr(obj, "is_holdout", False):
-            continue
         key = _mesh_key(obj)
         if key not in shared:
             # Only top-level objects are remembered across renders: an instance's evaluated object can
@@ -324,8 +323,27 @@ def export_meshes(depsgraph, exported: ExportedScene, materials: MaterialTable, 
                 continue
             exported.instances.append((shared[key], matrix))
             exported.instance_names.append(obj.name)
+            exported.instance_visibility.append(_visibility(obj, exported.warnings))
     if memory is not None:
         memory.meshes = kept  # forget objects that are gone
+
+
+_NOT_YET_VISIBILITY = (("visible_diffuse", "diffuse"), ("visible_glossy", "glossy"),
+                       ("visible_transmission", "transmission"))
+
+
+def _visibility(obj, warnings) -> dict:
+    """Object > Visibility as the core takes it: holdout (a transparent hole where the camera sees it),
+    seen by camera rays, casting shadows. Turning off diffuse/glossy/transmission rays is not supported
+    yet: warned about, once per object."""
+    off = [name for attr, name in _NOT_YET_VISIBILITY if not getattr(obj, attr, True)]
+    if off:
+        message = (f"Object '{obj.name}': hiding it from {', '.join(off)} rays is not supported yet: those rays "
+                   "still see it")
+        if message not in warnings:
+            warnings.append(message)
+    return {"holdout": bool(getattr(obj, "is_holdout", False)), "camera": bool(getattr(obj, "visible_camera", True)),
+            "shadow": bool(getattr(obj, "visible_shadow", True))}
 
 
 def _stable_key(obj, slot_names, textured):

@@ -512,10 +512,15 @@ NB_MODULE(_core, m) {
             "Add a mesh in object space; returns its id. It is not visible until instanced.")
         .def(
             "add_instance",
-            [](Scene& s, uint32_t mesh, nb::handle transform) {
-                return s.add_instance(mesh, read_matrix(transform, "transform"));
+            [](Scene& s, uint32_t mesh, nb::handle transform, bool holdout, bool camera, bool shadow) {
+                const uint8_t flags = (holdout ? kInstanceHoldout : 0) | (camera ? 0 : kInstanceCameraHidden) |
+                                      (shadow ? 0 : kInstanceShadowHidden);
+                return s.add_instance(mesh, read_matrix(transform, "transform"), flags);
             },
-            nb::arg("mesh"), nb::arg("transform"), "Place mesh `mesh` with a 4x4 object-to-world matrix; returns its id.")
+            nb::arg("mesh"), nb::arg("transform"), nb::arg("holdout") = false, nb::arg("camera") = true,
+            nb::arg("shadow") = true,
+            "Place mesh `mesh` with a 4x4 object-to-world matrix; returns its id. holdout: camera rays that hit "
+            "it leave the pixel black with alpha 0; camera/shadow False: those rays pass through it.")
         .def(
             "add_material",
             [](Scene& s, const std::string& kind, std::tuple<float, float, float> albedo,

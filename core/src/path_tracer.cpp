@@ -1,5 +1,7 @@
 #include "path_tracer.h"
 
+#include <algorithm>
+
 #include "ray_offset.h"
 #include "sampling.h"
 
@@ -15,17 +17,41 @@ struct PathTracer::Vertex {
     bool specular = false;    // sampled from a delta lobe: emitters it hits get no MIS weight (NEE cannot)
 };
 
-bool PathTracer::intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c) const {
+namespace {
+// Hidden instances are passed through by continuing the same ray just beyond the hit (the same origin,
+// so nothing drifts); a relative step of 1e-6 is above the hit distance's float error. Bounded: a ray
+// through more hidden surfaces than this counts as ending at the last one.
+constexpr int kMaxPassThrough = 64;
+float beyond(float t) { return t + std::max(1e-6f * t, 1e-30f); }
+}  // namespace
+
+bool PathTracer::intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c,
+                           bool camera_ray) const {
     ++c.rays;
     if (recorder_) recorder_->record(o, d, tnear, tfar, false);
-    return scene_.accel().intersect(o, d, tnear, tfar, hit);
+    if (!camera_ray || !(scene_.any_instance_flags() & kInstanceCameraHidden))
+        return scene_.accel().intersect(o, d, tnear, tfar, hit);
+    for (int i = 0; i < kMaxPassThrough; ++i) {
+        hit = RayHit();
+        if (!scene_.accel().intersect(o, d, tnear, tfar, hit)) return false;
+        if (!(scene_.instance_flags(hit.instance) & kInstanceCameraHidden)) return true;
+        tnear = beyond(hit.t);
+    }
+    return false;
 }
 
 bool PathTracer::occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters& c) const {
     ++c.rays;
     ++c.shadow_rays;
     if (recorder_) recorder_->record(o, d, tnear, tfar, true);
-    return scene_.accel().occluded(o, d, tnear, tfar);
+    if (!(scene_.any_instance_flags() & kInstanceShadowHidden)) return scene_.accel().occluded(o, d, tnear, tfar);
+    for (int i = 0; i < kMaxPassThrough; ++i) {
+        RayHit hit;
+        if (!scene_.accel().intersect(o, d, tnear, tfar, hit)) return false;
+        if (!(scene_.instance_flags(hit.instance) & kInstanceShadowHidden)) return true;
+        tnear = beyond(hit.t);
+    }
+    return false;
 }
 
 // ---- Next-event estimation: one light point, weighted against BSDF sampling by MIS ---------------
@@ -202,7 +228,7 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
 // Returns the radiance arriving along v.dir (not multiplied by v.weight).
 Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleContext& adj) const {
     RayHit hit;
-    const bool found = intersect(v.origin, v.dir, v.tnear, v.tfar, hit, c);
+    const bool found = intersect(v.origin, v.dir, v.tnear, v.tfar, hit, c, v.depth == 0);
     // Lamps are invisible to camera rays (as in Cycles by default) and seen by every later ray.
     const Color lamps = (v.depth > 0 && !scene_.hittable_lamps().empty())
                             ? lamps_along(v, found ? hit.t : kInfinity)
@@ -224,6 +250,10 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
             le = le * power_heuristic(v.bsdf_pdf, scene_.environment_pick() * env->pdf(v.dir));
         tally(le + lamps);
         return le + lamps;
+    }
+    if (v.depth == 0 && (scene_.instance_flags(hit.instance) & kInstanceHoldout)) {
+        adj.holdout = true;  // a hole in the image: black and transparent, as Cycles' holdout
+        return Color(0.f);
     }
     if (v.depth == 0) adj.camera_ray_hit = true;
     const SurfaceHit s = scene_.surface(hit, v.dir);
@@ -286,6 +316,7 @@ PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters
     ++c.paths;
     adj.tree_paths = 1;
     adj.camera_ray_hit = false;
+    adj.holdout = false;
     PathSample out;
     Vertex v;
     v.origin = camera_ray.origin;
@@ -293,7 +324,7 @@ PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters
     v.tnear = camera_ray.tnear;
     v.tfar = camera_ray.tfar;
     const Color L = radiance(v, rng, c, adj);
-    out.alpha = (adj.camera_ray_hit || !settings_.transparent_background) ? 1.f : 0.f;
+    out.alpha = adj.holdout ? 0.f : (adj.camera_ray_hit || !settings_.transparent_background) ? 1.f : 0.f;
     if (!L.is_finite()) {
         ++c.nonfinite_samples;
         out.radiance = Color(0.f);

@@ -98,6 +98,7 @@ struct SampleContext {
     std::vector<CacheRecord>* records = nullptr;  // training passes: where to record L_r samples
     uint32_t tree_paths = 1;                   // paths in this camera sample's tree so far
     bool camera_ray_hit = false;               // set by the tracer: did the camera ray hit a surface?
+    bool holdout = false;                      // set by the tracer: the camera ray hit a holdout instance
 };
 
 struct PathSample {
@@ -118,7 +119,8 @@ private:
     Color radiance(const Vertex& from, Rng& rng, PathCounters& c, SampleContext& adj) const;
     float continuation_factor(const Bsdf& bsdf, const CachePoint* where, Color weight, uint32_t depth, Rng& rng,
                               PathCounters& c, SampleContext& adj, uint32_t& copies) const;
-    bool intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c) const;
+    // camera_ray: instances hidden from the camera are passed through.
+    bool intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c, bool camera_ray = false) const;
     bool occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters& c) const;
     Color next_event(const SurfaceHit& s, const Bsdf& bsdf, Rng& rng, PathCounters& c) const;
     Color environment_event(const SurfaceHit& s, const Bsdf& bsdf, float pmf, float u1, float u2,

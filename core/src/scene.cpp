@@ -12,7 +12,7 @@ uint32_t Scene::add_mesh(Mesh mesh) {
     return uint32_t(meshes_.size() - 1);
 }
 
-uint32_t Scene::add_instance(uint32_t mesh, const Transform& to_world) {
+uint32_t Scene::add_instance(uint32_t mesh, const Transform& to_world, uint8_t flags) {
     if (mesh >= meshes_.size())
         throw std::invalid_argument("add_instance: mesh " + std::to_string(mesh) + " does not exist (the scene has " +
                                     std::to_string(meshes_.size()) + " meshes)");
@@ -20,7 +20,9 @@ uint32_t Scene::add_instance(uint32_t mesh, const Transform& to_world) {
     if (!std::isfinite(det) || std::fabs(det) < 1e-30f)
         throw std::invalid_argument("add_instance: transform is singular (determinant " + std::to_string(det) +
                                     "); a zero scale flattens the object");
-    instances_.push_back({mesh, to_world, to_world.normal_matrix()});
+    if (flags & ~uint8_t(kInstanceHoldout | kInstanceCameraHidden | kInstanceShadowHidden))
+        throw std::invalid_argument("add_instance: unknown flags " + std::to_string(flags));
+    instances_.push_back({mesh, to_world, to_world.normal_matrix(), flags});
     compiled_.reset();
     geometry_.reset();
     return uint32_t(instances_.size() - 1);
@@ -120,6 +122,7 @@ SceneGeometry::SceneGeometry(std::vector<Mesh> meshes_in, std::vector<Instance> 
     std::vector<AccelInstance> accel_instances;
     accel_instances.reserve(instances.size());
     for (const Instance& inst : instances) {
+        any_flags |= inst.flags;
         accel_instances.push_back({inst.mesh, inst.to_world});
         for (const Vec3& p : meshes[inst.mesh].positions) bounds.extend(inst.to_world.point(p));
         counts.instanced_triangles += meshes[inst.mesh].num_triangles();

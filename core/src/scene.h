@@ -61,10 +61,18 @@ struct Mesh {
     size_t num_triangles() const { return material_ids.size(); }
 };
 
+// How an instance shows to the rays that meet it (Blender's Object > Visibility, as Cycles reads it).
+enum InstanceFlags : uint8_t {
+    kInstanceHoldout = 1,        // camera rays that hit it leave the pixel black and transparent (alpha 0)
+    kInstanceCameraHidden = 2,   // camera rays pass through it
+    kInstanceShadowHidden = 4,   // shadow rays pass through it (it casts no shadow)
+};
+
 struct Instance {
     uint32_t mesh = 0;
     Transform to_world;
     Transform normal_to_world;
+    uint8_t flags = 0;  // InstanceFlags
 };
 
 // An emissive triangle in world space, sampled for next-event estimation.
@@ -114,6 +122,7 @@ struct SceneGeometry {
     // Per mesh, the material ids its triangles use (sorted, unique): a shading-only compile checks and
     // finds emitters per mesh instead of per triangle.
     std::vector<std::vector<uint32_t>> mesh_materials;
+    uint8_t any_flags = 0;  // the union of the instances' InstanceFlags (tracers skip the checks without them)
 };
 
 // The builder Python fills. Arrays are validated on the way in (bindings.cpp); cross references
@@ -121,7 +130,7 @@ struct SceneGeometry {
 class Scene {
 public:
     uint32_t add_mesh(Mesh mesh);
-    uint32_t add_instance(uint32_t mesh, const Transform& to_world);
+    uint32_t add_instance(uint32_t mesh, const Transform& to_world, uint8_t flags = 0);
     uint32_t add_material(Material material);
     uint32_t add_lamp(Lamp lamp);  // validates it (std::invalid_argument)
     uint32_t add_texture(Texture texture);
@@ -189,6 +198,9 @@ public:
     bool diffuse_only() const { return diffuse_only_; }
     // Some material reflects light (else no path ever continues past its first surface).
     bool reflective() const { return reflective_; }
+
+    uint8_t instance_flags(uint32_t instance) const { return geometry_->instances[instance].flags; }
+    uint8_t any_instance_flags() const { return geometry_->any_flags; }
 
     // World-space hit record for `hit`; `ray_dir` orients the normals towards the ray's origin.
     SurfaceHit surface(const RayHit& hit, Vec3 ray_dir) const;

@@ -1,0 +1,29 @@
+"""Object visibility against Cycles: the Cornell box (48 x 48) with its short block a holdout (a black,
+transparent hole where the camera sees it, still casting shadows and reflecting light), its tall block
+hidden from the camera (its shadow and its light stay), and, in the second case, the tall block casting
+no shadow. Arguments: case (holdout_camera | shadow), renderer (cycles | classic | adrrs | none), output,
+samples, max_depth, seed."""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import _bootstrap  # noqa: E402
+
+_bootstrap.add_core_to_path()
+import bpy  # noqa: E402
+
+from scenes import cornell_box  # noqa: E402
+from _compare import render_and_report  # noqa: E402
+from scenes.blender_scene import build_in_blender  # noqa: E402
+
+case, renderer, out, samples, max_depth, seed = _bootstrap.script_args()
+scene = build_in_blender(cornell_box.build(48, 48))
+short, tall = bpy.data.objects["short_block"], bpy.data.objects["tall_block"]
+if case == "holdout_camera":
+    short.is_holdout = True
+    tall.visible_camera = False
+elif case == "shadow":
+    tall.visible_shadow = False
+else:
+    raise SystemExit(f"unknown case {case}")
+render_and_report(scene, renderer, out, samples, max_depth, seed)

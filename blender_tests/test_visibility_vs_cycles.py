@@ -1,0 +1,34 @@
+"""Object > Visibility against Cycles in each Blender (scripts/visibility_vs_cycles.py): a holdout block
+(RGB and alpha 0 where the camera sees it), a block hidden from the camera, and a block that casts no
+shadow. Statistic as for the other Cycles comparisons (per 8x8 tile |t| <= 5, means within 1%), on RGB and
+also on alpha, where a holdout shows."""
+import numpy as np
+import pytest
+
+from adrrs_core.image_io import read_exr
+from blender_helpers import assert_matches_cycles, run_blender_binary, run_bpy_module, tile_t
+
+RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
+
+
+@pytest.mark.parametrize("case", ["holdout_camera", "shadow"])
+@pytest.mark.parametrize("runner", sorted(RUNNERS))
+def test_visibility_matches_cycles(runner, case, tmp_path):
+    def render(renderer, samples, seed):
+        out = tmp_path / f"{renderer}.exr"
+        r = RUNNERS[runner]("visibility_vs_cycles.py", case, renderer, out, samples, 16, seed)
+        if renderer != "cycles":
+            assert r["engine"] == "ADRRS" and r["warnings"] == [], r["warnings"]
+        return read_exr(out)
+
+    cycles = render("cycles", 512, 1)
+    ours = render("adrrs", 512, 5)
+    assert_matches_cycles(ours, cycles)
+    if case == "holdout_camera":
+        hole = cycles[..., 3] < 0.01
+        assert hole.mean() > 0.02  # the short block is a hole in Cycles' alpha ...
+        assert np.abs(ours[..., 3] - cycles[..., 3]).mean() < 0.01  # ... and in ours (edges differ by noise)
+        ours_hole = ours[..., 3] == 0.0  # every sample on the holdout: nothing else may show there
+        assert ours_hole.sum() >= 0.5 * hole.sum() and np.all(ours[ours_hole][:, :3] == 0.0)
+        t = tile_t(ours[..., 3:4].astype(np.float64) - cycles[..., 3:4], reference=cycles[..., 3:4])
+        assert np.abs(t).max() <= 5.0

@@ -1,0 +1,97 @@
+"""Instance visibility in the core (Scene.add_instance's holdout / camera / shadow): exact checks, since
+the flags change only what the rays they concern see, and every camera sample's random numbers depend on
+(seed, pixel, sample) alone.
+- holdout: pixels whose camera rays all miss the holdout render bit for bit as without the flag; pixels
+  entirely on it are black with alpha 0;
+- camera=False on a black occluder in front of an emitter: the image is the one without the occluder;
+- shadow=False on an occluder (also hidden from the camera) with direct light only (max depth 1): the
+  image is the one without the occluder, up to the few samples whose rays graze an edge shared by two
+  triangles: with one more mesh the BVH differs, and such ties may fall to the other triangle (measured:
+  12 of 576 pixels, by at most 0.07% of the brightest pixel)."""
+import numpy as np
+
+import adrrs_core as core
+from render_helpers import make_settings
+from scenes import cornell_box
+from scenes.spec import quad, to_core
+
+
+def cornell(flags_short=None):
+    spec = cornell_box.build()
+    scene = core.Scene()
+    for m in spec.materials:
+        scene.add_material(m.kind, albedo=tuple(m.albedo), emission=tuple(m.emission), name=m.name)
+    ids = {m.name: scene.add_mesh(m.positions, m.triangles, m.material_ids, name=m.name) for m in spec.meshes}
+    for o in spec.objects:
+        flags = flags_short if (o.name == "short_block" and flags_short) else {}
+        scene.add_instance(ids[o.mesh], np.asarray(o.matrix, dtype=np.float64), **flags)
+    _, camera = to_core(spec, 32, 32)
+    return scene, camera
+
+
+def test_holdout_cuts_a_black_transparent_hole_and_changes_nothing_else():
+    settings = make_settings(samples=8, roulette="classic", seed=2, max_depth=8)
+    plain_scene, camera = cornell()
+    plain, _ = core.render(plain_scene, camera, settings)
+    held_scene, _ = cornell({"holdout": True})
+    held, _ = core.render(held_scene, camera, settings)
+    untouched = held[..., 3] == 1.0
+    hole = held[..., 3] == 0.0
+    assert hole.sum() >= 10 and untouched.sum() > 600
+    assert np.array_equal(held[untouched], plain[untouched])
+    assert np.all(held[hole] == 0.0)
+    edge = ~untouched & ~hole  # some of the pixel's samples hit the block: alpha is the share that missed
+    assert np.all((held[edge][:, 3] > 0.0) & (held[edge][:, 3] < 1.0))
+
+
+def emitter_scene(occluder=None):
+    """An emissive quad facing the camera, optionally a black quad between them with the given flags."""
+    scene = core.Scene()
+    scene.add_material("emission", emission=(2.0, 1.0, 0.5), name="lamp")
+    scene.add_material("diffuse", albedo=(0.0, 0.0, 0.0), name="black")
+    lamp = quad([(-1, 0, -1), (1, 0, -1), (1, 0, 1), (-1, 0, 1)], 0, "lamp")
+    scene.add_instance(scene.add_mesh(lamp.positions, lamp.triangles, lamp.material_ids), np.eye(4))
+    if occluder is not None:
+        block = quad([(-0.4, -1, -0.4), (0.4, -1, -0.4), (0.4, -1, 0.4), (-0.4, -1, 0.4)], 1, "block")
+        scene.add_instance(scene.add_mesh(block.positions, block.triangles, block.material_ids), np.eye(4),
+                           **occluder)
+    camera = core.Camera()
+    from scenes.spec import look_at
+    camera.matrix = look_at((0.0, -4.0, 0.0), (0.0, 0.0, 0.0))
+    camera.width = camera.height = 24
+    return scene, camera
+
+
+def test_camera_hidden_occluder_is_seen_through():
+    settings = make_settings(samples=4, roulette="classic", seed=1, max_depth=4)
+    none, camera = emitter_scene()
+    reference, _ = core.render(none, camera, settings)
+    visible, _ = core.render(emitter_scene({})[0], camera, settings)
+    hidden, _ = core.render(emitter_scene({"camera": False})[0], camera, settings)
+    assert not np.array_equal(visible, reference)  # the black quad covers part of the emitter ...
+    assert np.array_equal(hidden, reference)       # ... unless the camera does not see it
+
+
+def test_shadow_hidden_occluder_casts_no_shadow():
+    spec = cornell_box.build()
+    settings = make_settings(samples=8, roulette="classic", seed=4, max_depth=1)  # direct light only
+
+    def scene_with(blocker):
+        scene, camera = to_core(spec, 24, 24)
+        if blocker is not None:  # a big plate under the ceiling light, between it and the room
+            plate = quad([(-0.6, -0.6, 1.7), (0.6, -0.6, 1.7), (0.6, 0.6, 1.7), (-0.6, 0.6, 1.7)], 0, "plate")
+            scene.add_instance(scene.add_mesh(plate.positions, plate.triangles, plate.material_ids), np.eye(4),
+                               **blocker)
+        return scene, camera
+    reference, _ = core.render(*scene_with(None), settings)
+    shadowed, _ = core.render(*scene_with({"camera": False}), settings)
+    unshadowed, _ = core.render(*scene_with({"camera": False, "shadow": False}), settings)
+    darker = shadowed[..., :3].sum(axis=2) < 0.5 * reference[..., :3].sum(axis=2)
+    assert darker.mean() > 0.3  # the plate shades much of the room
+    differs = np.abs(unshadowed - reference).max(axis=2) > 0.0
+    assert differs.mean() < 0.05 and np.abs(unshadowed - reference).max() < 1e-3 * reference.max()
+
+
+def test_unknown_or_default_flags():
+    scene, _ = emitter_scene()
+    assert scene.add_instance(0, np.eye(4), holdout=False, camera=True, shadow=True) == 1

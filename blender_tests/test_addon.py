@@ -173,9 +173,10 @@ def test_instances_modifiers_and_visibility(blender):
     r = blender("instances")
     base, export, scene = r["base_export"], r["export"], r["scene"]
     # +1 subdivided cube (render levels 2: 6 x 16 quads) shared by 3 collection instances,
-    # +1 triangle shared by 2 linked duplicates; the render-hidden and the holdout object are left out.
+    # +1 triangle shared by 2 linked duplicates and the holdout (it is a hole in the image, placed like
+    # any instance); the render-hidden object is left out.
     assert export["meshes"] == base["meshes"] + 2
-    assert export["instances"] == base["instances"] + 3 + 2
+    assert export["instances"] == base["instances"] + 3 + 2 + 1
     assert export["triangles"] == 24 + 6 * 16 * 2 + 1
     assert scene["instances"] == export["instances"] and r["error"] is None
 

@@ -406,7 +406,7 @@ def instances(tmp):
         empty.instance_collection = collection
         empty.location = (0.5 + 0.1 * i, 0.5, 0.3)
         scene.collection.objects.link(empty)
-    # Two linked duplicates share one mesh; a render-hidden and a holdout object are left out.
+    # Two linked duplicates share one mesh; a render-hidden object is left out, a holdout one exported.
     shared = bpy.data.meshes.new("shared")
     shared.from_pydata([(0, 0, 0), (0.1, 0, 0), (0, 0.1, 0)], [], [(0, 1, 2)])
     for name in ("dup_a", "dup_b", "hidden", "holdout"):

@@ -26,8 +26,11 @@ POLL_SECONDS = 0.1
 FIRST_POLL_SECONDS = 0.005  # until the first complete pass is shown
 DISPLAY_SECONDS = 1.0
 
-# The last finished render of this process (image as the core returned it, stats, settings): read by the
-# command-line renderer (scenes/render_in_blender.py) to write the EXR with its header.
+# The last finished render of this process (image as the core returned it, stats, settings), kept only
+# when a script asks for it (keep_last_render = True: the command-line renderer scenes/render_in_blender.py
+# writes the EXR header from it, the tests read it); otherwise an artist's session would hold a
+# full-resolution float image for nothing.
+keep_last_render = False
 last_render = None
 
 
@@ -129,7 +132,9 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         started = self._started = time.monotonic()
         self._status_log, self._display_updates = [], 0  # kept with the result: what the artist was shown
         try:
-            last_render = self._render(depsgraph, started)
+            result = self._render(depsgraph, started)
+            if keep_last_render:
+                last_render = result
         except _Cancelled:
             self._memory = None  # a cancelled or failed render leaves nothing to build on
             self.report({"INFO"}, "ADRRS: render cancelled")

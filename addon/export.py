@@ -76,7 +76,6 @@ class ExportedCamera:
     width: int                     # full frame in pixels (resolution x percentage)
     height: int
     border: tuple                  # (x0, y0, x1, y1) raster, y down, exclusive; (0, 0, 0, 0): full frame
-    crop_to_border: bool
 
 
 @dataclass
@@ -220,21 +219,16 @@ def _foreach(collection, attribute: str, count: int, dtype, width: int = 1) -> n
     return out
 
 
-def mesh_arrays(mesh, name: str, slot_material_ids, with_uvs: bool = True) -> ExportedMesh:
-    """Triangulated arrays of a Blender mesh; slot_material_ids maps material slots to global ids (None:
-    keep the slot indices, clipped to the slots there are). UVs only `with_uvs` (a material of the mesh
+def mesh_arrays(mesh, name: str, with_uvs: bool = True) -> ExportedMesh:
+    """Triangulated arrays of a Blender mesh, with its material slot indices as material_ids (mapped to
+    the render's material table by CachedMesh.placed). UVs only `with_uvs` (a material of the mesh
     samples a texture): otherwise nothing would read them."""
     mesh.calc_loop_triangles()
     tris = mesh.loop_triangles
     m = len(tris)
     positions = _foreach(mesh.vertices, "co", len(mesh.vertices), np.float32, 3).reshape(-1, 3)
     triangles = _foreach(tris, "vertices", m, np.int32, 3).reshape(-1, 3).view(np.uint32)
-    slots = _foreach(tris, "material_index", m, np.int32)
-    if slot_material_ids is None:
-        material_ids = slots.view(np.uint32)
-    else:
-        lut = np.asarray(slot_material_ids, dtype=np.uint32)
-        material_ids = lut[np.clip(slots, 0, len(lut) - 1)]
+    material_ids = _foreach(tris, "material_index", m, np.int32).view(np.uint32)
 
     normals = None
     smooth = m and (bool(getattr(mesh, "has_custom_normals", False)) or
@@ -387,7 +381,7 @@ def _export_object_mesh(obj, materials: MaterialTable, exported: ExportedScene, 
         try:
             ids = [materials.id_of(m) for m in _slot_materials(obj, mesh)]
             textured = any(materials.exported.materials[i].textured for i in ids)
-            arrays = mesh_arrays(mesh, obj.name, None, with_uvs=textured)
+            arrays = mesh_arrays(mesh, obj.name, with_uvs=textured)
         finally:
             if temporary:
                 obj.to_mesh_clear()
@@ -495,8 +489,7 @@ def export_camera(scene, camera_object, exported: ExportedScene) -> ExportedCame
         ortho_scale=float(cam.ortho_scale), sensor_fit=fit,
         shift_x=float(cam.shift_x), shift_y=float(cam.shift_y),
         clip_start=float(cam.clip_start), clip_end=float(cam.clip_end),
-        width=width, height=height, border=_border(render, width, height),
-        crop_to_border=bool(render.use_crop_to_border))
+        width=width, height=height, border=_border(render, width, height))
 
 
 # ---- Everything ---------------------------------------------------------------------------------------

@@ -14,7 +14,6 @@ import math
 from dataclasses import dataclass, field
 
 DEFAULT_ALBEDO = (0.8, 0.8, 0.8)  # Cycles' grey for objects without a material
-MAX_CLOSURES = 8                  # the core's lobe budget per material (a Principled BSDF uses 4)
 MIN_IOR = 1e-5                    # Cycles clamps every IOR socket to at least this
 
 
@@ -45,7 +44,8 @@ class Closure:
     roughness_texture_index: int | None = None
 
     def lobes(self) -> int:
-        return {"principled": 4, "principled_v1": 3}.get(self.type, 1)
+        from .core_loader import core  # the core's own count: one source for the lobe budget
+        return core().CLOSURE_LOBES[self.type]
 
     def core_dict(self, core_texture_ids) -> dict:
         """The dict add_material takes; core_texture_ids maps exported texture indices to the core's ids."""
@@ -356,11 +356,13 @@ def _weighted(closures, factor):
 
 def _within_budget(closures, notes):
     """At most the core's lobe budget: the closures with the smallest weights go first (noted)."""
+    from .core_loader import core
+    budget = core().MAX_LOBES
     ranked = sorted(closures, key=lambda c: -max(c.weight))
     kept, lobes = [], 0
     for c in ranked:
-        if lobes + c.lobes() > MAX_CLOSURES:
-            notes.append(f"more BSDFs than the renderer combines ({MAX_CLOSURES} lobes): a {c.type} with weight "
+        if lobes + c.lobes() > budget:
+            notes.append(f"more BSDFs than the renderer combines ({budget} lobes): a {c.type} with weight "
                          f"{max(c.weight):.3g} is left out")
             continue
         kept.append(c)

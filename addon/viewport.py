@@ -95,7 +95,7 @@ def view_camera(view: ViewSpec, divisor: int = 1) -> ExportedCamera:
     return ExportedCamera(matrix=to_world, projection="perspective" if view.perspective else "orthographic",
                           fov=float(fov), ortho_scale=float(ortho_scale), sensor_fit="horizontal",
                           shift_x=float(shift_x), shift_y=float(shift_y), clip_start=float(max(near, 0.0)),
-                          clip_end=float(far), width=width, height=height, border=border, crop_to_border=True)
+                          clip_end=float(far), width=width, height=height, border=border)
 
 
 def view_spec(region, region_3d, space, scene) -> ViewSpec:

@@ -69,7 +69,7 @@ def _env(**extra) -> dict:
     return env
 
 
-def run_bpy_module(script: str, *args, timeout: float = 600, reports_errors: bool = False) -> dict:
+def run_bpy_module(script: str, *args, timeout: float = 600) -> dict:
     """Run a script with this Python, where `import bpy` is Blender 5.0 as a module."""
     proc = subprocess.run([sys.executable, str(SCRIPTS / script), *map(str, args)], capture_output=True, text=True,
                           timeout=timeout, env=_env())

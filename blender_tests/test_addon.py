@@ -14,7 +14,10 @@ BLENDERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 @pytest.fixture(params=sorted(BLENDERS))
 def blender(request, tmp_path):
     def run(check, reports_errors=False):
-        return BLENDERS[request.param]("addon_checks.py", check, tmp_path, reports_errors=reports_errors)
+        # Blender 3.4's `blender -b` exits with 1 after a render that reported an error (the bpy module
+        # has no exit code for it).
+        extra = {"reports_errors": reports_errors} if request.param == "blender34" else {}
+        return BLENDERS[request.param]("addon_checks.py", check, tmp_path, **extra)
     return run
 
 

@@ -22,10 +22,12 @@ def enable_addon(prefer_installed: bool = True) -> str:
             try:
                 import addon_utils
                 if addon_utils.check(name)[1] or name in bpy.context.preferences.addons:
+                    engine_module()
                     return "installed"
             except Exception:
                 pass
         if engine_registered():
+            engine_module()
             return "installed"
     if "adrrs" not in sys.modules:
         spec = importlib.util.spec_from_file_location("adrrs", REPO_ADDON / "__init__.py",
@@ -35,12 +37,15 @@ def enable_addon(prefer_installed: bool = True) -> str:
         spec.loader.exec_module(module)
     if not engine_registered():
         sys.modules["adrrs"].register()
+    engine_module()  # development, tests and the command-line renderer read engine.last_render
     return str(REPO_ADDON)
 
 
 def engine_module():
-    """The add-on's engine module (for the last render's image and statistics)."""
+    """The add-on's engine module, told to keep the last render's image and statistics (last_render)."""
     for name in ("adrrs.engine", "bl_ext.user_default.adrrs.engine"):
         if name in sys.modules:
-            return sys.modules[name]
+            module = sys.modules[name]
+            module.keep_last_render = True
+            return module
     raise RuntimeError("the ADRRS add-on is not loaded")

@@ -1,5 +1,5 @@
 """Build a SceneSpec inside a running Blender (bpy 5.0 module or a Blender 3.4+ binary), and set Cycles up
-as an independent reference renderer (settings from shared/TESTING.md: CPU, Box filter, no denoising, no
+as an independent reference renderer (settings as in docs/DESIGN.md: CPU, Box filter, no denoising, no
 adaptive sampling, no clamping, light threshold 0, deep bounces, caustics on).
 
 Only ``bpy`` calls live here; nothing imports the core.

@@ -254,6 +254,7 @@ def steps():
 
     # ---- 3. F12: the Render Result refines in its window; Esc stops it, the image stays -------------
     step("f12")
+    addon.engine.keep_last_render = True  # the checks below read the render's image and statistics
     scene.adrrs.samples = 1 << 16  # far more than the seconds this step waits
     scene.adrrs.time_limit = 0.0
     window = main_window()

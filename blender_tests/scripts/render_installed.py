@@ -16,6 +16,7 @@ module = next((m for m in ("bl_ext.user_default.adrrs", "adrrs") if m in sys.mod
 scene = build_in_blender(cornell_box.build(32, 32))
 scene.render.engine = "ADRRS"
 scene.adrrs.samples = 16
+sys.modules[module].engine.keep_last_render = True  # this script reads the image afterwards
 bpy.ops.render.render()
 addon = sys.modules[module]
 last = addon.engine.last_render

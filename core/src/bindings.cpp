@@ -304,7 +304,16 @@ NB_MODULE(_core, m) {
 
     m.def("load_embree", &load_embree, nb::arg("library_path"),
           "Load Embree 4 from the given shared library (once per process). Returns a version description.");
-    m.def("embree_loaded", &embree_loaded);
+    m.attr("MAX_LOBES") = Bsdf::kMaxLobes;  // what one material may expand into
+    {
+        nb::dict lobes;  // closure type -> the lobes it expands into (a Principled BSDF uses 4)
+        for (const auto& [name, type] : kClosureTypes) {
+            ClosureSpec c;
+            c.type = type;
+            lobes[name] = c.max_lobes();
+        }
+        m.attr("CLOSURE_LOBES") = lobes;
+    }
     m.def(
         "session_counts",
         [] {

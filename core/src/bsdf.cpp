@@ -121,7 +121,6 @@ void Bsdf::add(const Lobe& lobe, Color albedo) {
                   "lobes live in raw storage");
     new (&lobes()[n_++]) Lobe(l);
     if (!l.delta) ++non_delta_;
-    if (l.kind != LobeKind::Diffuse && l.kind != LobeKind::DisneyDiffuse) glossy_ = true;
     albedo_ += l.weight * albedo;
 }
 

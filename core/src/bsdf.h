@@ -81,7 +81,6 @@ public:
     bool empty() const { return n_ == 0; }
     bool has_non_delta() const { return non_delta_ > 0; }
     bool all_delta() const { return n_ > 0 && non_delta_ == 0; }
-    bool has_glossy() const { return glossy_; }
     // An estimate of the fraction of light it reflects or transmits per channel (the lobes' weights
     // times their albedos): what classic roulette multiplies the path weight by.
     Color albedo_estimate() const { return albedo_; }
@@ -129,7 +128,6 @@ private:
     int n_ = 0, non_delta_ = 0;
     float total_sample_weight_ = 0.f;
     Color albedo_{0.f};
-    bool glossy_ = false;
     bool separable_ = false;  // of the closure being expanded
 };
 

@@ -132,11 +132,6 @@ const EmbreeApi& api() {
 
 }  // namespace
 
-bool embree_loaded() {
-    std::lock_guard<std::mutex> lock(g_load_mutex);
-    return g_api != nullptr;
-}
-
 std::string load_embree(const std::string& path) {
     std::lock_guard<std::mutex> lock(g_load_mutex);
     if (g_api) return g_api->description;

@@ -22,7 +22,6 @@ struct EmbreeApi;  // function table, defined in embree_adapter.cpp
 // checks its version. Throws std::runtime_error with a message naming the path and the problem.
 // Returns a description such as "Embree 4.4.0 (/path/libembree4.so.4)".
 std::string load_embree(const std::string& library_path);
-bool embree_loaded();
 
 struct AccelMesh {
     const Vec3* positions = nullptr;

@@ -245,7 +245,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         // A constant background is reached by BSDF sampling only (cosine sampling is already ideal for it
         // on diffuse surfaces), so its MIS weight is 1; an environment map is also sampled by NEE.
         const EnvironmentMap* env = scene_.environment();
-        Color le = env ? env->eval(v.dir) : scene_.background();
+        Color le = scene_.world(v.dir);
         if (env && v.depth > 0 && !v.specular)
             le = le * power_heuristic(v.bsdf_pdf, scene_.environment_pick() * env->pdf(v.dir));
         tally(le + lamps);

@@ -1,4 +1,4 @@
-// The ADRRS weight window (Vorba & Krivanek 2016, sec. 4; shared/ADRRS.md).
+// The ADRRS weight window (Vorba & Krivanek 2016, sec. 4; docs/DESIGN.md).
 //
 // A path at vertex y carries the expected contribution e = mean(nu (*) L_r(y, w)): its weight times the
 // radiance the cache predicts its continuation brings back, reduced to one number as the mean over RGB.

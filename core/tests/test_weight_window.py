@@ -1,4 +1,4 @@
-"""The weight window's arithmetic (weight_window.h) against the formulas of shared/ADRRS.md."""
+"""The weight window's arithmetic (weight_window.h) against the formulas of docs/DESIGN.md."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""Error metrics and statistical comparisons for renders (see shared/TESTING.md)."""
+"""Error metrics and statistical comparisons for renders (docs/DESIGN.md, "What unbiased is checked against")."""
 from __future__ import annotations
 
 import math

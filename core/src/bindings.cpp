@@ -856,16 +856,11 @@ NB_MODULE(_core, m) {
                  const PathCounters& c = st.counters;
                  nb::dict d;
                  d["samples_per_pixel"] = st.samples_per_pixel;
-                 d["paths"] = c.paths;
-                 d["rays"] = c.rays;
-                 d["shadow_rays"] = c.shadow_rays;
-                 d["nonfinite_samples"] = c.nonfinite_samples;
                  d["seconds"] = st.seconds;
                  d["rays_per_second"] = st.seconds > 0.0 ? double(c.rays) / st.seconds : 0.0;
                  d["threads"] = st.threads;
                  d["cancelled"] = st.cancelled;
                  d["time_limit_reached"] = st.time_limit_reached;
-                 d["rouletted"] = c.rouletted;
                  d["passes_done"] = st.passes_done;
                  d["training"] = st.training;
                  nb::dict a;
@@ -875,31 +870,17 @@ NB_MODULE(_core, m) {
                  a["cache_cells"] = st.cache_cells;
                  a["cache_bytes"] = st.cache_bytes;
                  a["cache_reliable_share"] = st.cache_reliable_share;
-                 a["decisions"] = c.adjoint_decisions;
-                 a["coarse_decisions"] = c.coarse_decisions;
                  a["cache_levels"] = st.cache_levels;
                  a["cache_cells_dropped"] = st.cache_cells_dropped;
-                 a["fallbacks"] = c.fallbacks;
-                 a["delta_vertices"] = c.delta_vertices;
-                 a["split_events"] = c.split_events;
-                 a["split_copies"] = c.split_copies;
-                 a["largest_tree"] = c.largest_tree;
-                 a["survival_cap_hits"] = c.survival_cap_hits;
-                 a["split_cap_hits"] = c.split_cap_hits;
-                 a["tree_cap_hits"] = c.tree_cap_hits;
-                 a["window_roulettes"] = c.window_roulettes;
-                 a["window_kills"] = c.window_kills;
-                 a["min_survival_probability"] = c.min_survival_probability;
-                 a["max_survival_probability"] = c.max_survival_probability;
-                 a["max_split_factor"] = c.max_split_factor;
+#define ADRRS_EXPORT_COUNTER(type, field, initial, combine, group, key) (group[0] ? a : d)[key] = c.field;
+                 ADRRS_PATH_COUNTERS(ADRRS_EXPORT_COUNTER)
+#undef ADRRS_EXPORT_COUNTER
                  d["adrrs"] = a;
                  nb::list skipped;
                  for (const std::string& why : s.skipped()) skipped.append(why);
                  d["skipped"] = skipped;
                  d["reused_training"] = s.reused_training();
                  d["prior_mismatch"] = s.prior_mismatch();
-                 d["direct_light"] = st.counters.direct_light;
-                 d["indirect_light"] = st.counters.indirect_light;
                  d["scene"] = counts_dict(s.scene().counts());
                  return d;
              })

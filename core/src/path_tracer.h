@@ -7,6 +7,7 @@
 // that value in the radiance cache.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <limits>
 #include <vector>
@@ -21,50 +22,50 @@
 namespace adrrs {
 
 // Per-thread counters, summed into the render's statistics after each pass.
+// Every counter the tracer keeps, once: X(type, field, initial value, how per-thread counts combine
+// (sum | max | min), the statistics dict it appears in ("" = top level, "adrrs"), its key there). The
+// struct, its merge and RenderSession.stats() in Python are all generated from this list.
+#define ADRRS_PATH_COUNTERS(X)                                                                          \
+    X(uint64_t, paths, 0, sum, "", "paths")                                                            \
+    X(uint64_t, rays, 0, sum, "", "rays")                                                              \
+    X(uint64_t, shadow_rays, 0, sum, "", "shadow_rays")                                                \
+    X(uint64_t, nonfinite_samples, 0, sum, "", "nonfinite_samples")                                    \
+    /* Light reaching the camera (path weight x radiance, mean RGB) after one bounce off the primary  */ \
+    /* hit (direct) and after more (indirect): what decides whether training is worth its passes.     */ \
+    X(double, direct_light, 0.0, sum, "", "direct_light")                                              \
+    X(double, indirect_light, 0.0, sum, "", "indirect_light")                                          \
+    X(uint64_t, rouletted, 0, sum, "", "rouletted")            /* paths ended by roulette (any mode) */ \
+    X(uint64_t, adjoint_decisions, 0, sum, "adrrs", "decisions") /* vertices the window decided at */   \
+    X(uint64_t, coarse_decisions, 0, sum, "adrrs", "coarse_decisions") /* ...by a coarser cache level */ \
+    X(uint64_t, fallbacks, 0, sum, "adrrs", "fallbacks") /* past the primary hit, cache or I unusable */ \
+    X(uint64_t, delta_vertices, 0, sum, "adrrs", "delta_vertices") /* delta lobes only: classic RR */   \
+    X(uint64_t, window_roulettes, 0, sum, "adrrs", "window_roulettes") /* decisions that rouletted */   \
+    X(uint64_t, window_kills, 0, sum, "adrrs", "window_kills")         /* ...and ended the path */       \
+    X(uint64_t, split_events, 0, sum, "adrrs", "split_events")  /* vertices that split */               \
+    X(uint64_t, split_copies, 0, sum, "adrrs", "split_copies")  /* extra copies they made */            \
+    X(uint64_t, survival_cap_hits, 0, sum, "adrrs", "survival_cap_hits")                               \
+    X(uint64_t, split_cap_hits, 0, sum, "adrrs", "split_cap_hits")                                     \
+    X(uint64_t, tree_cap_hits, 0, sum, "adrrs", "tree_cap_hits")                                       \
+    X(uint64_t, largest_tree, 1, max, "adrrs", "largest_tree") /* most paths in one sample's tree */    \
+    X(float, min_survival_probability, 1.f, min, "adrrs", "min_survival_probability")                  \
+    X(float, max_survival_probability, 0.f, max, "adrrs", "max_survival_probability")                  \
+    X(float, max_split_factor, 1.f, max, "adrrs", "max_split_factor")
+
 struct PathCounters {
-    uint64_t paths = 0, rays = 0, shadow_rays = 0, nonfinite_samples = 0;
-    // Light reaching the camera (path weight x radiance, mean RGB) after one bounce off the primary hit
-    // (direct lighting) and after more (indirect): what decides whether training is worth its passes.
-    double direct_light = 0.0, indirect_light = 0.0;
-    // ADRRS decisions
-    uint64_t adjoint_decisions = 0;  // vertices where the weight window was applied
-    uint64_t coarse_decisions = 0;   // ...of which answered by a coarser cache level
-    uint64_t fallbacks = 0;          // vertices past the primary hit where cache or I was not usable
-    uint64_t delta_vertices = 0;     // vertices with only delta lobes: classic roulette (the cache cannot say)
-    uint64_t rouletted = 0;          // paths ended by roulette (any mode)
-    uint64_t window_roulettes = 0;   // adjoint decisions that rouletted (survivors included)
-    uint64_t window_kills = 0;       // ...and ended the path
-    uint64_t split_events = 0, split_copies = 0;  // vertices that split; extra copies they made
-    uint64_t survival_cap_hits = 0, split_cap_hits = 0, tree_cap_hits = 0;
-    uint64_t largest_tree = 1;       // most paths in one camera sample's tree
-    float min_survival_probability = 1.f;  // over adjoint roulette decisions
-    float max_survival_probability = 0.f;
-    float max_split_factor = 1.f;
+#define ADRRS_DECLARE_COUNTER(type, field, initial, combine, group, key) type field = initial;
+    ADRRS_PATH_COUNTERS(ADRRS_DECLARE_COUNTER)
+#undef ADRRS_DECLARE_COUNTER
 
     void operator+=(const PathCounters& o) {
-        paths += o.paths;
-        rays += o.rays;
-        shadow_rays += o.shadow_rays;
-        nonfinite_samples += o.nonfinite_samples;
-        direct_light += o.direct_light;
-        indirect_light += o.indirect_light;
-        adjoint_decisions += o.adjoint_decisions;
-        coarse_decisions += o.coarse_decisions;
-        fallbacks += o.fallbacks;
-        delta_vertices += o.delta_vertices;
-        rouletted += o.rouletted;
-        window_roulettes += o.window_roulettes;
-        window_kills += o.window_kills;
-        split_events += o.split_events;
-        split_copies += o.split_copies;
-        survival_cap_hits += o.survival_cap_hits;
-        split_cap_hits += o.split_cap_hits;
-        tree_cap_hits += o.tree_cap_hits;
-        largest_tree = std::max(largest_tree, o.largest_tree);
-        min_survival_probability = std::min(min_survival_probability, o.min_survival_probability);
-        max_survival_probability = std::max(max_survival_probability, o.max_survival_probability);
-        max_split_factor = std::max(max_split_factor, o.max_split_factor);
+#define ADRRS_MERGE_COUNTER(type, field, initial, combine, group, key) field = merge_##combine(field, o.field);
+        ADRRS_PATH_COUNTERS(ADRRS_MERGE_COUNTER)
+#undef ADRRS_MERGE_COUNTER
     }
+
+private:
+    template <typename T> static T merge_sum(T a, T b) { return a + b; }
+    template <typename T> static T merge_max(T a, T b) { return std::max(a, b); }
+    template <typename T> static T merge_min(T a, T b) { return std::min(a, b); }
 };
 
 // Benchmark hook: remembers the first `capacity` rays cast (any thread), so their raw Embree cost can be

@@ -18,54 +18,63 @@ enum class RouletteMode : uint8_t {
     Adrrs,    // adjoint-driven roulette and splitting (weight_window.h), trained in the first passes
 };
 
+// Every setting, once: X(type, field, default, role). The role says what a change does to a trained
+// radiance cache (RenderSession's `prior`): `training` - it would be trained differently, so a cache
+// trained under other values is not reused; `window` - only the weight window and its caps read it;
+// `run` - it never changes the result (thread count, benchmark hooks). same_training() compares every
+// `training` field, so a new setting cannot be forgotten there: it has to say its role here.
+#define ADRRS_RENDER_SETTINGS(X)                                                                           \
+    X(uint32_t, samples, 64, training)          /* samples per pixel */                                    \
+    X(uint64_t, seed, 0, training)              /* same seed -> bit-identical image, any thread count */   \
+    X(uint32_t, threads, 0, run)                /* 0: all cores */                                         \
+    X(uint32_t, max_depth, 16, training)        /* surface scatterings per path (Cycles' bounces + 1) */   \
+    X(RouletteMode, roulette, RouletteMode::Classic, training)                                             \
+    X(uint32_t, rr_min_depth, 3, training)      /* scatterings before classic roulette may end a path */   \
+    X(PixelFilter, filter, PixelFilter::Box, training)                                                     \
+    X(float, filter_width, 1.f, training)       /* pixels; Box ignores it (Python: 1.5 for B-H) */         \
+    X(bool, transparent_background, false, training) /* background contributes nothing; alpha = coverage */ \
+    X(uint64_t, record_rays, 0, run)            /* benchmark hook: keep the first N rays the tracer casts */ \
+    X(double, time_limit, 0.0, training)        /* seconds; 0 = none; reaching it stops like cancel */     \
+    /* Largest pass (samples per pixel added to the whole image at once; passes grow 1, 1, 2, 4, ... up  */ \
+    /* to it). Between passes the image is complete; the viewport uses 1 so it refines evenly.          */ \
+    X(uint32_t, max_pass_samples, 16, training)                                                            \
+    /* ---- ADRRS (roulette = adrrs) ---- */                                                               \
+    X(float, window_width, 5.f, window)         /* s: the window spans [2I/(1+s), 2sI/(1+s)] */            \
+    X(uint32_t, cache_resolution, 32, training) /* cache cells along the longest axis of the bounds */     \
+    X(uint32_t, cache_directions, 0, training)  /* directional bins (K*K); 0 = auto (1 if diffuse only) */ \
+    X(uint32_t, cache_min_samples, 16, training) /* samples before a cache entry may be used */            \
+    X(float, cache_max_megabytes, 256.f, training) /* memory cap (finer levels stop growing beyond it) */   \
+    X(float, cache_max_relative_error, 0.3f, training) /* relative standard error above which not used */  \
+    X(float, training_fraction, 0.15f, training) /* share of samples spent training (they stay in image) */ \
+    X(float, min_survival, 0.05f, window)       /* roulette never keeps a path with lower probability */   \
+    X(float, max_split, 8.f, window)            /* split cap per vertex (8 beat 20 in bench adrrs) */      \
+    X(uint32_t, max_tree_copies, 1000, window)  /* extra copies per camera sample; then no splitting */    \
+    X(uint32_t, pixel_estimate_radius, 1, training) /* box filter radius (pixels) of the pixel estimate I */ \
+    X(float, pixel_estimate_floor, 0.05f, training) /* I + floor * image mean: no endless splits on black */ \
+    /* Training ends after its first pass when less than this share of the light that pass found came  */ \
+    /* after more than one bounce: with direct light dominating, the decisions have little to win.     */ \
+    X(float, min_indirect_share, 0.05f, training)                                                          \
+    X(CachePoison, cache_poison, CachePoison::None, training) /* test hook: corrupt the trained cache */   \
+    X(float, cache_poison_scale, 100.f, training)
+
+// Whether a setting's role makes a trained cache stale when it changes.
+#define ADRRS_SETTING_TRAINS_training true
+#define ADRRS_SETTING_TRAINS_window false
+#define ADRRS_SETTING_TRAINS_run false
+
 struct RenderSettings {
-    uint32_t samples = 64;          // samples per pixel
-    uint64_t seed = 0;              // same seed -> bit-identical image, for any thread count
-    uint32_t threads = 0;           // 0: all cores
-    uint32_t max_depth = 16;        // maximum surface scatterings per path (Cycles' max bounces + 1)
-    RouletteMode roulette = RouletteMode::Classic;
-    uint32_t rr_min_depth = 3;      // scatterings before classic roulette may end a path
-    PixelFilter filter = PixelFilter::Box;
-    float filter_width = 1.f;       // pixels; Box ignores it, Blackman-Harris defaults to 1.5 in Python
-    bool transparent_background = false;  // background contributes nothing; alpha = coverage
-    uint64_t record_rays = 0;       // benchmark hook: keep the first N rays the tracer casts
-    double time_limit = 0.0;        // seconds; 0 = none. The render stops (like cancel) when it is reached
-    // Largest pass (samples per pixel added to the whole image at once; passes grow 1, 1, 2, 4, ... up to
-    // it). Between passes the image is complete; the viewport uses 1 so it refines evenly.
-    uint32_t max_pass_samples = 16;
+#define ADRRS_DECLARE_SETTING(type, field, initial, role) type field = initial;
+    ADRRS_RENDER_SETTINGS(ADRRS_DECLARE_SETTING)
+#undef ADRRS_DECLARE_SETTING
 
-    // ---- ADRRS (roulette = adrrs) ----
-    float window_width = 5.f;            // s: the window spans [2I/(1+s), 2sI/(1+s)] of expected contribution
-    uint32_t cache_resolution = 32;      // radiance cache cells along the longest axis of the scene bounds
-    uint32_t cache_directions = 0;       // directional bins (K*K); 0 = automatic (1 for diffuse-only scenes)
-    uint32_t cache_min_samples = 16;     // samples before a cache entry may be used
-    float cache_max_megabytes = 256.f;   // memory cap of the cache (finer levels stop growing beyond it)
-    float cache_max_relative_error = 0.3f;  // relative standard error above which an entry is not used
-    float training_fraction = 0.15f;     // share of the samples spent training (they count in the image)
-    float min_survival = 0.05f;          // roulette never keeps a path with lower probability
-    float max_split = 8.f;               // split factor cap per vertex (8 measured better than 20: bench adrrs)
-    uint32_t max_tree_copies = 1000;     // extra copies per camera sample; beyond it no more splitting
-    uint32_t pixel_estimate_radius = 1;  // box filter radius (pixels) of the pixel estimate I
-    float pixel_estimate_floor = 0.05f;  // I + floor * (image mean): a black pixel cannot force endless splits
-    // Training ends after its first pass when less than this share of the light that pass found came
-    // after more than one bounce: with direct light dominating, the decisions have little to win.
-    float min_indirect_share = 0.05f;
-    CachePoison cache_poison = CachePoison::None;  // test hook: corrupt the cache after each training pass
-    float cache_poison_scale = 100.f;
-
-    // Whether a cache trained under `o` is what training under these settings would build: everything but
-    // the weight window and its caps (and the thread count, which never changes a result) must match.
+    // Whether a cache trained under `o` is what training under these settings would build.
     bool same_training(const RenderSettings& o) const {
-        return samples == o.samples && seed == o.seed && max_depth == o.max_depth && roulette == o.roulette &&
-               rr_min_depth == o.rr_min_depth && max_pass_samples == o.max_pass_samples && filter == o.filter &&
-               filter_width == o.filter_width &&
-               transparent_background == o.transparent_background && time_limit == o.time_limit &&
-               cache_resolution == o.cache_resolution && cache_directions == o.cache_directions &&
-               cache_min_samples == o.cache_min_samples && cache_max_megabytes == o.cache_max_megabytes &&
-               cache_max_relative_error == o.cache_max_relative_error && training_fraction == o.training_fraction &&
-               pixel_estimate_radius == o.pixel_estimate_radius && pixel_estimate_floor == o.pixel_estimate_floor &&
-               cache_poison == o.cache_poison && cache_poison_scale == o.cache_poison_scale &&
-               min_indirect_share == o.min_indirect_share;
+        bool same = true;
+#define ADRRS_COMPARE_SETTING(type, field, initial, role) \
+    same = same && (!ADRRS_SETTING_TRAINS_##role || field == o.field);
+        ADRRS_RENDER_SETTINGS(ADRRS_COMPARE_SETTING)
+#undef ADRRS_COMPARE_SETTING
+        return same;
     }
 
     uint32_t training_samples() const {

@@ -1,0 +1,53 @@
+"""Which settings make a trained radiance cache stale (RenderSettings' roles, render_settings.h): changing
+any setting except the weight window and its caps, the thread count and the ray-recording hook must
+refuse the prior training, with the reason. The list of settings comes from the bindings, so a new
+setting whose role was not thought through fails here."""
+import adrrs_core as core
+import pytest
+
+from render_helpers import make_settings
+from scenes import cornell_box
+from scenes.spec import to_core
+
+MAY_DIFFER = {"window_width", "min_survival", "max_split", "max_tree_copies", "threads", "record_rays"}
+# A value different from the default for each setting (valid, so the session can start).
+CHANGED = {"samples": 12, "seed": 9, "max_depth": 7, "roulette": "classic", "rr_min_depth": 2,
+           "pixel_filter": "blackman_harris", "filter_width": 2.0, "transparent_background": True,
+           "time_limit": 100.0, "max_pass_samples": 4, "cache_resolution": 9, "cache_directions": 4,
+           "cache_min_samples": 8, "cache_max_megabytes": 64.0, "cache_max_relative_error": 0.5,
+           "training_fraction": 0.5, "pixel_estimate_radius": 2, "pixel_estimate_floor": 0.1,
+           "min_indirect_share": 0.5, "cache_poison": "scale", "cache_poison_scale": 3.0,
+           "window_width": 9.0, "min_survival": 0.1, "max_split": 4.0, "max_tree_copies": 10, "threads": 1,
+           "record_rays": 10}
+
+
+def settings_fields():
+    s = core.RenderSettings()
+    return sorted(n for n in dir(s) if not n.startswith("_") and not callable(getattr(s, n)))
+
+
+def test_every_setting_has_a_changed_value_here():
+    assert sorted(CHANGED) == settings_fields()
+
+
+@pytest.fixture(scope="module")
+def trained():
+    scene, camera = to_core(cornell_box.build(), 12, 12)
+    base = dict(samples=8, roulette="adrrs", seed=1, max_depth=8, min_indirect_share=0.0)
+    session = core.RenderSession(scene, camera, make_settings(**base))
+    session.start()
+    session.wait()
+    assert session.trained() is not None
+    return scene, camera, base, session.trained()
+
+
+@pytest.mark.parametrize("field", sorted(CHANGED))
+def test_a_changed_setting_refuses_prior_training_unless_it_may_differ(trained, field):
+    scene, camera, base, prior = trained
+    assert base.get(field) != CHANGED[field]
+    settings = make_settings(**{**base, field: CHANGED[field]})
+    reason = prior.mismatch(scene, camera, settings)
+    if field in MAY_DIFFER:
+        assert reason == "", (field, reason)
+    else:
+        assert reason == "settings other than the weight window changed", (field, reason)

@@ -254,7 +254,7 @@ def blender_command(blender: str | None, script: Path, script_args) -> list:
 def render(args, script_args):
     build()
     OUT.mkdir(exist_ok=True)
-    script = ROOT / "scenes" / "render_in_blender.py"
+    script = ROOT / "tools" / "render_in_blender.py"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     if args.blender:  # a Blender binary finds the core in the venv, after its own paths
         env = dict(blender_env(os.environ), ADRRS_SITE_PACKAGES=venv_site_packages())
@@ -270,7 +270,7 @@ def render(args, script_args):
         raise BuildError(f"the render failed (exit code {proc.returncode})")
     result = json.loads(lines[-1])
     if "handoff" in result:
-        run([VENV_PYTHON, "-c", "import sys; from scenes.render_outputs import finish_handoff; "
+        run([VENV_PYTHON, "-c", "import sys; from tools.render_outputs import finish_handoff; "
              "finish_handoff(sys.argv[1])", result.pop("handoff")], cwd=ROOT, env=env)
     print(json.dumps(result), flush=True)
 
@@ -331,7 +331,7 @@ ADDON = ROOT / "addon"
 ADDON_ID = "adrrs"
 BUNDLED = ("embreex", "OpenEXR")  # runtime wheels the add-on ships besides the core (numpy comes with Blender)
 WHEEL_CACHE = ROOT / "build" / "wheels"
-INSTALL_SCRIPT = ROOT / "scenes" / "install_in_blender.py"
+INSTALL_SCRIPT = ROOT / "tools" / "install_in_blender.py"
 
 
 def addon_version() -> str:

@@ -27,7 +27,7 @@ FIRST_POLL_SECONDS = 0.005  # until the first complete pass is shown
 DISPLAY_SECONDS = 1.0
 
 # The last finished render of this process (image as the core returned it, stats, settings), kept only
-# when a script asks for it (keep_last_render = True: the command-line renderer scenes/render_in_blender.py
+# when a script asks for it (keep_last_render = True: the command-line renderer tools/render_in_blender.py
 # writes the EXR header from it, the tests read it); otherwise an artist's session would hold a
 # full-resolution float image for nothing.
 keep_last_render = False

@@ -7,7 +7,7 @@ its standard error. Under agreement |t| is about N(0, 1) per tile once pixels av
 768 tiles x channels a correct pair exceeds |t| = 5 with probability well under 1%, while a wrong camera
 mapping, a missing bounce or a 2% light error fails many tiles (shown in test_cycles_reference.py).
 Cycles: bpy 5.0, CPU, Box filter, no denoising/adaptive sampling/clamping, light threshold 0, caustics on,
-bounces 63, Standard view transform (scenes/blender_scene.py)."""
+bounces 63, Standard view transform (tools/blender_scene.py)."""
 import pytest
 
 from adrrs_core.image_io import read_exr

@@ -93,7 +93,7 @@ def test_legacy_install_and_render_farm_commands_in_blender_34(archive, tmp_path
 def test_extension_install_in_blender_5(archive, tmp_path):
     path, _ = archive
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "resources"), PYTHONPATH=str(ROOT))
-    proc = subprocess.run([sys.executable, str(ROOT / "scenes" / "install_in_blender.py"), str(path)],
+    proc = subprocess.run([sys.executable, str(ROOT / "tools" / "install_in_blender.py"), str(path)],
                           capture_output=True, text=True, env=env, timeout=300)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     installed = json.loads(next(line for line in proc.stdout.splitlines() if line.startswith("ADRRS_INSTALLED "))[16:])

@@ -22,8 +22,8 @@ if os.environ.get("ADRRS_SITE_PACKAGES"):
 import bpy  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
-from scenes.blender_addon import enable_addon, engine_module  # noqa: E402
-from scenes.blender_scene import build_in_blender  # noqa: E402
+from tools.blender_addon import enable_addon, engine_module  # noqa: E402
+from tools.blender_scene import build_in_blender  # noqa: E402
 
 
 def big_scene(triangles: int):

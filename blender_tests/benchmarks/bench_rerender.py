@@ -22,7 +22,7 @@ if os.environ.get("ADRRS_SITE_PACKAGES"):
 import bpy  # noqa: E402
 
 from bench_export import big_scene  # noqa: E402
-from scenes.blender_addon import enable_addon, engine_module  # noqa: E402
+from tools.blender_addon import enable_addon, engine_module  # noqa: E402
 
 
 def render(scene):

@@ -97,7 +97,7 @@ def inside(args):
     from mathutils import Quaternion
 
     from bench_export import big_scene
-    from scenes.blender_addon import enable_addon
+    from tools.blender_addon import enable_addon
 
     enable_addon(prefer_installed=False)
     viewport = sys.modules["adrrs"].viewport

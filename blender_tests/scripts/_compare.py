@@ -3,8 +3,8 @@ the ADRRS add-on to an EXR Blender writes itself, and report what the tests chec
 import bpy
 
 import _bootstrap
-from scenes.blender_addon import enable_addon, engine_module
-from scenes.blender_scene import configure_cycles_reference
+from tools.blender_addon import enable_addon, engine_module
+from tools.blender_scene import configure_cycles_reference
 
 
 def render_and_report(scene, renderer: str, out: str, samples, max_depth, seed, **extra):

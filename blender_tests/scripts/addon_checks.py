@@ -13,8 +13,8 @@ import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
-from scenes.blender_addon import enable_addon, engine_module  # noqa: E402
-from scenes.blender_scene import build_in_blender, node_material  # noqa: E402
+from tools.blender_addon import enable_addon, engine_module  # noqa: E402
+from tools.blender_scene import build_in_blender, node_material  # noqa: E402
 
 CHECKS = {}
 

@@ -16,7 +16,7 @@ _bootstrap.add_core_to_path()
 import bpy  # noqa: E402
 
 from _compare import render_and_report  # noqa: E402
-from scenes.blender_scene import build_in_blender  # noqa: E402
+from tools.blender_scene import build_in_blender  # noqa: E402
 
 
 def apply_variant(scene, variant):

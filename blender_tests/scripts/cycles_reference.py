@@ -10,7 +10,7 @@ import _bootstrap  # noqa: E402
 _bootstrap.add_core_to_path()
 import bpy  # noqa: E402
 
-from scenes.blender_scene import build_in_blender, configure_cycles_reference, render_to_exr  # noqa: E402
+from tools.blender_scene import build_in_blender, configure_cycles_reference, render_to_exr  # noqa: E402
 
 name, out, width, height, samples, max_depth, seed = _bootstrap.script_args()
 spec = importlib.import_module(f"scenes.{name}").build(int(width), int(height))

@@ -14,8 +14,8 @@ import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
 from addon_checks import cornell, load_pixels, render  # noqa: E402
-from scenes.blender_addon import enable_addon  # noqa: E402
-from scenes.blender_scene import node_material  # noqa: E402
+from tools.blender_addon import enable_addon  # noqa: E402
+from tools.blender_scene import node_material  # noqa: E402
 
 CHECKS = {}
 

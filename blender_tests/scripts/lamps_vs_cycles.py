@@ -15,7 +15,7 @@ import bpy  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
 from _compare import render_and_report  # noqa: E402
-from scenes.blender_scene import build_in_blender, node_material  # noqa: E402
+from tools.blender_scene import build_in_blender, node_material  # noqa: E402
 
 # Each case: light type, location, rotation (radians, XYZ Euler), scale, data settings.
 CASES = {

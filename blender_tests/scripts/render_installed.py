@@ -9,7 +9,7 @@ import _bootstrap  # noqa: E402
 import bpy  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
-from scenes.blender_scene import build_in_blender  # noqa: E402
+from tools.blender_scene import build_in_blender  # noqa: E402
 
 bpy.ops.wm.read_userpref()  # the bpy module does not load preferences by itself
 module = next((m for m in ("bl_ext.user_default.adrrs", "adrrs") if m in sys.modules), None)

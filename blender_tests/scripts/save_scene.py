@@ -9,7 +9,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _bootstrap  # noqa: E402
 import bpy  # noqa: E402
 
-from scenes.blender_scene import build_in_blender  # noqa: E402
+from tools.blender_scene import build_in_blender  # noqa: E402
 
 name, out, width, height, last_frame = _bootstrap.script_args()
 scene = build_in_blender(importlib.import_module(f"scenes.{name}").build(int(width), int(height)))

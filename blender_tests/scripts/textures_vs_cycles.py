@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
 from _compare import render_and_report  # noqa: E402
-from scenes.blender_scene import build_in_blender  # noqa: E402
+from tools.blender_scene import build_in_blender  # noqa: E402
 
 renderer, out, size, samples, max_depth, seed, tmp = _bootstrap.script_args()
 scene = build_in_blender(cornell_box.build(int(size), int(size)))

@@ -11,7 +11,7 @@ import importlib  # noqa: E402
 
 import bpy  # noqa: E402
 
-from scenes.blender_scene import build_in_blender, configure_cycles_reference  # noqa: E402
+from tools.blender_scene import build_in_blender, configure_cycles_reference  # noqa: E402
 
 name, width, height, seconds, seed, max_depth, out = sys.argv[1:8]
 scene = build_in_blender(importlib.import_module(f"scenes.{name}").build(int(width), int(height)))

@@ -55,3 +55,16 @@ def test_up_to_date_setup_is_skipped():
                           cwd=ROOT, env=dict(os.environ), timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[build.py] setup: up to date"
+
+
+def test_scenes_lists_every_scene_builder():
+    """scenes/ holds scene builders only (tools live in tools/): each module but spec is in SCENES and
+    builds a SceneSpec."""
+    import importlib
+
+    import scenes
+    from scenes.spec import SceneSpec
+    modules = sorted(p.stem for p in (ROOT / "scenes").glob("*.py") if p.stem not in ("__init__", "spec"))
+    assert modules == sorted(scenes.SCENES)
+    for name in scenes.SCENES:
+        assert isinstance(importlib.import_module(f"scenes.{name}").build(), SceneSpec), name

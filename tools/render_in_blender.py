@@ -1,7 +1,7 @@
 """Render a .blend file or a scene script of scenes/ with the ADRRS add-on inside headless Blender.
 
-Runs under the bpy module (``python scenes/render_in_blender.py ARGS``) or a Blender binary
-(``blender -b --python scenes/render_in_blender.py -- ARGS``); ``python3 build.py render`` starts it.
+Runs under the bpy module (``python tools/render_in_blender.py ARGS``) or a Blender binary
+(``blender -b --python tools/render_in_blender.py -- ARGS``); ``python3 build.py render`` starts it.
 Writes a float32 scene-linear EXR (settings and statistics as JSON in its header: ``adrrs_settings``,
 ``adrrs_stats``) and a PNG preview, and prints one JSON line: output paths, seconds, samples per pixel
 and the core's statistics. Exit code 1 (and the artist-facing message on stderr) when the render fails.
@@ -49,7 +49,7 @@ def parse(argv):
 
 def load_scene(name: str):
     """Open a .blend, or build a scene script's scene (module with build() -> SceneSpec)."""
-    from scenes.blender_scene import build_in_blender
+    from tools.blender_scene import build_in_blender
 
     if name.endswith(".blend"):
         path = Path(name).resolve()
@@ -61,15 +61,12 @@ def load_scene(name: str):
             message = str(error).strip().splitlines()[-1] if str(error).strip() else "unreadable"
             raise SystemExit(f"render: cannot open {path}: {message}")
         return bpy.context.scene, path.stem
+    from scenes import SCENES
     module_name = Path(name).stem if name.endswith(".py") else name
-    try:
-        module = importlib.import_module(f"scenes.{module_name}")
-        build = module.build
-    except (ImportError, AttributeError):
-        scripts = sorted(p.stem for p in (ROOT / "scenes").glob("*.py")
-                         if "def build(" in p.read_text() and p.stem != "spec")
+    if module_name not in SCENES:
         raise SystemExit(f"render: '{name}' is neither a .blend file nor a scene script in scenes/ "
-                         f"(scene scripts: {', '.join(scripts)})")
+                         f"(scene scripts: {', '.join(SCENES)})")
+    build = importlib.import_module(f"scenes.{module_name}").build
     return build_in_blender(build()), module_name
 
 
@@ -100,7 +97,7 @@ def apply_settings(scene, args):
 
 
 def main(argv) -> int:
-    from scenes.blender_addon import enable_addon, engine_module
+    from tools.blender_addon import enable_addon, engine_module
 
     args = parse(argv)
     t0 = time.monotonic()
@@ -130,7 +127,7 @@ def main(argv) -> int:
     attributes = {"adrrs_settings": json.dumps(last["settings"]), "adrrs_stats": json.dumps(last["stats"]),
                   "adrrs_blender": bpy.app.version_string}
     try:
-        from scenes.render_outputs import write_outputs
+        from tools.render_outputs import write_outputs
         write_outputs(out, last["image"], attributes)
         print(f"Wrote {out} and {out.with_suffix('.png')}", file=sys.stderr)
     except (ImportError, RuntimeError, OSError) as error:

@@ -467,6 +467,8 @@ def main(argv=None) -> int:
     args, rest = parser.parse_known_args(argv)
     if args.command == "test":  # everything after `test` goes to pytest, options included
         args.pytest_args, rest = [*rest, *args.pytest_args], []
+    if args.command == "bench":  # `bench --quick` (no name): every benchmark, each with its options
+        args.extra, rest = [*rest, *args.extra], []
     if rest and args.command != "render":
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
     try:

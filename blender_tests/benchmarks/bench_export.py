@@ -78,7 +78,10 @@ def main(argv):
     parser.add_argument("--out", type=Path, default=ROOT / "out")
     parser.add_argument("--texture-size", type=int, default=8192,
                         help="also read one 8-bit RGBA image of this size (0: skip), with its peak memory")
+    parser.add_argument("--quick", action="store_true", help="200k triangles, one repeat, a 2048^2 texture")
     args = parser.parse_args(argv)
+    if args.quick:
+        args.triangles, args.repeats, args.texture_size = 200_000, 1, 2048
 
     enable_addon(prefer_installed=False)
     package = engine_module().__name__.rsplit(".", 1)[0]

@@ -43,7 +43,10 @@ def main(argv):
     parser.add_argument("--size", type=int, default=128)
     parser.add_argument("--samples", type=int, default=64)
     parser.add_argument("--out", type=Path, default=ROOT / "out")
+    parser.add_argument("--quick", action="store_true", help="200k triangles, 16 samples")
     args = parser.parse_args(argv)
+    if args.quick:
+        args.triangles, args.samples = 200_000, 16
 
     enable_addon(prefer_installed=False)
     scene = big_scene(args.triangles)

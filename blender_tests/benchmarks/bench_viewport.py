@@ -32,7 +32,11 @@ def parse(argv):
     parser.add_argument("--repeats", type=int, default=8)
     parser.add_argument("--out", type=Path, default=ROOT / "out")
     parser.add_argument("--blender", default="blender", help="the Blender binary (default: blender on PATH)")
-    return parser.parse_args(argv)
+    parser.add_argument("--quick", action="store_true", help="200k triangles, 3 repeats")
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.triangles, args.repeats = 200_000, 3
+    return args
 
 
 # ---- outside Blender: start the X server and Blender -----------------------------------------------

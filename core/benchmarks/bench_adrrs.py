@@ -64,7 +64,10 @@ def main(argv=None) -> int:
     parser.add_argument("--adrrs", nargs="*", default=[], metavar="SETTING=VALUE",
                         help="extra RenderSettings for the adrrs runs, e.g. window_width=3 max_split=4")
     parser.add_argument("--out", type=Path, default=Path("out"))
+    parser.add_argument("--quick", action="store_true", help="2 s renders, 2 seeds, 2 x 15 s references")
     args = parser.parse_args(argv)
+    if args.quick:
+        args.time, args.seeds, args.reference_time = 2.0, 2, 15.0
     adrrs_extra = {}
     for item in args.adrrs:
         name, _, value = item.partition("=")

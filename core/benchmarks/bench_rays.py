@@ -37,7 +37,11 @@ def main(argv=None) -> int:
     parser.add_argument("--record", type=int, default=2_000_000, help="rays replayed through raw Embree")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--out", type=Path, default=Path("out"))
+    parser.add_argument("--quick", action="store_true", help="128 x 128, 16 spp, 500k rays, one repeat")
     args = parser.parse_args(argv)
+    if args.quick:
+        args.width = args.height = 128
+        args.samples, args.record, args.repeats = 16, 500_000, 1
 
     scene, camera = to_core(cornell_box.build(), args.width, args.height)
     recording = core.RenderSession(scene, camera, settings_for(args, args.record))

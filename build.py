@@ -214,9 +214,23 @@ def test_sanitized(pytest_args):
             env=env)
 
 
+def lint():
+    """The fast first step of the tests: ruff on all Python (ruff.toml), clang-format on the core's C++
+    (.clang-format). A failure names the files; `ruff check --fix .` and `clang-format -i core/src/*` fix
+    most of it."""
+    with step("lint (ruff, clang-format)"):
+        run([VENV / "bin" / "ruff", "check", "--quiet", "."], cwd=ROOT)
+        clang_format = shutil.which("clang-format")
+        if not clang_format:
+            raise BuildError("clang-format is missing (Debian 12: apt-get install clang-format)")
+        sources = sorted(str(p) for p in (CORE / "src").iterdir() if p.suffix in (".cpp", ".h"))
+        run([clang_format, "--dry-run", "--Werror", *sources], cwd=ROOT)
+
+
 def test(pytest_args, sanitize=True):
-    """All tests: the core and Blender suites, then the core's tests again on the sanitized build."""
+    """All tests: lint, the core and Blender suites, then the core's tests again on the sanitized build."""
     build()
+    lint()
     with step("running tests (core/tests, blender_tests)"):
         run([VENV_PYTHON, "-m", "pytest", "core/tests", "blender_tests", *pytest_args], cwd=ROOT)
     if sanitize:

@@ -74,8 +74,9 @@ def core():
     except ImportError as first_error:
         wheels = bundled_wheels()
         if not wheels:
-            raise CoreUnavailable(f"the ADRRS render core is not installed ({first_error}); install the packaged "
-                                  "add-on zip (dist/adrrs-<version>.zip from `python3 build.py package`)") from first_error
+            raise CoreUnavailable(
+                f"the ADRRS render core is not installed ({first_error}); install the packaged add-on zip "
+                "(dist/adrrs-<version>.zip from `python3 build.py package`)") from first_error
     try:
         _unpack_wheels(wheels)
     except OSError as error:

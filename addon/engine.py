@@ -15,7 +15,6 @@ import time
 import traceback
 
 import bpy
-import numpy as np
 
 from . import core_bridge, core_loader
 from . import reuse, viewport

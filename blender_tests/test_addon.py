@@ -65,7 +65,8 @@ def test_progress_display_and_stats_line(blender):
     assert timed["seconds"] < 4.0 + 1.5
     assert timed["display_updates"] >= 2  # the Render Result refreshed every second or so
     log = timed["status_log"]
-    training = [line for line in log if re.fullmatch(r"ADRRS \| Training \d+ \(until 00:02\) \| Sample \d+/65536 \| 00:0\d", line)]
+    training_line = r"ADRRS \| Training \d+ \(until 00:02\) \| Sample \d+/65536 \| 00:0\d"
+    training = [line for line in log if re.fullmatch(training_line, line)]
     rendering = [line for line in log if re.fullmatch(r"ADRRS \| Sample \d+/65536 \| 00:0\d", line)]
     assert training and rendering and log.index(training[-1]) < log.index(rendering[0])
     assert log[-1].startswith("ADRRS | Done | Sample ")
@@ -220,7 +221,7 @@ def test_rerenders_reuse_what_did_not_change(blender):
     at 16 spp on 24x24, a loose bound on noise; core/tests/test_reuse.py tests the unbiasedness)."""
     r = {name: step for name, step in blender("reuse").items() if isinstance(step, dict)}
     joined = {name: " | ".join(step["skipped"]) for name, step in r.items()}
-    for name, step in r.items():
+    for step in r.values():
         assert step["fresh_skipped"] == [] or all("export" not in s and "BVH" not in s for s in step["fresh_skipped"])
     u = r["unchanged"]
     assert "7 of 7 meshes unchanged" in joined["unchanged"] and "BVH" in joined["unchanged"] and u["reused_training"]

@@ -22,7 +22,8 @@ CORE_SAMPLES = 2048
 
 def render_core(samples, seed, emission_scale=1.0, roulette="classic"):
     spec = cornell_box.build(WIDTH, HEIGHT)
-    spec.materials[cornell_box.LIGHT].emission = tuple(v * emission_scale for v in spec.materials[cornell_box.LIGHT].emission)
+    light = spec.materials[cornell_box.LIGHT]
+    light.emission = tuple(v * emission_scale for v in light.emission)
     scene, camera = to_core(spec)
     settings = core.RenderSettings()
     settings.samples, settings.seed, settings.max_depth, settings.roulette = samples, seed, MAX_DEPTH, roulette

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from blender_helpers import ROOT, VirtualDisplay, blender_binary, run_blender_binary, run_bpy_module
+from blender_helpers import VirtualDisplay, blender_binary, run_blender_binary, run_bpy_module
 from test_install import build_py, profile_env
 
 SCRIPTS = Path(__file__).resolve().parent / "scripts"
@@ -40,7 +40,8 @@ def run_gui_session(out_dir: Path, tmp: Path) -> tuple:
     out_dir.mkdir(parents=True, exist_ok=True)
     with VirtualDisplay() as display:
         env = dict(env, DISPLAY=display)
-        proc = subprocess.run([exe, str(blend), "--python", str(SCRIPTS / "gui_session.py"), "--", str(out_dir)], capture_output=True, text=True, env=env, timeout=600, cwd=tmp)
+        proc = subprocess.run([exe, str(blend), "--python", str(SCRIPTS / "gui_session.py"), "--", str(out_dir)],
+                              capture_output=True, text=True, env=env, timeout=600, cwd=tmp)
     lines = [line for line in proc.stdout.splitlines() if line.startswith("ADRRS_RESULT ")]
     if not lines:
         raise AssertionError(f"the GUI session reported nothing (exit {proc.returncode}):\n{proc.stdout[-3000:]}\n"

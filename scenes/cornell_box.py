@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from .spec import CameraSpec, MaterialSpec, ObjectSpec, SceneSpec, look_at, quad, trs, unit_cube
 

@@ -59,7 +59,7 @@ def load_scene(name: str):
             bpy.ops.wm.open_mainfile(filepath=str(path))
         except RuntimeError as error:  # not a .blend, truncated, or from a newer Blender
             message = str(error).strip().splitlines()[-1] if str(error).strip() else "unreadable"
-            raise SystemExit(f"render: cannot open {path}: {message}")
+            raise SystemExit(f"render: cannot open {path}: {message}") from None
         return bpy.context.scene, path.stem
     from scenes import SCENES
     module_name = Path(name).stem if name.endswith(".py") else name

@@ -68,7 +68,8 @@ def engine(tmp):
             "max_abs_diff_written_vs_engine": float(np.abs(written - last["image"]).max()) if last else None,
             "image_mean": float(last["image"][..., :3].mean()) if last else None,
             "panels": panel_layout_probe.panels_for("ADRRS"),
-            "defaults": {k: getattr(bpy.types.Scene.bl_rna.properties["adrrs"].fixed_type.properties[k], "default", None)
+            "defaults": {k: getattr(bpy.types.Scene.bl_rna.properties["adrrs"].fixed_type.properties[k], "default",
+                                    None)
                          for k in ("samples", "time_limit", "max_depth", "rr_mode", "cache_resolution",
                                    "window_width", "training_budget", "seed")}}
 
@@ -81,8 +82,8 @@ def panels_draw(tmp):
     import panel_layout_probe
     drawn = panel_layout_probe.draw_adrrs_panels(bpy.context)
     settings = bpy.types.Scene.bl_rna.properties["adrrs"].fixed_type.properties
-    scene.render.engine = "CYCLES" if "CYCLES" in bpy.types.RenderSettings.bl_rna.properties["engine"].enum_items.keys() \
-        else "BLENDER_WORKBENCH"
+    engines = bpy.types.RenderSettings.bl_rna.properties["engine"].enum_items.keys()
+    scene.render.engine = "CYCLES" if "CYCLES" in engines else "BLENDER_WORKBENCH"
     other_engine = panel_layout_probe.draw_adrrs_panels(bpy.context)
     return {"engine": "ADRRS", "drawn": drawn, "with_other_engine": sorted(other_engine),
             "settings": sorted(k for k in settings.keys() if k not in ("rna_type", "name"))}  # PropertyGroup builtins

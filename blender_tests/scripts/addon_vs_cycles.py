@@ -13,7 +13,6 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _bootstrap  # noqa: E402
 
 _bootstrap.add_core_to_path()
-import bpy  # noqa: E402
 
 from _compare import render_and_report  # noqa: E402
 from tools.blender_scene import build_in_blender  # noqa: E402

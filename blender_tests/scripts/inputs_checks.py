@@ -123,7 +123,8 @@ def lamps(tmp):
 
     cases = {"sun_nan_angle": ("SUN", {"angle": float("nan")}), "sun_zero_scale": ("SUN", {"scale": (0, 0, 0)}),
              "spot_zero_scale": ("SPOT", {"scale": (0, 1, 1)}), "point_negative": ("POINT", {"energy": -100.0}),
-             "area_zero_size": ("AREA", {"size": 0.0}), "point_inf_radius": ("POINT", {"shadow_soft_size": float("inf")})}
+             "area_zero_size": ("AREA", {"size": 0.0}),
+             "point_inf_radius": ("POINT", {"shadow_soft_size": float("inf")})}
     for name, (kind, settings) in cases.items():
         last, error, _ = render(lamp(kind, **settings))
         out[name] = outcome(last, error)

@@ -49,7 +49,8 @@ def glossy_material(name, roughness):
 
 
 if mirror:
-    for obj_name, mat in (("tall_block", glossy_material("mirror", 0.0)), ("short_block", glossy_material("sharp", 0.15))):
+    for obj_name, mat in (("tall_block", glossy_material("mirror", 0.0)),
+                          ("short_block", glossy_material("sharp", 0.15))):
         obj = bpy.data.objects[obj_name]
         obj.data = obj.data.copy()
         obj.data.materials.clear()

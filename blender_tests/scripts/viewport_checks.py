@@ -203,7 +203,6 @@ def updates(tmp):
     scene.adrrs.viewport_samples = 4
     depsgraph = bpy.context.evaluated_depsgraph_get()
     render = a.viewport.ViewportRender()
-    core = a.core_loader.core()
     steps = {}
 
     # view_update gets the depsgraph while its `updates` are valid: here, the depsgraph_update_post

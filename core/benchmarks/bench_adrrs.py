@@ -16,7 +16,6 @@ import statistics
 import sys
 from pathlib import Path
 
-import numpy as np
 
 import adrrs_core as core
 from adrrs_core.image_io import read_exr, write_exr, write_png_preview
@@ -98,7 +97,8 @@ def main(argv=None) -> int:
                 summary[key] = {"mean": statistics.mean(values),
                                 "std": statistics.stdev(values) if len(values) > 1 else 0.0}
             eff = [1.0 / (r["rel_mse"] * r["seconds"]) for r in runs]
-            summary["efficiency"] = {"mean": statistics.mean(eff), "std": statistics.stdev(eff) if len(eff) > 1 else 0.0}
+            summary["efficiency"] = {"mean": statistics.mean(eff),
+                                     "std": statistics.stdev(eff) if len(eff) > 1 else 0.0}
             summary["runs"] = runs
             scene_result[mode] = summary
         scene_result["rel_mse_ratio_classic_over_adrrs"] = (scene_result["classic"]["rel_mse"]["mean"] /

@@ -157,7 +157,8 @@ def main(argv=None) -> int:
                             image, seconds, spp = render_cycles(scene_name, budget, seed + 1, Path(tmp))
                         else:
                             image, seconds, spp = render_core(scene_name, mode, budget, seed)
-                        run = {"rel_mse": rel_mse(image, ref), "rel_mse_drop_0.1%": rel_mse(image, ref, drop_worst=0.001),
+                        run = {"rel_mse": rel_mse(image, ref),
+                               "rel_mse_drop_0.1%": rel_mse(image, ref, drop_worst=0.001),
                                "mare": mean_abs_rel_error(image, ref), "seconds": seconds, "spp": spp}
                         run["efficiency"] = 1.0 / (run["rel_mse"] * seconds)
                         runs.append(run)

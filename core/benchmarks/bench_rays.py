@@ -66,7 +66,8 @@ def main(argv=None) -> int:
     result = {
         "benchmark": "rays", "scene": "cornell_box", "width": args.width, "height": args.height,
         "samples": args.samples, "threads": threads, "recorded_rays": count,
-        "tracer_rays_per_second": tracer, "raw_embree_rays_per_second": raw, "ratio": statistics.median(ratios), "ratios": ratios,
+        "tracer_rays_per_second": tracer, "raw_embree_rays_per_second": raw, "ratio": statistics.median(ratios),
+        "ratios": ratios,
         "tracer_runs": tracer_rps, "raw_runs": raw_rps, "embree": core.EMBREE_DESCRIPTION,
     }
     args.out.mkdir(parents=True, exist_ok=True)

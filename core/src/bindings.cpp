@@ -30,12 +30,22 @@ using AnyArray = nb::ndarray<nb::ro, nb::device::cpu>;
 std::string dtype_name(nb::dlpack::dtype dt) {
     const char* kind = "unknown";
     switch (nb::dlpack::dtype_code(dt.code)) {
-        case nb::dlpack::dtype_code::Int: kind = "int"; break;
-        case nb::dlpack::dtype_code::UInt: kind = "uint"; break;
-        case nb::dlpack::dtype_code::Float: kind = "float"; break;
-        case nb::dlpack::dtype_code::Bool: return "bool";
-        case nb::dlpack::dtype_code::Complex: kind = "complex"; break;
-        default: break;
+        case nb::dlpack::dtype_code::Int:
+            kind = "int";
+            break;
+        case nb::dlpack::dtype_code::UInt:
+            kind = "uint";
+            break;
+        case nb::dlpack::dtype_code::Float:
+            kind = "float";
+            break;
+        case nb::dlpack::dtype_code::Bool:
+            return "bool";
+        case nb::dlpack::dtype_code::Complex:
+            kind = "complex";
+            break;
+        default:
+            break;
     }
     return kind + std::to_string(int(dt.bits));
 }
@@ -51,8 +61,8 @@ std::string shape_text(const AnyArray& a) {
 AnyArray as_array(nb::handle h, const char* name) {
     AnyArray a;
     if (!nb::try_cast(h, a, false))
-        throw nb::type_error((std::string(name) + ": expected a numpy array, got " +
-                              nb::type_name(h.type()).c_str()).c_str());
+        throw nb::type_error(
+            (std::string(name) + ": expected a numpy array, got " + nb::type_name(h.type()).c_str()).c_str());
     return a;
 }
 
@@ -182,8 +192,10 @@ const std::pair<const char*, SensorFit> kSensorFits[] = {
     {"auto", SensorFit::Auto}, {"horizontal", SensorFit::Horizontal}, {"vertical", SensorFit::Vertical}};
 const std::pair<const char*, RouletteMode> kRoulette[] = {
     {"none", RouletteMode::None}, {"classic", RouletteMode::Classic}, {"adrrs", RouletteMode::Adrrs}};
-const std::pair<const char*, CachePoison> kPoison[] = {{"none", CachePoison::None}, {"zero", CachePoison::Zero},
-                                                       {"scale", CachePoison::Scale}, {"nan", CachePoison::NaN},
+const std::pair<const char*, CachePoison> kPoison[] = {{"none", CachePoison::None},
+                                                       {"zero", CachePoison::Zero},
+                                                       {"scale", CachePoison::Scale},
+                                                       {"nan", CachePoison::NaN},
                                                        {"inf", CachePoison::Inf}};
 const std::pair<const char*, PixelFilter> kFilters[] = {{"box", PixelFilter::Box},
                                                         {"blackman_harris", PixelFilter::BlackmanHarris}};
@@ -232,19 +244,32 @@ ClosureSpec read_closure(nb::handle item, size_t index) {
         if (key == "type") {
             c.type = parse_enum(nb::cast<std::string>(value), field.c_str(), kClosureTypes);
             has_type = true;
-        } else if (key == "weight") c.weight = color();
-        else if (key == "color") c.color = color();
-        else if (key == "specular_tint") c.specular_tint = color();
-        else if (key == "roughness") c.roughness = number();
-        else if (key == "ior") c.ior = number();
-        else if (key == "metallic") c.metallic = number();
-        else if (key == "specular_level") c.specular_level = number();
-        else if (key == "transmission") c.transmission = number();
-        else if (key == "color_texture") c.color_texture = index_of();
-        else if (key == "roughness_texture") c.roughness_texture = index_of();
-        else if (key == "energy_compensation") c.energy_compensation = nb::cast<bool>(value);
-        else if (key == "separable_shadowing") c.separable_shadowing = nb::cast<bool>(value);
-        else throw nb::value_error((field + ": unknown closure parameter").c_str());
+        } else if (key == "weight")
+            c.weight = color();
+        else if (key == "color")
+            c.color = color();
+        else if (key == "specular_tint")
+            c.specular_tint = color();
+        else if (key == "roughness")
+            c.roughness = number();
+        else if (key == "ior")
+            c.ior = number();
+        else if (key == "metallic")
+            c.metallic = number();
+        else if (key == "specular_level")
+            c.specular_level = number();
+        else if (key == "transmission")
+            c.transmission = number();
+        else if (key == "color_texture")
+            c.color_texture = index_of();
+        else if (key == "roughness_texture")
+            c.roughness_texture = index_of();
+        else if (key == "energy_compensation")
+            c.energy_compensation = nb::cast<bool>(value);
+        else if (key == "separable_shadowing")
+            c.separable_shadowing = nb::cast<bool>(value);
+        else
+            throw nb::value_error((field + ": unknown closure parameter").c_str());
     }
     if (!has_type) throw nb::value_error((where + ": needs a 'type'").c_str());
     try {
@@ -289,7 +314,8 @@ Texture read_texture(nb::handle pixels, bool srgb, TextureWrap wrap, const std::
     const TextureFilter f = parse_enum(filter, "filter", filters);
     const AnyArray a = as_array(pixels, "pixels");
     if (a.ndim() != 3 || a.shape(2) != 3 || a.shape(0) == 0 || a.shape(1) == 0)
-        throw nb::value_error(("pixels: expected an (H, W, 3) uint8 or float32 array, got shape " + shape_text(a)).c_str());
+        throw nb::value_error(
+            ("pixels: expected an (H, W, 3) uint8 or float32 array, got shape " + shape_text(a)).c_str());
     const uint32_t h = uint32_t(a.shape(0)), w = uint32_t(a.shape(1));
     const char* expected = "a uint8 or float32 array of shape (H, W, 3), rows bottom to top";
     if (a.dtype() == nb::dtype<uint8_t>())
@@ -341,7 +367,8 @@ NB_MODULE(_core, m) {
             if (index >= scene.num_lamps()) throw nb::value_error("sample_lamp: no such lamp");
             const auto uv = read_array<float>(u, "u", {-1, 2}, "a float32 array of shape (K, 2)");
             const size_t k = uv.size() / 2;
-            const Vec3 px(std::get<0>(x), std::get<1>(x), std::get<2>(x)), pn(std::get<0>(n), std::get<1>(n), std::get<2>(n));
+            const Vec3 px(std::get<0>(x), std::get<1>(x), std::get<2>(x)),
+                pn(std::get<0>(n), std::get<1>(n), std::get<2>(n));
             std::vector<float> wi(3 * k), dist(k), value(3 * k), pdf(k);
             for (size_t i = 0; i < k; ++i) {
                 const LampSample ls = sample_lamp(scene.lamp(index), px, pn, uv[2 * i], uv[2 * i + 1]);
@@ -371,8 +398,10 @@ NB_MODULE(_core, m) {
             std::vector<uint8_t> hit(k);
             for (size_t i = 0; i < k; ++i) {
                 LampHit h;
-                hit[i] = lamp_hit(scene.lamp(index), px, normalize(Vec3(d[3 * i], d[3 * i + 1], d[3 * i + 2])),
-                                  kInfinity, h) ? 1 : 0;
+                hit[i] =
+                    lamp_hit(scene.lamp(index), px, normalize(Vec3(d[3 * i], d[3 * i + 1], d[3 * i + 2])), kInfinity, h)
+                        ? 1
+                        : 0;
                 dist[i] = h.distance;
                 radiance[3 * i] = h.radiance.r, radiance[3 * i + 1] = h.radiance.g, radiance[3 * i + 2] = h.radiance.b;
                 pdf[i] = h.pdf;
@@ -498,7 +527,8 @@ NB_MODULE(_core, m) {
                                                std::to_string(mesh.indices[i]) + " but positions has " +
                                                std::to_string(mesh.positions.size()) + " rows")
                                                   .c_str());
-                mesh.material_ids = read_array<uint32_t>(material_ids, "material_ids", {-1}, "a uint32 array of shape (M,)");
+                mesh.material_ids =
+                    read_array<uint32_t>(material_ids, "material_ids", {-1}, "a uint32 array of shape (M,)");
                 if (mesh.material_ids.size() != num_tris)
                     throw nb::value_error(("material_ids: has " + std::to_string(mesh.material_ids.size()) +
                                            " entries for " + std::to_string(num_tris) + " triangles")
@@ -510,8 +540,9 @@ NB_MODULE(_core, m) {
                     mesh.corner_normals = to_vec3(n);
                 }
                 if (!uvs.is_none()) {
-                    mesh.corner_uvs = read_array<float>(uvs, "uvs", {int64_t(num_tris), 3, 2},
-                                                        "a float32 array of shape (M, 3, 2) (one uv per triangle corner)");
+                    mesh.corner_uvs =
+                        read_array<float>(uvs, "uvs", {int64_t(num_tris), 3, 2},
+                                          "a float32 array of shape (M, 3, 2) (one uv per triangle corner)");
                     require_finite(mesh.corner_uvs, 6, "uvs");
                 }
                 return s.add_mesh(std::move(mesh));
@@ -542,7 +573,8 @@ NB_MODULE(_core, m) {
                 if (albedo_texture < -1) throw nb::value_error("albedo_texture must be a texture index or -1");
                 if (!closures.is_none()) {
                     if (kind != "surface")
-                        throw nb::value_error("closures need kind='surface' (albedo and albedo_texture then do not apply)");
+                        throw nb::value_error(
+                            "closures need kind='surface' (albedo and albedo_texture then do not apply)");
                     if (!nb::isinstance<nb::sequence>(closures) || nb::isinstance<nb::str>(closures))
                         throw nb::type_error("closures must be a list of dicts");
                     size_t i = 0;
@@ -561,9 +593,11 @@ NB_MODULE(_core, m) {
             nb::arg("closures") = nb::none(),
             "Append a material; returns its index for material_ids. kind='diffuse': Lambertian with `albedo` "
             "(times the texture albedo_texture from add_texture, if given). kind='surface' with `closures`: a "
-            "list of dicts, each {'type': 'diffuse'|'glossy'|'glass'|'principled'|'principled_v1', 'weight': rgb, 'color': rgb, "
+            "list of dicts, each {'type': 'diffuse'|'glossy'|'glass'|'principled'|'principled_v1', 'weight': rgb, "
+            "'color': rgb, "
             "'roughness', 'ior', 'metallic', 'specular_level', 'specular_tint': rgb, 'transmission', "
-            "'color_texture', 'roughness_texture', 'energy_compensation', 'separable_shadowing'} (Blender's shader nodes; Mix/Add "
+            "'color_texture', 'roughness_texture', 'energy_compensation', 'separable_shadowing'} (Blender's shader "
+            "nodes; Mix/Add "
             "folded into the weights). kind='emission': emits only.")
         .def(
             "add_texture",
@@ -581,8 +615,8 @@ NB_MODULE(_core, m) {
                std::tuple<float, float, float> direction, std::tuple<float, float, float> intensity,
                std::tuple<float, float, float> radiance, std::tuple<float, float, float> irradiance, float radius,
                bool sphere, nb::handle spot_frame, float spot_cos_half, float spot_smooth, bool spot_cosine,
-               float half_angle, bool tangent_disk, std::tuple<float, float, float> axis_u, std::tuple<float, float, float> axis_v,
-               bool ellipse, float spread) {
+               float half_angle, bool tangent_disk, std::tuple<float, float, float> axis_u,
+               std::tuple<float, float, float> axis_v, bool ellipse, float spread) {
                 auto vec = [](const std::tuple<float, float, float>& t) {
                     return Vec3(std::get<0>(t), std::get<1>(t), std::get<2>(t));
                 };
@@ -595,7 +629,8 @@ NB_MODULE(_core, m) {
                 } else if (kind == "area") {
                     l.kind = LampKind::Area;
                 } else {
-                    throw nb::value_error(("kind: unknown value '" + kind + "' (choose from 'point', 'spot', 'sun', 'area')").c_str());
+                    throw nb::value_error(
+                        ("kind: unknown value '" + kind + "' (choose from 'point', 'spot', 'sun', 'area')").c_str());
                 }
                 l.position = vec(position);
                 l.direction = vec(direction);
@@ -605,7 +640,8 @@ NB_MODULE(_core, m) {
                 l.radius = radius;
                 l.sphere = sphere;
                 if (!spot_frame.is_none()) {
-                    const auto m = read_array<float>(spot_frame, "spot_frame", {3, 3}, "a float32 array of shape (3, 3)");
+                    const auto m =
+                        read_array<float>(spot_frame, "spot_frame", {3, 3}, "a float32 array of shape (3, 3)");
                     for (int r = 0; r < 3; ++r) l.spot_frame[r] = {m[3 * r], m[3 * r + 1], m[3 * r + 2]};
                 }
                 l.spot_cos_half = spot_cos_half;
@@ -624,15 +660,17 @@ NB_MODULE(_core, m) {
                 }
             },
             nb::arg("kind"), nb::arg("position") = std::make_tuple(0.f, 0.f, 0.f),
-            nb::arg("direction") = std::make_tuple(0.f, 0.f, 1.f), nb::arg("intensity") = std::make_tuple(0.f, 0.f, 0.f),
-            nb::arg("radiance") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("irradiance") = std::make_tuple(0.f, 0.f, 0.f),
-            nb::arg("radius") = 0.f, nb::arg("sphere") = false, nb::arg("spot_frame") = nb::none(),
-            nb::arg("spot_cos_half") = -1.f, nb::arg("spot_smooth") = 0.f, nb::arg("spot_cosine") = false,
-            nb::arg("half_angle") = 0.f, nb::arg("tangent_disk") = false, nb::arg("axis_u") = std::make_tuple(0.5f, 0.f, 0.f),
-            nb::arg("axis_v") = std::make_tuple(0.f, 0.5f, 0.f), nb::arg("ellipse") = false, nb::arg("spread") = kPi,
+            nb::arg("direction") = std::make_tuple(0.f, 0.f, 1.f),
+            nb::arg("intensity") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("radiance") = std::make_tuple(0.f, 0.f, 0.f),
+            nb::arg("irradiance") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("radius") = 0.f, nb::arg("sphere") = false,
+            nb::arg("spot_frame") = nb::none(), nb::arg("spot_cos_half") = -1.f, nb::arg("spot_smooth") = 0.f,
+            nb::arg("spot_cosine") = false, nb::arg("half_angle") = 0.f, nb::arg("tangent_disk") = false,
+            nb::arg("axis_u") = std::make_tuple(0.5f, 0.f, 0.f), nb::arg("axis_v") = std::make_tuple(0.f, 0.5f, 0.f),
+            nb::arg("ellipse") = false, nb::arg("spread") = kPi,
             "Add a lamp (see core/src/lamp.h for the units): 'point' / 'spot' (position, intensity W/sr, radius, "
             "sphere, spot_frame, spot_cos_half, spot_smooth, spot_cosine), 'sun' (direction towards the sun, "
-            "half_angle, irradiance or radiance, tangent_disk), 'area' (position, axis_u, axis_v half extents, direction of "
+            "half_angle, irradiance or radiance, tangent_disk), 'area' (position, axis_u, axis_v half extents, "
+            "direction of "
             "emission, radiance, ellipse, spread). Returns its index.")
         .def_prop_ro("num_lamps", &Scene::num_lamps)
         .def(
@@ -661,7 +699,9 @@ NB_MODULE(_core, m) {
             "constant background; set_background() replaces it again.")
         .def(
             "set_background",
-            [](Scene& s, std::tuple<float, float, float> rgb) { s.set_background(read_color(rgb, "background", false)); },
+            [](Scene& s, std::tuple<float, float, float> rgb) {
+                s.set_background(read_color(rgb, "background", false));
+            },
             nb::arg("radiance"))
         .def("clear_shading", &Scene::clear_shading,
              "Forget materials, lamps, textures and the world but keep meshes and instances: the next render "
@@ -787,11 +827,12 @@ NB_MODULE(_core, m) {
                                "What an adrrs render's training learned (radiance cache and pixel estimate), "
                                "for RenderSession(..., prior=...): reused when only the weight window changed.")
         .def_prop_ro("training_samples", [](const TrainedAdjoint& t) { return t.training_samples; })
-        .def("mismatch",
-             [](const TrainedAdjoint& t, const Scene& scene, const Camera& camera, const RenderSettings& settings) {
-                 return t.mismatch(scene.compile().get(), camera, settings);
-             },
-             "Empty when this training serves a render of (scene, camera, settings); else why not.");
+        .def(
+            "mismatch",
+            [](const TrainedAdjoint& t, const Scene& scene, const Camera& camera, const RenderSettings& settings) {
+                return t.mismatch(scene.compile().get(), camera, settings);
+            },
+            "Empty when this training serves a render of (scene, camera, settings); else why not.");
 
     // ---- Render session ----
     nb::class_<RenderSession>(m, "RenderSession")
@@ -824,25 +865,27 @@ NB_MODULE(_core, m) {
             nb::arg("timeout") = nb::none(), "Block (GIL released) until done or timeout; True when finished.")
         .def_prop_ro("finished", &RenderSession::finished)
         .def_prop_ro("progress", &RenderSession::progress)
-        .def("image",
-             [](const RenderSession& s) {
-                 const Film& f = s.film();
-                 std::vector<float> img(size_t(f.width()) * f.height() * 4);
-                 f.resolve(img.data());
-                 return to_numpy(std::move(img), {f.height(), f.width(), 4});
-             },
-             "Current mean RGBA as float32 (H, W, 4), rows top to bottom.")
-        .def("cache_image",
-             [](const RenderSession& s) {
-                 const Film& f = s.film();
-                 std::vector<float> img(size_t(f.width()) * f.height() * 4);
-                 {
-                     nb::gil_scoped_release release;
-                     s.cache_image(img.data());
-                 }
-                 return to_numpy(std::move(img), {f.height(), f.width(), 4});
-             },
-             "Debug view (adrrs): cached L_r at each pixel's primary hit in RGB, 1 in alpha where reliable.")
+        .def(
+            "image",
+            [](const RenderSession& s) {
+                const Film& f = s.film();
+                std::vector<float> img(size_t(f.width()) * f.height() * 4);
+                f.resolve(img.data());
+                return to_numpy(std::move(img), {f.height(), f.width(), 4});
+            },
+            "Current mean RGBA as float32 (H, W, 4), rows top to bottom.")
+        .def(
+            "cache_image",
+            [](const RenderSession& s) {
+                const Film& f = s.film();
+                std::vector<float> img(size_t(f.width()) * f.height() * 4);
+                {
+                    nb::gil_scoped_release release;
+                    s.cache_image(img.data());
+                }
+                return to_numpy(std::move(img), {f.height(), f.width(), 4});
+            },
+            "Debug view (adrrs): cached L_r at each pixel's primary hit in RGB, 1 in alpha where reliable.")
         .def("sample_counts",
              [](const RenderSession& s) {
                  const Film& f = s.film();
@@ -894,6 +937,5 @@ NB_MODULE(_core, m) {
                 const size_t n = r->size();
                 return std::make_tuple(n, time_raw_queries(s.scene().accel(), r->rays(), n, threads));
             },
-            nb::arg("threads"),
-            "Replay the recorded rays through Embree alone; returns (ray count, seconds).");
+            nb::arg("threads"), "Replay the recorded rays through Embree alone; returns (ray count, seconds).");
 }

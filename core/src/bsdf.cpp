@@ -104,8 +104,12 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
                 add(l, Color(1.f));
                 break;
             }
-            case ClosureType::Principled: expand_principled(c, base, roughness, mu, front); break;
-            case ClosureType::PrincipledV1: expand_principled_v1(c, base, roughness, mu, front); break;
+            case ClosureType::Principled:
+                expand_principled(c, base, roughness, mu, front);
+                break;
+            case ClosureType::PrincipledV1:
+                expand_principled_v1(c, base, roughness, mu, front);
+                break;
         }
     }
     for (int i = 0; i < n_; ++i) total_sample_weight_ += lobes()[i].sample_weight;
@@ -261,10 +265,14 @@ void Bsdf::expand_principled_v1(const ClosureSpec& c, Color base, float roughnes
 // ---- Evaluation -----------------------------------------------------------------------------------
 Color Bsdf::fresnel(const Lobe& l, float cos_h) {
     switch (l.fresnel) {
-        case FresnelKind::None: return l.reflect_tint;
-        case FresnelKind::Dielectric: return l.reflect_tint * fresnel_dielectric(cos_h, l.eta);
-        case FresnelKind::Schlick: return l.reflect_tint * lerp(l.f0, Color(1.f), schlick_remap(cos_h, l.eta));
-        case FresnelKind::F82: return l.reflect_tint * fresnel_f82(cos_h, l.f0, l.f82);
+        case FresnelKind::None:
+            return l.reflect_tint;
+        case FresnelKind::Dielectric:
+            return l.reflect_tint * fresnel_dielectric(cos_h, l.eta);
+        case FresnelKind::Schlick:
+            return l.reflect_tint * lerp(l.f0, Color(1.f), schlick_remap(cos_h, l.eta));
+        case FresnelKind::F82:
+            return l.reflect_tint * fresnel_f82(cos_h, l.f0, l.f82);
     }
     return Color(0.f);
 }
@@ -405,8 +413,12 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
 
     switch (l.kind) {
         case LobeKind::Diffuse:
-        case LobeKind::DisneyDiffuse: wi = sample_cosine_hemisphere(u1, u2); break;
-        case LobeKind::Reflection: wi = reflect(wo_, ggx_sample_visible_normal(wo_, l.alpha, u1, u2)); break;
+        case LobeKind::DisneyDiffuse:
+            wi = sample_cosine_hemisphere(u1, u2);
+            break;
+        case LobeKind::Reflection:
+            wi = reflect(wo_, ggx_sample_visible_normal(wo_, l.alpha, u1, u2));
+            break;
         case LobeKind::Glass: {
             const Vec3 m = ggx_sample_visible_normal(wo_, l.alpha, u1, u2);
             const GlassSplit g = glass_split(l, dot(wo_, m));
@@ -528,7 +540,8 @@ float average_over_mu(Lookup e) {
 const Table& e_table() {  // (roughness, mu)
     static const Table t = build({32, 32, 1}, [](int i, int j, int) {
         const float alpha = node(i, 32) * node(i, 32);
-        return visible_normal_mean(node(j, 32), alpha, [alpha](Vec3 m, Vec3 wo) { return reflection_weight(m, wo, alpha); });
+        return visible_normal_mean(node(j, 32), alpha,
+                                   [alpha](Vec3 m, Vec3 wo) { return reflection_weight(m, wo, alpha); });
     });
     return t;
 }

@@ -25,9 +25,9 @@ namespace adrrs {
 class Texture;
 
 enum class ClosureType : uint8_t {
-    Diffuse,     // Lambertian: color / pi
-    Glossy,      // GGX reflection, color x single-scattering GGX (no Fresnel), as Blender's Glossy BSDF
-    Glass,       // GGX dielectric: reflection and refraction with exact Fresnel, color tints both
+    Diffuse,  // Lambertian: color / pi
+    Glossy,  // GGX reflection, color x single-scattering GGX (no Fresnel), as Blender's Glossy BSDF
+    Glass,  // GGX dielectric: reflection and refraction with exact Fresnel, color tints both
     Principled,  // Blender 4's Principled BSDF (metallic, dielectric specular over diffuse, transmission)
     PrincipledV1,  // Blender 2.8-3.x's Principled BSDF: Disney diffuse plus an added Schlick specular;
                    // `specular_level` holds its "Specular" (F0 = 0.08 x specular), `specular_tint.r` its tint
@@ -36,16 +36,16 @@ enum class ClosureType : uint8_t {
 // One closure of a material, as exported from Blender. Parameters a type does not use are ignored.
 struct ClosureSpec {
     ClosureType type = ClosureType::Diffuse;
-    Color weight{1.f};             // from Mix/Add shaders
-    Color color{0.8f};             // base colour (multiplied by color_texture when set)
+    Color weight{1.f};  // from Mix/Add shaders
+    Color color{0.8f};  // base colour (multiplied by color_texture when set)
     int32_t color_texture = -1;
-    float roughness = 0.5f;        // replaced by roughness_texture's luminance when set
+    float roughness = 0.5f;  // replaced by roughness_texture's luminance when set
     int32_t roughness_texture = -1;
     float ior = 1.5f;
-    float metallic = 0.f;          // Principled
-    float specular_level = 0.5f;   // Principled "Specular IOR Level": 0.5 leaves the IOR as it is
-    Color specular_tint{1.f};      // Principled: tints dielectric reflection; metals' edge (F82) tint
-    float transmission = 0.f;      // Principled
+    float metallic = 0.f;  // Principled
+    float specular_level = 0.5f;  // Principled "Specular IOR Level": 0.5 leaves the IOR as it is
+    Color specular_tint{1.f};  // Principled: tints dielectric reflection; metals' edge (F82) tint
+    float transmission = 0.f;  // Principled
     bool energy_compensation = false;  // Multiscatter GGX: add back the energy single scattering loses
     bool separable_shadowing = false;  // G1(wo) G1(wi) instead of the height-correlated G2 (Blender 3.x)
 
@@ -57,9 +57,9 @@ struct ClosureSpec {
 void validate_closure(const ClosureSpec& c, size_t num_textures);
 
 struct BsdfSample {
-    Vec3 wi;                  // world space
-    Color weight{0.f};        // f |cos| / pdf (for a delta lobe: its reflectance over its pick probability)
-    float pdf = 0.f;          // solid-angle pdf of the mixture (0 for delta lobes)
+    Vec3 wi;  // world space
+    Color weight{0.f};  // f |cos| / pdf (for a delta lobe: its reflectance over its pick probability)
+    float pdf = 0.f;  // solid-angle pdf of the mixture (0 for delta lobes)
     bool delta = false;
     bool transmitted = false;  // wi is on the other side of the geometric normal
     bool valid() const { return !weight.is_black(); }
@@ -98,15 +98,15 @@ public:
     struct Lobe {
         LobeKind kind = LobeKind::Diffuse;
         FresnelKind fresnel = FresnelKind::None;
-        Color weight{0.f};         // closure weight x colour (x Multiscatter GGX energy factor)
-        Color reflect_tint{1.f};   // what reflection is multiplied by (after Fresnel)
+        Color weight{0.f};  // closure weight x colour (x Multiscatter GGX energy factor)
+        Color reflect_tint{1.f};  // what reflection is multiplied by (after Fresnel)
         Color transmit_tint{1.f};  // glass: what refraction is multiplied by (after 1 - Fresnel)
-        Color f0{0.f}, f82{1.f};   // Schlick / F82 parameters
-        float eta = 1.5f;          // index beyond the surface / index on wo's side
+        Color f0{0.f}, f82{1.f};  // Schlick / F82 parameters
+        float eta = 1.5f;  // index beyond the surface / index on wo's side
         float alpha = 0.f;
         float sample_weight = 0.f;
         bool delta = false;
-        bool separable = false;    // shadowing G1(wo) G1(wi) (Blender 3.x) instead of height-correlated G2
+        bool separable = false;  // shadowing G1(wo) G1(wi) (Blender 3.x) instead of height-correlated G2
     };
     // Reflectance at a microfacet seen under cos_h: Fresnel times the reflection tint.
     static Color fresnel(const Lobe& l, float cos_h);
@@ -119,7 +119,7 @@ private:
 
     Frame frame_;
     Vec3 ng_local_;  // geometric normal in the shading frame (on wo's side)
-    Vec3 wo_;        // local
+    Vec3 wo_;  // local
     // Raw storage: a Bsdf is built at every path vertex, and default-constructing kMaxLobes lobes there
     // cost more than most scenes' single lobe (measured: ~5% of a diffuse render).
     alignas(Lobe) unsigned char lobe_bytes_[sizeof(Lobe) * kMaxLobes];
@@ -134,9 +134,9 @@ private:
 // Tables integrated once (on first use) from this file's own lobes, for Multiscatter GGX energy
 // compensation and the Principled layering. Axes: roughness r and mu = cos(theta_o) in [0, 1]; for
 // dielectrics z = sqrt(|eta - 1| / (eta + 1)), so that F0(eta) = z^4.
-float ggx_albedo(float roughness, float mu);             // E: single-scattering GGX, F = 1
-float ggx_average_albedo(float roughness);                // E_avg = integral of 2 mu E(mu)
-float ggx_glass_albedo(float roughness, float mu, float eta);          // reflection + refraction, F exact
+float ggx_albedo(float roughness, float mu);  // E: single-scattering GGX, F = 1
+float ggx_average_albedo(float roughness);  // E_avg = integral of 2 mu E(mu)
+float ggx_glass_albedo(float roughness, float mu, float eta);  // reflection + refraction, F exact
 float ggx_glass_average_albedo(float roughness, float eta);
 // Mean over visible normals of the Schlick remap (F_dielectric(eta) - F0) / (1 - F0): the reflectance
 // estimate lerp(f0, 1, s) of a generalised-Schlick layer, which sets how much reaches the layer below.

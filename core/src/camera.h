@@ -21,9 +21,9 @@ struct CameraRay {
 
 struct Camera {
     Projection projection = Projection::Perspective;
-    Transform camera_to_world;   // rotation + translation; any scale is ignored
-    float fov = 0.8575f;         // radians across the fit axis (Blender's 50 mm lens on a 36 mm sensor)
-    float ortho_scale = 7.f;     // scene units across the fit axis
+    Transform camera_to_world;  // rotation + translation; any scale is ignored
+    float fov = 0.8575f;  // radians across the fit axis (Blender's 50 mm lens on a 36 mm sensor)
+    float ortho_scale = 7.f;  // scene units across the fit axis
     SensorFit sensor_fit = SensorFit::Auto;
     float shift_x = 0.f, shift_y = 0.f;
     float clip_start = 0.1f, clip_end = 1000.f;

@@ -184,8 +184,8 @@ std::string load_embree(const std::string& path) {
             throw std::runtime_error("the library " + path + " is Embree " + std::to_string(major) + "." +
                                      std::to_string(minor) + "; Embree 4.0 or newer is required");
         }
-        a.description = "Embree " + std::to_string(major) + "." + std::to_string(minor) + "." +
-                        std::to_string(patch) + " (" + path + ")";
+        a.description = "Embree " + std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(patch) +
+                        " (" + path + ")";
     } catch (...) {
         dlclose(handle);
         throw;
@@ -199,8 +199,8 @@ std::string load_embree(const std::string& path) {
 struct Accelerator::Impl {
     const EmbreeApi* api = nullptr;
     RTCScene top = nullptr;
-    std::vector<RTCScene> mesh_scenes;        // per mesh; null when the mesh is baked or unused
-    std::vector<uint32_t> instance_of_geom;   // top-level geometry id -> our instance index
+    std::vector<RTCScene> mesh_scenes;  // per mesh; null when the mesh is baked or unused
+    std::vector<uint32_t> instance_of_geom;  // top-level geometry id -> our instance index
 
     ~Impl() {
         if (!api) return;
@@ -295,8 +295,8 @@ Accelerator::~Accelerator() = default;
 namespace {
 inline bool valid_query(Vec3 o, Vec3 d, float tnear, float tfar) {
     // Embree's behaviour for NaN/Inf rays is undefined; such rays simply miss.
-    return is_finite(o) && is_finite(d) && (d.x != 0.f || d.y != 0.f || d.z != 0.f) && tnear >= 0.f &&
-           tnear <= tfar && !std::isnan(tfar);
+    return is_finite(o) && is_finite(d) && (d.x != 0.f || d.y != 0.f || d.z != 0.f) && tnear >= 0.f && tnear <= tfar &&
+           !std::isnan(tfar);
 }
 }  // namespace
 

@@ -20,8 +20,8 @@ public:
     // rotation: rows of the 3x3 matrix taking world directions into the map's frame (a rotation).
     EnvironmentMap(Texture texture, Color strength, const Vec3 rotation[3]);
 
-    Color eval(Vec3 dir) const;   // radiance arriving from world direction dir (unit)
-    float pdf(Vec3 dir) const;    // solid-angle density of sample()
+    Color eval(Vec3 dir) const;  // radiance arriving from world direction dir (unit)
+    float pdf(Vec3 dir) const;  // solid-angle density of sample()
     // A world direction with its radiance and solid-angle pdf; false when the map is black.
     bool sample(float u1, float u2, Vec3& dir, Color& radiance, float& pdf) const;
     // Rough emitted power towards a scene of this radius, for choosing among lights.
@@ -35,8 +35,8 @@ private:
     Texture texture_;
     Color strength_;
     Vec3 rows_[3];
-    uint32_t cells_x_ = 0, cells_y_ = 0;   // the sampling grid (rows bottom to top, like the texture)
-    Distribution1D rows_dist_;             // marginal over grid rows
+    uint32_t cells_x_ = 0, cells_y_ = 0;  // the sampling grid (rows bottom to top, like the texture)
+    Distribution1D rows_dist_;  // marginal over grid rows
     std::vector<Distribution1D> columns_;  // conditional over columns per row
     double total_ = 0.0;
     float mean_radiance_ = 0.f;

@@ -257,18 +257,24 @@ bool hit_area(const Lamp& l, Vec3 x, Vec3 dir, float tmax, LampHit& h) {
 
 bool lamp_has_area(const Lamp& l) {
     switch (l.kind) {
-        case LampKind::Point: return l.radius > 0.f;
-        case LampKind::Sun: return l.half_angle > 0.f;
-        case LampKind::Area: return true;
+        case LampKind::Point:
+            return l.radius > 0.f;
+        case LampKind::Sun:
+            return l.half_angle > 0.f;
+        case LampKind::Area:
+            return true;
     }
     return false;
 }
 
 bool lamp_hit(const Lamp& lamp, Vec3 x, Vec3 dir, float tmax, LampHit& hit) {
     switch (lamp.kind) {
-        case LampKind::Point: return hit_point(lamp, x, dir, tmax, hit);
-        case LampKind::Sun: return hit_sun(lamp, dir, tmax, hit);
-        case LampKind::Area: return hit_area(lamp, x, dir, tmax, hit);
+        case LampKind::Point:
+            return hit_point(lamp, x, dir, tmax, hit);
+        case LampKind::Sun:
+            return hit_sun(lamp, dir, tmax, hit);
+        case LampKind::Area:
+            return hit_area(lamp, x, dir, tmax, hit);
     }
     return false;
 }
@@ -312,9 +318,12 @@ void Lamp::validate() const {
 
 LampSample sample_lamp(const Lamp& lamp, Vec3 x, Vec3 n, float u1, float u2) {
     switch (lamp.kind) {
-        case LampKind::Point: return sample_point(lamp, x, n, u1, u2);
-        case LampKind::Sun: return sample_sun(lamp, u1, u2);
-        case LampKind::Area: return sample_area(lamp, x, u1, u2);
+        case LampKind::Point:
+            return sample_point(lamp, x, n, u1, u2);
+        case LampKind::Sun:
+            return sample_sun(lamp, u1, u2);
+        case LampKind::Area:
+            return sample_area(lamp, x, u1, u2);
     }
     return {};
 }

@@ -17,8 +17,8 @@ namespace adrrs {
 
 enum class LampKind : uint8_t {
     Point,  // also spot lamps: a point lamp with a cone mask (spot_* fields)
-    Sun,    // distant light within a cone of half_angle around `direction`
-    Area,   // one-sided rectangle or ellipse spanned by axis_u, axis_v (half extents) around `position`
+    Sun,  // distant light within a cone of half_angle around `direction`
+    Area,  // one-sided rectangle or ellipse spanned by axis_u, axis_v (half extents) around `position`
 };
 
 struct Lamp {
@@ -53,17 +53,17 @@ struct Lamp {
     float spread = kPi;
     Color radiance{0.f};
 
-    float area() const;            // area lamps: emitting area
+    float area() const;  // area lamps: emitting area
     float power(float scene_radius) const;  // rough mean emitted power, for choosing among lights
     // Throws std::invalid_argument naming what is wrong (non-finite values, negative colours, ...).
     void validate() const;
 };
 
 struct LampSample {
-    Vec3 wi;                 // unit direction from the shaded point towards the sampled light point
-    float distance = 0.f;    // to that point; infinity for the sun
-    Color value{0.f};        // incident radiance over the solid-angle pdf (delta lamps: the irradiance)
-    float pdf = 0.f;         // solid-angle pdf, infinity for delta lamps (tests, never for weighting)
+    Vec3 wi;  // unit direction from the shaded point towards the sampled light point
+    float distance = 0.f;  // to that point; infinity for the sun
+    Color value{0.f};  // incident radiance over the solid-angle pdf (delta lamps: the irradiance)
+    float pdf = 0.f;  // solid-angle pdf, infinity for delta lamps (tests, never for weighting)
     bool valid() const { return !value.is_black(); }
 };
 

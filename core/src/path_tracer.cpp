@@ -10,11 +10,11 @@ namespace adrrs {
 struct PathTracer::Vertex {
     Vec3 origin, dir;
     float tnear = 0.f, tfar = kInfinity;
-    uint32_t depth = 0;       // scatterings before this ray
-    Color weight{1.f};        // nu: the path weight of this ray (f cos / pdf products over RR/split factors)
-    float bsdf_pdf = 0.f;     // solid-angle pdf this ray was sampled with (for MIS at emitters it hits)
-    Vec3 prev_p;              // the scattering point it left (not the offset origin: MIS needs NEE's geometry)
-    bool specular = false;    // sampled from a delta lobe: emitters it hits get no MIS weight (NEE cannot)
+    uint32_t depth = 0;  // scatterings before this ray
+    Color weight{1.f};  // nu: the path weight of this ray (f cos / pdf products over RR/split factors)
+    float bsdf_pdf = 0.f;  // solid-angle pdf this ray was sampled with (for MIS at emitters it hits)
+    Vec3 prev_p;  // the scattering point it left (not the offset origin: MIS needs NEE's geometry)
+    bool specular = false;  // sampled from a delta lobe: emitters it hits get no MIS weight (NEE cannot)
 };
 
 namespace {
@@ -59,7 +59,9 @@ bool PathTracer::occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters&
 // can be reached this way: the caller skips NEE when the BSDF has none.
 namespace {
 // Shadow rays leave on the side of the surface wi points to (reflection or transmission).
-Vec3 leave(const SurfaceHit& s, Vec3 wi) { return offset_ray_origin(s.p, dot(s.ng, wi) > 0.f ? s.ng : -s.ng, s.ray_epsilon); }
+Vec3 leave(const SurfaceHit& s, Vec3 wi) {
+    return offset_ray_origin(s.p, dot(s.ng, wi) > 0.f ? s.ng : -s.ng, s.ray_epsilon);
+}
 }  // namespace
 
 Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, Rng& rng, PathCounters& c) const {
@@ -151,8 +153,8 @@ Color PathTracer::lamps_along(const Vertex& v, float tmax) const {
 // then carries weight * (f cos / pdf) / q. `weight` is the path weight arriving at s; `where` the cache
 // point of s (adrrs mode only). A vertex whose BSDF is all delta lobes (a mirror, smooth glass) skips the
 // adjoint decision: the cache's bins cannot resolve where one exact direction leads, so classic().
-float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where, Color weight, uint32_t depth,
-                                      Rng& rng, PathCounters& c, SampleContext& adj, uint32_t& copies) const {
+float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where, Color weight, uint32_t depth, Rng& rng,
+                                      PathCounters& c, SampleContext& adj, uint32_t& copies) const {
     const Color albedo = bsdf.albedo_estimate();  // roughly the mean f cos / pdf of a sample
     copies = 1;
     const bool classic_eligible = depth + 1 >= settings_.rr_min_depth;
@@ -167,9 +169,12 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
     };
 
     switch (settings_.roulette) {
-        case RouletteMode::None: return 1.f;
-        case RouletteMode::Classic: return classic();
-        case RouletteMode::Adrrs: break;
+        case RouletteMode::None:
+            return 1.f;
+        case RouletteMode::Classic:
+            return classic();
+        case RouletteMode::Adrrs:
+            break;
     }
     // Never at the primary hit: the first decision is at the second vertex (the cache's resolution is
     // coarser than what a pixel sees directly).
@@ -230,9 +235,8 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     RayHit hit;
     const bool found = intersect(v.origin, v.dir, v.tnear, v.tfar, hit, c, v.depth == 0);
     // Lamps are invisible to camera rays (as in Cycles by default) and seen by every later ray.
-    const Color lamps = (v.depth > 0 && !scene_.hittable_lamps().empty())
-                            ? lamps_along(v, found ? hit.t : kInfinity)
-                            : Color(0.f);
+    const Color lamps =
+        (v.depth > 0 && !scene_.hittable_lamps().empty()) ? lamps_along(v, found ? hit.t : kInfinity) : Color(0.f);
     // Light this ray brings (weighted by the path) counts as direct when the ray left the primary hit.
     auto tally = [&](Color light) {
         if (v.depth == 0) return;

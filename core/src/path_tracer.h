@@ -25,30 +25,30 @@ namespace adrrs {
 // Every counter the tracer keeps, once: X(type, field, initial value, how per-thread counts combine
 // (sum | max | min), the statistics dict it appears in ("" = top level, "adrrs"), its key there). The
 // struct, its merge and RenderSession.stats() in Python are all generated from this list.
-#define ADRRS_PATH_COUNTERS(X)                                                                          \
-    X(uint64_t, paths, 0, sum, "", "paths")                                                            \
-    X(uint64_t, rays, 0, sum, "", "rays")                                                              \
-    X(uint64_t, shadow_rays, 0, sum, "", "shadow_rays")                                                \
-    X(uint64_t, nonfinite_samples, 0, sum, "", "nonfinite_samples")                                    \
+#define ADRRS_PATH_COUNTERS(X)                                                                           \
+    X(uint64_t, paths, 0, sum, "", "paths")                                                              \
+    X(uint64_t, rays, 0, sum, "", "rays")                                                                \
+    X(uint64_t, shadow_rays, 0, sum, "", "shadow_rays")                                                  \
+    X(uint64_t, nonfinite_samples, 0, sum, "", "nonfinite_samples")                                      \
     /* Light reaching the camera (path weight x radiance, mean RGB) after one bounce off the primary  */ \
     /* hit (direct) and after more (indirect): what decides whether training is worth its passes.     */ \
-    X(double, direct_light, 0.0, sum, "", "direct_light")                                              \
-    X(double, indirect_light, 0.0, sum, "", "indirect_light")                                          \
-    X(uint64_t, rouletted, 0, sum, "", "rouletted")            /* paths ended by roulette (any mode) */ \
-    X(uint64_t, adjoint_decisions, 0, sum, "adrrs", "decisions") /* vertices the window decided at */   \
+    X(double, direct_light, 0.0, sum, "", "direct_light")                                                \
+    X(double, indirect_light, 0.0, sum, "", "indirect_light")                                            \
+    X(uint64_t, rouletted, 0, sum, "", "rouletted") /* paths ended by roulette (any mode) */             \
+    X(uint64_t, adjoint_decisions, 0, sum, "adrrs", "decisions") /* vertices the window decided at */    \
     X(uint64_t, coarse_decisions, 0, sum, "adrrs", "coarse_decisions") /* ...by a coarser cache level */ \
     X(uint64_t, fallbacks, 0, sum, "adrrs", "fallbacks") /* past the primary hit, cache or I unusable */ \
-    X(uint64_t, delta_vertices, 0, sum, "adrrs", "delta_vertices") /* delta lobes only: classic RR */   \
-    X(uint64_t, window_roulettes, 0, sum, "adrrs", "window_roulettes") /* decisions that rouletted */   \
-    X(uint64_t, window_kills, 0, sum, "adrrs", "window_kills")         /* ...and ended the path */       \
-    X(uint64_t, split_events, 0, sum, "adrrs", "split_events")  /* vertices that split */               \
-    X(uint64_t, split_copies, 0, sum, "adrrs", "split_copies")  /* extra copies they made */            \
-    X(uint64_t, survival_cap_hits, 0, sum, "adrrs", "survival_cap_hits")                               \
-    X(uint64_t, split_cap_hits, 0, sum, "adrrs", "split_cap_hits")                                     \
-    X(uint64_t, tree_cap_hits, 0, sum, "adrrs", "tree_cap_hits")                                       \
-    X(uint64_t, largest_tree, 1, max, "adrrs", "largest_tree") /* most paths in one sample's tree */    \
-    X(float, min_survival_probability, 1.f, min, "adrrs", "min_survival_probability")                  \
-    X(float, max_survival_probability, 0.f, max, "adrrs", "max_survival_probability")                  \
+    X(uint64_t, delta_vertices, 0, sum, "adrrs", "delta_vertices") /* delta lobes only: classic RR */    \
+    X(uint64_t, window_roulettes, 0, sum, "adrrs", "window_roulettes") /* decisions that rouletted */    \
+    X(uint64_t, window_kills, 0, sum, "adrrs", "window_kills") /* ...and ended the path */               \
+    X(uint64_t, split_events, 0, sum, "adrrs", "split_events") /* vertices that split */                 \
+    X(uint64_t, split_copies, 0, sum, "adrrs", "split_copies") /* extra copies they made */              \
+    X(uint64_t, survival_cap_hits, 0, sum, "adrrs", "survival_cap_hits")                                 \
+    X(uint64_t, split_cap_hits, 0, sum, "adrrs", "split_cap_hits")                                       \
+    X(uint64_t, tree_cap_hits, 0, sum, "adrrs", "tree_cap_hits")                                         \
+    X(uint64_t, largest_tree, 1, max, "adrrs", "largest_tree") /* most paths in one sample's tree */     \
+    X(float, min_survival_probability, 1.f, min, "adrrs", "min_survival_probability")                    \
+    X(float, max_survival_probability, 0.f, max, "adrrs", "max_survival_probability")                    \
     X(float, max_split_factor, 1.f, max, "adrrs", "max_split_factor")
 
 struct PathCounters {
@@ -63,9 +63,18 @@ struct PathCounters {
     }
 
 private:
-    template <typename T> static T merge_sum(T a, T b) { return a + b; }
-    template <typename T> static T merge_max(T a, T b) { return std::max(a, b); }
-    template <typename T> static T merge_min(T a, T b) { return std::min(a, b); }
+    template <typename T>
+    static T merge_sum(T a, T b) {
+        return a + b;
+    }
+    template <typename T>
+    static T merge_max(T a, T b) {
+        return std::max(a, b);
+    }
+    template <typename T>
+    static T merge_min(T a, T b) {
+        return std::min(a, b);
+    }
 };
 
 // Benchmark hook: remembers the first `capacity` rays cast (any thread), so their raw Embree cost can be
@@ -93,13 +102,13 @@ private:
 
 // What one camera sample's ADRRS decisions and training need, and what the sample reports back.
 struct SampleContext {
-    const RadianceCache* cache = nullptr;      // keys (always in adrrs mode) and, if `decide`, the estimates
-    bool decide = false;                       // false in the first training pass: classic roulette
+    const RadianceCache* cache = nullptr;  // keys (always in adrrs mode) and, if `decide`, the estimates
+    bool decide = false;  // false in the first training pass: classic roulette
     float pixel = std::numeric_limits<float>::quiet_NaN();  // I for this sample's pixel
     std::vector<CacheRecord>* records = nullptr;  // training passes: where to record L_r samples
-    uint32_t tree_paths = 1;                   // paths in this camera sample's tree so far
-    bool camera_ray_hit = false;               // set by the tracer: did the camera ray hit a surface?
-    bool holdout = false;                      // set by the tracer: the camera ray hit a holdout instance
+    uint32_t tree_paths = 1;  // paths in this camera sample's tree so far
+    bool camera_ray_hit = false;  // set by the tracer: did the camera ray hit a surface?
+    bool holdout = false;  // set by the tracer: the camera ray hit a holdout instance
 };
 
 struct PathSample {
@@ -110,7 +119,9 @@ struct PathSample {
 class PathTracer {
 public:
     PathTracer(const CompiledScene& scene, const RenderSettings& settings, RayRecorder* recorder)
-        : scene_(scene), settings_(settings), recorder_(recorder),
+        : scene_(scene),
+          settings_(settings),
+          recorder_(recorder),
           window_{settings.window_width, settings.min_survival, settings.max_split} {}
 
     PathSample trace(const CameraRay& ray, Rng& rng, PathCounters& counters, SampleContext& adjoint) const;
@@ -121,7 +132,8 @@ private:
     float continuation_factor(const Bsdf& bsdf, const CachePoint* where, Color weight, uint32_t depth, Rng& rng,
                               PathCounters& c, SampleContext& adj, uint32_t& copies) const;
     // camera_ray: instances hidden from the camera are passed through.
-    bool intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c, bool camera_ray = false) const;
+    bool intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c,
+                   bool camera_ray = false) const;
     bool occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters& c) const;
     Color next_event(const SurfaceHit& s, const Bsdf& bsdf, Rng& rng, PathCounters& c) const;
     Color environment_event(const SurfaceHit& s, const Bsdf& bsdf, float pmf, float u1, float u2,

@@ -35,7 +35,8 @@ RadianceCache::RadianceCache(const Bounds& b, const CacheSettings& settings) : s
         const float cell = longest > 0.f ? longest / float(res) : 1.f;
         level.inv_cell_size = 1.f / cell;
         for (int a = 0; a < 3; ++a)  // +1: points on the upper faces fall inside the last cell
-            level.dims[a] = std::max<uint32_t>(1, std::min<uint32_t>(uint32_t(std::ceil(extent[a] / cell)) + 1, kAxisCells));
+            level.dims[a] =
+                std::max<uint32_t>(1, std::min<uint32_t>(uint32_t(std::ceil(extent[a] / cell)) + 1, kAxisCells));
         levels_.push_back(std::move(level));
         if (res == 1) break;
     }
@@ -179,11 +180,20 @@ void RadianceCache::poison(CachePoison mode, float scale) {
         for (std::vector<Estimate>* table : {&level.own, &level.resolved})
             for (Estimate& f : *table) {
                 switch (mode) {
-                    case CachePoison::None: break;
-                    case CachePoison::Zero: f.mean = Color(0.f); break;
-                    case CachePoison::Scale: f.mean = f.mean * scale; break;
-                    case CachePoison::NaN: f.mean = Color(std::nanf("")); break;
-                    case CachePoison::Inf: f.mean = Color(kInfinity); break;
+                    case CachePoison::None:
+                        break;
+                    case CachePoison::Zero:
+                        f.mean = Color(0.f);
+                        break;
+                    case CachePoison::Scale:
+                        f.mean = f.mean * scale;
+                        break;
+                    case CachePoison::NaN:
+                        f.mean = Color(std::nanf(""));
+                        break;
+                    case CachePoison::Inf:
+                        f.mean = Color(kInfinity);
+                        break;
                 }
             }
 }
@@ -204,6 +214,5 @@ size_t RadianceCache::bytes() const {
              level.flat_keys.size() * (sizeof(uint64_t) + sizeof(uint32_t));
     return b;
 }
-
 
 }  // namespace adrrs

@@ -37,7 +37,7 @@ struct Bounds {
 struct CachePoint {
     Vec3 p;
     uint32_t orientation = 0;  // dominant axis of the geometric normal (0..2) * 2 + sign
-    uint32_t direction = 0;    // octahedral bin of the direction towards the previous vertex
+    uint32_t direction = 0;  // octahedral bin of the direction towards the previous vertex
 };
 
 struct CacheRecord {
@@ -46,9 +46,9 @@ struct CacheRecord {
 };
 
 struct CacheSettings {
-    uint32_t resolution = 32;         // cells along the longest axis of the scene bounds (finest level)
-    uint32_t directional_bins = 1;    // 1, or K*K octahedral bins of the outgoing direction
-    uint32_t min_samples = 16;        // an entry needs this many samples...
+    uint32_t resolution = 32;  // cells along the longest axis of the scene bounds (finest level)
+    uint32_t directional_bins = 1;  // 1, or K*K octahedral bins of the outgoing direction
+    uint32_t min_samples = 16;  // an entry needs this many samples...
     float max_relative_error = 0.3f;  // ...and a relative standard error of its mean at most this
     size_t max_bytes = size_t(256) << 20;  // beyond it the finer levels stop adding cells
 };
@@ -82,19 +82,19 @@ public:
     Estimate lookup(const CachePoint& q) const;
 
     size_t levels() const { return levels_.size(); }
-    size_t cells() const;          // entries over all levels
+    size_t cells() const;  // entries over all levels
     size_t cells_dropped() const { return dropped_; }  // cells not created because of max_bytes
     size_t bytes() const;
     double reliable_share() const { return reliable_share_; }  // of the finest level's entries, at freeze()
 
 private:
     struct Entry {
-        double sum_y = 0, sum_yy = 0;          // of the samples' RGB mean: the mean and its variance
+        double sum_y = 0, sum_yy = 0;  // of the samples' RGB mean: the mean and its variance
         float sum_r = 0, sum_g = 0, sum_b = 0;  // of the RGB samples (only their ratios to sum_y matter)
         uint32_t count = 0;
     };
-    static constexpr size_t kBytesPerCell = sizeof(Entry) + 2 * 16 /* estimates */ + 48 /* hash node, bucket */ +
-                                            24 /* open-addressing slots */;
+    static constexpr size_t kBytesPerCell =
+        sizeof(Entry) + 2 * 16 /* estimates */ + 48 /* hash node, bucket */ + 24 /* open-addressing slots */;
     struct Level {
         uint32_t resolution = 1;
         float inv_cell_size = 1.f;
@@ -106,7 +106,7 @@ private:
         std::vector<uint32_t> flat_values;
         uint64_t flat_mask = 0;
         std::vector<Entry> entries;
-        std::vector<Estimate> own;       // this entry's estimate
+        std::vector<Estimate> own;  // this entry's estimate
         std::vector<Estimate> resolved;  // finest reliable estimate at or above this entry
     };
     uint64_t key(const Level& level, const CachePoint& q) const;

@@ -102,7 +102,8 @@ RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera 
 std::vector<std::string> RenderSession::skipped() const {
     std::vector<std::string> out;
     if (!skipped_training_.empty()) out.push_back(skipped_training_);
-    if (reused_) out.push_back("adrrs training: reused from the previous render (nothing but the weight window changed)");
+    if (reused_)
+        out.push_back("adrrs training: reused from the previous render (nothing but the weight window changed)");
     std::lock_guard<std::mutex> lock(mutex_);
     if (!shortened_.empty()) out.push_back(shortened_);
     return out;
@@ -121,7 +122,8 @@ RenderSession::~RenderSession() {
 void RenderSession::start() {
     if (started_.exchange(true)) throw std::runtime_error("this render session was already started");
     thread_count_ = settings_.threads ? settings_.threads : std::max(1u, std::thread::hardware_concurrency());
-    training_passes_ = count_training_passes(settings_.training_samples(), settings_.samples, settings_.max_pass_samples);
+    training_passes_ =
+        count_training_passes(settings_.training_samples(), settings_.samples, settings_.max_pass_samples);
     start_time_ = std::chrono::steady_clock::now();
     deadline_ = settings_.time_limit > 0.0
                     ? start_time_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -195,7 +197,8 @@ void RenderSession::run() {
         // Training budget: training_fraction of the samples, and with a time limit also of the time
         // (checked between passes, so at least one pass trains).
         const uint32_t budget = reused_ ? 0 : settings_.training_samples();
-        const double training_time = settings_.time_limit > 0.0 ? settings_.training_fraction * settings_.time_limit : 0.0;
+        const double training_time =
+            settings_.time_limit > 0.0 ? settings_.training_fraction * settings_.time_limit : 0.0;
         bool training = budget > 0;
         training_.store(training);
         uint32_t first = 0, pass = 1;
@@ -207,7 +210,8 @@ void RenderSession::run() {
             passes_done_.fetch_add(1);
             if (training) {
                 finish_training_pass();
-                const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
+                const double elapsed =
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
                 // Direct light dominating (little came after more than one bounce): the decisions have
                 // little to win, so the first pass is all the training there is.
                 bool direct_dominates = false;
@@ -237,8 +241,10 @@ void RenderSession::run() {
                     if (direct_dominates) {
                         char share[32];
                         std::snprintf(share, sizeof share, "%.1f%%", 100.0 * indirect_share);
-                        shortened_ = std::string("adrrs training: shortened to one pass, direct light dominates "
-                                                 "(indirect share ") + share + ")";
+                        shortened_ = std::string(
+                                         "adrrs training: shortened to one pass, direct light dominates "
+                                         "(indirect share ") +
+                                     share + ")";
                     }
                 }
             }
@@ -285,7 +291,8 @@ void RenderSession::finish_training_pass() {
     std::lock_guard<std::mutex> lock(cache_mutex_);
     if (merge_cursor_ != tile_done_.size()) throw std::logic_error("training pass finished with unmerged tiles");
     cache_->freeze();
-    if (settings_.cache_poison != CachePoison::None) cache_->poison(settings_.cache_poison, settings_.cache_poison_scale);
+    if (settings_.cache_poison != CachePoison::None)
+        cache_->poison(settings_.cache_poison, settings_.cache_poison_scale);
     pixel_estimate_ = PixelEstimate(film_, int(settings_.pixel_estimate_radius), settings_.pixel_estimate_floor);
     cache_ready_ = true;
 }
@@ -362,8 +369,8 @@ void RenderSession::cache_image(float* out) const {
     std::lock_guard<std::mutex> lock(cache_mutex_);
     for (uint32_t y = 0; y < h; ++y)
         for (uint32_t x = 0; x < w; ++x) {
-            const CameraRay ray = camera_.generate_ray(float(camera_.border_x0 + x) + 0.5f,
-                                                       float(camera_.border_y0 + y) + 0.5f);
+            const CameraRay ray =
+                camera_.generate_ray(float(camera_.border_x0 + x) + 0.5f, float(camera_.border_y0 + y) + 0.5f);
             RayHit hit;
             if (!scene_->accel().intersect(ray.origin, ray.dir, ray.tnear, ray.tfar, hit)) continue;
             const SurfaceHit s = scene_->surface(hit, ray.dir);

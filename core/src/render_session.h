@@ -53,10 +53,10 @@ struct RenderStats {
     uint32_t threads = 0;
     bool cancelled = false, time_limit_reached = false;
     // ADRRS
-    uint32_t training_samples = 0;   // samples per pixel spent training
-    uint32_t passes_done = 0;        // complete passes over the image
-    uint32_t training_passes = 0;    // passes that train (planned; the actual count once training ended)
-    bool training = false;           // a training pass is running
+    uint32_t training_samples = 0;  // samples per pixel spent training
+    uint32_t passes_done = 0;  // complete passes over the image
+    uint32_t training_passes = 0;  // passes that train (planned; the actual count once training ended)
+    bool training = false;  // a training pass is running
     double training_seconds = 0.0;
     size_t cache_cells = 0, cache_bytes = 0, cache_levels = 0, cache_cells_dropped = 0;
     double cache_reliable_share = 0.0;
@@ -129,8 +129,8 @@ private:
     PathTracer tracer_;
 
     // ADRRS state: written by the coordinator between passes, read by workers during passes.
-    std::shared_ptr<RadianceCache> cache_;          // trained by this render
-    std::shared_ptr<const RadianceCache> lookup_;   // what decisions read: cache_, or the prior's
+    std::shared_ptr<RadianceCache> cache_;  // trained by this render
+    std::shared_ptr<const RadianceCache> lookup_;  // what decisions read: cache_, or the prior's
     bool cache_ready_ = false;
     bool reused_ = false;
     uint64_t sample_offset_ = 0;  // added to sample indices for the random numbers (after a reused prior)
@@ -156,7 +156,7 @@ private:
     std::chrono::steady_clock::time_point start_time_, deadline_;
     double seconds_ = 0.0, training_seconds_ = 0.0;
     uint32_t training_samples_ = 0;  // samples per pixel that trained (set when training ends)
-    uint32_t training_passes_ = 0;   // planned at start, the actual count when training ends
+    uint32_t training_passes_ = 0;  // planned at start, the actual count when training ends
     uint32_t thread_count_ = 1;
 };
 

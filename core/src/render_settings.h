@@ -13,9 +13,9 @@
 namespace adrrs {
 
 enum class RouletteMode : uint8_t {
-    None,     // paths end only at max_depth (or when nothing is reflected)
+    None,  // paths end only at max_depth (or when nothing is reflected)
     Classic,  // survival probability min(1, max channel of the path weight) from rr_min_depth on
-    Adrrs,    // adjoint-driven roulette and splitting (weight_window.h), trained in the first passes
+    Adrrs,  // adjoint-driven roulette and splitting (weight_window.h), trained in the first passes
 };
 
 // Every setting, once: X(type, field, default, role). The role says what a change does to a trained
@@ -23,38 +23,38 @@ enum class RouletteMode : uint8_t {
 // trained under other values is not reused; `window` - only the weight window and its caps read it;
 // `run` - it never changes the result (thread count, benchmark hooks). same_training() compares every
 // `training` field, so a new setting cannot be forgotten there: it has to say its role here.
-#define ADRRS_RENDER_SETTINGS(X)                                                                           \
-    X(uint32_t, samples, 64, training)          /* samples per pixel */                                    \
-    X(uint64_t, seed, 0, training)              /* same seed -> bit-identical image, any thread count */   \
-    X(uint32_t, threads, 0, run)                /* 0: all cores */                                         \
-    X(uint32_t, max_depth, 16, training)        /* surface scatterings per path (Cycles' bounces + 1) */   \
-    X(RouletteMode, roulette, RouletteMode::Classic, training)                                             \
-    X(uint32_t, rr_min_depth, 3, training)      /* scatterings before classic roulette may end a path */   \
-    X(PixelFilter, filter, PixelFilter::Box, training)                                                     \
-    X(float, filter_width, 1.f, training)       /* pixels; Box ignores it (Python: 1.5 for B-H) */         \
-    X(bool, transparent_background, false, training) /* background contributes nothing; alpha = coverage */ \
-    X(uint64_t, record_rays, 0, run)            /* benchmark hook: keep the first N rays the tracer casts */ \
-    X(double, time_limit, 0.0, training)        /* seconds; 0 = none; reaching it stops like cancel */     \
-    /* Largest pass (samples per pixel added to the whole image at once; passes grow 1, 1, 2, 4, ... up  */ \
-    /* to it). Between passes the image is complete; the viewport uses 1 so it refines evenly.          */ \
-    X(uint32_t, max_pass_samples, 16, training)                                                            \
-    /* ---- ADRRS (roulette = adrrs) ---- */                                                               \
-    X(float, window_width, 5.f, window)         /* s: the window spans [2I/(1+s), 2sI/(1+s)] */            \
-    X(uint32_t, cache_resolution, 32, training) /* cache cells along the longest axis of the bounds */     \
-    X(uint32_t, cache_directions, 0, training)  /* directional bins (K*K); 0 = auto (1 if diffuse only) */ \
-    X(uint32_t, cache_min_samples, 16, training) /* samples before a cache entry may be used */            \
-    X(float, cache_max_megabytes, 256.f, training) /* memory cap (finer levels stop growing beyond it) */   \
-    X(float, cache_max_relative_error, 0.3f, training) /* relative standard error above which not used */  \
-    X(float, training_fraction, 0.15f, training) /* share of samples spent training (they stay in image) */ \
-    X(float, min_survival, 0.05f, window)       /* roulette never keeps a path with lower probability */   \
-    X(float, max_split, 8.f, window)            /* split cap per vertex (8 beat 20 in bench adrrs) */      \
-    X(uint32_t, max_tree_copies, 1000, window)  /* extra copies per camera sample; then no splitting */    \
+#define ADRRS_RENDER_SETTINGS(X)                                                                             \
+    X(uint32_t, samples, 64, training) /* samples per pixel */                                               \
+    X(uint64_t, seed, 0, training) /* same seed -> bit-identical image, any thread count */                  \
+    X(uint32_t, threads, 0, run) /* 0: all cores */                                                          \
+    X(uint32_t, max_depth, 16, training) /* surface scatterings per path (Cycles' bounces + 1) */            \
+    X(RouletteMode, roulette, RouletteMode::Classic, training)                                               \
+    X(uint32_t, rr_min_depth, 3, training) /* scatterings before classic roulette may end a path */          \
+    X(PixelFilter, filter, PixelFilter::Box, training)                                                       \
+    X(float, filter_width, 1.f, training) /* pixels; Box ignores it (Python: 1.5 for B-H) */                 \
+    X(bool, transparent_background, false, training) /* background contributes nothing; alpha = coverage */  \
+    X(uint64_t, record_rays, 0, run) /* benchmark hook: keep the first N rays the tracer casts */            \
+    X(double, time_limit, 0.0, training) /* seconds; 0 = none; reaching it stops like cancel */              \
+    /* Largest pass (samples per pixel added to the whole image at once; passes grow 1, 1, 2, 4, ... up  */  \
+    /* to it). Between passes the image is complete; the viewport uses 1 so it refines evenly.          */   \
+    X(uint32_t, max_pass_samples, 16, training)                                                              \
+    /* ---- ADRRS (roulette = adrrs) ---- */                                                                 \
+    X(float, window_width, 5.f, window) /* s: the window spans [2I/(1+s), 2sI/(1+s)] */                      \
+    X(uint32_t, cache_resolution, 32, training) /* cache cells along the longest axis of the bounds */       \
+    X(uint32_t, cache_directions, 0, training) /* directional bins (K*K); 0 = auto (1 if diffuse only) */    \
+    X(uint32_t, cache_min_samples, 16, training) /* samples before a cache entry may be used */              \
+    X(float, cache_max_megabytes, 256.f, training) /* memory cap (finer levels stop growing beyond it) */    \
+    X(float, cache_max_relative_error, 0.3f, training) /* relative standard error above which not used */    \
+    X(float, training_fraction, 0.15f, training) /* share of samples spent training (they stay in image) */  \
+    X(float, min_survival, 0.05f, window) /* roulette never keeps a path with lower probability */           \
+    X(float, max_split, 8.f, window) /* split cap per vertex (8 beat 20 in bench adrrs) */                   \
+    X(uint32_t, max_tree_copies, 1000, window) /* extra copies per camera sample; then no splitting */       \
     X(uint32_t, pixel_estimate_radius, 1, training) /* box filter radius (pixels) of the pixel estimate I */ \
     X(float, pixel_estimate_floor, 0.05f, training) /* I + floor * image mean: no endless splits on black */ \
-    /* Training ends after its first pass when less than this share of the light that pass found came  */ \
-    /* after more than one bounce: with direct light dominating, the decisions have little to win.     */ \
-    X(float, min_indirect_share, 0.05f, training)                                                          \
-    X(CachePoison, cache_poison, CachePoison::None, training) /* test hook: corrupt the trained cache */   \
+    /* Training ends after its first pass when less than this share of the light that pass found came  */    \
+    /* after more than one bounce: with direct light dominating, the decisions have little to win.     */    \
+    X(float, min_indirect_share, 0.05f, training)                                                            \
+    X(CachePoison, cache_poison, CachePoison::None, training) /* test hook: corrupt the trained cache */     \
     X(float, cache_poison_scale, 100.f, training)
 
 // Whether a setting's role makes a trained cache stale when it changes.
@@ -107,7 +107,8 @@ struct RenderSettings {
         if (!(max_split >= 1.f && max_split <= 1000.f)) fail("max_split must be in [1, 1000]");
         if (max_tree_copies > 1000000) fail("max_tree_copies above 1000000");
         if (pixel_estimate_radius > 16) fail("pixel_estimate_radius above 16");
-        if (!(pixel_estimate_floor >= 0.f && pixel_estimate_floor <= 100.f)) fail("pixel_estimate_floor must be in [0, 100]");
+        if (!(pixel_estimate_floor >= 0.f && pixel_estimate_floor <= 100.f))
+            fail("pixel_estimate_floor must be in [0, 100]");
         if (!(cache_poison_scale >= 0.f)) fail("cache_poison_scale must be >= 0");
         if (!(min_indirect_share >= 0.f && min_indirect_share <= 1.f)) fail("min_indirect_share must be in [0, 1]");
     }

@@ -81,8 +81,7 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
             if (mesh.material_ids[t] >= materials_.size())
                 throw std::invalid_argument("mesh '" + mesh.name + "': triangle " + std::to_string(t) +
                                             " uses material " + std::to_string(mesh.material_ids[t]) +
-                                            " but the scene has " + std::to_string(materials_.size()) +
-                                            " materials");
+                                            " but the scene has " + std::to_string(materials_.size()) + " materials");
     }
     for (const Material& m : materials_) {
         for (const ClosureSpec& c : m.closures) {

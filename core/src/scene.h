@@ -24,7 +24,7 @@
 namespace adrrs {
 
 enum class MaterialKind : uint8_t {
-    Surface,   // closures (bsdf.h) plus optional `emission`
+    Surface,  // closures (bsdf.h) plus optional `emission`
     Emission,  // pure emitter: radiance `emission`, reflects nothing
 };
 
@@ -54,18 +54,18 @@ struct Material {
 struct Mesh {
     std::string name;
     std::vector<Vec3> positions;
-    std::vector<uint32_t> indices;        // 3 per triangle
-    std::vector<uint32_t> material_ids;   // 1 per triangle
-    std::vector<Vec3> corner_normals;     // 3 per triangle, or empty (flat shading)
-    std::vector<float> corner_uvs;        // 6 per triangle, or empty (kept for textures)
+    std::vector<uint32_t> indices;  // 3 per triangle
+    std::vector<uint32_t> material_ids;  // 1 per triangle
+    std::vector<Vec3> corner_normals;  // 3 per triangle, or empty (flat shading)
+    std::vector<float> corner_uvs;  // 6 per triangle, or empty (kept for textures)
     size_t num_triangles() const { return material_ids.size(); }
 };
 
 // How an instance shows to the rays that meet it (Blender's Object > Visibility, as Cycles reads it).
 enum InstanceFlags : uint8_t {
-    kInstanceHoldout = 1,        // camera rays that hit it leave the pixel black and transparent (alpha 0)
-    kInstanceCameraHidden = 2,   // camera rays pass through it
-    kInstanceShadowHidden = 4,   // shadow rays pass through it (it casts no shadow)
+    kInstanceHoldout = 1,  // camera rays that hit it leave the pixel black and transparent (alpha 0)
+    kInstanceCameraHidden = 2,  // camera rays pass through it
+    kInstanceShadowHidden = 4,  // shadow rays pass through it (it casts no shadow)
 };
 
 struct Instance {
@@ -79,7 +79,7 @@ struct Instance {
 struct Emitter {
     uint32_t instance = 0, triangle = 0;
     Vec3 p0, e1, e2;  // p0 and edges to p1, p2
-    Vec3 normal;      // unit; emission is two-sided, so its sign does not matter
+    Vec3 normal;  // unit; emission is two-sided, so its sign does not matter
     float area = 0.f;
     float ray_epsilon = 0.f;  // see ray_offset.h
     Color radiance;
@@ -87,23 +87,23 @@ struct Emitter {
 
 // Everything the integrator needs to know about a ray's hit point.
 struct SurfaceHit {
-    Vec3 p;        // world position
-    Vec3 ng;       // unit geometric normal, flipped to the side the ray came from
-    Vec3 ns;       // unit shading normal, on the same side as ng
+    Vec3 p;  // world position
+    Vec3 ng;  // unit geometric normal, flipped to the side the ray came from
+    Vec3 ns;  // unit shading normal, on the same side as ng
     float area = 0.f;
     float ray_epsilon = 0.f;  // origin offset for rays leaving this point (ray_offset.h)
-    float u = 0.f, v = 0.f;   // texture coordinates (0 without a UV map)
-    bool front = true;        // the ray hit the side the triangle's winding normal faces
+    float u = 0.f, v = 0.f;  // texture coordinates (0 without a UV map)
+    bool front = true;  // the ray hit the side the triangle's winding normal faces
     const Material* material = nullptr;
 };
 
 struct SceneCounts {
     size_t meshes = 0, instances = 0, triangles = 0, instanced_triangles = 0;
-    size_t degenerate_triangles = 0;   // zero-area triangles (never hit; excluded from light sampling)
-    size_t emitters = 0;               // emissive triangles used for light sampling
-    size_t zero_area_emitters = 0;     // emissive triangles dropped from light sampling (no area)
-    size_t lamps = 0;                  // lamps used for light sampling
-    size_t dark_lamps = 0;             // lamps left out: they emit nothing
+    size_t degenerate_triangles = 0;  // zero-area triangles (never hit; excluded from light sampling)
+    size_t emitters = 0;  // emissive triangles used for light sampling
+    size_t zero_area_emitters = 0;  // emissive triangles dropped from light sampling (no area)
+    size_t lamps = 0;  // lamps used for light sampling
+    size_t dark_lamps = 0;  // lamps left out: they emit nothing
     size_t baked_instances = 0, shared_meshes = 0;
 };
 
@@ -117,7 +117,7 @@ struct SceneGeometry {
     std::vector<Mesh> meshes;
     std::vector<Instance> instances;
     std::unique_ptr<Accelerator> accel;
-    Bounds bounds;       // world bounds of all instanced geometry
+    Bounds bounds;  // world bounds of all instanced geometry
     SceneCounts counts;  // the geometric counts (meshes, instances, triangles, degenerate, baked, shared)
     // Per mesh, the material ids its triangles use (sorted, unique): a shading-only compile checks and
     // finds emitters per mesh instead of per triangle.

@@ -20,8 +20,8 @@ enum class TextureFilter : uint8_t { Linear, Closest };
 class Texture {
 public:
     // texels: width * height * 3, rows bottom to top (Blender's order).
-    static Texture from_bytes(uint32_t width, uint32_t height, std::vector<uint8_t> texels, bool srgb,
-                              TextureWrap wrap, TextureFilter filter);
+    static Texture from_bytes(uint32_t width, uint32_t height, std::vector<uint8_t> texels, bool srgb, TextureWrap wrap,
+                              TextureFilter filter);
     static Texture from_floats(uint32_t width, uint32_t height, std::vector<float> texels, TextureWrap wrap,
                                TextureFilter filter);
 
@@ -32,7 +32,7 @@ public:
     size_t bytes() const { return bytes_.size() + floats_.size() * sizeof(float); }
 
 private:
-    Color filtered(float u, float v) const;   // before sRGB decoding
+    Color filtered(float u, float v) const;  // before sRGB decoding
     Color texel(int64_t x, int64_t y) const;  // wrapped; black outside for Clip
 
     uint32_t width_ = 0, height_ = 0;

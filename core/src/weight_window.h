@@ -19,12 +19,12 @@ namespace adrrs {
 struct WindowDecision {
     enum class Kind { Pass, Roulette, Split };
     Kind kind = Kind::Pass;
-    float factor = 1.f;   // q: survival probability (< 1) or split factor (> 1); survivors carry nu / q
+    float factor = 1.f;  // q: survival probability (< 1) or split factor (> 1); survivors carry nu / q
     bool capped = false;  // q was clamped to min_survival or max_split
 };
 
 struct WeightWindow {
-    float width = 5.f;         // s > 1
+    float width = 5.f;  // s > 1
     float min_survival = 0.05f;
     float max_split = 8.f;
 

@@ -7,7 +7,6 @@ fixed so the outcome is reproducible, and a real bias (e.g. survivors not reweig
 of standard errors. The roulette-free and classic references share the depth cap, so all estimators
 target the same truncated image.
 """
-import math
 import time
 
 import numpy as np

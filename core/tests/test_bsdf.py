@@ -2,7 +2,8 @@
 
 Each case is a closure list (add_material's dicts) seen from a few directions, at a surface with normal +z.
 - chi-square: sampled directions binned on the sphere (theta x phi, uniform in angle so that narrow lobes
-  near the pole are resolved) against the pdf integrated over each bin by a midpoint rule; cells with expected count < 5 pooled; p >= 0.01 / number of chi-square tests
+  near the pole are resolved) against the pdf integrated over each bin by a midpoint rule; cells with
+  expected count < 5 pooled; p >= 0.01 / number of chi-square tests
   (Bonferroni). The test also fails outright on any non-delta sample whose pdf() is 0.
 - normalisation: the share of non-delta samples that are valid equals the pdf's integral over the sphere,
   within 5 binomial standard errors plus 0.004, the midpoint rule's error where the pdf jumps (horizon,
@@ -108,7 +109,8 @@ def test_sampling_matches_pdf(name, angle, side):
     mass = expected.sum()
     share = smooth.mean()
     sigma = math.sqrt(max(mass * (1 - mass), 1e-12) / N)
-    assert abs(share - mass) <= 5 * sigma + 4e-3, f"valid non-delta share {share:.4f} but the pdf integrates to {mass:.4f}"
+    assert abs(share - mass) <= 5 * sigma + 4e-3, \
+        f"valid non-delta share {share:.4f} but the pdf integrates to {mass:.4f}"
     if smooth.sum() < 1000:
         return
     counts = np.bincount(bin_index(d["wi"][smooth]), minlength=expected.size).astype(np.float64)

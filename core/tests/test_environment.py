@@ -111,9 +111,7 @@ def test_floor_under_a_sun_in_the_map_matches_quadrature(rng):
     # Quadrature of E = sum over texels of L cos(theta) d(omega), upper hemisphere, sub-sampled texels.
     k = 8
     vv = (np.arange(h * k) + 0.5) / (h * k)
-    uu = (np.arange(w * k) + 0.5) / (w * k)
-    theta = math.pi * (1 - vv)
-    phi = math.pi - 2 * math.pi * uu
+    theta = math.pi * (1 - vv)  # a horizontal surface's irradiance does not depend on the azimuth
     cos_t = np.cos(theta)
     d_omega = (math.pi / (h * k)) * (2 * math.pi / (w * k)) * np.sin(theta)
     radiance = np.repeat(np.repeat(texels[..., 0], k, 0), k, 1)

@@ -175,10 +175,12 @@ def chi2_p(counts, expected):
 def test_cone_samplers_chi_square(rng, case):
     """Directions in (cos theta, phi) about the cone axis: a uniform cone has equal mass per cos band."""
     if case == "sun":
-        scene, axis = lamp("sun", direction=(0, 0, 1), radiance=(1, 1, 1), half_angle=math.radians(20)), np.array([0, 0, 1.0])
+        scene = lamp("sun", direction=(0, 0, 1), radiance=(1, 1, 1), half_angle=math.radians(20))
+        axis = np.array([0, 0, 1.0])
         cos_max = math.cos(math.radians(20))
     else:
-        scene, axis = lamp("point", position=(0, 0, 2), intensity=(1, 1, 1), radius=1.0, sphere=True), np.array([0, 0, 1.0])
+        scene = lamp("point", position=(0, 0, 2), intensity=(1, 1, 1), radius=1.0, sphere=True)
+        axis = np.array([0, 0, 1.0])
         cos_max = math.sqrt(1 - 0.25)
     s = samples(scene, (0, 0, 0), (0, 0, 1), rng)
     cos_t = s["wi"] @ axis

@@ -29,7 +29,8 @@ def test_none_and_classic_agree():
     none = tiles_per_seed("none")
     classic = tiles_per_seed("classic")
     t = welch_t(none, classic)
-    assert np.abs(t).max() <= 5.0, f"max |t| = {np.abs(t).max():.2f} at tile {np.unravel_index(np.abs(t).argmax(), t.shape)}"
+    worst = np.unravel_index(np.abs(t).argmax(), t.shape)
+    assert np.abs(t).max() <= 5.0, f"max |t| = {np.abs(t).max():.2f} at tile {worst}"
     # The comparison must have power: the tiles' standard errors are a small fraction of their values.
     se = np.sqrt(none.var(axis=0, ddof=1) / none.shape[0])
     assert np.median(se / np.maximum(none.mean(axis=0), 1e-3)) < 0.02

@@ -57,6 +57,7 @@ def test_wider_filter_blurs_edges_and_keeps_a_large_emitters_total():
     box, _ = render_spec(spec, samples=256, seed=2)
     bh, _ = render_spec(spec, samples=256, seed=2, pixel_filter="blackman_harris", filter_width=1.5)
     assert abs(bh[..., 0].sum() / box[..., 0].sum() - 1) < 1e-3
-    partial = lambda im: ((im[..., 0] > 0) & (im[..., 0] < LE)).sum()
+    def partial(im):
+        return ((im[..., 0] > 0) & (im[..., 0] < LE)).sum()
     assert partial(box) == 0  # the square's edges fall on pixel boundaries here
     assert partial(bh) >= 4 * 32

@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from adrrs_core.image_io import read_exr, read_exr_header
 

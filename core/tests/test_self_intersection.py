@@ -70,7 +70,8 @@ def test_shadow_rays_do_not_self_occlude(scale):
     camera = CameraSpec(matrix=look_at(np.array([0.4, -2.5, 0.3]) * scale, (0, 0, 0)), fov=math.radians(12),
                         clip_start=1e-3 * scale, clip_end=1e3 * scale, width=24, height=24)
     spec = SceneSpec("lit_convex",
-                     [MaterialSpec("grey", albedo=(ALBEDO,) * 3), MaterialSpec("sky", kind="emission", emission=(le,) * 3)],
+                     [MaterialSpec("grey", albedo=(ALBEDO,) * 3),
+                      MaterialSpec("sky", kind="emission", emission=(le,) * 3)],
                      [unit_cube(0, "cube"), unit_cube(1, "enclosure")],
                      [ObjectSpec("cube", "cube", obj), ObjectSpec("enclosure", "enclosure", box)], camera)
     image, _ = render_spec(spec, samples=64, roulette="none", max_depth=3, seed=8)

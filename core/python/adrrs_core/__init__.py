@@ -19,7 +19,6 @@ import glob
 import importlib.util
 import os
 import sys
-import time
 
 if sys.version_info[:2] != (3, 11):
     raise ImportError(

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """ADRRS build entry point: set-up, build, test, render, bench, package.
 
-    python3 build.py render      # render the default scene (Cornell box); prints where the EXR/PNG went
+    python3 build.py render      # render the default scene (two rooms lit through a gap) -> out/two_rooms.exr/.png
     python3 build.py test        # all tests (core + Blender)
 
 Every sub-command first does whatever earlier step is missing (setup -> build) and skips what is up to

@@ -1,5 +1,6 @@
-// Unidirectional path tracer: next-event estimation and cosine-weighted BSDF sampling combined by
-// multiple importance sampling (power heuristic), with the roulette policy chosen in RenderSettings:
+// Unidirectional path tracer: next-event estimation (emissive triangles, lamps, the environment) and BSDF
+// sampling (bsdf.h: each closure's lobes) combined by multiple importance sampling (power heuristic), with
+// the roulette policy chosen in RenderSettings:
 // none, classic (throughput-based), or ADRRS (weight window on the cached adjoint, with splitting).
 //
 // The tracer is recursive so that splitting is natural (each copy recurses on its own) and so that each

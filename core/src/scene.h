@@ -1,10 +1,11 @@
-// Scene data as the core sees it: meshes (object space), instances (mesh + transform), a material table,
-// lamps (lamp.h), a constant world background, and, after compile(), the acceleration structure and the
-// light list (emissive triangles and lamps, chosen by power for next-event estimation).
+// Scene data as the core sees it: meshes (object space), instances (mesh + transform + visibility flags),
+// a material table, textures, lamps (lamp.h), the world (a constant or an environment map), and, after
+// compile(), the acceleration structure and the light list (emissive triangles, lamps and the
+// environment, chosen by power for next-event estimation).
 //
-// Materials are a table indexed per triangle. A Material row holds a kind and the parameters every kind
-// may read; new kinds (GGX conductor/dielectric) and texture references extend the row without changing
-// how meshes point at materials.
+// Materials are a table indexed per triangle: a kind (surface or pure emitter), a weighted list of
+// closures (bsdf.h) and an emitted radiance. Geometry (meshes, instances, BVH) is compiled separately from
+// shading and shared between compiled scenes, so a material or lamp edit keeps the BVH.
 #pragma once
 
 #include <memory>

@@ -19,14 +19,15 @@ VERSION = ".".join(map(str, bl_info["version"]))
 
 if "bpy" in locals():  # F8 / reload scripts: pick up edited modules
     import importlib
-    for _module in (properties, lights, materials, export, reuse, core_bridge, core_loader, viewport,  # noqa: F821
-                    engine, ui):  # noqa: F821
+    # Dependencies first: a module is reloaded after the ones it imports from.
+    for _module in (properties, core_loader, images, lights, materials, world, reuse, export,  # noqa: F821
+                    core_bridge, viewport, engine, ui):  # noqa: F821
         importlib.reload(_module)
 
 import bpy  # noqa: E402,F401
 
-from . import (core_bridge, core_loader, engine, export, lights, materials, properties, reuse, ui,  # noqa: E402,F401
-               viewport)
+from . import (core_bridge, core_loader, engine, export, images, lights, materials,  # noqa: E402,F401
+               properties, reuse, ui, viewport, world)
 
 _modules = (properties, engine, ui)
 

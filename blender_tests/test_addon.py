@@ -241,3 +241,11 @@ def test_rerenders_reuse_what_did_not_change(blender):
     # scene renders, bit for bit); the training is redone.
     assert "BVH: only materials, lamps or the world changed" in joined["material"]
     assert mat["identical_to_fresh"] and not mat["reused_training"]
+
+
+def test_reload_scripts_reloads_every_module(blender):
+    """F8: every submodule of the add-on runs its new code (a module missing from the reload list keeps
+    the old one: checked by mutation when written, dropping `reuse` made this fail), and it renders."""
+    r = blender("reload")
+    assert r["loaded"] == r["submodules"] and r["stale"] == [], r
+    assert r["error"] is None and r["rendered"]

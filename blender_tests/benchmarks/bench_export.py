@@ -54,7 +54,7 @@ def _proc_mib(key: str) -> float:
 
 
 def texture_export(export, size: int) -> dict:
-    """Seconds and peak memory of reading one size x size 8-bit image (export.image_texels): the peak
+    """Seconds and peak memory of reading one size x size 8-bit image (images.image_texels): the peak
     resident size is reset just before (Linux /proc/self/clear_refs), so the peak is this read's."""
     import numpy as np
     image = bpy.data.images.new("bench_texture", size, size)
@@ -63,7 +63,7 @@ def texture_export(export, size: int) -> dict:
         f.write("5")
     base = _proc_mib("VmRSS")
     t0 = time.perf_counter()
-    texels, _ = export.image_texels(image, [])
+    texels, _ = sys.modules[export.__package__ + ".images"].image_texels(image, [])
     seconds = time.perf_counter() - t0
     peak = _proc_mib("VmHWM") - base
     bpy.data.images.remove(image)

@@ -90,6 +90,32 @@ def panels_draw(tmp):
 
 
 @check
+def reload(tmp):
+    """F8 (Reload Scripts): unregister, reload the package (its submodules in dependency order), register,
+    render. Every submodule of the add-on must be reloaded: a stale one keeps old code alive."""
+    import pkgutil
+    enable_addon(prefer_installed=False)
+    package = sys.modules["adrrs"]
+    # viewport_draw imports the GPU module, which only view_draw (a window) needs: imported there.
+    submodules = sorted(m.name for m in pkgutil.iter_modules(package.__path__) if m.name != "viewport_draw")
+    loaded = [name for name in submodules if f"adrrs.{name}" in sys.modules]
+
+    def defined(name):  # the module's own functions and classes: re-running its code makes new ones
+        module = sys.modules[f"adrrs.{name}"]
+        return {k: v for k, v in vars(module).items()
+                if callable(v) and getattr(v, "__module__", None) == module.__name__}
+    before = {name: defined(name) for name in loaded}
+    package.unregister()
+    package.__spec__.loader.exec_module(package)  # what importlib.reload does, for a module found by path
+    package.register()
+    stale = [name for name in loaded
+             if any(defined(name).get(k) is v for k, v in before[name].items())]
+    sys.modules["adrrs.engine"].keep_last_render = True
+    last, error, _ = render(cornell())
+    return {"submodules": submodules, "loaded": loaded, "stale": stale, "error": error, "rendered": last is not None}
+
+
+@check
 def roundtrip(tmp):
     enable_addon(prefer_installed=False)
     scene = cornell()

@@ -216,14 +216,14 @@ def test_sanitized(pytest_args):
 
 def lint():
     """The fast first step of the tests: ruff on all Python (ruff.toml), clang-format on the core's C++
-    (.clang-format). A failure names the files; `ruff check --fix .` and `clang-format -i core/src/*` fix
-    most of it."""
+    (.clang-format). A failure names the files; `ruff check --fix .` and `clang-format -i` on the named
+    files fix most of it."""
     with step("lint (ruff, clang-format)"):
         run([VENV / "bin" / "ruff", "check", "--quiet", "."], cwd=ROOT)
         clang_format = shutil.which("clang-format")
         if not clang_format:
             raise BuildError("clang-format is missing (Debian 12: apt-get install clang-format)")
-        sources = sorted(str(p) for p in (CORE / "src").iterdir() if p.suffix in (".cpp", ".h"))
+        sources = sorted(str(p) for p in (CORE / "src").rglob("*") if p.suffix in (".cpp", ".h"))
         run([clang_format, "--dry-run", "--Werror", *sources], cwd=ROOT)
 
 

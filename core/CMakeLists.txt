@@ -19,6 +19,10 @@ if(ADRRS_KEEP_SYMBOLS)
 endif()
 nanobind_add_module(_core NB_STATIC ${ADRRS_STRIP}
   src/bindings.cpp
+  src/python/scene_v.cpp
+  src/python/camera_settings_v.cpp
+  src/python/session_v.cpp
+  src/python/testing_v.cpp
   src/bsdf.cpp
   src/camera.cpp
   src/embree_adapter.cpp

@@ -67,7 +67,7 @@ def wo_of(angle):
 
 def samples(closures, wo, front, seed):
     u = np.random.default_rng(seed).random((N, 3), dtype=np.float32)
-    return _core.bsdf_samples(closures, wo, u, front)
+    return _core.testing.bsdf_samples(closures, wo, u, front)
 
 
 def bin_index(wi):
@@ -86,7 +86,7 @@ def pdf_integrals(closures, wo, front):
     t, p = np.meshgrid(theta, phi, indexing="ij")
     s = np.sin(t)
     wi = np.stack([s * np.cos(p), s * np.sin(p), np.cos(t)], axis=-1).reshape(-1, 3).astype(np.float32)
-    pdf = _core.bsdf_eval(closures, wo, wi, front)["pdf"].astype(np.float64).reshape(nt, nphi)
+    pdf = _core.testing.bsdf_eval(closures, wo, wi, front)["pdf"].astype(np.float64).reshape(nt, nphi)
     cell = s * (math.pi / nt) * (2 * math.pi / nphi)
     return (pdf * cell).reshape(THETA_BINS, SUB, PHI_BINS, SUB).sum(axis=(1, 3)).ravel()
 

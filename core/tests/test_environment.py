@@ -53,7 +53,7 @@ def test_sampler_matches_its_pdf(rng):
     texels[20, 10] = 500.0  # a sun
     scene = core.Scene()
     scene.set_environment(texels)
-    s = _core.sample_environment(scene, rng.random((200_000, 2), dtype=np.float32))
+    s = _core.testing.sample_environment(scene, rng.random((200_000, 2), dtype=np.float32))
     assert np.all(s["pdf"] > 0)
     # pdf() agrees with the sampler except where rounding puts a direction on a cell's edge into its
     # neighbour (a few in 10^5).

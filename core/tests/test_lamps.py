@@ -28,7 +28,7 @@ def lamp(kind, **kw):
 
 def samples(scene, x, n, rng, count=N):
     u = rng.random((count, 2), dtype=np.float32)
-    return _core.sample_lamp(scene, 0, tuple(map(float, x)), tuple(map(float, n)), u)
+    return _core.testing.sample_lamp(scene, 0, tuple(map(float, x)), tuple(map(float, n)), u)
 
 
 def irradiance(s, n):
@@ -291,7 +291,7 @@ def test_lamp_hits_agree_with_lamp_samples(rng, name):
     x = (0.1, -0.2, 0.0)
     s = samples(scene, x, (0, 0, 1), rng, 20_000)
     ok = s["value"].max(axis=1) > 0
-    h = _core.lamp_hits(scene, 0, x, s["wi"][ok].astype(np.float32))
+    h = _core.testing.lamp_hits(scene, 0, x, s["wi"][ok].astype(np.float32))
     assert h["hit"].all()
     np.testing.assert_allclose(h["pdf"], s["pdf"][ok], rtol=2e-3)
     np.testing.assert_allclose(h["radiance"], s["value"][ok] * s["pdf"][ok, None], rtol=2e-3, atol=1e-6)
@@ -306,7 +306,7 @@ def test_lamp_hit_pdf_integrates_to_one(rng, name):
     scene = hittable_lamp(name)
     d = rng.normal(size=(400_000, 3)).astype(np.float32)
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    h = _core.lamp_hits(scene, 0, (0.1, -0.2, 0.0), d)
+    h = _core.testing.lamp_hits(scene, 0, (0.1, -0.2, 0.0), d)
     est = np.where(h["hit"] == 1, h["pdf"].astype(np.float64) * 4 * math.pi, 0.0)
     mean, se = est.mean(), est.std() / math.sqrt(len(est))
     assert abs(mean - 1.0) <= 5 * se + 1e-3, (mean, se)
@@ -316,4 +316,4 @@ def test_delta_lamps_are_never_hit():
     d = np.array([[0, 0, 1], [0.1, 0, 0.99]], np.float32)
     for scene in (lamp("point", position=(0, 0, 2), intensity=(1, 1, 1)),
                   lamp("sun", direction=(0, 0, 1), irradiance=(1, 1, 1))):
-        assert not _core.lamp_hits(scene, 0, (0, 0, 0), d)["hit"].any()
+        assert not _core.testing.lamp_hits(scene, 0, (0, 0, 0), d)["hit"].any()

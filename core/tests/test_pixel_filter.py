@@ -30,7 +30,7 @@ def chi_square_p_value(observed, expected):
 @pytest.mark.parametrize("width", [1.5, 3.0])
 def test_blackman_harris_offsets_follow_the_window(width, rng):
     u = rng.random(1_000_000).astype(np.float32)
-    offsets = core._core.sample_pixel_filter("blackman_harris", width, u)
+    offsets = core._core.testing.sample_pixel_filter("blackman_harris", width, u)
     assert np.abs(offsets).max() <= width / 2
     edges = np.linspace(-width / 2, width / 2, 102)
     observed, _ = np.histogram(offsets, edges)
@@ -43,7 +43,7 @@ def test_blackman_harris_offsets_follow_the_window(width, rng):
 
 def test_box_offsets_are_uniform_over_the_pixel():
     u = np.linspace(0, 1, 1001, endpoint=False, dtype=np.float32)
-    offsets = core._core.sample_pixel_filter("box", 1.0, u)
+    offsets = core._core.testing.sample_pixel_filter("box", 1.0, u)
     assert np.allclose(offsets, u - 0.5)
 
 

@@ -1,0 +1,74 @@
+// adrrs_core.Camera and adrrs_core.RenderSettings.
+#include "convert.h"
+
+namespace adrrs::python {
+
+void bind_camera_and_settings(nb::module_& m) {
+    nb::class_<Camera> camera(m, "Camera");
+    def_enum(camera, "projection", &Camera::projection, kProjections);
+    def_enum(camera, "sensor_fit", &Camera::sensor_fit, kSensorFits);
+    camera.def(nb::init<>())
+        .def_prop_rw(
+            "matrix",
+            [](const Camera& c) {
+                std::vector<float> m(16, 0.f);
+                for (int r = 0; r < 3; ++r)
+                    for (int k = 0; k < 4; ++k) m[4 * r + k] = c.camera_to_world.m[r][k];
+                m[15] = 1.f;
+                return to_numpy(std::move(m), {4, 4});
+            },
+            [](Camera& c, nb::handle h) { c.camera_to_world = read_matrix(h, "matrix"); },
+            "Camera-to-world 4x4 matrix (the camera looks down its local -Z, +Y up).")
+        .def_rw("fov", &Camera::fov, "Field of view in radians across the sensor-fit axis.")
+        .def_rw("ortho_scale", &Camera::ortho_scale)
+        .def_rw("shift_x", &Camera::shift_x)
+        .def_rw("shift_y", &Camera::shift_y)
+        .def_rw("clip_start", &Camera::clip_start)
+        .def_rw("clip_end", &Camera::clip_end)
+        .def_rw("width", &Camera::width)
+        .def_rw("height", &Camera::height)
+        .def_prop_rw(
+            "border",
+            [](const Camera& c) { return std::make_tuple(c.border_x0, c.border_y0, c.border_x1, c.border_y1); },
+            [](Camera& c, std::tuple<uint32_t, uint32_t, uint32_t, uint32_t> b) {
+                std::tie(c.border_x0, c.border_y0, c.border_x1, c.border_y1) = b;
+            },
+            "Pixel rectangle (x0, y0, x1, y1), raster coordinates with y down, x1/y1 exclusive; "
+            "(0, 0, 0, 0) renders the whole frame.");
+
+    // ---- Settings ----
+    nb::class_<RenderSettings> settings(m, "RenderSettings");
+    def_enum(settings, "roulette", &RenderSettings::roulette, kRoulette);
+    def_enum(settings, "pixel_filter", &RenderSettings::filter, kFilters);
+    def_enum(settings, "cache_poison", &RenderSettings::cache_poison, kPoison,
+             "Test hook: corrupt the radiance cache after each training pass (none, zero, scale, nan, inf).");
+    settings.def(nb::init<>())
+        .def_rw("samples", &RenderSettings::samples)
+        .def_rw("seed", &RenderSettings::seed)
+        .def_rw("threads", &RenderSettings::threads)
+        .def_rw("max_depth", &RenderSettings::max_depth)
+        .def_rw("rr_min_depth", &RenderSettings::rr_min_depth)
+        .def_rw("filter_width", &RenderSettings::filter_width)
+        .def_rw("transparent_background", &RenderSettings::transparent_background)
+        .def_rw("record_rays", &RenderSettings::record_rays)
+        .def_rw("time_limit", &RenderSettings::time_limit, "Seconds; 0 = no limit.")
+        .def_rw("max_pass_samples", &RenderSettings::max_pass_samples,
+                "Largest pass in samples per pixel (passes grow 1, 1, 2, 4, ... up to it).")
+        .def_rw("window_width", &RenderSettings::window_width)
+        .def_rw("cache_resolution", &RenderSettings::cache_resolution,
+                "Radiance cache cells along the longest axis of the scene bounds.")
+        .def_rw("cache_directions", &RenderSettings::cache_directions)
+        .def_rw("cache_min_samples", &RenderSettings::cache_min_samples)
+        .def_rw("cache_max_megabytes", &RenderSettings::cache_max_megabytes)
+        .def_rw("cache_max_relative_error", &RenderSettings::cache_max_relative_error)
+        .def_rw("training_fraction", &RenderSettings::training_fraction)
+        .def_rw("min_survival", &RenderSettings::min_survival)
+        .def_rw("max_split", &RenderSettings::max_split)
+        .def_rw("max_tree_copies", &RenderSettings::max_tree_copies)
+        .def_rw("pixel_estimate_radius", &RenderSettings::pixel_estimate_radius)
+        .def_rw("pixel_estimate_floor", &RenderSettings::pixel_estimate_floor)
+        .def_rw("min_indirect_share", &RenderSettings::min_indirect_share)
+        .def_rw("cache_poison_scale", &RenderSettings::cache_poison_scale);
+}
+
+}  // namespace adrrs::python

@@ -1,0 +1,321 @@
+// Shared by the binding files (python/*.cpp): numpy arrays in (checked, with errors naming the argument),
+// numpy arrays out, enums as strings, and the dict/array formats of closures, textures and counts.
+#pragma once
+
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/shared_ptr.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+
+#include <limits>
+#include <optional>
+#include <sstream>
+
+#include "../bsdf.h"
+#include "../camera.h"
+#include "../render_session.h"
+#include "../render_settings.h"
+#include "../scene.h"
+
+namespace adrrs::python {
+
+namespace nb = nanobind;
+
+// ---- Array intake -----------------------------------------------------------------------------------
+
+using AnyArray = nb::ndarray<nb::ro, nb::device::cpu>;
+
+inline std::string dtype_name(nb::dlpack::dtype dt) {
+    const char* kind = "unknown";
+    switch (nb::dlpack::dtype_code(dt.code)) {
+        case nb::dlpack::dtype_code::Int:
+            kind = "int";
+            break;
+        case nb::dlpack::dtype_code::UInt:
+            kind = "uint";
+            break;
+        case nb::dlpack::dtype_code::Float:
+            kind = "float";
+            break;
+        case nb::dlpack::dtype_code::Bool:
+            return "bool";
+        case nb::dlpack::dtype_code::Complex:
+            kind = "complex";
+            break;
+        default:
+            break;
+    }
+    return kind + std::to_string(int(dt.bits));
+}
+
+inline std::string shape_text(const AnyArray& a) {
+    std::ostringstream s;
+    s << "(";
+    for (size_t i = 0; i < a.ndim(); ++i) s << (i ? ", " : "") << a.shape(i);
+    s << (a.ndim() == 1 ? ",)" : ")");
+    return s.str();
+}
+
+inline AnyArray as_array(nb::handle h, const char* name) {
+    AnyArray a;
+    if (!nb::try_cast(h, a, false))
+        throw nb::type_error(
+            (std::string(name) + ": expected a numpy array, got " + nb::type_name(h.type()).c_str()).c_str());
+    return a;
+}
+
+// Reads an array whose dtype is T and whose shape matches `pattern` (-1: any length), honouring strides.
+// Returns the values in C order.
+template <typename T>
+std::vector<T> read_array(nb::handle h, const char* name, std::initializer_list<int64_t> pattern,
+                          const char* expected) {
+    const AnyArray a = as_array(h, name);
+    bool shape_ok = a.ndim() == pattern.size();
+    size_t k = 0;
+    for (int64_t want : pattern) {
+        if (shape_ok && want >= 0 && int64_t(a.shape(k)) != want) shape_ok = false;
+        ++k;
+    }
+    const bool dtype_ok = a.dtype() == nb::dtype<T>();
+    if (!shape_ok || !dtype_ok)
+        throw nb::value_error((std::string(name) + ": expected " + expected + ", got " + dtype_name(a.dtype()) +
+                               " array of shape " + shape_text(a))
+                                  .c_str());
+    std::vector<T> out(a.size());
+    const auto* base = static_cast<const T*>(a.data_handle()) + a.byte_offset() / sizeof(T);
+    bool c_order = true;  // the common case (numpy's default layout): one copy
+    for (size_t d = a.ndim(), expect = 1; d-- > 0;) {
+        if (a.shape(d) != 1 && a.stride(d) != int64_t(expect)) c_order = false;
+        expect *= a.shape(d);
+    }
+    if (c_order) {
+        std::copy(base, base + out.size(), out.begin());
+        return out;
+    }
+    std::vector<size_t> idx(a.ndim(), 0);
+    for (size_t i = 0; i < out.size(); ++i) {
+        int64_t off = 0;
+        for (size_t d = 0; d < a.ndim(); ++d) off += int64_t(idx[d]) * a.stride(d);
+        out[i] = base[off];
+        for (size_t d = a.ndim(); d-- > 0;) {
+            if (++idx[d] < a.shape(d)) break;
+            idx[d] = 0;
+        }
+    }
+    return out;
+}
+
+inline void require_finite(const std::vector<float>& v, size_t per_row, const char* name) {
+    for (size_t i = 0; i < v.size(); ++i)
+        if (!std::isfinite(v[i]))
+            throw nb::value_error((std::string(name) + "[" + std::to_string(i / per_row) + "] is not finite (" +
+                                   std::to_string(v[i]) + ")")
+                                      .c_str());
+}
+
+inline std::vector<Vec3> to_vec3(const std::vector<float>& v) {
+    std::vector<Vec3> out(v.size() / 3);
+    for (size_t i = 0; i < out.size(); ++i) out[i] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
+    return out;
+}
+
+// 4x4 affine matrix, float32 or float64 (Blender matrices arrive as either).
+inline Transform read_matrix(nb::handle h, const char* name) {
+    const AnyArray a = as_array(h, name);
+    std::vector<double> m;
+    if (a.dtype() == nb::dtype<double>()) {
+        m = read_array<double>(h, name, {4, 4}, "a float32 or float64 array of shape (4, 4)");
+    } else {
+        const auto f = read_array<float>(h, name, {4, 4}, "a float32 or float64 array of shape (4, 4)");
+        m.assign(f.begin(), f.end());
+    }
+    Transform t;
+    for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) {
+            const double v = m[4 * r + c];
+            if (!std::isfinite(v)) throw nb::value_error((std::string(name) + " is not finite").c_str());
+            if (r < 3) t.m[r][c] = float(v);
+        }
+    if (m[12] != 0.0 || m[13] != 0.0 || m[14] != 0.0 || m[15] != 1.0)
+        throw nb::value_error((std::string(name) + ": last row must be (0, 0, 0, 1) (affine transform)").c_str());
+    return t;
+}
+
+inline Color read_color(const std::tuple<float, float, float>& c, const char* name, bool at_most_one) {
+    const Color col(std::get<0>(c), std::get<1>(c), std::get<2>(c));
+    if (!col.is_finite() || col.r < 0.f || col.g < 0.f || col.b < 0.f)
+        throw nb::value_error((std::string(name) + " must be finite and non-negative").c_str());
+    if (at_most_one && col.max_component() > 1.f)
+        throw nb::value_error((std::string(name) + " must be at most 1 per channel (energy conservation)").c_str());
+    return col;
+}
+
+template <typename T>
+nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& v, std::initializer_list<size_t> shape) {
+    auto* heap = new std::vector<T>(std::move(v));
+    nb::capsule owner(heap, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
+    return nb::ndarray<nb::numpy, T>(heap->data(), shape, owner);
+}
+
+// ---- Enum <-> string --------------------------------------------------------------------------------
+
+template <typename E, size_t N>
+E parse_enum(const std::string& s, const char* field, const std::pair<const char*, E> (&options)[N]) {
+    std::string names;
+    for (const auto& o : options) {
+        if (s == o.first) return o.second;
+        names += std::string(names.empty() ? "" : ", ") + "'" + o.first + "'";
+    }
+    throw nb::value_error((std::string(field) + ": unknown value '" + s + "' (choose from " + names + ")").c_str());
+}
+template <typename E, size_t N>
+std::string enum_name(E e, const std::pair<const char*, E> (&options)[N]) {
+    for (const auto& o : options)
+        if (o.second == e) return o.first;
+    return "?";
+}
+
+// Binds enum member `field` of C as a string property with the given name/value table.
+template <typename C, typename E, size_t N>
+void def_enum(nb::class_<C>& cls, const char* name, E C::*field, const std::pair<const char*, E> (&options)[N],
+              const char* doc = "") {
+    cls.def_prop_rw(
+        name, [field, &options](const C& c) { return enum_name(c.*field, options); },
+        [field, &options, name](C& c, const std::string& v) { c.*field = parse_enum(v, name, options); }, doc);
+}
+
+inline const std::pair<const char*, Projection> kProjections[] = {{"perspective", Projection::Perspective},
+                                                                  {"orthographic", Projection::Orthographic}};
+inline const std::pair<const char*, SensorFit> kSensorFits[] = {
+    {"auto", SensorFit::Auto}, {"horizontal", SensorFit::Horizontal}, {"vertical", SensorFit::Vertical}};
+inline const std::pair<const char*, RouletteMode> kRoulette[] = {
+    {"none", RouletteMode::None}, {"classic", RouletteMode::Classic}, {"adrrs", RouletteMode::Adrrs}};
+inline const std::pair<const char*, CachePoison> kPoison[] = {{"none", CachePoison::None},
+                                                              {"zero", CachePoison::Zero},
+                                                              {"scale", CachePoison::Scale},
+                                                              {"nan", CachePoison::NaN},
+                                                              {"inf", CachePoison::Inf}};
+inline const std::pair<const char*, PixelFilter> kFilters[] = {{"box", PixelFilter::Box},
+                                                               {"blackman_harris", PixelFilter::BlackmanHarris}};
+inline const std::pair<const char*, MaterialKind> kMaterialKinds[] = {
+    {"diffuse", MaterialKind::Surface}, {"surface", MaterialKind::Surface}, {"emission", MaterialKind::Emission}};
+inline const std::pair<const char*, ClosureType> kClosureTypes[] = {{"diffuse", ClosureType::Diffuse},
+                                                                    {"glossy", ClosureType::Glossy},
+                                                                    {"glass", ClosureType::Glass},
+                                                                    {"principled", ClosureType::Principled},
+                                                                    {"principled_v1", ClosureType::PrincipledV1}};
+
+// One closure from a dict {"type": ..., "weight": (r, g, b), "color": ..., "roughness": ..., ...}; unknown
+// keys are an error (a typo would otherwise silently render the default).
+inline ClosureSpec read_closure(nb::handle item, size_t index) {
+    const std::string where = "closures[" + std::to_string(index) + "]";
+    if (!nb::isinstance<nb::dict>(item)) throw nb::type_error((where + ": must be a dict").c_str());
+    nb::dict d = nb::borrow<nb::dict>(item);
+    ClosureSpec c;
+    bool has_type = false;
+    for (auto [key_obj, value] : d) {
+        const std::string key = nb::cast<std::string>(key_obj);
+        const std::string field = where + "." + key;
+        auto number = [&]() {
+            try {
+                return nb::cast<float>(value);
+            } catch (const nb::cast_error&) {
+                throw nb::type_error((field + ": must be a number").c_str());
+            }
+        };
+        auto color = [&]() {
+            std::tuple<float, float, float> t;
+            try {
+                t = nb::cast<std::tuple<float, float, float>>(value);
+            } catch (const nb::cast_error&) {
+                throw nb::type_error((field + ": must be 3 numbers (r, g, b)").c_str());
+            }
+            return read_color(t, field.c_str(), false);
+        };
+        auto index_of = [&]() {
+            try {
+                return nb::cast<int32_t>(value);
+            } catch (const nb::cast_error&) {
+                throw nb::type_error((field + ": must be a texture index (int) or -1").c_str());
+            }
+        };
+        if (key == "type") {
+            c.type = parse_enum(nb::cast<std::string>(value), field.c_str(), kClosureTypes);
+            has_type = true;
+        } else if (key == "weight")
+            c.weight = color();
+        else if (key == "color")
+            c.color = color();
+        else if (key == "specular_tint")
+            c.specular_tint = color();
+        else if (key == "roughness")
+            c.roughness = number();
+        else if (key == "ior")
+            c.ior = number();
+        else if (key == "metallic")
+            c.metallic = number();
+        else if (key == "specular_level")
+            c.specular_level = number();
+        else if (key == "transmission")
+            c.transmission = number();
+        else if (key == "color_texture")
+            c.color_texture = index_of();
+        else if (key == "roughness_texture")
+            c.roughness_texture = index_of();
+        else if (key == "energy_compensation")
+            c.energy_compensation = nb::cast<bool>(value);
+        else if (key == "separable_shadowing")
+            c.separable_shadowing = nb::cast<bool>(value);
+        else
+            throw nb::value_error((field + ": unknown closure parameter").c_str());
+    }
+    if (!has_type) throw nb::value_error((where + ": needs a 'type'").c_str());
+    try {
+        validate_closure(c, std::numeric_limits<size_t>::max());
+    } catch (const std::invalid_argument& e) {
+        throw nb::value_error((where + ": " + e.what()).c_str());
+    }
+    return c;
+}
+
+inline nb::dict counts_dict(const SceneCounts& c) {
+    nb::dict d;
+    d["meshes"] = c.meshes;
+    d["instances"] = c.instances;
+    d["triangles"] = c.triangles;
+    d["instanced_triangles"] = c.instanced_triangles;
+    d["degenerate_triangles"] = c.degenerate_triangles;
+    d["emitters"] = c.emitters;
+    d["zero_area_emitters"] = c.zero_area_emitters;
+    d["lamps"] = c.lamps;
+    d["dark_lamps"] = c.dark_lamps;
+    d["baked_instances"] = c.baked_instances;
+    d["shared_meshes"] = c.shared_meshes;
+    return d;
+}
+
+// An (H, W, 3) uint8 or float32 image as a Texture (rows bottom to top, Blender's order).
+inline Texture read_texture(nb::handle pixels, bool srgb, TextureWrap wrap, const std::string& filter) {
+    static const std::pair<const char*, TextureFilter> filters[] = {{"linear", TextureFilter::Linear},
+                                                                    {"closest", TextureFilter::Closest}};
+    const TextureFilter f = parse_enum(filter, "filter", filters);
+    const AnyArray a = as_array(pixels, "pixels");
+    if (a.ndim() != 3 || a.shape(2) != 3 || a.shape(0) == 0 || a.shape(1) == 0)
+        throw nb::value_error(
+            ("pixels: expected an (H, W, 3) uint8 or float32 array, got shape " + shape_text(a)).c_str());
+    const uint32_t h = uint32_t(a.shape(0)), w = uint32_t(a.shape(1));
+    const char* expected = "a uint8 or float32 array of shape (H, W, 3), rows bottom to top";
+    if (a.dtype() == nb::dtype<uint8_t>())
+        return Texture::from_bytes(w, h, read_array<uint8_t>(pixels, "pixels", {-1, -1, 3}, expected), srgb, wrap, f);
+    return Texture::from_floats(w, h, read_array<float>(pixels, "pixels", {-1, -1, 3}, expected), wrap, f);
+}
+
+// The binding files, one concept each; bindings.cpp wires them into the module.
+void bind_scene(nb::module_& m);
+void bind_camera_and_settings(nb::module_& m);
+void bind_session(nb::module_& m);
+void bind_testing(nb::module_& m);
+
+}  // namespace adrrs::python

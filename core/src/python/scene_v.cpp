@@ -1,0 +1,256 @@
+// adrrs_core.Scene: meshes, instances, materials, textures, lamps and the world, as arrays and dicts.
+#include "convert.h"
+
+namespace adrrs::python {
+
+void bind_scene(nb::module_& m) {
+    nb::class_<Scene>(m, "Scene")
+        .def(nb::init<>())
+        .def(
+            "add_mesh",
+            [](Scene& s, nb::handle positions, nb::handle triangles, nb::handle material_ids, nb::handle normals,
+               nb::handle uvs, const std::string& name) {
+                Mesh mesh;
+                mesh.name = name;
+                auto pos = read_array<float>(positions, "positions", {-1, 3}, "a float32 array of shape (N, 3)");
+                require_finite(pos, 3, "positions");
+                mesh.positions = to_vec3(pos);
+                mesh.indices = read_array<uint32_t>(triangles, "triangles", {-1, 3}, "a uint32 array of shape (M, 3)");
+                const size_t num_tris = mesh.indices.size() / 3;
+                for (size_t i = 0; i < mesh.indices.size(); ++i)
+                    if (mesh.indices[i] >= mesh.positions.size())
+                        throw nb::value_error(("triangles[" + std::to_string(i / 3) + "] references vertex " +
+                                               std::to_string(mesh.indices[i]) + " but positions has " +
+                                               std::to_string(mesh.positions.size()) + " rows")
+                                                  .c_str());
+                mesh.material_ids =
+                    read_array<uint32_t>(material_ids, "material_ids", {-1}, "a uint32 array of shape (M,)");
+                if (mesh.material_ids.size() != num_tris)
+                    throw nb::value_error(("material_ids: has " + std::to_string(mesh.material_ids.size()) +
+                                           " entries for " + std::to_string(num_tris) + " triangles")
+                                              .c_str());
+                if (!normals.is_none()) {
+                    auto n = read_array<float>(normals, "normals", {int64_t(num_tris), 3, 3},
+                                               "a float32 array of shape (M, 3, 3) (one normal per triangle corner)");
+                    require_finite(n, 9, "normals");
+                    mesh.corner_normals = to_vec3(n);
+                }
+                if (!uvs.is_none()) {
+                    mesh.corner_uvs =
+                        read_array<float>(uvs, "uvs", {int64_t(num_tris), 3, 2},
+                                          "a float32 array of shape (M, 3, 2) (one uv per triangle corner)");
+                    require_finite(mesh.corner_uvs, 6, "uvs");
+                }
+                return s.add_mesh(std::move(mesh));
+            },
+            nb::arg("positions"), nb::arg("triangles"), nb::arg("material_ids"), nb::arg("normals") = nb::none(),
+            nb::arg("uvs") = nb::none(), nb::arg("name") = "",
+            "Add a mesh in object space; returns its id. It is not visible until instanced.")
+        .def(
+            "add_instance",
+            [](Scene& s, uint32_t mesh, nb::handle transform, bool holdout, bool camera, bool shadow) {
+                const uint8_t flags = (holdout ? kInstanceHoldout : 0) | (camera ? 0 : kInstanceCameraHidden) |
+                                      (shadow ? 0 : kInstanceShadowHidden);
+                return s.add_instance(mesh, read_matrix(transform, "transform"), flags);
+            },
+            nb::arg("mesh"), nb::arg("transform"), nb::arg("holdout") = false, nb::arg("camera") = true,
+            nb::arg("shadow") = true,
+            "Place mesh `mesh` with a 4x4 object-to-world matrix; returns its id. holdout: camera rays that hit "
+            "it leave the pixel black with alpha 0; camera/shadow False: those rays pass through it.")
+        .def(
+            "add_material",
+            [](Scene& s, const std::string& kind, std::tuple<float, float, float> albedo,
+               std::tuple<float, float, float> emission, const std::string& name, int32_t albedo_texture,
+               nb::handle closures) {
+                Material mat;
+                mat.name = name;
+                mat.kind = parse_enum(kind, "kind", kMaterialKinds);
+                mat.emission = read_color(emission, "emission", false);
+                if (albedo_texture < -1) throw nb::value_error("albedo_texture must be a texture index or -1");
+                if (!closures.is_none()) {
+                    if (kind != "surface")
+                        throw nb::value_error(
+                            "closures need kind='surface' (albedo and albedo_texture then do not apply)");
+                    if (!nb::isinstance<nb::sequence>(closures) || nb::isinstance<nb::str>(closures))
+                        throw nb::type_error("closures must be a list of dicts");
+                    size_t i = 0;
+                    for (nb::handle item : closures) mat.closures.push_back(read_closure(item, i++));
+                } else if (mat.kind == MaterialKind::Surface) {
+                    ClosureSpec diffuse;  // the plain albedo form: one Lambertian closure
+                    diffuse.type = ClosureType::Diffuse;
+                    diffuse.color = read_color(albedo, "albedo", true);
+                    diffuse.color_texture = albedo_texture;
+                    mat.closures.push_back(diffuse);
+                }
+                return s.add_material(std::move(mat));
+            },
+            nb::arg("kind") = "diffuse", nb::arg("albedo") = std::make_tuple(0.8f, 0.8f, 0.8f),
+            nb::arg("emission") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("name") = "", nb::arg("albedo_texture") = -1,
+            nb::arg("closures") = nb::none(),
+            "Append a material; returns its index for material_ids. kind='diffuse': Lambertian with `albedo` "
+            "(times the texture albedo_texture from add_texture, if given). kind='surface' with `closures`: a "
+            "list of dicts, each {'type': 'diffuse'|'glossy'|'glass'|'principled'|'principled_v1', 'weight': rgb, "
+            "'color': rgb, "
+            "'roughness', 'ior', 'metallic', 'specular_level', 'specular_tint': rgb, 'transmission', "
+            "'color_texture', 'roughness_texture', 'energy_compensation', 'separable_shadowing'} (Blender's shader "
+            "nodes; Mix/Add "
+            "folded into the weights). kind='emission': emits only.")
+        .def(
+            "add_texture",
+            [](Scene& s, nb::handle pixels, bool srgb, const std::string& wrap, const std::string& filter) {
+                static const std::pair<const char*, TextureWrap> wraps[] = {
+                    {"repeat", TextureWrap::Repeat}, {"extend", TextureWrap::Extend}, {"clip", TextureWrap::Clip}};
+                return s.add_texture(read_texture(pixels, srgb, parse_enum(wrap, "wrap", wraps), filter));
+            },
+            nb::arg("pixels"), nb::arg("srgb") = true, nb::arg("wrap") = "repeat", nb::arg("filter") = "linear",
+            "Add an image texture (rows bottom to top, as Blender stores them): uint8 texels are decoded with the "
+            "sRGB transfer function when srgb (else as linear), float32 texels are linear. Returns its index.")
+        .def(
+            "add_lamp",
+            [](Scene& s, const std::string& kind, std::tuple<float, float, float> position,
+               std::tuple<float, float, float> direction, std::tuple<float, float, float> intensity,
+               std::tuple<float, float, float> radiance, std::tuple<float, float, float> irradiance, float radius,
+               bool sphere, nb::handle spot_frame, float spot_cos_half, float spot_smooth, bool spot_cosine,
+               float half_angle, bool tangent_disk, std::tuple<float, float, float> axis_u,
+               std::tuple<float, float, float> axis_v, bool ellipse, float spread) {
+                auto vec = [](const std::tuple<float, float, float>& t) {
+                    return Vec3(std::get<0>(t), std::get<1>(t), std::get<2>(t));
+                };
+                Lamp l;
+                if (kind == "point" || kind == "spot") {
+                    l.kind = LampKind::Point;
+                    l.spot = kind == "spot";
+                } else if (kind == "sun") {
+                    l.kind = LampKind::Sun;
+                } else if (kind == "area") {
+                    l.kind = LampKind::Area;
+                } else {
+                    throw nb::value_error(
+                        ("kind: unknown value '" + kind + "' (choose from 'point', 'spot', 'sun', 'area')").c_str());
+                }
+                l.position = vec(position);
+                l.direction = vec(direction);
+                l.intensity = read_color(intensity, "intensity", false);
+                l.radiance = read_color(radiance, "radiance", false);
+                l.irradiance = read_color(irradiance, "irradiance", false);
+                l.radius = radius;
+                l.sphere = sphere;
+                if (!spot_frame.is_none()) {
+                    const auto m =
+                        read_array<float>(spot_frame, "spot_frame", {3, 3}, "a float32 array of shape (3, 3)");
+                    for (int r = 0; r < 3; ++r) l.spot_frame[r] = {m[3 * r], m[3 * r + 1], m[3 * r + 2]};
+                }
+                l.spot_cos_half = spot_cos_half;
+                l.spot_smooth = spot_smooth;
+                l.spot_cosine = spot_cosine;
+                l.half_angle = half_angle;
+                l.tangent_disk = tangent_disk;
+                l.axis_u = vec(axis_u);
+                l.axis_v = vec(axis_v);
+                l.ellipse = ellipse;
+                l.spread = spread;
+                try {
+                    return s.add_lamp(l);
+                } catch (const std::invalid_argument& e) {
+                    throw nb::value_error(e.what());
+                }
+            },
+            nb::arg("kind"), nb::arg("position") = std::make_tuple(0.f, 0.f, 0.f),
+            nb::arg("direction") = std::make_tuple(0.f, 0.f, 1.f),
+            nb::arg("intensity") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("radiance") = std::make_tuple(0.f, 0.f, 0.f),
+            nb::arg("irradiance") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("radius") = 0.f, nb::arg("sphere") = false,
+            nb::arg("spot_frame") = nb::none(), nb::arg("spot_cos_half") = -1.f, nb::arg("spot_smooth") = 0.f,
+            nb::arg("spot_cosine") = false, nb::arg("half_angle") = 0.f, nb::arg("tangent_disk") = false,
+            nb::arg("axis_u") = std::make_tuple(0.5f, 0.f, 0.f), nb::arg("axis_v") = std::make_tuple(0.f, 0.5f, 0.f),
+            nb::arg("ellipse") = false, nb::arg("spread") = kPi,
+            "Add a lamp (see core/src/lamp.h for the units): 'point' / 'spot' (position, intensity W/sr, radius, "
+            "sphere, spot_frame, spot_cos_half, spot_smooth, spot_cosine), 'sun' (direction towards the sun, "
+            "half_angle, irradiance or radiance, tangent_disk), 'area' (position, axis_u, axis_v half extents, "
+            "direction of "
+            "emission, radiance, ellipse, spread). Returns its index.")
+        .def_prop_ro("num_lamps", &Scene::num_lamps)
+        .def(
+            "set_environment",
+            [](Scene& s, nb::handle pixels, bool srgb, std::tuple<float, float, float> strength, nb::handle rotation,
+               const std::string& filter) {
+                Texture texture = read_texture(pixels, srgb, TextureWrap::Equirect, filter);
+                Vec3 rows[3] = {{1.f, 0.f, 0.f}, {0.f, 1.f, 0.f}, {0.f, 0.f, 1.f}};
+                if (!rotation.is_none()) {
+                    const auto m = read_array<float>(rotation, "rotation", {3, 3}, "a float32 array of shape (3, 3)");
+                    require_finite(m, 9, "rotation");
+                    for (int r = 0; r < 3; ++r) rows[r] = {m[3 * r], m[3 * r + 1], m[3 * r + 2]};
+                }
+                const Color k = read_color(strength, "strength", false);
+                std::shared_ptr<const EnvironmentMap> env;
+                {
+                    nb::gil_scoped_release release;  // building the sampling distribution reads every texel
+                    env = std::make_shared<const EnvironmentMap>(std::move(texture), k, rows);
+                }
+                s.set_environment(std::move(env));
+            },
+            nb::arg("pixels"), nb::arg("srgb") = false, nb::arg("strength") = std::make_tuple(1.f, 1.f, 1.f),
+            nb::arg("rotation") = nb::none(), nb::arg("filter") = "linear",
+            "World radiance from an equirectangular image (rows bottom to top; see environment.h for the mapping) "
+            "times strength; rotation (3x3, rows) takes world directions into the map's frame. Replaces the "
+            "constant background; set_background() replaces it again.")
+        .def(
+            "set_background",
+            [](Scene& s, std::tuple<float, float, float> rgb) {
+                s.set_background(read_color(rgb, "background", false));
+            },
+            nb::arg("radiance"))
+        .def("clear_shading", &Scene::clear_shading,
+             "Forget materials, lamps, textures and the world but keep meshes and instances: the next render "
+             "reuses the acceleration structure (add the new materials, lamps and world first).")
+        .def_prop_ro("geometry_builds", &Scene::geometry_builds,
+                     "How many times this scene built its acceleration structure.")
+        .def_prop_ro("num_meshes", &Scene::num_meshes)
+        .def_prop_ro("num_instances", &Scene::num_instances)
+        .def_prop_ro("num_materials", &Scene::num_materials)
+        .def(
+            "commit",
+            [](const Scene& s) {
+                std::shared_ptr<const CompiledScene> c;
+                {
+                    nb::gil_scoped_release release;
+                    c = s.compile();
+                }
+                return counts_dict(c->counts());
+            },
+            "Validate and build the acceleration structure now (renders do it on demand); returns counts.")
+        .def(
+            "intersect",
+            [](const Scene& s, nb::handle origins, nb::handle directions, float tnear, float tfar) {
+                const auto o = read_array<float>(origins, "origins", {-1, 3}, "a float32 array of shape (R, 3)");
+                const auto d = read_array<float>(directions, "directions", {-1, 3}, "a float32 array of shape (R, 3)");
+                if (o.size() != d.size()) throw nb::value_error("origins and directions differ in length");
+                const size_t n = o.size() / 3;
+                std::vector<float> t(n), u(n), v(n);
+                std::vector<int64_t> tri(n), inst(n);
+                {
+                    nb::gil_scoped_release release;
+                    auto c = s.compile();
+                    for (size_t i = 0; i < n; ++i) {
+                        RayHit h;
+                        const bool hit = c->accel().intersect({o[3 * i], o[3 * i + 1], o[3 * i + 2]},
+                                                              {d[3 * i], d[3 * i + 1], d[3 * i + 2]}, tnear, tfar, h);
+                        t[i] = hit ? h.t : kInfinity;
+                        u[i] = hit ? h.u : 0.f;
+                        v[i] = hit ? h.v : 0.f;
+                        tri[i] = hit ? int64_t(h.triangle) : -1;
+                        inst[i] = hit ? int64_t(h.instance) : -1;
+                    }
+                }
+                nb::dict r;
+                r["t"] = to_numpy(std::move(t), {n});
+                r["u"] = to_numpy(std::move(u), {n});
+                r["v"] = to_numpy(std::move(v), {n});
+                r["triangle"] = to_numpy(std::move(tri), {n});
+                r["instance"] = to_numpy(std::move(inst), {n});
+                return r;
+            },
+            nb::arg("origins"), nb::arg("directions"), nb::arg("tnear") = 0.f, nb::arg("tfar") = kInfinity,
+            "Closest hits of rays (one per row); misses have t = inf and ids -1.");
+}
+
+}  // namespace adrrs::python

@@ -1,0 +1,182 @@
+// Test hooks (adrrs_core._core.testing): the sampling routines, lamp hits, BSDFs and the weight window,
+// called directly so the tests can check them against their densities and formulas.
+#include "convert.h"
+
+#include "../weight_window.h"
+
+namespace adrrs::python {
+
+namespace {
+// The test hooks' BSDF: closures (add_material's dicts, no textures) at a surface with normal +z seen from wo.
+Bsdf test_bsdf(nb::handle closures, std::tuple<float, float, float> wo, bool front) {
+    std::vector<ClosureSpec> specs;
+    size_t n = 0;
+    for (nb::handle item : closures) specs.push_back(read_closure(item, n++));
+    for (const ClosureSpec& c : specs) validate_closure(c, 0);
+    const std::vector<Texture> no_textures;
+    const Vec3 w(std::get<0>(wo), std::get<1>(wo), std::get<2>(wo));
+    return Bsdf(specs, no_textures, 0.f, 0.f, {0.f, 0.f, 1.f}, {0.f, 0.f, 1.f}, normalize(w), front);
+}
+}  // namespace
+
+void bind_testing(nb::module_& m) {
+    m.def(
+        "sample_pixel_filter",
+        [](const std::string& filter, float width, nb::handle u) {
+            const auto values = read_array<float>(u, "u", {-1}, "a float32 array of shape (K,)");
+            const FilterSampler sampler(parse_enum(filter, "filter", kFilters), width);
+            std::vector<float> out(values.size());
+            for (size_t i = 0; i < values.size(); ++i) out[i] = sampler.sample(values[i]);
+            return to_numpy(std::move(out), {out.size()});
+        },
+        nb::arg("filter"), nb::arg("width"), nb::arg("u"),
+        "Test hook: pixel-filter offsets (pixels from the centre) for uniform numbers u in [0, 1).");
+    m.def(
+        "sample_lamp",
+        [](const Scene& scene, size_t index, std::tuple<float, float, float> x, std::tuple<float, float, float> n,
+           nb::handle u) {
+            if (index >= scene.num_lamps()) throw nb::value_error("sample_lamp: no such lamp");
+            const auto uv = read_array<float>(u, "u", {-1, 2}, "a float32 array of shape (K, 2)");
+            const size_t k = uv.size() / 2;
+            const Vec3 px(std::get<0>(x), std::get<1>(x), std::get<2>(x)),
+                pn(std::get<0>(n), std::get<1>(n), std::get<2>(n));
+            std::vector<float> wi(3 * k), dist(k), value(3 * k), pdf(k);
+            for (size_t i = 0; i < k; ++i) {
+                const LampSample ls = sample_lamp(scene.lamp(index), px, pn, uv[2 * i], uv[2 * i + 1]);
+                wi[3 * i] = ls.wi.x, wi[3 * i + 1] = ls.wi.y, wi[3 * i + 2] = ls.wi.z;
+                dist[i] = ls.distance;
+                value[3 * i] = ls.value.r, value[3 * i + 1] = ls.value.g, value[3 * i + 2] = ls.value.b;
+                pdf[i] = ls.pdf;
+            }
+            nb::dict r;
+            r["wi"] = to_numpy(std::move(wi), {k, 3});
+            r["distance"] = to_numpy(std::move(dist), {k});
+            r["value"] = to_numpy(std::move(value), {k, 3});
+            r["pdf"] = to_numpy(std::move(pdf), {k});
+            return r;
+        },
+        nb::arg("scene"), nb::arg("lamp"), nb::arg("x"), nb::arg("n"), nb::arg("u"),
+        "Test hook: samples of lamp `lamp` seen from point x with normal n for uniform pairs u: wi, distance, "
+        "value (incident radiance / pdf), pdf.");
+    m.def(
+        "lamp_hits",
+        [](const Scene& scene, size_t index, std::tuple<float, float, float> x, nb::handle dirs) {
+            if (index >= scene.num_lamps()) throw nb::value_error("lamp_hits: no such lamp");
+            const auto d = read_array<float>(dirs, "dirs", {-1, 3}, "a float32 array of shape (K, 3)");
+            const size_t k = d.size() / 3;
+            const Vec3 px(std::get<0>(x), std::get<1>(x), std::get<2>(x));
+            std::vector<float> dist(k), radiance(3 * k), pdf(k);
+            std::vector<uint8_t> hit(k);
+            for (size_t i = 0; i < k; ++i) {
+                LampHit h;
+                hit[i] =
+                    lamp_hit(scene.lamp(index), px, normalize(Vec3(d[3 * i], d[3 * i + 1], d[3 * i + 2])), kInfinity, h)
+                        ? 1
+                        : 0;
+                dist[i] = h.distance;
+                radiance[3 * i] = h.radiance.r, radiance[3 * i + 1] = h.radiance.g, radiance[3 * i + 2] = h.radiance.b;
+                pdf[i] = h.pdf;
+            }
+            nb::dict r;
+            r["hit"] = to_numpy(std::move(hit), {k});
+            r["distance"] = to_numpy(std::move(dist), {k});
+            r["radiance"] = to_numpy(std::move(radiance), {k, 3});
+            r["pdf"] = to_numpy(std::move(pdf), {k});
+            return r;
+        },
+        nb::arg("scene"), nb::arg("lamp"), nb::arg("x"), nb::arg("dirs"),
+        "Test hook: BSDF rays from x along dirs meeting lamp `lamp` (no occluders): hit, distance, radiance, "
+        "and the solid-angle pdf sample_lamp has for that direction.");
+    m.def(
+        "sample_environment",
+        [](const Scene& scene, nb::handle u) {
+            const auto compiled = scene.compile();
+            const EnvironmentMap* env = compiled->environment();
+            if (!env) throw nb::value_error("sample_environment: the scene has no environment map");
+            const auto uv = read_array<float>(u, "u", {-1, 2}, "a float32 array of shape (K, 2)");
+            const size_t k = uv.size() / 2;
+            std::vector<float> dirs(3 * k), radiance(3 * k), pdf(k), pdf_eval(k);
+            for (size_t i = 0; i < k; ++i) {
+                Vec3 d{0.f, 0.f, 0.f};
+                Color l{0.f};
+                float p = 0.f;
+                if (env->sample(uv[2 * i], uv[2 * i + 1], d, l, p)) pdf_eval[i] = env->pdf(d);
+                dirs[3 * i] = d.x, dirs[3 * i + 1] = d.y, dirs[3 * i + 2] = d.z;
+                radiance[3 * i] = l.r, radiance[3 * i + 1] = l.g, radiance[3 * i + 2] = l.b;
+                pdf[i] = p;
+            }
+            nb::dict r;
+            r["dir"] = to_numpy(std::move(dirs), {k, 3});
+            r["radiance"] = to_numpy(std::move(radiance), {k, 3});
+            r["pdf"] = to_numpy(std::move(pdf), {k});
+            r["pdf_eval"] = to_numpy(std::move(pdf_eval), {k});
+            return r;
+        },
+        nb::arg("scene"), nb::arg("u"),
+        "Test hook: environment map samples for uniform pairs u: dir, radiance, pdf, and pdf() evaluated at dir.");
+    m.def(
+        "bsdf_samples",
+        [](nb::handle closures, std::tuple<float, float, float> wo, nb::handle u, bool front) {
+            const Bsdf bsdf = test_bsdf(closures, wo, front);
+            const auto us = read_array<float>(u, "u", {-1, 3}, "a float32 array of shape (K, 3)");
+            const size_t k = us.size() / 3;
+            std::vector<float> wi(3 * k), weight(3 * k), pdf(k), pdf_eval(k), f_eval(3 * k);
+            std::vector<uint8_t> delta(k), transmitted(k);
+            for (size_t i = 0; i < k; ++i) {
+                const BsdfSample bs = bsdf.sample(us[3 * i], us[3 * i + 1], us[3 * i + 2]);
+                float pe = 0.f;
+                const Color f = bs.valid() ? bsdf.eval(bs.wi, pe) : Color(0.f);
+                wi[3 * i] = bs.wi.x, wi[3 * i + 1] = bs.wi.y, wi[3 * i + 2] = bs.wi.z;
+                weight[3 * i] = bs.weight.r, weight[3 * i + 1] = bs.weight.g, weight[3 * i + 2] = bs.weight.b;
+                f_eval[3 * i] = f.r, f_eval[3 * i + 1] = f.g, f_eval[3 * i + 2] = f.b;
+                pdf[i] = bs.pdf;
+                pdf_eval[i] = pe;
+                delta[i] = bs.delta ? 1 : 0;
+                transmitted[i] = bs.transmitted ? 1 : 0;
+            }
+            nb::dict r;
+            r["wi"] = to_numpy(std::move(wi), {k, 3});
+            r["weight"] = to_numpy(std::move(weight), {k, 3});
+            r["pdf"] = to_numpy(std::move(pdf), {k});
+            r["pdf_eval"] = to_numpy(std::move(pdf_eval), {k});
+            r["f_eval"] = to_numpy(std::move(f_eval), {k, 3});
+            r["delta"] = to_numpy(std::move(delta), {k});
+            r["transmitted"] = to_numpy(std::move(transmitted), {k});
+            return r;
+        },
+        nb::arg("closures"), nb::arg("wo"), nb::arg("u"), nb::arg("front") = true,
+        "Test hook: a BSDF of `closures` (add_material's dicts, no textures) at a surface with normal +z seen "
+        "from wo; samples for uniform triples u: wi, weight (f cos / pdf), pdf, delta, transmitted, and eval() at wi "
+        "(f_eval = f cos, pdf_eval).");
+    m.def(
+        "bsdf_eval",
+        [](nb::handle closures, std::tuple<float, float, float> wo, nb::handle wi, bool front) {
+            const Bsdf bsdf = test_bsdf(closures, wo, front);
+            const auto ws = read_array<float>(wi, "wi", {-1, 3}, "a float32 array of shape (K, 3)");
+            const size_t k = ws.size() / 3;
+            std::vector<float> f(3 * k), pdf(k);
+            for (size_t i = 0; i < k; ++i) {
+                const Color c = bsdf.eval(Vec3(ws[3 * i], ws[3 * i + 1], ws[3 * i + 2]), pdf[i]);
+                f[3 * i] = c.r, f[3 * i + 1] = c.g, f[3 * i + 2] = c.b;
+            }
+            nb::dict r;
+            r["f"] = to_numpy(std::move(f), {k, 3});
+            r["pdf"] = to_numpy(std::move(pdf), {k});
+            return r;
+        },
+        nb::arg("closures"), nb::arg("wo"), nb::arg("wi"), nb::arg("front") = true,
+        "Test hook: eval() of a BSDF (as bsdf_samples) for directions wi: f cos and the mixture pdf.");
+    m.def(
+        "weight_window_decision",
+        [](float expected, float pixel, float width, float min_survival, float max_split) {
+            const WindowDecision d = WeightWindow{width, min_survival, max_split}.decide(expected, pixel);
+            const char* kind = d.kind == WindowDecision::Kind::Split      ? "split"
+                               : d.kind == WindowDecision::Kind::Roulette ? "roulette"
+                                                                          : "pass";
+            return std::make_tuple(std::string(kind), d.factor, d.capped);
+        },
+        nb::arg("expected"), nb::arg("pixel"), nb::arg("width"), nb::arg("min_survival"), nb::arg("max_split"),
+        "Test hook: the weight window's decision (kind, factor q, capped) for an expected contribution.");
+}
+
+}  // namespace adrrs::python

@@ -121,13 +121,27 @@ def fuzz_settings(rng):
     return s
 
 
+# What a rejection message names: the argument, the field or the object at fault.
+NAMED = ("positions", "triangles", "material_ids", "normals", "uvs", "transform", "matrix", "mesh", "material",
+         "closure", "texture", "lamp", "camera", "settings", "border", "pixels", "albedo", "emission", "roulette",
+         "projection", "sensor_fit", "environment", "add_instance")
+# Messages of internal invariants (logic errors): these must never reach a user.
+INTERNAL = ("unmerged", "logic", "invariant", "internal", "unknown error")
+
+
 @pytest.mark.parametrize("seed", range(ITERATIONS))
 def test_malformed_input_never_crashes(seed):
+    """A rejection is a ValueError or TypeError naming what was wrong (never an internal invariant, never
+    a RuntimeError from a render thread); what is accepted renders finite pixels with no non-finite
+    sample (the film would count one)."""
     rng = np.random.default_rng(1000 + seed)
     scene, camera, settings = fuzz_scene(rng), fuzz_camera(rng), fuzz_settings(rng)
     try:
         image, stats = core.render(scene, camera, settings)
-    except ACCEPTED + (RuntimeError,):
-        return  # rejected with a message (RuntimeError: a worker's error reported by wait())
+    except ACCEPTED as error:
+        message = str(error).lower()
+        assert any(word in message for word in NAMED), f"rejection names nothing: {error}"
+        assert not any(word in message for word in INTERNAL), f"internal error reached the user: {error}"
+        return
     assert np.isfinite(image).all()
-    assert stats["nonfinite_samples"] >= 0
+    assert stats["nonfinite_samples"] == 0

@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -19,8 +18,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
-if os.environ.get("ADRRS_SITE_PACKAGES") and os.environ["ADRRS_SITE_PACKAGES"] not in sys.path:
-    sys.path.append(os.environ["ADRRS_SITE_PACKAGES"])  # after Blender's own paths: Blender keeps its numpy
+from tools.core_path import add_core_to_path  # noqa: E402
+
+add_core_to_path()
 
 import bpy  # noqa: E402
 

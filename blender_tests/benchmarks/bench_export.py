@@ -8,7 +8,6 @@ duplicates of a small mesh. Prints a table and one JSON line."""
 import argparse
 import json
 import math
-import os
 import statistics
 import sys
 import time
@@ -16,8 +15,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
-if os.environ.get("ADRRS_SITE_PACKAGES"):
-    sys.path.append(os.environ["ADRRS_SITE_PACKAGES"])
+from tools.core_path import add_core_to_path  # noqa: E402
+
+add_core_to_path()
 
 import bpy  # noqa: E402
 

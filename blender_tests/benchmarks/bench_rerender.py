@@ -8,7 +8,6 @@ bench rerender`) or `blender -b --python blender_tests/benchmarks/bench_rerender
 one JSON line, and writes out/bench_rerender_<blender>.json."""
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -16,8 +15,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-if os.environ.get("ADRRS_SITE_PACKAGES"):
-    sys.path.append(os.environ["ADRRS_SITE_PACKAGES"])
+from tools.core_path import add_core_to_path  # noqa: E402
+
+add_core_to_path()
 
 import bpy  # noqa: E402
 

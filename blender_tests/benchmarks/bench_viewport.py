@@ -95,8 +95,8 @@ def report(r):
 def inside(args):
     sys.path.insert(0, str(ROOT))
     sys.path.insert(0, str(HERE))
-    if os.environ.get("ADRRS_SITE_PACKAGES"):
-        sys.path.append(os.environ["ADRRS_SITE_PACKAGES"])
+    from tools.core_path import add_core_to_path
+    add_core_to_path()
     import bpy
     from mathutils import Quaternion
 

@@ -1,15 +1,12 @@
 """Shared start of the in-Blender scripts: make the core importable and report results."""
 import json
-import os
 import sys
 
 
 def add_core_to_path():
-    """Inside a Blender binary: append this project's venv site-packages *after* Blender's own paths, so
-    Blender keeps its numpy while adrrs_core and embreex are found."""
-    site_packages = os.environ.get("ADRRS_SITE_PACKAGES")
-    if site_packages and site_packages not in sys.path:
-        sys.path.append(site_packages)
+    """Inside a Blender binary: the venv's site-packages after Blender's own paths (tools/core_path.py)."""
+    from tools.core_path import add_core_to_path as add
+    add()
 
 
 def script_args():

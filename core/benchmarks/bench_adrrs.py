@@ -18,40 +18,12 @@ from pathlib import Path
 
 
 import adrrs_core as core
-from adrrs_core.image_io import read_exr, write_exr, write_png_preview
+from adrrs_core.image_io import write_png_preview
 from adrrs_core.metrics import rel_mse
-from scenes import cornell_box, two_rooms
-from scenes.spec import to_core
+from bench_common import reference, render_core
 
-SCENES = {"two_rooms": (two_rooms, 128, 96), "cornell_box": (cornell_box, 128, 128)}
-MAX_DEPTH = 64
-
-
-def render(scene_name, roulette, seconds, seed, **extra):
-    module, w, h = SCENES[scene_name]
-    scene, camera = to_core(module.build(w, h))
-    settings = core.RenderSettings()
-    settings.samples, settings.time_limit, settings.seed = 1 << 24, seconds, seed
-    settings.roulette, settings.max_depth = roulette, MAX_DEPTH
-    for k, v in extra.items():
-        setattr(settings, k, v)
-    return core.render(scene, camera, settings)
-
-
-def reference(scene_name, seconds, out: Path):
-    """(reference image, estimate of the reference's own relMSE)."""
-    module, w, h = SCENES[scene_name]
-    paths = [out / f"reference_{scene_name}_{w}x{h}_{int(seconds)}s_{mode}.exr" for mode in ("classic", "adrrs")]
-    if not all(p.exists() for p in paths):
-        print(f"[{scene_name}] reference: {seconds:.0f} s classic + {seconds:.0f} s adrrs ...", file=sys.stderr)
-        for p, mode, seed in zip(paths, ("classic", "adrrs"), (1_000_001, 1_000_002)):
-            write_exr(p, render(scene_name, mode, seconds, seed)[0])
-    a, b = (read_exr(p) for p in paths)
-    ref = 0.5 * (a + b)
-    # Two independent unbiased renders: E[(a - b)^2] is the sum of their variances, and their mean has a
-    # quarter of that sum as its own squared error.
-    own_error = float((((a[..., :3] - b[..., :3]) ** 2) / (ref[..., :3] ** 2 + 0.01)).mean() / 4.0)
-    return ref, own_error
+# The two-rooms scene (lit through a gap) and the Cornell box of bench_error.py.
+SCENE_NAMES = ("two_rooms", "cornell_box")
 
 
 def main(argv=None) -> int:
@@ -59,7 +31,7 @@ def main(argv=None) -> int:
     parser.add_argument("--time", type=float, default=10.0, help="seconds per render (training included)")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--reference-time", type=float, default=120.0, help="seconds per reference half")
-    parser.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
+    parser.add_argument("--scenes", nargs="+", default=list(SCENE_NAMES), choices=list(SCENE_NAMES))
     parser.add_argument("--adrrs", nargs="*", default=[], metavar="SETTING=VALUE",
                         help="extra RenderSettings for the adrrs runs, e.g. window_width=3 max_split=4")
     parser.add_argument("--out", type=Path, default=Path("out"))
@@ -83,7 +55,8 @@ def main(argv=None) -> int:
         for mode in ("classic", "adrrs"):
             runs = []
             for seed in range(args.seeds):
-                image, stats = render(scene_name, mode, args.time, seed, **(adrrs_extra if mode == "adrrs" else {}))
+                extra = adrrs_extra if mode == "adrrs" else {}
+                image, stats = render_core(scene_name, mode, args.time, seed, **extra)
                 runs.append({"rel_mse": rel_mse(image, ref), "rel_mse_drop_0.1%": rel_mse(image, ref, drop_worst=0.001),
                              "seconds": stats["seconds"], "spp": stats["samples_per_pixel"],
                              "training_seconds": stats["adrrs"]["training_seconds"]})

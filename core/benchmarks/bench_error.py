@@ -18,12 +18,10 @@ from __future__ import annotations
 
 import argparse
 import csv
-import hashlib
 import json
 import os
 import platform
 import statistics
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -32,67 +30,16 @@ import numpy as np
 from tqdm import tqdm
 
 import adrrs_core as core
-from adrrs_core.image_io import read_exr, write_exr
 from adrrs_core.metrics import rel_mse
-from scenes import cornell_box, glossy_cornell, two_rooms
-from scenes.spec import to_core
+from bench_common import ROOT, SCENES, engine_digest, reference, render_core, render_cycles
 
-ROOT = Path(__file__).resolve().parents[2]
-SCENES = {"two_rooms": (two_rooms, 128, 96), "cornell_box": (cornell_box, 128, 128),
-          "glossy_cornell": (glossy_cornell, 128, 128)}
 MODES = ("none", "classic", "adrrs", "cycles")
-MAX_DEPTH = 64
-
-
-def engine_digest() -> str:
-    stamp = ROOT / ".venv" / ".adrrs-build"
-    return stamp.read_text()[:16] if stamp.exists() else "unknown"
 
 
 def mean_abs_rel_error(image, reference, epsilon=0.01):
     x = np.asarray(image, np.float64)[..., :3]
     r = np.asarray(reference, np.float64)[..., :3]
     return float((np.abs(x - r) / (r + epsilon)).mean())
-
-
-def render_core(scene_name, mode, seconds, seed):
-    module, w, h = SCENES[scene_name]
-    scene, camera = to_core(module.build(w, h))
-    settings = core.RenderSettings()
-    settings.samples, settings.time_limit, settings.seed = 1 << 24, seconds, seed
-    settings.roulette, settings.max_depth = mode, MAX_DEPTH
-    image, stats = core.render(scene, camera, settings)
-    return image, stats["seconds"], stats["samples_per_pixel"]
-
-
-def render_cycles(scene_name, seconds, seed, tmp: Path):
-    module, w, h = SCENES[scene_name]
-    out = tmp / f"cycles_{scene_name}_{seconds}_{seed}.exr"
-    proc = subprocess.run([sys.executable, str(Path(__file__).with_name("cycles_timed.py")), scene_name, str(w),
-                           str(h), str(seconds), str(seed), str(MAX_DEPTH), str(out)], capture_output=True, text=True,
-                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
-    lines = [line for line in proc.stdout.splitlines() if line.startswith("CYCLES_RESULT ")]
-    if proc.returncode != 0 or not lines:
-        raise RuntimeError(f"Cycles render failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
-    return read_exr(out), json.loads(lines[-1][len("CYCLES_RESULT "):])["seconds"], None
-
-
-def reference(scene_name, seconds, out: Path):
-    """(reference image, estimate of its own relMSE), cached under scene, resolution and engine digest."""
-    module, w, h = SCENES[scene_name]
-    key = hashlib.sha256(f"{scene_name}-{w}x{h}-{seconds}-{MAX_DEPTH}-{engine_digest()}".encode()).hexdigest()[:12]
-    paths = [out / f"reference_{scene_name}_{key}_{mode}.exr" for mode in ("classic", "adrrs")]
-    if not all(p.exists() for p in paths):
-        for p, mode, seed in zip(paths, ("classic", "adrrs"), (1_000_001, 1_000_002)):
-            tqdm.write(f"[{scene_name}] reference: {seconds:g} s {mode}")
-            write_exr(p, render_core(scene_name, mode, seconds, seed)[0])
-        (out / f"reference_{scene_name}_{key}.json").write_text(json.dumps(
-            {"scene": scene_name, "size": [w, h], "seconds_each": seconds, "max_depth": MAX_DEPTH,
-             "engine": engine_digest()}))
-    a, b = (read_exr(p) for p in paths)
-    ref = 0.5 * (a + b)
-    own = float((((a[..., :3] - b[..., :3]) ** 2) / (ref[..., :3] ** 2 + 0.01)).mean() / 4.0)
-    return ref, own
 
 
 def summarize(values):
@@ -146,7 +93,7 @@ def main(argv=None) -> int:
     total = len(args.scenes) * len(budgets) * seeds * len(args.modes)
     with tempfile.TemporaryDirectory() as tmp, tqdm(total=total, unit="render", desc="bench error") as bar:
         for scene_name in args.scenes:
-            ref, ref_error = reference(scene_name, ref_time, args.out)
+            ref, ref_error = reference(scene_name, ref_time, args.out, log=tqdm.write)
             methods = {}
             for mode in args.modes:
                 points = []
@@ -154,9 +101,11 @@ def main(argv=None) -> int:
                     runs = []
                     for seed in range(seeds):
                         if mode == "cycles":
-                            image, seconds, spp = render_cycles(scene_name, budget, seed + 1, Path(tmp))
+                            image, seconds = render_cycles(scene_name, budget, seed + 1, Path(tmp))
+                            spp = None
                         else:
-                            image, seconds, spp = render_core(scene_name, mode, budget, seed)
+                            image, stats = render_core(scene_name, mode, budget, seed)
+                            seconds, spp = stats["seconds"], stats["samples_per_pixel"]
                         run = {"rel_mse": rel_mse(image, ref),
                                "rel_mse_drop_0.1%": rel_mse(image, ref, drop_worst=0.001),
                                "mare": mean_abs_rel_error(image, ref), "seconds": seconds, "spp": spp}

@@ -1,0 +1,73 @@
+"""What the error benchmarks share (bench_error.py, bench_adrrs.py): the benchmark scenes at their sizes,
+the max depth, an equal-time render of the core, a Cycles render for a time budget, and the two-half
+references (one long classic and one long adrrs render; their mean is the reference, their difference
+estimates its own error), cached under scene, size, time, depth and the engine's source digest."""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import adrrs_core as core
+from adrrs_core.image_io import read_exr, write_exr
+from scenes import cornell_box, glossy_cornell, two_rooms
+from scenes.spec import to_core
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENES = {"two_rooms": (two_rooms, 128, 96), "cornell_box": (cornell_box, 128, 128),
+          "glossy_cornell": (glossy_cornell, 128, 128)}
+MAX_DEPTH = 64
+CYCLES_SCRIPT = ROOT / "blender_tests" / "scripts" / "cycles_reference.py"
+
+
+def engine_digest() -> str:
+    stamp = ROOT / ".venv" / ".adrrs-build"
+    return stamp.read_text()[:16] if stamp.exists() else "unknown"
+
+
+def render_core(scene_name, roulette, seconds, seed, **extra):
+    """(image, stats) of the core rendering a benchmark scene for `seconds` (training included)."""
+    module, w, h = SCENES[scene_name]
+    scene, camera = to_core(module.build(w, h))
+    settings = core.RenderSettings()
+    settings.samples, settings.time_limit, settings.seed = 1 << 24, seconds, seed
+    settings.roulette, settings.max_depth = roulette, MAX_DEPTH
+    for name, value in extra.items():
+        setattr(settings, name, value)
+    return core.render(scene, camera, settings)
+
+
+def render_cycles(scene_name, seconds, seed, tmp: Path):
+    """(image, seconds the render call took) of Cycles (reference settings) in the bpy module."""
+    module, w, h = SCENES[scene_name]
+    out = tmp / f"cycles_{scene_name}_{seconds}_{seed}.exr"
+    proc = subprocess.run([sys.executable, str(CYCLES_SCRIPT), scene_name, str(out), str(w), str(h), "0",
+                           str(MAX_DEPTH), str(seed), str(seconds)], capture_output=True, text=True,
+                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    lines = [line for line in proc.stdout.splitlines() if line.startswith("ADRRS_RESULT ")]
+    if proc.returncode != 0 or not lines:
+        raise RuntimeError(f"Cycles render failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
+    return read_exr(out), json.loads(lines[-1][len("ADRRS_RESULT "):])["seconds"]
+
+
+def reference(scene_name, seconds, out: Path, log=print):
+    """(reference image, estimate of its own relMSE), cached in `out`."""
+    module, w, h = SCENES[scene_name]
+    key = hashlib.sha256(f"{scene_name}-{w}x{h}-{seconds}-{MAX_DEPTH}-{engine_digest()}".encode()).hexdigest()[:12]
+    paths = [out / f"reference_{scene_name}_{key}_{mode}.exr" for mode in ("classic", "adrrs")]
+    if not all(p.exists() for p in paths):
+        for p, mode, seed in zip(paths, ("classic", "adrrs"), (1_000_001, 1_000_002)):
+            log(f"[{scene_name}] reference: {seconds:g} s {mode}")
+            write_exr(p, render_core(scene_name, mode, seconds, seed)[0])
+        (out / f"reference_{scene_name}_{key}.json").write_text(json.dumps(
+            {"scene": scene_name, "size": [w, h], "seconds_each": seconds, "max_depth": MAX_DEPTH,
+             "engine": engine_digest()}))
+    a, b = (read_exr(p) for p in paths)
+    ref = 0.5 * (a + b)
+    # Two independent unbiased renders: E[(a - b)^2] is the sum of their variances, and their mean has a
+    # quarter of that sum as its own squared error.
+    own = float((((a[..., :3] - b[..., :3]) ** 2) / (ref[..., :3] ** 2 + 0.01)).mean() / 4.0)
+    return ref, own

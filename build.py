@@ -227,12 +227,14 @@ def lint():
         run([clang_format, "--dry-run", "--Werror", *sources], cwd=ROOT)
 
 
-def test(pytest_args, sanitize=True):
-    """All tests: lint, the core and Blender suites, then the core's tests again on the sanitized build."""
+def test(pytest_args, sanitize=True, full=False):
+    """All tests: lint, the core and Blender suites, then the core's tests again on the sanitized build.
+    Tests marked `full` (the longest sweeps) run only with full=True."""
     build()
     lint()
-    with step("running tests (core/tests, blender_tests)"):
-        run([VENV_PYTHON, "-m", "pytest", "core/tests", "blender_tests", *pytest_args], cwd=ROOT)
+    select = [] if full or "-m" in pytest_args else ["-m", "not full"]
+    with step("running tests (core/tests, blender_tests)" + (", with the full sweeps" if full else "")):
+        run([VENV_PYTHON, "-m", "pytest", "core/tests", "blender_tests", *select, *pytest_args], cwd=ROOT)
     if sanitize:
         test_sanitized([a for a in pytest_args if a in ("-q", "-x", "-v")])
 
@@ -458,6 +460,7 @@ def main(argv=None) -> int:
     p_test.add_argument("--sanitize", action="store_true",
                         help="only the core's tests on an AddressSanitizer + UndefinedBehaviorSanitizer build")
     p_test.add_argument("--no-sanitize", action="store_true", help="skip the sanitizer run")
+    p_test.add_argument("--full", action="store_true", help="also the longest sweeps (tests marked `full`)")
     p_test.add_argument("pytest_args", nargs=argparse.REMAINDER)
     p_render = sub.add_parser(
         "render", add_help=False,
@@ -494,7 +497,7 @@ def main(argv=None) -> int:
             if args.sanitize:
                 test_sanitized(args.pytest_args)
             else:
-                test(args.pytest_args, sanitize=not args.no_sanitize)
+                test(args.pytest_args, sanitize=not args.no_sanitize, full=args.full)
         elif args.command == "render":
             render(args, rest)
         elif args.command == "bench":

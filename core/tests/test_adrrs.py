@@ -96,10 +96,16 @@ def test_furnace(width):
     assert abs(mean - expected) <= 4 * se, (mean, expected, se)
 
 
+POISONS = [("zero", 1.0), ("scale", 100.0), ("scale", 0.01), ("nan", 1.0), ("inf", 1.0)]
+# x100 on the two rooms splits nearly every path to its tree cap: 200 s alone, so only in `build.py test
+# --full` (the Cornell boxes cover the same code path in seconds).
+SLOW_POISONS = {("two_rooms", "scale", 100.0)}
+
+
 @pytest.mark.statistical
-@pytest.mark.parametrize("poison,scale", [("zero", 1.0), ("scale", 100.0), ("scale", 0.01), ("nan", 1.0),
-                                          ("inf", 1.0)])
-@pytest.mark.parametrize("scene_name", sorted(SCENES))
+@pytest.mark.parametrize("scene_name,poison,scale", [
+    pytest.param(s, p, k, marks=[pytest.mark.full] if (s, p, k) in SLOW_POISONS else [])
+    for s in sorted(SCENES) for p, k in POISONS])
 def test_poisoned_cache_is_unbiased_and_finite(scene_name, poison, scale):
     candidate, stats = tiles(scene_name, roulette="adrrs", cache_poison=poison, cache_poison_scale=scale)
     a = stats["adrrs"]

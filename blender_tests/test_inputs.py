@@ -33,7 +33,7 @@ def test_objects_scaled_to_zero_are_left_out_and_the_render_goes_on(inputs):
 
 def test_zero_and_nan_ior_render_as_cycles_clamps_them(inputs):
     for name, case in inputs("ior_values").items():
-        if name != "blender":
+        if name not in ("blender", "blender_version"):
             assert rendered(case), (name, case)
 
 

@@ -20,3 +20,20 @@ def loaded_embree_libraries():
 
 def report(**result):
     print("ADRRS_RESULT " + json.dumps(result), flush=True)
+
+
+class Checks:
+    """The named checks of a *_checks.py script: `@checks.add` registers a function f(tmp) -> dict, and
+    `checks.run()` calls the one the command line names (CHECK TMPDIR) and reports its facts."""
+
+    def __init__(self):
+        self.functions = {}
+
+    def add(self, fn):
+        self.functions[fn.__name__] = fn
+        return fn
+
+    def run(self):
+        import bpy
+        name, tmp = script_args()[:2]
+        report(blender=bpy.app.version_string, blender_version=list(bpy.app.version), **self.functions[name](tmp))

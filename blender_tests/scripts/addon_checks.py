@@ -16,12 +16,8 @@ from scenes import cornell_box  # noqa: E402
 from tools.blender_addon import enable_addon, engine_module  # noqa: E402
 from tools.blender_scene import build_in_blender, node_material  # noqa: E402
 
-CHECKS = {}
-
-
-def check(fn):
-    CHECKS[fn.__name__] = fn
-    return fn
+checks = _bootstrap.Checks()
+check = checks.add
 
 
 def cornell(width=32, height=32, samples=8):
@@ -622,5 +618,4 @@ def camera(tmp):
 
 
 if __name__ == "__main__":
-    name, tmp = _bootstrap.script_args()[:2]
-    _bootstrap.report(blender=bpy.app.version_string, blender_version=list(bpy.app.version), **CHECKS[name](tmp))
+    checks.run()

@@ -17,12 +17,16 @@ from addon_checks import cornell, load_pixels, render  # noqa: E402
 from tools.blender_addon import enable_addon  # noqa: E402
 from tools.blender_scene import node_material  # noqa: E402
 
-CHECKS = {}
+checks = _bootstrap.Checks()
+check = checks.add
 
 
-def check(fn):
-    CHECKS[fn.__name__] = fn
-    return fn
+def on_tall_block(material):
+    """The Cornell box's tall block (its own copy of the block mesh) with this one material."""
+    block = bpy.data.objects["tall_block"]
+    block.data = block.data.copy()
+    block.data.materials.clear()
+    block.data.materials.append(material)
 
 
 def outcome(last, error):
@@ -93,11 +97,7 @@ def ior_values(tmp):
                     socket = n.inputs.get("Transmission Weight") or n.inputs["Transmission"]
                     socket.default_value = 1.0
                 return n
-            mat = node_material(f"ior_{node_type}_{value}", build)
-            block = bpy.data.objects["tall_block"]
-            block.data = block.data.copy()
-            block.data.materials.clear()
-            block.data.materials.append(mat)
+            on_tall_block(node_material(f"ior_{node_type}_{value}", build))
             last, error, _ = render(scene)
             out[f"{node_type}_{value}"] = outcome(last, error)
     return out
@@ -248,11 +248,7 @@ def fuzz_sockets(tmp):
             tree.links.new(n.outputs[0], mix.inputs[1])
             tree.links.new(d.outputs[0], mix.inputs[2])
             return mix
-        mat = node_material(f"fuzz{trial}", build)
-        block = bpy.data.objects["tall_block"]
-        block.data = block.data.copy()
-        block.data.materials.clear()
-        block.data.materials.append(mat)
+        on_tall_block(node_material(f"fuzz{trial}", build))
         last, error, _ = render(scene)
         result = outcome(last, error)
         result.update(node=node_type, values={k: (None if isinstance(v, float) and math.isnan(v) else v)
@@ -262,5 +258,4 @@ def fuzz_sockets(tmp):
 
 
 if __name__ == "__main__":
-    name, tmp = _bootstrap.script_args()[:2]
-    _bootstrap.report(blender=bpy.app.version_string, **CHECKS[name](tmp))
+    checks.run()

@@ -17,12 +17,8 @@ from scenes import cornell_box  # noqa: E402
 from tools.blender_addon import enable_addon  # noqa: E402
 from tools.blender_scene import build_in_blender  # noqa: E402
 
-CHECKS = {}
-
-
-def check(fn):
-    CHECKS[fn.__name__] = fn
-    return fn
+checks = _bootstrap.Checks()
+check = checks.add
 
 
 def addon():
@@ -266,6 +262,4 @@ def core_scene_builds(render):
 
 
 if __name__ == "__main__":
-    name, tmp = _bootstrap.script_args()[:2]
-    result = CHECKS[name](tmp)
-    _bootstrap.report(blender=bpy.app.version_string, **result)
+    checks.run()

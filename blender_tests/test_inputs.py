@@ -72,3 +72,11 @@ def test_random_legal_socket_values_render(inputs):
     random value in its hard range, its ends, 0 or NaN; colours 0, 1, up to 2 or NaN."""
     for trial in inputs("fuzz_sockets")["trials"]:
         assert rendered(trial), trial
+
+
+def test_random_legal_lamp_and_world_values_render(inputs):
+    """24 seeded trials over point, spot, sun and area lamps: every property the add-on reads at a random
+    legal value (hard-range ends, 0, NaN where Blender takes it), random rotation, scales with zeros, and
+    the world's Background strength and colour (NaN included)."""
+    for trial in inputs("fuzz_lamps_and_world")["trials"]:
+        assert rendered(trial), trial

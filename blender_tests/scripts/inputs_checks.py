@@ -257,5 +257,60 @@ def fuzz_sockets(tmp):
     return {"trials": out}
 
 
+def _random_property(owner, name, rng):
+    """A random value Blender accepts for a float/int/enum/bool RNA property of `owner` (hard range,
+    its ends, 0, and sometimes NaN for floats)."""
+    prop = owner.bl_rna.properties[name]
+    if prop.type == "ENUM":
+        return rng.choice([item.identifier for item in prop.enum_items])
+    if prop.type == "BOOLEAN":
+        return rng.random() < 0.5
+    lo, hi = max(prop.hard_min, -1e6), min(prop.hard_max, 1e6)
+    pick = rng.random()
+    x = float("nan") if pick < 0.1 and prop.type == "FLOAT" else lo if pick < 0.25 else hi if pick < 0.4 else \
+        0.0 if pick < 0.5 and lo <= 0.0 <= hi else rng.uniform(lo, min(hi, lo + 50.0))
+    return int(x) if prop.type == "INT" else x
+
+
+LAMP_PROPERTIES = ("energy", "shadow_soft_size", "spot_size", "spot_blend", "angle", "size", "size_y", "shape",
+                   "spread", "exposure", "normalize", "use_soft_falloff")
+
+
+@check
+def fuzz_lamps_and_world(tmp):
+    """Random legal values on every lamp property the add-on reads (point, spot, sun, area) and on the
+    world's Background colour and strength (seeded): each render finishes, finite."""
+    enable_addon(prefer_installed=False)
+    rng = random.Random(16122026)
+    out = []
+    for trial in range(24):
+        scene = cornell(8, 8, 1)
+        kind = ("POINT", "SPOT", "SUN", "AREA")[trial % 4]
+        data = bpy.data.lights.new(f"fuzz_{trial}", kind)
+        values = {}
+        for name in LAMP_PROPERTIES:
+            if name in data.bl_rna.properties and not data.bl_rna.properties[name].is_readonly:
+                try:
+                    setattr(data, name, _random_property(data, name, rng))
+                except (TypeError, ValueError):
+                    continue  # e.g. NaN refused by this property: Blender keeps the old value
+                values[name] = getattr(data, name)
+        data.color = tuple(rng.choice([0.0, 1.0, rng.uniform(0, 2)]) for _ in range(3))
+        lamp = bpy.data.objects.new(f"fuzz_{trial}", data)
+        lamp.location = (0.0, -0.5, 1.5)
+        lamp.rotation_euler = tuple(rng.uniform(-3.2, 3.2) for _ in range(3))
+        lamp.scale = tuple(rng.choice([1.0, 0.0, rng.uniform(0.01, 5.0)]) for _ in range(3))
+        scene.collection.objects.link(lamp)
+        background = next(n for n in scene.world.node_tree.nodes if n.type == "BACKGROUND")
+        background.inputs["Strength"].default_value = _random_value(background.inputs["Strength"], rng)
+        background.inputs["Color"].default_value = (*[rng.choice([0.0, 0.5, float("nan")]) for _ in range(3)], 1.0)
+        last, error, _ = render(scene)
+        result = outcome(last, error)
+        result.update(kind=kind, values={k: (None if isinstance(v, float) and math.isnan(v) else v)
+                                         for k, v in values.items()})
+        out.append(result)
+    return {"trials": out}
+
+
 if __name__ == "__main__":
     checks.run()

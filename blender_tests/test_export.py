@@ -1,0 +1,151 @@
+"""The add-on's export inside both Blenders (the bpy 5.0 module and Debian's `blender -b` 3.4): materials to
+closures and emission, instances, modifiers and visibility, normals and UVs, the world, the camera, and
+what a re-render with Persistent Data reuses. The facts are gathered by scripts/export_checks.py."""
+import numpy as np
+import pytest
+
+from blender_helpers import run_blender_binary, run_bpy_module
+
+BLENDERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
+
+
+@pytest.fixture(params=sorted(BLENDERS))
+def blender(request, tmp_path):
+    def run(check):
+        return BLENDERS[request.param]("export_checks.py", check, tmp_path)
+    return run
+
+
+def test_particles_and_custom_normals(blender):
+    r = blender("particles_and_custom_normals")
+    assert r["error"] is None
+    # + the particle cube (also visible itself), the emitter plane and the sphere: 3 meshes;
+    # + 25 particle instances of the one cube mesh + those 3 objects.
+    assert r["export"]["meshes"] == r["base"]["meshes"] + 3
+    assert r["export"]["instances"] == r["base"]["instances"] + 25 + 3
+    assert r["custom_min_z"] > 0.999  # custom normals (all +Z) are exported as set
+
+
+def test_materials_reduce_to_closures_and_emission(blender):
+    r = blender("materials")
+    m = r["materials"]
+
+    def close(a, b):
+        return a == pytest.approx(b, abs=1e-6)
+
+    def only(name):
+        closures = m[name]["closures"]
+        assert len(closures) == 1, closures
+        return closures[0]
+
+    principled = only("principled")
+    # Blender 4+ has the layered Principled (Specular IOR Level); 3.x the v1 model.
+    assert principled["type"] == ("principled" if r["blender_version"][0] >= 4 else "principled_v1")
+    assert close(principled["color"], [0.2, 0.4, 0.6]) and close(m["principled"]["emission"], [0, 0, 0])
+    assert close(principled["params"]["ior"], 1.5 if r["blender_version"][0] >= 4 else 1.45)
+    assert close(m["principled_emit"]["emission"], [4.0, 2.0, 1.0])  # colour x strength, either socket naming
+    assert only("principled_metal")["params"]["metallic"] == 1.0
+    assert close(only("diffuse")["color"], [0.1, 0.2, 0.3]) and only("diffuse")["type"] == "diffuse"
+    assert m["emission"]["kind"] == "emission" and close(m["emission"]["emission"], [3.0, 3.0, 1.5])
+    assert m["emission"]["closures"] == []
+    mix = only("mix")  # Mix 0.25: diffuse weighted 0.75, emission 0.25
+    assert close(mix["weight"], [0.75] * 3) and close(mix["color"], [0.1, 0.2, 0.3])
+    assert close(m["mix"]["emission"], [0.75, 0.75, 0.375])
+    assert close(only("add")["weight"], [1.0] * 3) and close(m["add"]["emission"], [3.0, 3.0, 1.5])
+    glossy = only("glossy")
+    assert glossy["type"] == "glossy" and close(glossy["roughness"], 0.3)
+    glass = only("glass")
+    assert glass["type"] == "glass" and close(glass["params"]["ior"], 1.33) and close(glass["roughness"], 0.1)
+    rough = only("rough_image")
+    assert rough["roughness_texture"]["name"] == "roughness_image" and rough["roughness_texture"]["srgb"] is False
+    crowded = m["crowded"]["closures"]
+    assert [c["type"] for c in crowded] == ["principled"] * 2 or [c["type"] for c in crowded] == ["principled_v1"] * 2
+    assert sorted(round(c["weight"][0], 6) for c in crowded) == [0.1, 0.8]  # one of the two 0.1s is left out
+    warnings = " ".join(r["warnings"])
+    assert "'unsupported'" in warnings and "WaxyNode" in warnings
+    assert "'glossy'" not in warnings and "'glass'" not in warnings and "'principled_metal'" not in warnings
+    assert "MyNormalMap" in warnings and "'crowded'" in warnings and "left out" in warnings
+    assert "'textured'" in warnings and "Checker" in warnings
+    assert sum("'unsupported'" in w for w in r["warnings"]) == 1  # one warning per material
+    # Image textures: Principled base colour, Diffuse colour (through a Mapping node, noted), mixed.
+    tex = only("principled_image")["texture"]
+    assert tex == {"name": "base_image", "shape": [2, 4, 3], "dtype": "uint8", "srgb": True, "wrap": "repeat",
+                   "filter": "linear"}
+    assert only("principled_image")["color"] == [1.0, 1.0, 1.0]
+    mapped = only("mapped_image")["texture"]
+    assert mapped["wrap"] == "clip" and mapped["filter"] == "linear"  # Cubic is rendered as Linear (noted)
+    assert "MyMapping" in warnings and "Cubic interpolation" in warnings
+    assert only("missing_image")["texture"] is None and "has no image" in warnings
+    mixed = only("mixed_image")
+    assert mixed["texture"]["name"] == "mixed_image" and close(mixed["weight"], [0.5] * 3)
+    assert close(m["mixed_image"]["emission"], [1.5, 1.5, 0.75])
+
+
+def test_instances_modifiers_and_visibility(blender):
+    r = blender("instances")
+    base, export, scene = r["base_export"], r["export"], r["scene"]
+    # +1 subdivided cube (render levels 2: 6 x 16 quads) shared by 3 collection instances,
+    # +1 triangle shared by 2 linked duplicates and the holdout (it is a hole in the image, placed like
+    # any instance); the render-hidden object is left out.
+    assert export["meshes"] == base["meshes"] + 2
+    assert export["instances"] == base["instances"] + 3 + 2 + 1
+    assert export["triangles"] == 24 + 6 * 16 * 2 + 1
+    assert scene["instances"] == export["instances"] and r["error"] is None
+
+
+def test_smooth_normals_and_uvs(blender):
+    r = blender("normals_and_uvs")
+    assert r["has_normals"] and r["min_cos_normal_radial"] > 0.999  # a smooth sphere's normals are radial
+    assert r["has_uvs"] and 0.0 <= r["uv_range"][0] < r["uv_range"][1] <= 1.0
+    assert not r["untextured_has_uvs"]  # skipped: no texture reads them
+    assert not r["flat_has_normals"]
+
+
+def test_world_environment_export(blender):
+    r = blender("world_environment")
+    assert r["has_environment"] and r["has_light"]
+    assert r["strength"] == pytest.approx([1.5, 1.5, 1.5])
+    assert r["shape"] == [4, 8, 3] and r["dtype"] == "float32" and r["filter"] == "linear"
+    # Mapping rotation 90 degrees about Z: world +x goes to the map's +y (rows of the rotation).
+    assert np.allclose(r["rotation"], [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-6)
+    assert any("SkyMapping" in w and "location" in w for w in r["warnings"])
+
+
+def test_camera_export(blender):
+    r = blender("camera")
+    assert r["projection"] == "perspective" and r["fit"] == "vertical"
+    assert r["fov"] == pytest.approx(r["expected_fov"], rel=1e-6)
+    assert r["shift"] == pytest.approx([0.1, -0.05]) and r["clip"] == pytest.approx([0.5, 50.0])
+    assert r["size"] == [20, 15]  # 40 x 30 at 50 %
+    # Border x 0.25-0.75, y 0-0.5 (y up) of 20 x 15, truncated like Blender: rows 8-15 from the top.
+    assert r["border"] == [5, 8, 15, 15]
+    assert r["matrix_column_norms"] == pytest.approx([1.0, 1.0, 1.0])
+
+
+def test_rerenders_reuse_what_did_not_change(blender):
+    """Persistent Data on: the second of two renders skips what the edit in between did not touch, and
+    renders exactly (bit for bit) what a fresh render of the edited scene renders, except when it reuses
+    training (only the window width changed): then its image is another unbiased estimate (mean within 5%
+    at 16 spp on 24x24, a loose bound on noise; core/tests/test_reuse.py tests the unbiasedness)."""
+    r = {name: step for name, step in blender("reuse").items() if isinstance(step, dict)}
+    joined = {name: " | ".join(step["skipped"]) for name, step in r.items()}
+    for step in r.values():
+        assert step["fresh_skipped"] == [] or all("export" not in s and "BVH" not in s for s in step["fresh_skipped"])
+    u = r["unchanged"]
+    assert "7 of 7 meshes unchanged" in joined["unchanged"] and "BVH" in joined["unchanged"] and u["reused_training"]
+    assert abs(u["mean"] / u["fresh_mean"] - 1) < 0.05
+    w = r["window_width"]
+    assert w["reused_training"] and "BVH" in joined["window_width"]
+    assert abs(w["mean"] / w["fresh_mean"] - 1) < 0.05
+    c = r["cache_resolution"]  # training must be redone, the scene is the same
+    assert not c["reused_training"] and "BVH" in joined["cache_resolution"] and c["identical_to_fresh"]
+    m = r["moved"]  # a transform: every mesh reused, the BVH rebuilt
+    assert "7 of 7 meshes unchanged" in joined["moved"] and "BVH" not in joined["moved"] and m["identical_to_fresh"]
+    e = r["edited"]  # the edited wall re-read, the 6 other meshes reused
+    assert "6 of 7 meshes unchanged" in joined["edited"] and "BVH" not in joined["edited"] and e["identical_to_fresh"]
+    assert not e["reused_training"]
+    mat = r["material"]
+    # A material edit: the meshes and the BVH stay, only the shading is swapped (and renders what a fresh
+    # scene renders, bit for bit); the training is redone.
+    assert "BVH: only materials, lamps or the world changed" in joined["material"]
+    assert mat["identical_to_fresh"] and not mat["reused_training"]

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .lights import describe_lamp
+from .reuse import CachedMesh, same_arrays
 from .images import MISSING_TEXTURE_COLOR, remembered_texels
 from .materials import describe_material
 from .world import describe_world
@@ -354,40 +355,6 @@ def _export_object_mesh(obj, materials: MaterialTable, exported: ExportedScene, 
         return None
     exported.meshes.append(cached.placed(ids))
     return len(exported.meshes) - 1
-
-
-def same_arrays(a: ExportedMesh, b: ExportedMesh) -> bool:
-    """The same triangulated geometry, normals, UVs and slot indices (bit for bit)."""
-    def same(x, y):
-        if x is None or y is None:
-            return x is None and y is None
-        return x.shape == y.shape and x.dtype == y.dtype and np.array_equal(x, y)
-    return all(same(getattr(a, f), getattr(b, f)) for f in ("positions", "triangles", "material_ids", "normals",
-                                                              "uvs"))
-
-
-@dataclass
-class CachedMesh:
-    """A mesh's arrays with material slot indices; placed() maps them to a render's material table (and
-    keeps the result while the table maps the slots the same way, so the arrays stay the same objects)."""
-    local: ExportedMesh
-    lut: np.ndarray | None = None
-    mesh: ExportedMesh | None = None
-    slots_used: np.ndarray | None = None
-
-    def placed(self, slot_material_ids) -> ExportedMesh:
-        lut = np.asarray(slot_material_ids, dtype=np.uint32)
-        if self.mesh is None or not np.array_equal(lut, self.lut):
-            slots = self.local.material_ids.view(np.int32)
-            ids = lut[np.clip(slots, 0, len(lut) - 1)] if len(slots) else self.local.material_ids
-            m = self.local
-            # The distinct slots are sorted once per mesh read (a million triangles: tens of milliseconds),
-            # not on every render or viewport update.
-            if self.slots_used is None:
-                self.slots_used = np.unique(np.clip(slots, 0, None)) if len(slots) else np.zeros(0, np.int32)
-            used = np.unique(lut[np.clip(self.slots_used, 0, len(lut) - 1)]) if len(slots) else ids
-            self.lut, self.mesh = lut, ExportedMesh(m.name, m.positions, m.triangles, ids, m.normals, m.uvs, used)
-        return self.mesh
 
 
 # ---- Camera -------------------------------------------------------------------------------------------

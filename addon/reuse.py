@@ -3,8 +3,9 @@
 With *Persistent Data* on (Render Properties > Performance, the same switch Cycles uses), Blender keeps
 the render engine and its depsgraph between renders and lists what changed in ``depsgraph.updates``. The
 engine then keeps a ``RenderMemory``:
-- the exported mesh arrays per object, so only objects whose geometry changed are read again (transforms,
-  materials, lamps, world and camera are re-read every time: they cost little);
+- the exported mesh arrays per object (``CachedMesh``), so only objects whose geometry changed are read
+  again (transforms, materials, lamps, world and camera are re-read every time: they cost little), and a
+  re-read mesh equal to the cached one keeps the cached arrays;
 - image texels per image, read again only when the image changed;
 - the core scene with its BVH, reused when the newly exported scene is the same as the last one;
 - the last adrrs training, which the core reuses when only the weight window changed.
@@ -15,7 +16,10 @@ engine per render and nothing is kept (as in Cycles).
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
+
+import numpy as np
 
 # ID types whose updates never change exported geometry by themselves (their effect on objects shows up
 # as object updates) or are re-read on every render anyway.
@@ -65,7 +69,7 @@ def changes_since_last_render(depsgraph) -> Changes:
 
 @dataclass
 class RenderMemory:
-    meshes: dict = field(default_factory=dict)   # stable object key -> export.CachedMesh
+    meshes: dict = field(default_factory=dict)   # stable object key -> CachedMesh
     texels: dict = field(default_factory=dict)   # image name -> (pixels, srgb)
     exported: object = None                      # the last ExportedScene
     signature: tuple = ()                        # its content, to tell whether the core scene can stay
@@ -73,11 +77,43 @@ class RenderMemory:
     trained: object = None                       # adrrs_core.TrainedAdjoint or None
 
 
+def same_arrays(a, b) -> bool:
+    """Two export.ExportedMesh with the same triangulated geometry, normals, UVs and slot indices (bit for
+    bit)."""
+    def same(x, y):
+        if x is None or y is None:
+            return x is None and y is None
+        return x.shape == y.shape and x.dtype == y.dtype and np.array_equal(x, y)
+    return all(same(getattr(a, f), getattr(b, f)) for f in ("positions", "triangles", "material_ids", "normals",
+                                                              "uvs"))
+
+
+@dataclass
+class CachedMesh:
+    """A mesh's arrays with material slot indices; placed() maps them to a render's material table (and
+    keeps the result while the table maps the slots the same way, so the arrays stay the same objects)."""
+    local: object                # export.ExportedMesh as read, material_ids = slot indices
+    lut: np.ndarray | None = None
+    mesh: object = None          # the ExportedMesh placed in the current material table
+    slots_used: np.ndarray | None = None
+
+    def placed(self, slot_material_ids):
+        lut = np.asarray(slot_material_ids, dtype=np.uint32)
+        if self.mesh is None or not np.array_equal(lut, self.lut):
+            slots = self.local.material_ids.view(np.int32)
+            ids = lut[np.clip(slots, 0, len(lut) - 1)] if len(slots) else self.local.material_ids
+            # The distinct slots are sorted once per mesh read (a million triangles: tens of milliseconds),
+            # not on every render or viewport update.
+            if self.slots_used is None:
+                self.slots_used = np.unique(np.clip(slots, 0, None)) if len(slots) else np.zeros(0, np.int32)
+            used = np.unique(lut[np.clip(self.slots_used, 0, len(lut) - 1)]) if len(slots) else ids
+            self.lut, self.mesh = lut, dataclasses.replace(self.local, material_ids=ids, used_materials=used)
+        return self.mesh
+
+
 def scene_signature(exported) -> tuple:
     """Everything of an ExportedScene the core scene is built from, in comparable form. Mesh arrays by
     identity (a cached mesh is the same object; a re-read one is new), the rest by value."""
-    import numpy as np
-
     def frozen(value):
         if isinstance(value, dict):
             return tuple(sorted((k, frozen(v)) for k, v in value.items()))

@@ -35,7 +35,8 @@ def replace_shading(scene, exported):
 
 def add_shading(scene, exported):
     """Textures, materials, lamps and the world of an exported scene into a core Scene."""
-    texture_ids = [scene.add_texture(t.pixels, srgb=t.srgb, wrap=t.wrap, filter=t.filter) for t in exported.textures]
+    texture_ids = [scene.add_udim_texture(t.tiles, wrap=t.wrap, filter=t.filter) if t.tiles else
+                   scene.add_texture(t.pixels, srgb=t.srgb, wrap=t.wrap, filter=t.filter) for t in exported.textures]
     for m in exported.materials:
         try:
             if m.kind == "emission":

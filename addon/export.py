@@ -15,7 +15,7 @@ import numpy as np
 
 from .lights import describe_lamp
 from .reuse import CachedMesh, same_arrays
-from .images import MISSING_TEXTURE_COLOR, remembered_texels
+from .images import MISSING_TEXTURE_COLOR, is_tiled, remembered_texels, udim_tiles
 from .materials import describe_material
 from .world import describe_world
 
@@ -50,6 +50,7 @@ class ExportedTexture:
     srgb: bool                    # uint8 texels are sRGB-encoded (else linear)
     wrap: str                     # "repeat" | "extend" | "clip"
     filter: str                   # "linear" | "closest"
+    tiles: list = field(default_factory=list)  # a UDIM image's (number, pixels, srgb); pixels is the first
 
 
 @dataclass
@@ -150,13 +151,18 @@ class MaterialTable:
     def texture_of(self, ref, notes):
         """Index of the exported texture for an Image Texture reference (each image read once)."""
         if ref.key not in self.textures:
-            pixels, srgb = remembered_texels(ref.image, notes, self.memory, self.changes)
+            tiles = []
+            if is_tiled(ref.image):
+                tiles = remembered_texels(ref.image, notes, self.memory, self.changes, read=udim_tiles)
+                pixels, srgb = (tiles[0][1], tiles[0][2]) if tiles else (None, None)
+            else:
+                pixels, srgb = remembered_texels(ref.image, notes, self.memory, self.changes)
             if pixels is None:
                 self.textures[ref.key] = None
             else:
                 self.textures[ref.key] = len(self.exported.textures)
                 self.exported.textures.append(ExportedTexture(ref.image.name, pixels, srgb, ref.extension,
-                                                              ref.interpolation))
+                                                              ref.interpolation, tiles))
         return self.textures[ref.key]
 
 

@@ -1,7 +1,11 @@
 """Blender images as the core's texels: (H, W, 3) rows bottom to top, 8-bit images as sRGB-encoded or
 linear bytes (filtered as encoded values, decoded by the core, as Cycles does) and float images as
-scene-linear floats; read once per image and, with Persistent Data, kept between renders (reuse.py)."""
+scene-linear floats; read once per image and, with Persistent Data, kept between renders (reuse.py).
+A UDIM (tiled) image is read tile by tile: Blender hands out only its first tile's pixels, so each
+tile's file is loaded as a temporary image."""
 from __future__ import annotations
+
+import os
 
 import numpy as np
 
@@ -9,29 +13,81 @@ MISSING_TEXTURE_COLOR = (1.0, 0.0, 1.0)  # what Cycles shows for an image it can
 LINEAR_COLOR_SPACES = ("Non-Color", "Raw", "Generic Data")
 
 
-def remembered_texels(image, notes, memory, changes):
-    """image_texels, or the texels read by an earlier render when the image has not changed since."""
+def is_tiled(image) -> bool:
+    return getattr(image, "source", "") == "TILED"
+
+
+def remembered_texels(image, notes, memory, changes, read=None):
+    """read(image, notes) (image_texels unless given), or what it gave an earlier render when the image
+    has not changed since."""
+    read = read or image_texels
     if memory is None:
-        return image_texels(image, notes)
+        return read(image, notes)
     name = image.name_full
     unchanged = changes is not None and not changes.everything and name not in changes.images
-    if unchanged and name in memory.texels and not getattr(image, "is_dirty", False):
-        return memory.texels[name]
-    texels = image_texels(image, notes)
-    if texels[0] is not None:
-        memory.texels[name] = texels
+    key = (name, read.__name__)
+    if unchanged and key in memory.texels and not getattr(image, "is_dirty", False):
+        return memory.texels[key]
+    texels = read(image, notes)
+    if texels and texels[0] is not None:
+        memory.texels[key] = texels
     return texels
 
 
-def image_texels(image, notes):
+def udim_tiles(image, notes):
+    """[(UDIM number, texels, srgb), ...] of a tiled image, one per tile that has pixels; [] when none
+    has. A tile whose file cannot be read (painted and not saved, or packed) uses the first tile's
+    pixels, which is what Blender hands out, with a note."""
+    template = image.filepath_raw or image.filepath
+    path_of = None
+    if template and ("<UDIM>" in template or "<UVTILE>" in template):
+        import bpy
+        absolute = bpy.path.abspath(template, library=image.library)
+
+        def path_of(number):
+            tu, tv = (number - 1001) % 10, (number - 1001) // 10
+            return absolute.replace("<UDIM>", str(number)).replace("<UVTILE>", f"u{tu + 1}_v{tv + 1}")
+    first = None
+    tiles = []
+    for tile in image.tiles:
+        number = int(tile.number)
+        path = path_of(number) if path_of else None
+        if path and os.path.isfile(path) and not image.packed_files:
+            texels, srgb = _tile_file_texels(image, path, notes)
+        else:
+            if first is None:
+                first = image_texels(image, notes)
+            texels, srgb = first
+            if texels is not None and number != int(image.tiles[0].number):
+                notes.append(f"image '{image.name}': UDIM tile {number} has no file to read: rendered with the "
+                             f"first tile's pixels")
+        if texels is None:
+            notes.append(f"image '{image.name}': UDIM tile {number} has no pixels: rendered magenta, as Cycles does")
+        else:
+            tiles.append((number, texels, srgb))
+    return tiles
+
+
+def _tile_file_texels(image, path, notes):
+    """One UDIM tile's texels, read through a temporary Blender image (Blender decodes the file format)."""
+    import bpy
+    tile = bpy.data.images.load(path, check_existing=False)
+    try:
+        tile.colorspace_settings.name = image.colorspace_settings.name
+        tile.alpha_mode = image.alpha_mode
+        return image_texels(tile, notes, name=image.name)
+    finally:
+        bpy.data.images.remove(tile)
+
+
+def image_texels(image, notes, name=None):
     """(H, W, 3) texels of a Blender image, rows bottom to top, and whether uint8 texels are sRGB; (None,
-    None) with a note when the image has no pixels (missing file)."""
-    if getattr(image, "source", "") == "TILED":
-        notes.append(f"image '{image.name}' has UDIM tiles: only its first tile is read, for every tile")
+    None) with a note when the image has no pixels (missing file). name: the image the notes name."""
+    name = name or image.name
     width, height = (int(v) for v in image.size)
     channels = int(image.channels)
     if width == 0 or height == 0 or channels == 0:
-        notes.append(f"image '{image.name}' has no pixels (missing file?): rendered magenta, as Cycles does")
+        notes.append(f"image '{name}' has no pixels (missing file?): rendered magenta, as Cycles does")
         return None, None
     # One float copy of the image is unavoidable (Blender hands pixels out as floats); everything after it
     # goes in bands of rows, so an 8K texture needs that copy plus a few megabytes, not four copies.
@@ -44,7 +100,7 @@ def image_texels(image, notes):
         space = image.colorspace_settings.name
         linear = space in LINEAR_COLOR_SPACES or space.startswith("Linear")
         if not linear and space != "sRGB":
-            notes.append(f"image '{image.name}': colour space '{space}' is decoded as sRGB")
+            notes.append(f"image '{name}': colour space '{space}' is decoded as sRGB")
     texels = np.empty((height, width, 3), dtype=np.uint8 if to_bytes else np.float32)
     band = max(1, (1 << 20) // max(1, width))  # about a million texels at a time
     for y0 in range(0, height, band):

@@ -70,7 +70,7 @@ def changes_since_last_render(depsgraph) -> Changes:
 @dataclass
 class RenderMemory:
     meshes: dict = field(default_factory=dict)   # stable object key -> CachedMesh
-    texels: dict = field(default_factory=dict)   # image name -> (pixels, srgb)
+    texels: dict = field(default_factory=dict)   # (image name, reader) -> what images.py read
     exported: object = None                      # the last ExportedScene
     signature: tuple = ()                        # its content, to tell whether the core scene can stay
     core_scene: object = None
@@ -129,7 +129,8 @@ def scene_signature(exported) -> tuple:
                  frozen(exported.instance_visibility))
     meshes = tuple((id(m.positions), id(m.triangles), m.material_ids.tobytes() if len(m.material_ids) < 4096
                     else id(m.material_ids), id(m.normals), id(m.uvs)) for m in exported.meshes)
-    textures = tuple((t.name, id(t.pixels), t.srgb, t.wrap, t.filter) for t in exported.textures)
+    textures = tuple((t.name, id(t.pixels), t.srgb, t.wrap, t.filter, tuple((n, id(p), srgb) for n, p, srgb in t.tiles))
+                     for t in exported.textures)
     lamps = tuple((lamp.kind, frozen(lamp.params)) for lamp in exported.lamps)
     env = exported.environment
     world = (exported.background, None if env is None else

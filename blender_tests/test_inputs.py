@@ -2,6 +2,7 @@
 and `blender -b` 3.4): frame sizes are Blender's own, zero scales and zero/NaN IORs render on, odd lamps
 are left out or corrected with a warning naming them, missing images are magenta as in Cycles, and
 random legal socket values on every supported node render finite images."""
+import numpy as np
 import pytest
 
 from blender_helpers import run_blender_binary, run_bpy_module
@@ -57,7 +58,26 @@ def test_missing_images_are_magenta_and_tiles_warn(inputs):
     env = r["environment"]
     assert rendered(env) and env["mean"] > 0.3  # a magenta world lights the box
     assert any(w.startswith("World:") and "magenta" in w for w in env["warnings"])
-    assert rendered(r["udim"]) and any("UDIM tiles" in w for w in r["udim"]["warnings"])
+    assert rendered(r["udim_generated"])  # no tile files to read: the pixels Blender holds, no failure
+
+
+def test_udim_tiles_are_read_from_their_files_and_picked_as_in_cycles(inputs):
+    udim = inputs("missing_and_tiled_images")["udim_files"]
+    assert rendered(udim) and udim["tiles"] == [1001, 1002, 1012], udim
+    image = np.array(udim["rgb"])
+    colours = {1001: (1, 0, 0), 1002: (0, 0, 1), 1012: (0, 1, 0)}
+    checked = 0
+    for row in range(8):
+        for col in range(16):
+            u, v = -1 + 0.25 * (col + 0.5), 2 - 0.25 * (row + 0.5)
+            if min(abs(u - round(u)), abs(v - round(v))) < 0.25:
+                continue  # next to a tile edge: the pixel filter mixes two tiles
+            # Cycles truncates towards zero (u in (-1, 0) reads tile 1001); a UV with no tile is magenta.
+            expected = colours.get(1001 + int(u) + 10 * int(v), (1, 0, 1))
+            # The plane sees only the white sky: radiance = albedo exactly, up to the sky's sampling noise.
+            assert np.allclose(image[row, col], expected, atol=0.02), (row, col, u, v, image[row, col])
+            checked += 1
+    assert checked >= 16
 
 
 def test_hair_curves_are_named_in_a_warning(inputs):

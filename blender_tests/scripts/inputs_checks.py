@@ -172,14 +172,69 @@ def missing_and_tiled_images(tmp):
     out["environment"] = outcome(last, error)
 
     scene = cornell(16, 16, 2)
-    tiled = bpy.data.images.new("udim", 4, 4, tiled=True)
+    tiled = bpy.data.images.new("udim", 4, 4, tiled=True)  # generated, never saved: no tile files
     mat = node_material("tiled", lambda tree: textured(tree, tiled))
     back = bpy.data.objects["back"]
     back.data.materials.clear()
     back.data.materials.append(mat)
     last, error, _ = render(scene)
-    out["udim"] = outcome(last, error)
+    out["udim_generated"] = outcome(last, error)
+    out["udim_files"] = udim_on_disk(tmp)
     return out
+
+
+UDIM_COLOURS = {1001: (1.0, 0.0, 0.0), 1002: (0.0, 0.0, 1.0), 1012: (0.0, 1.0, 0.0)}
+
+
+def udim_on_disk(tmp):
+    """A UDIM image loaded from tile files (tex.1001.png, ...) on a diffuse plane that fills an orthographic
+    view under a white world: each pixel shows its tile's colour times 1 (the plane sees only the sky).
+    UV u in [-1, 3], v in [0, 2] over 16 x 8 pixels."""
+    for number, colour in UDIM_COLOURS.items():
+        tile = bpy.data.images.new(f"tile{number}", 4, 4)
+        tile.pixels.foreach_set(np.tile(np.array([*colour, 1.0], np.float32), 16))
+        tile.filepath_raw = os.path.join(tmp, f"tex.{number}.png")
+        tile.file_format = "PNG"
+        tile.save()
+        bpy.data.images.remove(tile)
+    image = bpy.data.images.load(os.path.join(tmp, "tex.1001.png"))
+    image.source = "TILED"  # Blender finds the other tiles beside it
+    scene = cornell(16, 8, 4)
+    for obj in list(scene.objects):
+        bpy.data.objects.remove(obj)
+    mesh = bpy.data.meshes.new("udim_plane")
+    mesh.from_pydata([(-2, -1, 0), (2, -1, 0), (2, 1, 0), (-2, 1, 0)], [], [(0, 1, 2, 3)])
+    uv = mesh.uv_layers.new()
+    for loop, coords in zip(uv.data, ((-1, 0), (3, 0), (3, 2), (-1, 2))):
+        loop.uv = coords
+
+    def diffuse(tree):
+        d = tree.nodes.new("ShaderNodeBsdfDiffuse")
+        t = tree.nodes.new("ShaderNodeTexImage")
+        t.image, t.interpolation = image, "Closest"
+        tree.links.new(t.outputs["Color"], d.inputs["Color"])
+        return d
+    mesh.materials.append(node_material("udim", diffuse))
+    plane = bpy.data.objects.new("udim_plane", mesh)
+    scene.collection.objects.link(plane)
+    camera = bpy.data.objects.new("ortho", bpy.data.cameras.new("ortho"))
+    camera.data.type, camera.data.ortho_scale = "ORTHO", 4.0
+    camera.location = (0, 0, 5)
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    scene.world = bpy.data.worlds.new("white")  # not the world the checks before this one textured
+    scene.world.color = (1, 1, 1)
+    if scene.world.node_tree is None:  # Blender < 5 creates node trees on request
+        scene.world.use_nodes = True
+    background = next(n for n in scene.world.node_tree.nodes if n.type == "BACKGROUND")
+    background.inputs["Color"].default_value = (1, 1, 1, 1)
+    background.inputs["Strength"].default_value = 1.0
+    last, error, _ = render(scene)
+    result = outcome(last, error)
+    result["tiles"] = [int(t.number) for t in image.tiles]
+    if last:
+        result["rgb"] = last["image"][..., :3].tolist()
+    return result
 
 
 @check

@@ -46,6 +46,32 @@ Texture Texture::from_floats(uint32_t width, uint32_t height, std::vector<float>
     return t;
 }
 
+Texture Texture::udim(std::vector<std::pair<uint32_t, Texture>> tiles) {
+    if (tiles.empty()) throw std::invalid_argument("udim texture: no tiles");
+    Texture t;
+    for (auto& [number, tile] : tiles) {
+        if (number < 1001 || number > 1999)
+            throw std::invalid_argument("udim texture: tile number " + std::to_string(number) +
+                                        " is outside 1001..1999");
+        if (tile.tiled()) throw std::invalid_argument("udim texture: a tile cannot itself be tiled");
+        const size_t slot = number - 1001;
+        if (t.tile_of_number_.size() <= slot) t.tile_of_number_.resize(slot + 1, -1);
+        if (t.tile_of_number_[slot] >= 0)
+            throw std::invalid_argument("udim texture: tile " + std::to_string(number) + " given twice");
+        t.tile_of_number_[slot] = int32_t(t.tiles_.size());
+        t.tiles_.push_back(std::move(tile));
+    }
+    t.width_ = t.tiles_.front().width_;
+    t.height_ = t.tiles_.front().height_;
+    return t;
+}
+
+size_t Texture::bytes() const {
+    size_t n = bytes_.size() + floats_.size() * sizeof(float);
+    for (const Texture& tile : tiles_) n += tile.bytes();
+    return n;
+}
+
 Color Texture::texel(int64_t x, int64_t y) const {
     const int64_t w = width_, h = height_;
     switch (wrap_) {
@@ -77,6 +103,14 @@ Color Texture::texel_value(uint32_t x, uint32_t y) const {
 }
 
 Color Texture::lookup(float u, float v) const {
+    if (!tiles_.empty()) {
+        if (!std::isfinite(u) || !std::isfinite(v) || u <= -1.f || v <= -1.f || u >= 10.f || v >= 100.f)
+            return kMissingImageColor;
+        const int tu = int(u), tv = int(v);  // truncation, as Cycles picks the tile
+        const size_t slot = size_t(tu + 10 * tv);
+        if (slot >= tile_of_number_.size() || tile_of_number_[slot] < 0) return kMissingImageColor;
+        return tiles_[size_t(tile_of_number_[slot])].lookup(u - float(tu), v - float(tv));
+    }
     const Color c = filtered(u, v);
     return srgb_ ? Color(srgb_to_linear(c.r), srgb_to_linear(c.g), srgb_to_linear(c.b)) : c;
 }

@@ -4,6 +4,11 @@
 // 8-bit images keep their bytes (a 4K texture is 48 MiB, not 200). Like Cycles (which keeps sRGB byte
 // images "compressed as sRGB"), sRGB bytes are filtered as encoded values and the result decoded with
 // the sRGB transfer function; linear bytes are filtered as byte / 255. Float images keep linear floats.
+//
+// A UDIM (tiled) image is a Texture of tiles: tile 1001 + tu + 10 tv covers [tu, tu + 1) x [tv, tv + 1) of
+// UV space and is looked up at the UV minus that offset. As in Cycles the tile is picked by truncating the
+// UV towards zero (so u in (-1, 0) still reads the first column), and a UV with no tile reads magenta,
+// Cycles' colour for an image it cannot find.
 #pragma once
 
 #include <cstdint>
@@ -24,12 +29,15 @@ public:
                               TextureFilter filter);
     static Texture from_floats(uint32_t width, uint32_t height, std::vector<float> texels, TextureWrap wrap,
                                TextureFilter filter);
+    // tiles: (UDIM number in 1001..1999, that tile's texture); numbers need not be contiguous.
+    static Texture udim(std::vector<std::pair<uint32_t, Texture>> tiles);
 
     Color lookup(float u, float v) const;
     Color texel_value(uint32_t x, uint32_t y) const;  // one texel, decoded to linear (no filtering)
     uint32_t width() const { return width_; }
     uint32_t height() const { return height_; }
-    size_t bytes() const { return bytes_.size() + floats_.size() * sizeof(float); }
+    size_t bytes() const;
+    bool tiled() const { return !tiles_.empty(); }
 
 private:
     Color filtered(float u, float v) const;  // before sRGB decoding
@@ -41,6 +49,10 @@ private:
     std::vector<uint8_t> bytes_;
     std::vector<float> floats_;
     bool srgb_ = false;
+    std::vector<Texture> tiles_;  // a UDIM image's tiles (then the fields above are unused)
+    std::vector<int32_t> tile_of_number_;  // UDIM number - 1001 -> index into tiles_, or -1
 };
+
+constexpr Color kMissingImageColor{1.f, 0.f, 1.f};
 
 }  // namespace adrrs

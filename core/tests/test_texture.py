@@ -14,14 +14,15 @@ from render_helpers import make_settings
 W, H = 16, 8  # image pixels; the quad fills the view
 
 
-def render_textured(pixels, uv_range=(0.0, 1.0), samples=64, **texture):
+def render_textured(pixels, uv_range=(0.0, 1.0), samples=64, udim=None, **texture):
+    """udim: (number, pixels, srgb) tiles instead of pixels, and uv_range then ((u0, v0), (u1, v1))."""
     scene = core.Scene()
-    tex = scene.add_texture(pixels, **texture)
+    tex = scene.add_udim_texture(udim, **texture) if udim else scene.add_texture(pixels, **texture)
     mat = scene.add_material("diffuse", albedo=(1.0, 1.0, 1.0), albedo_texture=tex)
-    lo, hi = uv_range
+    (ulo, vlo), (uhi, vhi) = uv_range if udim else ((uv_range[0],) * 2, (uv_range[1],) * 2)
     pos = np.array([[-1, -0.5, 0], [1, -0.5, 0], [1, 0.5, 0], [-1, 0.5, 0]], np.float32)
     tris = np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
-    uv_corner = np.array([[lo, lo], [hi, lo], [hi, hi], [lo, hi]], np.float32)
+    uv_corner = np.array([[ulo, vlo], [uhi, vlo], [uhi, vhi], [ulo, vhi]], np.float32)
     uvs = uv_corner[tris]
     mesh = scene.add_mesh(pos, tris, np.array([mat, mat], np.uint32), uvs=uvs)
     scene.add_instance(mesh, np.eye(4))
@@ -139,3 +140,37 @@ def test_bad_textures_are_clear_errors():
     scene.add_material("diffuse", albedo_texture=3)
     with pytest.raises(ValueError, match="uses texture 3 but the scene has 0 textures"):
         scene.commit()
+
+
+def test_udim_tiles_are_picked_as_cycles_picks_them():
+    # u in [-1, 3], v in [0, 2] over 16 x 8 pixels: 0.25 UV per pixel, so no pixel straddles a tile edge.
+    colours = {1001: (1.0, 0.0, 0.0), 1002: (0.0, 0.0, 1.0), 1012: (0.0, 1.0, 0.0)}
+    tiles = [(n, np.full((2, 3, 3), c, np.float32), False) for n, c in colours.items()]
+    image = render_textured(None, uv_range=((-1.0, 0.0), (3.0, 2.0)), udim=tiles, filter="closest")
+    expected = np.empty((H, W, 3))
+    for row in range(H):
+        for col in range(W):
+            u, v = -1.0 + 0.25 * (col + 0.5), 2.0 - 0.25 * (row + 0.5)
+            tu, tv = int(u), int(v)  # truncation: u in (-1, 0) reads the first column of tiles
+            expected[row, col] = colours.get(1001 + tu + 10 * tv, (1.0, 0.0, 1.0)) if u > -1 else (1, 0, 1)
+    assert np.allclose(image, expected, rtol=1e-5, atol=1e-6)
+
+
+def test_udim_tile_lookups_wrap_inside_their_tile(bytes_texture):
+    # One tile: the UDIM texture on [0, 1]^2 equals the plain texture.
+    plain = render_textured(bytes_texture, uv_range=(0.1, 0.9))
+    tiled = render_textured(None, uv_range=((0.1, 0.1), (0.9, 0.9)), udim=[(1001, bytes_texture, True)])
+    assert np.array_equal(plain, tiled)
+
+
+def test_bad_udim_tiles_are_clear_errors():
+    scene = core.Scene()
+    tile = np.zeros((2, 2, 3), np.uint8)
+    with pytest.raises(ValueError, match="no tiles"):
+        scene.add_udim_texture([])
+    with pytest.raises(ValueError, match="tile number 1000 is outside 1001..1999"):
+        scene.add_udim_texture([(1000, tile, True)])
+    with pytest.raises(ValueError, match="tile 1001 given twice"):
+        scene.add_udim_texture([(1001, tile, True), (1001, tile, True)])
+    with pytest.raises(ValueError, match=r"\(number, pixels, srgb\)"):
+        scene.add_udim_texture([(1001, tile)])

@@ -106,6 +106,28 @@ void bind_scene(nb::module_& m) {
             "Add an image texture (rows bottom to top, as Blender stores them): uint8 texels are decoded with the "
             "sRGB transfer function when srgb (else as linear), float32 texels are linear. Returns its index.")
         .def(
+            "add_udim_texture",
+            [](Scene& s, nb::list tiles, const std::string& wrap, const std::string& filter) {
+                static const std::pair<const char*, TextureWrap> wraps[] = {
+                    {"repeat", TextureWrap::Repeat}, {"extend", TextureWrap::Extend}, {"clip", TextureWrap::Clip}};
+                const TextureWrap w = parse_enum(wrap, "wrap", wraps);
+                std::vector<std::pair<uint32_t, Texture>> read;
+                for (nb::handle item : tiles) {
+                    nb::tuple t;
+                    if (!nb::try_cast(item, t) || t.size() != 3)
+                        throw nb::value_error("tiles: expected a list of (number, pixels, srgb) tuples");
+                    uint32_t number = 0;
+                    bool srgb = false;
+                    if (!nb::try_cast(t[0], number) || !nb::try_cast(t[2], srgb))
+                        throw nb::value_error("tiles: expected a list of (number, pixels, srgb) tuples");
+                    read.emplace_back(number, read_texture(t[1], srgb, w, filter));
+                }
+                return s.add_texture(Texture::udim(std::move(read)));
+            },
+            nb::arg("tiles"), nb::arg("wrap") = "repeat", nb::arg("filter") = "linear",
+            "Add a UDIM (tiled) image texture from (number, pixels, srgb) tiles, numbers 1001..1999, pixels as "
+            "for add_texture; UVs with no tile read magenta, as in Cycles. Returns its index.")
+        .def(
             "add_lamp",
             [](Scene& s, const std::string& kind, std::tuple<float, float, float> position,
                std::tuple<float, float, float> direction, std::tuple<float, float, float> intensity,

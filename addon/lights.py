@@ -29,7 +29,7 @@ class ExportedLamp:
 
     def emits(self) -> bool:
         for key in ("intensity", "radiance", "irradiance"):
-            if max(self.params.get(key, (0.0, 0.0, 0.0))) > 0.0:
+            if any(v != 0.0 for v in self.params.get(key, (0.0, 0.0, 0.0))):  # negative lamps subtract
                 return True
         return False
 
@@ -38,7 +38,7 @@ def _colour(light, new_conventions: bool) -> np.ndarray:
     c = np.array(light.color[:3], dtype=np.float64) * float(light.energy)
     if new_conventions:
         c *= 2.0 ** float(getattr(light, "exposure", 0.0))
-    return np.where(np.isfinite(c), np.maximum(c, 0.0), 0.0)
+    return np.where(np.isfinite(c), c, 0.0)  # a negative strength subtracts light, as in Cycles
 
 
 def _rgb(v) -> tuple:
@@ -57,9 +57,6 @@ def describe_lamp(obj, matrix: np.ndarray, blender_version: tuple, notes: list) 
         notes.append("visible to the camera: the lamp itself is not drawn, its light is")
     if getattr(light, "use_temperature", False):
         notes.append("colour temperature is not supported yet: the plain colour is used")
-    raw = np.array(light.color[:3], dtype=np.float64) * float(light.energy)
-    if (raw < 0.0).any():
-        notes.append("negative strength: rendered as no light (Cycles subtracts it; not supported yet)")
     strength = _colour(light, new)
     normalize = bool(getattr(light, "normalize", True)) if new else True
     m3 = matrix[:3, :3]

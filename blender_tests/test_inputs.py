@@ -41,12 +41,13 @@ def test_zero_and_nan_ior_render_as_cycles_clamps_them(inputs):
 def test_odd_lamps_warn_by_name_and_never_fail(inputs):
     r = inputs("lamps")
     expected = {"sun_nan_angle": "angle is not a number", "sun_zero_scale": "scaled to zero",
-                "spot_zero_scale": "scaled to zero", "point_negative": "negative strength",
-                "area_zero_size": "has no area"}
+                "spot_zero_scale": "scaled to zero", "area_zero_size": "has no area"}
     for name, words in expected.items():
         assert rendered(r[name]), (name, r[name])
         assert any(w.startswith("Light 'lamp_") and words in w for w in r[name]["warnings"]), (name, r[name])
     assert rendered(r["point_inf_radius"])
+    # A negative strength subtracts light as in Cycles (test_lamps_vs_cycles.py): no warning, it renders.
+    assert rendered(r["point_negative"]) and r["point_negative"]["warnings"] == [], r["point_negative"]
 
 
 def test_missing_images_are_magenta_and_tiles_warn(inputs):

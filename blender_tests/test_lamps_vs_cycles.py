@@ -4,6 +4,7 @@ spot with blend, a sun with an angle through the open ceiling, a scaled rectangl
 rendered by the ADRRS engine and by Cycles with the reference settings. The *_mirror cases add a perfect
 mirror and a sharp glossy block: lamps seen in the mirror (BSDF rays hit them) and glossy highlights
 (BSDF hits and light samples weighted by MIS); left to light sampling alone, the mirror shows no lamp.
+A negative point lamp beside an area lamp subtracts light, as Cycles does.
 
 Statistic as in test_addon_vs_cycles.py: per 8x8 tile and channel, mean per-pixel difference over its
 standard error, |t| <= 5 over 192 tiles x channels (a false alarm for a correct pair well under 1%), and
@@ -17,7 +18,8 @@ RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 # No spot_mirror: its 5 cm radius makes the mirror's caustic a firefly field in both renderers (the image
 # mean is then noise at these sample counts); the spot's hit code is the point lamp's (core/tests/test_lamps.py).
 CASES = ["point", "point_sharp", "spot", "sun", "area", "area_disk_spread", "point_mirror", "sun_mirror",
-         "area_mirror"]
+         "area_mirror", "area_and_negative_point"]
+LAMPS = {"area_and_negative_point": 2}
 SIZE, MAX_DEPTH = 64, 16
 
 
@@ -25,7 +27,7 @@ def render(runner, renderer, case, tmp_path, samples, seed):
     out = tmp_path / f"{renderer}_{case}.exr"
     r = RUNNERS[runner]("lamps_vs_cycles.py", renderer, case, out, SIZE, samples, MAX_DEPTH, seed)
     if renderer != "cycles":
-        assert r["engine"] == "ADRRS" and r["lamps"] == 1 and r["warnings"] == []
+        assert r["engine"] == "ADRRS" and r["lamps"] == LAMPS.get(case, 1) and r["warnings"] == []
     return read_exr(out)
 
 

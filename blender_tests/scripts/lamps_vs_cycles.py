@@ -31,6 +31,12 @@ CASES = {
     "area_disk_spread": ("AREA", (0.0, 0.0, 1.95), (0, 0, 0), (1, 1, 1),
                          {"energy": 50.0, "shape": "DISK", "size": 0.5, "spread": math.radians(90)}),
 }
+# Cases of several lamps: a negative strength subtracts light in Cycles (a darkening lamp an artist
+# places by hand); here beside the area lamp it darkens.
+GROUPS = {
+    "area_and_negative_point": [CASES["area"], ("POINT", (0.3, 0.3, 0.9), (0, 0, 0), (1, 1, 1),
+                                                {"energy": -12.0, "shadow_soft_size": 0.1})],
+}
 
 renderer, case, out, size, samples, max_depth, seed = _bootstrap.script_args()
 mirror = case.endswith("_mirror")
@@ -58,12 +64,12 @@ if mirror:
 bpy.data.objects.remove(bpy.data.objects["light"], do_unlink=True)
 if case == "sun":  # let the sun in
     bpy.data.objects.remove(bpy.data.objects["ceiling"], do_unlink=True)
-kind, location, rotation, scale, settings = CASES[case]
-data = bpy.data.lights.new(case, kind)
-for key, value in settings.items():
-    setattr(data, key, value)
-lamp = bpy.data.objects.new(case, data)
-lamp.location, lamp.rotation_euler, lamp.scale = location, rotation, scale
-scene.collection.objects.link(lamp)
+for n, (kind, location, rotation, scale, settings) in enumerate(GROUPS.get(case, [CASES.get(case)])):
+    data = bpy.data.lights.new(f"{case}_{n}", kind)
+    for key, value in settings.items():
+        setattr(data, key, value)
+    lamp = bpy.data.objects.new(f"{case}_{n}", data)
+    lamp.location, lamp.rotation_euler, lamp.scale = location, rotation, scale
+    scene.collection.objects.link(lamp)
 
 render_and_report(scene, renderer, out, samples, max_depth, seed)

@@ -11,7 +11,6 @@ namespace adrrs {
 namespace {
 
 bool finite_color(Color c) { return std::isfinite(c.r) && std::isfinite(c.g) && std::isfinite(c.b); }
-bool nonnegative(Color c) { return c.r >= 0.f && c.g >= 0.f && c.b >= 0.f; }
 
 // Uniform direction in the cone of directions within acos(cos_max) of +z; pdf 1 / (2 pi (1 - cos_max)).
 Vec3 sample_uniform_cone(float u1, float u2, float cos_max) {
@@ -214,7 +213,7 @@ bool hit_point(const Lamp& l, Vec3 x, Vec3 dir, float tmax, LampHit& h) {
         h.radiance = l.intensity / (kPi * l.radius * l.radius);
     }
     if (l.spot) h.radiance *= spot_mask(l, q, x);
-    return !h.radiance.is_black();
+    return !h.radiance.is_zero();
 }
 
 bool hit_sun(const Lamp& l, Vec3 dir, float tmax, LampHit& h) {
@@ -234,7 +233,7 @@ bool hit_sun(const Lamp& l, Vec3 dir, float tmax, LampHit& h) {
         h.pdf = 1.f / (2.f * kPi * (1.f - cos_max));
         h.radiance = l.radiance;
     }
-    return !h.radiance.is_black();
+    return !h.radiance.is_zero();
 }
 
 bool hit_area(const Lamp& l, Vec3 x, Vec3 dir, float tmax, LampHit& h) {
@@ -250,7 +249,7 @@ bool hit_area(const Lamp& l, Vec3 x, Vec3 dir, float tmax, LampHit& h) {
     h.distance = t;
     h.pdf = t * t / (cos_l * l.area());
     h.radiance = l.radiance * spread_factor(l.spread, cos_l);
-    return !h.radiance.is_black();
+    return !h.radiance.is_zero();
 }
 
 }  // namespace
@@ -288,16 +287,16 @@ float Lamp::power(float scene_radius) const {
     switch (kind) {
         case LampKind::Point: {
             const float cone = spot ? std::max(0.01f, 0.5f * (1.f - spot_cos_half)) : 1.f;
-            return 4.f * kPi * intensity.mean() * cone;
+            return 4.f * kPi * intensity.mean_magnitude() * cone;
         }
         case LampKind::Sun: {
             const float e = half_angle > 0.f && !tangent_disk
-                                ? radiance.mean() * kPi * std::sin(half_angle) * std::sin(half_angle)
-                                : irradiance.mean();
+                                ? radiance.mean_magnitude() * kPi * std::sin(half_angle) * std::sin(half_angle)
+                                : irradiance.mean_magnitude();
             return e * kPi * scene_radius * scene_radius;
         }
         case LampKind::Area:
-            return kPi * area() * radiance.mean();
+            return kPi * area() * radiance.mean_magnitude();
     }
     return 0.f;
 }
@@ -305,7 +304,7 @@ float Lamp::power(float scene_radius) const {
 void Lamp::validate() const {
     auto fail = [](const std::string& what) { throw std::invalid_argument("lamp: " + what); };
     for (Color c : {intensity, irradiance, radiance})
-        if (!finite_color(c) || !nonnegative(c)) fail("colours must be finite and non-negative");
+        if (!finite_color(c)) fail("colours must be finite");  // negative: subtracts light, as in Cycles
     for (Vec3 v : {position, direction, axis_u, axis_v, spot_frame[0], spot_frame[1], spot_frame[2]})
         if (!is_finite(v)) fail("positions and directions must be finite");
     if (!(radius >= 0.f) || !std::isfinite(radius)) fail("radius must be finite and >= 0");

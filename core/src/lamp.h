@@ -64,7 +64,7 @@ struct LampSample {
     float distance = 0.f;  // to that point; infinity for the sun
     Color value{0.f};  // incident radiance over the solid-angle pdf (delta lamps: the irradiance)
     float pdf = 0.f;  // solid-angle pdf, infinity for delta lamps (tests, never for weighting)
-    bool valid() const { return !value.is_black(); }
+    bool valid() const { return !value.is_zero(); }
 };
 
 // A BSDF ray from surface point x (shading normal n) along unit dir, up to distance tmax, meeting the

@@ -43,6 +43,9 @@ struct Color {
     float mean() const { return (r + g + b) * (1.f / 3.f); }
     float max_component() const { return std::max({r, g, b}); }
     bool is_black() const { return r <= 0.f && g <= 0.f && b <= 0.f; }
+    // Exactly zero: what lamp paths test, since a negative lamp (Cycles subtracts it) is not black.
+    bool is_zero() const { return r == 0.f && g == 0.f && b == 0.f; }
+    float mean_magnitude() const { return (std::fabs(r) + std::fabs(g) + std::fabs(b)) / 3.f; }
     bool is_finite() const { return std::isfinite(r) && std::isfinite(g) && std::isfinite(b); }
 };
 inline Color operator+(Color a, Color b) { return {a.r + b.r, a.g + b.g, a.b + b.b}; }

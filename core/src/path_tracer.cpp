@@ -111,7 +111,7 @@ Color PathTracer::lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const Lamp& 
                           !(lamp.kind == LampKind::Point && lamp.sphere && length(lamp.position - s.p) <= lamp.radius);
     const float w = hittable ? power_heuristic(pmf * ls.pdf, pdf_bsdf) : 1.f;
     const Color contribution = f * ls.value * (w / pmf);
-    if (contribution.is_black()) return Color(0.f);
+    if (contribution.is_zero()) return Color(0.f);
     // The lamp point is not on any surface: the shadow ray may run all the way to it.
     const Vec3 origin = leave(s, ls.wi);
     const float tfar = std::isfinite(ls.distance) ? length(s.p + ls.wi * ls.distance - origin) : kInfinity;

@@ -217,15 +217,17 @@ def test_area_samplers_chi_square(rng, ellipse):
     assert chi2_p(counts[interior & (expected > 0)], expected[interior & (expected > 0)]) >= P_MIN
 
 
-def test_render_floor_under_a_point_lamp_matches_the_analytic_direct_light():
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_render_floor_under_a_point_lamp_matches_the_analytic_direct_light(sign):
     """A Lambertian floor (albedo 0.5) under a point lamp, seen from straight above by an orthographic
-    camera, direct light only: pixel = albedo / pi * I cos / d^2, averaged over the pixel (box filter)."""
+    camera, direct light only: pixel = albedo / pi * I cos / d^2, averaged over the pixel (box filter).
+    A lamp of negative intensity subtracts exactly that (Cycles' negative lights)."""
     scene = core.Scene()
     white = scene.add_material("diffuse", albedo=(0.5, 0.5, 0.5))
     pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
     mesh = scene.add_mesh(pos, np.array([[0, 1, 2], [0, 2, 3]], np.uint32), np.array([white, white], np.uint32))
     scene.add_instance(mesh, np.eye(4))
-    scene.add_lamp("point", position=(0.2, 0.1, 1.0), intensity=(10.0, 10.0, 10.0))
+    scene.add_lamp("point", position=(0.2, 0.1, 1.0), intensity=(10.0 * sign,) * 3)
     camera = core.Camera()
     camera.projection = "orthographic"
     camera.ortho_scale = 2.0
@@ -238,7 +240,7 @@ def test_render_floor_under_a_point_lamp_matches_the_analytic_direct_light():
     X, Y = np.meshgrid(c, -c)  # image rows run top (y = +1) to bottom
     d2 = (X - 0.2) ** 2 + (Y - 0.1) ** 2 + 1.0
     footprint = (0.5 / math.pi * 10.0 / d2 * (1.0 / np.sqrt(d2))).reshape(32, k, 32, k)
-    analytic = footprint.mean(axis=(1, 3))
+    analytic = sign * footprint.mean(axis=(1, 3))
     # The lamp is a delta light: the only noise is where in the pixel each of the 64 samples lands, whose
     # standard error is the footprint's spread over sqrt(64). 4.5 standard errors per pixel (1024 pixels).
     se = footprint.std(axis=(1, 3)) / 8.0
@@ -249,8 +251,8 @@ def test_bad_lamps_are_clear_errors():
     scene = core.Scene()
     with pytest.raises(ValueError, match="kind: unknown value 'laser'"):
         scene.add_lamp("laser")
-    with pytest.raises(ValueError, match="intensity must be finite and non-negative"):
-        scene.add_lamp("point", intensity=(-1.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="intensity must be finite"):
+        scene.add_lamp("point", intensity=(math.nan, 0.0, 0.0))
     with pytest.raises(ValueError, match="area lamps need a non-zero size"):
         scene.add_lamp("area", axis_u=(0, 0, 0), radiance=(1, 1, 1), direction=(0, 0, -1))
     with pytest.raises(ValueError, match="must be finite"):

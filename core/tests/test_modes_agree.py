@@ -8,9 +8,11 @@ reproducible. A biased mode (e.g. roulette without reweighting) moves tiles by t
 """
 import numpy as np
 
+import adrrs_core as core
 from adrrs_core.metrics import tile_means, welch_t
-from render_helpers import render_spec
+from render_helpers import make_settings, render_spec
 from scenes import cornell_box
+from scenes.spec import to_core
 
 SEEDS = range(12)
 
@@ -41,3 +43,27 @@ def test_comparison_detects_a_biased_estimator():
     full = tiles_per_seed("none", max_depth=24)
     truncated = tiles_per_seed("none", max_depth=1)
     assert np.abs(welch_t(full, truncated)).max() > 5.0
+
+
+def negative_lamp_tiles(roulette, intensity):
+    """The Cornell box with a lamp of negative intensity above the short block (Cycles subtracts such a
+    lamp): the image has negative contributions that the cache and the pixel estimate see too."""
+    out = []
+    for seed in SEEDS:
+        scene, camera = to_core(cornell_box.build(), 64, 64)
+        scene.add_lamp("point", position=(0.3, 0.3, 0.8), intensity=(intensity,) * 3, radius=0.05)
+        image, stats = core.render(scene, camera, make_settings(samples=16, seed=2000 + seed, roulette=roulette,
+                                                                max_depth=24))
+        assert stats["nonfinite_samples"] == 0
+        out.append(tile_means(image, 8))
+    return np.stack(out)
+
+
+def test_modes_agree_with_a_negative_lamp():
+    classic = negative_lamp_tiles("classic", -0.2)
+    adrrs = negative_lamp_tiles("adrrs", -0.2)
+    t = welch_t(classic, adrrs)
+    assert np.abs(t).max() <= 5.0, f"max |t| = {np.abs(t).max():.2f}"
+    # The lamp subtracts: far darker than the box without it (same statistic, tens of standard errors).
+    assert np.abs(welch_t(classic, tiles_per_seed("classic"))).max() > 5.0
+    assert classic.mean() < 0.95 * tiles_per_seed("classic").mean()

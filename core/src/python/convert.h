@@ -143,6 +143,13 @@ inline Transform read_matrix(nb::handle h, const char* name) {
     return t;
 }
 
+// Lamp colours may be negative: a light of negative strength subtracts light, as in Cycles.
+inline Color read_signed_color(const std::tuple<float, float, float>& c, const char* name) {
+    const Color col(std::get<0>(c), std::get<1>(c), std::get<2>(c));
+    if (!col.is_finite()) throw nb::value_error((std::string(name) + " must be finite").c_str());
+    return col;
+}
+
 inline Color read_color(const std::tuple<float, float, float>& c, const char* name, bool at_most_one) {
     const Color col(std::get<0>(c), std::get<1>(c), std::get<2>(c));
     if (!col.is_finite() || col.r < 0.f || col.g < 0.f || col.b < 0.f)

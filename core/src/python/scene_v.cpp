@@ -152,9 +152,9 @@ void bind_scene(nb::module_& m) {
                 }
                 l.position = vec(position);
                 l.direction = vec(direction);
-                l.intensity = read_color(intensity, "intensity", false);
-                l.radiance = read_color(radiance, "radiance", false);
-                l.irradiance = read_color(irradiance, "irradiance", false);
+                l.intensity = read_signed_color(intensity, "intensity");
+                l.radiance = read_signed_color(radiance, "radiance");
+                l.irradiance = read_signed_color(irradiance, "irradiance");
                 l.radius = radius;
                 l.sphere = sphere;
                 if (!spot_frame.is_none()) {

@@ -88,7 +88,7 @@ class ExportedScene:
     meshes: list = field(default_factory=list)      # ExportedMesh
     instances: list = field(default_factory=list)   # (mesh index, float64 (4, 4) object to world)
     instance_names: list = field(default_factory=list)  # the object each instance places (for messages)
-    instance_visibility: list = field(default_factory=list)  # per instance: dict(holdout, camera, shadow)
+    instance_visibility: list = field(default_factory=list)  # per instance: add_instance's flags
     skipped: list = field(default_factory=list)     # what was left out because it cannot show (not an error)
     lamps: list = field(default_factory=list)       # lights.ExportedLamp
     textures: list = field(default_factory=list)    # ExportedTexture
@@ -273,27 +273,38 @@ def export_meshes(depsgraph, exported: ExportedScene, materials: MaterialTable, 
                 continue
             exported.instances.append((shared[key], matrix))
             exported.instance_names.append(obj.name)
-            exported.instance_visibility.append(_visibility(obj, exported.warnings))
+            exported.instance_visibility.append(_visibility(obj, exported.warnings, materials))
     if memory is not None:
         memory.meshes = kept  # forget objects that are gone
 
 
-_NOT_YET_VISIBILITY = (("visible_diffuse", "diffuse"), ("visible_glossy", "glossy"),
-                       ("visible_transmission", "transmission"))
+_LOBE_VISIBILITY = (("visible_diffuse", "diffuse"), ("visible_glossy", "glossy"),
+                    ("visible_transmission", "transmission"))
 
 
-def _visibility(obj, warnings) -> dict:
-    """Object > Visibility as the core takes it: holdout (a transparent hole where the camera sees it),
-    seen by camera rays, casting shadows. Turning off diffuse/glossy/transmission rays is not supported
-    yet: warned about, once per object."""
-    off = [name for attr, name in _NOT_YET_VISIBILITY if not getattr(obj, attr, True)]
-    if off:
-        message = (f"Object '{obj.name}': hiding it from {', '.join(off)} rays is not supported yet: those rays "
-                   "still see it")
+def _visibility(obj, warnings, materials) -> dict:
+    """Object > Visibility as the core takes it, as Cycles reads it: holdout (a transparent hole where the
+    camera sees it), seen by camera rays, casting shadows, seen by diffuse / glossy / transmission rays.
+    An object that emits light stays visible to the last three (light sampling still finds it): warned."""
+    visibility = {"holdout": bool(getattr(obj, "is_holdout", False)),
+                  "camera": bool(getattr(obj, "visible_camera", True)),
+                  "shadow": bool(getattr(obj, "visible_shadow", True))}
+    off = [name for attr, name in _LOBE_VISIBILITY if not getattr(obj, attr, True)]
+    if off and _emits(obj, materials):
+        message = (f"Object '{obj.name}' emits light: hiding it from {', '.join(off)} rays is not supported "
+                   "for lights: those rays still see it")
         if message not in warnings:
             warnings.append(message)
-    return {"holdout": bool(getattr(obj, "is_holdout", False)), "camera": bool(getattr(obj, "visible_camera", True)),
-            "shadow": bool(getattr(obj, "visible_shadow", True))}
+    else:
+        for name in off:
+            visibility[name] = False
+    return visibility
+
+
+def _emits(obj, materials) -> bool:
+    slots = [s.material for s in obj.material_slots] if len(obj.material_slots) else []
+    table = materials.exported.materials
+    return any(max(table[materials.id_of(m)].emission) > 0.0 for m in slots)
 
 
 def _stable_key(obj, slot_names, textured):

@@ -101,3 +101,9 @@ def test_random_legal_lamp_and_world_values_render(inputs):
     the world's Background strength and colour (NaN included)."""
     for trial in inputs("fuzz_lamps_and_world")["trials"]:
         assert rendered(trial), trial
+
+
+def test_an_emitter_hidden_from_diffuse_rays_stays_visible_with_a_warning(inputs):
+    r = inputs("hidden_emitter")
+    assert rendered(r) and r["mean"] > 0.05, r
+    assert any(w.startswith("Object 'light' emits light") and "diffuse" in w for w in r["warnings"]), r

@@ -1,7 +1,8 @@
 """Object > Visibility against Cycles in each Blender (scripts/visibility_vs_cycles.py): a holdout block
-(RGB and alpha 0 where the camera sees it), a block hidden from the camera, and a block that casts no
-shadow. Statistic as for the other Cycles comparisons (per 8x8 tile |t| <= 5, means within 1%), on RGB and
-also on alpha, where a holdout shows."""
+(RGB and alpha 0 where the camera sees it), a block hidden from the camera, a block that casts no
+shadow, a block hidden from diffuse rays, and a black block a floor mirror does not show (hidden from
+glossy rays). Statistic as for the other Cycles comparisons (per 8x8 tile |t| <= 5, means within 1%), on
+RGB and also on alpha, where a holdout shows."""
 import numpy as np
 import pytest
 
@@ -11,7 +12,7 @@ from blender_helpers import assert_matches_cycles, run_blender_binary, run_bpy_m
 RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 
 
-@pytest.mark.parametrize("case", ["holdout_camera", "shadow"])
+@pytest.mark.parametrize("case", ["holdout_camera", "shadow", "diffuse", "glossy"])
 @pytest.mark.parametrize("runner", sorted(RUNNERS))
 def test_visibility_matches_cycles(runner, case, tmp_path):
     def render(renderer, samples, seed):

@@ -238,6 +238,16 @@ def udim_on_disk(tmp):
 
 
 @check
+def hidden_emitter(tmp):
+    """The Cornell box's emissive quad hidden from diffuse rays: kept visible to them, with a warning."""
+    enable_addon(prefer_installed=False)
+    scene = cornell(16, 16, 2)
+    bpy.data.objects["light"].visible_diffuse = False
+    last, error, _ = render(scene)
+    return outcome(last, error)
+
+
+@check
 def hair(tmp):
     """A hair Curves object: not rendered yet, with a warning naming it."""
     enable_addon(prefer_installed=False)

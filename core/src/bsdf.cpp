@@ -435,6 +435,7 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
     if (!(pdf > 0.f) || f.is_black()) return out;
     out.wi = frame_.to_world(wi);
     out.transmitted = dot(wi, ng_local_) < 0.f;
+    out.diffuse = l.kind == LobeKind::Diffuse || l.kind == LobeKind::DisneyDiffuse;
     out.pdf = pdf;
     out.weight = f / pdf;
     return out;

@@ -62,6 +62,7 @@ struct BsdfSample {
     float pdf = 0.f;  // solid-angle pdf of the mixture (0 for delta lobes)
     bool delta = false;
     bool transmitted = false;  // wi is on the other side of the geometric normal
+    bool diffuse = false;  // from a diffuse lobe: a "diffuse ray" for Object > Visibility (else glossy)
     bool valid() const { return !weight.is_black(); }
 };
 

@@ -15,6 +15,7 @@ struct PathTracer::Vertex {
     float bsdf_pdf = 0.f;  // solid-angle pdf this ray was sampled with (for MIS at emitters it hits)
     Vec3 prev_p;  // the scattering point it left (not the offset origin: MIS needs NEE's geometry)
     bool specular = false;  // sampled from a delta lobe: emitters it hits get no MIS weight (NEE cannot)
+    uint8_t hidden_by = kInstanceCameraHidden;  // the InstanceFlags bit of instances this ray passes through
 };
 
 namespace {
@@ -26,15 +27,16 @@ float beyond(float t) { return t + std::max(1e-6f * t, 1e-30f); }
 }  // namespace
 
 bool PathTracer::intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c,
-                           bool camera_ray) const {
+                           uint8_t hidden_by) const {
     ++c.rays;
     if (recorder_) recorder_->record(o, d, tnear, tfar, false);
-    if (!camera_ray || !(scene_.any_instance_flags() & kInstanceCameraHidden))
-        return scene_.accel().intersect(o, d, tnear, tfar, hit);
+    if (!(scene_.any_instance_flags() & hidden_by)) return scene_.accel().intersect(o, d, tnear, tfar, hit);
+    const bool emitters_stay = hidden_by != kInstanceCameraHidden;
     for (int i = 0; i < kMaxPassThrough; ++i) {
         hit = RayHit();
         if (!scene_.accel().intersect(o, d, tnear, tfar, hit)) return false;
-        if (!(scene_.instance_flags(hit.instance) & kInstanceCameraHidden)) return true;
+        if (!(scene_.instance_flags(hit.instance) & hidden_by)) return true;
+        if (emitters_stay && scene_.hit_emits(hit)) return true;
         tnear = beyond(hit.t);
     }
     return false;
@@ -233,7 +235,7 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
 // Returns the radiance arriving along v.dir (not multiplied by v.weight).
 Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleContext& adj) const {
     RayHit hit;
-    const bool found = intersect(v.origin, v.dir, v.tnear, v.tfar, hit, c, v.depth == 0);
+    const bool found = intersect(v.origin, v.dir, v.tnear, v.tfar, hit, c, v.hidden_by);
     // Lamps are invisible to camera rays (as in Cycles by default) and seen by every later ray.
     const Color lamps =
         (v.depth > 0 && !scene_.hittable_lamps().empty()) ? lamps_along(v, found ? hit.t : kInfinity) : Color(0.f);
@@ -307,6 +309,9 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         next.bsdf_pdf = bs.pdf;
         next.specular = bs.delta;
         next.prev_p = s.p;
+        next.hidden_by = bs.transmitted ? kInstanceTransmissionHidden
+                         : bs.diffuse   ? kInstanceDiffuseHidden
+                                        : kInstanceGlossyHidden;
         continuation += bs.weight * radiance(next, rng, c, adj);
     }
     continuation = continuation / q;

@@ -132,9 +132,10 @@ private:
     Color radiance(const Vertex& from, Rng& rng, PathCounters& c, SampleContext& adj) const;
     float continuation_factor(const Bsdf& bsdf, const CachePoint* where, Color weight, uint32_t depth, Rng& rng,
                               PathCounters& c, SampleContext& adj, uint32_t& copies) const;
-    // camera_ray: instances hidden from the camera are passed through.
-    bool intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c,
-                   bool camera_ray = false) const;
+    // Instances with flag `hidden_by` (kInstanceCameraHidden for camera rays, the lobe's flag for
+    // scattered rays) are passed through; emitting surfaces never are for scattered rays (the kinds of
+    // ray they hide from would still meet their light through light sampling).
+    bool intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c, uint8_t hidden_by) const;
     bool occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters& c) const;
     Color next_event(const SurfaceHit& s, const Bsdf& bsdf, Rng& rng, PathCounters& c) const;
     Color environment_event(const SurfaceHit& s, const Bsdf& bsdf, float pmf, float u1, float u2,

@@ -20,7 +20,8 @@ uint32_t Scene::add_instance(uint32_t mesh, const Transform& to_world, uint8_t f
     if (!std::isfinite(det) || std::fabs(det) < 1e-30f)
         throw std::invalid_argument("add_instance: transform is singular (determinant " + std::to_string(det) +
                                     "); a zero scale flattens the object");
-    if (flags & ~uint8_t(kInstanceHoldout | kInstanceCameraHidden | kInstanceShadowHidden))
+    if (flags & ~uint8_t(kInstanceHoldout | kInstanceCameraHidden | kInstanceShadowHidden | kInstanceDiffuseHidden |
+                         kInstanceGlossyHidden | kInstanceTransmissionHidden))
         throw std::invalid_argument("add_instance: unknown flags " + std::to_string(flags));
     instances_.push_back({mesh, to_world, to_world.normal_matrix(), flags});
     compiled_.reset();

@@ -67,6 +67,12 @@ enum InstanceFlags : uint8_t {
     kInstanceHoldout = 1,  // camera rays that hit it leave the pixel black and transparent (alpha 0)
     kInstanceCameraHidden = 2,  // camera rays pass through it
     kInstanceShadowHidden = 4,  // shadow rays pass through it (it casts no shadow)
+    // Rays scattered by a diffuse lobe, by a glossy lobe (reflection), or through the surface (refraction)
+    // pass through it. Only for instances that emit nothing: light sampling cannot leave such a light out
+    // for one kind of lobe, so the add-on keeps emitters visible (and warns).
+    kInstanceDiffuseHidden = 8,
+    kInstanceGlossyHidden = 16,
+    kInstanceTransmissionHidden = 32,
 };
 
 struct Instance {
@@ -201,6 +207,11 @@ public:
     bool reflective() const { return reflective_; }
 
     uint8_t instance_flags(uint32_t instance) const { return geometry_->instances[instance].flags; }
+    // Whether the triangle a ray hit has an emitting material.
+    bool hit_emits(const RayHit& hit) const {
+        const Mesh& mesh = geometry_->meshes[geometry_->instances[hit.instance].mesh];
+        return materials_[mesh.material_ids[hit.triangle]].emits();
+    }
     uint8_t any_instance_flags() const { return geometry_->any_flags; }
 
     // World-space hit record for `hit`; `ray_dir` orients the normals towards the ray's origin.

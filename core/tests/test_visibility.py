@@ -95,3 +95,107 @@ def test_shadow_hidden_occluder_casts_no_shadow():
 def test_unknown_or_default_flags():
     scene, _ = emitter_scene()
     assert scene.add_instance(0, np.eye(4), holdout=False, camera=True, shadow=True) == 1
+
+
+def test_diffuse_hidden_plate_is_passed_by_diffuse_rays():
+    """The Cornell box (all diffuse) with a plate under its light, hidden from camera and shadow rays:
+    diffuse bounces still meet it and the room darkens, unless it is hidden from diffuse rays too; hiding
+    it from glossy rays only changes nothing (no glossy lobe here). Exact up to BVH ties, as above."""
+    spec = cornell_box.build()
+    settings = make_settings(samples=8, roulette="classic", seed=4, max_depth=6)
+
+    def scene_with(blocker):
+        scene, camera = to_core(spec, 24, 24)
+        if blocker is not None:  # black: what bounces meet there is darkness
+            black = scene.add_material("diffuse", albedo=(0.0, 0.0, 0.0), name="black")
+            plate = quad([(-0.6, -0.6, 1.7), (0.6, -0.6, 1.7), (0.6, 0.6, 1.7), (-0.6, 0.6, 1.7)], black, "plate")
+            scene.add_instance(scene.add_mesh(plate.positions, plate.triangles, plate.material_ids), np.eye(4),
+                               camera=False, shadow=False, **blocker)
+        return scene, camera
+    reference, _ = core.render(*scene_with(None), settings)
+    seen, _ = core.render(*scene_with({}), settings)
+    glossy_hidden, _ = core.render(*scene_with({"glossy": False, "transmission": False}), settings)
+    diffuse_hidden, _ = core.render(*scene_with({"diffuse": False}), settings)
+    assert seen[..., :3].mean() < 0.95 * reference[..., :3].mean()  # bounces meet the plate
+    assert np.array_equal(glossy_hidden, seen)
+    differs = np.abs(diffuse_hidden - reference).max(axis=2) > 0.0
+    assert differs.mean() < 0.05 and np.abs(diffuse_hidden - reference).max() < 1e-3 * reference.max()
+
+
+def mirror_scene(occluder=None, closure=None):
+    """A camera looks at a surface (a perfect mirror by default) that shows an emitter behind the camera;
+    a small black quad between them, hidden from the camera, with the given flags."""
+    scene = core.Scene()
+    scene.add_material("emission", emission=(2.0, 1.0, 0.5), name="lamp")
+    scene.add_material("diffuse", albedo=(0.0, 0.0, 0.0), name="black")
+    closure = closure or {"type": "glossy", "color": (1.0, 1.0, 1.0), "roughness": 0.0}
+    scene.add_material("surface", closures=[closure], name="surface")
+    lamp = quad([(-3, -6, -3), (-3, -6, 3), (3, -6, 3), (3, -6, -3)], 0, "lamp")  # faces +y
+    scene.add_instance(scene.add_mesh(lamp.positions, lamp.triangles, lamp.material_ids), np.eye(4))
+    mirror = quad([(-2, 0, -2), (2, 0, -2), (2, 0, 2), (-2, 0, 2)], 2, "mirror")
+    scene.add_instance(scene.add_mesh(mirror.positions, mirror.triangles, mirror.material_ids), np.eye(4))
+    if occluder is not None:
+        block = quad([(-0.4, -2, -0.4), (0.4, -2, -0.4), (0.4, -2, 0.4), (-0.4, -2, 0.4)], 1, "block")
+        scene.add_instance(scene.add_mesh(block.positions, block.triangles, block.material_ids), np.eye(4),
+                           camera=False, **occluder)
+    camera = core.Camera()
+    from scenes.spec import look_at
+    camera.matrix = look_at((0.0, -4.0, 0.0), (0.0, 0.0, 0.0))
+    camera.width = camera.height = 24
+    return scene, camera
+
+
+def test_glossy_hidden_occluder_is_not_seen_in_a_mirror():
+    settings = make_settings(samples=4, roulette="classic", seed=1, max_depth=4)
+    reference, _ = core.render(*mirror_scene(), settings)
+    seen, _ = core.render(*mirror_scene({}), settings)
+    diffuse_hidden, _ = core.render(*mirror_scene({"diffuse": False, "transmission": False}), settings)
+    glossy_hidden, _ = core.render(*mirror_scene({"glossy": False}), settings)
+    assert (seen[..., :3].sum(axis=2) < 0.5 * reference[..., :3].sum(axis=2)).mean() > 0.02  # its reflection
+    assert np.array_equal(diffuse_hidden, seen)
+    assert np.array_equal(glossy_hidden, reference)
+
+
+def test_transmission_hidden_occluder_is_not_seen_through_glass():
+    glass = {"type": "glass", "color": (1.0, 1.0, 1.0), "roughness": 0.0, "ior": 1.5}
+    settings = make_settings(samples=16, roulette="classic", seed=3, max_depth=6)
+    # The camera looks through a glass sheet at the emitter; the black quad behind the sheet.
+    def through_glass(occluder=None):
+        scene = core.Scene()
+        scene.add_material("emission", emission=(2.0, 1.0, 0.5), name="lamp")
+        scene.add_material("diffuse", albedo=(0.0, 0.0, 0.0), name="black")
+        scene.add_material("surface", closures=[glass], name="glass")
+        lamp = quad([(-3, 2, -3), (3, 2, -3), (3, 2, 3), (-3, 2, 3)], 0, "lamp")  # faces -y
+        scene.add_instance(scene.add_mesh(lamp.positions, lamp.triangles, lamp.material_ids), np.eye(4))
+        sheet = quad([(-3, -2, -3), (3, -2, -3), (3, -2, 3), (-3, -2, 3)], 2, "sheet")
+        scene.add_instance(scene.add_mesh(sheet.positions, sheet.triangles, sheet.material_ids), np.eye(4))
+        if occluder is not None:
+            block = quad([(-0.4, 0, -0.4), (0.4, 0, -0.4), (0.4, 0, 0.4), (-0.4, 0, 0.4)], 1, "block")
+            scene.add_instance(scene.add_mesh(block.positions, block.triangles, block.material_ids), np.eye(4),
+                               camera=False, **occluder)
+        camera = core.Camera()
+        from scenes.spec import look_at
+        camera.matrix = look_at((0.0, -4.0, 0.0), (0.0, 0.0, 0.0))
+        camera.width = camera.height = 24
+        return scene, camera
+    reference, _ = core.render(*through_glass(), settings)
+    seen, _ = core.render(*through_glass({}), settings)
+    glossy_hidden, _ = core.render(*through_glass({"glossy": False, "diffuse": False}), settings)
+    hidden, _ = core.render(*through_glass({"transmission": False}), settings)
+    assert (seen[..., :3].sum(axis=2) < 0.5 * reference[..., :3].sum(axis=2)).mean() > 0.02
+    assert np.array_equal(glossy_hidden, seen)
+    assert np.array_equal(hidden, reference)
+
+
+def test_emitters_stay_visible_to_scattered_rays():
+    """An emitting quad hidden from glossy rays is still seen in the mirror: light sampling would still
+    find it, so leaving it out of BSDF rays alone would bias the MIS weighting."""
+    settings = make_settings(samples=4, roulette="classic", seed=1, max_depth=4)
+    reference, _ = core.render(*mirror_scene(), settings)
+    scene, camera = mirror_scene()
+    scene.add_material("emission", emission=(0.0, 5.0, 0.0), name="green")
+    block = quad([(-0.4, -2, -0.4), (0.4, -2, -0.4), (0.4, -2, 0.4), (-0.4, -2, 0.4)], 3, "green_block")
+    scene.add_instance(scene.add_mesh(block.positions, block.triangles, block.material_ids), np.eye(4),
+                       camera=False, glossy=False)
+    image, _ = core.render(scene, camera, settings)
+    assert (image[..., 1] > reference[..., 1] + 1.0).mean() > 0.02

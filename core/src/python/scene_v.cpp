@@ -48,15 +48,21 @@ void bind_scene(nb::module_& m) {
             "Add a mesh in object space; returns its id. It is not visible until instanced.")
         .def(
             "add_instance",
-            [](Scene& s, uint32_t mesh, nb::handle transform, bool holdout, bool camera, bool shadow) {
+            [](Scene& s, uint32_t mesh, nb::handle transform, bool holdout, bool camera, bool shadow, bool diffuse,
+               bool glossy, bool transmission) {
                 const uint8_t flags = (holdout ? kInstanceHoldout : 0) | (camera ? 0 : kInstanceCameraHidden) |
-                                      (shadow ? 0 : kInstanceShadowHidden);
+                                      (shadow ? 0 : kInstanceShadowHidden) | (diffuse ? 0 : kInstanceDiffuseHidden) |
+                                      (glossy ? 0 : kInstanceGlossyHidden) |
+                                      (transmission ? 0 : kInstanceTransmissionHidden);
                 return s.add_instance(mesh, read_matrix(transform, "transform"), flags);
             },
             nb::arg("mesh"), nb::arg("transform"), nb::arg("holdout") = false, nb::arg("camera") = true,
-            nb::arg("shadow") = true,
+            nb::arg("shadow") = true, nb::arg("diffuse") = true, nb::arg("glossy") = true,
+            nb::arg("transmission") = true,
             "Place mesh `mesh` with a 4x4 object-to-world matrix; returns its id. holdout: camera rays that hit "
-            "it leave the pixel black with alpha 0; camera/shadow False: those rays pass through it.")
+            "it leave the pixel black with alpha 0; camera/shadow False: those rays pass through it; "
+            "diffuse/glossy/transmission False: rays scattered by a diffuse lobe, a glossy reflection or a "
+            "refraction pass through it (for instances that emit nothing).")
         .def(
             "add_material",
             [](Scene& s, const std::string& kind, std::tuple<float, float, float> albedo,

@@ -324,12 +324,14 @@ def screenshots(args):
     with step("GUI session (blender_tests/test_gui.py)"):
         run([VENV_PYTHON, "-m", "pytest", "blender_tests/test_gui.py", "-q", "-k", "not panels_hold"], cwd=ROOT,
             env=env)
-    from PIL import Image  # comes with matplotlib
+    # Pillow comes with matplotlib in .venv (this script runs on the system Python, which lacks it).
+    convert = ("import sys\nfrom PIL import Image\n"
+               "source, target, factor = sys.argv[1], sys.argv[2], int(sys.argv[3])\n"
+               "image = Image.open(source).convert('RGB')\n"
+               "image = image.reduce(factor) if factor > 1 else image  # box-averaged: the README stays small\n"
+               "image.save(target, optimize=True)\n")
     for name, (target, factor) in SCREENSHOTS.items():
-        image = Image.open(shots / name).convert("RGB")
-        if factor > 1:
-            image = image.reduce(factor)  # box-averaged: the README page stays small
-        image.save(ROOT / "docs" / target, optimize=True)
+        run([VENV_PYTHON, "-c", convert, shots / name, ROOT / "docs" / target, str(factor)], cwd=ROOT)
         print(f"[build.py] docs/{target} <- {shots / name}")
 
 

@@ -5,7 +5,7 @@ field of the core's ``RenderSettings`` (``core_settings_values`` below; ``viewpo
 viewport's ``samples``).
 """
 import bpy
-from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty
 
 RR_MODES = (
     ("NONE", "None", "No Russian roulette: paths end only at the maximum depth (slow, the baseline)"),
@@ -46,6 +46,10 @@ class ADRRSRenderSettings(bpy.types.PropertyGroup):
         name="Window Width", default=5.0, min=1.0001, max=1e9, soft_min=1.5, soft_max=50.0,
         description="Width s of the weight window: paths whose expected contribution is within a factor of s "
                     "around the pixel value pass unchanged; below are rouletted, above are split")
+    use_guiding: BoolProperty(
+        name="Path Guiding", default=False,
+        description="Learn where light comes from during training and send half of the scattered rays "
+                    "there (works with every roulette mode; the image stays the same on average)")
     training_budget: FloatProperty(
         name="Training Budget", default=0.15, min=0.01, max=1.0, subtype="FACTOR",
         description="Share of the samples (and of the time limit) spent training the radiance cache. "
@@ -85,6 +89,7 @@ def core_settings_values(props, render) -> dict:
         "cache_resolution": int(props.cache_resolution),
         "window_width": float(props.window_width),
         "training_fraction": float(props.training_budget),
+        "guiding": bool(props.use_guiding),
         "seed": int(props.seed),
         "pixel_filter": props.pixel_filter.lower(),
         "filter_width": float(props.filter_width) if props.pixel_filter != "BOX" else 1.0,

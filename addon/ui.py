@@ -51,6 +51,9 @@ class ADRRS_PT_roulette(ADRRSPanel, bpy.types.Panel):
         col = layout.column()
         col.active = props.rr_mode == "ADRRS"
         col.prop(props, "window_width")
+        layout.prop(props, "use_guiding")
+        col = layout.column()
+        col.active = props.rr_mode == "ADRRS" or props.use_guiding  # both learn in the training passes
         col.prop(props, "training_budget", text="Training")
 
 

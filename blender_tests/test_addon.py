@@ -49,6 +49,7 @@ def test_settings_survive_save_and_load(blender):
     assert s["roulette"] == "classic" and s["max_depth"] == 9 and s["cache_resolution"] == 123
     assert s["window_width"] == 2.5 and s["seed"] == 42 and s["pixel_filter"] == "blackman_harris"
     assert s["max_split"] == 4.0 and s["max_tree_copies"] == 50
+    assert s["guiding"] is True and r["guided_samples"] > 0  # classic roulette with path guiding
 
 
 def test_cancel_stops_within_a_second_and_keeps_a_complete_image(blender):

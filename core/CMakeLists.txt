@@ -28,6 +28,7 @@ nanobind_add_module(_core NB_STATIC ${ADRRS_STRIP}
   src/embree_adapter.cpp
   src/environment.cpp
   src/film.cpp
+  src/guiding_field.cpp
   src/lamp.cpp
   src/texture.cpp
   src/path_tracer.cpp

@@ -38,6 +38,7 @@ def parse(argv):
     parser.add_argument("--rr", choices=sorted(RR), help="roulette mode")
     parser.add_argument("--cache-resolution", type=int)
     parser.add_argument("--window-width", type=float)
+    parser.add_argument("--guiding", choices=("on", "off"), help="path guiding")
     parser.add_argument("--max-depth", type=int)
     parser.add_argument("--seed", type=int)
     parser.add_argument("--threads", type=int, help="render threads (0: all cores)")
@@ -82,6 +83,8 @@ def apply_settings(scene, args):
         props.cache_resolution = args.cache_resolution
     if args.window_width is not None:
         props.window_width = args.window_width
+    if args.guiding is not None:
+        props.use_guiding = args.guiding == "on"
     if args.max_depth is not None:
         props.max_depth = args.max_depth
     if args.seed is not None:

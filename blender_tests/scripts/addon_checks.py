@@ -119,7 +119,7 @@ def roundtrip(tmp):
     values = {"samples": 77, "time_limit": 12.5, "max_depth": 9, "rr_mode": "CLASSIC", "cache_resolution": 123,
               "window_width": 2.5, "training_budget": 0.3, "seed": 42, "max_split": 4.0, "min_survival": 0.1,
               "max_tree_copies": 50, "pixel_filter": "BLACKMAN_HARRIS", "filter_width": 2.0,
-              "cache_max_megabytes": 64.0}
+              "cache_max_megabytes": 64.0, "use_guiding": True}
     for k, v in values.items():
         setattr(scene.adrrs, k, v)
     path = os.path.join(tmp, "roundtrip.blend")
@@ -131,7 +131,8 @@ def roundtrip(tmp):
     loaded.adrrs.samples, loaded.adrrs.time_limit = 2, 0.0
     last, error, _ = render(loaded)
     return {"saved": values, "loaded": back, "engine": loaded.render.engine, "error": error,
-            "settings": last["settings"] if last else None}
+            "settings": last["settings"] if last else None,
+            "guided_samples": last["stats"].get("guided_samples") if last else None}
 
 
 @check

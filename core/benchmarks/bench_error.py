@@ -1,6 +1,6 @@
 """Run time against error: for each benchmark scene, renders at several equal wall-time budgets with
-roulette none / classic / adrrs (training included in the time) and with Cycles in the bpy module on the
-same scene, each against a long reference render.
+roulette none / classic / adrrs, classic and adrrs with path guiding (training included in the time),
+and with Cycles in the bpy module on the same scene, each against a long reference render.
 
 Reference: the mean of a long classic and a long adrrs render with independent seeds (their difference
 also estimates the reference's own error), cached in bench/ under a key of the scene, its resolution and
@@ -33,7 +33,8 @@ import adrrs_core as core
 from adrrs_core.metrics import rel_mse
 from bench_common import ROOT, SCENES, engine_digest, reference, render_core, render_cycles
 
-MODES = ("none", "classic", "adrrs", "cycles")
+# A "+guiding" suffix adds path guiding to a roulette mode.
+MODES = ("none", "classic", "adrrs", "classic+guiding", "adrrs+guiding", "cycles")
 
 
 def mean_abs_rel_error(image, reference, epsilon=0.01):
@@ -104,7 +105,9 @@ def main(argv=None) -> int:
                             image, seconds = render_cycles(scene_name, budget, seed + 1, Path(tmp))
                             spp = None
                         else:
-                            image, stats = render_core(scene_name, mode, budget, seed)
+                            roulette, _, extra = mode.partition("+")
+                            image, stats = render_core(scene_name, roulette, budget, seed,
+                                                       guiding=extra == "guiding")
                             seconds, spp = stats["seconds"], stats["samples_per_pixel"]
                         run = {"rel_mse": rel_mse(image, ref),
                                "rel_mse_drop_0.1%": rel_mse(image, ref, drop_worst=0.001),
@@ -124,10 +127,10 @@ def main(argv=None) -> int:
             # Ratios at the largest budget (efficiency: higher is better).
             last = {m: p[-1]["efficiency"]["mean"] for m, p in methods.items()}
             ratios = {}
-            if "adrrs" in last:
-                for other in ("cycles", "classic", "none"):
-                    if other in last:
-                        ratios[f"adrrs_over_{other}"] = last["adrrs"] / last[other]
+            for best in ("adrrs", "adrrs+guiding"):
+                for other in ("cycles", "classic", "none", "adrrs", "classic+guiding"):
+                    if best in last and other in last and other != best:
+                        ratios[f"{best}_over_{other}"] = last[best] / last[other]
             results["scenes"][scene_name] = {"reference_rel_mse_estimate": ref_error, "methods": methods,
                                              "efficiency_ratios_at_largest_budget": ratios}
     (args.out / "results.json").write_text(json.dumps(results, indent=1))

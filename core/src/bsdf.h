@@ -82,6 +82,12 @@ public:
     bool empty() const { return n_ == 0; }
     bool has_non_delta() const { return non_delta_ > 0; }
     bool all_delta() const { return n_ > 0 && non_delta_ == 0; }
+    bool no_delta() const { return n_ > 0 && non_delta_ == n_; }  // every lobe has a density: guidable
+    bool has_diffuse() const {
+        for (int i = 0; i < n_; ++i)
+            if (lobes()[i].kind == LobeKind::Diffuse || lobes()[i].kind == LobeKind::DisneyDiffuse) return true;
+        return false;
+    }
     // An estimate of the fraction of light it reflects or transmits per channel (the lobes' weights
     // times their albedos): what classic roulette multiplies the path weight by.
     Color albedo_estimate() const { return albedo_; }

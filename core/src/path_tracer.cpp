@@ -66,15 +66,16 @@ Vec3 leave(const SurfaceHit& s, Vec3 wi) {
 }
 }  // namespace
 
-Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, Rng& rng, PathCounters& c) const {
+Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, Rng& rng,
+                             PathCounters& c) const {
     float pmf = 0.f;
     const float u_pick = rng.uniform();
     const float u1 = rng.uniform(), u2 = rng.uniform();
     const size_t pick = scene_.light_distribution().sample(u_pick, pmf);
     if (!(pmf > 0.f)) return Color(0.f);
-    if (pick == scene_.environment_light()) return environment_event(s, bsdf, pmf, u1, u2, c);
+    if (pick == scene_.environment_light()) return environment_event(s, bsdf, density, pmf, u1, u2, c);
     if (pick >= scene_.emitters().size())
-        return lamp_event(s, bsdf, scene_.lamps()[pick - scene_.emitters().size()], pmf, u1, u2, c);
+        return lamp_event(s, bsdf, density, scene_.lamps()[pick - scene_.emitters().size()], pmf, u1, u2, c);
     const Emitter& e = scene_.emitters()[pick];
     float b1, b2;
     sample_uniform_triangle(u1, u2, b1, b2);
@@ -89,6 +90,7 @@ Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, Rng& rng, Pa
     float pdf_bsdf = 0.f;
     const Color f = bsdf.eval(wi, pdf_bsdf);
     if (f.is_black()) return Color(0.f);
+    pdf_bsdf = density(wi, pdf_bsdf);
 
     const float pdf_light = scene_.light_pdf(e.radiance, dist2, cos_light);
     const Color contribution = f * e.radiance * (power_heuristic(pdf_light, pdf_bsdf) / pdf_light);
@@ -103,12 +105,13 @@ Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, Rng& rng, Pa
 
 // Lamps with a size are also hit by BSDF rays (lamps_along): MIS between the two; delta lamps (and the
 // inside of a sphere lamp, which BSDF rays do not see) are NEE's alone.
-Color PathTracer::lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const Lamp& lamp, float pmf, float u1, float u2,
-                             PathCounters& c) const {
+Color PathTracer::lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, const Lamp& lamp,
+                             float pmf, float u1, float u2, PathCounters& c) const {
     const LampSample ls = sample_lamp(lamp, s.p, s.ns, u1, u2);
     if (!ls.valid()) return Color(0.f);
     float pdf_bsdf = 0.f;
     const Color f = bsdf.eval(ls.wi, pdf_bsdf);
+    pdf_bsdf = density(ls.wi, pdf_bsdf);
     const bool hittable = lamp_has_area(lamp) && std::isfinite(ls.pdf) &&
                           !(lamp.kind == LampKind::Point && lamp.sphere && length(lamp.position - s.p) <= lamp.radius);
     const float w = hittable ? power_heuristic(pmf * ls.pdf, pdf_bsdf) : 1.f;
@@ -122,8 +125,8 @@ Color PathTracer::lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const Lamp& 
 }
 
 // The environment map is sampled by next-event estimation and reached by BSDF rays: MIS between them.
-Color PathTracer::environment_event(const SurfaceHit& s, const Bsdf& bsdf, float pmf, float u1, float u2,
-                                    PathCounters& c) const {
+Color PathTracer::environment_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, float pmf,
+                                    float u1, float u2, PathCounters& c) const {
     Vec3 wi;
     Color li;
     float pdf_env = 0.f;
@@ -131,6 +134,7 @@ Color PathTracer::environment_event(const SurfaceHit& s, const Bsdf& bsdf, float
     if (li.is_black()) return Color(0.f);
     float pdf_bsdf = 0.f;
     const Color f = bsdf.eval(wi, pdf_bsdf);
+    pdf_bsdf = density(wi, pdf_bsdf);
     const float pdf_light = pmf * pdf_env;
     const Color contribution = f * li * (power_heuristic(pdf_light, pdf_bsdf) / pdf_light);
     if (contribution.is_black()) return Color(0.f);
@@ -280,9 +284,19 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     const Bsdf bsdf(m.closures, scene_.textures(), s.u, s.v, s.ns, s.ng, -v.dir, s.front);
     if (bsdf.empty()) return out;
 
+    // Path guiding at vertices whose every lobe has a density (a delta lobe has none to mix with).
+    ScatterDensity density;
+    if (adj.guide && bsdf.no_delta()) {
+        density.guide = adj.guide->sampling_at(s.p, guiding_side(s.ng));
+        density.fraction = settings_.guiding_fraction;
+        density.mirrored = settings_.guiding_poison;
+        if (density.guide) ++c.guided_vertices;
+    }
+    const bool learns_guiding = adj.guide_records && bsdf.no_delta();
+
     // ---- Emitter sampling (delta lobes cannot be reached by it) ----
     if (scene_.has_lights() && bsdf.has_non_delta()) {
-        const Color direct = next_event(s, bsdf, rng, c);
+        const Color direct = next_event(s, bsdf, density, rng, c);
         const double e = double((v.weight * direct).mean());
         if (std::isfinite(e)) (v.depth == 0 ? c.direct_light : c.indirect_light) += e;
         out += direct;
@@ -299,8 +313,27 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     Color continuation(0.f);
     for (uint32_t i = 0; i < copies; ++i) {
         const float u_lobe = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform();
-        const BsdfSample bs = bsdf.sample(u_lobe, u1, u2);
-        if (!bs.valid()) continue;  // below the surface, or a lobe that sends nothing there
+        BsdfSample bs;
+        if (density.guide && rng.uniform() < density.fraction) {
+            // A direction from the guide; its weight is f cos over the mixture density.
+            ++c.guided_samples;
+            bs.wi = density.sample_guide(rng);
+            float pdf_bsdf = 0.f;
+            const Color f = bsdf.eval(bs.wi, pdf_bsdf);
+            bs.pdf = density(bs.wi, pdf_bsdf);
+            if (f.is_black() || !(bs.pdf > 0.f)) continue;  // where the BSDF sends nothing
+            bs.weight = f / bs.pdf;
+            bs.transmitted = dot(bs.wi, s.ng) < 0.f;
+            bs.diffuse = bsdf.has_diffuse();
+        } else {
+            bs = bsdf.sample(u_lobe, u1, u2);
+            if (!bs.valid()) continue;  // below the surface, or a lobe that sends nothing there
+            if (density.guide) {  // the same direction under the mixture density
+                const float pdf = density(bs.wi, bs.pdf);
+                bs.weight = bs.weight * (bs.pdf / pdf);
+                bs.pdf = pdf;
+            }
+        }
         Vertex next;
         next.origin = offset_ray_origin(s.p, bs.transmitted ? -s.ng : s.ng, s.ray_epsilon);
         next.dir = bs.wi;
@@ -312,7 +345,9 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         next.hidden_by = bs.transmitted ? kInstanceTransmissionHidden
                          : bs.diffuse   ? kInstanceDiffuseHidden
                                         : kInstanceGlossyHidden;
-        continuation += bs.weight * radiance(next, rng, c, adj);
+        const Color incident = radiance(next, rng, c, adj);
+        continuation += bs.weight * incident;
+        if (learns_guiding) adj.guide_records->push_back({s.p, bs.wi, incident.mean(), bs.pdf, guiding_side(s.ng)});
     }
     continuation = continuation / q;
     // Training: what the continuation from s brought back towards the previous vertex, zeros included.

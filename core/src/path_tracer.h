@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "camera.h"
+#include "guiding_field.h"
 #include "radiance_cache.h"
 #include "render_settings.h"
 #include "rng.h"
@@ -26,31 +27,33 @@ namespace adrrs {
 // Every counter the tracer keeps, once: X(type, field, initial value, how per-thread counts combine
 // (sum | max | min), the statistics dict it appears in ("" = top level, "adrrs"), its key there). The
 // struct, its merge and RenderSession.stats() in Python are all generated from this list.
-#define ADRRS_PATH_COUNTERS(X)                                                                           \
-    X(uint64_t, paths, 0, sum, "", "paths")                                                              \
-    X(uint64_t, rays, 0, sum, "", "rays")                                                                \
-    X(uint64_t, shadow_rays, 0, sum, "", "shadow_rays")                                                  \
-    X(uint64_t, nonfinite_samples, 0, sum, "", "nonfinite_samples")                                      \
-    /* Light reaching the camera (path weight x radiance, mean RGB) after one bounce off the primary  */ \
-    /* hit (direct) and after more (indirect): what decides whether training is worth its passes.     */ \
-    X(double, direct_light, 0.0, sum, "", "direct_light")                                                \
-    X(double, indirect_light, 0.0, sum, "", "indirect_light")                                            \
-    X(uint64_t, rouletted, 0, sum, "", "rouletted") /* paths ended by roulette (any mode) */             \
-    X(uint64_t, adjoint_decisions, 0, sum, "adrrs", "decisions") /* vertices the window decided at */    \
-    X(uint64_t, coarse_decisions, 0, sum, "adrrs", "coarse_decisions") /* ...by a coarser cache level */ \
-    X(uint64_t, fallbacks, 0, sum, "adrrs", "fallbacks") /* past the primary hit, cache or I unusable */ \
-    X(uint64_t, delta_vertices, 0, sum, "adrrs", "delta_vertices") /* delta lobes only: classic RR */    \
-    X(uint64_t, window_roulettes, 0, sum, "adrrs", "window_roulettes") /* decisions that rouletted */    \
-    X(uint64_t, window_kills, 0, sum, "adrrs", "window_kills") /* ...and ended the path */               \
-    X(uint64_t, split_events, 0, sum, "adrrs", "split_events") /* vertices that split */                 \
-    X(uint64_t, split_copies, 0, sum, "adrrs", "split_copies") /* extra copies they made */              \
-    X(uint64_t, survival_cap_hits, 0, sum, "adrrs", "survival_cap_hits")                                 \
-    X(uint64_t, split_cap_hits, 0, sum, "adrrs", "split_cap_hits")                                       \
-    X(uint64_t, tree_cap_hits, 0, sum, "adrrs", "tree_cap_hits")                                         \
-    X(uint64_t, largest_tree, 1, max, "adrrs", "largest_tree") /* most paths in one sample's tree */     \
-    X(float, min_survival_probability, 1.f, min, "adrrs", "min_survival_probability")                    \
-    X(float, max_survival_probability, 0.f, max, "adrrs", "max_survival_probability")                    \
-    X(float, max_split_factor, 1.f, max, "adrrs", "max_split_factor")
+#define ADRRS_PATH_COUNTERS(X)                                                                             \
+    X(uint64_t, paths, 0, sum, "", "paths")                                                                \
+    X(uint64_t, rays, 0, sum, "", "rays")                                                                  \
+    X(uint64_t, shadow_rays, 0, sum, "", "shadow_rays")                                                    \
+    X(uint64_t, nonfinite_samples, 0, sum, "", "nonfinite_samples")                                        \
+    /* Light reaching the camera (path weight x radiance, mean RGB) after one bounce off the primary  */   \
+    /* hit (direct) and after more (indirect): what decides whether training is worth its passes.     */   \
+    X(double, direct_light, 0.0, sum, "", "direct_light")                                                  \
+    X(double, indirect_light, 0.0, sum, "", "indirect_light")                                              \
+    X(uint64_t, rouletted, 0, sum, "", "rouletted") /* paths ended by roulette (any mode) */               \
+    X(uint64_t, adjoint_decisions, 0, sum, "adrrs", "decisions") /* vertices the window decided at */      \
+    X(uint64_t, coarse_decisions, 0, sum, "adrrs", "coarse_decisions") /* ...by a coarser cache level */   \
+    X(uint64_t, fallbacks, 0, sum, "adrrs", "fallbacks") /* past the primary hit, cache or I unusable */   \
+    X(uint64_t, delta_vertices, 0, sum, "adrrs", "delta_vertices") /* delta lobes only: classic RR */      \
+    X(uint64_t, window_roulettes, 0, sum, "adrrs", "window_roulettes") /* decisions that rouletted */      \
+    X(uint64_t, window_kills, 0, sum, "adrrs", "window_kills") /* ...and ended the path */                 \
+    X(uint64_t, split_events, 0, sum, "adrrs", "split_events") /* vertices that split */                   \
+    X(uint64_t, split_copies, 0, sum, "adrrs", "split_copies") /* extra copies they made */                \
+    X(uint64_t, survival_cap_hits, 0, sum, "adrrs", "survival_cap_hits")                                   \
+    X(uint64_t, split_cap_hits, 0, sum, "adrrs", "split_cap_hits")                                         \
+    X(uint64_t, tree_cap_hits, 0, sum, "adrrs", "tree_cap_hits")                                           \
+    X(uint64_t, largest_tree, 1, max, "adrrs", "largest_tree") /* most paths in one sample's tree */       \
+    X(float, min_survival_probability, 1.f, min, "adrrs", "min_survival_probability")                      \
+    X(float, max_survival_probability, 0.f, max, "adrrs", "max_survival_probability")                      \
+    X(float, max_split_factor, 1.f, max, "adrrs", "max_split_factor")                                      \
+    X(uint64_t, guided_vertices, 0, sum, "", "guided_vertices") /* vertices with a guiding distribution */ \
+    X(uint64_t, guided_samples, 0, sum, "", "guided_samples") /* directions drawn from it */
 
 struct PathCounters {
 #define ADRRS_DECLARE_COUNTER(type, field, initial, combine, group, key) type field = initial;
@@ -101,12 +104,27 @@ private:
     std::vector<Ray> rays_;
 };
 
+// The density a vertex's continuation draws directions with: the BSDF's, or with path guiding the
+// one-sample mixture fraction * guide + (1 - fraction) * BSDF. Light sampling's MIS weights use the same
+// density, so the two strategies' weights still sum to one. Never zero where the BSDF is not.
+struct ScatterDensity {
+    const DirectionalTree* guide = nullptr;
+    float fraction = 0.f;
+    bool mirrored = false;  // test hook (guiding_poison): the guide's distribution turned inside out
+    float operator()(Vec3 wi, float bsdf_pdf) const {
+        return guide ? fraction * guide->pdf(mirrored ? -wi : wi) + (1.f - fraction) * bsdf_pdf : bsdf_pdf;
+    }
+    Vec3 sample_guide(Rng& rng) const { return mirrored ? -guide->sample(rng) : guide->sample(rng); }
+};
+
 // What one camera sample's ADRRS decisions and training need, and what the sample reports back.
 struct SampleContext {
     const RadianceCache* cache = nullptr;  // keys (always in adrrs mode) and, if `decide`, the estimates
     bool decide = false;  // false in the first training pass: classic roulette
     float pixel = std::numeric_limits<float>::quiet_NaN();  // I for this sample's pixel
     std::vector<CacheRecord>* records = nullptr;  // training passes: where to record L_r samples
+    const GuidingField* guide = nullptr;  // path guiding: where directions are sampled from (null: BSDF only)
+    std::vector<GuidingRecord>* guide_records = nullptr;  // training passes: incident radiance samples
     uint32_t tree_paths = 1;  // paths in this camera sample's tree so far
     bool camera_ray_hit = false;  // set by the tracer: did the camera ray hit a surface?
     bool holdout = false;  // set by the tracer: the camera ray hit a holdout instance
@@ -137,12 +155,13 @@ private:
     // ray they hide from would still meet their light through light sampling).
     bool intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c, uint8_t hidden_by) const;
     bool occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters& c) const;
-    Color next_event(const SurfaceHit& s, const Bsdf& bsdf, Rng& rng, PathCounters& c) const;
-    Color environment_event(const SurfaceHit& s, const Bsdf& bsdf, float pmf, float u1, float u2,
-                            PathCounters& c) const;
-    Color lamps_along(const Vertex& v, float tmax) const;
-    Color lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const Lamp& lamp, float pmf, float u1, float u2,
+    Color next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, Rng& rng,
                      PathCounters& c) const;
+    Color environment_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, float pmf, float u1,
+                            float u2, PathCounters& c) const;
+    Color lamps_along(const Vertex& v, float tmax) const;
+    Color lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, const Lamp& lamp, float pmf,
+                     float u1, float u2, PathCounters& c) const;
 
     const CompiledScene& scene_;
     const RenderSettings& settings_;

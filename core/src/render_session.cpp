@@ -46,12 +46,18 @@ uint32_t count_training_passes(uint32_t budget, uint32_t samples, uint32_t max_s
 // cost: render with classic roulette instead (the same expected image) and say why.
 RenderSettings effective_settings(const RenderSettings& s, const CompiledScene& scene, std::string& skipped) {
     RenderSettings out = s;
-    if (s.roulette != RouletteMode::Adrrs) return out;
-    if (s.max_depth <= 1)
-        skipped = "adrrs training: max_depth <= 1 leaves no vertex to decide at (classic roulette used)";
-    else if (!scene.reflective())
-        skipped = "adrrs training: no material reflects light (classic roulette used)";
-    if (!skipped.empty()) out.roulette = RouletteMode::Classic;
+    if (s.roulette == RouletteMode::Adrrs) {
+        if (s.max_depth <= 1)
+            skipped = "adrrs training: max_depth <= 1 leaves no vertex to decide at (classic roulette used)";
+        else if (!scene.reflective())
+            skipped = "adrrs training: no material reflects light (classic roulette used)";
+        if (!skipped.empty()) out.roulette = RouletteMode::Classic;
+    }
+    if (s.guiding && (s.max_depth <= 1 || !scene.reflective())) {
+        out.guiding = false;  // no continuation to guide
+        const char* note = "path guiding: no path scatters more than once here (off)";
+        skipped = skipped.empty() ? note : skipped + "; " + note;
+    }
     return out;
 }
 }  // namespace
@@ -80,6 +86,8 @@ RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera 
       film_(camera_.image_width(), camera_.image_height()),
       recorder_(settings_.record_rays ? std::make_unique<RayRecorder>(settings_.record_rays) : nullptr),
       tracer_(*scene_, settings_, recorder_.get()) {
+    if (settings_.guiding) guiding_ = std::make_shared<GuidingField>(scene_->bounds(), GuidingSettings{});
+    guide_lookup_ = guiding_;
     if (settings_.roulette != RouletteMode::Adrrs) return;
     if (prior) {
         prior_note_ = prior->mismatch(scene_.get(), camera_, settings_);
@@ -92,6 +100,9 @@ RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera 
             // so this render's samples continue after them.
             sample_offset_ = prior->sample_end;
             trained_ = prior;
+            guiding_.reset();
+            guide_lookup_ = prior->guiding;
+            guide_ready_ = guide_lookup_ != nullptr;
             return;
         }
     }
@@ -188,6 +199,12 @@ RenderStats RenderSession::stats() const {
         s.cache_bytes = lookup_->bytes();
         s.cache_reliable_share = lookup_->reliable_share();
     }
+    if (guide_lookup_) {
+        std::lock_guard<std::mutex> lock(cache_mutex_);
+        s.guiding_leaves = guide_lookup_->leaves();
+        s.guiding_bytes = guide_lookup_->bytes();
+        s.guiding_records = guide_lookup_->records();
+    }
     return s;
 }
 
@@ -208,6 +225,17 @@ void RenderSession::run() {
             if (should_stop()) break;
             completed_spp_.store(end);
             passes_done_.fetch_add(1);
+            if (guiding_ && guide_learning_) {
+                finish_guiding_pass();
+                // The guide learns in the first guiding_learn_fraction of the samples (and of the time):
+                // learning costs a record per scattering, and a guide learned from that much rarely
+                // improves enough to pay for more.
+                const double elapsed =
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
+                if (end >= settings_.guiding_learn_fraction * settings_.samples ||
+                    (settings_.time_limit > 0.0 && elapsed >= settings_.guiding_learn_fraction * settings_.time_limit))
+                    guide_learning_ = false;
+            }
             if (training) {
                 finish_training_pass();
                 const double elapsed =
@@ -229,6 +257,7 @@ void RenderSession::run() {
                     trained->camera = camera_;
                     trained->settings = settings_;
                     trained->cache = cache_;
+                    // The guide keeps learning until the render ends; the snapshot is taken then.
                     trained->pixels = pixel_estimate_;
                     trained->training_samples = end;
                     trained->sample_end = sample_offset_ + end;
@@ -237,7 +266,7 @@ void RenderSession::run() {
                     training_samples_ = end;
                     training_passes_ = passes_done_.load();
                     training_.store(false);
-                    trained_ = std::move(trained);
+                    if (cache_) trained_ = std::move(trained);  // outside adrrs mode nothing is reused
                     if (direct_dominates) {
                         char share[32];
                         std::snprintf(share, sizeof share, "%.1f%%", 100.0 * indirect_share);
@@ -258,6 +287,18 @@ void RenderSession::run() {
     }
     tile_records_.clear();
     tile_records_.shrink_to_fit();
+    tile_guide_records_.clear();
+    tile_guide_records_.shrink_to_fit();
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (trained_ && guiding_ && !reused_) {
+            // What a re-render reuses: the guide as it ended, and the sample indices it learned from.
+            auto t = std::make_shared<TrainedAdjoint>(*trained_);
+            t->guiding = std::make_shared<const GuidingField>(*guiding_);
+            t->sample_end = sample_offset_ + completed_spp_.load();
+            trained_ = std::move(t);
+        }
+    }
     std::lock_guard<std::mutex> lock(mutex_);
     error_ = error;
     seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
@@ -280,9 +321,16 @@ void RenderSession::tile_finished(uint32_t tile) {
     std::lock_guard<std::mutex> lock(cache_mutex_);
     tile_done_[tile] = 1;
     while (merge_cursor_ < tile_done_.size() && tile_done_[merge_cursor_]) {
-        std::vector<CacheRecord>& records = tile_records_[merge_cursor_];
-        cache_->add(records);
-        std::vector<CacheRecord>().swap(records);
+        if (cache_ && merge_cursor_ < tile_records_.size()) {
+            std::vector<CacheRecord>& records = tile_records_[merge_cursor_];
+            cache_->add(records);
+            std::vector<CacheRecord>().swap(records);
+        }
+        if (guiding_ && merge_cursor_ < tile_guide_records_.size()) {
+            std::vector<GuidingRecord>& records = tile_guide_records_[merge_cursor_];
+            guiding_->add(records);
+            std::vector<GuidingRecord>().swap(records);
+        }
         ++merge_cursor_;
     }
 }
@@ -290,6 +338,7 @@ void RenderSession::tile_finished(uint32_t tile) {
 void RenderSession::finish_training_pass() {
     std::lock_guard<std::mutex> lock(cache_mutex_);
     if (merge_cursor_ != tile_done_.size()) throw std::logic_error("training pass finished with unmerged tiles");
+    if (!cache_) return;
     cache_->freeze();
     if (settings_.cache_poison != CachePoison::None)
         cache_->poison(settings_.cache_poison, settings_.cache_poison_scale);
@@ -297,9 +346,24 @@ void RenderSession::finish_training_pass() {
     cache_ready_ = true;
 }
 
+void RenderSession::finish_guiding_pass() {
+    std::lock_guard<std::mutex> lock(cache_mutex_);
+    if (merge_cursor_ != tile_done_.size()) throw std::logic_error("guiding pass finished with unmerged tiles");
+    guiding_->end_pass();
+    guide_ready_ = true;
+}
+
 void RenderSession::render_pass(uint32_t first_sample, uint32_t end_sample, bool training) {
-    if (training && cache_) {
-        tile_records_.assign(num_tiles(), {});
+    const bool guide_learns = guiding_ && guide_learning_;
+    if ((training && cache_) || guide_learns) {
+        if (training && cache_)
+            tile_records_.assign(num_tiles(), {});
+        else
+            tile_records_.clear();  // the cache is frozen: nothing more merges into it
+        if (guide_learns)
+            tile_guide_records_.assign(num_tiles(), {});
+        else
+            tile_guide_records_.clear();
         tile_done_.assign(num_tiles(), 0);
         merge_cursor_ = 0;
     }
@@ -336,8 +400,10 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
     SampleContext ctx;
     ctx.cache = lookup_.get();
     ctx.decide = lookup_ && cache_ready_;
+    ctx.guide = guide_ready_ ? guide_lookup_.get() : nullptr;
     for (uint32_t tile = next_tile.fetch_add(1); tile < tiles; tile = next_tile.fetch_add(1)) {
         ctx.records = (training && cache_) ? &tile_records_[tile] : nullptr;
+        ctx.guide_records = (guiding_ && guide_learning_) ? &tile_guide_records_[tile] : nullptr;
         const uint32_t x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
         const uint32_t x1 = std::min(w, x0 + kTileSize), y1 = std::min(h, y0 + kTileSize);
         for (uint32_t y = y0; y < y1; ++y) {
@@ -358,7 +424,7 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
             // Per row, not per pixel: a shared counter touched every few rays costs cache-line traffic.
             done_pixel_samples_.fetch_add(uint64_t(x1 - x0) * (end_sample - first_sample), std::memory_order_relaxed);
         }
-        if (ctx.records) tile_finished(tile);
+        if (ctx.records || ctx.guide_records) tile_finished(tile);
     }
 }
 

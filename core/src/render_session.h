@@ -11,6 +11,8 @@
 // are held at once); after the pass the cache is frozen and the pixel estimate is rebuilt from the
 // image so far. The first pass uses classic roulette; later ones already decide with what the earlier
 // passes learned. Training samples are ordinary unbiased samples and stay in the image.
+// With path guiding (any roulette mode) every pass also teaches the guiding field (guiding_field.h),
+// merged in tile order likewise; once a region has learned enough, the tracer samples directions there.
 #pragma once
 
 #include <atomic>
@@ -24,6 +26,7 @@
 
 #include "camera.h"
 #include "film.h"
+#include "guiding_field.h"
 #include "path_tracer.h"
 #include "pixel_estimate.h"
 #include "radiance_cache.h"
@@ -39,6 +42,7 @@ struct TrainedAdjoint {
     Camera camera;
     RenderSettings settings;
     std::shared_ptr<const RadianceCache> cache;
+    std::shared_ptr<const GuidingField> guiding;  // null without path guiding
     PixelEstimate pixels;
     uint32_t training_samples = 0;
     uint64_t sample_end = 0;  // sample indices [.., sample_end) of the seed went into the cache
@@ -60,6 +64,9 @@ struct RenderStats {
     double training_seconds = 0.0;
     size_t cache_cells = 0, cache_bytes = 0, cache_levels = 0, cache_cells_dropped = 0;
     double cache_reliable_share = 0.0;
+    // Path guiding
+    size_t guiding_leaves = 0, guiding_bytes = 0;
+    uint64_t guiding_records = 0;
 };
 
 class RenderSession {
@@ -114,6 +121,7 @@ private:
     void render_tiles(uint32_t first_sample, uint32_t end_sample, bool training, std::atomic<uint32_t>& next_tile,
                       PathCounters& counters);
     void finish_training_pass();
+    void finish_guiding_pass();
     void tile_finished(uint32_t tile);
     bool should_stop();
     uint32_t num_tiles() const;
@@ -140,6 +148,11 @@ private:
     // Training records per tile, merged into the cache in tile order as soon as every earlier tile is
     // merged (memory stays at a few tiles' records, and the order is thread-count independent).
     std::vector<std::vector<CacheRecord>> tile_records_;
+    std::vector<std::vector<GuidingRecord>> tile_guide_records_;
+    std::shared_ptr<GuidingField> guiding_;  // trained by this render (null: no guiding, or the prior's)
+    std::shared_ptr<const GuidingField> guide_lookup_;  // what the tracer samples from
+    bool guide_ready_ = false;  // guide_lookup_ has learned at least one pass
+    bool guide_learning_ = true;  // guiding_ still records (the first guiding_learn_fraction of the render)
     std::vector<char> tile_done_;
     uint32_t merge_cursor_ = 0;
     mutable std::mutex cache_mutex_;  // the cache's training sums, tile_done_/merge_cursor_, cache_image()

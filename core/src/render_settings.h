@@ -55,7 +55,12 @@ enum class RouletteMode : uint8_t {
     /* after more than one bounce: with direct light dominating, the decisions have little to win.     */    \
     X(float, min_indirect_share, 0.05f, training)                                                            \
     X(CachePoison, cache_poison, CachePoison::None, training) /* test hook: corrupt the trained cache */     \
-    X(float, cache_poison_scale, 100.f, training)
+    X(float, cache_poison_scale, 100.f, training)                                                            \
+    /* ---- Path guiding (any roulette mode; guiding_field.h) ---- */                                        \
+    X(bool, guiding, false, training) /* learn where light comes from in the training passes, sample it */   \
+    X(float, guiding_fraction, 0.5f, training) /* share of BSDF-sample directions drawn from guiding */      \
+    X(float, guiding_learn_fraction, 0.5f, training) /* share of samples (and time) the guide learns in */   \
+    X(bool, guiding_poison, false, training) /* test hook: guide towards the opposite of what was learned */
 
 // Whether a setting's role makes a trained cache stale when it changes.
 #define ADRRS_SETTING_TRAINS_training true
@@ -78,7 +83,7 @@ struct RenderSettings {
     }
 
     uint32_t training_samples() const {
-        if (roulette != RouletteMode::Adrrs) return 0;
+        if (roulette != RouletteMode::Adrrs && !guiding) return 0;
         const double t = std::round(double(training_fraction) * samples);
         return uint32_t(std::min<double>(samples, std::max(1.0, t)));
     }
@@ -111,6 +116,9 @@ struct RenderSettings {
             fail("pixel_estimate_floor must be in [0, 100]");
         if (!(cache_poison_scale >= 0.f)) fail("cache_poison_scale must be >= 0");
         if (!(min_indirect_share >= 0.f && min_indirect_share <= 1.f)) fail("min_indirect_share must be in [0, 1]");
+        if (!(guiding_fraction > 0.f && guiding_fraction < 1.f)) fail("guiding_fraction must be in (0, 1)");
+        if (!(guiding_learn_fraction > 0.f && guiding_learn_fraction <= 1.f))
+            fail("guiding_learn_fraction must be in (0, 1]");
     }
 };
 

@@ -48,6 +48,14 @@ def test_render_in_the_bpy_module(tmp_path):
     assert result["stats"]["adrrs"]["training_samples"] >= 1
 
 
+def test_render_with_path_guiding(tmp_path):
+    result = run_render(tmp_path, "--rr", "adrrs", "--guiding", "on")
+    check_outputs(result, "5.")
+    settings = json.loads(read_exr_header(result["output"])["adrrs_settings"])
+    assert settings["guiding"] is True
+    assert result["stats"]["guided_samples"] > 0 and result["stats"]["guiding"]["leaves"] >= 1
+
+
 def test_render_in_a_blender_binary_gives_the_same_image(tmp_path):
     exe = blender_binary()
     binary = check_outputs(run_render(tmp_path / "binary", "--blender", exe, "--seed", "3"), "")

@@ -18,7 +18,8 @@ CHANGED = {"samples": 12, "seed": 9, "max_depth": 7, "roulette": "classic", "rr_
            "training_fraction": 0.5, "pixel_estimate_radius": 2, "pixel_estimate_floor": 0.1,
            "min_indirect_share": 0.5, "cache_poison": "scale", "cache_poison_scale": 3.0,
            "window_width": 9.0, "min_survival": 0.1, "max_split": 4.0, "max_tree_copies": 10, "threads": 1,
-           "record_rays": 10}
+           "record_rays": 10, "guiding": True, "guiding_fraction": 0.3, "guiding_learn_fraction": 0.25,
+           "guiding_poison": True}
 
 
 def settings_fields():

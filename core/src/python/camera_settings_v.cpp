@@ -68,7 +68,15 @@ void bind_camera_and_settings(nb::module_& m) {
         .def_rw("pixel_estimate_radius", &RenderSettings::pixel_estimate_radius)
         .def_rw("pixel_estimate_floor", &RenderSettings::pixel_estimate_floor)
         .def_rw("min_indirect_share", &RenderSettings::min_indirect_share)
-        .def_rw("cache_poison_scale", &RenderSettings::cache_poison_scale);
+        .def_rw("cache_poison_scale", &RenderSettings::cache_poison_scale)
+        .def_rw("guiding", &RenderSettings::guiding,
+                "Path guiding: learn where light comes from in the training passes and sample directions from it.")
+        .def_rw("guiding_fraction", &RenderSettings::guiding_fraction,
+                "Share of scattering directions drawn from the guiding distribution (the rest from the BSDF).")
+        .def_rw("guiding_learn_fraction", &RenderSettings::guiding_learn_fraction,
+                "Share of the samples (and of the time limit) in which the guide learns; frozen after.")
+        .def_rw("guiding_poison", &RenderSettings::guiding_poison,
+                "Test hook: sample the learned guiding distribution mirrored (a deliberately wrong guide).");
 }
 
 }  // namespace adrrs::python

@@ -102,6 +102,11 @@ void bind_session(nb::module_& m) {
                  ADRRS_PATH_COUNTERS(ADRRS_EXPORT_COUNTER)
 #undef ADRRS_EXPORT_COUNTER
                  d["adrrs"] = a;
+                 nb::dict g;  // path guiding: what the field holds (zeros without guiding)
+                 g["leaves"] = st.guiding_leaves;
+                 g["bytes"] = st.guiding_bytes;
+                 g["records"] = st.guiding_records;
+                 d["guiding"] = g;
                  nb::list skipped;
                  for (const std::string& why : s.skipped()) skipped.append(why);
                  d["skipped"] = skipped;

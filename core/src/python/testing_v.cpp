@@ -2,6 +2,7 @@
 // called directly so the tests can check them against their densities and formulas.
 #include "convert.h"
 
+#include "../guiding_field.h"
 #include "../weight_window.h"
 
 namespace adrrs::python {
@@ -20,6 +21,47 @@ Bsdf test_bsdf(nb::handle closures, std::tuple<float, float, float> wo, bool fro
 }  // namespace
 
 void bind_testing(nb::module_& m) {
+    m.def(
+        "guiding_tree",
+        [](nb::handle dirs, nb::handle energies, uint32_t refinements, float threshold, uint32_t max_depth,
+           uint32_t samples, uint64_t seed, nb::handle query) {
+            const auto d = read_array<float>(dirs, "dirs", {-1, 3}, "a float32 array of shape (N, 3)");
+            const auto e = read_array<float>(energies, "energies", {-1}, "a float32 array of shape (N,)");
+            const auto q = read_array<float>(query, "query", {-1, 3}, "a float32 array of shape (K, 3)");
+            if (d.size() != 3 * e.size()) throw nb::value_error("dirs and energies differ in length");
+            // Learn the records, then refine and learn them again `refinements` times (a training run's
+            // passes on a fixed field).
+            auto learn = [&](DirectionalTree& t) {
+                for (size_t i = 0; i < e.size(); ++i)
+                    t.record(normalize(Vec3(d[3 * i], d[3 * i + 1], d[3 * i + 2])), e[i]);
+            };
+            DirectionalTree tree;
+            learn(tree);
+            for (uint32_t r = 0; r < refinements; ++r) {
+                DirectionalTree next = tree.refined(threshold, max_depth);
+                learn(next);
+                tree = std::move(next);
+            }
+            std::vector<float> out(3 * size_t(samples)), pdf_out(q.size() / 3);
+            Rng rng(seed, 7);
+            for (uint32_t i = 0; tree.usable() && i < samples; ++i) {
+                const Vec3 w = tree.sample(rng);
+                out[3 * i] = w.x, out[3 * i + 1] = w.y, out[3 * i + 2] = w.z;
+            }
+            for (size_t i = 0; i < pdf_out.size(); ++i)
+                pdf_out[i] = tree.pdf(Vec3(q[3 * i], q[3 * i + 1], q[3 * i + 2]));
+            nb::dict r;
+            r["samples"] = to_numpy(std::move(out), {size_t(samples), 3});
+            r["pdf"] = to_numpy(std::move(pdf_out), {q.size() / 3});
+            r["usable"] = tree.usable();
+            r["nodes"] = tree.nodes();
+            r["depth"] = tree.depth();
+            return r;
+        },
+        nb::arg("dirs"), nb::arg("energies"), nb::arg("refinements") = 3, nb::arg("threshold") = 0.01f,
+        nb::arg("max_depth") = 12, nb::arg("samples") = 0, nb::arg("seed") = 1, nb::arg("query") = nb::none(),
+        "Test hook: a guiding DirectionalTree learned from (direction, energy) records and refined: `samples` "
+        "directions drawn from it and its solid-angle pdf at the `query` directions.");
     m.def(
         "sample_pixel_filter",
         [](const std::string& filter, float width, nb::handle u) {

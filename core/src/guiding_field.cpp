@@ -1,0 +1,240 @@
+#include "guiding_field.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace adrrs {
+
+Vec3 square_to_direction(float u, float v) {
+    const float z = 2.f * u - 1.f;
+    const float r = std::sqrt(std::max(0.f, 1.f - z * z));
+    const float phi = 2.f * kPi * v;
+    return {r * std::cos(phi), r * std::sin(phi), z};
+}
+
+void direction_to_square(Vec3 d, float& u, float& v) {
+    u = std::clamp(0.5f * (d.z + 1.f), 0.f, 0.99999994f);
+    float phi = std::atan2(d.y, d.x);
+    if (phi < 0.f) phi += 2.f * kPi;
+    v = std::clamp(phi * (0.5f / kPi), 0.f, 0.99999994f);
+}
+
+namespace {
+// Quadrant of (u, v) in a node's square, and (u, v) rescaled into that quadrant.
+int quadrant(float& u, float& v) {
+    const int qu = u >= 0.5f, qv = v >= 0.5f;
+    u = std::min(2.f * u - float(qu), 0.99999994f);
+    v = std::min(2.f * v - float(qv), 0.99999994f);
+    return qu + 2 * qv;
+}
+float node_sum(const float (&e)[4]) { return e[0] + e[1] + e[2] + e[3]; }
+}  // namespace
+
+DirectionalTree::DirectionalTree() : nodes_(1) {}
+
+float DirectionalTree::total() const { return node_sum(nodes_[0].energy); }
+
+void DirectionalTree::record(Vec3 dir, float energy) {
+    ++records_;
+    if (!(energy > 0.f) || !std::isfinite(energy)) return;
+    float u, v;
+    direction_to_square(dir, u, v);
+    uint32_t node = 0;
+    for (;;) {
+        const int q = quadrant(u, v);
+        nodes_[node].energy[q] += energy;
+        const uint32_t c = nodes_[node].child[q];
+        if (c == 0) return;
+        node = c;
+    }
+}
+
+Vec3 DirectionalTree::sample(Rng& rng) const {
+    float u0 = 0.f, v0 = 0.f, size = 1.f;
+    uint32_t node = 0;
+    for (;;) {
+        const Node& n = nodes_[node];
+        const float sum = node_sum(n.energy);
+        // The usable() caller guarantees energy at the root, and a child's quadrants hold what its parent
+        // quadrant holds; a quadrant with no energy is never picked.
+        float x = rng.uniform() * sum;
+        int q = 3;
+        for (int i = 0; i < 4; ++i) {
+            if (n.energy[i] > 0.f && x < n.energy[i]) {
+                q = i;
+                break;
+            }
+            x -= n.energy[i];
+        }
+        while (q > 0 && !(n.energy[q] > 0.f)) --q;  // rounding at the end of the range
+        size *= 0.5f;
+        u0 += size * float(q & 1);
+        v0 += size * float(q >> 1);
+        if (n.child[q] == 0) break;
+        node = n.child[q];
+    }
+    return square_to_direction(u0 + size * rng.uniform(), v0 + size * rng.uniform());
+}
+
+float DirectionalTree::pdf(Vec3 dir) const {
+    if (!usable()) return 0.f;
+    float u, v;
+    direction_to_square(dir, u, v);
+    float density = 1.f;  // over the unit square
+    uint32_t node = 0;
+    for (;;) {
+        const Node& n = nodes_[node];
+        const float sum = node_sum(n.energy);
+        const int q = quadrant(u, v);
+        if (!(sum > 0.f) || !(n.energy[q] > 0.f)) return 0.f;
+        density *= 4.f * n.energy[q] / sum;
+        if (n.child[q] == 0) break;
+        node = n.child[q];
+    }
+    return density * (1.f / (4.f * kPi));
+}
+
+uint32_t DirectionalTree::depth() const {
+    std::vector<std::pair<uint32_t, uint32_t>> stack{{0u, 1u}};
+    uint32_t deepest = 0;
+    while (!stack.empty()) {
+        const auto [node, d] = stack.back();
+        stack.pop_back();
+        deepest = std::max(deepest, d);
+        for (uint32_t c : nodes_[node].child)
+            if (c) stack.push_back({c, d + 1});
+    }
+    return deepest;
+}
+
+DirectionalTree DirectionalTree::refined(float threshold, uint32_t max_depth) const {
+    DirectionalTree out;
+    const float t = total();
+    if (t > 0.f) refine_into(out, 0, 0, t, threshold, 1, max_depth);
+    return out;
+}
+
+// Quadrants with more than `threshold` of the energy get a child node; where this tree already has one,
+// its finer distribution decides further down, else the new child is one level of uniform quadrants.
+void DirectionalTree::refine_into(DirectionalTree& out, uint32_t out_node, uint32_t node, float total, float threshold,
+                                  uint32_t depth, uint32_t max_depth) const {
+    for (int q = 0; q < 4; ++q) {
+        const float share = nodes_[node].energy[q] / total;
+        if (!(share > threshold) || depth >= max_depth) continue;
+        const uint32_t c = uint32_t(out.nodes_.size());
+        out.nodes_.emplace_back();
+        out.nodes_[out_node].child[q] = c;
+        const uint32_t old_child = nodes_[node].child[q];
+        if (old_child) refine_into(out, c, old_child, total, threshold, depth + 1, max_depth);
+    }
+}
+
+// ---- The spatial tree ----------------------------------------------------------------------------------
+
+GuidingField::GuidingField(const Bounds& scene_bounds, const GuidingSettings& settings) : settings_(settings) {
+    SpatialNode root;
+    root.box = scene_bounds;
+    if (root.box.empty()) root.box = Bounds{{-1.f, -1.f, -1.f}, {1.f, 1.f, 1.f}};
+    // A little margin, so points on the bounds' faces fall inside.
+    const Vec3 pad = (root.box.hi - root.box.lo) * 1e-3f + Vec3(1e-4f, 1e-4f, 1e-4f);
+    root.box.lo = root.box.lo - pad;
+    root.box.hi = root.box.hi + pad;
+    nodes_.push_back(root);
+    leaves_.emplace_back();
+}
+
+uint32_t GuidingField::leaf_at(Vec3 p) const {
+    uint32_t node = 0;
+    while (nodes_[node].child[0]) {
+        const SpatialNode& n = nodes_[node];
+        const float mid = 0.5f * (n.box.lo[n.axis] + n.box.hi[n.axis]);
+        node = n.child[p[n.axis] < mid ? 0 : 1];
+    }
+    return nodes_[node].leaf;
+}
+
+const DirectionalTree* GuidingField::sampling_at(Vec3 p, uint8_t side) const {
+    const DirectionalTree& t = leaves_[leaf_at(p)].sampling[side % kSides];
+    return t.usable() ? &t : nullptr;
+}
+
+size_t GuidingField::Leaf::bytes() const {
+    size_t n = sizeof(Leaf);
+    for (int s = 0; s < kSides; ++s) n += sampling[s].bytes() + collecting[s].bytes();
+    return n;
+}
+
+void GuidingField::add(const std::vector<GuidingRecord>& records) {
+    for (const GuidingRecord& r : records) {
+        Leaf& leaf = leaves_[leaf_at(r.p)];
+        ++leaf.pass_records;
+        ++records_;
+        // A negative lamp's light matters as much as a positive one's: its size is what guiding follows.
+        const float energy = r.pdf > 0.f ? std::fabs(r.radiance) / r.pdf : 0.f;
+        leaf.collecting[r.side % kSides].record(r.dir, energy);
+    }
+}
+
+void GuidingField::end_pass() {
+    const size_t count = nodes_.size();
+    size_t used = bytes();
+    for (size_t i = 0; i < count; ++i) {
+        if (nodes_[i].child[0]) continue;
+        Leaf& leaf = leaves_[nodes_[i].leaf];
+        if (leaf.pass_records < std::max<uint64_t>(settings_.min_records, 2 * leaf.built_from)) continue;
+        for (int s = 0; s < kSides; ++s) {
+            if (leaf.collecting[s].usable()) leaf.sampling[s] = std::move(leaf.collecting[s]);
+            leaf.collecting[s] = leaf.sampling[s].refined(settings_.refine_threshold, settings_.max_directional_depth);
+        }
+        const double split_at = double(settings_.split_records) * std::pow(2.0, 0.5 * leaf.generation);
+        // As many halvings as bring the records per leaf under the threshold (assuming they halve too).
+        uint32_t levels = 0;
+        for (double n = double(leaf.pass_records); n > split_at && levels < 8; n *= 0.5) ++levels;
+        // Each half learned about half of them: that is what its next rebuild doubles.
+        leaf.built_from = leaf.pass_records >> levels;
+        leaf.pass_records = 0;
+        ++leaf.generation;
+        uint32_t depth = 0;
+        for (size_t up = i; up != 0; up = nodes_[up].parent) ++depth;
+        levels = std::min(levels, settings_.max_spatial_depth > depth ? settings_.max_spatial_depth - depth : 0u);
+        split(uint32_t(i), levels, used);
+    }
+}
+
+// Splits leaf node `node` at the midpoint of its longest side, `levels` times down; every new leaf
+// starts from the split leaf's trees.
+void GuidingField::split(uint32_t node, uint32_t levels, size_t& used) {
+    if (levels == 0 || used >= settings_.max_bytes || nodes_.size() >= (size_t(1) << 30)) return;
+    const Bounds box = nodes_[node].box;
+    const Vec3 extent = box.hi - box.lo;
+    const uint8_t axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : extent.y >= extent.z ? 1 : 2;
+    const float mid = 0.5f * (box.lo[axis] + box.hi[axis]);
+    SpatialNode low, high;
+    low.box = high.box = box;
+    low.box.hi[axis] = mid;
+    high.box.lo[axis] = mid;
+    low.parent = high.parent = node;
+    low.leaf = nodes_[node].leaf;
+    high.leaf = uint32_t(leaves_.size());
+    const Leaf copy = leaves_[nodes_[node].leaf];
+    used += copy.bytes() + 2 * sizeof(SpatialNode);
+    leaves_.push_back(copy);
+    nodes_[node].axis = axis;
+    nodes_[node].child[0] = uint32_t(nodes_.size());
+    nodes_.push_back(low);
+    nodes_[node].child[1] = uint32_t(nodes_.size());
+    nodes_.push_back(high);
+    const uint32_t a = nodes_[node].child[0], b = nodes_[node].child[1];
+    split(a, levels - 1, used);
+    split(b, levels - 1, used);
+}
+
+size_t GuidingField::leaves() const { return leaves_.size(); }
+
+size_t GuidingField::bytes() const {
+    size_t n = nodes_.size() * sizeof(SpatialNode);
+    for (const Leaf& l : leaves_) n += l.bytes();
+    return n;
+}
+
+}  // namespace adrrs

@@ -1,0 +1,137 @@
+// Path guiding: where light comes from, learned during the training passes, so that scattering can
+// send rays towards it (docs/DESIGN.md, "Path guiding").
+//
+// Spatial part: a binary tree over the scene bounds whose leaves split at the midpoint of their longest
+// side once enough records landed in them since their last rebuild, as often as halving brings the
+// records per leaf under the threshold (which grows with the square root of the records an iteration
+// learns from, as those double; Mueller et al. 2017's rule, in our own form).
+// Directional part, per leaf: a quadtree over the unit square that the sphere of directions maps to with
+// an equal-area cylindrical map (u = (cos theta + 1) / 2, v = phi / 2 pi), so a square region's share of
+// the sphere is its area. Each node holds the energy recorded in its four quadrants; sampling descends
+// by energy and draws uniformly in the leaf reached, so pdf(direction) = (leaf energy / total energy) /
+// (leaf area * 4 pi).
+//
+// Each leaf keeps, per side a surface faces (guiding_side), two quadtrees: `sampling` (frozen during a pass: what the
+// tracer draws from) and `collecting` (what this pass's records go to). After every training pass the collected tree
+// becomes the sampling one and a new collecting tree is refined from it (quadrants holding more than a share of the
+// energy are subdivided, down to a maximum depth), so the structure follows the light. A sampling tree with no energy
+// is not used: the tracer then samples the BSDF alone.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "math.h"
+#include "radiance_cache.h"  // Bounds
+#include "rng.h"
+
+namespace adrrs {
+
+// What one scattering taught: at p, radiance of (mean RGB) `radiance` arrived from unit direction `dir`,
+// drawn with solid-angle density `pdf` (the splat weight radiance / pdf estimates the integral).
+struct GuidingRecord {
+    Vec3 p;
+    Vec3 dir;
+    float radiance = 0.f;
+    float pdf = 0.f;
+    uint8_t side = 0;  // guiding_side() of the surface there
+};
+
+// Which of the six axis-aligned sides a surface faces (the dominant axis of its normal, oriented towards
+// where the ray came from, and its sign). Each spatial leaf learns one distribution per side, so the two
+// faces of a thin wall - lit from one room, dark from the other - do not share one.
+inline uint8_t guiding_side(Vec3 n) {
+    const float ax = std::fabs(n.x), ay = std::fabs(n.y), az = std::fabs(n.z);
+    const int axis = ax >= ay && ax >= az ? 0 : ay >= az ? 1 : 2;
+    return uint8_t(axis * 2 + (n[axis] < 0.f ? 1 : 0));
+}
+
+// Equal-area map between unit directions and [0, 1)^2.
+Vec3 square_to_direction(float u, float v);
+void direction_to_square(Vec3 d, float& u, float& v);
+
+class DirectionalTree {
+public:
+    DirectionalTree();  // one node: the four quadrants of the square, no energy
+
+    void record(Vec3 dir, float energy);
+    // Draws a direction with density pdf() (solid angle). Only when usable().
+    Vec3 sample(Rng& rng) const;
+    float pdf(Vec3 dir) const;
+    bool usable() const { return total() > 0.f; }
+    float total() const;
+    uint64_t records() const { return records_; }
+    // A tree with this one's energy distribution as its structure: quadrants holding more than
+    // `threshold` of the total energy are subdivided (to max_depth levels), the rest are leaves; no energy.
+    DirectionalTree refined(float threshold, uint32_t max_depth) const;
+    size_t nodes() const { return nodes_.size(); }
+    size_t bytes() const { return nodes_.size() * sizeof(Node); }
+    uint32_t depth() const;
+
+private:
+    struct Node {
+        float energy[4] = {0.f, 0.f, 0.f, 0.f};  // quadrants: 0 = (low u, low v), 1 = (high u, low v), 2, 3
+        uint32_t child[4] = {0, 0, 0, 0};  // 0: the quadrant is a leaf (node 0 is the root, never a child)
+    };
+    void refine_into(DirectionalTree& out, uint32_t out_node, uint32_t node, float total, float threshold,
+                     uint32_t depth, uint32_t max_depth) const;
+    std::vector<Node> nodes_;
+    uint64_t records_ = 0;
+};
+
+struct GuidingSettings {
+    uint32_t split_records = 4000;  // a leaf with more records than this x sqrt(2^generation) splits
+    uint32_t min_records = 256;  // records before a leaf's first rebuild
+    uint32_t max_spatial_depth = 24;
+    float refine_threshold = 0.01f;  // directional quadrants above this share of the energy are subdivided
+    uint32_t max_directional_depth = 12;
+    size_t max_bytes = size_t(64) << 20;  // beyond it leaves stop splitting
+};
+
+class GuidingField {
+public:
+    GuidingField(const Bounds& scene_bounds, const GuidingSettings& settings);
+
+    // The sampling tree at p for a surface facing `side` (guiding_side), or null where nothing usable
+    // has been learned.
+    const DirectionalTree* sampling_at(Vec3 p, uint8_t side) const;
+    // Adds records to the collecting trees (single-threaded; the session merges per-tile buffers in tile
+    // order, so the result does not depend on the thread count).
+    void add(const std::vector<GuidingRecord>& records);
+    // After a pass: a leaf whose records since its last rebuild are at least twice those its sampling
+    // trees were built from (or min_records the first time) rebuilds: the collected trees become the
+    // sampling trees, the leaf splits if it holds many records, and new collecting trees are refined
+    // from the sampling ones. So each leaf's iterations double in records, whatever the pass sizes.
+    void end_pass();
+
+    size_t leaves() const;
+    size_t bytes() const;
+    uint64_t records() const { return records_; }
+
+private:
+    struct SpatialNode {
+        Bounds box;
+        uint32_t child[2] = {0, 0};  // both 0: a leaf
+        uint8_t axis = 0;
+        uint32_t leaf = 0;  // index into leaves_ when a leaf
+        uint32_t parent = 0;
+    };
+    static constexpr int kSides = 6;
+    struct Leaf {
+        DirectionalTree sampling[kSides], collecting[kSides];
+        uint64_t pass_records = 0;  // since the last rebuild
+        uint64_t built_from = 0;  // records the sampling trees were learned from
+        uint32_t generation = 0;  // rebuilds so far
+        size_t bytes() const;
+    };
+    uint32_t leaf_at(Vec3 p) const;
+    void split(uint32_t node, uint32_t levels, size_t& used);
+
+    GuidingSettings settings_;
+    std::vector<SpatialNode> nodes_;
+    std::vector<Leaf> leaves_;
+    uint64_t records_ = 0;
+};
+
+}  // namespace adrrs

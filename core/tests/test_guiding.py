@@ -1,0 +1,157 @@
+"""Path guiding (core/src/guiding_field.h): the directional tree's sampling routine against its own pdf
+(chi-square), the pdf's integral, and renders with guiding agreeing in the mean with renders without it
+in every roulette mode, also when the guide is deliberately wrong (guiding_poison mirrors it) - the
+one-sample mixture with the BSDF keeps the estimator unbiased whatever was learned.
+
+Statistics: the chi-square tests use 32 x 32 bins of the equal-area square and p >= 1e-3 (a correct
+sampler fails one such test with probability 1e-3); the mean comparisons are Welch t per 8x8 tile over
+12 seeds per estimator, |t| <= 5 as in test_modes_agree.py (probability under 1% over all tiles)."""
+import math
+
+import numpy as np
+import pytest
+
+import adrrs_core as core
+from adrrs_core.metrics import chi_square_p_value, tile_means, welch_t
+from render_helpers import make_settings
+from scenes import cornell_box, glossy_cornell, two_rooms
+from scenes.spec import to_core
+
+GRID = 512  # 2^9 cells per side: the trees below are at most 9 levels deep, so their pdf is constant per cell
+BINS = 32
+P_MIN = 1e-3
+
+
+def grid_directions():
+    c = (np.arange(GRID) + 0.5) / GRID
+    u, v = np.meshgrid(c, c, indexing="ij")
+    z = 2 * u - 1
+    r = np.sqrt(np.maximum(0.0, 1 - z * z))
+    phi = 2 * np.pi * v
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=-1).reshape(-1, 3).astype(np.float32)
+
+
+def to_square(d):
+    u = np.clip(0.5 * (d[:, 2] + 1), 0, 1 - 1e-7)
+    v = np.arctan2(d[:, 1], d[:, 0]) / (2 * np.pi)
+    return u, np.mod(v, 1.0)
+
+
+def learned_tree(rng, field, n=40000, samples=0, refinements=4):
+    dirs = rng.normal(size=(n, 3))
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    energies = field(dirs).astype(np.float32)
+    return core._core.testing.guiding_tree(dirs.astype(np.float32), energies, refinements=refinements,
+                                           max_depth=9, samples=samples, seed=5, query=grid_directions())
+
+
+def light_from_above(d):
+    return np.exp(12.0 * (d @ np.array([0.3, 0.2, 0.93]) - 1.0)) + 0.002
+
+
+def two_lights(d):
+    return (np.exp(30.0 * (d @ np.array([1.0, 0.0, 0.0]) - 1.0)) +
+            0.5 * np.exp(8.0 * (d @ np.array([0.0, -0.6, -0.8]) - 1.0)))
+
+
+@pytest.mark.parametrize("field", [light_from_above, two_lights], ids=["one_light", "two_lights"])
+def test_tree_samples_follow_its_pdf(rng, field):
+    n = 200000
+    r = learned_tree(rng, field, samples=n)
+    assert r["usable"] and r["depth"] >= 4
+    pdf = r["pdf"].reshape(GRID, GRID)
+    # The pdf integrates to one (exactly, up to float rounding, on the grid its cells are aligned with).
+    integral = pdf.sum() * 4 * math.pi / GRID ** 2
+    assert integral == pytest.approx(1.0, abs=1e-4)
+    # Expected counts per bin from the pdf; observed from the sampler.
+    mass = pdf.reshape(BINS, GRID // BINS, BINS, GRID // BINS).sum(axis=(1, 3)) * 4 * math.pi / GRID ** 2
+    u, v = to_square(r["samples"])
+    counts, _, _ = np.histogram2d(u, v, bins=BINS, range=[[0, 1], [0, 1]])
+    assert counts[mass == 0].sum() == 0  # never where the pdf is zero
+    keep = mass * n >= 5
+    assert chi_square_p_value(counts[keep], mass[keep] * n) >= P_MIN
+    # It learned the field: most samples within 30 degrees of the light's direction.
+    if field is light_from_above:
+        axis = np.array([0.3, 0.2, 0.93]) / np.linalg.norm([0.3, 0.2, 0.93])
+        assert (r["samples"] @ axis > math.cos(math.radians(30))).mean() > 0.6
+
+
+def test_an_empty_tree_is_not_used(rng):
+    r = learned_tree(rng, lambda d: np.zeros(len(d)), samples=10)
+    assert not r["usable"] and np.all(r["pdf"] == 0.0)
+
+
+def seeds_tiles(spec, roulette, guiding, poison=False, seeds=range(12), samples=16):
+    out = []
+    for seed in seeds:
+        scene, camera = to_core(spec, 48, 48)
+        settings = make_settings(samples=samples, seed=500 + seed, roulette=roulette, max_depth=16,
+                                 guiding=guiding, guiding_poison=poison, training_fraction=0.25)
+        image, stats = core.render(scene, camera, settings)
+        assert stats["nonfinite_samples"] == 0
+        if guiding:
+            assert stats["guided_samples"] > 0, stats
+        out.append(tile_means(image, 8))
+    return np.stack(out)
+
+
+SCENES = {"cornell_box": cornell_box.build, "glossy_cornell": glossy_cornell.build, "two_rooms": two_rooms.build}
+
+
+@pytest.mark.parametrize("scene", sorted(SCENES))
+@pytest.mark.parametrize("roulette", ["classic", "adrrs"])
+def test_guiding_keeps_the_mean(scene, roulette):
+    spec = SCENES[scene]()
+    plain = seeds_tiles(spec, "classic", False)
+    guided = seeds_tiles(spec, roulette, True)
+    t = welch_t(plain, guided)
+    assert np.abs(t).max() <= 5.0, f"max |t| = {np.abs(t).max():.2f}"
+
+
+@pytest.mark.parametrize("scene", ["cornell_box", "two_rooms"])
+def test_a_wrong_guide_keeps_the_mean(scene):
+    spec = SCENES[scene]()
+    plain = seeds_tiles(spec, "classic", False)
+    poisoned = seeds_tiles(spec, "adrrs", True, poison=True)
+    t = welch_t(plain, poisoned)
+    assert np.abs(t).max() <= 5.0, f"max |t| = {np.abs(t).max():.2f}"
+
+
+def test_guided_render_is_deterministic_across_thread_counts():
+    scene, camera = to_core(two_rooms.build(), 32, 32)
+    images = []
+    for threads in (1, 2, 3):
+        settings = make_settings(samples=16, seed=9, roulette="adrrs", guiding=True, threads=threads)
+        image, stats = core.render(scene, camera, settings)
+        assert stats["guided_samples"] > 0 and stats["guiding"]["leaves"] >= 1
+        images.append(image)
+    assert np.array_equal(images[0], images[1]) and np.array_equal(images[0], images[2])
+
+
+def test_guiding_statistics_and_memory_are_reported():
+    scene, camera = to_core(two_rooms.build(), 48, 48)
+    _, stats = core.render(scene, camera, make_settings(samples=32, seed=1, roulette="classic", guiding=True))
+    g = stats["guiding"]
+    assert g["records"] > 0 and g["leaves"] >= 1 and 0 < g["bytes"] < 64 << 20
+    assert stats["adrrs"]["training_samples"] > 0  # classic + guiding trains too
+    _, plain = core.render(scene, camera, make_settings(samples=32, seed=1, roulette="classic"))
+    assert plain["guiding"]["records"] == 0 and plain["guided_samples"] == 0
+
+
+def test_a_window_width_change_reuses_the_learned_guide():
+    """Persistent Data: a re-render that changes only the weight window reuses the training and the guide
+    (it learns nothing more), and draws its samples after the ones the guide learned from."""
+    scene, camera = to_core(two_rooms.build(), 32, 32)
+    first = core.RenderSession(scene, camera, make_settings(samples=32, seed=2, roulette="adrrs", guiding=True))
+    first.start()
+    first.wait()
+    prior = first.trained()
+    assert prior is not None
+    again = core.RenderSession(scene, camera, make_settings(samples=32, seed=2, roulette="adrrs", guiding=True,
+                                                            window_width=2.0), prior=prior)
+    again.start()
+    again.wait()
+    s1, s2 = first.stats(), again.stats()
+    assert s2["reused_training"] and s2["guided_samples"] > 0
+    assert s2["guiding"]["records"] == s1["guiding"]["records"]  # the same guide, not trained again
+    assert s2["adrrs"]["training_samples"] == 0

@@ -13,8 +13,8 @@ import pytest
 
 import adrrs_core as core
 from adrrs_core.metrics import chi_square_p_value, tile_means, welch_t
-from render_helpers import make_settings
-from scenes import cornell_box, glossy_cornell, two_rooms
+from render_helpers import make_settings, mean_and_standard_error, render_spec
+from scenes import cornell_box, furnace, glossy_cornell, two_rooms
 from scenes.spec import to_core
 
 GRID = 512  # 2^9 cells per side: the trees below are at most 9 levels deep, so their pdf is constant per cell
@@ -155,3 +155,17 @@ def test_a_window_width_change_reuses_the_learned_guide():
     assert s2["reused_training"] and s2["guided_samples"] > 0
     assert s2["guiding"]["records"] == s1["guiding"]["records"]  # the same guide, not trained again
     assert s2["adrrs"]["training_samples"] == 0
+
+
+@pytest.mark.parametrize("roulette", ["none", "classic", "adrrs"])
+def test_furnace_stays_exact_with_guiding(roulette):
+    """The analytic enclosure (scenes/furnace.py: radiance Le / (1 - a) everywhere), guided: 4 standard
+    errors of the image mean (pixels are independent estimates; one channel, the furnace is grey, so the
+    three channels are one estimate), and that error under 0.5%."""
+    image, stats = render_spec(furnace.build(0.8), samples=64, roulette=roulette, max_depth=64, seed=2,
+                               guiding=True)
+    expected = furnace.expected_radiance(0.8)
+    mean, se = mean_and_standard_error(image[..., 0])
+    assert stats["nonfinite_samples"] == 0 and stats["guided_samples"] > 0
+    assert se < 0.005 * expected
+    assert abs(mean - expected) <= 4 * se, (mean, expected, se)

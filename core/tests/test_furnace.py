@@ -2,8 +2,8 @@
 
 Pixels are independent estimates of the same value, so their spread gives the standard error of the
 image mean (of one channel: the furnace is grey, its three channels are one estimate, and counting them
-as three would shrink the error by sqrt(3)); every check allows 4 standard errors and also requires that error to be small (< 0.5% of the
-expected value) so a broken estimator cannot hide behind noise.
+as three would shrink the error by sqrt(3)); every check allows 4 standard errors and also requires
+that error to be small (< 0.5% of the expected value) so a broken estimator cannot hide behind noise.
 """
 import pytest
 

@@ -49,8 +49,9 @@ void DirectionalTree::record(Vec3 dir, float energy) {
     }
 }
 
-Vec3 DirectionalTree::sample(Rng& rng) const {
+Vec3 DirectionalTree::sample(Rng& rng, float& pdf) const {
     float u0 = 0.f, v0 = 0.f, size = 1.f;
+    float density = 1.f;  // over the unit square, as pdf() multiplies it up
     uint32_t node = 0;
     for (;;) {
         const Node& n = nodes_[node];
@@ -67,12 +68,14 @@ Vec3 DirectionalTree::sample(Rng& rng) const {
             x -= n.energy[i];
         }
         while (q > 0 && !(n.energy[q] > 0.f)) --q;  // rounding at the end of the range
+        density *= 4.f * n.energy[q] / sum;
         size *= 0.5f;
         u0 += size * float(q & 1);
         v0 += size * float(q >> 1);
         if (n.child[q] == 0) break;
         node = n.child[q];
     }
+    pdf = density * (1.f / (4.f * kPi));
     return square_to_direction(u0 + size * rng.uniform(), v0 + size * rng.uniform());
 }
 

@@ -56,8 +56,9 @@ public:
     DirectionalTree();  // one node: the four quadrants of the square, no energy
 
     void record(Vec3 dir, float energy);
-    // Draws a direction with density pdf() (solid angle). Only when usable().
-    Vec3 sample(Rng& rng) const;
+    // Draws a direction with density pdf() (solid angle), which it also returns (found on the way down,
+    // without mapping the direction back). Only when usable().
+    Vec3 sample(Rng& rng, float& pdf) const;
     float pdf(Vec3 dir) const;
     bool usable() const { return total() > 0.f; }
     float total() const;

@@ -317,10 +317,10 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         if (density.guide && rng.uniform() < density.fraction) {
             // A direction from the guide; its weight is f cos over the mixture density.
             ++c.guided_samples;
-            bs.wi = density.sample_guide(rng);
-            float pdf_bsdf = 0.f;
+            float pdf_guide = 0.f, pdf_bsdf = 0.f;
+            bs.wi = density.sample_guide(rng, pdf_guide);
             const Color f = bsdf.eval(bs.wi, pdf_bsdf);
-            bs.pdf = density(bs.wi, pdf_bsdf);
+            bs.pdf = density.mixture(pdf_guide, pdf_bsdf);
             if (f.is_black() || !(bs.pdf > 0.f)) continue;  // where the BSDF sends nothing
             bs.weight = f / bs.pdf;
             bs.transmitted = dot(bs.wi, s.ng) < 0.f;

@@ -114,7 +114,12 @@ struct ScatterDensity {
     float operator()(Vec3 wi, float bsdf_pdf) const {
         return guide ? fraction * guide->pdf(mirrored ? -wi : wi) + (1.f - fraction) * bsdf_pdf : bsdf_pdf;
     }
-    Vec3 sample_guide(Rng& rng) const { return mirrored ? -guide->sample(rng) : guide->sample(rng); }
+    // A direction from the guide and the mixture density there, given the BSDF's density callback.
+    Vec3 sample_guide(Rng& rng, float& guide_pdf) const {
+        const Vec3 w = guide->sample(rng, guide_pdf);
+        return mirrored ? -w : w;
+    }
+    float mixture(float guide_pdf, float bsdf_pdf) const { return fraction * guide_pdf + (1.f - fraction) * bsdf_pdf; }
 };
 
 // What one camera sample's ADRRS decisions and training need, and what the sample reports back.

@@ -37,12 +37,14 @@ def to_square(d):
     return u, np.mod(v, 1.0)
 
 
-def learned_tree(rng, field, n=40000, samples=0, refinements=4):
-    dirs = rng.normal(size=(n, 3))
+def learned_tree(field, n=40000, samples=0, refinements=4, query=None, seed=11):
+    """A tree learned from n records of `field` at random directions (the same records for a seed)."""
+    dirs = np.random.default_rng(seed).normal(size=(n, 3))
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
     energies = field(dirs).astype(np.float32)
+    query = grid_directions() if query is None else np.asarray(query, np.float32)
     return core._core.testing.guiding_tree(dirs.astype(np.float32), energies, refinements=refinements,
-                                           max_depth=9, samples=samples, seed=5, query=grid_directions())
+                                           max_depth=9, samples=samples, seed=5, query=query)
 
 
 def light_from_above(d):
@@ -55,9 +57,9 @@ def two_lights(d):
 
 
 @pytest.mark.parametrize("field", [light_from_above, two_lights], ids=["one_light", "two_lights"])
-def test_tree_samples_follow_its_pdf(rng, field):
+def test_tree_samples_follow_its_pdf(field):
     n = 200000
-    r = learned_tree(rng, field, samples=n)
+    r = learned_tree(field, samples=n)
     assert r["usable"] and r["depth"] >= 4
     pdf = r["pdf"].reshape(GRID, GRID)
     # The pdf integrates to one (exactly, up to float rounding, on the grid its cells are aligned with).
@@ -70,14 +72,19 @@ def test_tree_samples_follow_its_pdf(rng, field):
     assert counts[mass == 0].sum() == 0  # never where the pdf is zero
     keep = mass * n >= 5
     assert chi_square_p_value(counts[keep], mass[keep] * n) >= P_MIN
+    # The density sample() reports for its direction is the pdf there (up to the few directions that
+    # float rounding moves across a cell edge on the way back to the square).
+    at_samples = learned_tree(field, samples=0, query=r["samples"][:4000])  # the same records: the same tree
+    close = np.isclose(at_samples["pdf"], r["sample_pdf"][:4000], rtol=1e-4)
+    assert close.mean() > 0.999
     # It learned the field: most samples within 30 degrees of the light's direction.
     if field is light_from_above:
         axis = np.array([0.3, 0.2, 0.93]) / np.linalg.norm([0.3, 0.2, 0.93])
         assert (r["samples"] @ axis > math.cos(math.radians(30))).mean() > 0.6
 
 
-def test_an_empty_tree_is_not_used(rng):
-    r = learned_tree(rng, lambda d: np.zeros(len(d)), samples=10)
+def test_an_empty_tree_is_not_used():
+    r = learned_tree(lambda d: np.zeros(len(d)), samples=10)
     assert not r["usable"] and np.all(r["pdf"] == 0.0)
 
 

@@ -27,16 +27,23 @@ int quadrant(float& u, float& v) {
     v = std::min(2.f * v - float(qv), 0.99999994f);
     return qu + 2 * qv;
 }
-float node_sum(const float (&e)[4]) { return e[0] + e[1] + e[2] + e[3]; }
 }  // namespace
 
 DirectionalTree::DirectionalTree() : nodes_(1) {}
 
-float DirectionalTree::total() const { return node_sum(nodes_[0].energy); }
+void DirectionalTree::freeze() {
+    if (frozen_) return;
+    total_ = node_sum(nodes_[0]);
+    for (Node& n : nodes_) {
+        const float sum = node_sum(n);
+        for (float& e : n.energy) e = sum > 0.f ? e / sum : 0.f;
+    }
+    frozen_ = true;
+}
 
 void DirectionalTree::record(Vec3 dir, float energy) {
     ++records_;
-    if (!(energy > 0.f) || !std::isfinite(energy)) return;
+    if (frozen_ || !(energy > 0.f) || !std::isfinite(energy)) return;
     float u, v;
     direction_to_square(dir, u, v);
     uint32_t node = 0;
@@ -55,20 +62,21 @@ Vec3 DirectionalTree::sample(Rng& rng, float& pdf) const {
     uint32_t node = 0;
     for (;;) {
         const Node& n = nodes_[node];
-        const float sum = node_sum(n.energy);
         // The usable() caller guarantees energy at the root, and a child's quadrants hold what its parent
-        // quadrant holds; a quadrant with no energy is never picked.
-        float x = rng.uniform() * sum;
+        // quadrant holds; a quadrant with no probability is never picked.
+        float p[4];
+        for (int i = 0; i < 4; ++i) p[i] = probability(n, i);
+        float x = rng.uniform() * (p[0] + p[1] + p[2] + p[3]);
         int q = 3;
         for (int i = 0; i < 4; ++i) {
-            if (n.energy[i] > 0.f && x < n.energy[i]) {
+            if (p[i] > 0.f && x < p[i]) {
                 q = i;
                 break;
             }
-            x -= n.energy[i];
+            x -= p[i];
         }
-        while (q > 0 && !(n.energy[q] > 0.f)) --q;  // rounding at the end of the range
-        density *= 4.f * n.energy[q] / sum;
+        while (q > 0 && !(p[q] > 0.f)) --q;  // rounding at the end of the range
+        density *= 4.f * p[q];
         size *= 0.5f;
         u0 += size * float(q & 1);
         v0 += size * float(q >> 1);
@@ -87,10 +95,10 @@ float DirectionalTree::pdf(Vec3 dir) const {
     uint32_t node = 0;
     for (;;) {
         const Node& n = nodes_[node];
-        const float sum = node_sum(n.energy);
         const int q = quadrant(u, v);
-        if (!(sum > 0.f) || !(n.energy[q] > 0.f)) return 0.f;
-        density *= 4.f * n.energy[q] / sum;
+        const float p = probability(n, q);
+        if (!(p > 0.f)) return 0.f;
+        density *= 4.f * p;
         if (n.child[q] == 0) break;
         node = n.child[q];
     }
@@ -113,22 +121,24 @@ uint32_t DirectionalTree::depth() const {
 DirectionalTree DirectionalTree::refined(float threshold, uint32_t max_depth) const {
     DirectionalTree out;
     const float t = total();
-    if (t > 0.f) refine_into(out, 0, 0, t, threshold, 1, max_depth);
+    if (t > 0.f) refine_into(out, 0, 0, 1.f, t, threshold, 1, max_depth);
     return out;
 }
 
 // Quadrants with more than `threshold` of the energy get a child node; where this tree already has one,
 // its finer distribution decides further down, else the new child is one level of uniform quadrants.
-void DirectionalTree::refine_into(DirectionalTree& out, uint32_t out_node, uint32_t node, float total, float threshold,
-                                  uint32_t depth, uint32_t max_depth) const {
+void DirectionalTree::refine_into(DirectionalTree& out, uint32_t out_node, uint32_t node, float parent_share,
+                                  float total, float threshold, uint32_t depth, uint32_t max_depth) const {
     for (int q = 0; q < 4; ++q) {
-        const float share = nodes_[node].energy[q] / total;
+        // The quadrant's share of all the energy: its energy over the total, or (frozen) the product of
+        // the probabilities down to it.
+        const float share = frozen_ ? parent_share * nodes_[node].energy[q] : nodes_[node].energy[q] / total;
         if (!(share > threshold) || depth >= max_depth) continue;
         const uint32_t c = uint32_t(out.nodes_.size());
         out.nodes_.emplace_back();
         out.nodes_[out_node].child[q] = c;
         const uint32_t old_child = nodes_[node].child[q];
-        if (old_child) refine_into(out, c, old_child, total, threshold, depth + 1, max_depth);
+        if (old_child) refine_into(out, c, old_child, share, total, threshold, depth + 1, max_depth);
     }
 }
 
@@ -143,17 +153,18 @@ GuidingField::GuidingField(const Bounds& scene_bounds, const GuidingSettings& se
     root.box.lo = root.box.lo - pad;
     root.box.hi = root.box.hi + pad;
     nodes_.push_back(root);
+    cuts_.emplace_back();
     leaves_.emplace_back();
 }
 
 uint32_t GuidingField::leaf_at(Vec3 p) const {
+    const float coords[3] = {p.x, p.y, p.z};
     uint32_t node = 0;
-    while (nodes_[node].child[0]) {
-        const SpatialNode& n = nodes_[node];
-        const float mid = 0.5f * (n.box.lo[n.axis] + n.box.hi[n.axis]);
-        node = n.child[p[n.axis] < mid ? 0 : 1];
+    for (;;) {
+        const Cut& c = cuts_[node];
+        if (!c.first_child) return c.leaf;
+        node = c.first_child + (coords[c.axis] < c.split ? 0u : 1u);
     }
-    return nodes_[node].leaf;
 }
 
 const DirectionalTree* GuidingField::sampling_at(Vec3 p, uint8_t side) const {
@@ -186,7 +197,10 @@ void GuidingField::end_pass() {
         Leaf& leaf = leaves_[nodes_[i].leaf];
         if (leaf.pass_records < std::max<uint64_t>(settings_.min_records, 2 * leaf.built_from)) continue;
         for (int s = 0; s < kSides; ++s) {
-            if (leaf.collecting[s].usable()) leaf.sampling[s] = std::move(leaf.collecting[s]);
+            if (leaf.collecting[s].usable()) {
+                leaf.sampling[s] = std::move(leaf.collecting[s]);
+                leaf.sampling[s].freeze();
+            }
             leaf.collecting[s] = leaf.sampling[s].refined(settings_.refine_threshold, settings_.max_directional_depth);
         }
         const double split_at = double(settings_.split_records) * std::pow(2.0, 0.5 * leaf.generation);
@@ -227,6 +241,12 @@ void GuidingField::split(uint32_t node, uint32_t levels, size_t& used) {
     nodes_.push_back(low);
     nodes_[node].child[1] = uint32_t(nodes_.size());
     nodes_.push_back(high);
+    Cut low_cut, high_cut;
+    low_cut.leaf = low.leaf;
+    high_cut.leaf = high.leaf;
+    cuts_[node] = Cut{mid, nodes_[node].child[0], 0u, axis};
+    cuts_.push_back(low_cut);
+    cuts_.push_back(high_cut);
     const uint32_t a = nodes_[node].child[0], b = nodes_[node].child[1];
     split(a, levels - 1, used);
     split(b, levels - 1, used);
@@ -235,7 +255,7 @@ void GuidingField::split(uint32_t node, uint32_t levels, size_t& used) {
 size_t GuidingField::leaves() const { return leaves_.size(); }
 
 size_t GuidingField::bytes() const {
-    size_t n = nodes_.size() * sizeof(SpatialNode);
+    size_t n = nodes_.size() * (sizeof(SpatialNode) + sizeof(Cut));
     for (const Leaf& l : leaves_) n += l.bytes();
     return n;
 }

@@ -55,13 +55,16 @@ class DirectionalTree {
 public:
     DirectionalTree();  // one node: the four quadrants of the square, no energy
 
-    void record(Vec3 dir, float energy);
+    void record(Vec3 dir, float energy);  // not after freeze()
+    // Turns each node's energies into its quadrants' probabilities (what sampling and pdf() then read
+    // without a sum and a division per level); total() keeps the energy.
+    void freeze();
     // Draws a direction with density pdf() (solid angle), which it also returns (found on the way down,
     // without mapping the direction back). Only when usable().
     Vec3 sample(Rng& rng, float& pdf) const;
     float pdf(Vec3 dir) const;
     bool usable() const { return total() > 0.f; }
-    float total() const;
+    float total() const { return frozen_ ? total_ : node_sum(nodes_[0]); }
     uint64_t records() const { return records_; }
     // A tree with this one's energy distribution as its structure: quadrants holding more than
     // `threshold` of the total energy are subdivided (to max_depth levels), the rest are leaves; no energy.
@@ -75,10 +78,19 @@ private:
         float energy[4] = {0.f, 0.f, 0.f, 0.f};  // quadrants: 0 = (low u, low v), 1 = (high u, low v), 2, 3
         uint32_t child[4] = {0, 0, 0, 0};  // 0: the quadrant is a leaf (node 0 is the root, never a child)
     };
-    void refine_into(DirectionalTree& out, uint32_t out_node, uint32_t node, float total, float threshold,
+    void refine_into(DirectionalTree& out, uint32_t out_node, uint32_t node, float share, float total, float threshold,
                      uint32_t depth, uint32_t max_depth) const;
+    static float node_sum(const Node& n) { return n.energy[0] + n.energy[1] + n.energy[2] + n.energy[3]; }
+    // A node's quadrant probability: its energy share, or (frozen) the stored probability.
+    float probability(const Node& n, int q) const {
+        if (frozen_) return n.energy[q];
+        const float sum = node_sum(n);
+        return sum > 0.f ? n.energy[q] / sum : 0.f;
+    }
     std::vector<Node> nodes_;
     uint64_t records_ = 0;
+    bool frozen_ = false;
+    float total_ = 0.f;
 };
 
 struct GuidingSettings {
@@ -131,6 +143,15 @@ private:
 
     GuidingSettings settings_;
     std::vector<SpatialNode> nodes_;
+    // What a lookup walks, beside nodes_ (which splitting needs): 16 bytes a node, children adjacent.
+    // Measured: the walk over nodes_ itself was 12% of a guided render.
+    struct Cut {
+        float split = 0.f;
+        uint32_t first_child = 0;  // 0: a leaf
+        uint32_t leaf = 0;
+        uint32_t axis = 0;
+    };
+    std::vector<Cut> cuts_;
     std::vector<Leaf> leaves_;
     uint64_t records_ = 0;
 };

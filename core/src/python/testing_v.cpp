@@ -35,11 +35,14 @@ void bind_testing(nb::module_& m) {
                 for (size_t i = 0; i < e.size(); ++i)
                     t.record(normalize(Vec3(d[3 * i], d[3 * i + 1], d[3 * i + 2])), e[i]);
             };
+            // As the field does it: each learned tree is frozen, the next refined from it.
             DirectionalTree tree;
             learn(tree);
+            tree.freeze();
             for (uint32_t r = 0; r < refinements; ++r) {
                 DirectionalTree next = tree.refined(threshold, max_depth);
                 learn(next);
+                next.freeze();
                 tree = std::move(next);
             }
             std::vector<float> out(3 * size_t(samples)), sample_pdf(samples), pdf_out(q.size() / 3);

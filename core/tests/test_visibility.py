@@ -13,7 +13,7 @@ import numpy as np
 import adrrs_core as core
 from render_helpers import make_settings
 from scenes import cornell_box
-from scenes.spec import quad, to_core
+from scenes.spec import look_at, quad, to_core
 
 
 def cornell(flags_short=None):
@@ -44,22 +44,36 @@ def test_holdout_cuts_a_black_transparent_hole_and_changes_nothing_else():
     assert np.all((held[edge][:, 3] > 0.0) & (held[edge][:, 3] < 1.0))
 
 
-def emitter_scene(occluder=None):
-    """An emissive quad facing the camera, optionally a black quad between them with the given flags."""
+def square(y, half, towards_camera=True):
+    """Corners of a square in the plane at y, facing -y (the camera at y = -4) or +y."""
+    corners = [(-half, y, -half), (half, y, -half), (half, y, half), (-half, y, half)]
+    return corners if towards_camera else [corners[0], corners[3], corners[2], corners[1]]
+
+
+def quads_scene(lamp, surface=None, block_y=-1.0, block=None):
+    """Emissive quad `lamp` (corners), optionally a quad `surface` = (corners, closure) and a black 0.8 m
+    square at block_y placed with the flags `block`; the camera at (0, -4, 0) looking at the origin."""
     scene = core.Scene()
     scene.add_material("emission", emission=(2.0, 1.0, 0.5), name="lamp")
     scene.add_material("diffuse", albedo=(0.0, 0.0, 0.0), name="black")
-    lamp = quad([(-1, 0, -1), (1, 0, -1), (1, 0, 1), (-1, 0, 1)], 0, "lamp")
-    scene.add_instance(scene.add_mesh(lamp.positions, lamp.triangles, lamp.material_ids), np.eye(4))
-    if occluder is not None:
-        block = quad([(-0.4, -1, -0.4), (0.4, -1, -0.4), (0.4, -1, 0.4), (-0.4, -1, 0.4)], 1, "block")
-        scene.add_instance(scene.add_mesh(block.positions, block.triangles, block.material_ids), np.eye(4),
-                           **occluder)
+    placed = [(lamp, 0, {})]
+    if surface is not None:
+        scene.add_material("surface", closures=[surface[1]], name="surface")
+        placed.append((surface[0], 2, {}))
+    if block is not None:
+        placed.append((square(block_y, 0.4), 1, block))
+    for corners, material, flags in placed:
+        q = quad(corners, material, "quad")
+        scene.add_instance(scene.add_mesh(q.positions, q.triangles, q.material_ids), np.eye(4), **flags)
     camera = core.Camera()
-    from scenes.spec import look_at
     camera.matrix = look_at((0.0, -4.0, 0.0), (0.0, 0.0, 0.0))
     camera.width = camera.height = 24
     return scene, camera
+
+
+def emitter_scene(occluder=None):
+    """An emissive quad facing the camera, optionally a black quad between them with the given flags."""
+    return quads_scene(square(0.0, 1.0), block=occluder)
 
 
 def test_camera_hidden_occluder_is_seen_through():
@@ -122,27 +136,12 @@ def test_diffuse_hidden_plate_is_passed_by_diffuse_rays():
     assert differs.mean() < 0.05 and np.abs(diffuse_hidden - reference).max() < 1e-3 * reference.max()
 
 
-def mirror_scene(occluder=None, closure=None):
-    """A camera looks at a surface (a perfect mirror by default) that shows an emitter behind the camera;
-    a small black quad between them, hidden from the camera, with the given flags."""
-    scene = core.Scene()
-    scene.add_material("emission", emission=(2.0, 1.0, 0.5), name="lamp")
-    scene.add_material("diffuse", albedo=(0.0, 0.0, 0.0), name="black")
-    closure = closure or {"type": "glossy", "color": (1.0, 1.0, 1.0), "roughness": 0.0}
-    scene.add_material("surface", closures=[closure], name="surface")
-    lamp = quad([(-3, -6, -3), (-3, -6, 3), (3, -6, 3), (3, -6, -3)], 0, "lamp")  # faces +y
-    scene.add_instance(scene.add_mesh(lamp.positions, lamp.triangles, lamp.material_ids), np.eye(4))
-    mirror = quad([(-2, 0, -2), (2, 0, -2), (2, 0, 2), (-2, 0, 2)], 2, "mirror")
-    scene.add_instance(scene.add_mesh(mirror.positions, mirror.triangles, mirror.material_ids), np.eye(4))
-    if occluder is not None:
-        block = quad([(-0.4, -2, -0.4), (0.4, -2, -0.4), (0.4, -2, 0.4), (-0.4, -2, 0.4)], 1, "block")
-        scene.add_instance(scene.add_mesh(block.positions, block.triangles, block.material_ids), np.eye(4),
-                           camera=False, **occluder)
-    camera = core.Camera()
-    from scenes.spec import look_at
-    camera.matrix = look_at((0.0, -4.0, 0.0), (0.0, 0.0, 0.0))
-    camera.width = camera.height = 24
-    return scene, camera
+def mirror_scene(occluder=None):
+    """A camera looks at a perfect mirror that shows an emitter behind the camera; a small black quad
+    between them, hidden from the camera, with the given flags."""
+    mirror = {"type": "glossy", "color": (1.0, 1.0, 1.0), "roughness": 0.0}
+    return quads_scene(square(-6.0, 3.0, towards_camera=False), surface=(square(0.0, 2.0), mirror), block_y=-2.0,
+                       block=None if occluder is None else {"camera": False, **occluder})
 
 
 def test_glossy_hidden_occluder_is_not_seen_in_a_mirror():
@@ -161,23 +160,8 @@ def test_transmission_hidden_occluder_is_not_seen_through_glass():
     settings = make_settings(samples=16, roulette="classic", seed=3, max_depth=6)
     # The camera looks through a glass sheet at the emitter; the black quad behind the sheet.
     def through_glass(occluder=None):
-        scene = core.Scene()
-        scene.add_material("emission", emission=(2.0, 1.0, 0.5), name="lamp")
-        scene.add_material("diffuse", albedo=(0.0, 0.0, 0.0), name="black")
-        scene.add_material("surface", closures=[glass], name="glass")
-        lamp = quad([(-3, 2, -3), (3, 2, -3), (3, 2, 3), (-3, 2, 3)], 0, "lamp")  # faces -y
-        scene.add_instance(scene.add_mesh(lamp.positions, lamp.triangles, lamp.material_ids), np.eye(4))
-        sheet = quad([(-3, -2, -3), (3, -2, -3), (3, -2, 3), (-3, -2, 3)], 2, "sheet")
-        scene.add_instance(scene.add_mesh(sheet.positions, sheet.triangles, sheet.material_ids), np.eye(4))
-        if occluder is not None:
-            block = quad([(-0.4, 0, -0.4), (0.4, 0, -0.4), (0.4, 0, 0.4), (-0.4, 0, 0.4)], 1, "block")
-            scene.add_instance(scene.add_mesh(block.positions, block.triangles, block.material_ids), np.eye(4),
-                               camera=False, **occluder)
-        camera = core.Camera()
-        from scenes.spec import look_at
-        camera.matrix = look_at((0.0, -4.0, 0.0), (0.0, 0.0, 0.0))
-        camera.width = camera.height = 24
-        return scene, camera
+        return quads_scene(square(2.0, 3.0), surface=(square(-2.0, 3.0), glass), block_y=0.0,
+                           block=None if occluder is None else {"camera": False, **occluder})
     reference, _ = core.render(*through_glass(), settings)
     seen, _ = core.render(*through_glass({}), settings)
     glossy_hidden, _ = core.render(*through_glass({"glossy": False, "diffuse": False}), settings)
@@ -194,7 +178,7 @@ def test_emitters_stay_visible_to_scattered_rays():
     reference, _ = core.render(*mirror_scene(), settings)
     scene, camera = mirror_scene()
     scene.add_material("emission", emission=(0.0, 5.0, 0.0), name="green")
-    block = quad([(-0.4, -2, -0.4), (0.4, -2, -0.4), (0.4, -2, 0.4), (-0.4, -2, 0.4)], 3, "green_block")
+    block = quad(square(-2.0, 0.4), 3, "green_block")
     scene.add_instance(scene.add_mesh(block.positions, block.triangles, block.material_ids), np.eye(4),
                        camera=False, glossy=False)
     image, _ = core.render(scene, camera, settings)

@@ -145,14 +145,14 @@ void DirectionalTree::refine_into(DirectionalTree& out, uint32_t out_node, uint3
 // ---- The spatial tree ----------------------------------------------------------------------------------
 
 GuidingField::GuidingField(const Bounds& scene_bounds, const GuidingSettings& settings) : settings_(settings) {
-    SpatialNode root;
+    Region root;
     root.box = scene_bounds;
     if (root.box.empty()) root.box = Bounds{{-1.f, -1.f, -1.f}, {1.f, 1.f, 1.f}};
     // A little margin, so points on the bounds' faces fall inside.
     const Vec3 pad = (root.box.hi - root.box.lo) * 1e-3f + Vec3(1e-4f, 1e-4f, 1e-4f);
     root.box.lo = root.box.lo - pad;
     root.box.hi = root.box.hi + pad;
-    nodes_.push_back(root);
+    regions_.push_back(root);
     cuts_.emplace_back();
     leaves_.emplace_back();
 }
@@ -190,11 +190,11 @@ void GuidingField::add(const std::vector<GuidingRecord>& records) {
 }
 
 void GuidingField::end_pass() {
-    const size_t count = nodes_.size();
+    const size_t count = cuts_.size();
     size_t used = bytes();
     for (size_t i = 0; i < count; ++i) {
-        if (nodes_[i].child[0]) continue;
-        Leaf& leaf = leaves_[nodes_[i].leaf];
+        if (cuts_[i].first_child) continue;
+        Leaf& leaf = leaves_[cuts_[i].leaf];
         if (leaf.pass_records < std::max<uint64_t>(settings_.min_records, 2 * leaf.built_from)) continue;
         for (int s = 0; s < kSides; ++s) {
             if (leaf.collecting[s].usable()) {
@@ -211,8 +211,7 @@ void GuidingField::end_pass() {
         leaf.built_from = leaf.pass_records >> levels;
         leaf.pass_records = 0;
         ++leaf.generation;
-        uint32_t depth = 0;
-        for (size_t up = i; up != 0; up = nodes_[up].parent) ++depth;
+        const uint32_t depth = regions_[i].depth;
         levels = std::min(levels, settings_.max_spatial_depth > depth ? settings_.max_spatial_depth - depth : 0u);
         split(uint32_t(i), levels, used);
     }
@@ -221,41 +220,34 @@ void GuidingField::end_pass() {
 // Splits leaf node `node` at the midpoint of its longest side, `levels` times down; every new leaf
 // starts from the split leaf's trees.
 void GuidingField::split(uint32_t node, uint32_t levels, size_t& used) {
-    if (levels == 0 || used >= settings_.max_bytes || nodes_.size() >= (size_t(1) << 30)) return;
-    const Bounds box = nodes_[node].box;
-    const Vec3 extent = box.hi - box.lo;
-    const uint8_t axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : extent.y >= extent.z ? 1 : 2;
-    const float mid = 0.5f * (box.lo[axis] + box.hi[axis]);
-    SpatialNode low, high;
-    low.box = high.box = box;
-    low.box.hi[axis] = mid;
-    high.box.lo[axis] = mid;
-    low.parent = high.parent = node;
-    low.leaf = nodes_[node].leaf;
-    high.leaf = uint32_t(leaves_.size());
-    const Leaf copy = leaves_[nodes_[node].leaf];
-    used += copy.bytes() + 2 * sizeof(SpatialNode);
-    leaves_.push_back(copy);
-    nodes_[node].axis = axis;
-    nodes_[node].child[0] = uint32_t(nodes_.size());
-    nodes_.push_back(low);
-    nodes_[node].child[1] = uint32_t(nodes_.size());
-    nodes_.push_back(high);
+    if (levels == 0 || used >= settings_.max_bytes || cuts_.size() >= (size_t(1) << 30)) return;
+    const Region region = regions_[node];
+    const Vec3 extent = region.box.hi - region.box.lo;
+    const uint32_t axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : extent.y >= extent.z ? 1 : 2;
+    const float mid = 0.5f * (region.box.lo[int(axis)] + region.box.hi[int(axis)]);
+    Region low{region.box, region.depth + 1}, high{region.box, region.depth + 1};
+    low.box.hi[int(axis)] = mid;
+    high.box.lo[int(axis)] = mid;
     Cut low_cut, high_cut;
-    low_cut.leaf = low.leaf;
-    high_cut.leaf = high.leaf;
-    cuts_[node] = Cut{mid, nodes_[node].child[0], 0u, axis};
+    low_cut.leaf = cuts_[node].leaf;  // the low half keeps the leaf, the high half gets a copy
+    high_cut.leaf = uint32_t(leaves_.size());
+    const Leaf copy = leaves_[low_cut.leaf];
+    used += copy.bytes() + 2 * (sizeof(Cut) + sizeof(Region));
+    leaves_.push_back(copy);
+    const uint32_t first = uint32_t(cuts_.size());
+    cuts_[node] = Cut{mid, first, 0u, axis};
     cuts_.push_back(low_cut);
     cuts_.push_back(high_cut);
-    const uint32_t a = nodes_[node].child[0], b = nodes_[node].child[1];
-    split(a, levels - 1, used);
-    split(b, levels - 1, used);
+    regions_.push_back(low);
+    regions_.push_back(high);
+    split(first, levels - 1, used);
+    split(first + 1, levels - 1, used);
 }
 
 size_t GuidingField::leaves() const { return leaves_.size(); }
 
 size_t GuidingField::bytes() const {
-    size_t n = nodes_.size() * (sizeof(SpatialNode) + sizeof(Cut));
+    size_t n = cuts_.size() * (sizeof(Cut) + sizeof(Region));
     for (const Leaf& l : leaves_) n += l.bytes();
     return n;
 }

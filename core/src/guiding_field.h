@@ -123,12 +123,18 @@ public:
     uint64_t records() const { return records_; }
 
 private:
-    struct SpatialNode {
-        Bounds box;
-        uint32_t child[2] = {0, 0};  // both 0: a leaf
-        uint8_t axis = 0;
+    // The spatial tree: what a lookup walks, 16 bytes a node, children adjacent (a walk over nodes
+    // that also held their boxes was 12% of a guided render in perf).
+    struct Cut {
+        float split = 0.f;
+        uint32_t first_child = 0;  // 0: a leaf
         uint32_t leaf = 0;  // index into leaves_ when a leaf
-        uint32_t parent = 0;
+        uint32_t axis = 0;
+    };
+    // Beside each cut, what only splitting needs.
+    struct Region {
+        Bounds box;
+        uint32_t depth = 0;
     };
     static constexpr int kSides = 6;
     struct Leaf {
@@ -142,16 +148,8 @@ private:
     void split(uint32_t node, uint32_t levels, size_t& used);
 
     GuidingSettings settings_;
-    std::vector<SpatialNode> nodes_;
-    // What a lookup walks, beside nodes_ (which splitting needs): 16 bytes a node, children adjacent.
-    // Measured: the walk over nodes_ itself was 12% of a guided render.
-    struct Cut {
-        float split = 0.f;
-        uint32_t first_child = 0;  // 0: a leaf
-        uint32_t leaf = 0;
-        uint32_t axis = 0;
-    };
     std::vector<Cut> cuts_;
+    std::vector<Region> regions_;  // one per cut
     std::vector<Leaf> leaves_;
     uint64_t records_ = 0;
 };

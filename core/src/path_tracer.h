@@ -111,15 +111,17 @@ struct ScatterDensity {
     const DirectionalTree* guide = nullptr;
     float fraction = 0.f;
     bool mirrored = false;  // test hook (guiding_poison): the guide's distribution turned inside out
+    // The one-sample mixture of a guide density and the BSDF's.
+    float mixture(float guide_pdf, float bsdf_pdf) const { return fraction * guide_pdf + (1.f - fraction) * bsdf_pdf; }
+    // The density at wi, given the BSDF's there.
     float operator()(Vec3 wi, float bsdf_pdf) const {
-        return guide ? fraction * guide->pdf(mirrored ? -wi : wi) + (1.f - fraction) * bsdf_pdf : bsdf_pdf;
+        return guide ? mixture(guide->pdf(mirrored ? -wi : wi), bsdf_pdf) : bsdf_pdf;
     }
-    // A direction from the guide and the mixture density there, given the BSDF's density callback.
+    // A direction from the guide, and the guide's density there.
     Vec3 sample_guide(Rng& rng, float& guide_pdf) const {
         const Vec3 w = guide->sample(rng, guide_pdf);
         return mirrored ? -w : w;
     }
-    float mixture(float guide_pdf, float bsdf_pdf) const { return fraction * guide_pdf + (1.f - fraction) * bsdf_pdf; }
 };
 
 // What one camera sample's ADRRS decisions and training need, and what the sample reports back.

@@ -257,7 +257,7 @@ void RenderSession::run() {
                     trained->camera = camera_;
                     trained->settings = settings_;
                     trained->cache = cache_;
-                    // The guide keeps learning until the render ends; the snapshot is taken then.
+                    // The guide may still be learning: its snapshot is taken when the render ends.
                     trained->pixels = pixel_estimate_;
                     trained->training_samples = end;
                     trained->sample_end = sample_offset_ + end;

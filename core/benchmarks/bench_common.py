@@ -1,5 +1,5 @@
 """What the error benchmarks share (bench_error.py, bench_adrrs.py): the benchmark scenes at their sizes,
-the max depth, an equal-time render of the core, a Cycles render for a time budget, and the two-half
+the max depth, an equal-time render of the core, Cycles and Mitsuba 3 renders for a time budget, and the two-half
 references (one long classic and one long adrrs render; their mean is the reference, their difference
 estimates its own error), cached under scene, size, time, depth and the engine's source digest."""
 from __future__ import annotations
@@ -21,6 +21,7 @@ SCENES = {"two_rooms": (two_rooms, 128, 96), "cornell_box": (cornell_box, 128, 1
           "glossy_cornell": (glossy_cornell, 128, 128)}
 MAX_DEPTH = 64
 CYCLES_SCRIPT = ROOT / "blender_tests" / "scripts" / "cycles_reference.py"
+MITSUBA_SCRIPT = Path(__file__).resolve().parent / "mitsuba_peer.py"
 
 
 def engine_digest() -> str:
@@ -51,6 +52,20 @@ def render_cycles(scene_name, seconds, seed, tmp: Path):
     if proc.returncode != 0 or not lines:
         raise RuntimeError(f"Cycles render failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
     return read_exr(out), json.loads(lines[-1][len("ADRRS_RESULT "):])["seconds"]
+
+
+def render_mitsuba(scene_name, seconds, seed, tmp: Path):
+    """(image, seconds its passes took, spp) of Mitsuba 3 (mitsuba_peer.py) in its own process."""
+    module, w, h = SCENES[scene_name]
+    out = tmp / f"mitsuba_{scene_name}_{seconds}_{seed}.exr"
+    proc = subprocess.run([sys.executable, str(MITSUBA_SCRIPT), scene_name, str(out), str(seconds), str(seed),
+                           str(w), str(h), str(MAX_DEPTH)], capture_output=True, text=True,
+                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    lines = [line for line in proc.stdout.splitlines() if line.startswith("ADRRS_RESULT ")]
+    if proc.returncode != 0 or not lines:
+        raise RuntimeError(f"Mitsuba render failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
+    result = json.loads(lines[-1][len("ADRRS_RESULT "):])
+    return read_exr(out), result["seconds"], result["spp"]
 
 
 def reference(scene_name, seconds, out: Path, log=print):

@@ -1,6 +1,8 @@
 """Run time against error: for each benchmark scene, renders at several equal wall-time budgets with
 roulette none / classic / adrrs, classic and adrrs with path guiding (training included in the time),
-and with Cycles in the bpy module on the same scene, each against a long reference render.
+and with the two peers on the same scene - Cycles in the bpy module and Mitsuba 3 (llvm_ad_rgb, its
+`path` integrator; mitsuba_peer.py) - each against a long reference render. A scene Mitsuba cannot
+express exactly (the glossy box's Principled closure) gets no Mitsuba row, and results.json says why.
 
 Reference: the mean of a long classic and a long adrrs render with independent seeds (their difference
 also estimates the reference's own error), cached in bench/ under a key of the scene, its resolution and
@@ -31,10 +33,12 @@ from tqdm import tqdm
 
 import adrrs_core as core
 from adrrs_core.metrics import rel_mse
-from bench_common import ROOT, SCENES, engine_digest, reference, render_core, render_cycles
+from bench_common import ROOT, SCENES, engine_digest, reference, render_core, render_cycles, render_mitsuba
+from mitsuba_peer import unsupported
 
 # A "+guiding" suffix adds path guiding to a roulette mode.
-MODES = ("none", "classic", "adrrs", "classic+guiding", "adrrs+guiding", "cycles")
+MODES = ("none", "classic", "adrrs", "classic+guiding", "adrrs+guiding", "cycles", "mitsuba")
+PEERS = ("cycles", "mitsuba")
 
 
 def mean_abs_rel_error(image, reference, epsilon=0.01):
@@ -95,8 +99,13 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp, tqdm(total=total, unit="render", desc="bench error") as bar:
         for scene_name in args.scenes:
             ref, ref_error = reference(scene_name, ref_time, args.out, log=tqdm.write)
-            methods = {}
+            methods, skipped = {}, {}
             for mode in args.modes:
+                if mode == "mitsuba" and (reason := unsupported(SCENES[scene_name][0].build())):
+                    skipped[mode] = reason
+                    tqdm.write(f"[{scene_name}] no Mitsuba row: {reason}")
+                    bar.update(len(budgets) * seeds)
+                    continue
                 points = []
                 for budget in budgets:
                     runs = []
@@ -104,6 +113,8 @@ def main(argv=None) -> int:
                         if mode == "cycles":
                             image, seconds = render_cycles(scene_name, budget, seed + 1, Path(tmp))
                             spp = None
+                        elif mode == "mitsuba":
+                            image, seconds, spp = render_mitsuba(scene_name, budget, seed + 1, Path(tmp))
                         else:
                             roulette, _, extra = mode.partition("+")
                             image, stats = render_core(scene_name, roulette, budget, seed,
@@ -127,12 +138,15 @@ def main(argv=None) -> int:
             # Ratios at the largest budget (efficiency: higher is better).
             last = {m: p[-1]["efficiency"]["mean"] for m, p in methods.items()}
             ratios = {}
+            peers = [p for p in PEERS if p in last]
             for best in ("adrrs", "adrrs+guiding"):
-                for other in ("cycles", "classic", "none", "adrrs", "classic+guiding"):
+                for other in ("cycles", "mitsuba", "classic", "none", "adrrs", "classic+guiding"):
                     if best in last and other in last and other != best:
                         ratios[f"{best}_over_{other}"] = last[best] / last[other]
+                if best in last and peers:
+                    ratios[f"{best}_over_best_peer"] = last[best] / max(last[p] for p in peers)
             results["scenes"][scene_name] = {"reference_rel_mse_estimate": ref_error, "methods": methods,
-                                             "efficiency_ratios_at_largest_budget": ratios}
+                                             "skipped": skipped, "efficiency_ratios_at_largest_budget": ratios}
     (args.out / "results.json").write_text(json.dumps(results, indent=1))
     with open(args.out / "results.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))

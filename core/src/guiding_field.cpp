@@ -12,9 +12,35 @@ Vec3 square_to_direction(float u, float v) {
     return {r * std::cos(phi), r * std::sin(phi), z};
 }
 
+namespace {
+// atan2 to within 1.2e-7 rad (float rounding is 6e-8 at 1): an odd polynomial for atan on [0, 1]
+// (weighted least-squares fit to atan(t)/t in t^2, our own), then the octant. glibc's atan2f was 5% of
+// a guided render; sampling and pdf() still agree on every quadrant but a band of that width at its
+// edges, as they do with any float atan2.
+float atan2_accurate(float y, float x) {
+    const float ax = std::fabs(x), ay = std::fabs(y);
+    const float hi = std::max(ax, ay);
+    if (!(hi > 0.f)) return 0.f;
+    const float t = std::min(ax, ay) / hi;
+    const float t2 = t * t;
+    float a = -0.004053288f;
+    a = a * t2 + 0.021857386f;
+    a = a * t2 - 0.055902503f;
+    a = a * t2 + 0.096413016f;
+    a = a * t2 - 0.139081821f;
+    a = a * t2 + 0.199464470f;
+    a = a * t2 - 0.333298475f;
+    a = a * t2 + 0.999999344f;
+    a *= t;
+    if (ay > ax) a = 0.5f * kPi - a;
+    if (x < 0.f) a = kPi - a;
+    return y < 0.f ? -a : a;
+}
+}  // namespace
+
 void direction_to_square(Vec3 d, float& u, float& v) {
     u = std::clamp(0.5f * (d.z + 1.f), 0.f, 0.99999994f);
-    float phi = std::atan2(d.y, d.x);
+    float phi = atan2_accurate(d.y, d.x);
     if (phi < 0.f) phi += 2.f * kPi;
     v = std::clamp(phi * (0.5f / kPi), 0.f, 0.99999994f);
 }

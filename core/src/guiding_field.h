@@ -66,6 +66,9 @@ public:
     bool usable() const { return total() > 0.f; }
     float total() const { return frozen_ ? total_ : node_sum(nodes_[0]); }
     uint64_t records() const { return records_; }
+    // The mean splat (|radiance| / pdf) over the records learned, zeros included: an estimate of the
+    // incident radiance integrated over the sphere, so that pdf(w) * it estimates the radiance from w.
+    float mean_energy() const { return records_ ? total() / float(records_) : 0.f; }
     // A tree with this one's energy distribution as its structure: quadrants holding more than
     // `threshold` of the total energy are subdivided (to max_depth levels), the rest are leaves; no energy.
     DirectionalTree refined(float threshold, uint32_t max_depth) const;

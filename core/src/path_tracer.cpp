@@ -16,6 +16,7 @@ struct PathTracer::Vertex {
     Vec3 prev_p;  // the scattering point it left (not the offset origin: MIS needs NEE's geometry)
     bool specular = false;  // sampled from a delta lobe: emitters it hits get no MIS weight (NEE cannot)
     uint8_t hidden_by = kInstanceCameraHidden;  // the InstanceFlags bit of instances this ray passes through
+    float guide_incident = -1.f;  // the previous vertex's guide: radiance arriving along dir (< 0: none)
 };
 
 namespace {
@@ -90,17 +91,16 @@ Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, const Scatte
     float pdf_bsdf = 0.f;
     const Color f = bsdf.eval(wi, pdf_bsdf);
     if (f.is_black()) return Color(0.f);
-    pdf_bsdf = density(wi, pdf_bsdf);
-
     const float pdf_light = scene_.light_pdf(e.radiance, dist2, cos_light);
-    const Color contribution = f * e.radiance * (power_heuristic(pdf_light, pdf_bsdf) / pdf_light);
-    if (contribution.is_black()) return Color(0.f);
+    const Color unweighted = f * e.radiance * (1.f / pdf_light);
+    if (unweighted.is_black()) return Color(0.f);
 
     // Offset both ends off their surfaces; the segment [origin, target] then excludes both triangles.
     const Vec3 origin = leave(s, wi);
     const Vec3 target = offset_ray_origin(pl, dot(e.normal, wi) < 0.f ? e.normal : -e.normal, e.ray_epsilon);
     if (occluded(origin, target - origin, 0.f, 1.f, c)) return Color(0.f);
-    return contribution;
+    // The MIS weight only for light that arrives: with guiding it costs a tree walk.
+    return unweighted * power_heuristic(pdf_light, density(wi, pdf_bsdf));
 }
 
 // Lamps with a size are also hit by BSDF rays (lamps_along): MIS between the two; delta lamps (and the
@@ -111,17 +111,15 @@ Color PathTracer::lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const Scatte
     if (!ls.valid()) return Color(0.f);
     float pdf_bsdf = 0.f;
     const Color f = bsdf.eval(ls.wi, pdf_bsdf);
-    pdf_bsdf = density(ls.wi, pdf_bsdf);
-    const bool hittable = lamp_has_area(lamp) && std::isfinite(ls.pdf) &&
-                          !(lamp.kind == LampKind::Point && lamp.sphere && length(lamp.position - s.p) <= lamp.radius);
-    const float w = hittable ? power_heuristic(pmf * ls.pdf, pdf_bsdf) : 1.f;
-    const Color contribution = f * ls.value * (w / pmf);
-    if (contribution.is_zero()) return Color(0.f);
+    const Color unweighted = f * ls.value * (1.f / pmf);
+    if (unweighted.is_zero()) return Color(0.f);
     // The lamp point is not on any surface: the shadow ray may run all the way to it.
     const Vec3 origin = leave(s, ls.wi);
     const float tfar = std::isfinite(ls.distance) ? length(s.p + ls.wi * ls.distance - origin) : kInfinity;
     if (occluded(origin, ls.wi, 0.f, tfar, c)) return Color(0.f);
-    return contribution;
+    const bool hittable = lamp_has_area(lamp) && std::isfinite(ls.pdf) &&
+                          !(lamp.kind == LampKind::Point && lamp.sphere && length(lamp.position - s.p) <= lamp.radius);
+    return hittable ? unweighted * power_heuristic(pmf * ls.pdf, density(ls.wi, pdf_bsdf)) : unweighted;
 }
 
 // The environment map is sampled by next-event estimation and reached by BSDF rays: MIS between them.
@@ -134,12 +132,11 @@ Color PathTracer::environment_event(const SurfaceHit& s, const Bsdf& bsdf, const
     if (li.is_black()) return Color(0.f);
     float pdf_bsdf = 0.f;
     const Color f = bsdf.eval(wi, pdf_bsdf);
-    pdf_bsdf = density(wi, pdf_bsdf);
     const float pdf_light = pmf * pdf_env;
-    const Color contribution = f * li * (power_heuristic(pdf_light, pdf_bsdf) / pdf_light);
-    if (contribution.is_black()) return Color(0.f);
+    const Color unweighted = f * li * (1.f / pdf_light);
+    if (unweighted.is_black()) return Color(0.f);
     if (occluded(leave(s, wi), wi, 0.f, kInfinity, c)) return Color(0.f);
-    return contribution;
+    return unweighted * power_heuristic(pdf_light, density(wi, pdf_bsdf));
 }
 
 // Radiance from the lamps a BSDF ray meets before `tmax` (lamps are transparent: the ray goes on).
@@ -157,10 +154,13 @@ Color PathTracer::lamps_along(const Vertex& v, float tmax) const {
 // ---- Roulette and splitting -----------------------------------------------------------------------
 // Decides how the path continues from s: returns q (> 0) and sets `copies` (0 = path ends); each copy
 // then carries weight * (f cos / pdf) / q. `weight` is the path weight arriving at s; `where` the cache
-// point of s (adrrs mode only). A vertex whose BSDF is all delta lobes (a mirror, smooth glass) skips the
-// adjoint decision: the cache's bins cannot resolve where one exact direction leads, so classic().
-float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where, Color weight, uint32_t depth, Rng& rng,
-                                      PathCounters& c, SampleContext& adj, uint32_t& copies) const {
+// point of s (adrrs mode only); `guide_reflected` the guide's estimate (at the previous vertex, along the
+// ray) of the radiance s reflects back (< 0: none). A vertex whose BSDF is all delta lobes (a mirror,
+// smooth glass) skips the adjoint decision: the cache's bins cannot resolve where one exact direction
+// leads, so classic().
+float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where, float guide_reflected, Color weight,
+                                      uint32_t depth, Rng& rng, PathCounters& c, SampleContext& adj,
+                                      uint32_t& copies) const {
     const Color albedo = bsdf.albedo_estimate();  // roughly the mean f cos / pdf of a sample
     copies = 1;
     const bool classic_eligible = depth + 1 >= settings_.rr_min_depth;
@@ -191,17 +191,23 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
         return classic();
     }
 
-    // Expected contribution of the continuation: mean over RGB of nu (*) L_r.
+    // Expected contribution of the continuation: mean over RGB of nu (*) L_r, L_r the cache's; with the
+    // guide's estimate the larger of the two (the guide resolves the direction the ray came along, the
+    // cache only the cell it reached). Where the cache is unreliable the guide's alone decides.
     const RadianceCache::Estimate est = adj.cache->lookup(*where);
-    const float expected = (weight * est.mean).mean();
-    if (!est.reliable || !(expected > 0.f) || !std::isfinite(expected) || !(adj.pixel > 0.f) ||
-        !std::isfinite(adj.pixel)) {
+    float expected = est.reliable ? (weight * est.mean).mean() : 0.f;
+    if (!std::isfinite(expected)) expected = 0.f;
+    const float from_guide = guide_reflected > 0.f ? weight.mean() * guide_reflected : 0.f;
+    const bool guide_decides = std::isfinite(from_guide) && from_guide > expected;
+    if (guide_decides) expected = from_guide;
+    if (!(expected > 0.f) || !(adj.pixel > 0.f) || !std::isfinite(adj.pixel)) {
         ++c.fallbacks;  // an unreliable, zero, missing or NaN estimate never decides: that would be bias
         return classic();
     }
 
     ++c.adjoint_decisions;
-    if (est.level > 0) ++c.coarse_decisions;
+    if (guide_decides) ++c.guide_decisions;
+    if (est.level > 0 && !guide_decides) ++c.coarse_decisions;
     WindowDecision d = window_.decide(expected, adj.pixel);
     if (d.kind == WindowDecision::Kind::Split) {
         const uint32_t most = uint32_t(std::ceil(d.factor));
@@ -308,16 +314,21 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     // Needed for a decision (past the primary hit) or for a training record; not otherwise.
     if (adjoint && (v.depth > 0 || adj.records)) where = adj.cache->point(s.p, s.ng, -v.dir);
     uint32_t copies = 1;
-    const float q = continuation_factor(bsdf, adjoint ? &where : nullptr, v.weight, v.depth, rng, c, adj, copies);
+    // The guide at the previous vertex saw light arriving from here: what of it is not s's own emission
+    // is what s reflects.
+    const float guide_reflected = v.guide_incident > 0.f ? std::max(0.f, v.guide_incident - m.emission.mean()) : -1.f;
+    const float q =
+        continuation_factor(bsdf, adjoint ? &where : nullptr, guide_reflected, v.weight, v.depth, rng, c, adj, copies);
 
     Color continuation(0.f);
     for (uint32_t i = 0; i < copies; ++i) {
         const float u_lobe = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform();
         BsdfSample bs;
+        float pdf_guide = 0.f;
         if (density.guide && rng.uniform() < density.fraction) {
             // A direction from the guide; its weight is f cos over the mixture density.
             ++c.guided_samples;
-            float pdf_guide = 0.f, pdf_bsdf = 0.f;
+            float pdf_bsdf = 0.f;
             bs.wi = density.sample_guide(rng, pdf_guide);
             const Color f = bsdf.eval(bs.wi, pdf_bsdf);
             bs.pdf = density.mixture(pdf_guide, pdf_bsdf);
@@ -329,7 +340,8 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
             bs = bsdf.sample(u_lobe, u1, u2);
             if (!bs.valid()) continue;  // below the surface, or a lobe that sends nothing there
             if (density.guide) {  // the same direction under the mixture density
-                const float pdf = density(bs.wi, bs.pdf);
+                pdf_guide = density.guide_pdf(bs.wi);
+                const float pdf = density.mixture(pdf_guide, bs.pdf);
                 bs.weight = bs.weight * (bs.pdf / pdf);
                 bs.pdf = pdf;
             }
@@ -342,6 +354,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         next.bsdf_pdf = bs.pdf;
         next.specular = bs.delta;
         next.prev_p = s.p;
+        if (adjoint && settings_.guiding_adjoint) next.guide_incident = density.incident(pdf_guide);
         next.hidden_by = bs.transmitted ? kInstanceTransmissionHidden
                          : bs.diffuse   ? kInstanceDiffuseHidden
                                         : kInstanceGlossyHidden;

@@ -27,32 +27,33 @@ namespace adrrs {
 // Every counter the tracer keeps, once: X(type, field, initial value, how per-thread counts combine
 // (sum | max | min), the statistics dict it appears in ("" = top level, "adrrs"), its key there). The
 // struct, its merge and RenderSession.stats() in Python are all generated from this list.
-#define ADRRS_PATH_COUNTERS(X)                                                                             \
-    X(uint64_t, paths, 0, sum, "", "paths")                                                                \
-    X(uint64_t, rays, 0, sum, "", "rays")                                                                  \
-    X(uint64_t, shadow_rays, 0, sum, "", "shadow_rays")                                                    \
-    X(uint64_t, nonfinite_samples, 0, sum, "", "nonfinite_samples")                                        \
-    /* Light reaching the camera (path weight x radiance, mean RGB) after one bounce off the primary  */   \
-    /* hit (direct) and after more (indirect): what decides whether training is worth its passes.     */   \
-    X(double, direct_light, 0.0, sum, "", "direct_light")                                                  \
-    X(double, indirect_light, 0.0, sum, "", "indirect_light")                                              \
-    X(uint64_t, rouletted, 0, sum, "", "rouletted") /* paths ended by roulette (any mode) */               \
-    X(uint64_t, adjoint_decisions, 0, sum, "adrrs", "decisions") /* vertices the window decided at */      \
-    X(uint64_t, coarse_decisions, 0, sum, "adrrs", "coarse_decisions") /* ...by a coarser cache level */   \
-    X(uint64_t, fallbacks, 0, sum, "adrrs", "fallbacks") /* past the primary hit, cache or I unusable */   \
-    X(uint64_t, delta_vertices, 0, sum, "adrrs", "delta_vertices") /* delta lobes only: classic RR */      \
-    X(uint64_t, window_roulettes, 0, sum, "adrrs", "window_roulettes") /* decisions that rouletted */      \
-    X(uint64_t, window_kills, 0, sum, "adrrs", "window_kills") /* ...and ended the path */                 \
-    X(uint64_t, split_events, 0, sum, "adrrs", "split_events") /* vertices that split */                   \
-    X(uint64_t, split_copies, 0, sum, "adrrs", "split_copies") /* extra copies they made */                \
-    X(uint64_t, survival_cap_hits, 0, sum, "adrrs", "survival_cap_hits")                                   \
-    X(uint64_t, split_cap_hits, 0, sum, "adrrs", "split_cap_hits")                                         \
-    X(uint64_t, tree_cap_hits, 0, sum, "adrrs", "tree_cap_hits")                                           \
-    X(uint64_t, largest_tree, 1, max, "adrrs", "largest_tree") /* most paths in one sample's tree */       \
-    X(float, min_survival_probability, 1.f, min, "adrrs", "min_survival_probability")                      \
-    X(float, max_survival_probability, 0.f, max, "adrrs", "max_survival_probability")                      \
-    X(float, max_split_factor, 1.f, max, "adrrs", "max_split_factor")                                      \
-    X(uint64_t, guided_vertices, 0, sum, "", "guided_vertices") /* vertices with a guiding distribution */ \
+#define ADRRS_PATH_COUNTERS(X)                                                                                \
+    X(uint64_t, paths, 0, sum, "", "paths")                                                                   \
+    X(uint64_t, rays, 0, sum, "", "rays")                                                                     \
+    X(uint64_t, shadow_rays, 0, sum, "", "shadow_rays")                                                       \
+    X(uint64_t, nonfinite_samples, 0, sum, "", "nonfinite_samples")                                           \
+    /* Light reaching the camera (path weight x radiance, mean RGB) after one bounce off the primary  */      \
+    /* hit (direct) and after more (indirect): what decides whether training is worth its passes.     */      \
+    X(double, direct_light, 0.0, sum, "", "direct_light")                                                     \
+    X(double, indirect_light, 0.0, sum, "", "indirect_light")                                                 \
+    X(uint64_t, rouletted, 0, sum, "", "rouletted") /* paths ended by roulette (any mode) */                  \
+    X(uint64_t, adjoint_decisions, 0, sum, "adrrs", "decisions") /* vertices the window decided at */         \
+    X(uint64_t, coarse_decisions, 0, sum, "adrrs", "coarse_decisions") /* ...by a coarser cache level */      \
+    X(uint64_t, fallbacks, 0, sum, "adrrs", "fallbacks") /* past the primary hit, cache or I unusable */      \
+    X(uint64_t, delta_vertices, 0, sum, "adrrs", "delta_vertices") /* delta lobes only: classic RR */         \
+    X(uint64_t, window_roulettes, 0, sum, "adrrs", "window_roulettes") /* decisions that rouletted */         \
+    X(uint64_t, window_kills, 0, sum, "adrrs", "window_kills") /* ...and ended the path */                    \
+    X(uint64_t, split_events, 0, sum, "adrrs", "split_events") /* vertices that split */                      \
+    X(uint64_t, split_copies, 0, sum, "adrrs", "split_copies") /* extra copies they made */                   \
+    X(uint64_t, survival_cap_hits, 0, sum, "adrrs", "survival_cap_hits")                                      \
+    X(uint64_t, split_cap_hits, 0, sum, "adrrs", "split_cap_hits")                                            \
+    X(uint64_t, tree_cap_hits, 0, sum, "adrrs", "tree_cap_hits")                                              \
+    X(uint64_t, largest_tree, 1, max, "adrrs", "largest_tree") /* most paths in one sample's tree */          \
+    X(float, min_survival_probability, 1.f, min, "adrrs", "min_survival_probability")                         \
+    X(float, max_survival_probability, 0.f, max, "adrrs", "max_survival_probability")                         \
+    X(float, max_split_factor, 1.f, max, "adrrs", "max_split_factor")                                         \
+    X(uint64_t, guide_decisions, 0, sum, "adrrs", "guide_decisions") /* ...the guide's estimate the larger */ \
+    X(uint64_t, guided_vertices, 0, sum, "", "guided_vertices") /* vertices with a guiding distribution */    \
     X(uint64_t, guided_samples, 0, sum, "", "guided_samples") /* directions drawn from it */
 
 struct PathCounters {
@@ -113,10 +114,13 @@ struct ScatterDensity {
     bool mirrored = false;  // test hook (guiding_poison): the guide's distribution turned inside out
     // The one-sample mixture of a guide density and the BSDF's.
     float mixture(float guide_pdf, float bsdf_pdf) const { return fraction * guide_pdf + (1.f - fraction) * bsdf_pdf; }
+    // The guide's own density at wi (0 without a guide).
+    float guide_pdf(Vec3 wi) const { return guide ? guide->pdf(mirrored ? -wi : wi) : 0.f; }
     // The density at wi, given the BSDF's there.
-    float operator()(Vec3 wi, float bsdf_pdf) const {
-        return guide ? mixture(guide->pdf(mirrored ? -wi : wi), bsdf_pdf) : bsdf_pdf;
-    }
+    float operator()(Vec3 wi, float bsdf_pdf) const { return guide ? mixture(guide_pdf(wi), bsdf_pdf) : bsdf_pdf; }
+    // The guide's estimate of the radiance arriving from a direction it has density guide_pdf for
+    // (mean RGB; negative: no estimate).
+    float incident(float guide_pdf) const { return guide ? guide_pdf * guide->mean_energy() : -1.f; }
     // A direction from the guide, and the guide's density there.
     Vec3 sample_guide(Rng& rng, float& guide_pdf) const {
         const Vec3 w = guide->sample(rng, guide_pdf);
@@ -155,8 +159,8 @@ public:
 private:
     struct Vertex;  // the state a path carries to its next vertex
     Color radiance(const Vertex& from, Rng& rng, PathCounters& c, SampleContext& adj) const;
-    float continuation_factor(const Bsdf& bsdf, const CachePoint* where, Color weight, uint32_t depth, Rng& rng,
-                              PathCounters& c, SampleContext& adj, uint32_t& copies) const;
+    float continuation_factor(const Bsdf& bsdf, const CachePoint* where, float guide_reflected, Color weight,
+                              uint32_t depth, Rng& rng, PathCounters& c, SampleContext& adj, uint32_t& copies) const;
     // Instances with flag `hidden_by` (kInstanceCameraHidden for camera rays, the lobe's flag for
     // scattered rays) are passed through; emitting surfaces never are for scattered rays (the kinds of
     // ray they hide from would still meet their light through light sampling).

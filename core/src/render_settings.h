@@ -60,7 +60,11 @@ enum class RouletteMode : uint8_t {
     X(bool, guiding, false, training) /* learn where light comes from in the training passes, sample it */   \
     X(float, guiding_fraction, 0.5f, training) /* share of BSDF-sample directions drawn from guiding */      \
     X(float, guiding_learn_fraction, 0.5f, training) /* share of samples (and time) the guide learns in */   \
-    X(bool, guiding_poison, false, training) /* test hook: guide towards the opposite of what was learned */
+    X(bool, guiding_poison, false, training) /* test hook: guide towards the opposite of what was learned */ \
+    /* ADRRS's adjoint at a vertex also takes the guide's incident radiance estimate at the previous     */  \
+    /* vertex along the ray (the larger of it and the cache's, as Vorba & Krivanek 2016 do). Off: on the */  \
+    /* two rooms it decided 70% of the windows and split more for less (README, "Path guiding").         */  \
+    X(bool, guiding_adjoint, false, window)
 
 // Whether a setting's role makes a trained cache stale when it changes.
 #define ADRRS_SETTING_TRAINS_training true

@@ -56,6 +56,27 @@ def two_lights(d):
             0.5 * np.exp(8.0 * (d @ np.array([0.0, -0.6, -0.8]) - 1.0)))
 
 
+def test_square_map_is_the_equal_area_map():
+    """The tracer's own atan2 (a polynomial, guiding_field.cpp) against float64: within 1e-7 of v (the
+    float rounding of phi / 2 pi is 4e-8), on random directions and on the octant edges and axes, where
+    a wrong branch would put whole eighths of the sphere elsewhere."""
+    rng = np.random.default_rng(3)
+    d = rng.normal(size=(200000, 3))
+    edges = [(x, y, z) for x in (-1.0, -0.0, 0.0, 1.0) for y in (-1.0, -0.0, 0.0, 1.0) for z in (-0.5, 0.0, 0.5)]
+    edges += [(a, b, 0.3) for a in (-1.0, 1.0) for b in (-1.0, 1.0)]  # the diagonals: |x| = |y|
+    edges += [(1.0, s * 1e-7, 0.0) for s in (-1.0, 1.0)]  # either side of phi = 0
+    d = np.concatenate([d, np.array(edges)])
+    length = np.linalg.norm(d, axis=1, keepdims=True)
+    d = np.where(length > 0, d / np.where(length > 0, length, 1), d).astype(np.float32)
+    u, v = core._core.testing.guiding_square(d)
+    ref_u, ref_v = to_square(d.astype(np.float64))
+    assert np.abs(u - ref_u).max() < 1e-7
+    dv = np.abs(v - ref_v)
+    dv = np.minimum(dv, 1 - dv)  # v wraps at phi = 0
+    dv[(d[:, 0] == 0) & (d[:, 1] == 0)] = 0  # the poles have no phi (float64 says pi for -0, -0)
+    assert dv.max() < 1e-7, f"largest error {dv.max():.3g} at {d[dv.argmax()]}"
+
+
 @pytest.mark.parametrize("field", [light_from_above, two_lights], ids=["one_light", "two_lights"])
 def test_tree_samples_follow_its_pdf(field):
     n = 200000
@@ -88,16 +109,19 @@ def test_an_empty_tree_is_not_used():
     assert not r["usable"] and np.all(r["pdf"] == 0.0)
 
 
-def seeds_tiles(spec, roulette, guiding, poison=False, seeds=range(12), samples=16):
+def seeds_tiles(spec, roulette, guiding, poison=False, seeds=range(12), samples=16, adjoint=False):
     out = []
     for seed in seeds:
         scene, camera = to_core(spec, 48, 48)
         settings = make_settings(samples=samples, seed=500 + seed, roulette=roulette, max_depth=16,
-                                 guiding=guiding, guiding_poison=poison, training_fraction=0.25)
+                                 guiding=guiding, guiding_poison=poison, training_fraction=0.25,
+                                 guiding_adjoint=adjoint)
         image, stats = core.render(scene, camera, settings)
         assert stats["nonfinite_samples"] == 0
         if guiding:
             assert stats["guided_samples"] > 0, stats
+        if adjoint:  # the guide's estimate really decided some windows
+            assert stats["adrrs"]["guide_decisions"] > 0, stats["adrrs"]
         out.append(tile_means(image, 8))
     return np.stack(out)
 
@@ -116,12 +140,35 @@ def test_guiding_keeps_the_mean(scene, roulette):
 
 
 @pytest.mark.parametrize("scene", ["cornell_box", "two_rooms"])
-def test_a_wrong_guide_keeps_the_mean(scene):
+@pytest.mark.parametrize("adjoint", [False, True], ids=["cache_adjoint", "guide_adjoint"])
+def test_a_wrong_guide_keeps_the_mean(scene, adjoint):
+    """Mirrored, the guide sends rays away from the light and (guide_adjoint) its radiance estimates
+    steer the weight window wrongly too: noisier, never biased."""
     spec = SCENES[scene]()
     plain = seeds_tiles(spec, "classic", False)
-    poisoned = seeds_tiles(spec, "adrrs", True, poison=True)
+    poisoned = seeds_tiles(spec, "adrrs", True, poison=True, adjoint=adjoint)
     t = welch_t(plain, poisoned)
     assert np.abs(t).max() <= 5.0, f"max |t| = {np.abs(t).max():.2f}"
+
+
+@pytest.mark.parametrize("scene", sorted(SCENES))
+def test_the_guide_fed_adjoint_keeps_the_mean(scene):
+    """guiding_adjoint: the window's adjoint is the larger of the cache's and the guide's estimate."""
+    spec = SCENES[scene]()
+    plain = seeds_tiles(spec, "classic", False)
+    fed = seeds_tiles(spec, "adrrs", True, adjoint=True)
+    t = welch_t(plain, fed)
+    assert np.abs(t).max() <= 5.0, f"max |t| = {np.abs(t).max():.2f}"
+
+
+def test_the_guide_feeds_the_window_only_when_asked():
+    scene, camera = to_core(two_rooms.build(), 32, 32)
+    for adjoint in (False, True):
+        settings = make_settings(samples=16, seed=3, roulette="adrrs", guiding=True, guiding_adjoint=adjoint)
+        _, stats = core.render(scene, camera, settings)
+        assert (stats["adrrs"]["guide_decisions"] > 0) == adjoint, stats["adrrs"]
+    _, stats = core.render(scene, camera, make_settings(samples=16, seed=3, roulette="adrrs", guiding_adjoint=True))
+    assert stats["adrrs"]["guide_decisions"] == 0  # no guide, nothing to feed
 
 
 def test_guided_render_is_deterministic_across_thread_counts():

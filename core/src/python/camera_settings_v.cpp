@@ -76,7 +76,10 @@ void bind_camera_and_settings(nb::module_& m) {
         .def_rw("guiding_learn_fraction", &RenderSettings::guiding_learn_fraction,
                 "Share of the samples (and of the time limit) in which the guide learns; frozen after.")
         .def_rw("guiding_poison", &RenderSettings::guiding_poison,
-                "Test hook: sample the learned guiding distribution mirrored (a deliberately wrong guide).");
+                "Test hook: sample the learned guiding distribution mirrored (a deliberately wrong guide).")
+        .def_rw("guiding_adjoint", &RenderSettings::guiding_adjoint,
+                "With guiding and ADRRS: the weight window also takes the guide's incident radiance estimate "
+                "along the ray (the larger of it and the cache's).");
 }
 
 }  // namespace adrrs::python

@@ -67,6 +67,16 @@ void bind_testing(nb::module_& m) {
         "Test hook: a guiding DirectionalTree learned from (direction, energy) records and refined: `samples` "
         "directions drawn from it and its solid-angle pdf at the `query` directions.");
     m.def(
+        "guiding_square",
+        [](nb::handle dirs) {
+            const auto d = read_array<float>(dirs, "dirs", {-1, 3}, "a float32 array of shape (N, 3)");
+            std::vector<float> u(d.size() / 3), v(d.size() / 3);
+            for (size_t i = 0; i < u.size(); ++i)
+                direction_to_square(Vec3(d[3 * i], d[3 * i + 1], d[3 * i + 2]), u[i], v[i]);
+            return nb::make_tuple(to_numpy(std::move(u), {d.size() / 3}), to_numpy(std::move(v), {d.size() / 3}));
+        },
+        nb::arg("dirs"), "Test hook: the guiding's equal-area square coordinates (u, v) of unit directions.");
+    m.def(
         "sample_pixel_filter",
         [](const std::string& filter, float width, nb::handle u) {
             const auto values = read_array<float>(u, "u", {-1}, "a float32 array of shape (K,)");

@@ -181,11 +181,55 @@ GuidingField::GuidingField(const Bounds& scene_bounds, const GuidingSettings& se
     regions_.push_back(root);
     cuts_.emplace_back();
     leaves_.emplace_back();
+    const Vec3 extent = root.box.hi - root.box.lo;
+    const float longest = std::max(extent.x, std::max(extent.y, extent.z));
+    for (int a = 0; a < 3; ++a) {
+        shortcut_dims_[a] = std::max(1u, uint32_t(std::ceil(kShortcutCells * extent[a] / longest)));
+        shortcut_scale_[a] = float(shortcut_dims_[a]) / extent[a];
+    }
+    build_shortcut();
+}
+
+void GuidingField::build_shortcut() {
+    const Bounds& root = regions_[0].box;
+    const uint32_t nx = shortcut_dims_[0], ny = shortcut_dims_[1], nz = shortcut_dims_[2];
+    shortcut_.assign(size_t(nx) * ny * nz, 0u);
+    for (uint32_t z = 0; z < nz; ++z)
+        for (uint32_t y = 0; y < ny; ++y)
+            for (uint32_t x = 0; x < nx; ++x) {
+                const uint32_t cell[3] = {x, y, z};
+                float lo[3], hi[3];
+                for (int a = 0; a < 3; ++a) {
+                    lo[a] = root.lo[a] + float(cell[a]) / shortcut_scale_[a];
+                    hi[a] = root.lo[a] + float(cell[a] + 1) / shortcut_scale_[a];
+                }
+                // Descend while the cell lies wholly on one side of the cut. A point that rounding puts
+                // in the cell beside its own may end in that cell's leaf: harmless, the guide is only a
+                // density chosen per point, and every lookup of the same point agrees.
+                uint32_t node = 0;
+                while (cuts_[node].first_child) {
+                    const Cut& c = cuts_[node];
+                    if (hi[c.axis] <= c.split)
+                        node = c.first_child;
+                    else if (lo[c.axis] >= c.split)
+                        node = c.first_child + 1;
+                    else
+                        break;
+                }
+                shortcut_[(size_t(z) * ny + y) * nx + x] = node;
+            }
 }
 
 uint32_t GuidingField::leaf_at(Vec3 p) const {
     const float coords[3] = {p.x, p.y, p.z};
-    uint32_t node = 0;
+    const Bounds& root = regions_[0].box;
+    uint32_t cell[3];
+    for (int a = 0; a < 3; ++a) {
+        const float f = (coords[a] - root.lo[a]) * shortcut_scale_[a];
+        // Outside the box (or NaN): the nearest cell.
+        cell[a] = f > 0.f ? std::min(uint32_t(f), shortcut_dims_[a] - 1) : 0u;
+    }
+    uint32_t node = shortcut_[(size_t(cell[2]) * shortcut_dims_[1] + cell[1]) * shortcut_dims_[0] + cell[0]];
     for (;;) {
         const Cut& c = cuts_[node];
         if (!c.first_child) return c.leaf;
@@ -210,7 +254,7 @@ void GuidingField::add(const std::vector<GuidingRecord>& records) {
         ++leaf.pass_records;
         ++records_;
         // A negative lamp's light matters as much as a positive one's: its size is what guiding follows.
-        const float energy = r.pdf > 0.f ? std::fabs(r.radiance) / r.pdf : 0.f;
+        const float energy = r.pdf > 0.f ? std::fabs(r.radiance) * side_cosine(r.dir, r.side) / r.pdf : 0.f;
         leaf.collecting[r.side % kSides].record(r.dir, energy);
     }
 }
@@ -241,6 +285,7 @@ void GuidingField::end_pass() {
         levels = std::min(levels, settings_.max_spatial_depth > depth ? settings_.max_spatial_depth - depth : 0u);
         split(uint32_t(i), levels, used);
     }
+    if (cuts_.size() != count) build_shortcut();
 }
 
 // Splits leaf node `node` at the midpoint of its longest side, `levels` times down; every new leaf
@@ -273,7 +318,7 @@ void GuidingField::split(uint32_t node, uint32_t levels, size_t& used) {
 size_t GuidingField::leaves() const { return leaves_.size(); }
 
 size_t GuidingField::bytes() const {
-    size_t n = cuts_.size() * (sizeof(Cut) + sizeof(Region));
+    size_t n = cuts_.size() * (sizeof(Cut) + sizeof(Region)) + shortcut_.size() * sizeof(uint32_t);
     for (const Leaf& l : leaves_) n += l.bytes();
     return n;
 }

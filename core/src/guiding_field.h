@@ -47,6 +47,12 @@ inline uint8_t guiding_side(Vec3 n) {
     return uint8_t(axis * 2 + (n[axis] < 0.f ? 1 : 0));
 }
 
+// The cosine a side's distributions are learned with: |cos| between a direction and the side's axis.
+// Each record's splat is weighted by it, so the guide draws in proportion to incident radiance times
+// the cosine (the product a diffuse surface needs; exact for surfaces facing the axis, and on both
+// hemispheres, as transmission needs the lower one).
+inline float side_cosine(Vec3 dir, uint8_t side) { return std::fabs(dir[(side >> 1) % 3]); }
+
 // Equal-area map between unit directions and [0, 1)^2.
 Vec3 square_to_direction(float u, float v);
 void direction_to_square(Vec3 d, float& u, float& v);
@@ -66,8 +72,8 @@ public:
     bool usable() const { return total() > 0.f; }
     float total() const { return frozen_ ? total_ : node_sum(nodes_[0]); }
     uint64_t records() const { return records_; }
-    // The mean splat (|radiance| / pdf) over the records learned, zeros included: an estimate of the
-    // incident radiance integrated over the sphere, so that pdf(w) * it estimates the radiance from w.
+    // The mean splat over the records learned, zeros included: an estimate of what the tree learned
+    // (|radiance| x side_cosine / pdf) integrated over the sphere, so pdf(w) x it estimates that at w.
     float mean_energy() const { return records_ ? total() / float(records_) : 0.f; }
     // A tree with this one's energy distribution as its structure: quadrants holding more than
     // `threshold` of the total energy are subdivided (to max_depth levels), the rest are leaves; no energy.
@@ -149,12 +155,20 @@ private:
     };
     uint32_t leaf_at(Vec3 p) const;
     void split(uint32_t node, uint32_t levels, size_t& used);
+    void build_shortcut();
 
     GuidingSettings settings_;
     std::vector<Cut> cuts_;
     std::vector<Region> regions_;  // one per cut
     std::vector<Leaf> leaves_;
     uint64_t records_ = 0;
+    // A uniform grid over the root box holding, per cell, the deepest cut whose region contains the
+    // whole cell: a lookup starts its walk there (the walk from the root, a chain of dependent loads,
+    // was 8% of a guided render). Rebuilt whenever leaves split.
+    static constexpr float kShortcutCells = 32.f;  // along the root box's longest side
+    std::vector<uint32_t> shortcut_;
+    uint32_t shortcut_dims_[3] = {1, 1, 1};
+    Vec3 shortcut_scale_;  // cells per unit length, per axis
 };
 
 }  // namespace adrrs

@@ -293,7 +293,8 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     // Path guiding at vertices whose every lobe has a density (a delta lobe has none to mix with).
     ScatterDensity density;
     if (adj.guide && bsdf.no_delta()) {
-        density.guide = adj.guide->sampling_at(s.p, guiding_side(s.ng));
+        density.side = guiding_side(s.ng);
+        density.guide = adj.guide->sampling_at(s.p, density.side);
         density.fraction = settings_.guiding_fraction;
         density.mirrored = settings_.guiding_poison;
         if (density.guide) ++c.guided_vertices;
@@ -354,7 +355,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         next.bsdf_pdf = bs.pdf;
         next.specular = bs.delta;
         next.prev_p = s.p;
-        if (adjoint && settings_.guiding_adjoint) next.guide_incident = density.incident(pdf_guide);
+        if (adjoint && settings_.guiding_adjoint) next.guide_incident = density.incident(pdf_guide, bs.wi);
         next.hidden_by = bs.transmitted ? kInstanceTransmissionHidden
                          : bs.diffuse   ? kInstanceDiffuseHidden
                                         : kInstanceGlossyHidden;

@@ -223,3 +223,24 @@ def test_furnace_stays_exact_with_guiding(roulette):
     assert stats["nonfinite_samples"] == 0 and stats["guided_samples"] > 0
     assert se < 0.005 * expected
     assert abs(mean - expected) <= 4 * se, (mean, expected, se)
+
+
+def test_guiding_halves_the_variance_where_light_is_hard_to_find():
+    """The learned guide finds the two rooms' gap: with one bounce past the primary hit (max_depth 2, no
+    roulette, so only the scattering directions differ) the per-pixel variance, estimated from the
+    difference of two independent renders, is under half of BSDF sampling's (0.40x when this was
+    written; 1.7x with the guide mirrored). The bound 0.8 fails a guide that learns nothing useful (a
+    wrong leaf lookup, a direction map that disagrees with the records, a cosine product on the wrong
+    axis), while the estimate's own
+    noise over 3072 pixels x 3 channels is a few percent."""
+    scene, camera = to_core(two_rooms.build(), 64, 48)
+
+    def variance(guiding):
+        images = [core.render(scene, camera, make_settings(samples=256, seed=seed, max_depth=2, roulette="none",
+                                                           guiding=guiding))[0][..., :3].astype(np.float64)
+                  for seed in (1, 2)]
+        mean = 0.5 * (images[0] + images[1])
+        return float((((images[0] - images[1]) ** 2) / (mean ** 2 + 0.01)).mean() / 2)
+
+    ratio = variance(True) / variance(False)
+    assert ratio < 0.8, f"guided / unguided variance {ratio:.2f}"

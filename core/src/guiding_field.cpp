@@ -256,6 +256,16 @@ void GuidingField::add(const std::vector<GuidingRecord>& records) {
         // A negative lamp's light matters as much as a positive one's: its size is what guiding follows.
         const float energy = r.pdf > 0.f ? std::fabs(r.radiance) * side_cosine(r.dir, r.side) / r.pdf : 0.f;
         leaf.collecting[r.side % kSides].record(r.dir, energy);
+        if (r.guide_pdf > 0.f || r.bsdf_pdf > 0.f) {
+            MixMoments& m = leaf.mix[r.side % kSides];
+            ++m.records;
+            if (!(r.moment > 0.f) || !std::isfinite(r.moment)) continue;
+            for (int k = 0; k < kMixChoices; ++k) {
+                const float a = mix_choice(k);
+                const float p = a * r.guide_pdf + (1.f - a) * r.bsdf_pdf;
+                if (p > 0.f) m.sum[k] += double(r.moment) / double(p);
+            }
+        }
     }
 }
 
@@ -267,10 +277,22 @@ void GuidingField::end_pass() {
         Leaf& leaf = leaves_[cuts_[i].leaf];
         if (leaf.pass_records < std::max<uint64_t>(settings_.min_records, 2 * leaf.built_from)) continue;
         for (int s = 0; s < kSides; ++s) {
+            // The fraction with the least estimated second moment, once enough guided records say so
+            // (else the one learned before, if any, stays).
+            float fraction = leaf.sampling[s].fraction();
+            const MixMoments& m = leaf.mix[s];
+            if (m.records >= settings_.min_mix_records) {
+                int best = 0;
+                for (int k = 1; k < kMixChoices; ++k)
+                    if (m.sum[k] < m.sum[best]) best = k;
+                if (m.sum[best] > 0.0) fraction = mix_choice(best);
+            }
+            leaf.mix[s] = MixMoments();
             if (leaf.collecting[s].usable()) {
                 leaf.sampling[s] = std::move(leaf.collecting[s]);
                 leaf.sampling[s].freeze();
             }
+            leaf.sampling[s].set_fraction(fraction);
             leaf.collecting[s] = leaf.sampling[s].refined(settings_.refine_threshold, settings_.max_directional_depth);
         }
         const double split_at = double(settings_.split_records) * std::pow(2.0, 0.5 * leaf.generation);
@@ -316,6 +338,18 @@ void GuidingField::split(uint32_t node, uint32_t levels, size_t& used) {
 }
 
 size_t GuidingField::leaves() const { return leaves_.size(); }
+
+double GuidingField::mean_fraction(size_t& sides) const {
+    double sum = 0.0;
+    sides = 0;
+    for (const Leaf& l : leaves_)
+        for (const DirectionalTree& t : l.sampling)
+            if (t.usable() && t.fraction() >= 0.f) {
+                sum += t.fraction();
+                ++sides;
+            }
+    return sides ? sum / double(sides) : 0.0;
+}
 
 size_t GuidingField::bytes() const {
     size_t n = cuts_.size() * (sizeof(Cut) + sizeof(Region)) + shortcut_.size() * sizeof(uint32_t);

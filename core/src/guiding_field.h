@@ -36,7 +36,19 @@ struct GuidingRecord {
     float radiance = 0.f;
     float pdf = 0.f;
     uint8_t side = 0;  // guiding_side() of the surface there
+    // Where the direction was drawn from a guide mixture: the sample's squared contribution
+    // (f cos x radiance, mean RGB) over pdf, and the guide's and the BSDF's own densities there - what
+    // estimates, for any mixing fraction, the second moment it would have given (learned_fraction).
+    float moment = 0.f;
+    float guide_pdf = 0.f;  // 0: not drawn from a guide mixture
+    float bsdf_pdf = 0.f;
 };
+
+// The mixing fractions a region chooses from (share of directions drawn from the guide): 0 (the BSDF
+// alone: where the guide does not help, it then costs no lookups once learning ends) to 0.9 (never 1:
+// the guide may miss directions the BSDF reaches).
+inline constexpr int kMixChoices = 10;
+inline constexpr float mix_choice(int k) { return 0.1f * float(k); }
 
 // Which of the six axis-aligned sides a surface faces (the dominant axis of its normal, oriented towards
 // where the ray came from, and its sign). Each spatial leaf learns one distribution per side, so the two
@@ -72,6 +84,10 @@ public:
     bool usable() const { return total() > 0.f; }
     float total() const { return frozen_ ? total_ : node_sum(nodes_[0]); }
     uint64_t records() const { return records_; }
+    // The share of directions to draw from this tree at its region, learned with it (< 0: not learned,
+    // the settings' guiding_fraction applies; 0: BSDF sampling alone does best here).
+    float fraction() const { return fraction_; }
+    void set_fraction(float f) { fraction_ = f; }
     // The mean splat over the records learned, zeros included: an estimate of what the tree learned
     // (|radiance| x side_cosine / pdf) integrated over the sphere, so pdf(w) x it estimates that at w.
     float mean_energy() const { return records_ ? total() / float(records_) : 0.f; }
@@ -100,6 +116,7 @@ private:
     uint64_t records_ = 0;
     bool frozen_ = false;
     float total_ = 0.f;
+    float fraction_ = -1.f;
 };
 
 struct GuidingSettings {
@@ -108,6 +125,7 @@ struct GuidingSettings {
     uint32_t max_spatial_depth = 24;
     float refine_threshold = 0.01f;  // directional quadrants above this share of the energy are subdivided
     uint32_t max_directional_depth = 12;
+    uint32_t min_mix_records = 64;  // guided records a side needs before it picks its own mixing fraction
     size_t max_bytes = size_t(64) << 20;  // beyond it leaves stop splitting
 };
 
@@ -130,6 +148,8 @@ public:
     size_t leaves() const;
     size_t bytes() const;
     uint64_t records() const { return records_; }
+    // The mean mixing fraction over the sampling trees that learned one, and (in `sides`) how many did.
+    double mean_fraction(size_t& sides) const;
 
 private:
     // The spatial tree: what a lookup walks, 16 bytes a node, children adjacent (a walk over nodes
@@ -146,8 +166,16 @@ private:
         uint32_t depth = 0;
     };
     static constexpr int kSides = 6;
+    // Per side, the second moment a guided continuation would have had with each mix_choice(), summed
+    // over this iteration's records (estimated from samples of the sampling tree's mixture: a record
+    // drawn with density p_s contributes moment / (a p_guide + (1 - a) p_bsdf)).
+    struct MixMoments {
+        double sum[kMixChoices] = {};
+        uint64_t records = 0;
+    };
     struct Leaf {
         DirectionalTree sampling[kSides], collecting[kSides];
+        MixMoments mix[kSides];
         uint64_t pass_records = 0;  // since the last rebuild
         uint64_t built_from = 0;  // records the sampling trees were learned from
         uint32_t generation = 0;  // rebuilds so far

@@ -291,15 +291,21 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     if (bsdf.empty()) return out;
 
     // Path guiding at vertices whose every lobe has a density (a delta lobe has none to mix with).
+    const bool learns_guiding = adj.guide_records && bsdf.no_delta();
     ScatterDensity density;
     if (adj.guide && bsdf.no_delta()) {
         density.side = guiding_side(s.ng);
         density.guide = adj.guide->sampling_at(s.p, density.side);
-        density.fraction = settings_.guiding_fraction;
         density.mirrored = settings_.guiding_poison;
+        if (density.guide) {
+            const float learned = density.guide->fraction();
+            density.fraction = learned >= 0.f ? learned : settings_.guiding_fraction;
+            // A region that learned to sample the BSDF alone skips the guide's lookups, except while
+            // learning: its records still need the guide's density to weigh the fractions again.
+            if (density.fraction == 0.f && !learns_guiding) density.guide = nullptr;
+        }
         if (density.guide) ++c.guided_vertices;
     }
-    const bool learns_guiding = adj.guide_records && bsdf.no_delta();
 
     // ---- Emitter sampling (delta lobes cannot be reached by it) ----
     if (scene_.has_lights() && bsdf.has_non_delta()) {
@@ -325,11 +331,10 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     for (uint32_t i = 0; i < copies; ++i) {
         const float u_lobe = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform();
         BsdfSample bs;
-        float pdf_guide = 0.f;
+        float pdf_guide = 0.f, pdf_bsdf = 0.f;  // the two densities the mixture combines (with a guide)
         if (density.guide && rng.uniform() < density.fraction) {
             // A direction from the guide; its weight is f cos over the mixture density.
             ++c.guided_samples;
-            float pdf_bsdf = 0.f;
             bs.wi = density.sample_guide(rng, pdf_guide);
             const Color f = bsdf.eval(bs.wi, pdf_bsdf);
             bs.pdf = density.mixture(pdf_guide, pdf_bsdf);
@@ -341,6 +346,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
             bs = bsdf.sample(u_lobe, u1, u2);
             if (!bs.valid()) continue;  // below the surface, or a lobe that sends nothing there
             if (density.guide) {  // the same direction under the mixture density
+                pdf_bsdf = bs.pdf;
                 pdf_guide = density.guide_pdf(bs.wi);
                 const float pdf = density.mixture(pdf_guide, bs.pdf);
                 bs.weight = bs.weight * (bs.pdf / pdf);
@@ -361,7 +367,18 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
                                         : kInstanceGlossyHidden;
         const Color incident = radiance(next, rng, c, adj);
         continuation += bs.weight * incident;
-        if (learns_guiding) adj.guide_records->push_back({s.p, bs.wi, incident.mean(), bs.pdf, guiding_side(s.ng)});
+        if (learns_guiding) {
+            GuidingRecord r{s.p, bs.wi, incident.mean(), bs.pdf, guiding_side(s.ng)};
+            if (density.guide) {
+                // f cos x radiance is the sample's contribution times its density; squared, over the
+                // density it was drawn with.
+                const float contribution = std::fabs(bs.weight.mean() * incident.mean()) * bs.pdf;
+                r.moment = contribution * contribution / bs.pdf;
+                r.guide_pdf = pdf_guide;
+                r.bsdf_pdf = pdf_bsdf;
+            }
+            adj.guide_records->push_back(r);
+        }
     }
     continuation = continuation / q;
     // Training: what the continuation from s brought back towards the previous vertex, zeros included.

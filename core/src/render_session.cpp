@@ -204,6 +204,7 @@ RenderStats RenderSession::stats() const {
         s.guiding_leaves = guide_lookup_->leaves();
         s.guiding_bytes = guide_lookup_->bytes();
         s.guiding_records = guide_lookup_->records();
+        s.guiding_fraction_mean = guide_lookup_->mean_fraction(s.guiding_fraction_sides);
     }
     return s;
 }

@@ -67,6 +67,8 @@ struct RenderStats {
     // Path guiding
     size_t guiding_leaves = 0, guiding_bytes = 0;
     uint64_t guiding_records = 0;
+    size_t guiding_fraction_sides = 0;  // leaf sides that learned their own mixing fraction
+    double guiding_fraction_mean = 0.0;  // the mean of those fractions
 };
 
 class RenderSession {

@@ -23,47 +23,47 @@ enum class RouletteMode : uint8_t {
 // trained under other values is not reused; `window` - only the weight window and its caps read it;
 // `run` - it never changes the result (thread count, benchmark hooks). same_training() compares every
 // `training` field, so a new setting cannot be forgotten there: it has to say its role here.
-#define ADRRS_RENDER_SETTINGS(X)                                                                             \
-    X(uint32_t, samples, 64, training) /* samples per pixel */                                               \
-    X(uint64_t, seed, 0, training) /* same seed -> bit-identical image, any thread count */                  \
-    X(uint32_t, threads, 0, run) /* 0: all cores */                                                          \
-    X(uint32_t, max_depth, 16, training) /* surface scatterings per path (Cycles' bounces + 1) */            \
-    X(RouletteMode, roulette, RouletteMode::Classic, training)                                               \
-    X(uint32_t, rr_min_depth, 3, training) /* scatterings before classic roulette may end a path */          \
-    X(PixelFilter, filter, PixelFilter::Box, training)                                                       \
-    X(float, filter_width, 1.f, training) /* pixels; Box ignores it (Python: 1.5 for B-H) */                 \
-    X(bool, transparent_background, false, training) /* background contributes nothing; alpha = coverage */  \
-    X(uint64_t, record_rays, 0, run) /* benchmark hook: keep the first N rays the tracer casts */            \
-    X(double, time_limit, 0.0, training) /* seconds; 0 = none; reaching it stops like cancel */              \
-    /* Largest pass (samples per pixel added to the whole image at once; passes grow 1, 1, 2, 4, ... up  */  \
-    /* to it). Between passes the image is complete; the viewport uses 1 so it refines evenly.          */   \
-    X(uint32_t, max_pass_samples, 16, training)                                                              \
-    /* ---- ADRRS (roulette = adrrs) ---- */                                                                 \
-    X(float, window_width, 5.f, window) /* s: the window spans [2I/(1+s), 2sI/(1+s)] */                      \
-    X(uint32_t, cache_resolution, 32, training) /* cache cells along the longest axis of the bounds */       \
-    X(uint32_t, cache_directions, 0, training) /* directional bins (K*K); 0 = auto (1 if diffuse only) */    \
-    X(uint32_t, cache_min_samples, 16, training) /* samples before a cache entry may be used */              \
-    X(float, cache_max_megabytes, 256.f, training) /* memory cap (finer levels stop growing beyond it) */    \
-    X(float, cache_max_relative_error, 0.3f, training) /* relative standard error above which not used */    \
-    X(float, training_fraction, 0.15f, training) /* share of samples spent training (they stay in image) */  \
-    X(float, min_survival, 0.05f, window) /* roulette never keeps a path with lower probability */           \
-    X(float, max_split, 8.f, window) /* split cap per vertex (8 beat 20 in bench adrrs) */                   \
-    X(uint32_t, max_tree_copies, 1000, window) /* extra copies per camera sample; then no splitting */       \
-    X(uint32_t, pixel_estimate_radius, 1, training) /* box filter radius (pixels) of the pixel estimate I */ \
-    X(float, pixel_estimate_floor, 0.05f, training) /* I + floor * image mean: no endless splits on black */ \
-    /* Training ends after its first pass when less than this share of the light that pass found came  */    \
-    /* after more than one bounce: with direct light dominating, the decisions have little to win.     */    \
-    X(float, min_indirect_share, 0.05f, training)                                                            \
-    X(CachePoison, cache_poison, CachePoison::None, training) /* test hook: corrupt the trained cache */     \
-    X(float, cache_poison_scale, 100.f, training)                                                            \
-    /* ---- Path guiding (any roulette mode; guiding_field.h) ---- */                                        \
-    X(bool, guiding, false, training) /* learn where light comes from in the training passes, sample it */   \
-    X(float, guiding_fraction, 0.5f, training) /* share of BSDF-sample directions drawn from guiding */      \
-    X(float, guiding_learn_fraction, 0.5f, training) /* share of samples (and time) the guide learns in */   \
-    X(bool, guiding_poison, false, training) /* test hook: guide towards the opposite of what was learned */ \
-    /* ADRRS's adjoint at a vertex also takes the guide's incident radiance estimate at the previous     */  \
-    /* vertex along the ray (the larger of it and the cache's, as Vorba & Krivanek 2016 do). Off: on the */  \
-    /* two rooms it decided 70% of the windows and split more for less (README, "Path guiding").         */  \
+#define ADRRS_RENDER_SETTINGS(X)                                                                               \
+    X(uint32_t, samples, 64, training) /* samples per pixel */                                                 \
+    X(uint64_t, seed, 0, training) /* same seed -> bit-identical image, any thread count */                    \
+    X(uint32_t, threads, 0, run) /* 0: all cores */                                                            \
+    X(uint32_t, max_depth, 16, training) /* surface scatterings per path (Cycles' bounces + 1) */              \
+    X(RouletteMode, roulette, RouletteMode::Classic, training)                                                 \
+    X(uint32_t, rr_min_depth, 3, training) /* scatterings before classic roulette may end a path */            \
+    X(PixelFilter, filter, PixelFilter::Box, training)                                                         \
+    X(float, filter_width, 1.f, training) /* pixels; Box ignores it (Python: 1.5 for B-H) */                   \
+    X(bool, transparent_background, false, training) /* background contributes nothing; alpha = coverage */    \
+    X(uint64_t, record_rays, 0, run) /* benchmark hook: keep the first N rays the tracer casts */              \
+    X(double, time_limit, 0.0, training) /* seconds; 0 = none; reaching it stops like cancel */                \
+    /* Largest pass (samples per pixel added to the whole image at once; passes grow 1, 1, 2, 4, ... up  */    \
+    /* to it). Between passes the image is complete; the viewport uses 1 so it refines evenly.          */     \
+    X(uint32_t, max_pass_samples, 16, training)                                                                \
+    /* ---- ADRRS (roulette = adrrs) ---- */                                                                   \
+    X(float, window_width, 5.f, window) /* s: the window spans [2I/(1+s), 2sI/(1+s)] */                        \
+    X(uint32_t, cache_resolution, 32, training) /* cache cells along the longest axis of the bounds */         \
+    X(uint32_t, cache_directions, 0, training) /* directional bins (K*K); 0 = auto (1 if diffuse only) */      \
+    X(uint32_t, cache_min_samples, 16, training) /* samples before a cache entry may be used */                \
+    X(float, cache_max_megabytes, 256.f, training) /* memory cap (finer levels stop growing beyond it) */      \
+    X(float, cache_max_relative_error, 0.3f, training) /* relative standard error above which not used */      \
+    X(float, training_fraction, 0.15f, training) /* share of samples spent training (they stay in image) */    \
+    X(float, min_survival, 0.05f, window) /* roulette never keeps a path with lower probability */             \
+    X(float, max_split, 8.f, window) /* split cap per vertex (8 beat 20 in bench adrrs) */                     \
+    X(uint32_t, max_tree_copies, 1000, window) /* extra copies per camera sample; then no splitting */         \
+    X(uint32_t, pixel_estimate_radius, 1, training) /* box filter radius (pixels) of the pixel estimate I */   \
+    X(float, pixel_estimate_floor, 0.05f, training) /* I + floor * image mean: no endless splits on black */   \
+    /* Training ends after its first pass when less than this share of the light that pass found came  */      \
+    /* after more than one bounce: with direct light dominating, the decisions have little to win.     */      \
+    X(float, min_indirect_share, 0.05f, training)                                                              \
+    X(CachePoison, cache_poison, CachePoison::None, training) /* test hook: corrupt the trained cache */       \
+    X(float, cache_poison_scale, 100.f, training)                                                              \
+    /* ---- Path guiding (any roulette mode; guiding_field.h) ---- */                                          \
+    X(bool, guiding, false, training) /* learn where light comes from in the training passes, sample it */     \
+    X(float, guiding_fraction, 0.5f, training) /* share drawn from the guide until a region learned its own */ \
+    X(float, guiding_learn_fraction, 0.5f, training) /* share of samples (and time) the guide learns in */     \
+    X(bool, guiding_poison, false, training) /* test hook: guide towards the opposite of what was learned */   \
+    /* ADRRS's adjoint at a vertex also takes the guide's incident radiance estimate at the previous     */    \
+    /* vertex along the ray (the larger of it and the cache's, as Vorba & Krivanek 2016 do). Off: on the */    \
+    /* two rooms it decided 70% of the windows and split more for less (README, "Path guiding").         */    \
     X(bool, guiding_adjoint, false, window)
 
 // Whether a setting's role makes a trained cache stale when it changes.

@@ -244,3 +244,21 @@ def test_guiding_halves_the_variance_where_light_is_hard_to_find():
 
     ratio = variance(True) / variance(False)
     assert ratio < 0.8, f"guided / unguided variance {ratio:.2f}"
+
+
+def test_each_region_learns_how_much_to_trust_its_guide():
+    """Each leaf side picks the mixing fraction (0 to 0.9) whose estimated second moment is least. In
+    the furnace the light is the same from everywhere, cosine-weighted BSDF sampling is already ideal
+    and the guide only adds noise: the regions learn to leave it (mean 0.004 when this was written);
+    behind the two rooms' gap they keep it (0.26). Deterministic renders: the bounds have margins of
+    several times the seed-to-seed spread (0.2 - 0.27 in the two rooms, under 0.01 in the furnace)."""
+    def learned(spec):
+        scene, camera = to_core(spec, 48, 48)
+        _, stats = core.render(scene, camera, make_settings(samples=64, seed=1, roulette="none", max_depth=16,
+                                                            guiding=True))
+        g = stats["guiding"]
+        assert g["learned_fractions"] > 100, g
+        return g["mean_fraction"]
+
+    assert learned(furnace.build(albedo=0.8)) < 0.05
+    assert learned(two_rooms.build()) > 0.15

@@ -72,7 +72,8 @@ void bind_camera_and_settings(nb::module_& m) {
         .def_rw("guiding", &RenderSettings::guiding,
                 "Path guiding: learn where light comes from in the training passes and sample directions from it.")
         .def_rw("guiding_fraction", &RenderSettings::guiding_fraction,
-                "Share of scattering directions drawn from the guiding distribution (the rest from the BSDF).")
+                "Share of scattering directions drawn from the guiding distribution (the rest from the BSDF) "
+                "until a region has learned its own share (0 to 0.9, the least estimated second moment).")
         .def_rw("guiding_learn_fraction", &RenderSettings::guiding_learn_fraction,
                 "Share of the samples (and of the time limit) in which the guide learns; frozen after.")
         .def_rw("guiding_poison", &RenderSettings::guiding_poison,

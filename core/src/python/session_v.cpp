@@ -106,6 +106,8 @@ void bind_session(nb::module_& m) {
                  g["leaves"] = st.guiding_leaves;
                  g["bytes"] = st.guiding_bytes;
                  g["records"] = st.guiding_records;
+                 g["learned_fractions"] = st.guiding_fraction_sides;
+                 g["mean_fraction"] = st.guiding_fraction_mean;
                  d["guiding"] = g;
                  nb::list skipped;
                  for (const std::string& why : s.skipped()) skipped.append(why);

@@ -36,8 +36,10 @@ from adrrs_core.metrics import rel_mse
 from bench_common import ROOT, SCENES, engine_digest, reference, render_core, render_cycles, render_mitsuba
 from mitsuba_peer import unsupported
 
-# A "+guiding" suffix adds path guiding to a roulette mode.
+# A "+guiding" suffix adds path guiding to a roulette mode; "+adjoint" then also feeds the guide's
+# radiance estimate to ADRRS's window (guiding_adjoint; only on request, it is off by default).
 MODES = ("none", "classic", "adrrs", "classic+guiding", "adrrs+guiding", "cycles", "mitsuba")
+ON_REQUEST = ("adrrs+guiding+adjoint",)
 PEERS = ("cycles", "mitsuba")
 
 
@@ -82,7 +84,7 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", type=int)
     parser.add_argument("--reference-time", type=float, help="seconds per reference half")
     parser.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
-    parser.add_argument("--modes", nargs="+", default=list(MODES), choices=list(MODES))
+    parser.add_argument("--modes", nargs="+", default=list(MODES), choices=list(MODES + ON_REQUEST))
     parser.add_argument("--out", type=Path, default=ROOT / "bench")
     args = parser.parse_args(argv)
     budgets = args.budgets or ([1.0, 3.0] if args.quick else [2.0, 5.0, 10.0, 20.0])
@@ -116,9 +118,10 @@ def main(argv=None) -> int:
                         elif mode == "mitsuba":
                             image, seconds, spp = render_mitsuba(scene_name, budget, seed + 1, Path(tmp))
                         else:
-                            roulette, _, extra = mode.partition("+")
+                            roulette, *extras = mode.split("+")
                             image, stats = render_core(scene_name, roulette, budget, seed,
-                                                       guiding=extra == "guiding")
+                                                       guiding="guiding" in extras,
+                                                       guiding_adjoint="adjoint" in extras)
                             seconds, spp = stats["seconds"], stats["samples_per_pixel"]
                         run = {"rel_mse": rel_mse(image, ref),
                                "rel_mse_drop_0.1%": rel_mse(image, ref, drop_worst=0.001),
@@ -139,8 +142,8 @@ def main(argv=None) -> int:
             last = {m: p[-1]["efficiency"]["mean"] for m, p in methods.items()}
             ratios = {}
             peers = [p for p in PEERS if p in last]
-            for best in ("adrrs", "adrrs+guiding"):
-                for other in ("cycles", "mitsuba", "classic", "none", "adrrs", "classic+guiding"):
+            for best in ("adrrs", "adrrs+guiding", "adrrs+guiding+adjoint"):
+                for other in ("cycles", "mitsuba", "classic", "none", "adrrs", "classic+guiding", "adrrs+guiding"):
                     if best in last and other in last and other != best:
                         ratios[f"{best}_over_{other}"] = last[best] / last[other]
                 if best in last and peers:

@@ -330,6 +330,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     Color continuation(0.f);
     for (uint32_t i = 0; i < copies; ++i) {
         const float u_lobe = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform();
+        ++c.scattered;
         BsdfSample bs;
         float pdf_guide = 0.f, pdf_bsdf = 0.f;  // the two densities the mixture combines (with a guide)
         if (density.guide && rng.uniform() < density.fraction) {

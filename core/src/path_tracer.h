@@ -54,7 +54,8 @@ namespace adrrs {
     X(float, max_split_factor, 1.f, max, "adrrs", "max_split_factor")                                         \
     X(uint64_t, guide_decisions, 0, sum, "adrrs", "guide_decisions") /* ...the guide's estimate the larger */ \
     X(uint64_t, guided_vertices, 0, sum, "", "guided_vertices") /* vertices with a guiding distribution */    \
-    X(uint64_t, guided_samples, 0, sum, "", "guided_samples") /* directions drawn from it */
+    X(uint64_t, guided_samples, 0, sum, "", "guided_samples") /* directions drawn from it */                  \
+    X(uint64_t, scattered, 0, sum, "", "scattered_directions") /* continuation directions drawn, any way */
 
 struct PathCounters {
 #define ADRRS_DECLARE_COUNTER(type, field, initial, combine, group, key) type field = initial;

@@ -206,6 +206,13 @@ RenderStats RenderSession::stats() const {
         s.guiding_records = guide_lookup_->records();
         s.guiding_fraction_mean = guide_lookup_->mean_fraction(s.guiding_fraction_sides);
     }
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        // Still learning (or stopped while it did): all of the render so far.
+        const bool learning = guiding_ && guide_learning_seconds_ < 0.0;
+        s.guiding_learning_seconds = learning ? s.seconds : std::max(0.0, guide_learning_seconds_);
+        s.guiding_learning_samples = learning ? completed_spp_.load() : guide_learning_samples_;
+    }
     return s;
 }
 
@@ -234,8 +241,13 @@ void RenderSession::run() {
                 const double elapsed =
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
                 if (end >= settings_.guiding_learn_fraction * settings_.samples ||
-                    (settings_.time_limit > 0.0 && elapsed >= settings_.guiding_learn_fraction * settings_.time_limit))
+                    (settings_.time_limit > 0.0 &&
+                     elapsed >= settings_.guiding_learn_fraction * settings_.time_limit)) {
                     guide_learning_ = false;
+                    std::lock_guard<std::mutex> lock(mutex_);
+                    guide_learning_seconds_ = elapsed;
+                    guide_learning_samples_ = end;
+                }
             }
             if (training) {
                 finish_training_pass();

@@ -69,6 +69,8 @@ struct RenderStats {
     uint64_t guiding_records = 0;
     size_t guiding_fraction_sides = 0;  // leaf sides that learned their own mixing fraction
     double guiding_fraction_mean = 0.0;  // the mean of those fractions
+    double guiding_learning_seconds = 0.0;  // the time the guide learned in (0: no guide learned here)
+    uint32_t guiding_learning_samples = 0;  // ... and the samples per pixel
 };
 
 class RenderSession {
@@ -155,6 +157,8 @@ private:
     std::shared_ptr<const GuidingField> guide_lookup_;  // what the tracer samples from
     bool guide_ready_ = false;  // guide_lookup_ has learned at least one pass
     bool guide_learning_ = true;  // guiding_ still records (the first guiding_learn_fraction of the render)
+    double guide_learning_seconds_ = -1.0;  // when it stopped learning, < 0 before (guarded by mutex_)
+    uint32_t guide_learning_samples_ = 0;
     std::vector<char> tile_done_;
     uint32_t merge_cursor_ = 0;
     mutable std::mutex cache_mutex_;  // the cache's training sums, tile_done_/merge_cursor_, cache_image()

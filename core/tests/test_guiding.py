@@ -140,7 +140,8 @@ def test_guiding_keeps_the_mean(scene, roulette):
 
 
 @pytest.mark.parametrize("scene", ["cornell_box", "two_rooms"])
-@pytest.mark.parametrize("adjoint", [False, True], ids=["cache_adjoint", "guide_adjoint"])
+@pytest.mark.parametrize("adjoint", [pytest.param(False, id="cache_adjoint"),
+                                     pytest.param(True, id="guide_adjoint", marks=pytest.mark.statistical)])
 def test_a_wrong_guide_keeps_the_mean(scene, adjoint):
     """Mirrored, the guide sends rays away from the light and (guide_adjoint) its radiance estimates
     steer the weight window wrongly too: noisier, never biased."""
@@ -151,6 +152,7 @@ def test_a_wrong_guide_keeps_the_mean(scene, adjoint):
     assert np.abs(t).max() <= 5.0, f"max |t| = {np.abs(t).max():.2f}"
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("scene", sorted(SCENES))
 def test_the_guide_fed_adjoint_keeps_the_mean(scene):
     """guiding_adjoint: the window's adjoint is the larger of the cache's and the guide's estimate."""
@@ -225,6 +227,7 @@ def test_furnace_stays_exact_with_guiding(roulette):
     assert abs(mean - expected) <= 4 * se, (mean, expected, se)
 
 
+@pytest.mark.statistical
 def test_guiding_halves_the_variance_where_light_is_hard_to_find():
     """The learned guide finds the two rooms' gap: with one bounce past the primary hit (max_depth 2, no
     roulette, so only the scattering directions differ) the per-pixel variance, estimated from the
@@ -246,6 +249,7 @@ def test_guiding_halves_the_variance_where_light_is_hard_to_find():
     assert ratio < 0.8, f"guided / unguided variance {ratio:.2f}"
 
 
+@pytest.mark.statistical
 def test_each_region_learns_how_much_to_trust_its_guide():
     """Each leaf side picks the mixing fraction (0 to 0.9) whose estimated second moment is least. In
     the furnace the light is the same from everywhere, cosine-weighted BSDF sampling is already ideal
@@ -262,3 +266,23 @@ def test_each_region_learns_how_much_to_trust_its_guide():
 
     assert learned(furnace.build(albedo=0.8)) < 0.05
     assert learned(two_rooms.build()) > 0.15
+
+
+def test_the_guides_learning_time_and_share_are_reported():
+    scene, camera = to_core(two_rooms.build(), 32, 32)
+    settings = make_settings(samples=32, seed=4, roulette="adrrs", guiding=True, guiding_learn_fraction=0.5)
+    session = core.RenderSession(scene, camera, settings)
+    session.start()
+    session.wait()
+    stats = session.stats()
+    g = stats["guiding"]
+    # Learning ends after the pass that reaches half the samples (passes of 1, 1, 2, 4, 8, 16 spp).
+    assert 16 <= g["learning_samples"] < 32 and 0 < g["learning_seconds"] <= stats["seconds"]
+    assert g["guided_share"] == pytest.approx(stats["guided_samples"] / stats["scattered_directions"])
+    assert 0.0 < g["guided_share"] < 0.9
+    again = core.RenderSession(scene, camera, make_settings(samples=32, seed=4, roulette="adrrs", guiding=True,
+                                                            guiding_learn_fraction=0.5, window_width=3.0),
+                               prior=session.trained())
+    again.start()
+    again.wait()
+    assert again.stats()["guiding"]["learning_seconds"] == 0.0  # reused: learned nothing here

@@ -108,6 +108,9 @@ void bind_session(nb::module_& m) {
                  g["records"] = st.guiding_records;
                  g["learned_fractions"] = st.guiding_fraction_sides;
                  g["mean_fraction"] = st.guiding_fraction_mean;
+                 g["guided_share"] = c.scattered ? double(c.guided_samples) / double(c.scattered) : 0.0;
+                 g["learning_seconds"] = st.guiding_learning_seconds;
+                 g["learning_samples"] = st.guiding_learning_samples;
                  d["guiding"] = g;
                  nb::list skipped;
                  for (const std::string& why : s.skipped()) skipped.append(why);

@@ -48,8 +48,9 @@ class ADRRSRenderSettings(bpy.types.PropertyGroup):
                     "around the pixel value pass unchanged; below are rouletted, above are split")
     use_guiding: BoolProperty(
         name="Path Guiding", default=False,
-        description="Learn where light comes from during training and send half of the scattered rays "
-                    "there (works with every roulette mode; the image stays the same on average)")
+        description="Learn where light comes from and send scattered rays there, as many as each region "
+                    "learns pays (the image stays the same on average). Pays off with ADRRS in interiors lit "
+                    "through openings; slower where light is easy to find")
     training_budget: FloatProperty(
         name="Training Budget", default=0.15, min=0.01, max=1.0, subtype="FACTOR",
         description="Share of the samples (and of the time limit) spent training the radiance cache. "

@@ -41,30 +41,29 @@ def render_core(scene_name, roulette, seconds, seed, **extra):
     return core.render(scene, camera, settings)
 
 
+def _run_peer(what: str, cmd) -> dict:
+    """Run a peer renderer's script in its own process; its ADRRS_RESULT line as a dict."""
+    proc = subprocess.run([sys.executable, *map(str, cmd)], capture_output=True, text=True,
+                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    lines = [line for line in proc.stdout.splitlines() if line.startswith("ADRRS_RESULT ")]
+    if proc.returncode != 0 or not lines:
+        raise RuntimeError(f"{what} render failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
+    return json.loads(lines[-1][len("ADRRS_RESULT "):])
+
+
 def render_cycles(scene_name, seconds, seed, tmp: Path):
     """(image, seconds the render call took) of Cycles (reference settings) in the bpy module."""
     module, w, h = SCENES[scene_name]
     out = tmp / f"cycles_{scene_name}_{seconds}_{seed}.exr"
-    proc = subprocess.run([sys.executable, str(CYCLES_SCRIPT), scene_name, str(out), str(w), str(h), "0",
-                           str(MAX_DEPTH), str(seed), str(seconds)], capture_output=True, text=True,
-                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
-    lines = [line for line in proc.stdout.splitlines() if line.startswith("ADRRS_RESULT ")]
-    if proc.returncode != 0 or not lines:
-        raise RuntimeError(f"Cycles render failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
-    return read_exr(out), json.loads(lines[-1][len("ADRRS_RESULT "):])["seconds"]
+    result = _run_peer("Cycles", [CYCLES_SCRIPT, scene_name, out, w, h, 0, MAX_DEPTH, seed, seconds])
+    return read_exr(out), result["seconds"]
 
 
 def render_mitsuba(scene_name, seconds, seed, tmp: Path):
     """(image, seconds its passes took, spp) of Mitsuba 3 (mitsuba_peer.py) in its own process."""
     module, w, h = SCENES[scene_name]
     out = tmp / f"mitsuba_{scene_name}_{seconds}_{seed}.exr"
-    proc = subprocess.run([sys.executable, str(MITSUBA_SCRIPT), scene_name, str(out), str(seconds), str(seed),
-                           str(w), str(h), str(MAX_DEPTH)], capture_output=True, text=True,
-                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
-    lines = [line for line in proc.stdout.splitlines() if line.startswith("ADRRS_RESULT ")]
-    if proc.returncode != 0 or not lines:
-        raise RuntimeError(f"Mitsuba render failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
-    result = json.loads(lines[-1][len("ADRRS_RESULT "):])
+    result = _run_peer("Mitsuba", [MITSUBA_SCRIPT, scene_name, out, seconds, seed, w, h, MAX_DEPTH])
     return read_exr(out), result["seconds"], result["spp"]
 
 

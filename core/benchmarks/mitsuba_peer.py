@@ -114,12 +114,12 @@ def _front_bsdf(m):
         raise Unsupported(f"material {m.name!r}: coloured closure weights")
     if abs(sum(weights) - 1.0) > 1e-6:
         raise Unsupported(f"material {m.name!r}: closure weights do not sum to 1")
+    if len(closures) > 1 and any(c["type"] == "glass" for c in closures):
+        raise Unsupported(f"material {m.name!r}: glass mixed with other closures")
     bsdf, total = _closure_bsdf(closures[0]), weights[0]
     for c, w in zip(closures[1:], weights[1:]):  # blendbsdf: (1 - weight) first + weight second
         bsdf = {"type": "blendbsdf", "weight": w / (total + w), "bsdf_0": bsdf, "bsdf_1": _closure_bsdf(c)}
         total += w
-    if bsdf["type"] == "blendbsdf" and "dielectric" in json.dumps(bsdf):
-        raise Unsupported(f"material {m.name!r}: glass mixed with other closures")
     return bsdf
 
 

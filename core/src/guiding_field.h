@@ -38,9 +38,10 @@ struct GuidingRecord {
     uint8_t side = 0;  // guiding_side() of the surface there
     // Where the direction was drawn from a guide mixture: the sample's squared contribution
     // (f cos x radiance, mean RGB) over pdf, and the guide's and the BSDF's own densities there - what
-    // estimates, for any mixing fraction, the second moment it would have given (learned_fraction).
+    // estimates, for any mixing fraction, the second moment it would have given (GuidingField's
+    // MixMoments). Both densities 0: not drawn from a guide mixture.
     float moment = 0.f;
-    float guide_pdf = 0.f;  // 0: not drawn from a guide mixture
+    float guide_pdf = 0.f;
     float bsdf_pdf = 0.f;
 };
 

@@ -292,10 +292,11 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
 
     // Path guiding at vertices whose every lobe has a density (a delta lobe has none to mix with).
     const bool learns_guiding = adj.guide_records && bsdf.no_delta();
+    const uint8_t side = adj.guide || adj.guide_records ? guiding_side(s.ng) : 0;  // only guiding needs it
     ScatterDensity density;
     if (adj.guide && bsdf.no_delta()) {
-        density.side = guiding_side(s.ng);
-        density.guide = adj.guide->sampling_at(s.p, density.side);
+        density.side = side;
+        density.guide = adj.guide->sampling_at(s.p, side);
         density.mirrored = settings_.guiding_poison;
         if (density.guide) {
             const float learned = density.guide->fraction();
@@ -369,7 +370,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         const Color incident = radiance(next, rng, c, adj);
         continuation += bs.weight * incident;
         if (learns_guiding) {
-            GuidingRecord r{s.p, bs.wi, incident.mean(), bs.pdf, guiding_side(s.ng)};
+            GuidingRecord r{s.p, bs.wi, incident.mean(), bs.pdf, side};
             if (density.guide) {
                 // f cos x radiance is the sample's contribution times its density; squared, over the
                 // density it was drawn with.

@@ -175,6 +175,9 @@ def steps():
 
     # ---- 2. The viewport in Rendered shading, looking through the camera ----------------------------
     step("viewport rendered")
+    # Refine until stopped: the checks below probe a running core session, which a render that has
+    # reached its samples (1024 by default, seconds on this small box) no longer is.
+    scene.adrrs.viewport_samples = 0
     view = area_of("VIEW_3D")
     view_space = view.spaces.active
     view_space.region_3d.view_perspective = "CAMERA"
@@ -245,6 +248,7 @@ def steps():
 
     # Leaving Rendered shading stops the core and frees what the viewport held.
     step("viewport leave")
+    yield from until_running(core)  # the restart after the material is restored has begun
     counts_rendering = core.session_counts()
     view_space.shading.type = "SOLID"
     view.tag_redraw()
@@ -324,6 +328,13 @@ def rendered_viewport():
         yield 0.3
         if any(r.session is not None and r.divisor == 1 for r in viewport.live()):
             break  # the full-resolution render runs (not between two coarse levels)
+
+
+def until_running(core, seconds=10.0):
+    """Wait until a core session is rendering (at most `seconds`)."""
+    t0 = time.monotonic()
+    while core.session_counts()["running"] < 1 and time.monotonic() - t0 < seconds:
+        yield 0.1
 
 
 def press_key(window_title, key):

@@ -11,8 +11,13 @@ RR_MODES = (
     ("NONE", "None", "No Russian roulette: paths end only at the maximum depth (slow, the baseline)"),
     ("CLASSIC", "Classic", "Classic Russian roulette driven by the path throughput"),
     ("ADRRS", "ADRRS", "Adjoint-driven Russian roulette and splitting: a radiance cache trained in the first "
-                       "samples decides where paths are worth following"),
+                       "samples decides where paths are worth following (interiors lit through openings)"),
+    ("EARS", "EARS", "Efficiency-aware Russian roulette and splitting: the first samples learn how much each "
+                     "region's light varies and what following it costs, and paths split where that pays "
+                     "most per second"),
 )
+# The modes that train a radiance cache in the first samples (the cache settings apply to them).
+LEARNED_RR_MODES = ("ADRRS", "EARS")
 
 PIXEL_FILTERS = (
     ("BOX", "Box", "Each sample counts for the pixel it falls in (what Cycles' Box filter does)"),

@@ -7,6 +7,8 @@ Every property of ``ADRRSRenderSettings`` is drawn by exactly one panel here; th
 """
 import bpy
 
+from .properties import LEARNED_RR_MODES
+
 
 def property_split(layout):
     """Blender's property-split layout (labels left, fields right), without animation decorators."""
@@ -49,11 +51,11 @@ class ADRRS_PT_roulette(ADRRSPanel, bpy.types.Panel):
         props = context.scene.adrrs
         layout.prop(props, "rr_mode", text="Roulette")
         col = layout.column()
-        col.active = props.rr_mode == "ADRRS"
+        col.active = props.rr_mode == "ADRRS"  # EARS has no window: its factor is the efficiency optimum
         col.prop(props, "window_width")
         layout.prop(props, "use_guiding")
         col = layout.column()
-        col.active = props.rr_mode == "ADRRS" or props.use_guiding  # both learn in the training passes
+        col.active = props.rr_mode in LEARNED_RR_MODES or props.use_guiding  # all learn in the training passes
         col.prop(props, "training_budget", text="Training")
 
 
@@ -64,7 +66,7 @@ class ADRRS_PT_cache(ADRRSPanel, bpy.types.Panel):
     def draw(self, context):
         layout = property_split(self.layout)
         props = context.scene.adrrs
-        layout.active = props.rr_mode == "ADRRS"
+        layout.active = props.rr_mode in LEARNED_RR_MODES
         col = layout.column()
         col.prop(props, "cache_resolution", text="Resolution")
         col.prop(props, "cache_max_megabytes", text="Memory")
@@ -78,7 +80,7 @@ class ADRRS_PT_advanced(ADRRSPanel, bpy.types.Panel):
     def draw(self, context):
         layout = property_split(self.layout)
         props = context.scene.adrrs
-        layout.active = props.rr_mode == "ADRRS"
+        layout.active = props.rr_mode in LEARNED_RR_MODES
         col = layout.column()
         col.prop(props, "max_split")
         col.prop(props, "min_survival")

@@ -354,9 +354,12 @@ class ViewportRender:
             total = max(1, stats["adrrs"]["training_passes"])
             parts.insert(0, f"Training {min(stats['passes_done'] + 1, total)}/{total} (classic roulette "
                             "where the cache is not yet reliable)")
-        elif values["roulette"] == "adrrs":
-            parts.insert(0, "ADRRS roulette and splitting" if stats["adrrs"]["training_samples"] else
-                         "Classic roulette (nothing for ADRRS to decide)")
+        elif values["roulette"] in ("adrrs", "ears"):
+            name = values["roulette"].upper()
+            decided = stats["adrrs"]["training_samples"] and (values["roulette"] == "adrrs" or
+                                                               stats["adrrs"]["ears_image_factor"] > 0)
+            parts.insert(0, f"{name} roulette and splitting" if decided else
+                         f"Classic roulette (nothing for {name} to decide)")
         if session.finished:
             parts.insert(0, "Done")
         minutes, seconds = divmod(int(time.monotonic() - self.restarted_at), 60)

@@ -4,7 +4,7 @@ denoising) and by the core must agree pixel by pixel in expectation.
 Statistic: per 8x8 tile and channel, the mean of the per-pixel difference D = core - cycles over its
 standard error std(D)/8 (under agreement every pixel's D has mean 0, whatever the image content). 768
 tests (256 tiles x 3 channels) at |t| <= 5 leave a correct pair of renderers a false alarm well under 1%;
-a 2% change in the light's radiance fails many tiles. Checked for both classic roulette and ADRRS."""
+a 2% change in the light's radiance fails many tiles. Checked for classic roulette, ADRRS and EARS."""
 import numpy as np
 import pytest
 
@@ -20,11 +20,8 @@ WIDTH = HEIGHT = CORNELL_SIZE
 CORE_SAMPLES = 2048
 
 
-def render_core(samples, seed, emission_scale=1.0, roulette="classic"):
-    spec = cornell_box.build(WIDTH, HEIGHT)
-    light = spec.materials[cornell_box.LIGHT]
-    light.emission = tuple(v * emission_scale for v in light.emission)
-    scene, camera = to_core(spec)
+def render_core(samples, seed, roulette="classic"):
+    scene, camera = to_core(cornell_box.build(WIDTH, HEIGHT))
     settings = core.RenderSettings()
     settings.samples, settings.seed, settings.max_depth, settings.roulette = samples, seed, MAX_DEPTH, roulette
     return core.render(scene, camera, settings)[0]
@@ -44,6 +41,12 @@ def test_adrrs_matches_cycles(cycles):
     assert np.abs(t).max() <= 5.0, f"max |t| {np.abs(t).max():.2f}; tiles over 5: {(np.abs(t) > 5).sum()}"
 
 
+def test_ears_matches_cycles(cycles):
+    ours = render_core(CORE_SAMPLES, 6, roulette="ears")
+    t = tile_t(ours[..., :3].astype(np.float64) - cycles[..., :3])
+    assert np.abs(t).max() <= 5.0, f"max |t| {np.abs(t).max():.2f}; tiles over 5: {(np.abs(t) > 5).sum()}"
+
+
 def test_cornell_box_matches_cycles(cycles):
     ours = render_core(CORE_SAMPLES, 3)
 
@@ -51,9 +54,10 @@ def test_cornell_box_matches_cycles(cycles):
     assert np.abs(t).max() <= 5.0, f"max |t| {np.abs(t).max():.2f}; tiles over 5: {(np.abs(t) > 5).sum()}"
     assert abs(ours[..., :3].mean() / cycles[..., :3].mean() - 1) < 0.01
 
-    # Power check: the same statistic flags a 2% brighter light.
-    brighter = render_core(CORE_SAMPLES, 4, emission_scale=1.02)
-    t_bright = tile_t(brighter[..., :3].astype(np.float64) - cycles[..., :3])
+    # Power check: the same statistic flags a 2% brighter light. The box's only light is its emitter, so
+    # a 2% brighter one renders this image x1.02 in expectation (and its noise x1.02: a tenth of a
+    # percent of the statistic), without a second render.
+    t_bright = tile_t(1.02 * ours[..., :3].astype(np.float64) - cycles[..., :3])
     assert (np.abs(t_bright) > 5.0).sum() >= 10
 
 

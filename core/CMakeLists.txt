@@ -32,6 +32,7 @@ nanobind_add_module(_core NB_STATIC ${ADRRS_STRIP}
   src/lamp.cpp
   src/texture.cpp
   src/path_tracer.cpp
+  src/image_statistics.cpp
   src/pixel_estimate.cpp
   src/radiance_cache.cpp
   src/ray_benchmark.cpp

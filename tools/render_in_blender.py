@@ -25,7 +25,19 @@ add_core_to_path()
 import bpy  # noqa: E402
 
 DEFAULT_SCENE = "two_rooms"
-RR = {"none": "NONE", "classic": "CLASSIC", "adrrs": "ADRRS"}
+
+
+def _addon_roulette_modes():
+    """The add-on's Roulette menu (addon/properties.py, the one list), read without importing the add-on
+    package (it is enabled later, maybe from an installed copy)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("_adrrs_properties", ROOT / "addon" / "properties.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return {identifier.lower(): identifier for identifier, _, _ in module.RR_MODES}
+
+
+RR = _addon_roulette_modes()
 
 
 def parse(argv):

@@ -1,5 +1,5 @@
 """Run time against error: for each benchmark scene, renders at several equal wall-time budgets with
-roulette none / classic / adrrs, classic and adrrs with path guiding (training included in the time),
+roulette none / classic / adrrs / ears, classic and adrrs with path guiding (training included in the time),
 and with the two peers on the same scene - Cycles in the bpy module and Mitsuba 3 (llvm_ad_rgb, its
 `path` integrator; mitsuba_peer.py) - each against a long reference render. A scene Mitsuba cannot
 express exactly (the glossy box's Principled closure) gets no Mitsuba row, and results.json says why.
@@ -38,8 +38,8 @@ from mitsuba_peer import unsupported
 
 # A "+guiding" suffix adds path guiding to a roulette mode; "+adjoint" then also feeds the guide's
 # radiance estimate to ADRRS's window (guiding_adjoint; only on request, it is off by default).
-MODES = ("none", "classic", "adrrs", "classic+guiding", "adrrs+guiding", "cycles", "mitsuba")
-ON_REQUEST = ("adrrs+guiding+adjoint",)
+MODES = ("none", "classic", "adrrs", "ears", "classic+guiding", "adrrs+guiding", "cycles", "mitsuba")
+ON_REQUEST = ("adrrs+guiding+adjoint", "ears+guiding")
 PEERS = ("cycles", "mitsuba")
 
 
@@ -142,7 +142,7 @@ def main(argv=None) -> int:
             last = {m: p[-1]["efficiency"]["mean"] for m, p in methods.items()}
             ratios = {}
             peers = [p for p in PEERS if p in last]
-            for best in ("adrrs", "adrrs+guiding", "adrrs+guiding+adjoint"):
+            for best in ("adrrs", "ears", "adrrs+guiding", "ears+guiding", "adrrs+guiding+adjoint"):
                 for other in ("cycles", "mitsuba", "classic", "none", "adrrs", "classic+guiding", "adrrs+guiding"):
                     if best in last and other in last and other != best:
                         ratios[f"{best}_over_{other}"] = last[best] / last[other]

@@ -47,6 +47,8 @@ struct Color {
     bool is_zero() const { return r == 0.f && g == 0.f && b == 0.f; }
     float mean_magnitude() const { return (std::fabs(r) + std::fabs(g) + std::fabs(b)) / 3.f; }
     bool is_finite() const { return std::isfinite(r) && std::isfinite(g) && std::isfinite(b); }
+    float operator[](int i) const { return i == 0 ? r : (i == 1 ? g : b); }
+    float& operator[](int i) { return i == 0 ? r : (i == 1 ? g : b); }
 };
 inline Color operator+(Color a, Color b) { return {a.r + b.r, a.g + b.g, a.b + b.b}; }
 inline Color operator*(Color a, Color b) { return {a.r * b.r, a.g * b.g, a.b * b.b}; }

@@ -154,10 +154,10 @@ Color PathTracer::lamps_along(const Vertex& v, float tmax) const {
 // ---- Roulette and splitting -----------------------------------------------------------------------
 // Decides how the path continues from s: returns q (> 0) and sets `copies` (0 = path ends); each copy
 // then carries weight * (f cos / pdf) / q. `weight` is the path weight arriving at s; `where` the cache
-// point of s (adrrs mode only); `guide_reflected` the guide's estimate (at the previous vertex, along the
-// ray) of the radiance s reflects back (< 0: none). A vertex whose BSDF is all delta lobes (a mirror,
-// smooth glass) skips the adjoint decision: the cache's bins cannot resolve where one exact direction
-// leads, so classic().
+// point of s (adrrs and ears modes only); `guide_reflected` the guide's estimate (at the previous vertex,
+// along the ray) of the radiance s reflects back (< 0: none). A vertex whose BSDF is all delta lobes (a
+// mirror, smooth glass) skips the learned decision: the cache's bins cannot resolve where one exact
+// direction leads, so classic().
 float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where, float guide_reflected, Color weight,
                                       uint32_t depth, Rng& rng, PathCounters& c, SampleContext& adj,
                                       uint32_t& copies) const {
@@ -180,10 +180,15 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
         case RouletteMode::Classic:
             return classic();
         case RouletteMode::Adrrs:
+        case RouletteMode::Ears:
             break;
     }
+    const bool ears = settings_.roulette == RouletteMode::Ears;
     // Never at the primary hit: the first decision is at the second vertex (the cache's resolution is
-    // coarser than what a pixel sees directly).
+    // coarser than what a pixel sees directly). EARS could split there (its authors do); measured
+    // (`bench error`-style, 10 s, 2 seeds) it lost on every bench scene: Cornell box 152 vs 172,
+    // two rooms 1.22 vs 1.44, glossy box 4.7 vs 7.9 efficiency, with the shared camera ray's saving
+    // outweighed by splitting on cache cells that see the whole pixel footprint at once.
     if (depth == 0) return 1.f;
     if (!adj.decide) return classic();
     if (bsdf.all_delta()) {
@@ -191,24 +196,37 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
         return classic();
     }
 
-    // Expected contribution of the continuation: mean over RGB of nu (*) L_r, L_r the cache's; with the
-    // guide's estimate the larger of the two (the guide resolves the direction the ray came along, the
-    // cache only the cell it reached). Where the cache is unreliable the guide's alone decides.
     const RadianceCache::Estimate est = adj.cache->lookup(*where);
-    float expected = est.reliable ? (weight * est.mean).mean() : 0.f;
-    if (!std::isfinite(expected)) expected = 0.f;
-    const float from_guide = guide_reflected > 0.f ? weight.mean() * guide_reflected : 0.f;
-    const bool guide_decides = std::isfinite(from_guide) && from_guide > expected;
-    if (guide_decides) expected = from_guide;
-    if (!(expected > 0.f) || !(adj.pixel > 0.f) || !std::isfinite(adj.pixel)) {
-        ++c.fallbacks;  // an unreliable, zero, missing or NaN estimate never decides: that would be bias
-        return classic();
+    WindowDecision d;
+    if (ears) {
+        // Unreliable cells (too few samples, no light seen) fall back to classic roulette: what the
+        // render would do without training, so an unlearned region costs efficiency, never correctness.
+        if (est.efficiency.reliable && adj.pixel > 0.f && std::isfinite(adj.pixel) && adj.image_factor > 0.f)
+            d = efficiency_.decide(weight, adj.pixel, est.efficiency, adj.image_factor);
+        if (!est.efficiency.reliable || !(d.factor > 0.f)) {
+            ++c.fallbacks;
+            return classic();
+        }
+        ++c.adjoint_decisions;
+        if (est.efficiency.level > 0) ++c.coarse_decisions;
+    } else {
+        // Expected contribution of the continuation: mean over RGB of nu (*) L_r, L_r the cache's; with
+        // the guide's estimate the larger of the two (the guide resolves the direction the ray came along,
+        // the cache only the cell it reached). Where the cache is unreliable the guide's alone decides.
+        float expected = est.reliable ? (weight * est.mean).mean() : 0.f;
+        if (!std::isfinite(expected)) expected = 0.f;
+        const float from_guide = guide_reflected > 0.f ? weight.mean() * guide_reflected : 0.f;
+        const bool guide_decides = std::isfinite(from_guide) && from_guide > expected;
+        if (guide_decides) expected = from_guide;
+        if (!(expected > 0.f) || !(adj.pixel > 0.f) || !std::isfinite(adj.pixel)) {
+            ++c.fallbacks;  // an unreliable, zero, missing or NaN estimate never decides: that would be bias
+            return classic();
+        }
+        ++c.adjoint_decisions;
+        if (guide_decides) ++c.guide_decisions;
+        if (est.level > 0 && !guide_decides) ++c.coarse_decisions;
+        d = window_.decide(expected, adj.pixel);
     }
-
-    ++c.adjoint_decisions;
-    if (guide_decides) ++c.guide_decisions;
-    if (est.level > 0 && !guide_decides) ++c.coarse_decisions;
-    WindowDecision d = window_.decide(expected, adj.pixel);
     if (d.kind == WindowDecision::Kind::Split) {
         const uint32_t most = uint32_t(std::ceil(d.factor));
         if ((adj.tree_paths - 1) + (most - 1) > settings_.max_tree_copies) {
@@ -318,15 +336,19 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
 
     // ---- Continuation: roulette / splitting, then one BSDF sample per copy ----
     CachePoint where;
-    const bool adjoint = settings_.roulette == RouletteMode::Adrrs;
-    // Needed for a decision (past the primary hit) or for a training record; not otherwise.
-    if (adjoint && (v.depth > 0 || adj.records)) where = adj.cache->point(s.p, s.ng, -v.dir);
+    const bool learned = trains_cache(settings_.roulette);
+    const bool ears = settings_.roulette == RouletteMode::Ears;
+    // Needed for a decision (past the primary hit) or for a training record.
+    if (learned && (v.depth > 0 || adj.records)) where = adj.cache->point(s.p, s.ng, -v.dir);
     uint32_t copies = 1;
     // The guide at the previous vertex saw light arriving from here: what of it is not s's own emission
     // is what s reflects.
     const float guide_reflected = v.guide_incident > 0.f ? std::max(0.f, v.guide_incident - m.emission.mean()) : -1.f;
     const float q =
-        continuation_factor(bsdf, adjoint ? &where : nullptr, guide_reflected, v.weight, v.depth, rng, c, adj, copies);
+        continuation_factor(bsdf, learned ? &where : nullptr, guide_reflected, v.weight, v.depth, rng, c, adj, copies);
+    // EARS learns per copy: its contribution and the rays it cast (a copy that sends nothing counts as
+    // a zero that cost nothing). All-delta vertices never ask the cache, so they do not train it.
+    const bool records_copies = ears && adj.records && !bsdf.all_delta();
 
     Color continuation(0.f);
     for (uint32_t i = 0; i < copies; ++i) {
@@ -334,26 +356,33 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         ++c.scattered;
         BsdfSample bs;
         float pdf_guide = 0.f, pdf_bsdf = 0.f;  // the two densities the mixture combines (with a guide)
+        bool sends = true;
         if (density.guide && rng.uniform() < density.fraction) {
             // A direction from the guide; its weight is f cos over the mixture density.
             ++c.guided_samples;
             bs.wi = density.sample_guide(rng, pdf_guide);
             const Color f = bsdf.eval(bs.wi, pdf_bsdf);
             bs.pdf = density.mixture(pdf_guide, pdf_bsdf);
-            if (f.is_black() || !(bs.pdf > 0.f)) continue;  // where the BSDF sends nothing
-            bs.weight = f / bs.pdf;
-            bs.transmitted = dot(bs.wi, s.ng) < 0.f;
-            bs.diffuse = bsdf.has_diffuse();
+            sends = !f.is_black() && bs.pdf > 0.f;  // not where the BSDF sends nothing
+            if (sends) {
+                bs.weight = f / bs.pdf;
+                bs.transmitted = dot(bs.wi, s.ng) < 0.f;
+                bs.diffuse = bsdf.has_diffuse();
+            }
         } else {
             bs = bsdf.sample(u_lobe, u1, u2);
-            if (!bs.valid()) continue;  // below the surface, or a lobe that sends nothing there
-            if (density.guide) {  // the same direction under the mixture density
+            sends = bs.valid();  // not below the surface, or a lobe that sends nothing there
+            if (sends && density.guide) {  // the same direction under the mixture density
                 pdf_bsdf = bs.pdf;
                 pdf_guide = density.guide_pdf(bs.wi);
                 const float pdf = density.mixture(pdf_guide, bs.pdf);
                 bs.weight = bs.weight * (bs.pdf / pdf);
                 bs.pdf = pdf;
             }
+        }
+        if (!sends) {
+            if (records_copies) adj.records->push_back({where, Color(0.f), 0.f});
+            continue;
         }
         Vertex next;
         next.origin = offset_ray_origin(s.p, bs.transmitted ? -s.ng : s.ng, s.ray_epsilon);
@@ -363,12 +392,15 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         next.bsdf_pdf = bs.pdf;
         next.specular = bs.delta;
         next.prev_p = s.p;
-        if (adjoint && settings_.guiding_adjoint) next.guide_incident = density.incident(pdf_guide, bs.wi);
+        if (settings_.roulette == RouletteMode::Adrrs && settings_.guiding_adjoint)
+            next.guide_incident = density.incident(pdf_guide, bs.wi);
         next.hidden_by = bs.transmitted ? kInstanceTransmissionHidden
                          : bs.diffuse   ? kInstanceDiffuseHidden
                                         : kInstanceGlossyHidden;
+        const uint64_t rays_before = c.rays;
         const Color incident = radiance(next, rng, c, adj);
         continuation += bs.weight * incident;
+        if (records_copies) adj.records->push_back({where, bs.weight * incident, float(c.rays - rays_before)});
         if (learns_guiding) {
             GuidingRecord r{s.p, bs.wi, incident.mean(), bs.pdf, side};
             if (density.guide) {
@@ -383,9 +415,9 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         }
     }
     continuation = continuation / q;
-    // Training: what the continuation from s brought back towards the previous vertex, zeros included.
-    // All-delta vertices never ask the cache, so they do not train it.
-    if (adj.records && !bsdf.all_delta()) adj.records->push_back({where, continuation});
+    // Training (adrrs): what the continuation from s brought back towards the previous vertex, zeros
+    // included.
+    if (!ears && adj.records && !bsdf.all_delta()) adj.records->push_back({where, continuation});
     return out + continuation;
 }
 

@@ -1,7 +1,8 @@
 // Unidirectional path tracer: next-event estimation (emissive triangles, lamps, the environment) and BSDF
 // sampling (bsdf.h: each closure's lobes) combined by multiple importance sampling (power heuristic), with
 // the roulette policy chosen in RenderSettings:
-// none, classic (throughput-based), or ADRRS (weight window on the cached adjoint, with splitting).
+// none, classic (throughput-based), ADRRS (weight window on the cached adjoint, with splitting) or EARS
+// (the efficiency-optimal splitting factor from the cache's second moments and costs).
 //
 // The tracer is recursive so that splitting is natural (each copy recurses on its own) and so that each
 // vertex knows, on the way back, what its continuation brought back: the training passes record exactly
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "camera.h"
+#include "efficiency_aware.h"
 #include "guiding_field.h"
 #include "radiance_cache.h"
 #include "render_settings.h"
@@ -138,7 +140,9 @@ struct SampleContext {
     const RadianceCache* cache = nullptr;  // keys (always in adrrs mode) and, if `decide`, the estimates
     bool decide = false;  // false in the first training pass: classic roulette
     float pixel = std::numeric_limits<float>::quiet_NaN();  // I for this sample's pixel
-    std::vector<CacheRecord>* records = nullptr;  // training passes: where to record L_r samples
+    float image_factor = std::numeric_limits<float>::quiet_NaN();  // EARS: sqrt(C / V) of the image
+    // Training passes: where to record L_r samples (adrrs), or one copy's contribution and cost (ears).
+    std::vector<CacheRecord>* records = nullptr;
     const GuidingField* guide = nullptr;  // path guiding: where directions are sampled from (null: BSDF only)
     std::vector<GuidingRecord>* guide_records = nullptr;  // training passes: incident radiance samples
     uint32_t tree_paths = 1;  // paths in this camera sample's tree so far
@@ -157,7 +161,8 @@ public:
         : scene_(scene),
           settings_(settings),
           recorder_(recorder),
-          window_{settings.window_width, settings.min_survival, settings.max_split} {}
+          window_{settings.window_width, settings.min_survival, settings.max_split},
+          efficiency_{settings.min_survival, settings.max_split} {}
 
     PathSample trace(const CameraRay& ray, Rng& rng, PathCounters& counters, SampleContext& adjoint) const;
 
@@ -183,6 +188,7 @@ private:
     const RenderSettings& settings_;
     RayRecorder* recorder_;
     WeightWindow window_;
+    EfficiencyAwareRule efficiency_;
 };
 
 }  // namespace adrrs

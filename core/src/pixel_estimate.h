@@ -19,6 +19,7 @@ public:
     bool valid() const { return !values_.empty(); }
     // I of film pixel (x, y); always finite and > 0 once valid.
     float at(uint32_t x, uint32_t y) const { return values_[size_t(y) * width_ + x]; }
+    const std::vector<float>& values() const { return values_; }  // row by row
 
 private:
     uint32_t width_ = 0;

@@ -95,9 +95,11 @@ void RadianceCache::add(const std::vector<CacheRecord>& records) {
             }
             Entry& e = level.entries[it->second];
             const double y = double(r.value.mean());
-            e.sum_r += r.value.r;
-            e.sum_g += r.value.g;
-            e.sum_b += r.value.b;
+            for (int c = 0; c < 3; ++c) {
+                e.sum[c] += double(r.value[c]);
+                e.sum_sq[c] += double(r.value[c]) * double(r.value[c]);
+            }
+            e.sum_cost += double(r.cost);
             e.sum_y += y;
             e.sum_yy += y * y;
             ++e.count;
@@ -112,8 +114,9 @@ void RadianceCache::freeze() {
             const Entry& e = level.entries[i];
             Estimate& f = level.own[i];
             const double n = double(e.count);
-            f.mean = Color(float(double(e.sum_r) / n), float(double(e.sum_g) / n), float(double(e.sum_b) / n));
+            f.mean = Color(float(e.sum[0] / n), float(e.sum[1] / n), float(e.sum[2] / n));
             f.level = uint8_t(&level - levels_.data());
+            f.efficiency = efficiency(e, f.level);
             const double mean_y = e.sum_y / n;
             f.reliable = false;
             if (e.count >= std::max<uint32_t>(2, settings_.min_samples) && mean_y > 0.0) {
@@ -126,7 +129,10 @@ void RadianceCache::freeze() {
     // Kept, not recounted: progress displays ask for it several times a second, under the session's lock.
     const Level& finest = levels_.front();
     size_t reliable = 0;
-    for (const Estimate& f : finest.own) reliable += f.reliable;
+    // Reliable for what the records train: EARS records measure a cost, ADRRS records do not.
+    bool costs = false;
+    for (const Entry& e : finest.entries) costs = costs || e.sum_cost > 0.0;
+    for (const Estimate& f : finest.own) reliable += costs ? f.efficiency.reliable : f.reliable;
     reliable_share_ = finest.own.empty() ? 0.0 : double(reliable) / double(finest.own.size());
     for (Level& level : levels_) {
         size_t capacity = 16;
@@ -148,16 +154,42 @@ void RadianceCache::freeze() {
         if (l + 1 == levels_.size()) continue;
         const Level& parent = levels_[l + 1];
         for (const auto& [k, i] : level.index) {
-            if (level.own[i].reliable) continue;
+            if (level.own[i].reliable && level.own[i].efficiency.reliable) continue;
             // Any point of the cell maps to the same parent cell (parent cells are 4x larger, aligned).
             CachePoint q;
             for (int a = 0; a < 3; ++a)
                 q.p[a] = origin_[a] + (float((k >> (kAxisBits * a)) & kAxisMask) + 0.5f) / level.inv_cell_size;
             q.orientation = uint32_t((k >> kOrientationShift) & 7u);
             q.direction = uint32_t(k >> kDirectionShift);
-            if (const uint32_t* p = find(parent, key(parent, q))) level.resolved[i] = parent.resolved[*p];
+            const uint32_t* p = find(parent, key(parent, q));
+            if (!p) continue;
+            const Estimate& above = parent.resolved[*p];
+            Estimate& here = level.resolved[i];
+            if (!here.efficiency.reliable) here.efficiency = above.efficiency;
+            if (!here.reliable) {
+                const Efficiency kept = here.efficiency;
+                here = above;
+                here.efficiency = kept;
+            }
         }
     }
+}
+
+RadianceCache::Efficiency RadianceCache::efficiency(const Entry& e, uint8_t level) const {
+    Efficiency f;
+    f.level = level;
+    const double n = double(e.count);
+    const double cost = e.sum_cost / n;
+    if (e.count < std::max<uint32_t>(2, settings_.min_samples) || !(cost > 0.0)) return f;
+    bool any_light = false;
+    for (int c = 0; c < 3; ++c) {
+        const double moment = e.sum_sq[c] / n, mean = e.sum[c] / n;
+        f.moment_per_cost[c] = float(moment / cost);
+        f.variance_per_cost[c] = float(std::max(0.0, moment - mean * mean) / cost);
+        any_light = any_light || moment > 0.0;
+    }
+    f.reliable = any_light && f.moment_per_cost.is_finite() && f.variance_per_cost.is_finite();
+    return f;
 }
 
 const uint32_t* RadianceCache::find(const Level& level, uint64_t k) {
@@ -183,16 +215,18 @@ void RadianceCache::poison(CachePoison mode, float scale) {
                     case CachePoison::None:
                         break;
                     case CachePoison::Zero:
-                        f.mean = Color(0.f);
+                        f.mean = f.efficiency.moment_per_cost = f.efficiency.variance_per_cost = Color(0.f);
                         break;
                     case CachePoison::Scale:
                         f.mean = f.mean * scale;
+                        f.efficiency.moment_per_cost = f.efficiency.moment_per_cost * (scale * scale);
+                        f.efficiency.variance_per_cost = f.efficiency.variance_per_cost * (scale * scale);
                         break;
                     case CachePoison::NaN:
-                        f.mean = Color(std::nanf(""));
+                        f.mean = f.efficiency.moment_per_cost = f.efficiency.variance_per_cost = Color(std::nanf(""));
                         break;
                     case CachePoison::Inf:
-                        f.mean = Color(kInfinity);
+                        f.mean = f.efficiency.moment_per_cost = f.efficiency.variance_per_cost = Color(kInfinity);
                         break;
                 }
             }

@@ -13,6 +13,10 @@
 // when reliable (enough samples and a small relative standard error). Every sample also trains coarser
 // levels (see RadianceCache), so an unreliable fine cell can defer to a reliable coarse one; only when no
 // level is reliable does the caller fall back to classic roulette.
+//
+// EARS records (efficiency_aware.h) carry a cost too, the rays one continuation copy cast: an entry then
+// also knows the per-channel second moment and variance of one copy's contribution per unit of cost,
+// which is what the efficiency-optimal splitting factor is made of.
 #pragma once
 
 #include <cstdint>
@@ -43,6 +47,7 @@ struct CachePoint {
 struct CacheRecord {
     CachePoint point;
     Color value;
+    float cost = 0.f;  // rays the recorded continuation cast (EARS records; 0: not measured)
 };
 
 struct CacheSettings {
@@ -73,10 +78,18 @@ public:
     // Test hook: overwrite every entry's value (reliability kept) to check the estimator stays unbiased.
     void poison(CachePoison mode, float scale);
 
+    // Per unit of cost (rays), of one continuation copy's contribution: E[X^2] / E[cost] and
+    // Var[X] / E[cost], per channel. Reliable with enough samples, a measured cost and any light.
+    struct Efficiency {
+        Color moment_per_cost, variance_per_cost;
+        bool reliable = false;
+        uint8_t level = 0;
+    };
     struct Estimate {
         Color mean;
         bool reliable = false;
         uint8_t level = 0;  // which level answered (0 = finest)
+        Efficiency efficiency;  // resolved on its own: the finest level where it is reliable
     };
     // Thread-safe between freeze() calls. Unreliable when no level has a reliable entry.
     Estimate lookup(const CachePoint& q) const;
@@ -85,16 +98,18 @@ public:
     size_t cells() const;  // entries over all levels
     size_t cells_dropped() const { return dropped_; }  // cells not created because of max_bytes
     size_t bytes() const;
-    double reliable_share() const { return reliable_share_; }  // of the finest level's entries, at freeze()
+    // Of the finest level's entries, at freeze(): reliable for ADRRS (no costs recorded) or EARS.
+    double reliable_share() const { return reliable_share_; }
 
 private:
     struct Entry {
         double sum_y = 0, sum_yy = 0;  // of the samples' RGB mean: the mean and its variance
-        float sum_r = 0, sum_g = 0, sum_b = 0;  // of the RGB samples (only their ratios to sum_y matter)
+        double sum[3] = {0, 0, 0}, sum_sq[3] = {0, 0, 0};  // per channel, of the samples and their squares
+        double sum_cost = 0;
         uint32_t count = 0;
     };
     static constexpr size_t kBytesPerCell =
-        sizeof(Entry) + 2 * 16 /* estimates */ + 48 /* hash node, bucket */ + 24 /* open-addressing slots */;
+        sizeof(Entry) + 2 * sizeof(Estimate) + 48 /* hash node, bucket */ + 24 /* open-addressing slots */;
     struct Level {
         uint32_t resolution = 1;
         float inv_cell_size = 1.f;
@@ -110,6 +125,7 @@ private:
         std::vector<Estimate> resolved;  // finest reliable estimate at or above this entry
     };
     uint64_t key(const Level& level, const CachePoint& q) const;
+    Efficiency efficiency(const Entry& e, uint8_t level) const;
     static const uint32_t* find(const Level& level, uint64_t key);
 
     CacheSettings settings_;

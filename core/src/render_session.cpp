@@ -15,7 +15,11 @@ constexpr uint32_t kTileSize = 16;
 CacheSettings cache_settings(const RenderSettings& s, const CompiledScene& scene) {
     CacheSettings c;
     c.resolution = s.cache_resolution;
-    c.directional_bins = s.cache_directions ? s.cache_directions : (scene.diffuse_only() ? 1u : 16u);
+    // Automatic bins: one for a diffuse-only scene, 16 otherwise for ADRRS's means; one for EARS, whose
+    // second moments and costs need many samples per entry (with 16 bins on the glossy box 43% of its
+    // decisions came from coarse levels, and efficiency was 7.2 against 9.1 with one bin).
+    const bool one_bin = scene.diffuse_only() || s.roulette == RouletteMode::Ears;
+    c.directional_bins = s.cache_directions ? s.cache_directions : (one_bin ? 1u : 16u);
     c.min_samples = s.cache_min_samples;
     c.max_relative_error = s.cache_max_relative_error;
     c.max_bytes = size_t(double(s.cache_max_megabytes) * double(1 << 20));
@@ -46,11 +50,12 @@ uint32_t count_training_passes(uint32_t budget, uint32_t samples, uint32_t max_s
 // cost: render with classic roulette instead (the same expected image) and say why.
 RenderSettings effective_settings(const RenderSettings& s, const CompiledScene& scene, std::string& skipped) {
     RenderSettings out = s;
-    if (s.roulette == RouletteMode::Adrrs) {
+    if (trains_cache(s.roulette)) {
+        const std::string what = s.roulette == RouletteMode::Ears ? "ears" : "adrrs";
         if (s.max_depth <= 1)
-            skipped = "adrrs training: max_depth <= 1 leaves no vertex to decide at (classic roulette used)";
+            skipped = what + " training: max_depth <= 1 leaves no vertex to decide at (classic roulette used)";
         else if (!scene.reflective())
-            skipped = "adrrs training: no material reflects light (classic roulette used)";
+            skipped = what + " training: no material reflects light (classic roulette used)";
         if (!skipped.empty()) out.roulette = RouletteMode::Classic;
     }
     if (s.guiding && (s.max_depth <= 1 || !scene.reflective())) {
@@ -88,12 +93,13 @@ RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera 
       tracer_(*scene_, settings_, recorder_.get()) {
     if (settings_.guiding) guiding_ = std::make_shared<GuidingField>(scene_->bounds(), GuidingSettings{});
     guide_lookup_ = guiding_;
-    if (settings_.roulette != RouletteMode::Adrrs) return;
+    if (!trains_cache(settings_.roulette)) return;
     if (prior) {
         prior_note_ = prior->mismatch(scene_.get(), camera_, settings_);
         if (prior_note_.empty()) {
             lookup_ = prior->cache;
             pixel_estimate_ = prior->pixels;
+            image_ = prior->image;
             cache_ready_ = reused_ = true;
             // The prior trained on sample indices [0, t) of this seed: decisions must not see the random
             // numbers the cache was learned from (that would correlate them with the paths they decide on),
@@ -198,6 +204,11 @@ RenderStats RenderSession::stats() const {
         s.cache_cells_dropped = lookup_->cells_dropped();
         s.cache_bytes = lookup_->bytes();
         s.cache_reliable_share = lookup_->reliable_share();
+        if (image_.valid()) {
+            s.image_relative_variance = image_.relative_variance();
+            s.image_cost = image_.cost();
+            s.ears_image_factor = image_.ears_factor();
+        }
     }
     if (guide_lookup_) {
         std::lock_guard<std::mutex> lock(cache_mutex_);
@@ -272,6 +283,7 @@ void RenderSession::run() {
                     trained->cache = cache_;
                     // The guide may still be learning: its snapshot is taken when the render ends.
                     trained->pixels = pixel_estimate_;
+                    trained->image = image_;
                     trained->training_samples = end;
                     trained->sample_end = sample_offset_ + end;
                     std::lock_guard<std::mutex> lock(mutex_);
@@ -356,6 +368,13 @@ void RenderSession::finish_training_pass() {
     if (settings_.cache_poison != CachePoison::None)
         cache_->poison(settings_.cache_poison, settings_.cache_poison_scale);
     pixel_estimate_ = PixelEstimate(film_, int(settings_.pixel_estimate_radius), settings_.pixel_estimate_floor);
+    // EARS: the pass's variance per sample against the estimate rebuilt with it (image_statistics.h);
+    // the latest pass's, as it rendered under the decisions the next pass refines.
+    if (image_.collecting()) {
+        std::vector<float> scale = pixel_estimate_.values();
+        for (float& v : scale) v = relative_error_scale(v);
+        image_.summarize(scale);
+    }
     cache_ready_ = true;
 }
 
@@ -379,6 +398,10 @@ void RenderSession::render_pass(uint32_t first_sample, uint32_t end_sample, bool
             tile_guide_records_.clear();
         tile_done_.assign(num_tiles(), 0);
         merge_cursor_ = 0;
+    }
+    if (training && cache_ && settings_.roulette == RouletteMode::Ears) {
+        std::lock_guard<std::mutex> lock(cache_mutex_);
+        image_.begin(size_t(film_.width()) * film_.height());
     }
     std::atomic<uint32_t> next_tile{0};
     std::vector<PathCounters> per_thread(thread_count_);
@@ -413,6 +436,11 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
     SampleContext ctx;
     ctx.cache = lookup_.get();
     ctx.decide = lookup_ && cache_ready_;
+    const bool ears = settings_.roulette == RouletteMode::Ears;
+    if (ears) {
+        ctx.image_factor = float(image_.ears_factor());
+        ctx.decide = ctx.decide && ctx.image_factor > 0.f;  // measured in the first training pass
+    }
     ctx.guide = guide_ready_ ? guide_lookup_.get() : nullptr;
     for (uint32_t tile = next_tile.fetch_add(1); tile < tiles; tile = next_tile.fetch_add(1)) {
         ctx.records = (training && cache_) ? &tile_records_[tile] : nullptr;
@@ -425,13 +453,17 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
                 const uint32_t fx = camera_.border_x0 + x, fy = camera_.border_y0 + y;
                 // Keyed on the full-frame pixel so a border render reproduces the same pixels.
                 const uint64_t pixel = uint64_t(fy) * camera_.width + fx;
-                if (ctx.decide) ctx.pixel = pixel_estimate_.at(x, y);
+                if (pixel_estimate_.valid())
+                    ctx.pixel = ears ? relative_error_scale(pixel_estimate_.at(x, y)) : pixel_estimate_.at(x, y);
                 for (uint32_t s = first_sample; s < end_sample; ++s) {
                     Rng rng = Rng::for_sample(settings_.seed, pixel, uint64_t(s) + sample_offset_);
                     const float jx = filter_.sample(rng.uniform()), jy = filter_.sample(rng.uniform());
                     const CameraRay ray = camera_.generate_ray(float(fx) + 0.5f + jx, float(fy) + 0.5f + jy);
+                    const uint64_t rays_before = counters.rays;
                     const PathSample ps = tracer_.trace(ray, rng, counters, ctx);
                     film_.add(x, y, ps.radiance, ps.alpha);
+                    if (image_.collecting())
+                        image_.add(size_t(y) * w + x, double(ps.radiance.mean()), double(counters.rays - rays_before));
                 }
             }
             // Per row, not per pixel: a shared counter touched every few rays costs cache-line traffic.

@@ -27,6 +27,7 @@
 #include "camera.h"
 #include "film.h"
 #include "guiding_field.h"
+#include "image_statistics.h"
 #include "path_tracer.h"
 #include "pixel_estimate.h"
 #include "radiance_cache.h"
@@ -44,6 +45,7 @@ struct TrainedAdjoint {
     std::shared_ptr<const RadianceCache> cache;
     std::shared_ptr<const GuidingField> guiding;  // null without path guiding
     PixelEstimate pixels;
+    ImageStatistics image;  // ears: the image's variance and cost per sample
     uint32_t training_samples = 0;
     uint64_t sample_end = 0;  // sample indices [.., sample_end) of the seed went into the cache
     // Empty when this training serves a render of (scene, camera, settings); else why it does not.
@@ -64,6 +66,8 @@ struct RenderStats {
     double training_seconds = 0.0;
     size_t cache_cells = 0, cache_bytes = 0, cache_levels = 0, cache_cells_dropped = 0;
     double cache_reliable_share = 0.0;
+    // EARS: the image's relative variance and cost (rays) per camera sample, sqrt(cost / variance)
+    double image_relative_variance = 0.0, image_cost = 0.0, ears_image_factor = 0.0;
     // Path guiding
     size_t guiding_leaves = 0, guiding_bytes = 0;
     uint64_t guiding_records = 0;
@@ -149,6 +153,7 @@ private:
     std::string prior_note_, shortened_;
     std::shared_ptr<const TrainedAdjoint> trained_;  // guarded by mutex_
     PixelEstimate pixel_estimate_;
+    ImageStatistics image_;  // ears: the latest training pass's (its sums written by workers, per pixel)
     // Training records per tile, merged into the cache in tile order as soon as every earlier tile is
     // merged (memory stays at a few tiles' records, and the order is thread-count independent).
     std::vector<std::vector<CacheRecord>> tile_records_;

@@ -16,7 +16,11 @@ enum class RouletteMode : uint8_t {
     None,  // paths end only at max_depth (or when nothing is reflected)
     Classic,  // survival probability min(1, max channel of the path weight) from rr_min_depth on
     Adrrs,  // adjoint-driven roulette and splitting (weight_window.h), trained in the first passes
+    Ears,  // efficiency-aware roulette and splitting (efficiency_aware.h), trained likewise
 };
+
+// The modes that train the radiance cache and the pixel estimate in the first passes.
+inline bool trains_cache(RouletteMode m) { return m == RouletteMode::Adrrs || m == RouletteMode::Ears; }
 
 // Every setting, once: X(type, field, default, role). The role says what a change does to a trained
 // radiance cache (RenderSession's `prior`): `training` - it would be trained differently, so a cache
@@ -38,10 +42,10 @@ enum class RouletteMode : uint8_t {
     /* Largest pass (samples per pixel added to the whole image at once; passes grow 1, 1, 2, 4, ... up  */    \
     /* to it). Between passes the image is complete; the viewport uses 1 so it refines evenly.          */     \
     X(uint32_t, max_pass_samples, 16, training)                                                                \
-    /* ---- ADRRS (roulette = adrrs) ---- */                                                                   \
+    /* ---- ADRRS and EARS (roulette = adrrs | ears; the window only in adrrs) ---- */                         \
     X(float, window_width, 5.f, window) /* s: the window spans [2I/(1+s), 2sI/(1+s)] */                        \
     X(uint32_t, cache_resolution, 32, training) /* cache cells along the longest axis of the bounds */         \
-    X(uint32_t, cache_directions, 0, training) /* directional bins (K*K); 0 = auto (1 if diffuse only) */      \
+    X(uint32_t, cache_directions, 0, training) /* directional bins (K*K); 0 = auto (1: diffuse only, ears) */  \
     X(uint32_t, cache_min_samples, 16, training) /* samples before a cache entry may be used */                \
     X(float, cache_max_megabytes, 256.f, training) /* memory cap (finer levels stop growing beyond it) */      \
     X(float, cache_max_relative_error, 0.3f, training) /* relative standard error above which not used */      \
@@ -87,7 +91,7 @@ struct RenderSettings {
     }
 
     uint32_t training_samples() const {
-        if (roulette != RouletteMode::Adrrs && !guiding) return 0;
+        if (!trains_cache(roulette) && !guiding) return 0;
         const double t = std::round(double(training_fraction) * samples);
         return uint32_t(std::min<double>(samples, std::max(1.0, t)));
     }

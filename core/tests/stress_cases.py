@@ -19,6 +19,8 @@ from scenes import cornell_box, furnace
 from scenes.spec import look_at, to_core
 
 CASES = {}
+# The modes that learn from training passes: every case that renders with one runs in each.
+LEARNED_MODES = ("adrrs", "ears")
 
 
 def case(fn):
@@ -237,14 +239,17 @@ def tiny_bright_emitter(size):
     floor must agree (image means within 3%: next-event estimation finds it, BSDF rays almost never), and
     fireflies stay finite (no Inf, no NaN)."""
     spp = 64 if size == "fast" else 512
-    big_scene, camera = _lit_floor(0.05, 100.0)
-    big, _ = core.render(big_scene, camera, make_settings(samples=spp, seed=1, roulette="adrrs"))
-    small_scene, camera = _lit_floor(1e-4, 100.0 * (0.05 / 1e-4) ** 2)
-    small, stats = core.render(small_scene, camera, make_settings(samples=spp, seed=1, roulette="adrrs"))
-    finite(small, stats)
-    ratio = float(small[..., :3].mean() / big[..., :3].mean())
-    assert abs(ratio - 1) < 0.03, ratio
-    return {"mean_ratio": ratio, "max_pixel": float(small[..., :3].max())}
+    out = {}
+    for roulette in LEARNED_MODES:
+        big_scene, camera = _lit_floor(0.05, 100.0)
+        big, _ = core.render(big_scene, camera, make_settings(samples=spp, seed=1, roulette=roulette))
+        small_scene, camera = _lit_floor(1e-4, 100.0 * (0.05 / 1e-4) ** 2)
+        small, stats = core.render(small_scene, camera, make_settings(samples=spp, seed=1, roulette=roulette))
+        finite(small, stats)
+        ratio = float(small[..., :3].mean() / big[..., :3].mean())
+        assert abs(ratio - 1) < 0.03, (roulette, ratio)
+        out[roulette] = {"mean_ratio": ratio, "max_pixel": float(small[..., :3].max())}
+    return out
 
 
 @case
@@ -266,33 +271,37 @@ def lights_that_cannot_contribute(size):
     cam = core.Camera()
     cam.matrix = look_at((0, -2, 2), (0, 0, 0))
     cam.width = cam.height = 8
-    black, stats = core.render(dark, cam, make_settings(samples=4, roulette="adrrs"))
-    finite(black, stats)
-    assert black[..., :3].max() == 0.0
+    for roulette in LEARNED_MODES:
+        black, stats = core.render(dark, cam, make_settings(samples=4, roulette=roulette))
+        finite(black, stats)
+        assert black[..., :3].max() == 0.0, roulette
     return {"dark_lamps": 1, "black_max": float(black[..., :3].max())}
 
 
 @case
 def adrrs_extremes(size):
-    """Max depth 1000 in a furnace of albedo 0.99 (analytic value, within 4 standard errors), 1 sample per
-    pixel, and 0 samples refused clearly."""
+    """In adrrs and ears modes: max depth 1000 in a furnace of albedo 0.99 (analytic value, within 4
+    standard errors), 1 sample per pixel; and 0 samples refused clearly."""
     spp = 32 if size == "fast" else 256
-    image, stats = core.render(*to_core(furnace.build(0.99, width=16, height=16)),
-                               make_settings(samples=spp, roulette="adrrs", max_depth=1000, seed=3))
-    finite(image, stats)
     expected = furnace.expected_radiance(0.99, max_depth=1000)
-    v = image[..., :3].astype(np.float64).ravel()
-    mean, se = v.mean(), v.std() / math.sqrt(v.size)
-    assert abs(mean - expected) <= 4 * se + 1e-6 * expected, (mean, expected, se)
-    one, stats = core.render(*to_core(cornell_box.build(16, 16)), make_settings(samples=1, roulette="adrrs"))
-    finite(one, stats)
+    out = {}
+    for roulette in LEARNED_MODES:
+        image, stats = core.render(*to_core(furnace.build(0.99, width=16, height=16)),
+                                   make_settings(samples=spp, roulette=roulette, max_depth=1000, seed=3))
+        finite(image, stats)
+        v = image[..., :3].astype(np.float64).ravel()
+        mean, se = v.mean(), v.std() / math.sqrt(v.size)
+        assert abs(mean - expected) <= 4 * se + 1e-6 * expected, (roulette, mean, expected, se)
+        out[roulette] = {"furnace_mean": mean, "furnace_se": se}
+        one, stats = core.render(*to_core(cornell_box.build(16, 16)), make_settings(samples=1, roulette=roulette))
+        finite(one, stats)
     try:
         core.render(*to_core(cornell_box.build(4, 4)), make_settings(samples=0))
         zero = None
     except ValueError as error:
         zero = str(error)
     assert zero is not None and "samples" in zero
-    return {"furnace_mean": mean, "furnace_expected": expected, "furnace_se": se, "zero_samples": zero}
+    return {**out, "furnace_expected": expected, "zero_samples": zero}
 
 
 @case

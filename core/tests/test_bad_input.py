@@ -118,7 +118,7 @@ def test_bad_camera(field, value, message):
 
 def test_bad_enum_and_settings():
     settings = core.RenderSettings()
-    unknown = "roulette: unknown value 'adaptive' \\(choose from 'none', 'classic', 'adrrs'\\)"
+    unknown = "roulette: unknown value 'adaptive' \\(choose from 'none', 'classic', 'adrrs', 'ears'\\)"
     with pytest.raises(ValueError, match=unknown):
         settings.roulette = "adaptive"
     with pytest.raises(ValueError, match="projection: unknown value"):

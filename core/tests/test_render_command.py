@@ -48,12 +48,13 @@ def test_render_in_the_bpy_module(tmp_path):
     assert result["stats"]["adrrs"]["training_samples"] >= 1
 
 
-def test_render_with_path_guiding(tmp_path):
-    result = run_render(tmp_path, "--rr", "adrrs", "--guiding", "on")
+def test_render_with_ears_and_path_guiding(tmp_path):
+    result = run_render(tmp_path, "--rr", "ears", "--guiding", "on")
     check_outputs(result, "5.")
     settings = json.loads(read_exr_header(result["output"])["adrrs_settings"])
-    assert settings["guiding"] is True
+    assert settings["guiding"] is True and settings["roulette"] == "ears"
     assert result["stats"]["guided_samples"] > 0 and result["stats"]["guiding"]["leaves"] >= 1
+    assert result["stats"]["adrrs"]["decisions"] > 0 and result["stats"]["adrrs"]["ears_image_factor"] > 0
 
 
 def test_render_in_a_blender_binary_gives_the_same_image(tmp_path):

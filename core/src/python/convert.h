@@ -197,8 +197,10 @@ inline const std::pair<const char*, Projection> kProjections[] = {{"perspective"
                                                                   {"orthographic", Projection::Orthographic}};
 inline const std::pair<const char*, SensorFit> kSensorFits[] = {
     {"auto", SensorFit::Auto}, {"horizontal", SensorFit::Horizontal}, {"vertical", SensorFit::Vertical}};
-inline const std::pair<const char*, RouletteMode> kRoulette[] = {
-    {"none", RouletteMode::None}, {"classic", RouletteMode::Classic}, {"adrrs", RouletteMode::Adrrs}};
+inline const std::pair<const char*, RouletteMode> kRoulette[] = {{"none", RouletteMode::None},
+                                                                 {"classic", RouletteMode::Classic},
+                                                                 {"adrrs", RouletteMode::Adrrs},
+                                                                 {"ears", RouletteMode::Ears}};
 inline const std::pair<const char*, CachePoison> kPoison[] = {{"none", CachePoison::None},
                                                               {"zero", CachePoison::Zero},
                                                               {"scale", CachePoison::Scale},

@@ -98,6 +98,9 @@ void bind_session(nb::module_& m) {
                  a["cache_reliable_share"] = st.cache_reliable_share;
                  a["cache_levels"] = st.cache_levels;
                  a["cache_cells_dropped"] = st.cache_cells_dropped;
+                 a["image_relative_variance"] = st.image_relative_variance;
+                 a["image_cost"] = st.image_cost;
+                 a["ears_image_factor"] = st.ears_image_factor;
 #define ADRRS_EXPORT_COUNTER(type, field, initial, combine, group, key) (group[0] ? a : d)[key] = c.field;
                  ADRRS_PATH_COUNTERS(ADRRS_EXPORT_COUNTER)
 #undef ADRRS_EXPORT_COUNTER

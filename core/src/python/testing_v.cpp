@@ -2,7 +2,9 @@
 // called directly so the tests can check them against their densities and formulas.
 #include "convert.h"
 
+#include "../efficiency_aware.h"
 #include "../guiding_field.h"
+#include "../image_statistics.h"
 #include "../weight_window.h"
 
 namespace adrrs::python {
@@ -233,6 +235,53 @@ void bind_testing(nb::module_& m) {
         },
         nb::arg("expected"), nb::arg("pixel"), nb::arg("width"), nb::arg("min_survival"), nb::arg("max_split"),
         "Test hook: the weight window's decision (kind, factor q, capped) for an expected contribution.");
+    m.def(
+        "ears_decision",
+        [](std::tuple<float, float, float> nu, float pixel, std::tuple<float, float, float> moment_per_cost,
+           std::tuple<float, float, float> variance_per_cost, float image_factor, float min_survival, float max_split) {
+            auto color = [](const std::tuple<float, float, float>& t) {
+                return Color(std::get<0>(t), std::get<1>(t), std::get<2>(t));
+            };
+            RadianceCache::Efficiency e;
+            e.moment_per_cost = color(moment_per_cost);
+            e.variance_per_cost = color(variance_per_cost);
+            e.reliable = true;
+            const WindowDecision d =
+                EfficiencyAwareRule{min_survival, max_split}.decide(color(nu), pixel, e, image_factor);
+            const char* kind = d.kind == WindowDecision::Kind::Split      ? "split"
+                               : d.kind == WindowDecision::Kind::Roulette ? "roulette"
+                                                                          : "pass";
+            return std::make_tuple(std::string(kind), d.factor, d.capped);
+        },
+        nb::arg("nu"), nb::arg("pixel"), nb::arg("moment_per_cost"), nb::arg("variance_per_cost"),
+        nb::arg("image_factor"), nb::arg("min_survival"), nb::arg("max_split"),
+        "Test hook: EARS's splitting factor (kind, q, capped) from a path weight, the pixel estimate, a cell's "
+        "second moment and variance per unit cost and the image factor.");
+    m.def(
+        "image_statistics",
+        [](nb::handle pixels, nb::handle values, nb::handle costs, nb::handle estimate) {
+            const auto p = read_array<int64_t>(pixels, "pixels", {-1}, "an int64 array of shape (N,)");
+            const auto v = read_array<double>(values, "values", {-1}, "a float64 array of shape (N,)");
+            const auto c = read_array<double>(costs, "costs", {-1}, "a float64 array of shape (N,)");
+            const auto e = read_array<float>(estimate, "estimate", {-1}, "a float32 array of shape (P,)");
+            if (p.size() != v.size() || v.size() != c.size()) throw nb::value_error("arrays differ in length");
+            ImageStatistics stats;
+            stats.begin(e.size());
+            for (size_t i = 0; i < p.size(); ++i) {
+                if (p[i] < 0 || size_t(p[i]) >= e.size()) throw nb::value_error("pixel index out of range");
+                stats.add(size_t(p[i]), v[i], c[i]);
+            }
+            stats.summarize(e);
+            nb::dict r;
+            r["valid"] = stats.valid();
+            r["relative_variance"] = stats.relative_variance();
+            r["cost"] = stats.cost();
+            r["ears_factor"] = stats.ears_factor();
+            return r;
+        },
+        nb::arg("pixels"), nb::arg("values"), nb::arg("costs"), nb::arg("estimate"),
+        "Test hook: EARS's image statistics of samples (pixel index, mean RGB, cost) summarised against a "
+        "pixel estimate: relative variance and cost per sample without the worst pixels, and the factor.");
 }
 
 }  // namespace adrrs::python

@@ -129,6 +129,7 @@ def test_poisoned_cache_is_unbiased_and_finite(scene_name, poison, scale):
     assert_agrees(scene_name, candidate, f"ears with a cache poisoned by {poison} x{scale}")
 
 
+@pytest.mark.statistical
 def test_furnace():
     """The analytic enclosure (radiance Le / (1 - a) everywhere): 4 standard errors of the image mean, and
     that error under 0.5%."""

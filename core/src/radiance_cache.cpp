@@ -96,10 +96,10 @@ void RadianceCache::add(const std::vector<CacheRecord>& records) {
             Entry& e = level.entries[it->second];
             const double y = double(r.value.mean());
             for (int c = 0; c < 3; ++c) {
-                e.sum[c] += double(r.value[c]);
-                e.sum_sq[c] += double(r.value[c]) * double(r.value[c]);
+                e.sum[c] += r.value[c];
+                e.sum_sq[c] += r.value[c] * r.value[c];
             }
-            e.sum_cost += double(r.cost);
+            e.sum_cost += r.cost;
             e.sum_y += y;
             e.sum_yy += y * y;
             ++e.count;
@@ -131,7 +131,7 @@ void RadianceCache::freeze() {
     size_t reliable = 0;
     // Reliable for what the records train: EARS records measure a cost, ADRRS records do not.
     bool costs = false;
-    for (const Entry& e : finest.entries) costs = costs || e.sum_cost > 0.0;
+    for (const Entry& e : finest.entries) costs = costs || e.sum_cost > 0.f;
     for (const Estimate& f : finest.own) reliable += costs ? f.efficiency.reliable : f.reliable;
     reliable_share_ = finest.own.empty() ? 0.0 : double(reliable) / double(finest.own.size());
     for (Level& level : levels_) {
@@ -179,11 +179,11 @@ RadianceCache::Efficiency RadianceCache::efficiency(const Entry& e, uint8_t leve
     Efficiency f;
     f.level = level;
     const double n = double(e.count);
-    const double cost = e.sum_cost / n;
+    const double cost = double(e.sum_cost) / n;
     if (e.count < std::max<uint32_t>(2, settings_.min_samples) || !(cost > 0.0)) return f;
     bool any_light = false;
     for (int c = 0; c < 3; ++c) {
-        const double moment = e.sum_sq[c] / n, mean = e.sum[c] / n;
+        const double moment = double(e.sum_sq[c]) / n, mean = double(e.sum[c]) / n;
         f.moment_per_cost[c] = float(moment / cost);
         f.variance_per_cost[c] = float(std::max(0.0, moment - mean * mean) / cost);
         any_light = any_light || moment > 0.0;

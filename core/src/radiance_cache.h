@@ -104,8 +104,10 @@ public:
 private:
     struct Entry {
         double sum_y = 0, sum_yy = 0;  // of the samples' RGB mean: the mean and its variance
-        double sum[3] = {0, 0, 0}, sum_sq[3] = {0, 0, 0};  // per channel, of the samples and their squares
-        double sum_cost = 0;
+        // Per channel, of the samples and their squares (EARS), and the samples' cost: floats, as the cache's
+        // memory is mostly entries (their means and ratios need no more than float precision).
+        float sum[3] = {0, 0, 0}, sum_sq[3] = {0, 0, 0};
+        float sum_cost = 0;
         uint32_t count = 0;
     };
     static constexpr size_t kBytesPerCell =

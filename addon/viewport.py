@@ -34,7 +34,7 @@ import numpy as np
 
 from . import core_bridge, core_loader, reuse
 from .export import ExportedCamera, ExportError, export_scene
-from .properties import core_settings_values
+from .properties import LEARNED_RR_MODES, core_settings_values
 
 FIRST_LEVEL_PIXELS = 16384   # the coarse first image: about 128 x 128 pixels, milliseconds to render
 UNLIMITED_SAMPLES = 1 << 24  # viewport_samples = 0 (the core's largest sample count)
@@ -354,7 +354,7 @@ class ViewportRender:
             total = max(1, stats["adrrs"]["training_passes"])
             parts.insert(0, f"Training {min(stats['passes_done'] + 1, total)}/{total} (classic roulette "
                             "where the cache is not yet reliable)")
-        elif values["roulette"] in ("adrrs", "ears"):
+        elif values["roulette"].upper() in LEARNED_RR_MODES:
             name = values["roulette"].upper()
             decided = stats["adrrs"]["training_samples"] and (values["roulette"] == "adrrs" or
                                                                stats["adrrs"]["ears_image_factor"] > 0)

@@ -201,9 +201,10 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
     if (ears) {
         // Unreliable cells (too few samples, no light seen) fall back to classic roulette: what the
         // render would do without training, so an unlearned region costs efficiency, never correctness.
-        if (est.efficiency.reliable && adj.pixel > 0.f && std::isfinite(adj.pixel) && adj.image_factor > 0.f)
-            d = efficiency_.decide(weight, adj.pixel, est.efficiency, adj.image_factor);
-        if (!est.efficiency.reliable || !(d.factor > 0.f)) {
+        const bool usable =
+            est.efficiency.reliable && adj.pixel > 0.f && std::isfinite(adj.pixel) && adj.image_factor > 0.f;
+        if (usable) d = efficiency_.decide(weight, adj.pixel, est.efficiency, adj.image_factor);
+        if (!usable || !(d.factor > 0.f)) {
             ++c.fallbacks;
             return classic();
         }

@@ -163,14 +163,12 @@ void RadianceCache::freeze() {
             q.direction = uint32_t(k >> kDirectionShift);
             const uint32_t* p = find(parent, key(parent, q));
             if (!p) continue;
+            // Each part (ADRRS's mean, EARS's efficiency) from the finest level where it is reliable.
             const Estimate& above = parent.resolved[*p];
-            Estimate& here = level.resolved[i];
-            if (!here.efficiency.reliable) here.efficiency = above.efficiency;
-            if (!here.reliable) {
-                const Efficiency kept = here.efficiency;
-                here = above;
-                here.efficiency = kept;
-            }
+            const Estimate& own = level.own[i];
+            Estimate& out = level.resolved[i];
+            out = own.reliable ? own : above;
+            out.efficiency = own.efficiency.reliable ? own.efficiency : above.efficiency;
         }
     }
 }

@@ -90,7 +90,8 @@ RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera 
       filter_(settings_.filter, settings_.filter_width),
       film_(camera_.image_width(), camera_.image_height()),
       recorder_(settings_.record_rays ? std::make_unique<RayRecorder>(settings_.record_rays) : nullptr),
-      tracer_(*scene_, settings_, recorder_.get()) {
+      tracer_(*scene_, settings_, recorder_.get()),
+      sample_offset_(settings_.sample_offset) {
     if (settings_.guiding) guiding_ = std::make_shared<GuidingField>(scene_->bounds(), GuidingSettings{});
     guide_lookup_ = guiding_;
     if (!trains_cache(settings_.roulette)) return;
@@ -101,9 +102,10 @@ RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera 
             pixel_estimate_ = prior->pixels;
             image_ = prior->image;
             cache_ready_ = reused_ = true;
-            // The prior trained on sample indices [0, t) of this seed: decisions must not see the random
-            // numbers the cache was learned from (that would correlate them with the paths they decide on),
-            // so this render's samples continue after them.
+            // The prior trained on sample indices [offset, offset + t) of this seed (the offset is a training
+            // setting, so it is this render's too): decisions must not see the random numbers the cache was
+            // learned from (that would correlate them with the paths they decide on), so this render's
+            // samples continue after them.
             sample_offset_ = prior->sample_end;
             trained_ = prior;
             guiding_.reset();

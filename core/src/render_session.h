@@ -149,7 +149,7 @@ private:
     std::shared_ptr<const RadianceCache> lookup_;  // what decisions read: cache_, or the prior's
     bool cache_ready_ = false;
     bool reused_ = false;
-    uint64_t sample_offset_ = 0;  // added to sample indices for the random numbers (after a reused prior)
+    uint64_t sample_offset_ = 0;  // added to sample indices for the random numbers (settings, or after a prior)
     std::string prior_note_, shortened_;
     std::shared_ptr<const TrainedAdjoint> trained_;  // guarded by mutex_
     PixelEstimate pixel_estimate_;

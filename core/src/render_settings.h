@@ -30,6 +30,9 @@ inline bool trains_cache(RouletteMode m) { return m == RouletteMode::Adrrs || m 
 #define ADRRS_RENDER_SETTINGS(X)                                                                               \
     X(uint32_t, samples, 64, training) /* samples per pixel */                                                 \
     X(uint64_t, seed, 0, training) /* same seed -> bit-identical image, any thread count */                    \
+    /* First sample index drawn (Cycles' Sample Offset): farm chunks of one frame with offsets 0, n, 2n,  */   \
+    /* ... draw disjoint random numbers, each trains its own cache, and their mean is one longer render. */    \
+    X(uint64_t, sample_offset, 0, training)                                                                    \
     X(uint32_t, threads, 0, run) /* 0: all cores */                                                            \
     X(uint32_t, max_depth, 16, training) /* surface scatterings per path (Cycles' bounces + 1) */              \
     X(RouletteMode, roulette, RouletteMode::Classic, training)                                                 \
@@ -100,6 +103,7 @@ struct RenderSettings {
         auto fail = [](const std::string& what) { throw std::invalid_argument("settings: " + what); };
         if (samples == 0) fail("samples must be at least 1");
         if (samples > (1u << 24)) fail("samples above 16777216");
+        if (sample_offset > (uint64_t(1) << 40)) fail("sample_offset above 2^40");
         if (max_depth > 1024) fail("max_depth above 1024");
         if (max_pass_samples < 1 || max_pass_samples > 4096) fail("max_pass_samples must be in [1, 4096]");
         if (threads > 1024) fail("threads above 1024");

@@ -45,6 +45,9 @@ void bind_camera_and_settings(nb::module_& m) {
     settings.def(nb::init<>())
         .def_rw("samples", &RenderSettings::samples)
         .def_rw("seed", &RenderSettings::seed)
+        .def_rw("sample_offset", &RenderSettings::sample_offset,
+                "First sample index this render draws (Cycles' Sample Offset): farm chunks of one frame with "
+                "offsets 0, n, 2n, ... draw disjoint random numbers.")
         .def_rw("threads", &RenderSettings::threads)
         .def_rw("max_depth", &RenderSettings::max_depth)
         .def_rw("rr_min_depth", &RenderSettings::rr_min_depth)

@@ -291,6 +291,14 @@ def render(args, script_args):
     print(json.dumps(result), flush=True)
 
 
+def merge(script_args):
+    """Average farm chunks of one frame (tools/merge_chunks.py: addon/farm.py's merge)."""
+    setup()
+    proc = subprocess.run([str(VENV_PYTHON), str(ROOT / "tools" / "merge_chunks.py"), *script_args])
+    if proc.returncode != 0:
+        raise BuildError("merge: the chunks were not merged (the reason is above)")
+
+
 def venv_site_packages() -> str:
     return subprocess.run([VENV_PYTHON, "-c", "import site; print(site.getsitepackages()[0])"], capture_output=True,
                           text=True, check=True).stdout.strip()
@@ -468,6 +476,8 @@ def main(argv=None) -> int:
         "render", add_help=False,
         help="render a scene through the add-on in headless Blender (`render --help` lists the options)")
     p_render.add_argument("--blender", metavar="PATH", help="render in this Blender binary instead of the bpy module")
+    sub.add_parser("merge", add_help=False,
+                   help="merge farm chunks of one frame: `merge OUT.exr PART.exr ...` (the sample-weighted mean)")
     p_bench = sub.add_parser("bench", help="run the benchmarks (not part of the tests)")
     p_bench.add_argument("name", nargs="?", default="all", choices=["all", *BENCHMARKS],
                          help="error: run time against error (none/classic/adrrs/Cycles, bench/); rays: tracer vs "
@@ -488,7 +498,7 @@ def main(argv=None) -> int:
         args.pytest_args, rest = [*rest, *args.pytest_args], []
     if args.command == "bench":  # `bench --quick` (no name): every benchmark, each with its options
         args.extra, rest = [*rest, *args.extra], []
-    if rest and args.command != "render":
+    if rest and args.command not in ("render", "merge"):
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
     try:
         if args.command == "setup":
@@ -502,6 +512,8 @@ def main(argv=None) -> int:
                 test(args.pytest_args, sanitize=not args.no_sanitize, full=args.full)
         elif args.command == "render":
             render(args, rest)
+        elif args.command == "merge":
+            merge(rest)
         elif args.command == "bench":
             bench(args)
         elif args.command == "stress":

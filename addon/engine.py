@@ -17,7 +17,7 @@ import traceback
 import bpy
 
 from . import core_bridge, core_loader
-from . import reuse, viewport
+from . import VERSION, farm, reuse, viewport
 from .export import ExportError, export_scene
 from .properties import core_settings_values
 
@@ -52,8 +52,9 @@ def _clock(seconds: float) -> str:
     return f"{hours:d}:{minutes:02d}:{secs:02d}" if hours else f"{minutes:02d}:{secs:02d}"
 
 
-def status_line(stats: dict, values: dict, elapsed: float) -> str:
-    """'Training 2/4 | Sample 48/256 | 00:12' while training, 'Sample 48/256 | 00:12' after.
+def status_line(stats: dict, values: dict, elapsed: float, remaining: float | None = None) -> str:
+    """'Training 2/4 | Sample 48/256 | 00:12' while training, 'Sample 48/256 | 00:12' after, with
+    ' | Remaining:00:40' while rendering (Cycles' word: farm managers read it from `blender -b` logs).
 
     With a time limit training ends at its share of the time or of the samples, whichever comes first,
     so the number of training passes is not known ahead: 'Training 6 (until 00:02)'."""
@@ -67,7 +68,20 @@ def status_line(stats: dict, values: dict, elapsed: float) -> str:
             parts.append(f"Training {min(current, total)}/{total}")
     parts.append(f"Sample {stats['samples_per_pixel']}/{values['samples']}")
     parts.append(_clock(elapsed))
+    if remaining is not None:
+        parts.append(f"Remaining:{_clock(remaining)}")
     return " | ".join(parts)
+
+
+def remaining_seconds(progress: float, render_seconds: float, time_limit: float) -> float | None:
+    """Time left, extrapolated from the share of pixel samples done (None before the first ones);
+    never beyond the time limit."""
+    if progress <= 0.0:
+        return None
+    left = render_seconds * (1.0 - progress) / progress
+    if time_limit > 0:
+        left = min(left, max(0.0, time_limit - render_seconds))
+    return max(0.0, left)
 
 
 class ADRRSRenderEngine(bpy.types.RenderEngine):
@@ -223,8 +237,13 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
 
         result = self.begin_result(0, 0, exported.camera.width, exported.camera.height)
         try:
-            image, stats, cancelled = self._drive(session, result, values, started)
+            image, image_samples, stats, cancelled = self._drive(session, result, values, started)
             self._show(result, image)
+            # Into every EXR header Blender writes of this frame: what `build.py merge` weights chunks of a
+            # farm render by and checks they belong together (farm.py). The frame's result, not the tile's.
+            header = farm.header_fields(values, image_samples, farm.scene_digest(exported), VERSION)
+            for key, value in header.items():
+                self.get_result().stamp_data_add_field(key, value)
         finally:
             self.end_result(result)
         stats["export"] = {"seconds": exported.seconds, "meshes": len(exported.meshes),
@@ -243,14 +262,18 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         self._status(("Cancelled | " if cancelled else "Done | ") + (f"Skipped {short} | " if short else "") +
                      status_line(stats, values, time.monotonic() - started))
         return {"image": image, "stats": stats, "settings": values, "border": exported.camera.border,
+                "header": header,  # the farm fields (farm.py) Blender writes into the frame's EXR header
                 # time.monotonic() when Esc was seen and when the render handed its image back
                 "break_seen_at": getattr(self, "_break_seen", None), "finished_at": time.monotonic(),
                 "cancelled": cancelled, "status_log": self._status_log, "display_updates": self._display_updates}
 
     def _drive(self, session, result, values, started):
-        """Run the session to its end (or Esc); returns (image, stats, cancelled)."""
+        """Run the session to its end (or Esc); returns (image, its samples per pixel, stats, cancelled)."""
         session.start()
         self._first_pixel_seconds = None
+        # `blender -b` prints every stats update as a log line: there a line per pass (samples done, time
+        # remaining) is what a farm manager's log wants, not ten a second.
+        logged_pass = None
         time_limit = values["time_limit"]
         last_display = time.monotonic()
         complete_spp, complete_image = 0, None
@@ -274,7 +297,11 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             if time_limit > 0:
                 progress = max(progress, min(1.0, stats["seconds"] / time_limit))
             self.update_progress(progress)
-            self._status(status_line(stats, values, now - started))
+            this_pass = (stats["passes_done"], stats["samples_per_pixel"], stats.get("training"))
+            if not bpy.app.background or this_pass != logged_pass:
+                logged_pass = this_pass
+                remaining = remaining_seconds(session.progress, stats["seconds"], time_limit)
+                self._status(status_line(stats, values, now - started, remaining))
             first = complete_image is not None and self._display_updates == 0
             if complete_image is not None and (first or now - last_display >= DISPLAY_SECONDS):
                 self._show(result, complete_image)
@@ -287,11 +314,11 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             self._first_pixel_seconds = time.monotonic() - started
         stats = session.stats()
         if cancelled and complete_image is not None and stats["samples_per_pixel"] <= complete_spp:
-            image = complete_image
+            image, image_samples = complete_image, complete_spp
         else:
-            image = session.image()
+            image, image_samples = session.image(), stats["samples_per_pixel"]
         self.update_progress(1.0)
-        return image, stats, cancelled
+        return image, image_samples, stats, cancelled
 
     @staticmethod
     def _show(result, image):

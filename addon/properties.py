@@ -63,6 +63,11 @@ class ADRRSRenderSettings(bpy.types.PropertyGroup):
     seed: IntProperty(
         name="Seed", default=0, min=0,
         description="Random seed; the same seed renders the same image on any number of threads")
+    sample_offset: IntProperty(
+        name="Sample Offset", default=0, min=0, max=1 << 30,
+        description="Number of samples to skip when starting the render (as Cycles' Sample Offset): workers of "
+                    "a render farm rendering one frame with offsets 0, n, 2n, ... draw different samples, and "
+                    "`build.py merge` averages their images into one")
     pixel_filter: EnumProperty(
         name="Pixel Filter", items=PIXEL_FILTERS, default="BOX",
         description="Reconstruction filter of the film")
@@ -97,6 +102,7 @@ def core_settings_values(props, render) -> dict:
         "training_fraction": float(props.training_budget),
         "guiding": bool(props.use_guiding),
         "seed": int(props.seed),
+        "sample_offset": int(props.sample_offset),
         "pixel_filter": props.pixel_filter.lower(),
         "filter_width": float(props.filter_width) if props.pixel_filter != "BOX" else 1.0,
         "max_split": float(props.max_split),

@@ -66,17 +66,18 @@ def test_progress_display_and_stats_line(blender):
     assert timed["seconds"] < 4.0 + 1.5
     assert timed["display_updates"] >= 2  # the Render Result refreshed every second or so
     log = timed["status_log"]
-    training_line = r"ADRRS \| Training \d+ \(until 00:02\) \| Sample \d+/65536 \| 00:0\d"
+    remaining = r"( \| Remaining:00:0\d)?"  # within the 4 s limit
+    training_line = r"ADRRS \| Training \d+ \(until 00:02\) \| Sample \d+/65536 \| 00:0\d" + remaining
     training = [line for line in log if re.fullmatch(training_line, line)]
-    rendering = [line for line in log if re.fullmatch(r"ADRRS \| Sample \d+/65536 \| 00:0\d", line)]
+    rendering = [line for line in log if re.fullmatch(r"ADRRS \| Sample \d+/65536 \| 00:0\d" + remaining, line)]
     assert training and rendering and log.index(training[-1]) < log.index(rendering[0])
     assert log[-1].startswith("ADRRS | Done | Sample ")
     # Without a time limit the training passes are known ahead: 1, 1, 2, 4, 8, 16, 16, ... samples up to
     # the 1024 training samples = 6 passes for the first 32, then 62 of 16.
     counted = r["counted"]
     assert counted["error"] is None and counted["training_samples"] == 1024
-    passes = [tuple(map(int, m.groups())) for m in
-              (re.fullmatch(r"ADRRS \| Training (\d+)/(\d+) \| Sample \d+/2048 \| 00:\d\d", line)
+    passes = [tuple(map(int, m.groups()[:2])) for m in
+              (re.fullmatch(r"ADRRS \| Training (\d+)/(\d+) \| Sample \d+/2048 \| 00:\d\d( \| Remaining:\S+)?", line)
                for line in counted["status_log"]) if m]
     assert passes and all(total == 68 for _, total in passes)
     assert [k for k, _ in passes] == sorted(k for k, _ in passes) and all(1 <= k <= 68 for k, _ in passes)

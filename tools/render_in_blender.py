@@ -53,6 +53,8 @@ def parse(argv):
     parser.add_argument("--guiding", choices=("on", "off"), help="path guiding")
     parser.add_argument("--max-depth", type=int)
     parser.add_argument("--seed", type=int)
+    parser.add_argument("--sample-offset", type=int,
+                        help="first sample index (farm chunks of a frame: 0, n, 2n...; `build.py merge` joins them)")
     parser.add_argument("--threads", type=int, help="render threads (0: all cores)")
     parser.add_argument("--width", type=int, help="override the resolution (pixels at 100%%)")
     parser.add_argument("--height", type=int)
@@ -101,6 +103,8 @@ def apply_settings(scene, args):
         props.max_depth = args.max_depth
     if args.seed is not None:
         props.seed = args.seed
+    if args.sample_offset is not None:
+        props.sample_offset = args.sample_offset
     if args.threads is not None:
         scene.render.threads_mode = "FIXED" if args.threads > 0 else "AUTO"
         if args.threads > 0:
@@ -140,7 +144,7 @@ def main(argv) -> int:
               "samples_per_pixel": last["stats"]["samples_per_pixel"], "blender": bpy.app.version_string,
               "stats": last["stats"]}
     attributes = {"adrrs_settings": json.dumps(last["settings"]), "adrrs_stats": json.dumps(last["stats"]),
-                  "adrrs_blender": bpy.app.version_string}
+                  "adrrs_blender": bpy.app.version_string, **last["header"]}
     try:
         from tools.render_outputs import write_outputs
         write_outputs(out, last["image"], attributes)

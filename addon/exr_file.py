@@ -256,11 +256,11 @@ def write(path, parts: list) -> None:
                     "screenWindowCenter": ("v2f", struct.pack("<2f", 0.0, 0.0)),
                     "screenWindowWidth": ("float", struct.pack("<f", 1.0))}
         for name, (kind, value) in {**defaults, **part.attributes}.items():
-            if name in _DERIVED or (not multi and name == "name"):
+            if name in _DERIVED:
                 continue
             header += _attribute(name, kind, value)
+        header += _attribute("type", "string", b"scanlineimage")
         if multi:
-            header += _attribute("type", "string", b"scanlineimage")
             header += _attribute("chunkCount", "int", struct.pack("<i", chunks))
         headers.append(header + b"\0")
         arrays = [np.ascontiguousarray(part.channels[n], PIXEL_TYPES[types[n]]) for n in names]

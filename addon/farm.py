@@ -27,6 +27,8 @@ else:  # loaded as a top-level module (build.py merge)
 PREFIX = "adrrs/"
 SAMPLES = PREFIX + "samples"              # samples per pixel the image holds
 SAMPLE_RANGES = PREFIX + "sample_ranges"  # JSON [[seed, first sample index, count], ...]
+SAMPLE_OFFSET = PREFIX + "sample_offset"  # a chunk's first sample index and seed (for people reading the
+SEED = PREFIX + "seed"                    # header; merged images have only the ranges)
 SETTINGS = PREFIX + "settings"            # JSON of the settings that change the image's expected value
 SCENE = PREFIX + "scene"                  # digest of the exported scene and camera
 VERSION = PREFIX + "version"              # the add-on's version
@@ -83,7 +85,8 @@ def header_fields(values: dict, samples: int, digest: str, version: str) -> dict
     """The metadata a finished render carries (str -> str): its samples and the settings that make it."""
     settings = {k: v for k, v in values.items() if k not in PER_CHUNK}
     ranges = [[int(values.get("seed", 0)), int(values.get("sample_offset", 0)), int(samples)]]
-    return {SAMPLES: str(int(samples)), SAMPLE_RANGES: json.dumps(ranges),
+    return {SAMPLES: str(int(samples)), SAMPLE_RANGES: json.dumps(ranges), SAMPLE_OFFSET: str(ranges[0][1]),
+            SEED: str(ranges[0][0]),
             SETTINGS: json.dumps(settings, sort_keys=True), SCENE: digest, VERSION: version}
 
 
@@ -169,7 +172,8 @@ def merge(out, paths) -> dict:
             for _, parts, _, samples, _ in chunks:
                 acc += parts[index].channels[name].astype(np.float64) * samples
             channels[name] = (acc / total).astype(np.float32)
-        part = exr_file.ExrPart(channels, dict(template.attributes), template.data_window)
+        kept = {k: v for k, v in template.attributes.items() if k not in (SAMPLE_OFFSET, SEED)}
+        part = exr_file.ExrPart(channels, kept, template.data_window)
         if any(k.startswith(PREFIX) for k in part.strings()) or index == 0:
             part.set_string(SAMPLES, str(total))
             part.set_string(SAMPLE_RANGES, json.dumps(sorted(all_ranges)))

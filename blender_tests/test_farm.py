@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from adrrs_core.image_io import read_exr, read_exr_header
-from blender_helpers import ROOT, blender_binary, run_blender_binary
+from blender_helpers import ROOT, blender_binary, run_blender_binary, run_bpy_module
 from test_install import build_py, profile_env
 
 SIZE = 48
@@ -67,17 +67,18 @@ def merge(out, *parts, check=True):
 
 
 def test_classic_chunks_merge_into_the_longer_render(farm):
-    a, _ = farm["chunk"]("classic.blend", "c0", 32, 0)
-    b, _ = farm["chunk"]("classic.blend", "c32", 32, 32)
+    a, _ = farm["chunk"]("classic.blend", "c0", 16, 0)  # unequal chunks: the weights must be their samples
+    b, _ = farm["chunk"]("classic.blend", "c16", 48, 16)
     whole, _ = farm["chunk"]("classic.blend", "whole", 64, 0)
     header = read_exr_header(b)
-    assert header["adrrs/samples"] == "32" and json.loads(header["adrrs/sample_ranges"]) == [[0, 32, 32]]
+    assert header["adrrs/samples"] == "48" and json.loads(header["adrrs/sample_ranges"]) == [[0, 16, 48]]
+    assert header["adrrs/sample_offset"] == "16" and header["adrrs/seed"] == "0"
     assert json.loads(header["adrrs/settings"])["roulette"] == "classic"
     assert header["adrrs/scene"] == read_exr_header(a)["adrrs/scene"]
 
     merged = farm["shot"] / "merged.exr"
     summary = json.loads(merge(merged, a, b).stdout.strip().splitlines()[-1])
-    assert summary["samples"] == 64 and summary["sample_ranges"] == [[0, 0, 32], [0, 32, 32]]
+    assert summary["samples"] == 64 and summary["sample_ranges"] == [[0, 0, 16], [0, 16, 48]]
     image, reference = read_exr(merged), read_exr(whole)
     assert reference[..., :3].mean() > 0.05
     np.testing.assert_allclose(image, reference, rtol=1e-4, atol=1e-6)
@@ -144,3 +145,21 @@ def test_openjd_template_renders_frames_in_chunks_and_merges_them(farm):
         merged = out / f"frame_{frame:04d}.exr"
         assert read_exr_header(merged)["adrrs/samples"] == "64"
         np.testing.assert_allclose(read_exr(merged), read_exr(whole), rtol=1e-4, atol=1e-6)
+
+
+def test_blender_5_multilayer_chunks_merge_into_the_longer_render(tmp_path):
+    """Blender 5's own writer (multilayer, one part per pass) with the add-on of this repository."""
+    paths = {}
+    for name, samples, offset in (("a", 24, 0), ("b", 40, 24), ("whole", 64, 0)):
+        paths[name] = tmp_path / f"{name}.exr"
+        run_bpy_module("farm_chunk_bpy.py", paths[name], samples, offset, "CLASSIC")
+    merge(tmp_path / "merged.exr", paths["a"], paths["b"])
+    import OpenEXR
+    merged = OpenEXR.File(str(tmp_path / "merged.exr"), separate_channels=True)
+    whole = OpenEXR.File(str(paths["whole"]), separate_channels=True)
+    assert [p.name() for p in merged.parts] == [p.name() for p in whole.parts]
+    assert merged.parts[0].header["adrrs/samples"] == "64"
+    for ours, reference in zip(merged.parts, whole.parts):
+        assert sorted(ours.channels) == sorted(reference.channels) and ours.channels
+        for name, channel in reference.channels.items():
+            np.testing.assert_allclose(ours.channels[name].pixels, channel.pixels, rtol=1e-4, atol=1e-6)

@@ -58,6 +58,7 @@ def test_offset_is_validated():
 # weighted chunks wrongly moves tiles by many standard errors.
 SEEDS = range(12)
 MODES = {"adrrs": dict(roulette="adrrs"), "ears": dict(roulette="ears"),
+         "adrrs+guiding": dict(roulette="adrrs", guiding=True),
          "classic+guiding": dict(roulette="classic", guiding=True)}
 
 

@@ -62,8 +62,8 @@ def _feed(h, value) -> None:
             _feed(h, item)
     elif value is None or isinstance(value, (bool, int, float, str, bytes)):
         h.update(repr(value).encode())
-    else:  # objects holding scene data (material descriptions): their attributes
-        _feed(h, {"type": type(value).__name__, **vars(value)})
+    else:  # Blender data (a texture's bpy Image): its name; what the render reads of it is exported too
+        h.update(f"{type(value).__name__}:{getattr(value, 'name', '')}".encode())
 
 
 # What an ExportedScene holds that is not the scene (bookkeeping of this export).

@@ -85,3 +85,27 @@ def test_refusals_say_what_does_not_fit(tmp_path):
         farm.merge(tmp_path / "o.exr", [a, tmp_path / "missing.exr"])
     with pytest.raises(farm.MergeError, match="no chunk files"):
         farm.merge(tmp_path / "o.exr", [])
+
+
+def test_scene_digest_is_content_not_identity():
+    from dataclasses import dataclass, field
+
+    class BlenderImage:  # stands for a bpy datablock: no __dict__ to walk, a name
+        __slots__ = ("name",)
+
+        def __init__(self, name):
+            self.name = name
+
+    @dataclass
+    class Scene:
+        positions: np.ndarray
+        materials: dict = field(default_factory=dict)
+        image: object = None
+        warnings: list = field(default_factory=list)
+
+    def scene(x=0.0, image="wood.png", warning="w"):
+        return Scene(np.array([[x, 1.0, 2.0]], np.float32), {"red": (0.8, 0.1, 0.1)}, BlenderImage(image), [warning])
+
+    assert farm.scene_digest(scene()) == farm.scene_digest(scene(warning="other"))  # bookkeeping is not scene
+    assert farm.scene_digest(scene()) != farm.scene_digest(scene(x=1e-6))
+    assert farm.scene_digest(scene()) != farm.scene_digest(scene(image="stone.png"))

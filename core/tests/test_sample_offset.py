@@ -62,6 +62,7 @@ MODES = {"adrrs": dict(roulette="adrrs"), "ears": dict(roulette="ears"),
          "classic+guiding": dict(roulette="classic", guiding=True)}
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("mode", sorted(MODES))
 def test_chunks_that_train_agree_with_one_render_in_the_mean(mode):
     settings = MODES[mode]

@@ -24,6 +24,11 @@ NB_MODULE(_core, m) {
         }
         m.attr("CLOSURE_LOBES") = lobes;
     }
+    {
+        nb::dict passes;  // data pass name -> channels (RenderSettings.data_passes, RenderSession.data_pass)
+        for (int p = 0; p < kDataPassCount; ++p) passes[kDataPassNames[p]] = kDataPassChannels[p];
+        m.attr("DATA_PASSES") = passes;
+    }
     m.def(
         "session_counts",
         [] {

@@ -50,6 +50,8 @@ struct Camera {
 
     // Ray through raster position (x, y) (continuous, pixel (i, j) covers [i, i+1) x [j, j+1)).
     CameraRay generate_ray(float x, float y) const;
+    // Distance of a point in front of the camera along its view axis (Cycles' Z depth).
+    float view_depth(Vec3 p) const { return -dot(p - origin_, back_); }
 
 private:
     Vec3 right_, up_, back_, origin_;

@@ -276,6 +276,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         (v.depth == 1 ? c.direct_light : c.indirect_light) += e;
     };
     if (!found) {
+        if (v.depth == 0 && adj.primary) *adj.primary = PrimaryHit{};
         if (v.depth == 0 && settings_.transparent_background) return Color(0.f);
         // A constant background is reached by BSDF sampling only (cosine sampling is already ideal for it
         // on diffuse surfaces), so its MIS weight is 1; an environment map is also sampled by NEE.
@@ -283,6 +284,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         Color le = scene_.world(v.dir);
         if (env && v.depth > 0 && !v.specular)
             le = le * power_heuristic(v.bsdf_pdf, scene_.environment_pick() * env->pdf(v.dir));
+        if (v.depth == 0 && adj.primary) adj.primary->albedo = clamp_unit(le);
         tally(le + lamps);
         return le + lamps;
     }
@@ -293,6 +295,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     if (v.depth == 0) adj.camera_ray_hit = true;
     const SurfaceHit s = scene_.surface(hit, v.dir);
     const Material& m = *s.material;
+    if (v.depth == 0 && adj.primary) *adj.primary = PrimaryHit{true, s.p, s.ns, Color(0.f)};
     Color out = lamps;
 
     // ---- Emission ----
@@ -307,6 +310,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     tally(out);
     if (v.depth >= settings_.max_depth || !m.reflects()) return out;
     const Bsdf bsdf(m.closures, scene_.textures(), s.u, s.v, s.ns, s.ng, -v.dir, s.front);
+    if (v.depth == 0 && adj.primary) adj.primary->albedo = clamp_unit(bsdf.albedo_estimate());
     if (bsdf.empty()) return out;
 
     // Path guiding at vertices whose every lobe has a density (a delta lobe has none to mix with).

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "camera.h"
+#include "data_passes.h"
 #include "efficiency_aware.h"
 #include "guiding_field.h"
 #include "radiance_cache.h"
@@ -148,6 +149,7 @@ struct SampleContext {
     uint32_t tree_paths = 1;  // paths in this camera sample's tree so far
     bool camera_ray_hit = false;  // set by the tracer: did the camera ray hit a surface?
     bool holdout = false;  // set by the tracer: the camera ray hit a holdout instance
+    PrimaryHit* primary = nullptr;  // data passes: filled with what the camera ray hit (null: not asked)
 };
 
 struct PathSample {

@@ -89,6 +89,7 @@ RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera 
       settings_((settings.validate(), effective_settings(settings, *scene_, skipped_training_))),
       filter_(settings_.filter, settings_.filter_width),
       film_(camera_.image_width(), camera_.image_height()),
+      data_film_(camera_.image_width(), camera_.image_height(), settings_.data_passes),
       recorder_(settings_.record_rays ? std::make_unique<RayRecorder>(settings_.record_rays) : nullptr),
       tracer_(*scene_, settings_, recorder_.get()),
       sample_offset_(settings_.sample_offset) {
@@ -444,6 +445,8 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
         ctx.decide = ctx.decide && ctx.image_factor > 0.f;  // measured in the first training pass
     }
     ctx.guide = guide_ready_ ? guide_lookup_.get() : nullptr;
+    PrimaryHit primary;
+    if (data_film_.any()) ctx.primary = &primary;
     for (uint32_t tile = next_tile.fetch_add(1); tile < tiles; tile = next_tile.fetch_add(1)) {
         ctx.records = (training && cache_) ? &tile_records_[tile] : nullptr;
         ctx.guide_records = (guiding_ && guide_learning_) ? &tile_guide_records_[tile] : nullptr;
@@ -464,6 +467,7 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
                     const uint64_t rays_before = counters.rays;
                     const PathSample ps = tracer_.trace(ray, rng, counters, ctx);
                     film_.add(x, y, ps.radiance, ps.alpha);
+                    if (ctx.primary) data_film_.add(x, y, primary, camera_.view_depth(primary.position), s == 0);
                     if (image_.collecting())
                         image_.add(size_t(y) * w + x, double(ps.radiance.mean()), double(counters.rays - rays_before));
                 }

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "camera.h"
+#include "data_passes.h"
 #include "film.h"
 #include "guiding_field.h"
 #include "image_statistics.h"
@@ -98,6 +99,7 @@ public:
     void cache_image(float* out) const;
 
     const Film& film() const { return film_; }
+    const DataPassFilm& data_passes() const { return data_film_; }
     const Camera& camera() const { return camera_; }
     const CompiledScene& scene() const { return *scene_; }
     const RayRecorder* recorder() const { return recorder_.get(); }
@@ -141,6 +143,7 @@ private:
     RenderSettings settings_;
     FilterSampler filter_;
     Film film_;
+    DataPassFilm data_film_;  // only the passes settings_.data_passes asks for
     std::unique_ptr<RayRecorder> recorder_;
     PathTracer tracer_;
 

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "data_passes.h"
 #include "film.h"
 #include "radiance_cache.h"
 
@@ -41,6 +42,7 @@ inline bool trains_cache(RouletteMode m) { return m == RouletteMode::Adrrs || m 
     X(float, filter_width, 1.f, training) /* pixels; Box ignores it (Python: 1.5 for B-H) */                   \
     X(bool, transparent_background, false, training) /* background contributes nothing; alpha = coverage */    \
     X(uint64_t, record_rays, 0, run) /* benchmark hook: keep the first N rays the tracer casts */              \
+    X(uint32_t, data_passes, 0, run) /* bits of DataPass (data_passes.h): stored beside the image */           \
     X(double, time_limit, 0.0, training) /* seconds; 0 = none; reaching it stops like cancel */                \
     /* Largest pass (samples per pixel added to the whole image at once; passes grow 1, 1, 2, 4, ... up  */    \
     /* to it). Between passes the image is complete; the viewport uses 1 so it refines evenly.          */     \
@@ -108,6 +110,7 @@ struct RenderSettings {
         if (max_pass_samples < 1 || max_pass_samples > 4096) fail("max_pass_samples must be in [1, 4096]");
         if (threads > 1024) fail("threads above 1024");
         if (record_rays > (uint64_t(1) << 28)) fail("record_rays above 2^28");
+        if (data_passes & ~kAllDataPasses) fail("data_passes has unknown bits");
         if (!(filter_width > 0.f && filter_width <= 16.f)) fail("filter_width must be in (0, 16] pixels");
         if (!(time_limit >= 0.0)) fail("time_limit must be >= 0 seconds");
         if (!(window_width > 1.f && window_width <= 1e9f)) fail("window_width must be in (1, 1e9]");

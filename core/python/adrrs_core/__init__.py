@@ -25,11 +25,12 @@ if sys.version_info[:2] != (3, 11):
         f"adrrs_core is built for CPython 3.11, but this is Python {sys.version.split()[0]}; "
         "run it with Python 3.11 (Blender 3.4-5.0 and bpy 5.0 use 3.11)")
 
-from ._core import CLOSURE_LOBES, MAX_LOBES, Camera, RenderSession, RenderSettings, Scene, session_counts  # noqa: E402
+from ._core import (CLOSURE_LOBES, DATA_PASSES, MAX_LOBES, Camera, RenderSession, RenderSettings, Scene,  # noqa: E402
+                    session_counts)
 from . import _core  # noqa: E402
 
 __all__ = ["Camera", "RenderSession", "RenderSettings", "Scene", "render", "embree_library_path",
-           "session_counts", "MAX_LOBES", "CLOSURE_LOBES", "EMBREE_DESCRIPTION"]
+           "session_counts", "MAX_LOBES", "CLOSURE_LOBES", "DATA_PASSES", "EMBREE_DESCRIPTION"]
 
 
 def embree_library_path() -> str:

@@ -1,4 +1,6 @@
 // adrrs_core.Camera and adrrs_core.RenderSettings.
+#include <nanobind/stl/vector.h>
+
 #include "convert.h"
 
 namespace adrrs::python {
@@ -45,6 +47,32 @@ void bind_camera_and_settings(nb::module_& m) {
     settings.def(nb::init<>())
         .def_rw("samples", &RenderSettings::samples)
         .def_rw("seed", &RenderSettings::seed)
+        .def_prop_rw(
+            "data_passes",
+            [](const RenderSettings& s) {
+                nb::list out;
+                for (int p = 0; p < kDataPassCount; ++p)
+                    if (s.data_passes & (1u << p)) out.append(kDataPassNames[p]);
+                return out;
+            },
+            [](RenderSettings& s, const std::vector<std::string>& names) {
+                uint32_t bits = 0;
+                for (const std::string& name : names) {
+                    int found = -1;
+                    for (int p = 0; p < kDataPassCount; ++p)
+                        if (name == kDataPassNames[p]) found = p;
+                    if (found < 0) {
+                        std::string known;
+                        for (int p = 0; p < kDataPassCount; ++p)
+                            known += std::string(p ? ", " : "") + kDataPassNames[p];
+                        throw std::invalid_argument("data_passes: unknown pass '" + name + "' (known: " + known + ")");
+                    }
+                    bits |= 1u << found;
+                }
+                s.data_passes = bits;
+            },
+            "Data passes stored beside the image (names of adrrs_core.DATA_PASSES); read them with "
+            "RenderSession.data_pass(name).")
         .def_rw("sample_offset", &RenderSettings::sample_offset,
                 "First sample index this render draws (Cycles' Sample Offset): farm chunks of one frame with "
                 "offsets 0, n, 2n, ... draw disjoint random numbers.")

@@ -69,6 +69,25 @@ void bind_session(nb::module_& m) {
                 return to_numpy(std::move(img), {f.height(), f.width(), 4});
             },
             "Debug view (adrrs): cached L_r at each pixel's primary hit in RGB, 1 in alpha where reliable.")
+        .def(
+            "data_pass",
+            [](const RenderSession& s, const std::string& name) {
+                int found = -1;
+                for (int p = 0; p < kDataPassCount; ++p)
+                    if (name == kDataPassNames[p]) found = p;
+                if (found < 0) throw std::invalid_argument("data_pass: unknown pass '" + name + "'");
+                const Film& f = s.film();
+                std::vector<uint32_t> n(size_t(f.width()) * f.height());
+                f.sample_counts(n.data());
+                const size_t channels = size_t(kDataPassChannels[found]);
+                std::vector<float> out(n.size() * channels);
+                s.data_passes().resolve(DataPass(found), n.data(), out.data());
+                return to_numpy(std::move(out), {f.height(), f.width(), channels});
+            },
+            nb::arg("name"),
+            "A data pass as float32 (H, W, channels), rows top to bottom (it must be in settings.data_passes). "
+            "depth and position: the first sample's hit (depth along the view axis, 1e10 where nothing is "
+            "hit); normal, denoising_albedo and denoising_normal: means over the pixel's samples.")
         .def("sample_counts",
              [](const RenderSession& s) {
                  const Film& f = s.film();

@@ -1,0 +1,89 @@
+"""Data passes (data_passes.h) on a scene whose answers are known: a square facing the camera at distance 3
+in a grey world. Depth is 3 exactly (a plane perpendicular to the view axis), Position lies on the plane,
+Normal faces the camera, the albedo is the square's colour; beyond the square Depth is 1e10 (Cycles'
+background depth), Normal 0, the albedo the world's colour. Asking for passes must not change the image
+(no random numbers drawn, no path changed)."""
+import numpy as np
+import pytest
+
+import adrrs_core as core
+from render_helpers import make_settings
+
+COLOR = (0.2, 0.4, 0.6)
+WORLD = (0.5, 0.5, 0.5)
+SIZE = 32
+
+
+def square_scene():
+    scene = core.Scene()
+    scene.add_material("diffuse", albedo=COLOR, emission=(0.0, 0.0, 0.0), name="square")
+    positions = np.array([[-1, -1, -3], [1, -1, -3], [1, 1, -3], [-1, 1, -3]], np.float32)
+    mesh = scene.add_mesh(positions, np.array([[0, 1, 2], [0, 2, 3]], np.uint32), np.zeros(2, np.uint32))
+    scene.add_instance(mesh, np.eye(4))
+    scene.set_background(WORLD)
+    camera = core.Camera()
+    camera.matrix = np.eye(4)  # at the origin, looking down -Z
+    camera.fov = 1.2  # the square covers the middle of the image, the world the rest
+    camera.width = camera.height = SIZE
+    return scene, camera
+
+
+def render(threads=0, **settings):
+    scene, camera = square_scene()
+    session = core.RenderSession(scene, camera, make_settings(samples=8, seed=3, max_depth=4, threads=threads,
+                                                              **settings))
+    session.start()
+    session.wait()
+    return session
+
+
+def test_passes_hold_what_the_camera_rays_hit():
+    session = render(data_passes=sorted(core.DATA_PASSES))
+    depth = session.data_pass("depth")[..., 0]
+    position = session.data_pass("position")
+    normal = session.data_pass("normal")
+    albedo = session.data_pass("denoising_albedo")
+    assert depth.shape == (SIZE, SIZE) and position.shape == normal.shape == albedo.shape == (SIZE, SIZE, 3)
+    # Pixels wholly inside the square (every sample hit it; the first sample decides Depth and Position).
+    inside = np.zeros((SIZE, SIZE), bool)
+    inside[12:20, 12:20] = True
+    np.testing.assert_allclose(depth[inside], 3.0, rtol=1e-5)
+    np.testing.assert_allclose(position[inside][:, 2], -3.0, atol=1e-5)
+    assert np.abs(position[inside][:, :2]).max() < 1.0
+    assert np.abs(normal[inside] - [0.0, 0.0, 1.0]).max() < 1e-6
+    assert np.abs(session.data_pass("denoising_normal")[inside] - [0.0, 0.0, 1.0]).max() < 1e-6
+    assert np.abs(albedo[inside] - COLOR).max() < 1e-6
+    # The corners see the world only.
+    corners = [(0, 0), (0, SIZE - 1), (SIZE - 1, 0), (SIZE - 1, SIZE - 1)]
+    for y, x in corners:
+        assert depth[y, x] == np.float32(1e10)
+        assert np.all(normal[y, x] == 0.0) and np.all(position[y, x] == 0.0)
+        np.testing.assert_allclose(albedo[y, x], WORLD, atol=1e-6)
+    # At the square's edge the mean passes mix the two, Depth stays one sample's answer.
+    mixed = (np.linalg.norm(normal, axis=2) > 0.05) & (np.linalg.norm(normal, axis=2) < 0.95)
+    assert mixed.any()
+    assert np.all((depth == np.float32(1e10)) | (np.abs(depth - 3.0) < 1e-4))
+
+
+def test_asking_for_passes_leaves_the_image_alone():
+    plain = render().image()
+    with_passes = render(data_passes=["depth", "normal", "denoising_albedo"]).image()
+    assert np.array_equal(plain, with_passes)
+
+
+def test_passes_are_the_same_on_any_thread_count():
+    one, two = render(threads=1, data_passes=sorted(core.DATA_PASSES)), render(threads=2,
+                                                                               data_passes=sorted(core.DATA_PASSES))
+    for name in core.DATA_PASSES:
+        assert np.array_equal(one.data_pass(name), two.data_pass(name)), name
+
+
+def test_bad_pass_names_are_clear_errors():
+    with pytest.raises(ValueError, match=r"unknown pass 'Z' \(known: depth, position, normal"):
+        make_settings(data_passes=["Z"])
+    session = render(data_passes=["depth"])
+    with pytest.raises(ValueError, match="data pass 'normal' was not enabled"):
+        session.data_pass("normal")
+    with pytest.raises(ValueError, match="unknown pass 'albedo'"):
+        session.data_pass("albedo")
+    assert make_settings(data_passes=["normal", "depth"]).data_passes == ["depth", "normal"]

@@ -17,7 +17,7 @@ import traceback
 import bpy
 
 from . import core_bridge, core_loader
-from . import VERSION, farm, reuse, viewport
+from . import VERSION, farm, passes, reuse, viewport
 from .export import ExportError, export_scene
 from .properties import core_settings_values
 
@@ -139,6 +139,9 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
 
     # ---- F12 and `blender -b` --------------------------------------------------------------------------
 
+    def update_render_passes(self, scene=None, renderlayer=None):
+        passes.register(self, scene, renderlayer)
+
     def render(self, depsgraph):
         global last_render
         last_render = None
@@ -205,6 +208,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             print(f"ADRRS warning: {warning}")
 
         values = core_settings_values(props, scene.render)
+        values["data_passes"] = passes.core_passes(depsgraph.view_layer)
         skipped = []
         if not exported.has_light():
             # Nothing emits: the image is black (alpha still shows coverage), no need to trace paths.
@@ -239,6 +243,9 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         try:
             image, image_samples, stats, cancelled = self._drive(session, result, values, started)
             self._show(result, image)
+            layer = result.layers[0]
+            for render_pass in passes.enabled(depsgraph.view_layer):
+                self._fill(layer.passes[render_pass.name], passes.pass_pixels(session, render_pass))
             # Into every EXR header Blender writes of this frame: what `build.py merge` weights chunks of a
             # farm render by and checks they belong together (farm.py). The frame's result, not the tile's.
             header = farm.header_fields(values, image_samples, farm.scene_digest(exported), VERSION)
@@ -320,12 +327,16 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         self.update_progress(1.0)
         return image, image_samples, stats, cancelled
 
+    @classmethod
+    def _show(cls, result, image):
+        cls._fill(result.layers[0].passes["Combined"], core_bridge.to_blender_pixels(image))
+
     @staticmethod
-    def _show(result, image):
-        pixels = core_bridge.to_blender_pixels(image)
-        rect = result.layers[0].passes["Combined"].rect
+    def _fill(render_pass, pixels):
+        """Set a pass of a render result from (W*H, channels) pixels, rows bottom to top."""
+        rect = render_pass.rect
         if len(rect) != len(pixels):
-            raise RuntimeError(f"render result has {len(rect)} pixels, the core rendered {len(pixels)}")
+            raise RuntimeError(f"render pass {render_pass.name} has {len(rect)} pixels, the core gave {len(pixels)}")
         try:
             rect.foreach_set(pixels.ravel())  # Blender 4.x and later take a flat float buffer
         except TypeError:

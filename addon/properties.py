@@ -89,6 +89,13 @@ class ADRRSRenderSettings(bpy.types.PropertyGroup):
         description="Memory cap of the radiance cache in MiB; finer levels stop growing beyond it")
 
 
+class ADRRSViewLayerSettings(bpy.types.PropertyGroup):
+    use_pass_denoising_data: BoolProperty(
+        name="Denoising Data", default=False,
+        description="Denoising Albedo and Denoising Normal passes (what a denoiser, such as the compositor's "
+                    "Denoise node, takes beside the noisy image)")
+
+
 def core_settings_values(props, render) -> dict:
     """The RenderSettings field values for these properties and Blender's render settings."""
     threads = render.threads if render.threads_mode == "FIXED" else 0
@@ -114,7 +121,7 @@ def core_settings_values(props, render) -> dict:
     }
 
 
-classes = (ADRRSRenderSettings,)
+classes = (ADRRSRenderSettings, ADRRSViewLayerSettings)
 
 
 def register():
@@ -122,9 +129,12 @@ def register():
         bpy.utils.register_class(cls)
     bpy.types.Scene.adrrs = PointerProperty(type=ADRRSRenderSettings, name="ADRRS",
                                             description="ADRRS render settings")
+    bpy.types.ViewLayer.adrrs = PointerProperty(type=ADRRSViewLayerSettings, name="ADRRS",
+                                                description="ADRRS view layer settings (passes)")
 
 
 def unregister():
+    del bpy.types.ViewLayer.adrrs
     del bpy.types.Scene.adrrs
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

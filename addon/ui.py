@@ -7,6 +7,7 @@ Every property of ``ADRRSRenderSettings`` is drawn by exactly one panel here; th
 """
 import bpy
 
+from . import passes
 from .properties import LEARNED_RR_MODES
 
 
@@ -119,8 +120,28 @@ class ADRRS_PT_performance(ADRRSPanel, bpy.types.Panel):
         col.prop(render, "use_persistent_data", text="Persistent Data")
 
 
+class ADRRS_PT_passes(ADRRSPanel, bpy.types.Panel):
+    """View Layer Properties -> Passes: the data passes ADRRS writes (Blender's own Passes panel lists
+    EEVEE's, which ADRRS does not make)."""
+    bl_label = "Passes"
+    bl_context = "view_layer"
+
+    def draw(self, context):
+        layout = property_split(self.layout)
+        col = layout.column(heading="Data", align=True)
+        for toggle in dict.fromkeys(p.toggle for p in passes.PASSES):  # two passes share Denoising Data
+            owner, _, name = toggle.rpartition(".")
+            data = getattr(context.view_layer, owner) if owner else context.view_layer
+            col.prop(data, name, text=PASS_LABELS[name])
+
+
+# The labels Cycles' Passes panel gives these toggles.
+PASS_LABELS = {"use_pass_z": "Z", "use_pass_normal": "Normal", "use_pass_position": "Position",
+               "use_pass_denoising_data": "Denoising Data"}
+
+
 classes = (ADRRS_PT_sampling, ADRRS_PT_roulette, ADRRS_PT_cache, ADRRS_PT_advanced, ADRRS_PT_film,
-           ADRRS_PT_performance)
+           ADRRS_PT_performance, ADRRS_PT_passes)
 
 
 def register():

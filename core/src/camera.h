@@ -52,6 +52,8 @@ struct Camera {
     CameraRay generate_ray(float x, float y) const;
     // Distance of a point in front of the camera along its view axis (Cycles' Z depth).
     float view_depth(Vec3 p) const { return -dot(p - origin_, back_); }
+    // A world direction in camera space with z forward (Cycles' camera space: x right, y up, z forward).
+    Vec3 to_camera_forward(Vec3 d) const { return Vec3(dot(d, right_), dot(d, up_), -dot(d, back_)); }
 
 private:
     Vec3 right_, up_, back_, origin_;

@@ -1,7 +1,11 @@
 // Data passes: what each pixel's camera rays hit first (depth, position, normal, albedo), beside the
 // image, for compositing and denoising. Defined as Cycles defines them, so compositor setups and farm
-// scripts keyed on Cycles' passes work: Depth and Position come from each pixel's first sample (a mean of
-// depths would be a depth of nothing), Normal and the denoising passes are means over all samples.
+// scripts keyed on Cycles' passes work: Depth and Position are what the ray through the pixel's centre
+// hits (a mean of depths would be a depth of nothing; Cycles' first sample is the centre: measured, its
+// Depth matched a centre ray to 1e-4 on the Cornell box), Normal and the denoising passes are means over
+// the pixel's samples. The denoising normal is in camera space (x right, y up, z forward), as Cycles
+// writes it; the albedo is the reflectance estimate, an emitter's emission where it reflects nothing,
+// and the world's colour where the ray leaves the scene.
 // Nothing is stored or computed unless a pass is asked for (RenderSettings::data_passes).
 #pragma once
 
@@ -15,7 +19,7 @@
 
 namespace adrrs {
 
-// Every data pass, once: X(identifier, name (Python, messages), channels, from the first sample only).
+// Every data pass, once: X(identifier, name (Python, messages), channels, from the centre ray alone).
 #define ADRRS_DATA_PASSES(X)                         \
     X(Depth, "depth", 1, true)                       \
     X(Position, "position", 3, true)                 \
@@ -40,10 +44,10 @@ constexpr int kDataPassChannels[] = {
     ADRRS_DATA_PASSES(ADRRS_DATA_PASS_CHANNELS)
 #undef ADRRS_DATA_PASS_CHANNELS
 };
-constexpr bool kDataPassFirstSample[] = {
-#define ADRRS_DATA_PASS_FIRST(id, name, channels, first) first,
-    ADRRS_DATA_PASSES(ADRRS_DATA_PASS_FIRST)
-#undef ADRRS_DATA_PASS_FIRST
+constexpr bool kDataPassAtCentre[] = {
+#define ADRRS_DATA_PASS_CENTRE(id, name, channels, first) first,
+    ADRRS_DATA_PASSES(ADRRS_DATA_PASS_CENTRE)
+#undef ADRRS_DATA_PASS_CENTRE
 };
 inline uint32_t data_pass_bit(DataPass p) { return 1u << uint32_t(p); }
 constexpr uint32_t kAllDataPasses = (1u << kDataPassCount) - 1;
@@ -61,7 +65,7 @@ struct PrimaryHit {
     bool hit = false;
     Vec3 position{0.f, 0.f, 0.f},
         normal{0.f, 0.f, 0.f};  // world space; the shading normal, on the side the ray came from
-    Color albedo{0.f};  // the surface's reflectance estimate (or the background's colour), in [0, 1]
+    Color albedo{0.f};  // the surface's reflectance estimate (see the top of this file)
 };
 
 // Per-pixel sums of the enabled passes. As in Film, the thread rendering a pixel in a pass is its only
@@ -81,27 +85,29 @@ public:
     bool any() const { return stride_ > 0; }
     bool has(DataPass p) const { return enabled_ & data_pass_bit(p); }
 
-    // One sample's first hit; `first` for the first sample of the render in this pixel. depth: along the
-    // camera's view axis.
-    void add(uint32_t x, uint32_t y, const PrimaryHit& h, float depth, bool first) {
-        std::atomic<float>* px = &values_[(size_t(y) * width_ + x) * stride_];
+    // Whether any pass needs the ray through the pixel centre (depth, position).
+    bool wants_centre() const {
+        for (int p = 0; p < kDataPassCount; ++p)
+            if (kDataPassAtCentre[p] && (enabled_ & (1u << p))) return true;
+        return false;
+    }
+
+    // What the ray through the pixel centre hit; depth along the camera's view axis.
+    void set_centre(uint32_t x, uint32_t y, const PrimaryHit& h, float depth) {
         const float d = h.hit ? depth : kBackgroundDepth;
-        auto put = [&](DataPass p, const float* v) {
-            if (!has(p) || (kDataPassFirstSample[int(p)] && !first)) return;
-            std::atomic<float>* out = px + offset_[int(p)];
-            for (int c = 0; c < kDataPassChannels[int(p)]; ++c) {
-                const float old = kDataPassFirstSample[int(p)] ? 0.f : out[c].load(std::memory_order_relaxed);
-                out[c].store(old + v[c], std::memory_order_relaxed);
-            }
-        };
         const float position[3] = {h.position.x, h.position.y, h.position.z};
+        put(x, y, DataPass::Depth, &d, false);
+        put(x, y, DataPass::Position, position, false);
+    }
+
+    // One sample's first hit, added to the means; normal_camera: its normal in camera space.
+    void add(uint32_t x, uint32_t y, const PrimaryHit& h, Vec3 normal_camera) {
         const float normal[3] = {h.normal.x, h.normal.y, h.normal.z};
         const float albedo[3] = {h.albedo.r, h.albedo.g, h.albedo.b};
-        put(DataPass::Depth, &d);
-        put(DataPass::Position, position);
-        put(DataPass::Normal, normal);
-        put(DataPass::DenoisingAlbedo, albedo);
-        put(DataPass::DenoisingNormal, normal);
+        const float camera[3] = {normal_camera.x, normal_camera.y, normal_camera.z};
+        put(x, y, DataPass::Normal, normal, true);
+        put(x, y, DataPass::DenoisingAlbedo, albedo, true);
+        put(x, y, DataPass::DenoisingNormal, camera, true);
     }
 
     // The pass as rows top to bottom, (height, width, channels); means divided by samples[pixel].
@@ -112,11 +118,18 @@ public:
         for (size_t i = 0; i < size_t(width_) * height_; ++i)
             for (int c = 0; c < n; ++c) {
                 const float v = values_[i * stride_ + offset_[int(p)] + c].load(std::memory_order_relaxed);
-                out[i * n + c] = kDataPassFirstSample[int(p)] ? v : (samples[i] ? v / float(samples[i]) : 0.f);
+                out[i * n + c] = kDataPassAtCentre[int(p)] ? v : (samples[i] ? v / float(samples[i]) : 0.f);
             }
     }
 
 private:
+    void put(uint32_t x, uint32_t y, DataPass p, const float* v, bool accumulate) {
+        if (!has(p)) return;
+        std::atomic<float>* out = &values_[(size_t(y) * width_ + x) * stride_ + offset_[int(p)]];
+        for (int c = 0; c < kDataPassChannels[int(p)]; ++c)
+            out[c].store((accumulate ? out[c].load(std::memory_order_relaxed) : 0.f) + v[c], std::memory_order_relaxed);
+    }
+
     uint32_t width_, height_, enabled_;
     int offset_[kDataPassCount] = {};
     int stride_ = 0;

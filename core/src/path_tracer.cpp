@@ -295,7 +295,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     if (v.depth == 0) adj.camera_ray_hit = true;
     const SurfaceHit s = scene_.surface(hit, v.dir);
     const Material& m = *s.material;
-    if (v.depth == 0 && adj.primary) *adj.primary = PrimaryHit{true, s.p, s.ns, Color(0.f)};
+    if (v.depth == 0 && adj.primary) *adj.primary = PrimaryHit{true, s.p, s.ns, m.emission};
     Color out = lamps;
 
     // ---- Emission ----
@@ -310,7 +310,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     tally(out);
     if (v.depth >= settings_.max_depth || !m.reflects()) return out;
     const Bsdf bsdf(m.closures, scene_.textures(), s.u, s.v, s.ns, s.ng, -v.dir, s.front);
-    if (v.depth == 0 && adj.primary) adj.primary->albedo = clamp_unit(bsdf.albedo_estimate());
+    if (v.depth == 0 && adj.primary && !bsdf.empty()) adj.primary->albedo = clamp_unit(bsdf.albedo_estimate());
     if (bsdf.empty()) return out;
 
     // Path guiding at vertices whose every lobe has a density (a delta lobe has none to mix with).
@@ -424,6 +424,17 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     // included.
     if (!ears && adj.records && !bsdf.all_delta()) adj.records->push_back({where, continuation});
     return out + continuation;
+}
+
+PrimaryHit PathTracer::first_surface(const CameraRay& ray, PathCounters& c) const {
+    PrimaryHit out;
+    RayHit hit;
+    if (!intersect(ray.origin, ray.dir, ray.tnear, ray.tfar, hit, c, kInstanceCameraHidden)) return out;
+    const SurfaceHit s = scene_.surface(hit, ray.dir);
+    out.hit = true;
+    out.position = s.p;
+    out.normal = s.ns;
+    return out;
 }
 
 PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters& c, SampleContext& adj) const {

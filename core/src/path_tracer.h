@@ -167,6 +167,8 @@ public:
           efficiency_{settings.min_survival, settings.max_split} {}
 
     PathSample trace(const CameraRay& ray, Rng& rng, PathCounters& counters, SampleContext& adjoint) const;
+    // What a camera ray hits first (the data passes' centre ray): position and normal, no shading.
+    PrimaryHit first_surface(const CameraRay& ray, PathCounters& counters) const;
 
 private:
     struct Vertex;  // the state a path carries to its next vertex

@@ -458,6 +458,13 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
                 const uint32_t fx = camera_.border_x0 + x, fy = camera_.border_y0 + y;
                 // Keyed on the full-frame pixel so a border render reproduces the same pixels.
                 const uint64_t pixel = uint64_t(fy) * camera_.width + fx;
+                if (first_sample == 0 && data_film_.wants_centre()) {
+                    // Not a sample (no random numbers, not in the image or the statistics' paths).
+                    PathCounters uncounted;
+                    const PrimaryHit centre =
+                        tracer_.first_surface(camera_.generate_ray(float(fx) + 0.5f, float(fy) + 0.5f), uncounted);
+                    data_film_.set_centre(x, y, centre, camera_.view_depth(centre.position));
+                }
                 if (pixel_estimate_.valid())
                     ctx.pixel = ears ? relative_error_scale(pixel_estimate_.at(x, y)) : pixel_estimate_.at(x, y);
                 for (uint32_t s = first_sample; s < end_sample; ++s) {
@@ -467,7 +474,7 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
                     const uint64_t rays_before = counters.rays;
                     const PathSample ps = tracer_.trace(ray, rng, counters, ctx);
                     film_.add(x, y, ps.radiance, ps.alpha);
-                    if (ctx.primary) data_film_.add(x, y, primary, camera_.view_depth(primary.position), s == 0);
+                    if (ctx.primary) data_film_.add(x, y, primary, camera_.to_camera_forward(primary.normal));
                     if (image_.collecting())
                         image_.add(size_t(y) * w + x, double(ps.radiance.mean()), double(counters.rays - rays_before));
                 }

@@ -1,8 +1,8 @@
 """Data passes (data_passes.h) on a scene whose answers are known: a square facing the camera at distance 3
 in a grey world. Depth is 3 exactly (a plane perpendicular to the view axis), Position lies on the plane,
-Normal faces the camera, the albedo is the square's colour; beyond the square Depth is 1e10 (Cycles'
-background depth), Normal 0, the albedo the world's colour. Asking for passes must not change the image
-(no random numbers drawn, no path changed)."""
+Normal faces the camera, the albedo is the square's colour; Depth and Position are the pixel centre's;
+beyond the square Depth is 1e10 (Blender's background depth), Normal 0, the albedo the world's colour.
+Asking for passes must not change the image (no random numbers drawn, no path changed)."""
 import numpy as np
 import pytest
 
@@ -44,14 +44,15 @@ def test_passes_hold_what_the_camera_rays_hit():
     normal = session.data_pass("normal")
     albedo = session.data_pass("denoising_albedo")
     assert depth.shape == (SIZE, SIZE) and position.shape == normal.shape == albedo.shape == (SIZE, SIZE, 3)
-    # Pixels wholly inside the square (every sample hit it; the first sample decides Depth and Position).
+    # Pixels wholly inside the square (every sample hit it).
     inside = np.zeros((SIZE, SIZE), bool)
     inside[12:20, 12:20] = True
     np.testing.assert_allclose(depth[inside], 3.0, rtol=1e-5)
     np.testing.assert_allclose(position[inside][:, 2], -3.0, atol=1e-5)
     assert np.abs(position[inside][:, :2]).max() < 1.0
     assert np.abs(normal[inside] - [0.0, 0.0, 1.0]).max() < 1e-6
-    assert np.abs(session.data_pass("denoising_normal")[inside] - [0.0, 0.0, 1.0]).max() < 1e-6
+    # In camera space with z forward (Cycles' convention): a surface facing the camera points at -z.
+    assert np.abs(session.data_pass("denoising_normal")[inside] - [0.0, 0.0, -1.0]).max() < 1e-6
     assert np.abs(albedo[inside] - COLOR).max() < 1e-6
     # The corners see the world only.
     corners = [(0, 0), (0, SIZE - 1), (SIZE - 1, 0), (SIZE - 1, SIZE - 1)]
@@ -59,10 +60,17 @@ def test_passes_hold_what_the_camera_rays_hit():
         assert depth[y, x] == np.float32(1e10)
         assert np.all(normal[y, x] == 0.0) and np.all(position[y, x] == 0.0)
         np.testing.assert_allclose(albedo[y, x], WORLD, atol=1e-6)
-    # At the square's edge the mean passes mix the two, Depth stays one sample's answer.
+    # At the square's edge the mean passes mix the two, Depth stays the centre ray's answer.
     mixed = (np.linalg.norm(normal, axis=2) > 0.05) & (np.linalg.norm(normal, axis=2) < 0.95)
     assert mixed.any()
     assert np.all((depth == np.float32(1e10)) | (np.abs(depth - 3.0) < 1e-4))
+    # The centre ray: pixel (i, j) sees the square where its centre's ray does (fov 1.2 over 32 pixels).
+    half = 3.0 * np.tan(0.6)  # the image plane's half width at the square's distance
+    centres = (np.arange(SIZE) + 0.5) / SIZE * 2 * half - half
+    covered = np.abs(centres) < 1.0
+    assert np.array_equal(depth < 1e9, covered[:, None] & covered[None, :])
+    np.testing.assert_allclose(position[covered][:, covered][..., 0], np.tile(centres[covered], (covered.sum(), 1)),
+                               atol=1e-5)
 
 
 def test_asking_for_passes_leaves_the_image_alone():

@@ -1,0 +1,56 @@
+"""Render passes beside Combined: which ones the view layer asks for, declared to Blender under Cycles'
+names (so the compositor's Render Layers node, multilayer EXR and farm scripts find them where they
+expect), and filled from the core's data passes (core/src/data_passes.h)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class RenderPass:
+    core: str        # the core's data pass (adrrs_core.DATA_PASSES)
+    name: str        # Blender's pass name (as Cycles names it)
+    channel_ids: str  # one letter per channel
+    kind: str        # register_pass type: 'VALUE' | 'VECTOR' | 'COLOR'
+    toggle: str      # the view layer property that turns it on ("adrrs." for ours)
+
+
+# Every pass the engine writes besides Combined, once.
+PASSES = (
+    RenderPass("depth", "Depth", "Z", "VALUE", "use_pass_z"),
+    RenderPass("normal", "Normal", "XYZ", "VECTOR", "use_pass_normal"),
+    RenderPass("position", "Position", "XYZ", "VECTOR", "use_pass_position"),
+    RenderPass("denoising_normal", "Denoising Normal", "XYZ", "VECTOR", "adrrs.use_pass_denoising_data"),
+    RenderPass("denoising_albedo", "Denoising Albedo", "RGB", "COLOR", "adrrs.use_pass_denoising_data"),
+)
+
+
+def _enabled(view_layer, toggle: str) -> bool:
+    owner, _, name = toggle.rpartition(".")
+    data = getattr(view_layer, owner, None) if owner else view_layer
+    return bool(getattr(data, name, False))
+
+
+def enabled(view_layer) -> list:
+    """The RenderPass entries this view layer asks for."""
+    return [p for p in PASSES if _enabled(view_layer, p.toggle)]
+
+
+def register(engine, scene, view_layer) -> None:
+    """RenderEngine.update_render_passes: the passes our results carry (the compositor's sockets)."""
+    engine.register_pass(scene, view_layer, "Combined", 4, "RGBA", "COLOR")
+    for p in enabled(view_layer):
+        engine.register_pass(scene, view_layer, p.name, len(p.channel_ids), p.channel_ids, p.kind)
+
+
+def pass_pixels(session, render_pass: RenderPass) -> np.ndarray:
+    """A core data pass in Blender's layout: (W*H, channels), rows bottom to top."""
+    values = session.data_pass(render_pass.core)
+    return np.ascontiguousarray(values[::-1].reshape(-1, values.shape[2]), dtype=np.float32)
+
+
+def core_passes(view_layer) -> list:
+    """The core data passes the enabled passes are made from."""
+    return sorted({p.core for p in enabled(view_layer)})

@@ -1,0 +1,41 @@
+"""Render the Cornell box with its data passes on (Z, Normal, Position, denoising data) with Cycles or the
+ADRRS add-on, into a multilayer EXR Blender writes itself. Arguments: renderer (cycles | adrrs), output
+path, samples."""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import _bootstrap  # noqa: E402
+
+_bootstrap.add_core_to_path()
+import bpy  # noqa: E402
+
+from scenes import cornell_box  # noqa: E402
+from tools.blender_addon import enable_addon  # noqa: E402
+from tools.blender_scene import build_in_blender, configure_cycles_reference  # noqa: E402
+
+renderer, out, samples = _bootstrap.script_args()
+scene = build_in_blender(cornell_box.build(48, 48))
+layer = scene.view_layers[0]
+layer.use_pass_z = layer.use_pass_normal = layer.use_pass_position = True
+if renderer == "cycles":
+    configure_cycles_reference(scene, int(samples), 8, 1)
+    layer.cycles.denoising_store_passes = True
+else:
+    enable_addon(prefer_installed=False)
+    scene.render.engine = "ADRRS"
+    scene.adrrs.samples, scene.adrrs.max_depth = int(samples), 8
+    layer.adrrs.use_pass_denoising_data = True
+settings = scene.render.image_settings
+if bpy.app.version >= (5, 0, 0):
+    settings.media_type = "MULTI_LAYER_IMAGE"
+else:
+    settings.file_format = "OPEN_EXR_MULTILAYER"
+settings.color_depth = "32"
+scene.render.filepath = out
+bpy.ops.render.render(write_still=True)
+sockets = []
+if bpy.app.version < (4, 0, 0):  # the compositor's Render Layers node offers the engine's passes
+    scene.use_nodes = True
+    sockets = [o.name for o in scene.node_tree.nodes["Render Layers"].outputs if o.enabled]
+_bootstrap.report(blender=bpy.app.version_string, output=out, sockets=sockets)

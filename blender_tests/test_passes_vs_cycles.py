@@ -1,0 +1,61 @@
+"""Data passes against Cycles' same passes, in both Blenders: the Cornell box with Z, Normal, Position and
+Denoising Data on, rendered by Cycles and by the ADRRS add-on into multilayer EXR files Blender writes.
+
+Depth and Position are the pixel centre's hit in both (Cycles' first sample is the centre), so they agree
+to float rounding per pixel; Normal and the denoising passes are means over 16 samples, equal inside
+surfaces and noisy at edges (a pixel's samples split between faces at random): at least 3/4 of the
+pixels must agree to 1e-4, and over the image the mean difference per channel must be within 5 standard
+errors of zero (the pixels' differences as the noise). The light's Denoising Albedo is its emission in
+both."""
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from blender_helpers import run_blender_binary, run_bpy_module
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "addon"))
+import exr_file  # noqa: E402
+
+BLENDERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
+CHANNEL_ORDER = "XYZRGBA"
+
+
+def read_passes(path) -> dict:
+    """{pass name: (H, W, channels)} of a multilayer EXR (one part or one per pass)."""
+    found = {}
+    for part in exr_file.read(path):
+        for channel, values in part.channels.items():
+            _layer, _, rest = channel.partition(".")
+            name, _, letter = rest.rpartition(".")
+            found.setdefault(name, {})[letter] = values
+    return {name: np.stack([c[k] for k in sorted(c, key=lambda k: (k == "Z" and len(c) == 1, CHANNEL_ORDER.index(k)))],
+                           axis=-1) for name, c in found.items()}
+
+
+@pytest.mark.parametrize("blender", sorted(BLENDERS))
+def test_data_passes_match_cycles(blender, tmp_path):
+    run = BLENDERS[blender]
+    cycles = read_passes(run("passes_vs_cycles.py", "cycles", tmp_path / "cycles.exr", 16)["output"])
+    report = run("passes_vs_cycles.py", "adrrs", tmp_path / "adrrs.exr", 16)
+    ours = read_passes(report["output"])
+    wanted = {"Combined", "Depth", "Normal", "Position", "Denoising Albedo", "Denoising Normal"}
+    assert set(ours) == wanted and wanted <= set(cycles)
+    if blender == "blender34":
+        assert {"Depth", "Normal", "Position", "Denoising Albedo", "Denoising Normal"} <= set(report["sockets"])
+
+    depth = np.abs(ours["Depth"] - cycles["Depth"])
+    assert np.median(depth) < 1e-3 and np.percentile(depth, 99) < 1e-2, (np.median(depth), depth.max())
+    position = np.abs(ours["Position"] - cycles["Position"])
+    assert np.median(position) < 1e-3 and np.percentile(position, 99) < 1e-2
+    for name in ("Normal", "Denoising Normal", "Denoising Albedo"):
+        diff = (ours[name] - cycles[name]).reshape(-1, 3).astype(np.float64)
+        assert np.mean(np.abs(diff).max(axis=1) < 1e-4) >= 0.75, name
+        standard_error = diff.std(axis=0) / np.sqrt(len(diff))
+        assert np.all(np.abs(diff.mean(axis=0)) <= 5 * standard_error + 1e-6), (name, diff.mean(axis=0), standard_error)
+    # The light's inside (every sample on it): its emission in both.
+    brightness = cycles["Denoising Albedo"].max(axis=2)
+    light = brightness >= 0.999 * brightness.max()
+    assert light.sum() >= 4 and brightness.max() > 1.0
+    np.testing.assert_allclose(ours["Denoising Albedo"][light], cycles["Denoising Albedo"][light], rtol=1e-4)

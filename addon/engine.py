@@ -244,7 +244,9 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             image, image_samples, stats, cancelled = self._drive(session, result, values, started)
             self._show(result, image)
             layer = result.layers[0]
+            pass_images = {}  # Blender pass name -> core image (H, W, channels), for scripts (last_render)
             for render_pass in passes.enabled(depsgraph.view_layer):
+                pass_images[render_pass.name] = session.data_pass(render_pass.core)
                 self._fill(layer.passes[render_pass.name], passes.pass_pixels(session, render_pass))
             # Into every EXR header Blender writes of this frame: what `build.py merge` weights chunks of a
             # farm render by and checks they belong together (farm.py). The frame's result, not the tile's.
@@ -270,6 +272,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
                      status_line(stats, values, time.monotonic() - started))
         return {"image": image, "stats": stats, "settings": values, "border": exported.camera.border,
                 "header": header,  # the farm fields (farm.py) Blender writes into the frame's EXR header
+                "passes": pass_images,
                 # time.monotonic() when Esc was seen and when the render handed its image back
                 "break_seen_at": getattr(self, "_break_seen", None), "finished_at": time.monotonic(),
                 "cancelled": cancelled, "status_log": self._status_log, "display_updates": self._display_updates}

@@ -40,6 +40,28 @@ def _addon_roulette_modes():
 RR = _addon_roulette_modes()
 
 
+def _addon_passes():
+    """The add-on's pass list (addon/passes.py, the one list): lower-case names -> (Blender name, toggle)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("_adrrs_passes", ROOT / "addon" / "passes.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclass looks its module up
+    spec.loader.exec_module(module)
+    return {p.name.lower().replace(" ", "_"): p for p in module.PASSES}
+
+
+PASSES = _addon_passes()
+PASS_NAMES = sorted(PASSES)
+
+
+def _pass_list(text: str) -> list:
+    names = [n.strip().lower() for n in text.split(",") if n.strip()]
+    unknown = [n for n in names if n not in PASSES]
+    if unknown:
+        raise argparse.ArgumentTypeError(f"unknown pass {', '.join(unknown)} (passes: {', '.join(PASS_NAMES)})")
+    return names
+
+
 def parse(argv):
     parser = argparse.ArgumentParser(prog="build.py render", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -58,6 +80,8 @@ def parse(argv):
     parser.add_argument("--threads", type=int, help="render threads (0: all cores)")
     parser.add_argument("--width", type=int, help="override the resolution (pixels at 100%%)")
     parser.add_argument("--height", type=int)
+    parser.add_argument("--passes", type=_pass_list, default=[],
+                        help="data passes to write beside Combined, comma-separated: " + ", ".join(PASS_NAMES))
     parser.add_argument("--out", type=Path, help="output EXR path (default out/<scene>.exr)")
     return parser.parse_args(argv)
 
@@ -109,6 +133,10 @@ def apply_settings(scene, args):
         scene.render.threads_mode = "FIXED" if args.threads > 0 else "AUTO"
         if args.threads > 0:
             scene.render.threads = args.threads
+    layer = scene.view_layers[0]
+    for name in args.passes:
+        owner, _, toggle = PASSES[name].toggle.rpartition(".")
+        setattr(getattr(layer, owner) if owner else layer, toggle, True)
     if args.width:
         scene.render.resolution_x = args.width
     if args.height:
@@ -147,14 +175,18 @@ def main(argv) -> int:
                   "adrrs_blender": bpy.app.version_string, **last["header"]}
     try:
         from tools.render_outputs import write_outputs
-        write_outputs(out, last["image"], attributes)
+        wanted = {PASSES[name].name for name in args.passes}
+        write_outputs(out, last["image"], attributes,
+                      {name: image for name, image in last["passes"].items() if name in wanted})
         print(f"Wrote {out} and {out.with_suffix('.png')}", file=sys.stderr)
     except (ImportError, RuntimeError, OSError) as error:
         # Inside a Blender binary whose own OpenEXR library clashes with the OpenEXR wheel (Debian's 3.4):
         # hand the image over; `build.py render` writes the EXR and PNG outside Blender.
         handoff = out.with_suffix(".npz")
         import numpy as np
-        np.savez(handoff, image=last["image"], attributes=json.dumps(attributes))
+        extra = {f"pass {name}": image for name, image in last["passes"].items()
+                 if name in {PASSES[n].name for n in args.passes}}
+        np.savez(handoff, image=last["image"], attributes=json.dumps(attributes), **extra)
         result["handoff"] = str(handoff)
         print(f"Could not write the EXR inside this Blender ({error}); image saved to {handoff}", file=sys.stderr)
     print(json.dumps(result), flush=True)

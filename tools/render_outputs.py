@@ -6,10 +6,11 @@ import json
 from pathlib import Path
 
 
-def write_outputs(out: Path, image, attributes: dict) -> None:
+def write_outputs(out: Path, image, attributes: dict, passes: dict | None = None) -> None:
+    """passes: Blender pass name -> (H, W, channels), written as channels "<name>.<X|Y|Z|R|G|B|Z>"."""
     from adrrs_core.image_io import write_exr, write_png_preview
 
-    write_exr(out, image, attributes)
+    write_exr(out, image, attributes, passes)
     write_png_preview(Path(out).with_suffix(".png"), image)
 
 
@@ -20,5 +21,6 @@ def finish_handoff(handoff: Path) -> None:
     handoff = Path(handoff)
     with np.load(handoff) as data:
         image, attributes = data["image"], json.loads(str(data["attributes"]))
-    write_outputs(handoff.with_suffix(".exr"), image, attributes)
+        passes = {key[len("pass "):]: data[key] for key in data.files if key.startswith("pass ")}
+    write_outputs(handoff.with_suffix(".exr"), image, attributes, passes)
     handoff.unlink()

@@ -59,10 +59,22 @@ def test_render_with_ears_and_path_guiding(tmp_path):
 
 def test_render_in_a_blender_binary_gives_the_same_image(tmp_path):
     exe = blender_binary()
-    binary = check_outputs(run_render(tmp_path / "binary", "--blender", exe, "--seed", "3"), "")
-    module = check_outputs(run_render(tmp_path / "module", "--seed", "3"), "5.")
+    passes = ("--passes", "depth,normal,denoising_albedo")
+    binary_result = run_render(tmp_path / "binary", "--blender", exe, "--seed", "3", *passes)
+    module_result = run_render(tmp_path / "module", "--seed", "3", *passes)
+    binary, module = check_outputs(binary_result, ""), check_outputs(module_result, "5.")
     # Same export, same core, same seed: bit-identical whichever Blender exported the scene.
     assert np.array_equal(binary, module)
+    # The passes asked for, beside Combined, as Blender names their channels; the same in both.
+    import OpenEXR
+    channels = [OpenEXR.File(r["output"], separate_channels=True).parts[0].channels
+                for r in (binary_result, module_result)]
+    assert sorted(channels[0]) == ["A", "B", "Denoising Albedo.B", "Denoising Albedo.G", "Denoising Albedo.R",
+                                   "Depth.Z", "G", "Normal.X", "Normal.Y", "Normal.Z", "R"]
+    for name in channels[0]:
+        assert np.array_equal(channels[0][name].pixels, channels[1][name].pixels), name
+    depth = channels[1]["Depth.Z"].pixels
+    assert np.isfinite(depth).all() and 0.1 < np.median(depth) < 100
 
 
 def test_render_reports_a_bad_scene_name(tmp_path):

@@ -18,9 +18,11 @@ def _import_openexr():
     return OpenEXR
 
 
-def write_exr(path: str, rgba: np.ndarray, attributes: dict | None = None) -> None:
+def write_exr(path: str, rgba: np.ndarray, attributes: dict | None = None, passes: dict | None = None) -> None:
     """Write float32 (H, W, 4) scene-linear RGBA, rows top to bottom, ZIP-compressed; `attributes` are
-    extra string header attributes (e.g. the settings and statistics as JSON)."""
+    extra string header attributes (e.g. the settings and statistics as JSON); `passes` more layers,
+    name -> (H, W, channels) as channels "name.Z" (one channel), "name.X/Y/Z" (three; "name.R/G/B" when
+    the name ends in Albedo or Color)."""
     OpenEXR = _import_openexr()
 
     rgba = np.ascontiguousarray(rgba, dtype=np.float32)
@@ -29,7 +31,13 @@ def write_exr(path: str, rgba: np.ndarray, attributes: dict | None = None) -> No
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
     for name, value in (attributes or {}).items():
         header[name] = str(value)
-    with OpenEXR.File(header, {"RGBA": rgba}) as exr:
+    channels = {"RGBA": rgba}
+    for name, values in (passes or {}).items():
+        values = np.asarray(values, dtype=np.float32)
+        letters = "Z" if values.shape[2] == 1 else ("RGB" if name.endswith(("Albedo", "Color")) else "XYZ")
+        for i, letter in enumerate(letters):
+            channels[f"{name}.{letter}"] = np.ascontiguousarray(values[..., i])
+    with OpenEXR.File(header, channels) as exr:
         exr.write(str(path))
 
 

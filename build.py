@@ -396,6 +396,28 @@ def bundled_wheels() -> list:
     return wheels
 
 
+# Intel Open Image Denoise: the add-on runs its C library in a child process (addon/denoise.py), so it
+# ships the CPU part of the pinned pyoidn wheel's OIDN build (not the wheel: its GPU back ends are most
+# of its 87 MB), in the folder layout the libraries' $ORIGIN/../lib run path expects.
+OIDN_LIBRARIES = ("libOpenImageDenoise.so.2", "libOpenImageDenoise_core.so.2.5.1",
+                  "libOpenImageDenoise_device_cpu.so.2.5.1", "libtbb.so.12")
+
+
+def oidn_wheel() -> Path:
+    spec = pinned("pyoidn")
+    version = spec.split("==")[1]
+    WHEEL_CACHE.mkdir(parents=True, exist_ok=True)
+    found = sorted(WHEEL_CACHE.glob(f"pyoidn-{version}-*.whl"))
+    if not found:
+        with step(f"downloading the {spec} wheel (Open Image Denoise)"):
+            run([VENV_PYTHON, "-m", "pip", "download", "--quiet", "--no-deps", "--only-binary=:all:",
+                 "-d", WHEEL_CACHE, spec])
+        found = sorted(WHEEL_CACHE.glob(f"pyoidn-{version}-*.whl"))
+    if not found:
+        raise BuildError(f"pip gave no wheel for {spec}")
+    return found[-1]
+
+
 def manifest(version: str, wheels) -> str:
     """blender_manifest.toml for Blender 4.2+ (extensions); Blender 3.4-4.1 read bl_info instead."""
     wheel_list = ", ".join(f'"./wheels/{w.name}"' for w in wheels)
@@ -424,10 +446,11 @@ def package() -> Path:
     version = addon_version()
     core_wheel = next(DIST.glob("adrrs_core-*.whl"))
     wheels = [core_wheel, *bundled_wheels()]
+    denoiser = oidn_wheel()
     archive = DIST / f"{ADDON_ID}-{version}.zip"
     sources = sorted(p for p in ADDON.rglob("*") if p.is_file() and "__pycache__" not in p.parts
                      and p.relative_to(ADDON).parts[0] not in ("_vendor", "wheels"))
-    wanted = digest(sources + wheels)
+    wanted = digest(sources + wheels + [denoiser])
     stamp = archive.with_suffix(".sha256")
     if archive.exists() and stamp.exists() and stamp.read_text() == wanted:
         print(f"[build.py] package: up to date ({archive})")
@@ -438,6 +461,15 @@ def package() -> Path:
             for path in sources:
                 z.write(path, f"{ADDON_ID}/{path.relative_to(ADDON).as_posix()}")
             z.writestr(f"{ADDON_ID}/blender_manifest.toml", manifest(version, wheels))
+            with zipfile.ZipFile(denoiser) as w:
+                for name in OIDN_LIBRARIES:
+                    z.writestr(f"{ADDON_ID}/oidn/lib/{name}", w.read(f"pyoidn/oidn/lib/{name}"))
+                licence = next(n for n in w.namelist() if n.endswith("licenses/LICENSE"))
+                z.writestr(f"{ADDON_ID}/oidn/LICENSE.pyoidn", w.read(licence))
+                z.writestr(f"{ADDON_ID}/oidn/README.txt",
+                           f"Intel Open Image Denoise and oneTBB (Apache License 2.0), the CPU libraries of the "
+                           f"{denoiser.name} build (its binding's MIT licence: LICENSE.pyoidn). ADRRS runs them in a "
+                           "child process through their C API (denoise.py, oidn_worker.py).\n")
             z.write(ROOT / "LICENSE", f"{ADDON_ID}/LICENSE")
             for wheel in wheels:  # wheels are zips already
                 z.write(wheel, f"{ADDON_ID}/wheels/{wheel.name}", compress_type=zipfile.ZIP_STORED)

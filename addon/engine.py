@@ -17,7 +17,7 @@ import traceback
 import bpy
 
 from . import core_bridge, core_loader
-from . import VERSION, farm, passes, reuse, viewport
+from . import VERSION, denoise, farm, passes, reuse, viewport
 from .export import ExportError, export_scene
 from .properties import core_settings_values
 
@@ -208,7 +208,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             print(f"ADRRS warning: {warning}")
 
         values = core_settings_values(props, scene.render)
-        values["data_passes"] = passes.core_passes(depsgraph.view_layer)
+        values["data_passes"] = passes.core_passes(depsgraph.view_layer, props.use_denoising)
         skipped = []
         if not exported.has_light():
             # Nothing emits: the image is black (alpha still shows coverage), no need to trace paths.
@@ -242,6 +242,10 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         result = self.begin_result(0, 0, exported.camera.width, exported.camera.height)
         try:
             image, image_samples, stats, cancelled = self._drive(session, result, values, started)
+            noisy, denoise_warning = None, None
+            if props.use_denoising and image_samples > 0:
+                noisy, (image, denoise_warning) = image, self._denoised(session, image)
+                self._fill(result.layers[0].passes[passes.NOISY_IMAGE], core_bridge.to_blender_pixels(noisy))
             self._show(result, image)
             layer = result.layers[0]
             pass_images = {}  # Blender pass name -> core image (H, W, channels), for scripts (last_render)
@@ -258,7 +262,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
         stats["export"] = {"seconds": exported.seconds, "meshes": len(exported.meshes),
                            "instances": len(exported.instances), "triangles": exported.triangles,
                            "materials": len(exported.materials), "lamps": len(exported.lamps)}
-        stats["warnings"] = list(exported.warnings)
+        stats["warnings"] = list(exported.warnings) + ([denoise_warning] if denoise_warning else [])
         stats["setup_seconds"] = setup_seconds
         stats["first_pixel_seconds"] = self._first_pixel_seconds
         stats["skipped"] = [*skipped, *stats.get("skipped", [])]
@@ -272,7 +276,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
                      status_line(stats, values, time.monotonic() - started))
         return {"image": image, "stats": stats, "settings": values, "border": exported.camera.border,
                 "header": header,  # the farm fields (farm.py) Blender writes into the frame's EXR header
-                "passes": pass_images,
+                "passes": pass_images, "noisy_image": noisy,
                 # time.monotonic() when Esc was seen and when the render handed its image back
                 "break_seen_at": getattr(self, "_break_seen", None), "finished_at": time.monotonic(),
                 "cancelled": cancelled, "status_log": self._status_log, "display_updates": self._display_updates}
@@ -329,6 +333,20 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             image, image_samples = session.image(), stats["samples_per_pixel"]
         self.update_progress(1.0)
         return image, image_samples, stats, cancelled
+
+    def _denoised(self, session, image):
+        """(the image denoised, alpha kept; None), or (the image itself, the warning) when the denoiser
+        cannot run."""
+        self._status("Denoising")
+        try:
+            rgb = denoise.denoise(image, session.data_pass("denoising_albedo"), session.data_pass("denoising_normal"))
+        except denoise.DenoiseUnavailable as error:
+            self.report({"WARNING"}, f"ADRRS: {error}")
+            print(f"ADRRS warning: {error}")
+            return image, str(error)
+        out = image.copy()
+        out[..., :3] = rgb
+        return out, None
 
     @classmethod
     def _show(cls, result, image):

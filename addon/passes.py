@@ -38,11 +38,19 @@ def enabled(view_layer) -> list:
     return [p for p in PASSES if _enabled(view_layer, p.toggle)]
 
 
+# With denoising on, the image before it (Cycles' name and layout).
+NOISY_IMAGE = "Noisy Image"
+# What the denoiser is guided by.
+DENOISER_GUIDES = ("denoising_albedo", "denoising_normal")
+
+
 def register(engine, scene, view_layer) -> None:
     """RenderEngine.update_render_passes: the passes our results carry (the compositor's sockets)."""
     engine.register_pass(scene, view_layer, "Combined", 4, "RGBA", "COLOR")
     for p in enabled(view_layer):
         engine.register_pass(scene, view_layer, p.name, len(p.channel_ids), p.channel_ids, p.kind)
+    if scene.adrrs.use_denoising:
+        engine.register_pass(scene, view_layer, NOISY_IMAGE, 4, "RGBA", "COLOR")
 
 
 def pass_pixels(session, render_pass: RenderPass) -> np.ndarray:
@@ -51,6 +59,6 @@ def pass_pixels(session, render_pass: RenderPass) -> np.ndarray:
     return np.ascontiguousarray(values[::-1].reshape(-1, values.shape[2]), dtype=np.float32)
 
 
-def core_passes(view_layer) -> list:
-    """The core data passes the enabled passes are made from."""
-    return sorted({p.core for p in enabled(view_layer)})
+def core_passes(view_layer, denoising: bool) -> list:
+    """The core data passes the enabled passes (and the denoiser, when on) are made from."""
+    return sorted({p.core for p in enabled(view_layer)} | (set(DENOISER_GUIDES) if denoising else set()))

@@ -33,6 +33,10 @@ class ADRRSRenderSettings(bpy.types.PropertyGroup):
         name="Viewport Samples", default=1024, min=0, max=1 << 24, soft_max=8192,
         description="Samples per pixel in the 3D viewport's Rendered shading; 0 = keep refining until the view "
                     "changes or Rendered shading is left")
+    use_denoising: BoolProperty(
+        name="Denoise", default=False,
+        description="Denoise the final render with Intel Open Image Denoise, guided by the albedo and normal "
+                    "of what the camera sees; the noisy image stays available as the Noisy Image pass")
     time_limit: FloatProperty(
         name="Time Limit", default=0.0, min=0.0, soft_max=3600.0, subtype="TIME_ABSOLUTE", unit="TIME_ABSOLUTE",
         description="Stop rendering after this many seconds (0 = no limit); training counts in the time")

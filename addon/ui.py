@@ -38,6 +38,7 @@ class ADRRS_PT_sampling(ADRRSPanel, bpy.types.Panel):
         col = layout.column(align=True)  # "Render" and "Viewport" samples, as Cycles 2.8x labelled them
         col.prop(props, "samples", text="Render")
         col.prop(props, "viewport_samples", text="Viewport")
+        layout.prop(props, "use_denoising")
         col = layout.column()
         col.prop(props, "time_limit")
         col.prop(props, "seed")

@@ -116,3 +116,16 @@ def test_reload_scripts_reloads_every_module(blender):
     r = blender("reload")
     assert r["loaded"] == r["submodules"] and r["stale"] == [], r
     assert r["error"] is None and r["rendered"]
+
+
+def test_denoise_replaces_combined_and_keeps_the_noisy_image(blender):
+    r = blender("denoising")
+    assert r["error"] is None and r["warnings"] == []
+    assert r["noisy_pass_is_the_plain_render"] and r["combined_is_the_denoised_image"]
+    # Denoised: nearer a 256-sample render than the 16-sample image (relMSE), and as bright.
+    assert r["denoised_differs"] > 0 and r["denoised_error"] < 0.5 * r["noisy_error"], r
+    assert abs(r["mean_ratio"] - 1) < 0.02
+    # No library: the render still succeeds, says why, and keeps the noisy image.
+    assert r["missing_error"] is None and r["missing_keeps_noisy"]
+    assert len(r["missing_warnings"]) == 1 and "denoiser (Intel Open Image Denoise) is not installed" in \
+        r["missing_warnings"][0]

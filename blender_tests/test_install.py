@@ -50,6 +50,9 @@ def test_zip_holds_the_addon_manifest_and_wheels(archive):
     assert {w.split("/")[-1].split("-")[0].lower() for w in wheels} == {"adrrs_core", "embreex", "openexr"}
     assert all(f"adrrs/{w[2:]}" in names and "cp311" in w for w in wheels)
     assert not any("__pycache__" in n or "/_vendor/" in n for n in names)
+    # The denoiser's CPU libraries, where their $ORIGIN/../lib run path finds each other.
+    assert {"adrrs/oidn/lib/libOpenImageDenoise.so.2", "adrrs/oidn/lib/libOpenImageDenoise_device_cpu.so.2.5.1",
+            "adrrs/oidn/lib/libtbb.so.12", "adrrs/oidn_worker.py"} <= names
 
 
 def profile_env(tmp_path):
@@ -72,8 +75,8 @@ def test_legacy_install_and_render_farm_commands_in_blender_34(archive, tmp_path
     blend.parent.mkdir()
     run_blender_binary("save_scene.py", "cornell_box", blend, 48, 48, 2)
 
-    def farm(*args):
-        proc = subprocess.run([exe, "-b", str(blend), "-E", "ADRRS", "-o", "//out_####", "-F", "OPEN_EXR", *args],
+    def farm(*args, out="//out_####"):
+        proc = subprocess.run([exe, "-b", str(blend), "-E", "ADRRS", "-o", out, "-F", "OPEN_EXR", *args],
                               capture_output=True, text=True, env=env, timeout=300, cwd=tmp_path)
         assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
         assert "engine not found" not in proc.stdout + proc.stderr  # Blender would fall back to EEVEE
@@ -83,6 +86,12 @@ def test_legacy_install_and_render_farm_commands_in_blender_34(archive, tmp_path
     farm("-f", "1")
     image = read_exr(blend.parent / "out_0001.exr")
     assert image.shape == (48, 48, 4) and np.isfinite(image).all() and image[..., :3].mean() > 0.05
+    # Denoise on: the installed zip's Open Image Denoise runs (in its own process), no warning.
+    proc = farm("--python-expr", "import bpy; bpy.context.scene.adrrs.use_denoising = True", "-f", "1",
+                out="//denoised_####")
+    assert "ADRRS warning" not in proc.stdout, proc.stdout[-2000:]
+    denoised = read_exr(blend.parent / "denoised_0001.exr")
+    assert np.abs(denoised - image).max() > 0.01 and abs(denoised[..., :3].mean() / image[..., :3].mean() - 1) < 0.03
     (blend.parent / "out_0001.exr").unlink()
     farm("-a")
     frames = [read_exr(blend.parent / f"out_{i:04d}.exr") for i in (1, 2)]

@@ -93,8 +93,10 @@ def reload(tmp):
     import pkgutil
     enable_addon(prefer_installed=False)
     package = sys.modules["adrrs"]
-    # viewport_draw imports the GPU module, which only view_draw (a window) needs: imported there.
-    submodules = sorted(m.name for m in pkgutil.iter_modules(package.__path__) if m.name != "viewport_draw")
+    # viewport_draw imports the GPU module, which only view_draw (a window) needs: imported there;
+    # oidn_worker is a script the denoiser runs in a child process, never imported into Blender.
+    submodules = sorted(m.name for m in pkgutil.iter_modules(package.__path__)
+                        if m.name not in ("viewport_draw", "oidn_worker"))
     loaded = [name for name in submodules if f"adrrs.{name}" in sys.modules]
 
     def defined(name):  # the module's own functions and classes: re-running its code makes new ones
@@ -110,6 +112,49 @@ def reload(tmp):
     sys.modules["adrrs.engine"].keep_last_render = True
     last, error, _ = render(cornell())
     return {"submodules": submodules, "loaded": loaded, "stale": stale, "error": error, "rendered": last is not None}
+
+
+@check
+def denoising(tmp):
+    """F12 with Denoise on, into a multilayer EXR; then with the denoiser's library made missing."""
+    enable_addon(prefer_installed=False)
+    exr_file = sys.modules["adrrs"].exr_file
+    scene = cornell(32, 32, 256)
+    reference = render(scene)[0]["image"][..., :3]
+    scene.adrrs.samples = 16
+    plain, plain_error, _ = render(scene)
+    scene.adrrs.use_denoising = True
+    settings = scene.render.image_settings
+    if bpy.app.version >= (5, 0, 0):
+        settings.media_type = "MULTI_LAYER_IMAGE"
+    else:
+        settings.file_format = "OPEN_EXR_MULTILAYER"
+    settings.color_depth = "32"
+    scene.render.filepath = os.path.join(tmp, "denoised")
+    bpy.ops.render.render(write_still=True)
+    last = engine_module().last_render
+    channels = {}
+    for part in exr_file.read(scene.render.filepath + ".exr"):
+        channels.update(part.channels)
+
+    def image(name):  # (H, W, 4), rows top to bottom as the core's
+        return np.stack([channels[f"ViewLayer.{name}.{c}"] for c in "RGBA"], axis=-1)
+
+    written_noisy, written_combined = image("Noisy Image"), image("Combined")
+    os.environ["ADRRS_OIDN_LIBRARY"] = os.path.join(tmp, "no_such_library.so")
+    try:
+        missing, missing_error, _ = render(scene)
+    finally:
+        del os.environ["ADRRS_OIDN_LIBRARY"]
+    return {"error": plain_error, "warnings": last["stats"]["warnings"],
+            "noisy_pass_is_the_plain_render": bool(np.array_equal(written_noisy, plain["image"])),
+            "combined_is_the_denoised_image": bool(np.array_equal(written_combined, last["image"])),
+            "denoised_differs": float(np.abs(last["image"][..., :3] - plain["image"][..., :3]).mean()),
+            "noisy_error": float(np.mean((plain["image"][..., :3] - reference) ** 2 / (reference ** 2 + 0.01))),
+            "denoised_error": float(np.mean((last["image"][..., :3] - reference) ** 2 / (reference ** 2 + 0.01))),
+            "mean_ratio": float(last["image"][..., :3].mean() / plain["image"][..., :3].mean()),
+            "missing_error": missing_error, "missing_warnings": missing["stats"]["warnings"],
+            "missing_keeps_noisy": bool(np.array_equal(missing["image"], plain["image"]))}
 
 
 @check

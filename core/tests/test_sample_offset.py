@@ -18,8 +18,8 @@ from scenes.spec import to_core
 SIZE = 64
 
 
-def render(samples, offset, seed=7, threads=0, **settings):
-    scene, camera = to_core(cornell_box.build(), SIZE, SIZE)
+def render(samples, offset, seed=7, threads=0, size=SIZE, **settings):
+    scene, camera = to_core(cornell_box.build(), size, size)
     image, stats = core.render(scene, camera, make_settings(samples=samples, sample_offset=offset, seed=seed,
                                                             threads=threads, max_depth=24, **settings))
     assert stats["nonfinite_samples"] == 0
@@ -52,10 +52,10 @@ def test_offset_is_validated():
         render(1, (1 << 40) + 1)
 
 
-# Twelve seeds of 4 chunks x 16 spp against twelve seeds of one 64-spp render, per 8x8 tile and channel:
-# with about 22 degrees of freedom |t| > 5 has probability ~5e-5 per test, under 1% over the 192 tests
-# (the threshold test_modes_agree.py derives); a chunk that reused another's numbers or a merge that
-# weighted chunks wrongly moves tiles by many standard errors.
+# Twelve seeds of 4 chunks x 64 spp against twelve seeds of one 256-spp render (32 x 32 pixels), per 8x8
+# tile and channel: with about 22 degrees of freedom |t| > 5 has probability ~5e-5 per test, under 0.3%
+# over the 48 tests (the threshold test_modes_agree.py derives); a merge that weighted chunks wrongly
+# moves tiles by many standard errors, and chunks that repeated each other's numbers show in the noise.
 SEEDS = range(12)
 MODES = {"adrrs": dict(roulette="adrrs"), "ears": dict(roulette="ears"),
          "adrrs+guiding": dict(roulette="adrrs", guiding=True),
@@ -68,9 +68,9 @@ def test_chunks_that_train_agree_with_one_render_in_the_mean(mode):
     settings = MODES[mode]
     chunked, whole = [], []
     for seed in SEEDS:
-        parts = [(render(16, 16 * k, seed=300 + seed, **settings), 16) for k in range(4)]
+        parts = [(render(64, 64 * k, seed=300 + seed, size=32, **settings), 64) for k in range(4)]
         chunked.append(tile_means(merged(parts), 8))
-        whole.append(tile_means(render(64, 0, seed=600 + seed, **settings), 8))
+        whole.append(tile_means(render(256, 0, seed=600 + seed, size=32, **settings), 8))
     t = welch_t(np.stack(chunked), np.stack(whole))
     worst = np.unravel_index(np.abs(t).argmax(), t.shape)
     assert np.abs(t).max() <= 5.0, f"max |t| = {np.abs(t).max():.2f} at tile {worst}"

@@ -73,6 +73,9 @@ def parse(argv):
     parser.add_argument("--cache-resolution", type=int)
     parser.add_argument("--window-width", type=float)
     parser.add_argument("--guiding", choices=("on", "off"), help="path guiding")
+    parser.add_argument("--denoise", choices=("on", "off"), default="on",
+                        help="denoise the image (default on: the EXR and PNG are denoised, the noisy image is "
+                             "beside them as the EXR's 'Noisy Image' layer and <out>_noisy.png)")
     parser.add_argument("--max-depth", type=int)
     parser.add_argument("--seed", type=int)
     parser.add_argument("--sample-offset", type=int,
@@ -123,6 +126,7 @@ def apply_settings(scene, args):
         props.window_width = args.window_width
     if args.guiding is not None:
         props.use_guiding = args.guiding == "on"
+    props.use_denoising = args.denoise == "on"
     if args.max_depth is not None:
         props.max_depth = args.max_depth
     if args.seed is not None:
@@ -169,6 +173,7 @@ def main(argv) -> int:
         return 1
 
     result = {"output": str(out), "preview": str(out.with_suffix(".png")), "seconds": round(time.monotonic() - t0, 3),
+              "denoised": last["noisy_image"] is not None,
               "samples_per_pixel": last["stats"]["samples_per_pixel"], "blender": bpy.app.version_string,
               "stats": last["stats"]}
     attributes = {"adrrs_settings": json.dumps(last["settings"]), "adrrs_stats": json.dumps(last["stats"]),
@@ -177,7 +182,8 @@ def main(argv) -> int:
         from tools.render_outputs import write_outputs
         wanted = {PASSES[name].name for name in args.passes}
         write_outputs(out, last["image"], attributes,
-                      {name: image for name, image in last["passes"].items() if name in wanted})
+                      {name: image for name, image in last["passes"].items() if name in wanted},
+                      noisy=last["noisy_image"])
         print(f"Wrote {out} and {out.with_suffix('.png')}", file=sys.stderr)
     except (ImportError, RuntimeError, OSError) as error:
         # Inside a Blender binary whose own OpenEXR library clashes with the OpenEXR wheel (Debian's 3.4):
@@ -186,6 +192,8 @@ def main(argv) -> int:
         import numpy as np
         extra = {f"pass {name}": image for name, image in last["passes"].items()
                  if name in {PASSES[n].name for n in args.passes}}
+        if last["noisy_image"] is not None:
+            extra["noisy"] = last["noisy_image"]
         np.savez(handoff, image=last["image"], attributes=json.dumps(attributes), **extra)
         result["handoff"] = str(handoff)
         print(f"Could not write the EXR inside this Blender ({error}); image saved to {handoff}", file=sys.stderr)

@@ -6,10 +6,15 @@ import json
 from pathlib import Path
 
 
-def write_outputs(out: Path, image, attributes: dict, passes: dict | None = None) -> None:
-    """passes: Blender pass name -> (H, W, channels), written as channels "<name>.<X|Y|Z|R|G|B|Z>"."""
+def write_outputs(out: Path, image, attributes: dict, passes: dict | None = None, noisy=None) -> None:
+    """passes: Blender pass name -> (H, W, channels), written as channels "<name>.<X|Y|Z|R|G|B|Z>";
+    noisy: the image before denoising (the EXR's "Noisy Image" layer and <out>_noisy.png), or None."""
     from adrrs_core.image_io import write_exr, write_png_preview
 
+    passes = dict(passes or {})
+    if noisy is not None:
+        passes["Noisy Image"] = noisy
+        write_png_preview(Path(out).with_name(Path(out).stem + "_noisy.png"), noisy)
     write_exr(out, image, attributes, passes)
     write_png_preview(Path(out).with_suffix(".png"), image)
 
@@ -22,5 +27,6 @@ def finish_handoff(handoff: Path) -> None:
     with np.load(handoff) as data:
         image, attributes = data["image"], json.loads(str(data["attributes"]))
         passes = {key[len("pass "):]: data[key] for key in data.files if key.startswith("pass ")}
-    write_outputs(handoff.with_suffix(".exr"), image, attributes, passes)
+        noisy = data["noisy"] if "noisy" in data.files else None
+    write_outputs(handoff.with_suffix(".exr"), image, attributes, passes, noisy)
     handoff.unlink()

@@ -46,11 +46,19 @@ def test_render_in_the_bpy_module(tmp_path):
     settings = json.loads(read_exr_header(result["output"])["adrrs_settings"])
     assert settings["roulette"] == "adrrs" and settings["window_width"] == 3.0 and settings["cache_resolution"] == 8
     assert result["stats"]["adrrs"]["training_samples"] >= 1
+    # Denoised by default (a newcomer's first picture), the noisy image beside it in the EXR and as a PNG.
+    import OpenEXR
+    channels = OpenEXR.File(result["output"], separate_channels=True).parts[0].channels
+    noisy = np.stack([channels[f"Noisy Image.{c}"].pixels for c in "RGBA"], axis=-1)
+    denoised = read_exr(result["output"])
+    assert result["denoised"] and Path(result["output"]).with_name("two_rooms_noisy.png").exists()
+    assert np.abs(np.diff(denoised[..., :3], axis=1)).mean() < 0.5 * np.abs(np.diff(noisy[..., :3], axis=1)).mean()
 
 
 def test_render_with_ears_and_path_guiding(tmp_path):
-    result = run_render(tmp_path, "--rr", "ears", "--guiding", "on")
+    result = run_render(tmp_path, "--rr", "ears", "--guiding", "on", "--denoise", "off")
     check_outputs(result, "5.")
+    assert not result["denoised"] and not Path(result["output"]).with_name("two_rooms_noisy.png").exists()
     settings = json.loads(read_exr_header(result["output"])["adrrs_settings"])
     assert settings["guiding"] is True and settings["roulette"] == "ears"
     assert result["stats"]["guided_samples"] > 0 and result["stats"]["guiding"]["leaves"] >= 1
@@ -70,7 +78,8 @@ def test_render_in_a_blender_binary_gives_the_same_image(tmp_path):
     channels = [OpenEXR.File(r["output"], separate_channels=True).parts[0].channels
                 for r in (binary_result, module_result)]
     assert sorted(channels[0]) == ["A", "B", "Denoising Albedo.B", "Denoising Albedo.G", "Denoising Albedo.R",
-                                   "Depth.Z", "G", "Normal.X", "Normal.Y", "Normal.Z", "R"]
+                                   "Depth.Z", "G", "Noisy Image.A", "Noisy Image.B", "Noisy Image.G", "Noisy Image.R",
+                                   "Normal.X", "Normal.Y", "Normal.Z", "R"]
     for name in channels[0]:
         assert np.array_equal(channels[0][name].pixels, channels[1][name].pixels), name
     depth = channels[1]["Depth.Z"].pixels

@@ -34,7 +34,8 @@ def write_exr(path: str, rgba: np.ndarray, attributes: dict | None = None, passe
     channels = {"RGBA": rgba}
     for name, values in (passes or {}).items():
         values = np.asarray(values, dtype=np.float32)
-        letters = "Z" if values.shape[2] == 1 else ("RGB" if name.endswith(("Albedo", "Color")) else "XYZ")
+        letters = ("Z" if values.shape[2] == 1 else "RGBA" if values.shape[2] == 4 else
+                   "RGB" if name.endswith(("Albedo", "Color")) else "XYZ")
         for i, letter in enumerate(letters):
             channels[f"{name}.{letter}"] = np.ascontiguousarray(values[..., i])
     with OpenEXR.File(header, channels) as exr:

@@ -341,6 +341,17 @@ def screenshots(args):
     for name, (target, factor) in SCREENSHOTS.items():
         run([VENV_PYTHON, "-c", convert, shots / name, ROOT / "docs" / target, str(factor)], cwd=ROOT)
         print(f"[build.py] docs/{target} <- {shots / name}")
+    # The README's first picture: what `build.py render` gives, before and after denoising, side by side.
+    from types import SimpleNamespace
+    render(SimpleNamespace(blender=None), ["--out", str(OUT / "two_rooms.exr")])
+    side_by_side = ("import sys\nfrom PIL import Image\n"
+                    "left, right = (Image.open(p).convert('RGB') for p in sys.argv[1:3])\n"
+                    "both = Image.new('RGB', (left.width + right.width, left.height))\n"
+                    "both.paste(left, (0, 0)); both.paste(right, (left.width, 0))\n"
+                    "both.save(sys.argv[3], optimize=True)\n")
+    run([VENV_PYTHON, "-c", side_by_side, OUT / "two_rooms_noisy.png", OUT / "two_rooms.png",
+         ROOT / "docs" / "default_render.png"], cwd=ROOT)
+    print("[build.py] docs/default_render.png <- out/two_rooms_noisy.png | out/two_rooms.png")
 
 
 def stress(args):
@@ -520,8 +531,8 @@ def main(argv=None) -> int:
     p_stress = sub.add_parser("stress", help="the long numerical-stability stress battery (its fast variants are "
                                              "part of `test`)")
     p_stress.add_argument("extra", nargs=argparse.REMAINDER, help="options for core/benchmarks/stress.py")
-    sub.add_parser("screenshots", help="run the GUI tests in a Blender window and copy their screenshots to docs/ "
-                                       "(the README's pictures)")
+    sub.add_parser("screenshots", help="run the GUI tests in a Blender window and copy their screenshots to docs/, "
+                                       "and render the default scene raw beside denoised (the README's pictures)")
     sub.add_parser("package", help="build dist/adrrs-<version>.zip (add-on + bundled wheels)")
     p_install = sub.add_parser("install", help="install and enable the packaged add-on in a Blender's user profile")
     p_install.add_argument("--blender", metavar="PATH", help="the Blender binary (default: `blender` on PATH)")

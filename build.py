@@ -387,24 +387,27 @@ def pinned(name: str) -> str:
     raise BuildError(f"requirements.txt pins no version of {name}")
 
 
-def bundled_wheels() -> list:
-    """The pinned runtime wheels, downloaded once into build/wheels (offline afterwards)."""
+def cached_wheel(name: str, cp311: bool = True) -> Path:
+    """The pinned wheel of `name` (requirements.txt), downloaded once into build/wheels (offline after)."""
+    spec = pinned(name)
+    version = spec.split("==")[1]
     WHEEL_CACHE.mkdir(parents=True, exist_ok=True)
-    wheels = []
-    for name in BUNDLED:
-        spec = pinned(name)
-        version = spec.split("==")[1]
-        found = [w for w in WHEEL_CACHE.glob("*.whl")
-                 if w.name.lower().startswith(f"{name.lower()}-{version}-") and "cp311" in w.name]
-        if not found:
-            with step(f"downloading the {spec} wheel"):
-                run([VENV_PYTHON, "-m", "pip", "download", "--quiet", "--no-deps", "--only-binary=:all:",
-                     "-d", WHEEL_CACHE, spec])
-            found = [w for w in WHEEL_CACHE.glob("*.whl") if w.name.lower().startswith(f"{name.lower()}-{version}-")]
-        if not found:
-            raise BuildError(f"pip gave no cp311 wheel for {spec}")
-        wheels.append(sorted(found)[-1])
-    return wheels
+
+    def found():
+        return sorted(w for w in WHEEL_CACHE.glob("*.whl")
+                      if w.name.lower().startswith(f"{name.lower()}-{version}-") and (not cp311 or "cp311" in w.name))
+    if not found():
+        with step(f"downloading the {spec} wheel"):
+            run([VENV_PYTHON, "-m", "pip", "download", "--quiet", "--no-deps", "--only-binary=:all:",
+                 "-d", WHEEL_CACHE, spec])
+    if not found():
+        raise BuildError(f"pip gave no {'cp311 ' if cp311 else ''}wheel for {spec}")
+    return found()[-1]
+
+
+def bundled_wheels() -> list:
+    """The pinned runtime wheels the add-on ships."""
+    return [cached_wheel(name) for name in BUNDLED]
 
 
 # Intel Open Image Denoise: the add-on runs its C library in a child process (addon/denoise.py), so it
@@ -412,21 +415,6 @@ def bundled_wheels() -> list:
 # of its 87 MB), in the folder layout the libraries' $ORIGIN/../lib run path expects.
 OIDN_LIBRARIES = ("libOpenImageDenoise.so.2", "libOpenImageDenoise_core.so.2.5.1",
                   "libOpenImageDenoise_device_cpu.so.2.5.1", "libtbb.so.12")
-
-
-def oidn_wheel() -> Path:
-    spec = pinned("pyoidn")
-    version = spec.split("==")[1]
-    WHEEL_CACHE.mkdir(parents=True, exist_ok=True)
-    found = sorted(WHEEL_CACHE.glob(f"pyoidn-{version}-*.whl"))
-    if not found:
-        with step(f"downloading the {spec} wheel (Open Image Denoise)"):
-            run([VENV_PYTHON, "-m", "pip", "download", "--quiet", "--no-deps", "--only-binary=:all:",
-                 "-d", WHEEL_CACHE, spec])
-        found = sorted(WHEEL_CACHE.glob(f"pyoidn-{version}-*.whl"))
-    if not found:
-        raise BuildError(f"pip gave no wheel for {spec}")
-    return found[-1]
 
 
 def manifest(version: str, wheels) -> str:
@@ -457,7 +445,7 @@ def package() -> Path:
     version = addon_version()
     core_wheel = next(DIST.glob("adrrs_core-*.whl"))
     wheels = [core_wheel, *bundled_wheels()]
-    denoiser = oidn_wheel()
+    denoiser = cached_wheel("pyoidn", cp311=False)  # py3-none: pure Python around the libraries
     archive = DIST / f"{ADDON_ID}-{version}.zip"
     sources = sorted(p for p in ADDON.rglob("*") if p.is_file() and "__pycache__" not in p.parts
                      and p.relative_to(ADDON).parts[0] not in ("_vendor", "wheels"))

@@ -27,15 +27,15 @@ PASSES = (
 )
 
 
-def _enabled(view_layer, toggle: str) -> bool:
+def toggle_property(view_layer, toggle: str):
+    """(the data holding a pass's toggle, the property name): the view layer itself, or its `adrrs`."""
     owner, _, name = toggle.rpartition(".")
-    data = getattr(view_layer, owner, None) if owner else view_layer
-    return bool(getattr(data, name, False))
+    return (getattr(view_layer, owner) if owner else view_layer), name
 
 
 def enabled(view_layer) -> list:
     """The RenderPass entries this view layer asks for."""
-    return [p for p in PASSES if _enabled(view_layer, p.toggle)]
+    return [p for p in PASSES if getattr(*toggle_property(view_layer, p.toggle))]
 
 
 # With denoising on, the image before it (Cycles' name and layout).
@@ -53,9 +53,9 @@ def register(engine, scene, view_layer) -> None:
         engine.register_pass(scene, view_layer, NOISY_IMAGE, 4, "RGBA", "COLOR")
 
 
-def pass_pixels(session, render_pass: RenderPass) -> np.ndarray:
-    """A core data pass in Blender's layout: (W*H, channels), rows bottom to top."""
-    values = session.data_pass(render_pass.core)
+def to_blender_pixels(values: np.ndarray) -> np.ndarray:
+    """A core data pass (H, W, channels), rows top to bottom -> Blender's layout (W*H, channels), rows
+    bottom to top."""
     return np.ascontiguousarray(values[::-1].reshape(-1, values.shape[2]), dtype=np.float32)
 
 

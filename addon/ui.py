@@ -131,8 +131,7 @@ class ADRRS_PT_passes(ADRRSPanel, bpy.types.Panel):
         layout = property_split(self.layout)
         col = layout.column(heading="Data", align=True)
         for toggle in dict.fromkeys(p.toggle for p in passes.PASSES):  # two passes share Denoising Data
-            owner, _, name = toggle.rpartition(".")
-            data = getattr(context.view_layer, owner) if owner else context.view_layer
+            data, name = passes.toggle_property(context.view_layer, toggle)
             col.prop(data, name, text=PASS_LABELS[name])
 
 

@@ -176,6 +176,18 @@ def configure_cycles_reference(scene, samples: int, max_depth: int, seed: int = 
     scene.render.image_settings.color_depth = "32"
 
 
+def use_multilayer_exr(scene, path: str):
+    """F12's output: a float32 multilayer EXR at `path` (+ ".exr"), every pass of the view layer in it.
+    Blender 5 moved the choice to media_type (and writes one part per pass)."""
+    settings = scene.render.image_settings
+    if bpy.app.version >= (5, 0, 0):
+        settings.media_type = "MULTI_LAYER_IMAGE"
+    else:
+        settings.file_format = "OPEN_EXR_MULTILAYER"
+    settings.color_depth = "32"
+    scene.render.filepath = str(path)
+
+
 def render_to_exr(scene, path: str):
     scene.render.filepath = str(path)
     bpy.ops.render.render(write_still=True)

@@ -27,31 +27,23 @@ import bpy  # noqa: E402
 DEFAULT_SCENE = "two_rooms"
 
 
-def _addon_roulette_modes():
-    """The add-on's Roulette menu (addon/properties.py, the one list), read without importing the add-on
-    package (it is enabled later, maybe from an installed copy)."""
+def _addon_module(name: str):
+    """A module of the add-on's folder, read without importing the add-on package (it is enabled later,
+    maybe from an installed copy): the one place its lists live."""
     import importlib.util
-    spec = importlib.util.spec_from_file_location("_adrrs_properties", ROOT / "addon" / "properties.py")
+    spec = importlib.util.spec_from_file_location(f"_adrrs_{name}", ROOT / "addon" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # a dataclass looks its module up
     spec.loader.exec_module(module)
-    return {identifier.lower(): identifier for identifier, _, _ in module.RR_MODES}
+    return module
 
 
-RR = _addon_roulette_modes()
-
-
-def _addon_passes():
-    """The add-on's pass list (addon/passes.py, the one list): lower-case names -> (Blender name, toggle)."""
-    import importlib.util
-    spec = importlib.util.spec_from_file_location("_adrrs_passes", ROOT / "addon" / "passes.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # its dataclass looks its module up
-    spec.loader.exec_module(module)
-    return {p.name.lower().replace(" ", "_"): p for p in module.PASSES}
-
-
-PASSES = _addon_passes()
+# The add-on's Roulette menu and its passes (lower-case names for the command line).
+RR = {identifier.lower(): identifier for identifier, _, _ in _addon_module("properties").RR_MODES}
+_passes = _addon_module("passes")
+PASSES = {p.name.lower().replace(" ", "_"): p for p in _passes.PASSES}
 PASS_NAMES = sorted(PASSES)
+NOISY_IMAGE = _passes.NOISY_IMAGE
 
 
 def _pass_list(text: str) -> list:
@@ -139,8 +131,7 @@ def apply_settings(scene, args):
             scene.render.threads = args.threads
     layer = scene.view_layers[0]
     for name in args.passes:
-        owner, _, toggle = PASSES[name].toggle.rpartition(".")
-        setattr(getattr(layer, owner) if owner else layer, toggle, True)
+        setattr(*_passes.toggle_property(layer, PASSES[name].toggle), True)
     if args.width:
         scene.render.resolution_x = args.width
     if args.height:
@@ -178,20 +169,18 @@ def main(argv) -> int:
               "stats": last["stats"]}
     attributes = {"adrrs_settings": json.dumps(last["settings"]), "adrrs_stats": json.dumps(last["stats"]),
                   "adrrs_blender": bpy.app.version_string, **last["header"]}
+    # The passes asked for: name -> (channel letters, (H, W, channels)), as Blender lays them out.
+    layers = {PASSES[n].name: (PASSES[n].channel_ids, last["passes"][PASSES[n].name]) for n in args.passes}
     try:
         from tools.render_outputs import write_outputs
-        wanted = {PASSES[name].name for name in args.passes}
-        write_outputs(out, last["image"], attributes,
-                      {name: image for name, image in last["passes"].items() if name in wanted},
-                      noisy=last["noisy_image"])
+        write_outputs(out, last["image"], attributes, layers, noisy=last["noisy_image"])
         print(f"Wrote {out} and {out.with_suffix('.png')}", file=sys.stderr)
     except (ImportError, RuntimeError, OSError) as error:
         # Inside a Blender binary whose own OpenEXR library clashes with the OpenEXR wheel (Debian's 3.4):
         # hand the image over; `build.py render` writes the EXR and PNG outside Blender.
         handoff = out.with_suffix(".npz")
         import numpy as np
-        extra = {f"pass {name}": image for name, image in last["passes"].items()
-                 if name in {PASSES[n].name for n in args.passes}}
+        extra = {f"layer {name}|{letters}": image for name, (letters, image) in layers.items()}
         if last["noisy_image"] is not None:
             extra["noisy"] = last["noisy_image"]
         np.savez(handoff, image=last["image"], attributes=json.dumps(attributes), **extra)

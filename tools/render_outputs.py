@@ -6,16 +6,20 @@ import json
 from pathlib import Path
 
 
-def write_outputs(out: Path, image, attributes: dict, passes: dict | None = None, noisy=None) -> None:
-    """passes: Blender pass name -> (H, W, channels), written as channels "<name>.<X|Y|Z|R|G|B|Z>";
+# Blender's name of the image before denoising (addon/passes.py NOISY_IMAGE; not imported: no bpy here).
+NOISY_IMAGE = "Noisy Image"
+
+
+def write_outputs(out: Path, image, attributes: dict, layers: dict | None = None, noisy=None) -> None:
+    """layers: pass name -> (channel letters, (H, W, channels)), written as channels "<name>.<letter>";
     noisy: the image before denoising (the EXR's "Noisy Image" layer and <out>_noisy.png), or None."""
     from adrrs_core.image_io import write_exr, write_png_preview
 
-    passes = dict(passes or {})
+    layers = dict(layers or {})
     if noisy is not None:
-        passes["Noisy Image"] = noisy
+        layers[NOISY_IMAGE] = ("RGBA", noisy)
         write_png_preview(Path(out).with_name(Path(out).stem + "_noisy.png"), noisy)
-    write_exr(out, image, attributes, passes)
+    write_exr(out, image, attributes, layers)
     write_png_preview(Path(out).with_suffix(".png"), image)
 
 
@@ -26,7 +30,8 @@ def finish_handoff(handoff: Path) -> None:
     handoff = Path(handoff)
     with np.load(handoff) as data:
         image, attributes = data["image"], json.loads(str(data["attributes"]))
-        passes = {key[len("pass "):]: data[key] for key in data.files if key.startswith("pass ")}
+        layers = {key[len("layer "):].rpartition("|")[0]: (key.rpartition("|")[2], data[key])
+                  for key in data.files if key.startswith("layer ")}
         noisy = data["noisy"] if "noisy" in data.files else None
-    write_outputs(handoff.with_suffix(".exr"), image, attributes, passes, noisy)
+    write_outputs(handoff.with_suffix(".exr"), image, attributes, layers, noisy)
     handoff.unlink()

@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
 from tools.blender_addon import enable_addon, engine_module  # noqa: E402
-from tools.blender_scene import build_in_blender  # noqa: E402
+from tools.blender_scene import build_in_blender, use_multilayer_exr  # noqa: E402
 
 checks = _bootstrap.Checks()
 check = checks.add
@@ -124,13 +124,7 @@ def denoising(tmp):
     scene.adrrs.samples = 16
     plain, plain_error, _ = render(scene)
     scene.adrrs.use_denoising = True
-    settings = scene.render.image_settings
-    if bpy.app.version >= (5, 0, 0):
-        settings.media_type = "MULTI_LAYER_IMAGE"
-    else:
-        settings.file_format = "OPEN_EXR_MULTILAYER"
-    settings.color_depth = "32"
-    scene.render.filepath = os.path.join(tmp, "denoised")
+    use_multilayer_exr(scene, os.path.join(tmp, "denoised"))
     bpy.ops.render.render(write_still=True)
     last = engine_module().last_render
     channels = {}

@@ -10,19 +10,13 @@ import bpy  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
 from tools.blender_addon import enable_addon  # noqa: E402
-from tools.blender_scene import build_in_blender  # noqa: E402
+from tools.blender_scene import build_in_blender, use_multilayer_exr  # noqa: E402
 
 out, samples, offset, mode = _bootstrap.script_args()
 scene = build_in_blender(cornell_box.build(40, 40))
 enable_addon(prefer_installed=False)
 scene.render.engine = "ADRRS"
 scene.adrrs.samples, scene.adrrs.sample_offset, scene.adrrs.rr_mode = int(samples), int(offset), mode
-settings = scene.render.image_settings
-if bpy.app.version >= (5, 0, 0):
-    settings.media_type = "MULTI_LAYER_IMAGE"
-else:
-    settings.file_format = "OPEN_EXR_MULTILAYER"
-settings.color_depth = "32"
-scene.render.filepath = out
+use_multilayer_exr(scene, out)
 bpy.ops.render.render(write_still=True)
 _bootstrap.report(blender=bpy.app.version_string, output=out)

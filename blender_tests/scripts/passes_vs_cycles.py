@@ -12,7 +12,7 @@ import bpy  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
 from tools.blender_addon import enable_addon  # noqa: E402
-from tools.blender_scene import build_in_blender, configure_cycles_reference  # noqa: E402
+from tools.blender_scene import build_in_blender, configure_cycles_reference, use_multilayer_exr  # noqa: E402
 
 renderer, out, samples = _bootstrap.script_args()
 scene = build_in_blender(cornell_box.build(48, 48))
@@ -26,13 +26,7 @@ else:
     scene.render.engine = "ADRRS"
     scene.adrrs.samples, scene.adrrs.max_depth = int(samples), 8
     layer.adrrs.use_pass_denoising_data = True
-settings = scene.render.image_settings
-if bpy.app.version >= (5, 0, 0):
-    settings.media_type = "MULTI_LAYER_IMAGE"
-else:
-    settings.file_format = "OPEN_EXR_MULTILAYER"
-settings.color_depth = "32"
-scene.render.filepath = out
+use_multilayer_exr(scene, out)
 bpy.ops.render.render(write_still=True)
 sockets = []
 if bpy.app.version < (4, 0, 0):  # the compositor's Render Layers node offers the engine's passes

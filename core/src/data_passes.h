@@ -77,7 +77,9 @@ public:
         int at = 0;
         for (int p = 0; p < kDataPassCount; ++p) {
             offset_[p] = at;
-            if (enabled_ & (1u << p)) at += kDataPassChannels[p];
+            if (!(enabled_ & (1u << p))) continue;
+            at += kDataPassChannels[p];
+            wants_centre_ = wants_centre_ || kDataPassAtCentre[p];
         }
         stride_ = at;
         if (stride_) values_ = std::make_unique<std::atomic<float>[]>(size_t(width) * height * stride_);
@@ -86,11 +88,7 @@ public:
     bool has(DataPass p) const { return enabled_ & data_pass_bit(p); }
 
     // Whether any pass needs the ray through the pixel centre (depth, position).
-    bool wants_centre() const {
-        for (int p = 0; p < kDataPassCount; ++p)
-            if (kDataPassAtCentre[p] && (enabled_ & (1u << p))) return true;
-        return false;
-    }
+    bool wants_centre() const { return wants_centre_; }
 
     // What the ray through the pixel centre hit; depth along the camera's view axis.
     void set_centre(uint32_t x, uint32_t y, const PrimaryHit& h, float depth) {
@@ -133,6 +131,7 @@ private:
     uint32_t width_, height_, enabled_;
     int offset_[kDataPassCount] = {};
     int stride_ = 0;
+    bool wants_centre_ = false;
     std::unique_ptr<std::atomic<float>[]> values_;
 };
 

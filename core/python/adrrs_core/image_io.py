@@ -18,11 +18,10 @@ def _import_openexr():
     return OpenEXR
 
 
-def write_exr(path: str, rgba: np.ndarray, attributes: dict | None = None, passes: dict | None = None) -> None:
+def write_exr(path: str, rgba: np.ndarray, attributes: dict | None = None, layers: dict | None = None) -> None:
     """Write float32 (H, W, 4) scene-linear RGBA, rows top to bottom, ZIP-compressed; `attributes` are
-    extra string header attributes (e.g. the settings and statistics as JSON); `passes` more layers,
-    name -> (H, W, channels) as channels "name.Z" (one channel), "name.X/Y/Z" (three; "name.R/G/B" when
-    the name ends in Albedo or Color)."""
+    extra string header attributes (e.g. the settings and statistics as JSON); `layers` more images,
+    name -> (channel letters, (H, W, channels)), as channels "name.<letter>" (Blender's "Depth.Z")."""
     OpenEXR = _import_openexr()
 
     rgba = np.ascontiguousarray(rgba, dtype=np.float32)
@@ -32,10 +31,10 @@ def write_exr(path: str, rgba: np.ndarray, attributes: dict | None = None, passe
     for name, value in (attributes or {}).items():
         header[name] = str(value)
     channels = {"RGBA": rgba}
-    for name, values in (passes or {}).items():
+    for name, (letters, values) in (layers or {}).items():
         values = np.asarray(values, dtype=np.float32)
-        letters = ("Z" if values.shape[2] == 1 else "RGBA" if values.shape[2] == 4 else
-                   "RGB" if name.endswith(("Albedo", "Color")) else "XYZ")
+        if values.ndim != 3 or values.shape[2] != len(letters):
+            raise ValueError(f"write_exr: layer {name} has shape {values.shape} for channels {letters}")
         for i, letter in enumerate(letters):
             channels[f"{name}.{letter}"] = np.ascontiguousarray(values[..., i])
     with OpenEXR.File(header, channels) as exr:

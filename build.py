@@ -354,6 +354,14 @@ def screenshots(args):
     print("[build.py] docs/default_render.png <- out/two_rooms_noisy.png | out/two_rooms.png")
 
 
+def pictures(args):
+    """The README's rendered pictures: the ADRRS views and an equal-time classic vs ADRRS (docs/)."""
+    build()
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    with step("README pictures (core/benchmarks/readme_pictures.py)"):
+        run([VENV_PYTHON, CORE / "benchmarks" / "readme_pictures.py", *args.extra], cwd=ROOT, env=env)
+
+
 def stress(args):
     build()
     OUT.mkdir(exist_ok=True)
@@ -521,6 +529,9 @@ def main(argv=None) -> int:
     p_stress.add_argument("extra", nargs=argparse.REMAINDER, help="options for core/benchmarks/stress.py")
     sub.add_parser("screenshots", help="run the GUI tests in a Blender window and copy their screenshots to docs/, "
                                        "and render the default scene raw beside denoised (the README's pictures)")
+    p_pictures = sub.add_parser("pictures", help="render the README's pictures of the ADRRS views and an "
+                                                 "equal-time classic vs ADRRS side by side into docs/")
+    p_pictures.add_argument("extra", nargs=argparse.REMAINDER, help="options for core/benchmarks/readme_pictures.py")
     sub.add_parser("package", help="build dist/adrrs-<version>.zip (add-on + bundled wheels)")
     p_install = sub.add_parser("install", help="install and enable the packaged add-on in a Blender's user profile")
     p_install.add_argument("--blender", metavar="PATH", help="the Blender binary (default: `blender` on PATH)")
@@ -551,6 +562,8 @@ def main(argv=None) -> int:
             stress(args)
         elif args.command == "screenshots":
             screenshots(args)
+        elif args.command == "pictures":
+            pictures(args)
         elif args.command == "package":
             package()
         elif args.command == "install":

@@ -15,8 +15,10 @@ class RenderPass:
     channel_ids: str  # one letter per channel
     kind: str        # register_pass type: 'VALUE' | 'VECTOR' | 'COLOR'
     toggle: str      # the view layer property that turns it on ("adrrs." for ours)
+    group: str = "Data"  # the heading its toggle stands under in the Passes panel
 
 
+_VIEWS = "adrrs.use_pass_adrrs_views"
 # Every pass the engine writes besides Combined, once.
 PASSES = (
     RenderPass("depth", "Depth", "Z", "VALUE", "use_pass_z"),
@@ -24,6 +26,13 @@ PASSES = (
     RenderPass("position", "Position", "XYZ", "VECTOR", "use_pass_position"),
     RenderPass("denoising_normal", "Denoising Normal", "XYZ", "VECTOR", "adrrs.use_pass_denoising_data"),
     RenderPass("denoising_albedo", "Denoising Albedo", "RGB", "COLOR", "adrrs.use_pass_denoising_data"),
+    # What ADRRS decided (data_passes.h): none of Cycles' passes, so our names.
+    RenderPass("adrrs_adjoint", "ADRRS Adjoint", "RGB", "COLOR", _VIEWS, "ADRRS"),
+    RenderPass("adrrs_pixel_estimate", "ADRRS Pixel Estimate", "X", "VALUE", _VIEWS, "ADRRS"),
+    RenderPass("adrrs_split_factor", "ADRRS Split Factor", "X", "VALUE", _VIEWS, "ADRRS"),
+    RenderPass("adrrs_survival", "ADRRS Survival", "X", "VALUE", _VIEWS, "ADRRS"),
+    RenderPass("adrrs_tree_size", "ADRRS Tree Size", "X", "VALUE", _VIEWS, "ADRRS"),
+    RenderPass("adrrs_fallbacks", "ADRRS Fallbacks", "X", "VALUE", _VIEWS, "ADRRS"),
 )
 
 

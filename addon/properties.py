@@ -98,6 +98,11 @@ class ADRRSViewLayerSettings(bpy.types.PropertyGroup):
         name="Denoising Data", default=False,
         description="Denoising Albedo and Denoising Normal passes (what a denoiser, such as the compositor's "
                     "Denoise node, takes beside the noisy image)")
+    use_pass_adrrs_views: BoolProperty(
+        name="ADRRS Views", default=False,
+        description="What the roulette decided per pixel (ADRRS and EARS): the cached adjoint at the first hit, "
+                    "the pixel estimate I, the mean split factor and survival probability of the decisions, "
+                    "the path-tree size and the share of decisions that fell back to classic roulette")
 
 
 def core_settings_values(props, render) -> dict:

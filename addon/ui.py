@@ -129,15 +129,17 @@ class ADRRS_PT_passes(ADRRSPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = property_split(self.layout)
-        col = layout.column(heading="Data", align=True)
-        for toggle in dict.fromkeys(p.toggle for p in passes.PASSES):  # two passes share Denoising Data
-            data, name = passes.toggle_property(context.view_layer, toggle)
-            col.prop(data, name, text=PASS_LABELS[name])
+        for group in dict.fromkeys(p.group for p in passes.PASSES):
+            col = layout.column(heading=group, align=True)
+            # Passes sharing a toggle (Denoising Data, ADRRS Views) show it once.
+            for toggle in dict.fromkeys(p.toggle for p in passes.PASSES if p.group == group):
+                data, name = passes.toggle_property(context.view_layer, toggle)
+                col.prop(data, name, text=PASS_LABELS[name])
 
 
-# The labels Cycles' Passes panel gives these toggles.
+# The labels Cycles' Passes panel gives these toggles (and ours, beside them).
 PASS_LABELS = {"use_pass_z": "Z", "use_pass_normal": "Normal", "use_pass_position": "Position",
-               "use_pass_denoising_data": "Denoising Data"}
+               "use_pass_denoising_data": "Denoising Data", "use_pass_adrrs_views": "Views"}
 
 
 classes = (ADRRS_PT_sampling, ADRRS_PT_roulette, ADRRS_PT_cache, ADRRS_PT_advanced, ADRRS_PT_film,

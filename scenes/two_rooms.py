@@ -37,3 +37,14 @@ def build(width: int = 256, height: int = 192) -> SceneSpec:
     camera = CameraSpec(matrix=look_at((0.12, -0.92, 1.45), (1.6, 0.6, 0.45)), fov=math.radians(72.0),
                         width=width, height=height)
     return SceneSpec("two_rooms", materials, meshes, objects, camera)
+
+
+def build_open(width: int = 192, height: int = 96) -> SceneSpec:
+    """The same two rooms without their front wall, seen from outside: the lit room on the left of the
+    image, the room lit only through the gap on the right. What ADRRS decides differs between them (its
+    views' test: core/tests/test_adrrs_views.py)."""
+    rooms = build(width, height)
+    camera = CameraSpec(matrix=look_at((0.0, -6.5, 1.0), (0.0, 0.0, 1.0)), fov=math.radians(40.0),
+                        width=width, height=height)
+    return SceneSpec("two_rooms_open", rooms.materials, [m for m in rooms.meshes if m.name != "front"],
+                     [o for o in rooms.objects if o.name != "front"], camera)

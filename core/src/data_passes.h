@@ -1,11 +1,16 @@
 // Data passes: what each pixel's camera rays hit first (depth, position, normal, albedo), beside the
-// image, for compositing and denoising. Defined as Cycles defines them, so compositor setups and farm
-// scripts keyed on Cycles' passes work: Depth and Position are what the ray through the pixel's centre
-// hits (a mean of depths would be a depth of nothing; Cycles' first sample is the centre: measured, its
-// Depth matched a centre ray to 1e-4 on the Cornell box), Normal and the denoising passes are means over
-// the pixel's samples. The denoising normal is in camera space (x right, y up, z forward), as Cycles
-// writes it; the albedo is the reflectance estimate, an emitter's emission where it reflects nothing,
-// and the world's colour where the ray leaves the scene.
+// image, for compositing and denoising; and the ADRRS views, what the learned roulette decided for the
+// pixel's paths (for an artist setting cache resolution and window width).
+// The geometric passes are defined as Cycles defines them, so compositor setups and farm scripts keyed on
+// Cycles' passes work: Depth and Position are what the ray through the pixel's centre hits (a mean of
+// depths would be a depth of nothing; Cycles' first sample is the centre: measured, its Depth matched a
+// centre ray to 1e-4 on the Cornell box), Normal and the denoising passes are means over the pixel's
+// samples. The denoising normal is in camera space (x right, y up, z forward), as Cycles writes it; the
+// albedo is the reflectance estimate, an emitter's emission where it reflects nothing, and the world's
+// colour where the ray leaves the scene.
+// The views: the decision passes are means over the learned decisions (adrrs, ears) made in the pixel's
+// path trees (past the primary hit, where decisions happen); the adjoint and the pixel estimate are what
+// the render decided with, read from the session at the end (RenderSession::data_pass).
 // Nothing is stored or computed unless a pass is asked for (RenderSettings::data_passes).
 #pragma once
 
@@ -19,35 +24,54 @@
 
 namespace adrrs {
 
-// Every data pass, once: X(identifier, name (Python, messages), channels, from the centre ray alone).
-#define ADRRS_DATA_PASSES(X)                         \
-    X(Depth, "depth", 1, true)                       \
-    X(Position, "position", 3, true)                 \
-    X(Normal, "normal", 3, false)                    \
-    X(DenoisingAlbedo, "denoising_albedo", 3, false) \
-    X(DenoisingNormal, "denoising_normal", 3, false)
+// Where a pass's value comes from.
+enum class PassSource : uint8_t {
+    Centre,  // the ray through the pixel's centre, once
+    SampleMean,  // a mean over the pixel's samples
+    Decisions,  // from the pixel's decision tallies (DecisionTally)
+    Session,  // what the session decided with, read at the end (adjoint, pixel estimate)
+};
+
+// Every data pass, once: X(identifier, name (Python, messages), channels, source).
+#define ADRRS_DATA_PASSES(X)                                            \
+    X(Depth, "depth", 1, Centre)                                        \
+    X(Position, "position", 3, Centre)                                  \
+    X(Normal, "normal", 3, SampleMean)                                  \
+    X(DenoisingAlbedo, "denoising_albedo", 3, SampleMean)               \
+    X(DenoisingNormal, "denoising_normal", 3, SampleMean)               \
+    /* the cache's L_r at the centre ray's hit (0: no hit, no cache) */ \
+    X(AdrrsAdjoint, "adrrs_adjoint", 3, Session)                        \
+    X(AdrrsPixelEstimate, "adrrs_pixel_estimate", 1, Session)           \
+    /* mean of max(1, q) over learned decisions (1: none) */            \
+    X(AdrrsSplitFactor, "adrrs_split_factor", 1, Decisions)             \
+    /* mean of min(1, q) over learned decisions (1: none) */            \
+    X(AdrrsSurvival, "adrrs_survival", 1, Decisions)                    \
+    /* mean paths per camera sample's tree */                           \
+    X(AdrrsTreeSize, "adrrs_tree_size", 1, Decisions)                   \
+    /* fallbacks / (learned decisions + fallbacks) (0: none) */         \
+    X(AdrrsFallbacks, "adrrs_fallbacks", 1, Decisions)
 
 enum class DataPass : uint8_t {
-#define ADRRS_DATA_PASS_ENUM(id, name, channels, first) id,
+#define ADRRS_DATA_PASS_ENUM(id, name, channels, source) id,
     ADRRS_DATA_PASSES(ADRRS_DATA_PASS_ENUM)
 #undef ADRRS_DATA_PASS_ENUM
         Count
 };
 constexpr int kDataPassCount = int(DataPass::Count);
 constexpr const char* kDataPassNames[] = {
-#define ADRRS_DATA_PASS_NAME(id, name, channels, first) name,
+#define ADRRS_DATA_PASS_NAME(id, name, channels, source) name,
     ADRRS_DATA_PASSES(ADRRS_DATA_PASS_NAME)
 #undef ADRRS_DATA_PASS_NAME
 };
 constexpr int kDataPassChannels[] = {
-#define ADRRS_DATA_PASS_CHANNELS(id, name, channels, first) channels,
+#define ADRRS_DATA_PASS_CHANNELS(id, name, channels, source) channels,
     ADRRS_DATA_PASSES(ADRRS_DATA_PASS_CHANNELS)
 #undef ADRRS_DATA_PASS_CHANNELS
 };
-constexpr bool kDataPassAtCentre[] = {
-#define ADRRS_DATA_PASS_CENTRE(id, name, channels, first) first,
-    ADRRS_DATA_PASSES(ADRRS_DATA_PASS_CENTRE)
-#undef ADRRS_DATA_PASS_CENTRE
+constexpr PassSource kDataPassSource[] = {
+#define ADRRS_DATA_PASS_SOURCE(id, name, channels, source) PassSource::source,
+    ADRRS_DATA_PASSES(ADRRS_DATA_PASS_SOURCE)
+#undef ADRRS_DATA_PASS_SOURCE
 };
 inline uint32_t data_pass_bit(DataPass p) { return 1u << uint32_t(p); }
 constexpr uint32_t kAllDataPasses = (1u << kDataPassCount) - 1;
@@ -68,6 +92,19 @@ struct PrimaryHit {
     Color albedo{0.f};  // the surface's reflectance estimate (see the top of this file)
 };
 
+// What one camera sample's learned decisions were (filled by the tracer when a SampleContext asks).
+struct DecisionTally {
+    float decisions = 0.f;  // learned decisions (the window's or EARS's)
+    float split = 0.f;  // sum of max(1, q) over them
+    float survival = 0.f;  // sum of min(1, q) over them
+    float fallbacks = 0.f;  // decisions the cache or I could not make (classic roulette instead)
+    void decided(float q) {
+        decisions += 1.f;
+        split += q > 1.f ? q : 1.f;
+        survival += q < 1.f ? q : 1.f;
+    }
+};
+
 // Per-pixel sums of the enabled passes. As in Film, the thread rendering a pixel in a pass is its only
 // writer, and readers may look at any time: relaxed atomics, no locks.
 class DataPassFilm {
@@ -78,17 +115,35 @@ public:
         for (int p = 0; p < kDataPassCount; ++p) {
             offset_[p] = at;
             if (!(enabled_ & (1u << p))) continue;
-            at += kDataPassChannels[p];
-            wants_centre_ = wants_centre_ || kDataPassAtCentre[p];
+            switch (kDataPassSource[p]) {
+                case PassSource::Centre:
+                    wants_centre_ = true;
+                    at += kDataPassChannels[p];
+                    break;
+                case PassSource::SampleMean:
+                    at += kDataPassChannels[p];
+                    break;
+                case PassSource::Decisions:
+                    wants_decisions_ = true;
+                    break;
+                case PassSource::Session:
+                    break;
+            }
+        }
+        if (wants_decisions_) {
+            tally_at_ = at;
+            at += kTallyChannels;
         }
         stride_ = at;
         if (stride_) values_ = std::make_unique<std::atomic<float>[]>(size_t(width) * height * stride_);
     }
-    bool any() const { return stride_ > 0; }
     bool has(DataPass p) const { return enabled_ & data_pass_bit(p); }
-
+    // Whether any pass needs what the samples' camera rays hit (a PrimaryHit per sample).
+    bool wants_primary() const { return stride_ > (wants_decisions_ ? kTallyChannels : 0); }
     // Whether any pass needs the ray through the pixel centre (depth, position).
     bool wants_centre() const { return wants_centre_; }
+    // Whether any pass needs the samples' decisions (a DecisionTally per sample).
+    bool wants_decisions() const { return wants_decisions_; }
 
     // What the ray through the pixel centre hit; depth along the camera's view axis.
     void set_centre(uint32_t x, uint32_t y, const PrimaryHit& h, float depth) {
@@ -108,19 +163,55 @@ public:
         put(x, y, DataPass::DenoisingNormal, camera, true);
     }
 
+    // One sample's decisions, and the paths its tree grew to.
+    void add(uint32_t x, uint32_t y, const DecisionTally& t, uint32_t tree_paths) {
+        std::atomic<float>* out = &values_[(size_t(y) * width_ + x) * stride_ + tally_at_];
+        const float v[kTallyChannels] = {t.decisions, t.split, t.survival, t.fallbacks, float(tree_paths)};
+        for (int c = 0; c < kTallyChannels; ++c)
+            out[c].store(out[c].load(std::memory_order_relaxed) + v[c], std::memory_order_relaxed);
+    }
+
     // The pass as rows top to bottom, (height, width, channels); means divided by samples[pixel].
+    // Session passes are not the film's (RenderSession::data_pass).
     void resolve(DataPass p, const uint32_t* samples, float* out) const {
         if (!has(p))
             throw std::invalid_argument(std::string("data pass '") + kDataPassNames[int(p)] + "' was not enabled");
         const int n = kDataPassChannels[int(p)];
-        for (size_t i = 0; i < size_t(width_) * height_; ++i)
-            for (int c = 0; c < n; ++c) {
-                const float v = values_[i * stride_ + offset_[int(p)] + c].load(std::memory_order_relaxed);
-                out[i * n + c] = kDataPassAtCentre[int(p)] ? v : (samples[i] ? v / float(samples[i]) : 0.f);
+        const PassSource source = kDataPassSource[int(p)];
+        if (source == PassSource::Session) throw std::logic_error("session passes are resolved by the session");
+        for (size_t i = 0; i < size_t(width_) * height_; ++i) {
+            const std::atomic<float>* px = &values_[i * stride_];
+            if (source == PassSource::Decisions) {
+                out[i] = decision_view(p, px + tally_at_, samples[i]);
+                continue;
             }
+            for (int c = 0; c < n; ++c) {
+                const float v = px[offset_[int(p)] + c].load(std::memory_order_relaxed);
+                out[i * n + c] = source == PassSource::Centre ? v : (samples[i] ? v / float(samples[i]) : 0.f);
+            }
+        }
     }
 
 private:
+    static constexpr int kTallyChannels = 5;  // DecisionTally's four sums, then the tree sizes' sum
+
+    static float decision_view(DataPass p, const std::atomic<float>* t, uint32_t samples) {
+        auto at = [&](int c) { return t[c].load(std::memory_order_relaxed); };
+        const float decisions = at(0), fallbacks = at(3);
+        switch (p) {
+            case DataPass::AdrrsSplitFactor:
+                return decisions > 0.f ? at(1) / decisions : 1.f;
+            case DataPass::AdrrsSurvival:
+                return decisions > 0.f ? at(2) / decisions : 1.f;
+            case DataPass::AdrrsFallbacks:
+                return decisions + fallbacks > 0.f ? fallbacks / (decisions + fallbacks) : 0.f;
+            case DataPass::AdrrsTreeSize:
+                return samples ? at(4) / float(samples) : 0.f;
+            default:
+                throw std::logic_error("not a decision pass");
+        }
+    }
+
     void put(uint32_t x, uint32_t y, DataPass p, const float* v, bool accumulate) {
         if (!has(p)) return;
         std::atomic<float>* out = &values_[(size_t(y) * width_ + x) * stride_ + offset_[int(p)]];
@@ -130,8 +221,8 @@ private:
 
     uint32_t width_, height_, enabled_;
     int offset_[kDataPassCount] = {};
-    int stride_ = 0;
-    bool wants_centre_ = false;
+    int stride_ = 0, tally_at_ = 0;
+    bool wants_centre_ = false, wants_decisions_ = false;
     std::unique_ptr<std::atomic<float>[]> values_;
 };
 

@@ -206,6 +206,7 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
         if (usable) d = efficiency_.decide(weight, adj.pixel, est.efficiency, adj.image_factor);
         if (!usable || !(d.factor > 0.f)) {
             ++c.fallbacks;
+            if (adj.decisions) adj.decisions->fallbacks += 1.f;
             return classic();
         }
         ++c.adjoint_decisions;
@@ -221,6 +222,7 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
         if (guide_decides) expected = from_guide;
         if (!(expected > 0.f) || !(adj.pixel > 0.f) || !std::isfinite(adj.pixel)) {
             ++c.fallbacks;  // an unreliable, zero, missing or NaN estimate never decides: that would be bias
+            if (adj.decisions) adj.decisions->fallbacks += 1.f;
             return classic();
         }
         ++c.adjoint_decisions;
@@ -232,6 +234,7 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
         const uint32_t most = uint32_t(std::ceil(d.factor));
         if ((adj.tree_paths - 1) + (most - 1) > settings_.max_tree_copies) {
             ++c.tree_cap_hits;  // tree full: pass instead (q = 1 keeps the weights exact)
+            if (adj.decisions) adj.decisions->decided(1.f);
             return 1.f;
         }
         if (d.capped) ++c.split_cap_hits;
@@ -243,6 +246,7 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
             adj.tree_paths += copies - 1;
             c.largest_tree = std::max<uint64_t>(c.largest_tree, adj.tree_paths);
         }
+        if (adj.decisions) adj.decisions->decided(d.factor);
         return d.factor;
     }
     if (d.kind == WindowDecision::Kind::Roulette) {
@@ -255,8 +259,10 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
             ++c.rouletted;
             ++c.window_kills;
         }
+        if (adj.decisions) adj.decisions->decided(d.factor);
         return d.factor;
     }
+    if (adj.decisions) adj.decisions->decided(1.f);
     return 1.f;
 }
 

@@ -150,6 +150,7 @@ struct SampleContext {
     bool camera_ray_hit = false;  // set by the tracer: did the camera ray hit a surface?
     bool holdout = false;  // set by the tracer: the camera ray hit a holdout instance
     PrimaryHit* primary = nullptr;  // data passes: filled with what the camera ray hit (null: not asked)
+    DecisionTally* decisions = nullptr;  // ADRRS views: added to at every decision (null: not asked)
 };
 
 struct PathSample {

@@ -446,7 +446,9 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
     }
     ctx.guide = guide_ready_ ? guide_lookup_.get() : nullptr;
     PrimaryHit primary;
-    if (data_film_.any()) ctx.primary = &primary;
+    if (data_film_.wants_primary()) ctx.primary = &primary;
+    DecisionTally decisions;
+    if (data_film_.wants_decisions()) ctx.decisions = &decisions;
     for (uint32_t tile = next_tile.fetch_add(1); tile < tiles; tile = next_tile.fetch_add(1)) {
         ctx.records = (training && cache_) ? &tile_records_[tile] : nullptr;
         ctx.guide_records = (guiding_ && guide_learning_) ? &tile_guide_records_[tile] : nullptr;
@@ -472,9 +474,11 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
                     const float jx = filter_.sample(rng.uniform()), jy = filter_.sample(rng.uniform());
                     const CameraRay ray = camera_.generate_ray(float(fx) + 0.5f + jx, float(fy) + 0.5f + jy);
                     const uint64_t rays_before = counters.rays;
+                    decisions = DecisionTally{};
                     const PathSample ps = tracer_.trace(ray, rng, counters, ctx);
                     film_.add(x, y, ps.radiance, ps.alpha);
                     if (ctx.primary) data_film_.add(x, y, primary, camera_.to_camera_forward(primary.normal));
+                    if (ctx.decisions) data_film_.add(x, y, decisions, ctx.tree_paths);
                     if (image_.collecting())
                         image_.add(size_t(y) * w + x, double(ps.radiance.mean()), double(counters.rays - rays_before));
                 }
@@ -486,9 +490,11 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
     }
 }
 
-void RenderSession::cache_image(float* out) const {
+void RenderSession::cache_image(float* out) const { cached_adjoint(out, 4); }
+
+void RenderSession::cached_adjoint(float* out, int channels) const {
     const uint32_t w = film_.width(), h = film_.height();
-    std::fill(out, out + size_t(w) * h * 4, 0.f);
+    std::fill(out, out + size_t(w) * h * channels, 0.f);
     if (!lookup_) return;
     std::lock_guard<std::mutex> lock(cache_mutex_);
     for (uint32_t y = 0; y < h; ++y)
@@ -499,12 +505,31 @@ void RenderSession::cache_image(float* out) const {
             if (!scene_->accel().intersect(ray.origin, ray.dir, ray.tnear, ray.tfar, hit)) continue;
             const SurfaceHit s = scene_->surface(hit, ray.dir);
             const RadianceCache::Estimate e = lookup_->lookup(lookup_->point(s.p, s.ng, -ray.dir));
-            float* px = out + 4 * (size_t(y) * w + x);
+            float* px = out + channels * (size_t(y) * w + x);
             px[0] = e.mean.r;
             px[1] = e.mean.g;
             px[2] = e.mean.b;
-            px[3] = e.reliable ? 1.f : 0.f;
+            if (channels == 4) px[3] = e.reliable ? 1.f : 0.f;
         }
+}
+
+void RenderSession::data_pass(DataPass p, float* out) const {
+    const uint32_t w = film_.width(), h = film_.height();
+    if (kDataPassSource[int(p)] != PassSource::Session) {
+        std::vector<uint32_t> samples(size_t(w) * h);
+        film_.sample_counts(samples.data());
+        data_film_.resolve(p, samples.data(), out);
+        return;
+    }
+    if (!data_film_.has(p))
+        throw std::invalid_argument(std::string("data pass '") + kDataPassNames[int(p)] + "' was not enabled");
+    if (p == DataPass::AdrrsAdjoint) return cached_adjoint(out, 3);
+    // DataPass::AdrrsPixelEstimate: the I the decisions read (0 before training made one, and outside
+    // the learned modes).
+    std::lock_guard<std::mutex> lock(cache_mutex_);
+    for (uint32_t y = 0; y < h; ++y)
+        for (uint32_t x = 0; x < w; ++x)
+            out[size_t(y) * w + x] = pixel_estimate_.valid() ? pixel_estimate_.at(x, y) : 0.f;
 }
 
 }  // namespace adrrs

@@ -98,8 +98,10 @@ public:
     // entry is reliable. out[height][width][4]; zero where there is no hit or no cache.
     void cache_image(float* out) const;
 
+    // A data pass (settings.data_passes must hold it) as rows top to bottom, (height, width, channels).
+    void data_pass(DataPass p, float* out) const;
+
     const Film& film() const { return film_; }
-    const DataPassFilm& data_passes() const { return data_film_; }
     const Camera& camera() const { return camera_; }
     const CompiledScene& scene() const { return *scene_; }
     const RayRecorder* recorder() const { return recorder_.get(); }
@@ -126,6 +128,7 @@ private:
         ~AliveCount() { alive_.fetch_sub(1); }
     };
 
+    void cached_adjoint(float* out, int channels) const;  // cache_image, with RGB only for channels == 3
     void run();
     void render_pass(uint32_t first_sample, uint32_t end_sample, bool training);
     void render_tiles(uint32_t first_sample, uint32_t end_sample, bool training, std::atomic<uint32_t>& next_tile,

@@ -56,8 +56,14 @@ def test_render_in_the_bpy_module(tmp_path):
 
 
 def test_render_with_ears_and_path_guiding(tmp_path):
-    result = run_render(tmp_path, "--rr", "ears", "--guiding", "on", "--denoise", "off")
+    result = run_render(tmp_path, "--rr", "ears", "--guiding", "on", "--denoise", "off",
+                        "--passes", "adrrs_split_factor,adrrs_tree_size")
     check_outputs(result, "5.")
+    # The ADRRS views asked for: EARS split somewhere, and no tree is smaller than its camera path.
+    import OpenEXR
+    channels = OpenEXR.File(result["output"], separate_channels=True).parts[0].channels
+    assert channels["ADRRS Split Factor.X"].pixels.max() > 1.0
+    assert channels["ADRRS Tree Size.X"].pixels.min() >= 1.0
     assert not result["denoised"] and not Path(result["output"]).with_name("two_rooms_noisy.png").exists()
     settings = json.loads(read_exr_header(result["output"])["adrrs_settings"])
     assert settings["guiding"] is True and settings["roulette"] == "ears"

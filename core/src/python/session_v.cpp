@@ -77,17 +77,19 @@ void bind_session(nb::module_& m) {
                     if (name == kDataPassNames[p]) found = p;
                 if (found < 0) throw std::invalid_argument("data_pass: unknown pass '" + name + "'");
                 const Film& f = s.film();
-                std::vector<uint32_t> n(size_t(f.width()) * f.height());
-                f.sample_counts(n.data());
                 const size_t channels = size_t(kDataPassChannels[found]);
-                std::vector<float> out(n.size() * channels);
-                s.data_passes().resolve(DataPass(found), n.data(), out.data());
+                std::vector<float> out(size_t(f.width()) * f.height() * channels);
+                {
+                    nb::gil_scoped_release release;
+                    s.data_pass(DataPass(found), out.data());
+                }
                 return to_numpy(std::move(out), {f.height(), f.width(), channels});
             },
             nb::arg("name"),
             "A data pass as float32 (H, W, channels), rows top to bottom (it must be in settings.data_passes). "
             "depth and position: the first sample's hit (depth along the view axis, 1e10 where nothing is "
-            "hit); normal, denoising_albedo and denoising_normal: means over the pixel's samples.")
+            "hit); normal, denoising_albedo and denoising_normal: means over the pixel's samples; the adrrs_* "
+            "views: see data_passes.h.")
         .def("sample_counts",
              [](const RenderSession& s) {
                  const Film& f = s.film();

@@ -209,6 +209,7 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
 
         values = core_settings_values(props, scene.render)
         values["data_passes"] = passes.core_passes(depsgraph.view_layer, props.use_denoising)
+        values.update(passes.mist_settings(scene))
         skipped = []
         if not exported.has_light():
             # Nothing emits: the image is black (alpha still shows coverage), no need to trace paths.

@@ -22,6 +22,7 @@ _VIEWS = "adrrs.use_pass_adrrs_views"
 # Every pass the engine writes besides Combined, once.
 PASSES = (
     RenderPass("depth", "Depth", "Z", "VALUE", "use_pass_z"),
+    RenderPass("mist", "Mist", "Z", "VALUE", "use_pass_mist"),
     RenderPass("normal", "Normal", "XYZ", "VECTOR", "use_pass_normal"),
     RenderPass("position", "Position", "XYZ", "VECTOR", "use_pass_position"),
     RenderPass("denoising_normal", "Denoising Normal", "XYZ", "VECTOR", "adrrs.use_pass_denoising_data"),
@@ -51,6 +52,19 @@ def enabled(view_layer) -> list:
 NOISY_IMAGE = "Noisy Image"
 # What the denoiser is guided by.
 DENOISER_GUIDES = ("denoising_albedo", "denoising_normal")
+
+
+# World -> Mist Pass -> Falloff, as the core's exponent (Cycles' mapping).
+MIST_FALLOFF = {"QUADRATIC": 2.0, "LINEAR": 1.0, "INVERSE_QUADRATIC": 0.5}
+
+
+def mist_settings(scene) -> dict:
+    """The core's mist fields from the world's Mist Pass settings (Blender's defaults without a world)."""
+    mist = scene.world.mist_settings if scene.world else None
+    if mist is None:
+        return {"mist_start": 5.0, "mist_depth": 25.0, "mist_falloff": 2.0}
+    return {"mist_start": float(mist.start), "mist_depth": float(mist.depth),
+            "mist_falloff": MIST_FALLOFF[mist.falloff]}
 
 
 def register(engine, scene, view_layer) -> None:

@@ -1,5 +1,5 @@
-"""Data passes against Cycles' same passes, in both Blenders: the Cornell box with Z, Normal, Position and
-Denoising Data on, rendered by Cycles and by the ADRRS add-on into multilayer EXR files Blender writes.
+"""Data passes against Cycles' same passes, in both Blenders: the Cornell box with Z, Mist, Normal, Position
+and Denoising Data on, rendered by Cycles and by the ADRRS add-on into multilayer EXR files Blender writes.
 
 Depth and Position are the pixel centre's hit in both (Cycles' first sample is the centre), so they agree
 to float rounding per pixel; Normal and the denoising passes are means over 16 samples, equal inside
@@ -40,10 +40,10 @@ def test_data_passes_match_cycles(blender, tmp_path):
     cycles = read_passes(run("passes_vs_cycles.py", "cycles", tmp_path / "cycles.exr", 16)["output"])
     report = run("passes_vs_cycles.py", "adrrs", tmp_path / "adrrs.exr", 16)
     ours = read_passes(report["output"])
-    wanted = {"Combined", "Depth", "Normal", "Position", "Denoising Albedo", "Denoising Normal"}
+    wanted = {"Combined", "Depth", "Mist", "Normal", "Position", "Denoising Albedo", "Denoising Normal"}
     assert set(ours) == wanted and wanted <= set(cycles)
     if blender == "blender34":
-        assert {"Depth", "Normal", "Position", "Denoising Albedo", "Denoising Normal"} <= set(report["sockets"])
+        assert wanted - {"Combined"} <= set(report["sockets"])
 
     depth = np.abs(ours["Depth"] - cycles["Depth"])
     assert np.median(depth) < 1e-3 and np.percentile(depth, 99) < 1e-2, (np.median(depth), depth.max())
@@ -54,6 +54,16 @@ def test_data_passes_match_cycles(blender, tmp_path):
         assert np.mean(np.abs(diff).max(axis=1) < 1e-4) >= 0.75, name
         standard_error = diff.std(axis=0) / np.sqrt(len(diff))
         assert np.all(np.abs(diff.mean(axis=0)) <= 5 * standard_error + 1e-6), (name, diff.mean(axis=0), standard_error)
+    # Mist: a mean over 16 samples of a factor that changes across each pixel (0.4 per unit of distance;
+    # a floor pixel near the camera spans up to 0.2 units, a factor spread of 0.08: a 16-sample mean's
+    # standard error 0.08 / sqrt(12 x 16) ~ 6e-3, 8e-3 for the difference of two), so pixels differ by
+    # sampling noise: 90% within 0.03 (about 4 of those errors), the median within 4e-3, and over the
+    # image the mean difference within 5 standard errors of zero (the pixels' differences as the noise).
+    mist = (ours["Mist"] - cycles["Mist"]).ravel().astype(np.float64)
+    assert np.median(np.abs(mist)) < 4e-3 and np.percentile(np.abs(mist), 90) < 0.03, \
+        np.percentile(np.abs(mist), [50, 75, 90])
+    assert abs(mist.mean()) <= 5 * mist.std() / np.sqrt(mist.size) + 1e-6, (mist.mean(), mist.std())
+    assert 0.05 < cycles["Mist"].mean() < 0.95  # the test sees a gradient, not a flat 0 or 1
     # The light's inside (every sample on it): its emission in both.
     brightness = cycles["Denoising Albedo"].max(axis=2)
     light = brightness >= 0.999 * brightness.max()

@@ -1,4 +1,4 @@
-"""Render the Cornell box with its data passes on (Z, Normal, Position, denoising data) with Cycles or the
+"""Render the Cornell box with its data passes on (Z, Mist, Normal, Position, denoising data) with Cycles or the
 ADRRS add-on, into a multilayer EXR Blender writes itself. Arguments: renderer (cycles | adrrs), output
 path, samples."""
 import os
@@ -17,7 +17,10 @@ from tools.blender_scene import build_in_blender, configure_cycles_reference, us
 renderer, out, samples = _bootstrap.script_args()
 scene = build_in_blender(cornell_box.build(48, 48))
 layer = scene.view_layers[0]
-layer.use_pass_z = layer.use_pass_normal = layer.use_pass_position = True
+layer.use_pass_z = layer.use_pass_normal = layer.use_pass_position = layer.use_pass_mist = True
+# The mist rises across the box (the camera is 2.9 to 5 units from its walls), linearly.
+scene.world.mist_settings.start, scene.world.mist_settings.depth = 3.0, 2.5
+scene.world.mist_settings.falloff = "LINEAR"
 if renderer == "cycles":
     configure_cycles_reference(scene, int(samples), 8, 1)
     layer.cycles.denoising_store_passes = True

@@ -52,6 +52,11 @@ struct Camera {
     CameraRay generate_ray(float x, float y) const;
     // Distance of a point in front of the camera along its view axis (Cycles' Z depth).
     float view_depth(Vec3 p) const { return -dot(p - origin_, back_); }
+    // Distance of a point from the camera as Cycles' mist measures it: from the camera's position, or
+    // along the view axis for an orthographic camera (whose rays do not start at one point).
+    float distance(Vec3 p) const {
+        return projection == Projection::Orthographic ? std::fabs(view_depth(p)) : length(p - origin_);
+    }
     // A world direction in camera space with z forward (Cycles' camera space: x right, y up, z forward).
     Vec3 to_camera_forward(Vec3 d) const { return Vec3(dot(d, right_), dot(d, up_), -dot(d, back_)); }
 

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <stdexcept>
@@ -39,6 +40,8 @@ enum class PassSource : uint8_t {
     X(Normal, "normal", 3, SampleMean)                                  \
     X(DenoisingAlbedo, "denoising_albedo", 3, SampleMean)               \
     X(DenoisingNormal, "denoising_normal", 3, SampleMean)               \
+    /* 0 before the mist starts, 1 beyond it and for the background */  \
+    X(Mist, "mist", 1, SampleMean)                                      \
     /* the cache's L_r at the centre ray's hit (0: no hit, no cache) */ \
     X(AdrrsAdjoint, "adrrs_adjoint", 3, Session)                        \
     X(AdrrsPixelEstimate, "adrrs_pixel_estimate", 1, Session)           \
@@ -90,6 +93,19 @@ struct PrimaryHit {
     Vec3 position{0.f, 0.f, 0.f},
         normal{0.f, 0.f, 0.f};  // world space; the shading normal, on the side the ray came from
     Color albedo{0.f};  // the surface's reflectance estimate (see the top of this file)
+};
+
+// Blender's mist factor of a camera ray's first hit at `distance` from the camera (Cycles' definition:
+// the distance from the camera's position, along the view axis for orthographic cameras): clamped
+// (distance - start) / depth raised to the falloff exponent; 1 where the ray meets nothing.
+struct MistFactor {
+    float start, depth, falloff;
+    float operator()(bool hit, float distance) const {
+        if (!hit) return 1.f;
+        const float t = depth > 0.f ? (distance - start) / depth : 0.f;  // depth 0: Cycles' 1/depth is 0
+        const float m = t > 0.f ? (t < 1.f ? t : 1.f) : 0.f;
+        return falloff == 2.f ? m * m : falloff == 1.f ? m : std::pow(m, falloff);
+    }
 };
 
 // What one camera sample's learned decisions were (filled by the tracer when a SampleContext asks).
@@ -153,14 +169,16 @@ public:
         put(x, y, DataPass::Position, position, false);
     }
 
-    // One sample's first hit, added to the means; normal_camera: its normal in camera space.
-    void add(uint32_t x, uint32_t y, const PrimaryHit& h, Vec3 normal_camera) {
+    // One sample's first hit, added to the means; normal_camera: its normal in camera space; mist: its
+    // MistFactor.
+    void add(uint32_t x, uint32_t y, const PrimaryHit& h, Vec3 normal_camera, float mist) {
         const float normal[3] = {h.normal.x, h.normal.y, h.normal.z};
         const float albedo[3] = {h.albedo.r, h.albedo.g, h.albedo.b};
         const float camera[3] = {normal_camera.x, normal_camera.y, normal_camera.z};
         put(x, y, DataPass::Normal, normal, true);
         put(x, y, DataPass::DenoisingAlbedo, albedo, true);
         put(x, y, DataPass::DenoisingNormal, camera, true);
+        put(x, y, DataPass::Mist, &mist, true);
     }
 
     // One sample's decisions, and the paths its tree grew to.

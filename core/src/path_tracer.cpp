@@ -296,6 +296,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     }
     if (v.depth == 0 && (scene_.instance_flags(hit.instance) & kInstanceHoldout)) {
         adj.holdout = true;  // a hole in the image: black and transparent, as Cycles' holdout
+        if (adj.primary) *adj.primary = PrimaryHit{};  // Cycles writes no data passes for it either
         return Color(0.f);
     }
     if (v.depth == 0) adj.camera_ray_hit = true;

@@ -447,6 +447,7 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
     ctx.guide = guide_ready_ ? guide_lookup_.get() : nullptr;
     PrimaryHit primary;
     if (data_film_.wants_primary()) ctx.primary = &primary;
+    const MistFactor mist{settings_.mist_start, settings_.mist_depth, settings_.mist_falloff};
     DecisionTally decisions;
     if (data_film_.wants_decisions()) ctx.decisions = &decisions;
     for (uint32_t tile = next_tile.fetch_add(1); tile < tiles; tile = next_tile.fetch_add(1)) {
@@ -477,7 +478,9 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
                     decisions = DecisionTally{};
                     const PathSample ps = tracer_.trace(ray, rng, counters, ctx);
                     film_.add(x, y, ps.radiance, ps.alpha);
-                    if (ctx.primary) data_film_.add(x, y, primary, camera_.to_camera_forward(primary.normal));
+                    if (ctx.primary)
+                        data_film_.add(x, y, primary, camera_.to_camera_forward(primary.normal),
+                                       mist(primary.hit, camera_.distance(primary.position)));
                     if (ctx.decisions) data_film_.add(x, y, decisions, ctx.tree_paths);
                     if (image_.collecting())
                         image_.add(size_t(y) * w + x, double(ps.radiance.mean()), double(counters.rays - rays_before));

@@ -43,6 +43,12 @@ inline bool trains_cache(RouletteMode m) { return m == RouletteMode::Adrrs || m 
     X(bool, transparent_background, false, training) /* background contributes nothing; alpha = coverage */    \
     X(uint64_t, record_rays, 0, run) /* benchmark hook: keep the first N rays the tracer casts */              \
     X(uint32_t, data_passes, 0, run) /* bits of DataPass (data_passes.h): stored beside the image */           \
+    /* The mist pass, as the world's Mist Pass settings define it (Blender's defaults): distance from the */   \
+    /* camera where it starts, distance over which it rises to 1, falloff exponent (Quadratic 2, Linear  */    \
+    /* 1, Inverse Quadratic 0.5).                                                                         */   \
+    X(float, mist_start, 5.f, run)                                                                             \
+    X(float, mist_depth, 25.f, run)                                                                            \
+    X(float, mist_falloff, 2.f, run)                                                                           \
     X(double, time_limit, 0.0, training) /* seconds; 0 = none; reaching it stops like cancel */                \
     /* Largest pass (samples per pixel added to the whole image at once; passes grow 1, 1, 2, 4, ... up  */    \
     /* to it). Between passes the image is complete; the viewport uses 1 so it refines evenly.          */     \
@@ -111,6 +117,9 @@ struct RenderSettings {
         if (threads > 1024) fail("threads above 1024");
         if (record_rays > (uint64_t(1) << 28)) fail("record_rays above 2^28");
         if (data_passes & ~kAllDataPasses) fail("data_passes has unknown bits");
+        if (!std::isfinite(mist_start)) fail("mist_start must be finite");
+        if (!(mist_depth >= 0.f && mist_depth < kInfinity)) fail("mist_depth must be finite and >= 0");
+        if (!(mist_falloff > 0.f && mist_falloff <= 16.f)) fail("mist_falloff must be in (0, 16]");
         if (!(filter_width > 0.f && filter_width <= 16.f)) fail("filter_width must be in (0, 16] pixels");
         if (!(time_limit >= 0.0)) fail("time_limit must be >= 0 seconds");
         if (!(window_width > 1.f && window_width <= 1e9f)) fail("window_width must be in (1, 1e9]");

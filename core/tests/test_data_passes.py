@@ -79,6 +79,44 @@ def test_asking_for_passes_leaves_the_image_alone():
     assert np.array_equal(plain, with_passes)
 
 
+def mist_reference(distance, start, depth, falloff):
+    return np.clip((distance - start) / depth, 0.0, 1.0) ** falloff
+
+
+@pytest.mark.parametrize("falloff", [2.0, 1.0, 0.5])
+def test_mist_is_blenders_factor_of_the_distance(falloff):
+    # Perspective: the distance from the camera (at the origin), not the depth; each pixel's mean over
+    # its samples, compared with the pixel centre's value. Within a pixel the distance changes by at most
+    # 3.6 x 0.08 (half a pixel at the square's edge), so the mean of a smooth factor differs from the centre's
+    # by the second-order term: below 2e-3 here (the inverse quadratic's sqrt is the steepest, away from 0).
+    start, depth = 2.0, 4.0
+    session = render(data_passes=["mist"], mist_start=start, mist_depth=depth, mist_falloff=falloff)
+    mist = session.data_pass("mist")[..., 0]
+    half = 3.0 * np.tan(0.6)
+    centres = (np.arange(SIZE) + 0.5) / SIZE * 2 * half - half
+    x, y = np.meshgrid(centres, -centres)
+    expected = mist_reference(np.sqrt(x * x + y * y + 9.0), start, depth, falloff)
+    inside = slice(12, 20)
+    assert np.abs(mist[inside, inside] - expected[inside, inside]).max() < 2e-3
+    assert np.all(mist[[0, 0, -1, -1], [0, -1, 0, -1]] == 1.0)  # the world: fully in the mist
+
+
+def test_mist_of_an_orthographic_camera_is_along_the_view_axis():
+    scene, camera = square_scene()
+    camera.projection, camera.ortho_scale = "orthographic", 1.0  # the square fills the image at depth 3
+    session = core.RenderSession(scene, camera, make_settings(samples=4, data_passes=["mist"], mist_start=1.0,
+                                                              mist_depth=4.0, mist_falloff=2.0))
+    session.start()
+    session.wait()
+    np.testing.assert_allclose(session.data_pass("mist"), 0.25, rtol=1e-5)  # ((3 - 1) / 4)^2 everywhere
+
+
+def test_mist_settings_are_checked():
+    for field, value in (("mist_depth", -1.0), ("mist_falloff", 0.0), ("mist_start", float("nan"))):
+        with pytest.raises(ValueError, match=field):
+            core.RenderSession(*square_scene(), make_settings(**{field: value}))
+
+
 def test_passes_are_the_same_on_any_thread_count():
     one, two = render(threads=1, data_passes=sorted(core.DATA_PASSES)), render(threads=2,
                                                                                data_passes=sorted(core.DATA_PASSES))

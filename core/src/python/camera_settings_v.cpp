@@ -83,6 +83,10 @@ void bind_camera_and_settings(nb::module_& m) {
         .def_rw("transparent_background", &RenderSettings::transparent_background)
         .def_rw("record_rays", &RenderSettings::record_rays)
         .def_rw("time_limit", &RenderSettings::time_limit, "Seconds; 0 = no limit.")
+        .def_rw("mist_start", &RenderSettings::mist_start, "Mist pass: distance from the camera where it starts.")
+        .def_rw("mist_depth", &RenderSettings::mist_depth, "Mist pass: distance over which it rises from 0 to 1.")
+        .def_rw("mist_falloff", &RenderSettings::mist_falloff,
+                "Mist pass: falloff exponent (2 quadratic, 1 linear, 0.5 inverse quadratic, as Blender's menu).")
         .def_rw("max_pass_samples", &RenderSettings::max_pass_samples,
                 "Largest pass in samples per pixel (passes grow 1, 1, 2, 4, ... up to it).")
         .def_rw("window_width", &RenderSettings::window_width)

@@ -251,8 +251,9 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
             layer = result.layers[0]
             pass_images = {}  # Blender pass name -> core image (H, W, channels), for scripts (last_render)
             for render_pass in passes.enabled(depsgraph.view_layer):
-                pass_image = pass_images[render_pass.name] = session.data_pass(render_pass.core)
-                self._fill(layer.passes[render_pass.name], passes.to_blender_pixels(pass_image))
+                name = passes.pass_name(render_pass)
+                pass_image = pass_images[name] = session.data_pass(render_pass.core)
+                self._fill(layer.passes[name], passes.to_blender_pixels(pass_image))
             # Into every EXR header Blender writes of this frame: what `build.py merge` weights chunks of a
             # farm render by and checks they belong together (farm.py). The frame's result, not the tile's.
             header = farm.header_fields(values, image_samples, farm.scene_digest(exported), VERSION)

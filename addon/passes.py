@@ -16,6 +16,18 @@ class RenderPass:
     kind: str        # register_pass type: 'VALUE' | 'VECTOR' | 'COLOR'
     toggle: str      # the view layer property that turns it on ("adrrs." for ours)
     group: str = "Data"  # the heading its toggle stands under in the Passes panel
+    legacy_name: str = ""  # Blender's name before 5.0, where it differed (Cycles' short names)
+
+    def blender_name(self, version) -> str:
+        """The pass's name in the Blender of this version (bpy.app.version)."""
+        return self.legacy_name if self.legacy_name and tuple(version) < (5, 0, 0) else self.name
+
+
+def _light_passes(kind: str, short: str) -> tuple:
+    """Direct, Indirect and Color of one kind of scattering, as Cycles names and toggles them."""
+    return tuple(RenderPass(f"{kind.lower()}_{part.lower()}", f"{kind} {part}", "RGB", "COLOR",
+                            f"use_pass_{kind.lower()}_{part.lower()}", kind, short + suffix)
+                 for part, suffix in (("Direct", "Dir"), ("Indirect", "Ind"), ("Color", "Col")))
 
 
 _VIEWS = "adrrs.use_pass_adrrs_views"
@@ -27,6 +39,13 @@ PASSES = (
     RenderPass("position", "Position", "XYZ", "VECTOR", "use_pass_position"),
     RenderPass("denoising_normal", "Denoising Normal", "XYZ", "VECTOR", "adrrs.use_pass_denoising_data"),
     RenderPass("denoising_albedo", "Denoising Albedo", "RGB", "COLOR", "adrrs.use_pass_denoising_data"),
+    # Light (core/src/data_passes.h): Combined = the Colors x (Direct + Indirect), plus Emission and
+    # Environment (which stays in its pass when the film is transparent, as in Cycles).
+    *_light_passes("Diffuse", "Diff"),
+    *_light_passes("Glossy", "Gloss"),
+    *_light_passes("Transmission", "Trans"),
+    RenderPass("emission", "Emission", "RGB", "COLOR", "use_pass_emit", "Other", "Emit"),
+    RenderPass("environment", "Environment", "RGB", "COLOR", "use_pass_environment", "Other", "Env"),
     # What ADRRS decided (data_passes.h): none of Cycles' passes, so our names.
     RenderPass("adrrs_adjoint", "ADRRS Adjoint", "RGB", "COLOR", _VIEWS, "ADRRS"),
     RenderPass("adrrs_pixel_estimate", "ADRRS Pixel Estimate", "X", "VALUE", _VIEWS, "ADRRS"),
@@ -67,11 +86,17 @@ def mist_settings(scene) -> dict:
             "mist_falloff": MIST_FALLOFF[mist.falloff]}
 
 
+def pass_name(render_pass: RenderPass) -> str:
+    """The pass's name in the running Blender."""
+    import bpy
+    return render_pass.blender_name(bpy.app.version)
+
+
 def register(engine, scene, view_layer) -> None:
     """RenderEngine.update_render_passes: the passes our results carry (the compositor's sockets)."""
     engine.register_pass(scene, view_layer, "Combined", 4, "RGBA", "COLOR")
     for p in enabled(view_layer):
-        engine.register_pass(scene, view_layer, p.name, len(p.channel_ids), p.channel_ids, p.kind)
+        engine.register_pass(scene, view_layer, pass_name(p), len(p.channel_ids), p.channel_ids, p.kind)
     if scene.adrrs.use_denoising:
         engine.register_pass(scene, view_layer, NOISY_IMAGE, 4, "RGBA", "COLOR")
 

@@ -140,7 +140,9 @@ class ADRRS_PT_passes(ADRRSPanel, bpy.types.Panel):
 # The labels Cycles' Passes panel gives these toggles (and ours, beside them).
 PASS_LABELS = {"use_pass_z": "Z", "use_pass_mist": "Mist", "use_pass_normal": "Normal",
                "use_pass_position": "Position", "use_pass_denoising_data": "Denoising Data",
-               "use_pass_adrrs_views": "Views"}
+               "use_pass_emit": "Emission", "use_pass_environment": "Environment", "use_pass_adrrs_views": "Views",
+               **{f"use_pass_{kind}_{part}": part.title() for kind in ("diffuse", "glossy", "transmission")
+                  for part in ("direct", "indirect", "color")}}
 
 
 classes = (ADRRS_PT_sampling, ADRRS_PT_roulette, ADRRS_PT_cache, ADRRS_PT_advanced, ADRRS_PT_film,

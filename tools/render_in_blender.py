@@ -170,7 +170,10 @@ def main(argv) -> int:
     attributes = {"adrrs_settings": json.dumps(last["settings"]), "adrrs_stats": json.dumps(last["stats"]),
                   "adrrs_blender": bpy.app.version_string, **last["header"]}
     # The passes asked for: name -> (channel letters, (H, W, channels)), as Blender lays them out.
-    layers = {PASSES[n].name: (PASSES[n].channel_ids, last["passes"][PASSES[n].name]) for n in args.passes}
+    layers = {}
+    for n in args.passes:
+        name = _passes.pass_name(PASSES[n])
+        layers[name] = (PASSES[n].channel_ids, last["passes"][name])
     try:
         from tools.render_outputs import write_outputs
         write_outputs(out, last["image"], attributes, layers, noisy=last["noisy_image"])

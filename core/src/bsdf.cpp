@@ -370,6 +370,44 @@ Color Bsdf::eval(Vec3 wi_world, float& pdf) const {
     return f;
 }
 
+void Bsdf::eval_by_kind(Vec3 wi_world, Color out[kScatterKinds]) const {
+    for (int k = 0; k < kScatterKinds; ++k) out[k] = Color(0.f);
+    const Vec3 wi = frame_.to_local(wi_world);
+    const bool transmitted = dot(wi, ng_local_) < 0.f;
+    for (int i = 0; i < n_; ++i) {
+        const Lobe& l = lobes()[i];
+        if (l.delta) continue;
+        float p = 0.f;
+        const bool diffuse = l.kind == LobeKind::Diffuse || l.kind == LobeKind::DisneyDiffuse;
+        const ScatterKind kind = diffuse       ? ScatterKind::Diffuse
+                                 : transmitted ? ScatterKind::Transmission
+                                               : ScatterKind::Glossy;
+        out[int(kind)] += eval_lobe(l, wo_, wi, transmitted, p);
+    }
+}
+
+void Bsdf::colours_by_kind(Color out[kScatterKinds]) const {
+    for (int k = 0; k < kScatterKinds; ++k) out[k] = Color(0.f);
+    for (int i = 0; i < n_; ++i) {
+        const Lobe& l = lobes()[i];
+        switch (l.kind) {
+            case LobeKind::Diffuse:
+            case LobeKind::DisneyDiffuse:
+                out[int(ScatterKind::Diffuse)] += l.weight;
+                break;
+            case LobeKind::Reflection:
+                out[int(ScatterKind::Glossy)] += l.weight * l.reflect_tint;
+                break;
+            case LobeKind::Glass: {
+                const GlassSplit g = glass_split(l, wo_.z);
+                out[int(ScatterKind::Glossy)] += l.weight * g.r;
+                out[int(ScatterKind::Transmission)] += l.weight * g.t;
+                break;
+            }
+        }
+    }
+}
+
 BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
     BsdfSample out;
     if (n_ == 0 || wo_.z <= 0.f) return out;

@@ -24,6 +24,10 @@ namespace adrrs {
 
 class Texture;
 
+// The kinds of scattering Blender's light passes separate (Diffuse, Glossy, Transmission).
+enum class ScatterKind : uint8_t { Diffuse, Glossy, Transmission };
+constexpr int kScatterKinds = 3;
+
 enum class ClosureType : uint8_t {
     Diffuse,  // Lambertian: color / pi
     Glossy,  // GGX reflection, color x single-scattering GGX (no Fresnel), as Blender's Glossy BSDF
@@ -77,6 +81,11 @@ public:
 
     // f |cos(wi)| summed over non-delta lobes, and the mixture pdf of sampling wi.
     Color eval(Vec3 wi, float& pdf) const;
+    // The same f |cos(wi)| by ScatterKind: diffuse lobes, reflection (glass's too), glass's refraction.
+    void eval_by_kind(Vec3 wi, Color out[kScatterKinds]) const;
+    // The colour weights by ScatterKind (what Blender's Diffuse/Glossy/Transmission Color passes hold):
+    // each lobe's closure weight x colour, a glass lobe's split by its Fresnel reflectance seen from wo.
+    void colours_by_kind(Color out[kScatterKinds]) const;
     BsdfSample sample(float u_lobe, float u1, float u2) const;
 
     bool empty() const { return n_ == 0; }

@@ -31,27 +31,42 @@ enum class PassSource : uint8_t {
     SampleMean,  // a mean over the pixel's samples
     Decisions,  // from the pixel's decision tallies (DecisionTally)
     Session,  // what the session decided with, read at the end (adjoint, pixel estimate)
+    LightOverColour,  // a light pass: the mean of light x colour over the mean of its colour pass (Cycles')
 };
 
 // Every data pass, once: X(identifier, name (Python, messages), channels, source).
-#define ADRRS_DATA_PASSES(X)                                            \
-    X(Depth, "depth", 1, Centre)                                        \
-    X(Position, "position", 3, Centre)                                  \
-    X(Normal, "normal", 3, SampleMean)                                  \
-    X(DenoisingAlbedo, "denoising_albedo", 3, SampleMean)               \
-    X(DenoisingNormal, "denoising_normal", 3, SampleMean)               \
-    /* 0 before the mist starts, 1 beyond it and for the background */  \
-    X(Mist, "mist", 1, SampleMean)                                      \
-    /* the cache's L_r at the centre ray's hit (0: no hit, no cache) */ \
-    X(AdrrsAdjoint, "adrrs_adjoint", 3, Session)                        \
-    X(AdrrsPixelEstimate, "adrrs_pixel_estimate", 1, Session)           \
-    /* mean of max(1, q) over learned decisions (1: none) */            \
-    X(AdrrsSplitFactor, "adrrs_split_factor", 1, Decisions)             \
-    /* mean of min(1, q) over learned decisions (1: none) */            \
-    X(AdrrsSurvival, "adrrs_survival", 1, Decisions)                    \
-    /* mean paths per camera sample's tree */                           \
-    X(AdrrsTreeSize, "adrrs_tree_size", 1, Decisions)                   \
-    /* fallbacks / (learned decisions + fallbacks) (0: none) */         \
+#define ADRRS_DATA_PASSES(X)                                               \
+    X(Depth, "depth", 1, Centre)                                           \
+    X(Position, "position", 3, Centre)                                     \
+    X(Normal, "normal", 3, SampleMean)                                     \
+    X(DenoisingAlbedo, "denoising_albedo", 3, SampleMean)                  \
+    X(DenoisingNormal, "denoising_normal", 3, SampleMean)                  \
+    /* 0 before the mist starts, 1 beyond it and for the background */     \
+    X(Mist, "mist", 1, SampleMean)                                         \
+    /* Light passes: by the kind of lobe light left the first hit by,   */ \
+    /* after one bounce (direct) or more (indirect), over the colour.  */  \
+    X(DiffuseDirect, "diffuse_direct", 3, LightOverColour)                 \
+    X(DiffuseIndirect, "diffuse_indirect", 3, LightOverColour)             \
+    X(DiffuseColor, "diffuse_color", 3, SampleMean)                        \
+    X(GlossyDirect, "glossy_direct", 3, LightOverColour)                   \
+    X(GlossyIndirect, "glossy_indirect", 3, LightOverColour)               \
+    X(GlossyColor, "glossy_color", 3, SampleMean)                          \
+    X(TransmissionDirect, "transmission_direct", 3, LightOverColour)       \
+    X(TransmissionIndirect, "transmission_indirect", 3, LightOverColour)   \
+    X(TransmissionColor, "transmission_color", 3, SampleMean)              \
+    /* emitters and the world the camera sees directly */                  \
+    X(Emission, "emission", 3, SampleMean)                                 \
+    X(Environment, "environment", 3, SampleMean)                           \
+    /* the cache's L_r at the centre ray's hit (0: no hit, no cache) */    \
+    X(AdrrsAdjoint, "adrrs_adjoint", 3, Session)                           \
+    X(AdrrsPixelEstimate, "adrrs_pixel_estimate", 1, Session)              \
+    /* mean of max(1, q) over learned decisions (1: none) */               \
+    X(AdrrsSplitFactor, "adrrs_split_factor", 1, Decisions)                \
+    /* mean of min(1, q) over learned decisions (1: none) */               \
+    X(AdrrsSurvival, "adrrs_survival", 1, Decisions)                       \
+    /* mean paths per camera sample's tree */                              \
+    X(AdrrsTreeSize, "adrrs_tree_size", 1, Decisions)                      \
+    /* fallbacks / (learned decisions + fallbacks) (0: none) */            \
     X(AdrrsFallbacks, "adrrs_fallbacks", 1, Decisions)
 
 enum class DataPass : uint8_t {
@@ -108,6 +123,18 @@ struct MistFactor {
     }
 };
 
+// One camera sample's radiance split as Blender's light passes split it (filled by the tracer when a
+// SampleContext asks): by the kind of lobe (Diffuse, Glossy, Transmission: bsdf.h's ScatterKind order) the
+// light left the first hit by, after one bounce or more; plus what the camera ray met itself. The parts
+// add up to the sample's radiance (the environment only when the film is not transparent).
+struct LightSplit {
+    static constexpr int kKinds = 3;
+    Color emission{0.f}, environment{0.f};
+    Color direct[kKinds], indirect[kKinds];  // light x colour
+    Color colour[kKinds];  // the first hit's colour weights
+    Color second_emitted{0.f};  // the tracer's note: what the second vertex emitted (its direct part)
+};
+
 // What one camera sample's learned decisions were (filled by the tracer when a SampleContext asks).
 struct DecisionTally {
     float decisions = 0.f;  // learned decisions (the window's or EARS's)
@@ -126,17 +153,25 @@ struct DecisionTally {
 class DataPassFilm {
 public:
     DataPassFilm(uint32_t width, uint32_t height, uint32_t enabled)
-        : width_(width), height_(height), enabled_(enabled) {
+        : width_(width), height_(height), enabled_(enabled), stored_(enabled) {
+        for (int p = 0; p < kDataPassCount; ++p)  // a light pass is divided by its colour pass: keep both
+            if ((enabled_ & (1u << p)) && kDataPassSource[p] == PassSource::LightOverColour)
+                stored_ |= data_pass_bit(colour_of(DataPass(p)));
         int at = 0;
         for (int p = 0; p < kDataPassCount; ++p) {
             offset_[p] = at;
-            if (!(enabled_ & (1u << p))) continue;
+            if (!(stored_ & (1u << p))) continue;
             switch (kDataPassSource[p]) {
                 case PassSource::Centre:
                     wants_centre_ = true;
                     at += kDataPassChannels[p];
                     break;
+                case PassSource::LightOverColour:
+                    wants_light_ = true;
+                    at += kDataPassChannels[p];
+                    break;
                 case PassSource::SampleMean:
+                    (is_light_part(DataPass(p)) ? wants_light_ : wants_primary_) = true;
                     at += kDataPassChannels[p];
                     break;
                 case PassSource::Decisions:
@@ -155,11 +190,13 @@ public:
     }
     bool has(DataPass p) const { return enabled_ & data_pass_bit(p); }
     // Whether any pass needs what the samples' camera rays hit (a PrimaryHit per sample).
-    bool wants_primary() const { return stride_ > (wants_decisions_ ? kTallyChannels : 0); }
+    bool wants_primary() const { return wants_primary_; }
     // Whether any pass needs the ray through the pixel centre (depth, position).
     bool wants_centre() const { return wants_centre_; }
     // Whether any pass needs the samples' decisions (a DecisionTally per sample).
     bool wants_decisions() const { return wants_decisions_; }
+    // Whether any pass needs the samples' light split (a LightSplit per sample).
+    bool wants_light() const { return wants_light_; }
 
     // What the ray through the pixel centre hit; depth along the camera's view axis.
     void set_centre(uint32_t x, uint32_t y, const PrimaryHit& h, float depth) {
@@ -179,6 +216,25 @@ public:
         put(x, y, DataPass::DenoisingAlbedo, albedo, true);
         put(x, y, DataPass::DenoisingNormal, camera, true);
         put(x, y, DataPass::Mist, &mist, true);
+    }
+
+    // One sample's light, split.
+    void add(uint32_t x, uint32_t y, const LightSplit& l) {
+        auto put_colour = [&](DataPass p, Color c) {
+            const float v[3] = {c.r, c.g, c.b};
+            put(x, y, p, v, true);
+        };
+        put_colour(DataPass::Emission, l.emission);
+        put_colour(DataPass::Environment, l.environment);
+        const DataPass direct[] = {DataPass::DiffuseDirect, DataPass::GlossyDirect, DataPass::TransmissionDirect};
+        const DataPass indirect[] = {DataPass::DiffuseIndirect, DataPass::GlossyIndirect,
+                                     DataPass::TransmissionIndirect};
+        const DataPass colour[] = {DataPass::DiffuseColor, DataPass::GlossyColor, DataPass::TransmissionColor};
+        for (int k = 0; k < LightSplit::kKinds; ++k) {
+            put_colour(direct[k], l.direct[k]);
+            put_colour(indirect[k], l.indirect[k]);
+            put_colour(colour[k], l.colour[k]);
+        }
     }
 
     // One sample's decisions, and the paths its tree grew to.
@@ -203,6 +259,16 @@ public:
                 out[i] = decision_view(p, px + tally_at_, samples[i]);
                 continue;
             }
+            if (source == PassSource::LightOverColour) {
+                // Cycles' division: a channel whose colour is 0 holds 0.
+                const int colour = offset_[int(colour_of(p))];
+                for (int c = 0; c < n; ++c) {
+                    const float light = px[offset_[int(p)] + c].load(std::memory_order_relaxed);
+                    const float weight = px[colour + c].load(std::memory_order_relaxed);
+                    out[i * n + c] = weight != 0.f ? light / weight : 0.f;
+                }
+                continue;
+            }
             for (int c = 0; c < n; ++c) {
                 const float v = px[offset_[int(p)] + c].load(std::memory_order_relaxed);
                 out[i * n + c] = source == PassSource::Centre ? v : (samples[i] ? v / float(samples[i]) : 0.f);
@@ -210,8 +276,31 @@ public:
         }
     }
 
+    // The colour pass a light pass is divided by.
+    static DataPass colour_of(DataPass p) {
+        switch (p) {
+            case DataPass::DiffuseDirect:
+            case DataPass::DiffuseIndirect:
+                return DataPass::DiffuseColor;
+            case DataPass::GlossyDirect:
+            case DataPass::GlossyIndirect:
+                return DataPass::GlossyColor;
+            case DataPass::TransmissionDirect:
+            case DataPass::TransmissionIndirect:
+                return DataPass::TransmissionColor;
+            default:
+                throw std::logic_error("not a light pass");
+        }
+    }
+
 private:
-    static constexpr int kTallyChannels = 5;  // DecisionTally's four sums, then the tree sizes' sum
+    static constexpr int kTallyChannels = 5;
+
+    // The passes filled from a LightSplit besides the light-over-colour ones.
+    static bool is_light_part(DataPass p) {
+        return p == DataPass::DiffuseColor || p == DataPass::GlossyColor || p == DataPass::TransmissionColor ||
+               p == DataPass::Emission || p == DataPass::Environment;
+    }  // DecisionTally's four sums, then the tree sizes' sum
 
     static float decision_view(DataPass p, const std::atomic<float>* t, uint32_t samples) {
         auto at = [&](int c) { return t[c].load(std::memory_order_relaxed); };
@@ -231,16 +320,16 @@ private:
     }
 
     void put(uint32_t x, uint32_t y, DataPass p, const float* v, bool accumulate) {
-        if (!has(p)) return;
+        if (!(stored_ & data_pass_bit(p))) return;
         std::atomic<float>* out = &values_[(size_t(y) * width_ + x) * stride_ + offset_[int(p)]];
         for (int c = 0; c < kDataPassChannels[int(p)]; ++c)
             out[c].store((accumulate ? out[c].load(std::memory_order_relaxed) : 0.f) + v[c], std::memory_order_relaxed);
     }
 
-    uint32_t width_, height_, enabled_;
+    uint32_t width_, height_, enabled_, stored_;  // stored_: enabled_ and the colours light passes divide by
     int offset_[kDataPassCount] = {};
     int stride_ = 0, tally_at_ = 0;
-    bool wants_centre_ = false, wants_decisions_ = false;
+    bool wants_centre_ = false, wants_primary_ = false, wants_decisions_ = false, wants_light_ = false;
     std::unique_ptr<std::atomic<float>[]> values_;
 };
 

@@ -68,15 +68,15 @@ Vec3 leave(const SurfaceHit& s, Vec3 wi) {
 }  // namespace
 
 Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, Rng& rng,
-                             PathCounters& c) const {
+                             PathCounters& c, Vec3& wi) const {
     float pmf = 0.f;
     const float u_pick = rng.uniform();
     const float u1 = rng.uniform(), u2 = rng.uniform();
     const size_t pick = scene_.light_distribution().sample(u_pick, pmf);
     if (!(pmf > 0.f)) return Color(0.f);
-    if (pick == scene_.environment_light()) return environment_event(s, bsdf, density, pmf, u1, u2, c);
+    if (pick == scene_.environment_light()) return environment_event(s, bsdf, density, pmf, u1, u2, c, wi);
     if (pick >= scene_.emitters().size())
-        return lamp_event(s, bsdf, density, scene_.lamps()[pick - scene_.emitters().size()], pmf, u1, u2, c);
+        return lamp_event(s, bsdf, density, scene_.lamps()[pick - scene_.emitters().size()], pmf, u1, u2, c, wi);
     const Emitter& e = scene_.emitters()[pick];
     float b1, b2;
     sample_uniform_triangle(u1, u2, b1, b2);
@@ -85,7 +85,7 @@ Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, const Scatte
     const Vec3 to_light = pl - s.p;
     const float dist2 = dot(to_light, to_light);
     if (!(dist2 > 0.f)) return Color(0.f);
-    const Vec3 wi = to_light / std::sqrt(dist2);
+    wi = to_light / std::sqrt(dist2);
     const float cos_light = std::fabs(dot(e.normal, wi));
     if (cos_light <= 0.f) return Color(0.f);
     float pdf_bsdf = 0.f;
@@ -106,9 +106,10 @@ Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, const Scatte
 // Lamps with a size are also hit by BSDF rays (lamps_along): MIS between the two; delta lamps (and the
 // inside of a sphere lamp, which BSDF rays do not see) are NEE's alone.
 Color PathTracer::lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, const Lamp& lamp,
-                             float pmf, float u1, float u2, PathCounters& c) const {
+                             float pmf, float u1, float u2, PathCounters& c, Vec3& wi) const {
     const LampSample ls = sample_lamp(lamp, s.p, s.ns, u1, u2);
     if (!ls.valid()) return Color(0.f);
+    wi = ls.wi;
     float pdf_bsdf = 0.f;
     const Color f = bsdf.eval(ls.wi, pdf_bsdf);
     const Color unweighted = f * ls.value * (1.f / pmf);
@@ -124,8 +125,7 @@ Color PathTracer::lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const Scatte
 
 // The environment map is sampled by next-event estimation and reached by BSDF rays: MIS between them.
 Color PathTracer::environment_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, float pmf,
-                                    float u1, float u2, PathCounters& c) const {
-    Vec3 wi;
+                                    float u1, float u2, PathCounters& c, Vec3& wi) const {
     Color li;
     float pdf_env = 0.f;
     if (!scene_.environment()->sample(u1, u2, wi, li, pdf_env)) return Color(0.f);
@@ -149,6 +149,26 @@ Color PathTracer::lamps_along(const Vertex& v, float tmax) const {
         sum += h.radiance * w;
     }
     return sum;
+}
+
+void PathTracer::split_first_bounce(const Bsdf& bsdf, Vec3 wi, bool delta, bool transmitted, Color direct,
+                                    Color indirect, LightSplit& out) const {
+    if (delta) {  // a mirror or smooth glass: one lobe's, and never diffuse
+        const int k = int(transmitted ? ScatterKind::Transmission : ScatterKind::Glossy);
+        out.direct[k] += direct;
+        out.indirect[k] += indirect;
+        return;
+    }
+    // Each kind's share of f cos at wi, per channel (Cycles' pass weights): the shares sum to one.
+    Color parts[kScatterKinds];
+    bsdf.eval_by_kind(wi, parts);
+    const Color total = parts[0] + parts[1] + parts[2];
+    for (int k = 0; k < kScatterKinds; ++k) {
+        Color share;
+        for (int ch = 0; ch < 3; ++ch) share[ch] = total[ch] != 0.f ? parts[k][ch] / total[ch] : 0.f;
+        out.direct[k] += share * direct;
+        out.indirect[k] += share * indirect;
+    }
 }
 
 // ---- Roulette and splitting -----------------------------------------------------------------------
@@ -283,6 +303,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     };
     if (!found) {
         if (v.depth == 0 && adj.primary) *adj.primary = PrimaryHit{};
+        if (v.depth == 0 && adj.light) adj.light->environment = scene_.world(v.dir);  // also when transparent
         if (v.depth == 0 && settings_.transparent_background) return Color(0.f);
         // A constant background is reached by BSDF sampling only (cosine sampling is already ideal for it
         // on diffuse surfaces), so its MIS weight is 1; an environment map is also sampled by NEE.
@@ -291,6 +312,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         if (env && v.depth > 0 && !v.specular)
             le = le * power_heuristic(v.bsdf_pdf, scene_.environment_pick() * env->pdf(v.dir));
         if (v.depth == 0 && adj.primary) adj.primary->albedo = clamp_unit(le);
+        if (v.depth == 1 && adj.light) adj.light->second_emitted = le + lamps;
         tally(le + lamps);
         return le + lamps;
     }
@@ -314,11 +336,14 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         }
         out += m.emission * w;
     }
+    if (adj.light && v.depth <= 1) (v.depth == 0 ? adj.light->emission : adj.light->second_emitted) = out;
     tally(out);
     if (v.depth >= settings_.max_depth || !m.reflects()) return out;
     const Bsdf bsdf(m.closures, scene_.textures(), s.u, s.v, s.ns, s.ng, -v.dir, s.front);
     if (v.depth == 0 && adj.primary && !bsdf.empty()) adj.primary->albedo = clamp_unit(bsdf.albedo_estimate());
     if (bsdf.empty()) return out;
+    LightSplit* const split = v.depth == 0 ? adj.light : nullptr;  // light passes split at the first hit
+    if (split) bsdf.colours_by_kind(split->colour);
 
     // Path guiding at vertices whose every lobe has a density (a delta lobe has none to mix with).
     const bool learns_guiding = adj.guide_records && bsdf.no_delta();
@@ -340,10 +365,12 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
 
     // ---- Emitter sampling (delta lobes cannot be reached by it) ----
     if (scene_.has_lights() && bsdf.has_non_delta()) {
-        const Color direct = next_event(s, bsdf, density, rng, c);
+        Vec3 light_dir;
+        const Color direct = next_event(s, bsdf, density, rng, c, light_dir);
         const double e = double((v.weight * direct).mean());
         if (std::isfinite(e)) (v.depth == 0 ? c.direct_light : c.indirect_light) += e;
         out += direct;
+        if (split && !direct.is_zero()) split_first_bounce(bsdf, light_dir, false, false, direct, Color(0.f), *split);
     }
 
     // ---- Continuation: roulette / splitting, then one BSDF sample per copy ----
@@ -410,8 +437,15 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
                          : bs.diffuse   ? kInstanceDiffuseHidden
                                         : kInstanceGlossyHidden;
         const uint64_t rays_before = c.rays;
+        if (split) split->second_emitted = Color(0.f);
         const Color incident = radiance(next, rng, c, adj);
         continuation += bs.weight * incident;
+        if (split) {
+            // The second vertex's own emission came after one bounce, the rest of it after more.
+            const Color direct = split->second_emitted;
+            split_first_bounce(bsdf, bs.wi, bs.delta, bs.transmitted, bs.weight * direct / q,
+                               bs.weight * (incident + direct * -1.f) / q, *split);
+        }
         if (records_copies) adj.records->push_back({where, bs.weight * incident, float(c.rays - rays_before)});
         if (learns_guiding) {
             GuidingRecord r{s.p, bs.wi, incident.mean(), bs.pdf, side};
@@ -455,10 +489,12 @@ PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters
     v.dir = camera_ray.dir;
     v.tnear = camera_ray.tnear;
     v.tfar = camera_ray.tfar;
+    if (adj.light) *adj.light = LightSplit{};
     const Color L = radiance(v, rng, c, adj);
     out.alpha = adj.holdout ? 0.f : (adj.camera_ray_hit || !settings_.transparent_background) ? 1.f : 0.f;
     if (!L.is_finite()) {
         ++c.nonfinite_samples;
+        if (adj.light) *adj.light = LightSplit{};  // the discarded sample's parts go with it
         out.radiance = Color(0.f);
         return out;
     }

@@ -151,6 +151,7 @@ struct SampleContext {
     bool holdout = false;  // set by the tracer: the camera ray hit a holdout instance
     PrimaryHit* primary = nullptr;  // data passes: filled with what the camera ray hit (null: not asked)
     DecisionTally* decisions = nullptr;  // ADRRS views: added to at every decision (null: not asked)
+    LightSplit* light = nullptr;  // light passes: this sample's radiance split (null: not asked)
 };
 
 struct PathSample {
@@ -181,13 +182,17 @@ private:
     // ray they hide from would still meet their light through light sampling).
     bool intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c, uint8_t hidden_by) const;
     bool occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters& c) const;
-    Color next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, Rng& rng,
-                     PathCounters& c) const;
+    // wi: the direction towards the light point it sampled (light passes split its value by it).
+    Color next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, Rng& rng, PathCounters& c,
+                     Vec3& wi) const;
     Color environment_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, float pmf, float u1,
-                            float u2, PathCounters& c) const;
+                            float u2, PathCounters& c, Vec3& wi) const;
     Color lamps_along(const Vertex& v, float tmax) const;
     Color lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, const Lamp& lamp, float pmf,
-                     float u1, float u2, PathCounters& c) const;
+                     float u1, float u2, PathCounters& c, Vec3& wi) const;
+    // Light passes: adds `value`, light that left the first hit towards wi, to the split by lobe kind.
+    void split_first_bounce(const Bsdf& bsdf, Vec3 wi, bool delta, bool transmitted, Color direct, Color indirect,
+                            LightSplit& out) const;
 
     const CompiledScene& scene_;
     const RenderSettings& settings_;

@@ -450,6 +450,8 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
     const MistFactor mist{settings_.mist_start, settings_.mist_depth, settings_.mist_falloff};
     DecisionTally decisions;
     if (data_film_.wants_decisions()) ctx.decisions = &decisions;
+    LightSplit light;
+    if (data_film_.wants_light()) ctx.light = &light;
     for (uint32_t tile = next_tile.fetch_add(1); tile < tiles; tile = next_tile.fetch_add(1)) {
         ctx.records = (training && cache_) ? &tile_records_[tile] : nullptr;
         ctx.guide_records = (guiding_ && guide_learning_) ? &tile_guide_records_[tile] : nullptr;
@@ -482,6 +484,7 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
                         data_film_.add(x, y, primary, camera_.to_camera_forward(primary.normal),
                                        mist(primary.hit, camera_.distance(primary.position)));
                     if (ctx.decisions) data_film_.add(x, y, decisions, ctx.tree_paths);
+                    if (ctx.light) data_film_.add(x, y, light);
                     if (image_.collecting())
                         image_.add(size_t(y) * w + x, double(ps.radiance.mean()), double(counters.rays - rays_before));
                 }

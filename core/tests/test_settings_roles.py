@@ -19,7 +19,8 @@ CHANGED = {"samples": 12, "seed": 9, "sample_offset": 64, "max_depth": 7, "roule
            "training_fraction": 0.5, "pixel_estimate_radius": 2, "pixel_estimate_floor": 0.1,
            "min_indirect_share": 0.5, "cache_poison": "scale", "cache_poison_scale": 3.0,
            "window_width": 9.0, "min_survival": 0.1, "max_split": 4.0, "max_tree_copies": 10, "threads": 1,
-           "record_rays": 10, "data_passes": ["depth"], "mist_start": 1.0, "mist_depth": 2.0, "mist_falloff": 1.0, "guiding": True, "guiding_fraction": 0.3,
+           "record_rays": 10, "data_passes": ["depth"], "mist_start": 1.0, "mist_depth": 2.0, "mist_falloff": 1.0,
+           "guiding": True, "guiding_fraction": 0.3,
            "guiding_learn_fraction": 0.25,
            "guiding_poison": True, "guiding_adjoint": True}
 

@@ -37,6 +37,17 @@ class ADRRSRenderSettings(bpy.types.PropertyGroup):
         name="Denoise", default=False,
         description="Denoise the final render with Intel Open Image Denoise, guided by the albedo and normal "
                     "of what the camera sees; the noisy image stays available as the Noisy Image pass")
+    use_adaptive_sampling: BoolProperty(
+        name="Noise Threshold", default=False,
+        description="Adaptive sampling: pixels whose noise is below the threshold stop receiving samples, so "
+                    "the time goes where the image is still noisy (off by default: then every pixel gets all "
+                    "its samples and the render is the unbiased estimate; on, it is very slightly biased)")
+    adaptive_threshold: FloatProperty(
+        name="Noise Threshold", default=0.01, min=0.0001, max=1.0, soft_min=0.001, soft_max=0.1, precision=4,
+        description="Noise level at which a pixel stops (Cycles' Noise Threshold: lower is cleaner and slower)")
+    adaptive_min_samples: IntProperty(
+        name="Min Samples", default=0, min=0, max=1 << 24, soft_max=4096,
+        description="Samples every pixel gets before it may stop (0 = automatic, from the threshold)")
     time_limit: FloatProperty(
         name="Time Limit", default=0.0, min=0.0, soft_max=3600.0, subtype="TIME_ABSOLUTE", unit="TIME_ABSOLUTE",
         description="Stop rendering after this many seconds (0 = no limit); training counts in the time")
@@ -110,6 +121,8 @@ def core_settings_values(props, render) -> dict:
     threads = render.threads if render.threads_mode == "FIXED" else 0
     return {
         "samples": int(props.samples),
+        "adaptive_threshold": float(props.adaptive_threshold) if props.use_adaptive_sampling else 0.0,
+        "adaptive_min_samples": int(props.adaptive_min_samples),
         "time_limit": float(props.time_limit),
         "max_depth": int(props.max_depth),
         "roulette": props.rr_mode.lower(),

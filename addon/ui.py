@@ -38,6 +38,15 @@ class ADRRS_PT_sampling(ADRRSPanel, bpy.types.Panel):
         col = layout.column(align=True)  # "Render" and "Viewport" samples, as Cycles 2.8x labelled them
         col.prop(props, "samples", text="Render")
         col.prop(props, "viewport_samples", text="Viewport")
+        # Cycles' layout: the checkbox as the heading of its threshold, Min Samples below it.
+        row = layout.row(heading="Noise Threshold")
+        row.prop(props, "use_adaptive_sampling", text="")
+        sub = row.row()
+        sub.active = props.use_adaptive_sampling
+        sub.prop(props, "adaptive_threshold", text="")
+        col = layout.column()
+        col.active = props.use_adaptive_sampling
+        col.prop(props, "adaptive_min_samples")
         layout.prop(props, "use_denoising")
         col = layout.column()
         col.prop(props, "time_limit")

@@ -50,6 +50,18 @@ def test_settings_survive_save_and_load(blender):
     assert s["window_width"] == 2.5 and s["seed"] == 42 and s["pixel_filter"] == "blackman_harris"
     assert s["max_split"] == 4.0 and s["max_tree_copies"] == 50
     assert s["guiding"] is True and r["guided_samples"] > 0  # classic roulette with path guiding
+    assert s["adaptive_threshold"] == pytest.approx(0.05) and s["adaptive_min_samples"] == 8
+
+
+def test_noise_threshold_stops_converged_pixels(blender):
+    r = blender("adaptive")
+    on, off = r["on"], r["off"]
+    assert on["error"] is None and off["error"] is None
+    assert on["threshold"] == pytest.approx(0.05) and off["threshold"] == 0.0
+    # On the Cornell box at 0.05 most pixels stop early (the box's walls are smooth), none when off.
+    assert on["adaptive"]["min_samples"] > 0 and on["adaptive"]["mean_samples"] < 0.7 * 256
+    assert off["adaptive"]["min_samples"] == 0 and off["adaptive"]["mean_samples"] == 256
+    assert abs(on["mean"] / off["mean"] - 1) < 0.02  # the same picture (both noisy at 48 x 48)
 
 
 def test_cancel_stops_within_a_second_and_keeps_a_complete_image(blender):

@@ -158,7 +158,8 @@ def roundtrip(tmp):
     values = {"samples": 77, "time_limit": 12.5, "max_depth": 9, "rr_mode": "CLASSIC", "cache_resolution": 123,
               "window_width": 2.5, "training_budget": 0.3, "seed": 42, "max_split": 4.0, "min_survival": 0.1,
               "max_tree_copies": 50, "pixel_filter": "BLACKMAN_HARRIS", "filter_width": 2.0,
-              "cache_max_megabytes": 64.0, "use_guiding": True}
+              "cache_max_megabytes": 64.0, "use_guiding": True, "use_adaptive_sampling": True,
+              "adaptive_threshold": 0.05, "adaptive_min_samples": 8}
     for k, v in values.items():
         setattr(scene.adrrs, k, v)
     path = os.path.join(tmp, "roundtrip.blend")
@@ -172,6 +173,22 @@ def roundtrip(tmp):
     return {"saved": values, "loaded": back, "engine": loaded.render.engine, "error": error,
             "settings": last["settings"] if last else None,
             "guided_samples": last["stats"].get("guided_samples") if last else None}
+
+
+@check
+def adaptive(tmp):
+    """F12 with Noise Threshold on (Render -> Sampling), then off: the samples each pixel got."""
+    enable_addon(prefer_installed=False)
+    scene = cornell(48, 48, samples=256)
+    out = {}
+    for on in (True, False):
+        scene.adrrs.use_adaptive_sampling = on
+        scene.adrrs.adaptive_threshold = 0.05
+        last, error, seconds = render(scene)
+        out["on" if on else "off"] = {"error": error, "seconds": seconds, "adaptive": last["stats"]["adaptive"],
+                                      "mean": float(last["image"][..., :3].mean()),
+                                      "threshold": last["settings"]["adaptive_threshold"]}
+    return out
 
 
 @check

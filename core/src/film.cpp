@@ -1,5 +1,7 @@
 #include "film.h"
 
+#include "adaptive_sampling.h"
+
 #include <algorithm>
 #include <stdexcept>
 
@@ -40,8 +42,23 @@ float FilterSampler::sample(float u) const {
     return float(((double(i) + f) / double(cdf_.size() - 1) - 0.5) * width_);
 }
 
-Film::Film(uint32_t width, uint32_t height)
-    : width_(width), height_(height), pixels_(new Pixel[size_t(width) * height]) {}
+Film::Film(uint32_t width, uint32_t height, bool half_buffer)
+    : width_(width), height_(height), pixels_(new Pixel[size_t(width) * height]) {
+    if (half_buffer) half_ = std::make_unique<std::atomic<double>[]>(4 * size_t(width) * height);
+}
+
+float Film::noise(size_t i) const {
+    const Pixel& p = pixels_[i];
+    const std::atomic<double>* h = &half_[4 * i];
+    const double n = p.n.load(std::memory_order_relaxed), n_half = h[3].load(std::memory_order_relaxed);
+    if (!(n > 0.0 && n_half > 0.0)) return kInfinity;
+    const Color all(float(p.r.load(std::memory_order_relaxed) / n), float(p.g.load(std::memory_order_relaxed) / n),
+                    float(p.b.load(std::memory_order_relaxed) / n));
+    const Color half(float(h[0].load(std::memory_order_relaxed) / n_half),
+                     float(h[1].load(std::memory_order_relaxed) / n_half),
+                     float(h[2].load(std::memory_order_relaxed) / n_half));
+    return noise_estimate(all, half);
+}
 
 void Film::resolve(float* out) const {
     const size_t n = size_t(width_) * height_;

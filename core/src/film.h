@@ -33,7 +33,8 @@ private:
 
 class Film {
 public:
-    Film(uint32_t width, uint32_t height);
+    // half_buffer: also keep the sums of the even-indexed samples (adaptive sampling's noise estimate).
+    Film(uint32_t width, uint32_t height, bool half_buffer = false);
     uint32_t width() const { return width_; }
     uint32_t height() const { return height_; }
 
@@ -47,6 +48,16 @@ public:
         p.n.store(p.n.load(std::memory_order_relaxed) + 1u, std::memory_order_relaxed);
     }
 
+    // The same sample into the half buffer (the caller passes the even-indexed ones).
+    void add_half(uint32_t x, uint32_t y, Color c) {
+        std::atomic<double>* h = &half_[4 * (size_t(y) * width_ + x)];
+        const double v[4] = {c.r, c.g, c.b, 1.0};
+        for (int i = 0; i < 4; ++i) h[i].store(h[i].load(std::memory_order_relaxed) + v[i], std::memory_order_relaxed);
+    }
+    bool has_half_buffer() const { return half_ != nullptr; }
+    // Pixel i's noise estimate from the two means (adaptive_sampling.h); needs the half buffer.
+    float noise(size_t i) const;
+
     // Mean RGBA per pixel, rows top to bottom, into out[height][width][4]; unsampled pixels are 0.
     void resolve(float* out) const;
     // Samples taken in each pixel, into out[height][width].
@@ -59,6 +70,7 @@ private:
     };
     uint32_t width_, height_;
     std::unique_ptr<Pixel[]> pixels_;
+    std::unique_ptr<std::atomic<double>[]> half_;  // RGB sums and count of the even-indexed samples
 };
 
 }  // namespace adrrs

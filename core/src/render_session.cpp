@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "adaptive_sampling.h"
 #include "ray_offset.h"
 
 namespace adrrs {
@@ -88,11 +89,14 @@ RenderSession::RenderSession(std::shared_ptr<const CompiledScene> scene, Camera 
       camera_((camera.validate(), camera)),
       settings_((settings.validate(), effective_settings(settings, *scene_, skipped_training_))),
       filter_(settings_.filter, settings_.filter_width),
-      film_(camera_.image_width(), camera_.image_height()),
+      film_(camera_.image_width(), camera_.image_height(), settings_.adaptive_threshold > 0.f),
       data_film_(camera_.image_width(), camera_.image_height(), settings_.data_passes),
       recorder_(settings_.record_rays ? std::make_unique<RayRecorder>(settings_.record_rays) : nullptr),
       tracer_(*scene_, settings_, recorder_.get()),
       sample_offset_(settings_.sample_offset) {
+    if (settings_.adaptive_threshold > 0.f)
+        adaptive_min_ =
+            adaptive_min_samples(settings_.adaptive_threshold, settings_.adaptive_min_samples, settings_.samples);
     if (settings_.guiding) guiding_ = std::make_shared<GuidingField>(scene_->bounds(), GuidingSettings{});
     guide_lookup_ = guiding_;
     if (!trains_cache(settings_.roulette)) return;
@@ -227,6 +231,9 @@ RenderStats RenderSession::stats() const {
         s.guiding_learning_seconds = learning ? s.seconds : std::max(0.0, guide_learning_seconds_);
         s.guiding_learning_samples = learning ? completed_spp_.load() : guide_learning_samples_;
     }
+    s.adaptive_min_samples = adaptive_min_;
+    s.adaptive_active_share = active_share_.load();
+    s.mean_samples = double(taken_pixel_samples_.load()) / (double(film_.width()) * film_.height());
     return s;
 }
 
@@ -307,6 +314,13 @@ void RenderSession::run() {
             }
             first = end;
             pass = next_pass_size(end, pass, settings_.max_pass_samples);
+            // Adaptive sampling once training is over (the cache and I learn from every pixel alike).
+            if (adaptive_min_ && !training && end >= adaptive_min_ && end < settings_.samples &&
+                !update_active_pixels()) {
+                // Every pixel converged: the render is done (progress says so).
+                done_pixel_samples_.store(uint64_t(film_.width()) * film_.height() * settings_.samples);
+                break;
+            }
         }
     } catch (const std::exception& e) {
         error = e.what();
@@ -337,6 +351,15 @@ void RenderSession::run() {
     finished_.store(true);
     running_.fetch_sub(1);
     finished_cv_.notify_all();
+}
+
+bool RenderSession::update_active_pixels() {
+    const size_t n = size_t(film_.width()) * film_.height();
+    std::vector<float> noise(n);
+    for (size_t i = 0; i < n; ++i) noise[i] = film_.noise(i);
+    const size_t active = active_pixels(noise, film_.width(), film_.height(), settings_.adaptive_threshold, active_);
+    active_share_.store(double(active) / double(n));
+    return active > 0;
 }
 
 uint32_t RenderSession::num_tiles() const {
@@ -458,8 +481,11 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
         const uint32_t x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
         const uint32_t x1 = std::min(w, x0 + kTileSize), y1 = std::min(h, y0 + kTileSize);
         for (uint32_t y = y0; y < y1; ++y) {
+            uint32_t sampled = 0;  // pixels of the row adaptive sampling left active
             for (uint32_t x = x0; x < x1; ++x) {
                 if (should_stop()) return;
+                if (!active_.empty() && !active_[size_t(y) * w + x]) continue;
+                ++sampled;
                 const uint32_t fx = camera_.border_x0 + x, fy = camera_.border_y0 + y;
                 // Keyed on the full-frame pixel so a border render reproduces the same pixels.
                 const uint64_t pixel = uint64_t(fy) * camera_.width + fx;
@@ -485,12 +511,14 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
                                        mist(primary.hit, camera_.distance(primary.position)));
                     if (ctx.decisions) data_film_.add(x, y, decisions, ctx.tree_paths);
                     if (ctx.light) data_film_.add(x, y, light);
+                    if (film_.has_half_buffer() && s % 2 == 0) film_.add_half(x, y, ps.radiance);
                     if (image_.collecting())
                         image_.add(size_t(y) * w + x, double(ps.radiance.mean()), double(counters.rays - rays_before));
                 }
             }
             // Per row, not per pixel: a shared counter touched every few rays costs cache-line traffic.
             done_pixel_samples_.fetch_add(uint64_t(x1 - x0) * (end_sample - first_sample), std::memory_order_relaxed);
+            taken_pixel_samples_.fetch_add(uint64_t(sampled) * (end_sample - first_sample), std::memory_order_relaxed);
         }
         if (ctx.records || ctx.guide_records) tile_finished(tile);
     }

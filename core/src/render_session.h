@@ -76,6 +76,10 @@ struct RenderStats {
     double guiding_fraction_mean = 0.0;  // the mean of those fractions
     double guiding_learning_seconds = 0.0;  // the time the guide learned in (0: no guide learned here)
     uint32_t guiding_learning_samples = 0;  // ... and the samples per pixel
+    // Adaptive sampling
+    uint32_t adaptive_min_samples = 0;  // before a pixel may stop (0: adaptive sampling off)
+    double adaptive_active_share = 1.0;  // pixels still sampling after the latest check
+    double mean_samples = 0.0;  // samples per pixel taken, over all pixels
 };
 
 class RenderSession {
@@ -135,6 +139,8 @@ private:
                       PathCounters& counters);
     void finish_training_pass();
     void finish_guiding_pass();
+    // Adaptive sampling, between passes: which pixels still sample; false when none does.
+    bool update_active_pixels();
     void tile_finished(uint32_t tile);
     bool should_stop();
     uint32_t num_tiles() const;
@@ -176,7 +182,12 @@ private:
 
     std::thread coordinator_;
     std::atomic<bool> started_{false}, cancel_{false}, finished_{false}, time_up_{false};
-    std::atomic<uint64_t> done_pixel_samples_{0};
+    std::atomic<uint64_t> done_pixel_samples_{0};  // taken, and skipped by adaptive sampling
+    std::atomic<uint64_t> taken_pixel_samples_{0};
+    // Adaptive sampling: 1 for pixels that still sample (empty: all do), written between passes.
+    std::vector<uint8_t> active_;
+    uint32_t adaptive_min_ = 0;  // samples before adaptive sampling starts (0: off)
+    std::atomic<double> active_share_{1.0};
     std::atomic<uint32_t> completed_spp_{0}, passes_done_{0};
     std::atomic<bool> training_{false};
     mutable std::mutex mutex_;  // guards counters_, error_, seconds_, training_seconds_, and the finished condition

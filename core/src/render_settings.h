@@ -25,7 +25,8 @@ inline bool trains_cache(RouletteMode m) { return m == RouletteMode::Adrrs || m 
 
 // Every setting, once: X(type, field, default, role). The role says what a change does to a trained
 // radiance cache (RenderSession's `prior`): `training` - it would be trained differently, so a cache
-// trained under other values is not reused; `window` - only the weight window and its caps read it;
+// trained under other values is not reused; `window` - only what happens after training reads it (the
+// weight window and its caps, adaptive sampling);
 // `run` - it never changes the result (thread count, benchmark hooks). same_training() compares every
 // `training` field, so a new setting cannot be forgotten there: it has to say its role here.
 #define ADRRS_RENDER_SETTINGS(X)                                                                               \
@@ -53,6 +54,10 @@ inline bool trains_cache(RouletteMode m) { return m == RouletteMode::Adrrs || m 
     /* Largest pass (samples per pixel added to the whole image at once; passes grow 1, 1, 2, 4, ... up  */    \
     /* to it). Between passes the image is complete; the viewport uses 1 so it refines evenly.          */     \
     X(uint32_t, max_pass_samples, 16, training)                                                                \
+    /* Adaptive sampling (Cycles' Noise Threshold): after adaptive_min_samples (0: automatic) a pixel    */    \
+    /* whose noise estimate (adaptive_sampling.h) is below the threshold stops receiving samples; 0: off. */   \
+    X(float, adaptive_threshold, 0.f, window) /* (adaptive sampling starts after training) */                  \
+    X(uint32_t, adaptive_min_samples, 0, window)                                                               \
     /* ---- ADRRS and EARS (roulette = adrrs | ears; the window only in adrrs) ---- */                         \
     X(float, window_width, 5.f, window) /* s: the window spans [2I/(1+s), 2sI/(1+s)] */                        \
     X(uint32_t, cache_resolution, 32, training) /* cache cells along the longest axis of the bounds */         \
@@ -120,6 +125,8 @@ struct RenderSettings {
         if (!std::isfinite(mist_start)) fail("mist_start must be finite");
         if (!(mist_depth >= 0.f && mist_depth < kInfinity)) fail("mist_depth must be finite and >= 0");
         if (!(mist_falloff > 0.f && mist_falloff <= 16.f)) fail("mist_falloff must be in (0, 16]");
+        if (!(adaptive_threshold >= 0.f && adaptive_threshold <= 1.f)) fail("adaptive_threshold must be in [0, 1]");
+        if (adaptive_min_samples > (1u << 24)) fail("adaptive_min_samples above 16777216");
         if (!(filter_width > 0.f && filter_width <= 16.f)) fail("filter_width must be in (0, 16] pixels");
         if (!(time_limit >= 0.0)) fail("time_limit must be >= 0 seconds");
         if (!(window_width > 1.f && window_width <= 1e9f)) fail("window_width must be in (1, 1e9]");

@@ -10,11 +10,13 @@ from scenes import cornell_box
 from scenes.spec import to_core
 
 MAY_DIFFER = {"window_width", "min_survival", "max_split", "max_tree_copies", "threads", "record_rays",
-              "guiding_adjoint", "data_passes", "mist_start", "mist_depth", "mist_falloff"}
+              "guiding_adjoint", "data_passes", "adaptive_threshold", "adaptive_min_samples", "mist_start",
+              "mist_depth", "mist_falloff"}
 # A value different from the default for each setting (valid, so the session can start).
 CHANGED = {"samples": 12, "seed": 9, "sample_offset": 64, "max_depth": 7, "roulette": "classic", "rr_min_depth": 2,
            "pixel_filter": "blackman_harris", "filter_width": 2.0, "transparent_background": True,
-           "time_limit": 100.0, "max_pass_samples": 4, "cache_resolution": 9, "cache_directions": 4,
+           "time_limit": 100.0, "max_pass_samples": 4, "adaptive_threshold": 0.05, "adaptive_min_samples": 8,
+           "cache_resolution": 9, "cache_directions": 4,
            "cache_min_samples": 8, "cache_max_megabytes": 64.0, "cache_max_relative_error": 0.5,
            "training_fraction": 0.5, "pixel_estimate_radius": 2, "pixel_estimate_floor": 0.1,
            "min_indirect_share": 0.5, "cache_poison": "scale", "cache_poison_scale": 3.0,

@@ -89,6 +89,11 @@ void bind_camera_and_settings(nb::module_& m) {
                 "Mist pass: falloff exponent (2 quadratic, 1 linear, 0.5 inverse quadratic, as Blender's menu).")
         .def_rw("max_pass_samples", &RenderSettings::max_pass_samples,
                 "Largest pass in samples per pixel (passes grow 1, 1, 2, 4, ... up to it).")
+        .def_rw("adaptive_threshold", &RenderSettings::adaptive_threshold,
+                "Adaptive sampling: a pixel whose noise estimate is below this stops receiving samples (Cycles' "
+                "Noise Threshold; 0 = off).")
+        .def_rw("adaptive_min_samples", &RenderSettings::adaptive_min_samples,
+                "Adaptive sampling: samples every pixel gets before it may stop (0 = automatic).")
         .def_rw("window_width", &RenderSettings::window_width)
         .def_rw("cache_resolution", &RenderSettings::cache_resolution,
                 "Radiance cache cells along the longest axis of the scene bounds.")

@@ -136,6 +136,11 @@ void bind_session(nb::module_& m) {
                  g["learning_seconds"] = st.guiding_learning_seconds;
                  g["learning_samples"] = st.guiding_learning_samples;
                  d["guiding"] = g;
+                 nb::dict ad;  // adaptive sampling (min_samples 0: off)
+                 ad["min_samples"] = st.adaptive_min_samples;
+                 ad["active_share"] = st.adaptive_active_share;
+                 ad["mean_samples"] = st.mean_samples;
+                 d["adaptive"] = ad;
                  nb::list skipped;
                  for (const std::string& why : s.skipped()) skipped.append(why);
                  d["skipped"] = skipped;

@@ -21,13 +21,13 @@ if "bpy" in locals():  # F8 / reload scripts: pick up edited modules
     import importlib
     # Dependencies first: a module is reloaded after the ones it imports from.
     for _module in (properties, core_loader, images, lights, materials, world, reuse, export,  # noqa: F821
-                    core_bridge, denoise, exr_file, farm, passes, viewport, engine, ui):  # noqa: F821
+                    core_bridge, denoise, exr_file, farm, cryptomatte, passes, viewport, engine, ui):  # noqa: F821
         importlib.reload(_module)
 
 import bpy  # noqa: E402,F401
 
-from . import (core_bridge, core_loader, denoise, engine, export, exr_file, farm, images,  # noqa: E402,F401
-               lights, materials, passes, properties, reuse, ui, viewport, world)
+from . import (core_bridge, core_loader, cryptomatte, denoise, engine, export, exr_file, farm,  # noqa: E402,F401
+               images, lights, materials, passes, properties, reuse, ui, viewport, world)
 
 _modules = (properties, engine, ui)
 

@@ -249,14 +249,20 @@ class ADRRSRenderEngine(bpy.types.RenderEngine):
                 self._fill(result.layers[0].passes[passes.NOISY_IMAGE], core_bridge.to_blender_pixels(noisy))
             self._show(result, image)
             layer = result.layers[0]
-            pass_images = {}  # Blender pass name -> core image (H, W, channels), for scripts (last_render)
+            pass_images = {}  # Blender pass name -> its image (H, W, channels), for scripts (last_render)
+            core_images = {}  # each core pass read once (Cryptomatte's feeds three Blender passes)
             for render_pass in passes.enabled(depsgraph.view_layer):
                 name = passes.pass_name(render_pass)
-                pass_image = pass_images[name] = session.data_pass(render_pass.core)
+                if render_pass.core not in core_images:
+                    core_images[render_pass.core] = session.data_pass(render_pass.core)
+                pass_image = passes.blender_values(render_pass, core_images[render_pass.core], exported)
+                pass_images[name] = pass_image
                 self._fill(layer.passes[name], passes.to_blender_pixels(pass_image))
             # Into every EXR header Blender writes of this frame: what `build.py merge` weights chunks of a
-            # farm render by and checks they belong together (farm.py). The frame's result, not the tile's.
-            header = farm.header_fields(values, image_samples, farm.scene_digest(exported), VERSION)
+            # farm render by and checks they belong together (farm.py), and where Cryptomatte readers find
+            # their layers. The frame's result, not the tile's.
+            header = {**farm.header_fields(values, image_samples, farm.scene_digest(exported), VERSION),
+                      **passes.metadata(depsgraph.view_layer, exported)}
             for key, value in header.items():
                 self.get_result().stamp_data_add_field(key, value)
         finally:

@@ -156,6 +156,11 @@ def merge(out, paths) -> dict:
                              f"({', '.join(differ)} differ; only {', '.join(PER_CHUNK)} may)")
         if _layout(parts) != _layout(first_parts):
             raise MergeError(f"merge: {path} has other passes, channels or resolution than {first_path}")
+    crypto = sorted({n for p in first_parts for n in p.channels if ".Crypto" in n or n.startswith("Crypto")})
+    if crypto:
+        # Ranked (id, coverage) pairs cannot be averaged channel by channel.
+        raise MergeError(f"merge: {first_path} has Cryptomatte passes ({crypto[0].rpartition('.')[0]}, ...), which "
+                         "cannot be merged by averaging: render them in one chunk, or leave them off in the chunks")
     all_ranges = [r for chunk in chunks for r in chunk[4]]
     clash = _overlaps(all_ranges)
     if clash:

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import cryptomatte
+
 
 @dataclass(frozen=True)
 class RenderPass:
@@ -17,6 +19,7 @@ class RenderPass:
     toggle: str      # the view layer property that turns it on ("adrrs." for ours)
     group: str = "Data"  # the heading its toggle stands under in the Passes panel
     legacy_name: str = ""  # Blender's name before 5.0, where it differed (Cycles' short names)
+    part: int = -1  # Cryptomatte: which of the core pass's rank pairs this Blender pass holds (-1: all of it)
 
     def blender_name(self, version) -> str:
         """The pass's name in the Blender of this version (bpy.app.version)."""
@@ -46,6 +49,10 @@ PASSES = (
     *_light_passes("Transmission", "Trans"),
     RenderPass("emission", "Emission", "RGB", "COLOR", "use_pass_emit", "Other", "Emit"),
     RenderPass("environment", "Environment", "RGB", "COLOR", "use_pass_environment", "Other", "Env"),
+    # Cryptomatte (cryptomatte.py): each kind's ranks in three RGBA passes, as Cycles writes them.
+    *(RenderPass(f"cryptomatte_{kind.lower()}", f"Crypto{kind}{p:02d}", "RGBA", "COLOR",
+                 f"use_pass_cryptomatte_{kind.lower()}", "Cryptomatte", part=p)
+      for kind in ("Object", "Material") for p in range(cryptomatte.PASSES)),
     # What ADRRS decided (data_passes.h): none of Cycles' passes, so our names.
     RenderPass("adrrs_adjoint", "ADRRS Adjoint", "RGB", "COLOR", _VIEWS, "ADRRS"),
     RenderPass("adrrs_pixel_estimate", "ADRRS Pixel Estimate", "X", "VALUE", _VIEWS, "ADRRS"),
@@ -90,6 +97,31 @@ def pass_name(render_pass: RenderPass) -> str:
     """The pass's name in the running Blender."""
     import bpy
     return render_pass.blender_name(bpy.app.version)
+
+
+def cryptomatte_layer(view_layer_name: str, core: str) -> str:
+    """The Cryptomatte layer a core pass makes: '<view layer>.CryptoObject' or '.CryptoMaterial'."""
+    return f"{view_layer_name}.Crypto{core.rpartition('_')[2].title()}"
+
+
+def cryptomatte_names(core: str, exported) -> list:
+    """What the core's Cryptomatte indices count: the instances' objects, or the materials."""
+    return list(exported.instance_names) if core == "cryptomatte_object" else [m.name for m in exported.materials]
+
+
+def blender_values(render_pass: RenderPass, core_image: np.ndarray, exported) -> np.ndarray:
+    """What a Blender pass holds, from its core pass's image (H, W, channels)."""
+    if render_pass.part < 0:
+        return core_image
+    return cryptomatte.blender_passes(core_image, cryptomatte_names(render_pass.core, exported))[render_pass.part]
+
+
+def metadata(view_layer, exported) -> dict:
+    """The frame metadata of the enabled Cryptomatte layers (the Cryptomatte node finds them by it)."""
+    fields = {}
+    for core in dict.fromkeys(p.core for p in enabled(view_layer) if p.part >= 0):
+        fields.update(cryptomatte.metadata(cryptomatte_layer(view_layer.name, core), cryptomatte_names(core, exported)))
+    return fields
 
 
 def register(engine, scene, view_layer) -> None:

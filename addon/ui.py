@@ -150,6 +150,7 @@ class ADRRS_PT_passes(ADRRSPanel, bpy.types.Panel):
 PASS_LABELS = {"use_pass_z": "Z", "use_pass_mist": "Mist", "use_pass_normal": "Normal",
                "use_pass_position": "Position", "use_pass_denoising_data": "Denoising Data",
                "use_pass_emit": "Emission", "use_pass_environment": "Environment", "use_pass_adrrs_views": "Views",
+               "use_pass_cryptomatte_object": "Object", "use_pass_cryptomatte_material": "Material",
                **{f"use_pass_{kind}_{part}": part.title() for kind in ("diffuse", "glossy", "transmission")
                   for part in ("direct", "indirect", "color")}}
 

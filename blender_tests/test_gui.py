@@ -202,7 +202,9 @@ def test_panels_hold_every_setting(blender, tmp_path):
         ("use_pass_position", "Position"), ("use_pass_denoising_data", "Denoising Data"),
         *[(f"use_pass_{kind}_{part}", part.title()) for kind in ("diffuse", "glossy", "transmission")
           for part in ("direct", "indirect", "color")],
-        ("use_pass_emit", "Emission"), ("use_pass_environment", "Environment"), ("use_pass_adrrs_views", "Views")]
+        ("use_pass_emit", "Emission"), ("use_pass_environment", "Environment"),
+        ("use_pass_cryptomatte_object", "Object"), ("use_pass_cryptomatte_material", "Material"),
+        ("use_pass_adrrs_views", "Views")]
     assert all(drawn.values()), {k: v for k, v in drawn.items() if not v}  # no empty panel
     shown = [(i["data"], i["property"]) for items in drawn.values() for i in items if i["kind"] == "prop"]
     ours = sorted(p for d, p in shown if d == "ADRRSRenderSettings")

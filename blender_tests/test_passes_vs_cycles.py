@@ -30,8 +30,9 @@ def read_passes(path) -> dict:
             _layer, _, rest = channel.partition(".")
             name, _, letter = rest.rpartition(".")
             found.setdefault(name, {})[letter] = values
-    return {name: np.stack([c[k] for k in sorted(c, key=lambda k: (k == "Z" and len(c) == 1, CHANNEL_ORDER.index(k)))],
-                           axis=-1) for name, c in found.items()}
+    def order(channels):  # XYZ, then RGBA (Cryptomatte's are lower case); a lone Z (Depth) as it is
+        return sorted(channels, key=lambda k: (k == "Z" and len(channels) == 1, CHANNEL_ORDER.index(k.upper())))
+    return {name: np.stack([c[k] for k in order(c)], axis=-1) for name, c in found.items()}
 
 
 @pytest.mark.parametrize("blender", sorted(BLENDERS))

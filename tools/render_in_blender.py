@@ -30,18 +30,24 @@ DEFAULT_SCENE = "two_rooms"
 def _addon_module(name: str):
     """A module of the add-on's folder, read without importing the add-on package (it is enabled later,
     maybe from an installed copy): the one place its lists live."""
-    import importlib.util
-    spec = importlib.util.spec_from_file_location(f"_adrrs_{name}", ROOT / "addon" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # a dataclass looks its module up
-    spec.loader.exec_module(module)
-    return module
+    import importlib
+    import types
+    if "_adrrs_lists" not in sys.modules:
+        # A package over the add-on's folder whose __init__ (bpy registration) never runs, so the modules'
+        # relative imports of each other (passes -> cryptomatte) resolve there.
+        package = types.ModuleType("_adrrs_lists")
+        package.__path__ = [str(ROOT / "addon")]
+        sys.modules["_adrrs_lists"] = package
+    return importlib.import_module(f"_adrrs_lists.{name}")
 
 
-# The add-on's Roulette menu and its passes (lower-case names for the command line).
+# The add-on's Roulette menu and its passes (the core's pass names on the command line; Cryptomatte's
+# stands for its three Blender passes).
 RR = {identifier.lower(): identifier for identifier, _, _ in _addon_module("properties").RR_MODES}
 _passes = _addon_module("passes")
-PASSES = {p.name.lower().replace(" ", "_"): p for p in _passes.PASSES}
+PASSES = {}
+for _p in _passes.PASSES:
+    PASSES.setdefault(_p.core, []).append(_p)
 PASS_NAMES = sorted(PASSES)
 NOISY_IMAGE = _passes.NOISY_IMAGE
 
@@ -131,7 +137,7 @@ def apply_settings(scene, args):
             scene.render.threads = args.threads
     layer = scene.view_layers[0]
     for name in args.passes:
-        setattr(*_passes.toggle_property(layer, PASSES[name].toggle), True)
+        setattr(*_passes.toggle_property(layer, PASSES[name][0].toggle), True)
     if args.width:
         scene.render.resolution_x = args.width
     if args.height:
@@ -172,8 +178,9 @@ def main(argv) -> int:
     # The passes asked for: name -> (channel letters, (H, W, channels)), as Blender lays them out.
     layers = {}
     for n in args.passes:
-        name = _passes.pass_name(PASSES[n])
-        layers[name] = (PASSES[n].channel_ids, last["passes"][name])
+        for render_pass in PASSES[n]:
+            name = _passes.pass_name(render_pass)
+            layers[name] = (render_pass.channel_ids, last["passes"][name])
     try:
         from tools.render_outputs import write_outputs
         write_outputs(out, last["image"], attributes, layers, noisy=last["noisy_image"])

@@ -14,12 +14,14 @@
 // Nothing is stored or computed unless a pass is asked for (RenderSettings::data_passes).
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "math.h"
 
@@ -32,7 +34,13 @@ enum class PassSource : uint8_t {
     Decisions,  // from the pixel's decision tallies (DecisionTally)
     Session,  // what the session decided with, read at the end (adjoint, pixel estimate)
     LightOverColour,  // a light pass: the mean of light x colour over the mean of its colour pass (Cycles')
+    Coverage,  // Cryptomatte: which ids the first hits had, ranked by the share of samples (ids_coverage)
 };
+
+// Cryptomatte: ranks per pixel a pass gives (Cycles' default depth 6), and the ids a pixel can collect
+// before further ones are dropped (their coverage then goes missing: more than 8 objects in one pixel).
+constexpr int kCoverageRanks = 6;
+constexpr int kCoverageSlots = 8;
 
 // Every data pass, once: X(identifier, name (Python, messages), channels, source).
 #define ADRRS_DATA_PASSES(X)                                               \
@@ -57,6 +65,10 @@ enum class PassSource : uint8_t {
     /* emitters and the world the camera sees directly */                  \
     X(Emission, "emission", 3, SampleMean)                                 \
     X(Environment, "environment", 3, SampleMean)                           \
+    /* Cryptomatte: (id, coverage) x 6 ranks; the id is the instance's  */ \
+    /* or material's index (the add-on turns it into the name's hash)   */ \
+    X(CryptomatteObject, "cryptomatte_object", 12, Coverage)               \
+    X(CryptomatteMaterial, "cryptomatte_material", 12, Coverage)           \
     /* the cache's L_r at the centre ray's hit (0: no hit, no cache) */    \
     X(AdrrsAdjoint, "adrrs_adjoint", 3, Session)                           \
     X(AdrrsPixelEstimate, "adrrs_pixel_estimate", 1, Session)              \
@@ -108,6 +120,7 @@ struct PrimaryHit {
     Vec3 position{0.f, 0.f, 0.f},
         normal{0.f, 0.f, 0.f};  // world space; the shading normal, on the side the ray came from
     Color albedo{0.f};  // the surface's reflectance estimate (see the top of this file)
+    uint32_t instance = ~0u, material = ~0u;  // what was hit (~0u: nothing)
 };
 
 // Blender's mist factor of a camera ray's first hit at `distance` from the camera (Cycles' definition:
@@ -177,6 +190,10 @@ public:
                 case PassSource::Decisions:
                     wants_decisions_ = true;
                     break;
+                case PassSource::Coverage:
+                    wants_primary_ = true;
+                    at += 2 * kCoverageSlots;  // (id, samples) pairs
+                    break;
                 case PassSource::Session:
                     break;
             }
@@ -216,6 +233,10 @@ public:
         put(x, y, DataPass::DenoisingAlbedo, albedo, true);
         put(x, y, DataPass::DenoisingNormal, camera, true);
         put(x, y, DataPass::Mist, &mist, true);
+        if (h.hit) {
+            cover(x, y, DataPass::CryptomatteObject, h.instance);
+            cover(x, y, DataPass::CryptomatteMaterial, h.material);
+        }
     }
 
     // One sample's light, split.
@@ -257,6 +278,21 @@ public:
             const std::atomic<float>* px = &values_[i * stride_];
             if (source == PassSource::Decisions) {
                 out[i] = decision_view(p, px + tally_at_, samples[i]);
+                continue;
+            }
+            if (source == PassSource::Coverage) {
+                // The slots by samples, most first (ties: the lower id, so the order is deterministic).
+                const std::atomic<float>* slot = px + offset_[int(p)];
+                std::pair<float, float> ranked[kCoverageSlots];
+                for (int k = 0; k < kCoverageSlots; ++k)
+                    ranked[k] = {slot[2 * k + 1].load(std::memory_order_relaxed),
+                                 -slot[2 * k].load(std::memory_order_relaxed)};
+                std::sort(ranked, ranked + kCoverageSlots, [](auto a, auto b) { return a > b; });
+                for (int r = 0; r < kCoverageRanks; ++r) {
+                    const bool used = ranked[r].first > 0.f && samples[i];
+                    out[i * n + 2 * r] = used ? -ranked[r].second : 0.f;
+                    out[i * n + 2 * r + 1] = used ? ranked[r].first / float(samples[i]) : 0.f;
+                }
                 continue;
             }
             if (source == PassSource::LightOverColour) {
@@ -316,6 +352,20 @@ private:
                 return samples ? at(4) / float(samples) : 0.f;
             default:
                 throw std::logic_error("not a decision pass");
+        }
+    }
+
+    // One more sample of pixel (x, y) saw `id` (as a float: exact for ids below 2^24).
+    void cover(uint32_t x, uint32_t y, DataPass p, uint32_t id) {
+        if (!(stored_ & data_pass_bit(p))) return;
+        std::atomic<float>* slot = &values_[(size_t(y) * width_ + x) * stride_ + offset_[int(p)]];
+        const float key = float(id);
+        for (int k = 0; k < kCoverageSlots; ++k) {
+            const float count = slot[2 * k + 1].load(std::memory_order_relaxed);
+            if (count > 0.f && slot[2 * k].load(std::memory_order_relaxed) != key) continue;
+            slot[2 * k].store(key, std::memory_order_relaxed);
+            slot[2 * k + 1].store(count + 1.f, std::memory_order_relaxed);
+            return;
         }
     }
 

@@ -324,7 +324,8 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     if (v.depth == 0) adj.camera_ray_hit = true;
     const SurfaceHit s = scene_.surface(hit, v.dir);
     const Material& m = *s.material;
-    if (v.depth == 0 && adj.primary) *adj.primary = PrimaryHit{true, s.p, s.ns, m.emission};
+    if (v.depth == 0 && adj.primary)
+        *adj.primary = PrimaryHit{true, s.p, s.ns, m.emission, hit.instance, scene_.material_index(hit)};
     Color out = lamps;
 
     // ---- Emission ----

@@ -207,6 +207,10 @@ public:
     bool reflective() const { return reflective_; }
 
     uint8_t instance_flags(uint32_t instance) const { return geometry_->instances[instance].flags; }
+    // The index (add_material's) of the material of the triangle a ray hit.
+    uint32_t material_index(const RayHit& hit) const {
+        return geometry_->meshes[geometry_->instances[hit.instance].mesh].material_ids[hit.triangle];
+    }
     // Whether the triangle a ray hit has an emitting material.
     bool hit_emits(const RayHit& hit) const {
         const Mesh& mesh = geometry_->meshes[geometry_->instances[hit.instance].mesh];

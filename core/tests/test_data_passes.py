@@ -117,6 +117,21 @@ def test_mist_settings_are_checked():
             core.RenderSession(*square_scene(), make_settings(**{field: value}))
 
 
+def test_cryptomatte_ranks_what_the_camera_rays_hit():
+    session = render(data_passes=["cryptomatte_object", "cryptomatte_material"])
+    for name in ("cryptomatte_object", "cryptomatte_material"):
+        ranked = session.data_pass(name)
+        assert ranked.shape == (SIZE, SIZE, 12)
+        coverage = ranked[..., 1::2]
+        # Inside the square: instance 0 / material 0 on every sample; the corners: nothing (the world).
+        assert np.all(ranked[12:20, 12:20, 0] == 0.0) and np.all(coverage[12:20, 12:20, 0] == 1.0)
+        assert not coverage[0, 0].any()
+        # At the edges the square's share; ranks sorted, and never more than all samples.
+        assert np.all(np.diff(coverage, axis=2) <= 0.0) and coverage.sum(axis=2).max() <= 1.0 + 1e-6
+        edge = (coverage[..., 0] > 0.0) & (coverage[..., 0] < 1.0)
+        assert edge.any() and np.all(coverage[edge][:, 0] == np.round(coverage[edge][:, 0] * 8) / 8)
+
+
 def test_passes_are_the_same_on_any_thread_count():
     one, two = render(threads=1, data_passes=sorted(core.DATA_PASSES)), render(threads=2,
                                                                                data_passes=sorted(core.DATA_PASSES))

@@ -77,3 +77,20 @@ def test_the_worker_runs_in_a_plain_python_without_numpy(tmp_path):
     assert proc.returncode == 0, proc.stderr
     out = np.fromfile(tmp_path / "output.f32", np.float32).reshape(8, 9, 3)
     assert np.isfinite(out).all() and out.std() < color.std()
+
+
+def test_the_compositors_denoise_node_takes_our_passes(tmp_path):
+    """Blender 5.0's compositor: Render Layers (our Denoising Normal and Albedo sockets) -> Denoise. Debian's
+    Blender 3.4 is built without Open Image Denoise ('Build without OpenImageDenoiser'), so its Denoise node
+    cannot run there. At 8 samples the node's image must be much smoother than the render it took (mean
+    absolute difference of neighbouring pixels below 60%) and keep its mean within 5% (OIDN at 8 samples
+    trims some bright noise)."""
+    from blender_helpers import run_bpy_module
+    import exr_file
+    r = run_bpy_module("denoise_node.py", tmp_path, 8)
+    assert {"Denoising Normal", "Denoising Albedo"} <= set(r["sockets"])
+    noisy, denoised = (np.stack([exr_file.read(r[k])[0].channels[c] for c in "RGB"], axis=-1)
+                       for k in ("noisy", "denoised"))
+    roughness = [np.abs(np.diff(image, axis=1)).mean() for image in (noisy, denoised)]
+    assert roughness[1] < 0.6 * roughness[0], roughness
+    assert abs(denoised.mean() / noisy.mean() - 1) < 0.05

@@ -87,6 +87,21 @@ def test_refusals_say_what_does_not_fit(tmp_path):
         farm.merge(tmp_path / "o.exr", [])
 
 
+def test_cryptomatte_chunks_are_refused(tmp_path):
+    # Ranked (id, coverage) pairs: an average of two ids is a third object's id.
+    def with_crypto(path, offset):
+        chunk(path, 1.0, 16, offset)
+        parts = exr_file.read(path)
+        parts.append(exr_file.ExrPart({f"ViewLayer.CryptoObject00.{c}": np.full((6, 5), 0.5, np.float32)
+                                       for c in "rgba"}, {"name": ("string", b"ViewLayer.CryptoObject00")}))
+        exr_file.write(path, parts)
+        return path
+    a, b = with_crypto(tmp_path / "a.exr", 0), with_crypto(tmp_path / "b.exr", 16)
+    with pytest.raises(farm.MergeError, match="Cryptomatte passes .*ViewLayer.CryptoObject00.* render them in one"):
+        farm.merge(tmp_path / "m.exr", [a, b])
+    assert not (tmp_path / "m.exr").exists()
+
+
 def test_scene_digest_is_content_not_identity():
     from dataclasses import dataclass, field
 

@@ -1,5 +1,6 @@
-"""Data passes against Cycles' same passes, in both Blenders: the Cornell box with Z, Mist, Normal, Position
-and Denoising Data on, rendered by Cycles and by the ADRRS add-on into multilayer EXR files Blender writes.
+"""Data passes against Cycles' same passes, in both Blenders: the Cornell box, plain and with image textures
+on its floor and back wall (scripts/_textured.py), with Z, Mist, Normal, Position, Denoising Data and Diffuse
+Color on, rendered by Cycles and by the ADRRS add-on into multilayer EXR files Blender writes.
 
 Depth and Position are the pixel centre's hit in both (Cycles' first sample is the centre), so they agree
 to float rounding per pixel; Normal and the denoising passes are means over 16 samples, equal inside
@@ -35,13 +36,15 @@ def read_passes(path) -> dict:
     return {name: np.stack([c[k] for k in order(c)], axis=-1) for name, c in found.items()}
 
 
+@pytest.mark.parametrize("variant", ["plain", "textured"])
 @pytest.mark.parametrize("blender", sorted(BLENDERS))
-def test_data_passes_match_cycles(blender, tmp_path):
+def test_data_passes_match_cycles(blender, variant, tmp_path):
     run = BLENDERS[blender]
-    cycles = read_passes(run("passes_vs_cycles.py", "cycles", tmp_path / "cycles.exr", 16)["output"])
-    report = run("passes_vs_cycles.py", "adrrs", tmp_path / "adrrs.exr", 16)
+    cycles = read_passes(run("passes_vs_cycles.py", "cycles", tmp_path / "cycles.exr", 16, variant, tmp_path)["output"])
+    report = run("passes_vs_cycles.py", "adrrs", tmp_path / "adrrs.exr", 16, variant, tmp_path)
     ours = read_passes(report["output"])
-    wanted = {"Combined", "Depth", "Mist", "Normal", "Position", "Denoising Albedo", "Denoising Normal"}
+    colour = "DiffCol" if blender == "blender34" else "Diffuse Color"
+    wanted = {"Combined", "Depth", "Mist", "Normal", "Position", "Denoising Albedo", "Denoising Normal", colour}
     assert set(ours) == wanted and wanted <= set(cycles)
     if blender == "blender34":
         assert wanted - {"Combined"} <= set(report["sockets"])
@@ -50,9 +53,12 @@ def test_data_passes_match_cycles(blender, tmp_path):
     assert np.median(depth) < 1e-3 and np.percentile(depth, 99) < 1e-2, (np.median(depth), depth.max())
     position = np.abs(ours["Position"] - cycles["Position"])
     assert np.median(position) < 1e-3 and np.percentile(position, 99) < 1e-2
-    for name in ("Normal", "Denoising Normal", "Denoising Albedo"):
+    for name in ("Normal", "Denoising Normal", "Denoising Albedo", colour):
         diff = (ours[name] - cycles[name]).reshape(-1, 3).astype(np.float64)
-        assert np.mean(np.abs(diff).max(axis=1) < 1e-4) >= 0.75, name
+        # Textured: a pixel's 16 samples average a texture that changes within the pixel (the floor's
+        # texels span 1.5 pixels), so half the pixels must agree to 1e-4, the rest within noise (below).
+        share = 0.75 if variant == "plain" or name.endswith("Normal") else 0.5
+        assert np.mean(np.abs(diff).max(axis=1) < 1e-4) >= share, name
         standard_error = diff.std(axis=0) / np.sqrt(len(diff))
         assert np.all(np.abs(diff.mean(axis=0)) <= 5 * standard_error + 1e-6), (name, diff.mean(axis=0), standard_error)
     # Mist: a mean over 16 samples of a factor that changes across each pixel (0.4 per unit of distance;

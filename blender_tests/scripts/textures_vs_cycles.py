@@ -1,7 +1,6 @@
-"""The Cornell box with image textures, rendered by ADRRS (the add-on) or by Cycles in this Blender, to an
-EXR written by Blender. Floor: an 8-bit sRGB image (Diffuse BSDF Color), UVs repeating it twice, Linear
-interpolation. Back wall: a float (linear) image through a UV Map node, Closest, Extend, UVs reaching past
-the image. Arguments: renderer (cycles | classic | adrrs), output path, size, samples, max_depth, seed, tmp."""
+"""The Cornell box with image textures (_textured.py), rendered by ADRRS (the add-on) or by Cycles in this
+Blender, to an EXR written by Blender. Arguments: renderer (cycles | classic | adrrs), output path, size,
+samples, max_depth, seed, tmp."""
 import os
 import sys
 
@@ -9,72 +8,13 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _bootstrap  # noqa: E402
 
 _bootstrap.add_core_to_path()
-import bpy  # noqa: E402
-import numpy as np  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
 from _compare import render_and_report  # noqa: E402
+from _textured import texture_cornell_box  # noqa: E402
 from tools.blender_scene import build_in_blender  # noqa: E402
 
 renderer, out, size, samples, max_depth, seed, tmp = _bootstrap.script_args()
 scene = build_in_blender(cornell_box.build(int(size), int(size)))
-rng = np.random.default_rng(3)
-
-
-def save_image(name, width, height, pixels, float_buffer):
-    image = bpy.data.images.new(name, width, height, alpha=True, float_buffer=float_buffer)
-    image.pixels.foreach_set(pixels.astype(np.float32).ravel())
-    path = os.path.join(tmp, name + (".exr" if float_buffer else ".png"))
-    image.filepath_raw = path
-    image.file_format = "OPEN_EXR" if float_buffer else "PNG"
-    image.save()
-    bpy.data.images.remove(image)
-    return bpy.data.images.load(path)
-
-
-def set_floor_uvs(obj, repeat):
-    """The floor lies in z = 0: UVs from x and y, the image repeated `repeat` times."""
-    mesh = obj.data
-    layer = mesh.uv_layers.new(name="UVMap")
-    for loop in mesh.loops:
-        co = mesh.vertices[loop.vertex_index].co
-        layer.data[loop.index].uv = (repeat * (co.x + 1) / 2, repeat * (co.y + 1) / 2)
-
-
-def textured_material(name, image, interpolation, extension, with_uv_node):
-    mat = bpy.data.materials.new(name)
-    if mat.node_tree is None:
-        mat.use_nodes = True
-    nodes, links = mat.node_tree.nodes, mat.node_tree.links
-    nodes.clear()
-    out_node = nodes.new("ShaderNodeOutputMaterial")
-    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
-    diffuse.inputs["Roughness"].default_value = 0.0
-    tex = nodes.new("ShaderNodeTexImage")
-    tex.image, tex.interpolation, tex.extension = image, interpolation, extension
-    links.new(tex.outputs["Color"], diffuse.inputs["Color"])
-    links.new(diffuse.outputs[0], out_node.inputs["Surface"])
-    if with_uv_node:
-        uv = nodes.new("ShaderNodeUVMap")
-        uv.uv_map = "UVMap"
-        links.new(uv.outputs["UV"], tex.inputs["Vector"])
-    return mat
-
-
-pixels8 = np.concatenate([rng.integers(20, 235, size=(16, 16, 3)) / 255.0, np.ones((16, 16, 1))], axis=2)
-floor_image = save_image("floor_tex", 16, 16, pixels8, False)
-pixelsf = np.concatenate([rng.random((4, 6, 3)) * 0.9, np.ones((4, 6, 1))], axis=2)
-back_image = save_image("back_tex", 6, 4, pixelsf, True)
-
-floor, back = bpy.data.objects["floor"], bpy.data.objects["back"]
-set_floor_uvs(floor, 2.0)
-# The back wall lies in the plane y = 1 (x and z vary): UVs from x and z, reaching past [0, 1].
-mesh = back.data
-layer = mesh.uv_layers.new(name="UVMap")
-for loop in mesh.loops:
-    co = mesh.vertices[loop.vertex_index].co
-    layer.data[loop.index].uv = (-0.2 + 1.4 * (co.x + 1) / 2, -0.1 + 1.2 * co.z / 2)
-floor.data.materials[0] = textured_material("floor_mat", floor_image, "Linear", "REPEAT", False)
-back.data.materials[0] = textured_material("back_mat", back_image, "Closest", "EXTEND", True)
-
+texture_cornell_box(tmp)
 render_and_report(scene, renderer, out, samples, max_depth, seed)

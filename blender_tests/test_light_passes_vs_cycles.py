@@ -30,7 +30,8 @@ def names(blender):
     return kinds, (("Emit", "Env") if short else ("Emission", "Environment"))
 
 
-@pytest.mark.parametrize("scene", ["cornell_box", "glossy_cornell"])
+# The plain box's diffuse light is in the glossy box too: by default the glossy box, both with --full.
+@pytest.mark.parametrize("scene", [pytest.param("cornell_box", marks=pytest.mark.full), "glossy_cornell"])
 @pytest.mark.parametrize("blender", sorted(BLENDERS))
 def test_light_passes_match_cycles(blender, scene, tmp_path):
     run = BLENDERS[blender]

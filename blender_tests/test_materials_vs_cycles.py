@@ -22,8 +22,13 @@ RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 FEATURES = {"glossy_metal": (256, 512), "rough_glass": (2048, 2048), "plastic": (256, 512), "smooth": (256, 512)}
 
 
-@pytest.mark.parametrize("feature", sorted(FEATURES))
-@pytest.mark.parametrize("runner", sorted(RUNNERS))
+# Rough glass at 2048 samples is the suite's longest comparison (about 90 s per Blender): by default it
+# runs in Blender 3.4 (whose Glass and Principled v1 export differs most), in 5.0 with `build.py test --full`.
+CASES = [pytest.param(runner, feature, marks=[pytest.mark.full] if (runner, feature) == ("bpy5", "rough_glass") else [])
+         for runner in sorted(RUNNERS) for feature in sorted(FEATURES)]
+
+
+@pytest.mark.parametrize("runner,feature", CASES)
 def test_bsdf_feature_matches_cycles(runner, feature, tmp_path):
     cycles_spp, ours_spp = FEATURES[feature]
 

@@ -87,6 +87,7 @@ def test_same_image_on_any_thread_count(roulette):
     assert images[0].sample_counts().min() < 96  # it did stop somewhere
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("roulette", ["classic", "adrrs"])
 def test_the_bias_is_small(roulette):
     # Threshold 0.05 stops about 90% of the Cornell box's pixels early (at 64 x 64, 512 samples).

@@ -38,6 +38,7 @@ def difference_in_errors(a, b):
     return (a.mean() - b.mean()) / np.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size)
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("roulette", ["adrrs", "ears"])
 def test_the_unlit_room_splits_and_kills_more(roulette):
     s = render(roulette)

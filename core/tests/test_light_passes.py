@@ -74,6 +74,7 @@ def test_the_parts_add_up_to_the_image(name, mode):
         assert stats["adrrs"]["decisions"] > 0 or stats["guided_samples"] > 0  # the learned paths were taken
 
 
+@pytest.mark.statistical
 def test_the_furnace_is_analytic():
     # Every wall emits Le = 1 with albedo a = 0.5, at most D = 5 scatterings, no roulette: the camera sees
     # Le (Emission), the colour is a, one bounce brings a Le (Direct = Le over the colour), the bounces
@@ -110,6 +111,7 @@ def test_a_square_in_a_world_is_lit_directly():
     assert np.abs(recombined(p, environment=False) - session.image()[..., :3]).max() < 1e-6
 
 
+@pytest.mark.statistical
 def test_smooth_glass_splits_into_reflection_and_refraction():
     # A smooth glass sheet in the grey world: what it reflects and what it lets through are both the world
     # after one bounce (Direct = 0.5 over each kind's colour), the colours split by Fresnel (about 4% and

@@ -12,8 +12,8 @@ _bootstrap.add_core_to_path()
 import bpy  # noqa: E402
 
 from scenes import cornell_box  # noqa: E402
-from tools.blender_addon import enable_addon  # noqa: E402
-from tools.blender_scene import build_in_blender, configure_cycles_reference, use_multilayer_exr  # noqa: E402
+from _compare import prepare_renderer, render_multilayer  # noqa: E402
+from tools.blender_scene import build_in_blender  # noqa: E402
 from _textured import texture_cornell_box  # noqa: E402
 
 renderer, out, samples, variant, tmp = _bootstrap.script_args()
@@ -26,18 +26,10 @@ layer.use_pass_diffuse_color = True
 # The mist rises across the box (the camera is 2.9 to 5 units from its walls), linearly.
 scene.world.mist_settings.start, scene.world.mist_settings.depth = 3.0, 2.5
 scene.world.mist_settings.falloff = "LINEAR"
+prepare_renderer(scene, renderer, samples)
 if renderer == "cycles":
-    configure_cycles_reference(scene, int(samples), 8, 1)
     layer.cycles.denoising_store_passes = True
 else:
-    enable_addon(prefer_installed=False)
-    scene.render.engine = "ADRRS"
-    scene.adrrs.samples, scene.adrrs.max_depth = int(samples), 8
     layer.adrrs.use_pass_denoising_data = True
-use_multilayer_exr(scene, out)
-bpy.ops.render.render(write_still=True)
-sockets = []
-if bpy.app.version < (4, 0, 0):  # the compositor's Render Layers node offers the engine's passes
-    scene.use_nodes = True
-    sockets = [o.name for o in scene.node_tree.nodes["Render Layers"].outputs if o.enabled]
+sockets = render_multilayer(scene, out)
 _bootstrap.report(blender=bpy.app.version_string, output=out, sockets=sockets)

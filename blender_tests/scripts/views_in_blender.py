@@ -11,19 +11,13 @@ _bootstrap.add_core_to_path()
 import bpy  # noqa: E402
 
 from scenes import two_rooms  # noqa: E402
-from tools.blender_addon import enable_addon  # noqa: E402
-from tools.blender_scene import build_in_blender, use_multilayer_exr  # noqa: E402
+from _compare import prepare_renderer, render_multilayer  # noqa: E402
+from tools.blender_scene import build_in_blender  # noqa: E402
 
 out, samples, mode = _bootstrap.script_args()
 scene = build_in_blender(two_rooms.build_open(64, 32))
-enable_addon(prefer_installed=False)
-scene.render.engine = "ADRRS"
-scene.adrrs.samples, scene.adrrs.rr_mode, scene.adrrs.seed = int(samples), mode, 5
+prepare_renderer(scene, "adrrs", samples, max_depth=16, roulette=mode)
+scene.adrrs.seed = 5
 scene.view_layers[0].adrrs.use_pass_adrrs_views = True
-use_multilayer_exr(scene, out)
-bpy.ops.render.render(write_still=True)
-sockets = []
-if bpy.app.version < (4, 0, 0):  # the compositor's Render Layers node offers the engine's passes
-    scene.use_nodes = True
-    sockets = [o.name for o in scene.node_tree.nodes["Render Layers"].outputs if o.enabled]
+sockets = render_multilayer(scene, out)
 _bootstrap.report(blender=bpy.app.version_string, output=out, sockets=sockets)

@@ -41,6 +41,7 @@ def test_adrrs_matches_cycles(cycles):
     assert np.abs(t).max() <= 5.0, f"max |t| {np.abs(t).max():.2f}; tiles over 5: {(np.abs(t) > 5).sum()}"
 
 
+@pytest.mark.full  # EARS agrees with classic and none in the mean in core/tests/test_ears.py (the CI's time)
 def test_ears_matches_cycles(cycles):
     ours = render_core(CORE_SAMPLES, 6, roulette="ears")
     t = tile_t(ours[..., :3].astype(np.float64) - cycles[..., :3])

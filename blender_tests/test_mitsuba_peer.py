@@ -47,6 +47,7 @@ def test_mitsuba_matches_cycles_on_the_cornell_box(mitsuba_available, cycles_cor
     assert (np.abs(t_bright) > 5.0).sum() >= 10
 
 
+@pytest.mark.full  # the Cornell box's check against Cycles above is the peer's default test (the CI's time)
 def test_mitsuba_matches_the_core_on_the_two_rooms(mitsuba_available):
     spec = two_rooms.build(64, 48)
     image, _, _ = mitsuba_peer.render(spec, 2, MAX_DEPTH, samples=SAMPLES)

@@ -137,9 +137,9 @@ CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std:
                              std::shared_ptr<const EnvironmentMap> environment)
     : geometry_(std::move(geometry)),
       materials_(std::move(materials)),
-      textures_(std::move(textures)),
       background_(background),
-      environment_(std::move(environment)) {
+      environment_(std::move(environment)),
+      textures_(std::move(textures)) {
     counts_ = geometry_->counts;
     for (const Material& m : materials_)
         if (!m.diffuse_only()) diffuse_only_ = false;

@@ -54,10 +54,15 @@ def assert_agrees(scene_name, candidate, label):
         assert worst <= 4.0, f"{label} vs {mode} on {scene_name}: max |t| = {worst:.2f}"
 
 
+# The two rooms, the slowest scene (10-20 s a case), keeps the diagonal of widths x resolutions in the
+# default run; the other six of its cases run with --full (the CI's 30 minutes).
+WINDOW_CASES = [pytest.param(s, r, w, marks=[pytest.mark.full] if s == "two_rooms" and (w, r) not in
+                             ((1.5, 1), (5.0, 16), (50.0, 128)) else [])
+                for s in sorted(SCENES) for r in (1, 16, 128) for w in (1.5, 5.0, 50.0)]
+
+
 @pytest.mark.statistical
-@pytest.mark.parametrize("scene_name", sorted(SCENES))
-@pytest.mark.parametrize("resolution", [1, 16, 128])
-@pytest.mark.parametrize("width", [1.5, 5.0, 50.0])
+@pytest.mark.parametrize("scene_name,resolution,width", WINDOW_CASES)
 def test_unbiased_for_any_window_and_resolution(scene_name, resolution, width):
     candidate, stats = tiles(scene_name, roulette="adrrs", window_width=width, cache_resolution=resolution)
     a = stats["adrrs"]

@@ -69,6 +69,9 @@ def build_core_camera(core, c):
     camera.clip_start, camera.clip_end = c.clip_start, c.clip_end
     camera.width, camera.height = c.width, c.height
     camera.border = c.border
+    if c.lens is not None:
+        for name, value in vars(c.lens).items():
+            setattr(camera, name, value)
     return camera
 
 

@@ -66,6 +66,17 @@ class ExportedEnvironment:
         return max(self.strength) > 0.0 and bool(np.asarray(self.pixels).max() > 0)
 
 
+@dataclass(frozen=True)
+class ExportedLens:
+    """Depth of field in the core's terms: adrrs_core.Camera has each field as an attribute of the same
+    name (core_bridge copies them by name). Radius and focus distance in scene units."""
+    aperture_radius: float
+    focus_distance: float
+    aperture_blades: int       # 0: a disc (Blender's blades below 3)
+    aperture_rotation: float   # radians
+    aperture_ratio: float
+
+
 @dataclass
 class ExportedCamera:
     matrix: np.ndarray             # camera to world, float64 (4, 4), scale removed
@@ -80,6 +91,7 @@ class ExportedCamera:
     width: int                     # full frame in pixels (resolution x percentage)
     height: int
     border: tuple                  # (x0, y0, x1, y1) raster, y down, exclusive; (0, 0, 0, 0): full frame
+    lens: ExportedLens | None = None  # depth of field; None: a pinhole
 
 
 @dataclass
@@ -398,6 +410,38 @@ def _border(render, width: int, height: int) -> tuple:
     return (0, 0, 0, 0) if border == (0, 0, width, height) else border
 
 
+def focus_distance(camera_object) -> float:
+    """The camera's distance of sharp focus along its view axis: the Focus Object's (or its bone's,
+    with Focus Bone set on an armature) position projected on the view axis, else Focus Distance."""
+    dof = camera_object.data.dof
+    target = dof.focus_object
+    if target is None:
+        return float(dof.focus_distance)
+    position = np.array(target.matrix_world.translation, dtype=np.float64)
+    bone_name = getattr(dof, "focus_subtarget", "")  # Blender 3.x has no Focus Bone
+    if bone_name and target.pose is not None and bone_name in target.pose.bones:
+        position = np.array(target.matrix_world @ target.pose.bones[bone_name].head, dtype=np.float64)
+    camera = _matrix(camera_object.matrix_world)
+    axis = camera[:3, 2] / np.linalg.norm(camera[:3, 2])
+    return float(abs(np.dot(axis, camera[:3, 3] - position)))
+
+
+def export_lens(camera_object) -> ExportedLens | None:
+    """Depth of field as Blender's camera sets it (Camera > Depth of Field): a lens of radius focal
+    length / (2 f-stop), in metres for the lens's millimetres (1 / (2 f-stop) for orthographic cameras,
+    as in Cycles); None when Depth of Field is off."""
+    cam = camera_object.data
+    dof = cam.dof
+    if not dof.use_dof:
+        return None
+    fstop = max(float(dof.aperture_fstop), 1e-5)  # Blender allows 0: the widest lens Cycles draws
+    radius = 1.0 / (2.0 * fstop) if cam.type == "ORTHO" else float(cam.lens) * 1e-3 / (2.0 * fstop)
+    # A focus distance of 0 (allowed in Blender) makes every ray cross the camera's centre: kept just off it.
+    return ExportedLens(aperture_radius=radius, focus_distance=max(focus_distance(camera_object), 1e-6),
+                        aperture_blades=int(dof.aperture_blades) if dof.aperture_blades >= 3 else 0,
+                        aperture_rotation=float(dof.aperture_rotation), aperture_ratio=float(dof.aperture_ratio))
+
+
 def export_camera(scene, camera_object, exported: ExportedScene) -> ExportedCamera:
     if camera_object is None or camera_object.type != "CAMERA":
         raise ExportError("the scene has no active camera: add one and make it active (Scene properties > Camera)")
@@ -422,7 +466,7 @@ def export_camera(scene, camera_object, exported: ExportedScene) -> ExportedCame
         ortho_scale=float(cam.ortho_scale), sensor_fit=fit,
         shift_x=float(cam.shift_x), shift_y=float(cam.shift_y),
         clip_start=float(cam.clip_start), clip_end=float(cam.clip_end),
-        width=width, height=height, border=_border(render, width, height))
+        width=width, height=height, border=_border(render, width, height), lens=export_lens(camera_object))
 
 
 # ---- Everything ---------------------------------------------------------------------------------------

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import core_bridge, core_loader, reuse
-from .export import ExportedCamera, ExportError, export_scene
+from .export import ExportedCamera, ExportedLens, ExportError, export_lens, export_scene
 from .properties import LEARNED_RR_MODES, core_settings_values
 
 FIRST_LEVEL_PIXELS = 16384   # the coarse first image: about 128 x 128 pixels, milliseconds to render
@@ -52,6 +52,7 @@ class ViewSpec:
     height: int
     perspective: bool
     border: tuple = (0, 0, 0, 0)  # region pixels (x0, y0, x1, y1), y down, exclusive; zeros: whole region
+    lens: ExportedLens | None = None  # looking through the scene camera: its depth of field (as Cycles)
 
 
 def _rows(matrix) -> tuple:
@@ -95,7 +96,7 @@ def view_camera(view: ViewSpec, divisor: int = 1) -> ExportedCamera:
     return ExportedCamera(matrix=to_world, projection="perspective" if view.perspective else "orthographic",
                           fov=float(fov), ortho_scale=float(ortho_scale), sensor_fit="horizontal",
                           shift_x=float(shift_x), shift_y=float(shift_y), clip_start=float(max(near, 0.0)),
-                          clip_end=float(far), width=width, height=height, border=border)
+                          clip_end=float(far), width=width, height=height, border=border, lens=view.lens)
 
 
 def view_spec(region, region_3d, space, scene) -> ViewSpec:
@@ -105,7 +106,10 @@ def view_spec(region, region_3d, space, scene) -> ViewSpec:
     frame; otherwise the viewport's own (View > Render Region), as Cycles does."""
     width, height = int(region.width), int(region.height)
     border = (0, 0, 0, 0)
+    lens = None
     if region_3d.view_perspective == "CAMERA" and scene.camera is not None:
+        if scene.camera.type == "CAMERA":
+            lens = export_lens(scene.camera)
         if scene.render.use_border:
             x0, y0, x1, y1 = camera_frame(region, region_3d, scene)
             r = scene.render
@@ -115,7 +119,7 @@ def view_spec(region, region_3d, space, scene) -> ViewSpec:
         border = _pixel_rect(width * space.render_border_min_x, height * space.render_border_min_y,
                              width * space.render_border_max_x, height * space.render_border_max_y, width, height)
     return ViewSpec(_rows(region_3d.view_matrix), _rows(region_3d.window_matrix), width, height,
-                    bool(region_3d.is_perspective), border)
+                    bool(region_3d.is_perspective), border, lens)
 
 
 def camera_frame(region, region_3d, scene) -> tuple:

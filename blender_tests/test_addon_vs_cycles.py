@@ -16,9 +16,9 @@ from blender_helpers import CORNELL_SIZE, MAX_DEPTH, assert_matches_cycles, run_
 RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 
 
-def render(runner, renderer, variant, tmp_path, size, samples, seed):
+def render(runner, renderer, variant, tmp_path, size, samples, seed, scene="cornell_box", height=None):
     out = tmp_path / f"{renderer}_{variant}_{seed}.exr"
-    r = RUNNERS[runner]("addon_vs_cycles.py", renderer, variant, "cornell_box", out, size, size, samples,
+    r = RUNNERS[runner]("addon_vs_cycles.py", renderer, variant, scene, out, size, height or size, samples,
                         MAX_DEPTH, seed)
     assert r["engine"] == ("CYCLES" if renderer == "cycles" else "ADRRS")
     if renderer != "cycles":
@@ -26,7 +26,9 @@ def render(runner, renderer, variant, tmp_path, size, samples, seed):
     return read_exr(out)
 
 
-@pytest.mark.parametrize("runner", sorted(RUNNERS))
+# Blender 5.0's run of the same add-on path is in --full (the CI's time): every other Cycles comparison
+# runs the add-on in both Blenders.
+@pytest.mark.parametrize("runner", [pytest.param("bpy5", marks=pytest.mark.full), "blender34"])
 def test_adrrs_engine_matches_cycles_on_the_cornell_box(runner, tmp_path, cycles_cornell):
     ours = render(runner, "adrrs", "default", tmp_path, CORNELL_SIZE, 2048, 11)
     assert_matches_cycles(ours, cycles_cornell)
@@ -40,3 +42,15 @@ def test_camera_mappings_match_cycles(variant, runner, renderer, tmp_path):
     cycles = render("bpy5", "cycles", variant, tmp_path, 64, 512, 1)
     ours = render(runner, renderer, variant, tmp_path, 64, 1024, 5)
     assert_matches_cycles(ours, cycles)
+
+
+# Depth of field (scenes/bokeh.py): squares before, at and behind the focus through a turned, anamorphic
+# triangle. A blur of the wrong size, a bokeh upright where Cycles flips it, the ratio on the wrong axis
+# or a corner turned the other way moves whole triangles of bright pixels. The image mean is mostly the
+# squares' light, found by ~50k samples in each render (each a hit or a miss): its relative
+# standard error is about 0.6%, so the means are held to 3% (5 of those) instead of the usual 1%.
+@pytest.mark.parametrize("runner", sorted(RUNNERS))
+def test_depth_of_field_matches_cycles(runner, tmp_path):
+    cycles = render("bpy5", "cycles", "default", tmp_path, 96, 1024, 1, scene="bokeh", height=64)
+    ours = render(runner, "classic", "default", tmp_path, 96, 1024, 5, scene="bokeh", height=64)
+    assert_matches_cycles(ours, cycles, mean_tolerance=0.03)

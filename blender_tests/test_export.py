@@ -122,6 +122,17 @@ def test_camera_export(blender):
     assert r["matrix_column_norms"] == pytest.approx([1.0, 1.0, 1.0])
 
 
+def test_depth_of_field_export(blender):
+    r = blender("depth_of_field")
+    assert r["off"] is None
+    # Radius = focal length / (2 f-stop), the lens's mm in metres; blades 0 is a disc.
+    assert r["distance"] == pytest.approx({"aperture_radius": 0.035 / 2.8, "focus_distance": 2.5,
+                                           "aperture_blades": 0, "aperture_rotation": 0.3, "aperture_ratio": 1.6})
+    assert r["object"]["focus_distance"] == pytest.approx(3.0, rel=1e-5)  # 3 along the axis, 1.5 aside
+    assert r["object"]["aperture_blades"] == 6
+    assert r["ortho"]["aperture_radius"] == pytest.approx(1.0 / 2.8)  # orthographic: 1 / (2 f-stop)
+
+
 def test_rerenders_reuse_what_did_not_change(blender):
     """Persistent Data on: the second of two renders skips what the edit in between did not touch, and
     renders exactly (bit for bit) what a fresh render of the edited scene renders, except when it reuses

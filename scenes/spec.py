@@ -38,6 +38,19 @@ class ObjectSpec:
 
 
 @dataclass
+class LensSpec:
+    """Depth of field, in the core's terms (adrrs_core.Camera has these attributes under these names):
+    the thin lens's radius in scene units, sharp at focus_distance along the view axis; a disc or a
+    polygon of aperture_blades corners turned by aperture_rotation (radians); the horizontal extent
+    divided by aperture_ratio. Blender's f-stop is focal length / (2 x radius) (tools/blender_scene.py)."""
+    aperture_radius: float
+    focus_distance: float
+    aperture_blades: int = 0
+    aperture_rotation: float = 0.0
+    aperture_ratio: float = 1.0
+
+
+@dataclass
 class CameraSpec:
     matrix: np.ndarray         # camera to world
     fov: float = math.radians(39.6)
@@ -50,6 +63,7 @@ class CameraSpec:
     clip_end: float = 1000.0
     width: int = 256
     height: int = 256
+    lens: LensSpec | None = None   # None: a pinhole
 
 
 @dataclass
@@ -135,4 +149,7 @@ def to_core(spec: SceneSpec, width: int | None = None, height: int | None = None
     camera.clip_start, camera.clip_end = c.clip_start, c.clip_end
     camera.width = width or c.width
     camera.height = height or c.height
+    if c.lens is not None:
+        for name, value in vars(c.lens).items():
+            setattr(camera, name, value)
     return scene, camera

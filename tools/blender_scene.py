@@ -133,6 +133,14 @@ def build_in_blender(spec, scene=None):
     cam_data.ortho_scale = c.ortho_scale
     cam_data.shift_x, cam_data.shift_y = c.shift_x, c.shift_y
     cam_data.clip_start, cam_data.clip_end = c.clip_start, c.clip_end
+    if c.lens is not None:  # the f-stop that gives the spec's lens radius (Blender's lens is in mm)
+        dof = cam_data.dof
+        dof.use_dof = True
+        dof.aperture_fstop = cam_data.lens * 1e-3 / (2.0 * c.lens.aperture_radius)
+        dof.focus_distance = c.lens.focus_distance
+        dof.aperture_blades = c.lens.aperture_blades
+        dof.aperture_rotation = c.lens.aperture_rotation
+        dof.aperture_ratio = c.lens.aperture_ratio
     cam = bpy.data.objects.new("camera", cam_data)
     cam.matrix_world = _matrix(c.matrix)
     scene.collection.objects.link(cam)

@@ -400,5 +400,35 @@ def camera(tmp):
             "matrix_column_norms": np.linalg.norm(c.matrix[:3, :3], axis=0).tolist(), "projection": c.projection}
 
 
+@check
+def depth_of_field(tmp):
+    """Camera > Depth of Field as the core's lens: each case's exported lens (None when off)."""
+    enable_addon(prefer_installed=False)
+    scene = cornell(40, 30)
+    cam_object, cam = scene.camera, scene.camera.data
+    out = {"off": _export(scene).camera.lens}
+    cam.dof.use_dof = True
+    cam.lens = 35.0
+    cam.dof.aperture_fstop = 1.4
+    cam.dof.focus_distance = 2.5
+    cam.dof.aperture_blades = 0  # a disc
+    cam.dof.aperture_rotation = 0.3
+    cam.dof.aperture_ratio = 1.6
+    out["distance"] = _export(scene).camera.lens
+    # A focus object: its distance along the view axis, not the straight line to it.
+    target = bpy.data.objects.new("focus_target", None)
+    scene.collection.objects.link(target)
+    axis = np.array(cam_object.matrix_world.col[2][:3])
+    side = np.array(cam_object.matrix_world.col[0][:3])
+    target.location = np.array(cam_object.matrix_world.translation) - 3.0 * axis + 1.5 * side
+    cam.dof.focus_object = target
+    cam.dof.aperture_blades = 6
+    bpy.context.view_layer.update()
+    out["object"] = _export(scene).camera.lens
+    cam.type = "ORTHO"
+    out["ortho"] = _export(scene).camera.lens
+    return {name: (vars(lens) if lens is not None else None) for name, lens in out.items()}
+
+
 if __name__ == "__main__":
     checks.run()

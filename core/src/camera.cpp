@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "aperture.h"
+
 namespace adrrs {
 
 void Camera::validate() {
@@ -16,6 +18,15 @@ void Camera::validate() {
     if (!(clip_start >= 0.f) || !(clip_end > clip_start))
         fail("clipping needs 0 <= clip_start < clip_end, got " + std::to_string(clip_start) + ", " +
              std::to_string(clip_end));
+    if (!(aperture_radius >= 0.f && std::isfinite(aperture_radius)))
+        fail("aperture_radius must be 0 (no depth of field) or positive, got " + std::to_string(aperture_radius));
+    if (aperture_radius > 0.f) {
+        if (!(focus_distance > 0.f && std::isfinite(focus_distance)))
+            fail("focus_distance must be positive with depth of field, got " + std::to_string(focus_distance));
+        if (!(aperture_ratio > 0.f && std::isfinite(aperture_ratio)))
+            fail("aperture_ratio must be positive, got " + std::to_string(aperture_ratio));
+        if (!std::isfinite(aperture_rotation)) fail("aperture_rotation must be finite");
+    }
     if (border_x1 == 0 && border_y1 == 0) {
         border_x0 = border_y0 = 0;
         border_x1 = width;
@@ -44,24 +55,32 @@ void Camera::validate() {
     shift_span_ = span;
 }
 
-CameraRay Camera::generate_ray(float x, float y) const {
+CameraRay Camera::generate_ray(float x, float y, float lens_u, float lens_v) const {
     const float sx = (x / float(width) - 0.5f) * span_x_ + shift_x * shift_span_;
     const float sy = (0.5f - y / float(height)) * span_y_ + shift_y * shift_span_;
-    CameraRay ray;
-    if (projection == Projection::Perspective) {
-        const Vec3 d = right_ * sx + up_ * sy - back_;
-        const float inv_len = 1.f / length(d);
-        ray.origin = origin_;
-        ray.dir = d * inv_len;
-        // Along the unit ray the view-axis distance is t * inv_len, so planar clipping divides by it.
-        ray.tnear = clip_start / inv_len;
-        ray.tfar = clip_end / inv_len;
-    } else {
-        ray.origin = origin_ + right_ * sx + up_ * sy;
-        ray.dir = -back_;
-        ray.tnear = clip_start;
-        ray.tfar = clip_end;
+    // The pinhole ray: from the camera's centre (perspective) or from its plane (orthographic), with a
+    // direction whose component along the view axis is 1.
+    Vec3 origin = origin_, d = right_ * sx + up_ * sy - back_;
+    if (projection == Projection::Orthographic) {
+        origin = origin_ + right_ * sx + up_ * sy;
+        d = -back_;
     }
+    if (aperture_radius > 0.f) {
+        // Every ray through the lens meets the pinhole ray where it crosses the plane of focus.
+        const AperturePoint a = sample_aperture(aperture_blades, aperture_rotation, lens_u, lens_v);
+        const Vec3 focus = origin + d * focus_distance;
+        origin = origin + right_ * (a.x * aperture_radius / aperture_ratio) + up_ * (a.y * aperture_radius);
+        d = (focus - origin) / focus_distance;
+    }
+    // Clipping planes are along the view axis: along the unit ray, view depth grows by 1/|d| per unit
+    // (the orthographic pinhole's d is the unit view axis already: kept exact).
+    const bool unit = projection == Projection::Orthographic && aperture_radius == 0.f;
+    const float inv_len = unit ? 1.f : 1.f / length(d);
+    CameraRay ray;
+    ray.origin = origin;
+    ray.dir = d * inv_len;
+    ray.tnear = clip_start / inv_len;
+    ray.tfar = clip_end / inv_len;
     return ray;
 }
 

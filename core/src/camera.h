@@ -28,6 +28,15 @@ struct Camera {
     float shift_x = 0.f, shift_y = 0.f;
     float clip_start = 0.1f, clip_end = 1000.f;
     uint32_t width = 640, height = 480;
+    // Depth of field: a thin lens of this radius (scene units; 0: a pinhole) in the camera's plane,
+    // sharp at focus_distance along the view axis (Blender's f-stop: radius = focal length / (2 f-stop)
+    // for perspective, 1 / (2 f-stop) for orthographic cameras). The aperture's shape: aperture.h; its
+    // x extent is divided by aperture_ratio (anamorphic bokeh, as Blender's Ratio).
+    float aperture_radius = 0.f;
+    float focus_distance = 10.f;
+    uint32_t aperture_blades = 0;  // below 3: a disc
+    float aperture_rotation = 0.f;  // radians
+    float aperture_ratio = 1.f;
     // Render border in pixels, [x0, x1) x [y0, y1) in raster coordinates; the image covers just this.
     uint32_t border_x0 = 0, border_y0 = 0, border_x1 = 0, border_y1 = 0;  // x1 == 0: whole frame
 
@@ -41,15 +50,22 @@ struct Camera {
                 if (camera_to_world.m[r][c] != o.camera_to_world.m[r][c]) return false;
         return projection == o.projection && fov == o.fov && ortho_scale == o.ortho_scale &&
                sensor_fit == o.sensor_fit && shift_x == o.shift_x && shift_y == o.shift_y &&
-               clip_start == o.clip_start && clip_end == o.clip_end && width == o.width && height == o.height &&
-               border_x0 == o.border_x0 && border_y0 == o.border_y0 && border_x1 == o.border_x1 &&
+               clip_start == o.clip_start && clip_end == o.clip_end && aperture_radius == o.aperture_radius &&
+               focus_distance == o.focus_distance && aperture_blades == o.aperture_blades &&
+               aperture_rotation == o.aperture_rotation && aperture_ratio == o.aperture_ratio && width == o.width &&
+               height == o.height && border_x0 == o.border_x0 && border_y0 == o.border_y0 && border_x1 == o.border_x1 &&
                border_y1 == o.border_y1;
     }
     uint32_t image_width() const { return border_x1 - border_x0; }
     uint32_t image_height() const { return border_y1 - border_y0; }
 
-    // Ray through raster position (x, y) (continuous, pixel (i, j) covers [i, i+1) x [j, j+1)).
-    CameraRay generate_ray(float x, float y) const;
+    // Ray through raster position (x, y) (continuous, pixel (i, j) covers [i, i+1) x [j, j+1)) from the
+    // centre of the lens: the pinhole camera's ray.
+    CameraRay generate_ray(float x, float y) const { return generate_ray(x, y, 0.5f, 0.5f); }
+    // The same from the aperture point (lens_u, lens_v) in [0, 1)^2 selects (aperture.h); without
+    // depth of field every lens point is the centre.
+    CameraRay generate_ray(float x, float y, float lens_u, float lens_v) const;
+    bool has_depth_of_field() const { return aperture_radius > 0.f; }
     // Distance of a point in front of the camera along its view axis (Cycles' Z depth).
     float view_depth(Vec3 p) const { return -dot(p - origin_, back_); }
     // Distance of a point from the camera as Cycles' mist measures it: from the camera's position, or

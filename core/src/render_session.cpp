@@ -501,7 +501,11 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
                 for (uint32_t s = first_sample; s < end_sample; ++s) {
                     Rng rng = Rng::for_sample(settings_.seed, pixel, uint64_t(s) + sample_offset_);
                     const float jx = filter_.sample(rng.uniform()), jy = filter_.sample(rng.uniform());
-                    const CameraRay ray = camera_.generate_ray(float(fx) + 0.5f + jx, float(fy) + 0.5f + jy);
+                    // The lens's two numbers only with depth of field: pinhole images keep their numbers.
+                    const bool lens = camera_.has_depth_of_field();
+                    const float lens_u = lens ? rng.uniform() : 0.5f, lens_v = lens ? rng.uniform() : 0.5f;
+                    const CameraRay ray =
+                        camera_.generate_ray(float(fx) + 0.5f + jx, float(fy) + 0.5f + jy, lens_u, lens_v);
                     const uint64_t rays_before = counters.rays;
                     decisions = DecisionTally{};
                     const PathSample ps = tracer_.trace(ray, rng, counters, ctx);

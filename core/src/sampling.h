@@ -9,8 +9,9 @@
 
 namespace adrrs {
 
-// Cosine-weighted direction about +z (Malley's method via concentric disk mapping); pdf = cos(theta)/pi.
-inline Vec3 sample_cosine_hemisphere(float u1, float u2) {
+// A point uniformly distributed on the unit disk (Shirley and Chiu's concentric mapping: neighbouring
+// (u1, u2) stay neighbours, so stratified numbers stay stratified).
+inline void sample_concentric_disk(float u1, float u2, float& x, float& y) {
     const float a = 2.f * u1 - 1.f, b = 2.f * u2 - 1.f;
     float r = 0.f, phi = 0.f;
     if (a != 0.f || b != 0.f) {
@@ -22,7 +23,15 @@ inline Vec3 sample_cosine_hemisphere(float u1, float u2) {
             phi = (kPi / 2.f) - (kPi / 4.f) * (a / b);
         }
     }
-    const float x = r * std::cos(phi), y = r * std::sin(phi);
+    x = r * std::cos(phi);
+    y = r * std::sin(phi);
+}
+
+// Cosine-weighted direction about +z (Malley's method: the concentric disk lifted to the hemisphere);
+// pdf = cos(theta)/pi.
+inline Vec3 sample_cosine_hemisphere(float u1, float u2) {
+    float x, y;
+    sample_concentric_disk(u1, u2, x, y);
     const float z = std::sqrt(std::max(0.f, 1.f - x * x - y * y));
     return {x, y, z};
 }

@@ -27,6 +27,14 @@ void bind_camera_and_settings(nb::module_& m) {
         .def_rw("shift_y", &Camera::shift_y)
         .def_rw("clip_start", &Camera::clip_start)
         .def_rw("clip_end", &Camera::clip_end)
+        .def_rw("aperture_radius", &Camera::aperture_radius,
+                "Depth of field: the lens radius in scene units (0: a pinhole; Blender's f-stop N gives "
+                "focal length / (2 N), in metres for a lens in mm x 1e-3).")
+        .def_rw("focus_distance", &Camera::focus_distance, "Distance of the sharp plane along the view axis.")
+        .def_rw("aperture_blades", &Camera::aperture_blades, "Polygonal aperture corners (below 3: a disc).")
+        .def_rw("aperture_rotation", &Camera::aperture_rotation, "Turn of the polygonal aperture, radians.")
+        .def_rw("aperture_ratio", &Camera::aperture_ratio,
+                "Anamorphic bokeh: the aperture's horizontal extent is divided by this.")
         .def_rw("width", &Camera::width)
         .def_rw("height", &Camera::height)
         .def_prop_rw(

@@ -2,6 +2,7 @@
 // called directly so the tests can check them against their densities and formulas.
 #include "convert.h"
 
+#include "../aperture.h"
 #include "../efficiency_aware.h"
 #include "../guiding_field.h"
 #include "../image_statistics.h"
@@ -78,6 +79,20 @@ void bind_testing(nb::module_& m) {
             return nb::make_tuple(to_numpy(std::move(u), {d.size() / 3}), to_numpy(std::move(v), {d.size() / 3}));
         },
         nb::arg("dirs"), "Test hook: the guiding's equal-area square coordinates (u, v) of unit directions.");
+    m.def(
+        "sample_aperture",
+        [](uint32_t blades, float rotation, nb::handle u) {
+            const auto uv = read_array<float>(u, "u", {-1, 2}, "a float32 array of shape (K, 2)");
+            std::vector<float> out(uv.size());
+            for (size_t i = 0; i < uv.size() / 2; ++i) {
+                const AperturePoint p = sample_aperture(blades, rotation, uv[2 * i], uv[2 * i + 1]);
+                out[2 * i] = p.x, out[2 * i + 1] = p.y;
+            }
+            return to_numpy(std::move(out), {uv.size() / 2, 2});
+        },
+        nb::arg("blades"), nb::arg("rotation"), nb::arg("u"),
+        "Test hook: points on the unit aperture (disc for blades < 3, else the turned regular polygon) for "
+        "uniform numbers u in [0, 1)^2.");
     m.def(
         "sample_pixel_filter",
         [](const std::string& filter, float width, nb::handle u) {

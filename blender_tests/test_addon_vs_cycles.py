@@ -49,7 +49,9 @@ def test_camera_mappings_match_cycles(variant, runner, renderer, tmp_path):
 # or a corner turned the other way moves whole triangles of bright pixels. The image mean is mostly the
 # squares' light, found by ~50k samples in each render (each a hit or a miss): its relative
 # standard error is about 0.6%, so the means are held to 3% (5 of those) instead of the usual 1%.
-@pytest.mark.parametrize("runner", sorted(RUNNERS))
+# Blender 5.0's run is in --full (the CI's time): both Blenders' depth-of-field export is checked in
+# test_export.py, and the lens is the core's in either.
+@pytest.mark.parametrize("runner", ["blender34", pytest.param("bpy5", marks=pytest.mark.full)])
 def test_depth_of_field_matches_cycles(runner, tmp_path):
     cycles = render("bpy5", "cycles", "default", tmp_path, 96, 1024, 1, scene="bokeh", height=64)
     ours = render(runner, "classic", "default", tmp_path, 96, 1024, 5, scene="bokeh", height=64)

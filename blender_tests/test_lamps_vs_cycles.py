@@ -31,8 +31,13 @@ def render(runner, renderer, case, tmp_path, samples, seed):
     return read_exr(out)
 
 
-@pytest.mark.parametrize("runner", sorted(RUNNERS))
-@pytest.mark.parametrize("case", CASES)
+# The mirror cases test what BSDF rays and MIS do with a lamp, the same core in either Blender: Blender
+# 5.0's runs of them are in --full (the CI's time); the lamps' units, which differ, are in every case.
+LAMP_CASES = [pytest.param(case, runner, marks=[pytest.mark.full] if runner == "bpy5" and case.endswith("_mirror")
+                           else []) for case in CASES for runner in sorted(RUNNERS)]
+
+
+@pytest.mark.parametrize("case,runner", LAMP_CASES)
 def test_lamp_matches_cycles(runner, case, tmp_path):
     cycles = render(runner, "cycles", case, tmp_path, 256, 1)
     ours = render(runner, "adrrs", case, tmp_path, 512, 7)

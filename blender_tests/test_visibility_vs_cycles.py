@@ -12,8 +12,14 @@ from blender_helpers import assert_matches_cycles, run_blender_binary, run_bpy_m
 RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 
 
-@pytest.mark.parametrize("case", ["holdout_camera", "shadow", "diffuse", "glossy"])
-@pytest.mark.parametrize("runner", sorted(RUNNERS))
+# Each Blender's visibility flags are exported as test_export.py checks; the rays that honour them are the
+# core's in either: Blender 5.0 renders the holdout here and the other cases in --full (the CI's time).
+VISIBILITY_CASES = [pytest.param(runner, case, marks=[pytest.mark.full] if runner == "bpy5" and case != "holdout_camera"
+                                 else []) for runner in sorted(RUNNERS)
+                    for case in ("holdout_camera", "shadow", "diffuse", "glossy")]
+
+
+@pytest.mark.parametrize("runner,case", VISIBILITY_CASES)
 def test_visibility_matches_cycles(runner, case, tmp_path):
     def render(renderer, samples, seed):
         out = tmp_path / f"{renderer}.exr"

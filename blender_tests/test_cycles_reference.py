@@ -32,6 +32,9 @@ def cycles(cycles_cornell):
     return cycles_cornell
 
 
+# In --full (the CI's time): the default run compares ADRRS with Cycles through the add-on
+# (test_addon_vs_cycles.py, Blender 3.4) and with classic and none in the mean (core/tests/test_adrrs.py).
+@pytest.mark.full
 def test_adrrs_matches_cycles(cycles):
     # Seed 6: when BSDF sampling began drawing 3 numbers per bounce (lobe choice), seed 5's stream gave
     # max |t| 5.01 in one tile of 768 (splitting makes per-pixel errors heavy-tailed); seeds 6, 7, 8 gave

@@ -1,14 +1,19 @@
 """Helpers for tests that run inside Blender: the bpy 5.0 module (this venv's Python) and a real
 `blender -b` binary (Debian's Blender 3.4). Each Blender runs in a subprocess, so a native crash there is
-a test failure, not a dead test run; scripts report one line 'ADRRS_RESULT <json>' on stdout."""
+a test failure, not a dead test run; scripts report one line 'ADRRS_RESULT <json>' on stdout. The scripts
+that only build a scene and render it (WORKER_SCRIPTS) run one after another in a long-lived Blender of
+each kind (ScriptWorker); the ones about Blender as a process (start-up, install, farm, GUI) get their own."""
 from __future__ import annotations
 
+import atexit
 import json
 import os
+import select
 import shutil
 import site
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -69,11 +74,103 @@ def _env(**extra) -> dict:
     return env
 
 
+# Scripts that build a scene from the factory settings and render or export it, nothing else: Blender's start
+# (2-4 s here, most of a small comparison) is paid once per Blender kind for all of them.
+WORKER_SCRIPTS = {p.name for p in SCRIPTS.glob("*_vs_cycles.py")} | {"cycles_reference.py", "export_checks.py",
+                                                                    "inputs_checks.py"}
+
+
+class ScriptWorker:
+    """One Blender process running scripts/_worker.py: scripts sent to it run in turn, each from the
+    factory settings, and their ADRRS_RESULT comes back as from a process of their own. A script that
+    fails, hangs or crashes the worker fails its test and the next script gets a new worker."""
+
+    def __init__(self, command: list, env: dict):
+        self.log_fd, self.log_path = tempfile.mkstemp(prefix="adrrs-worker-", suffix=".log")
+        read_end, write_end = os.pipe()
+        self.proc = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=self.log_fd, stderr=subprocess.STDOUT,
+                                     env=dict(env, ADRRS_WORKER_REPLIES=str(write_end)), pass_fds=(write_end,),
+                                     text=True)
+        os.close(write_end)
+        self.replies = os.fdopen(read_end)
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def run(self, script: str, args, timeout: float, what: str) -> dict:
+        log_start = os.lseek(self.log_fd, 0, os.SEEK_END)
+        request = {"script": str(SCRIPTS / script), "args": [str(a) for a in args]}
+        try:
+            self.proc.stdin.write(json.dumps(request) + "\n")
+            self.proc.stdin.flush()
+            ready, _, _ = select.select([self.replies], [], [], timeout)
+            line = self.replies.readline() if ready else ""
+        except (BrokenPipeError, OSError):
+            line = ""
+        if not line:
+            self.close(kill=not ready)
+            state = f"exit {self.proc.returncode}" if ready else f"no reply within {timeout} s"
+            raise AssertionError(f"{what} failed in the worker ({state}):\n{self.closed_log[log_start:][-4000:]}")
+        reply = json.loads(line)
+        results = [ln for ln in reply["stdout"].splitlines() if ln.startswith("ADRRS_RESULT ")]
+        if reply["error"] or not results:
+            self.close()  # what the failed script left behind is no start for the next one
+            raise AssertionError(f"{what} failed:\n--- its output ---\n{reply['stdout'][-4000:]}\n--- error ---\n"
+                                 f"{reply['error']}\n--- Blender ---\n{self.closed_log[log_start:][-4000:]}")
+        return json.loads(results[-1][len("ADRRS_RESULT "):])
+
+    def close(self, kill: bool = False):
+        if self.alive() and kill:
+            self.proc.kill()
+        if self.alive():
+            self.proc.stdin.close()
+            try:
+                self.proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.replies.close()
+        os.close(self.log_fd)
+        with open(self.log_path, "rb") as log:
+            self.closed_log = log.read().decode(errors="replace")  # for the failure's message
+        os.unlink(self.log_path)
+
+
+_workers: dict = {}
+
+
+def _worker(kind: str, start) -> ScriptWorker:
+    worker = _workers.get(kind)
+    if worker is None or not worker.alive() or worker.replies.closed:
+        worker = _workers[kind] = start()
+    return worker
+
+
+@atexit.register
+def _close_workers():
+    for worker in _workers.values():
+        if not worker.replies.closed:
+            worker.close()
+
+
+def _run_in_worker(kind: str, start, script: str, args, timeout: float, what: str) -> dict:
+    worker = _worker(kind, start)
+    try:
+        return worker.run(script, args, timeout, what)
+    finally:
+        if worker.replies.closed:
+            _workers.pop(kind, None)
+
+
 def run_bpy_module(script: str, *args, timeout: float = 600) -> dict:
     """Run a script with this Python, where `import bpy` is Blender 5.0 as a module."""
+    what = f"bpy module script {script}"
+    if script in WORKER_SCRIPTS:
+        return _run_in_worker("bpy5", lambda: ScriptWorker([sys.executable, str(SCRIPTS / "_worker.py")], _env()),
+                              script, args, timeout, what)
     proc = subprocess.run([sys.executable, str(SCRIPTS / script), *map(str, args)], capture_output=True, text=True,
                           timeout=timeout, env=_env())
-    return _result(proc, f"bpy module script {script}")
+    return _result(proc, what)
 
 
 def blender_binary() -> str:
@@ -93,13 +190,17 @@ def run_blender_binary(script: str, *args, timeout: float = 600, reports_errors:
     reports_errors: the script provokes render errors on purpose; Blender 3.4 then exits with code 1
     after the script finished (a TD's `blender -b` run sees the failure), which is expected here."""
     exe = blender_binary()
-    cmd = [exe, "-b", "--factory-startup", "--python-exit-code", "1", "--python", str(SCRIPTS / script), "--",
-           *map(str, args)]
     env = dict(blender_env(os.environ), PYTHONPATH=str(ROOT))
     if core_on_path:
         env["ADRRS_SITE_PACKAGES"] = site.getsitepackages()[0]
+    what = f"`blender -b` script {script}"
+    if script in WORKER_SCRIPTS and core_on_path and not reports_errors:
+        command = [exe, "-b", "--factory-startup", "--python", str(SCRIPTS / "_worker.py")]
+        return _run_in_worker("blender34", lambda: ScriptWorker(command, env), script, args, timeout, what)
+    cmd = [exe, "-b", "--factory-startup", "--python-exit-code", "1", "--python", str(SCRIPTS / script), "--",
+           *map(str, args)]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
-    return _result(proc, f"`blender -b` script {script}", (0, 1) if reports_errors else (0,))
+    return _result(proc, what, (0, 1) if reports_errors else (0,))
 
 
 class VirtualDisplay:

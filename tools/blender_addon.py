@@ -12,7 +12,9 @@ REPO_ADDON = Path(__file__).resolve().parent.parent / "addon"
 
 
 def engine_registered() -> bool:
-    return "ADRRS" in bpy.types.RenderSettings.bl_rna.properties["engine"].enum_items.keys()
+    # Not RenderSettings.engine's enum items: Blender 5.0 lists only its built-in engines there.
+    return any(getattr(cls, "bl_idname", None) == "ADRRS" and getattr(cls, "is_registered", False)
+               for cls in bpy.types.RenderEngine.__subclasses__())
 
 
 def enable_addon(prefer_installed: bool = True) -> str:

@@ -129,6 +129,7 @@ def seeds_tiles(spec, roulette, guiding, poison=False, seeds=range(12), samples=
 SCENES = {"cornell_box": cornell_box.build, "glossy_cornell": glossy_cornell.build, "two_rooms": two_rooms.build}
 
 
+@pytest.mark.statistical  # guiding's code runs on the sanitizer build in the furnace and variance tests
 @pytest.mark.parametrize("scene", sorted(SCENES))
 @pytest.mark.parametrize("roulette", ["classic", "adrrs"])
 def test_guiding_keeps_the_mean(scene, roulette):
@@ -139,7 +140,8 @@ def test_guiding_keeps_the_mean(scene, roulette):
     assert np.abs(t).max() <= 5.0, f"max |t| = {np.abs(t).max():.2f}"
 
 
-@pytest.mark.parametrize("scene", ["cornell_box", "two_rooms"])
+# The sanitizer build runs a poisoned guide in the Cornell box (two rooms: 10 s there, the same code).
+@pytest.mark.parametrize("scene", ["cornell_box", pytest.param("two_rooms", marks=pytest.mark.statistical)])
 @pytest.mark.parametrize("adjoint", [pytest.param(False, id="cache_adjoint"),
                                      pytest.param(True, id="guide_adjoint", marks=pytest.mark.statistical)])
 def test_a_wrong_guide_keeps_the_mean(scene, adjoint):

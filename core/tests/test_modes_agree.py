@@ -7,6 +7,7 @@ threshold is 5 (probability ~5e-5 per test, under 1% in total). Seeds are fixed,
 reproducible. A biased mode (e.g. roulette without reweighting) moves tiles by tens of standard errors.
 """
 import numpy as np
+import pytest
 
 import adrrs_core as core
 from adrrs_core.metrics import tile_means, welch_t
@@ -15,6 +16,7 @@ from scenes import cornell_box
 from scenes.spec import to_core
 
 SEEDS = range(12)
+pytestmark = pytest.mark.statistical  # 12 seeds per mode: 15-26 s each on the sanitizer build
 
 
 def tiles_per_seed(roulette, max_depth=24):

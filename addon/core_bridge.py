@@ -11,7 +11,7 @@ def build_core_scene(core, exported):
     for mesh in exported.meshes:
         try:
             mesh_ids.append(scene.add_mesh(mesh.positions, mesh.triangles, mesh.material_ids, normals=mesh.normals,
-                                           uvs=mesh.uvs, name=mesh.name))
+                                           uvs=mesh.uvs, name=mesh.name, tangents=mesh.tangents))
         except (ValueError, TypeError) as error:
             raise ValueError(f"Object '{mesh.name}': {error}") from error
     for n, (mesh_index, matrix) in enumerate(exported.instances):
@@ -42,8 +42,10 @@ def add_shading(scene, exported):
             if m.kind == "emission":
                 scene.add_material("emission", emission=tuple(m.emission), name=m.name)
             else:
+                mapped = {"normal_map": texture_ids[m.normal_map_index], "normal_strength": m.normal_map.strength,
+                          "normal_bend_every_lobe": m.normal_map.bend_every_lobe} if m.normal_mapped else {}
                 scene.add_material("surface", emission=tuple(m.emission), name=m.name,
-                                   closures=[c.core_dict(texture_ids) for c in m.closures])
+                                   closures=[c.core_dict(texture_ids) for c in m.closures], **mapped)
         except (ValueError, TypeError) as error:
             raise ValueError(f"Material '{m.name}': {error}") from error
     for lamp in exported.lamps:

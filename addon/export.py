@@ -35,6 +35,8 @@ class ExportedMesh:
     material_ids: np.ndarray       # uint32 (M,), indices into ExportedScene.materials
     normals: np.ndarray | None     # float32 (M, 3, 3) per triangle corner; None: flat shaded
     uvs: np.ndarray | None         # float32 (M, 3, 2) per triangle corner; None: no UV map
+    # float32 (M, 3, 4) per triangle corner: the UV map's tangent and bitangent sign; None: not needed
+    tangents: np.ndarray | None = None
     used_materials: np.ndarray | None = None  # the distinct material_ids (None: not computed yet)
 
     def materials_used(self) -> np.ndarray:
@@ -155,6 +157,10 @@ class MaterialTable:
                     closure.roughness_texture_index = self.texture_of(closure.roughness_texture, desc.notes)
                     if closure.roughness_texture_index is None:
                         closure.roughness_texture = None
+            if desc.normal_map is not None:
+                desc.normal_map_index = self.texture_of(desc.normal_map.texture, desc.notes)
+                if desc.normal_map_index is None:  # no pixels: the surface normal
+                    desc.normal_map = None
             self.exported.materials.append(desc)
             if desc.notes:
                 self.exported.warnings.append(f"Material '{desc.name}': " + "; ".join(dict.fromkeys(desc.notes)))
@@ -187,10 +193,11 @@ def _foreach(collection, attribute: str, count: int, dtype, width: int = 1) -> n
     return out
 
 
-def mesh_arrays(mesh, name: str, with_uvs: bool = True) -> ExportedMesh:
+def mesh_arrays(mesh, name: str, with_uvs: bool = True, with_tangents: bool = False,
+                notes: list | None = None) -> ExportedMesh:
     """Triangulated arrays of a Blender mesh, with its material slot indices as material_ids (mapped to
     the render's material table by CachedMesh.placed). UVs only `with_uvs` (a material of the mesh
-    samples a texture): otherwise nothing would read them."""
+    samples a texture): otherwise nothing would read them; tangents only `with_tangents` (a normal map)."""
     mesh.calc_loop_triangles()
     tris = mesh.loop_triangles
     m = len(tris)
@@ -215,7 +222,28 @@ def mesh_arrays(mesh, name: str, with_uvs: bool = True) -> ExportedMesh:
         corner_uv = _foreach(uv_layer.data, "uv", len(mesh.loops), np.float32, 2).reshape(-1, 2)
         loops = _foreach(tris, "loops", m, np.int32, 3)
         uvs = corner_uv[loops].reshape(-1, 3, 2)
+        if with_tangents:
+            tangents = _corner_tangents(mesh, uv_layer, loops, notes if notes is not None else [])
+            return ExportedMesh(name, positions, triangles, material_ids, normals, uvs, tangents)
     return ExportedMesh(name, positions, triangles, material_ids, normals, uvs)
+
+
+def _corner_tangents(mesh, uv_layer, loops, notes) -> np.ndarray | None:
+    """Blender's own tangents of the UV map (MikkTSpace, what its Normal Map node and Cycles use) per
+    triangle corner with the bitangent's sign: (M, 3, 4). Blender computes them for triangles and quads
+    only: a mesh with larger faces gets none (its normal maps show the surface normal), noted."""
+    try:
+        mesh.calc_tangents(uvmap=uv_layer.name)
+    except RuntimeError as error:
+        notes.append(f"mesh '{mesh.name}': no UV tangents for its normal map ({error}); triangulate its n-gons")
+        return None
+    count = len(mesh.loops)
+    frame = np.empty((count, 4), np.float32)
+    frame[:, :3] = _foreach(mesh.loops, "tangent", count, np.float32, 3).reshape(-1, 3)
+    frame[:, 3] = _foreach(mesh.loops, "bitangent_sign", count, np.float32)
+    if not np.isfinite(frame).all():
+        frame[~np.isfinite(frame)] = 0.0  # degenerate UVs: a zero tangent, whose corners map like the normal
+    return frame[loops].reshape(-1, 3, 4)
 
 
 def _slot_materials(obj, mesh):
@@ -319,14 +347,20 @@ def _emits(obj, materials) -> bool:
     return any(max(table[materials.id_of(m)].emission) > 0.0 for m in slots)
 
 
-def _stable_key(obj, slot_names, textured):
+def _stable_key(obj, slot_names, corner_data):
     """A key that names the same geometry across renders: the mesh data block for a plain mesh object, the
     object for anything evaluated through modifiers or converted (curves, text...)."""
     if obj.type == "MESH" and obj.data is not None and not len(obj.modifiers):
         data = getattr(obj.data, "original", None) or obj.data
-        return ("mesh", data.name_full, slot_names, textured)
+        return ("mesh", data.name_full, slot_names, corner_data)
     original = getattr(obj, "original", None) or obj
-    return ("object", original.name_full, slot_names, textured)
+    return ("object", original.name_full, slot_names, corner_data)
+
+
+def _corner_data(materials: MaterialTable, ids) -> tuple:
+    """(UVs, UV tangents): what per-corner data the object's materials (their ids) read."""
+    described = [materials.exported.materials[i] for i in ids]
+    return any(d.textured for d in described), any(d.normal_mapped for d in described)
 
 
 def _changed(key, obj, changes) -> bool:
@@ -346,8 +380,8 @@ def _export_object_mesh(obj, materials: MaterialTable, exported: ExportedScene, 
     cached = None
     if memory is not None and slot_materials is not None:
         ids = [materials.id_of(m) for m in slot_materials]
-        textured = any(materials.exported.materials[i].textured for i in ids)
-        stable = _stable_key(obj, tuple(m.name_full if m else "" for m in slot_materials), textured)
+        needs = _corner_data(materials, ids)
+        stable = _stable_key(obj, tuple(m.name_full if m else "" for m in slot_materials), needs)
         cached = memory.meshes.get(stable) if not _changed(stable, obj, changes) else None
     if cached is None:
         temporary = obj.type != "MESH"
@@ -359,8 +393,10 @@ def _export_object_mesh(obj, materials: MaterialTable, exported: ExportedScene, 
             return None
         try:
             ids = [materials.id_of(m) for m in _slot_materials(obj, mesh)]
-            textured = any(materials.exported.materials[i].textured for i in ids)
-            arrays = mesh_arrays(mesh, obj.name, with_uvs=textured)
+            textured, normal_mapped = _corner_data(materials, ids)
+            notes = []
+            arrays = mesh_arrays(mesh, obj.name, with_uvs=textured, with_tangents=normal_mapped, notes=notes)
+            exported.warnings.extend(f"Object '{obj.name}': {note}" for note in notes)
         finally:
             if temporary:
                 obj.to_mesh_clear()

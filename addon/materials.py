@@ -10,7 +10,7 @@ Cycles shows for a material it cannot compile) with one warning naming the node.
 from __future__ import annotations
 
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 DEFAULT_ALBEDO = (0.8, 0.8, 0.8)  # Cycles' grey for objects without a material
 MIN_IOR = 1e-5                    # Cycles clamps every IOR socket to at least this
@@ -29,6 +29,18 @@ class TextureRef:
 
 
 @dataclass
+class NormalMapRef:
+    """A Normal Map node (tangent space, the render UV map) on a BSDF's Normal input, with its image."""
+    texture: TextureRef
+    strength: float
+    bend_every_lobe: bool = False  # Cycles 3.x bends the tilted normal for every BSDF, 4+ for glossy ones
+
+    @property
+    def key(self):
+        return (self.texture.key, self.strength)
+
+
+@dataclass
 class Closure:
     """One BSDF node with its Mix/Add weight, in the core's terms (add_material's closure dicts)."""
     type: str                           # "diffuse" | "glossy" | "glass" | "principled" | "principled_v1"
@@ -38,6 +50,7 @@ class Closure:
     roughness: float = 0.5
     roughness_texture: TextureRef | None = None
     params: dict = field(default_factory=dict)   # ior, metallic, specular_level, specular_tint, ...
+    normal_map: NormalMapRef | None = None  # its Normal input (the material keeps one: MaterialDescription)
     # Indices into ExportedScene.textures, set by the export once the images are read.
     color_texture_index: int | None = None
     roughness_texture_index: int | None = None
@@ -67,12 +80,21 @@ class MaterialDescription:
     closures: list = field(default_factory=lambda: [Closure("diffuse")])
     emission: tuple = (0.0, 0.0, 0.0)   # emitted radiance (colour x strength)
     notes: list = field(default_factory=list)  # what was approximated, for the artist
+    # The core shades a material with one normal: the normal map its BSDFs share (normal_map_index set by
+    # the export once the image is read).
+    normal_map: NormalMapRef | None = None
+    normal_map_index: int | None = None
 
     @property
     def textured(self) -> bool:
         """Whether any closure reads a texture (the mesh then needs its UVs)."""
-        return any(c.color_texture_index is not None or c.roughness_texture_index is not None
-                   for c in self.closures)
+        return self.normal_mapped or any(c.color_texture_index is not None or c.roughness_texture_index is not None
+                                         for c in self.closures)
+
+    @property
+    def normal_mapped(self) -> bool:
+        """Whether the material has a normal map (the mesh then needs its UV tangents)."""
+        return self.normal_map_index is not None
 
     @property
     def kind(self) -> str:
@@ -219,12 +241,29 @@ def _distribution(node, notes, allowed=("GGX", "MULTI_GGX", "SHARP")):
     return params, (0.0 if d == "SHARP" else None)
 
 
-def _normal_note(node, notes):
+def _normal_input(node, notes) -> NormalMapRef | None:
+    """The Normal Map node on a BSDF's Normal input, if it is one the core renders (else noted)."""
     socket = _input(node, "Normal")
     source = _linked_node(socket) if socket is not None else None
-    if source is not None:
-        notes.append(f"'{node.name}': its Normal input ('{source.name}', {source.bl_idname}) is not supported yet: "
-                     "the surface normal is used")
+    if source is None:
+        return None
+    unsupported = f"'{node.name}': its Normal input ('{source.name}', {source.bl_idname})"
+    if source.type != "NORMAL_MAP":
+        notes.append(f"{unsupported} is not supported yet: the surface normal is used")
+        return None
+    if source.space != "TANGENT":
+        notes.append(f"{unsupported}: {source.space.lower()}-space normal maps are not supported yet: the surface "
+                     "normal is used")
+        return None
+    texture = _texture(source, notes, "Color")
+    if texture is None:
+        if _input(source, "Color").is_linked:
+            notes.append(f"{unsupported}: only an Image Texture on its Color is supported: the surface normal is used")
+        return None  # an unlinked Color is Blender's flat (0.5, 0.5, 1): the surface normal
+    if source.uv_map:
+        notes.append(f"Normal Map '{source.name}': the UV map '{source.uv_map}' is rendered with the render UV map")
+    strength = float(_value(source, notes, "Strength", default=1.0))
+    return NormalMapRef(texture, strength, _blender_3x()) if strength != 0.0 else None
 
 
 def _nonzero(node, notes, what, *names):
@@ -235,7 +274,7 @@ def _nonzero(node, notes, what, *names):
 
 def _principled(node, notes):
     """Blender 4's Principled BSDF (sockets 'Specular IOR Level', 'Transmission Weight'), or 3.x's v1."""
-    _normal_note(node, notes)
+    normal_map = _normal_input(node, notes)
     color, color_texture = _color_input(node, notes, "Base Color")
     roughness, roughness_texture = _roughness_input(node, notes)
     microfacet, _ = _distribution(node, notes, allowed=("GGX", "MULTI_GGX"))
@@ -273,7 +312,7 @@ def _principled(node, notes):
     if alpha is not None and float(alpha) < 1.0:
         notes.append(f"'{node.name}': Alpha below 1 is not supported yet: rendered opaque")
     closure = Closure(kind, color=color, color_texture=color_texture, roughness=roughness,
-                      roughness_texture=roughness_texture, params=params)
+                      roughness_texture=roughness_texture, params=params, normal_map=normal_map)
     return [closure], _scale(emission, strength)
 
 
@@ -282,14 +321,14 @@ def _bsdf(node, notes):
     t = node.type
     black = (0.0, 0.0, 0.0)
     if t == "BSDF_DIFFUSE":
-        _normal_note(node, notes)
+        normal_map = _normal_input(node, notes)
         color, texture = _color_input(node, notes, "Color")
         roughness = _value(node, notes, "Roughness", default=0.0)
         if roughness and float(roughness) > 0.0:
             notes.append(f"'{node.name}': Oren-Nayar roughness is not supported yet: rendered Lambertian")
-        return [Closure("diffuse", color=color, color_texture=texture)], black
+        return [Closure("diffuse", color=color, color_texture=texture, normal_map=normal_map)], black
     if t == "BSDF_GLOSSY" or t == "BSDF_ANISOTROPIC":
-        _normal_note(node, notes)
+        normal_map = _normal_input(node, notes)
         color, texture = _color_input(node, notes, "Color")
         roughness, roughness_texture = _roughness_input(node, notes)
         microfacet, forced = _distribution(node, notes)
@@ -299,9 +338,9 @@ def _bsdf(node, notes):
         if forced is not None:
             roughness, roughness_texture = forced, None
         return [Closure("glossy", color=color, color_texture=texture, roughness=roughness,
-                        roughness_texture=roughness_texture, params=microfacet)], black
+                        roughness_texture=roughness_texture, params=microfacet, normal_map=normal_map)], black
     if t == "BSDF_GLASS":
-        _normal_note(node, notes)
+        normal_map = _normal_input(node, notes)
         color, texture = _color_input(node, notes, "Color")
         roughness, roughness_texture = _roughness_input(node, notes)
         microfacet, forced = _distribution(node, notes)
@@ -309,7 +348,8 @@ def _bsdf(node, notes):
             roughness, roughness_texture = forced, None
         ior = float(_value(node, notes, "IOR", default=1.5))
         return [Closure("glass", color=color, color_texture=texture, roughness=roughness,
-                        roughness_texture=roughness_texture, params={"ior": ior, **microfacet})], black
+                        roughness_texture=roughness_texture, params={"ior": ior, **microfacet},
+                        normal_map=normal_map)], black
     if t == "BSDF_PRINCIPLED":
         return _principled(node, notes)
     if t == "EMISSION":
@@ -348,8 +388,7 @@ def _weighted(closures, factor):
     for c in closures:
         if factor <= 0.0:
             continue
-        out.append(Closure(c.type, _scale(c.weight, factor), c.color, c.color_texture, c.roughness,
-                           c.roughness_texture, dict(c.params)))
+        out.append(replace(c, weight=_scale(c.weight, factor), params=dict(c.params)))
     return out
 
 
@@ -400,4 +439,19 @@ def describe_material(material) -> MaterialDescription:
             c.color = _clean(c.color, 1.0)
     desc.closures = _within_budget([c for c in closures if max(c.weight) > 0.0], desc.notes)
     desc.emission = _clean(emission)
+    desc.normal_map = _shared_normal_map(desc.closures, desc.notes)
     return desc
+
+
+def _shared_normal_map(closures, notes) -> NormalMapRef | None:
+    """The material's one normal map: its BSDFs' when they all have the same one; when they differ (or
+    some have none), the most heavily weighted mapped BSDF's for all of them, noted."""
+    maps = {c.normal_map.key: c.normal_map for c in closures if c.normal_map is not None}
+    if not maps:
+        return None
+    if len(maps) > 1 or any(c.normal_map is None for c in closures):
+        first = max((c for c in closures if c.normal_map is not None), key=lambda c: max(c.weight))
+        notes.append("its BSDFs have different normals: the normal map "
+                     f"'{first.normal_map.texture.image.name}' shades them all")
+        return first.normal_map
+    return next(iter(maps.values()))

@@ -78,14 +78,14 @@ class RenderMemory:
 
 
 def same_arrays(a, b) -> bool:
-    """Two export.ExportedMesh with the same triangulated geometry, normals, UVs and slot indices (bit for
-    bit)."""
+    """Two export.ExportedMesh with the same triangulated geometry, normals, UVs, tangents and slot indices
+    (bit for bit)."""
     def same(x, y):
         if x is None or y is None:
             return x is None and y is None
         return x.shape == y.shape and x.dtype == y.dtype and np.array_equal(x, y)
     return all(same(getattr(a, f), getattr(b, f)) for f in ("positions", "triangles", "material_ids", "normals",
-                                                              "uvs"))
+                                                              "uvs", "tangents"))
 
 
 @dataclass

@@ -98,6 +98,11 @@ def test_smooth_normals_and_uvs(blender):
     assert r["has_normals"] and r["min_cos_normal_radial"] > 0.999  # a smooth sphere's normals are radial
     assert r["has_uvs"] and 0.0 <= r["uv_range"][0] < r["uv_range"][1] <= 1.0
     assert not r["untextured_has_uvs"]  # skipped: no texture reads them
+    # With a normal map: Blender's tangents per corner, unit and across the (smooth) normals.
+    assert r["tangent_shape"] == [r["triangles"], 3, 4] and r["mapped_warnings"] == []
+    assert r["tangent_lengths"][0] > 0.999 and r["tangent_lengths"][1] < 1.001
+    assert r["max_tangent_normal_cos"] < 1e-3 and set(r["signs"]) <= {-1.0, 1.0}
+    assert not r["ngon_tangents"] and any("'ngon'" in w and "tangents" in w for w in r["ngon_warnings"])
     assert not r["flat_has_normals"]
 
 

@@ -27,13 +27,18 @@ def set_floor_uvs(obj, repeat):
         layer.data[loop.index].uv = (repeat * (co.x + 1) / 2, repeat * (co.y + 1) / 2)
 
 
-def textured_material(name, image, interpolation, extension, with_uv_node):
+def empty_node_material(name):
+    """A new material whose node tree holds only its output node: (material, nodes, links, output)."""
     mat = bpy.data.materials.new(name)
     if mat.node_tree is None:
         mat.use_nodes = True
     nodes, links = mat.node_tree.nodes, mat.node_tree.links
     nodes.clear()
-    out_node = nodes.new("ShaderNodeOutputMaterial")
+    return mat, nodes, links, nodes.new("ShaderNodeOutputMaterial")
+
+
+def textured_material(name, image, interpolation, extension, with_uv_node):
+    mat, nodes, links, out_node = empty_node_material(name)
     diffuse = nodes.new("ShaderNodeBsdfDiffuse")
     diffuse.inputs["Roughness"].default_value = 0.0
     tex = nodes.new("ShaderNodeTexImage")

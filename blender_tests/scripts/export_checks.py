@@ -90,13 +90,15 @@ def materials(tmp):
         n.inputs["Roughness"].default_value = 0.1
         return n
 
-    def rough_image(tree):  # glossy with an image on roughness and a normal map (noted, not rendered)
+    def rough_image(tree):  # glossy with an image on roughness and an object-space normal map (noted)
         n = tree.nodes.new("ShaderNodeBsdfGlossy")
         img = image("roughness_image")
         img.colorspace_settings.name = "Non-Color"
         tree.links.new(image_node(tree, img).outputs["Color"], n.inputs["Roughness"])
         normal_map = tree.nodes.new("ShaderNodeNormalMap")
         normal_map.name = "MyNormalMap"
+        normal_map.space = "OBJECT"
+        tree.links.new(image_node(tree, img).outputs["Color"], normal_map.inputs["Color"])
         tree.links.new(normal_map.outputs[0], n.inputs["Normal"])
         return n
 
@@ -291,11 +293,33 @@ def normals_and_uvs(tmp):
     positions = mesh.positions[mesh.triangles.astype(np.int64)]  # (M, 3, 3)
     radial = positions / np.linalg.norm(positions, axis=2, keepdims=True)
     cosines = np.sum(radial * mesh.normals, axis=2) if mesh.normals is not None else None
+    # A normal map on the same image: the UV tangents come along (unit, across the normals, sign +-1).
+    normal_map = mat.node_tree.nodes.new("ShaderNodeNormalMap")
+    mat.node_tree.links.new(tex.outputs["Color"], normal_map.inputs["Color"])
+    mat.node_tree.links.new(normal_map.outputs["Normal"], principled.inputs["Normal"])
+    mapped = _export(scene)
+    tangents = next(m for m in mapped.meshes if m.name == "sphere").tangents
+    # A mesh with an n-gon has none (Blender computes them for triangles and quads), with a warning.
+    bpy.ops.mesh.primitive_circle_add(vertices=7, radius=0.2, fill_type="NGON", location=(0.5, 0.5, 0.5))
+    ngon = bpy.context.active_object
+    ngon.name = "ngon"
+    ngon.data.uv_layers.new(name="UVMap")
+    ngon.data.materials.append(mat)
+    with_ngon = _export(scene)
+    ngon_tangents = next(m for m in with_ngon.meshes if m.name == "ngon").tangents
+    bpy.data.objects.remove(ngon)
     for p in sphere.data.polygons:
         p.use_smooth = False
     flat_exported = _export(scene)
     flat = next(m for m in flat_exported.meshes if m.name == "sphere")
-    return {"untextured_has_uvs": untextured.uvs is not None,
+    return {"tangent_shape": list(tangents.shape) if tangents is not None else None,
+            "triangles": len(mesh.triangles),
+            "tangent_lengths": [float(x) for x in np.percentile(np.linalg.norm(tangents[..., :3], axis=2), [0, 100])],
+            "max_tangent_normal_cos": float(np.abs(np.sum(tangents[..., :3] * mesh.normals, axis=2)).max()),
+            "signs": sorted(set(float(x) for x in tangents[..., 3].ravel())),
+            "mapped_warnings": mapped.warnings, "ngon_tangents": ngon_tangents is not None,
+            "ngon_warnings": with_ngon.warnings,
+            "untextured_has_uvs": untextured.uvs is not None,
             "has_normals": mesh.normals is not None, "min_cos_normal_radial": float(cosines.min()),
             "has_uvs": mesh.uvs is not None,
             "uv_range": [float(mesh.uvs.min()), float(mesh.uvs.max())] if mesh.uvs is not None else None,

@@ -61,10 +61,28 @@ void validate_closure(const ClosureSpec& c, size_t num_textures) {
                  " textures");
 }
 
-Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v, Vec3 ns,
-           Vec3 ng, Vec3 wo_world, bool front)
-    : frame_(ns), ng_local_(frame_.to_local(ng)), wo_(frame_.to_local(wo_world)) {
-    const float mu = clamp01(wo_.z);
+namespace {
+bool same(Vec3 a, Vec3 b) { return a.x == b.x && a.y == b.y && a.z == b.z; }
+}  // namespace
+
+Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v,
+           const ShadingNormals& normals, Vec3 ng, Vec3 wo_world, bool front)
+    : frame_(normals.diffuse),
+      ng_local_(frame_.to_local(ng)),
+      wo_(frame_.to_local(wo_world)),
+      two_frames_(!same(normals.specular, normals.diffuse)),
+      specular_frame_(two_frames_ ? Frame(normals.specular) : frame_),
+      specular_ng_local_(two_frames_ ? specular_frame_.to_local(ng) : ng_local_),
+      specular_wo_(two_frames_ ? specular_frame_.to_local(wo_world) : wo_),
+      bumped_(!same(normals.smooth, normals.diffuse)),
+      specular_bumped_(!same(normals.smooth, normals.specular)),
+      legacy_bump_(normals.legacy) {
+    if (bumped_ || specular_bumped_) {
+        smooth_local_ = frame_.to_local(normals.smooth);
+        smooth_specular_local_ = specular_frame_.to_local(normals.smooth);
+    }
+    // What depends on the view at construction (energy compensation, layering) is the specular lobes'.
+    const float mu = clamp01(specular_wo_.z);
     for (const ClosureSpec& c : closures) {
         if (c.weight.is_black()) continue;
         separable_ = c.separable_shadowing;
@@ -119,6 +137,7 @@ void Bsdf::add(const Lobe& lobe, Color albedo) {
     if (n_ == kMaxLobes || lobe.weight.is_black()) return;
     Lobe l = lobe;
     l.separable = separable_;
+    l.specular_frame = two_frames_ && (l.kind == LobeKind::Reflection || l.kind == LobeKind::Glass);
     l.sample_weight = std::fabs(l.weight.mean()) * albedo.mean();
     if (!(l.sample_weight > 1e-7f) || !std::isfinite(l.sample_weight)) return;
     static_assert(std::is_trivially_copyable<Lobe>::value && std::is_trivially_destructible<Lobe>::value,
@@ -301,9 +320,38 @@ float shadowing(const Bsdf::Lobe& l, float cos_o, float cos_i) {
 }
 }  // namespace
 
+float Bsdf::bump_shadowing(const Lobe& l, Vec3 wi) const {
+    if (!(l.specular_frame ? specular_bumped_ : bumped_)) return 1.f;  // this lobe's normal is the smooth one
+    const Vec3 smooth = l.specular_frame ? smooth_specular_local_ : smooth_local_;
+    const bool diffuse = l.kind == LobeKind::Diffuse || l.kind == LobeKind::DisneyDiffuse;
+    const float cos_si = dot(smooth, wi), cos_sn = smooth.z;  // the lobe's normal is local +z
+    if (legacy_bump_) {  // 3.x: diffuse lobes, g = cos_si / (cos_ni cos_sn) smoothed
+        if (!diffuse) return 1.f;
+        const float denominator = wi.z * cos_sn;
+        const float g = denominator != 0.f ? cos_si / denominator : 0.f;
+        if (g >= 1.f) return 1.f;
+        if (g < 0.f) return 0.f;
+        return g + g * g - g * g * g;
+    }
+    // 4+: no light from the other side of the smooth surface than the lobe's normal says, and for
+    // diffuse lobes GGX's shadowing at the smooth normal's cosine, as rough as the tilt.
+    if (cos_si * cos_sn * wi.z < 0.f) return 0.f;
+    if (!diffuse) return 1.f;
+    const float cos_i = std::fabs(cos_si), cos_d = std::fabs(cos_sn);
+    if (cos_d >= 1.f || cos_i >= 1.f) return 1.f;
+    if (cos_i < 1e-6f) return 0.f;
+    const float tan2_d = (1.f - cos_d * cos_d) / (cos_d * cos_d);
+    const float alpha2 = std::clamp(0.125f * tan2_d, 0.f, 1.f);
+    const float tan2_i = (1.f - cos_i * cos_i) / (cos_i * cos_i);
+    return 2.f / (1.f + std::sqrt(1.f + alpha2 * tan2_i));
+}
+
 Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const {
     pdf = 0.f;
-    if (wo.z <= 0.f) return Color(0.f);
+    // A Lambertian lobe does not look at wo (as in Cycles): a shading normal turned away from the view
+    // (a normal map's, a smooth mesh's at its silhouette) still receives light. The others need wo in
+    // their hemisphere.
+    if (wo.z <= 0.f && l.kind != LobeKind::Diffuse) return Color(0.f);
     switch (l.kind) {
         case LobeKind::Diffuse:
             if (transmitted || wi.z <= 0.f) return Color(0.f);
@@ -358,13 +406,15 @@ Color Bsdf::eval(Vec3 wi_world, float& pdf) const {
     pdf = 0.f;
     if (non_delta_ == 0) return Color(0.f);
     const Vec3 wi = frame_.to_local(wi_world);
-    const bool transmitted = dot(wi, ng_local_) < 0.f;
+    const Vec3 wi_specular = two_frames_ ? specular_frame_.to_local(wi_world) : wi;
+    const bool transmitted = dot(wi, ng_local_) < 0.f;  // the same in either frame
     Color f(0.f);
     for (int i = 0; i < n_; ++i) {
         const Lobe& l = lobes()[i];
         if (l.delta) continue;
         float p = 0.f;
-        f += eval_lobe(l, wo_, wi, transmitted, p);
+        const Vec3 w = l.specular_frame ? wi_specular : wi;
+        f += eval_lobe(l, wo_of(l), w, transmitted, p) * bump_shadowing(l, w);
         pdf += p * (l.sample_weight / total_sample_weight_);
     }
     return f;
@@ -373,6 +423,7 @@ Color Bsdf::eval(Vec3 wi_world, float& pdf) const {
 void Bsdf::eval_by_kind(Vec3 wi_world, Color out[kScatterKinds]) const {
     for (int k = 0; k < kScatterKinds; ++k) out[k] = Color(0.f);
     const Vec3 wi = frame_.to_local(wi_world);
+    const Vec3 wi_specular = two_frames_ ? specular_frame_.to_local(wi_world) : wi;
     const bool transmitted = dot(wi, ng_local_) < 0.f;
     for (int i = 0; i < n_; ++i) {
         const Lobe& l = lobes()[i];
@@ -382,7 +433,8 @@ void Bsdf::eval_by_kind(Vec3 wi_world, Color out[kScatterKinds]) const {
         const ScatterKind kind = diffuse       ? ScatterKind::Diffuse
                                  : transmitted ? ScatterKind::Transmission
                                                : ScatterKind::Glossy;
-        out[int(kind)] += eval_lobe(l, wo_, wi, transmitted, p);
+        const Vec3 w = l.specular_frame ? wi_specular : wi;
+        out[int(kind)] += eval_lobe(l, wo_of(l), w, transmitted, p) * bump_shadowing(l, w);
     }
 }
 
@@ -399,7 +451,7 @@ void Bsdf::colours_by_kind(Color out[kScatterKinds]) const {
                 out[int(ScatterKind::Glossy)] += l.weight * l.reflect_tint;
                 break;
             case LobeKind::Glass: {
-                const GlassSplit g = glass_split(l, wo_.z);
+                const GlassSplit g = glass_split(l, wo_of(l).z);
                 out[int(ScatterKind::Glossy)] += l.weight * g.r;
                 out[int(ScatterKind::Transmission)] += l.weight * g.t;
                 break;
@@ -410,7 +462,7 @@ void Bsdf::colours_by_kind(Color out[kScatterKinds]) const {
 
 BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
     BsdfSample out;
-    if (n_ == 0 || wo_.z <= 0.f) return out;
+    if (n_ == 0) return out;
     // Pick a lobe; the leftover of u_lobe within the lobe's interval is a fresh uniform number.
     float target = u_lobe * total_sample_weight_;
     int pick = n_ - 1;
@@ -424,27 +476,30 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
     const Lobe& l = lobes()[pick];
     const float pick_probability = l.sample_weight / total_sample_weight_;
     const float u_rest = std::clamp(target / l.sample_weight, 0.f, 0.99999994f);
+    const Vec3 wo = wo_of(l);
+    if (wo.z <= 0.f && l.kind != LobeKind::Diffuse) return out;
+    const Frame& frame = frame_of(l);
 
     Vec3 wi;
     if (l.delta) {
         Color value(0.f);
-        const Vec3 mirror(-wo_.x, -wo_.y, wo_.z);
+        const Vec3 mirror(-wo.x, -wo.y, wo.z);
         if (l.kind == LobeKind::Reflection) {
             wi = mirror;
-            value = l.weight * fresnel(l, wo_.z);
+            value = l.weight * fresnel(l, wo.z);
         } else {  // smooth glass: reflect with probability p_reflect, else refract
-            const GlassSplit g = glass_split(l, wo_.z);
-            if (u_rest < g.p_reflect || !refract(wo_, {0.f, 0.f, 1.f}, l.eta, wi)) {
+            const GlassSplit g = glass_split(l, wo.z);
+            if (u_rest < g.p_reflect || !refract(wo, {0.f, 0.f, 1.f}, l.eta, wi)) {
                 wi = mirror;
                 value = l.weight * g.r / g.p_reflect;
             } else {
                 value = l.weight * g.t / (1.f - g.p_reflect);
             }
         }
-        out.transmitted = dot(wi, ng_local_) < 0.f;
+        out.transmitted = dot(wi, ng_of(l)) < 0.f;
         if ((wi.z > 0.f) == out.transmitted) return BsdfSample{};  // crosses the geometric surface wrongly
-        out.wi = frame_.to_world(wi);
-        out.weight = value / pick_probability;
+        out.wi = frame.to_world(wi);
+        out.weight = value * (bump_shadowing(l, wi) / pick_probability);
         out.delta = true;
         return out;
     }
@@ -455,13 +510,13 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
             wi = sample_cosine_hemisphere(u1, u2);
             break;
         case LobeKind::Reflection:
-            wi = reflect(wo_, ggx_sample_visible_normal(wo_, l.alpha, u1, u2));
+            wi = reflect(wo, ggx_sample_visible_normal(wo, l.alpha, u1, u2));
             break;
         case LobeKind::Glass: {
-            const Vec3 m = ggx_sample_visible_normal(wo_, l.alpha, u1, u2);
-            const GlassSplit g = glass_split(l, dot(wo_, m));
-            const bool reflected = u_rest < g.p_reflect || !refract(wo_, m, l.eta, wi);
-            if (reflected) wi = reflect(wo_, m);
+            const Vec3 m = ggx_sample_visible_normal(wo, l.alpha, u1, u2);
+            const GlassSplit g = glass_split(l, dot(wo, m));
+            const bool reflected = u_rest < g.p_reflect || !refract(wo, m, l.eta, wi);
+            if (reflected) wi = reflect(wo, m);
             // A microfacet can send either branch to the wrong hemisphere; eval() would read such a direction
             // as the other branch, so it is no sample.
             if ((wi.z > 0.f) != reflected) return out;
@@ -469,10 +524,10 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
         }
     }
     float pdf = 0.f;
-    const Color f = eval(frame_.to_world(wi), pdf);
+    const Color f = eval(frame.to_world(wi), pdf);
     if (!(pdf > 0.f) || f.is_black()) return out;
-    out.wi = frame_.to_world(wi);
-    out.transmitted = dot(wi, ng_local_) < 0.f;
+    out.wi = frame.to_world(wi);
+    out.transmitted = dot(wi, ng_of(l)) < 0.f;
     out.diffuse = l.kind == LobeKind::Diffuse || l.kind == LobeKind::DisneyDiffuse;
     out.pdf = pdf;
     out.weight = f / pdf;

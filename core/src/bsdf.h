@@ -70,6 +70,15 @@ struct BsdfSample {
     bool valid() const { return !weight.is_black(); }
 };
 
+// The normals a hit shades with: the diffuse lobes', the glossy and glass lobes' (with a normal map the
+// map's, bent for those lobes where it tilts away from the view: normal_map.h) and the smooth surface
+// normal a map tilted. Where a lobe's normal is not the smooth one, light is dimmed as it grazes the
+// smooth surface (Cycles' bump shadowing: Conty Estevez et al. 2019 in 4+, Chiang et al. 2019 in 3.x).
+struct ShadingNormals {
+    Vec3 diffuse, specular, smooth;
+    bool legacy = false;  // Blender 3.x's bump shadowing
+};
+
 class Bsdf {
 public:
     static constexpr int kMaxLobes = 8;
@@ -77,7 +86,10 @@ public:
     // Expands a material's closures at a shading point. front: the ray hit the side the geometric
     // normal faces (glass then refracts into the inside); wo: towards the previous vertex (world).
     Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v, Vec3 ns,
-         Vec3 ng, Vec3 wo, bool front);
+         Vec3 ng, Vec3 wo, bool front)
+        : Bsdf(closures, textures, u, v, ShadingNormals{ns, ns, ns}, ng, wo, front) {}
+    Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v,
+         const ShadingNormals& normals, Vec3 ng, Vec3 wo, bool front);
 
     // f |cos(wi)| summed over non-delta lobes, and the mixture pdf of sampling wi.
     Color eval(Vec3 wi, float& pdf) const;
@@ -123,6 +135,7 @@ public:
         float sample_weight = 0.f;
         bool delta = false;
         bool separable = false;  // shadowing G1(wo) G1(wi) (Blender 3.x) instead of height-correlated G2
+        bool specular_frame = false;  // in the frame of ns_specular (glossy and glass lobes, when it differs)
     };
     // Reflectance at a microfacet seen under cos_h: Fresnel times the reflection tint.
     static Color fresnel(const Lobe& l, float cos_h);
@@ -133,9 +146,23 @@ private:
     void expand_principled_v1(const ClosureSpec& c, Color base, float roughness, float cos_o, bool front);
     Color eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const;
 
+    // Each lobe's frame, geometric normal and wo in it: the shading frame, or the specular one.
+    const Frame& frame_of(const Lobe& l) const { return l.specular_frame ? specular_frame_ : frame_; }
+    Vec3 wo_of(const Lobe& l) const { return l.specular_frame ? specular_wo_ : wo_; }
+    Vec3 ng_of(const Lobe& l) const { return l.specular_frame ? specular_ng_local_ : ng_local_; }
+
+    // Light from wi_local (the lobe's frame) dimmed by the bump shadowing term; 1 without a map.
+    float bump_shadowing(const Lobe& l, Vec3 wi_local) const;
+
     Frame frame_;
     Vec3 ng_local_;  // geometric normal in the shading frame (on wo's side)
     Vec3 wo_;  // local
+    bool two_frames_ = false;  // glossy and glass lobes have a frame of their own
+    Frame specular_frame_;
+    Vec3 specular_ng_local_, specular_wo_;
+    bool bumped_ = false, specular_bumped_ = false;  // the diffuse / specular frame's normal is not the smooth one
+    bool legacy_bump_ = false;
+    Vec3 smooth_local_, smooth_specular_local_;  // the smooth normal in each frame
     // Raw storage: a Bsdf is built at every path vertex, and default-constructing kMaxLobes lobes there
     // cost more than most scenes' single lobe (measured: ~5% of a diffuse render).
     alignas(Lobe) unsigned char lobe_bytes_[sizeof(Lobe) * kMaxLobes];

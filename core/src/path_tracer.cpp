@@ -340,7 +340,8 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     if (adj.light && v.depth <= 1) (v.depth == 0 ? adj.light->emission : adj.light->second_emitted) = out;
     tally(out);
     if (v.depth >= settings_.max_depth || !m.reflects()) return out;
-    const Bsdf bsdf(m.closures, scene_.textures(), s.u, s.v, s.ns, s.ng, -v.dir, s.front);
+    const Bsdf bsdf(m.closures, scene_.textures(), s.u, s.v,
+                    ShadingNormals{s.ns, s.ns_specular, s.ns_smooth, s.legacy_bump}, s.ng, -v.dir, s.front);
     if (v.depth == 0 && adj.primary && !bsdf.empty()) adj.primary->albedo = clamp_unit(bsdf.albedo_estimate());
     if (bsdf.empty()) return out;
     LightSplit* const split = v.depth == 0 ? adj.light : nullptr;  // light passes split at the first hit

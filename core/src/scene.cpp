@@ -1,5 +1,7 @@
 #include "scene.h"
 
+#include "normal_map.h"
+
 #include <algorithm>
 #include <stdexcept>
 
@@ -85,6 +87,10 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
                                             " but the scene has " + std::to_string(materials_.size()) + " materials");
     }
     for (const Material& m : materials_) {
+        if (m.normal_map.texture >= int32_t(textures_.size()))
+            throw std::invalid_argument("material '" + m.name + "': normal map texture " +
+                                        std::to_string(m.normal_map.texture) + " but the scene has " +
+                                        std::to_string(textures_.size()) + " textures");
         for (const ClosureSpec& c : m.closures) {
             try {
                 validate_closure(c, textures_.size());
@@ -242,6 +248,38 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
         s.u = uv[0] * b0 + uv[2] * hit.u + uv[4] * hit.v;
         s.v = uv[1] * b0 + uv[3] * hit.u + uv[5] * hit.v;
     }
+    const NormalMap& map = s.material->normal_map;
+    if (map.texture >= 0 && !mesh.corner_tangents.empty() && !mesh.corner_uvs.empty()) {
+        // As Blender's node: in object space, from the unnormalised interpolated normal and tangent.
+        const float* tc = &mesh.corner_tangents[12 * size_t(t)];
+        const Vec3 tangent =
+            Vec3(tc[0], tc[1], tc[2]) * b0 + Vec3(tc[4], tc[5], tc[6]) * hit.u + Vec3(tc[8], tc[9], tc[10]) * hit.v;
+        const Vec3* corner = &mesh.positions[0];
+        const uint32_t* index = &mesh.indices[3 * t];
+        const Vec3 normal =
+            mesh.corner_normals.empty()
+                ? normalize(cross(corner[index[1]] - corner[index[0]], corner[index[2]] - corner[index[0]]))
+                : mesh.corner_normals[3 * t] * b0 + mesh.corner_normals[3 * t + 1] * hit.u +
+                      mesh.corner_normals[3 * t + 2] * hit.v;
+        const Color texel = textures_[size_t(map.texture)].lookup(s.u, s.v);
+        Vec3 n = inst.normal_to_world.vector(tangent_space_normal(normal, tangent, tc[3], texel));
+        const float len = length(n);
+        if (len > 0.f && std::isfinite(len)) {
+            n = n / len;
+            if (flip) n = -n;  // drawn on the front: seen from behind, the map's normal turns with the surface
+            if (map.strength != 1.f) {
+                const Vec3 blended = s.ns + (n - s.ns) * std::max(map.strength, 0.f);
+                const float l = length(blended);
+                n = l > 0.f && std::isfinite(l) ? blended / l : s.ns;
+            }
+            s.ns_smooth = s.ns;
+            s.legacy_bump = map.bend_every_lobe;
+            s.ns_specular = valid_shading_normal(s.ng, -ray_dir, n, map.bend_every_lobe);
+            s.ns = map.bend_every_lobe ? s.ns_specular : n;
+            return s;
+        }
+    }
+    s.ns_specular = s.ns_smooth = s.ns;
     return s;
 }
 

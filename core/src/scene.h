@@ -29,10 +29,22 @@ enum class MaterialKind : uint8_t {
     Emission,  // pure emitter: radiance `emission`, reflects nothing
 };
 
+// Blender's Normal Map node in tangent space on a material's Normal inputs: the texture's texel t gives
+// the shading normal normalize((2t - 1) . (T, B, N)) in the mesh's UV tangent frame (B = sign N x T),
+// blended with the surface normal by `strength` (0: none, 1: the map's; above 1 exaggerated).
+struct NormalMap {
+    int32_t texture = -1;  // index into the scene's textures; -1: no normal map
+    float strength = 1.f;
+    // Cycles 3.x bends the normal for every closure (choosing its bend as 3.x did, normal_map.h), 4+ for
+    // glossy and glass ones alone (the add-on sets this for a 3.x Blender).
+    bool bend_every_lobe = false;
+};
+
 struct Material {
     std::string name;
     MaterialKind kind = MaterialKind::Surface;
     std::vector<ClosureSpec> closures;  // what it reflects and transmits; empty: black
+    NormalMap normal_map;  // needs the mesh's tangents and UVs (else the surface normal is used)
     Color emission{0.f};  // emitted radiance (W sr^-1 m^-2 in scene units), both sides of the surface
     bool emits() const { return !emission.is_black(); }
     bool reflects() const {
@@ -59,6 +71,9 @@ struct Mesh {
     std::vector<uint32_t> material_ids;  // 1 per triangle
     std::vector<Vec3> corner_normals;  // 3 per triangle, or empty (flat shading)
     std::vector<float> corner_uvs;  // 6 per triangle, or empty (kept for textures)
+    // Per corner the UV map's tangent (object space) and the bitangent's sign, 12 per triangle, or empty
+    // (kept for normal maps).
+    std::vector<float> corner_tangents;
     size_t num_triangles() const { return material_ids.size(); }
 };
 
@@ -97,6 +112,11 @@ struct SurfaceHit {
     Vec3 p;  // world position
     Vec3 ng;  // unit geometric normal, flipped to the side the ray came from
     Vec3 ns;  // unit shading normal, on the same side as ng
+    // The glossy and glass lobes' normal: ns, or with a normal map ns bent until the view's mirror
+    // direction leaves the surface (normal_map.h; Cycles 4+ bends it for those lobes alone).
+    Vec3 ns_specular;
+    Vec3 ns_smooth;  // the interpolated surface normal a normal map tilted (ns without a map)
+    bool legacy_bump = false;  // Blender 3.x's normal-map conventions (NormalMap::bend_every_lobe)
     float area = 0.f;
     float ray_epsilon = 0.f;  // origin offset for rays leaving this point (ray_offset.h)
     float u = 0.f, v = 0.f;  // texture coordinates (0 without a UV map)

@@ -9,7 +9,7 @@ void bind_scene(nb::module_& m) {
         .def(
             "add_mesh",
             [](Scene& s, nb::handle positions, nb::handle triangles, nb::handle material_ids, nb::handle normals,
-               nb::handle uvs, const std::string& name) {
+               nb::handle uvs, const std::string& name, nb::handle tangents) {
                 Mesh mesh;
                 mesh.name = name;
                 auto pos = read_array<float>(positions, "positions", {-1, 3}, "a float32 array of shape (N, 3)");
@@ -41,11 +41,19 @@ void bind_scene(nb::module_& m) {
                                           "a float32 array of shape (M, 3, 2) (one uv per triangle corner)");
                     require_finite(mesh.corner_uvs, 6, "uvs");
                 }
+                if (!tangents.is_none()) {
+                    if (uvs.is_none()) throw nb::value_error("tangents: need the uvs they were computed from");
+                    mesh.corner_tangents = read_array<float>(
+                        tangents, "tangents", {int64_t(num_tris), 3, 4},
+                        "a float32 array of shape (M, 3, 4) (per triangle corner: tangent xyz, bitangent sign)");
+                    require_finite(mesh.corner_tangents, 12, "tangents");
+                }
                 return s.add_mesh(std::move(mesh));
             },
             nb::arg("positions"), nb::arg("triangles"), nb::arg("material_ids"), nb::arg("normals") = nb::none(),
-            nb::arg("uvs") = nb::none(), nb::arg("name") = "",
-            "Add a mesh in object space; returns its id. It is not visible until instanced.")
+            nb::arg("uvs") = nb::none(), nb::arg("name") = "", nb::arg("tangents") = nb::none(),
+            "Add a mesh in object space; returns its id. It is not visible until instanced. tangents: the UV "
+            "map's tangent frame per corner (Blender's MeshLoop.tangent and bitangent_sign), for normal maps.")
         .def(
             "add_instance",
             [](Scene& s, uint32_t mesh, nb::handle transform, bool holdout, bool camera, bool shadow, bool diffuse,
@@ -67,9 +75,12 @@ void bind_scene(nb::module_& m) {
             "add_material",
             [](Scene& s, const std::string& kind, std::tuple<float, float, float> albedo,
                std::tuple<float, float, float> emission, const std::string& name, int32_t albedo_texture,
-               nb::handle closures) {
+               nb::handle closures, int32_t normal_map, float normal_strength, bool normal_bend_every_lobe) {
                 Material mat;
                 mat.name = name;
+                if (normal_map < -1) throw nb::value_error("normal_map must be a texture index or -1");
+                if (!std::isfinite(normal_strength)) throw nb::value_error("normal_strength must be finite");
+                mat.normal_map = {normal_map, normal_strength, normal_bend_every_lobe};
                 mat.kind = parse_enum(kind, "kind", kMaterialKinds);
                 mat.emission = read_color(emission, "emission", false);
                 if (albedo_texture < -1) throw nb::value_error("albedo_texture must be a texture index or -1");
@@ -92,8 +103,13 @@ void bind_scene(nb::module_& m) {
             },
             nb::arg("kind") = "diffuse", nb::arg("albedo") = std::make_tuple(0.8f, 0.8f, 0.8f),
             nb::arg("emission") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("name") = "", nb::arg("albedo_texture") = -1,
-            nb::arg("closures") = nb::none(),
-            "Append a material; returns its index for material_ids. kind='diffuse': Lambertian with `albedo` "
+            nb::arg("closures") = nb::none(), nb::arg("normal_map") = -1, nb::arg("normal_strength") = 1.f,
+            nb::arg("normal_bend_every_lobe") = false,
+            "Append a material; returns its index for material_ids. normal_map: a texture (add_texture, linear) "
+            "read as a tangent-space normal map on meshes with tangents, blended by normal_strength; where it "
+            "tilts the normal away from the view, glossy and glass lobes (with normal_bend_every_lobe, as "
+            "Cycles 3.x, all lobes) take it bent back towards the surface's. kind='diffuse': "
+            "Lambertian with `albedo` "
             "(times the texture albedo_texture from add_texture, if given). kind='surface' with `closures`: a "
             "list of dicts, each {'type': 'diffuse'|'glossy'|'glass'|'principled'|'principled_v1', 'weight': rgb, "
             "'color': rgb, "

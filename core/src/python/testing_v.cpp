@@ -6,6 +6,7 @@
 #include "../efficiency_aware.h"
 #include "../guiding_field.h"
 #include "../image_statistics.h"
+#include "../normal_map.h"
 #include "../weight_window.h"
 
 namespace adrrs::python {
@@ -79,6 +80,18 @@ void bind_testing(nb::module_& m) {
             return nb::make_tuple(to_numpy(std::move(u), {d.size() / 3}), to_numpy(std::move(v), {d.size() / 3}));
         },
         nb::arg("dirs"), "Test hook: the guiding's equal-area square coordinates (u, v) of unit directions.");
+    m.def(
+        "valid_shading_normal",
+        [](std::tuple<float, float, float> ng, std::tuple<float, float, float> wo, std::tuple<float, float, float> n,
+           bool legacy) {
+            auto v = [](std::tuple<float, float, float> t) {
+                return Vec3(std::get<0>(t), std::get<1>(t), std::get<2>(t));
+            };
+            const Vec3 r = valid_shading_normal(normalize(v(ng)), normalize(v(wo)), normalize(v(n)), legacy);
+            return std::make_tuple(r.x, r.y, r.z);
+        },
+        nb::arg("ng"), nb::arg("wo"), nb::arg("n"), nb::arg("legacy") = false,
+        "Test hook: the shading normal n bent towards ng until wo's mirror direction rises above the surface.");
     m.def(
         "sample_aperture",
         [](uint32_t blades, float rotation, nb::handle u) {

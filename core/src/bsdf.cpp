@@ -67,22 +67,23 @@ bool same(Vec3 a, Vec3 b) { return a.x == b.x && a.y == b.y && a.z == b.z; }
 
 Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v,
            const ShadingNormals& normals, Vec3 ng, Vec3 wo_world, bool front)
-    : frame_(normals.diffuse),
-      ng_local_(frame_.to_local(ng)),
-      wo_(frame_.to_local(wo_world)),
-      two_frames_(!same(normals.specular, normals.diffuse)),
-      specular_frame_(two_frames_ ? Frame(normals.specular) : frame_),
-      specular_ng_local_(two_frames_ ? specular_frame_.to_local(ng) : ng_local_),
-      specular_wo_(two_frames_ ? specular_frame_.to_local(wo_world) : wo_),
-      bumped_(!same(normals.smooth, normals.diffuse)),
-      specular_bumped_(!same(normals.smooth, normals.specular)),
-      legacy_bump_(normals.legacy) {
-    if (bumped_ || specular_bumped_) {
-        smooth_local_ = frame_.to_local(normals.smooth);
-        smooth_specular_local_ = specular_frame_.to_local(normals.smooth);
+    : frame_(normals.diffuse), ng_local_(frame_.to_local(ng)), wo_(frame_.to_local(wo_world)) {
+    two_frames_ = !same(normals.specular, normals.diffuse);
+    mapped_ = two_frames_ || !same(normals.smooth, normals.diffuse);
+    if (mapped_) {
+        static_assert(std::is_trivially_destructible<Mapped>::value, "Mapped lives in raw storage");
+        const Frame specular(normals.specular);
+        new (mapped_bytes_) Mapped{specular,
+                                   specular.to_local(ng),
+                                   specular.to_local(wo_world),
+                                   frame_.to_local(normals.smooth),
+                                   specular.to_local(normals.smooth),
+                                   !same(normals.smooth, normals.diffuse),
+                                   !same(normals.smooth, normals.specular),
+                                   normals.legacy};
     }
     // What depends on the view at construction (energy compensation, layering) is the specular lobes'.
-    const float mu = clamp01(specular_wo_.z);
+    const float mu = clamp01(two_frames_ ? mapped().specular_wo.z : wo_.z);
     for (const ClosureSpec& c : closures) {
         if (c.weight.is_black()) continue;
         separable_ = c.separable_shadowing;
@@ -321,11 +322,12 @@ float shadowing(const Bsdf::Lobe& l, float cos_o, float cos_i) {
 }  // namespace
 
 float Bsdf::bump_shadowing(const Lobe& l, Vec3 wi) const {
-    if (!(l.specular_frame ? specular_bumped_ : bumped_)) return 1.f;  // this lobe's normal is the smooth one
-    const Vec3 smooth = l.specular_frame ? smooth_specular_local_ : smooth_local_;
+    const Mapped& m = mapped();
+    if (!(l.specular_frame ? m.specular_bumped : m.bumped)) return 1.f;  // this lobe's normal is the smooth one
+    const Vec3 smooth = l.specular_frame ? m.smooth_specular_local : m.smooth_local;
     const bool diffuse = l.kind == LobeKind::Diffuse || l.kind == LobeKind::DisneyDiffuse;
     const float cos_si = dot(smooth, wi), cos_sn = smooth.z;  // the lobe's normal is local +z
-    if (legacy_bump_) {  // 3.x: diffuse lobes, g = cos_si / (cos_ni cos_sn) smoothed
+    if (m.legacy) {  // 3.x: diffuse lobes, g = cos_si / (cos_ni cos_sn) smoothed
         if (!diffuse) return 1.f;
         const float denominator = wi.z * cos_sn;
         const float g = denominator != 0.f ? cos_si / denominator : 0.f;
@@ -406,7 +408,7 @@ Color Bsdf::eval(Vec3 wi_world, float& pdf) const {
     pdf = 0.f;
     if (non_delta_ == 0) return Color(0.f);
     const Vec3 wi = frame_.to_local(wi_world);
-    const Vec3 wi_specular = two_frames_ ? specular_frame_.to_local(wi_world) : wi;
+    const Vec3 wi_specular = two_frames_ ? mapped().specular_frame.to_local(wi_world) : wi;
     const bool transmitted = dot(wi, ng_local_) < 0.f;  // the same in either frame
     Color f(0.f);
     for (int i = 0; i < n_; ++i) {
@@ -414,7 +416,8 @@ Color Bsdf::eval(Vec3 wi_world, float& pdf) const {
         if (l.delta) continue;
         float p = 0.f;
         const Vec3 w = l.specular_frame ? wi_specular : wi;
-        f += eval_lobe(l, wo_of(l), w, transmitted, p) * bump_shadowing(l, w);
+        const Color fl = eval_lobe(l, wo_of(l), w, transmitted, p);
+        f += mapped_ ? fl * bump_shadowing(l, w) : fl;
         pdf += p * (l.sample_weight / total_sample_weight_);
     }
     return f;
@@ -423,7 +426,7 @@ Color Bsdf::eval(Vec3 wi_world, float& pdf) const {
 void Bsdf::eval_by_kind(Vec3 wi_world, Color out[kScatterKinds]) const {
     for (int k = 0; k < kScatterKinds; ++k) out[k] = Color(0.f);
     const Vec3 wi = frame_.to_local(wi_world);
-    const Vec3 wi_specular = two_frames_ ? specular_frame_.to_local(wi_world) : wi;
+    const Vec3 wi_specular = two_frames_ ? mapped().specular_frame.to_local(wi_world) : wi;
     const bool transmitted = dot(wi, ng_local_) < 0.f;
     for (int i = 0; i < n_; ++i) {
         const Lobe& l = lobes()[i];
@@ -434,7 +437,8 @@ void Bsdf::eval_by_kind(Vec3 wi_world, Color out[kScatterKinds]) const {
                                  : transmitted ? ScatterKind::Transmission
                                                : ScatterKind::Glossy;
         const Vec3 w = l.specular_frame ? wi_specular : wi;
-        out[int(kind)] += eval_lobe(l, wo_of(l), w, transmitted, p) * bump_shadowing(l, w);
+        const Color fl = eval_lobe(l, wo_of(l), w, transmitted, p);
+        out[int(kind)] += mapped_ ? fl * bump_shadowing(l, w) : fl;
     }
 }
 
@@ -499,7 +503,7 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
         out.transmitted = dot(wi, ng_of(l)) < 0.f;
         if ((wi.z > 0.f) == out.transmitted) return BsdfSample{};  // crosses the geometric surface wrongly
         out.wi = frame.to_world(wi);
-        out.weight = value * (bump_shadowing(l, wi) / pick_probability);
+        out.weight = value * ((mapped_ ? bump_shadowing(l, wi) : 1.f) / pick_probability);
         out.delta = true;
         return out;
     }

@@ -147,22 +147,30 @@ private:
     Color eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const;
 
     // Each lobe's frame, geometric normal and wo in it: the shading frame, or the specular one.
-    const Frame& frame_of(const Lobe& l) const { return l.specular_frame ? specular_frame_ : frame_; }
-    Vec3 wo_of(const Lobe& l) const { return l.specular_frame ? specular_wo_ : wo_; }
-    Vec3 ng_of(const Lobe& l) const { return l.specular_frame ? specular_ng_local_ : ng_local_; }
+    const Frame& frame_of(const Lobe& l) const { return l.specular_frame ? mapped().specular_frame : frame_; }
+    Vec3 wo_of(const Lobe& l) const { return l.specular_frame ? mapped().specular_wo : wo_; }
+    Vec3 ng_of(const Lobe& l) const { return l.specular_frame ? mapped().specular_ng_local : ng_local_; }
 
-    // Light from wi_local (the lobe's frame) dimmed by the bump shadowing term; 1 without a map.
+    // Light from wi_local (the lobe's frame) dimmed by the bump shadowing term (only with mapped_).
     float bump_shadowing(const Lobe& l, Vec3 wi_local) const;
+
+    // What a normal map adds: the specular lobes' frame (two_frames_) and the smooth normal in each frame.
+    struct Mapped {
+        Frame specular_frame;
+        Vec3 specular_ng_local, specular_wo;
+        Vec3 smooth_local, smooth_specular_local;
+        bool bumped, specular_bumped;  // the diffuse / specular frame's normal is not the smooth one
+        bool legacy;  // Blender 3.x's bump shadowing
+    };
+    const Mapped& mapped() const { return *std::launder(reinterpret_cast<const Mapped*>(mapped_bytes_)); }
 
     Frame frame_;
     Vec3 ng_local_;  // geometric normal in the shading frame (on wo's side)
     Vec3 wo_;  // local
+    bool mapped_ = false;  // a normal map tilted the normal here: Mapped holds the rest
     bool two_frames_ = false;  // glossy and glass lobes have a frame of their own
-    Frame specular_frame_;
-    Vec3 specular_ng_local_, specular_wo_;
-    bool bumped_ = false, specular_bumped_ = false;  // the diffuse / specular frame's normal is not the smooth one
-    bool legacy_bump_ = false;
-    Vec3 smooth_local_, smooth_specular_local_;  // the smooth normal in each frame
+    // Left unbuilt without a normal map, as the lobes are (below): most vertices have none.
+    alignas(Mapped) unsigned char mapped_bytes_[sizeof(Mapped)];
     // Raw storage: a Bsdf is built at every path vertex, and default-constructing kMaxLobes lobes there
     // cost more than most scenes' single lobe (measured: ~5% of a diffuse render).
     alignas(Lobe) unsigned char lobe_bytes_[sizeof(Lobe) * kMaxLobes];

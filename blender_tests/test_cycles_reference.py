@@ -18,6 +18,9 @@ WIDTH = HEIGHT = CORNELL_SIZE
 # Enough samples on both sides that per-pixel errors are close to Gaussian (roulette and splitting make
 # single samples heavy-tailed); Cycles takes ~25 s for its 1024 on 2 cores (conftest.cycles_cornell).
 CORE_SAMPLES = 2048
+# Classic roulette's single samples are lighter-tailed: 1024 (14 s) measured max |t| 3.49 and the image
+# mean within 0.07%, while the same render 2% brighter fails 110 tiles of 768.
+CLASSIC_SAMPLES = 1024
 
 
 def render_core(samples, seed, roulette="classic"):
@@ -52,7 +55,7 @@ def test_ears_matches_cycles(cycles):
 
 
 def test_cornell_box_matches_cycles(cycles):
-    ours = render_core(CORE_SAMPLES, 3)
+    ours = render_core(CLASSIC_SAMPLES, 3)
 
     t = tile_t(ours[..., :3].astype(np.float64) - cycles[..., :3])
     assert np.abs(t).max() <= 5.0, f"max |t| {np.abs(t).max():.2f}; tiles over 5: {(np.abs(t) > 5).sum()}"

@@ -31,9 +31,13 @@ def render(runner, renderer, case, tmp_path, samples, seed):
     return read_exr(out)
 
 
-# The mirror cases test what BSDF rays and MIS do with a lamp, the same core in either Blender: Blender
-# 5.0's runs of them are in --full (the CI's time); the lamps' units, which differ, are in every case.
-LAMP_CASES = [pytest.param(case, runner, marks=[pytest.mark.full] if runner == "bpy5" and case.endswith("_mirror")
+# The mirror cases test what BSDF rays and MIS do with a lamp, the same core in either Blender; a sharp
+# point, a disk with spread and a negative point convert units as the point and the square area do in
+# the same Blender. Blender 5.0's runs of those are in --full (the CI's time); each lamp type's units,
+# which differ between the Blenders, are checked in both by the other cases.
+FULL_IN_BPY5 = {"point_mirror", "sun_mirror", "area_mirror", "point_sharp", "area_disk_spread",
+                "area_and_negative_point"}
+LAMP_CASES = [pytest.param(case, runner, marks=[pytest.mark.full] if runner == "bpy5" and case in FULL_IN_BPY5
                            else []) for case in CASES for runner in sorted(RUNNERS)]
 
 

@@ -68,6 +68,7 @@ def test_cornell_box_matches_cycles(cycles):
     assert (np.abs(t_bright) > 5.0).sum() >= 10
 
 
+@pytest.mark.full  # the benchmark's scene builders (the CI's time); the add-on's BSDFs: test_materials_vs_cycles.py
 def test_glossy_cornell_matches_cycles(tmp_path):
     """The glossy benchmark scene (scenes/glossy_cornell.py) means the same in the core (built by
     spec.to_core, ADRRS) and in Cycles (built by blender_scene from the same closures as GGX nodes), so

@@ -38,6 +38,10 @@ def mitsuba_available():
         pytest.skip(f"Mitsuba 3 unavailable: {e}")
 
 
+# The benchmark's peer, not what an artist runs: in --full with the rest of the peer's tests (the CI's
+# time); `build.py bench error` measures the peer's error against the core's reference, where a peer
+# rendering another image shows as a large error.
+@pytest.mark.full
 def test_mitsuba_matches_cycles_on_the_cornell_box(mitsuba_available, cycles_cornell):
     h, w = cycles_cornell.shape[:2]
     image, seconds, spp = mitsuba_peer.render(cornell_box.build(w, h), 1, MAX_DEPTH, samples=SAMPLES)
@@ -47,7 +51,7 @@ def test_mitsuba_matches_cycles_on_the_cornell_box(mitsuba_available, cycles_cor
     assert (np.abs(t_bright) > 5.0).sum() >= 10
 
 
-@pytest.mark.full  # the Cornell box's check against Cycles above is the peer's default test (the CI's time)
+@pytest.mark.full
 def test_mitsuba_matches_the_core_on_the_two_rooms(mitsuba_available):
     spec = two_rooms.build(64, 48)
     image, _, _ = mitsuba_peer.render(spec, 2, MAX_DEPTH, samples=SAMPLES)

@@ -42,7 +42,8 @@ def add_shading(scene, exported):
             if m.kind == "emission":
                 scene.add_material("emission", emission=tuple(m.emission), name=m.name)
             else:
-                mapped = {"normal_map": texture_ids[m.normal_map_index], "normal_strength": m.normal_map.strength,
+                mapped = {"normal_map": texture_ids[m.normal_map_index], "normal_space": m.normal_map.space,
+                          "normal_strength": m.normal_map.strength,
                           "normal_bend_every_lobe": m.normal_map.bend_every_lobe} if m.normal_mapped else {}
                 scene.add_material("surface", emission=tuple(m.emission), name=m.name,
                                    closures=[c.core_dict(texture_ids) for c in m.closures], **mapped)

@@ -360,7 +360,7 @@ def _stable_key(obj, slot_names, corner_data):
 def _corner_data(materials: MaterialTable, ids) -> tuple:
     """(UVs, UV tangents): what per-corner data the object's materials (their ids) read."""
     described = [materials.exported.materials[i] for i in ids]
-    return any(d.textured for d in described), any(d.normal_mapped for d in described)
+    return any(d.textured for d in described), any(d.needs_tangents for d in described)
 
 
 def _changed(key, obj, changes) -> bool:
@@ -393,9 +393,9 @@ def _export_object_mesh(obj, materials: MaterialTable, exported: ExportedScene, 
             return None
         try:
             ids = [materials.id_of(m) for m in _slot_materials(obj, mesh)]
-            textured, normal_mapped = _corner_data(materials, ids)
+            textured, tangents = _corner_data(materials, ids)
             notes = []
-            arrays = mesh_arrays(mesh, obj.name, with_uvs=textured, with_tangents=normal_mapped, notes=notes)
+            arrays = mesh_arrays(mesh, obj.name, with_uvs=textured, with_tangents=tangents, notes=notes)
             exported.warnings.extend(f"Object '{obj.name}': {note}" for note in notes)
         finally:
             if temporary:

@@ -28,16 +28,22 @@ class TextureRef:
         return (self.image.name, self.interpolation, self.extension)
 
 
+# The Normal Map node's spaces by the core's names (add_material's normal_space).
+NORMAL_MAP_SPACES = {"TANGENT": "tangent", "OBJECT": "object", "WORLD": "world", "BLENDER_OBJECT": "blender_object",
+                     "BLENDER_WORLD": "blender_world"}
+
+
 @dataclass
 class NormalMapRef:
-    """A Normal Map node (tangent space, the render UV map) on a BSDF's Normal input, with its image."""
+    """A Normal Map node (read through the render UV map) on a BSDF's Normal input, with its image."""
     texture: TextureRef
     strength: float
     bend_every_lobe: bool = False  # Cycles 3.x bends the tilted normal for every BSDF, 4+ for glossy ones
+    space: str = "tangent"  # a value of NORMAL_MAP_SPACES
 
     @property
     def key(self):
-        return (self.texture.key, self.strength)
+        return (self.texture.key, self.strength, self.space)
 
 
 @dataclass
@@ -93,8 +99,13 @@ class MaterialDescription:
 
     @property
     def normal_mapped(self) -> bool:
-        """Whether the material has a normal map (the mesh then needs its UV tangents)."""
+        """Whether the material has a normal map (the mesh then needs its UVs)."""
         return self.normal_map_index is not None
+
+    @property
+    def needs_tangents(self) -> bool:
+        """Whether the material has a tangent-space normal map (the mesh then needs its UV tangents)."""
+        return self.normal_mapped and self.normal_map.space == "tangent"
 
     @property
     def kind(self) -> str:
@@ -251,9 +262,9 @@ def _normal_input(node, notes) -> NormalMapRef | None:
     if source.type != "NORMAL_MAP":
         notes.append(f"{unsupported} is not supported yet: the surface normal is used")
         return None
-    if source.space != "TANGENT":
-        notes.append(f"{unsupported}: {source.space.lower()}-space normal maps are not supported yet: the surface "
-                     "normal is used")
+    space = NORMAL_MAP_SPACES.get(source.space)
+    if space is None:
+        notes.append(f"{unsupported}: the space '{source.space}' is not supported: the surface normal is used")
         return None
     texture = _texture(source, notes, "Color")
     if texture is None:
@@ -263,7 +274,7 @@ def _normal_input(node, notes) -> NormalMapRef | None:
     if source.uv_map:
         notes.append(f"Normal Map '{source.name}': the UV map '{source.uv_map}' is rendered with the render UV map")
     strength = float(_value(source, notes, "Strength", default=1.0))
-    return NormalMapRef(texture, strength, _blender_3x()) if strength != 0.0 else None
+    return NormalMapRef(texture, strength, _blender_3x(), space) if strength != 0.0 else None
 
 
 def _nonzero(node, notes, what, *names):

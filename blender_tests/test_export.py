@@ -58,13 +58,17 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert glass["type"] == "glass" and close(glass["params"]["ior"], 1.33) and close(glass["roughness"], 0.1)
     rough = only("rough_image")
     assert rough["roughness_texture"]["name"] == "roughness_image" and rough["roughness_texture"]["srgb"] is False
+    # Its object-space normal map reads the same image (the same texture: one image, one lookup setting).
+    assert m["rough_image"]["normal_map"] == {"space": "object", "strength": 1.0,
+                                              "texture": rough["roughness_texture"]}
+    assert m["glossy"]["normal_map"] is None
     crowded = m["crowded"]["closures"]
     assert [c["type"] for c in crowded] == ["principled"] * 2 or [c["type"] for c in crowded] == ["principled_v1"] * 2
     assert sorted(round(c["weight"][0], 6) for c in crowded) == [0.1, 0.8]  # one of the two 0.1s is left out
     warnings = " ".join(r["warnings"])
     assert "'unsupported'" in warnings and "WaxyNode" in warnings
     assert "'glossy'" not in warnings and "'glass'" not in warnings and "'principled_metal'" not in warnings
-    assert "MyNormalMap" in warnings and "'crowded'" in warnings and "left out" in warnings
+    assert "MyNormalMap" not in warnings and "'crowded'" in warnings and "left out" in warnings
     assert "'textured'" in warnings and "Checker" in warnings
     assert sum("'unsupported'" in w for w in r["warnings"]) == 1  # one warning per material
     # Image textures: Principled base colour, Diffuse colour (through a Mapping node, noted), mixed.

@@ -90,7 +90,7 @@ def materials(tmp):
         n.inputs["Roughness"].default_value = 0.1
         return n
 
-    def rough_image(tree):  # glossy with an image on roughness and an object-space normal map (noted)
+    def rough_image(tree):  # glossy with an image on roughness and an object-space normal map
         n = tree.nodes.new("ShaderNodeBsdfGlossy")
         img = image("roughness_image")
         img.colorspace_settings.name = "Non-Color"
@@ -187,7 +187,10 @@ def materials(tmp):
                                                                                 else v) for k, v in c.params.items()},
                                         "texture": texture(c.color_texture_index),
                                         "roughness_texture": texture(c.roughness_texture_index)}
-                                       for c in m.closures]}
+                                       for c in m.closures],
+                          "normal_map": None if not m.normal_mapped else
+                          {"space": m.normal_map.space, "texture": texture(m.normal_map_index),
+                           "strength": m.normal_map.strength}}
                  for m in exported.materials}
     return {"materials": described, "warnings": exported.warnings}
 

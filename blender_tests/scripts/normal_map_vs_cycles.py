@@ -1,7 +1,10 @@
 """The Cornell box with normal maps, rendered by ADRRS (the add-on) or by Cycles in this Blender, to an
-EXR written by Blender. The floor: a glossy Principled BSDF with a tangent-space normal map of bumps
-(a float image, Non-Color, repeated twice); a smooth UV sphere: a Diffuse and a Glossy BSDF mixed, both
-with the same map at strength 0.7 (its tangents turn around the sphere). Arguments: renderer
+EXR written by Blender. Variant 'tangent': the floor a glossy Principled BSDF with a tangent-space normal
+map of bumps (a float image, Non-Color, repeated twice); a smooth UV sphere a Diffuse and a Glossy BSDF
+mixed, both with the same map at strength 0.7 (its tangents turn around the sphere). Variant 'spaces':
+the same bumps in world space on the floor, and on two glossy panels turned towards the camera in object
+space and in Blender's object space (y and z flipped in the image): a map read in the wrong space, or
+without the object's rotation, points the panels' normals up or away. Arguments: variant, renderer
 (cycles | classic | adrrs), output path, size, samples, max_depth, seed, tmp."""
 import math
 import os
@@ -32,46 +35,79 @@ def bump_normals(size=64, cells=4, slope=0.5):
     return np.concatenate([(n + 1.0) / 2.0, np.ones((size, size, 1))], axis=-1)
 
 
-def mapped(nodes, links, image, strength):
+def mapped(nodes, links, image, strength, space="TANGENT"):
     tex = nodes.new("ShaderNodeTexImage")
     tex.image, tex.interpolation = image, "Linear"
     normal_map = nodes.new("ShaderNodeNormalMap")
-    normal_map.space = "TANGENT"
+    normal_map.space = space
     normal_map.inputs["Strength"].default_value = strength
     links.new(tex.outputs["Color"], normal_map.inputs["Color"])
     return normal_map.outputs["Normal"]
 
 
-renderer, out, size, samples, max_depth, seed, tmp = _bootstrap.script_args()
-scene = build_in_blender(cornell_box.build(int(size), int(size)))
-image = save_image("bumps", 64, 64, bump_normals(), True, tmp)
-image.colorspace_settings.name = "Non-Color"
+def glossy_principled(name, color, normal_from):
+    mat, nodes, links, out_node = empty_node_material(name)
+    principled = nodes.new("ShaderNodeBsdfPrincipled")
+    principled.inputs["Base Color"].default_value = (*color, 1.0)
+    principled.inputs["Roughness"].default_value = 0.3
+    links.new(normal_from(nodes, links), principled.inputs["Normal"])
+    links.new(principled.outputs[0], out_node.inputs["Surface"])
+    return mat
 
+
+def image_of(name, texels):
+    image = save_image(name, 64, 64, texels, True, tmp)
+    image.colorspace_settings.name = "Non-Color"
+    return image
+
+
+def panel(name, location, turn, material):
+    """A 0.5 x 0.5 plane stood up to face the camera (-y), turned by `turn` radians about z."""
+    bpy.ops.mesh.primitive_plane_add(size=0.5, location=location, rotation=(math.pi / 2, 0.0, turn))
+    obj = bpy.context.active_object
+    obj.name = name
+    obj.data.materials.append(material)
+
+
+variant, renderer, out, size, samples, max_depth, seed, tmp = _bootstrap.script_args()
+scene = build_in_blender(cornell_box.build(int(size), int(size)))
+bumps = bump_normals()
+image = image_of("bumps", bumps)
 floor = bpy.data.objects["floor"]
 set_floor_uvs(floor, 2.0)
-floor_mat, nodes, links, out_node = empty_node_material("bumpy_floor")
-principled = nodes.new("ShaderNodeBsdfPrincipled")
-principled.inputs["Base Color"].default_value = (0.6, 0.55, 0.5, 1.0)
-principled.inputs["Roughness"].default_value = 0.3
-links.new(mapped(nodes, links, image, 1.0), principled.inputs["Normal"])
-links.new(principled.outputs[0], out_node.inputs["Surface"])
-floor.data.materials[0] = floor_mat
 
-bpy.ops.mesh.primitive_uv_sphere_add(radius=0.3, location=(-0.4, -0.55, 0.3), segments=48, ring_count=24)
-sphere = bpy.context.active_object
-bpy.ops.object.shade_smooth()
-sphere_mat, nodes, links, out_node = empty_node_material("bumpy_sphere")
-diffuse, glossy = nodes.new("ShaderNodeBsdfDiffuse"), nodes.new("ShaderNodeBsdfGlossy")
-diffuse.inputs["Color"].default_value = (0.2, 0.35, 0.6, 1.0)
-glossy.inputs["Roughness"].default_value = 0.25
-glossy.distribution = "GGX"
-mix = nodes.new("ShaderNodeMixShader")
-mix.inputs["Fac"].default_value = 0.4
-normal = mapped(nodes, links, image, 0.7)
-links.new(normal, diffuse.inputs["Normal"])
-links.new(normal, glossy.inputs["Normal"])
-links.new(diffuse.outputs[0], mix.inputs[1])
-links.new(glossy.outputs[0], mix.inputs[2])
-links.new(mix.outputs[0], out_node.inputs["Surface"])
-sphere.data.materials.append(sphere_mat)
+if variant == "tangent":
+    floor.data.materials[0] = glossy_principled("bumpy_floor", (0.6, 0.55, 0.5),
+                                                lambda nodes, links: mapped(nodes, links, image, 1.0))
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=0.3, location=(-0.4, -0.55, 0.3), segments=48, ring_count=24)
+    sphere = bpy.context.active_object
+    bpy.ops.object.shade_smooth()
+    sphere_mat, nodes, links, out_node = empty_node_material("bumpy_sphere")
+    diffuse, glossy = nodes.new("ShaderNodeBsdfDiffuse"), nodes.new("ShaderNodeBsdfGlossy")
+    diffuse.inputs["Color"].default_value = (0.2, 0.35, 0.6, 1.0)
+    glossy.inputs["Roughness"].default_value = 0.25
+    glossy.distribution = "GGX"
+    mix = nodes.new("ShaderNodeMixShader")
+    mix.inputs["Fac"].default_value = 0.4
+    normal = mapped(nodes, links, image, 0.7)
+    links.new(normal, diffuse.inputs["Normal"])
+    links.new(normal, glossy.inputs["Normal"])
+    links.new(diffuse.outputs[0], mix.inputs[1])
+    links.new(glossy.outputs[0], mix.inputs[2])
+    links.new(mix.outputs[0], out_node.inputs["Surface"])
+    sphere.data.materials.append(sphere_mat)
+elif variant == "spaces":
+    # The floor's normal is world +z and the planes' object +z, as the bumps' blue channel is.
+    flipped = bumps.copy()
+    flipped[..., 1:3] = 1.0 - flipped[..., 1:3]  # 2t - 1 negated in y and z
+    flipped_image = image_of("bumps_flipped", flipped)
+    floor.data.materials[0] = glossy_principled("world_floor", (0.6, 0.55, 0.5),
+                                                lambda nodes, links: mapped(nodes, links, image, 1.0, "WORLD"))
+    panel("object_panel", (-0.45, -0.3, 0.45), 0.5,
+          glossy_principled("object_map", (0.2, 0.35, 0.6), lambda n, lk: mapped(n, lk, image, 1.0, "OBJECT")))
+    panel("blender_object_panel", (0.45, -0.4, 0.45), -0.4,
+          glossy_principled("blender_object_map", (0.6, 0.5, 0.2),
+                            lambda n, lk: mapped(n, lk, flipped_image, 0.8, "BLENDER_OBJECT")))
+else:
+    raise ValueError(f"unknown variant {variant!r}")
 render_and_report(scene, renderer, out, samples, max_depth, seed)

@@ -249,20 +249,30 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
         s.v = uv[1] * b0 + uv[3] * hit.u + uv[5] * hit.v;
     }
     const NormalMap& map = s.material->normal_map;
-    if (map.texture >= 0 && !mesh.corner_tangents.empty() && !mesh.corner_uvs.empty()) {
-        // As Blender's node: in object space, from the unnormalised interpolated normal and tangent.
-        const float* tc = &mesh.corner_tangents[12 * size_t(t)];
-        const Vec3 tangent =
-            Vec3(tc[0], tc[1], tc[2]) * b0 + Vec3(tc[4], tc[5], tc[6]) * hit.u + Vec3(tc[8], tc[9], tc[10]) * hit.v;
-        const Vec3* corner = &mesh.positions[0];
-        const uint32_t* index = &mesh.indices[3 * t];
-        const Vec3 normal =
-            mesh.corner_normals.empty()
-                ? normalize(cross(corner[index[1]] - corner[index[0]], corner[index[2]] - corner[index[0]]))
-                : mesh.corner_normals[3 * t] * b0 + mesh.corner_normals[3 * t + 1] * hit.u +
-                      mesh.corner_normals[3 * t + 2] * hit.v;
+    const bool tangent_space = map.space == NormalMapSpace::Tangent;
+    if (map.texture >= 0 && !mesh.corner_uvs.empty() && (!tangent_space || !mesh.corner_tangents.empty())) {
         const Color texel = textures_[size_t(map.texture)].lookup(s.u, s.v);
-        Vec3 n = inst.normal_to_world.vector(tangent_space_normal(normal, tangent, tc[3], texel));
+        Vec3 n;
+        if (tangent_space) {
+            // As Blender's node: in object space, from the unnormalised interpolated normal and tangent.
+            const float* tc = &mesh.corner_tangents[12 * size_t(t)];
+            const Vec3 tangent =
+                Vec3(tc[0], tc[1], tc[2]) * b0 + Vec3(tc[4], tc[5], tc[6]) * hit.u + Vec3(tc[8], tc[9], tc[10]) * hit.v;
+            const Vec3* corner = &mesh.positions[0];
+            const uint32_t* index = &mesh.indices[3 * t];
+            const Vec3 normal =
+                mesh.corner_normals.empty()
+                    ? normalize(cross(corner[index[1]] - corner[index[0]], corner[index[2]] - corner[index[0]]))
+                    : mesh.corner_normals[3 * t] * b0 + mesh.corner_normals[3 * t + 1] * hit.u +
+                          mesh.corner_normals[3 * t + 2] * hit.v;
+            n = inst.normal_to_world.vector(tangent_space_normal(normal, tangent, tc[3], texel));
+        } else {
+            n = Vec3(2.f * texel.r - 1.f, 2.f * texel.g - 1.f, 2.f * texel.b - 1.f);
+            if (map.space == NormalMapSpace::BlenderObject || map.space == NormalMapSpace::BlenderWorld)
+                n = Vec3(n.x, -n.y, -n.z);
+            if (map.space == NormalMapSpace::Object || map.space == NormalMapSpace::BlenderObject)
+                n = inst.normal_to_world.vector(n);
+        }
         const float len = length(n);
         if (len > 0.f && std::isfinite(len)) {
             n = n / len;

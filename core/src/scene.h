@@ -29,11 +29,17 @@ enum class MaterialKind : uint8_t {
     Emission,  // pure emitter: radiance `emission`, reflects nothing
 };
 
-// Blender's Normal Map node in tangent space on a material's Normal inputs: the texture's texel t gives
-// the shading normal normalize((2t - 1) . (T, B, N)) in the mesh's UV tangent frame (B = sign N x T),
-// blended with the surface normal by `strength` (0: none, 1: the map's; above 1 exaggerated).
+// Blender's Normal Map node's spaces: the texel's 2t - 1 read in the UV tangent frame, in object space or
+// in world space; the Blender variants flip its y and z first (the convention of Blender's own bakes).
+enum class NormalMapSpace : uint8_t { Tangent, Object, World, BlenderObject, BlenderWorld };
+
+// Blender's Normal Map node on a material's Normal inputs: in tangent space the texel t gives the shading
+// normal normalize((2t - 1) . (T, B, N)) in the mesh's UV tangent frame (B = sign N x T), in the other
+// spaces 2t - 1 is the normal itself; blended with the surface normal by `strength` (0: none, 1: the
+// map's; above 1 exaggerated).
 struct NormalMap {
     int32_t texture = -1;  // index into the scene's textures; -1: no normal map
+    NormalMapSpace space = NormalMapSpace::Tangent;
     float strength = 1.f;
     // Cycles 3.x bends the normal for every closure (choosing its bend as 3.x did, normal_map.h), 4+ for
     // glossy and glass ones alone (the add-on sets this for a 3.x Blender).
@@ -44,7 +50,7 @@ struct Material {
     std::string name;
     MaterialKind kind = MaterialKind::Surface;
     std::vector<ClosureSpec> closures;  // what it reflects and transmits; empty: black
-    NormalMap normal_map;  // needs the mesh's tangents and UVs (else the surface normal is used)
+    NormalMap normal_map;  // needs the mesh's UVs, and in tangent space its tangents (else the surface normal is used)
     Color emission{0.f};  // emitted radiance (W sr^-1 m^-2 in scene units), both sides of the surface
     bool emits() const { return !emission.is_black(); }
     bool reflects() const {

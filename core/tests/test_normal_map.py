@@ -1,6 +1,7 @@
-"""Normal maps (Blender's Normal Map node, tangent space): the mapped shading normal against the same
-surface given that normal directly, the tangent frame's axes and sign, strength, and the bend that keeps a
-tilted shading normal from turning a surface black or letting light through at grazing views."""
+"""Normal maps (Blender's Normal Map node): the mapped shading normal against the same surface given that
+normal directly, in tangent, object, world and Blender's flipped spaces, the tangent frame's axes and
+sign, strength, and the bend that keeps a tilted shading normal from turning a surface black or letting
+light through at grazing views."""
 import math
 
 import numpy as np
@@ -43,20 +44,25 @@ def frame(tangent=(1.0, 0.0, 0.0), sign=1.0):
     return t
 
 
-def render_quad(normal=None, texel=None, tangents=None, strength=1.0, samples=32, closures=GLOSSY):
-    """The quad with corner normals `normal` (a constant) and, with `texel`, a constant normal map."""
+def render_quad(normal=None, texel=None, tangents=None, strength=1.0, samples=32, closures=GLOSSY, space="tangent",
+                matrix=None):
+    """The quad with corner normals `normal` (a constant, object space) and, with `texel`, a constant
+    normal map in `space`; placed by `matrix` (object to world)."""
     scene = core.Scene()
     normal_map = -1
     if texel is not None:
         normal_map = scene.add_texture(np.tile(np.asarray(texel, np.float32), (2, 2, 1)), srgb=False)
-    scene.add_material("surface", closures=closures, normal_map=normal_map, normal_strength=strength)
+    scene.add_material("surface", closures=closures, normal_map=normal_map, normal_space=space,
+                       normal_strength=strength)
     scene.add_material("emission", emission=(20.0, 20.0, 20.0))
     normals = None if normal is None else np.tile(np.asarray(normal, np.float32), (2, 3, 1))
     if tangents is None and texel is not None:
         tangents = frame()
+    elif tangents is False:  # a mesh without tangents
+        tangents = None
     quad = scene.add_mesh(QUAD, QUAD_TRIS, np.zeros(2, np.uint32), normals=normals, uvs=QUAD_UV, tangents=tangents)
     lamp = scene.add_mesh(LIGHT, QUAD_TRIS, np.ones(2, np.uint32))
-    scene.add_instance(quad, np.eye(4))
+    scene.add_instance(quad, np.eye(4) if matrix is None else matrix)
     scene.add_instance(lamp, np.eye(4))
     image, _ = core.render(scene, camera(), make_settings(samples=samples, seed=4, max_depth=3))
     return image[..., :3].astype(np.float64)
@@ -94,6 +100,34 @@ def test_the_tangent_frame_follows_the_tangent_and_the_sign():
                  render_quad(normal=(-math.sin(0.3), 0.0, math.cos(0.3))))
     assert close(render_quad(texel=towards_b, tangents=frame((0.0, 1.0, 0.0), -1.0)),
                  render_quad(normal=(math.sin(0.3), 0.0, math.cos(0.3))))
+
+
+# The square quad turned a quarter about z is the same surface; its object axes are not the world's.
+QUARTER_TURN = np.array([[0, -1, 0, 0], [1, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], np.float64)
+
+
+def test_object_and_world_space_maps_are_normals_in_those_spaces():
+    # A world normal whose highlight the camera sees, and the same normal in the turned quad's object space.
+    world = np.array(tilted(-15, "y"))
+    n = QUARTER_TURN[:3, :3].T @ world
+    direct = render_quad(normal=n, matrix=QUARTER_TURN)  # a normal given directly is object space
+    assert close(direct, render_quad(normal=world))
+    assert np.abs(direct - render_quad(normal=n)).mean() > 0.05 * direct.mean()  # the turn shows
+    # Object space turns with the object, world space does not.
+    assert close(render_quad(texel=texel_of(n), space="object", matrix=QUARTER_TURN), direct)
+    assert close(render_quad(texel=texel_of(world), space="world", matrix=QUARTER_TURN), direct)
+    assert close(render_quad(texel=texel_of(world), space="world"), direct)
+    # Blender's variants read 2t - 1 with y and z negated.
+    assert close(render_quad(texel=texel_of(n * [1, -1, -1]), space="blender_object", matrix=QUARTER_TURN), direct)
+    assert close(render_quad(texel=texel_of(world * [1, -1, -1]), space="blender_world"), direct)
+    # A tangent-space map needs the mesh's tangents, the others only its UVs.
+    assert close(render_quad(texel=texel_of(world), tangents=False), render_quad())
+    assert close(render_quad(texel=texel_of(world), space="world", tangents=False), direct)
+
+
+def test_an_unknown_space_is_a_clear_error():
+    with pytest.raises(ValueError, match="normal_space"):
+        core.Scene().add_material("surface", closures=DIFFUSE, normal_space="screen")
 
 
 def test_strength_blends_with_the_surface_normal():

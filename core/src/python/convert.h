@@ -210,6 +210,12 @@ inline const std::pair<const char*, PixelFilter> kFilters[] = {{"box", PixelFilt
                                                                {"blackman_harris", PixelFilter::BlackmanHarris}};
 inline const std::pair<const char*, MaterialKind> kMaterialKinds[] = {
     {"diffuse", MaterialKind::Surface}, {"surface", MaterialKind::Surface}, {"emission", MaterialKind::Emission}};
+inline const std::pair<const char*, NormalMapSpace> kNormalMapSpaces[] = {
+    {"tangent", NormalMapSpace::Tangent},
+    {"object", NormalMapSpace::Object},
+    {"world", NormalMapSpace::World},
+    {"blender_object", NormalMapSpace::BlenderObject},
+    {"blender_world", NormalMapSpace::BlenderWorld}};
 inline const std::pair<const char*, ClosureType> kClosureTypes[] = {{"diffuse", ClosureType::Diffuse},
                                                                     {"glossy", ClosureType::Glossy},
                                                                     {"glass", ClosureType::Glass},

@@ -75,12 +75,16 @@ void bind_scene(nb::module_& m) {
             "add_material",
             [](Scene& s, const std::string& kind, std::tuple<float, float, float> albedo,
                std::tuple<float, float, float> emission, const std::string& name, int32_t albedo_texture,
-               nb::handle closures, int32_t normal_map, float normal_strength, bool normal_bend_every_lobe) {
+               nb::handle closures, int32_t normal_map, const std::string& normal_space, float normal_strength,
+               bool normal_bend_every_lobe) {
                 Material mat;
                 mat.name = name;
                 if (normal_map < -1) throw nb::value_error("normal_map must be a texture index or -1");
                 if (!std::isfinite(normal_strength)) throw nb::value_error("normal_strength must be finite");
-                mat.normal_map = {normal_map, normal_strength, normal_bend_every_lobe};
+                mat.normal_map.texture = normal_map;
+                mat.normal_map.space = parse_enum(normal_space, "normal_space", kNormalMapSpaces);
+                mat.normal_map.strength = normal_strength;
+                mat.normal_map.bend_every_lobe = normal_bend_every_lobe;
                 mat.kind = parse_enum(kind, "kind", kMaterialKinds);
                 mat.emission = read_color(emission, "emission", false);
                 if (albedo_texture < -1) throw nb::value_error("albedo_texture must be a texture index or -1");
@@ -103,10 +107,12 @@ void bind_scene(nb::module_& m) {
             },
             nb::arg("kind") = "diffuse", nb::arg("albedo") = std::make_tuple(0.8f, 0.8f, 0.8f),
             nb::arg("emission") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("name") = "", nb::arg("albedo_texture") = -1,
-            nb::arg("closures") = nb::none(), nb::arg("normal_map") = -1, nb::arg("normal_strength") = 1.f,
-            nb::arg("normal_bend_every_lobe") = false,
+            nb::arg("closures") = nb::none(), nb::arg("normal_map") = -1, nb::arg("normal_space") = "tangent",
+            nb::arg("normal_strength") = 1.f, nb::arg("normal_bend_every_lobe") = false,
             "Append a material; returns its index for material_ids. normal_map: a texture (add_texture, linear) "
-            "read as a tangent-space normal map on meshes with tangents, blended by normal_strength; where it "
+            "read as a normal map in normal_space ('tangent': on meshes with tangents; 'object', 'world', and "
+            "Blender's 'blender_object', 'blender_world' with y and z flipped) on meshes with UVs, blended by "
+            "normal_strength; where it "
             "tilts the normal away from the view, glossy and glass lobes (with normal_bend_every_lobe, as "
             "Cycles 3.x, all lobes) take it bent back towards the surface's. kind='diffuse': "
             "Lambertian with `albedo` "

@@ -25,9 +25,10 @@ from build import blender_env  # noqa: E402  (the one rule for a Blender binary'
 SCRIPTS = Path(__file__).resolve().parent / "scripts"
 
 # The Cornell box reference (conftest.cycles_cornell): 128 x 128, Cycles in bpy 5.0 with the reference
-# settings, 1024 samples, deep bounces (our max depth 64 = Cycles' 63 bounces).
+# settings, 512 samples (13 s; the comparisons' power with it is stated where they use it), deep bounces
+# (our max depth 64 = Cycles' 63 bounces).
 CORNELL_SIZE = 128
-CORNELL_CYCLES_SAMPLES = 1024
+CORNELL_CYCLES_SAMPLES = 512
 MAX_DEPTH = 64
 
 

@@ -15,11 +15,11 @@ from scenes.spec import to_core
 import adrrs_core as core
 
 WIDTH = HEIGHT = CORNELL_SIZE
-# Enough samples on both sides that per-pixel errors are close to Gaussian (roulette and splitting make
-# single samples heavy-tailed); Cycles takes ~25 s for its 1024 on 2 cores (conftest.cycles_cornell).
+# Enough samples that per-pixel errors are close to Gaussian (roulette and splitting make single samples
+# heavy-tailed); Cycles renders 512 (conftest.cycles_cornell).
 CORE_SAMPLES = 2048
-# Classic roulette's single samples are lighter-tailed: 1024 (14 s) measured max |t| 3.49 and the image
-# mean within 0.07%, while the same render 2% brighter fails 110 tiles of 768.
+# Classic roulette's single samples are lighter-tailed: 1024 (14 s) measured max |t| 3.04 and the image
+# mean within 0.05%, while the same render 2% brighter fails 81 tiles of 768.
 CLASSIC_SAMPLES = 1024
 
 

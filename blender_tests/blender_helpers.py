@@ -101,6 +101,7 @@ class ScriptWorker:
     def run(self, script: str, args, timeout: float, what: str) -> dict:
         log_start = os.lseek(self.log_fd, 0, os.SEEK_END)
         request = {"script": str(SCRIPTS / script), "args": [str(a) for a in args]}
+        ready = [self.replies]  # a failed write: the worker is gone, nothing to wait for
         try:
             self.proc.stdin.write(json.dumps(request) + "\n")
             self.proc.stdin.flush()

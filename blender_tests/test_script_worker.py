@@ -1,6 +1,7 @@
 """The long-lived Blender the comparison scripts share (blender_helpers.ScriptWorker), in both Blenders:
-each script starts from the factory settings whatever ran before it, and a script that fails fails its
-own test with its traceback while the next script gets a new worker."""
+each script starts from the factory settings whatever ran before it, and a script that fails (an
+exception, or a native crash of the whole Blender) fails its own test while the next script gets a new
+worker."""
 import pytest
 
 import blender_helpers
@@ -34,3 +35,12 @@ def test_a_failing_script_fails_its_test_and_the_next_gets_a_new_worker(runner, 
     assert not worker.alive()
     assert "left_behind" not in probe(runner)["objects"]
     assert blender_helpers._workers[runner] is not worker
+
+
+@pytest.mark.parametrize("runner", sorted(RUNNERS))
+def test_a_native_crash_fails_its_test_and_the_next_gets_a_new_worker(runner, probe):
+    probe(runner)
+    worker = blender_helpers._workers[runner]
+    with pytest.raises(AssertionError, match=r"worker_probe.py failed in the worker \(exit -6\)"):
+        probe(runner, "crash")
+    assert not worker.alive() and probe(runner)["objects"] == ["Camera", "Cube", "Light"]

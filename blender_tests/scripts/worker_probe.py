@@ -1,6 +1,6 @@
 """For test_script_worker.py: reports what the script finds in Blender, then leaves data behind (an
 object, a material, a text block, a changed render setting) for the next script to find or not.
-Argument: what to do after reporting ('leave' or 'raise')."""
+Argument: what to do after reporting ('leave', 'raise' or 'crash': a native abort, as a segfault would)."""
 import os
 import sys
 
@@ -15,6 +15,8 @@ _bootstrap.report(objects=sorted(o.name for o in bpy.data.objects), texts=len(bp
                   resolution_x=bpy.context.scene.render.resolution_x)
 if action == "raise":
     raise RuntimeError("worker_probe raised on purpose")
+if action == "crash":
+    os.abort()
 bpy.data.objects.new("left_behind", None)
 bpy.data.materials.new("left_behind")
 bpy.data.texts.new("left_behind")

@@ -6,9 +6,11 @@ and by Cycles with the reference settings (Multiscatter GGX in Blender 4+, GGX i
 
 Statistic as in test_lamps_vs_cycles.py: per 8x8 tile and channel, |t| <= 5 for the per-pixel difference's
 mean over its standard error, and the image means within 1%. Rough glass renders caustics of the light
-(fireflies at low sample counts), so it gets more samples (both renderers 2048). A Fresnel or shadowing term left out, a
-missing 1 / E energy compensation or a wrong Principled layering breaks these (measured while building: a
-glass block resting on the floor gave mean ratio 1.033 from its coplanar bottom face, hence the lift)."""
+(fireflies at low sample counts), so it gets more samples (both renderers 1024: measured max |t| 3.45 and
+the means within 0.42% in Blender 3.4, 2.66 and 0.01% in 5.0; 2048 gave 3.84 and 0.30% in 3.4). A Fresnel
+or shadowing term left out, a missing 1 / E energy compensation or a wrong Principled layering breaks these
+(measured while building: a glass block resting on the floor gave mean ratio 1.033 from its coplanar bottom
+face, hence the lift)."""
 import pytest
 
 from adrrs_core.image_io import read_exr
@@ -19,7 +21,7 @@ RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 # fluctuation failed the tile test on another machine (Blender 3.4, tile (4, 7) red: t = 5.15 against
 # Cycles seed 1, 1.57 against seed 2 for the same image of ours; ours with seeds 10-12 against seed 1:
 # 3.6, 2.9, 4.3, so the shared outlier was Cycles'). At 2048 that tile's t is within +-1 for ours seeds 9-12.
-FEATURES = {"glossy_metal": (256, 512), "rough_glass": (2048, 2048), "plastic": (256, 512), "smooth": (256, 512)}
+FEATURES = {"glossy_metal": (256, 512), "rough_glass": (1024, 1024), "plastic": (256, 512), "smooth": (256, 512)}
 
 
 # Rough glass at 2048 samples is the suite's longest comparison (about 90 s per Blender): by default it

@@ -169,3 +169,11 @@ def test_rerenders_reuse_what_did_not_change(blender):
     # scene renders, bit for bit); the training is redone.
     assert "BVH: only materials, lamps or the world changed" in joined["material"]
     assert mat["identical_to_fresh"] and not mat["reused_training"]
+    # A normal map added to the white material: only a node tree changed, but the four meshes wearing it
+    # (floor, ceiling, back wall, block) are read again for their UV tangents (the floor has UVs) and the
+    # scene is rebuilt with them, rendering what a fresh scene renders; the red, green and light stay.
+    nm = r["normal_map"]
+    assert "3 of 7 meshes unchanged" in joined["normal_map"] and nm["identical_to_fresh"]
+    # The map shows: 98% of the pixels changed (measured); a stale floor without tangents would leave the
+    # map out and render the image before the edit bit for bit (the same seed), 0% changed.
+    assert nm["changed_pixels"] > 0.2

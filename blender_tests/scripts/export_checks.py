@@ -366,7 +366,8 @@ def reuse(tmp):
     out = {}
 
     def step(name, edit=lambda: None):
-        render(scene)  # with persistent data: builds (or refreshes) what the next render can reuse
+        before, _, _ = render(scene)  # with persistent data: builds (or refreshes) what the next render can reuse
+        before = np.array(before["image"])
         edit()
         r, error, _ = render(scene)
         assert error is None, error
@@ -379,7 +380,8 @@ def reuse(tmp):
         out[name] = {"skipped": r["stats"]["skipped"], "reused_training": r["stats"]["reused_training"],
                      "identical_to_fresh": bool(np.array_equal(image, fresh["image"])),
                      "fresh_skipped": fresh["stats"]["skipped"], "mean": float(image[..., :3].mean()),
-                     "fresh_mean": float(np.asarray(fresh["image"])[..., :3].mean())}
+                     "fresh_mean": float(np.asarray(fresh["image"])[..., :3].mean()),
+                     "changed_pixels": float(np.mean(np.any(image[..., :3] != before[..., :3], axis=-1)))}
 
     def set_(obj, attr, value):
         return lambda: setattr(obj, attr, value)
@@ -396,12 +398,28 @@ def reuse(tmp):
         mat = bpy.data.objects["floor"].material_slots[0].material
         mat.node_tree.nodes["Diffuse BSDF"].inputs["Color"].default_value = (0.2, 0.5, 0.2, 1.0)
 
+    def add_normal_map():  # a node-tree edit that makes the floor's mesh need its UV tangents
+        mat = bpy.data.objects["floor"].material_slots[0].material
+        tree = mat.node_tree
+        image = bpy.data.images.new("tilted", 2, 2, float_buffer=True)
+        image.colorspace_settings.name = "Non-Color"
+        image.pixels.foreach_set(np.tile([0.8, 0.5, 0.9, 1.0], 4).astype(np.float32))
+        tex = tree.nodes.new("ShaderNodeTexImage")
+        tex.image = image
+        normal_map = tree.nodes.new("ShaderNodeNormalMap")
+        tree.links.new(tex.outputs["Color"], normal_map.inputs["Color"])
+        tree.links.new(normal_map.outputs["Normal"], tree.nodes["Diffuse BSDF"].inputs["Normal"])
+
+    from _textured import set_floor_uvs
+    set_floor_uvs(bpy.data.objects["floor"], 1.0)
+
     step("unchanged")
     step("window_width", set_(scene.adrrs, "window_width", 30.0))
     step("cache_resolution", set_(scene.adrrs, "cache_resolution", 8))
     step("moved", move)
     step("edited", edit_mesh)
     step("material", recolour)
+    step("normal_map", add_normal_map)
     return out
 
 

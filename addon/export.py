@@ -215,7 +215,7 @@ def mesh_arrays(mesh, name: str, with_uvs: bool = True, with_tangents: bool = Fa
         if not np.isfinite(normals).all():
             normals = None  # degenerate geometry: fall back to flat shading rather than fail
 
-    uvs = None
+    uvs = tangents = None
     # Cycles' default texture coordinates: the UV map marked for rendering.
     uv_layer = next((layer for layer in mesh.uv_layers if layer.active_render), None) if len(mesh.uv_layers) else None
     if with_uvs and uv_layer is not None and m:
@@ -224,8 +224,7 @@ def mesh_arrays(mesh, name: str, with_uvs: bool = True, with_tangents: bool = Fa
         uvs = corner_uv[loops].reshape(-1, 3, 2)
         if with_tangents:
             tangents = _corner_tangents(mesh, uv_layer, loops, notes if notes is not None else [])
-            return ExportedMesh(name, positions, triangles, material_ids, normals, uvs, tangents)
-    return ExportedMesh(name, positions, triangles, material_ids, normals, uvs)
+    return ExportedMesh(name, positions, triangles, material_ids, normals, uvs, tangents)
 
 
 def _corner_tangents(mesh, uv_layer, loops, notes) -> np.ndarray | None:

@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from adrrs_core.image_io import read_exr
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 from build import blender_env  # noqa: E402  (the one rule for a Blender binary's environment)
@@ -203,6 +205,19 @@ def run_blender_binary(script: str, *args, timeout: float = 600, reports_errors:
            *map(str, args)]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     return _result(proc, what, (0, 1) if reports_errors else (0,))
+
+
+# The two Blenders every add-on test runs in, by the name its parametrisations use.
+BLENDERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
+
+
+def render_for_comparison(blender: str, script: str, renderer: str, out, *args, case=None):
+    """One side of a *_vs_cycles comparison: `script [case] renderer out *args` in that Blender, and the
+    EXR Blender wrote; an ADRRS render must have run as ADRRS and warned of nothing."""
+    r = BLENDERS[blender](script, *([case] if case is not None else []), renderer, out, *args)
+    if renderer != "cycles":
+        assert r["engine"] == "ADRRS" and r["warnings"] == [], r["warnings"]
+    return read_exr(out)
 
 
 class VirtualDisplay:

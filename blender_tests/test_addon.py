@@ -6,9 +6,8 @@ import re
 
 import pytest
 
-from blender_helpers import run_blender_binary, run_bpy_module
+from blender_helpers import BLENDERS, run_blender_binary
 
-BLENDERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 
 
 @pytest.fixture(params=sorted(BLENDERS))

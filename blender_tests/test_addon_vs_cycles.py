@@ -11,14 +11,13 @@ bounces 63, Standard view transform (tools/blender_scene.py)."""
 import pytest
 
 from adrrs_core.image_io import read_exr
-from blender_helpers import CORNELL_SIZE, MAX_DEPTH, assert_matches_cycles, run_blender_binary, run_bpy_module
+from blender_helpers import BLENDERS, CORNELL_SIZE, MAX_DEPTH, assert_matches_cycles
 
-RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 
 
 def render(runner, renderer, variant, tmp_path, size, samples, seed, scene="cornell_box", height=None):
     out = tmp_path / f"{renderer}_{variant}_{seed}.exr"
-    r = RUNNERS[runner]("addon_vs_cycles.py", renderer, variant, scene, out, size, height or size, samples,
+    r = BLENDERS[runner]("addon_vs_cycles.py", renderer, variant, scene, out, size, height or size, samples,
                         MAX_DEPTH, seed)
     assert r["engine"] == ("CYCLES" if renderer == "cycles" else "ADRRS")
     if renderer != "cycles":

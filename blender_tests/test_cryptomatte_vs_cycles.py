@@ -17,14 +17,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from blender_helpers import run_blender_binary, run_bpy_module
+from blender_helpers import BLENDERS
 from test_passes_vs_cycles import read_passes
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "addon"))
 import cryptomatte  # noqa: E402
 import exr_file  # noqa: E402
 
-BLENDERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 KINDS = ("CryptoObject", "CryptoMaterial")
 
 

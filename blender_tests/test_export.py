@@ -4,9 +4,8 @@ what a re-render with Persistent Data reuses. The facts are gathered by scripts/
 import numpy as np
 import pytest
 
-from blender_helpers import run_blender_binary, run_bpy_module
+from blender_helpers import BLENDERS
 
-BLENDERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 
 
 @pytest.fixture(params=sorted(BLENDERS))

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from blender_helpers import VirtualDisplay, blender_binary, run_blender_binary, run_bpy_module
+from blender_helpers import BLENDERS, VirtualDisplay, blender_binary, run_blender_binary
 from test_install import build_py, profile_env
 
 SCRIPTS = Path(__file__).resolve().parent / "scripts"
@@ -189,7 +189,6 @@ def load_rgb(path):
 
 # ---- panels without a window, both Blenders --------------------------------------------------------
 
-BLENDERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 
 
 @pytest.mark.parametrize("blender", sorted(BLENDERS))

@@ -12,9 +12,8 @@ the image means within 1%."""
 import pytest
 
 from adrrs_core.image_io import read_exr
-from blender_helpers import assert_matches_cycles, run_blender_binary, run_bpy_module
+from blender_helpers import BLENDERS, assert_matches_cycles
 
-RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 # No spot_mirror: its 5 cm radius makes the mirror's caustic a firefly field in both renderers (the image
 # mean is then noise at these sample counts); the spot's hit code is the point lamp's (core/tests/test_lamps.py).
 CASES = ["point", "point_sharp", "spot", "sun", "area", "area_disk_spread", "point_mirror", "sun_mirror",
@@ -25,7 +24,7 @@ SIZE, MAX_DEPTH = 64, 16
 
 def render(runner, renderer, case, tmp_path, samples, seed):
     out = tmp_path / f"{renderer}_{case}.exr"
-    r = RUNNERS[runner]("lamps_vs_cycles.py", renderer, case, out, SIZE, samples, MAX_DEPTH, seed)
+    r = BLENDERS[runner]("lamps_vs_cycles.py", renderer, case, out, SIZE, samples, MAX_DEPTH, seed)
     if renderer != "cycles":
         assert r["engine"] == "ADRRS" and r["lamps"] == LAMPS.get(case, 1) and r["warnings"] == []
     return read_exr(out)
@@ -38,7 +37,7 @@ def render(runner, renderer, case, tmp_path, samples, seed):
 FULL_IN_BPY5 = {"point_mirror", "sun_mirror", "area_mirror", "point_sharp", "area_disk_spread",
                 "area_and_negative_point"}
 LAMP_CASES = [pytest.param(case, runner, marks=[pytest.mark.full] if runner == "bpy5" and case in FULL_IN_BPY5
-                           else []) for case in CASES for runner in sorted(RUNNERS)]
+                           else []) for case in CASES for runner in sorted(BLENDERS)]
 
 
 @pytest.mark.parametrize("case,runner", LAMP_CASES)

@@ -15,10 +15,9 @@ Blender uses (3.4: DiffDir, ..., Emit, Env; 5.0: Diffuse Direct, ..., Emission, 
 import numpy as np
 import pytest
 
-from blender_helpers import run_blender_binary, run_bpy_module, tile_t
+from blender_helpers import BLENDERS, tile_t
 from test_passes_vs_cycles import read_passes
 
-BLENDERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 KINDS = (("Diffuse", "Diff"), ("Glossy", "Gloss"), ("Transmission", "Trans"))
 
 

@@ -13,10 +13,8 @@ or shadowing term left out, a missing 1 / E energy compensation or a wrong Princ
 face, hence the lift)."""
 import pytest
 
-from adrrs_core.image_io import read_exr
-from blender_helpers import assert_matches_cycles, run_blender_binary, run_bpy_module
+from blender_helpers import BLENDERS, render_for_comparison, assert_matches_cycles
 
-RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 # Rough glass: Cycles at 2048 too. At 1024 its caustic noise is heavy-tailed enough that one reference
 # fluctuation failed the tile test on another machine (Blender 3.4, tile (4, 7) red: t = 5.15 against
 # Cycles seed 1, 1.57 against seed 2 for the same image of ours; ours with seeds 10-12 against seed 1:
@@ -27,7 +25,7 @@ FEATURES = {"glossy_metal": (256, 512), "rough_glass": (1024, 1024), "plastic": 
 # Rough glass at 2048 samples is the suite's longest comparison (about 90 s per Blender): by default it
 # runs in Blender 3.4 (whose Glass and Principled v1 export differs most), in 5.0 with `build.py test --full`.
 CASES = [pytest.param(runner, feature, marks=[pytest.mark.full] if (runner, feature) == ("bpy5", "rough_glass") else [])
-         for runner in sorted(RUNNERS) for feature in sorted(FEATURES)]
+         for runner in sorted(BLENDERS) for feature in sorted(FEATURES)]
 
 
 @pytest.mark.parametrize("runner,feature", CASES)
@@ -35,11 +33,8 @@ def test_bsdf_feature_matches_cycles(runner, feature, tmp_path):
     cycles_spp, ours_spp = FEATURES[feature]
 
     def render(renderer, samples, seed):
-        out = tmp_path / f"{renderer}.exr"
-        r = RUNNERS[runner]("materials_vs_cycles.py", feature, renderer, out, 64, samples, 16, seed, tmp_path)
-        if renderer != "cycles":
-            assert r["engine"] == "ADRRS" and r["warnings"] == [], r["warnings"]
-        return read_exr(out)
+        return render_for_comparison(runner, "materials_vs_cycles.py", renderer, tmp_path / f"{renderer}.exr", 64,
+                                     samples, 16, seed, tmp_path, case=feature)
 
     cycles = render("cycles", cycles_spp, 1)
     ours = render("adrrs", ours_spp, 9)

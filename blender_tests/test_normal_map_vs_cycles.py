@@ -7,10 +7,8 @@ all moves the floor's highlights and the sphere's shading by whole tiles. Statis
 comparisons (per 8x8 tile |t| <= 5, image means within 1%)."""
 import pytest
 
-from adrrs_core.image_io import read_exr
-from blender_helpers import assert_matches_cycles, run_blender_binary, run_bpy_module
+from blender_helpers import render_for_comparison, assert_matches_cycles
 
-RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 
 
 # Tangent space in both Blenders (their Cycles bend and shadow tilted normals differently); the object,
@@ -22,11 +20,8 @@ CASES = [("tangent", "bpy5"), ("tangent", "blender34"), ("spaces", "bpy5"),
 @pytest.mark.parametrize("variant,runner", CASES)
 def test_normal_maps_match_cycles(variant, runner, tmp_path):
     def render(renderer, samples, seed):
-        out = tmp_path / f"{renderer}.exr"
-        r = RUNNERS[runner]("normal_map_vs_cycles.py", variant, renderer, out, 64, samples, 16, seed, tmp_path)
-        if renderer != "cycles":
-            assert r["engine"] == "ADRRS" and r["warnings"] == [], r["warnings"]
-        return read_exr(out)
+        return render_for_comparison(runner, "normal_map_vs_cycles.py", renderer, tmp_path / f"{renderer}.exr", 64,
+                                     samples, 16, seed, tmp_path, case=variant)
 
     cycles = render("cycles", 512, 1)
     ours = render("adrrs", 1024, 9)

@@ -14,12 +14,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from blender_helpers import run_blender_binary, run_bpy_module
+from blender_helpers import BLENDERS
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "addon"))
 import exr_file  # noqa: E402
 
-BLENDERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 CHANNEL_ORDER = "XYZRGBA"
 
 

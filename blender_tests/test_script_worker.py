@@ -5,18 +5,17 @@ worker."""
 import pytest
 
 import blender_helpers
-from blender_helpers import run_blender_binary, run_bpy_module
+from blender_helpers import BLENDERS
 
-RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 
 
 @pytest.fixture
 def probe(monkeypatch):
     monkeypatch.setattr(blender_helpers, "WORKER_SCRIPTS", blender_helpers.WORKER_SCRIPTS | {"worker_probe.py"})
-    return lambda runner, action="leave": RUNNERS[runner]("worker_probe.py", action)
+    return lambda runner, action="leave": BLENDERS[runner]("worker_probe.py", action)
 
 
-@pytest.mark.parametrize("runner", sorted(RUNNERS))
+@pytest.mark.parametrize("runner", sorted(BLENDERS))
 def test_each_script_starts_from_the_factory_settings(runner, probe):
     first = probe(runner)
     worker = blender_helpers._workers[runner]
@@ -26,7 +25,7 @@ def test_each_script_starts_from_the_factory_settings(runner, probe):
     assert second == first and second["texts"] == 0 and second["resolution_x"] != 77
 
 
-@pytest.mark.parametrize("runner", sorted(RUNNERS))
+@pytest.mark.parametrize("runner", sorted(BLENDERS))
 def test_a_failing_script_fails_its_test_and_the_next_gets_a_new_worker(runner, probe):
     probe(runner)
     worker = blender_helpers._workers[runner]
@@ -37,7 +36,7 @@ def test_a_failing_script_fails_its_test_and_the_next_gets_a_new_worker(runner, 
     assert blender_helpers._workers[runner] is not worker
 
 
-@pytest.mark.parametrize("runner", sorted(RUNNERS))
+@pytest.mark.parametrize("runner", sorted(BLENDERS))
 def test_a_native_crash_fails_its_test_and_the_next_gets_a_new_worker(runner, probe):
     probe(runner)
     worker = blender_helpers._workers[runner]

@@ -4,20 +4,15 @@ node, UVs past the image's edge), rendered by the ADRRS engine and by Cycles wit
 Statistic as in test_lamps_vs_cycles.py: per 8x8 tile and channel |t| <= 5, image means within 1%."""
 import pytest
 
-from adrrs_core.image_io import read_exr
-from blender_helpers import assert_matches_cycles, run_blender_binary, run_bpy_module
-
-RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
+from blender_helpers import BLENDERS, render_for_comparison, assert_matches_cycles
 
 
-@pytest.mark.parametrize("runner", sorted(RUNNERS))
+
+@pytest.mark.parametrize("runner", sorted(BLENDERS))
 def test_textured_cornell_box_matches_cycles(runner, tmp_path):
     def render(renderer, samples, seed):
-        out = tmp_path / f"{renderer}.exr"
-        r = RUNNERS[runner]("textures_vs_cycles.py", renderer, out, 64, samples, 16, seed, tmp_path)
-        if renderer != "cycles":
-            assert r["engine"] == "ADRRS" and r["warnings"] == []
-        return read_exr(out)
+        return render_for_comparison(runner, "textures_vs_cycles.py", renderer, tmp_path / f"{renderer}.exr", 64,
+                                     samples, 16, seed, tmp_path)
 
     cycles = render("cycles", 256, 1)
     ours = render("adrrs", 512, 9)

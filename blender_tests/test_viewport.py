@@ -6,9 +6,8 @@ test_gui.py."""
 import numpy as np
 import pytest
 
-from blender_helpers import run_blender_binary, run_bpy_module
+from blender_helpers import BLENDERS
 
-BLENDERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 
 
 @pytest.fixture(params=sorted(BLENDERS))

@@ -6,10 +6,9 @@ In Blender 3.4 the compositor's Render Layers node offers every view as a socket
 import numpy as np
 import pytest
 
-from blender_helpers import run_blender_binary, run_bpy_module
+from blender_helpers import BLENDERS
 from test_passes_vs_cycles import read_passes
 
-BLENDERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 VIEWS = ("ADRRS Adjoint", "ADRRS Pixel Estimate", "ADRRS Split Factor", "ADRRS Survival", "ADRRS Tree Size",
          "ADRRS Fallbacks")
 

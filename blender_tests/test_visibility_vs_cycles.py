@@ -6,27 +6,22 @@ RGB and also on alpha, where a holdout shows."""
 import numpy as np
 import pytest
 
-from adrrs_core.image_io import read_exr
-from blender_helpers import assert_matches_cycles, run_blender_binary, run_bpy_module, tile_t
+from blender_helpers import BLENDERS, render_for_comparison, assert_matches_cycles, tile_t
 
-RUNNERS = {"bpy5": run_bpy_module, "blender34": run_blender_binary}
 
 
 # Each Blender's visibility flags are exported as test_export.py checks; the rays that honour them are the
 # core's in either: Blender 5.0 renders the holdout here and the other cases in --full (the CI's time).
 VISIBILITY_CASES = [pytest.param(runner, case, marks=[pytest.mark.full] if runner == "bpy5" and case != "holdout_camera"
-                                 else []) for runner in sorted(RUNNERS)
+                                 else []) for runner in sorted(BLENDERS)
                     for case in ("holdout_camera", "shadow", "diffuse", "glossy")]
 
 
 @pytest.mark.parametrize("runner,case", VISIBILITY_CASES)
 def test_visibility_matches_cycles(runner, case, tmp_path):
     def render(renderer, samples, seed):
-        out = tmp_path / f"{renderer}.exr"
-        r = RUNNERS[runner]("visibility_vs_cycles.py", case, renderer, out, samples, 16, seed)
-        if renderer != "cycles":
-            assert r["engine"] == "ADRRS" and r["warnings"] == [], r["warnings"]
-        return read_exr(out)
+        return render_for_comparison(runner, "visibility_vs_cycles.py", renderer, tmp_path / f"{renderer}.exr",
+                                     samples, 16, seed, case=case)
 
     cycles = render("cycles", 512, 1)
     ours = render("adrrs", 512, 5)

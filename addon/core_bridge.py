@@ -42,11 +42,9 @@ def add_shading(scene, exported):
             if m.kind == "emission":
                 scene.add_material("emission", emission=tuple(m.emission), name=m.name)
             else:
-                mapped = {"normal_map": texture_ids[m.normal_map_index], "normal_space": m.normal_map.space,
-                          "normal_strength": m.normal_map.strength,
-                          "normal_bend_every_lobe": m.normal_map.bend_every_lobe} if m.normal_mapped else {}
                 scene.add_material("surface", emission=tuple(m.emission), name=m.name,
-                                   closures=[c.core_dict(texture_ids) for c in m.closures], **mapped)
+                                   closures=[c.core_dict(texture_ids) for c in m.closures],
+                                   **m.normal_arguments(texture_ids))
         except (ValueError, TypeError) as error:
             raise ValueError(f"Material '{m.name}': {error}") from error
     for lamp in exported.lamps:

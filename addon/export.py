@@ -157,10 +157,11 @@ class MaterialTable:
                     closure.roughness_texture_index = self.texture_of(closure.roughness_texture, desc.notes)
                     if closure.roughness_texture_index is None:
                         closure.roughness_texture = None
-            if desc.normal_map is not None:
-                desc.normal_map_index = self.texture_of(desc.normal_map.texture, desc.notes)
-                if desc.normal_map_index is None:  # no pixels: the surface normal
-                    desc.normal_map = None
+            if desc.normal is not None:  # an image without pixels: that part of the normal is left out
+                if desc.normal.normal_map is not None:
+                    desc.normal_map_index = self.texture_of(desc.normal.normal_map.texture, desc.notes)
+                if desc.normal.bump is not None:  # Cycles' magenta for a missing image is a constant height too
+                    desc.bump_index = self.texture_of(desc.normal.bump.texture, desc.notes)
             self.exported.materials.append(desc)
             if desc.notes:
                 self.exported.warnings.append(f"Material '{desc.name}': " + "; ".join(dict.fromkeys(desc.notes)))

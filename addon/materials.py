@@ -4,7 +4,8 @@
 Shader closures combine linearly (Add adds, Mix blends by its factor), so a tree of BSDF, Emission, Add
 and Mix nodes reduces exactly to a weighted list of closures plus one emitted radiance. Diffuse, Glossy,
 Glass and Principled BSDFs (Blender 4's layered model, or 3.x's v1 model in a 3.x Blender) become core
-closures, with Image Textures on their colour and roughness; anything else becomes a grey diffuse (what
+closures, with Image Textures on their colour and roughness and Normal Map / Bump nodes on their
+Normal; anything else becomes a grey diffuse (what
 Cycles shows for a material it cannot compile) with one warning naming the node.
 """
 from __future__ import annotations
@@ -35,15 +36,42 @@ NORMAL_MAP_SPACES = {"TANGENT": "tangent", "OBJECT": "object", "WORLD": "world",
 
 @dataclass
 class NormalMapRef:
-    """A Normal Map node (read through the render UV map) on a BSDF's Normal input, with its image."""
+    """A Normal Map node (read through the render UV map), with its image."""
     texture: TextureRef
     strength: float
-    bend_every_lobe: bool = False  # Cycles 3.x bends the tilted normal for every BSDF, 4+ for glossy ones
     space: str = "tangent"  # a value of NORMAL_MAP_SPACES
 
     @property
     def key(self):
         return (self.texture.key, self.strength, self.space)
+
+
+@dataclass
+class BumpRef:
+    """A Bump node, with the image whose luminance is its height (read through the render UV map)."""
+    texture: TextureRef
+    strength: float
+    distance: float  # negative: the node's Invert
+
+    @property
+    def key(self):
+        return (self.texture.key, self.strength, self.distance)
+
+
+@dataclass
+class NormalInput:
+    """A BSDF's Normal input in the core's terms: a Normal Map, a Bump, or a Bump over a Normal Map."""
+    normal_map: NormalMapRef | None = None
+    bump: BumpRef | None = None
+    bend_every_lobe: bool = False  # Cycles 3.x bends a tilted normal for every BSDF, 4+ for glossy ones
+
+    @property
+    def key(self):
+        return (self.normal_map and self.normal_map.key, self.bump and self.bump.key)
+
+    @property
+    def images(self) -> str:
+        return " and ".join(f"'{r.texture.image.name}'" for r in (self.normal_map, self.bump) if r is not None)
 
 
 @dataclass
@@ -56,7 +84,7 @@ class Closure:
     roughness: float = 0.5
     roughness_texture: TextureRef | None = None
     params: dict = field(default_factory=dict)   # ior, metallic, specular_level, specular_tint, ...
-    normal_map: NormalMapRef | None = None  # its Normal input (the material keeps one: MaterialDescription)
+    normal: NormalInput | None = None  # its Normal input (the material keeps one: MaterialDescription)
     # Indices into ExportedScene.textures, set by the export once the images are read.
     color_texture_index: int | None = None
     roughness_texture_index: int | None = None
@@ -86,26 +114,36 @@ class MaterialDescription:
     closures: list = field(default_factory=lambda: [Closure("diffuse")])
     emission: tuple = (0.0, 0.0, 0.0)   # emitted radiance (colour x strength)
     notes: list = field(default_factory=list)  # what was approximated, for the artist
-    # The core shades a material with one normal: the normal map its BSDFs share (normal_map_index set by
-    # the export once the image is read).
-    normal_map: NormalMapRef | None = None
+    # The core shades a material with one normal: the Normal input its BSDFs share (the indices set by the
+    # export once the images are read; None: that part is left out).
+    normal: NormalInput | None = None
     normal_map_index: int | None = None
+    bump_index: int | None = None
 
     @property
     def textured(self) -> bool:
         """Whether any closure reads a texture (the mesh then needs its UVs)."""
-        return self.normal_mapped or any(c.color_texture_index is not None or c.roughness_texture_index is not None
-                                         for c in self.closures)
-
-    @property
-    def normal_mapped(self) -> bool:
-        """Whether the material has a normal map (the mesh then needs its UVs)."""
-        return self.normal_map_index is not None
+        return self.normal_map_index is not None or self.bump_index is not None or any(
+            c.color_texture_index is not None or c.roughness_texture_index is not None for c in self.closures)
 
     @property
     def needs_tangents(self) -> bool:
         """Whether the material has a tangent-space normal map (the mesh then needs its UV tangents)."""
-        return self.normal_mapped and self.normal_map.space == "tangent"
+        return self.normal_map_index is not None and self.normal.normal_map.space == "tangent"
+
+    def normal_arguments(self, core_texture_ids) -> dict:
+        """add_material's normal-map and bump arguments; core_texture_ids maps exported texture indices."""
+        args = {}
+        if self.normal_map_index is not None:
+            m = self.normal.normal_map
+            args.update(normal_map=core_texture_ids[self.normal_map_index], normal_space=m.space,
+                        normal_strength=m.strength)
+        if self.bump_index is not None:
+            b = self.normal.bump
+            args.update(bump=core_texture_ids[self.bump_index], bump_strength=b.strength, bump_distance=b.distance)
+        if args:
+            args["normal_bend_every_lobe"] = self.normal.bend_every_lobe
+        return args
 
     @property
     def kind(self) -> str:
@@ -252,16 +290,33 @@ def _distribution(node, notes, allowed=("GGX", "MULTI_GGX", "SHARP")):
     return params, (0.0 if d == "SHARP" else None)
 
 
-def _normal_input(node, notes) -> NormalMapRef | None:
-    """The Normal Map node on a BSDF's Normal input, if it is one the core renders (else noted)."""
+def _normal_input(node, notes) -> NormalInput | None:
+    """What drives a BSDF's Normal input, if it is something the core renders (else noted)."""
     socket = _input(node, "Normal")
     source = _linked_node(socket) if socket is not None else None
     if source is None:
         return None
-    unsupported = f"'{node.name}': its Normal input ('{source.name}', {source.bl_idname})"
-    if source.type != "NORMAL_MAP":
-        notes.append(f"{unsupported} is not supported yet: the surface normal is used")
+    if source.type == "NORMAL_MAP":
+        normal_map, bump = _normal_map(source, node, notes), None
+    elif source.type == "BUMP":
+        under = _linked_node(_input(source, "Normal"))
+        if under is not None and under.type != "NORMAL_MAP":
+            notes.append(f"Bump '{source.name}': its Normal input ('{under.name}', {under.bl_idname}) is not "
+                         "supported yet: the surface normal is bumped")
+        normal_map = _normal_map(under, source, notes) if under is not None and under.type == "NORMAL_MAP" else None
+        bump = _bump(source, notes)
+    else:
+        notes.append(f"'{node.name}': its Normal input ('{source.name}', {source.bl_idname}) is not supported yet: "
+                     "the surface normal is used")
         return None
+    if normal_map is None and bump is None:
+        return None
+    return NormalInput(normal_map, bump, _blender_3x())
+
+
+def _normal_map(source, user, notes) -> NormalMapRef | None:
+    """A Normal Map node feeding `user`'s Normal, if the core renders it (else noted)."""
+    unsupported = f"'{user.name}': its Normal input ('{source.name}', {source.bl_idname})"
     space = NORMAL_MAP_SPACES.get(source.space)
     if space is None:
         notes.append(f"{unsupported}: the space '{source.space}' is not supported: the surface normal is used")
@@ -274,7 +329,25 @@ def _normal_input(node, notes) -> NormalMapRef | None:
     if source.uv_map:
         notes.append(f"Normal Map '{source.name}': the UV map '{source.uv_map}' is rendered with the render UV map")
     strength = float(_value(source, notes, "Strength", default=1.0))
-    return NormalMapRef(texture, strength, _blender_3x(), space) if strength != 0.0 else None
+    return NormalMapRef(texture, strength, space) if strength != 0.0 else None
+
+
+def _bump(source, notes) -> BumpRef | None:
+    """A Bump node's own bump, if the core renders it (else noted): an Image Texture on its Height."""
+    height = _input(source, "Height")
+    texture = _texture(source, notes, "Height")
+    if texture is None:
+        driver = _linked_node(height) if height is not None else None
+        if driver is not None and driver.type != "TEX_IMAGE":
+            notes.append(f"Bump '{source.name}': its Height from '{driver.name}' ({driver.bl_idname}) is not "
+                         "supported yet: no bump")
+        return None  # an unlinked Height is a constant: no gradient, no bump
+    strength = float(_value(source, notes, "Strength", default=1.0))
+    distance = float(_value(source, notes, "Distance", default=1.0)) * (-1.0 if source.invert else 1.0)
+    filter_width = _input(source, "Filter Width")
+    if filter_width is not None and filter_width.is_linked:
+        _value(source, notes, "Filter Width")  # noted: the core takes the height's exact gradient
+    return BumpRef(texture, strength, distance) if strength != 0.0 and distance != 0.0 else None
 
 
 def _nonzero(node, notes, what, *names):
@@ -285,7 +358,7 @@ def _nonzero(node, notes, what, *names):
 
 def _principled(node, notes):
     """Blender 4's Principled BSDF (sockets 'Specular IOR Level', 'Transmission Weight'), or 3.x's v1."""
-    normal_map = _normal_input(node, notes)
+    normal = _normal_input(node, notes)
     color, color_texture = _color_input(node, notes, "Base Color")
     roughness, roughness_texture = _roughness_input(node, notes)
     microfacet, _ = _distribution(node, notes, allowed=("GGX", "MULTI_GGX"))
@@ -323,7 +396,7 @@ def _principled(node, notes):
     if alpha is not None and float(alpha) < 1.0:
         notes.append(f"'{node.name}': Alpha below 1 is not supported yet: rendered opaque")
     closure = Closure(kind, color=color, color_texture=color_texture, roughness=roughness,
-                      roughness_texture=roughness_texture, params=params, normal_map=normal_map)
+                      roughness_texture=roughness_texture, params=params, normal=normal)
     return [closure], _scale(emission, strength)
 
 
@@ -332,14 +405,14 @@ def _bsdf(node, notes):
     t = node.type
     black = (0.0, 0.0, 0.0)
     if t == "BSDF_DIFFUSE":
-        normal_map = _normal_input(node, notes)
+        normal = _normal_input(node, notes)
         color, texture = _color_input(node, notes, "Color")
         roughness = _value(node, notes, "Roughness", default=0.0)
         if roughness and float(roughness) > 0.0:
             notes.append(f"'{node.name}': Oren-Nayar roughness is not supported yet: rendered Lambertian")
-        return [Closure("diffuse", color=color, color_texture=texture, normal_map=normal_map)], black
+        return [Closure("diffuse", color=color, color_texture=texture, normal=normal)], black
     if t == "BSDF_GLOSSY" or t == "BSDF_ANISOTROPIC":
-        normal_map = _normal_input(node, notes)
+        normal = _normal_input(node, notes)
         color, texture = _color_input(node, notes, "Color")
         roughness, roughness_texture = _roughness_input(node, notes)
         microfacet, forced = _distribution(node, notes)
@@ -349,9 +422,9 @@ def _bsdf(node, notes):
         if forced is not None:
             roughness, roughness_texture = forced, None
         return [Closure("glossy", color=color, color_texture=texture, roughness=roughness,
-                        roughness_texture=roughness_texture, params=microfacet, normal_map=normal_map)], black
+                        roughness_texture=roughness_texture, params=microfacet, normal=normal)], black
     if t == "BSDF_GLASS":
-        normal_map = _normal_input(node, notes)
+        normal = _normal_input(node, notes)
         color, texture = _color_input(node, notes, "Color")
         roughness, roughness_texture = _roughness_input(node, notes)
         microfacet, forced = _distribution(node, notes)
@@ -360,7 +433,7 @@ def _bsdf(node, notes):
         ior = float(_value(node, notes, "IOR", default=1.5))
         return [Closure("glass", color=color, color_texture=texture, roughness=roughness,
                         roughness_texture=roughness_texture, params={"ior": ior, **microfacet},
-                        normal_map=normal_map)], black
+                        normal=normal)], black
     if t == "BSDF_PRINCIPLED":
         return _principled(node, notes)
     if t == "EMISSION":
@@ -450,19 +523,18 @@ def describe_material(material) -> MaterialDescription:
             c.color = _clean(c.color, 1.0)
     desc.closures = _within_budget([c for c in closures if max(c.weight) > 0.0], desc.notes)
     desc.emission = _clean(emission)
-    desc.normal_map = _shared_normal_map(desc.closures, desc.notes)
+    desc.normal = _shared_normal(desc.closures, desc.notes)
     return desc
 
 
-def _shared_normal_map(closures, notes) -> NormalMapRef | None:
-    """The material's one normal map: its BSDFs' when they all have the same one; when they differ (or
-    some have none), the most heavily weighted mapped BSDF's for all of them, noted."""
-    maps = {c.normal_map.key: c.normal_map for c in closures if c.normal_map is not None}
-    if not maps:
+def _shared_normal(closures, notes) -> NormalInput | None:
+    """The material's one Normal input: its BSDFs' when they all have the same one; when they differ (or
+    some have none), the most heavily weighted BSDF's with one, for all of them, noted."""
+    normals = {c.normal.key: c.normal for c in closures if c.normal is not None}
+    if not normals:
         return None
-    if len(maps) > 1 or any(c.normal_map is None for c in closures):
-        first = max((c for c in closures if c.normal_map is not None), key=lambda c: max(c.weight))
-        notes.append("its BSDFs have different normals: the normal map "
-                     f"'{first.normal_map.texture.image.name}' shades them all")
-        return first.normal_map
-    return next(iter(maps.values()))
+    if len(normals) > 1 or any(c.normal is None for c in closures):
+        first = max((c for c in closures if c.normal is not None), key=lambda c: max(c.weight))
+        notes.append(f"its BSDFs have different normals: the normal from {first.normal.images} shades them all")
+        return first.normal
+    return next(iter(normals.values()))

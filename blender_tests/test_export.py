@@ -60,7 +60,13 @@ def test_materials_reduce_to_closures_and_emission(blender):
     # Its object-space normal map reads the same image (the same texture: one image, one lookup setting).
     assert m["rough_image"]["normal_map"] == {"space": "object", "strength": 1.0,
                                               "texture": rough["roughness_texture"]}
-    assert m["glossy"]["normal_map"] is None
+    assert m["glossy"]["normal_map"] is None and m["glossy"]["bump"] is None
+    # The Bump over a Normal Map: both, Invert as a negative distance.
+    bumped = m["bumped"]
+    assert bumped["normal_map"]["space"] == "tangent" and bumped["normal_map"]["texture"]["name"] == "height_image"
+    assert bumped["bump"]["texture"] == bumped["normal_map"]["texture"]
+    assert close(bumped["bump"]["strength"], 0.8) and close(bumped["bump"]["distance"], -0.5)
+    assert m["noise_bump"]["bump"] is None
     crowded = m["crowded"]["closures"]
     assert [c["type"] for c in crowded] == ["principled"] * 2 or [c["type"] for c in crowded] == ["principled_v1"] * 2
     assert sorted(round(c["weight"][0], 6) for c in crowded) == [0.1, 0.8]  # one of the two 0.1s is left out
@@ -68,6 +74,7 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert "'unsupported'" in warnings and "WaxyNode" in warnings
     assert "'glossy'" not in warnings and "'glass'" not in warnings and "'principled_metal'" not in warnings
     assert "MyNormalMap" not in warnings and "'crowded'" in warnings and "left out" in warnings
+    assert "'bumped'" not in warnings and "NoisyBump" in warnings and "no bump" in warnings
     assert "'textured'" in warnings and "Checker" in warnings
     assert sum("'unsupported'" in w for w in r["warnings"]) == 1  # one warning per material
     # Image textures: Principled base colour, Diffuse colour (through a Mapping node, noted), mixed.

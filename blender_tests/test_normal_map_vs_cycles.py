@@ -1,7 +1,7 @@
 """Normal maps against Cycles in each Blender (scripts/normal_map_vs_cycles.py): a bumpy glossy floor
 (Principled) and a smooth UV sphere (Diffuse + Glossy sharing one map at strength 0.7) in the Cornell box
 in tangent space; the bumps in world space on the floor and in object and Blender-object space on two
-turned panels.
+turned panels; Bump nodes on the floor and over the sphere's normal map.
 A map read in the wrong tangent frame, with the bitangent's sign flipped, at the wrong strength or not at
 all moves the floor's highlights and the sphere's shading by whole tiles. Statistic as for the other Cycles
 comparisons (per 8x8 tile |t| <= 5, image means within 1%)."""
@@ -14,7 +14,7 @@ from blender_helpers import render_for_comparison, assert_matches_cycles
 # Tangent space in both Blenders (their Cycles bend and shadow tilted normals differently); the object,
 # world and Blender-object spaces read the image the same way in both: Blender 3.4's run is in --full.
 CASES = [("tangent", "bpy5"), ("tangent", "blender34"), ("spaces", "bpy5"),
-         pytest.param("spaces", "blender34", marks=pytest.mark.full)]
+         pytest.param("spaces", "blender34", marks=pytest.mark.full), ("bump", "bpy5"), ("bump", "blender34")]
 
 
 @pytest.mark.parametrize("variant,runner", CASES)

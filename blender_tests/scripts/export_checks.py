@@ -102,6 +102,28 @@ def materials(tmp):
         tree.links.new(normal_map.outputs[0], n.inputs["Normal"])
         return n
 
+    def bumped(tree):  # glass with an inverted Bump over a tangent-space Normal Map, and a noise-driven Bump
+        n = glass(tree)
+        bump = tree.nodes.new("ShaderNodeBump")
+        bump.invert = True
+        bump.inputs["Strength"].default_value, bump.inputs["Distance"].default_value = 0.8, 0.5
+        height = image("height_image")
+        height.colorspace_settings.name = "Non-Color"
+        tree.links.new(image_node(tree, height).outputs["Color"], bump.inputs["Height"])
+        normal_map = tree.nodes.new("ShaderNodeNormalMap")
+        tree.links.new(image_node(tree, height).outputs["Color"], normal_map.inputs["Color"])
+        tree.links.new(normal_map.outputs[0], bump.inputs["Normal"])
+        tree.links.new(bump.outputs[0], n.inputs["Normal"])
+        return n
+
+    def noise_bump(tree):
+        n = diffuse(tree)
+        bump = tree.nodes.new("ShaderNodeBump")
+        bump.name = "NoisyBump"
+        tree.links.new(tree.nodes.new("ShaderNodeTexNoise").outputs[0], bump.inputs["Height"])
+        tree.links.new(bump.outputs[0], n.inputs["Normal"])
+        return n
+
     def crowded(tree):  # Principled BSDFs weighted 0.8, 0.1, 0.1 need 12 lobes: one 0.1 is left out
         a, b = tree.nodes.new("ShaderNodeMixShader"), tree.nodes.new("ShaderNodeMixShader")
         a.inputs["Fac"].default_value, b.inputs["Fac"].default_value = 0.2, 0.5
@@ -159,7 +181,8 @@ def materials(tmp):
 
     for name, build in (("diffuse", diffuse), ("emission", emission), ("mix", mix), ("add", add),
                         ("glossy", glossy), ("unsupported", unsupported), ("glass", glass),
-                        ("rough_image", rough_image), ("crowded", crowded),
+                        ("rough_image", rough_image), ("bumped", bumped), ("noise_bump", noise_bump),
+                        ("crowded", crowded),
                         ("textured", textured), ("principled_image", principled_image),
                         ("mapped_image", mapped_image), ("missing_image", missing_image),
                         ("mixed_image", mixed_image)):
@@ -188,9 +211,12 @@ def materials(tmp):
                                         "texture": texture(c.color_texture_index),
                                         "roughness_texture": texture(c.roughness_texture_index)}
                                        for c in m.closures],
-                          "normal_map": None if not m.normal_mapped else
-                          {"space": m.normal_map.space, "texture": texture(m.normal_map_index),
-                           "strength": m.normal_map.strength}}
+                          "normal_map": None if m.normal_map_index is None else
+                          {"space": m.normal.normal_map.space, "texture": texture(m.normal_map_index),
+                           "strength": m.normal.normal_map.strength},
+                          "bump": None if m.bump_index is None else
+                          {"texture": texture(m.bump_index), "strength": m.normal.bump.strength,
+                           "distance": m.normal.bump.distance}}
                  for m in exported.materials}
     return {"materials": described, "warnings": exported.warnings}
 

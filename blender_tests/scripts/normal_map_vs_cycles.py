@@ -4,8 +4,11 @@ map of bumps (a float image, Non-Color, repeated twice); a smooth UV sphere a Di
 mixed, both with the same map at strength 0.7 (its tangents turn around the sphere). Variant 'spaces':
 the same bumps in world space on the floor, and on two glossy panels turned towards the camera in object
 space and in Blender's object space (y and z flipped in the image): a map read in the wrong space, or
-without the object's rotation, points the panels' normals up or away. Arguments: variant, renderer
-(cycles | classic | adrrs), output path, size, samples, max_depth, seed, tmp."""
+without the object's rotation, points the panels' normals up or away. Variant 'bump': Bump nodes, the
+floor a glossy Principled bumped by a height image (Non-Color float) and the sphere's Diffuse + Glossy by
+an inverted Bump at strength 0.7 over the normal map of the same bumps (an 8-bit sRGB height image: the
+gradient through the decoding). Arguments: variant, renderer (cycles | classic | adrrs), output path,
+size, samples, max_depth, seed, tmp."""
 import math
 import os
 import sys
@@ -35,6 +38,26 @@ def bump_normals(size=64, cells=4, slope=0.5):
     return np.concatenate([(n + 1.0) / 2.0, np.ones((size, size, 1))], axis=-1)
 
 
+def bump_heights(size=32, cells=2, amplitude=0.4):
+    """The height field 0.5 + amplitude sin(2 pi cells u) sin(2 pi cells v) as grey texels."""
+    u = (np.arange(size) + 0.5) / size
+    uu, vv = np.meshgrid(u, u)
+    h = 0.5 + amplitude * np.sin(2 * math.pi * cells * uu) * np.sin(2 * math.pi * cells * vv)
+    return np.concatenate([np.repeat(h[..., None], 3, axis=2), np.ones((size, size, 1))], axis=-1)
+
+
+def bumped(nodes, links, image, distance, strength=1.0, invert=False, normal=None):
+    tex = nodes.new("ShaderNodeTexImage")
+    tex.image, tex.interpolation = image, "Linear"
+    bump = nodes.new("ShaderNodeBump")
+    bump.invert = invert
+    bump.inputs["Strength"].default_value, bump.inputs["Distance"].default_value = strength, distance
+    links.new(tex.outputs["Color"], bump.inputs["Height"])
+    if normal is not None:
+        links.new(normal, bump.inputs["Normal"])
+    return bump.outputs["Normal"]
+
+
 def mapped(nodes, links, image, strength, space="TANGENT"):
     tex = nodes.new("ShaderNodeTexImage")
     tex.image, tex.interpolation = image, "Linear"
@@ -56,7 +79,7 @@ def glossy_principled(name, color, normal_from):
 
 
 def image_of(name, texels):
-    image = save_image(name, 64, 64, texels, True, tmp)
+    image = save_image(name, texels.shape[1], texels.shape[0], texels, True, tmp)
     image.colorspace_settings.name = "Non-Color"
     return image
 
@@ -69,16 +92,8 @@ def panel(name, location, turn, material):
     obj.data.materials.append(material)
 
 
-variant, renderer, out, size, samples, max_depth, seed, tmp = _bootstrap.script_args()
-scene = build_in_blender(cornell_box.build(int(size), int(size)))
-bumps = bump_normals()
-image = image_of("bumps", bumps)
-floor = bpy.data.objects["floor"]
-set_floor_uvs(floor, 2.0)
-
-if variant == "tangent":
-    floor.data.materials[0] = glossy_principled("bumpy_floor", (0.6, 0.55, 0.5),
-                                                lambda nodes, links: mapped(nodes, links, image, 1.0))
+def mixed_sphere(normal_from):
+    """A smooth UV sphere, Diffuse and Glossy mixed, both with the Normal that normal_from builds."""
     bpy.ops.mesh.primitive_uv_sphere_add(radius=0.3, location=(-0.4, -0.55, 0.3), segments=48, ring_count=24)
     sphere = bpy.context.active_object
     bpy.ops.object.shade_smooth()
@@ -89,13 +104,33 @@ if variant == "tangent":
     glossy.distribution = "GGX"
     mix = nodes.new("ShaderNodeMixShader")
     mix.inputs["Fac"].default_value = 0.4
-    normal = mapped(nodes, links, image, 0.7)
+    normal = normal_from(nodes, links)
     links.new(normal, diffuse.inputs["Normal"])
     links.new(normal, glossy.inputs["Normal"])
     links.new(diffuse.outputs[0], mix.inputs[1])
     links.new(glossy.outputs[0], mix.inputs[2])
     links.new(mix.outputs[0], out_node.inputs["Surface"])
     sphere.data.materials.append(sphere_mat)
+
+
+variant, renderer, out, size, samples, max_depth, seed, tmp = _bootstrap.script_args()
+scene = build_in_blender(cornell_box.build(int(size), int(size)))
+bumps = bump_normals()
+image = image_of("bumps", bumps)
+floor = bpy.data.objects["floor"]
+set_floor_uvs(floor, 1.0 if variant == "bump" else 2.0)
+
+if variant == "tangent":
+    floor.data.materials[0] = glossy_principled("bumpy_floor", (0.6, 0.55, 0.5),
+                                                lambda nodes, links: mapped(nodes, links, image, 1.0))
+    mixed_sphere(lambda nodes, links: mapped(nodes, links, image, 0.7))
+elif variant == "bump":
+    heights = image_of("heights", bump_heights())
+    srgb_heights = save_image("heights_srgb", 32, 32, bump_heights(32), False, tmp)  # 8 bits, left sRGB
+    floor.data.materials[0] = glossy_principled("bumpy_floor", (0.6, 0.55, 0.5),
+                                                lambda nodes, links: bumped(nodes, links, heights, 0.2))
+    mixed_sphere(lambda nodes, links: bumped(nodes, links, srgb_heights, 0.15, 0.7, True,
+                                             mapped(nodes, links, image, 1.0)))
 elif variant == "spaces":
     # The floor's normal is world +z and the planes' object +z, as the bumps' blue channel is.
     flipped = bumps.copy()

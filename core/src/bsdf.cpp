@@ -10,7 +10,6 @@
 namespace adrrs {
 
 namespace {
-float luminance(Color c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
 bool finite_color(Color c) { return c.is_finite() && c.r >= 0.f && c.g >= 0.f && c.b >= 0.f; }
 float clamp01(float x) { return std::clamp(x, 0.f, 1.f); }
 Color clamp01(Color c) { return {clamp01(c.r), clamp01(c.g), clamp01(c.b)}; }

@@ -8,7 +8,6 @@ namespace adrrs {
 namespace {
 constexpr uint32_t kMaxCellsX = 1024, kMaxCellsY = 512;
 
-float luminance(Color c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
 }  // namespace
 
 EnvironmentMap::EnvironmentMap(Texture texture, Color strength, const Vec3 rotation[3])

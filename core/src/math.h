@@ -51,10 +51,13 @@ struct Color {
     float& operator[](int i) { return i == 0 ? r : (i == 1 ? g : b); }
 };
 inline Color operator+(Color a, Color b) { return {a.r + b.r, a.g + b.g, a.b + b.b}; }
+inline Color operator-(Color a, Color b) { return {a.r - b.r, a.g - b.g, a.b - b.b}; }
 inline Color operator*(Color a, Color b) { return {a.r * b.r, a.g * b.g, a.b * b.b}; }
 inline Color operator*(Color a, float s) { return {a.r * s, a.g * s, a.b * s}; }
 inline Color operator*(float s, Color a) { return a * s; }
 inline Color operator/(Color a, float s) { return a * (1.f / s); }
+// Rec. 709 luminance: Blender's default working space's weights, what its colour-to-value conversion uses.
+inline float luminance(Color c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
 inline Color& operator+=(Color& a, Color b) { return a = a + b; }
 inline Color& operator*=(Color& a, Color b) { return a = a * b; }
 inline Color& operator*=(Color& a, float s) { return a = a * s; }

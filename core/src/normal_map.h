@@ -1,8 +1,10 @@
-// Normal maps: the shading normal a tangent-space texel gives, and the bend that keeps a shading normal
-// usable where it tilts away from the view (both as Blender's Normal Map node and Cycles do it).
+// Normal and bump maps: the shading normal a tangent-space texel gives, the one a height field's gradient
+// gives, and the bend that keeps a shading normal usable where it tilts away from the view (as Blender's
+// Normal Map and Bump nodes and Cycles do it).
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 
 #include "math.h"
 
@@ -12,6 +14,42 @@ namespace adrrs {
 inline Vec3 tangent_space_normal(Vec3 normal, Vec3 tangent, float sign, Color texel) {
     const Vec3 bitangent = cross(normal, tangent) * (sign < 0.f ? -1.f : 1.f);
     return tangent * (2.f * texel.r - 1.f) + bitangent * (2.f * texel.g - 1.f) + normal * (2.f * texel.b - 1.f);
+}
+
+// The surface's derivatives along its texture coordinates, dP/du and dP/dv, from a triangle's corners and
+// their UVs; false where the UVs are degenerate (no gradient to take).
+inline bool position_derivatives(Vec3 p0, Vec3 p1, Vec3 p2, const float* uv, Vec3& dpdu, Vec3& dpdv) {
+    const float du1 = uv[2] - uv[0], dv1 = uv[3] - uv[1], du2 = uv[4] - uv[0], dv2 = uv[5] - uv[1];
+    const float det = du1 * dv2 - dv1 * du2;
+    if (!(std::fabs(det) > 0.f)) return false;
+    const Vec3 e1 = p1 - p0, e2 = p2 - p0;
+    dpdu = (e1 * dv2 - e2 * dv1) / det;
+    dpdv = (e2 * du1 - e1 * du2) / det;
+    return std::isfinite(length(dpdu)) && std::isfinite(length(dpdv));
+}
+
+// Blender's Bump node for a height h with derivatives (h_u, h_v) along the texture coordinates: its
+// surface gradient, projected along n, is (h_u (dP/dv x n) + h_v (n x dP/du)) / (dP/du . (dP/dv x n)) (the
+// same for any two tangent directions in place of dP/du, dP/dv: Cycles uses the pixel footprint's), and
+// the normal normalize(n - distance gradient), blended with n by strength. False: n stays (degenerate).
+inline bool bumped_normal(Vec3 n, Vec3 dpdu, Vec3 dpdv, float h_u, float h_v, float distance, float strength,
+                          Vec3& out) {
+    const Vec3 rx = cross(dpdv, n), ry = cross(n, dpdu);
+    const float det = dot(dpdu, rx);
+    if (!(std::fabs(det) > 0.f)) return false;
+    Vec3 b = n - (rx * h_u + ry * h_v) * (distance / det);
+    float len = length(b);
+    if (!(len > 0.f) || !std::isfinite(len)) return false;
+    b = b / len;
+    strength = std::max(strength, 0.f);
+    if (strength != 1.f) {
+        b = b * strength + n * (1.f - strength);
+        len = length(b);
+        if (!(len > 0.f) || !std::isfinite(len)) return false;
+        b = b / len;
+    }
+    out = b;
+    return true;
 }
 
 // A shading normal n whose mirror direction of wo (unit, on ng's side) points into the surface would make

@@ -87,10 +87,11 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
                                             " but the scene has " + std::to_string(materials_.size()) + " materials");
     }
     for (const Material& m : materials_) {
-        if (m.normal_map.texture >= int32_t(textures_.size()))
-            throw std::invalid_argument("material '" + m.name + "': normal map texture " +
-                                        std::to_string(m.normal_map.texture) + " but the scene has " +
-                                        std::to_string(textures_.size()) + " textures");
+        for (const auto& [what, texture] : {std::pair{"normal map", m.normal_map.texture}, {"bump", m.bump.texture}})
+            if (texture >= int32_t(textures_.size()))
+                throw std::invalid_argument("material '" + m.name + "': " + what + " texture " +
+                                            std::to_string(texture) + " but the scene has " +
+                                            std::to_string(textures_.size()) + " textures");
         for (const ClosureSpec& c : m.closures) {
             try {
                 validate_closure(c, textures_.size());
@@ -248,49 +249,66 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
         s.u = uv[0] * b0 + uv[2] * hit.u + uv[4] * hit.v;
         s.v = uv[1] * b0 + uv[3] * hit.u + uv[5] * hit.v;
     }
+    s.ns_specular = s.ns_smooth = s.ns;
+    const Material& m = *s.material;
+    if (mesh.corner_uvs.empty() || (m.normal_map.texture < 0 && m.bump.texture < 0)) return s;
+    Vec3 shading = s.ns;
+    bool tilted = m.normal_map.texture >= 0 && mapped_normal(inst, mesh, t, b0, hit.u, hit.v, flip, s, shading);
+    if (tilted && m.bend_every_lobe && m.bump.texture >= 0)
+        shading =
+            valid_shading_normal(s.ng, -ray_dir, shading, true);  // Cycles 3.x bends the map's output, then the bump's
+    Vec3 dpdu, dpdv;
+    if (m.bump.texture >= 0 && position_derivatives(p0, p1, p2, &mesh.corner_uvs[6 * size_t(t)], dpdu, dpdv)) {
+        Color d_du, d_dv;
+        textures_[size_t(m.bump.texture)].lookup_gradient(s.u, s.v, d_du, d_dv);
+        tilted |= bumped_normal(shading, dpdu, dpdv, luminance(d_du), luminance(d_dv), m.bump.distance, m.bump.strength,
+                                shading);
+    }
+    if (!tilted) return s;
+    s.legacy_bump = m.bend_every_lobe;
+    s.ns_specular = valid_shading_normal(s.ng, -ray_dir, shading, m.bend_every_lobe);
+    s.ns = m.bend_every_lobe ? s.ns_specular : shading;
+    return s;
+}
+
+bool CompiledScene::mapped_normal(const Instance& inst, const Mesh& mesh, uint32_t t, float b0, float b1, float b2,
+                                  bool flip, const SurfaceHit& s, Vec3& out) const {
     const NormalMap& map = s.material->normal_map;
     const bool tangent_space = map.space == NormalMapSpace::Tangent;
-    if (map.texture >= 0 && !mesh.corner_uvs.empty() && (!tangent_space || !mesh.corner_tangents.empty())) {
-        const Color texel = textures_[size_t(map.texture)].lookup(s.u, s.v);
-        Vec3 n;
-        if (tangent_space) {
-            // As Blender's node: in object space, from the unnormalised interpolated normal and tangent.
-            const float* tc = &mesh.corner_tangents[12 * size_t(t)];
-            const Vec3 tangent =
-                Vec3(tc[0], tc[1], tc[2]) * b0 + Vec3(tc[4], tc[5], tc[6]) * hit.u + Vec3(tc[8], tc[9], tc[10]) * hit.v;
-            const Vec3* corner = &mesh.positions[0];
-            const uint32_t* index = &mesh.indices[3 * t];
-            const Vec3 normal =
-                mesh.corner_normals.empty()
-                    ? normalize(cross(corner[index[1]] - corner[index[0]], corner[index[2]] - corner[index[0]]))
-                    : mesh.corner_normals[3 * t] * b0 + mesh.corner_normals[3 * t + 1] * hit.u +
-                          mesh.corner_normals[3 * t + 2] * hit.v;
-            n = inst.normal_to_world.vector(tangent_space_normal(normal, tangent, tc[3], texel));
-        } else {
-            n = Vec3(2.f * texel.r - 1.f, 2.f * texel.g - 1.f, 2.f * texel.b - 1.f);
-            if (map.space == NormalMapSpace::BlenderObject || map.space == NormalMapSpace::BlenderWorld)
-                n = Vec3(n.x, -n.y, -n.z);
-            if (map.space == NormalMapSpace::Object || map.space == NormalMapSpace::BlenderObject)
-                n = inst.normal_to_world.vector(n);
-        }
-        const float len = length(n);
-        if (len > 0.f && std::isfinite(len)) {
-            n = n / len;
-            if (flip) n = -n;  // drawn on the front: seen from behind, the map's normal turns with the surface
-            if (map.strength != 1.f) {
-                const Vec3 blended = s.ns + (n - s.ns) * std::max(map.strength, 0.f);
-                const float l = length(blended);
-                n = l > 0.f && std::isfinite(l) ? blended / l : s.ns;
-            }
-            s.ns_smooth = s.ns;
-            s.legacy_bump = map.bend_every_lobe;
-            s.ns_specular = valid_shading_normal(s.ng, -ray_dir, n, map.bend_every_lobe);
-            s.ns = map.bend_every_lobe ? s.ns_specular : n;
-            return s;
-        }
+    if (tangent_space && mesh.corner_tangents.empty()) return false;
+    const Color texel = textures_[size_t(map.texture)].lookup(s.u, s.v);
+    Vec3 n;
+    if (tangent_space) {
+        // As Blender's node: in object space, from the unnormalised interpolated normal and tangent.
+        const float* tc = &mesh.corner_tangents[12 * size_t(t)];
+        const Vec3 tangent =
+            Vec3(tc[0], tc[1], tc[2]) * b0 + Vec3(tc[4], tc[5], tc[6]) * b1 + Vec3(tc[8], tc[9], tc[10]) * b2;
+        const Vec3* corner = &mesh.positions[0];
+        const uint32_t* index = &mesh.indices[3 * t];
+        const Vec3 normal =
+            mesh.corner_normals.empty()
+                ? normalize(cross(corner[index[1]] - corner[index[0]], corner[index[2]] - corner[index[0]]))
+                : mesh.corner_normals[3 * t] * b0 + mesh.corner_normals[3 * t + 1] * b1 +
+                      mesh.corner_normals[3 * t + 2] * b2;
+        n = inst.normal_to_world.vector(tangent_space_normal(normal, tangent, tc[3], texel));
+    } else {
+        n = Vec3(2.f * texel.r - 1.f, 2.f * texel.g - 1.f, 2.f * texel.b - 1.f);
+        if (map.space == NormalMapSpace::BlenderObject || map.space == NormalMapSpace::BlenderWorld)
+            n = Vec3(n.x, -n.y, -n.z);
+        if (map.space == NormalMapSpace::Object || map.space == NormalMapSpace::BlenderObject)
+            n = inst.normal_to_world.vector(n);
     }
-    s.ns_specular = s.ns_smooth = s.ns;
-    return s;
+    const float len = length(n);
+    if (!(len > 0.f) || !std::isfinite(len)) return false;
+    n = n / len;
+    if (flip) n = -n;  // drawn on the front: seen from behind, the map's normal turns with the surface
+    if (map.strength != 1.f) {
+        const Vec3 blended = s.ns + (n - s.ns) * std::max(map.strength, 0.f);
+        const float l = length(blended);
+        n = l > 0.f && std::isfinite(l) ? blended / l : s.ns;
+    }
+    out = n;
+    return true;
 }
 
 }  // namespace adrrs

@@ -41,9 +41,17 @@ struct NormalMap {
     int32_t texture = -1;  // index into the scene's textures; -1: no normal map
     NormalMapSpace space = NormalMapSpace::Tangent;
     float strength = 1.f;
-    // Cycles 3.x bends the normal for every closure (choosing its bend as 3.x did, normal_map.h), 4+ for
-    // glossy and glass ones alone (the add-on sets this for a 3.x Blender).
-    bool bend_every_lobe = false;
+};
+
+// Blender's Bump node on a material's Normal inputs (after its Normal Map, when the map feeds the
+// Bump's Normal): the texture's luminance is a height field h over the surface and the normal N becomes
+// normalize(N - distance grad h), grad h the surface gradient of h (through the triangle's UV
+// parametrisation), blended with N by `strength` in [0, 1]. Cycles takes finite differences of h over the
+// pixel's footprint instead, which for a height field smooth at that scale is the same gradient.
+struct BumpMap {
+    int32_t texture = -1;  // index into the scene's textures; -1: no bump
+    float strength = 1.f;
+    float distance = 1.f;  // negative: Blender's Invert
 };
 
 struct Material {
@@ -51,6 +59,10 @@ struct Material {
     MaterialKind kind = MaterialKind::Surface;
     std::vector<ClosureSpec> closures;  // what it reflects and transmits; empty: black
     NormalMap normal_map;  // needs the mesh's UVs, and in tangent space its tangents (else the surface normal is used)
+    BumpMap bump;  // needs the mesh's UVs (else no bump)
+    // Where a map or bump tilts the normal, Cycles 3.x bends it for every closure (choosing its bend as 3.x
+    // did, normal_map.h), 4+ for glossy and glass ones alone (the add-on sets this for a 3.x Blender).
+    bool bend_every_lobe = false;
     Color emission{0.f};  // emitted radiance (W sr^-1 m^-2 in scene units), both sides of the surface
     bool emits() const { return !emission.is_black(); }
     bool reflects() const {
@@ -122,7 +134,7 @@ struct SurfaceHit {
     // direction leaves the surface (normal_map.h; Cycles 4+ bends it for those lobes alone).
     Vec3 ns_specular;
     Vec3 ns_smooth;  // the interpolated surface normal a normal map tilted (ns without a map)
-    bool legacy_bump = false;  // Blender 3.x's normal-map conventions (NormalMap::bend_every_lobe)
+    bool legacy_bump = false;  // Blender 3.x's normal-map conventions (Material::bend_every_lobe)
     float area = 0.f;
     float ray_epsilon = 0.f;  // origin offset for rays leaving this point (ray_offset.h)
     float u = 0.f, v = 0.f;  // texture coordinates (0 without a UV map)
@@ -257,6 +269,11 @@ public:
     }
 
 private:
+    // The normal s.material's normal map gives at barycentrics (b0, b1, b2) of triangle t, flipped with the
+    // surface; false where the mesh lacks the tangents it needs or the texel is no direction.
+    bool mapped_normal(const Instance& inst, const Mesh& mesh, uint32_t t, float b0, float b1, float b2, bool flip,
+                       const SurfaceHit& s, Vec3& out) const;
+
     std::shared_ptr<const SceneGeometry> geometry_;
     std::vector<Material> materials_;
     Color background_;

@@ -102,20 +102,44 @@ Color Texture::texel_value(uint32_t x, uint32_t y) const {
     return srgb_ ? Color(srgb_to_linear(c.r), srgb_to_linear(c.g), srgb_to_linear(c.b)) : c;
 }
 
+const Texture* Texture::tile_at(float& u, float& v) const {
+    if (!std::isfinite(u) || !std::isfinite(v) || u <= -1.f || v <= -1.f || u >= 10.f || v >= 100.f) return nullptr;
+    const int tu = int(u), tv = int(v);  // truncation, as Cycles picks the tile
+    const size_t slot = size_t(tu + 10 * tv);
+    if (slot >= tile_of_number_.size() || tile_of_number_[slot] < 0) return nullptr;
+    u -= float(tu);
+    v -= float(tv);
+    return &tiles_[size_t(tile_of_number_[slot])];
+}
+
 Color Texture::lookup(float u, float v) const {
     if (!tiles_.empty()) {
-        if (!std::isfinite(u) || !std::isfinite(v) || u <= -1.f || v <= -1.f || u >= 10.f || v >= 100.f)
-            return kMissingImageColor;
-        const int tu = int(u), tv = int(v);  // truncation, as Cycles picks the tile
-        const size_t slot = size_t(tu + 10 * tv);
-        if (slot >= tile_of_number_.size() || tile_of_number_[slot] < 0) return kMissingImageColor;
-        return tiles_[size_t(tile_of_number_[slot])].lookup(u - float(tu), v - float(tv));
+        const Texture* tile = tile_at(u, v);
+        return tile ? tile->lookup(u, v) : kMissingImageColor;
     }
     const Color c = filtered(u, v);
     return srgb_ ? Color(srgb_to_linear(c.r), srgb_to_linear(c.g), srgb_to_linear(c.b)) : c;
 }
 
-Color Texture::filtered(float u, float v) const {
+Color Texture::lookup_gradient(float u, float v, Color& d_du, Color& d_dv) const {
+    d_du = d_dv = Color(0.f);
+    if (!tiles_.empty()) {
+        const Texture* tile = tile_at(u, v);
+        return tile ? tile->lookup_gradient(u, v, d_du, d_dv) : kMissingImageColor;
+    }
+    const Color c = filtered(u, v, &d_du, &d_dv);
+    if (!srgb_) return c;
+    // The chain rule through the decoding, channel by channel.
+    auto decode = [](float e, float& du, float& dv) {
+        const float slope = e <= 0.04045f ? 1.f / 12.92f : (2.4f / 1.055f) * std::pow((e + 0.055f) / 1.055f, 1.4f);
+        du *= slope;
+        dv *= slope;
+        return srgb_to_linear(e);
+    };
+    return {decode(c.r, d_du.r, d_dv.r), decode(c.g, d_du.g, d_dv.g), decode(c.b, d_du.b, d_dv.b)};
+}
+
+Color Texture::filtered(float u, float v, Color* d_du, Color* d_dv) const {
     if (!std::isfinite(u) || !std::isfinite(v)) return Color(0.f);
     // Keep the texel coordinates in range of int64 for absurd UVs (Repeat makes them periodic anyway).
     if (wrap_ == TextureWrap::Repeat) {
@@ -134,8 +158,12 @@ Color Texture::filtered(float u, float v) const {
     const float x0 = std::floor(fx), y0 = std::floor(fy);
     const float tx = fx - x0, ty = fy - y0;
     const int64_t ix = int64_t(x0), iy = int64_t(y0);
-    return texel(ix, iy) * ((1.f - tx) * (1.f - ty)) + texel(ix + 1, iy) * (tx * (1.f - ty)) +
-           texel(ix, iy + 1) * ((1.f - tx) * ty) + texel(ix + 1, iy + 1) * (tx * ty);
+    const Color c00 = texel(ix, iy), c10 = texel(ix + 1, iy), c01 = texel(ix, iy + 1), c11 = texel(ix + 1, iy + 1);
+    if (d_du) {
+        *d_du = ((c10 - c00) * (1.f - ty) + (c11 - c01) * ty) * float(width_);
+        *d_dv = ((c01 - c00) * (1.f - tx) + (c11 - c10) * tx) * float(height_);
+    }
+    return c00 * ((1.f - tx) * (1.f - ty)) + c10 * (tx * (1.f - ty)) + c01 * ((1.f - tx) * ty) + c11 * (tx * ty);
 }
 
 }  // namespace adrrs

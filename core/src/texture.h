@@ -33,6 +33,9 @@ public:
     static Texture udim(std::vector<std::pair<uint32_t, Texture>> tiles);
 
     Color lookup(float u, float v) const;
+    // The looked-up colour and its derivatives along u and v: those of the bilinear interpolant (through
+    // the sRGB decoding) for Linear, zero for Closest (piecewise constant). Bump maps read heights this way.
+    Color lookup_gradient(float u, float v, Color& d_du, Color& d_dv) const;
     Color texel_value(uint32_t x, uint32_t y) const;  // one texel, decoded to linear (no filtering)
     uint32_t width() const { return width_; }
     uint32_t height() const { return height_; }
@@ -40,7 +43,8 @@ public:
     bool tiled() const { return !tiles_.empty(); }
 
 private:
-    Color filtered(float u, float v) const;  // before sRGB decoding
+    Color filtered(float u, float v, Color* d_du = nullptr, Color* d_dv = nullptr) const;  // before sRGB decoding
+    const Texture* tile_at(float& u, float& v) const;  // the UDIM tile holding (u, v), made tile-local; or null
     Color texel(int64_t x, int64_t y) const;  // wrapped; black outside for Clip
 
     uint32_t width_ = 0, height_ = 0;

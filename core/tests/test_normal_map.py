@@ -45,22 +45,26 @@ def frame(tangent=(1.0, 0.0, 0.0), sign=1.0):
 
 
 def render_quad(normal=None, texel=None, tangents=None, strength=1.0, samples=32, closures=GLOSSY, space="tangent",
-                matrix=None):
+                matrix=None, uvs=QUAD_UV, bump=None, **bump_args):
     """The quad with corner normals `normal` (a constant, object space) and, with `texel`, a constant
-    normal map in `space`; placed by `matrix` (object to world)."""
+    normal map in `space`, with `bump` (an (H, W, 3) float height image, wrap 'extend') a bump map
+    (`bump_args`: add_material's bump_strength, bump_distance, normal_bend_every_lobe); placed by `matrix`
+    (object to world)."""
     scene = core.Scene()
-    normal_map = -1
+    normal_map = bump_map = -1
     if texel is not None:
         normal_map = scene.add_texture(np.tile(np.asarray(texel, np.float32), (2, 2, 1)), srgb=False)
+    if bump is not None:
+        bump_map = scene.add_texture(np.asarray(bump, np.float32), srgb=False, wrap="extend")
     scene.add_material("surface", closures=closures, normal_map=normal_map, normal_space=space,
-                       normal_strength=strength)
+                       normal_strength=strength, bump=bump_map, **bump_args)
     scene.add_material("emission", emission=(20.0, 20.0, 20.0))
     normals = None if normal is None else np.tile(np.asarray(normal, np.float32), (2, 3, 1))
     if tangents is None and texel is not None:
         tangents = frame()
     elif tangents is False:  # a mesh without tangents
         tangents = None
-    quad = scene.add_mesh(QUAD, QUAD_TRIS, np.zeros(2, np.uint32), normals=normals, uvs=QUAD_UV, tangents=tangents)
+    quad = scene.add_mesh(QUAD, QUAD_TRIS, np.zeros(2, np.uint32), normals=normals, uvs=uvs, tangents=tangents)
     lamp = scene.add_mesh(LIGHT, QUAD_TRIS, np.ones(2, np.uint32))
     scene.add_instance(quad, np.eye(4) if matrix is None else matrix)
     scene.add_instance(lamp, np.eye(4))

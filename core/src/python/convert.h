@@ -311,6 +311,10 @@ inline nb::dict counts_dict(const SceneCounts& c) {
     return d;
 }
 
+// Blender's Image Texture extension modes (Equirect is the environment's own).
+inline const std::pair<const char*, TextureWrap> kTextureWraps[] = {
+    {"repeat", TextureWrap::Repeat}, {"extend", TextureWrap::Extend}, {"clip", TextureWrap::Clip}};
+
 // An (H, W, 3) uint8 or float32 image as a Texture (rows bottom to top, Blender's order).
 inline Texture read_texture(nb::handle pixels, bool srgb, TextureWrap wrap, const std::string& filter) {
     static const std::pair<const char*, TextureFilter> filters[] = {{"linear", TextureFilter::Linear},

@@ -76,7 +76,7 @@ void bind_scene(nb::module_& m) {
             [](Scene& s, const std::string& kind, std::tuple<float, float, float> albedo,
                std::tuple<float, float, float> emission, const std::string& name, int32_t albedo_texture,
                nb::handle closures, int32_t normal_map, const std::string& normal_space, float normal_strength,
-               bool normal_bend_every_lobe) {
+               bool normal_bend_every_lobe, int32_t bump, float bump_strength, float bump_distance) {
                 Material mat;
                 mat.name = name;
                 if (normal_map < -1) throw nb::value_error("normal_map must be a texture index or -1");
@@ -84,7 +84,11 @@ void bind_scene(nb::module_& m) {
                 mat.normal_map.texture = normal_map;
                 mat.normal_map.space = parse_enum(normal_space, "normal_space", kNormalMapSpaces);
                 mat.normal_map.strength = normal_strength;
-                mat.normal_map.bend_every_lobe = normal_bend_every_lobe;
+                mat.bend_every_lobe = normal_bend_every_lobe;
+                if (bump < -1) throw nb::value_error("bump must be a texture index or -1");
+                if (!std::isfinite(bump_strength) || !std::isfinite(bump_distance))
+                    throw nb::value_error("bump_strength and bump_distance must be finite");
+                mat.bump = {bump, bump_strength, bump_distance};
                 mat.kind = parse_enum(kind, "kind", kMaterialKinds);
                 mat.emission = read_color(emission, "emission", false);
                 if (albedo_texture < -1) throw nb::value_error("albedo_texture must be a texture index or -1");
@@ -108,13 +112,16 @@ void bind_scene(nb::module_& m) {
             nb::arg("kind") = "diffuse", nb::arg("albedo") = std::make_tuple(0.8f, 0.8f, 0.8f),
             nb::arg("emission") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("name") = "", nb::arg("albedo_texture") = -1,
             nb::arg("closures") = nb::none(), nb::arg("normal_map") = -1, nb::arg("normal_space") = "tangent",
-            nb::arg("normal_strength") = 1.f, nb::arg("normal_bend_every_lobe") = false,
+            nb::arg("normal_strength") = 1.f, nb::arg("normal_bend_every_lobe") = false, nb::arg("bump") = -1,
+            nb::arg("bump_strength") = 1.f, nb::arg("bump_distance") = 1.f,
             "Append a material; returns its index for material_ids. normal_map: a texture (add_texture, linear) "
             "read as a normal map in normal_space ('tangent': on meshes with tangents; 'object', 'world', and "
             "Blender's 'blender_object', 'blender_world' with y and z flipped) on meshes with UVs, blended by "
-            "normal_strength; where it "
-            "tilts the normal away from the view, glossy and glass lobes (with normal_bend_every_lobe, as "
-            "Cycles 3.x, all lobes) take it bent back towards the surface's. kind='diffuse': "
+            "normal_strength; bump: a texture whose luminance is a height field (Blender's Bump node, after "
+            "the normal map): the normal becomes normalize(N - bump_distance grad h), blended by bump_strength. "
+            "Where a map or bump tilts the normal away from the view, glossy and glass lobes (with "
+            "normal_bend_every_lobe, as Cycles 3.x, all lobes) take it bent back towards the surface's. "
+            "kind='diffuse': "
             "Lambertian with `albedo` "
             "(times the texture albedo_texture from add_texture, if given). kind='surface' with `closures`: a "
             "list of dicts, each {'type': 'diffuse'|'glossy'|'glass'|'principled'|'principled_v1', 'weight': rgb, "
@@ -126,9 +133,7 @@ void bind_scene(nb::module_& m) {
         .def(
             "add_texture",
             [](Scene& s, nb::handle pixels, bool srgb, const std::string& wrap, const std::string& filter) {
-                static const std::pair<const char*, TextureWrap> wraps[] = {
-                    {"repeat", TextureWrap::Repeat}, {"extend", TextureWrap::Extend}, {"clip", TextureWrap::Clip}};
-                return s.add_texture(read_texture(pixels, srgb, parse_enum(wrap, "wrap", wraps), filter));
+                return s.add_texture(read_texture(pixels, srgb, parse_enum(wrap, "wrap", kTextureWraps), filter));
             },
             nb::arg("pixels"), nb::arg("srgb") = true, nb::arg("wrap") = "repeat", nb::arg("filter") = "linear",
             "Add an image texture (rows bottom to top, as Blender stores them): uint8 texels are decoded with the "
@@ -136,9 +141,7 @@ void bind_scene(nb::module_& m) {
         .def(
             "add_udim_texture",
             [](Scene& s, nb::list tiles, const std::string& wrap, const std::string& filter) {
-                static const std::pair<const char*, TextureWrap> wraps[] = {
-                    {"repeat", TextureWrap::Repeat}, {"extend", TextureWrap::Extend}, {"clip", TextureWrap::Clip}};
-                const TextureWrap w = parse_enum(wrap, "wrap", wraps);
+                const TextureWrap w = parse_enum(wrap, "wrap", kTextureWraps);
                 std::vector<std::pair<uint32_t, Texture>> read;
                 for (nb::handle item : tiles) {
                     nb::tuple t;

@@ -7,6 +7,7 @@
 #include "../guiding_field.h"
 #include "../image_statistics.h"
 #include "../normal_map.h"
+#include "../texture.h"
 #include "../weight_window.h"
 
 namespace adrrs::python {
@@ -92,6 +93,17 @@ void bind_testing(nb::module_& m) {
         },
         nb::arg("ng"), nb::arg("wo"), nb::arg("n"), nb::arg("legacy") = false,
         "Test hook: the shading normal n bent towards ng until wo's mirror direction rises above the surface.");
+    m.def(
+        "texture_gradient",
+        [](nb::handle pixels, bool srgb, const std::string& wrap, const std::string& filter, float u, float v) {
+            const Texture texture = read_texture(pixels, srgb, parse_enum(wrap, "wrap", kTextureWraps), filter);
+            Color d_du, d_dv;
+            const Color c = texture.lookup_gradient(u, v, d_du, d_dv);
+            auto rgb = [](Color x) { return std::make_tuple(x.r, x.g, x.b); };
+            return std::make_tuple(rgb(c), rgb(d_du), rgb(d_dv));
+        },
+        nb::arg("pixels"), nb::arg("srgb"), nb::arg("wrap") = "repeat", nb::arg("filter") = "linear", nb::arg("u"),
+        nb::arg("v"), "Test hook: a texture's colour at (u, v) and its derivatives along u and v (bump maps').");
     m.def(
         "sample_aperture",
         [](uint32_t blades, float rotation, nb::handle u) {

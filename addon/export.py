@@ -15,7 +15,7 @@ import numpy as np
 
 from .lights import describe_lamp
 from .reuse import CachedMesh, same_arrays
-from .images import MISSING_TEXTURE_COLOR, is_tiled, remembered_texels, udim_tiles
+from .images import MISSING_TEXTURE_COLOR, image_alpha, is_tiled, remembered_texels, udim_alpha_tiles, udim_tiles
 from .materials import describe_material
 from .world import describe_world
 
@@ -48,7 +48,7 @@ class ExportedMesh:
 @dataclass
 class ExportedTexture:
     name: str
-    pixels: np.ndarray            # (H, W, 3), rows bottom to top: uint8 (8-bit images) or float32 (linear)
+    pixels: np.ndarray            # (H, W, 3) or an alpha's (H, W, 1), rows bottom to top: uint8 or float32 (linear)
     srgb: bool                    # uint8 texels are sRGB-encoded (else linear)
     wrap: str                     # "repeat" | "extend" | "clip"
     filter: str                   # "linear" | "closest"
@@ -162,6 +162,8 @@ class MaterialTable:
                     desc.normal_map_index = self.texture_of(desc.normal.normal_map.texture, desc.notes)
                 if desc.normal.bump is not None:  # Cycles' magenta for a missing image is a constant height too
                     desc.bump_index = self.texture_of(desc.normal.bump.texture, desc.notes)
+            if desc.alpha_texture is not None:  # no pixels: alpha 1, the closures' full weights
+                desc.alpha_index = self.texture_of(desc.alpha_texture, desc.notes)
             self.exported.materials.append(desc)
             if desc.notes:
                 self.exported.warnings.append(f"Material '{desc.name}': " + "; ".join(dict.fromkeys(desc.notes)))
@@ -171,11 +173,14 @@ class MaterialTable:
         """Index of the exported texture for an Image Texture reference (each image read once)."""
         if ref.key not in self.textures:
             tiles = []
+            alpha = ref.channel == "alpha"
             if is_tiled(ref.image):
-                tiles = remembered_texels(ref.image, notes, self.memory, self.changes, read=udim_tiles)
+                read = udim_alpha_tiles if alpha else udim_tiles
+                tiles = remembered_texels(ref.image, notes, self.memory, self.changes, read=read)
                 pixels, srgb = (tiles[0][1], tiles[0][2]) if tiles else (None, None)
             else:
-                pixels, srgb = remembered_texels(ref.image, notes, self.memory, self.changes)
+                pixels, srgb = remembered_texels(ref.image, notes, self.memory, self.changes,
+                                                 read=image_alpha if alpha else None)
             if pixels is None:
                 self.textures[ref.key] = None
             else:

@@ -1,6 +1,7 @@
 """Blender images as the core's texels: (H, W, 3) rows bottom to top, 8-bit images as sRGB-encoded or
 linear bytes (filtered as encoded values, decoded by the core, as Cycles does) and float images as
-scene-linear floats; read once per image and, with Persistent Data, kept between renders (reuse.py).
+scene-linear floats, or an image's alpha alone as (H, W, 1) (linear); read once per image and, with
+Persistent Data, kept between renders (reuse.py).
 A UDIM (tiled) image is read tile by tile: Blender hands out only its first tile's pixels, so each
 tile's file is loaded as a temporary image."""
 from __future__ import annotations
@@ -38,6 +39,15 @@ def udim_tiles(image, notes):
     """[(UDIM number, texels, srgb), ...] of a tiled image, one per tile that has pixels; [] when none
     has. A tile whose file cannot be read (painted and not saved, or packed) uses the first tile's
     pixels, which is what Blender hands out, with a note."""
+    return _udim(image, notes, image_texels)
+
+
+def udim_alpha_tiles(image, notes):
+    """udim_tiles for the image's alpha (image_alpha)."""
+    return _udim(image, notes, image_alpha)
+
+
+def _udim(image, notes, read):
     template = image.filepath_raw or image.filepath
     path_of = None
     if template and ("<UDIM>" in template or "<UVTILE>" in template):
@@ -53,10 +63,10 @@ def udim_tiles(image, notes):
         number = int(tile.number)
         path = path_of(number) if path_of else None
         if path and os.path.isfile(path) and not image.packed_files:
-            texels, srgb = _tile_file_texels(image, path, notes)
+            texels, srgb = _tile_file_texels(image, path, notes, read)
         else:
             if first is None:
-                first = image_texels(image, notes)
+                first = read(image, notes)
             texels, srgb = first
             if texels is not None and number != int(image.tiles[0].number):
                 notes.append(f"image '{image.name}': UDIM tile {number} has no file to read: rendered with the "
@@ -68,14 +78,15 @@ def udim_tiles(image, notes):
     return tiles
 
 
-def _tile_file_texels(image, path, notes):
-    """One UDIM tile's texels, read through a temporary Blender image (Blender decodes the file format)."""
+def _tile_file_texels(image, path, notes, read):
+    """One UDIM tile's texels (`read`'s), read through a temporary Blender image (Blender decodes the
+    file format)."""
     import bpy
     tile = bpy.data.images.load(path, check_existing=False)
     try:
         tile.colorspace_settings.name = image.colorspace_settings.name
         tile.alpha_mode = image.alpha_mode
-        return image_texels(tile, notes, name=image.name)
+        return read(tile, notes, name=image.name)
     finally:
         bpy.data.images.remove(tile)
 
@@ -112,3 +123,24 @@ def image_texels(image, notes, name=None):
             texels[y0:y0 + band] = rgb
     del buf
     return texels, to_bytes and not linear
+
+
+def image_alpha(image, notes, name=None):
+    """(H, W, 1) alpha of a Blender image, rows bottom to top (uint8 for 8-bit images, float32 else; never
+    sRGB), and False; 1 where the image has no alpha channel or its Alpha mode is None, as Cycles reads
+    it. (None, None) with a note when the image has no pixels."""
+    name = name or image.name
+    width, height = (int(v) for v in image.size)
+    channels = int(image.channels)
+    if width == 0 or height == 0 or channels == 0:
+        notes.append(f"image '{name}' has no pixels (missing file?): rendered magenta, as Cycles does")
+        return None, None
+    to_bytes = not image.is_float
+    if channels < 4 or getattr(image, "alpha_mode", "STRAIGHT") == "NONE":
+        return np.full((height, width, 1), 255 if to_bytes else 1.0, np.uint8 if to_bytes else np.float32), False
+    buf = np.empty(width * height * channels, dtype=np.float32)
+    image.pixels.foreach_get(buf)
+    alpha = buf.reshape(height, width, channels)[..., 3:4]
+    if to_bytes:
+        return np.clip(np.rint(alpha * 255.0), 0, 255).astype(np.uint8), False
+    return np.ascontiguousarray(alpha), False

@@ -23,10 +23,11 @@ class TextureRef:
     image: object                 # bpy.types.Image
     interpolation: str            # "linear" | "closest"
     extension: str                # "repeat" | "extend" | "clip"
+    channel: str = "color"        # "alpha": the node's Alpha output (the image's alpha, one channel)
 
     @property
     def key(self):
-        return (self.image.name, self.interpolation, self.extension)
+        return (self.image.name, self.interpolation, self.extension, self.channel)
 
 
 # The Normal Map node's spaces by the core's names (add_material's normal_space).
@@ -77,7 +78,7 @@ class NormalInput:
 @dataclass
 class Closure:
     """One BSDF node with its Mix/Add weight, in the core's terms (add_material's closure dicts)."""
-    type: str                           # "diffuse" | "glossy" | "glass" | "principled" | "principled_v1"
+    type: str  # "diffuse" | "glossy" | "glass" | "principled" | "principled_v1" | "transparent"
     weight: tuple = (1.0, 1.0, 1.0)
     color: tuple = DEFAULT_ALBEDO
     color_texture: TextureRef | None = None
@@ -85,6 +86,10 @@ class Closure:
     roughness_texture: TextureRef | None = None
     params: dict = field(default_factory=dict)   # ior, metallic, specular_level, specular_tint, ...
     normal: NormalInput | None = None  # its Normal input (the material keeps one: MaterialDescription)
+    # Under a Mix Shader whose Fac is an image (or a Principled BSDF's textured Alpha): the weight times
+    # a(u, v) ("alpha") or 1 - a ("inverse_alpha"), a the image's luminance or alpha (the material keeps one).
+    coverage: str = "none"
+    alpha_texture: TextureRef | None = None
     # Indices into ExportedScene.textures, set by the export once the images are read.
     color_texture_index: int | None = None
     roughness_texture_index: int | None = None
@@ -105,6 +110,8 @@ class Closure:
                            ("roughness_texture", self.roughness_texture_index)):
             if index is not None:
                 d[key] = core_texture_ids[index]
+        if self.coverage != "none":
+            d["coverage"] = self.coverage
         return d
 
 
@@ -119,12 +126,16 @@ class MaterialDescription:
     normal: NormalInput | None = None
     normal_map_index: int | None = None
     bump_index: int | None = None
+    # The image whose alpha (or luminance) the closures' coverage reads (alpha_index: the exported texture).
+    alpha_texture: TextureRef | None = None
+    alpha_index: int | None = None
 
     @property
     def textured(self) -> bool:
         """Whether any closure reads a texture (the mesh then needs its UVs)."""
-        return self.normal_map_index is not None or self.bump_index is not None or any(
-            c.color_texture_index is not None or c.roughness_texture_index is not None for c in self.closures)
+        indices = [self.normal_map_index, self.bump_index, self.alpha_index]
+        indices += [i for c in self.closures for i in (c.color_texture_index, c.roughness_texture_index)]
+        return any(i is not None for i in indices)
 
     @property
     def needs_tangents(self) -> bool:
@@ -143,6 +154,8 @@ class MaterialDescription:
             args.update(bump=core_texture_ids[self.bump_index], bump_strength=b.strength, bump_distance=b.distance)
         if args:
             args["normal_bend_every_lobe"] = self.normal.bend_every_lobe
+        if self.alpha_index is not None:
+            args["alpha_texture"] = core_texture_ids[self.alpha_index]
         return args
 
     @property
@@ -222,8 +235,9 @@ INTERPOLATIONS = {"Linear": "linear", "Closest": "closest"}
 EXTENSIONS = {"REPEAT": "repeat", "EXTEND": "extend", "CLIP": "clip"}
 
 
-def _texture(node, notes, *names):
-    """A TextureRef when the input is driven by an Image Texture node we can sample, else None."""
+def _texture(node, notes, *names, alpha_ok=False):
+    """A TextureRef when the input is driven by an Image Texture node we can sample, else None; alpha_ok:
+    the input takes the node's Alpha output as the image's alpha (else it is read as its Color)."""
     socket = _input(node, *names)
     if socket is None or not socket.is_linked:
         return None
@@ -254,6 +268,8 @@ def _texture(node, notes, *names):
             notes.append(f"Image Texture '{source.name}': '{link.from_socket.name}' coordinates are not supported: "
                          "the UV map is used")
     if len(socket.links) and socket.links[0].from_socket.name == "Alpha":
+        if alpha_ok:
+            return TextureRef(source.image, interpolation, extension, "alpha")
         notes.append(f"Image Texture '{source.name}': its Alpha output is read as its Color")
     return TextureRef(source.image, interpolation, extension)
 
@@ -392,12 +408,26 @@ def _principled(node, notes):
     anisotropic = _value(node, notes, "Anisotropic", default=0.0)
     if anisotropic and float(anisotropic) != 0.0:
         notes.append(f"'{node.name}': anisotropy is not supported yet: rendered isotropic")
-    alpha = _value(node, notes, "Alpha", default=1.0)
-    if alpha is not None and float(alpha) < 1.0:
-        notes.append(f"'{node.name}': Alpha below 1 is not supported yet: rendered opaque")
     closure = Closure(kind, color=color, color_texture=color_texture, roughness=roughness,
                       roughness_texture=roughness_texture, params=params, normal=normal)
-    return [closure], _scale(emission, strength)
+    return _with_alpha(node, notes, closure, _scale(emission, strength))
+
+
+def _with_alpha(node, notes, closure, emission):
+    """A Principled BSDF's Alpha, as Cycles has it: the BSDF (and its emission) mixed with a white
+    Transparent BSDF by alpha, constant or an image's (its Alpha output, or its Color's luminance)."""
+    texture = _texture(node, notes, "Alpha", alpha_ok=True)
+    if texture is not None:
+        if max(emission) > 0.0:
+            notes.append(f"'{node.name}': its emission is rendered as if its Alpha were 1")
+        hole = Closure("transparent", color=(1.0, 1.0, 1.0), coverage="inverse_alpha", alpha_texture=texture)
+        return [replace(closure, coverage="alpha", alpha_texture=texture), hole], emission
+    alpha = _value(node, notes, "Alpha", default=1.0)
+    alpha = 1.0 if alpha is None else min(1.0, max(0.0, _finite(alpha)))
+    if alpha >= 1.0:
+        return [closure], emission
+    return ([replace(closure, weight=_scale(closure.weight, alpha)),
+             Closure("transparent", color=(1.0, 1.0, 1.0), weight=(1.0 - alpha,) * 3)], _scale(emission, alpha))
 
 
 def _bsdf(node, notes):
@@ -436,6 +466,8 @@ def _bsdf(node, notes):
                         normal=normal)], black
     if t == "BSDF_PRINCIPLED":
         return _principled(node, notes)
+    if t == "BSDF_TRANSPARENT":
+        return [Closure("transparent", color=_rgb(_value(node, notes, "Color", default=(1.0, 1.0, 1.0, 1.0))))], black
     if t == "EMISSION":
         color = _rgb(_value(node, notes, "Color"))
         return [], _scale(color, float(_value(node, notes, "Strength", default=1.0)))
@@ -455,9 +487,12 @@ def _closures(node, notes, depth=0):
         b = _closures(_linked_node(node.inputs[1]), notes, depth + 1)
         return a[0] + b[0], _add(a[1], b[1])
     if node.type == "MIX_SHADER":
-        fac = min(1.0, max(0.0, float(_value(node, notes, "Fac", default=0.5))))
         a = _closures(_linked_node(node.inputs[1]), notes, depth + 1)
         b = _closures(_linked_node(node.inputs[2]), notes, depth + 1)
+        textured = _textured_mix(node, notes, a, b)
+        if textured is not None:
+            return textured
+        fac = min(1.0, max(0.0, float(_value(node, notes, "Fac", default=0.5))))
         return (_weighted(a[0], 1.0 - fac) + _weighted(b[0], fac),
                 _add(_scale(a[1], 1.0 - fac), _scale(b[1], fac)))
     result = _bsdf(node, notes)
@@ -465,6 +500,25 @@ def _closures(node, notes, depth=0):
         return result
     notes.append(f"'{node.name}' ({node.bl_idname}) is not supported yet: rendered as grey diffuse")
     return [Closure("diffuse")], black
+
+
+def _textured_mix(node, notes, a, b):
+    """A Mix Shader whose Fac is an image (its Alpha output, or its Color's luminance) a(u, v): the first
+    shader's closures weighted by 1 - a, the second's by a (cut-outs mixing in a Transparent BSDF, masks);
+    None when the Fac is not an image, or (noted) when one of the shaders is itself textured-mixed."""
+    texture = _texture(node, notes, "Fac", alpha_ok=True)
+    if texture is None:
+        return None
+    fac = min(1.0, max(0.0, _finite(_input(node, "Fac").default_value)))
+    if any(c.coverage != "none" for c in a[0] + b[0]):
+        notes.append(f"'{node.name}': an image Fac over another image Fac or Alpha is not supported yet: its "
+                     "unconnected value is used")
+        return _weighted(a[0], 1.0 - fac) + _weighted(b[0], fac), _add(_scale(a[1], 1.0 - fac), _scale(b[1], fac))
+    if max(a[1]) > 0.0 or max(b[1]) > 0.0:
+        notes.append(f"'{node.name}': emission under an image Fac is mixed by its unconnected value")
+    closures = ([replace(c, coverage="inverse_alpha", alpha_texture=texture, params=dict(c.params)) for c in a[0]] +
+                [replace(c, coverage="alpha", alpha_texture=texture, params=dict(c.params)) for c in b[0]])
+    return closures, _add(_scale(a[1], 1.0 - fac), _scale(b[1], fac))
 
 
 def _weighted(closures, factor):
@@ -517,14 +571,30 @@ def describe_material(material) -> MaterialDescription:
         return desc
     closures, emission = _closures(_linked_node(output.inputs["Surface"]), desc.notes)
     for c in closures:
-        if c.type in ("diffuse", "glossy", "glass") and any(x > 1.0 for x in c.color):
+        if c.type in ("diffuse", "glossy", "glass", "transparent") and any(x > 1.0 for x in c.color):
             desc.notes.append(f"a {c.type} colour above 1 reflects more light than it receives: clamped to 1")
-        if c.type in ("diffuse", "glossy", "glass"):
+        if c.type in ("diffuse", "glossy", "glass", "transparent"):
             c.color = _clean(c.color, 1.0)
     desc.closures = _within_budget([c for c in closures if max(c.weight) > 0.0], desc.notes)
     desc.emission = _clean(emission)
     desc.normal = _shared_normal(desc.closures, desc.notes)
+    desc.alpha_texture = _shared_alpha(desc.closures, desc.notes)
     return desc
+
+
+def _shared_alpha(closures, notes) -> TextureRef | None:
+    """The material's one alpha image: the first covered closure's; closures covered by another image
+    are rendered with their full weight (noted)."""
+    covered = [c for c in closures if c.coverage != "none"]
+    if not covered:
+        return None
+    first = covered[0].alpha_texture
+    for c in covered:
+        if c.alpha_texture.key != first.key:
+            notes.append(f"images '{first.image.name}' and '{c.alpha_texture.image.name}' both mix its shaders: "
+                         f"only '{first.image.name}' does")
+            c.coverage, c.alpha_texture = "none", None
+    return first
 
 
 def _shared_normal(closures, notes) -> NormalInput | None:

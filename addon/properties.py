@@ -54,6 +54,10 @@ class ADRRSRenderSettings(bpy.types.PropertyGroup):
     max_depth: IntProperty(
         name="Max Depth", default=16, min=1, max=1024, soft_max=128,
         description="Maximum number of surface scatterings of a path (Cycles' Max Bounces + 1)")
+    max_transparent_bounces: IntProperty(
+        name="Transparent Bounces", default=8, min=0, max=1024,
+        description="Transparent surfaces (Transparent BSDF, Alpha, cut-outs) a path and its shadows pass "
+                    "through before the next one counts as opaque (Cycles' Transparent Max Bounces)")
     rr_mode: EnumProperty(
         name="Russian Roulette", items=RR_MODES, default="ADRRS",
         description="How paths are ended early (roulette) or multiplied (splitting); all modes give the same "
@@ -125,6 +129,7 @@ def core_settings_values(props, render) -> dict:
         "adaptive_min_samples": int(props.adaptive_min_samples),
         "time_limit": float(props.time_limit),
         "max_depth": int(props.max_depth),
+        "max_transparent_bounces": int(props.max_transparent_bounces),
         "roulette": props.rr_mode.lower(),
         "cache_resolution": int(props.cache_resolution),
         "window_width": float(props.window_width),

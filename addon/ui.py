@@ -53,6 +53,7 @@ class ADRRS_PT_sampling(ADRRSPanel, bpy.types.Panel):
         col.prop(props, "seed")
         col.prop(props, "sample_offset")
         col.prop(props, "max_depth")
+        col.prop(props, "max_transparent_bounces", text="Transparent")  # as Cycles' Max Bounces panel
 
 
 class ADRRS_PT_roulette(ADRRSPanel, bpy.types.Panel):

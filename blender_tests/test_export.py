@@ -67,6 +67,20 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert bumped["bump"]["texture"] == bumped["normal_map"]["texture"]
     assert close(bumped["bump"]["strength"], 0.8) and close(bumped["bump"]["distance"], -0.5)
     assert m["noise_bump"]["bump"] is None
+    # Alpha: an image's Alpha output covers the Principled and uncovers a white Transparent; a constant
+    # Alpha weights the two; a Mix by an image's Color weights its first shader by 1 - a, its second by a.
+    cutout = m["cutout"]
+    assert [(c["type"], c["coverage"]) for c in cutout["closures"]] == [
+        (principled["type"], "alpha"), ("transparent", "inverse_alpha")]
+    assert cutout["alpha"]["name"] == "leaf_image" and cutout["alpha"]["shape"] == [2, 4, 1]
+    assert cutout["alpha"]["srgb"] is False and cutout["alpha"]["dtype"] == "uint8"
+    ghost = m["ghost"]["closures"]
+    assert [c["type"] for c in ghost] == [principled["type"], "transparent"] and m["ghost"]["alpha"] is None
+    assert close(ghost[0]["weight"], [0.4] * 3) and close(ghost[1]["weight"], [0.6] * 3)
+    fence = m["fence"]
+    assert [(c["type"], c["coverage"]) for c in fence["closures"]] == [
+        ("transparent", "inverse_alpha"), ("diffuse", "alpha")]
+    assert close(fence["closures"][0]["color"], [0.5, 0.6, 0.7]) and fence["alpha"]["shape"] == [2, 4, 3]
     crowded = m["crowded"]["closures"]
     assert [c["type"] for c in crowded] == ["principled"] * 2 or [c["type"] for c in crowded] == ["principled_v1"] * 2
     assert sorted(round(c["weight"][0], 6) for c in crowded) == [0.1, 0.8]  # one of the two 0.1s is left out
@@ -75,6 +89,7 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert "'glossy'" not in warnings and "'glass'" not in warnings and "'principled_metal'" not in warnings
     assert "MyNormalMap" not in warnings and "'crowded'" in warnings and "left out" in warnings
     assert "'bumped'" not in warnings and "NoisyBump" in warnings and "no bump" in warnings
+    assert not any(f"'{name}'" in warnings for name in ("cutout", "ghost", "fence"))
     assert "'textured'" in warnings and "Checker" in warnings
     assert sum("'unsupported'" in w for w in r["warnings"]) == 1  # one warning per material
     # Image textures: Principled base colour, Diffuse colour (through a Mapping node, noted), mixed.

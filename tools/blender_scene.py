@@ -161,7 +161,8 @@ def build_in_blender(spec, scene=None):
 
 
 def configure_cycles_reference(scene, samples: int, max_depth: int, seed: int = 0):
-    """Cycles as an unbiased reference: our max_depth counts scatterings, Cycles' max bounces one fewer."""
+    """Cycles as an unbiased reference: our max_depth counts scatterings, Cycles' max bounces one fewer.
+    Film > Transparent stays as the scene has it (both renderers honour it)."""
     scene.render.engine = "CYCLES"
     cy = scene.cycles
     cy.device = "CPU"
@@ -178,7 +179,6 @@ def configure_cycles_reference(scene, samples: int, max_depth: int, seed: int = 
     cy.max_bounces = cy.diffuse_bounces = cy.glossy_bounces = cy.transmission_bounces = bounces
     cy.caustics_reflective = cy.caustics_refractive = True
     cy.blur_glossy = 0.0
-    scene.render.film_transparent = False
     scene.view_settings.view_transform = "Standard"
     scene.render.image_settings.file_format = "OPEN_EXR"
     scene.render.image_settings.color_depth = "32"

@@ -124,6 +124,25 @@ def materials(tmp):
         tree.links.new(bump.outputs[0], n.inputs["Normal"])
         return n
 
+    def cutout(tree):  # Principled with an image's Alpha output on its Alpha
+        p = tree.nodes.new("ShaderNodeBsdfPrincipled")
+        tree.links.new(image_node(tree, image("leaf_image")).outputs["Alpha"], p.inputs["Alpha"])
+        return p
+
+    def ghost(tree):  # Principled Alpha 0.4
+        p = tree.nodes.new("ShaderNodeBsdfPrincipled")
+        p.inputs["Alpha"].default_value = 0.4
+        return p
+
+    def fence(tree):  # Mix of Transparent and Diffuse by an image's Color
+        m = tree.nodes.new("ShaderNodeMixShader")
+        tree.links.new(image_node(tree, image("mask_image")).outputs["Color"], m.inputs["Fac"])
+        t = tree.nodes.new("ShaderNodeBsdfTransparent")
+        t.inputs["Color"].default_value = (0.5, 0.6, 0.7, 1.0)
+        tree.links.new(t.outputs[0], m.inputs[1])
+        tree.links.new(diffuse(tree).outputs[0], m.inputs[2])
+        return m
+
     def crowded(tree):  # Principled BSDFs weighted 0.8, 0.1, 0.1 need 12 lobes: one 0.1 is left out
         a, b = tree.nodes.new("ShaderNodeMixShader"), tree.nodes.new("ShaderNodeMixShader")
         a.inputs["Fac"].default_value, b.inputs["Fac"].default_value = 0.2, 0.5
@@ -182,6 +201,7 @@ def materials(tmp):
     for name, build in (("diffuse", diffuse), ("emission", emission), ("mix", mix), ("add", add),
                         ("glossy", glossy), ("unsupported", unsupported), ("glass", glass),
                         ("rough_image", rough_image), ("bumped", bumped), ("noise_bump", noise_bump),
+                        ("cutout", cutout), ("ghost", ghost), ("fence", fence),
                         ("crowded", crowded),
                         ("textured", textured), ("principled_image", principled_image),
                         ("mapped_image", mapped_image), ("missing_image", missing_image),
@@ -208,12 +228,13 @@ def materials(tmp):
                           "closures": [{"type": c.type, "weight": list(c.weight), "color": list(c.color),
                                         "roughness": c.roughness, "params": {k: (list(v) if isinstance(v, tuple)
                                                                                 else v) for k, v in c.params.items()},
-                                        "texture": texture(c.color_texture_index),
+                                        "texture": texture(c.color_texture_index), "coverage": c.coverage,
                                         "roughness_texture": texture(c.roughness_texture_index)}
                                        for c in m.closures],
                           "normal_map": None if m.normal_map_index is None else
                           {"space": m.normal.normal_map.space, "texture": texture(m.normal_map_index),
                            "strength": m.normal.normal_map.strength},
+                          "alpha": texture(m.alpha_index),
                           "bump": None if m.bump_index is None else
                           {"texture": texture(m.bump_index), "strength": m.normal.bump.strength,
                            "distance": m.normal.bump.distance}}

@@ -65,7 +65,7 @@ bool same(Vec3 a, Vec3 b) { return a.x == b.x && a.y == b.y && a.z == b.z; }
 }  // namespace
 
 Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v,
-           const ShadingNormals& normals, Vec3 ng, Vec3 wo_world, bool front)
+           const ShadingNormals& normals, Vec3 ng, Vec3 wo_world, bool front, float alpha)
     : frame_(normals.diffuse), ng_local_(frame_.to_local(ng)), wo_(frame_.to_local(wo_world)) {
     two_frames_ = !same(normals.specular, normals.diffuse);
     mapped_ = two_frames_ || !same(normals.smooth, normals.diffuse);
@@ -84,7 +84,8 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
     // What depends on the view at construction (energy compensation, layering) is the specular lobes'.
     const float mu = clamp01(two_frames_ ? mapped().specular_wo.z : wo_.z);
     for (const ClosureSpec& c : closures) {
-        if (c.weight.is_black()) continue;
+        const Color weight = c.weight_at(alpha);
+        if (weight.is_black() || c.type == ClosureType::Transparent) continue;
         separable_ = c.separable_shadowing;
         Color base = c.color;
         if (c.color_texture >= 0) base *= textures[size_t(c.color_texture)].lookup(u, v);
@@ -100,12 +101,12 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
         switch (c.type) {
             case ClosureType::Diffuse:
                 l.kind = LobeKind::Diffuse;
-                l.weight = c.weight * base;
+                l.weight = weight * base;
                 add(l, Color(1.f));
                 break;
             case ClosureType::Glossy:  // F = 1: the colour is the reflectance
                 l.kind = LobeKind::Reflection;
-                l.weight = c.weight * base;
+                l.weight = weight * base;
                 if (compensate)
                     l.weight *= multiscatter_factor(ggx_albedo(roughness, mu), ggx_average_albedo(roughness), base);
                 add(l, Color(1.f));
@@ -115,7 +116,7 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
                 l.fresnel = FresnelKind::Dielectric;
                 const float ior = std::max(c.ior, 1e-5f);
                 l.eta = front ? ior : 1.f / ior;
-                l.weight = c.weight * base;
+                l.weight = weight * base;
                 if (compensate)
                     l.weight *= multiscatter_factor(ggx_glass_albedo(roughness, mu, l.eta),
                                                     ggx_glass_average_albedo(roughness, l.eta), base);
@@ -123,10 +124,12 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
                 break;
             }
             case ClosureType::Principled:
-                expand_principled(c, base, roughness, mu, front);
+                expand_principled(c, weight, base, roughness, mu, front);
                 break;
             case ClosureType::PrincipledV1:
-                expand_principled_v1(c, base, roughness, mu, front);
+                expand_principled_v1(c, weight, base, roughness, mu, front);
+                break;
+            case ClosureType::Transparent:  // skipped above
                 break;
         }
     }
@@ -150,14 +153,14 @@ void Bsdf::add(const Lobe& lobe, Color albedo) {
 // Blender 4's Principled BSDF (without coat, sheen, subsurface): a metal lobe blended by `metallic`, then
 // glass blended by `transmission`, then a dielectric specular layer over a Lambertian base. The base gets
 // what the layer does not reflect: weight x (1 - max over RGB of the layer's reflectance estimate at mu).
-void Bsdf::expand_principled(const ClosureSpec& c, Color base, float roughness, float mu, bool front) {
+void Bsdf::expand_principled(const ClosureSpec& c, Color weight, Color base, float roughness, float mu, bool front) {
     const float alpha = roughness * roughness;
     const bool delta = alpha < kDeltaAlpha;
     const bool compensate = c.energy_compensation && !delta;
     const float metallic = clamp01(c.metallic), transmission = clamp01(c.transmission);
     const Color clamped_base = cmin(base, 1.f);
     const float ior = std::max(c.ior, 1e-5f);
-    Color w = c.weight;
+    Color w = weight;
 
     if (metallic > 0.f) {
         Lobe l;
@@ -236,7 +239,7 @@ void Bsdf::expand_principled(const ClosureSpec& c, Color base, float roughness, 
 // Blender 3.x's Principled BSDF: lobes added, not layered. Diffuse (1 - metallic)(1 - transmission) x
 // Disney diffuse; specular GGX with Schlick-remapped Fresnel, F0 = lerp(0.08 specular tint, base,
 // metallic), the eta that gives 0.08 specular; transmission as glass tinted by the base colour.
-void Bsdf::expand_principled_v1(const ClosureSpec& c, Color base, float roughness, float mu, bool front) {
+void Bsdf::expand_principled_v1(const ClosureSpec& c, Color weight, Color base, float roughness, float mu, bool front) {
     const float alpha = roughness * roughness;
     const bool delta = alpha < kDeltaAlpha;
     const float metallic = clamp01(c.metallic), transmission = clamp01(c.transmission);
@@ -249,7 +252,7 @@ void Bsdf::expand_principled_v1(const ClosureSpec& c, Color base, float roughnes
 
     Lobe d;
     d.kind = LobeKind::DisneyDiffuse;
-    d.weight = c.weight * base * ((1.f - metallic) * (1.f - transmission));
+    d.weight = weight * base * ((1.f - metallic) * (1.f - transmission));
     d.alpha = roughness;
     add(d, Color(1.f));
 
@@ -259,7 +262,7 @@ void Bsdf::expand_principled_v1(const ClosureSpec& c, Color base, float roughnes
     const float f0 = std::min(0.08f * specular, 0.99f);
     l.eta = 2.f / (1.f - std::sqrt(f0)) - 1.f;
     l.f0 = lerp(tint_color * f0, base, metallic);
-    l.weight = c.weight * (1.f - final_transmission);
+    l.weight = weight * (1.f - final_transmission);
     l.alpha = alpha;
     l.delta = delta;
     if (c.energy_compensation && !delta)
@@ -274,7 +277,7 @@ void Bsdf::expand_principled_v1(const ClosureSpec& c, Color base, float roughnes
         g.eta = front ? ior : 1.f / ior;
         g.reflect_tint = lerp(Color(1.f), base, tint);
         g.transmit_tint = base;
-        g.weight = c.weight * final_transmission;
+        g.weight = weight * final_transmission;
         g.alpha = alpha;
         g.delta = delta;
         add(g, Color(1.f));

@@ -35,7 +35,12 @@ enum class ClosureType : uint8_t {
     Principled,  // Blender 4's Principled BSDF (metallic, dielectric specular over diffuse, transmission)
     PrincipledV1,  // Blender 2.8-3.x's Principled BSDF: Disney diffuse plus an added Schlick specular;
                    // `specular_level` holds its "Specular" (F0 = 0.08 x specular), `specular_tint.r` its tint
+    Transparent,  // Blender's Transparent BSDF: light goes straight on through, tinted by weight x color (no lobe)
 };
+
+// How a closure's weight varies over the surface: as given, or times the material's alpha a(u, v) (its
+// alpha_texture: Principled Alpha or a Mix factor from an image's alpha), or times 1 - a.
+enum class Coverage : uint8_t { None, Alpha, InverseAlpha };
 
 // One closure of a material, as exported from Blender. Parameters a type does not use are ignored.
 struct ClosureSpec {
@@ -52,9 +57,20 @@ struct ClosureSpec {
     float transmission = 0.f;  // Principled
     bool energy_compensation = false;  // Multiscatter GGX: add back the energy single scattering loses
     bool separable_shadowing = false;  // G1(wo) G1(wi) instead of the height-correlated G2 (Blender 3.x)
+    Coverage coverage = Coverage::None;
+
+    // The weight at a point where the material's alpha is `alpha`.
+    Color weight_at(float alpha) const {
+        return coverage == Coverage::None ? weight : weight * (coverage == Coverage::Alpha ? alpha : 1.f - alpha);
+    }
 
     // How many lobes the closure can expand into (a material holds at most Bsdf::kMaxLobes).
-    int max_lobes() const { return type == ClosureType::Principled ? 4 : type == ClosureType::PrincipledV1 ? 3 : 1; }
+    int max_lobes() const {
+        return type == ClosureType::Principled     ? 4
+               : type == ClosureType::PrincipledV1 ? 3
+               : type == ClosureType::Transparent  ? 0
+                                                   : 1;
+    }
 };
 
 // Validates a closure (finite, in range); throws std::invalid_argument naming the parameter.
@@ -83,13 +99,14 @@ class Bsdf {
 public:
     static constexpr int kMaxLobes = 8;
 
-    // Expands a material's closures at a shading point. front: the ray hit the side the geometric
-    // normal faces (glass then refracts into the inside); wo: towards the previous vertex (world).
+    // Expands a material's closures at a shading point (Transparent ones have no lobe: the tracer passes
+    // through them). front: the ray hit the side the geometric normal faces (glass then refracts into the
+    // inside); wo: towards the previous vertex (world); alpha: the material's alpha there (Coverage).
     Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v, Vec3 ns,
          Vec3 ng, Vec3 wo, bool front)
         : Bsdf(closures, textures, u, v, ShadingNormals{ns, ns, ns}, ng, wo, front) {}
     Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v,
-         const ShadingNormals& normals, Vec3 ng, Vec3 wo, bool front);
+         const ShadingNormals& normals, Vec3 ng, Vec3 wo, bool front, float alpha = 1.f);
 
     // f |cos(wi)| summed over non-delta lobes, and the mixture pdf of sampling wi.
     Color eval(Vec3 wi, float& pdf) const;
@@ -142,8 +159,8 @@ public:
 
 private:
     void add(const Lobe& lobe, Color albedo);
-    void expand_principled(const ClosureSpec& c, Color base, float roughness, float cos_o, bool front);
-    void expand_principled_v1(const ClosureSpec& c, Color base, float roughness, float cos_o, bool front);
+    void expand_principled(const ClosureSpec& c, Color weight, Color base, float roughness, float cos_o, bool front);
+    void expand_principled_v1(const ClosureSpec& c, Color weight, Color base, float roughness, float cos_o, bool front);
     Color eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const;
 
     // Each lobe's frame, geometric normal and wo in it: the shading frame, or the specular one.

@@ -17,6 +17,10 @@ struct PathTracer::Vertex {
     bool specular = false;  // sampled from a delta lobe: emitters it hits get no MIS weight (NEE cannot)
     uint8_t hidden_by = kInstanceCameraHidden;  // the InstanceFlags bit of instances this ray passes through
     float guide_incident = -1.f;  // the previous vertex's guide: radiance arriving along dir (< 0: none)
+    // After passing through transparent surfaces (the same ray, tnear beyond them; depth unchanged):
+    uint32_t transparent_bounces = 0;
+    float lamps_from = 0.f;  // lamps nearer than this along the ray were counted before
+    bool primary_done = false;  // a camera ray's data passes were taken at a surface before
 };
 
 namespace {
@@ -43,18 +47,25 @@ bool PathTracer::intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit,
     return false;
 }
 
-bool PathTracer::occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters& c) const {
+Color PathTracer::transmittance(Vec3 o, Vec3 d, float tnear, float tfar, uint32_t passed, PathCounters& c) const {
     ++c.rays;
     ++c.shadow_rays;
     if (recorder_) recorder_->record(o, d, tnear, tfar, true);
-    if (!(scene_.any_instance_flags() & kInstanceShadowHidden)) return scene_.accel().occluded(o, d, tnear, tfar);
+    const bool hidden = scene_.any_instance_flags() & kInstanceShadowHidden;
+    if (!hidden && !scene_.transparent()) return scene_.accel().occluded(o, d, tnear, tfar) ? Color(0.f) : Color(1.f);
+    Color through(1.f);
+    uint32_t transparent_hits = passed;
     for (int i = 0; i < kMaxPassThrough; ++i) {
         RayHit hit;
-        if (!scene_.accel().intersect(o, d, tnear, tfar, hit)) return false;
-        if (!(scene_.instance_flags(hit.instance) & kInstanceShadowHidden)) return true;
+        if (!scene_.accel().intersect(o, d, tnear, tfar, hit)) return through;
         tnear = beyond(hit.t);
+        if (scene_.instance_flags(hit.instance) & kInstanceShadowHidden) continue;
+        if (++transparent_hits > settings_.max_transparent_bounces) return Color(0.f);
+        through *= scene_.transparency(hit);
+        if (through.is_black()) return Color(0.f);
+        ++c.shadow_transparent_hits;
     }
-    return false;
+    return Color(0.f);
 }
 
 // ---- Next-event estimation: one light point, weighted against BSDF sampling by MIS ---------------
@@ -67,16 +78,17 @@ Vec3 leave(const SurfaceHit& s, Vec3 wi) {
 }
 }  // namespace
 
-Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, Rng& rng,
-                             PathCounters& c, Vec3& wi) const {
+Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, uint32_t passed,
+                             Rng& rng, PathCounters& c, Vec3& wi) const {
     float pmf = 0.f;
     const float u_pick = rng.uniform();
     const float u1 = rng.uniform(), u2 = rng.uniform();
     const size_t pick = scene_.light_distribution().sample(u_pick, pmf);
     if (!(pmf > 0.f)) return Color(0.f);
-    if (pick == scene_.environment_light()) return environment_event(s, bsdf, density, pmf, u1, u2, c, wi);
+    if (pick == scene_.environment_light()) return environment_event(s, bsdf, density, pmf, u1, u2, passed, c, wi);
     if (pick >= scene_.emitters().size())
-        return lamp_event(s, bsdf, density, scene_.lamps()[pick - scene_.emitters().size()], pmf, u1, u2, c, wi);
+        return lamp_event(s, bsdf, density, scene_.lamps()[pick - scene_.emitters().size()], pmf, u1, u2, passed, c,
+                          wi);
     const Emitter& e = scene_.emitters()[pick];
     float b1, b2;
     sample_uniform_triangle(u1, u2, b1, b2);
@@ -98,15 +110,16 @@ Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, const Scatte
     // Offset both ends off their surfaces; the segment [origin, target] then excludes both triangles.
     const Vec3 origin = leave(s, wi);
     const Vec3 target = offset_ray_origin(pl, dot(e.normal, wi) < 0.f ? e.normal : -e.normal, e.ray_epsilon);
-    if (occluded(origin, target - origin, 0.f, 1.f, c)) return Color(0.f);
+    const Color through = transmittance(origin, target - origin, 0.f, 1.f, passed, c);
+    if (through.is_black()) return Color(0.f);
     // The MIS weight only for light that arrives: with guiding it costs a tree walk.
-    return unweighted * power_heuristic(pdf_light, density(wi, pdf_bsdf));
+    return unweighted * through * power_heuristic(pdf_light, density(wi, pdf_bsdf));
 }
 
 // Lamps with a size are also hit by BSDF rays (lamps_along): MIS between the two; delta lamps (and the
 // inside of a sphere lamp, which BSDF rays do not see) are NEE's alone.
 Color PathTracer::lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, const Lamp& lamp,
-                             float pmf, float u1, float u2, PathCounters& c, Vec3& wi) const {
+                             float pmf, float u1, float u2, uint32_t passed, PathCounters& c, Vec3& wi) const {
     const LampSample ls = sample_lamp(lamp, s.p, s.ns, u1, u2);
     if (!ls.valid()) return Color(0.f);
     wi = ls.wi;
@@ -117,15 +130,16 @@ Color PathTracer::lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const Scatte
     // The lamp point is not on any surface: the shadow ray may run all the way to it.
     const Vec3 origin = leave(s, ls.wi);
     const float tfar = std::isfinite(ls.distance) ? length(s.p + ls.wi * ls.distance - origin) : kInfinity;
-    if (occluded(origin, ls.wi, 0.f, tfar, c)) return Color(0.f);
+    const Color through = transmittance(origin, ls.wi, 0.f, tfar, passed, c);
+    if (through.is_black()) return Color(0.f);
     const bool hittable = lamp_has_area(lamp) && std::isfinite(ls.pdf) &&
                           !(lamp.kind == LampKind::Point && lamp.sphere && length(lamp.position - s.p) <= lamp.radius);
-    return hittable ? unweighted * power_heuristic(pmf * ls.pdf, density(ls.wi, pdf_bsdf)) : unweighted;
+    return unweighted * through * (hittable ? power_heuristic(pmf * ls.pdf, density(ls.wi, pdf_bsdf)) : 1.f);
 }
 
 // The environment map is sampled by next-event estimation and reached by BSDF rays: MIS between them.
 Color PathTracer::environment_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, float pmf,
-                                    float u1, float u2, PathCounters& c, Vec3& wi) const {
+                                    float u1, float u2, uint32_t passed, PathCounters& c, Vec3& wi) const {
     Color li;
     float pdf_env = 0.f;
     if (!scene_.environment()->sample(u1, u2, wi, li, pdf_env)) return Color(0.f);
@@ -135,8 +149,9 @@ Color PathTracer::environment_event(const SurfaceHit& s, const Bsdf& bsdf, const
     const float pdf_light = pmf * pdf_env;
     const Color unweighted = f * li * (1.f / pdf_light);
     if (unweighted.is_black()) return Color(0.f);
-    if (occluded(leave(s, wi), wi, 0.f, kInfinity, c)) return Color(0.f);
-    return unweighted * power_heuristic(pdf_light, density(wi, pdf_bsdf));
+    const Color through = transmittance(leave(s, wi), wi, 0.f, kInfinity, passed, c);
+    if (through.is_black()) return Color(0.f);
+    return unweighted * through * power_heuristic(pdf_light, density(wi, pdf_bsdf));
 }
 
 // Radiance from the lamps a BSDF ray meets before `tmax` (lamps are transparent: the ray goes on).
@@ -144,7 +159,7 @@ Color PathTracer::lamps_along(const Vertex& v, float tmax) const {
     Color sum(0.f);
     for (uint32_t i : scene_.hittable_lamps()) {
         LampHit h;
-        if (!lamp_hit(scene_.lamps()[i], v.prev_p, v.dir, tmax, h)) continue;
+        if (!lamp_hit(scene_.lamps()[i], v.prev_p, v.dir, tmax, h) || h.distance <= v.lamps_from) continue;
         const float w = v.specular ? 1.f : power_heuristic(v.bsdf_pdf, scene_.lamp_pick(i) * h.pdf);
         sum += h.radiance * w;
     }
@@ -302,8 +317,10 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         (v.depth == 1 ? c.direct_light : c.indirect_light) += e;
     };
     if (!found) {
-        if (v.depth == 0 && adj.primary) *adj.primary = PrimaryHit{};
+        const bool primary = v.depth == 0 && adj.primary && !v.primary_done;
+        if (primary) *adj.primary = PrimaryHit{};
         if (v.depth == 0 && adj.light) adj.light->environment = scene_.world(v.dir);  // also when transparent
+        if (v.depth == 0) adj.escaped += v.weight.mean();
         if (v.depth == 0 && settings_.transparent_background) return Color(0.f);
         // A constant background is reached by BSDF sampling only (cosine sampling is already ideal for it
         // on diffuse surfaces), so its MIS weight is 1; an environment map is also sampled by NEE.
@@ -311,7 +328,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         Color le = scene_.world(v.dir);
         if (env && v.depth > 0 && !v.specular)
             le = le * power_heuristic(v.bsdf_pdf, scene_.environment_pick() * env->pdf(v.dir));
-        if (v.depth == 0 && adj.primary) adj.primary->albedo = clamp_unit(le);
+        if (primary) adj.primary->albedo = clamp_unit(le);
         if (v.depth == 1 && adj.light) adj.light->second_emitted = le + lamps;
         tally(le + lamps);
         return le + lamps;
@@ -321,11 +338,15 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         if (adj.primary) *adj.primary = PrimaryHit{};  // Cycles writes no data passes for it either
         return Color(0.f);
     }
-    if (v.depth == 0) adj.camera_ray_hit = true;
     const SurfaceHit s = scene_.surface(hit, v.dir);
     const Material& m = *s.material;
-    if (v.depth == 0 && adj.primary)
-        *adj.primary = PrimaryHit{true, s.p, s.ns, m.emission, hit.instance, scene_.material_index(hit)};
+    const float alpha = scene_.alpha(m, s.u, s.v);
+    const Color through = m.transparent() ? m.transparency(alpha) : Color(0.f);
+    // The data passes are the first surface at least half opaque (Cycles' pass alpha threshold): a
+    // sample that scatters on a more transparent one writes none, as in Cycles.
+    const bool mostly_opaque = through.mean() <= 0.5f;
+    const bool primary = v.depth == 0 && adj.primary && !v.primary_done && mostly_opaque;
+    if (primary) *adj.primary = PrimaryHit{true, s.p, s.ns, m.emission, hit.instance, scene_.material_index(hit)};
     Color out = lamps;
 
     // ---- Emission ----
@@ -339,11 +360,63 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     }
     if (adj.light && v.depth <= 1) (v.depth == 0 ? adj.light->emission : adj.light->second_emitted) = out;
     tally(out);
-    if (v.depth >= settings_.max_depth || !m.reflects()) return out;
-    const Bsdf bsdf(m.closures, scene_.textures(), s.u, s.v,
-                    ShadingNormals{s.ns, s.ns_specular, s.ns_smooth, s.legacy_bump}, s.ng, -v.dir, s.front);
-    if (v.depth == 0 && adj.primary && !bsdf.empty()) adj.primary->albedo = clamp_unit(bsdf.albedo_estimate());
+    const bool transparent = !through.is_black() && v.transparent_bounces < settings_.max_transparent_bounces;
+    const bool scatters = v.depth < settings_.max_depth && m.reflects();
+    if (!scatters && !transparent) return out;
+    static const std::vector<ClosureSpec> kNothing;
+    const Bsdf bsdf(scatters ? m.closures : kNothing, scene_.textures(), s.u, s.v,
+                    ShadingNormals{s.ns, s.ns_specular, s.ns_smooth, s.legacy_bump}, s.ng, -v.dir, s.front, alpha);
+    if (primary && !bsdf.empty()) adj.primary->albedo = clamp_unit(bsdf.albedo_estimate());
+
+    // ---- Transparency: the path goes on through or scatters, in proportion to what each carries ----
+    float scale = 1.f;
+    if (transparent) {
+        const float t = through.mean(), opaque = bsdf.empty() ? 0.f : bsdf.albedo_estimate().mean();
+        const float p_pass = t > 0.f ? t / (t + std::max(opaque, 0.f)) : 0.f;
+        if (p_pass >= 1.f || (p_pass > 0.f && rng.uniform() < p_pass))
+            return out + pass_through(v, hit.t, through / p_pass, mostly_opaque, rng, c, adj);
+        scale = 1.f / (1.f - p_pass);
+    }
     if (bsdf.empty()) return out;
+    return out + scatter(v, s, bsdf, scale, rng, c, adj);
+}
+
+Color PathTracer::pass_through(const Vertex& v, float hit_t, Color through, bool opaque_alpha, Rng& rng,
+                               PathCounters& c, SampleContext& adj) const {
+    ++c.transparent_passes;
+    Vertex next = v;  // the same ray, beyond this surface: nothing drifts
+    next.tnear = beyond(hit_t);
+    next.lamps_from = hit_t;
+    next.weight = v.weight * through;
+    ++next.transparent_bounces;
+    next.primary_done = v.primary_done || (v.depth == 0 && opaque_alpha);
+    // The light passes hold what arrives per unit weight: what lies behind adds in, times `through`.
+    LightSplit* const split = v.depth <= 1 ? adj.light : nullptr;
+    if (!split) return through * radiance(next, rng, c, adj);
+    const LightSplit before = *split;
+    *split = LightSplit{};
+    const Color incident = radiance(next, rng, c, adj);
+    LightSplit behind = *split;
+    *split = before;
+    if (v.depth == 1) {
+        split->second_emitted += through * behind.second_emitted;
+        return through * incident;
+    }
+    split->emission += through * behind.emission;
+    split->environment += through * behind.environment;
+    for (int k = 0; k < LightSplit::kKinds; ++k) {
+        split->direct[k] += through * behind.direct[k];
+        split->indirect[k] += through * behind.indirect[k];
+        split->colour[k] = behind.colour[k];  // this surface did not scatter: the colour is the next one's
+    }
+    return through * incident;
+}
+
+Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf, float scale, Rng& rng,
+                          PathCounters& c, SampleContext& adj) const {
+    const Material& m = *s.material;
+    const Color weight = v.weight * scale;  // the path's weight, given that it scatters here
+    Color out(0.f);
     LightSplit* const split = v.depth == 0 ? adj.light : nullptr;  // light passes split at the first hit
     if (split) bsdf.colours_by_kind(split->colour);
 
@@ -368,7 +441,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     // ---- Emitter sampling (delta lobes cannot be reached by it) ----
     if (scene_.has_lights() && bsdf.has_non_delta()) {
         Vec3 light_dir;
-        const Color direct = next_event(s, bsdf, density, rng, c, light_dir);
+        const Color direct = next_event(s, bsdf, density, v.transparent_bounces, rng, c, light_dir) * scale;
         const double e = double((v.weight * direct).mean());
         if (std::isfinite(e)) (v.depth == 0 ? c.direct_light : c.indirect_light) += e;
         out += direct;
@@ -386,7 +459,8 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     // is what s reflects.
     const float guide_reflected = v.guide_incident > 0.f ? std::max(0.f, v.guide_incident - m.emission.mean()) : -1.f;
     const float q =
-        continuation_factor(bsdf, learned ? &where : nullptr, guide_reflected, v.weight, v.depth, rng, c, adj, copies);
+        continuation_factor(bsdf, learned ? &where : nullptr, guide_reflected, weight, v.depth, rng, c, adj, copies);
+    const float q_scaled = q / scale;  // what each copy's f cos / pdf is divided by
     // EARS learns per copy: its contribution and the rays it cast (a copy that sends nothing counts as
     // a zero that cost nothing). All-delta vertices never ask the cache, so they do not train it.
     const bool records_copies = ears && adj.records && !bsdf.all_delta();
@@ -429,10 +503,11 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         next.origin = offset_ray_origin(s.p, bs.transmitted ? -s.ng : s.ng, s.ray_epsilon);
         next.dir = bs.wi;
         next.depth = v.depth + 1;
-        next.weight = v.weight * bs.weight / q;
+        next.weight = v.weight * bs.weight / q_scaled;
         next.bsdf_pdf = bs.pdf;
         next.specular = bs.delta;
         next.prev_p = s.p;
+        next.transparent_bounces = v.transparent_bounces;  // a path's count, as Cycles keeps it
         if (settings_.roulette == RouletteMode::Adrrs && settings_.guiding_adjoint)
             next.guide_incident = density.incident(pdf_guide, bs.wi);
         next.hidden_by = bs.transmitted ? kInstanceTransmissionHidden
@@ -445,8 +520,8 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         if (split) {
             // The second vertex's own emission came after one bounce, the rest of it after more.
             const Color direct = split->second_emitted;
-            split_first_bounce(bsdf, bs.wi, bs.delta, bs.transmitted, bs.weight * direct / q,
-                               bs.weight * (incident + direct * -1.f) / q, *split);
+            split_first_bounce(bsdf, bs.wi, bs.delta, bs.transmitted, bs.weight * direct / q_scaled,
+                               bs.weight * (incident + direct * -1.f) / q_scaled, *split);
         }
         if (records_copies) adj.records->push_back({where, bs.weight * incident, float(c.rays - rays_before)});
         if (learns_guiding) {
@@ -462,7 +537,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
             adj.guide_records->push_back(r);
         }
     }
-    continuation = continuation / q;
+    continuation = continuation / q_scaled;
     // Training (adrrs): what the continuation from s brought back towards the previous vertex, zeros
     // included.
     if (!ears && adj.records && !bsdf.all_delta()) adj.records->push_back({where, continuation});
@@ -472,18 +547,29 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
 PrimaryHit PathTracer::first_surface(const CameraRay& ray, PathCounters& c) const {
     PrimaryHit out;
     RayHit hit;
-    if (!intersect(ray.origin, ray.dir, ray.tnear, ray.tfar, hit, c, kInstanceCameraHidden)) return out;
-    const SurfaceHit s = scene_.surface(hit, ray.dir);
-    out.hit = true;
-    out.position = s.p;
-    out.normal = s.ns;
-    return out;
+    float tnear = ray.tnear;
+    for (uint32_t passed = 0;; ++passed) {
+        if (!intersect(ray.origin, ray.dir, tnear, ray.tfar, hit, c, kInstanceCameraHidden)) return out;
+        const SurfaceHit s = scene_.surface(hit, ray.dir);
+        const Material& m = *s.material;
+        // As the traced paths' data passes: the first surface at least half opaque (Cycles' threshold).
+        if (passed < settings_.max_transparent_bounces && m.transparent() &&
+            m.transparency(scene_.alpha(m, s.u, s.v)).mean() > 0.5f) {
+            tnear = beyond(hit.t);
+            continue;
+        }
+        out.hit = true;
+        out.position = s.p;
+        out.normal = s.ns;
+        return out;
+    }
 }
 
 PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters& c, SampleContext& adj) const {
     ++c.paths;
     adj.tree_paths = 1;
-    adj.camera_ray_hit = false;
+    adj.escaped = 0.f;
+    if (adj.primary) *adj.primary = PrimaryHit{};  // a sample may write none (scattering on a faint surface)
     adj.holdout = false;
     PathSample out;
     Vertex v;
@@ -493,7 +579,8 @@ PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters
     v.tfar = camera_ray.tfar;
     if (adj.light) *adj.light = LightSplit{};
     const Color L = radiance(v, rng, c, adj);
-    out.alpha = adj.holdout ? 0.f : (adj.camera_ray_hit || !settings_.transparent_background) ? 1.f : 0.f;
+    // Cycles' alpha: what of the camera ray's weight did not reach the background (through transparency).
+    out.alpha = adj.holdout ? 0.f : settings_.transparent_background ? 1.f - adj.escaped : 1.f;
     if (!L.is_finite()) {
         ++c.nonfinite_samples;
         if (adj.light) *adj.light = LightSplit{};  // the discarded sample's parts go with it

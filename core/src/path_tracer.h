@@ -58,7 +58,9 @@ namespace adrrs {
     X(uint64_t, guide_decisions, 0, sum, "adrrs", "guide_decisions") /* ...the guide's estimate the larger */ \
     X(uint64_t, guided_vertices, 0, sum, "", "guided_vertices") /* vertices with a guiding distribution */    \
     X(uint64_t, guided_samples, 0, sum, "", "guided_samples") /* directions drawn from it */                  \
-    X(uint64_t, scattered, 0, sum, "", "scattered_directions") /* continuation directions drawn, any way */
+    X(uint64_t, scattered, 0, sum, "", "scattered_directions") /* continuation directions drawn, any way */   \
+    X(uint64_t, transparent_passes, 0, sum, "", "transparent_passes") /* on through a hit */                  \
+    X(uint64_t, shadow_transparent_hits, 0, sum, "", "shadow_transparent_hits")
 
 struct PathCounters {
 #define ADRRS_DECLARE_COUNTER(type, field, initial, combine, group, key) type field = initial;
@@ -147,7 +149,7 @@ struct SampleContext {
     const GuidingField* guide = nullptr;  // path guiding: where directions are sampled from (null: BSDF only)
     std::vector<GuidingRecord>* guide_records = nullptr;  // training passes: incident radiance samples
     uint32_t tree_paths = 1;  // paths in this camera sample's tree so far
-    bool camera_ray_hit = false;  // set by the tracer: did the camera ray hit a surface?
+    float escaped = 0.f;  // set by the tracer: the camera ray's weight that reached the background (alpha)
     bool holdout = false;  // set by the tracer: the camera ray hit a holdout instance
     PrimaryHit* primary = nullptr;  // data passes: filled with what the camera ray hit (null: not asked)
     DecisionTally* decisions = nullptr;  // ADRRS views: added to at every decision (null: not asked)
@@ -175,21 +177,35 @@ public:
 private:
     struct Vertex;  // the state a path carries to its next vertex
     Color radiance(const Vertex& from, Rng& rng, PathCounters& c, SampleContext& adj) const;
+    // The light s reflects back along v.dir through `bsdf` (next-event estimation and the continuation),
+    // for a path that chose to scatter there with probability 1 / scale (else passed through).
+    Color scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf, float scale, Rng& rng, PathCounters& c,
+                  SampleContext& adj) const;
+    // The path going on straight through a transparent surface it hit at hit_t, weighted by `through`
+    // (the transparency over the probability of passing); `opaque_alpha`: the surface counts as the
+    // camera ray's first hit for the data passes (its alpha is at least one half, as Cycles decides).
+    Color pass_through(const Vertex& v, float hit_t, Color through, bool opaque_alpha, Rng& rng, PathCounters& c,
+                       SampleContext& adj) const;
     float continuation_factor(const Bsdf& bsdf, const CachePoint* where, float guide_reflected, Color weight,
                               uint32_t depth, Rng& rng, PathCounters& c, SampleContext& adj, uint32_t& copies) const;
     // Instances with flag `hidden_by` (kInstanceCameraHidden for camera rays, the lobe's flag for
     // scattered rays) are passed through; emitting surfaces never are for scattered rays (the kinds of
     // ray they hide from would still meet their light through light sampling).
     bool intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c, uint8_t hidden_by) const;
-    bool occluded(Vec3 o, Vec3 d, float tnear, float tfar, PathCounters& c) const;
-    // wi: the direction towards the light point it sampled (light passes split its value by it).
-    Color next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, Rng& rng, PathCounters& c,
-                     Vec3& wi) const;
+    // What of the light along a shadow ray arrives: 0 behind an opaque surface, else the product of the
+    // transparent surfaces' transparency it passes (Cycles' transparent shadows; blocked after
+    // max_transparent_bounces of them); shadow-hidden instances are passed through.
+    // `passed`: transparent surfaces the path went through before (the cap counts the path's, as Cycles).
+    Color transmittance(Vec3 o, Vec3 d, float tnear, float tfar, uint32_t passed, PathCounters& c) const;
+    // wi: the direction towards the light point it sampled (light passes split its value by it); passed:
+    // the transparent surfaces the path went through (transmittance).
+    Color next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, uint32_t passed, Rng& rng,
+                     PathCounters& c, Vec3& wi) const;
     Color environment_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, float pmf, float u1,
-                            float u2, PathCounters& c, Vec3& wi) const;
+                            float u2, uint32_t passed, PathCounters& c, Vec3& wi) const;
     Color lamps_along(const Vertex& v, float tmax) const;
     Color lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, const Lamp& lamp, float pmf,
-                     float u1, float u2, PathCounters& c, Vec3& wi) const;
+                     float u1, float u2, uint32_t passed, PathCounters& c, Vec3& wi) const;
     // Light passes: adds `value`, light that left the first hit towards wi, to the split by lobe kind.
     void split_first_bounce(const Bsdf& bsdf, Vec3 wi, bool delta, bool transmitted, Color direct, Color indirect,
                             LightSplit& out) const;

@@ -37,6 +37,7 @@ inline bool trains_cache(RouletteMode m) { return m == RouletteMode::Adrrs || m 
     X(uint64_t, sample_offset, 0, training)                                                                    \
     X(uint32_t, threads, 0, run) /* 0: all cores */                                                            \
     X(uint32_t, max_depth, 16, training) /* surface scatterings per path (Cycles' bounces + 1) */              \
+    X(uint32_t, max_transparent_bounces, 8, training) /* transparent surfaces a ray passes */                  \
     X(RouletteMode, roulette, RouletteMode::Classic, training)                                                 \
     X(uint32_t, rr_min_depth, 3, training) /* scatterings before classic roulette may end a path */            \
     X(PixelFilter, filter, PixelFilter::Box, training)                                                         \

@@ -87,7 +87,8 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
                                             " but the scene has " + std::to_string(materials_.size()) + " materials");
     }
     for (const Material& m : materials_) {
-        for (const auto& [what, texture] : {std::pair{"normal map", m.normal_map.texture}, {"bump", m.bump.texture}})
+        for (const auto& [what, texture] :
+             {std::pair{"normal map", m.normal_map.texture}, {"bump", m.bump.texture}, {"alpha", m.alpha_texture}})
             if (texture >= int32_t(textures_.size()))
                 throw std::invalid_argument("material '" + m.name + "': " + what + " texture " +
                                             std::to_string(texture) + " but the scene has " +
@@ -150,8 +151,10 @@ CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std:
     counts_ = geometry_->counts;
     for (const Material& m : materials_)
         if (!m.diffuse_only()) diffuse_only_ = false;
-    for (const Material& m : materials_)
+    for (const Material& m : materials_) {
         if (m.reflects()) reflective_ = true;
+        if (m.transparent()) transparent_ = true;
+    }
     const std::vector<Mesh>& meshes = geometry_->meshes;
     const std::vector<Instance>& instances = geometry_->instances;
     const Bounds& bounds = geometry_->bounds;
@@ -269,6 +272,26 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
     s.ns_specular = valid_shading_normal(s.ng, -ray_dir, shading, m.bend_every_lobe);
     s.ns = m.bend_every_lobe ? s.ns_specular : shading;
     return s;
+}
+
+float CompiledScene::alpha(const Material& m, float u, float v) const {
+    if (m.alpha_texture < 0) return 1.f;
+    const float a = luminance(textures_[size_t(m.alpha_texture)].lookup(u, v));
+    return std::isfinite(a) ? std::clamp(a, 0.f, 1.f) : 1.f;
+}
+
+Color CompiledScene::transparency(const RayHit& hit) const {
+    const Mesh& mesh = geometry_->meshes[geometry_->instances[hit.instance].mesh];
+    const Material& m = materials_[mesh.material_ids[hit.triangle]];
+    if (!m.transparent()) return Color(0.f);
+    float u = 0.f, v = 0.f;
+    if (m.alpha_texture >= 0 && !mesh.corner_uvs.empty()) {
+        const float* uv = &mesh.corner_uvs[6 * size_t(hit.triangle)];
+        const float b0 = 1.f - hit.u - hit.v;
+        u = uv[0] * b0 + uv[2] * hit.u + uv[4] * hit.v;
+        v = uv[1] * b0 + uv[3] * hit.u + uv[5] * hit.v;
+    }
+    return m.transparency(alpha(m, u, v));
 }
 
 bool CompiledScene::mapped_normal(const Instance& inst, const Mesh& mesh, uint32_t t, float b0, float b1, float b2,

@@ -60,6 +60,8 @@ struct Material {
     std::vector<ClosureSpec> closures;  // what it reflects and transmits; empty: black
     NormalMap normal_map;  // needs the mesh's UVs, and in tangent space its tangents (else the surface normal is used)
     BumpMap bump;  // needs the mesh's UVs (else no bump)
+    // Coverage::Alpha closures' a(u, v): this texture's luminance (the add-on gives an image's alpha); -1: 1.
+    int32_t alpha_texture = -1;
     // Where a map or bump tilts the normal, Cycles 3.x bends it for every closure (choosing its bend as 3.x
     // did, normal_map.h), 4+ for glossy and glass ones alone (the add-on sets this for a 3.x Blender).
     bool bend_every_lobe = false;
@@ -67,13 +69,27 @@ struct Material {
     bool emits() const { return !emission.is_black(); }
     bool reflects() const {
         for (const ClosureSpec& c : closures)
-            if (!c.weight.is_black() && (c.type != ClosureType::Diffuse || !c.color.is_black())) return true;
+            if (!c.weight.is_black() && c.type != ClosureType::Transparent &&
+                (c.type != ClosureType::Diffuse || !c.color.is_black()))
+                return true;
         return false;
     }
     bool diffuse_only() const {
         for (const ClosureSpec& c : closures)
-            if (c.type != ClosureType::Diffuse) return false;
+            if (c.type != ClosureType::Diffuse && c.type != ClosureType::Transparent) return false;
         return true;
+    }
+    bool transparent() const {
+        for (const ClosureSpec& c : closures)
+            if (c.type == ClosureType::Transparent && !c.weight.is_black() && !c.color.is_black()) return true;
+        return false;
+    }
+    // What goes straight through where the alpha is `alpha`: the Transparent closures' weight x colour.
+    Color transparency(float alpha) const {
+        Color t(0.f);
+        for (const ClosureSpec& c : closures)
+            if (c.type == ClosureType::Transparent) t += c.weight_at(alpha) * c.color;
+        return t;
     }
     size_t max_lobes() const {
         size_t n = 0;
@@ -243,6 +259,12 @@ public:
     bool diffuse_only() const { return diffuse_only_; }
     // Some material reflects light (else no path ever continues past its first surface).
     bool reflective() const { return reflective_; }
+    // Some material lets light straight through (a Transparent closure): shadow rays must look at what they hit.
+    bool transparent() const { return transparent_; }
+    // Material m's alpha at texture coordinates (u, v) (Coverage; 1 without an alpha texture).
+    float alpha(const Material& m, float u, float v) const;
+    // What of the light along a ray gets through the surface it hit (0: opaque), as a shadow ray sees it.
+    Color transparency(const RayHit& hit) const;
 
     uint8_t instance_flags(uint32_t instance) const { return geometry_->instances[instance].flags; }
     // The index (add_material's) of the material of the triangle a ray hit.
@@ -289,6 +311,7 @@ private:
     SceneCounts counts_;
     bool diffuse_only_ = true;
     bool reflective_ = false;
+    bool transparent_ = false;
 };
 
 }  // namespace adrrs

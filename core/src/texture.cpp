@@ -11,18 +11,20 @@ float srgb_to_linear(float c) {  // IEC 61966-2-1
     return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
 }
 
-void check_size(uint32_t w, uint32_t h, size_t n) {
+void check_size(uint32_t w, uint32_t h, uint32_t channels, size_t n) {
     if (w == 0 || h == 0) throw std::invalid_argument("texture: empty image");
-    if (n != size_t(w) * h * 3)
-        throw std::invalid_argument("texture: expected " + std::to_string(size_t(w) * h * 3) + " values, got " +
+    if (channels != 1 && channels != 3) throw std::invalid_argument("texture: 1 or 3 channels");
+    if (n != size_t(w) * h * channels)
+        throw std::invalid_argument("texture: expected " + std::to_string(size_t(w) * h * channels) + " values, got " +
                                     std::to_string(n));
 }
 }  // namespace
 
 Texture Texture::from_bytes(uint32_t width, uint32_t height, std::vector<uint8_t> texels, bool srgb, TextureWrap wrap,
-                            TextureFilter filter) {
-    check_size(width, height, texels.size());
+                            TextureFilter filter, uint32_t channels) {
+    check_size(width, height, channels, texels.size());
     Texture t;
+    t.channels_ = channels;
     t.width_ = width;
     t.height_ = height;
     t.wrap_ = wrap;
@@ -33,11 +35,12 @@ Texture Texture::from_bytes(uint32_t width, uint32_t height, std::vector<uint8_t
 }
 
 Texture Texture::from_floats(uint32_t width, uint32_t height, std::vector<float> texels, TextureWrap wrap,
-                             TextureFilter filter) {
-    check_size(width, height, texels.size());
+                             TextureFilter filter, uint32_t channels) {
+    check_size(width, height, channels, texels.size());
     for (float& v : texels)
         if (!std::isfinite(v) || v < 0.f) v = 0.f;  // HDR images with NaN/Inf/negative texels: black, not a crash
     Texture t;
+    t.channels_ = channels;
     t.width_ = width;
     t.height_ = height;
     t.wrap_ = wrap;
@@ -91,8 +94,9 @@ Color Texture::texel(int64_t x, int64_t y) const {
             y = std::min(std::max<int64_t>(y, 0), h - 1);
             break;
     }
-    const size_t i = 3 * (size_t(y) * width_ + size_t(x));
+    const size_t i = channels_ * (size_t(y) * width_ + size_t(x));
     constexpr float k = 1.f / 255.f;
+    if (channels_ == 1) return Color(bytes_.empty() ? floats_[i] : bytes_[i] * k);
     if (!bytes_.empty()) return {bytes_[i] * k, bytes_[i + 1] * k, bytes_[i + 2] * k};
     return {floats_[i], floats_[i + 1], floats_[i + 2]};
 }

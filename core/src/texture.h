@@ -1,5 +1,6 @@
-// Image textures: RGB texels looked up at a surface's UV coordinates, as Blender's Image Texture node
-// does (texel centres at (i + 0.5) / width, v = 0 at the bottom row, Linear = bilinear, Closest).
+// Image textures: RGB (or single-channel: an image's alpha, read as grey) texels looked up at a surface's UV
+// coordinates, as Blender's Image Texture node does (texel centres at (i + 0.5) / width, v = 0 at the bottom row,
+// Linear = bilinear, Closest).
 //
 // 8-bit images keep their bytes (a 4K texture is 48 MiB, not 200). Like Cycles (which keeps sRGB byte
 // images "compressed as sRGB"), sRGB bytes are filtered as encoded values and the result decoded with
@@ -24,11 +25,11 @@ enum class TextureFilter : uint8_t { Linear, Closest };
 
 class Texture {
 public:
-    // texels: width * height * 3, rows bottom to top (Blender's order).
+    // texels: width * height * channels (3, or 1: grey), rows bottom to top (Blender's order).
     static Texture from_bytes(uint32_t width, uint32_t height, std::vector<uint8_t> texels, bool srgb, TextureWrap wrap,
-                              TextureFilter filter);
+                              TextureFilter filter, uint32_t channels = 3);
     static Texture from_floats(uint32_t width, uint32_t height, std::vector<float> texels, TextureWrap wrap,
-                               TextureFilter filter);
+                               TextureFilter filter, uint32_t channels = 3);
     // tiles: (UDIM number in 1001..1999, that tile's texture); numbers need not be contiguous.
     static Texture udim(std::vector<std::pair<uint32_t, Texture>> tiles);
 
@@ -47,7 +48,7 @@ private:
     const Texture* tile_at(float& u, float& v) const;  // the UDIM tile holding (u, v), made tile-local; or null
     Color texel(int64_t x, int64_t y) const;  // wrapped; black outside for Clip
 
-    uint32_t width_ = 0, height_ = 0;
+    uint32_t width_ = 0, height_ = 0, channels_ = 3;
     TextureWrap wrap_ = TextureWrap::Repeat;
     TextureFilter filter_ = TextureFilter::Linear;
     std::vector<uint8_t> bytes_;

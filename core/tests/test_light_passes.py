@@ -58,7 +58,21 @@ SCENES = {
     "glossy_cornell": lambda: to_core(glossy_cornell.build(24, 24)),
     "two_rooms": lambda: to_core(two_rooms.build(32, 24)),
     "glass_in_a_world": lambda: square({"type": "glass", "color": (1.0, 0.9, 0.8), "roughness": 0.2, "ior": 1.5}),
+    "transparent_in_a_box": lambda: half_transparent_box(),
 }
+
+
+def half_transparent_box():
+    """The Cornell box with a tilted quad across it, diffuse x 0.4 + tinted transparent x 0.6: camera
+    rays pass it (the light passes then hold what lies behind, times its tint) or scatter on it."""
+    scene, camera = to_core(cornell_box.build(24, 24))
+    closures = [{"type": "diffuse", "color": (0.7, 0.6, 0.5), "weight": (0.4,) * 3},
+                {"type": "transparent", "color": (0.9, 0.8, 1.0), "weight": (0.6,) * 3}]
+    quad = scene.add_mesh(np.array([[-0.9, -0.9, 0.9], [0.9, -0.9, 0.6], [0.9, 0.9, 1.2], [-0.9, 0.9, 1.5]],
+                                   np.float32), np.array([[0, 1, 2], [0, 2, 3]], np.uint32),
+                          np.full(2, scene.add_material("surface", closures=closures), np.uint32))
+    scene.add_instance(quad, np.eye(4))
+    return scene, camera
 MODES = {"classic": {}, "adrrs": {"roulette": "adrrs"}, "ears": {"roulette": "ears"},
          "adrrs+guiding": {"roulette": "adrrs", "guiding": True}}
 

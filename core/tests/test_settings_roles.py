@@ -13,7 +13,8 @@ MAY_DIFFER = {"window_width", "min_survival", "max_split", "max_tree_copies", "t
               "guiding_adjoint", "data_passes", "adaptive_threshold", "adaptive_min_samples", "mist_start",
               "mist_depth", "mist_falloff"}
 # A value different from the default for each setting (valid, so the session can start).
-CHANGED = {"samples": 12, "seed": 9, "sample_offset": 64, "max_depth": 7, "roulette": "classic", "rr_min_depth": 2,
+CHANGED = {"samples": 12, "seed": 9, "sample_offset": 64, "max_depth": 7, "max_transparent_bounces": 3,
+           "roulette": "classic", "rr_min_depth": 2,
            "pixel_filter": "blackman_harris", "filter_width": 2.0, "transparent_background": True,
            "time_limit": 100.0, "max_pass_samples": 4, "adaptive_threshold": 0.05, "adaptive_min_samples": 8,
            "cache_resolution": 9, "cache_directions": 4,

@@ -86,6 +86,9 @@ void bind_camera_and_settings(nb::module_& m) {
                 "offsets 0, n, 2n, ... draw disjoint random numbers.")
         .def_rw("threads", &RenderSettings::threads)
         .def_rw("max_depth", &RenderSettings::max_depth)
+        .def_rw("max_transparent_bounces", &RenderSettings::max_transparent_bounces,
+                "Transparent surfaces (Transparent BSDF, alpha) a path and its shadow rays pass through; "
+                "beyond them a surface is opaque (Cycles' Transparent Max Bounces).")
         .def_rw("rr_min_depth", &RenderSettings::rr_min_depth)
         .def_rw("filter_width", &RenderSettings::filter_width)
         .def_rw("transparent_background", &RenderSettings::transparent_background)

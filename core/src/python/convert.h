@@ -220,7 +220,10 @@ inline const std::pair<const char*, ClosureType> kClosureTypes[] = {{"diffuse", 
                                                                     {"glossy", ClosureType::Glossy},
                                                                     {"glass", ClosureType::Glass},
                                                                     {"principled", ClosureType::Principled},
-                                                                    {"principled_v1", ClosureType::PrincipledV1}};
+                                                                    {"principled_v1", ClosureType::PrincipledV1},
+                                                                    {"transparent", ClosureType::Transparent}};
+inline const std::pair<const char*, Coverage> kCoverages[] = {
+    {"none", Coverage::None}, {"alpha", Coverage::Alpha}, {"inverse_alpha", Coverage::InverseAlpha}};
 
 // One closure from a dict {"type": ..., "weight": (r, g, b), "color": ..., "roughness": ..., ...}; unknown
 // keys are an error (a typo would otherwise silently render the default).
@@ -283,6 +286,8 @@ inline ClosureSpec read_closure(nb::handle item, size_t index) {
             c.energy_compensation = nb::cast<bool>(value);
         else if (key == "separable_shadowing")
             c.separable_shadowing = nb::cast<bool>(value);
+        else if (key == "coverage")
+            c.coverage = parse_enum(nb::cast<std::string>(value), field.c_str(), kCoverages);
         else
             throw nb::value_error((field + ": unknown closure parameter").c_str());
     }
@@ -321,14 +326,16 @@ inline Texture read_texture(nb::handle pixels, bool srgb, TextureWrap wrap, cons
                                                                     {"closest", TextureFilter::Closest}};
     const TextureFilter f = parse_enum(filter, "filter", filters);
     const AnyArray a = as_array(pixels, "pixels");
-    if (a.ndim() != 3 || a.shape(2) != 3 || a.shape(0) == 0 || a.shape(1) == 0)
+    if (a.ndim() != 3 || (a.shape(2) != 3 && a.shape(2) != 1) || a.shape(0) == 0 || a.shape(1) == 0)
         throw nb::value_error(
-            ("pixels: expected an (H, W, 3) uint8 or float32 array, got shape " + shape_text(a)).c_str());
-    const uint32_t h = uint32_t(a.shape(0)), w = uint32_t(a.shape(1));
-    const char* expected = "a uint8 or float32 array of shape (H, W, 3), rows bottom to top";
+            ("pixels: expected an (H, W, 3) or (H, W, 1) uint8 or float32 array, got shape " + shape_text(a)).c_str());
+    const uint32_t h = uint32_t(a.shape(0)), w = uint32_t(a.shape(1)), channels = uint32_t(a.shape(2));
+    const char* expected = "a uint8 or float32 array of shape (H, W, 3) or (H, W, 1), rows bottom to top";
     if (a.dtype() == nb::dtype<uint8_t>())
-        return Texture::from_bytes(w, h, read_array<uint8_t>(pixels, "pixels", {-1, -1, 3}, expected), srgb, wrap, f);
-    return Texture::from_floats(w, h, read_array<float>(pixels, "pixels", {-1, -1, 3}, expected), wrap, f);
+        return Texture::from_bytes(w, h, read_array<uint8_t>(pixels, "pixels", {-1, -1, int64_t(channels)}, expected),
+                                   srgb, wrap, f, channels);
+    return Texture::from_floats(w, h, read_array<float>(pixels, "pixels", {-1, -1, int64_t(channels)}, expected), wrap,
+                                f, channels);
 }
 
 // The binding files, one concept each; bindings.cpp wires them into the module.

@@ -76,7 +76,8 @@ void bind_scene(nb::module_& m) {
             [](Scene& s, const std::string& kind, std::tuple<float, float, float> albedo,
                std::tuple<float, float, float> emission, const std::string& name, int32_t albedo_texture,
                nb::handle closures, int32_t normal_map, const std::string& normal_space, float normal_strength,
-               bool normal_bend_every_lobe, int32_t bump, float bump_strength, float bump_distance) {
+               bool normal_bend_every_lobe, int32_t bump, float bump_strength, float bump_distance,
+               int32_t alpha_texture) {
                 Material mat;
                 mat.name = name;
                 if (normal_map < -1) throw nb::value_error("normal_map must be a texture index or -1");
@@ -89,6 +90,8 @@ void bind_scene(nb::module_& m) {
                 if (!std::isfinite(bump_strength) || !std::isfinite(bump_distance))
                     throw nb::value_error("bump_strength and bump_distance must be finite");
                 mat.bump = {bump, bump_strength, bump_distance};
+                if (alpha_texture < -1) throw nb::value_error("alpha_texture must be a texture index or -1");
+                mat.alpha_texture = alpha_texture;
                 mat.kind = parse_enum(kind, "kind", kMaterialKinds);
                 mat.emission = read_color(emission, "emission", false);
                 if (albedo_texture < -1) throw nb::value_error("albedo_texture must be a texture index or -1");
@@ -113,7 +116,7 @@ void bind_scene(nb::module_& m) {
             nb::arg("emission") = std::make_tuple(0.f, 0.f, 0.f), nb::arg("name") = "", nb::arg("albedo_texture") = -1,
             nb::arg("closures") = nb::none(), nb::arg("normal_map") = -1, nb::arg("normal_space") = "tangent",
             nb::arg("normal_strength") = 1.f, nb::arg("normal_bend_every_lobe") = false, nb::arg("bump") = -1,
-            nb::arg("bump_strength") = 1.f, nb::arg("bump_distance") = 1.f,
+            nb::arg("bump_strength") = 1.f, nb::arg("bump_distance") = 1.f, nb::arg("alpha_texture") = -1,
             "Append a material; returns its index for material_ids. normal_map: a texture (add_texture, linear) "
             "read as a normal map in normal_space ('tangent': on meshes with tangents; 'object', 'world', and "
             "Blender's 'blender_object', 'blender_world' with y and z flipped) on meshes with UVs, blended by "
@@ -121,13 +124,16 @@ void bind_scene(nb::module_& m) {
             "the normal map): the normal becomes normalize(N - bump_distance grad h), blended by bump_strength. "
             "Where a map or bump tilts the normal away from the view, glossy and glass lobes (with "
             "normal_bend_every_lobe, as Cycles 3.x, all lobes) take it bent back towards the surface's. "
+            "alpha_texture: a texture whose luminance a(u, v) scales the closures with 'coverage': 'alpha' "
+            "(by a) or 'inverse_alpha' (by 1 - a), for cut-outs. "
             "kind='diffuse': "
             "Lambertian with `albedo` "
             "(times the texture albedo_texture from add_texture, if given). kind='surface' with `closures`: a "
             "list of dicts, each {'type': 'diffuse'|'glossy'|'glass'|'principled'|'principled_v1', 'weight': rgb, "
             "'color': rgb, "
             "'roughness', 'ior', 'metallic', 'specular_level', 'specular_tint': rgb, 'transmission', "
-            "'color_texture', 'roughness_texture', 'energy_compensation', 'separable_shadowing'} (Blender's shader "
+            "'color_texture', 'roughness_texture', 'energy_compensation', 'separable_shadowing', 'coverage'} "
+            "('transparent': Blender's Transparent BSDF, weight x color going straight through; Blender's shader "
             "nodes; Mix/Add "
             "folded into the weights). kind='emission': emits only.")
         .def(

@@ -360,7 +360,10 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     }
     if (adj.light && v.depth <= 1) (v.depth == 0 ? adj.light->emission : adj.light->second_emitted) = out;
     tally(out);
-    const bool transparent = !through.is_black() && v.transparent_bounces < settings_.max_transparent_bounces;
+    // Cycles ends a path at the surface after its last allowed transparent pass (at least one), emission
+    // aside: what it would have reflected or let through is lost.
+    if (v.transparent_bounces >= std::max(settings_.max_transparent_bounces, 1u)) return out;
+    const bool transparent = !through.is_black();
     const bool scatters = v.depth < settings_.max_depth && m.reflects();
     if (!scatters && !transparent) return out;
     static const std::vector<ClosureSpec> kNothing;

@@ -94,8 +94,8 @@ def test_a_lossless_transparent_mix_keeps_the_furnace_uniform(coverage):
     assert stats["transparent_passes"] > 0
     assert se < 0.005 * expected
     assert abs(mean - expected) <= 4 * se, (mean, expected, se)
-    # The cap is Cycles': a path passes at most max_transparent_bounces transparent surfaces; at 0 the
-    # quad is its diffuse part alone, which loses the rest: darker by many standard errors.
+    # The cap is Cycles': a path ends at the surface after max_transparent_bounces transparent passes (at
+    # least one), which loses what it would have brought: darker by many standard errors.
     capped, _ = core.render(scene, camera, make_settings(samples=64, seed=5, roulette="classic", max_depth=64,
                                                          max_transparent_bounces=0))
     assert mean_and_standard_error(capped[..., 0])[0] < expected - 8 * se
@@ -148,8 +148,10 @@ def test_film_alpha_is_one_minus_what_gets_through():
 
 
 def test_the_transparent_bounce_cap_blocks_paths_and_shadows():
-    # Ten fully transparent layers in front of the camera: with the default cap of 8 the camera sees
-    # black (beyond the cap a surface is opaque, and these have nothing opaque to show); with 16 the box.
+    # Ten fully transparent layers in front of the camera: with the default cap of 8 the path ends at the
+    # ninth (Cycles' rule) and the camera sees black; with 16 the box. Shadow rays may pass the cap less
+    # the path's passes: eight layers under the light, the floor lit through them with the default cap
+    # (the camera ray passed none), dark with 7.
     scene, camera = to_core(cornell_box.build(), 32, 32)
     material = scene.add_material("surface", closures=WHITE_TRANSPARENT)
     quad = scene.add_mesh(QUAD, QUAD_TRIS, np.full(2, material, np.uint32))
@@ -159,6 +161,16 @@ def test_the_transparent_bounce_cap_blocks_paths_and_shadows():
     through, _ = core.render(scene, camera, make_settings(samples=2, seed=1, max_transparent_bounces=16))
     assert blocked[..., :3].max() == 0.0
     assert through[..., :3].mean() > 0.05
+
+    scene, camera = to_core(cornell_box.build(), 32, 32)
+    quad = scene.add_mesh(QUAD, QUAD_TRIS, np.full(2, scene.add_material("surface", closures=WHITE_TRANSPARENT),
+                                                  np.uint32))
+    for i in range(8):
+        scene.add_instance(quad, place(1.0, 1.9 - 0.02 * i))
+    floor = (slice(26, 32), slice(8, 24))
+    lit, _ = core.render(scene, camera, make_settings(samples=2, seed=1, max_depth=1))
+    dark, _ = core.render(scene, camera, make_settings(samples=2, seed=1, max_depth=1, max_transparent_bounces=7))
+    assert lit[floor][..., :3].mean() > 0.01 and dark[floor][..., :3].max() == 0.0
 
 
 def tiles(roulette, seeds=range(8)):

@@ -341,7 +341,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     const SurfaceHit s = scene_.surface(hit, v.dir);
     const Material& m = *s.material;
     const float alpha = scene_.alpha(m, s.u, s.v);
-    const Color through = m.transparent() ? m.transparency(alpha) : Color(0.f);
+    const Color through = scene_.is_transparent(m) ? m.transparency(alpha) : Color(0.f);
     // The data passes are the first surface at least half opaque (Cycles' pass alpha threshold): a
     // sample that scatters on a more transparent one writes none, as in Cycles.
     const bool mostly_opaque = through.mean() <= 0.5f;
@@ -556,7 +556,7 @@ PrimaryHit PathTracer::first_surface(const CameraRay& ray, PathCounters& c) cons
         const SurfaceHit s = scene_.surface(hit, ray.dir);
         const Material& m = *s.material;
         // As the traced paths' data passes: the first surface at least half opaque (Cycles' threshold).
-        if (passed < settings_.max_transparent_bounces && m.transparent() &&
+        if (passed < settings_.max_transparent_bounces && scene_.is_transparent(m) &&
             m.transparency(scene_.alpha(m, s.u, s.v)).mean() > 0.5f) {
             tnear = beyond(hit.t);
             continue;

@@ -153,6 +153,7 @@ CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std:
         if (!m.diffuse_only()) diffuse_only_ = false;
     for (const Material& m : materials_) {
         if (m.reflects()) reflective_ = true;
+        transparent_materials_.push_back(m.transparent());
         if (m.transparent()) transparent_ = true;
     }
     const std::vector<Mesh>& meshes = geometry_->meshes;
@@ -254,28 +255,38 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
     }
     s.ns_specular = s.ns_smooth = s.ns;
     const Material& m = *s.material;
-    if (mesh.corner_uvs.empty() || (m.normal_map.texture < 0 && m.bump.texture < 0)) return s;
+    if (!mesh.corner_uvs.empty() && (m.normal_map.texture >= 0 || m.bump.texture >= 0))
+        perturb_normal(inst, mesh, hit, b0, ray_dir, flip, s);
+    return s;
+}
+
+// Out of line: most hits have no map, and keeping this apart keeps surface()'s registers for them.
+[[gnu::noinline]] void CompiledScene::perturb_normal(const Instance& inst, const Mesh& mesh, const RayHit& hit,
+                                                     float b0, Vec3 ray_dir, bool flip, SurfaceHit& s) const {
+    const Material& m = *s.material;
+    const uint32_t t = hit.triangle;
     Vec3 shading = s.ns;
     bool tilted = m.normal_map.texture >= 0 && mapped_normal(inst, mesh, t, b0, hit.u, hit.v, flip, s, shading);
     if (tilted && m.bend_every_lobe && m.bump.texture >= 0)
         shading =
             valid_shading_normal(s.ng, -ray_dir, shading, true);  // Cycles 3.x bends the map's output, then the bump's
     Vec3 dpdu, dpdv;
+    const uint32_t* index = &mesh.indices[3 * t];
+    const Vec3 p0 = inst.to_world.point(mesh.positions[index[0]]), p1 = inst.to_world.point(mesh.positions[index[1]]),
+               p2 = inst.to_world.point(mesh.positions[index[2]]);
     if (m.bump.texture >= 0 && position_derivatives(p0, p1, p2, &mesh.corner_uvs[6 * size_t(t)], dpdu, dpdv)) {
         Color d_du, d_dv;
         textures_[size_t(m.bump.texture)].lookup_gradient(s.u, s.v, d_du, d_dv);
         tilted |= bumped_normal(shading, dpdu, dpdv, luminance(d_du), luminance(d_dv), m.bump.distance, m.bump.strength,
                                 shading);
     }
-    if (!tilted) return s;
+    if (!tilted) return;
     s.legacy_bump = m.bend_every_lobe;
     s.ns_specular = valid_shading_normal(s.ng, -ray_dir, shading, m.bend_every_lobe);
     s.ns = m.bend_every_lobe ? s.ns_specular : shading;
-    return s;
 }
 
-float CompiledScene::alpha(const Material& m, float u, float v) const {
-    if (m.alpha_texture < 0) return 1.f;
+float CompiledScene::textured_alpha(const Material& m, float u, float v) const {
     const float a = luminance(textures_[size_t(m.alpha_texture)].lookup(u, v));
     return std::isfinite(a) ? std::clamp(a, 0.f, 1.f) : 1.f;
 }
@@ -283,7 +294,7 @@ float CompiledScene::alpha(const Material& m, float u, float v) const {
 Color CompiledScene::transparency(const RayHit& hit) const {
     const Mesh& mesh = geometry_->meshes[geometry_->instances[hit.instance].mesh];
     const Material& m = materials_[mesh.material_ids[hit.triangle]];
-    if (!m.transparent()) return Color(0.f);
+    if (!is_transparent(m)) return Color(0.f);
     float u = 0.f, v = 0.f;
     if (m.alpha_texture >= 0 && !mesh.corner_uvs.empty()) {
         const float* uv = &mesh.corner_uvs[6 * size_t(hit.triangle)];

@@ -261,8 +261,14 @@ public:
     bool reflective() const { return reflective_; }
     // Some material lets light straight through (a Transparent closure): shadow rays must look at what they hit.
     bool transparent() const { return transparent_; }
+    // Whether material m (one of this scene's) has Transparent closures: Material::transparent(), looked up.
+    bool is_transparent(const Material& m) const {
+        return transparent_ && transparent_materials_[size_t(&m - materials_.data())];
+    }
     // Material m's alpha at texture coordinates (u, v) (Coverage; 1 without an alpha texture).
-    float alpha(const Material& m, float u, float v) const;
+    float alpha(const Material& m, float u, float v) const {
+        return m.alpha_texture < 0 ? 1.f : textured_alpha(m, u, v);
+    }
     // What of the light along a ray gets through the surface it hit (0: opaque), as a shadow ray sees it.
     Color transparency(const RayHit& hit) const;
 
@@ -295,6 +301,10 @@ private:
     // surface; false where the mesh lacks the tangents it needs or the texel is no direction.
     bool mapped_normal(const Instance& inst, const Mesh& mesh, uint32_t t, float b0, float b1, float b2, bool flip,
                        const SurfaceHit& s, Vec3& out) const;
+    // s's shading normals through its material's normal map and bump (surface() for mapped materials).
+    void perturb_normal(const Instance& inst, const Mesh& mesh, const RayHit& hit, float b0, Vec3 ray_dir, bool flip,
+                        SurfaceHit& s) const;
+    float textured_alpha(const Material& m, float u, float v) const;
 
     std::shared_ptr<const SceneGeometry> geometry_;
     std::vector<Material> materials_;
@@ -312,6 +322,7 @@ private:
     bool diffuse_only_ = true;
     bool reflective_ = false;
     bool transparent_ = false;
+    std::vector<uint8_t> transparent_materials_;  // per material: Material::transparent()
 };
 
 }  // namespace adrrs

@@ -96,7 +96,7 @@ class Closure:
 
     def lobes(self) -> int:
         from .core_loader import core  # the core's own count: one source for the lobe budget
-        return core().CLOSURE_LOBES[self.type]
+        return core().closure_lobes(self.core_dict(_AnyTexture()))
 
     def core_dict(self, core_texture_ids) -> dict:
         """The dict add_material takes; core_texture_ids maps exported texture indices to the core's ids."""
@@ -113,6 +113,12 @@ class Closure:
         if self.coverage != "none":
             d["coverage"] = self.coverage
         return d
+
+
+class _AnyTexture:
+    """core_dict's texture ids where only the closure's shape matters (its lobe count)."""
+    def __getitem__(self, index):
+        return 0
 
 
 @dataclass
@@ -387,11 +393,11 @@ def _principled(node, notes):
         params = {"metallic": metallic, "ior": ior, "transmission": transmission, "specular_tint": tint,
                   "specular_level": float(_value(node, notes, "Specular IOR Level", default=0.5)), **microfacet}
         kind = "principled"
-        for what, names in (("coat", ("Coat Weight",)), ("sheen", ("Sheen Weight",)),
-                            ("subsurface", ("Subsurface Weight",))):
+        for what, names in (("sheen", ("Sheen Weight",)), ("subsurface", ("Subsurface Weight",))):
             _nonzero(node, notes, what, *names)
         emission = _rgb(_value(node, notes, "Emission Color", default=(1.0, 1.0, 1.0, 1.0)))
         strength = float(_value(node, notes, "Emission Strength", default=0.0))
+        params.update(_coat(node, notes, emission_strength=strength))
     else:
         transmission = float(_value(node, notes, "Transmission", default=0.0))
         tint = float(_value(node, notes, "Specular Tint", default=0.0))
@@ -411,6 +417,21 @@ def _principled(node, notes):
     closure = Closure(kind, color=color, color_texture=color_texture, roughness=roughness,
                       roughness_texture=roughness_texture, params=params, normal=normal)
     return _with_alpha(node, notes, closure, _scale(emission, strength))
+
+
+def _coat(node, notes, emission_strength) -> dict:
+    """A Blender 4+ Principled BSDF's coat as the core's closure parameters ({} without one)."""
+    coat = max(0.0, _finite(_value(node, notes, "Coat Weight", default=0.0)))
+    if coat <= 0.0:
+        return {}
+    normal = _input(node, "Coat Normal")
+    if normal is not None and normal.is_linked:
+        notes.append(f"'{node.name}': its Coat Normal is not supported yet: the coat takes the BSDF's normal")
+    if emission_strength > 0.0:
+        notes.append(f"'{node.name}': its emission is rendered without the coat's attenuation")
+    return {"coat": coat, "coat_roughness": float(_value(node, notes, "Coat Roughness", default=0.03)),
+            "coat_ior": float(_value(node, notes, "Coat IOR", default=1.5)),
+            "coat_tint": _rgb(_value(node, notes, "Coat Tint", default=(1.0, 1.0, 1.0, 1.0)))}
 
 
 def _with_alpha(node, notes, closure, emission):

@@ -19,13 +19,16 @@ from blender_helpers import BLENDERS, render_for_comparison, assert_matches_cycl
 # fluctuation failed the tile test on another machine (Blender 3.4, tile (4, 7) red: t = 5.15 against
 # Cycles seed 1, 1.57 against seed 2 for the same image of ours; ours with seeds 10-12 against seed 1:
 # 3.6, 2.9, 4.3, so the shared outlier was Cycles'). At 2048 that tile's t is within +-1 for ours seeds 9-12.
-FEATURES = {"glossy_metal": (256, 512), "rough_glass": (1024, 1024), "plastic": (256, 512), "smooth": (256, 512)}
+FEATURES = {"glossy_metal": (256, 512), "rough_glass": (1024, 1024), "plastic": (256, 512), "smooth": (256, 512),
+            "coat": (256, 512)}
+NEW_IN_4 = {"coat"}  # Blender 3.x's Principled has a different clearcoat (not rendered yet)
 
 
 # Rough glass at 2048 samples is the suite's longest comparison (about 90 s per Blender): by default it
 # runs in Blender 3.4 (whose Glass and Principled v1 export differs most), in 5.0 with `build.py test --full`.
 CASES = [pytest.param(runner, feature, marks=[pytest.mark.full] if (runner, feature) == ("bpy5", "rough_glass") else [])
-         for runner in sorted(BLENDERS) for feature in sorted(FEATURES)]
+         for runner in sorted(BLENDERS) for feature in sorted(FEATURES)
+         if not (feature in NEW_IN_4 and runner == "blender34")]
 
 
 @pytest.mark.parametrize("runner,feature", CASES)

@@ -11,6 +11,8 @@ Features (materials built with Blender's own nodes, as an artist would):
   Principled roughness from an image (Non-Color checker of 0.1 / 0.7).
 - smooth: tall block a perfect mirror (Glossy, roughness 0), short block smooth glass (IOR 1.5): delta
   lobes only, which next-event estimation cannot see and MIS must not weight.
+- coat (Blender 4+): Principled coats: the tall block red plastic under a full, nearly smooth coat, the
+  short block gold under a rougher tinted coat (IOR 1.6), the floor white under a half-weight mirror coat.
 In Blender 4+ the microfacet nodes use Multiscatter GGX (the default there: energy compensation), in 3.x GGX
 (3.x's Multiscatter is a random walk we do not reproduce).
 """
@@ -55,7 +57,8 @@ def glass(color, roughness, ior):
     return microfacet("ShaderNodeBsdfGlass", color, roughness, IOR=ior)
 
 
-def principled(base, roughness, metallic=0.0, transmission=0.0, tint=None, roughness_image=None):
+def principled(base, roughness, metallic=0.0, transmission=0.0, tint=None, roughness_image=None, coat=None):
+    """coat: (weight, roughness, ior, tint) of a Blender 4+ Principled BSDF's coat."""
     def build(tree):
         n = tree.nodes.new("ShaderNodeBsdfPrincipled")
         n.distribution = DISTRIBUTION
@@ -66,6 +69,10 @@ def principled(base, roughness, metallic=0.0, transmission=0.0, tint=None, rough
             transmission
         if tint is not None and MULTI:
             n.inputs["Specular Tint"].default_value = (*tint, 1.0)
+        if coat is not None:
+            for name, value in zip(("Coat Weight", "Coat Roughness", "Coat IOR"), coat[:3]):
+                n.inputs[name].default_value = value
+            n.inputs["Coat Tint"].default_value = (*coat[3], 1.0)
         if roughness_image is not None:
             tex = tree.nodes.new("ShaderNodeTexImage")
             tex.image, tex.interpolation = roughness_image, "Closest"
@@ -135,6 +142,12 @@ if feature == "glossy_metal":
     assign("short_block", material("copper", principled((0.95, 0.64, 0.54), 0.25, metallic=1.0,
                                                         tint=(0.9, 0.7, 0.6))))
     assign("floor", material("glossy_floor", mix(diffuse((0.725, 0.71, 0.68)), glossy((0.9, 0.9, 0.9), 0.6), 0.5)))
+elif feature == "coat":
+    assign("tall_block", material("coated_plastic", principled((0.7, 0.1, 0.08), 0.5,
+                                                               coat=(1.0, 0.05, 1.5, (1.0, 1.0, 1.0)))))
+    assign("short_block", material("coated_gold", principled((1.0, 0.77, 0.34), 0.4, metallic=1.0,
+                                                             coat=(0.6, 0.2, 1.6, (0.8, 0.5, 0.3)))))
+    assign("floor", material("coated_floor", principled((0.725, 0.71, 0.68), 0.6, coat=(0.5, 0.0, 1.5, (1.0,) * 3))))
 elif feature == "rough_glass":
     lift("short_block")
     lift("tall_block")

@@ -24,6 +24,9 @@ NB_MODULE(_core, m) {
         }
         m.attr("CLOSURE_LOBES") = lobes;
     }
+    m.def(
+        "closure_lobes", [](nb::handle closure) { return read_closure(closure, 0).max_lobes(); }, nb::arg("closure"),
+        "The lobes one closure dict (add_material's) expands into, its parameters included (a coat adds one).");
     {
         nb::dict passes;  // data pass name -> channels (RenderSettings.data_passes, RenderSession.data_pass)
         for (int p = 0; p < kDataPassCount; ++p) passes[kDataPassNames[p]] = kDataPassChannels[p];

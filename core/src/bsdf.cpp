@@ -51,8 +51,11 @@ void validate_closure(const ClosureSpec& c, size_t num_textures) {
     if (!finite_color(c.weight)) fail("weight must be finite and non-negative");
     if (!finite_color(c.color)) fail("color must be finite and non-negative");
     if (!finite_color(c.specular_tint)) fail("specular_tint must be finite and non-negative");
-    for (float x : {c.roughness, c.ior, c.metallic, c.specular_level, c.transmission})
-        if (!std::isfinite(x)) fail("roughness, ior, metallic, specular_level and transmission must be finite");
+    if (!finite_color(c.coat_tint)) fail("coat_tint must be finite and non-negative");
+    for (float x :
+         {c.roughness, c.ior, c.metallic, c.specular_level, c.transmission, c.coat, c.coat_roughness, c.coat_ior})
+        if (!std::isfinite(x))
+            fail("roughness, ior, metallic, specular_level, transmission and the coat's parameters must be finite");
     if (!(c.ior > 0.f)) fail("ior must be positive");
     for (int32_t t : {c.color_texture, c.roughness_texture})
         if (t < -1 || (t >= 0 && size_t(t) >= num_textures))
@@ -150,9 +153,10 @@ void Bsdf::add(const Lobe& lobe, Color albedo) {
     albedo_ += l.weight * albedo;
 }
 
-// Blender 4's Principled BSDF (without coat, sheen, subsurface): a metal lobe blended by `metallic`, then
-// glass blended by `transmission`, then a dielectric specular layer over a Lambertian base. The base gets
-// what the layer does not reflect: weight x (1 - max over RGB of the layer's reflectance estimate at mu).
+// Blender 4's Principled BSDF (without sheen, subsurface): a coat over a metal lobe blended by
+// `metallic`, then glass blended by `transmission`, then a dielectric specular layer over a Lambertian
+// base. Each layer passes on what it does not reflect: weight x (1 - max over RGB of the layer's
+// reflectance estimate at mu).
 void Bsdf::expand_principled(const ClosureSpec& c, Color weight, Color base, float roughness, float mu, bool front) {
     const float alpha = roughness * roughness;
     const bool delta = alpha < kDeltaAlpha;
@@ -161,6 +165,8 @@ void Bsdf::expand_principled(const ClosureSpec& c, Color weight, Color base, flo
     const Color clamped_base = cmin(base, 1.f);
     const float ior = std::max(c.ior, 1e-5f);
     Color w = weight;
+    if (c.coat > 0.f) w = add_coat(c, w, mu);
+    if (w.is_black()) return;
 
     if (metallic > 0.f) {
         Lobe l;
@@ -234,6 +240,41 @@ void Bsdf::expand_principled(const ClosureSpec& c, Color weight, Color base, flo
     d.kind = LobeKind::Diffuse;
     d.weight = diffuse_weight * base;
     add(d, Color(1.f));
+}
+
+// The Principled coat, as Blender 4+ has it: GGX reflection with the exact dielectric Fresnel at the
+// coat's IOR, always energy compensated (Multiscatter GGX), weighted by `coat`; below it `weight` keeps
+// what the coat does not reflect and is tinted by coat_tint ^ (1 / cos of the view refracted into the
+// coat), blended with 1 by `coat`. Its normal is the specular lobes' (mu: wo's cosine with it).
+Color Bsdf::add_coat(const ClosureSpec& c, Color weight, float mu) {
+    const float coat = std::max(c.coat, 0.f), roughness = clamp01(c.coat_roughness);
+    const float eta = std::max(c.coat_ior, 1.f);
+    Lobe l;
+    l.kind = LobeKind::Reflection;
+    l.fresnel = FresnelKind::Dielectric;
+    l.eta = eta;
+    l.alpha = roughness * roughness;
+    l.delta = l.alpha < kDeltaAlpha;
+    l.weight = weight * coat;
+    float s = l.delta ? schlick_remap(mu, eta) : ggx_schlick_remap_mean(roughness, mu, eta);
+    const float reflectance = f0_of(eta) + (1.f - f0_of(eta)) * s;
+    Color albedo = Color(reflectance);
+    if (!l.delta) {
+        const float e = ggx_albedo(roughness, mu);
+        const Color factor =
+            multiscatter_factor(e, ggx_average_albedo(roughness), Color(fresnel_dielectric_average(eta)));
+        l.weight *= factor;
+        albedo = albedo * factor * e;  // E + F_ms (1 - E): what the compensated lobe reflects
+    }
+    add(l, Color(reflectance));
+    Color below = weight * clamp01(1.f - (albedo * coat).max_component());
+    if (c.coat_tint.r != 1.f || c.coat_tint.g != 1.f || c.coat_tint.b != 1.f) {
+        const float sin2 = (1.f - mu * mu) / (eta * eta);
+        const float depth = 1.f / std::sqrt(std::max(1e-6f, 1.f - sin2));
+        for (int ch = 0; ch < 3; ++ch)
+            below[ch] *= 1.f + coat * (std::pow(std::max(c.coat_tint[ch], 0.f), depth) - 1.f);
+    }
+    return below;
 }
 
 // Blender 3.x's Principled BSDF: lobes added, not layered. Diffuse (1 - metallic)(1 - transmission) x

@@ -55,6 +55,12 @@ struct ClosureSpec {
     float specular_level = 0.5f;  // Principled "Specular IOR Level": 0.5 leaves the IOR as it is
     Color specular_tint{1.f};  // Principled: tints dielectric reflection; metals' edge (F82) tint
     float transmission = 0.f;  // Principled
+    // Principled (4+): a dielectric GGX coat over everything else, weighted by `coat`, its roughness and
+    // IOR, and `coat_tint` the colour light picks up crossing it once at normal incidence.
+    float coat = 0.f;
+    float coat_roughness = 0.03f;
+    float coat_ior = 1.5f;
+    Color coat_tint{1.f};
     bool energy_compensation = false;  // Multiscatter GGX: add back the energy single scattering loses
     bool separable_shadowing = false;  // G1(wo) G1(wi) instead of the height-correlated G2 (Blender 3.x)
     Coverage coverage = Coverage::None;
@@ -66,7 +72,7 @@ struct ClosureSpec {
 
     // How many lobes the closure can expand into (a material holds at most Bsdf::kMaxLobes).
     int max_lobes() const {
-        return type == ClosureType::Principled     ? 4
+        return type == ClosureType::Principled     ? (coat > 0.f ? 5 : 4)
                : type == ClosureType::PrincipledV1 ? 3
                : type == ClosureType::Transparent  ? 0
                                                    : 1;
@@ -160,6 +166,7 @@ public:
 private:
     void add(const Lobe& lobe, Color albedo);
     void expand_principled(const ClosureSpec& c, Color weight, Color base, float roughness, float cos_o, bool front);
+    Color add_coat(const ClosureSpec& c, Color weight, float cos_o);  // returns the weight left below it
     void expand_principled_v1(const ClosureSpec& c, Color weight, Color base, float roughness, float cos_o, bool front);
     Color eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const;
 

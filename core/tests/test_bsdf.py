@@ -38,6 +38,11 @@ CASES = {
     "principled_plastic": [{"type": "principled", "color": (0.8, 0.3, 0.2), "roughness": 0.3}],
     "principled_metal": [{"type": "principled", "color": (0.9, 0.6, 0.3), "roughness": 0.4, "metallic": 1.0}],
     "principled_glass": [{"type": "principled", "color": WHITE, "roughness": 0.4, "transmission": 1.0}],
+    # (coat roughness 0.2: at 80 degrees a sharper lobe outruns the pdf integration grid, as glossy would)
+    "principled_coat": [{"type": "principled", "color": WHITE, "roughness": 0.5, "coat": 1.0,
+                         "coat_roughness": 0.2}],
+    "principled_coat_metal": [{"type": "principled", "color": WHITE, "roughness": 0.3, "metallic": 1.0,
+                               "coat": 0.7, "coat_roughness": 0.3, "coat_ior": 1.6, "coat_tint": (0.9, 0.7, 0.5)}],
     "principled_v1": [{"type": "principled_v1", "color": (0.8, 0.3, 0.2), "roughness": 0.4, "specular_level": 0.5,
                        "specular_tint": (0.5, 0.5, 0.5)}],
     "principled_v1_glass": [{"type": "principled_v1", "color": WHITE, "roughness": 0.3, "transmission": 1.0,

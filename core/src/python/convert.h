@@ -268,6 +268,14 @@ inline ClosureSpec read_closure(nb::handle item, size_t index) {
             c.color = color();
         else if (key == "specular_tint")
             c.specular_tint = color();
+        else if (key == "coat_tint")
+            c.coat_tint = color();
+        else if (key == "coat")
+            c.coat = number();
+        else if (key == "coat_roughness")
+            c.coat_roughness = number();
+        else if (key == "coat_ior")
+            c.coat_ior = number();
         else if (key == "roughness")
             c.roughness = number();
         else if (key == "ior")

@@ -398,6 +398,7 @@ def _principled(node, notes):
         emission = _rgb(_value(node, notes, "Emission Color", default=(1.0, 1.0, 1.0, 1.0)))
         strength = float(_value(node, notes, "Emission Strength", default=0.0))
         params.update(_coat(node, notes, emission_strength=strength))
+        params.update(_oren_nayar(node, notes, "Diffuse Roughness"))  # Blender 4.3+
     else:
         transmission = float(_value(node, notes, "Transmission", default=0.0))
         tint = float(_value(node, notes, "Specular Tint", default=0.0))
@@ -417,6 +418,16 @@ def _principled(node, notes):
     closure = Closure(kind, color=color, color_texture=color_texture, roughness=roughness,
                       roughness_texture=roughness_texture, params=params, normal=normal)
     return _with_alpha(node, notes, closure, _scale(emission, strength))
+
+
+def _oren_nayar(node, notes, name) -> dict:
+    """A diffuse roughness input as the core's Oren-Nayar parameters ({} at 0: Lambertian). Blender 4.3
+    gave Cycles' Oren-Nayar its multiple-scattering term; earlier ones render single scattering only."""
+    roughness = _value(node, notes, name, default=0.0)
+    if roughness is None or _finite(roughness) <= 0.0:
+        return {}
+    import bpy
+    return {"diffuse_roughness": min(1.0, _finite(roughness)), "oren_nayar_multiscatter": bpy.app.version >= (4, 3)}
 
 
 def _coat(node, notes, emission_strength) -> dict:
@@ -458,10 +469,8 @@ def _bsdf(node, notes):
     if t == "BSDF_DIFFUSE":
         normal = _normal_input(node, notes)
         color, texture = _color_input(node, notes, "Color")
-        roughness = _value(node, notes, "Roughness", default=0.0)
-        if roughness and float(roughness) > 0.0:
-            notes.append(f"'{node.name}': Oren-Nayar roughness is not supported yet: rendered Lambertian")
-        return [Closure("diffuse", color=color, color_texture=texture, normal=normal)], black
+        return [Closure("diffuse", color=color, color_texture=texture, normal=normal,
+                        params=_oren_nayar(node, notes, "Roughness"))], black
     if t == "BSDF_GLOSSY" or t == "BSDF_ANISOTROPIC":
         normal = _normal_input(node, notes)
         color, texture = _color_input(node, notes, "Color")

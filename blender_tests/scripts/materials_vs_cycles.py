@@ -11,6 +11,8 @@ Features (materials built with Blender's own nodes, as an artist would):
   Principled roughness from an image (Non-Color checker of 0.1 / 0.7).
 - smooth: tall block a perfect mirror (Glossy, roughness 0), short block smooth glass (IOR 1.5): delta
   lobes only, which next-event estimation cannot see and MIS must not weight.
+- rough_diffuse: Oren-Nayar: the tall block a white Diffuse BSDF at roughness 1, the short block a red
+  one at 0.5, the floor a Principled with Diffuse Roughness 0.7 (4.3+; a Diffuse BSDF at 0.7 in 3.x).
 - coat (Blender 4+): Principled coats: the tall block red plastic under a full, nearly smooth coat, the
   short block gold under a rougher tinted coat (IOR 1.6), the floor white under a half-weight mirror coat.
 In Blender 4+ the microfacet nodes use Multiscatter GGX (the default there: energy compensation), in 3.x GGX
@@ -91,11 +93,19 @@ def mix(a, b, fac):
     return build
 
 
-def diffuse(color):
+def diffuse(color, roughness=0.0):
     def build(tree):
         n = tree.nodes.new("ShaderNodeBsdfDiffuse")
         n.inputs["Color"].default_value = (*color, 1.0)
-        n.inputs["Roughness"].default_value = 0.0
+        n.inputs["Roughness"].default_value = roughness
+        return n
+    return build
+
+
+def rough_principled(base, roughness, diffuse_roughness):
+    def build(tree):
+        n = principled(base, roughness)(tree)
+        n.inputs["Diffuse Roughness"].default_value = diffuse_roughness
         return n
     return build
 
@@ -142,6 +152,12 @@ if feature == "glossy_metal":
     assign("short_block", material("copper", principled((0.95, 0.64, 0.54), 0.25, metallic=1.0,
                                                         tint=(0.9, 0.7, 0.6))))
     assign("floor", material("glossy_floor", mix(diffuse((0.725, 0.71, 0.68)), glossy((0.9, 0.9, 0.9), 0.6), 0.5)))
+elif feature == "rough_diffuse":
+    assign("tall_block", material("rough_white", diffuse((0.8, 0.8, 0.8), 1.0)))
+    assign("short_block", material("rough_red", diffuse((0.7, 0.15, 0.1), 0.5)))
+    floor = (rough_principled((0.725, 0.71, 0.68), 0.5, 0.7) if bpy.app.version >= (4, 3) else
+             diffuse((0.725, 0.71, 0.68), 0.7))
+    assign("floor", material("rough_floor", floor))
 elif feature == "coat":
     assign("tall_block", material("coated_plastic", principled((0.7, 0.1, 0.08), 0.5,
                                                                coat=(1.0, 0.05, 1.5, (1.0, 1.0, 1.0)))))

@@ -22,6 +22,16 @@ float f0_of(float eta) {
     return r * r;
 }
 
+// The directional albedo of Fujii's Oren-Nayar lobe is A pi + B G(cos) (Portsmouth et al. 2025), with
+// G in closed form (its series near grazing, where tan blows up).
+float oren_nayar_g(float cos_theta) {
+    if (cos_theta < 1e-6f) return (0.5f * kPi - 2.f / 3.f) - cos_theta;
+    const float sin_theta = std::sqrt(std::max(0.f, 1.f - cos_theta * cos_theta));
+    const float theta = std::acos(std::clamp(cos_theta, -1.f, 1.f));
+    return sin_theta * (theta - 2.f / 3.f - sin_theta * cos_theta) +
+           2.f / 3.f * (sin_theta / cos_theta) * (1.f - sin_theta * sin_theta * sin_theta);
+}
+
 // The Schlick remap of the exact Fresnel: 0 at normal incidence, 1 at grazing / total internal reflection.
 float schlick_remap(float cos_h, float eta) {
     const float f0 = f0_of(eta);
@@ -52,10 +62,12 @@ void validate_closure(const ClosureSpec& c, size_t num_textures) {
     if (!finite_color(c.color)) fail("color must be finite and non-negative");
     if (!finite_color(c.specular_tint)) fail("specular_tint must be finite and non-negative");
     if (!finite_color(c.coat_tint)) fail("coat_tint must be finite and non-negative");
-    for (float x :
-         {c.roughness, c.ior, c.metallic, c.specular_level, c.transmission, c.coat, c.coat_roughness, c.coat_ior})
+    for (float x : {c.roughness, c.ior, c.metallic, c.specular_level, c.transmission, c.coat, c.coat_roughness,
+                    c.coat_ior, c.diffuse_roughness})
         if (!std::isfinite(x))
-            fail("roughness, ior, metallic, specular_level, transmission and the coat's parameters must be finite");
+            fail(
+                "roughness, ior, metallic, specular_level, transmission, diffuse_roughness and the coat's parameters "
+                "must be finite");
     if (!(c.ior > 0.f)) fail("ior must be positive");
     for (int32_t t : {c.color_texture, c.roughness_texture})
         if (t < -1 || (t >= 0 && size_t(t) >= num_textures))
@@ -103,9 +115,7 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
         l.delta = delta;
         switch (c.type) {
             case ClosureType::Diffuse:
-                l.kind = LobeKind::Diffuse;
-                l.weight = weight * base;
-                add(l, Color(1.f));
+                add_diffuse(c, weight, base, wo_.z);
                 break;
             case ClosureType::Glossy:  // F = 1: the colour is the reflectance
                 l.kind = LobeKind::Reflection;
@@ -236,9 +246,29 @@ void Bsdf::expand_principled(const ClosureSpec& c, Color weight, Color base, flo
         const Color k = darkening * reflectance;
         diffuse_weight = w * clamp01(1.f - k.max_component());
     }
+    add_diffuse(c, diffuse_weight, base, wo_.z);
+}
+
+void Bsdf::add_diffuse(const ClosureSpec& c, Color weight, Color base, float wo_z) {
     Lobe d;
-    d.kind = LobeKind::Diffuse;
-    d.weight = diffuse_weight * base;
+    d.weight = weight * base;
+    const float sigma = clamp01(c.diffuse_roughness);
+    if (sigma >= 1e-5f) {  // Cycles' threshold for "almost zero"
+        d.kind = LobeKind::OrenNayar;
+        d.alpha = 1.f / (kPi + sigma * (0.5f * kPi - 2.f / 3.f));
+        d.eta = sigma * d.alpha;
+        if (c.oren_nayar_multiscatter) {
+            // What single scattering loses, given back as Portsmouth et al. do (E: the directional
+            // albedo of the single-scattering part, E_avg its mean), for an albedo of the base colour.
+            const float a = d.alpha, b = d.eta;
+            const float e_avg = a * kPi + (2.f * kPi - 5.6f) / 3.f * b;
+            const float e_o = a * kPi + b * oren_nayar_g(std::max(wo_z, 0.f));
+            const Color albedo = clamp01(base);
+            for (int ch = 0; ch < 3; ++ch)
+                d.f0[ch] = kInvPi * albedo[ch] * albedo[ch] * (e_avg / (1.f - e_avg)) /
+                           (1.f - albedo[ch] * (1.f - e_avg)) * (1.f - e_o);
+        }
+    }
     add(d, Color(1.f));
 }
 
@@ -368,7 +398,7 @@ float Bsdf::bump_shadowing(const Lobe& l, Vec3 wi) const {
     const Mapped& m = mapped();
     if (!(l.specular_frame ? m.specular_bumped : m.bumped)) return 1.f;  // this lobe's normal is the smooth one
     const Vec3 smooth = l.specular_frame ? m.smooth_specular_local : m.smooth_local;
-    const bool diffuse = l.kind == LobeKind::Diffuse || l.kind == LobeKind::DisneyDiffuse;
+    const bool diffuse = diffuse_kind(l.kind);
     const float cos_si = dot(smooth, wi), cos_sn = smooth.z;  // the lobe's normal is local +z
     if (m.legacy) {  // 3.x: diffuse lobes, g = cos_si / (cos_ni cos_sn) smoothed
         if (!diffuse) return 1.f;
@@ -393,15 +423,25 @@ float Bsdf::bump_shadowing(const Lobe& l, Vec3 wi) const {
 
 Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const {
     pdf = 0.f;
-    // A Lambertian lobe does not look at wo (as in Cycles): a shading normal turned away from the view
-    // (a normal map's, a smooth mesh's at its silhouette) still receives light. The others need wo in
-    // their hemisphere.
-    if (wo.z <= 0.f && l.kind != LobeKind::Diffuse) return Color(0.f);
+    // A Lambertian or Oren-Nayar lobe does not need wo in its hemisphere (as in Cycles): a shading normal
+    // turned away from the view (a normal map's, a smooth mesh's at its silhouette) still receives light.
+    // The others need wo there.
+    if (wo.z <= 0.f && l.kind != LobeKind::Diffuse && l.kind != LobeKind::OrenNayar) return Color(0.f);
     switch (l.kind) {
         case LobeKind::Diffuse:
             if (transmitted || wi.z <= 0.f) return Color(0.f);
             pdf = wi.z * kInvPi;
             return l.weight * (wi.z * kInvPi);
+        case LobeKind::OrenNayar: {
+            if (transmitted || wi.z <= 0.f) return Color(0.f);
+            pdf = wi.z * kInvPi;
+            const float nv = std::max(wo.z, 0.f);
+            float t = dot(wi, wo) - wi.z * nv;
+            if (t > 0.f) t /= std::max(wi.z, nv) + 1e-30f;
+            const float a = l.alpha, b = l.eta;
+            const Color multiple = l.f0 * (1.f - (a * kPi + b * oren_nayar_g(wi.z)));
+            return l.weight * (Color(a + b * t) + multiple) * wi.z;
+        }
         case LobeKind::DisneyDiffuse: {
             if (transmitted || wi.z <= 0.f) return Color(0.f);
             pdf = wi.z * kInvPi;
@@ -475,7 +515,7 @@ void Bsdf::eval_by_kind(Vec3 wi_world, Color out[kScatterKinds]) const {
         const Lobe& l = lobes()[i];
         if (l.delta) continue;
         float p = 0.f;
-        const bool diffuse = l.kind == LobeKind::Diffuse || l.kind == LobeKind::DisneyDiffuse;
+        const bool diffuse = diffuse_kind(l.kind);
         const ScatterKind kind = diffuse       ? ScatterKind::Diffuse
                                  : transmitted ? ScatterKind::Transmission
                                                : ScatterKind::Glossy;
@@ -492,6 +532,7 @@ void Bsdf::colours_by_kind(Color out[kScatterKinds]) const {
         switch (l.kind) {
             case LobeKind::Diffuse:
             case LobeKind::DisneyDiffuse:
+            case LobeKind::OrenNayar:
                 out[int(ScatterKind::Diffuse)] += l.weight;
                 break;
             case LobeKind::Reflection:
@@ -524,7 +565,7 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
     const float pick_probability = l.sample_weight / total_sample_weight_;
     const float u_rest = std::clamp(target / l.sample_weight, 0.f, 0.99999994f);
     const Vec3 wo = wo_of(l);
-    if (wo.z <= 0.f && l.kind != LobeKind::Diffuse) return out;
+    if (wo.z <= 0.f && l.kind != LobeKind::Diffuse && l.kind != LobeKind::OrenNayar) return out;
     const Frame& frame = frame_of(l);
 
     Vec3 wi;
@@ -554,6 +595,7 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
     switch (l.kind) {
         case LobeKind::Diffuse:
         case LobeKind::DisneyDiffuse:
+        case LobeKind::OrenNayar:
             wi = sample_cosine_hemisphere(u1, u2);
             break;
         case LobeKind::Reflection:
@@ -575,7 +617,7 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
     if (!(pdf > 0.f) || f.is_black()) return out;
     out.wi = frame.to_world(wi);
     out.transmitted = dot(wi, ng_of(l)) < 0.f;
-    out.diffuse = l.kind == LobeKind::Diffuse || l.kind == LobeKind::DisneyDiffuse;
+    out.diffuse = diffuse_kind(l.kind);
     out.pdf = pdf;
     out.weight = f / pdf;
     return out;

@@ -59,6 +59,11 @@ struct ClosureSpec {
     // IOR, and `coat_tint` the colour light picks up crossing it once at normal incidence.
     float coat = 0.f;
     float coat_roughness = 0.03f;
+    // Diffuse and Principled (4+): Oren-Nayar roughness of the diffuse lobe (0: Lambertian), with the
+    // energy-preserving multiple-scattering term of Blender 4.3+ or (false) the single-scattering model
+    // earlier Blenders use.
+    float diffuse_roughness = 0.f;
+    bool oren_nayar_multiscatter = true;
     float coat_ior = 1.5f;
     Color coat_tint{1.f};
     bool energy_compensation = false;  // Multiscatter GGX: add back the energy single scattering loses
@@ -129,7 +134,7 @@ public:
     bool no_delta() const { return n_ > 0 && non_delta_ == n_; }  // every lobe has a density: guidable
     bool has_diffuse() const {
         for (int i = 0; i < n_; ++i)
-            if (lobes()[i].kind == LobeKind::Diffuse || lobes()[i].kind == LobeKind::DisneyDiffuse) return true;
+            if (diffuse_kind(lobes()[i].kind)) return true;
         return false;
     }
     // An estimate of the fraction of light it reflects or transmits per channel (the lobes' weights
@@ -141,7 +146,12 @@ public:
     Vec3 to_world(Vec3 w) const { return frame_.to_world(w); }
 
     // DisneyDiffuse: Burley's retro-reflective diffuse (Blender 3.x Principled); `alpha` holds its roughness.
-    enum class LobeKind : uint8_t { Diffuse, DisneyDiffuse, Reflection, Glass };
+    // OrenNayar: Fujii's Oren-Nayar as Cycles has it, f cos = cos_i (A + B t) plus Portsmouth et al.'s
+    // multiple-scattering term; `alpha` holds A, `eta` B and `f0` that term's part fixed by wo.
+    enum class LobeKind : uint8_t { Diffuse, DisneyDiffuse, Reflection, Glass, OrenNayar };
+    static bool diffuse_kind(LobeKind k) {
+        return k == LobeKind::Diffuse || k == LobeKind::DisneyDiffuse || k == LobeKind::OrenNayar;
+    }
     // None: F = 1. Dielectric: exact unpolarised Fresnel at eta. Schlick: Blender 4's generalised form,
     // lerp(f0, 1, remap) with remap = (F_dielectric(eta) - F0(eta)) / (1 - F0(eta)), which is the exact
     // Fresnel when f0 = F0(eta) and otherwise keeps its angular shape. F82: metals (microfacet.h).
@@ -167,6 +177,8 @@ private:
     void add(const Lobe& lobe, Color albedo);
     void expand_principled(const ClosureSpec& c, Color weight, Color base, float roughness, float cos_o, bool front);
     Color add_coat(const ClosureSpec& c, Color weight, float cos_o);  // returns the weight left below it
+    // A Lambertian lobe, or Oren-Nayar with the closure's diffuse_roughness (wo_z: wo's cosine).
+    void add_diffuse(const ClosureSpec& c, Color weight, Color base, float wo_z);
     void expand_principled_v1(const ClosureSpec& c, Color weight, Color base, float roughness, float cos_o, bool front);
     Color eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const;
 

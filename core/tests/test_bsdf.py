@@ -43,6 +43,11 @@ CASES = {
                          "coat_roughness": 0.2}],
     "principled_coat_metal": [{"type": "principled", "color": WHITE, "roughness": 0.3, "metallic": 1.0,
                                "coat": 0.7, "coat_roughness": 0.3, "coat_ior": 1.6, "coat_tint": (0.9, 0.7, 0.5)}],
+    "oren_nayar_0.5": [{"type": "diffuse", "color": WHITE, "diffuse_roughness": 0.5}],
+    "oren_nayar_single_1.0": [{"type": "diffuse", "color": (0.8, 0.6, 0.4), "diffuse_roughness": 1.0,
+                               "oren_nayar_multiscatter": False}],
+    "principled_rough_diffuse": [{"type": "principled", "color": (0.8, 0.3, 0.2), "roughness": 0.3,
+                                  "diffuse_roughness": 0.8}],
     "principled_v1": [{"type": "principled_v1", "color": (0.8, 0.3, 0.2), "roughness": 0.4, "specular_level": 0.5,
                        "specular_tint": (0.5, 0.5, 0.5)}],
     "principled_v1_glass": [{"type": "principled_v1", "color": WHITE, "roughness": 0.3, "transmission": 1.0,
@@ -143,6 +148,22 @@ def test_white_furnace(name, angle):
         mean, err = weight.mean(), weight.std() / math.sqrt(N)
         assert mean <= bound + 3 * err, f"albedo {mean:.4f} ± {err:.4f} > {bound} ({'front' if front else 'back'})"
         assert np.all(np.isfinite(d["weight"]))
+
+
+@pytest.mark.parametrize("angle", [0.0, 45.0, 75.0])
+def test_oren_nayar_multiple_scattering_keeps_a_white_lobes_energy(angle):
+    # Portsmouth et al.'s term gives back what single scattering loses (to within its fit: a white lobe
+    # reflects 1 within 1%), where the single-scattering model alone at roughness 1 loses over 5%. The
+    # tolerance adds 4 standard errors of the mean weight.
+    def albedo(multiscatter):
+        d = samples([{"type": "diffuse", "color": WHITE, "diffuse_roughness": 1.0,
+                      "oren_nayar_multiscatter": multiscatter}], wo_of(angle), True, seed=11)
+        w = d["weight"][:, 0].astype(np.float64)
+        return w.mean(), w.std() / math.sqrt(N)
+    mean, err = albedo(True)
+    assert abs(mean - 1.0) <= 0.01 + 4 * err, mean
+    single, err = albedo(False)
+    assert single < 0.95 - 4 * err, single
 
 
 def test_white_diffuse_and_smooth_glass_are_exact():

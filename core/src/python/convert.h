@@ -268,6 +268,10 @@ inline ClosureSpec read_closure(nb::handle item, size_t index) {
             c.color = color();
         else if (key == "specular_tint")
             c.specular_tint = color();
+        else if (key == "diffuse_roughness")
+            c.diffuse_roughness = number();
+        else if (key == "oren_nayar_multiscatter")
+            c.oren_nayar_multiscatter = nb::cast<bool>(value);
         else if (key == "coat_tint")
             c.coat_tint = color();
         else if (key == "coat")

@@ -40,11 +40,12 @@ def add_shading(scene, exported):
     for m in exported.materials:
         try:
             if m.kind == "emission":
-                scene.add_material("emission", emission=tuple(m.emission), name=m.name)
+                scene.add_material("emission", emission=tuple(m.emission), name=m.name,
+                                   **m.texture_arguments(texture_ids))
             else:
                 scene.add_material("surface", emission=tuple(m.emission), name=m.name,
                                    closures=[c.core_dict(texture_ids) for c in m.closures],
-                                   **m.normal_arguments(texture_ids))
+                                   **m.texture_arguments(texture_ids))
         except (ValueError, TypeError) as error:
             raise ValueError(f"Material '{m.name}': {error}") from error
     for lamp in exported.lamps:

@@ -164,6 +164,10 @@ class MaterialTable:
                     desc.bump_index = self.texture_of(desc.normal.bump.texture, desc.notes)
             if desc.alpha_texture is not None:  # no pixels: alpha 1, the closures' full weights
                 desc.alpha_index = self.texture_of(desc.alpha_texture, desc.notes)
+            if desc.emission_texture is not None:
+                desc.emission_index = self.texture_of(desc.emission_texture, desc.notes)
+                if desc.emission_index is None:  # no pixels: Cycles' magenta
+                    desc.emission = tuple(e * m for e, m in zip(desc.emission, MISSING_TEXTURE_COLOR))
             self.exported.materials.append(desc)
             if desc.notes:
                 self.exported.warnings.append(f"Material '{desc.name}': " + "; ".join(dict.fromkeys(desc.notes)))

@@ -135,11 +135,14 @@ class MaterialDescription:
     # The image whose alpha (or luminance) the closures' coverage reads (alpha_index: the exported texture).
     alpha_texture: TextureRef | None = None
     alpha_index: int | None = None
+    # An image whose colour multiplies `emission` (an Image Texture on an Emission colour).
+    emission_texture: TextureRef | None = None
+    emission_index: int | None = None
 
     @property
     def textured(self) -> bool:
         """Whether any closure reads a texture (the mesh then needs its UVs)."""
-        indices = [self.normal_map_index, self.bump_index, self.alpha_index]
+        indices = [self.normal_map_index, self.bump_index, self.alpha_index, self.emission_index]
         indices += [i for c in self.closures for i in (c.color_texture_index, c.roughness_texture_index)]
         return any(i is not None for i in indices)
 
@@ -148,8 +151,9 @@ class MaterialDescription:
         """Whether the material has a tangent-space normal map (the mesh then needs its UV tangents)."""
         return self.normal_map_index is not None and self.normal.normal_map.space == "tangent"
 
-    def normal_arguments(self, core_texture_ids) -> dict:
-        """add_material's normal-map and bump arguments; core_texture_ids maps exported texture indices."""
+    def texture_arguments(self, core_texture_ids) -> dict:
+        """add_material's material-wide texture arguments (normal map, bump, alpha, emission);
+        core_texture_ids maps exported texture indices to the core's."""
         args = {}
         if self.normal_map_index is not None:
             m = self.normal.normal_map
@@ -162,6 +166,8 @@ class MaterialDescription:
             args["normal_bend_every_lobe"] = self.normal.bend_every_lobe
         if self.alpha_index is not None:
             args["alpha_texture"] = core_texture_ids[self.alpha_index]
+        if self.emission_index is not None:
+            args["emission_texture"] = core_texture_ids[self.emission_index]
         return args
 
     @property
@@ -395,7 +401,8 @@ def _principled(node, notes):
         kind = "principled"
         for what, names in (("sheen", ("Sheen Weight",)), ("subsurface", ("Subsurface Weight",))):
             _nonzero(node, notes, what, *names)
-        emission = _rgb(_value(node, notes, "Emission Color", default=(1.0, 1.0, 1.0, 1.0)))
+        emission_name = "Emission Color"
+        emission = _rgb(_value(node, notes, emission_name, default=(1.0, 1.0, 1.0, 1.0), textured_ok=True))
         strength = float(_value(node, notes, "Emission Strength", default=0.0))
         params.update(_coat(node, notes, emission_strength=strength))
         params.update(_oren_nayar(node, notes, "Diffuse Roughness"))  # Blender 4.3+
@@ -410,14 +417,28 @@ def _principled(node, notes):
         transmission_roughness = float(_value(node, notes, "Transmission Roughness", default=0.0))
         if transmission > 0.0 and transmission_roughness > 0.0:
             notes.append(f"'{node.name}': Transmission Roughness is not supported: the Roughness is used")
-        emission = _rgb(_value(node, notes, "Emission", default=(0.0, 0.0, 0.0, 1.0)))
+        emission_name = "Emission"
+        emission = _rgb(_value(node, notes, emission_name, default=(0.0, 0.0, 0.0, 1.0), textured_ok=True))
         strength = float(_value(node, notes, "Emission Strength", default=1.0))
     anisotropic = _value(node, notes, "Anisotropic", default=0.0)
     if anisotropic and float(anisotropic) != 0.0:
         notes.append(f"'{node.name}': anisotropy is not supported yet: rendered isotropic")
     closure = Closure(kind, color=color, color_texture=color_texture, roughness=roughness,
                       roughness_texture=roughness_texture, params=params, normal=normal)
-    return _with_alpha(node, notes, closure, _scale(emission, strength))
+    glow = _textured_emission(node, notes, emission_name, strength)
+    if glow is not None:
+        closures, _ = _with_alpha(node, notes, [closure, glow], (0.0, 0.0, 0.0))
+        return closures, (0.0, 0.0, 0.0)
+    return _with_alpha(node, notes, [closure], _scale(emission, strength))
+
+
+def _textured_emission(node, notes, name, strength):
+    """An Image Texture on an emission colour input as an "emission" closure (its colour the strength),
+    which describe_material takes out of the closures as the material's textured emission; None without."""
+    texture = _texture(node, notes, name)
+    if texture is None or strength == 0.0:
+        return None
+    return Closure("emission", color=(strength,) * 3, color_texture=texture)
 
 
 def _oren_nayar(node, notes, name) -> dict:
@@ -445,21 +466,22 @@ def _coat(node, notes, emission_strength) -> dict:
             "coat_tint": _rgb(_value(node, notes, "Coat Tint", default=(1.0, 1.0, 1.0, 1.0)))}
 
 
-def _with_alpha(node, notes, closure, emission):
+def _with_alpha(node, notes, closures, emission):
     """A Principled BSDF's Alpha, as Cycles has it: the BSDF (and its emission) mixed with a white
     Transparent BSDF by alpha, constant or an image's (its Alpha output, or its Color's luminance)."""
     texture = _texture(node, notes, "Alpha", alpha_ok=True)
     if texture is not None:
-        if max(emission) > 0.0:
+        if max(emission) > 0.0 or any(c.type == "emission" for c in closures):
             notes.append(f"'{node.name}': its emission is rendered as if its Alpha were 1")
         hole = Closure("transparent", color=(1.0, 1.0, 1.0), coverage="inverse_alpha", alpha_texture=texture)
-        return [replace(closure, coverage="alpha", alpha_texture=texture), hole], emission
+        return [c if c.type == "emission" else replace(c, coverage="alpha", alpha_texture=texture)
+                for c in closures] + [hole], emission
     alpha = _value(node, notes, "Alpha", default=1.0)
     alpha = 1.0 if alpha is None else min(1.0, max(0.0, _finite(alpha)))
     if alpha >= 1.0:
-        return [closure], emission
-    return ([replace(closure, weight=_scale(closure.weight, alpha)),
-             Closure("transparent", color=(1.0, 1.0, 1.0), weight=(1.0 - alpha,) * 3)], _scale(emission, alpha))
+        return closures, emission
+    return ([replace(c, weight=_scale(c.weight, alpha)) for c in closures] +
+            [Closure("transparent", color=(1.0, 1.0, 1.0), weight=(1.0 - alpha,) * 3)], _scale(emission, alpha))
 
 
 def _bsdf(node, notes):
@@ -499,8 +521,11 @@ def _bsdf(node, notes):
     if t == "BSDF_TRANSPARENT":
         return [Closure("transparent", color=_rgb(_value(node, notes, "Color", default=(1.0, 1.0, 1.0, 1.0))))], black
     if t == "EMISSION":
-        color = _rgb(_value(node, notes, "Color"))
-        return [], _scale(color, float(_value(node, notes, "Strength", default=1.0)))
+        strength = float(_value(node, notes, "Strength", default=1.0))
+        glow = _textured_emission(node, notes, "Color", strength)
+        if glow is not None:
+            return [glow], black
+        return [], _scale(_rgb(_value(node, notes, "Color")), strength)
     return None
 
 
@@ -600,6 +625,7 @@ def describe_material(material) -> MaterialDescription:
         desc.closures = []
         return desc
     closures, emission = _closures(_linked_node(output.inputs["Surface"]), desc.notes)
+    closures, emission = _split_textured_emission(desc, closures, emission)
     for c in closures:
         if c.type in ("diffuse", "glossy", "glass", "transparent") and any(x > 1.0 for x in c.color):
             desc.notes.append(f"a {c.type} colour above 1 reflects more light than it receives: clamped to 1")
@@ -610,6 +636,21 @@ def describe_material(material) -> MaterialDescription:
     desc.normal = _shared_normal(desc.closures, desc.notes)
     desc.alpha_texture = _shared_alpha(desc.closures, desc.notes)
     return desc
+
+
+def _split_textured_emission(desc, closures, emission):
+    """(closures, emission) with the "emission" closures taken out: the heaviest becomes the material's
+    textured emission (its weight x strength the emission colour); others and untextured emission beside
+    it are noted and left out (the core's emission is one colour times one image)."""
+    glows = [c for c in closures if c.type == "emission"]
+    if not glows:
+        return closures, emission
+    glow = max(glows, key=lambda c: max(c.weight) * max(c.color))
+    if len(glows) > 1 or max(emission) > 0.0:
+        name = glow.color_texture.image.name
+        desc.notes.append(f"emission mixed from several sources: only the one with image '{name}' is rendered")
+    desc.emission_texture = glow.color_texture
+    return [c for c in closures if c.type != "emission"], _clean(tuple(w * c for w, c in zip(glow.weight, glow.color)))
 
 
 def _shared_alpha(closures, notes) -> TextureRef | None:

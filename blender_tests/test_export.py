@@ -81,6 +81,10 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert [(c["type"], c["coverage"]) for c in fence["closures"]] == [
         ("transparent", "inverse_alpha"), ("diffuse", "alpha")]
     assert close(fence["closures"][0]["color"], [0.5, 0.6, 0.7]) and fence["alpha"]["shape"] == [2, 4, 3]
+    # An image on an Emission colour: the material emits its strength times the image.
+    glowing = m["glowing"]
+    assert glowing["kind"] == "emission" and close(glowing["emission"], [4.0] * 3) and glowing["closures"] == []
+    assert glowing["emission_texture"]["name"] == "glow_image"
     crowded = m["crowded"]["closures"]
     assert [c["type"] for c in crowded] == ["principled"] * 2 or [c["type"] for c in crowded] == ["principled_v1"] * 2
     assert sorted(round(c["weight"][0], 6) for c in crowded) == [0.1, 0.8]  # one of the two 0.1s is left out
@@ -89,7 +93,7 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert "'glossy'" not in warnings and "'glass'" not in warnings and "'principled_metal'" not in warnings
     assert "MyNormalMap" not in warnings and "'crowded'" in warnings and "left out" in warnings
     assert "'bumped'" not in warnings and "NoisyBump" in warnings and "no bump" in warnings
-    assert not any(f"'{name}'" in warnings for name in ("cutout", "ghost", "fence"))
+    assert not any(f"'{name}'" in warnings for name in ("cutout", "ghost", "fence", "glowing"))
     assert "'textured'" in warnings and "Checker" in warnings
     assert sum("'unsupported'" in w for w in r["warnings"]) == 1  # one warning per material
     # Image textures: Principled base colour, Diffuse colour (through a Mapping node, noted), mixed.

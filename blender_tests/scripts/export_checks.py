@@ -143,6 +143,12 @@ def materials(tmp):
         tree.links.new(diffuse(tree).outputs[0], m.inputs[2])
         return m
 
+    def glowing(tree):  # an Emission node whose Color is an image, at strength 4
+        n = tree.nodes.new("ShaderNodeEmission")
+        n.inputs["Strength"].default_value = 4.0
+        tree.links.new(image_node(tree, image("glow_image")).outputs["Color"], n.inputs["Color"])
+        return n
+
     def crowded(tree):  # Principled BSDFs weighted 0.8, 0.1, 0.1 need 12 lobes: one 0.1 is left out
         a, b = tree.nodes.new("ShaderNodeMixShader"), tree.nodes.new("ShaderNodeMixShader")
         a.inputs["Fac"].default_value, b.inputs["Fac"].default_value = 0.2, 0.5
@@ -201,7 +207,7 @@ def materials(tmp):
     for name, build in (("diffuse", diffuse), ("emission", emission), ("mix", mix), ("add", add),
                         ("glossy", glossy), ("unsupported", unsupported), ("glass", glass),
                         ("rough_image", rough_image), ("bumped", bumped), ("noise_bump", noise_bump),
-                        ("cutout", cutout), ("ghost", ghost), ("fence", fence),
+                        ("cutout", cutout), ("ghost", ghost), ("fence", fence), ("glowing", glowing),
                         ("crowded", crowded),
                         ("textured", textured), ("principled_image", principled_image),
                         ("mapped_image", mapped_image), ("missing_image", missing_image),
@@ -234,7 +240,7 @@ def materials(tmp):
                           "normal_map": None if m.normal_map_index is None else
                           {"space": m.normal.normal_map.space, "texture": texture(m.normal_map_index),
                            "strength": m.normal.normal_map.strength},
-                          "alpha": texture(m.alpha_index),
+                          "alpha": texture(m.alpha_index), "emission_texture": texture(m.emission_index),
                           "bump": None if m.bump_index is None else
                           {"texture": texture(m.bump_index), "strength": m.normal.bump.strength,
                            "distance": m.normal.bump.distance}}

@@ -13,6 +13,9 @@ Features (materials built with Blender's own nodes, as an artist would):
   lobes only, which next-event estimation cannot see and MIS must not weight.
 - rough_diffuse: Oren-Nayar: the tall block a white Diffuse BSDF at roughness 1, the short block a red
   one at 0.5, the floor a Principled with Diffuse Roughness 0.7 (4.3+; a Diffuse BSDF at 0.7 in 3.x).
+- emission_texture: the ceiling light's Emission colour an image (2 x 2 float texels, warm to cool,
+  Closest) at strength 12, and the tall block a Principled whose Emission Color is that image (strength
+  1.5).
 - coat (Blender 4+): Principled coats: the tall block red plastic under a full, nearly smooth coat, the
   short block gold under a rougher tinted coat (IOR 1.6), the floor white under a half-weight mirror coat.
 In Blender 4+ the microfacet nodes use Multiscatter GGX (the default there: energy compensation), in 3.x GGX
@@ -158,6 +161,44 @@ elif feature == "rough_diffuse":
     floor = (rough_principled((0.725, 0.71, 0.68), 0.5, 0.7) if bpy.app.version >= (4, 3) else
              diffuse((0.725, 0.71, 0.68), 0.7))
     assign("floor", material("rough_floor", floor))
+elif feature == "emission_texture":
+    texels = np.array([[[1.4, 1.0, 0.4, 1.0], [0.5, 0.7, 1.6, 1.0]], [[1.0, 1.2, 0.6, 1.0], [1.6, 0.5, 0.3, 1.0]]])
+    lamp_image = bpy.data.images.new("lamp_texels", 2, 2, alpha=True, float_buffer=True)
+    lamp_image.pixels.foreach_set(texels.astype(np.float32).ravel())
+    path = os.path.join(tmp, "lamp_texels.exr")
+    lamp_image.filepath_raw, lamp_image.file_format = path, "OPEN_EXR"
+    lamp_image.save()
+    lamp_image = bpy.data.images.load(path)
+
+    def glowing(tree):
+        n = tree.nodes.new("ShaderNodeEmission")
+        n.inputs["Strength"].default_value = 12.0
+        tex = tree.nodes.new("ShaderNodeTexImage")
+        tex.image, tex.interpolation = lamp_image, "Closest"
+        tree.links.new(tex.outputs["Color"], n.inputs["Color"])
+        return n
+
+    def glowing_block(tree):
+        n = principled((0.5, 0.5, 0.5), 0.5)(tree)
+        tex = tree.nodes.new("ShaderNodeTexImage")
+        # Closest: Blender 5.0's Cycles filters this 2 x 2 float image with Linear differently from 3.4's
+        # and ours (a 6% brighter block here; 8-bit Linear images agree, test_textures_vs_cycles).
+        tex.image, tex.interpolation = lamp_image, "Closest"
+        tree.links.new(tex.outputs["Color"], n.inputs["Emission Color" if MULTI else "Emission"])
+        n.inputs["Emission Strength"].default_value = 1.5
+        return n
+
+    for name in ("light", "tall_block"):
+        obj = bpy.data.objects[name]
+        if obj.data.users > 1:
+            obj.data = obj.data.copy()
+        layer = obj.data.uv_layers.new(name="UVMap")
+        for loop in obj.data.loops:
+            co = obj.data.vertices[loop.vertex_index].co
+            layer.data[loop.index].uv = (co.x + 0.5, co.y + 0.5) if name == "tall_block" else (
+                (co.x + 0.24) / 0.48, (co.y + 0.19) / 0.38)
+    assign("light", material("textured_light", glowing))
+    assign("tall_block", material("glowing_block", glowing_block))
 elif feature == "coat":
     assign("tall_block", material("coated_plastic", principled((0.7, 0.1, 0.08), 0.5,
                                                                coat=(1.0, 0.05, 1.5, (1.0, 1.0, 1.0)))))

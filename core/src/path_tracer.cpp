@@ -104,7 +104,14 @@ Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, const Scatte
     const Color f = bsdf.eval(wi, pdf_bsdf);
     if (f.is_black()) return Color(0.f);
     const float pdf_light = scene_.light_pdf(e.radiance, dist2, cos_light);
-    const Color unweighted = f * e.radiance * (1.f / pdf_light);
+    Color le = e.radiance;
+    if (e.textured) {  // the texture here; e.radiance only weighed the pick
+        const Mesh& mesh = scene_.mesh_of(e.instance);
+        float u, v;
+        CompiledScene::uv_at(mesh, e.triangle, b1, b2, u, v);
+        le = scene_.emitted(scene_.material(mesh.material_ids[e.triangle]), u, v);
+    }
+    const Color unweighted = f * le * (1.f / pdf_light);
     if (unweighted.is_black()) return Color(0.f);
 
     // Offset both ends off their surfaces; the segment [origin, target] then excludes both triangles.
@@ -346,7 +353,8 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     // sample that scatters on a more transparent one writes none, as in Cycles.
     const bool mostly_opaque = through.mean() <= 0.5f;
     const bool primary = v.depth == 0 && adj.primary && !v.primary_done && mostly_opaque;
-    if (primary) *adj.primary = PrimaryHit{true, s.p, s.ns, m.emission, hit.instance, scene_.material_index(hit)};
+    const Color emitted = m.emits() ? scene_.emitted(m, s.u, s.v) : Color(0.f);
+    if (primary) *adj.primary = PrimaryHit{true, s.p, s.ns, emitted, hit.instance, scene_.material_index(hit)};
     Color out = lamps;
 
     // ---- Emission ----
@@ -354,9 +362,10 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         float w = 1.f;
         if (v.depth > 0 && !v.specular) {
             const Vec3 seg = s.p - v.prev_p;
-            w = power_heuristic(v.bsdf_pdf, scene_.light_pdf(m.emission, dot(seg, seg), -dot(s.ng, v.dir)));
+            const Color picked = m.emission_texture < 0 ? m.emission : scene_.emitter_radiance(hit);
+            w = power_heuristic(v.bsdf_pdf, scene_.light_pdf(picked, dot(seg, seg), -dot(s.ng, v.dir)));
         }
-        out += m.emission * w;
+        out += emitted * w;
     }
     if (adj.light && v.depth <= 1) (v.depth == 0 ? adj.light->emission : adj.light->second_emitted) = out;
     tally(out);

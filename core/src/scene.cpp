@@ -87,8 +87,10 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
                                             " but the scene has " + std::to_string(materials_.size()) + " materials");
     }
     for (const Material& m : materials_) {
-        for (const auto& [what, texture] :
-             {std::pair{"normal map", m.normal_map.texture}, {"bump", m.bump.texture}, {"alpha", m.alpha_texture}})
+        for (const auto& [what, texture] : {std::pair{"normal map", m.normal_map.texture},
+                                            {"bump", m.bump.texture},
+                                            {"alpha", m.alpha_texture},
+                                            {"emission", m.emission_texture}})
             if (texture >= int32_t(textures_.size()))
                 throw std::invalid_argument("material '" + m.name + "': " + what + " texture " +
                                             std::to_string(texture) + " but the scene has " +
@@ -179,7 +181,8 @@ CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std:
             e.e2 = inst.to_world.point(m.positions[m.indices[3 * t + 2]]) - e.p0;
             const Vec3 n = cross(e.e1, e.e2);
             e.area = 0.5f * length(n);
-            e.radiance = mat.emission;
+            e.radiance = emitter_radiance(m, t, mat);
+            e.textured = mat.emission_texture >= 0;
             if (!(e.area > 0.f) || !std::isfinite(e.area)) {
                 ++counts_.zero_area_emitters;
                 continue;
@@ -289,6 +292,31 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
 float CompiledScene::textured_alpha(const Material& m, float u, float v) const {
     const float a = luminance(textures_[size_t(m.alpha_texture)].lookup(u, v));
     return std::isfinite(a) ? std::clamp(a, 0.f, 1.f) : 1.f;
+}
+
+void CompiledScene::uv_at(const Mesh& mesh, uint32_t t, float b1, float b2, float& u, float& v) {
+    u = v = 0.f;
+    if (mesh.corner_uvs.empty()) return;
+    const float* uv = &mesh.corner_uvs[6 * size_t(t)];
+    const float b0 = 1.f - b1 - b2;
+    u = uv[0] * b0 + uv[2] * b1 + uv[4] * b2;
+    v = uv[1] * b0 + uv[3] * b1 + uv[5] * b2;
+}
+
+Color CompiledScene::emitter_radiance(const Mesh& mesh, uint32_t t, const Material& m) const {
+    if (m.emission_texture < 0) return m.emission;
+    // The centroid and six points around it, halfway to the corners and to the edges' midpoints.
+    static constexpr float kPoints[7][2] = {{1.f / 3, 1.f / 3}, {1.f / 6, 1.f / 6},  {2.f / 3, 1.f / 6},
+                                            {1.f / 6, 2.f / 3}, {5.f / 12, 1.f / 6}, {5.f / 12, 5.f / 12},
+                                            {1.f / 6, 5.f / 12}};
+    Color sum(0.f);
+    for (const auto& p : kPoints) {
+        float u, v;
+        uv_at(mesh, t, p[0], p[1], u, v);
+        sum += textures_[size_t(m.emission_texture)].lookup(u, v);
+    }
+    const Color mean = sum * (1.f / 7.f);
+    return m.emission * Color(std::max(mean.r, 1e-3f), std::max(mean.g, 1e-3f), std::max(mean.b, 1e-3f));
 }
 
 Color CompiledScene::transparency(const RayHit& hit) const {

@@ -66,6 +66,7 @@ struct Material {
     // did, normal_map.h), 4+ for glossy and glass ones alone (the add-on sets this for a 3.x Blender).
     bool bend_every_lobe = false;
     Color emission{0.f};  // emitted radiance (W sr^-1 m^-2 in scene units), both sides of the surface
+    int32_t emission_texture = -1;  // multiplies `emission` by its colour at the hit (needs UVs; -1: none)
     bool emits() const { return !emission.is_black(); }
     bool reflects() const {
         for (const ClosureSpec& c : closures)
@@ -138,7 +139,8 @@ struct Emitter {
     Vec3 normal;  // unit; emission is two-sided, so its sign does not matter
     float area = 0.f;
     float ray_epsilon = 0.f;  // see ray_offset.h
-    Color radiance;
+    Color radiance;  // its emission; textured: what light sampling picks it by (emitter_radiance)
+    bool textured = false;  // the material has an emission texture: the radiance varies over it
 };
 
 // Everything the integrator needs to know about a ray's hit point.
@@ -271,6 +273,22 @@ public:
     }
     // What of the light along a ray gets through the surface it hit (0: opaque), as a shadow ray sees it.
     Color transparency(const RayHit& hit) const;
+    // The radiance a surface point emits: its material's emission, times its emission texture there.
+    Color emitted(const Material& m, float u, float v) const {
+        return m.emission_texture < 0 ? m.emission : m.emission * textures_[size_t(m.emission_texture)].lookup(u, v);
+    }
+    // What light sampling picks triangle t of an instance of `mesh` by (its power over pi and area), and
+    // what it weighs BSDF rays that hit it with: the emission, for a textured one times the texture's mean
+    // at fixed points of the triangle, at least 1e-3 of it so that no triangle that may emit is never picked.
+    Color emitter_radiance(const Mesh& mesh, uint32_t t, const Material& m) const;
+    Color emitter_radiance(const RayHit& hit) const {
+        const Mesh& mesh = mesh_of(hit.instance);
+        return emitter_radiance(mesh, hit.triangle, materials_[mesh.material_ids[hit.triangle]]);
+    }
+    const Mesh& mesh_of(uint32_t instance) const { return geometry_->meshes[geometry_->instances[instance].mesh]; }
+    const Material& material(uint32_t id) const { return materials_[id]; }
+    // The texture coordinates of barycentrics (b1, b2) of triangle t (0 without a UV map).
+    static void uv_at(const Mesh& mesh, uint32_t t, float b1, float b2, float& u, float& v);
 
     uint8_t instance_flags(uint32_t instance) const { return geometry_->instances[instance].flags; }
     // The index (add_material's) of the material of the triangle a ray hit.

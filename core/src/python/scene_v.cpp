@@ -77,7 +77,7 @@ void bind_scene(nb::module_& m) {
                std::tuple<float, float, float> emission, const std::string& name, int32_t albedo_texture,
                nb::handle closures, int32_t normal_map, const std::string& normal_space, float normal_strength,
                bool normal_bend_every_lobe, int32_t bump, float bump_strength, float bump_distance,
-               int32_t alpha_texture) {
+               int32_t alpha_texture, int32_t emission_texture) {
                 Material mat;
                 mat.name = name;
                 if (normal_map < -1) throw nb::value_error("normal_map must be a texture index or -1");
@@ -92,6 +92,8 @@ void bind_scene(nb::module_& m) {
                 mat.bump = {bump, bump_strength, bump_distance};
                 if (alpha_texture < -1) throw nb::value_error("alpha_texture must be a texture index or -1");
                 mat.alpha_texture = alpha_texture;
+                if (emission_texture < -1) throw nb::value_error("emission_texture must be a texture index or -1");
+                mat.emission_texture = emission_texture;
                 mat.kind = parse_enum(kind, "kind", kMaterialKinds);
                 mat.emission = read_color(emission, "emission", false);
                 if (albedo_texture < -1) throw nb::value_error("albedo_texture must be a texture index or -1");
@@ -117,6 +119,7 @@ void bind_scene(nb::module_& m) {
             nb::arg("closures") = nb::none(), nb::arg("normal_map") = -1, nb::arg("normal_space") = "tangent",
             nb::arg("normal_strength") = 1.f, nb::arg("normal_bend_every_lobe") = false, nb::arg("bump") = -1,
             nb::arg("bump_strength") = 1.f, nb::arg("bump_distance") = 1.f, nb::arg("alpha_texture") = -1,
+            nb::arg("emission_texture") = -1,
             "Append a material; returns its index for material_ids. normal_map: a texture (add_texture, linear) "
             "read as a normal map in normal_space ('tangent': on meshes with tangents; 'object', 'world', and "
             "Blender's 'blender_object', 'blender_world' with y and z flipped) on meshes with UVs, blended by "
@@ -125,7 +128,8 @@ void bind_scene(nb::module_& m) {
             "Where a map or bump tilts the normal away from the view, glossy and glass lobes (with "
             "normal_bend_every_lobe, as Cycles 3.x, all lobes) take it bent back towards the surface's. "
             "alpha_texture: a texture whose luminance a(u, v) scales the closures with 'coverage': 'alpha' "
-            "(by a) or 'inverse_alpha' (by 1 - a), for cut-outs. "
+            "(by a) or 'inverse_alpha' (by 1 - a), for cut-outs. emission_texture: a texture whose colour "
+            "multiplies `emission` (on meshes with UVs). "
             "kind='diffuse': "
             "Lambertian with `albedo` "
             "(times the texture albedo_texture from add_texture, if given). kind='surface' with `closures`: a "

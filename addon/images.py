@@ -91,15 +91,25 @@ def _tile_file_texels(image, path, notes, read):
         bpy.data.images.remove(tile)
 
 
-def image_texels(image, notes, name=None):
-    """(H, W, 3) texels of a Blender image, rows bottom to top, and whether uint8 texels are sRGB; (None,
-    None) with a note when the image has no pixels (missing file). name: the image the notes name."""
-    name = name or image.name
+def _pixels_shape(image, notes, name=None):
+    """(width, height, channels) of an image with pixels; None with a note when it has none (a missing
+    file). name: the image the note names."""
     width, height = (int(v) for v in image.size)
     channels = int(image.channels)
     if width == 0 or height == 0 or channels == 0:
-        notes.append(f"image '{name}' has no pixels (missing file?): rendered magenta, as Cycles does")
+        notes.append(f"image '{name or image.name}' has no pixels (missing file?): rendered magenta, as Cycles does")
+        return None
+    return width, height, channels
+
+
+def image_texels(image, notes, name=None):
+    """(H, W, 3) texels of a Blender image, rows bottom to top, and whether uint8 texels are sRGB; (None,
+    None) with a note when the image has no pixels (missing file). name: the image the notes name."""
+    shape = _pixels_shape(image, notes, name)
+    if shape is None:
         return None, None
+    width, height, channels = shape
+    name = name or image.name
     # One float copy of the image is unavoidable (Blender hands pixels out as floats); everything after it
     # goes in bands of rows, so an 8K texture needs that copy plus a few megabytes, not four copies.
     buf = np.empty(width * height * channels, dtype=np.float32)
@@ -129,12 +139,10 @@ def image_alpha(image, notes, name=None):
     """(H, W, 1) alpha of a Blender image, rows bottom to top (uint8 for 8-bit images, float32 else; never
     sRGB), and False; 1 where the image has no alpha channel or its Alpha mode is None, as Cycles reads
     it. (None, None) with a note when the image has no pixels."""
-    name = name or image.name
-    width, height = (int(v) for v in image.size)
-    channels = int(image.channels)
-    if width == 0 or height == 0 or channels == 0:
-        notes.append(f"image '{name}' has no pixels (missing file?): rendered magenta, as Cycles does")
+    shape = _pixels_shape(image, notes, name)
+    if shape is None:
         return None, None
+    width, height, channels = shape
     to_bytes = not image.is_float
     if channels < 4 or getattr(image, "alpha_mode", "STRAIGHT") == "NONE":
         return np.full((height, width, 1), 255 if to_bytes else 1.0, np.uint8 if to_bytes else np.float32), False

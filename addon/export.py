@@ -228,6 +228,9 @@ def mesh_arrays(mesh, name: str, with_uvs: bool = True, with_tangents: bool = Fa
     uvs = tangents = None
     # Cycles' default texture coordinates: the UV map marked for rendering.
     uv_layer = next((layer for layer in mesh.uv_layers if layer.active_render), None) if len(mesh.uv_layers) else None
+    if with_uvs and uv_layer is None and m and notes is not None:
+        notes.append(f"mesh '{mesh.name}' has no UV map: its image textures read their first texel (as in Cycles), "
+                     "its normal maps and bumps are left out")
     if with_uvs and uv_layer is not None and m:
         corner_uv = _foreach(uv_layer.data, "uv", len(mesh.loops), np.float32, 2).reshape(-1, 2)
         loops = _foreach(tris, "loops", m, np.int32, 3)

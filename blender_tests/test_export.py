@@ -94,6 +94,7 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert "MyNormalMap" not in warnings and "'crowded'" in warnings and "left out" in warnings
     assert "'bumped'" not in warnings and "NoisyBump" in warnings and "no bump" in warnings
     assert not any(f"'{name}'" in warnings for name in ("cutout", "ghost", "fence", "glowing"))
+    assert "Object 'bare': mesh 'm_bare' has no UV map" in warnings and "'o_principled_image'" not in warnings
     assert "'textured'" in warnings and "Checker" in warnings
     assert sum("'unsupported'" in w for w in r["warnings"]) == 1  # one warning per material
     # Image textures: Principled base colour, Diffuse colour (through a Mapping node, noted), mixed.

@@ -222,6 +222,10 @@ def materials(tmp):
     for obj in scene.objects:  # textures need UVs to be looked up
         if obj.type == "MESH" and obj.name.startswith("o_") and not obj.data.uv_layers:
             obj.data.uv_layers.new(name="UVMap")
+    bare = bpy.data.meshes.new("m_bare")  # a textured material on a mesh without a UV map: warned
+    bare.from_pydata([(0, 2, 5), (0.5, 2, 5), (0, 2.5, 5)], [], [(0, 1, 2)])
+    bare.materials.append(mats["principled_image"])
+    scene.collection.objects.link(bpy.data.objects.new("bare", bare))
     exported = _export(scene)
     def texture(index):
         if index is None:

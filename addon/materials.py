@@ -547,9 +547,7 @@ def _closures(node, notes, depth=0):
         textured = _textured_mix(node, notes, a, b)
         if textured is not None:
             return textured
-        fac = min(1.0, max(0.0, float(_value(node, notes, "Fac", default=0.5))))
-        return (_weighted(a[0], 1.0 - fac) + _weighted(b[0], fac),
-                _add(_scale(a[1], 1.0 - fac), _scale(b[1], fac)))
+        return _mixed(a, b, min(1.0, max(0.0, float(_value(node, notes, "Fac", default=0.5)))))
     result = _bsdf(node, notes)
     if result is not None:
         return result
@@ -568,12 +566,17 @@ def _textured_mix(node, notes, a, b):
     if any(c.coverage != "none" for c in a[0] + b[0]):
         notes.append(f"'{node.name}': an image Fac over another image Fac or Alpha is not supported yet: its "
                      "unconnected value is used")
-        return _weighted(a[0], 1.0 - fac) + _weighted(b[0], fac), _add(_scale(a[1], 1.0 - fac), _scale(b[1], fac))
+        return _mixed(a, b, fac)
     if max(a[1]) > 0.0 or max(b[1]) > 0.0:
         notes.append(f"'{node.name}': emission under an image Fac is mixed by its unconnected value")
     closures = ([replace(c, coverage="inverse_alpha", alpha_texture=texture, params=dict(c.params)) for c in a[0]] +
                 [replace(c, coverage="alpha", alpha_texture=texture, params=dict(c.params)) for c in b[0]])
     return closures, _add(_scale(a[1], 1.0 - fac), _scale(b[1], fac))
+
+
+def _mixed(a, b, fac):
+    """Two shaders' ([Closure], emission) mixed by a constant factor, as a Mix Shader does."""
+    return _weighted(a[0], 1.0 - fac) + _weighted(b[0], fac), _add(_scale(a[1], 1.0 - fac), _scale(b[1], fac))
 
 
 def _weighted(closures, factor):

@@ -29,6 +29,9 @@ namespace {
 // through more hidden surfaces than this counts as ending at the last one.
 constexpr int kMaxPassThrough = 64;
 float beyond(float t) { return t + std::max(1e-6f * t, 1e-30f); }
+// Cycles writes the data passes at the first surface whose transparency is at most this (its pass alpha
+// threshold, 0.5 by default: alpha at least one half).
+constexpr float kPassAlphaThreshold = 0.5f;
 }  // namespace
 
 bool PathTracer::intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c,
@@ -351,7 +354,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     const Color through = scene_.is_transparent(m) ? m.transparency(alpha) : Color(0.f);
     // The data passes are the first surface at least half opaque (Cycles' pass alpha threshold): a
     // sample that scatters on a more transparent one writes none, as in Cycles.
-    const bool mostly_opaque = through.mean() <= 0.5f;
+    const bool mostly_opaque = through.mean() <= kPassAlphaThreshold;
     const bool primary = v.depth == 0 && adj.primary && !v.primary_done && mostly_opaque;
     const Color emitted = m.emits() ? scene_.emitted(m, s.u, s.v) : Color(0.f);
     if (primary) *adj.primary = PrimaryHit{true, s.p, s.ns, emitted, hit.instance, scene_.material_index(hit)};
@@ -562,14 +565,12 @@ PrimaryHit PathTracer::first_surface(const CameraRay& ray, PathCounters& c) cons
     float tnear = ray.tnear;
     for (uint32_t passed = 0;; ++passed) {
         if (!intersect(ray.origin, ray.dir, tnear, ray.tfar, hit, c, kInstanceCameraHidden)) return out;
-        const SurfaceHit s = scene_.surface(hit, ray.dir);
-        const Material& m = *s.material;
         // As the traced paths' data passes: the first surface at least half opaque (Cycles' threshold).
-        if (passed < settings_.max_transparent_bounces && scene_.is_transparent(m) &&
-            m.transparency(scene_.alpha(m, s.u, s.v)).mean() > 0.5f) {
+        if (passed < settings_.max_transparent_bounces && scene_.transparency(hit).mean() > kPassAlphaThreshold) {
             tnear = beyond(hit.t);
             continue;
         }
+        const SurfaceHit s = scene_.surface(hit, ray.dir);
         out.hit = true;
         out.position = s.p;
         out.normal = s.ns;

@@ -251,11 +251,7 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
         }
     }
     s.material = &materials_[mesh.material_ids[t]];
-    if (!mesh.corner_uvs.empty()) {
-        const float* uv = &mesh.corner_uvs[6 * size_t(t)];
-        s.u = uv[0] * b0 + uv[2] * hit.u + uv[4] * hit.v;
-        s.v = uv[1] * b0 + uv[3] * hit.u + uv[5] * hit.v;
-    }
+    uv_at(mesh, t, hit.u, hit.v, s.u, s.v);
     s.ns_specular = s.ns_smooth = s.ns;
     const Material& m = *s.material;
     if (!mesh.corner_uvs.empty() && (m.normal_map.texture >= 0 || m.bump.texture >= 0))
@@ -273,15 +269,18 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
     if (tilted && m.bend_every_lobe && m.bump.texture >= 0)
         shading =
             valid_shading_normal(s.ng, -ray_dir, shading, true);  // Cycles 3.x bends the map's output, then the bump's
-    Vec3 dpdu, dpdv;
-    const uint32_t* index = &mesh.indices[3 * t];
-    const Vec3 p0 = inst.to_world.point(mesh.positions[index[0]]), p1 = inst.to_world.point(mesh.positions[index[1]]),
-               p2 = inst.to_world.point(mesh.positions[index[2]]);
-    if (m.bump.texture >= 0 && position_derivatives(p0, p1, p2, &mesh.corner_uvs[6 * size_t(t)], dpdu, dpdv)) {
-        Color d_du, d_dv;
-        textures_[size_t(m.bump.texture)].lookup_gradient(s.u, s.v, d_du, d_dv);
-        tilted |= bumped_normal(shading, dpdu, dpdv, luminance(d_du), luminance(d_dv), m.bump.distance, m.bump.strength,
-                                shading);
+    if (m.bump.texture >= 0) {
+        const uint32_t* index = &mesh.indices[3 * t];
+        const Vec3 p0 = inst.to_world.point(mesh.positions[index[0]]),
+                   p1 = inst.to_world.point(mesh.positions[index[1]]),
+                   p2 = inst.to_world.point(mesh.positions[index[2]]);
+        Vec3 dpdu, dpdv;
+        if (position_derivatives(p0, p1, p2, &mesh.corner_uvs[6 * size_t(t)], dpdu, dpdv)) {
+            Color d_du, d_dv;
+            textures_[size_t(m.bump.texture)].lookup_gradient(s.u, s.v, d_du, d_dv);
+            tilted |= bumped_normal(shading, dpdu, dpdv, luminance(d_du), luminance(d_dv), m.bump.distance,
+                                    m.bump.strength, shading);
+        }
     }
     if (!tilted) return;
     s.legacy_bump = m.bend_every_lobe;
@@ -292,15 +291,6 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
 float CompiledScene::textured_alpha(const Material& m, float u, float v) const {
     const float a = luminance(textures_[size_t(m.alpha_texture)].lookup(u, v));
     return std::isfinite(a) ? std::clamp(a, 0.f, 1.f) : 1.f;
-}
-
-void CompiledScene::uv_at(const Mesh& mesh, uint32_t t, float b1, float b2, float& u, float& v) {
-    u = v = 0.f;
-    if (mesh.corner_uvs.empty()) return;
-    const float* uv = &mesh.corner_uvs[6 * size_t(t)];
-    const float b0 = 1.f - b1 - b2;
-    u = uv[0] * b0 + uv[2] * b1 + uv[4] * b2;
-    v = uv[1] * b0 + uv[3] * b1 + uv[5] * b2;
 }
 
 Color CompiledScene::emitter_radiance(const Mesh& mesh, uint32_t t, const Material& m) const {
@@ -324,12 +314,7 @@ Color CompiledScene::transparency(const RayHit& hit) const {
     const Material& m = materials_[mesh.material_ids[hit.triangle]];
     if (!is_transparent(m)) return Color(0.f);
     float u = 0.f, v = 0.f;
-    if (m.alpha_texture >= 0 && !mesh.corner_uvs.empty()) {
-        const float* uv = &mesh.corner_uvs[6 * size_t(hit.triangle)];
-        const float b0 = 1.f - hit.u - hit.v;
-        u = uv[0] * b0 + uv[2] * hit.u + uv[4] * hit.v;
-        v = uv[1] * b0 + uv[3] * hit.u + uv[5] * hit.v;
-    }
+    if (m.alpha_texture >= 0) uv_at(mesh, hit.triangle, hit.u, hit.v, u, v);  // only an alpha texture reads them
     return m.transparency(alpha(m, u, v));
 }
 

@@ -288,7 +288,14 @@ public:
     const Mesh& mesh_of(uint32_t instance) const { return geometry_->meshes[geometry_->instances[instance].mesh]; }
     const Material& material(uint32_t id) const { return materials_[id]; }
     // The texture coordinates of barycentrics (b1, b2) of triangle t (0 without a UV map).
-    static void uv_at(const Mesh& mesh, uint32_t t, float b1, float b2, float& u, float& v);
+    static void uv_at(const Mesh& mesh, uint32_t t, float b1, float b2, float& u, float& v) {
+        u = v = 0.f;
+        if (mesh.corner_uvs.empty()) return;
+        const float* uv = &mesh.corner_uvs[6 * size_t(t)];
+        const float b0 = 1.f - b1 - b2;
+        u = uv[0] * b0 + uv[2] * b1 + uv[4] * b2;
+        v = uv[1] * b0 + uv[3] * b1 + uv[5] * b2;
+    }
 
     uint8_t instance_flags(uint32_t instance) const { return geometry_->instances[instance].flags; }
     // The index (add_material's) of the material of the triangle a ray hit.

@@ -16,6 +16,7 @@ Each case is a closure list (add_material's dicts) seen from a few directions, a
 from __future__ import annotations
 
 import math
+import zlib
 
 import numpy as np
 import pytest
@@ -104,7 +105,10 @@ def pdf_integrals(closures, wo, front):
 @pytest.mark.parametrize("name,angle,side", PARAMS)
 def test_sampling_matches_pdf(name, angle, side):
     closures, wo, front = CASES[name], wo_of(angle), SIDES[side]
-    d = samples(closures, wo, front, seed=hash((name, angle, side)) & 0xFFFF)
+    # A fixed seed per case. (It was hash() of the case, which Python salts per process: every run drew new
+    # seeds, and one sanitizer run met p = 2.7e-6 on glass_0.7 at 80 degrees from behind; over 3000 seeds
+    # that case gives p < 1e-3 six times and p < 1e-4 once, a tail 2-3x the nominal one, not a bias.)
+    d = samples(closures, wo, front, seed=zlib.crc32(f"{name}/{angle}/{side}".encode()) & 0xFFFF)
     valid = d["weight"].max(axis=1) > 0
     smooth = valid & (d["delta"] == 0)
     # Hard failure: a non-delta sample whose density the BSDF claims is zero (or disagrees with sample()).

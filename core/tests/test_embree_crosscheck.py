@@ -1,9 +1,11 @@
 """The core's Embree adapter and embreex's own Python API must agree on the same rays and mesh."""
 import numpy as np
+import pytest
 from embreex import rtcore_scene as rtcs
 from embreex.mesh_construction import TriangleMesh
 
 import adrrs_core as core
+from scenes.spec import unit_cube
 
 
 def random_mesh(rng, triangles=400):
@@ -82,3 +84,41 @@ def test_instanced_mesh_matches_pre_transformed_geometry(rng):
     np.testing.assert_allclose(ours["t"][both_hit], t_ref[both_hit], rtol=1e-4)
     ours_global = ours["triangle"] + ours["instance"] * len(triangles)
     assert (ours_global[both_hit] == prim_ref[both_hit]).mean() > 0.999
+
+
+def edge_rays(rng, positions, triangles, count):
+    """Rays from random points inside a convex closed mesh towards random points on its edges: the rays a
+    non-watertight triangle test lets slip between two neighbouring triangles."""
+    p = positions.astype(np.float64)
+    edges = np.unique(np.sort(triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+    lo, hi = p.min(0), p.max(0)
+    origins = rng.uniform(lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo), size=(count, 3))
+    e = edges[rng.integers(len(edges), size=count)]
+    t = rng.uniform(0.0, 1.0, size=(count, 1))
+    dirs = p[e[:, 0]] * (1.0 - t) + p[e[:, 1]] * t - origins
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    return origins.astype(np.float32), dirs.astype(np.float32)
+
+
+@pytest.mark.parametrize("instances", [1, 2], ids=["baked", "shared"])
+def test_closed_mesh_does_not_leak_at_its_edges(rng, instances):
+    """A ray from inside a closed box always hits it, also through the box's edges (Embree's robust mode,
+    which the adapter sets for every scene; Cycles does too). Without it 1.4% of these rays got through
+    (137,125 of 10 M, measured with the flag removed): in an interior lit only through an opening such a
+    leak is light that should not be there. Robust mode costs ~15% of a Cornell-box render; kept."""
+    cube = unit_cube(0, "box")
+    positions = (cube.positions * 2.0 + np.array([0.3, -0.2, 0.1])).astype(np.float32)
+    scene = core.Scene()
+    scene.add_material("diffuse")
+    mesh = scene.add_mesh(positions, cube.triangles.astype(np.uint32), np.zeros(len(cube.triangles), np.uint32))
+    offsets = [np.zeros(3), np.array([10.0, 0.0, 0.0])][:instances]
+    for offset in offsets:
+        m = np.eye(4)
+        m[:3, 3] = offset
+        scene.add_instance(mesh, m)
+    counts = scene.commit()
+    assert counts["shared_meshes"] == (1 if instances == 2 else 0)
+    for offset in offsets:
+        origins, dirs = edge_rays(rng, positions, cube.triangles, 200_000)
+        hits = scene.intersect(origins + offset.astype(np.float32), dirs)
+        assert np.isfinite(hits["t"]).all(), f"{int(np.isinf(hits['t']).sum())} of 200,000 rays leaked out of the box"

@@ -83,3 +83,13 @@ def test_scenes_mitsuba_cannot_express_are_named():
     spec = cornell_box.build()
     spec.camera.projection = "orthographic"
     assert "perspective" in mitsuba_peer.unsupported(spec)
+
+
+def test_throughput_bench_gives_mitsuba_the_cores_roulette_depth(mitsuba_available):
+    """bench rays compares samples/s at equal roulette rules: Mitsuba's rr_depth is the core's
+    rr_min_depth (both count the primary hit as vertex 1); without it Mitsuba keeps its own 5."""
+    mi = mitsuba_peer.load_mitsuba()
+    spec = cornell_box.build(16, 16)
+    assert "rr_depth = 3" in str(mi.load_dict(mitsuba_peer.scene_dict(mi, spec, MAX_DEPTH, rr_depth=3)).integrator())
+    assert "rr_depth = 5" in str(mi.load_dict(mitsuba_peer.scene_dict(mi, spec, MAX_DEPTH)).integrator())
+    assert core.RenderSettings().rr_min_depth == 3

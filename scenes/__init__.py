@@ -4,4 +4,4 @@ Each builder returns a :class:`scenes.spec.SceneSpec` (plain numpy data), which 
 turns into an ``adrrs_core`` scene and camera. ``SCENES`` lists them (the modules beside ``spec``).
 """
 
-SCENES = ("bokeh", "cornell_box", "furnace", "glossy_cornell", "two_rooms")
+SCENES = ("bokeh", "cornell_box", "dense_box", "furnace", "glossy_cornell", "two_rooms")

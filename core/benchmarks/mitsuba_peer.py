@@ -13,7 +13,7 @@ approximated.
 
 Used by bench_error.py in a subprocess (the LLVM JIT keeps its own threads and memory):
 
-    python mitsuba_peer.py SCENE OUT.exr SECONDS SEED [WIDTH HEIGHT MAX_DEPTH]
+    python mitsuba_peer.py SCENE OUT.exr SECONDS SEED [WIDTH HEIGHT MAX_DEPTH [RR_DEPTH]]
 
 prints `ADRRS_RESULT {"seconds": ..., "spp": ...}`. Mitsuba's LLVM variant needs libLLVM >= 16
 (Debian 12: `apt-get install libllvm19`); `llvm_library()` finds it with `ldconfig -p` and points
@@ -157,8 +157,10 @@ def _mesh(mi, name, positions, triangles, bsdf: dict, emission=None):
     return mesh
 
 
-def scene_dict(mi, spec, max_depth: int) -> dict:
-    """Mitsuba's scene dict for a SceneSpec; `max_depth` in the core's scatterings per path."""
+def scene_dict(mi, spec, max_depth: int, rr_depth: int | None = None) -> dict:
+    """Mitsuba's scene dict for a SceneSpec; `max_depth` in the core's scatterings per path; `rr_depth`
+    the first vertex (1 = the primary hit) roulette may end a path at, as the core's rr_min_depth
+    (None: Mitsuba's own default, 5)."""
     reason = unsupported(spec)
     if reason:
         raise Unsupported(reason)
@@ -176,7 +178,8 @@ def scene_dict(mi, spec, max_depth: int) -> dict:
     everything = np.concatenate([p for _, _, p, _ in placed])
     gap = 1e-5 * float(np.max(everything.max(axis=0) - everything.min(axis=0)))
     d = {"type": "scene",
-         "integrator": {"type": "path", "max_depth": int(max_depth) + 1},
+         "integrator": {"type": "path", "max_depth": int(max_depth) + 1,
+                        **({} if rr_depth is None else {"rr_depth": int(rr_depth)})},
          "sensor": {"type": "perspective", "fov": math.degrees(cam.fov), "fov_axis": "larger",
                     "near_clip": float(cam.clip_start), "far_clip": float(cam.clip_end),
                     "to_world": _camera_to_world(mi, cam.matrix),
@@ -210,7 +213,8 @@ def _camera_to_world(mi, matrix):
     return mi.ScalarTransform4f().look_at(origin=eye.tolist(), target=(eye - back).tolist(), up=up.tolist())
 
 
-def render(spec, seed: int, max_depth: int, seconds: float | None = None, samples: int | None = None):
+def render(spec, seed: int, max_depth: int, seconds: float | None = None, samples: int | None = None,
+           rr_depth: int | None = None):
     """(linear RGB image (H, W, 3) float32, seconds rendering took, samples per pixel) of Mitsuba rendering
     `spec` for about `seconds`, or for exactly `samples` per pixel. One untimed 1-spp render first
     compiles the kernels (the core's and Cycles' timings leave out their scene setup too); then passes of
@@ -219,7 +223,7 @@ def render(spec, seed: int, max_depth: int, seconds: float | None = None, sample
     if (seconds is None) == (samples is None):
         raise ValueError("give seconds or samples")
     mi = load_mitsuba()
-    scene = mi.load_dict(scene_dict(mi, spec, max_depth))
+    scene = mi.load_dict(scene_dict(mi, spec, max_depth, rr_depth))
     np.asarray(mi.render(scene, spp=1, seed=2**31 - 1 - seed))
     total, spp_done, spp, pass_index = None, 0, 1, 0
     t0 = time.perf_counter()
@@ -247,7 +251,8 @@ def main(argv) -> int:
     module = importlib.import_module(f"scenes.{name}")
     spec = module.build(int(argv[4]), int(argv[5])) if len(argv) > 5 else module.build()
     max_depth = int(argv[6]) if len(argv) > 6 else 64
-    image, took, spp = render(spec, seed, max_depth, seconds=seconds)
+    rr_depth = int(argv[7]) if len(argv) > 7 else None
+    image, took, spp = render(spec, seed, max_depth, seconds=seconds, rr_depth=rr_depth)
     rgba = np.concatenate([image, np.ones(image.shape[:2] + (1,), np.float32)], axis=2)
     write_exr(out, rgba)
     print("ADRRS_RESULT " + json.dumps({"seconds": took, "spp": spp}), flush=True)

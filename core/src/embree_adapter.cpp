@@ -5,6 +5,7 @@
 
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <mutex>
 #include <stdexcept>
@@ -64,6 +65,31 @@ struct alignas(16) EmbreeRayHit {
 static_assert(offsetof(EmbreeRayHit, hit) == 48, "RTCRayHit layout: hit follows the 48-byte ray");
 static_assert(offsetof(EmbreeHit, instID0) == 28, "RTCHit layout: instID[0] at byte 28");
 
+// The 8-wide packets: the same fields, each an array over the packet's lanes (structure of arrays).
+// RTCHit8 ends with instID[L][8] (and instPrimID[L][8] in builds with instance arrays): as above,
+// room for a deeper L after the lanes of instID[0]. Eight, not sixteen: on recorded tracer rays (AVX2,
+// `bench rays`-style replay) packets of 8 ran 1.09-1.13x the one-ray calls, packets of 16 0.90-0.98x.
+constexpr int kLanes = 8;
+struct alignas(64) EmbreeRay8 {
+    float org_x[kLanes], org_y[kLanes], org_z[kLanes], tnear[kLanes];
+    float dir_x[kLanes], dir_y[kLanes], dir_z[kLanes], time[kLanes];
+    float tfar[kLanes];
+    unsigned mask[kLanes], id[kLanes], flags[kLanes];
+};
+struct alignas(64) EmbreeHit8 {
+    float Ng_x[kLanes], Ng_y[kLanes], Ng_z[kLanes];
+    float u[kLanes], v[kLanes];
+    unsigned primID[kLanes], geomID[kLanes];
+    unsigned instID0[kLanes];
+    unsigned reserved[32 * kLanes];
+};
+struct alignas(64) EmbreeRayHit8 {
+    EmbreeRay8 ray;
+    EmbreeHit8 hit;
+};
+static_assert(offsetof(EmbreeRayHit8, hit) == 12 * 4 * kLanes, "RTCRayHit8 layout: hit follows the ray's lanes");
+static_assert(offsetof(EmbreeHit8, instID0) == 7 * 4 * kLanes, "RTCHit8 layout: instID[0] after 7 fields");
+
 using RTCErrorFunction = void (*)(void* user, RTCError code, const char* message);
 
 }  // namespace
@@ -92,6 +118,8 @@ struct EmbreeApi {
     void (*rtcReleaseGeometry)(RTCGeometry);
     void (*rtcIntersect1)(RTCScene, EmbreeRayHit*, void*);
     void (*rtcOccluded1)(RTCScene, EmbreeRay*, void*);
+    void (*rtcIntersect8)(const int*, RTCScene, EmbreeRayHit8*, void*);
+    void (*rtcOccluded8)(const int*, RTCScene, EmbreeRay8*, void*);
 };
 
 namespace {
@@ -171,6 +199,8 @@ std::string load_embree(const std::string& path) {
         bind_symbol(handle, "rtcReleaseGeometry", a.rtcReleaseGeometry, path);
         bind_symbol(handle, "rtcIntersect1", a.rtcIntersect1, path);
         bind_symbol(handle, "rtcOccluded1", a.rtcOccluded1, path);
+        bind_symbol(handle, "rtcIntersect8", a.rtcIntersect8, path);
+        bind_symbol(handle, "rtcOccluded8", a.rtcOccluded8, path);
 
         a.device = a.rtcNewDevice("verbose=0");
         if (!a.device)
@@ -324,6 +354,52 @@ bool Accelerator::occluded(Vec3 o, Vec3 d, float tnear, float tfar) const {
     EmbreeRay r = {o.x, o.y, o.z, tnear, d.x, d.y, d.z, 0.f, tfar, ~0u, 0u, 0u};
     impl_->api->rtcOccluded1(impl_->top, &r, nullptr);
     return r.tfar < 0.f;  // Embree sets tfar to -inf on any hit
+}
+
+namespace {
+static_assert(Accelerator::kPacketWidth == kLanes, "one packet width on both sides of the adapter");
+// Fills the packet's ray lanes; lanes past `count` and invalid queries are switched off in `valid`.
+void fill_lanes(const Accelerator::Query* q, int count, EmbreeRay8& r, int* valid) {
+    for (int i = 0; i < kLanes; ++i) {
+        const bool on = i < count && valid_query(q[i].origin, q[i].dir, q[i].tnear, q[i].tfar);
+        valid[i] = on ? -1 : 0;
+        const Accelerator::Query& x = on ? q[i] : q[0];
+        r.org_x[i] = x.origin.x, r.org_y[i] = x.origin.y, r.org_z[i] = x.origin.z, r.tnear[i] = on ? x.tnear : 0.f;
+        r.dir_x[i] = x.dir.x, r.dir_y[i] = x.dir.y, r.dir_z[i] = x.dir.z, r.time[i] = 0.f;
+        r.tfar[i] = on ? x.tfar : 0.f;
+        r.mask[i] = ~0u, r.id[i] = 0u, r.flags[i] = 0u;
+    }
+}
+}  // namespace
+
+void Accelerator::intersect_packet(const Query* queries, int count, RayHit* hits, bool* found) const {
+    count = std::max(0, std::min(count, kLanes));
+    if (count == 0) return;
+    EmbreeRayHit8 rh;
+    int valid[kLanes];
+    fill_lanes(queries, count, rh.ray, valid);
+    for (int i = 0; i < kLanes; ++i) rh.hit.geomID[i] = rh.hit.instID0[i] = kInvalidGeometryId;
+    impl_->api->rtcIntersect8(valid, impl_->top, &rh, nullptr);
+    for (int i = 0; i < count; ++i) {
+        found[i] = valid[i] && rh.hit.geomID[i] != kInvalidGeometryId;
+        if (!found[i]) continue;
+        const unsigned top_id = rh.hit.instID0[i] != kInvalidGeometryId ? rh.hit.instID0[i] : rh.hit.geomID[i];
+        hits[i].t = rh.ray.tfar[i];
+        hits[i].u = rh.hit.u[i];
+        hits[i].v = rh.hit.v[i];
+        hits[i].triangle = rh.hit.primID[i];
+        hits[i].instance = impl_->instance_of_geom[top_id];
+    }
+}
+
+void Accelerator::occluded_packet(const Query* queries, int count, bool* blocked) const {
+    count = std::max(0, std::min(count, kLanes));
+    if (count == 0) return;
+    EmbreeRay8 r;
+    int valid[kLanes];
+    fill_lanes(queries, count, r, valid);
+    impl_->api->rtcOccluded8(valid, impl_->top, &r, nullptr);
+    for (int i = 0; i < count; ++i) blocked[i] = valid[i] && r.tfar[i] < 0.f;
 }
 
 }  // namespace adrrs

@@ -58,6 +58,17 @@ public:
     // Any hit in (tnear, tfar).
     bool occluded(Vec3 origin, Vec3 dir, float tnear, float tfar) const;
 
+    // Packets: up to kPacketWidth rays traced together (Embree's rtcIntersect8 / rtcOccluded8), with
+    // the same answers as the single-ray calls; `count` rays from queries[0].
+    static constexpr int kPacketWidth = 8;
+    struct Query {
+        Vec3 origin, dir;
+        float tnear, tfar;
+    };
+    // hits[i] for queries[i]; false in found[i] for a miss.
+    void intersect_packet(const Query* queries, int count, RayHit* hits, bool* found) const;
+    void occluded_packet(const Query* queries, int count, bool* blocked) const;
+
     size_t baked_instances() const { return baked_; }
     size_t shared_meshes() const { return shared_; }
 

@@ -122,3 +122,36 @@ def test_closed_mesh_does_not_leak_at_its_edges(rng, instances):
         origins, dirs = edge_rays(rng, positions, cube.triangles, 200_000)
         hits = scene.intersect(origins + offset.astype(np.float32), dirs)
         assert np.isfinite(hits["t"]).all(), f"{int(np.isinf(hits['t']).sum())} of 200,000 rays leaked out of the box"
+
+
+def test_packets_answer_as_single_rays(rng):
+    """The adapter's 8-wide packets (rtcIntersect8 / rtcOccluded8) against its one-ray calls on the same
+    rays: baked and instanced geometry, a ray count that leaves the last packet partly empty, and rays
+    Embree must not see (NaN, zero direction) mixed into full packets."""
+    positions, triangles = random_mesh(rng, 300)
+    scene = core.Scene()
+    scene.add_material("diffuse")
+    mesh = scene.add_mesh(positions, triangles, np.zeros(len(triangles), np.uint32))
+    shared = scene.add_mesh(positions * 0.5, triangles, np.zeros(len(triangles), np.uint32))
+    scene.add_instance(mesh, np.eye(4))
+    for x in (-3.0, 3.0):
+        m = np.eye(4)
+        m[:3, 3] = (x, 0.0, 0.0)
+        scene.add_instance(shared, m)
+    origins, dirs = rays(rng, 20000 + 7)
+    origins[5] = np.nan
+    dirs[40] = 0.0
+    for tnear, tfar in ((0.0, np.inf), (0.5, 4.0)):
+        one = scene.intersect(origins, dirs, tnear, tfar)
+        packed = scene.intersect(origins, dirs, tnear, tfar, packets=True)
+        assert 0.2 < np.isfinite(one["t"]).mean() < 0.99 and set(one["instance"]) >= {0, 1, 2}
+        for key in ("triangle", "instance"):
+            np.testing.assert_array_equal(packed[key], one[key], err_msg=key)
+        hit = np.isfinite(one["t"])
+        np.testing.assert_array_equal(np.isfinite(packed["t"]), hit)
+        for key in ("t", "u", "v"):  # the packet kernels may round differently from the one-ray kernel
+            np.testing.assert_allclose(packed[key][hit], one[key][hit], rtol=1e-6, atol=1e-6, err_msg=key)
+        assert one["triangle"][5] == -1 and one["triangle"][40] == -1
+        blocked = scene.occluded(origins, dirs, tnear, tfar)
+        np.testing.assert_array_equal(blocked.astype(bool), np.isfinite(one["t"]))
+        np.testing.assert_array_equal(scene.occluded(origins, dirs, tnear, tfar, packets=True), blocked)

@@ -3,6 +3,19 @@
 
 namespace adrrs::python {
 
+namespace {
+// Rays given as two (R, 3) float32 arrays, with one interval for all.
+std::vector<Accelerator::Query> read_queries(nb::handle origins, nb::handle directions, float tnear, float tfar) {
+    const auto o = read_array<float>(origins, "origins", {-1, 3}, "a float32 array of shape (R, 3)");
+    const auto d = read_array<float>(directions, "directions", {-1, 3}, "a float32 array of shape (R, 3)");
+    if (o.size() != d.size()) throw nb::value_error("origins and directions differ in length");
+    std::vector<Accelerator::Query> q(o.size() / 3);
+    for (size_t i = 0; i < q.size(); ++i)
+        q[i] = {{o[3 * i], o[3 * i + 1], o[3 * i + 2]}, {d[3 * i], d[3 * i + 1], d[3 * i + 2]}, tnear, tfar};
+    return q;
+}
+}  // namespace
+
 void bind_scene(nb::module_& m) {
     nb::class_<Scene>(m, "Scene")
         .def(nb::init<>())
@@ -284,26 +297,31 @@ void bind_scene(nb::module_& m) {
             "Validate and build the acceleration structure now (renders do it on demand); returns counts.")
         .def(
             "intersect",
-            [](const Scene& s, nb::handle origins, nb::handle directions, float tnear, float tfar) {
-                const auto o = read_array<float>(origins, "origins", {-1, 3}, "a float32 array of shape (R, 3)");
-                const auto d = read_array<float>(directions, "directions", {-1, 3}, "a float32 array of shape (R, 3)");
-                if (o.size() != d.size()) throw nb::value_error("origins and directions differ in length");
-                const size_t n = o.size() / 3;
-                std::vector<float> t(n), u(n), v(n);
-                std::vector<int64_t> tri(n), inst(n);
+            [](const Scene& s, nb::handle origins, nb::handle directions, float tnear, float tfar, bool packets) {
+                const std::vector<Accelerator::Query> q = read_queries(origins, directions, tnear, tfar);
+                const size_t n = q.size();
+                std::vector<RayHit> hits(n);
+                std::unique_ptr<bool[]> found(new bool[n]);
                 {
                     nb::gil_scoped_release release;
                     auto c = s.compile();
-                    for (size_t i = 0; i < n; ++i) {
-                        RayHit h;
-                        const bool hit = c->accel().intersect({o[3 * i], o[3 * i + 1], o[3 * i + 2]},
-                                                              {d[3 * i], d[3 * i + 1], d[3 * i + 2]}, tnear, tfar, h);
-                        t[i] = hit ? h.t : kInfinity;
-                        u[i] = hit ? h.u : 0.f;
-                        v[i] = hit ? h.v : 0.f;
-                        tri[i] = hit ? int64_t(h.triangle) : -1;
-                        inst[i] = hit ? int64_t(h.instance) : -1;
+                    if (packets) {
+                        for (size_t i = 0; i < n; i += Accelerator::kPacketWidth)
+                            c->accel().intersect_packet(&q[i], int(std::min<size_t>(n - i, Accelerator::kPacketWidth)),
+                                                        &hits[i], &found[i]);
+                    } else {
+                        for (size_t i = 0; i < n; ++i)
+                            found[i] = c->accel().intersect(q[i].origin, q[i].dir, q[i].tnear, q[i].tfar, hits[i]);
                     }
+                }
+                std::vector<float> t(n), u(n), v(n);
+                std::vector<int64_t> tri(n), inst(n);
+                for (size_t i = 0; i < n; ++i) {
+                    t[i] = found[i] ? hits[i].t : kInfinity;
+                    u[i] = found[i] ? hits[i].u : 0.f;
+                    v[i] = found[i] ? hits[i].v : 0.f;
+                    tri[i] = found[i] ? int64_t(hits[i].triangle) : -1;
+                    inst[i] = found[i] ? int64_t(hits[i].instance) : -1;
                 }
                 nb::dict r;
                 r["t"] = to_numpy(std::move(t), {n});
@@ -314,7 +332,32 @@ void bind_scene(nb::module_& m) {
                 return r;
             },
             nb::arg("origins"), nb::arg("directions"), nb::arg("tnear") = 0.f, nb::arg("tfar") = kInfinity,
-            "Closest hits of rays (one per row); misses have t = inf and ids -1.");
+            nb::arg("packets") = false,
+            "Closest hits of rays (one per row); misses have t = inf and ids -1. packets: traced 8 at a time "
+            "(the adapter's packet path), else one by one.")
+        .def(
+            "occluded",
+            [](const Scene& s, nb::handle origins, nb::handle directions, float tnear, float tfar, bool packets) {
+                const std::vector<Accelerator::Query> q = read_queries(origins, directions, tnear, tfar);
+                const size_t n = q.size();
+                std::unique_ptr<bool[]> blocked(new bool[n]);
+                {
+                    nb::gil_scoped_release release;
+                    auto c = s.compile();
+                    if (packets) {
+                        for (size_t i = 0; i < n; i += Accelerator::kPacketWidth)
+                            c->accel().occluded_packet(&q[i], int(std::min<size_t>(n - i, Accelerator::kPacketWidth)),
+                                                       &blocked[i]);
+                    } else {
+                        for (size_t i = 0; i < n; ++i)
+                            blocked[i] = c->accel().occluded(q[i].origin, q[i].dir, q[i].tnear, q[i].tfar);
+                    }
+                }
+                return to_numpy(std::vector<uint8_t>(blocked.get(), blocked.get() + n), {n});
+            },
+            nb::arg("origins"), nb::arg("directions"), nb::arg("tnear") = 0.f, nb::arg("tfar") = kInfinity,
+            nb::arg("packets") = false,
+            "1 where something lies on the ray within (tnear, tfar), one per row; packets as for intersect().");
 }
 
 }  // namespace adrrs::python

@@ -151,15 +151,17 @@ void bind_session(nb::module_& m) {
              })
         .def(
             "time_recorded_rays",
-            [](const RenderSession& s, uint32_t threads) {
+            [](const RenderSession& s, uint32_t threads, bool packets) {
                 const RayRecorder* r = s.recorder();
                 if (!r) throw nb::value_error("this render did not record rays (set settings.record_rays)");
                 if (!s.finished()) throw nb::value_error("wait for the render to finish first");
                 nb::gil_scoped_release release;
                 const size_t n = r->size();
-                return std::make_tuple(n, time_raw_queries(s.scene().accel(), r->rays(), n, threads));
+                return std::make_tuple(n, time_raw_queries(s.scene().accel(), r->rays(), n, threads, packets));
             },
-            nb::arg("threads"), "Replay the recorded rays through Embree alone; returns (ray count, seconds).");
+            nb::arg("threads"), nb::arg("packets") = false,
+            "Replay the recorded rays through Embree alone, one call per ray or (packets) 8 at a time; returns "
+            "(ray count, seconds).");
 }
 
 }  // namespace adrrs::python

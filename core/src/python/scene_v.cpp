@@ -14,6 +14,13 @@ std::vector<Accelerator::Query> read_queries(nb::handle origins, nb::handle dire
         q[i] = {{o[3 * i], o[3 * i + 1], o[3 * i + 2]}, {d[3 * i], d[3 * i + 1], d[3 * i + 2]}, tnear, tfar};
     return q;
 }
+
+// Calls trace(first, count) over rays [0, n): packets of Accelerator::kPacketWidth, or one at a time.
+template <typename Fn>
+void in_batches(size_t n, bool packets, Fn&& trace) {
+    const size_t width = packets ? size_t(Accelerator::kPacketWidth) : 1;
+    for (size_t i = 0; i < n; i += width) trace(i, int(std::min(n - i, width)));
+}
 }  // namespace
 
 void bind_scene(nb::module_& m) {
@@ -304,15 +311,12 @@ void bind_scene(nb::module_& m) {
                 std::unique_ptr<bool[]> found(new bool[n]);
                 {
                     nb::gil_scoped_release release;
-                    auto c = s.compile();
-                    if (packets) {
-                        for (size_t i = 0; i < n; i += Accelerator::kPacketWidth)
-                            c->accel().intersect_packet(&q[i], int(std::min<size_t>(n - i, Accelerator::kPacketWidth)),
-                                                        &hits[i], &found[i]);
-                    } else {
-                        for (size_t i = 0; i < n; ++i)
-                            found[i] = c->accel().intersect(q[i].origin, q[i].dir, q[i].tnear, q[i].tfar, hits[i]);
-                    }
+                    const auto compiled = s.compile();
+                    const Accelerator& accel = compiled->accel();
+                    in_batches(n, packets, [&](size_t i, int count) {
+                        if (packets) return accel.intersect_packet(&q[i], count, &hits[i], &found[i]);
+                        found[i] = accel.intersect(q[i].origin, q[i].dir, q[i].tnear, q[i].tfar, hits[i]);
+                    });
                 }
                 std::vector<float> t(n), u(n), v(n);
                 std::vector<int64_t> tri(n), inst(n);
@@ -343,15 +347,12 @@ void bind_scene(nb::module_& m) {
                 std::unique_ptr<bool[]> blocked(new bool[n]);
                 {
                     nb::gil_scoped_release release;
-                    auto c = s.compile();
-                    if (packets) {
-                        for (size_t i = 0; i < n; i += Accelerator::kPacketWidth)
-                            c->accel().occluded_packet(&q[i], int(std::min<size_t>(n - i, Accelerator::kPacketWidth)),
-                                                       &blocked[i]);
-                    } else {
-                        for (size_t i = 0; i < n; ++i)
-                            blocked[i] = c->accel().occluded(q[i].origin, q[i].dir, q[i].tnear, q[i].tfar);
-                    }
+                    const auto compiled = s.compile();
+                    const Accelerator& accel = compiled->accel();
+                    in_batches(n, packets, [&](size_t i, int count) {
+                        if (packets) return accel.occluded_packet(&q[i], count, &blocked[i]);
+                        blocked[i] = accel.occluded(q[i].origin, q[i].dir, q[i].tnear, q[i].tfar);
+                    });
                 }
                 return to_numpy(std::vector<uint8_t>(blocked.get(), blocked.get() + n), {n});
             },

@@ -37,7 +37,8 @@ nanobind_add_module(_core NB_STATIC ${ADRRS_STRIP}
   src/radiance_cache.cpp
   src/ray_benchmark.cpp
   src/render_session.cpp
-  src/scene.cpp)
+  src/scene.cpp
+  src/shader_graph.cpp)
 # AddressSanitizer + UndefinedBehaviorSanitizer build for `build.py test --sanitize` (never shipped).
 option(ADRRS_SANITIZE "build with -fsanitize=address,undefined" OFF)
 if(ADRRS_SANITIZE)

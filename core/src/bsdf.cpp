@@ -56,7 +56,7 @@ float fresnel_dielectric_average(float eta) {
 }
 }  // namespace
 
-void validate_closure(const ClosureSpec& c, size_t num_textures) {
+void validate_closure(const ClosureSpec& c, size_t num_textures, size_t num_graphs) {
     auto fail = [](const std::string& what) { throw std::invalid_argument("closure: " + what); };
     if (!finite_color(c.weight)) fail("weight must be finite and non-negative");
     if (!finite_color(c.color)) fail("color must be finite and non-negative");
@@ -73,6 +73,10 @@ void validate_closure(const ClosureSpec& c, size_t num_textures) {
         if (t < -1 || (t >= 0 && size_t(t) >= num_textures))
             fail("uses texture " + std::to_string(t) + " but the scene has " + std::to_string(num_textures) +
                  " textures");
+    for (int32_t g : {c.color_graph, c.roughness_graph})
+        if (g < -1 || (g >= 0 && size_t(g) >= num_graphs))
+            fail("uses shader graph " + std::to_string(g) + " but the scene has " + std::to_string(num_graphs) +
+                 " graphs");
 }
 
 namespace {
@@ -80,7 +84,7 @@ bool same(Vec3 a, Vec3 b) { return a.x == b.x && a.y == b.y && a.z == b.z; }
 }  // namespace
 
 Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v,
-           const ShadingNormals& normals, Vec3 ng, Vec3 wo_world, bool front, float alpha)
+           const ShadingNormals& normals, Vec3 ng, Vec3 wo_world, bool front, float alpha, const GraphInputs* graphs)
     : frame_(normals.diffuse), ng_local_(frame_.to_local(ng)), wo_(frame_.to_local(wo_world)) {
     two_frames_ = !same(normals.specular, normals.diffuse);
     mapped_ = two_frames_ || !same(normals.smooth, normals.diffuse);
@@ -106,6 +110,11 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
         if (c.color_texture >= 0) base *= textures[size_t(c.color_texture)].lookup(u, v);
         float roughness = c.roughness;
         if (c.roughness_texture >= 0) roughness = luminance(textures[size_t(c.roughness_texture)].lookup(u, v));
+        if (graphs && c.color_graph >= 0) {
+            const Color g = graphs->eval(c.color_graph);
+            for (int k = 0; k < 3; ++k) base[k] = std::isfinite(g[k]) ? std::max(g[k], 0.f) : 0.f;
+        }
+        if (graphs && c.roughness_graph >= 0) roughness = graphs->eval(c.roughness_graph).r;
         roughness = clamp01(std::isfinite(roughness) ? roughness : 0.f);
         const float alpha = roughness * roughness;
         const bool delta = alpha < kDeltaAlpha;

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "math.h"
+#include "shader_graph.h"
 
 namespace adrrs {
 
@@ -50,6 +51,10 @@ struct ClosureSpec {
     int32_t color_texture = -1;
     float roughness = 0.5f;  // replaced by roughness_texture's luminance when set
     int32_t roughness_texture = -1;
+    // Texture and colour nodes (shader_graph.h) feeding the colour or the roughness: the graph's value
+    // replaces colour x color_texture (kept non-negative) or the roughness (its first channel); -1: none.
+    int32_t color_graph = -1;
+    int32_t roughness_graph = -1;
     float ior = 1.5f;
     float metallic = 0.f;  // Principled
     float specular_level = 0.5f;  // Principled "Specular IOR Level": 0.5 leaves the IOR as it is
@@ -85,7 +90,15 @@ struct ClosureSpec {
 };
 
 // Validates a closure (finite, in range); throws std::invalid_argument naming the parameter.
-void validate_closure(const ClosureSpec& c, size_t num_textures);
+void validate_closure(const ClosureSpec& c, size_t num_textures, size_t num_graphs);
+
+// The scene's shader graphs and the point a Bsdf's closures read them at.
+struct GraphInputs {
+    const std::vector<ShaderGraph>& graphs;
+    const std::vector<Texture>& textures;
+    ShadingPoint point;
+    Color eval(int32_t graph) const { return graphs[size_t(graph)].eval(point, textures); }
+};
 
 struct BsdfSample {
     Vec3 wi;  // world space
@@ -116,8 +129,10 @@ public:
     Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v, Vec3 ns,
          Vec3 ng, Vec3 wo, bool front)
         : Bsdf(closures, textures, u, v, ShadingNormals{ns, ns, ns}, ng, wo, front) {}
+    // graphs: what closures with a colour or roughness graph read (null: those inputs keep their values).
     Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v,
-         const ShadingNormals& normals, Vec3 ng, Vec3 wo, bool front, float alpha = 1.f);
+         const ShadingNormals& normals, Vec3 ng, Vec3 wo, bool front, float alpha = 1.f,
+         const GraphInputs* graphs = nullptr);
 
     // f |cos(wi)| summed over non-delta lobes, and the mixture pdf of sampling wi.
     Color eval(Vec3 wi, float& pdf) const;

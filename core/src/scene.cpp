@@ -50,6 +50,12 @@ uint32_t Scene::add_texture(Texture texture) {
     return uint32_t(textures_.size() - 1);
 }
 
+uint32_t Scene::add_graph(std::vector<GraphNode> nodes) {
+    graphs_.emplace_back(std::move(nodes), textures_.size());
+    compiled_.reset();
+    return uint32_t(graphs_.size() - 1);
+}
+
 void Scene::set_background(Color radiance) {
     background_ = radiance;
     environment_.reset();
@@ -65,6 +71,7 @@ void Scene::clear_shading() {
     materials_.clear();
     lamps_.clear();
     textures_.clear();
+    graphs_.clear();
     background_ = Color(0.f);
     environment_.reset();
     compiled_.reset();
@@ -97,7 +104,7 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
                                             std::to_string(textures_.size()) + " textures");
         for (const ClosureSpec& c : m.closures) {
             try {
-                validate_closure(c, textures_.size());
+                validate_closure(c, textures_.size(), graphs_.size());
             } catch (const std::invalid_argument& e) {
                 throw std::invalid_argument("material '" + m.name + "': " + e.what());
             }
@@ -106,7 +113,8 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
             throw std::invalid_argument("material '" + m.name + "' combines more than " +
                                         std::to_string(Bsdf::kMaxLobes) + " BSDF lobes (a Principled BSDF counts 4)");
     }
-    compiled_ = std::make_shared<CompiledScene>(geometry_, materials_, lamps_, textures_, background_, environment_);
+    compiled_ =
+        std::make_shared<CompiledScene>(geometry_, materials_, lamps_, textures_, graphs_, background_, environment_);
     return compiled_;
 }
 
@@ -122,6 +130,16 @@ SceneGeometry::SceneGeometry(std::vector<Mesh> meshes_in, std::vector<Instance> 
         used.erase(std::unique(used.begin(), used.end()), used.end());
         mesh_materials.push_back(std::move(used));
         accel_meshes.push_back({m.positions.data(), m.positions.size(), m.indices.data(), m.num_triangles()});
+        Bounds box;
+        for (const Vec3& p : m.positions) box.extend(p);
+        Vec3 centre, half(1.f, 1.f, 1.f);  // Blender's texture space of a mesh without vertices
+        if (!m.positions.empty()) {
+            centre = (box.lo + box.hi) * 0.5f;
+            half = (box.hi - box.lo) * 0.5f;
+        }
+        for (int k = 0; k < 3; ++k) half[k] = half[k] == 0.f ? 1.f : std::max(half[k], 1e-5f);
+        texspace_min.push_back(centre - half);
+        texspace_extent.push_back(half * 2.f);
         counts.triangles += m.num_triangles();
         for (size_t t = 0; t < m.num_triangles(); ++t) {
             const Vec3 a = m.positions[m.indices[3 * t]], b = m.positions[m.indices[3 * t + 1]],
@@ -143,13 +161,14 @@ SceneGeometry::SceneGeometry(std::vector<Mesh> meshes_in, std::vector<Instance> 
 }
 
 CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std::vector<Material> materials,
-                             std::vector<Lamp> lamps, std::vector<Texture> textures, Color background,
-                             std::shared_ptr<const EnvironmentMap> environment)
+                             std::vector<Lamp> lamps, std::vector<Texture> textures, std::vector<ShaderGraph> graphs,
+                             Color background, std::shared_ptr<const EnvironmentMap> environment)
     : geometry_(std::move(geometry)),
       materials_(std::move(materials)),
       background_(background),
       environment_(std::move(environment)),
-      textures_(std::move(textures)) {
+      textures_(std::move(textures)),
+      graphs_(std::move(graphs)) {
     counts_ = geometry_->counts;
     for (const Material& m : materials_)
         if (!m.diffuse_only()) diffuse_only_ = false;
@@ -157,6 +176,11 @@ CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std:
         if (m.reflects()) reflective_ = true;
         transparent_materials_.push_back(m.transparent());
         if (m.transparent()) transparent_ = true;
+        uint8_t use = 0;
+        for (const ClosureSpec& c : m.closures)
+            for (int32_t g : {c.color_graph, c.roughness_graph})
+                if (g >= 0) use = std::max<uint8_t>(use, graphs_[size_t(g)].needs_positions() ? 2 : 1);
+        graph_use_.push_back(use);
     }
     const std::vector<Mesh>& meshes = geometry_->meshes;
     const std::vector<Instance>& instances = geometry_->instances;
@@ -286,6 +310,22 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
     s.legacy_bump = m.bend_every_lobe;
     s.ns_specular = valid_shading_normal(s.ng, -ray_dir, shading, m.bend_every_lobe);
     s.ns = m.bend_every_lobe ? s.ns_specular : shading;
+}
+
+ShadingPoint CompiledScene::shading_point(const RayHit& hit, const SurfaceHit& s) const {
+    ShadingPoint p;
+    p.u = s.u;
+    p.v = s.v;
+    if (graph_use_[material_slot(*s.material)] < 2) return p;
+    // The object-space point from the mesh's own vertices (exact on the surface, no inverse transform).
+    const uint32_t mesh_index = geometry_->instances[hit.instance].mesh;
+    const Mesh& mesh = geometry_->meshes[mesh_index];
+    const uint32_t* index = &mesh.indices[3 * size_t(hit.triangle)];
+    p.object = mesh.positions[index[0]] * (1.f - hit.u - hit.v) + mesh.positions[index[1]] * hit.u +
+               mesh.positions[index[2]] * hit.v;
+    const Vec3 offset = p.object - geometry_->texspace_min[mesh_index], extent = geometry_->texspace_extent[mesh_index];
+    p.generated = {offset.x / extent.x, offset.y / extent.y, offset.z / extent.z};
+    return p;
 }
 
 float CompiledScene::textured_alpha(const Material& m, float u, float v) const {

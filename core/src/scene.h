@@ -185,6 +185,9 @@ struct SceneGeometry {
     // Per mesh, the material ids its triangles use (sorted, unique): a shading-only compile checks and
     // finds emitters per mesh instead of per triangle.
     std::vector<std::vector<uint32_t>> mesh_materials;
+    // Per mesh, Blender's automatic texture space (its bounding box, each half-extent at least 1e-5 and 1
+    // where it is zero): Generated coordinates are (p - texspace_min) / texspace_extent.
+    std::vector<Vec3> texspace_min, texspace_extent;
     uint8_t any_flags = 0;  // the union of the instances' InstanceFlags (tracers skip the checks without them)
 };
 
@@ -197,9 +200,11 @@ public:
     uint32_t add_material(Material material);
     uint32_t add_lamp(Lamp lamp);  // validates it (std::invalid_argument)
     uint32_t add_texture(Texture texture);
+    // A shader graph over the textures added so far (its texture ids are checked against them).
+    uint32_t add_graph(std::vector<GraphNode> nodes);
     void set_background(Color radiance);
     void set_environment(std::shared_ptr<const EnvironmentMap> environment);  // replaces the constant
-    // Forgets materials, lamps, textures and the world, keeping meshes and instances: the next compile()
+    // Forgets materials, lamps, textures, graphs and the world, keeping meshes and instances: the next compile()
     // reuses the last one's geometry and BVH (mesh material ids must then fit the new material table).
     void clear_shading();
 
@@ -221,6 +226,7 @@ private:
     std::vector<Material> materials_;
     std::vector<Lamp> lamps_;
     std::vector<Texture> textures_;
+    std::vector<ShaderGraph> graphs_;
     Color background_{0.f};
     std::shared_ptr<const EnvironmentMap> environment_;
     mutable std::shared_ptr<const CompiledScene> compiled_;
@@ -231,8 +237,8 @@ private:
 class CompiledScene {
 public:
     CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std::vector<Material> materials,
-                  std::vector<Lamp> lamps, std::vector<Texture> textures, Color background,
-                  std::shared_ptr<const EnvironmentMap> environment);
+                  std::vector<Lamp> lamps, std::vector<Texture> textures, std::vector<ShaderGraph> graphs,
+                  Color background, std::shared_ptr<const EnvironmentMap> environment);
 
     const Accelerator& accel() const { return *geometry_->accel; }
     const SceneGeometry& geometry() const { return *geometry_; }
@@ -252,6 +258,11 @@ public:
     // Probability next-event estimation picks lamps()[i].
     float lamp_pick(size_t i) const { return light_dist_.pmf(emitters_.size() + i); }
     const std::vector<Texture>& textures() const { return textures_; }
+    const std::vector<ShaderGraph>& graphs() const { return graphs_; }
+    // Whether material m's closures read shader graphs, and whether those need more than the UVs.
+    bool uses_graphs(const Material& m) const { return graph_use_[material_slot(m)] != 0; }
+    // Where hit's graphs are read: s's UVs, and for graphs that ask, the object-space point and Generated.
+    ShadingPoint shading_point(const RayHit& hit, const SurfaceHit& s) const;
     // Over all lights: emissive triangles first (indices into emitters()), then lamps (index - emitters),
     // then the environment map.
     const Distribution1D& light_distribution() const { return light_dist_; }
@@ -264,9 +275,7 @@ public:
     // Some material lets light straight through (a Transparent closure): shadow rays must look at what they hit.
     bool transparent() const { return transparent_; }
     // Whether material m (one of this scene's) has Transparent closures: Material::transparent(), looked up.
-    bool is_transparent(const Material& m) const {
-        return transparent_ && transparent_materials_[size_t(&m - materials_.data())];
-    }
+    bool is_transparent(const Material& m) const { return transparent_ && transparent_materials_[material_slot(m)]; }
     // Material m's alpha at texture coordinates (u, v) (Coverage; 1 without an alpha texture).
     float alpha(const Material& m, float u, float v) const {
         return m.alpha_texture < 0 ? 1.f : textured_alpha(m, u, v);
@@ -330,6 +339,7 @@ private:
     void perturb_normal(const Instance& inst, const Mesh& mesh, const RayHit& hit, float b0, Vec3 ray_dir, bool flip,
                         SurfaceHit& s) const;
     float textured_alpha(const Material& m, float u, float v) const;
+    size_t material_slot(const Material& m) const { return size_t(&m - materials_.data()); }
 
     std::shared_ptr<const SceneGeometry> geometry_;
     std::vector<Material> materials_;
@@ -348,6 +358,8 @@ private:
     bool reflective_ = false;
     bool transparent_ = false;
     std::vector<uint8_t> transparent_materials_;  // per material: Material::transparent()
+    std::vector<ShaderGraph> graphs_;
+    std::vector<uint8_t> graph_use_;  // per material: 0 no graph, 1 graphs of UVs only, 2 graphs of positions
 };
 
 }  // namespace adrrs

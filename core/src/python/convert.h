@@ -8,6 +8,7 @@
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
+#include <nanobind/stl/vector.h>
 
 #include <limits>
 #include <optional>
@@ -225,6 +226,153 @@ inline const std::pair<const char*, ClosureType> kClosureTypes[] = {{"diffuse", 
 inline const std::pair<const char*, Coverage> kCoverages[] = {
     {"none", Coverage::None}, {"alpha", Coverage::Alpha}, {"inverse_alpha", Coverage::InverseAlpha}};
 
+inline const std::pair<const char*, GraphOp> kGraphOps[] = {{"constant", GraphOp::Constant},
+                                                            {"coordinates", GraphOp::Coordinates},
+                                                            {"image", GraphOp::Image},
+                                                            {"mapping", GraphOp::Mapping},
+                                                            {"mix", GraphOp::Mix},
+                                                            {"math", GraphOp::Math},
+                                                            {"invert", GraphOp::Invert},
+                                                            {"gamma", GraphOp::Gamma},
+                                                            {"bright_contrast", GraphOp::BrightContrast},
+                                                            {"hue_saturation", GraphOp::HueSaturation},
+                                                            {"map_range", GraphOp::MapRange},
+                                                            {"separate", GraphOp::Separate},
+                                                            {"combine", GraphOp::Combine},
+                                                            {"luminance", GraphOp::Luminance},
+                                                            {"average", GraphOp::Average},
+                                                            {"ramp", GraphOp::Ramp},
+                                                            {"checker", GraphOp::Checker}};
+inline const std::pair<const char*, uint8_t> kGraphCoordinates[] = {{"uv", uint8_t(GraphCoordinates::UV)},
+                                                                    {"generated", uint8_t(GraphCoordinates::Generated)},
+                                                                    {"object", uint8_t(GraphCoordinates::Object)}};
+inline const std::pair<const char*, uint8_t> kGraphMappings[] = {{"point", uint8_t(GraphMapping::Point)},
+                                                                 {"texture", uint8_t(GraphMapping::Texture)},
+                                                                 {"vector", uint8_t(GraphMapping::Vector)},
+                                                                 {"normal", uint8_t(GraphMapping::Normal)}};
+inline const std::pair<const char*, uint8_t> kGraphBlends[] = {{"mix", uint8_t(GraphBlend::Mix)},
+                                                               {"add", uint8_t(GraphBlend::Add)},
+                                                               {"multiply", uint8_t(GraphBlend::Multiply)},
+                                                               {"subtract", uint8_t(GraphBlend::Subtract)},
+                                                               {"screen", uint8_t(GraphBlend::Screen)},
+                                                               {"divide", uint8_t(GraphBlend::Divide)},
+                                                               {"difference", uint8_t(GraphBlend::Difference)},
+                                                               {"darken", uint8_t(GraphBlend::Darken)},
+                                                               {"lighten", uint8_t(GraphBlend::Lighten)},
+                                                               {"overlay", uint8_t(GraphBlend::Overlay)},
+                                                               {"exclusion", uint8_t(GraphBlend::Exclusion)}};
+inline const std::pair<const char*, uint8_t> kGraphMaths[] = {{"add", uint8_t(GraphMath::Add)},
+                                                              {"subtract", uint8_t(GraphMath::Subtract)},
+                                                              {"multiply", uint8_t(GraphMath::Multiply)},
+                                                              {"divide", uint8_t(GraphMath::Divide)},
+                                                              {"multiply_add", uint8_t(GraphMath::MultiplyAdd)},
+                                                              {"power", uint8_t(GraphMath::Power)},
+                                                              {"logarithm", uint8_t(GraphMath::Logarithm)},
+                                                              {"sqrt", uint8_t(GraphMath::SquareRoot)},
+                                                              {"absolute", uint8_t(GraphMath::Absolute)},
+                                                              {"minimum", uint8_t(GraphMath::Minimum)},
+                                                              {"maximum", uint8_t(GraphMath::Maximum)},
+                                                              {"less_than", uint8_t(GraphMath::LessThan)},
+                                                              {"greater_than", uint8_t(GraphMath::GreaterThan)},
+                                                              {"sign", uint8_t(GraphMath::Sign)},
+                                                              {"round", uint8_t(GraphMath::Round)},
+                                                              {"floor", uint8_t(GraphMath::Floor)},
+                                                              {"ceil", uint8_t(GraphMath::Ceil)},
+                                                              {"fraction", uint8_t(GraphMath::Fraction)},
+                                                              {"modulo", uint8_t(GraphMath::Modulo)},
+                                                              {"sine", uint8_t(GraphMath::Sine)},
+                                                              {"cosine", uint8_t(GraphMath::Cosine)},
+                                                              {"snap", uint8_t(GraphMath::Snap)}};
+inline const std::pair<const char*, uint8_t> kGraphRanges[] = {{"linear", uint8_t(GraphRange::Linear)},
+                                                               {"stepped", uint8_t(GraphRange::Stepped)},
+                                                               {"smoothstep", uint8_t(GraphRange::SmoothStep)},
+                                                               {"smootherstep", uint8_t(GraphRange::SmootherStep)}};
+inline const std::pair<const char*, uint8_t> kGraphChannels[] = {{"r", 0}, {"g", 1}, {"b", 2},
+                                                                 {"h", 3}, {"s", 4}, {"v", 5}};
+inline const std::pair<const char*, uint8_t> kGraphCombines[] = {{"rgb", 0}, {"hsv", 1}};
+inline const std::pair<const char*, uint8_t> kGraphRamps[] = {{"linear", 0}, {"constant", 1}};
+inline const std::pair<const char*, uint8_t> kGraphCheckers[] = {{"color", 0}, {"fac", 1}};
+
+// A node's mode by name, for the ops that have one (the others take none).
+inline uint8_t read_graph_mode(GraphOp op, const std::string& mode, const std::string& field) {
+    const char* f = field.c_str();
+    switch (op) {
+        case GraphOp::Coordinates:
+            return parse_enum(mode, f, kGraphCoordinates);
+        case GraphOp::Mapping:
+            return parse_enum(mode, f, kGraphMappings);
+        case GraphOp::Mix:
+            return parse_enum(mode, f, kGraphBlends);
+        case GraphOp::Math:
+            return parse_enum(mode, f, kGraphMaths);
+        case GraphOp::MapRange:
+            return parse_enum(mode, f, kGraphRanges);
+        case GraphOp::Separate:
+            return parse_enum(mode, f, kGraphChannels);
+        case GraphOp::Combine:
+            return parse_enum(mode, f, kGraphCombines);
+        case GraphOp::Ramp:
+            return parse_enum(mode, f, kGraphRamps);
+        case GraphOp::Checker:
+            return parse_enum(mode, f, kGraphCheckers);
+        default:
+            throw nb::value_error((field + ": this op takes no mode").c_str());
+    }
+}
+
+// A shader graph from a list of dicts {"op": ..., "mode": ..., "inputs": [earlier node indices], "value":
+// (r, g, b) or a number, "texture": id, "table": 768 numbers, "clamp": bool, "clamp_factor": bool}.
+inline std::vector<GraphNode> read_graph(nb::handle nodes) {
+    if (!nb::isinstance<nb::sequence>(nodes) || nb::isinstance<nb::str>(nodes))
+        throw nb::type_error("nodes must be a list of dicts");
+    std::vector<GraphNode> out;
+    size_t index = 0;
+    for (nb::handle item : nodes) {
+        const std::string where = "nodes[" + std::to_string(index++) + "]";
+        if (!nb::isinstance<nb::dict>(item)) throw nb::type_error((where + ": must be a dict").c_str());
+        nb::dict d = nb::borrow<nb::dict>(item);
+        if (!d.contains("op")) throw nb::value_error((where + ": needs an 'op'").c_str());
+        GraphNode n;
+        n.op = parse_enum(nb::cast<std::string>(d["op"]), (where + ".op").c_str(), kGraphOps);
+        for (auto [key_obj, value] : d) {
+            const std::string key = nb::cast<std::string>(key_obj), field = where + "." + key;
+            try {
+                if (key == "op") {
+                } else if (key == "mode") {
+                    n.mode = read_graph_mode(n.op, nb::cast<std::string>(value), field);
+                } else if (key == "inputs") {
+                    const auto ids = nb::cast<std::vector<int32_t>>(value);
+                    if (ids.size() > n.in.size()) throw nb::value_error((field + ": at most 6 inputs").c_str());
+                    std::copy(ids.begin(), ids.end(), n.in.begin());
+                } else if (key == "value") {
+                    if (nb::isinstance<nb::float_>(value) || nb::isinstance<nb::int_>(value))
+                        n.value = Color(nb::cast<float>(value));
+                    else {
+                        const auto t = nb::cast<std::tuple<float, float, float>>(value);
+                        n.value = Color(std::get<0>(t), std::get<1>(t), std::get<2>(t));
+                    }
+                    if (!std::isfinite(n.value.r) || !std::isfinite(n.value.g) || !std::isfinite(n.value.b))
+                        throw nb::value_error((field + ": must be finite").c_str());
+                } else if (key == "texture") {
+                    n.texture = nb::cast<int32_t>(value);
+                } else if (key == "table") {
+                    n.table = nb::cast<std::vector<float>>(value);
+                } else if (key == "clamp") {
+                    n.clamp = nb::cast<bool>(value);
+                } else if (key == "clamp_factor") {
+                    n.clamp_factor = nb::cast<bool>(value);
+                } else {
+                    throw nb::value_error((field + ": unknown node parameter").c_str());
+                }
+            } catch (const nb::cast_error&) {
+                throw nb::type_error((field + ": has the wrong type").c_str());
+            }
+        }
+        out.push_back(std::move(n));
+    }
+    return out;
+}
+
 // One closure from a dict {"type": ..., "weight": (r, g, b), "color": ..., "roughness": ..., ...}; unknown
 // keys are an error (a typo would otherwise silently render the default).
 inline ClosureSpec read_closure(nb::handle item, size_t index) {
@@ -256,7 +404,7 @@ inline ClosureSpec read_closure(nb::handle item, size_t index) {
             try {
                 return nb::cast<int32_t>(value);
             } catch (const nb::cast_error&) {
-                throw nb::type_error((field + ": must be a texture index (int) or -1").c_str());
+                throw nb::type_error((field + ": must be an index (int) or -1").c_str());
             }
         };
         if (key == "type") {
@@ -294,6 +442,10 @@ inline ClosureSpec read_closure(nb::handle item, size_t index) {
             c.color_texture = index_of();
         else if (key == "roughness_texture")
             c.roughness_texture = index_of();
+        else if (key == "color_graph")
+            c.color_graph = index_of();
+        else if (key == "roughness_graph")
+            c.roughness_graph = index_of();
         else if (key == "energy_compensation")
             c.energy_compensation = nb::cast<bool>(value);
         else if (key == "separable_shadowing")
@@ -305,7 +457,7 @@ inline ClosureSpec read_closure(nb::handle item, size_t index) {
     }
     if (!has_type) throw nb::value_error((where + ": needs a 'type'").c_str());
     try {
-        validate_closure(c, std::numeric_limits<size_t>::max());
+        validate_closure(c, std::numeric_limits<size_t>::max(), std::numeric_limits<size_t>::max());
     } catch (const std::invalid_argument& e) {
         throw nb::value_error((where + ": " + e.what()).c_str());
     }

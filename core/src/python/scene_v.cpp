@@ -170,6 +170,20 @@ void bind_scene(nb::module_& m) {
             "Add an image texture (rows bottom to top, as Blender stores them): uint8 texels are decoded with the "
             "sRGB transfer function when srgb (else as linear), float32 texels are linear. Returns its index.")
         .def(
+            "add_graph",
+            [](Scene& s, nb::handle nodes) {
+                try {
+                    return s.add_graph(read_graph(nodes));
+                } catch (const std::invalid_argument& e) {
+                    throw nb::value_error(e.what());
+                }
+            },
+            nb::arg("nodes"),
+            "Add a shader graph (texture and colour nodes, shader_graph.h) over the textures added so far; "
+            "returns its index for a closure's 'color_graph' or 'roughness_graph'. nodes: dicts in evaluation "
+            "order, {'op', 'mode', 'inputs': [earlier node indices], 'value', 'texture', 'table', 'clamp', "
+            "'clamp_factor'}; the last node's value is the graph's.")
+        .def(
             "add_udim_texture",
             [](Scene& s, nb::list tiles, const std::string& wrap, const std::string& filter) {
                 const TextureWrap w = parse_enum(wrap, "wrap", kTextureWraps);

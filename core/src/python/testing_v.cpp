@@ -18,7 +18,7 @@ Bsdf test_bsdf(nb::handle closures, std::tuple<float, float, float> wo, bool fro
     std::vector<ClosureSpec> specs;
     size_t n = 0;
     for (nb::handle item : closures) specs.push_back(read_closure(item, n++));
-    for (const ClosureSpec& c : specs) validate_closure(c, 0);
+    for (const ClosureSpec& c : specs) validate_closure(c, 0, 0);
     const std::vector<Texture> no_textures;
     const Vec3 w(std::get<0>(wo), std::get<1>(wo), std::get<2>(wo));
     return Bsdf(specs, no_textures, 0.f, 0.f, {0.f, 0.f, 1.f}, {0.f, 0.f, 1.f}, normalize(w), front);
@@ -26,6 +26,25 @@ Bsdf test_bsdf(nb::handle closures, std::tuple<float, float, float> wo, bool fro
 }  // namespace
 
 void bind_testing(nb::module_& m) {
+    m.def(
+        "eval_graph",
+        [](const Scene& s, uint32_t graph, nb::handle points) {
+            const auto p = read_array<float>(points, "points", {-1, 8}, "a float32 array of shape (N, 8)");
+            auto c = s.compile();
+            if (graph >= c->graphs().size()) throw nb::value_error("no such graph");
+            const size_t n = p.size() / 8;
+            std::vector<float> out(3 * n);
+            for (size_t i = 0; i < n; ++i) {
+                const float* q = &p[8 * i];
+                ShadingPoint sp;
+                sp.u = q[0], sp.v = q[1], sp.object = {q[2], q[3], q[4]}, sp.generated = {q[5], q[6], q[7]};
+                const Color r = c->graphs()[graph].eval(sp, c->textures());
+                out[3 * i] = r.r, out[3 * i + 1] = r.g, out[3 * i + 2] = r.b;
+            }
+            return to_numpy(std::move(out), {n, 3});
+        },
+        nb::arg("scene"), nb::arg("graph"), nb::arg("points"),
+        "A shader graph's value at points (u, v, object xyz, generated xyz) per row; (N, 3).");
     m.def(
         "guiding_tree",
         [](nb::handle dirs, nb::handle energies, uint32_t refinements, float threshold, uint32_t max_depth,

@@ -1,0 +1,393 @@
+#include "shader_graph.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "texture.h"
+
+namespace adrrs {
+
+namespace {
+
+float safe_divide(float a, float b) { return b != 0.f ? a / b : 0.f; }
+
+float smoothstep(float edge0, float edge1, float x) {
+    if (x < edge0) return 0.f;
+    if (x >= edge1) return 1.f;
+    const float t = (x - edge0) / (edge1 - edge0);
+    return (3.f - 2.f * t) * t * t;
+}
+
+float smootherstep(float edge0, float edge1, float x) {
+    x = std::clamp(safe_divide(x - edge0, edge1 - edge0), 0.f, 1.f);
+    return x * x * x * (x * (x * 6.f - 15.f) + 10.f);
+}
+
+Color saturate(Color c) { return {std::clamp(c.r, 0.f, 1.f), std::clamp(c.g, 0.f, 1.f), std::clamp(c.b, 0.f, 1.f)}; }
+Color lerp(Color a, Color b, float t) { return a * (1.f - t) + b * t; }
+Color per_channel(Color a, Color b, float (*f)(float, float)) { return {f(a.r, b.r), f(a.g, b.g), f(a.b, b.b)}; }
+
+// XYZ Euler angles as Blender applies them: about x first, then y, then z.
+Vec3 rotate_euler(Vec3 v, Vec3 euler) {
+    const float cx = std::cos(euler.x), sx = std::sin(euler.x), cy = std::cos(euler.y), sy = std::sin(euler.y),
+                cz = std::cos(euler.z), sz = std::sin(euler.z);
+    v = {v.x, cx * v.y - sx * v.z, sx * v.y + cx * v.z};
+    v = {cy * v.x + sy * v.z, v.y, -sy * v.x + cy * v.z};
+    return {cz * v.x - sz * v.y, sz * v.x + cz * v.y, v.z};
+}
+// Its inverse (the transpose): about z first (negated), then y, then x.
+Vec3 unrotate_euler(Vec3 v, Vec3 euler) {
+    const float cx = std::cos(euler.x), sx = std::sin(euler.x), cy = std::cos(euler.y), sy = std::sin(euler.y),
+                cz = std::cos(euler.z), sz = std::sin(euler.z);
+    v = {cz * v.x + sz * v.y, -sz * v.x + cz * v.y, v.z};
+    v = {cy * v.x - sy * v.z, v.y, sy * v.x + cy * v.z};
+    return {v.x, cx * v.y + sx * v.z, -sx * v.y + cx * v.z};
+}
+
+Vec3 as_vec(Color c) { return {c.r, c.g, c.b}; }
+Vec3 mul(Vec3 a, Vec3 b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
+Color as_color(Vec3 v) { return {v.x, v.y, v.z}; }
+Color grey(float f) { return {f, f, f}; }
+
+Vec3 mapping(GraphMapping type, Vec3 v, Vec3 location, Vec3 rotation, Vec3 scale) {
+    auto divide = [](Vec3 a, Vec3 b) {
+        return Vec3{safe_divide(a.x, b.x), safe_divide(a.y, b.y), safe_divide(a.z, b.z)};
+    };
+    switch (type) {
+        case GraphMapping::Point:
+            return rotate_euler(mul(v, scale), rotation) + location;
+        case GraphMapping::Texture:
+            return divide(unrotate_euler(v - location, rotation), scale);
+        case GraphMapping::Vector:
+            return rotate_euler(mul(v, scale), rotation);
+        case GraphMapping::Normal: {
+            const Vec3 n = rotate_euler(divide(v, scale), rotation);
+            const float l = length(n);
+            return l > 0.f ? n / l : Vec3();
+        }
+    }
+    return v;
+}
+
+// Blender's checker: alternating unit cells, nudged off integer coordinates so faces on cell borders
+// do not flicker between the two colours.
+float checker(Vec3 p) {
+    auto cell = [](float x) { return std::abs(int64_t(std::floor((x + 0.000001f) * 0.999999f))) % 2; };
+    return ((cell(p.x) == cell(p.y)) == bool(cell(p.z))) ? 1.f : 0.f;
+}
+
+// A 256-entry table over [0, 1], read at f (clamped) with linear interpolation or constant steps.
+Color table_lookup(const float* table, float f, bool interpolate) {
+    const int n = ShaderGraph::kTableSize;
+    f = std::clamp(std::isfinite(f) ? f : 0.f, 0.f, 1.f) * float(n - 1);
+    const int i = std::clamp(int(f), 0, n - 1);
+    const float t = f - float(i);
+    Color c{table[3 * i], table[3 * i + 1], table[3 * i + 2]};
+    if (interpolate && t > 0.f && i + 1 < n)
+        c = c * (1.f - t) + Color{table[3 * i + 3], table[3 * i + 4], table[3 * i + 5]} * t;
+    return c;
+}
+
+int inputs_of(GraphOp op) {
+    switch (op) {
+        case GraphOp::Constant:
+        case GraphOp::Coordinates:
+            return 0;
+        case GraphOp::Image:
+        case GraphOp::Luminance:
+        case GraphOp::Average:
+        case GraphOp::Separate:
+        case GraphOp::Ramp:
+            return 1;
+        case GraphOp::Invert:
+        case GraphOp::Gamma:
+            return 2;
+        case GraphOp::Mix:
+        case GraphOp::Math:
+        case GraphOp::BrightContrast:
+        case GraphOp::Combine:
+            return 3;
+        case GraphOp::Mapping:
+        case GraphOp::Checker:
+            return 4;
+        case GraphOp::HueSaturation:
+            return 5;
+        case GraphOp::MapRange:
+            return 6;
+    }
+    return 0;
+}
+
+}  // namespace
+
+Color rgb_to_hsv(Color rgb) {
+    const float cmax = std::max({rgb.r, rgb.g, rgb.b}), cmin = std::min({rgb.r, rgb.g, rgb.b});
+    const float delta = cmax - cmin;
+    const float s = cmax != 0.f ? delta / cmax : 0.f;
+    float h = 0.f;
+    if (s != 0.f) {
+        const Color c = (Color(cmax) - rgb) / delta;
+        h = rgb.r == cmax ? c.b - c.g : rgb.g == cmax ? 2.f + c.r - c.b : 4.f + c.g - c.r;
+        h /= 6.f;
+        if (h < 0.f) h += 1.f;
+    }
+    return {h, s, cmax};
+}
+
+Color hsv_to_rgb(Color hsv) {
+    const float h = hsv.r, s = hsv.g, v = hsv.b;
+    if (s == 0.f) return Color(v);
+    const float sector = (h == 1.f ? 0.f : h) * 6.f;
+    const float i = std::floor(sector), f = sector - i;
+    const float p = v * (1.f - s), q = v * (1.f - s * f), t = v * (1.f - s * (1.f - f));
+    switch (int(i)) {
+        case 0:
+            return {v, t, p};
+        case 1:
+            return {q, v, p};
+        case 2:
+            return {p, v, t};
+        case 3:
+            return {p, q, v};
+        case 4:
+            return {t, p, v};
+        default:
+            return {v, p, q};
+    }
+}
+
+float graph_math(GraphMath op, float a, float b, float c) {
+    switch (op) {
+        case GraphMath::Add:
+            return a + b;
+        case GraphMath::Subtract:
+            return a - b;
+        case GraphMath::Multiply:
+            return a * b;
+        case GraphMath::Divide:
+            return safe_divide(a, b);
+        case GraphMath::MultiplyAdd:
+            return a * b + c;
+        case GraphMath::Power:  // a negative base only to an integer power
+            return a < 0.f && b != float(int64_t(b)) ? 0.f : std::pow(a, b);
+        case GraphMath::Logarithm:
+            return a <= 0.f || b <= 0.f ? 0.f : safe_divide(std::log(a), std::log(b));
+        case GraphMath::SquareRoot:
+            return std::sqrt(std::max(a, 0.f));
+        case GraphMath::Absolute:
+            return std::fabs(a);
+        case GraphMath::Minimum:
+            return std::min(a, b);
+        case GraphMath::Maximum:
+            return std::max(a, b);
+        case GraphMath::LessThan:
+            return a < b ? 1.f : 0.f;
+        case GraphMath::GreaterThan:
+            return a > b ? 1.f : 0.f;
+        case GraphMath::Sign:
+            return a > 0.f ? 1.f : a < 0.f ? -1.f : 0.f;
+        case GraphMath::Round:
+            return std::floor(a + 0.5f);
+        case GraphMath::Floor:
+            return std::floor(a);
+        case GraphMath::Ceil:
+            return std::ceil(a);
+        case GraphMath::Fraction:
+            return a - std::floor(a);
+        case GraphMath::Modulo:
+            return b != 0.f ? std::fmod(a, b) : 0.f;
+        case GraphMath::Sine:
+            return std::sin(a);
+        case GraphMath::Cosine:
+            return std::cos(a);
+        case GraphMath::Snap:
+            return std::floor(safe_divide(a, b)) * b;
+    }
+    return 0.f;
+}
+
+Color graph_blend(GraphBlend blend, float t, Color a, Color b) {
+    const float tm = 1.f - t;
+    switch (blend) {
+        case GraphBlend::Mix:
+            return lerp(a, b, t);
+        case GraphBlend::Add:
+            return a + b * t;
+        case GraphBlend::Multiply:
+            return a * (Color(tm) + b * t);
+        case GraphBlend::Subtract:
+            return a - b * t;
+        case GraphBlend::Screen:
+            return Color(1.f) - (Color(tm) + (Color(1.f) - b) * t) * (Color(1.f) - a);
+        case GraphBlend::Divide: {
+            Color out = a;
+            for (int k = 0; k < 3; ++k)
+                if (b[k] != 0.f) out[k] = tm * a[k] + t * a[k] / b[k];
+            return out;
+        }
+        case GraphBlend::Difference:
+            return lerp(a, per_channel(a, b, [](float x, float y) { return std::fabs(x - y); }), t);
+        case GraphBlend::Darken:
+            return lerp(a, per_channel(a, b, [](float x, float y) { return std::min(x, y); }), t);
+        case GraphBlend::Lighten:
+            return lerp(a, per_channel(a, b, [](float x, float y) { return std::max(x, y); }), t);
+        case GraphBlend::Overlay: {
+            Color out = a;
+            for (int k = 0; k < 3; ++k)
+                out[k] =
+                    a[k] < 0.5f ? a[k] * (tm + 2.f * t * b[k]) : 1.f - (tm + 2.f * t * (1.f - b[k])) * (1.f - a[k]);
+            return out;
+        }
+        case GraphBlend::Exclusion: {
+            const Color e = lerp(a, a + b - a * b * 2.f, t);
+            return {std::max(e.r, 0.f), std::max(e.g, 0.f), std::max(e.b, 0.f)};
+        }
+    }
+    return a;
+}
+
+ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : nodes_(std::move(nodes)) {
+    if (nodes_.empty()) throw std::invalid_argument("a shader graph needs at least one node");
+    if (nodes_.size() > kMaxNodes)
+        throw std::invalid_argument("a shader graph has at most " + std::to_string(kMaxNodes) + " nodes, got " +
+                                    std::to_string(nodes_.size()));
+    for (size_t i = 0; i < nodes_.size(); ++i) {
+        const GraphNode& n = nodes_[i];
+        const std::string where = "shader graph node " + std::to_string(i);
+        const int used = inputs_of(n.op);
+        for (int k = 0; k < int(n.in.size()); ++k) {
+            const int32_t j = n.in[size_t(k)];
+            if (k < used && (j < 0 || size_t(j) >= i))
+                throw std::invalid_argument(where + ": input " + std::to_string(k) + " must be an earlier node, got " +
+                                            std::to_string(j));
+        }
+        if (n.op == GraphOp::Image && (n.texture < 0 || size_t(n.texture) >= num_textures))
+            throw std::invalid_argument(where + ": texture " + std::to_string(n.texture) + " but the scene has " +
+                                        std::to_string(num_textures));
+        const size_t table = n.op == GraphOp::Ramp ? 3 * kTableSize : 0;
+        if (n.table.size() != table)
+            throw std::invalid_argument(where + ": its table has " + std::to_string(n.table.size()) + " values, " +
+                                        std::to_string(table) + " expected");
+        for (float x : n.table)
+            if (!std::isfinite(x)) throw std::invalid_argument(where + ": its table holds a non-finite value");
+        if (n.op == GraphOp::Coordinates && n.mode != uint8_t(GraphCoordinates::UV)) needs_positions_ = true;
+    }
+}
+
+Color ShaderGraph::eval(const ShadingPoint& p, const std::vector<Texture>& textures) const {
+    std::array<Color, kMaxNodes> out;
+    for (size_t i = 0; i < nodes_.size(); ++i) {
+        const GraphNode& n = nodes_[i];
+        auto in = [&](int k) { return out[size_t(n.in[size_t(k)])]; };
+        auto f = [&](int k) { return out[size_t(n.in[size_t(k)])].r; };
+        Color r;
+        switch (n.op) {
+            case GraphOp::Constant:
+                r = n.value;
+                break;
+            case GraphOp::Coordinates:
+                r = n.mode == uint8_t(GraphCoordinates::UV)          ? Color(p.u, p.v, 0.f)
+                    : n.mode == uint8_t(GraphCoordinates::Generated) ? as_color(p.generated)
+                                                                     : as_color(p.object);
+                break;
+            case GraphOp::Image:
+                r = textures[size_t(n.texture)].lookup(in(0).r, in(0).g);
+                break;
+            case GraphOp::Mapping:
+                r = as_color(mapping(GraphMapping(n.mode), as_vec(in(0)), as_vec(in(1)), as_vec(in(2)), as_vec(in(3))));
+                break;
+            case GraphOp::Mix: {
+                float t = f(0);
+                if (n.clamp_factor) t = std::clamp(t, 0.f, 1.f);
+                r = graph_blend(GraphBlend(n.mode), t, in(1), in(2));
+                if (n.clamp) r = saturate(r);
+                break;
+            }
+            case GraphOp::Math:
+                r = grey(graph_math(GraphMath(n.mode), f(0), f(1), f(2)));
+                if (n.clamp) r = saturate(r);
+                break;
+            case GraphOp::Invert:
+                r = lerp(in(1), Color(1.f) - in(1), f(0));
+                break;
+            case GraphOp::Gamma: {
+                const float g = f(1);
+                r = in(0);
+                for (int k = 0; k < 3; ++k)
+                    if (r[k] > 0.f) r[k] = std::pow(r[k], g);
+                break;
+            }
+            case GraphOp::BrightContrast: {
+                const float a = 1.f + f(2), b = f(1) - f(2) * 0.5f;
+                const Color c = in(0) * a + Color(b);
+                r = {std::max(c.r, 0.f), std::max(c.g, 0.f), std::max(c.b, 0.f)};
+                break;
+            }
+            case GraphOp::HueSaturation: {
+                Color hsv = rgb_to_hsv(in(4));
+                const float h = hsv.r + f(0) + 0.5f;
+                hsv.r = h - std::floor(h);
+                hsv.g = std::clamp(hsv.g * f(1), 0.f, 1.f);
+                hsv.b *= f(2);
+                const Color c = lerp(in(4), hsv_to_rgb(hsv), f(3));
+                r = {std::max(c.r, 0.f), std::max(c.g, 0.f), std::max(c.b, 0.f)};
+                break;
+            }
+            case GraphOp::MapRange: {
+                const float value = f(0), from_min = f(1), from_max = f(2), to_min = f(3), to_max = f(4), steps = f(5);
+                float result = 0.f;
+                if (from_max != from_min) {
+                    float factor = (value - from_min) / (from_max - from_min);
+                    switch (GraphRange(n.mode)) {
+                        case GraphRange::Linear:
+                            break;
+                        case GraphRange::Stepped:
+                            factor = steps > 0.f ? std::floor(factor * (steps + 1.f)) / steps : 0.f;
+                            break;
+                        case GraphRange::SmoothStep:
+                            factor = from_min > from_max ? 1.f - smoothstep(from_max, from_min, value)
+                                                         : smoothstep(from_min, from_max, value);
+                            break;
+                        case GraphRange::SmootherStep:
+                            factor = from_min > from_max ? 1.f - smootherstep(from_max, from_min, value)
+                                                         : smootherstep(from_min, from_max, value);
+                            break;
+                    }
+                    result = to_min + factor * (to_max - to_min);
+                }
+                if (n.clamp) result = std::clamp(result, std::min(to_min, to_max), std::max(to_min, to_max));
+                r = grey(result);
+                break;
+            }
+            case GraphOp::Separate: {
+                const Color c = n.mode < 3 ? in(0) : rgb_to_hsv(in(0));
+                r = grey(c[n.mode % 3]);
+                break;
+            }
+            case GraphOp::Combine: {
+                const Color c{f(0), f(1), f(2)};
+                r = n.mode == 0 ? c : hsv_to_rgb(c);
+                break;
+            }
+            case GraphOp::Luminance:
+                r = grey(luminance(in(0)));
+                break;
+            case GraphOp::Average:
+                r = grey((in(0).r + in(0).g + in(0).b) / 3.f);
+                break;
+            case GraphOp::Ramp:
+                r = table_lookup(n.table.data(), f(0), n.mode == 0);
+                break;
+            case GraphOp::Checker: {
+                const float fac = checker(as_vec(in(0)) * f(3));
+                r = n.mode == 1 ? grey(fac) : fac == 1.f ? in(1) : in(2);
+                break;
+            }
+        }
+        out[i] = r;
+    }
+    return out[nodes_.size() - 1];
+}
+
+}  // namespace adrrs

@@ -1,0 +1,124 @@
+// Texture and colour nodes between images and a BSDF input (Blender's Mix, Math, Color Ramp, Hue/Saturation,
+// Checker, Mapping, ...), as one small program per input: nodes in evaluation order, each writing one
+// value that later nodes read by index. Values are RGB triples; a float is kept in all three channels
+// and a vector in x, y, z, so the add-on turns Blender's implicit socket conversions into explicit
+// nodes (Luminance for colour -> float, Average for vector -> float) and every node reads what it expects.
+// The formulas are Blender's (Cycles' SVM nodes), written from their definitions; the add-on bakes a
+// Color Ramp into a 256-entry table with Blender's own evaluator, as Cycles does.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "math.h"
+
+namespace adrrs {
+
+class Texture;
+
+// Where a graph is evaluated: the texture coordinates and the point in object space and in the
+// mesh's texture space (Blender's Generated: its bounding box mapped to [0, 1]^3).
+struct ShadingPoint {
+    float u = 0.f, v = 0.f;
+    Vec3 object, generated;
+};
+
+enum class GraphOp : uint8_t {
+    Constant,  // value
+    Coordinates,  // mode: GraphCoordinates
+    Image,  // texture at in[0]'s (x, y) (a texture-coordinate node's output)
+    Mapping,  // in[0] vector; in[1] location, in[2] rotation (XYZ Euler, radians), in[3] scale; mode: GraphMapping
+    Mix,  // in[0] factor, in[1] A, in[2] B; mode: GraphBlend; clamp_factor, clamp (result to [0, 1])
+    Math,  // in[0..2]; mode: GraphMath; clamp
+    Invert,  // in[0] factor, in[1] colour
+    Gamma,  // in[0] colour, in[1] gamma
+    BrightContrast,  // in[0] colour, in[1] bright, in[2] contrast
+    HueSaturation,  // in[0] hue, in[1] saturation, in[2] value, in[3] factor, in[4] colour
+    MapRange,  // in[0] value, in[1] from min, in[2] from max, in[3] to min, in[4] to max, in[5] steps; mode: GraphRange
+    Separate,  // in[0] colour; mode: channel 0..2 of RGB, 3..5 of HSV
+    Combine,  // in[0..2]: the channels; mode: 0 RGB, 1 HSV
+    Luminance,  // in[0] colour -> float (Rec. 709 weights, Blender's implicit conversion and RGB to BW)
+    Average,  // in[0] vector -> float (x + y + z) / 3 (Blender's implicit vector -> float conversion)
+    Ramp,  // in[0] factor -> table (256 RGB entries over [0, 1]); mode 1: constant steps, 0: linear
+    Checker,  // in[0] vector, in[1] colour 1, in[2] colour 2, in[3] scale; mode 0: the colour, 1: the factor
+};
+
+enum class GraphCoordinates : uint8_t { UV, Generated, Object };
+enum class GraphMapping : uint8_t { Point, Texture, Vector, Normal };
+enum class GraphBlend : uint8_t {
+    Mix,
+    Add,
+    Multiply,
+    Subtract,
+    Screen,
+    Divide,
+    Difference,
+    Darken,
+    Lighten,
+    Overlay,
+    Exclusion,
+};
+enum class GraphMath : uint8_t {
+    Add,
+    Subtract,
+    Multiply,
+    Divide,
+    MultiplyAdd,
+    Power,
+    Logarithm,
+    SquareRoot,
+    Absolute,
+    Minimum,
+    Maximum,
+    LessThan,
+    GreaterThan,
+    Sign,
+    Round,
+    Floor,
+    Ceil,
+    Fraction,
+    Modulo,
+    Sine,
+    Cosine,
+    Snap,
+};
+enum class GraphRange : uint8_t { Linear, Stepped, SmoothStep, SmootherStep };
+
+struct GraphNode {
+    GraphOp op = GraphOp::Constant;
+    uint8_t mode = 0;
+    bool clamp = false, clamp_factor = false;
+    std::array<int32_t, 6> in{-1, -1, -1, -1, -1, -1};  // earlier nodes' indices; -1: unused
+    int32_t texture = -1;  // Image
+    Color value{0.f};  // Constant
+    std::vector<float> table;  // Ramp: 256 x RGB over [0, 1]
+};
+
+class ShaderGraph {
+public:
+    static constexpr size_t kMaxNodes = 128;
+    static constexpr int kTableSize = 256;
+    // Throws std::invalid_argument naming the node and the problem (inputs after the node, a texture the
+    // scene does not have, a table of the wrong size, more than kMaxNodes nodes).
+    explicit ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures);
+
+    // The last node's value at p.
+    Color eval(const ShadingPoint& p, const std::vector<Texture>& textures) const;
+    // Coordinates other than UV are read: the tracer computes the object-space point for these only.
+    bool needs_positions() const { return needs_positions_; }
+    size_t size() const { return nodes_.size(); }
+
+private:
+    std::vector<GraphNode> nodes_;
+    bool needs_positions_ = false;
+};
+
+// Single-node formulas, exposed for the tests (each as Blender defines it).
+Color rgb_to_hsv(Color rgb);
+Color hsv_to_rgb(Color hsv);
+float graph_math(GraphMath op, float a, float b, float c);
+Color graph_blend(GraphBlend blend, float t, Color a, Color b);
+
+}  // namespace adrrs

@@ -1,0 +1,307 @@
+"""Shader graphs (core/src/shader_graph.h): the texture and colour nodes between images and BSDF inputs.
+
+Each op is checked against an independent statement of Blender's definition (Python's colorsys for HSV,
+numpy rotation matrices for Mapping, np.interp for Color Ramp tables, the formulas of Blender's manual
+for the rest) at random points, then the plumbing: a closure's colour and roughness graphs reach the
+render, Generated and Object coordinates come from the mesh, and bad graphs are refused with the node
+named."""
+import colorsys
+import math
+
+import numpy as np
+import pytest
+
+import adrrs_core as core
+from adrrs_core import _core
+
+
+def graph_values(nodes, points=None, textures=()):
+    """The graph's value at points (N, 8: u, v, object xyz, generated xyz), as (N, 3)."""
+    scene = core.Scene()
+    for t in textures:
+        scene.add_texture(t, srgb=False)
+    graph = scene.add_graph(nodes)
+    scene.add_material("diffuse")
+    if points is None:
+        points = np.zeros((1, 8), np.float32)
+    return _core.testing.eval_graph(scene, graph, np.asarray(points, np.float32))
+
+
+def const(value):
+    return {"op": "constant", "value": value}
+
+
+@pytest.fixture
+def colours(rng):
+    return rng.uniform(0.0, 1.2, size=(60, 3))
+
+
+def test_hsv_round_trip_and_hue_saturation_match_colorsys(colours):
+    for c in colours[:, :3].clip(0, 1):
+        h, s, v = colorsys.rgb_to_hsv(*c)
+        got = graph_values([const(tuple(c)), {"op": "separate", "mode": "h", "inputs": [0]}])[0, 0]
+        assert got == pytest.approx(h, abs=1e-5)
+        # Hue +0.1, saturation x0.7, value x1.3, factor 0.8 over the colour (Blender's Hue/Saturation node).
+        nodes = [const(0.6), const(0.7), const(1.3), const(0.8), const(tuple(c)),
+                 {"op": "hue_saturation", "inputs": [0, 1, 2, 3, 4]}]
+        expected = np.array(colorsys.hsv_to_rgb((h + 0.1) % 1.0, min(s * 0.7, 1.0), v * 1.3))
+        expected = np.maximum(0.8 * expected + 0.2 * c, 0.0)
+        np.testing.assert_allclose(graph_values(nodes)[0], expected, atol=2e-5)
+        back = graph_values([const(h), const(s), const(v), {"op": "combine", "mode": "hsv", "inputs": [0, 1, 2]}])
+        np.testing.assert_allclose(back[0], c, atol=2e-5)
+
+
+BLENDS = {
+    "mix": lambda t, a, b: (1 - t) * a + t * b,
+    "add": lambda t, a, b: a + t * b,
+    "multiply": lambda t, a, b: a * (1 - t + t * b),
+    "subtract": lambda t, a, b: a - t * b,
+    "screen": lambda t, a, b: 1 - (1 - t + t * (1 - b)) * (1 - a),
+    "divide": lambda t, a, b: np.where(b != 0, (1 - t) * a + t * a / np.where(b != 0, b, 1), a),
+    "difference": lambda t, a, b: (1 - t) * a + t * np.abs(a - b),
+    "darken": lambda t, a, b: (1 - t) * a + t * np.minimum(a, b),
+    "lighten": lambda t, a, b: (1 - t) * a + t * np.maximum(a, b),
+    "overlay": lambda t, a, b: np.where(a < 0.5, a * (1 - t + 2 * t * b), 1 - (1 - t + 2 * t * (1 - b)) * (1 - a)),
+    "exclusion": lambda t, a, b: np.maximum((1 - t) * a + t * (a + b - 2 * a * b), 0),
+}
+
+
+@pytest.mark.parametrize("blend", sorted(BLENDS))
+def test_mix_blend_modes(rng, blend):
+    for _ in range(10):
+        a, b = rng.uniform(0, 1.5, 3), rng.uniform(0, 1.5, 3)
+        t = rng.uniform(-0.3, 1.3)
+        for clamp_factor, clamp in ((False, False), (True, True)):
+            node = {"op": "mix", "mode": blend, "inputs": [0, 1, 2], "clamp": clamp, "clamp_factor": clamp_factor}
+            got = graph_values([const(t), const(tuple(a)), const(tuple(b)), node])[0]
+            tt = min(max(t, 0.0), 1.0) if clamp_factor else t
+            expected = BLENDS[blend](tt, a, b)
+            if clamp:
+                expected = np.clip(expected, 0, 1)
+            np.testing.assert_allclose(got, expected, rtol=1e-5, atol=1e-5, err_msg=f"{blend} t={t}")
+
+
+MATHS = {
+    "add": lambda a, b, c: a + b, "subtract": lambda a, b, c: a - b, "multiply": lambda a, b, c: a * b,
+    "divide": lambda a, b, c: a / b if b != 0 else 0.0, "multiply_add": lambda a, b, c: a * b + c,
+    "power": lambda a, b, c: 0.0 if a < 0 and b != int(b) else a ** b,
+    "logarithm": lambda a, b, c: math.log(a) / math.log(b) if a > 0 and b > 0 and b != 1 else 0.0,
+    "sqrt": lambda a, b, c: math.sqrt(max(a, 0.0)), "absolute": lambda a, b, c: abs(a),
+    "minimum": lambda a, b, c: min(a, b), "maximum": lambda a, b, c: max(a, b),
+    "less_than": lambda a, b, c: float(a < b), "greater_than": lambda a, b, c: float(a > b),
+    "sign": lambda a, b, c: float(np.sign(a)), "round": lambda a, b, c: math.floor(a + 0.5),
+    "floor": lambda a, b, c: math.floor(a), "ceil": lambda a, b, c: math.ceil(a),
+    "fraction": lambda a, b, c: a - math.floor(a), "modulo": lambda a, b, c: math.fmod(a, b) if b != 0 else 0.0,
+    "sine": lambda a, b, c: math.sin(a), "cosine": lambda a, b, c: math.cos(a),
+    "snap": lambda a, b, c: math.floor(a / b) * b if b != 0 else 0.0,
+}
+
+
+@pytest.mark.parametrize("op", sorted(MATHS))
+def test_math_operations(rng, op):
+    cases = [(-2.5, 2.0, 0.5), (3.0, -1.5, 1.0), (0.7, 0.0, -2.0), (-1.0, 0.5, 0.0), (2.0, 3.0, 4.0)]
+    cases += [tuple(rng.uniform(-3, 3, 3)) for _ in range(10)]
+    for a, b, c in cases:
+        for clamp in (False, True):
+            node = {"op": "math", "mode": op, "inputs": [0, 1, 2], "clamp": clamp}
+            got = graph_values([const(a), const(b), const(c), node])[0]
+            expected = MATHS[op](a, b, c)
+            if clamp:
+                expected = min(max(expected, 0.0), 1.0)
+            np.testing.assert_allclose(got, [expected] * 3, rtol=1e-5, atol=1e-5, err_msg=f"{op}{(a, b, c)}")
+
+
+def test_invert_gamma_bright_contrast_luminance(colours):
+    for c in colours:
+        got = graph_values([const(0.7), const(tuple(c)), {"op": "invert", "inputs": [0, 1]}])[0]
+        np.testing.assert_allclose(got, 0.3 * c + 0.7 * (1 - c), atol=1e-6)
+        got = graph_values([const(tuple(c)), const(2.2), {"op": "gamma", "inputs": [0, 1]}])[0]
+        np.testing.assert_allclose(got, np.where(c > 0, c ** 2.2, c), rtol=1e-5)
+        got = graph_values([const(tuple(c)), const(0.1), const(0.4), {"op": "bright_contrast", "inputs": [0, 1, 2]}])
+        np.testing.assert_allclose(got[0], np.maximum(1.4 * c + 0.1 - 0.2, 0.0), atol=1e-6)
+        got = graph_values([const(tuple(c)), {"op": "luminance", "inputs": [0]}])[0]
+        np.testing.assert_allclose(got, [0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]] * 3, rtol=1e-5)
+        got = graph_values([const(tuple(c)), {"op": "average", "inputs": [0]}])[0]
+        np.testing.assert_allclose(got, [c.mean()] * 3, rtol=1e-5)
+
+
+@pytest.mark.parametrize("mode", ["linear", "stepped", "smoothstep", "smootherstep"])
+def test_map_range(mode):
+    def smooth(x):
+        return x * x * (3 - 2 * x)
+
+    def smoother(x):
+        return x * x * x * (x * (x * 6 - 15) + 10)
+
+    for value in np.linspace(-0.5, 1.5, 21) + 0.013:  # off the steps' edges (float32 vs double)
+        for fmin, fmax, tmin, tmax in ((0.0, 1.0, 2.0, 5.0), (1.0, 0.2, -1.0, 1.0), (0.5, 0.5, 0.0, 1.0)):
+            for clamp in (False, True):
+                node = {"op": "map_range", "mode": mode, "inputs": [0, 1, 2, 3, 4, 5], "clamp": clamp}
+                got = graph_values([const(value), const(fmin), const(fmax), const(tmin), const(tmax), const(4.0),
+                                    node])[0, 0]
+                if fmax == fmin:
+                    expected = 0.0
+                else:
+                    f = (value - fmin) / (fmax - fmin)
+                    lo, hi = min(fmin, fmax), max(fmin, fmax)
+                    x = min(max((value - lo) / (hi - lo), 0.0), 1.0)
+                    if mode == "stepped":
+                        f = math.floor(f * 5.0) / 4.0
+                    elif mode in ("smoothstep", "smootherstep"):
+                        s = smooth(x) if mode == "smoothstep" else smoother(x)
+                        f = 1 - s if fmin > fmax else s
+                    expected = tmin + f * (tmax - tmin)
+                if clamp:
+                    expected = min(max(expected, min(tmin, tmax)), max(tmin, tmax))
+                assert got == pytest.approx(expected, abs=2e-5), (mode, value, fmin, fmax, clamp)
+
+
+def test_color_ramp_table(rng):
+    table = rng.uniform(0, 1, size=(256, 3))
+    for f in list(np.linspace(-0.2, 1.2, 57)) + list(rng.uniform(0, 1, 20)):
+        x = np.float32(np.clip(f, 0, 1)) * np.float32(255)  # as the core computes it (an integer edge may round)
+        linear = graph_values([const(f), {"op": "ramp", "mode": "linear", "inputs": [0],
+                                          "table": table.ravel().tolist()}])[0]
+        np.testing.assert_allclose(linear, [np.interp(x, np.arange(256), table[:, k]) for k in range(3)], atol=1e-5)
+        constant = graph_values([const(f), {"op": "ramp", "mode": "constant", "inputs": [0],
+                                            "table": table.ravel().tolist()}])[0]
+        np.testing.assert_allclose(constant, table[int(x)], atol=1e-6)
+
+
+def rotation(euler):
+    x, y, z = euler
+    rx = np.array([[1, 0, 0], [0, math.cos(x), -math.sin(x)], [0, math.sin(x), math.cos(x)]])
+    ry = np.array([[math.cos(y), 0, math.sin(y)], [0, 1, 0], [-math.sin(y), 0, math.cos(y)]])
+    rz = np.array([[math.cos(z), -math.sin(z), 0], [math.sin(z), math.cos(z), 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def test_mapping_types(rng):
+    for _ in range(20):
+        v, loc, rot, scale = rng.uniform(-2, 2, 3), rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 3), rng.uniform(0.3, 2, 3)
+        r = rotation(rot)
+        expected = {"point": r @ (v * scale) + loc, "texture": (r.T @ (v - loc)) / scale, "vector": r @ (v * scale)}
+        n = r @ (v / scale)
+        expected["normal"] = n / np.linalg.norm(n)
+        for kind, want in expected.items():
+            nodes = [const(tuple(v)), const(tuple(loc)), const(tuple(rot)), const(tuple(scale)),
+                     {"op": "mapping", "mode": kind, "inputs": [0, 1, 2, 3]}]
+            np.testing.assert_allclose(graph_values(nodes)[0], want, atol=2e-5, err_msg=kind)
+
+
+def test_checker_and_coordinates():
+    points = np.array([[0.1, 0.2, 0.3, 0.4, 0.5, 0.25, 0.75, 0.1],
+                       [0.7, 0.6, -0.3, 1.4, 2.5, 0.6, 0.2, 0.9]], np.float32)
+    for mode, cols in (("uv", [0, 1]), ("object", [2, 3, 4]), ("generated", [5, 6, 7])):
+        got = graph_values([{"op": "coordinates", "mode": mode}], points)
+        np.testing.assert_allclose(got[:, :len(cols)], points[:, cols], atol=1e-7)
+        if mode == "uv":
+            assert (got[:, 2] == 0).all()
+    # Checker of Generated at scale 4: cells of 1/4; colour 1 where the cell indices' parities agree
+    # as Blender's ((x even == y even) == z odd).
+    rng = np.random.default_rng(3)
+    pts = np.zeros((400, 8), np.float32)
+    pts[:, 5:8] = rng.uniform(0, 1, (400, 3))
+    nodes = [{"op": "coordinates", "mode": "generated"}, const((1.0, 0.0, 0.0)), const((0.0, 0.0, 1.0)), const(4.0),
+             {"op": "checker", "mode": "fac", "inputs": [0, 1, 2, 3]}]
+    fac = graph_values(nodes, pts)[:, 0]
+    cells = np.floor((pts[:, 5:8].astype(np.float64) * 4 + 1e-6) * 0.999999).astype(int) % 2
+    expected = ((cells[:, 0] == cells[:, 1]) == (cells[:, 2] == 1)).astype(float)
+    np.testing.assert_array_equal(fac, expected)
+    nodes[-1] = {"op": "checker", "mode": "color", "inputs": [0, 1, 2, 3]}
+    colour = graph_values(nodes, pts)
+    np.testing.assert_array_equal(colour[:, 0], expected)
+    np.testing.assert_array_equal(colour[:, 2], 1 - expected)
+
+
+def test_image_read_at_mapped_coordinates():
+    # A 2x1 float texture: left texel red, right texel green; Closest; read at u mirrored by a mapping.
+    texels = np.array([[[1, 0, 0], [0, 1, 0]]], np.float32)
+    scene = core.Scene()
+    tex = scene.add_texture(texels, srgb=False, filter="closest")
+    graph = scene.add_graph([{"op": "coordinates", "mode": "uv"}, const((1.0, 0.0, 0.0)), const((0.0, 0.0, 0.0)),
+                             const((-1.0, 1.0, 1.0)), {"op": "mapping", "mode": "point", "inputs": [0, 1, 2, 3]},
+                             {"op": "image", "texture": tex, "inputs": [4]}])
+    scene.add_material("diffuse")
+    pts = np.zeros((2, 8), np.float32)
+    pts[:, 0] = (0.2, 0.8)  # mirrored to 0.8 and 0.2
+    np.testing.assert_array_equal(_core.testing.eval_graph(scene, graph, pts), [[0, 1, 0], [1, 0, 0]])
+
+
+def test_bad_graphs_are_refused_with_the_node_named():
+    scene = core.Scene()
+    with pytest.raises(ValueError, match="node 1: input 0 must be an earlier node"):
+        scene.add_graph([const(1.0), {"op": "invert", "inputs": [1, 0]}])
+    with pytest.raises(ValueError, match="node 1: texture 0 but the scene has 0"):
+        scene.add_graph([const(0.5), {"op": "image", "texture": 0, "inputs": [0]}])
+    with pytest.raises(ValueError, match="node 1: its table has 3 values, 768 expected"):
+        scene.add_graph([const(0.5), {"op": "ramp", "inputs": [0], "table": [0.0, 0.0, 0.0]}])
+    with pytest.raises(ValueError, match="unknown value 'overlayy'"):
+        scene.add_graph([const(0.5), const(0.5), const(0.5), {"op": "mix", "mode": "overlayy", "inputs": [0, 1, 2]}])
+    with pytest.raises(ValueError, match="unknown node parameter"):
+        scene.add_graph([{"op": "constant", "value": 1.0, "colour": 2}])
+    with pytest.raises(ValueError, match="at least one node"):
+        scene.add_graph([])
+    scene.add_material("surface", closures=[{"type": "diffuse", "color_graph": 3}])
+    with pytest.raises(ValueError, match="shader graph 3 but the scene has 0 graphs"):
+        scene.commit()
+
+
+def quad_scene(closure, graph_nodes):
+    """A unit quad (UVs 0..1) facing a camera looking straight down, under a uniform white world."""
+    scene = core.Scene()
+    scene.set_background((1.0, 1.0, 1.0))
+    graph = scene.add_graph(graph_nodes)
+    material = scene.add_material("surface", closures=[{**closure, "color_graph": graph}])
+    positions = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    triangles = np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
+    uvs = np.array([[[0, 0], [1, 0], [1, 1]], [[0, 0], [1, 1], [0, 1]]], np.float32)
+    mesh = scene.add_mesh(positions, triangles, np.full(2, material, np.uint32), uvs=uvs)
+    scene.add_instance(mesh, np.eye(4))
+    camera = core.Camera()
+    camera.projection = "orthographic"
+    camera.ortho_scale = 2.0
+    camera.width = camera.height = 8
+    m = np.eye(4)
+    m[2, 3] = 3.0
+    camera.matrix = m
+    return scene, camera
+
+
+def test_a_colour_graph_reaches_the_render():
+    """A diffuse quad under a white world with no other geometry reflects its albedo exactly (a furnace of
+    one bounce: max_depth 1, every light path sees the world): the albedo comes from a Checker of
+    Generated at scale 2 over the quad, 0.2 and 0.8 in alternating quarters."""
+    nodes = [{"op": "coordinates", "mode": "generated"}, const((0.8, 0.8, 0.8)), const((0.2, 0.2, 0.2)), const(2.0),
+             {"op": "checker", "mode": "color", "inputs": [0, 1, 2, 3]}]
+    scene, camera = quad_scene({"type": "diffuse"}, nodes)
+    settings = core.RenderSettings()
+    settings.samples, settings.max_depth, settings.seed = 16, 1, 1
+    image = core.render(scene, camera, settings)[0][..., 0]
+    # Generated z of a flat quad is 0.5 (a zero extent counts as 1 around the centre): at scale 2 that is
+    # 1, which Blender's nudge (x + 1e-6) * 0.999999 puts in cell 0 (even), so colour 1 where the x and y
+    # cells' parities differ: the top left quarter (x cell 0, y cell 1). Image rows go top (y = +1) down.
+    quarters = image.reshape(2, 4, 2, 4).mean(axis=(1, 3))
+    np.testing.assert_allclose(quarters, [[0.8, 0.2], [0.2, 0.8]], atol=1e-5)
+
+
+def test_a_roughness_graph_changes_a_glossy_surface():
+    """Roughness from a graph (Math: 0.1 + 0.5) renders as the same constant roughness given directly."""
+    scene, camera = quad_scene({"type": "glossy", "roughness": 0.05}, [const((0.9, 0.9, 0.9))])
+    settings = core.RenderSettings()
+    settings.samples, settings.max_depth, settings.seed = 32, 2, 4
+    scene.clear_shading()
+    scene.set_background((1.0, 1.0, 1.0))
+    rough = scene.add_graph([const(0.1), const(0.5), {"op": "math", "mode": "add", "inputs": [0, 1, 1]}])
+    scene.add_material("surface", closures=[{"type": "glossy", "roughness": 0.05, "color": (0.9, 0.9, 0.9),
+                                             "roughness_graph": rough}])
+    by_graph = core.render(scene, camera, settings)[0]
+    scene.clear_shading()
+    scene.set_background((1.0, 1.0, 1.0))
+    scene.add_material("surface", closures=[{"type": "glossy", "roughness": 0.6, "color": (0.9, 0.9, 0.9)}])
+    direct = core.render(scene, camera, settings)[0]
+    np.testing.assert_array_equal(by_graph, direct)
+    scene.clear_shading()
+    scene.set_background((1.0, 1.0, 1.0))
+    scene.add_material("surface", closures=[{"type": "glossy", "roughness": 0.05, "color": (0.9, 0.9, 0.9)}])
+    assert not np.array_equal(core.render(scene, camera, settings)[0], direct)

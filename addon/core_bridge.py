@@ -37,6 +37,13 @@ def add_shading(scene, exported):
     """Textures, materials, lamps and the world of an exported scene into a core Scene."""
     texture_ids = [scene.add_udim_texture(t.tiles, wrap=t.wrap, filter=t.filter) if t.tiles else
                    scene.add_texture(t.pixels, srgb=t.srgb, wrap=t.wrap, filter=t.filter) for t in exported.textures]
+    graph_ids = {}  # GraphRef.key -> the core's graph (materials sharing a node setup share one)
+
+    def graph_id(graph):
+        if graph.key not in graph_ids:
+            graph_ids[graph.key] = scene.add_graph(graph.core_nodes(texture_ids))
+        return graph_ids[graph.key]
+
     for m in exported.materials:
         try:
             if m.kind == "emission":
@@ -44,7 +51,7 @@ def add_shading(scene, exported):
                                    **m.texture_arguments(texture_ids))
             else:
                 scene.add_material("surface", emission=tuple(m.emission), name=m.name,
-                                   closures=[c.core_dict(texture_ids) for c in m.closures],
+                                   closures=[c.core_dict(texture_ids, graph_id) for c in m.closures],
                                    **m.texture_arguments(texture_ids))
         except (ValueError, TypeError) as error:
             raise ValueError(f"Material '{m.name}': {error}") from error

@@ -17,6 +17,7 @@ from .lights import describe_lamp
 from .reuse import CachedMesh, same_arrays
 from .images import MISSING_TEXTURE_COLOR, image_alpha, is_tiled, remembered_texels, udim_alpha_tiles, udim_tiles
 from .materials import describe_material
+from .shader_graphs import GraphRef
 from .world import describe_world
 
 # Object types whose evaluated geometry is a mesh (curves, text, surfaces and metaballs via to_mesh).
@@ -149,11 +150,14 @@ class MaterialTable:
             desc = describe_material(material)
             self.index[key] = len(self.exported.materials)
             for closure in desc.closures:
-                if closure.color_texture is not None:
+                for graph in (closure.color_texture, closure.roughness_texture):
+                    if isinstance(graph, GraphRef):
+                        self.resolve_graph(graph, desc.notes)
+                if closure.color_texture is not None and not isinstance(closure.color_texture, GraphRef):
                     closure.color_texture_index = self.texture_of(closure.color_texture, desc.notes)
                     if closure.color_texture_index is None:  # no pixels: Cycles' magenta for a missing image
                         closure.color_texture, closure.color = None, MISSING_TEXTURE_COLOR
-                if closure.roughness_texture is not None:
+                if closure.roughness_texture is not None and not isinstance(closure.roughness_texture, GraphRef):
                     closure.roughness_texture_index = self.texture_of(closure.roughness_texture, desc.notes)
                     if closure.roughness_texture_index is None:
                         closure.roughness_texture = None
@@ -172,6 +176,16 @@ class MaterialTable:
             if desc.notes:
                 self.exported.warnings.append(f"Material '{desc.name}': " + "; ".join(dict.fromkeys(desc.notes)))
         return self.index[key]
+
+    def resolve_graph(self, graph, notes):
+        """Gives each image node of a graph its exported texture; an image without pixels reads Cycles'
+        magenta for a missing image."""
+        for i, node in enumerate(graph.nodes):
+            if node["op"] != "image":
+                continue
+            node["texture_index"] = self.texture_of(node["image"], notes)
+            if node["texture_index"] is None:
+                graph.nodes[i] = {"op": "constant", "value": MISSING_TEXTURE_COLOR}
 
     def texture_of(self, ref, notes):
         """Index of the exported texture for an Image Texture reference (each image read once)."""

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+from .shader_graphs import GraphRef, compile_input
+
 DEFAULT_ALBEDO = (0.8, 0.8, 0.8)  # Cycles' grey for objects without a material
 MIN_IOR = 1e-5                    # Cycles clamps every IOR socket to at least this
 
@@ -81,9 +83,11 @@ class Closure:
     type: str  # "diffuse" | "glossy" | "glass" | "principled" | "principled_v1" | "transparent"
     weight: tuple = (1.0, 1.0, 1.0)
     color: tuple = DEFAULT_ALBEDO
-    color_texture: TextureRef | None = None
+    # An Image Texture at the UV map (TextureRef), or the texture and colour nodes feeding the input
+    # (GraphRef, shader_graphs.py); either replaces the colour (the roughness).
+    color_texture: TextureRef | GraphRef | None = None
     roughness: float = 0.5
-    roughness_texture: TextureRef | None = None
+    roughness_texture: TextureRef | GraphRef | None = None
     params: dict = field(default_factory=dict)   # ior, metallic, specular_level, specular_tint, ...
     normal: NormalInput | None = None  # its Normal input (the material keeps one: MaterialDescription)
     # Under a Mix Shader whose Fac is an image (or a Principled BSDF's textured Alpha): the weight times
@@ -98,18 +102,22 @@ class Closure:
         from .core_loader import core  # the core's own count: one source for the lobe budget
         return core().closure_lobes(self.core_dict(_AnyTexture()))
 
-    def core_dict(self, core_texture_ids) -> dict:
-        """The dict add_material takes; core_texture_ids maps exported texture indices to the core's ids."""
+    def core_dict(self, core_texture_ids, graph_id=None) -> dict:
+        """The dict add_material takes; core_texture_ids maps exported texture indices to the core's ids, and
+        graph_id(GraphRef) gives a graph's core index (None: graphs left out, where only the shape counts)."""
         d = {"type": self.type, "weight": _clean(self.weight), "color": _clean(self.color),
              "roughness": _finite(self.roughness), **{k: (_clean(v) if isinstance(v, tuple) else
                                                          v if isinstance(v, bool) else _finite(v))
                                                       for k, v in self.params.items()}}
         if "ior" in d:
             d["ior"] = max(d["ior"], MIN_IOR)  # Cycles: max(ior, 1e-5), so 0 and NaN (here 0) become 1e-5
-        for key, index in (("color_texture", self.color_texture_index),
-                           ("roughness_texture", self.roughness_texture_index)):
-            if index is not None:
-                d[key] = core_texture_ids[index]
+        for key, source, index in (("color", self.color_texture, self.color_texture_index),
+                                   ("roughness", self.roughness_texture, self.roughness_texture_index)):
+            if isinstance(source, GraphRef):
+                if graph_id is not None:
+                    d[f"{key}_graph"] = graph_id(source)
+            elif index is not None:
+                d[f"{key}_texture"] = core_texture_ids[index]
         if self.coverage != "none":
             d["coverage"] = self.coverage
         return d
@@ -144,7 +152,8 @@ class MaterialDescription:
         """Whether any closure reads a texture (the mesh then needs its UVs)."""
         indices = [self.normal_map_index, self.bump_index, self.alpha_index, self.emission_index]
         indices += [i for c in self.closures for i in (c.color_texture_index, c.roughness_texture_index)]
-        return any(i is not None for i in indices)
+        graphs = [g for c in self.closures for g in (c.color_texture, c.roughness_texture) if isinstance(g, GraphRef)]
+        return any(i is not None for i in indices) or any(g.uses_uv for g in graphs)
 
     @property
     def needs_tangents(self) -> bool:
@@ -247,15 +256,23 @@ INTERPOLATIONS = {"Linear": "linear", "Closest": "closest"}
 EXTENSIONS = {"REPEAT": "repeat", "EXTEND": "extend", "CLIP": "clip"}
 
 
-def _texture(node, notes, *names, alpha_ok=False):
-    """A TextureRef when the input is driven by an Image Texture node we can sample, else None; alpha_ok:
-    the input takes the node's Alpha output as the image's alpha (else it is read as its Color)."""
-    socket = _input(node, *names)
-    if socket is None or not socket.is_linked:
-        return None
-    source = _linked_node(socket)
-    if source is None or source.type != "TEX_IMAGE":
-        return None
+def _source(socket):
+    """(node, output socket) feeding a socket, through reroutes; None if unlinked, muted or invalid."""
+    seen = 0
+    while socket is not None and socket.is_linked and seen < 256:
+        link = socket.links[0]
+        if not getattr(link, "is_valid", True) or getattr(link, "is_muted", False):
+            return None
+        if link.from_node.type == "REROUTE":
+            socket = link.from_node.inputs[0]
+            seen += 1
+            continue
+        return link.from_node, link.from_socket
+    return None
+
+
+def _image_ref(source, notes, channel="color"):
+    """The TextureRef of an Image Texture node (noting what it renders differently), None without an image."""
     if source.image is None:
         notes.append(f"Image Texture '{source.name}' has no image: its unconnected value is used")
         return None
@@ -269,35 +286,61 @@ def _texture(node, notes, *names, alpha_ok=False):
         extension = "repeat"
     if getattr(source, "projection", "FLAT") != "FLAT":
         notes.append(f"Image Texture '{source.name}': {source.projection} projection is rendered as Flat")
+    return TextureRef(source.image, interpolation, extension, channel)
+
+
+def _plain_image(source) -> bool:
+    """An Image Texture read at the UV map (its Vector unlinked, or a UV Map / Texture Coordinate UV)."""
     vector = source.inputs.get("Vector")
-    coords = _linked_node(vector) if vector is not None else None
-    if coords is not None and coords.type not in ("UVMAP", "TEX_COORD"):
-        notes.append(f"Image Texture '{source.name}': coordinates from '{coords.name}' ({coords.bl_idname}) are "
-                     "not supported: the UV map is used")
-    elif coords is not None and coords.type == "TEX_COORD":
-        link = vector.links[0]
-        if link.from_socket.name != "UV":
-            notes.append(f"Image Texture '{source.name}': '{link.from_socket.name}' coordinates are not supported: "
-                         "the UV map is used")
-    if len(socket.links) and socket.links[0].from_socket.name == "Alpha":
-        if alpha_ok:
-            return TextureRef(source.image, interpolation, extension, "alpha")
-        notes.append(f"Image Texture '{source.name}': its Alpha output is read as its Color")
-    return TextureRef(source.image, interpolation, extension)
+    if vector is None or not vector.is_linked:
+        return True
+    feed = _source(vector)
+    return feed is not None and ((feed[0].type == "UVMAP" and not getattr(feed[0], "uv_map", "")
+                                  and not getattr(feed[0], "from_instancer", False))
+                                 or (feed[0].type == "TEX_COORD" and feed[1].identifier == "UV"))
+
+
+def _texture(node, notes, *names, alpha_ok=False, graphs=False):
+    """A TextureRef when the input is driven by an Image Texture node read at the UV map, else None;
+    alpha_ok: the input takes the node's Alpha output as the image's alpha (else it is read as its Color).
+    graphs: anything else linked becomes a GraphRef of its nodes (shader_graphs.py) where it can be."""
+    socket = _input(node, *names)
+    if socket is None or not socket.is_linked:
+        return None
+    feed = _source(socket)
+    if feed is None:
+        return None
+    source, output = feed
+    if source.type == "TEX_IMAGE" and (_plain_image(source) or not graphs):
+        if not _plain_image(source):
+            notes.append(f"Image Texture '{source.name}': its coordinates are not supported here: the UV map is used")
+        alpha = output.identifier == "Alpha"
+        if alpha and not alpha_ok:
+            notes.append(f"Image Texture '{source.name}': its Alpha output is read as its Color")
+        return _image_ref(source, notes, "alpha" if alpha and alpha_ok else "color")
+    if not graphs:
+        return None
+    want = "VALUE" if socket.type == "VALUE" else "RGBA"
+    return compile_input(socket, want, notes, lambda n, channel: _image_ref(n, notes, channel), _source)
+
+
+def _unconnected(node, default, *names):
+    """An input's own value (what renders where what feeds it cannot: _texture has noted that)."""
+    socket = _input(node, *names)
+    return default if socket is None else socket.default_value
 
 
 def _color_input(node, notes, *names):
-    """(colour, texture): the texture multiplies nothing - it replaces the colour (factor 1)."""
-    texture = _texture(node, notes, *names)
+    """(colour, texture or graph): either replaces the colour (factor 1)."""
+    texture = _texture(node, notes, *names, graphs=True)
     if texture is not None:
         return (1.0, 1.0, 1.0), texture
-    return _rgb(_value(node, notes, *names, default=DEFAULT_ALBEDO)), None
+    return _rgb(_unconnected(node, DEFAULT_ALBEDO, *names)), None
 
 
 def _roughness_input(node, notes, name="Roughness"):
-    texture = _texture(node, notes, name)
-    value = float(_value(node, notes, name, default=0.5, textured_ok=True))
-    return value, texture
+    texture = _texture(node, notes, name, graphs=True)
+    return float(_unconnected(node, 0.5, name)), texture
 
 
 def _blender_3x() -> bool:

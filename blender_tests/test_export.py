@@ -95,16 +95,24 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert "'bumped'" not in warnings and "NoisyBump" in warnings and "no bump" in warnings
     assert not any(f"'{name}'" in warnings for name in ("cutout", "ghost", "fence", "glowing"))
     assert "Object 'bare': mesh 'm_bare' has no UV map" in warnings and "'o_principled_image'" not in warnings
-    assert "'textured'" in warnings and "Checker" in warnings
+    # Texture and colour nodes become a shader graph (shader_graphs.py): a Checker of Generated coordinates;
+    # a node it does not know leaves the colour's own value, named in the warning.
+    assert "'textured'" not in warnings and only("textured")["graph"] == [
+        "coordinates", "constant", "constant", "constant", "checker"]
+    assert "'noisy'" in warnings and "MyNoise" in warnings and only("noisy")["graph"] is None
+    assert close(only("noisy")["color"], [0.1, 0.2, 0.3])
     assert sum("'unsupported'" in w for w in r["warnings"]) == 1  # one warning per material
     # Image textures: Principled base colour, Diffuse colour (through a Mapping node, noted), mixed.
     tex = only("principled_image")["texture"]
     assert tex == {"name": "base_image", "shape": [2, 4, 3], "dtype": "uint8", "srgb": True, "wrap": "repeat",
                    "filter": "linear"}
     assert only("principled_image")["color"] == [1.0, 1.0, 1.0]
-    mapped = only("mapped_image")["texture"]
-    assert mapped["wrap"] == "clip" and mapped["filter"] == "linear"  # Cubic is rendered as Linear (noted)
-    assert "MyMapping" in warnings and "Cubic interpolation" in warnings
+    # Through a Mapping node (its Vector unlinked: (0, 0, 0), as in Cycles): a graph reading the image at the
+    # mapped point (Cubic rendered as Linear, noted).
+    mapped = only("mapped_image")
+    assert mapped["texture"] is None and mapped["graph"] == [
+        "constant", "constant", "constant", "constant", "mapping", "image:mapped_image"]
+    assert "MyMapping" not in warnings and "Cubic interpolation" in warnings
     assert only("missing_image")["texture"] is None and "has no image" in warnings
     mixed = only("mixed_image")
     assert mixed["texture"]["name"] == "mixed_image" and close(mixed["weight"], [0.5] * 3)

@@ -20,7 +20,8 @@ from blender_helpers import BLENDERS, render_for_comparison, assert_matches_cycl
 # Cycles seed 1, 1.57 against seed 2 for the same image of ours; ours with seeds 10-12 against seed 1:
 # 3.6, 2.9, 4.3, so the shared outlier was Cycles'). At 2048 that tile's t is within +-1 for ours seeds 9-12.
 FEATURES = {"glossy_metal": (256, 512), "rough_glass": (1024, 1024), "plastic": (256, 512), "smooth": (256, 512),
-            "coat": (256, 512), "rough_diffuse": (256, 512), "emission_texture": (256, 512)}
+            "coat": (256, 512), "rough_diffuse": (256, 512), "emission_texture": (256, 512),
+            "color_nodes": (256, 512)}
 NEW_IN_4 = {"coat"}  # Blender 3.x's Principled has a different clearcoat (not rendered yet)
 
 

@@ -164,6 +164,13 @@ def materials(tmp):
         tree.links.new(tex.outputs["Color"], n.inputs["Color"])
         return n
 
+    def noisy(tree):  # a node the graph compiler does not know: the colour's own value, warned
+        n = diffuse(tree)
+        noise = tree.nodes.new("ShaderNodeTexNoise")
+        noise.name = "MyNoise"
+        tree.links.new(noise.outputs["Color"], n.inputs["Color"])
+        return n
+
     def image(name, width=4, height=2):
         img = bpy.data.images.new(name, width, height)
         img.pixels.foreach_set(np.full(width * height * 4, 0.5, np.float32))
@@ -209,7 +216,7 @@ def materials(tmp):
                         ("rough_image", rough_image), ("bumped", bumped), ("noise_bump", noise_bump),
                         ("cutout", cutout), ("ghost", ghost), ("fence", fence), ("glowing", glowing),
                         ("crowded", crowded),
-                        ("textured", textured), ("principled_image", principled_image),
+                        ("textured", textured), ("noisy", noisy), ("principled_image", principled_image),
                         ("mapped_image", mapped_image), ("missing_image", missing_image),
                         ("mixed_image", mixed_image)):
         mats[name] = node_material(name, build)
@@ -234,12 +241,18 @@ def materials(tmp):
         return {"name": t.name, "shape": list(t.pixels.shape), "dtype": str(t.pixels.dtype), "srgb": t.srgb,
                 "wrap": t.wrap, "filter": t.filter}
 
+    def graph(source):  # a GraphRef's ops, images by name
+        if not hasattr(source, "nodes"):
+            return None
+        return [n["op"] if n["op"] != "image" else f"image:{n['image'].image.name}" for n in source.nodes]
+
     described = {m.name: {"kind": m.kind, "emission": list(m.emission),
                           "closures": [{"type": c.type, "weight": list(c.weight), "color": list(c.color),
                                         "roughness": c.roughness, "params": {k: (list(v) if isinstance(v, tuple)
                                                                                 else v) for k, v in c.params.items()},
                                         "texture": texture(c.color_texture_index), "coverage": c.coverage,
-                                        "roughness_texture": texture(c.roughness_texture_index)}
+                                        "roughness_texture": texture(c.roughness_texture_index),
+                                        "graph": graph(c.color_texture), "roughness_graph": graph(c.roughness_texture)}
                                        for c in m.closures],
                           "normal_map": None if m.normal_map_index is None else
                           {"space": m.normal.normal_map.space, "texture": texture(m.normal_map_index),

@@ -18,6 +18,11 @@ Features (materials built with Blender's own nodes, as an artist would):
   1.5).
 - coat (Blender 4+): Principled coats: the tall block red plastic under a full, nearly smooth coat, the
   short block gold under a rougher tinted coat (IOR 1.6), the floor white under a half-weight mirror coat.
+- color_nodes: texture and colour nodes between the inputs and the BSDFs: the floor's Principled Base
+  Color a Multiply Mix of a Checker (Generated coordinates) with a Hue/Saturation-shifted 8-bit image read
+  through a Mapping node, its Roughness a Map Range of the Checker's Fac; the tall block's Diffuse colour
+  a linear Color Ramp of its Object z (Separate Color); the short block's an Invert of Gamma of
+  Bright/Contrast of a Combine Color whose red is a Math Fraction of the Object x times 3.
 In Blender 4+ the microfacet nodes use Multiscatter GGX (the default there: energy compensation), in 3.x GGX
 (3.x's Multiscatter is a random walk we do not reproduce).
 """
@@ -199,6 +204,99 @@ elif feature == "emission_texture":
                 (co.x + 0.24) / 0.48, (co.y + 0.19) / 0.38)
     assign("light", material("textured_light", glowing))
     assign("tall_block", material("glowing_block", glowing_block))
+elif feature == "color_nodes":
+    texels = np.zeros((8, 8, 4), np.uint8)
+    yy, xx = np.mgrid[0:8, 0:8]
+    texels[..., 0], texels[..., 1], texels[..., 2], texels[..., 3] = 40 + 25 * xx, 200 - 20 * yy, 90, 255
+    photo = bpy.data.images.new("photo", 8, 8, alpha=True)
+    photo.pixels.foreach_set((texels.astype(np.float32) / 255).ravel())
+    path = os.path.join(tmp, "photo.png")
+    photo.filepath_raw, photo.file_format = path, "PNG"
+    photo.save()
+    photo = bpy.data.images.load(path)
+
+    def node(tree, kind, **inputs):
+        n = tree.nodes.new(kind)
+        for name, value in inputs.items():
+            n.inputs[name].default_value = value
+        return n
+
+    def mix_colour(tree, blend, fac):
+        m = tree.nodes.new("ShaderNodeMix")
+        m.data_type, m.blend_type = "RGBA", blend
+        m.inputs["Factor"].default_value = fac
+        sockets = {s.identifier: s for s in m.inputs}
+        return m, sockets["A_Color"], sockets["B_Color"]
+
+    def floor_nodes(tree):
+        n = principled((0.5, 0.5, 0.5), 0.5)(tree)
+        checker = node(tree, "ShaderNodeTexChecker", Scale=3.0, Color1=(0.9, 0.85, 0.8, 1.0),
+                       Color2=(0.3, 0.35, 0.5, 1.0))
+        coords = tree.nodes.new("ShaderNodeTexCoord")
+        tree.links.new(coords.outputs["Generated"], checker.inputs["Vector"])
+        mapping = tree.nodes.new("ShaderNodeMapping")
+        mapping.inputs["Scale"].default_value = (2.0, 1.5, 1.0)
+        mapping.inputs["Rotation"].default_value = (0.0, 0.0, 0.4)
+        tree.links.new(coords.outputs["UV"], mapping.inputs["Vector"])
+        tex = tree.nodes.new("ShaderNodeTexImage")
+        tex.image = photo
+        tree.links.new(mapping.outputs["Vector"], tex.inputs["Vector"])
+        hue = node(tree, "ShaderNodeHueSaturation", Hue=0.6, Saturation=1.4, Value=1.1, Fac=0.9)
+        tree.links.new(tex.outputs["Color"], hue.inputs["Color"])
+        mix, a, b = mix_colour(tree, "MULTIPLY", 0.8)
+        tree.links.new(checker.outputs["Color"], a)
+        tree.links.new(hue.outputs["Color"], b)
+        tree.links.new(next(o for o in mix.outputs if o.identifier == "Result_Color"), n.inputs["Base Color"])
+        ranged = tree.nodes.new("ShaderNodeMapRange")
+        ranged.inputs["To Min"].default_value, ranged.inputs["To Max"].default_value = 0.2, 0.7
+        tree.links.new(checker.outputs["Fac"], ranged.inputs["Value"])
+        tree.links.new(ranged.outputs["Result"], n.inputs["Roughness"])
+        return n
+
+    def ramp_block(tree):
+        n = diffuse((0.5, 0.5, 0.5))(tree)
+        coords = tree.nodes.new("ShaderNodeTexCoord")
+        split = tree.nodes.new("ShaderNodeSeparateColor")
+        tree.links.new(coords.outputs["Object"], split.inputs["Color"])
+        ramp = tree.nodes.new("ShaderNodeValToRGB")
+        ramp.color_ramp.elements[0].position, ramp.color_ramp.elements[0].color = 0.0, (0.8, 0.2, 0.1, 1.0)
+        ramp.color_ramp.elements[1].position, ramp.color_ramp.elements[1].color = 0.5, (0.1, 0.3, 0.8, 1.0)
+        middle = ramp.color_ramp.elements.new(0.2)
+        middle.color = (0.9, 0.9, 0.2, 1.0)
+        offset = tree.nodes.new("ShaderNodeMath")
+        offset.operation = "ADD"
+        offset.inputs[1].default_value = 0.5  # object z runs over [-0.5, 0.5]
+        tree.links.new(split.outputs["Blue"], offset.inputs[0])
+        tree.links.new(offset.outputs[0], ramp.inputs["Fac"])
+        tree.links.new(ramp.outputs["Color"], n.inputs["Color"])
+        return n
+
+    def toned_block(tree):
+        n = diffuse((0.5, 0.5, 0.5))(tree)
+        coords = tree.nodes.new("ShaderNodeTexCoord")
+        split = tree.nodes.new("ShaderNodeSeparateColor")
+        tree.links.new(coords.outputs["Object"], split.inputs["Color"])
+        times = tree.nodes.new("ShaderNodeMath")
+        times.operation, times.inputs[1].default_value = "MULTIPLY", 3.0
+        tree.links.new(split.outputs["Red"], times.inputs[0])
+        fraction = tree.nodes.new("ShaderNodeMath")
+        fraction.operation = "FRACT"
+        tree.links.new(times.outputs[0], fraction.inputs[0])
+        combine = node(tree, "ShaderNodeCombineColor", Green=0.4, Blue=0.2)
+        tree.links.new(fraction.outputs[0], combine.inputs["Red"])
+        contrast = node(tree, "ShaderNodeBrightContrast", Bright=0.1, Contrast=0.3)
+        tree.links.new(combine.outputs["Color"], contrast.inputs["Color"])
+        gamma = node(tree, "ShaderNodeGamma", Gamma=1.8)
+        tree.links.new(contrast.outputs["Color"], gamma.inputs["Color"])
+        invert = node(tree, "ShaderNodeInvert", Fac=0.8)
+        tree.links.new(gamma.outputs["Color"], invert.inputs["Color"])
+        tree.links.new(invert.outputs["Color"], n.inputs["Color"])
+        return n
+
+    floor_uvs(bpy.data.objects["floor"])
+    assign("floor", material("node_floor", floor_nodes))
+    assign("tall_block", material("ramp_block", ramp_block))
+    assign("short_block", material("toned_block", toned_block))
 elif feature == "coat":
     assign("tall_block", material("coated_plastic", principled((0.7, 0.1, 0.08), 0.5,
                                                                coat=(1.0, 0.05, 1.5, (1.0, 1.0, 1.0)))))

@@ -1,0 +1,311 @@
+"""The texture and colour nodes between images and a BSDF input, compiled into the core's shader graphs
+(core/src/shader_graph.h): one list of nodes in evaluation order per input, each reading earlier ones.
+
+What Blender converts implicitly between sockets becomes explicit here (a colour into a float socket is
+its luminance, a vector its average; a float into a colour socket is grey), so the core's nodes always
+read what they expect. Color Ramps are baked into 256-entry tables with Blender's own evaluator, as
+Cycles bakes them. A node this compiler does not know makes the whole input fall back to its unconnected
+value, with a note naming the node (the rest of the material still renders).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+TABLE_SIZE = 256       # the core's ShaderGraph::kTableSize
+MAX_NODES = 128        # the core's ShaderGraph::kMaxNodes
+
+MIX_BLENDS = {"MIX": "mix", "ADD": "add", "MULTIPLY": "multiply", "SUBTRACT": "subtract", "SCREEN": "screen",
+              "DIVIDE": "divide", "DIFFERENCE": "difference", "DARKEN": "darken", "LIGHTEN": "lighten",
+              "OVERLAY": "overlay", "EXCLUSION": "exclusion"}
+MATH_OPS = {"ADD": "add", "SUBTRACT": "subtract", "MULTIPLY": "multiply", "DIVIDE": "divide",
+            "MULTIPLY_ADD": "multiply_add", "POWER": "power", "LOGARITHM": "logarithm", "SQRT": "sqrt",
+            "ABSOLUTE": "absolute", "MINIMUM": "minimum", "MAXIMUM": "maximum", "LESS_THAN": "less_than",
+            "GREATER_THAN": "greater_than", "SIGN": "sign", "ROUND": "round", "FLOOR": "floor", "CEIL": "ceil",
+            "FRACT": "fraction", "MODULO": "modulo", "SINE": "sine", "COSINE": "cosine", "SNAP": "snap"}
+MAP_RANGES = {"LINEAR": "linear", "STEPPED": "stepped", "SMOOTHSTEP": "smoothstep", "SMOOTHERSTEP": "smootherstep"}
+MAPPINGS = {"POINT": "point", "TEXTURE": "texture", "VECTOR": "vector", "NORMAL": "normal"}
+# What the nodes of this module read, for the README's table and the notes.
+SUPPORTED = ("Image Texture (Color, Alpha) at any coordinates", "Texture Coordinate (UV, Generated, Object)",
+             "UV Map", "Mapping", "Mix (Color: " + ", ".join(b.title() for b in MIX_BLENDS) + "; Float; Vector)",
+             "MixRGB", "Math (" + ", ".join(m.title().replace("_", " ") for m in MATH_OPS) + ")", "Invert",
+             "Gamma", "Bright/Contrast", "Hue/Saturation/Value", "Map Range (Float)", "Separate/Combine RGB",
+             "Separate/Combine Color (RGB, HSV)", "Color Ramp", "RGB to BW", "Checker Texture", "Value", "RGB")
+
+
+class Unsupported(Exception):
+    """A node (or a setting of one) the graph compiler cannot express: the input falls back."""
+
+
+@dataclass
+class GraphRef:
+    """A BSDF input's node graph: the core's node dicts, with each image node's "image" a TextureRef that
+    the export replaces by its texture index (`texture`)."""
+    nodes: list = field(default_factory=list)
+    uses_uv: bool = False   # some node reads the UV map (the mesh then needs its UVs)
+
+    @property
+    def images(self):
+        return [n["image"] for n in self.nodes if n["op"] == "image"]
+
+    @property
+    def key(self):
+        return repr([{k: (v.key if k == "image" else v) for k, v in n.items()} for n in self.nodes])
+
+    def core_nodes(self, core_texture_ids) -> list:
+        """add_graph's node dicts; core_texture_ids maps exported texture indices to the core's."""
+        out = []
+        for node in self.nodes:
+            n = {k: v for k, v in node.items() if k not in ("image", "texture_index")}
+            if node["op"] == "image":
+                n["texture"] = core_texture_ids[node["texture_index"]]
+            out.append(n)
+        return out
+
+
+class _Compiler:
+    def __init__(self, notes, image_ref, linked_source):
+        self.graph = GraphRef()
+        self.notes = notes
+        self.image_ref = image_ref          # (Image Texture node, channel) -> TextureRef, noting what it approximates
+        self.linked_source = linked_source  # socket -> (node, from_socket) through reroutes, or None
+        self.done = {}
+
+    def emit(self, node: dict) -> int:
+        if len(self.graph.nodes) >= MAX_NODES:
+            raise Unsupported(f"more than {MAX_NODES} nodes")
+        self.graph.nodes.append(node)
+        return len(self.graph.nodes) - 1
+
+    def const(self, value) -> int:
+        if isinstance(value, (int, float)):
+            return self.emit({"op": "constant", "value": float(value)})
+        v = tuple(float(x) for x in tuple(value)[:3])
+        return self.emit({"op": "constant", "value": v + (0.0,) * (3 - len(v))})
+
+    def socket(self, socket, want: str) -> int:
+        """The node index of what a node's input socket reads, converted to `want` ('VALUE', 'RGBA', 'VECTOR')."""
+        source = self.linked_source(socket)
+        if source is None:
+            if socket.is_linked:
+                raise Unsupported(f"input '{socket.name}' is linked through a muted or invalid link")
+            value = socket.default_value
+            return self.const(value if socket.type != "VALUE" else float(value))
+        node, out = source
+        index = self.output(node, out)
+        have = out.type
+        if want == "VALUE" and have == "RGBA":
+            return self.emit({"op": "luminance", "inputs": [index]})
+        if want == "VALUE" and have == "VECTOR":
+            return self.emit({"op": "average", "inputs": [index]})
+        return index
+
+    def output(self, node, out) -> int:
+        key = (node.name, out.identifier)
+        if key not in self.done:
+            if getattr(node, "mute", False):
+                raise Unsupported(f"'{node.name}' is muted")
+            handler = NODES.get(node.type)
+            if handler is None:
+                raise Unsupported(f"'{node.name}' ({node.bl_idname}) is not supported")
+            self.done[key] = handler(self, node, out)
+        return self.done[key]
+
+    def inputs(self, node, *names_and_types):
+        return [self.socket(_named(node, name), want) for name, want in names_and_types]
+
+
+def _named(node, key):
+    """A node's input by identifier (stable across Blenders: 5.0 shows 'Fac' sockets as 'Factor'), else name."""
+    for socket in node.inputs:
+        if socket.identifier == key:
+            return socket
+    socket = node.inputs.get(key)
+    if socket is None:
+        raise Unsupported(f"'{node.name}' has no input '{key}'")
+    return socket
+
+
+def _enabled(node, want_type):
+    """A node's enabled inputs of one socket type, in order (nodes with per-type socket sets)."""
+    return [s for s in node.inputs if s.type == want_type and getattr(s, "enabled", True)]
+
+
+def _image(c, node, out):
+    channel = "alpha" if out.identifier == "Alpha" else "color"
+    ref = c.image_ref(node, channel)
+    if ref is None:
+        raise Unsupported(f"Image Texture '{node.name}' has no image")
+    vector = next((s for s in node.inputs if s.identifier == "Vector"), None)
+    if vector is not None and vector.is_linked:
+        coords = c.socket(vector, "VECTOR")
+    else:
+        coords = c.emit({"op": "coordinates", "mode": "uv"})
+        c.graph.uses_uv = True
+    return c.emit({"op": "image", "inputs": [coords], "image": ref, "texture_index": None})
+
+
+def _texture_coordinates(c, node, out):
+    modes = {"UV": "uv", "Generated": "generated", "Object": "object"}
+    if out.identifier not in modes:
+        raise Unsupported(f"'{node.name}': {out.name} coordinates are not supported")
+    if out.identifier == "Object" and getattr(node, "object", None) is not None:
+        raise Unsupported(f"'{node.name}': Object coordinates of another object are not supported")
+    c.graph.uses_uv |= out.identifier == "UV"
+    return c.emit({"op": "coordinates", "mode": modes[out.identifier]})
+
+
+def _uv_map(c, node, out):
+    if getattr(node, "from_instancer", False):
+        raise Unsupported(f"'{node.name}': UVs from the instancer are not supported")
+    if getattr(node, "uv_map", ""):
+        c.notes.append(f"UV Map '{node.name}': the UV map marked for rendering is read, not '{node.uv_map}'")
+    c.graph.uses_uv = True
+    return c.emit({"op": "coordinates", "mode": "uv"})
+
+
+def _mapping(c, node, out):
+    kind = MAPPINGS[node.vector_type]
+    vector = c.socket(_named(node, "Vector"), "VECTOR")
+    location = c.socket(_named(node, "Location"), "VECTOR") if kind in ("point", "texture") else c.const((0, 0, 0))
+    rotation, scale = c.inputs(node, ("Rotation", "VECTOR"), ("Scale", "VECTOR"))
+    return c.emit({"op": "mapping", "mode": kind, "inputs": [vector, location, rotation, scale]})
+
+
+def _blend(node):
+    blend = MIX_BLENDS.get(node.blend_type)
+    if blend is None:
+        raise Unsupported(f"'{node.name}': blend mode {node.blend_type} is not supported")
+    return blend
+
+
+def _mix_rgb(c, node, out):  # the legacy MixRGB node: its factor always clamped
+    fac, a, b = c.inputs(node, ("Fac", "VALUE"), ("Color1", "RGBA"), ("Color2", "RGBA"))
+    return c.emit({"op": "mix", "mode": _blend(node), "inputs": [fac, a, b], "clamp_factor": True,
+                   "clamp": bool(node.use_clamp)})
+
+
+def _mix(c, node, out):  # Blender 3.4+'s Mix node (Float, Vector, Color)
+    kind = node.data_type
+    if kind == "VECTOR" and node.factor_mode != "UNIFORM":
+        raise Unsupported(f"'{node.name}': a non-uniform vector factor is not supported")
+    suffix = {"FLOAT": "Float", "VECTOR": "Vector", "RGBA": "Color"}.get(kind)
+    if suffix is None:
+        raise Unsupported(f"'{node.name}': {kind} mixing is not supported")
+    sockets = {s.identifier: s for s in node.inputs}
+    want = {"Float": "VALUE", "Vector": "VECTOR", "Color": "RGBA"}[suffix]
+    fac = c.socket(sockets["Factor_Float"], "VALUE")
+    a, b = c.socket(sockets[f"A_{suffix}"], want), c.socket(sockets[f"B_{suffix}"], want)
+    blend = _blend(node) if kind == "RGBA" else "mix"
+    return c.emit({"op": "mix", "mode": blend, "inputs": [fac, a, b], "clamp_factor": bool(node.clamp_factor),
+                   "clamp": kind == "RGBA" and bool(node.clamp_result)})
+
+
+def _math(c, node, out):
+    op = MATH_OPS.get(node.operation)
+    if op is None:
+        raise Unsupported(f"'{node.name}': Math {node.operation} is not supported")
+    ins = [c.socket(node.inputs[i], "VALUE") for i in range(3)]
+    return c.emit({"op": "math", "mode": op, "inputs": ins, "clamp": bool(node.use_clamp)})
+
+
+def _invert(c, node, out):
+    return c.emit({"op": "invert", "inputs": c.inputs(node, ("Fac", "VALUE"), ("Color", "RGBA"))})
+
+
+def _gamma(c, node, out):
+    return c.emit({"op": "gamma", "inputs": c.inputs(node, ("Color", "RGBA"), ("Gamma", "VALUE"))})
+
+
+def _bright_contrast(c, node, out):
+    return c.emit({"op": "bright_contrast",
+                   "inputs": c.inputs(node, ("Color", "RGBA"), ("Bright", "VALUE"), ("Contrast", "VALUE"))})
+
+
+def _hue_saturation(c, node, out):
+    return c.emit({"op": "hue_saturation",
+                   "inputs": c.inputs(node, ("Hue", "VALUE"), ("Saturation", "VALUE"), ("Value", "VALUE"),
+                                      ("Fac", "VALUE"), ("Color", "RGBA"))})
+
+
+def _map_range(c, node, out):
+    if getattr(node, "data_type", "FLOAT") != "FLOAT":
+        raise Unsupported(f"'{node.name}': vector Map Range is not supported")
+    floats = _enabled(node, "VALUE")
+    if len(floats) < 5:
+        raise Unsupported(f"'{node.name}': unexpected inputs")
+    ins = [c.socket(s, "VALUE") for s in floats[:5]]
+    steps = next((s for s in node.inputs if s.identifier == "Steps"), None)
+    ins.append(c.socket(steps, "VALUE") if steps is not None else c.const(4.0))
+    return c.emit({"op": "map_range", "mode": MAP_RANGES[node.interpolation_type], "inputs": ins,
+                   "clamp": bool(node.clamp)})
+
+
+def _separate(c, node, out):
+    mode = getattr(node, "mode", "RGB")  # Separate Color (3.3+); the legacy Separate RGB has none
+    if mode not in ("RGB", "HSV"):
+        raise Unsupported(f"'{node.name}': {mode} mode is not supported")
+    channel = [o.identifier for o in node.outputs].index(out.identifier)  # R, G, B (or H, S, V) in order
+    colour = c.socket(node.inputs[0], "RGBA")
+    channel = "rgbhsv"[channel + (3 if mode == "HSV" else 0)]
+    return c.emit({"op": "separate", "mode": channel, "inputs": [colour]})
+
+
+def _combine(c, node, out):
+    mode = getattr(node, "mode", "RGB")
+    if mode not in ("RGB", "HSV"):
+        raise Unsupported(f"'{node.name}': {mode} mode is not supported")
+    ins = [c.socket(node.inputs[i], "VALUE") for i in range(3)]
+    return c.emit({"op": "combine", "mode": mode.lower(), "inputs": ins})
+
+
+def _color_ramp(c, node, out):
+    ramp = node.color_ramp
+    fac = c.socket(_named(node, "Fac"), "VALUE")
+    table = []
+    for i in range(TABLE_SIZE):
+        rgba = tuple(ramp.evaluate(i / (TABLE_SIZE - 1)))
+        table.extend((rgba[3],) * 3 if out.identifier == "Alpha" else rgba[:3])
+    mode = "constant" if ramp.interpolation == "CONSTANT" else "linear"
+    return c.emit({"op": "ramp", "mode": mode, "inputs": [fac], "table": table})
+
+
+def _rgb_to_bw(c, node, out):
+    return c.emit({"op": "luminance", "inputs": [c.socket(_named(node, "Color"), "RGBA")]})
+
+
+def _checker(c, node, out):
+    vector = _named(node, "Vector")
+    coords = c.socket(vector, "VECTOR") if vector.is_linked else c.emit({"op": "coordinates", "mode": "generated"})
+    a, b, scale = c.inputs(node, ("Color1", "RGBA"), ("Color2", "RGBA"), ("Scale", "VALUE"))
+    return c.emit({"op": "checker", "mode": "fac" if out.identifier == "Fac" else "color",
+                   "inputs": [coords, a, b, scale]})
+
+
+def _value(c, node, out):
+    return c.const(float(node.outputs[0].default_value))
+
+
+def _rgb_node(c, node, out):
+    return c.const(node.outputs[0].default_value)
+
+
+NODES = {"TEX_IMAGE": _image, "TEX_COORD": _texture_coordinates, "UVMAP": _uv_map, "MAPPING": _mapping,
+         "MIX_RGB": _mix_rgb, "MIX": _mix, "MATH": _math, "INVERT": _invert, "GAMMA": _gamma,
+         "BRIGHTCONTRAST": _bright_contrast, "HUE_SAT": _hue_saturation, "MAP_RANGE": _map_range,
+         "SEPRGB": _separate, "SEPARATE_COLOR": _separate, "COMBRGB": _combine, "COMBINE_COLOR": _combine,
+         "VALTORGB": _color_ramp, "RGBTOBW": _rgb_to_bw, "TEX_CHECKER": _checker, "VALUE": _value,
+         "RGB": _rgb_node}
+
+
+def compile_input(socket, want: str, notes, image_ref, linked_source) -> GraphRef | None:
+    """The graph a BSDF's input socket reads (want: 'RGBA' or 'VALUE'), or None (noted) when some node on
+    the way cannot be expressed; image_ref and linked_source are the material reader's."""
+    compiler = _Compiler(notes, image_ref, linked_source)
+    try:
+        root = compiler.socket(socket, want)
+    except Unsupported as e:
+        notes.append(f"input '{socket.name}' of '{socket.node.name}': {e}; its unconnected value is used")
+        return None
+    # The graph's value is its last node's: the root is emitted after everything it reads (no cycles).
+    assert root == len(compiler.graph.nodes) - 1
+    return compiler.graph

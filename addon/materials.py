@@ -214,20 +214,25 @@ def _active_output(tree, node_type: str):
     return None
 
 
-def _linked_node(socket):
-    """The node feeding a socket, through reroutes and muted nodes' pass-through; None if unlinked."""
+def _source(socket):
+    """(node, output socket) feeding a socket, through reroutes; None if unlinked, muted or invalid."""
     seen = 0
     while socket is not None and socket.is_linked and seen < 256:
         link = socket.links[0]
         if not getattr(link, "is_valid", True) or getattr(link, "is_muted", False):
             return None
-        node = link.from_node
-        if node.type == "REROUTE":
-            socket = node.inputs[0]
+        if link.from_node.type == "REROUTE":
+            socket = link.from_node.inputs[0]
             seen += 1
             continue
-        return node
+        return link.from_node, link.from_socket
     return None
+
+
+def _linked_node(socket):
+    """The node feeding a socket, through reroutes; None if unlinked, muted or invalid."""
+    feed = _source(socket)
+    return None if feed is None else feed[0]
 
 
 def _input(node, *names):
@@ -254,21 +259,6 @@ def _value(node, notes, *names, default=None, textured_ok=False):
 
 INTERPOLATIONS = {"Linear": "linear", "Closest": "closest"}
 EXTENSIONS = {"REPEAT": "repeat", "EXTEND": "extend", "CLIP": "clip"}
-
-
-def _source(socket):
-    """(node, output socket) feeding a socket, through reroutes; None if unlinked, muted or invalid."""
-    seen = 0
-    while socket is not None and socket.is_linked and seen < 256:
-        link = socket.links[0]
-        if not getattr(link, "is_valid", True) or getattr(link, "is_muted", False):
-            return None
-        if link.from_node.type == "REROUTE":
-            socket = link.from_node.inputs[0]
-            seen += 1
-            continue
-        return link.from_node, link.from_socket
-    return None
 
 
 def _image_ref(source, notes, channel="color"):

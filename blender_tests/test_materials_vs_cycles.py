@@ -1,7 +1,11 @@
 """BSDFs against Cycles in each Blender, one small scene per feature (blender_tests/scripts/
 materials_vs_cycles.py): glossy metal (Glossy + Principled metal + a glossy/diffuse mix), rough glass
 (Glass + Principled transmission), Principled plastic with an image on its roughness, and smooth mirror +
-glass (delta lobes). The Cornell box at 64 x 64, max depth 16, rendered by the ADRRS engine (roulette adrrs)
+glass (delta lobes), Oren-Nayar, emission textures, coats, and texture and colour nodes on colours and a
+roughness (color_nodes: max |t| 3.37 in 5.0, 2.18 in 3.4, means within 0.55% when added; with the
+Mapping's rotation left out 11.3, with Hue/Saturation replaced by a Gamma 13.6; before sockets were
+matched by identifier, 5.0's Checker "Factor" output read as its colour gave 8.9). The Cornell box at
+64 x 64, max depth 16, rendered by the ADRRS engine (roulette adrrs)
 and by Cycles with the reference settings (Multiscatter GGX in Blender 4+, GGX in 3.x).
 
 Statistic as in test_lamps_vs_cycles.py: per 8x8 tile and channel, |t| <= 5 for the per-pixel difference's

@@ -48,11 +48,11 @@ def add_shading(scene, exported):
         try:
             if m.kind == "emission":
                 scene.add_material("emission", emission=tuple(m.emission), name=m.name,
-                                   **m.texture_arguments(texture_ids))
+                                   **m.texture_arguments(texture_ids, graph_id))
             else:
                 scene.add_material("surface", emission=tuple(m.emission), name=m.name,
                                    closures=[c.core_dict(texture_ids, graph_id) for c in m.closures],
-                                   **m.texture_arguments(texture_ids))
+                                   **m.texture_arguments(texture_ids, graph_id))
         except (ValueError, TypeError) as error:
             raise ValueError(f"Material '{m.name}': {error}") from error
     for lamp in exported.lamps:

@@ -16,7 +16,7 @@ import numpy as np
 from .lights import describe_lamp
 from .reuse import CachedMesh, same_arrays
 from .images import MISSING_TEXTURE_COLOR, image_alpha, is_tiled, remembered_texels, udim_alpha_tiles, udim_tiles
-from .materials import describe_material
+from .materials import TextureRef, describe_material
 from .shader_graphs import GraphRef
 from .world import describe_world
 
@@ -149,10 +149,9 @@ class MaterialTable:
         if key not in self.index:
             desc = describe_material(material)
             self.index[key] = len(self.exported.materials)
+            for graph in desc.graphs:
+                self.resolve_graph(graph, desc.notes)
             for closure in desc.closures:
-                for graph in (closure.color_texture, closure.roughness_texture):
-                    if isinstance(graph, GraphRef):
-                        self.resolve_graph(graph, desc.notes)
                 if closure.color_texture is not None and not isinstance(closure.color_texture, GraphRef):
                     closure.color_texture_index = self.texture_of(closure.color_texture, desc.notes)
                     if closure.color_texture_index is None:  # no pixels: Cycles' magenta for a missing image
@@ -166,9 +165,9 @@ class MaterialTable:
                     desc.normal_map_index = self.texture_of(desc.normal.normal_map.texture, desc.notes)
                 if desc.normal.bump is not None:  # Cycles' magenta for a missing image is a constant height too
                     desc.bump_index = self.texture_of(desc.normal.bump.texture, desc.notes)
-            if desc.alpha_texture is not None:  # no pixels: alpha 1, the closures' full weights
+            if isinstance(desc.alpha_texture, TextureRef):  # no pixels: alpha 1, the closures' full weights
                 desc.alpha_index = self.texture_of(desc.alpha_texture, desc.notes)
-            if desc.emission_texture is not None:
+            if isinstance(desc.emission_texture, TextureRef):
                 desc.emission_index = self.texture_of(desc.emission_texture, desc.notes)
                 if desc.emission_index is None:  # no pixels: Cycles' magenta
                     desc.emission = tuple(e * m for e, m in zip(desc.emission, MISSING_TEXTURE_COLOR))

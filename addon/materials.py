@@ -31,6 +31,10 @@ class TextureRef:
     def key(self):
         return (self.image.name, self.interpolation, self.extension, self.channel)
 
+    @property
+    def label(self) -> str:  # for the artist's notes
+        return f"image '{self.image.name}'"
+
 
 # The Normal Map node's spaces by the core's names (add_material's normal_space).
 NORMAL_MAP_SPACES = {"TANGENT": "tangent", "OBJECT": "object", "WORLD": "world", "BLENDER_OBJECT": "blender_object",
@@ -141,10 +145,10 @@ class MaterialDescription:
     normal_map_index: int | None = None
     bump_index: int | None = None
     # The image whose alpha (or luminance) the closures' coverage reads (alpha_index: the exported texture).
-    alpha_texture: TextureRef | None = None
+    alpha_texture: TextureRef | GraphRef | None = None  # or the nodes feeding that alpha
     alpha_index: int | None = None
     # An image whose colour multiplies `emission` (an Image Texture on an Emission colour).
-    emission_texture: TextureRef | None = None
+    emission_texture: TextureRef | GraphRef | None = None  # or the nodes feeding that colour
     emission_index: int | None = None
 
     @property
@@ -152,17 +156,23 @@ class MaterialDescription:
         """Whether any closure reads a texture (the mesh then needs its UVs)."""
         indices = [self.normal_map_index, self.bump_index, self.alpha_index, self.emission_index]
         indices += [i for c in self.closures for i in (c.color_texture_index, c.roughness_texture_index)]
-        graphs = [g for c in self.closures for g in (c.color_texture, c.roughness_texture) if isinstance(g, GraphRef)]
-        return any(i is not None for i in indices) or any(g.uses_uv for g in graphs)
+        return any(i is not None for i in indices) or any(g.uses_uv for g in self.graphs)
+
+    @property
+    def graphs(self) -> list:
+        """The node graphs its inputs read (GraphRef)."""
+        sources = [self.alpha_texture, self.emission_texture]
+        sources += [s for c in self.closures for s in (c.color_texture, c.roughness_texture)]
+        return [g for g in sources if isinstance(g, GraphRef)]
 
     @property
     def needs_tangents(self) -> bool:
         """Whether the material has a tangent-space normal map (the mesh then needs its UV tangents)."""
         return self.normal_map_index is not None and self.normal.normal_map.space == "tangent"
 
-    def texture_arguments(self, core_texture_ids) -> dict:
+    def texture_arguments(self, core_texture_ids, graph_id) -> dict:
         """add_material's material-wide texture arguments (normal map, bump, alpha, emission);
-        core_texture_ids maps exported texture indices to the core's."""
+        core_texture_ids maps exported texture indices to the core's, graph_id(GraphRef) gives a graph's."""
         args = {}
         if self.normal_map_index is not None:
             m = self.normal.normal_map
@@ -173,10 +183,12 @@ class MaterialDescription:
             args.update(bump=core_texture_ids[self.bump_index], bump_strength=b.strength, bump_distance=b.distance)
         if args:
             args["normal_bend_every_lobe"] = self.normal.bend_every_lobe
-        if self.alpha_index is not None:
-            args["alpha_texture"] = core_texture_ids[self.alpha_index]
-        if self.emission_index is not None:
-            args["emission_texture"] = core_texture_ids[self.emission_index]
+        for key, source, index in (("alpha", self.alpha_texture, self.alpha_index),
+                                   ("emission", self.emission_texture, self.emission_index)):
+            if isinstance(source, GraphRef):
+                args[f"{key}_graph"] = graph_id(source)
+            elif index is not None:
+                args[f"{key}_texture"] = core_texture_ids[index]
         return args
 
     @property
@@ -244,14 +256,15 @@ def _input(node, *names):
 
 
 def _value(node, notes, *names, default=None, textured_ok=False):
-    """An input's unconnected value; a connected input (other than an Image Texture where the caller reads
-    one) is noted: its unconnected value is what renders."""
+    """An input's unconnected value; a connected input is noted (its unconnected value is what renders)
+    unless textured_ok: the caller read the link itself (an image or a node graph, which notes its own
+    failures)."""
     socket = _input(node, *names)
     if socket is None:
         return default
     if socket.is_linked:
         source = _linked_node(socket)
-        if source is not None and not (textured_ok and source.type == "TEX_IMAGE"):
+        if source is not None and not textured_ok:
             notes.append(f"'{node.name}' input '{socket.name}' is driven by '{source.name}' ({source.bl_idname}): "
                          "its unconnected value is used")
     return socket.default_value
@@ -468,7 +481,7 @@ def _principled(node, notes):
 def _textured_emission(node, notes, name, strength):
     """An Image Texture on an emission colour input as an "emission" closure (its colour the strength),
     which describe_material takes out of the closures as the material's textured emission; None without."""
-    texture = _texture(node, notes, name)
+    texture = _texture(node, notes, name, graphs=True)
     if texture is None or strength == 0.0:
         return None
     return Closure("emission", color=(strength,) * 3, color_texture=texture)
@@ -502,14 +515,14 @@ def _coat(node, notes, emission_strength) -> dict:
 def _with_alpha(node, notes, closures, emission):
     """A Principled BSDF's Alpha, as Cycles has it: the BSDF (and its emission) mixed with a white
     Transparent BSDF by alpha, constant or an image's (its Alpha output, or its Color's luminance)."""
-    texture = _texture(node, notes, "Alpha", alpha_ok=True)
+    texture = _texture(node, notes, "Alpha", alpha_ok=True, graphs=True)
     if texture is not None:
         if max(emission) > 0.0 or any(c.type == "emission" for c in closures):
             notes.append(f"'{node.name}': its emission is rendered as if its Alpha were 1")
         hole = Closure("transparent", color=(1.0, 1.0, 1.0), coverage="inverse_alpha", alpha_texture=texture)
         return [c if c.type == "emission" else replace(c, coverage="alpha", alpha_texture=texture)
                 for c in closures] + [hole], emission
-    alpha = _value(node, notes, "Alpha", default=1.0)
+    alpha = _value(node, notes, "Alpha", default=1.0, textured_ok=True)
     alpha = 1.0 if alpha is None else min(1.0, max(0.0, _finite(alpha)))
     if alpha >= 1.0:
         return closures, emission
@@ -558,7 +571,7 @@ def _bsdf(node, notes):
         glow = _textured_emission(node, notes, "Color", strength)
         if glow is not None:
             return [glow], black
-        return [], _scale(_rgb(_value(node, notes, "Color")), strength)
+        return [], _scale(_rgb(_value(node, notes, "Color", textured_ok=True)), strength)
     return None
 
 
@@ -580,7 +593,7 @@ def _closures(node, notes, depth=0):
         textured = _textured_mix(node, notes, a, b)
         if textured is not None:
             return textured
-        return _mixed(a, b, min(1.0, max(0.0, float(_value(node, notes, "Fac", default=0.5)))))
+        return _mixed(a, b, min(1.0, max(0.0, float(_value(node, notes, "Fac", default=0.5, textured_ok=True)))))
     result = _bsdf(node, notes)
     if result is not None:
         return result
@@ -592,7 +605,7 @@ def _textured_mix(node, notes, a, b):
     """A Mix Shader whose Fac is an image (its Alpha output, or its Color's luminance) a(u, v): the first
     shader's closures weighted by 1 - a, the second's by a (cut-outs mixing in a Transparent BSDF, masks);
     None when the Fac is not an image, or (noted) when one of the shaders is itself textured-mixed."""
-    texture = _texture(node, notes, "Fac", alpha_ok=True)
+    texture = _texture(node, notes, "Fac", alpha_ok=True, graphs=True)
     if texture is None:
         return None
     fac = min(1.0, max(0.0, _finite(_input(node, "Fac").default_value)))
@@ -683,13 +696,13 @@ def _split_textured_emission(desc, closures, emission):
         return closures, emission
     glow = max(glows, key=lambda c: max(c.weight) * max(c.color))
     if len(glows) > 1 or max(emission) > 0.0:
-        name = glow.color_texture.image.name
-        desc.notes.append(f"emission mixed from several sources: only the one with image '{name}' is rendered")
+        desc.notes.append(f"emission mixed from several sources: only the one with {glow.color_texture.label} is "
+                          "rendered")
     desc.emission_texture = glow.color_texture
     return [c for c in closures if c.type != "emission"], _clean(tuple(w * c for w, c in zip(glow.weight, glow.color)))
 
 
-def _shared_alpha(closures, notes) -> TextureRef | None:
+def _shared_alpha(closures, notes) -> TextureRef | GraphRef | None:
     """The material's one alpha image: the first covered closure's; closures covered by another image
     are rendered with their full weight (noted)."""
     covered = [c for c in closures if c.coverage != "none"]
@@ -698,8 +711,7 @@ def _shared_alpha(closures, notes) -> TextureRef | None:
     first = covered[0].alpha_texture
     for c in covered:
         if c.alpha_texture.key != first.key:
-            notes.append(f"images '{first.image.name}' and '{c.alpha_texture.image.name}' both mix its shaders: "
-                         f"only '{first.image.name}' does")
+            notes.append(f"{first.label} and {c.alpha_texture.label} both mix its shaders: only the first does")
             c.coverage, c.alpha_texture = "none", None
     return first
 

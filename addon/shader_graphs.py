@@ -43,6 +43,8 @@ class GraphRef:
     nodes: list = field(default_factory=list)
     uses_uv: bool = False   # some node reads the UV map (the mesh then needs its UVs)
 
+    label = "nodes"  # for the artist's notes (a TextureRef names its image)
+
     @property
     def images(self):
         return [n["image"] for n in self.nodes if n["op"] == "image"]

@@ -22,7 +22,9 @@ Features (materials built with Blender's own nodes, as an artist would):
   Color a Multiply Mix of a Checker (Generated coordinates) with a Hue/Saturation-shifted 8-bit image read
   through a Mapping node, its Roughness a Map Range of the Checker's Fac; the tall block's Diffuse colour
   a linear Color Ramp of its Object z (Separate Color); the short block's an Invert of Gamma of
-  Bright/Contrast of a Combine Color whose red is a Math Fraction of the Object x times 3.
+  Bright/Contrast of a Combine Color whose red is a Math Fraction of the Object x times 3, mixed with a
+  Transparent BSDF by a Checker of its Object coordinates (holes); the ceiling light's colour a Color Ramp
+  of its Object x.
 In Blender 4+ the microfacet nodes use Multiscatter GGX (the default there: energy compensation), in 3.x GGX
 (3.x's Multiscatter is a random walk we do not reproduce).
 """
@@ -293,10 +295,42 @@ elif feature == "color_nodes":
         tree.links.new(invert.outputs["Color"], n.inputs["Color"])
         return n
 
+    def holed_block(tree):  # the toned block with holes: a Mix Shader with Transparent by a Checker's factor
+        mix = tree.nodes.new("ShaderNodeMixShader")
+        checker = node(tree, "ShaderNodeTexChecker", Scale=2.5)
+        coords = tree.nodes.new("ShaderNodeTexCoord")
+        tree.links.new(coords.outputs["Object"], checker.inputs["Vector"])
+        tree.links.new(next(o for o in checker.outputs if o.identifier == "Fac"), mix.inputs["Fac"])
+        tree.links.new(toned_block(tree).outputs[0], mix.inputs[1])
+        tree.links.new(tree.nodes.new("ShaderNodeBsdfTransparent").outputs[0], mix.inputs[2])
+        return mix
+
+    def ramp_light(tree):
+        # The ceiling light's colour a Color Ramp across it: its Object x (-0.24..0.24) mapped to 0..1 by a
+        # Math Multiply Add. (Not Generated: Cycles 3.4 lights a room from a Generated-coordinate emission
+        # graph with a gradient ~4% weaker at the walls than Cycles 5.0 and we do; surfaces agree.)
+        n = tree.nodes.new("ShaderNodeEmission")
+        n.inputs["Strength"].default_value = 1.0
+        coords = tree.nodes.new("ShaderNodeTexCoord")
+        split = tree.nodes.new("ShaderNodeSeparateColor")
+        tree.links.new(coords.outputs["Object"], split.inputs["Color"])
+        spread = tree.nodes.new("ShaderNodeMath")
+        spread.operation = "MULTIPLY_ADD"
+        spread.inputs[1].default_value, spread.inputs[2].default_value = 1.0 / 0.48, 0.5
+        tree.links.new(split.outputs["Red"], spread.inputs[0])
+        ramp = tree.nodes.new("ShaderNodeValToRGB")
+        ramp.color_ramp.elements[0].color = (24.0, 14.0, 5.0, 1.0)
+        ramp.color_ramp.elements[1].color = (8.0, 10.0, 20.0, 1.0)
+        tree.links.new(spread.outputs[0], ramp.inputs["Fac"])
+        tree.links.new(ramp.outputs["Color"], n.inputs["Color"])
+        return n
+
     floor_uvs(bpy.data.objects["floor"])
     assign("floor", material("node_floor", floor_nodes))
     assign("tall_block", material("ramp_block", ramp_block))
-    assign("short_block", material("toned_block", toned_block))
+    lift("short_block")  # seen through its holes, its bottom face would be coplanar with the floor
+    assign("short_block", material("holed_block", holed_block))
+    assign("light", material("ramp_light", ramp_light))
 elif feature == "coat":
     assign("tall_block", material("coated_plastic", principled((0.7, 0.1, 0.08), 0.5,
                                                                coat=(1.0, 0.05, 1.5, (1.0, 1.0, 1.0)))))

@@ -108,11 +108,9 @@ Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, const Scatte
     if (f.is_black()) return Color(0.f);
     const float pdf_light = scene_.light_pdf(e.radiance, dist2, cos_light);
     Color le = e.radiance;
-    if (e.textured) {  // the texture here; e.radiance only weighed the pick
-        const Mesh& mesh = scene_.mesh_of(e.instance);
-        float u, v;
-        CompiledScene::uv_at(mesh, e.triangle, b1, b2, u, v);
-        le = scene_.emitted(scene_.material(mesh.material_ids[e.triangle]), u, v);
+    if (e.textured) {  // the texture or graph here; e.radiance only weighed the pick
+        const Material& mat = scene_.material(scene_.mesh_of(e.instance).material_ids[e.triangle]);
+        le = scene_.emitted(mat, scene_.point_at(e.instance, e.triangle, b1, b2, mat));
     }
     const Color unweighted = f * le * (1.f / pdf_light);
     if (unweighted.is_black()) return Color(0.f);
@@ -350,13 +348,14 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     }
     const SurfaceHit s = scene_.surface(hit, v.dir);
     const Material& m = *s.material;
-    const float alpha = scene_.alpha(m, s.u, s.v);
+    const ShadingPoint point = scene_.shading_point(hit, s);
+    const float alpha = scene_.alpha(m, point);
     const Color through = scene_.is_transparent(m) ? m.transparency(alpha) : Color(0.f);
     // The data passes are the first surface at least half opaque (Cycles' pass alpha threshold): a
     // sample that scatters on a more transparent one writes none, as in Cycles.
     const bool mostly_opaque = through.mean() <= kPassAlphaThreshold;
     const bool primary = v.depth == 0 && adj.primary && !v.primary_done && mostly_opaque;
-    const Color emitted = m.emits() ? scene_.emitted(m, s.u, s.v) : Color(0.f);
+    const Color emitted = m.emits() ? scene_.emitted(m, point) : Color(0.f);
     if (primary) *adj.primary = PrimaryHit{true, s.p, s.ns, emitted, hit.instance, scene_.material_index(hit)};
     Color out = lamps;
 
@@ -365,7 +364,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         float w = 1.f;
         if (v.depth > 0 && !v.specular) {
             const Vec3 seg = s.p - v.prev_p;
-            const Color picked = m.emission_texture < 0 ? m.emission : scene_.emitter_radiance(hit);
+            const Color picked = m.emission_varies() ? scene_.emitter_radiance(hit) : m.emission;
             w = power_heuristic(v.bsdf_pdf, scene_.light_pdf(picked, dot(seg, seg), -dot(s.ng, v.dir)));
         }
         out += emitted * w;
@@ -379,12 +378,10 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     const bool scatters = v.depth < settings_.max_depth && m.reflects();
     if (!scatters && !transparent) return out;
     static const std::vector<ClosureSpec> kNothing;
-    const bool graphs = scatters && scene_.uses_graphs(m);
-    const GraphInputs graph_inputs{scene_.graphs(), scene_.textures(),
-                                   graphs ? scene_.shading_point(hit, s) : ShadingPoint{}};
+    const GraphInputs graph_inputs{scene_.graphs(), scene_.textures(), point};
     const Bsdf bsdf(scatters ? m.closures : kNothing, scene_.textures(), s.u, s.v,
                     ShadingNormals{s.ns, s.ns_specular, s.ns_smooth, s.legacy_bump}, s.ng, -v.dir, s.front, alpha,
-                    graphs ? &graph_inputs : nullptr);
+                    scene_.uses_graphs(m) ? &graph_inputs : nullptr);
     if (primary && !bsdf.empty()) adj.primary->albedo = clamp_unit(bsdf.albedo_estimate());
 
     // ---- Transparency: the path goes on through or scatters, in proportion to what each carries ----

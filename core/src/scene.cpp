@@ -102,6 +102,10 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
                 throw std::invalid_argument("material '" + m.name + "': " + what + " texture " +
                                             std::to_string(texture) + " but the scene has " +
                                             std::to_string(textures_.size()) + " textures");
+        for (const auto& [what, graph] : {std::pair{"alpha", m.alpha_graph}, {"emission", m.emission_graph}})
+            if (graph < -1 || graph >= int32_t(graphs_.size()))
+                throw std::invalid_argument("material '" + m.name + "': " + what + " graph " + std::to_string(graph) +
+                                            " but the scene has " + std::to_string(graphs_.size()) + " graphs");
         for (const ClosureSpec& c : m.closures) {
             try {
                 validate_closure(c, textures_.size(), graphs_.size());
@@ -177,9 +181,15 @@ CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std:
         transparent_materials_.push_back(m.transparent());
         if (m.transparent()) transparent_ = true;
         uint8_t use = 0;
-        for (const ClosureSpec& c : m.closures)
-            for (int32_t g : {c.color_graph, c.roughness_graph})
-                if (g >= 0) use = std::max<uint8_t>(use, graphs_[size_t(g)].needs_positions() ? 2 : 1);
+        auto uses = [&](int32_t g) {
+            if (g >= 0) use = std::max<uint8_t>(use, graphs_[size_t(g)].needs_positions() ? 2 : 1);
+        };
+        for (const ClosureSpec& c : m.closures) {
+            uses(c.color_graph);
+            uses(c.roughness_graph);
+        }
+        uses(m.alpha_graph);
+        uses(m.emission_graph);
         graph_use_.push_back(use);
     }
     const std::vector<Mesh>& meshes = geometry_->meshes;
@@ -205,8 +215,8 @@ CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std:
             e.e2 = inst.to_world.point(m.positions[m.indices[3 * t + 2]]) - e.p0;
             const Vec3 n = cross(e.e1, e.e2);
             e.area = 0.5f * length(n);
-            e.radiance = emitter_radiance(m, t, mat);
-            e.textured = mat.emission_texture >= 0;
+            e.radiance = emitter_radiance(i, t, mat);
+            e.textured = mat.emission_varies();
             if (!(e.area > 0.f) || !std::isfinite(e.area)) {
                 ++counts_.zero_area_emitters;
                 continue;
@@ -312,39 +322,43 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
     s.ns = m.bend_every_lobe ? s.ns_specular : shading;
 }
 
-ShadingPoint CompiledScene::shading_point(const RayHit& hit, const SurfaceHit& s) const {
-    ShadingPoint p;
-    p.u = s.u;
-    p.v = s.v;
-    if (graph_use_[material_slot(*s.material)] < 2) return p;
-    // The object-space point from the mesh's own vertices (exact on the surface, no inverse transform).
-    const uint32_t mesh_index = geometry_->instances[hit.instance].mesh;
+ShadingPoint CompiledScene::point_at(uint32_t instance, uint32_t t, float b1, float b2, const Material& m) const {
+    const uint32_t mesh_index = geometry_->instances[instance].mesh;
     const Mesh& mesh = geometry_->meshes[mesh_index];
-    const uint32_t* index = &mesh.indices[3 * size_t(hit.triangle)];
-    p.object = mesh.positions[index[0]] * (1.f - hit.u - hit.v) + mesh.positions[index[1]] * hit.u +
-               mesh.positions[index[2]] * hit.v;
+    ShadingPoint p;
+    uv_at(mesh, t, b1, b2, p.u, p.v);
+    if (graph_use_[material_slot(m)] < 2) return p;
+    // The object-space point from the mesh's own vertices (exact on the surface, no inverse transform).
+    const uint32_t* index = &mesh.indices[3 * size_t(t)];
+    p.object =
+        mesh.positions[index[0]] * (1.f - b1 - b2) + mesh.positions[index[1]] * b1 + mesh.positions[index[2]] * b2;
     const Vec3 offset = p.object - geometry_->texspace_min[mesh_index], extent = geometry_->texspace_extent[mesh_index];
     p.generated = {offset.x / extent.x, offset.y / extent.y, offset.z / extent.z};
     return p;
 }
 
-float CompiledScene::textured_alpha(const Material& m, float u, float v) const {
-    const float a = luminance(textures_[size_t(m.alpha_texture)].lookup(u, v));
+float CompiledScene::varying_alpha(const Material& m, const ShadingPoint& p) const {
+    const float a = m.alpha_graph >= 0 ? graphs_[size_t(m.alpha_graph)].eval(p, textures_).r
+                                       : luminance(textures_[size_t(m.alpha_texture)].lookup(p.u, p.v));
     return std::isfinite(a) ? std::clamp(a, 0.f, 1.f) : 1.f;
 }
 
-Color CompiledScene::emitter_radiance(const Mesh& mesh, uint32_t t, const Material& m) const {
-    if (m.emission_texture < 0) return m.emission;
+Color CompiledScene::emission_factor(const Material& m, const ShadingPoint& p) const {
+    const Color c = m.emission_graph >= 0 ? graphs_[size_t(m.emission_graph)].eval(p, textures_)
+                                          : textures_[size_t(m.emission_texture)].lookup(p.u, p.v);
+    Color out;
+    for (int k = 0; k < 3; ++k) out[k] = std::isfinite(c[k]) ? std::max(c[k], 0.f) : 0.f;  // light is never negative
+    return out;
+}
+
+Color CompiledScene::emitter_radiance(uint32_t instance, uint32_t t, const Material& m) const {
+    if (!m.emission_varies()) return m.emission;
     // The centroid and six points around it, halfway to the corners and to the edges' midpoints.
     static constexpr float kPoints[7][2] = {{1.f / 3, 1.f / 3}, {1.f / 6, 1.f / 6},  {2.f / 3, 1.f / 6},
                                             {1.f / 6, 2.f / 3}, {5.f / 12, 1.f / 6}, {5.f / 12, 5.f / 12},
                                             {1.f / 6, 5.f / 12}};
     Color sum(0.f);
-    for (const auto& p : kPoints) {
-        float u, v;
-        uv_at(mesh, t, p[0], p[1], u, v);
-        sum += textures_[size_t(m.emission_texture)].lookup(u, v);
-    }
+    for (const auto& p : kPoints) sum += emission_factor(m, point_at(instance, t, p[0], p[1], m));
     const Color mean = sum * (1.f / 7.f);
     return m.emission * Color(std::max(mean.r, 1e-3f), std::max(mean.g, 1e-3f), std::max(mean.b, 1e-3f));
 }
@@ -353,9 +367,8 @@ Color CompiledScene::transparency(const RayHit& hit) const {
     const Mesh& mesh = geometry_->meshes[geometry_->instances[hit.instance].mesh];
     const Material& m = materials_[mesh.material_ids[hit.triangle]];
     if (!is_transparent(m)) return Color(0.f);
-    float u = 0.f, v = 0.f;
-    if (m.alpha_texture >= 0) uv_at(mesh, hit.triangle, hit.u, hit.v, u, v);  // only an alpha texture reads them
-    return m.transparency(alpha(m, u, v));
+    if (!m.alpha_varies()) return m.transparency(1.f);
+    return m.transparency(alpha(m, point_at(hit.instance, hit.triangle, hit.u, hit.v, m)));
 }
 
 bool CompiledScene::mapped_normal(const Instance& inst, const Mesh& mesh, uint32_t t, float b0, float b1, float b2,

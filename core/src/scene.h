@@ -62,12 +62,16 @@ struct Material {
     BumpMap bump;  // needs the mesh's UVs (else no bump)
     // Coverage::Alpha closures' a(u, v): this texture's luminance (the add-on gives an image's alpha); -1: 1.
     int32_t alpha_texture = -1;
+    int32_t alpha_graph = -1;  // instead: a shader graph's first channel (the add-on converts to a float)
     // Where a map or bump tilts the normal, Cycles 3.x bends it for every closure (choosing its bend as 3.x
     // did, normal_map.h), 4+ for glossy and glass ones alone (the add-on sets this for a 3.x Blender).
     bool bend_every_lobe = false;
     Color emission{0.f};  // emitted radiance (W sr^-1 m^-2 in scene units), both sides of the surface
     int32_t emission_texture = -1;  // multiplies `emission` by its colour at the hit (needs UVs; -1: none)
+    int32_t emission_graph = -1;  // instead: a shader graph's colour multiplies it (-1: none)
     bool emits() const { return !emission.is_black(); }
+    bool emission_varies() const { return emission_texture >= 0 || emission_graph >= 0; }
+    bool alpha_varies() const { return alpha_texture >= 0 || alpha_graph >= 0; }
     bool reflects() const {
         for (const ClosureSpec& c : closures)
             if (!c.weight.is_black() && c.type != ClosureType::Transparent &&
@@ -140,7 +144,7 @@ struct Emitter {
     float area = 0.f;
     float ray_epsilon = 0.f;  // see ray_offset.h
     Color radiance;  // its emission; textured: what light sampling picks it by (emitter_radiance)
-    bool textured = false;  // the material has an emission texture: the radiance varies over it
+    bool textured = false;  // the material has an emission texture or graph: the radiance varies over it
 };
 
 // Everything the integrator needs to know about a ray's hit point.
@@ -261,8 +265,14 @@ public:
     const std::vector<ShaderGraph>& graphs() const { return graphs_; }
     // Whether material m's closures read shader graphs, and whether those need more than the UVs.
     bool uses_graphs(const Material& m) const { return graph_use_[material_slot(m)] != 0; }
-    // Where hit's graphs are read: s's UVs, and for graphs that ask, the object-space point and Generated.
-    ShadingPoint shading_point(const RayHit& hit, const SurfaceHit& s) const;
+    // Where hit's textures and graphs are read: s's UVs, and for graphs that ask, the object-space point
+    // and Generated.
+    ShadingPoint shading_point(const RayHit& hit, const SurfaceHit& s) const {
+        if (graph_use_[material_slot(*s.material)] < 2) return ShadingPoint{s.u, s.v, {}, {}};
+        return point_at(hit.instance, hit.triangle, hit.u, hit.v, *s.material);
+    }
+    // The same at barycentrics (b1, b2) of triangle t of an instance, for its material m.
+    ShadingPoint point_at(uint32_t instance, uint32_t t, float b1, float b2, const Material& m) const;
     // Over all lights: emissive triangles first (indices into emitters()), then lamps (index - emitters),
     // then the environment map.
     const Distribution1D& light_distribution() const { return light_dist_; }
@@ -276,23 +286,21 @@ public:
     bool transparent() const { return transparent_; }
     // Whether material m (one of this scene's) has Transparent closures: Material::transparent(), looked up.
     bool is_transparent(const Material& m) const { return transparent_ && transparent_materials_[material_slot(m)]; }
-    // Material m's alpha at texture coordinates (u, v) (Coverage; 1 without an alpha texture).
-    float alpha(const Material& m, float u, float v) const {
-        return m.alpha_texture < 0 ? 1.f : textured_alpha(m, u, v);
-    }
+    // Material m's alpha at p (Coverage; 1 without an alpha texture or graph).
+    float alpha(const Material& m, const ShadingPoint& p) const { return m.alpha_varies() ? varying_alpha(m, p) : 1.f; }
     // What of the light along a ray gets through the surface it hit (0: opaque), as a shadow ray sees it.
     Color transparency(const RayHit& hit) const;
-    // The radiance a surface point emits: its material's emission, times its emission texture there.
-    Color emitted(const Material& m, float u, float v) const {
-        return m.emission_texture < 0 ? m.emission : m.emission * textures_[size_t(m.emission_texture)].lookup(u, v);
+    // The radiance a surface point emits: its material's emission, times its emission texture or graph there.
+    Color emitted(const Material& m, const ShadingPoint& p) const {
+        return m.emission_varies() ? m.emission * emission_factor(m, p) : m.emission;
     }
     // What light sampling picks triangle t of an instance of `mesh` by (its power over pi and area), and
     // what it weighs BSDF rays that hit it with: the emission, for a textured one times the texture's mean
     // at fixed points of the triangle, at least 1e-3 of it so that no triangle that may emit is never picked.
-    Color emitter_radiance(const Mesh& mesh, uint32_t t, const Material& m) const;
+    Color emitter_radiance(uint32_t instance, uint32_t t, const Material& m) const;
     Color emitter_radiance(const RayHit& hit) const {
         const Mesh& mesh = mesh_of(hit.instance);
-        return emitter_radiance(mesh, hit.triangle, materials_[mesh.material_ids[hit.triangle]]);
+        return emitter_radiance(hit.instance, hit.triangle, materials_[mesh.material_ids[hit.triangle]]);
     }
     const Mesh& mesh_of(uint32_t instance) const { return geometry_->meshes[geometry_->instances[instance].mesh]; }
     const Material& material(uint32_t id) const { return materials_[id]; }
@@ -338,7 +346,8 @@ private:
     // s's shading normals through its material's normal map and bump (surface() for mapped materials).
     void perturb_normal(const Instance& inst, const Mesh& mesh, const RayHit& hit, float b0, Vec3 ray_dir, bool flip,
                         SurfaceHit& s) const;
-    float textured_alpha(const Material& m, float u, float v) const;
+    float varying_alpha(const Material& m, const ShadingPoint& p) const;
+    Color emission_factor(const Material& m, const ShadingPoint& p) const;  // the texture's or graph's colour
     size_t material_slot(const Material& m) const { return size_t(&m - materials_.data()); }
 
     std::shared_ptr<const SceneGeometry> geometry_;

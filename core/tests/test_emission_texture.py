@@ -31,14 +31,23 @@ def camera(eye, target, size=32, fov=0.9):
     return c
 
 
+# The same two colours from a shader graph of the lamp's object-space x: warm where x < 0, else blue.
+HALVES = [{"op": "coordinates", "mode": "object"}, {"op": "separate", "mode": "r", "inputs": [0]},
+          {"op": "constant", "value": 0.0}, {"op": "math", "mode": "less_than", "inputs": [1, 2, 2]},
+          {"op": "constant", "value": tuple(map(float, TEXELS[0, 1]))},
+          {"op": "constant", "value": tuple(map(float, TEXELS[0, 0]))}, {"op": "mix", "inputs": [3, 4, 5]}]
+
+
 def room(textured=True):
-    """A grey floor lit by the lamp: with the texture, or as two half lamps of the texels' colours."""
+    """A grey floor lit by the lamp: with the texture (textured=True, or "graph": the same from nodes), or
+    as two half lamps of the texels' colours."""
     scene = core.Scene()
     scene.add_material("surface", closures=[{"type": "diffuse", "color": (0.7, 0.7, 0.7)}])
     scene.add_instance(scene.add_mesh(FLOOR, TRIS, np.zeros(2, np.uint32)), np.eye(4))
     if textured:
-        texture = scene.add_texture(TEXELS, filter="closest")
-        lamp = scene.add_material("emission", emission=EMISSION, emission_texture=texture)
+        source = ({"emission_graph": scene.add_graph(HALVES)} if textured == "graph" else
+                  {"emission_texture": scene.add_texture(TEXELS, filter="closest")})
+        lamp = scene.add_material("emission", emission=EMISSION, **source)
         scene.add_instance(scene.add_mesh(LAMP, TRIS, np.full(2, lamp, np.uint32), uvs=LAMP_UV), np.eye(4))
         return scene
     for half, texel in ((LAMP * [0.5, 1, 1] - [0.25, 0, 0], TEXELS[0, 0]), (LAMP * [0.5, 1, 1] + [0.25, 0, 0],
@@ -48,16 +57,17 @@ def room(textured=True):
     return scene
 
 
-def test_seen_directly_it_is_the_texture_times_the_emission():
-    image, _ = core.render(room(), camera((0.0, 0.0, 0.2), (0.0, 0.0, 1.5), fov=0.4), make_settings(samples=4))
+@pytest.mark.parametrize("source", [True, "graph"], ids=["texture", "graph"])
+def test_seen_directly_it_is_the_texture_times_the_emission(source):
+    image, _ = core.render(room(source), camera((0.0, 0.0, 0.2), (0.0, 0.0, 1.5), fov=0.4), make_settings(samples=4))
     # Looking up, the image's left is the lamp's +x half (the dim texel); away from the texel edge at x = 0.
     left, right = image[:, 2:12, :3], image[:, 20:30, :3]
     assert np.allclose(left, np.asarray(EMISSION) * TEXELS[0, 1], rtol=1e-5)
     assert np.allclose(right, np.asarray(EMISSION) * TEXELS[0, 0], rtol=1e-5)
 
 
-@pytest.mark.parametrize("roulette", ["classic", "adrrs"])
-def test_it_lights_a_room_as_the_same_light_in_constant_pieces(roulette):
+@pytest.mark.parametrize("roulette,source", [("classic", True), ("adrrs", True), ("classic", "graph")])
+def test_it_lights_a_room_as_the_same_light_in_constant_pieces(roulette, source):
     # Welch t per 8 x 8 tile and channel over 6 seeds each (|t| <= 5, as test_modes_agree): the two
     # scenes have the same radiance everywhere; only how light sampling picks points differs.
     view = camera((0.0, -3.0, 2.0), (0.0, 0.0, 0.3))
@@ -65,7 +75,7 @@ def test_it_lights_a_room_as_the_same_light_in_constant_pieces(roulette):
     def tiles(textured):
         return np.stack([tile_means(core.render(room(textured), view, make_settings(
             samples=16, seed=50 + s, roulette=roulette, max_depth=4))[0], 8) for s in range(6)])
-    textured, pieces = tiles(True), tiles(False)
+    textured, pieces = tiles(source), tiles(False)
     t = welch_t(textured, pieces)
     assert np.abs(t).max() <= 5.0, np.abs(t).max()
     assert textured[..., 2].mean() > 0.05 and abs(textured.mean() / pieces.mean() - 1.0) < 0.05

@@ -101,12 +101,14 @@ def test_a_lossless_transparent_mix_keeps_the_furnace_uniform(coverage):
     assert mean_and_standard_error(capped[..., 0])[0] < expected - 8 * se
 
 
-def facing_quad(closures, alpha=None, alpha_filter="linear", **settings):
+def facing_quad(closures, alpha=None, alpha_filter="linear", alpha_graph=None, **settings):
     """A 20 x 20 quad at z = 0 filling the view of a camera 3 above it, lit by a sun from the camera's
-    side, the world black and the film transparent; UVs 0..1 across it, its alpha texture `alpha`."""
+    side, the world black and the film transparent; UVs 0..1 across it, its alpha texture `alpha` (or the
+    shader graph of nodes `alpha_graph`)."""
     scene = core.Scene()
     texture = -1 if alpha is None else scene.add_texture(alpha, srgb=False, filter=alpha_filter)
-    material = scene.add_material("surface", closures=closures, alpha_texture=texture)
+    graph = -1 if alpha_graph is None else scene.add_graph(alpha_graph)
+    material = scene.add_material("surface", closures=closures, alpha_texture=texture, alpha_graph=graph)
     scene.add_instance(scene.add_mesh(QUAD * 10, QUAD_TRIS, np.full(2, material, np.uint32), uvs=QUAD_UV),
                        np.eye(4))
     scene.add_lamp("sun", direction=(0.0, 0.0, 1.0), irradiance=(1.0, 1.0, 1.0))  # towards the sun
@@ -135,6 +137,17 @@ def test_an_alpha_texture_cuts_holes_that_film_alpha_sees():
     assert np.array_equal(image[left], opaque[left])
     assert (image[right] == 0.0).all()
     assert stats["transparent_passes"] > 0
+
+
+def test_an_alpha_graph_cuts_holes_as_the_texture_does():
+    # The same cut-out from nodes: alpha = (object x < 0), so the left half is opaque and the right a hole.
+    nodes = [{"op": "coordinates", "mode": "object"}, {"op": "separate", "mode": "r", "inputs": [0]},
+             {"op": "constant", "value": 0.0}, {"op": "math", "mode": "less_than", "inputs": [1, 2, 2]}]
+    image, stats = facing_quad(CUTOUT, alpha_graph=nodes)
+    opaque, _ = facing_quad([{"type": "diffuse", "color": (0.8, 0.8, 0.8)}])
+    left, right = (slice(None), slice(0, 14)), (slice(None), slice(18, 32))
+    assert np.array_equal(image[left], opaque[left])
+    assert (image[right] == 0.0).all() and stats["transparent_passes"] > 0
 
 
 def test_film_alpha_is_one_minus_what_gets_through():

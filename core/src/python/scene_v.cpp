@@ -97,7 +97,7 @@ void bind_scene(nb::module_& m) {
                std::tuple<float, float, float> emission, const std::string& name, int32_t albedo_texture,
                nb::handle closures, int32_t normal_map, const std::string& normal_space, float normal_strength,
                bool normal_bend_every_lobe, int32_t bump, float bump_strength, float bump_distance,
-               int32_t alpha_texture, int32_t emission_texture) {
+               int32_t alpha_texture, int32_t emission_texture, int32_t alpha_graph, int32_t emission_graph) {
                 Material mat;
                 mat.name = name;
                 if (normal_map < -1) throw nb::value_error("normal_map must be a texture index or -1");
@@ -114,6 +114,12 @@ void bind_scene(nb::module_& m) {
                 mat.alpha_texture = alpha_texture;
                 if (emission_texture < -1) throw nb::value_error("emission_texture must be a texture index or -1");
                 mat.emission_texture = emission_texture;
+                if (alpha_graph < -1 || emission_graph < -1)
+                    throw nb::value_error("alpha_graph and emission_graph must be graph indices or -1");
+                if ((alpha_graph >= 0 && alpha_texture >= 0) || (emission_graph >= 0 && emission_texture >= 0))
+                    throw nb::value_error("give a texture or a graph for the alpha (the emission), not both");
+                mat.alpha_graph = alpha_graph;
+                mat.emission_graph = emission_graph;
                 mat.kind = parse_enum(kind, "kind", kMaterialKinds);
                 mat.emission = read_color(emission, "emission", false);
                 if (albedo_texture < -1) throw nb::value_error("albedo_texture must be a texture index or -1");
@@ -139,7 +145,7 @@ void bind_scene(nb::module_& m) {
             nb::arg("closures") = nb::none(), nb::arg("normal_map") = -1, nb::arg("normal_space") = "tangent",
             nb::arg("normal_strength") = 1.f, nb::arg("normal_bend_every_lobe") = false, nb::arg("bump") = -1,
             nb::arg("bump_strength") = 1.f, nb::arg("bump_distance") = 1.f, nb::arg("alpha_texture") = -1,
-            nb::arg("emission_texture") = -1,
+            nb::arg("emission_texture") = -1, nb::arg("alpha_graph") = -1, nb::arg("emission_graph") = -1,
             "Append a material; returns its index for material_ids. normal_map: a texture (add_texture, linear) "
             "read as a normal map in normal_space ('tangent': on meshes with tangents; 'object', 'world', and "
             "Blender's 'blender_object', 'blender_world' with y and z flipped) on meshes with UVs, blended by "
@@ -149,7 +155,9 @@ void bind_scene(nb::module_& m) {
             "normal_bend_every_lobe, as Cycles 3.x, all lobes) take it bent back towards the surface's. "
             "alpha_texture: a texture whose luminance a(u, v) scales the closures with 'coverage': 'alpha' "
             "(by a) or 'inverse_alpha' (by 1 - a), for cut-outs. emission_texture: a texture whose colour "
-            "multiplies `emission` (on meshes with UVs). "
+            "multiplies `emission` (on meshes with UVs). alpha_graph, emission_graph: a shader graph (add_graph) "
+            "instead of "
+            "the alpha texture (its first channel) or the emission texture. "
             "kind='diffuse': "
             "Lambertian with `albedo` "
             "(times the texture albedo_texture from add_texture, if given). kind='surface' with `closures`: a "

@@ -20,14 +20,15 @@ VERSION = ".".join(map(str, bl_info["version"]))
 if "bpy" in locals():  # F8 / reload scripts: pick up edited modules
     import importlib
     # Dependencies first: a module is reloaded after the ones it imports from.
-    for _module in (properties, core_loader, images, lights, materials, world, reuse, export,  # noqa: F821
-                    core_bridge, denoise, exr_file, farm, cryptomatte, passes, viewport, engine, ui):  # noqa: F821
+    for _module in (properties, core_loader, images, lights, shader_graphs, materials, world,  # noqa: F821
+                    reuse, export, core_bridge, denoise, exr_file, farm, cryptomatte, passes,  # noqa: F821
+                    viewport, engine, ui):  # noqa: F821
         importlib.reload(_module)
 
 import bpy  # noqa: E402,F401
 
 from . import (core_bridge, core_loader, cryptomatte, denoise, engine, export, exr_file, farm,  # noqa: E402,F401
-               images, lights, materials, passes, properties, reuse, ui, viewport, world)
+               images, lights, materials, passes, properties, reuse, shader_graphs, ui, viewport, world)
 
 _modules = (properties, engine, ui)
 

@@ -298,8 +298,8 @@ def _plain_image(source) -> bool:
     if vector is None or not vector.is_linked:
         return True
     feed = _source(vector)
-    return feed is not None and ((feed[0].type == "UVMAP" and not getattr(feed[0], "uv_map", "")
-                                  and not getattr(feed[0], "from_instancer", False))
+    # A UV Map node reads the render UV map here whichever map it names (README: approximated).
+    return feed is not None and ((feed[0].type == "UVMAP" and not getattr(feed[0], "from_instancer", False))
                                  or (feed[0].type == "TEX_COORD" and feed[1].identifier == "UV"))
 
 

@@ -159,9 +159,7 @@ def _texture_coordinates(c, node, out):
 def _uv_map(c, node, out):
     if getattr(node, "from_instancer", False):
         raise Unsupported(f"'{node.name}': UVs from the instancer are not supported")
-    if getattr(node, "uv_map", ""):
-        c.notes.append(f"UV Map '{node.name}': the UV map marked for rendering is read, not '{node.uv_map}'")
-    c.graph.uses_uv = True
+    c.graph.uses_uv = True  # the render UV map, whichever map the node names (as for plain images)
     return c.emit({"op": "coordinates", "mode": "uv"})
 
 

@@ -94,10 +94,10 @@ void validate_closure(const ClosureSpec& c, size_t num_textures, size_t num_grap
 
 // The scene's shader graphs and the point a Bsdf's closures read them at.
 struct GraphInputs {
-    const std::vector<ShaderGraph>& graphs;
-    const std::vector<Texture>& textures;
+    const std::vector<ShaderGraph>* graphs = nullptr;
+    const std::vector<Texture>* textures = nullptr;
     ShadingPoint point;
-    Color eval(int32_t graph) const { return graphs[size_t(graph)].eval(point, textures); }
+    Color eval(int32_t graph) const { return (*graphs)[size_t(graph)].eval(point, *textures); }
 };
 
 struct BsdfSample {

@@ -378,10 +378,12 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     const bool scatters = v.depth < settings_.max_depth && m.reflects();
     if (!scatters && !transparent) return out;
     static const std::vector<ClosureSpec> kNothing;
-    const GraphInputs graph_inputs{scene_.graphs(), scene_.textures(), point};
+    GraphInputs graph_inputs;  // only for materials whose closures read shader graphs
+    const bool graphs = scene_.uses_graphs(m);
+    if (graphs) graph_inputs = {&scene_.graphs(), &scene_.textures(), point};
     const Bsdf bsdf(scatters ? m.closures : kNothing, scene_.textures(), s.u, s.v,
                     ShadingNormals{s.ns, s.ns_specular, s.ns_smooth, s.legacy_bump}, s.ng, -v.dir, s.front, alpha,
-                    scene_.uses_graphs(m) ? &graph_inputs : nullptr);
+                    graphs ? &graph_inputs : nullptr);
     if (primary && !bsdf.empty()) adj.primary->albedo = clamp_unit(bsdf.albedo_estimate());
 
     // ---- Transparency: the path goes on through or scatters, in proportion to what each carries ----

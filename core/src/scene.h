@@ -263,7 +263,7 @@ public:
     float lamp_pick(size_t i) const { return light_dist_.pmf(emitters_.size() + i); }
     const std::vector<Texture>& textures() const { return textures_; }
     const std::vector<ShaderGraph>& graphs() const { return graphs_; }
-    // Whether material m's closures read shader graphs, and whether those need more than the UVs.
+    // Whether material m reads shader graphs (in its closures, alpha or emission).
     bool uses_graphs(const Material& m) const { return graph_use_[material_slot(m)] != 0; }
     // Where hit's textures and graphs are read: s's UVs, and for graphs that ask, the object-space point
     // and Generated.

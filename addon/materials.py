@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-from .shader_graphs import GraphRef, compile_input
+from .shader_graphs import GraphRef, compile_input, compile_product
 
 DEFAULT_ALBEDO = (0.8, 0.8, 0.8)  # Cycles' grey for objects without a material
 MIN_IOR = 1e-5                    # Cycles clamps every IOR socket to at least this
@@ -449,7 +449,7 @@ def _principled(node, notes):
             _nonzero(node, notes, what, *names)
         emission_name = "Emission Color"
         emission = _rgb(_value(node, notes, emission_name, default=(1.0, 1.0, 1.0, 1.0), textured_ok=True))
-        strength = float(_value(node, notes, "Emission Strength", default=0.0))
+        strength = float(_value(node, notes, "Emission Strength", default=0.0, textured_ok=True))
         params.update(_coat(node, notes, emission_strength=strength))
         params.update(_oren_nayar(node, notes, "Diffuse Roughness"))  # Blender 4.3+
     else:
@@ -465,22 +465,29 @@ def _principled(node, notes):
             notes.append(f"'{node.name}': Transmission Roughness is not supported: the Roughness is used")
         emission_name = "Emission"
         emission = _rgb(_value(node, notes, emission_name, default=(0.0, 0.0, 0.0, 1.0), textured_ok=True))
-        strength = float(_value(node, notes, "Emission Strength", default=1.0))
+        strength = float(_value(node, notes, "Emission Strength", default=1.0, textured_ok=True))
     anisotropic = _value(node, notes, "Anisotropic", default=0.0)
     if anisotropic and float(anisotropic) != 0.0:
         notes.append(f"'{node.name}': anisotropy is not supported yet: rendered isotropic")
     closure = Closure(kind, color=color, color_texture=color_texture, roughness=roughness,
                       roughness_texture=roughness_texture, params=params, normal=normal)
-    glow = _textured_emission(node, notes, emission_name, strength)
+    glow = _textured_emission(node, notes, emission_name, "Emission Strength", strength)
     if glow is not None:
         closures, _ = _with_alpha(node, notes, [closure, glow], (0.0, 0.0, 0.0))
         return closures, (0.0, 0.0, 0.0)
     return _with_alpha(node, notes, [closure], _scale(emission, strength))
 
 
-def _textured_emission(node, notes, name, strength):
-    """An Image Texture on an emission colour input as an "emission" closure (its colour the strength),
-    which describe_material takes out of the closures as the material's textured emission; None without."""
+def _textured_emission(node, notes, name, strength_name, strength):
+    """An Image Texture or nodes on an emission colour input (its colour the strength), or nodes on its
+    strength (then the colour x strength graph, its colour 1), as an "emission" closure, which
+    describe_material takes out of the closures as the material's textured emission; None without."""
+    strength_socket = _input(node, strength_name)
+    if strength_socket is not None and _source(strength_socket) is not None:
+        graph = compile_product(_input(node, name), strength_socket, notes,
+                                lambda n, channel: _image_ref(n, notes, channel), _source)
+        if graph is not None:
+            return Closure("emission", color=(1.0, 1.0, 1.0), color_texture=graph)
     texture = _texture(node, notes, name, graphs=True)
     if texture is None or strength == 0.0:
         return None
@@ -567,8 +574,8 @@ def _bsdf(node, notes):
     if t == "BSDF_TRANSPARENT":
         return [Closure("transparent", color=_rgb(_value(node, notes, "Color", default=(1.0, 1.0, 1.0, 1.0))))], black
     if t == "EMISSION":
-        strength = float(_value(node, notes, "Strength", default=1.0))
-        glow = _textured_emission(node, notes, "Color", strength)
+        strength = float(_value(node, notes, "Strength", default=1.0, textured_ok=True))
+        glow = _textured_emission(node, notes, "Color", "Strength", strength)
         if glow is not None:
             return [glow], black
         return [], _scale(_rgb(_value(node, notes, "Color", textured_ok=True)), strength)

@@ -309,3 +309,20 @@ def compile_input(socket, want: str, notes, image_ref, linked_source) -> GraphRe
     # The graph's value is its last node's: the root is emitted after everything it reads (no cycles).
     assert root == len(compiler.graph.nodes) - 1
     return compiler.graph
+
+
+def compile_product(color_socket, strength_socket, notes, image_ref, linked_source) -> GraphRef | None:
+    """The graph of a colour socket times a float socket (an emission's Color x Strength, either or both
+    fed by nodes), or None (noted) as compile_input."""
+    compiler = _Compiler(notes, image_ref, linked_source)
+    try:
+        colour = compiler.socket(color_socket, "RGBA")
+        strength = compiler.socket(strength_socket, "VALUE")
+        one = compiler.const(1.0)
+        # A Multiply blend at factor 1 is the product a x b.
+        compiler.emit({"op": "mix", "mode": "multiply", "inputs": [one, colour, strength]})
+    except Unsupported as e:
+        notes.append(f"inputs '{color_socket.name}' and '{strength_socket.name}' of '{color_socket.node.name}': "
+                     f"{e}; their unconnected values are used")
+        return None
+    return compiler.graph

@@ -24,7 +24,7 @@ Features (materials built with Blender's own nodes, as an artist would):
   a linear Color Ramp of its Object z (Separate Color); the short block's an Invert of Gamma of
   Bright/Contrast of a Combine Color whose red is a Math Fraction of the Object x times 3, mixed with a
   Transparent BSDF by a Checker of its Object coordinates (holes); the ceiling light's colour a Color Ramp
-  of its Object x.
+  of its Object x, its Strength a Math node of a Value.
 In Blender 4+ the microfacet nodes use Multiscatter GGX (the default there: energy compensation), in 3.x GGX
 (3.x's Multiscatter is a random walk we do not reproduce).
 """
@@ -310,7 +310,12 @@ elif feature == "color_nodes":
         # Math Multiply Add. (Not Generated: Cycles 3.4 lights a room from a Generated-coordinate emission
         # graph with a gradient ~4% weaker at the walls than Cycles 5.0 and we do; surfaces agree.)
         n = tree.nodes.new("ShaderNodeEmission")
-        n.inputs["Strength"].default_value = 1.0
+        strength = tree.nodes.new("ShaderNodeMath")  # Strength from nodes: 5 x 2
+        strength.operation, strength.inputs[1].default_value = "MULTIPLY", 2.0
+        five = tree.nodes.new("ShaderNodeValue")
+        five.outputs[0].default_value = 5.0
+        tree.links.new(five.outputs[0], strength.inputs[0])
+        tree.links.new(strength.outputs[0], n.inputs["Strength"])
         coords = tree.nodes.new("ShaderNodeTexCoord")
         split = tree.nodes.new("ShaderNodeSeparateColor")
         tree.links.new(coords.outputs["Object"], split.inputs["Color"])
@@ -319,8 +324,8 @@ elif feature == "color_nodes":
         spread.inputs[1].default_value, spread.inputs[2].default_value = 1.0 / 0.48, 0.5
         tree.links.new(split.outputs["Red"], spread.inputs[0])
         ramp = tree.nodes.new("ShaderNodeValToRGB")
-        ramp.color_ramp.elements[0].color = (24.0, 14.0, 5.0, 1.0)
-        ramp.color_ramp.elements[1].color = (8.0, 10.0, 20.0, 1.0)
+        ramp.color_ramp.elements[0].color = (2.4, 1.4, 0.5, 1.0)
+        ramp.color_ramp.elements[1].color = (0.8, 1.0, 2.0, 1.0)
         tree.links.new(spread.outputs[0], ramp.inputs["Fac"])
         tree.links.new(ramp.outputs["Color"], n.inputs["Color"])
         return n

@@ -163,12 +163,14 @@ def test_window_splits_towards_light_and_roulettes_towards_dark():
 
 
 def test_caps_bound_the_work_and_are_counted():
-    _, stats = render_two_rooms(max_split=2.0, max_tree_copies=3, min_survival=0.5, cache_poison="scale",
-                                cache_poison_scale=1e4)
+    # 16 samples: a cache poisoned x1e4 asks every decision to split, so each cap is met within the first
+    # decided pass (64 samples took 66 s of the sanitizer stage for the same assertions).
+    _, stats = render_two_rooms(samples=16, max_split=2.0, max_tree_copies=3, min_survival=0.5,
+                                cache_poison="scale", cache_poison_scale=1e4)
     a = stats["adrrs"]
     assert a["split_cap_hits"] > 0 and a["tree_cap_hits"] > 0
     assert a["max_split_factor"] <= 2.0 and a["largest_tree"] <= 3 + 1
-    _, low = render_two_rooms(min_survival=0.5, cache_poison="scale", cache_poison_scale=1e-4)
+    _, low = render_two_rooms(samples=16, min_survival=0.5, cache_poison="scale", cache_poison_scale=1e-4)
     assert low["adrrs"]["survival_cap_hits"] > 0 and low["adrrs"]["min_survival_probability"] >= 0.5 - 1e-7
 
 

@@ -17,7 +17,6 @@ from .lights import describe_lamp
 from .reuse import CachedMesh, same_arrays
 from .images import MISSING_TEXTURE_COLOR, image_alpha, is_tiled, remembered_texels, udim_alpha_tiles, udim_tiles
 from .materials import TextureRef, describe_material
-from .shader_graphs import GraphRef
 from .world import describe_world
 
 # Object types whose evaluated geometry is a mesh (curves, text, surfaces and metaballs via to_mesh).
@@ -152,11 +151,11 @@ class MaterialTable:
             for graph in desc.graphs:
                 self.resolve_graph(graph, desc.notes)
             for closure in desc.closures:
-                if closure.color_texture is not None and not isinstance(closure.color_texture, GraphRef):
+                if isinstance(closure.color_texture, TextureRef):
                     closure.color_texture_index = self.texture_of(closure.color_texture, desc.notes)
                     if closure.color_texture_index is None:  # no pixels: Cycles' magenta for a missing image
                         closure.color_texture, closure.color = None, MISSING_TEXTURE_COLOR
-                if closure.roughness_texture is not None and not isinstance(closure.roughness_texture, GraphRef):
+                if isinstance(closure.roughness_texture, TextureRef):
                     closure.roughness_texture_index = self.texture_of(closure.roughness_texture, desc.notes)
                     if closure.roughness_texture_index is None:
                         closure.roughness_texture = None

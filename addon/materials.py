@@ -314,8 +314,9 @@ def _texture(node, notes, *names, alpha_ok=False, graphs=False):
     if feed is None:
         return None
     source, output = feed
-    if source.type == "TEX_IMAGE" and (_plain_image(source) or not graphs):
-        if not _plain_image(source):
+    plain = source.type == "TEX_IMAGE" and _plain_image(source)
+    if source.type == "TEX_IMAGE" and (plain or not graphs):
+        if not plain:
             notes.append(f"Image Texture '{source.name}': its coordinates are not supported here: the UV map is used")
         alpha = output.identifier == "Alpha"
         if alpha and not alpha_ok:
@@ -327,23 +328,17 @@ def _texture(node, notes, *names, alpha_ok=False, graphs=False):
     return compile_input(socket, want, notes, lambda n, channel: _image_ref(n, notes, channel), _source)
 
 
-def _unconnected(node, default, *names):
-    """An input's own value (what renders where what feeds it cannot: _texture has noted that)."""
-    socket = _input(node, *names)
-    return default if socket is None else socket.default_value
-
-
 def _color_input(node, notes, *names):
     """(colour, texture or graph): either replaces the colour (factor 1)."""
     texture = _texture(node, notes, *names, graphs=True)
     if texture is not None:
         return (1.0, 1.0, 1.0), texture
-    return _rgb(_unconnected(node, DEFAULT_ALBEDO, *names)), None
+    return _rgb(_value(node, notes, *names, default=DEFAULT_ALBEDO, textured_ok=True)), None
 
 
 def _roughness_input(node, notes, name="Roughness"):
     texture = _texture(node, notes, name, graphs=True)
-    return float(_unconnected(node, 0.5, name)), texture
+    return float(_value(node, notes, name, default=0.5, textured_ok=True)), texture
 
 
 def _blender_3x() -> bool:

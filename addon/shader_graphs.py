@@ -24,12 +24,6 @@ MATH_OPS = {"ADD": "add", "SUBTRACT": "subtract", "MULTIPLY": "multiply", "DIVID
             "FRACT": "fraction", "MODULO": "modulo", "SINE": "sine", "COSINE": "cosine", "SNAP": "snap"}
 MAP_RANGES = {"LINEAR": "linear", "STEPPED": "stepped", "SMOOTHSTEP": "smoothstep", "SMOOTHERSTEP": "smootherstep"}
 MAPPINGS = {"POINT": "point", "TEXTURE": "texture", "VECTOR": "vector", "NORMAL": "normal"}
-# What the nodes of this module read, for the README's table and the notes.
-SUPPORTED = ("Image Texture (Color, Alpha) at any coordinates", "Texture Coordinate (UV, Generated, Object)",
-             "UV Map", "Mapping", "Mix (Color: " + ", ".join(b.title() for b in MIX_BLENDS) + "; Float; Vector)",
-             "MixRGB", "Math (" + ", ".join(m.title().replace("_", " ") for m in MATH_OPS) + ")", "Invert",
-             "Gamma", "Bright/Contrast", "Hue/Saturation/Value", "Map Range (Float)", "Separate/Combine RGB",
-             "Separate/Combine Color (RGB, HSV)", "Color Ramp", "RGB to BW", "Checker Texture", "Value", "RGB")
 
 
 class Unsupported(Exception):
@@ -44,10 +38,6 @@ class GraphRef:
     uses_uv: bool = False   # some node reads the UV map (the mesh then needs its UVs)
 
     label = "nodes"  # for the artist's notes (a TextureRef names its image)
-
-    @property
-    def images(self):
-        return [n["image"] for n in self.nodes if n["op"] == "image"]
 
     @property
     def key(self):

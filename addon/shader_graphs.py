@@ -24,6 +24,12 @@ MATH_OPS = {"ADD": "add", "SUBTRACT": "subtract", "MULTIPLY": "multiply", "DIVID
             "FRACT": "fraction", "MODULO": "modulo", "SINE": "sine", "COSINE": "cosine", "SNAP": "snap"}
 MAP_RANGES = {"LINEAR": "linear", "STEPPED": "stepped", "SMOOTHSTEP": "smoothstep", "SMOOTHERSTEP": "smootherstep"}
 MAPPINGS = {"POINT": "point", "TEXTURE": "texture", "VECTOR": "vector", "NORMAL": "normal"}
+NOISE_TYPES = {"FBM": "fbm", "MULTIFRACTAL": "multifractal", "RIDGED_MULTIFRACTAL": "ridged_multifractal",
+               "HYBRID_MULTIFRACTAL": "hybrid_multifractal", "HETERO_TERRAIN": "hetero_terrain"}
+VECTOR_MATH_OPS = {name: name.lower() for name in (
+    "ADD", "SUBTRACT", "MULTIPLY", "DIVIDE", "MULTIPLY_ADD", "CROSS_PRODUCT", "PROJECT", "REFLECT", "REFRACT",
+    "FACEFORWARD", "DOT_PRODUCT", "DISTANCE", "LENGTH", "SCALE", "NORMALIZE", "ABSOLUTE", "POWER", "SIGN",
+    "MINIMUM", "MAXIMUM", "FLOOR", "CEIL", "FRACTION", "MODULO", "WRAP", "SNAP", "SINE", "COSINE", "TANGENT")}
 
 
 class Unsupported(Exception):
@@ -76,6 +82,8 @@ class _Compiler:
 
     def socket(self, socket, want: str) -> int:
         """The node index of what a node's input socket reads, converted to `want` ('VALUE', 'RGBA', 'VECTOR')."""
+        if not getattr(socket, "enabled", True):  # a socket the node's settings hide: unread, even when linked
+            return self.const(0.0 if socket.type == "VALUE" else (0.0, 0.0, 0.0))
         source = self.linked_source(socket)
         if source is None:
             if socket.is_linked:
@@ -264,11 +272,61 @@ def _rgb_to_bw(c, node, out):
 
 
 def _checker(c, node, out):
-    vector = _named(node, "Vector")
-    coords = c.socket(vector, "VECTOR") if vector.is_linked else c.emit({"op": "coordinates", "mode": "generated"})
+    coords = _texture_vector(c, node)
     a, b, scale = c.inputs(node, ("Color1", "RGBA"), ("Color2", "RGBA"), ("Scale", "VALUE"))
     return c.emit({"op": "checker", "mode": "fac" if out.identifier == "Fac" else "color",
                    "inputs": [coords, a, b, scale]})
+
+
+def _texture_vector(c, node):
+    """A procedural texture's Vector: what is linked, else the mesh's Generated coordinates (Blender's
+    implicit default for textures)."""
+    vector = _named(node, "Vector")
+    return c.socket(vector, "VECTOR") if vector.is_linked else c.emit({"op": "coordinates", "mode": "generated"})
+
+
+def _optional(c, node, key, default):
+    """An input Blender 3.x does not have (Lacunarity, Offset, Gain) is its fixed value there."""
+    if any(s.identifier == key for s in node.inputs):
+        return c.socket(_named(node, key), "VALUE")
+    return c.const(default)
+
+
+def _noise(c, node, out):
+    kind = NOISE_TYPES.get(getattr(node, "noise_type", "FBM"))  # 3.x: fBM only
+    if kind is None:
+        raise Unsupported(f"'{node.name}': noise type {node.noise_type} is not supported")
+    vector = _texture_vector(c, node)
+    w, scale, detail, roughness = c.inputs(node, ("W", "VALUE"), ("Scale", "VALUE"), ("Detail", "VALUE"),
+                                           ("Roughness", "VALUE"))
+    if not any(s.identifier == "Lacunarity" for s in node.inputs):  # 3.x clamps the roughness to [0, 1]
+        roughness = c.emit({"op": "math", "mode": "minimum", "inputs": [roughness, c.const(1.0), roughness]})
+    lacunarity, offset, gain = (_optional(c, node, key, default)
+                                for key, default in (("Lacunarity", 2.0), ("Offset", 0.0), ("Gain", 1.0)))
+    distortion = c.socket(_named(node, "Distortion"), "VALUE")
+    return c.emit({"op": "noise", "mode": kind, "dimensions": int(node.noise_dimensions[0]),
+                   "normalize": bool(getattr(node, "normalize", True)),
+                   "output": "color" if out.identifier == "Color" else "fac",
+                   "inputs": [vector, w, scale, detail, roughness, lacunarity, offset, gain, distortion]})
+
+
+def _vector_math(c, node, out):
+    op = VECTOR_MATH_OPS.get(node.operation)
+    if op is None:
+        raise Unsupported(f"'{node.name}': Vector Math {node.operation} is not supported")
+    ins = [c.socket(_named(node, key), "VECTOR") for key in ("Vector", "Vector_001", "Vector_002")]
+    ins.append(c.socket(_named(node, "Scale"), "VALUE"))
+    return c.emit({"op": "vector_math", "mode": op, "inputs": ins,
+                   "output": "value" if out.identifier == "Value" else "vector"})
+
+
+def _separate_xyz(c, node, out):
+    channel = "rgb"[[o.identifier for o in node.outputs].index(out.identifier)]
+    return c.emit({"op": "separate", "mode": channel, "inputs": [c.socket(node.inputs[0], "VECTOR")]})
+
+
+def _combine_xyz(c, node, out):
+    return c.emit({"op": "combine", "mode": "rgb", "inputs": [c.socket(node.inputs[i], "VALUE") for i in range(3)]})
 
 
 def _value(c, node, out):
@@ -283,7 +341,8 @@ NODES = {"TEX_IMAGE": _image, "TEX_COORD": _texture_coordinates, "UVMAP": _uv_ma
          "MIX_RGB": _mix_rgb, "MIX": _mix, "MATH": _math, "INVERT": _invert, "GAMMA": _gamma,
          "BRIGHTCONTRAST": _bright_contrast, "HUE_SAT": _hue_saturation, "MAP_RANGE": _map_range,
          "SEPRGB": _separate, "SEPARATE_COLOR": _separate, "COMBRGB": _combine, "COMBINE_COLOR": _combine,
-         "VALTORGB": _color_ramp, "RGBTOBW": _rgb_to_bw, "TEX_CHECKER": _checker, "VALUE": _value,
+         "VALTORGB": _color_ramp, "RGBTOBW": _rgb_to_bw, "TEX_CHECKER": _checker, "TEX_NOISE": _noise,
+         "VECT_MATH": _vector_math, "SEPXYZ": _separate_xyz, "COMBXYZ": _combine_xyz, "VALUE": _value,
          "RGB": _rgb_node}
 
 

@@ -38,6 +38,7 @@ nanobind_add_module(_core NB_STATIC ${ADRRS_STRIP}
   src/ray_benchmark.cpp
   src/render_session.cpp
   src/scene.cpp
+  src/noise.cpp
   src/shader_graph.cpp)
 # AddressSanitizer + UndefinedBehaviorSanitizer build for `build.py test --sanitize` (never shipped).
 option(ADRRS_SANITIZE "build with -fsanitize=address,undefined" OFF)

@@ -166,7 +166,7 @@ def materials(tmp):
 
     def noisy(tree):  # a node the graph compiler does not know: the colour's own value, warned
         n = diffuse(tree)
-        noise = tree.nodes.new("ShaderNodeTexNoise")
+        noise = tree.nodes.new("ShaderNodeTexMagic")
         noise.name = "MyNoise"
         tree.links.new(noise.outputs["Color"], n.inputs["Color"])
         return n

@@ -19,12 +19,13 @@ Features (materials built with Blender's own nodes, as an artist would):
 - coat (Blender 4+): Principled coats: the tall block red plastic under a full, nearly smooth coat, the
   short block gold under a rougher tinted coat (IOR 1.6), the floor white under a half-weight mirror coat.
 - color_nodes: texture and colour nodes between the inputs and the BSDFs: the floor's Principled Base
-  Color a Multiply Mix of a Checker (Generated coordinates) with a Hue/Saturation-shifted 8-bit image read
-  through a Mapping node, its Roughness a Map Range of the Checker's Fac; the tall block's Diffuse colour
-  a linear Color Ramp of its Object z (Separate Color); the short block's an Invert of Gamma of
-  Bright/Contrast of a Combine Color whose red is a Math Fraction of the Object x times 3, mixed with a
-  Transparent BSDF by a Checker of its Object coordinates (holes); the ceiling light's colour a Color Ramp
-  of its Object x, its Strength a Math node of a Value.
+  Color a Multiply Mix (its factor a Noise) of a Checker (Generated coordinates) with a Hue/Saturation-
+  shifted 8-bit image read through a Mapping node, its Roughness a Map Range of the Checker's Fac; the
+  tall block's Diffuse colour a linear Color Ramp of its Object z (Separate Color) plus a 4D Noise of its
+  Object coordinates scaled by a Vector Math; the short block's an Invert of Gamma of Bright/Contrast of
+  a Combine Color whose red is a Math Fraction of the Object x times 3 and green a 3D Noise (Generated,
+  distorted), mixed with a Transparent BSDF by a Checker of its Object coordinates (holes); the ceiling
+  light's colour a Color Ramp of its Object x, its Strength a Math node of a Value.
 In Blender 4+ the microfacet nodes use Multiscatter GGX (the default there: energy compensation), in 3.x GGX
 (3.x's Multiscatter is a random walk we do not reproduce).
 """
@@ -246,6 +247,9 @@ elif feature == "color_nodes":
         hue = node(tree, "ShaderNodeHueSaturation", Hue=0.6, Saturation=1.4, Value=1.1, Fac=0.9)
         tree.links.new(tex.outputs["Color"], hue.inputs["Color"])
         mix, a, b = mix_colour(tree, "MULTIPLY", 0.8)
+        # The Multiply's factor a low-frequency noise (features larger than the comparison's tiles).
+        noise = node(tree, "ShaderNodeTexNoise", Scale=1.5, Detail=2.0, Distortion=0.3)
+        tree.links.new(noise.outputs["Fac"], next(i for i in mix.inputs if i.identifier == "Factor_Float"))
         tree.links.new(checker.outputs["Color"], a)
         tree.links.new(hue.outputs["Color"], b)
         tree.links.new(next(o for o in mix.outputs if o.identifier == "Result_Color"), n.inputs["Base Color"])
@@ -267,7 +271,17 @@ elif feature == "color_nodes":
         middle.color = (0.9, 0.9, 0.2, 1.0)
         offset = tree.nodes.new("ShaderNodeMath")
         offset.operation = "ADD"
-        offset.inputs[1].default_value = 0.5  # object z runs over [-0.5, 0.5]
+        # Object z runs over [-0.5, 0.5]; the offset a 4D noise around 0.5 of the Object coordinates x 1.5
+        # (Vector Math Scale).
+        scaled = tree.nodes.new("ShaderNodeVectorMath")
+        scaled.operation = "SCALE"
+        next(i for i in scaled.inputs if i.identifier == "Scale").default_value = 1.5
+        tree.links.new(coords.outputs["Object"], scaled.inputs[0])
+        noise = node(tree, "ShaderNodeTexNoise", Scale=1.0, Detail=1.5)
+        noise.noise_dimensions = "4D"
+        next(i for i in noise.inputs if i.identifier == "W").default_value = 0.7
+        tree.links.new(scaled.outputs["Vector"], noise.inputs["Vector"])
+        tree.links.new(noise.outputs["Fac"], offset.inputs[1])
         tree.links.new(split.outputs["Blue"], offset.inputs[0])
         tree.links.new(offset.outputs[0], ramp.inputs["Fac"])
         tree.links.new(ramp.outputs["Color"], n.inputs["Color"])
@@ -284,8 +298,11 @@ elif feature == "color_nodes":
         fraction = tree.nodes.new("ShaderNodeMath")
         fraction.operation = "FRACT"
         tree.links.new(times.outputs[0], fraction.inputs[0])
-        combine = node(tree, "ShaderNodeCombineColor", Green=0.4, Blue=0.2)
+        combine = node(tree, "ShaderNodeCombineColor", Blue=0.2)
         tree.links.new(fraction.outputs[0], combine.inputs["Red"])
+        # Green: a 3D noise of the Generated coordinates (its unlinked Vector), distorted.
+        noise = node(tree, "ShaderNodeTexNoise", Scale=4.0, Detail=3.0, Roughness=0.6, Distortion=0.5)
+        tree.links.new(noise.outputs["Fac"], combine.inputs["Green"])
         contrast = node(tree, "ShaderNodeBrightContrast", Bright=0.1, Contrast=0.3)
         tree.links.new(combine.outputs["Color"], contrast.inputs["Color"])
         gamma = node(tree, "ShaderNodeGamma", Gamma=1.8)

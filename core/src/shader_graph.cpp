@@ -12,6 +12,11 @@ namespace {
 
 float safe_divide(float a, float b) { return b != 0.f ? a / b : 0.f; }
 
+float wrap(float value, float max, float min) {
+    const float range = max - min;
+    return range != 0.f ? value - range * std::floor((value - min) / range) : min;
+}
+
 float smoothstep(float edge0, float edge1, float x) {
     if (x < edge0) return 0.f;
     if (x >= edge1) return 1.f;
@@ -110,11 +115,14 @@ int inputs_of(GraphOp op) {
             return 3;
         case GraphOp::Mapping:
         case GraphOp::Checker:
+        case GraphOp::VectorMath:
             return 4;
         case GraphOp::HueSaturation:
             return 5;
         case GraphOp::MapRange:
             return 6;
+        case GraphOp::Noise:
+            return 9;
     }
     return 0;
 }
@@ -247,6 +255,88 @@ Color graph_blend(GraphBlend blend, float t, Color a, Color b) {
     return a;
 }
 
+Vec3 graph_vector_math(GraphVectorMath op, Vec3 a, Vec3 b, Vec3 c, float scale, float* value) {
+    auto math = [](GraphMath m, Vec3 x, Vec3 y) {
+        return Vec3{graph_math(m, x.x, y.x, 0.f), graph_math(m, x.y, y.y, 0.f), graph_math(m, x.z, y.z, 0.f)};
+    };
+    auto safe_normalize = [](Vec3 v) {
+        const float l = length(v);
+        return l != 0.f ? v * (1.f / l) : v;
+    };
+    *value = 0.f;
+    switch (op) {
+        case GraphVectorMath::Add:
+            return a + b;
+        case GraphVectorMath::Subtract:
+            return a - b;
+        case GraphVectorMath::Multiply:
+            return mul(a, b);
+        case GraphVectorMath::Divide:
+            return math(GraphMath::Divide, a, b);
+        case GraphVectorMath::MultiplyAdd:
+            return mul(a, b) + c;
+        case GraphVectorMath::CrossProduct:
+            return cross(a, b);
+        case GraphVectorMath::Project: {
+            const float l2 = dot(b, b);
+            return l2 != 0.f ? b * (dot(a, b) / l2) : Vec3();
+        }
+        case GraphVectorMath::Reflect: {
+            const Vec3 n = safe_normalize(b);
+            return a - n * (2.f * dot(a, n));
+        }
+        case GraphVectorMath::Refract: {  // scale: the ratio of indices of refraction
+            const Vec3 n = safe_normalize(b);
+            const float d = dot(n, a), k = 1.f - scale * scale * (1.f - d * d);
+            return k < 0.f ? Vec3() : a * scale - n * (scale * d + std::sqrt(k));
+        }
+        case GraphVectorMath::Faceforward:
+            return dot(c, b) < 0.f ? a : a * -1.f;
+        case GraphVectorMath::DotProduct:
+            *value = dot(a, b);
+            return Vec3();
+        case GraphVectorMath::Distance:
+            *value = length(a - b);
+            return Vec3();
+        case GraphVectorMath::Length:
+            *value = length(a);
+            return Vec3();
+        case GraphVectorMath::Scale:
+            return a * scale;
+        case GraphVectorMath::Normalize:
+            return safe_normalize(a);
+        case GraphVectorMath::Absolute:
+            return math(GraphMath::Absolute, a, b);
+        case GraphVectorMath::Power:
+            return math(GraphMath::Power, a, b);
+        case GraphVectorMath::Sign:
+            return math(GraphMath::Sign, a, b);
+        case GraphVectorMath::Minimum:
+            return math(GraphMath::Minimum, a, b);
+        case GraphVectorMath::Maximum:
+            return math(GraphMath::Maximum, a, b);
+        case GraphVectorMath::Floor:
+            return math(GraphMath::Floor, a, b);
+        case GraphVectorMath::Ceil:
+            return math(GraphMath::Ceil, a, b);
+        case GraphVectorMath::Fraction:
+            return math(GraphMath::Fraction, a, b);
+        case GraphVectorMath::Modulo:
+            return math(GraphMath::Modulo, a, b);
+        case GraphVectorMath::Wrap:  // into [C, B): Blender's order is the maximum, then the minimum
+            return {wrap(a.x, b.x, c.x), wrap(a.y, b.y, c.y), wrap(a.z, b.z, c.z)};
+        case GraphVectorMath::Snap:
+            return math(GraphMath::Snap, a, b);
+        case GraphVectorMath::Sine:
+            return math(GraphMath::Sine, a, b);
+        case GraphVectorMath::Cosine:
+            return math(GraphMath::Cosine, a, b);
+        case GraphVectorMath::Tangent:
+            return {std::tan(a.x), std::tan(a.y), std::tan(a.z)};
+    }
+    return Vec3();
+}
+
 ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : nodes_(std::move(nodes)) {
     if (nodes_.empty()) throw std::invalid_argument("a shader graph needs at least one node");
     if (nodes_.size() > kMaxNodes)
@@ -262,6 +352,10 @@ ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : no
                 throw std::invalid_argument(where + ": input " + std::to_string(k) + " must be an earlier node, got " +
                                             std::to_string(j));
         }
+        if (n.op == GraphOp::Noise && (n.dimensions < 1 || n.dimensions > 4))
+            throw std::invalid_argument(where + ": noise has 1 to 4 dimensions, got " + std::to_string(n.dimensions));
+        if (n.output > ((n.op == GraphOp::Noise || n.op == GraphOp::VectorMath) ? 1 : 0))
+            throw std::invalid_argument(where + ": output " + std::to_string(n.output) + " does not exist");
         if (n.op == GraphOp::Image && (n.texture < 0 || size_t(n.texture) >= num_textures))
             throw std::invalid_argument(where + ": texture " + std::to_string(n.texture) + " but the scene has " +
                                         std::to_string(num_textures));
@@ -382,6 +476,28 @@ Color ShaderGraph::eval(const ShadingPoint& p, const std::vector<Texture>& textu
             case GraphOp::Checker: {
                 const float fac = checker(as_vec(in(0)) * f(3));
                 r = n.mode == 1 ? grey(fac) : fac == 1.f ? in(1) : in(2);
+                break;
+            }
+            case GraphOp::Noise: {
+                const float scale = f(2);
+                const Vec3 v = as_vec(in(0)) * scale;
+                const float p4[4] = {v.x, v.y, v.z, f(1) * scale};
+                NoiseParams params;
+                params.dimensions = n.dimensions;
+                params.type = NoiseType(n.mode);
+                params.normalize = n.normalize;
+                params.detail = f(3), params.roughness = f(4), params.lacunarity = f(5);
+                params.offset = f(6), params.gain = f(7), params.distortion = f(8);
+                Color colour;
+                const float fac = noise_texture(p4, params, n.output == 1 ? &colour : nullptr);
+                r = n.output == 1 ? colour : grey(fac);
+                break;
+            }
+            case GraphOp::VectorMath: {
+                float value = 0.f;
+                const Vec3 v = graph_vector_math(GraphVectorMath(n.mode), as_vec(in(0)), as_vec(in(1)),
+                                                 as_vec(in(2)), f(3), &value);
+                r = n.output == 1 ? grey(value) : as_color(v);
                 break;
             }
         }

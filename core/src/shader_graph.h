@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "math.h"
+#include "noise.h"
 
 namespace adrrs {
 
@@ -43,6 +44,10 @@ enum class GraphOp : uint8_t {
     Average,  // in[0] vector -> float (x + y + z) / 3 (Blender's implicit vector -> float conversion)
     Ramp,  // in[0] factor -> table (256 RGB entries over [0, 1]); mode 1: constant steps, 0: linear
     Checker,  // in[0] vector, in[1] colour 1, in[2] colour 2, in[3] scale; mode 0: the colour, 1: the factor
+    // in[0] vector, in[1] w, in[2] scale, in[3] detail, in[4] roughness, in[5] lacunarity, in[6] offset,
+    // in[7] gain, in[8] distortion; mode: NoiseType; dimensions, normalize; output 0: the factor, 1: the colour
+    Noise,
+    VectorMath,  // in[0..2] vectors A, B, C, in[3] scale; mode: GraphVectorMath; output 0: the vector, 1: the value
 };
 
 enum class GraphCoordinates : uint8_t { UV, Generated, Object };
@@ -85,12 +90,46 @@ enum class GraphMath : uint8_t {
     Snap,
 };
 enum class GraphRange : uint8_t { Linear, Stepped, SmoothStep, SmootherStep };
+enum class GraphVectorMath : uint8_t {
+    Add,
+    Subtract,
+    Multiply,
+    Divide,
+    MultiplyAdd,
+    CrossProduct,
+    Project,
+    Reflect,
+    Refract,
+    Faceforward,
+    DotProduct,
+    Distance,
+    Length,
+    Scale,
+    Normalize,
+    Absolute,
+    Power,
+    Sign,
+    Minimum,
+    Maximum,
+    Floor,
+    Ceil,
+    Fraction,
+    Modulo,
+    Wrap,
+    Snap,
+    Sine,
+    Cosine,
+    Tangent,
+};
 
 struct GraphNode {
     GraphOp op = GraphOp::Constant;
     uint8_t mode = 0;
     bool clamp = false, clamp_factor = false;
-    std::array<int32_t, 6> in{-1, -1, -1, -1, -1, -1};  // earlier nodes' indices; -1: unused
+    std::array<int32_t, 9> in{-1, -1, -1, -1, -1, -1, -1, -1, -1};  // earlier nodes' indices; -1: unused
+    uint8_t output = 0;  // which of the node's outputs (Noise, VectorMath)
+    uint8_t dimensions = 3;  // Noise: 1 to 4
+    bool normalize = true;  // Noise (fBM)
     int32_t texture = -1;  // Image
     Color value{0.f};  // Constant
     std::vector<float> table;  // Ramp: 256 x RGB over [0, 1]
@@ -120,5 +159,7 @@ Color rgb_to_hsv(Color rgb);
 Color hsv_to_rgb(Color hsv);
 float graph_math(GraphMath op, float a, float b, float c);
 Color graph_blend(GraphBlend blend, float t, Color a, Color b);
+// Blender's Vector Math: the vector result, and the float one for Dot Product, Distance and Length.
+Vec3 graph_vector_math(GraphVectorMath op, Vec3 a, Vec3 b, Vec3 c, float scale, float* value);
 
 }  // namespace adrrs

@@ -242,9 +242,102 @@ def test_bad_graphs_are_refused_with_the_node_named():
         scene.add_graph([{"op": "constant", "value": 1.0, "colour": 2}])
     with pytest.raises(ValueError, match="at least one node"):
         scene.add_graph([])
+    nine = [const(1.0)] * 9
+    with pytest.raises(ValueError, match="node 9: noise has 1 to 4 dimensions, got 5"):
+        scene.add_graph(nine + [{"op": "noise", "mode": "fbm", "dimensions": 5, "inputs": list(range(9))}])
+    with pytest.raises(ValueError, match="node 9: input 8 must be an earlier node, got -1"):
+        scene.add_graph(nine + [{"op": "noise", "mode": "fbm", "inputs": list(range(8))}])
+    with pytest.raises(ValueError, match="at most 9 inputs"):
+        scene.add_graph(nine + [{"op": "noise", "mode": "fbm", "inputs": list(range(10))}])
+    with pytest.raises(ValueError, match="this op has one output"):
+        scene.add_graph([const(1.0), {"op": "invert", "inputs": [0, 0], "output": "value"}])
+    with pytest.raises(ValueError, match="unknown value 'voronoi'"):
+        scene.add_graph(nine + [{"op": "noise", "mode": "voronoi", "inputs": list(range(9))}])
     scene.add_material("surface", closures=[{"type": "diffuse", "color_graph": 3}])
     with pytest.raises(ValueError, match="shader graph 3 but the scene has 0 graphs"):
         scene.commit()
+
+
+def noise_graph(dims, inputs, mode="fbm", output="fac", **extra):
+    """A Noise node of the Object coordinates and W = u, its other inputs constants (Blender's names)."""
+    values = {"Scale": 5.0, "Detail": 2.0, "Roughness": 0.5, "Lacunarity": 2.0, "Offset": 0.0, "Gain": 1.0,
+              "Distortion": 0.0, **inputs}
+    nodes = [{"op": "coordinates", "mode": "object"}, {"op": "coordinates", "mode": "uv"},
+             {"op": "separate", "mode": "r", "inputs": [1]}]
+    nodes += [const(float(values[k])) for k in ("Scale", "Detail", "Roughness", "Lacunarity", "Offset", "Gain",
+                                                "Distortion")]
+    return nodes + [{"op": "noise", "mode": mode, "dimensions": dims, "output": output,
+                     "inputs": [0, 2, 3, 4, 5, 6, 7, 8, 9], **extra}]
+
+
+@pytest.mark.parametrize("dims", [1, 2, 3, 4])
+def test_noise_is_a_smooth_pattern_in_zero_one(dims, rng):
+    """fBM with Normalize stays in [0, 1] around 0.5, moves continuously (no cell seams: a step of 1e-3
+    changes it by at most the gradient bound x step), and depends on exactly its dimensions' coordinates.
+    Its exact values are Blender's: blender_tests/test_noise_in_blender.py."""
+    pts = np.zeros((4000, 8), np.float32)
+    pts[:, 0] = rng.uniform(-4, 4, 4000)  # W
+    pts[:, 2:5] = rng.uniform(-4, 4, (4000, 3))
+    nodes = noise_graph(dims, {"Scale": 1.0, "Detail": 3.0, "Distortion": 0.0})
+    value = graph_values(nodes, pts)[:, 0]
+    assert 0.0 <= value.min() and value.max() <= 1.0 and abs(value.mean() - 0.5) < 0.05 and value.std() > 0.03
+    nudged = pts.copy()
+    nudged[:, [0, 2, 3, 4]] += 1e-3
+    assert np.abs(graph_values(nodes, nudged)[:, 0] - value).max() < 0.05
+    used = {1: [0], 2: [2, 3], 3: [2, 3, 4], 4: [2, 3, 4, 0]}[dims]
+    for column in (0, 2, 3, 4):
+        moved = pts.copy()
+        moved[:, column] += 0.37
+        changed = np.abs(graph_values(nodes, moved)[:, 0] - value).max() > 1e-3
+        assert changed == (column in used), (dims, column)
+
+
+def test_noise_colour_channels_differ_and_its_first_is_the_factor(rng):
+    pts = np.zeros((500, 8), np.float32)
+    pts[:, 2:5] = rng.uniform(-2, 2, (500, 3))
+    fac = graph_values(noise_graph(3, {}), pts)[:, 0]
+    colour = graph_values(noise_graph(3, {}, output="color"), pts)
+    np.testing.assert_array_equal(colour[:, 0], fac)
+    assert np.abs(colour[:, 1] - colour[:, 0]).mean() > 0.05 and np.abs(colour[:, 2] - colour[:, 1]).mean() > 0.05
+
+
+def test_noise_takes_any_input_without_failing(rng):
+    """Values Blender's sliders allow, and beyond: no NaN, no hang (Detail is clamped to 15 octaves)."""
+    pts = np.zeros((50, 8), np.float32)
+    pts[:, 2:5] = rng.uniform(-1e7, 1e7, (50, 3))
+    for mode in ("fbm", "multifractal", "ridged_multifractal", "hybrid_multifractal", "hetero_terrain"):
+        for inputs in ({"Detail": 1e9, "Roughness": 0.9}, {"Detail": -3.0, "Scale": -2.0}, {"Lacunarity": 0.0},
+                       {"Distortion": 1e6, "Roughness": -1.0}, {"Scale": 1e30}):
+            value = graph_values(noise_graph(4, inputs, mode=mode), pts)
+            assert np.isfinite(value).all(), (mode, inputs)
+
+
+VECTOR_MATH = {  # numpy statements of Blender's Vector Math (a, b, c vectors, s the Scale)
+    "add": lambda a, b, c, s: a + b, "cross_product": lambda a, b, c, s: np.cross(a, b),
+    "project": lambda a, b, c, s: b * (a @ b) / (b @ b),
+    "reflect": lambda a, b, c, s: a - 2 * (a @ (b / np.linalg.norm(b))) * (b / np.linalg.norm(b)),
+    "faceforward": lambda a, b, c, s: a if c @ b < 0 else -a, "scale": lambda a, b, c, s: a * s,
+    "wrap": lambda a, b, c, s: a - (b - c) * np.floor((a - c) / (b - c)),
+    "snap": lambda a, b, c, s: np.floor(a / b) * b,
+    "modulo": lambda a, b, c, s: np.fmod(a, b), "multiply_add": lambda a, b, c, s: a * b + c,
+}
+
+
+def test_vector_math_matches_its_definitions(rng):
+    for _ in range(20):
+        a, b, c = rng.uniform(-2, 2, (3, 3))
+        s = float(rng.uniform(-2, 2))
+        for op, f in VECTOR_MATH.items():
+            nodes = [const(tuple(a)), const(tuple(b)), const(tuple(c)), const(s),
+                     {"op": "vector_math", "mode": op, "inputs": [0, 1, 2, 3]}]
+            np.testing.assert_allclose(graph_values(nodes)[0], f(a, b, c, s), rtol=1e-4, atol=1e-4, err_msg=op)
+        values = {"dot_product": a @ b, "distance": np.linalg.norm(a - b), "length": np.linalg.norm(a)}
+        for op, expected in values.items():
+            nodes = [const(tuple(a)), const(tuple(b)), const(tuple(c)), const(s),
+                     {"op": "vector_math", "mode": op, "inputs": [0, 1, 2, 3], "output": "value"}]
+            np.testing.assert_allclose(graph_values(nodes)[0], [expected] * 3, rtol=1e-5, atol=1e-5, err_msg=op)
+            nodes[-1]["output"] = "vector"
+            np.testing.assert_array_equal(graph_values(nodes)[0], [0, 0, 0])
 
 
 def quad_scene(closure, graph_nodes):

@@ -242,7 +242,9 @@ inline const std::pair<const char*, GraphOp> kGraphOps[] = {{"constant", GraphOp
                                                             {"luminance", GraphOp::Luminance},
                                                             {"average", GraphOp::Average},
                                                             {"ramp", GraphOp::Ramp},
-                                                            {"checker", GraphOp::Checker}};
+                                                            {"checker", GraphOp::Checker},
+                                                            {"noise", GraphOp::Noise},
+                                                            {"vector_math", GraphOp::VectorMath}};
 inline const std::pair<const char*, uint8_t> kGraphCoordinates[] = {{"uv", uint8_t(GraphCoordinates::UV)},
                                                                     {"generated", uint8_t(GraphCoordinates::Generated)},
                                                                     {"object", uint8_t(GraphCoordinates::Object)}};
@@ -292,6 +294,45 @@ inline const std::pair<const char*, uint8_t> kGraphChannels[] = {{"r", 0}, {"g",
 inline const std::pair<const char*, uint8_t> kGraphCombines[] = {{"rgb", 0}, {"hsv", 1}};
 inline const std::pair<const char*, uint8_t> kGraphRamps[] = {{"linear", 0}, {"constant", 1}};
 inline const std::pair<const char*, uint8_t> kGraphCheckers[] = {{"color", 0}, {"fac", 1}};
+inline const std::pair<const char*, uint8_t> kGraphNoises[] = {
+    {"fbm", uint8_t(NoiseType::FBM)},
+    {"multifractal", uint8_t(NoiseType::Multifractal)},
+    {"ridged_multifractal", uint8_t(NoiseType::RidgedMultifractal)},
+    {"hybrid_multifractal", uint8_t(NoiseType::HybridMultifractal)},
+    {"hetero_terrain", uint8_t(NoiseType::HeteroTerrain)}};
+inline const std::pair<const char*, uint8_t> kGraphVectorMaths[] = {
+    {"add", uint8_t(GraphVectorMath::Add)},
+    {"subtract", uint8_t(GraphVectorMath::Subtract)},
+    {"multiply", uint8_t(GraphVectorMath::Multiply)},
+    {"divide", uint8_t(GraphVectorMath::Divide)},
+    {"multiply_add", uint8_t(GraphVectorMath::MultiplyAdd)},
+    {"cross_product", uint8_t(GraphVectorMath::CrossProduct)},
+    {"project", uint8_t(GraphVectorMath::Project)},
+    {"reflect", uint8_t(GraphVectorMath::Reflect)},
+    {"refract", uint8_t(GraphVectorMath::Refract)},
+    {"faceforward", uint8_t(GraphVectorMath::Faceforward)},
+    {"dot_product", uint8_t(GraphVectorMath::DotProduct)},
+    {"distance", uint8_t(GraphVectorMath::Distance)},
+    {"length", uint8_t(GraphVectorMath::Length)},
+    {"scale", uint8_t(GraphVectorMath::Scale)},
+    {"normalize", uint8_t(GraphVectorMath::Normalize)},
+    {"absolute", uint8_t(GraphVectorMath::Absolute)},
+    {"power", uint8_t(GraphVectorMath::Power)},
+    {"sign", uint8_t(GraphVectorMath::Sign)},
+    {"minimum", uint8_t(GraphVectorMath::Minimum)},
+    {"maximum", uint8_t(GraphVectorMath::Maximum)},
+    {"floor", uint8_t(GraphVectorMath::Floor)},
+    {"ceil", uint8_t(GraphVectorMath::Ceil)},
+    {"fraction", uint8_t(GraphVectorMath::Fraction)},
+    {"modulo", uint8_t(GraphVectorMath::Modulo)},
+    {"wrap", uint8_t(GraphVectorMath::Wrap)},
+    {"snap", uint8_t(GraphVectorMath::Snap)},
+    {"sine", uint8_t(GraphVectorMath::Sine)},
+    {"cosine", uint8_t(GraphVectorMath::Cosine)},
+    {"tangent", uint8_t(GraphVectorMath::Tangent)}};
+// Outputs by name, for the ops with more than one.
+inline const std::pair<const char*, uint8_t> kGraphNoiseOutputs[] = {{"fac", 0}, {"color", 1}};
+inline const std::pair<const char*, uint8_t> kGraphVectorMathOutputs[] = {{"vector", 0}, {"value", 1}};
 
 // A node's mode by name, for the ops that have one (the others take none).
 inline uint8_t read_graph_mode(GraphOp op, const std::string& mode, const std::string& field) {
@@ -315,6 +356,10 @@ inline uint8_t read_graph_mode(GraphOp op, const std::string& mode, const std::s
             return parse_enum(mode, f, kGraphRamps);
         case GraphOp::Checker:
             return parse_enum(mode, f, kGraphCheckers);
+        case GraphOp::Noise:
+            return parse_enum(mode, f, kGraphNoises);
+        case GraphOp::VectorMath:
+            return parse_enum(mode, f, kGraphVectorMaths);
         default:
             throw nb::value_error((field + ": this op takes no mode").c_str());
     }
@@ -342,7 +387,8 @@ inline std::vector<GraphNode> read_graph(nb::handle nodes) {
                     n.mode = read_graph_mode(n.op, nb::cast<std::string>(value), field);
                 } else if (key == "inputs") {
                     const auto ids = nb::cast<std::vector<int32_t>>(value);
-                    if (ids.size() > n.in.size()) throw nb::value_error((field + ": at most 6 inputs").c_str());
+                    if (ids.size() > n.in.size())
+                        throw nb::value_error((field + ": at most " + std::to_string(n.in.size()) + " inputs").c_str());
                     std::copy(ids.begin(), ids.end(), n.in.begin());
                 } else if (key == "value") {
                     if (nb::isinstance<nb::float_>(value) || nb::isinstance<nb::int_>(value))
@@ -361,6 +407,18 @@ inline std::vector<GraphNode> read_graph(nb::handle nodes) {
                     n.clamp = nb::cast<bool>(value);
                 } else if (key == "clamp_factor") {
                     n.clamp_factor = nb::cast<bool>(value);
+                } else if (key == "output") {
+                    const std::string name = nb::cast<std::string>(value);
+                    if (n.op == GraphOp::Noise)
+                        n.output = parse_enum(name, field.c_str(), kGraphNoiseOutputs);
+                    else if (n.op == GraphOp::VectorMath)
+                        n.output = parse_enum(name, field.c_str(), kGraphVectorMathOutputs);
+                    else
+                        throw nb::value_error((field + ": this op has one output").c_str());
+                } else if (key == "dimensions") {
+                    n.dimensions = uint8_t(std::clamp(nb::cast<int>(value), 0, 255));
+                } else if (key == "normalize") {
+                    n.normalize = nb::cast<bool>(value);
                 } else {
                     throw nb::value_error((field + ": unknown node parameter").c_str());
                 }

@@ -267,6 +267,38 @@ def _color_ramp(c, node, out):
     return c.emit({"op": "ramp", "mode": mode, "inputs": [fac], "table": table})
 
 
+def _curve_table(node, channels):
+    """A curve mapping baked as Cycles bakes it: TABLE_SIZE samples over the x range its curves' end points
+    span, each channel(x) evaluated by Blender's own CurveMapping.evaluate; extrapolated beyond that range
+    if the mapping's Extend is Extrapolated (Cycles' line through the last two samples), else clamped."""
+    mapping = node.mapping
+    mapping.initialize()
+    used = [mapping.curves[i] for i in range(len(mapping.curves))][: 4 if channels == "rgb" else 1]
+    lo = min(curve.points[0].location[0] for curve in used)
+    hi = max(curve.points[-1].location[0] for curve in used)
+    if not hi > lo:
+        raise Unsupported(f"'{node.name}': its curves span no x range")
+    table = []
+    for i in range(TABLE_SIZE):
+        x = lo + i / (TABLE_SIZE - 1) * (hi - lo)
+        if channels == "rgb":  # the combined curve (the fourth) first, then each channel's own
+            x = mapping.evaluate(mapping.curves[3], x)
+            table.extend(mapping.evaluate(mapping.curves[k], x) for k in range(3))
+        else:
+            table.extend((mapping.evaluate(mapping.curves[0], x),) * 3)
+    return {"table": table, "domain": (lo, hi), "extrapolate": mapping.extend == "EXTRAPOLATED"}
+
+
+def _rgb_curves(c, node, out):
+    fac, colour = c.inputs(node, ("Fac", "VALUE"), ("Color", "RGBA"))
+    return c.emit({"op": "curves", "mode": "rgb", "inputs": [fac, colour], **_curve_table(node, "rgb")})
+
+
+def _float_curve(c, node, out):
+    fac, value = c.inputs(node, ("Factor", "VALUE"), ("Value", "VALUE"))
+    return c.emit({"op": "curves", "mode": "float", "inputs": [fac, value], **_curve_table(node, "float")})
+
+
 def _rgb_to_bw(c, node, out):
     return c.emit({"op": "luminance", "inputs": [c.socket(_named(node, "Color"), "RGBA")]})
 
@@ -342,8 +374,8 @@ NODES = {"TEX_IMAGE": _image, "TEX_COORD": _texture_coordinates, "UVMAP": _uv_ma
          "BRIGHTCONTRAST": _bright_contrast, "HUE_SAT": _hue_saturation, "MAP_RANGE": _map_range,
          "SEPRGB": _separate, "SEPARATE_COLOR": _separate, "COMBRGB": _combine, "COMBINE_COLOR": _combine,
          "VALTORGB": _color_ramp, "RGBTOBW": _rgb_to_bw, "TEX_CHECKER": _checker, "TEX_NOISE": _noise,
-         "VECT_MATH": _vector_math, "SEPXYZ": _separate_xyz, "COMBXYZ": _combine_xyz, "VALUE": _value,
-         "RGB": _rgb_node}
+         "VECT_MATH": _vector_math, "CURVE_RGB": _rgb_curves, "CURVE_FLOAT": _float_curve,
+         "SEPXYZ": _separate_xyz, "COMBXYZ": _combine_xyz, "VALUE": _value, "RGB": _rgb_node}
 
 
 def compile_input(socket, want: str, notes, image_ref, linked_source) -> GraphRef | None:

@@ -80,7 +80,7 @@ def _env(**extra) -> dict:
 # Scripts that build a scene from the factory settings and render or export it, nothing else: Blender's start
 # (2-4 s here, most of a small comparison) is paid once per Blender kind for all of them.
 WORKER_SCRIPTS = {p.name for p in SCRIPTS.glob("*_vs_cycles.py")} | {"cycles_reference.py", "export_checks.py",
-                                                                    "inputs_checks.py", "noise_in_blender.py"}
+                                                                    "inputs_checks.py", "nodes_in_blender.py"}
 
 
 class ScriptWorker:

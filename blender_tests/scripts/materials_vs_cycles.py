@@ -20,12 +20,12 @@ Features (materials built with Blender's own nodes, as an artist would):
   short block gold under a rougher tinted coat (IOR 1.6), the floor white under a half-weight mirror coat.
 - color_nodes: texture and colour nodes between the inputs and the BSDFs: the floor's Principled Base
   Color a Multiply Mix (its factor a Noise) of a Checker (Generated coordinates) with a Hue/Saturation-
-  shifted 8-bit image read through a Mapping node, its Roughness a Map Range of the Checker's Fac; the
-  tall block's Diffuse colour a linear Color Ramp of its Object z (Separate Color) plus a 4D Noise of its
-  Object coordinates scaled by a Vector Math; the short block's an Invert of Gamma of Bright/Contrast of
-  a Combine Color whose red is a Math Fraction of the Object x times 3 and green a 3D Noise (Generated,
-  distorted), mixed with a Transparent BSDF by a Checker of its Object coordinates (holes); the ceiling
-  light's colour a Color Ramp of its Object x, its Strength a Math node of a Value.
+  shifted 8-bit image read through a Mapping node and RGB Curves, its Roughness a Map Range of the
+  Checker's Fac; the tall block's Diffuse colour a linear Color Ramp of its Object z (Separate Color)
+  plus a 4D Noise of its Object coordinates scaled by a Vector Math; the short block's an Invert of Gamma
+  of Bright/Contrast of a Combine Color whose red is a Math Fraction of the Object x times 3 and green a
+  3D Noise (Generated, distorted), mixed with a Transparent BSDF by a Checker of its Object coordinates
+  (holes); the ceiling light's colour a Color Ramp of its Object x, its Strength a Math node of a Value.
 In Blender 4+ the microfacet nodes use Multiscatter GGX (the default there: energy compensation), in 3.x GGX
 (3.x's Multiscatter is a random walk we do not reproduce).
 """
@@ -251,7 +251,14 @@ elif feature == "color_nodes":
         noise = node(tree, "ShaderNodeTexNoise", Scale=1.5, Detail=2.0, Distortion=0.3)
         tree.links.new(noise.outputs["Fac"], next(i for i in mix.inputs if i.identifier == "Factor_Float"))
         tree.links.new(checker.outputs["Color"], a)
-        tree.links.new(hue.outputs["Color"], b)
+        # The hue-shifted image through RGB Curves: a darkening combined curve and a lifted red.
+        curves = node(tree, "ShaderNodeRGBCurve", Fac=1.0)
+        combined, red = curves.mapping.curves[3], curves.mapping.curves[0]
+        combined.points.new(0.5, 0.2)
+        red.points[0].location = (0.0, 0.4)
+        curves.mapping.update()
+        tree.links.new(hue.outputs["Color"], curves.inputs["Color"])
+        tree.links.new(curves.outputs["Color"], b)
         tree.links.new(next(o for o in mix.outputs if o.identifier == "Result_Color"), n.inputs["Base Color"])
         ranged = tree.nodes.new("ShaderNodeMapRange")
         ranged.inputs["To Min"].default_value, ranged.inputs["To Max"].default_value = 0.2, 0.7

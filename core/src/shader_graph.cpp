@@ -94,6 +94,20 @@ Color table_lookup(const float* table, float f, bool interpolate) {
     return c;
 }
 
+// One channel of a 256-entry table over [0, 1] at f, linearly interpolated; outside [0, 1] the end value,
+// or with `extrapolate` the line through the last two entries (Cycles' rule for curves).
+float curve_lookup(const float* table, float f, bool extrapolate, int channel) {
+    const int n = ShaderGraph::kTableSize;
+    auto at = [&](int i) { return table[3 * i + channel]; };
+    if (!std::isfinite(f)) f = 0.f;
+    if (extrapolate && f < 0.f) return at(0) + (at(0) - at(1)) * -f * float(n - 1);
+    if (extrapolate && f > 1.f) return at(n - 1) + (at(n - 1) - at(n - 2)) * (f - 1.f) * float(n - 1);
+    f = std::clamp(f, 0.f, 1.f) * float(n - 1);
+    const int i = std::clamp(int(f), 0, n - 1);
+    const float t = f - float(i);
+    return t > 0.f && i + 1 < n ? (1.f - t) * at(i) + t * at(i + 1) : at(i);
+}
+
 int inputs_of(GraphOp op) {
     switch (op) {
         case GraphOp::Constant:
@@ -107,6 +121,7 @@ int inputs_of(GraphOp op) {
             return 1;
         case GraphOp::Invert:
         case GraphOp::Gamma:
+        case GraphOp::Curves:
             return 2;
         case GraphOp::Mix:
         case GraphOp::Math:
@@ -356,10 +371,13 @@ ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : no
             throw std::invalid_argument(where + ": noise has 1 to 4 dimensions, got " + std::to_string(n.dimensions));
         if (n.output > ((n.op == GraphOp::Noise || n.op == GraphOp::VectorMath) ? 1 : 0))
             throw std::invalid_argument(where + ": output " + std::to_string(n.output) + " does not exist");
+        if (n.op == GraphOp::Curves &&
+            !(std::isfinite(n.domain[0]) && std::isfinite(n.domain[1]) && n.domain[1] > n.domain[0]))
+            throw std::invalid_argument(where + ": a curve's domain must be finite and increasing");
         if (n.op == GraphOp::Image && (n.texture < 0 || size_t(n.texture) >= num_textures))
             throw std::invalid_argument(where + ": texture " + std::to_string(n.texture) + " but the scene has " +
                                         std::to_string(num_textures));
-        const size_t table = n.op == GraphOp::Ramp ? 3 * kTableSize : 0;
+        const size_t table = n.op == GraphOp::Ramp || n.op == GraphOp::Curves ? 3 * kTableSize : 0;
         if (n.table.size() != table)
             throw std::invalid_argument(where + ": its table has " + std::to_string(n.table.size()) + " values, " +
                                         std::to_string(table) + " expected");
@@ -473,6 +491,17 @@ Color ShaderGraph::eval(const ShadingPoint& p, const std::vector<Texture>& textu
             case GraphOp::Ramp:
                 r = table_lookup(n.table.data(), f(0), n.mode == 0);
                 break;
+            case GraphOp::Curves: {
+                const float t = f(0);
+                const Color c = n.mode == 0 ? in(1) : grey(f(1));
+                const float scale = 1.f / (n.domain[1] - n.domain[0]);
+                Color curved;
+                for (int k = 0; k < 3; ++k)
+                    curved[k] =
+                        curve_lookup(n.table.data(), (c[k] - n.domain[0]) * scale, n.extrapolate, n.mode == 0 ? k : 0);
+                r = c * (1.f - t) + curved * t;
+                break;
+            }
             case GraphOp::Checker: {
                 const float fac = checker(as_vec(in(0)) * f(3));
                 r = n.mode == 1 ? grey(fac) : fac == 1.f ? in(1) : in(2);
@@ -495,8 +524,8 @@ Color ShaderGraph::eval(const ShadingPoint& p, const std::vector<Texture>& textu
             }
             case GraphOp::VectorMath: {
                 float value = 0.f;
-                const Vec3 v = graph_vector_math(GraphVectorMath(n.mode), as_vec(in(0)), as_vec(in(1)),
-                                                 as_vec(in(2)), f(3), &value);
+                const Vec3 v = graph_vector_math(GraphVectorMath(n.mode), as_vec(in(0)), as_vec(in(1)), as_vec(in(2)),
+                                                 f(3), &value);
                 r = n.output == 1 ? grey(value) : as_color(v);
                 break;
             }

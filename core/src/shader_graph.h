@@ -48,6 +48,10 @@ enum class GraphOp : uint8_t {
     // in[7] gain, in[8] distortion; mode: NoiseType; dimensions, normalize; output 0: the factor, 1: the colour
     Noise,
     VectorMath,  // in[0..2] vectors A, B, C, in[3] scale; mode: GraphVectorMath; output 0: the vector, 1: the value
+    // in[0] factor, in[1] colour (mode 0: RGB Curves, a table per channel) or value (mode 1: Float Curve,
+    // the red column); the table spans [domain[0], domain[1]], extrapolated linearly beyond it if
+    // `extrapolate`; the result mixed with the input by the factor
+    Curves,
 };
 
 enum class GraphCoordinates : uint8_t { UV, Generated, Object };
@@ -132,7 +136,9 @@ struct GraphNode {
     bool normalize = true;  // Noise (fBM)
     int32_t texture = -1;  // Image
     Color value{0.f};  // Constant
-    std::vector<float> table;  // Ramp: 256 x RGB over [0, 1]
+    std::vector<float> table;  // Ramp: 256 x RGB over [0, 1]; Curves: 256 x RGB over the domain
+    std::array<float, 2> domain{0.f, 1.f};  // Curves
+    bool extrapolate = false;  // Curves
 };
 
 class ShaderGraph {

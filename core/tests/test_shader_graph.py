@@ -274,7 +274,7 @@ def noise_graph(dims, inputs, mode="fbm", output="fac", **extra):
 def test_noise_is_a_smooth_pattern_in_zero_one(dims, rng):
     """fBM with Normalize stays in [0, 1] around 0.5, moves continuously (no cell seams: a step of 1e-3
     changes it by at most the gradient bound x step), and depends on exactly its dimensions' coordinates.
-    Its exact values are Blender's: blender_tests/test_noise_in_blender.py."""
+    Its exact values are Blender's: blender_tests/test_nodes_in_blender.py."""
     pts = np.zeros((4000, 8), np.float32)
     pts[:, 0] = rng.uniform(-4, 4, 4000)  # W
     pts[:, 2:5] = rng.uniform(-4, 4, (4000, 3))
@@ -338,6 +338,38 @@ def test_vector_math_matches_its_definitions(rng):
             np.testing.assert_allclose(graph_values(nodes)[0], [expected] * 3, rtol=1e-5, atol=1e-5, err_msg=op)
             nodes[-1]["output"] = "vector"
             np.testing.assert_array_equal(graph_values(nodes)[0], [0, 0, 0])
+
+
+def test_curves_read_their_table_over_its_domain_and_extend_it_as_cycles_does():
+    """A curve table spans [lo, hi]; beyond it the end value (Extend Horizontal) or the line through the
+    last two entries (Extrapolated, Cycles' rule), and the factor mixes the curve with its input."""
+    x = np.linspace(0.0, 1.0, 256)
+    rgb = np.stack([x ** 2, np.sqrt(x), 1.0 - x], axis=1)
+    lo, hi = -1.0, 3.0
+    def curve(colour, fac=1.0, extrapolate=False, mode="rgb"):
+        nodes = [const(fac), const(colour), {"op": "curves", "mode": mode, "inputs": [0, 1], "domain": (lo, hi),
+                                             "extrapolate": extrapolate, "table": rgb.ravel().tolist()}]
+        return graph_values(nodes)[0]
+    at = lambda v, k: np.interp((v - lo) / (hi - lo), x, rgb[:, k])  # noqa: E731
+    c = (0.3, 1.7, 2.9)
+    np.testing.assert_allclose(curve(c), [at(c[k], k) for k in range(3)], atol=1e-6)
+    np.testing.assert_allclose(curve(c, fac=0.25), [0.75 * c[k] + 0.25 * at(c[k], k) for k in range(3)], atol=1e-6)
+    below, above = (-3.0, -2.0, 5.0), (4.0, 7.0, -1.5)
+    np.testing.assert_allclose(curve(below), [rgb[0, 0], rgb[0, 1], rgb[-1, 2]], atol=1e-6)
+    slope_lo = (rgb[0] - rgb[1]) * 255  # per unit of the table's [0, 1]
+    slope_hi = (rgb[-1] - rgb[-2]) * 255
+    t = lambda v: (v - lo) / (hi - lo)  # noqa: E731
+    expected = [rgb[0, 0] + slope_lo[0] * -t(-3.0), rgb[0, 1] + slope_lo[1] * -t(-2.0),
+                rgb[-1, 2] + slope_hi[2] * (t(5.0) - 1)]
+    np.testing.assert_allclose(curve(below, extrapolate=True), expected, rtol=1e-5, atol=1e-5)
+    expected = [rgb[-1, 0] + slope_hi[0] * (t(4.0) - 1), rgb[-1, 1] + slope_hi[1] * (t(7.0) - 1),
+                rgb[0, 2] + slope_lo[2] * -t(-1.5)]
+    np.testing.assert_allclose(curve(above, extrapolate=True), expected, rtol=1e-5, atol=1e-5)
+    # Float Curve: the red column for the value in all three channels.
+    np.testing.assert_allclose(curve((1.2, 9.0, 9.0), mode="float"), [at(1.2, 0)] * 3, atol=1e-6)
+    with pytest.raises(ValueError, match="domain must be finite and increasing"):
+        core.Scene().add_graph([const(1.0), const(1.0), {"op": "curves", "inputs": [0, 1], "domain": (1.0, 1.0),
+                                                         "table": rgb.ravel().tolist()}])
 
 
 def quad_scene(closure, graph_nodes):

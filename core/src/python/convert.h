@@ -244,7 +244,8 @@ inline const std::pair<const char*, GraphOp> kGraphOps[] = {{"constant", GraphOp
                                                             {"ramp", GraphOp::Ramp},
                                                             {"checker", GraphOp::Checker},
                                                             {"noise", GraphOp::Noise},
-                                                            {"vector_math", GraphOp::VectorMath}};
+                                                            {"vector_math", GraphOp::VectorMath},
+                                                            {"curves", GraphOp::Curves}};
 inline const std::pair<const char*, uint8_t> kGraphCoordinates[] = {{"uv", uint8_t(GraphCoordinates::UV)},
                                                                     {"generated", uint8_t(GraphCoordinates::Generated)},
                                                                     {"object", uint8_t(GraphCoordinates::Object)}};
@@ -331,6 +332,7 @@ inline const std::pair<const char*, uint8_t> kGraphVectorMaths[] = {
     {"cosine", uint8_t(GraphVectorMath::Cosine)},
     {"tangent", uint8_t(GraphVectorMath::Tangent)}};
 // Outputs by name, for the ops with more than one.
+inline const std::pair<const char*, uint8_t> kGraphCurves[] = {{"rgb", 0}, {"float", 1}};
 inline const std::pair<const char*, uint8_t> kGraphNoiseOutputs[] = {{"fac", 0}, {"color", 1}};
 inline const std::pair<const char*, uint8_t> kGraphVectorMathOutputs[] = {{"vector", 0}, {"value", 1}};
 
@@ -360,6 +362,8 @@ inline uint8_t read_graph_mode(GraphOp op, const std::string& mode, const std::s
             return parse_enum(mode, f, kGraphNoises);
         case GraphOp::VectorMath:
             return parse_enum(mode, f, kGraphVectorMaths);
+        case GraphOp::Curves:
+            return parse_enum(mode, f, kGraphCurves);
         default:
             throw nb::value_error((field + ": this op takes no mode").c_str());
     }
@@ -419,6 +423,11 @@ inline std::vector<GraphNode> read_graph(nb::handle nodes) {
                     n.dimensions = uint8_t(std::clamp(nb::cast<int>(value), 0, 255));
                 } else if (key == "normalize") {
                     n.normalize = nb::cast<bool>(value);
+                } else if (key == "domain") {
+                    const auto d = nb::cast<std::tuple<float, float>>(value);
+                    n.domain = {std::get<0>(d), std::get<1>(d)};
+                } else if (key == "extrapolate") {
+                    n.extrapolate = nb::cast<bool>(value);
                 } else {
                     throw nb::value_error((field + ": unknown node parameter").c_str());
                 }

@@ -1,5 +1,6 @@
-"""Blender's Noise Texture and Vector Math nodes, through the add-on's graph compiler and the core, against
-Blender's own evaluation of the same nodes (both Blenders; scripts/noise_in_blender.py).
+"""Blender's Noise Texture, Vector Math, RGB Curves and Float Curve nodes, through the add-on's graph
+compiler and the core, against Blender's own evaluation of the same nodes (both Blenders;
+scripts/nodes_in_blender.py).
 
 A procedural material is tuned by eye to one exact pattern, so "noise-like" is not enough: at 300
 random points the core must give Blender's values. These are deterministic functions, so the tolerance
@@ -19,6 +20,11 @@ from adrrs_core import _core
 from blender_helpers import BLENDERS
 
 TOLERANCE = 3e-4  # times 1 + |value|
+# Curves: Cycles (and the core) resample Blender's own 256-step curve table at 256 points over the curve's
+# x range; on a misaligned grid linear interpolation of a piecewise-linear table errs by up to a quarter
+# of the slope change between two of Blender's steps (largest seen: 4.9e-4, the [0.2, 0.8] curve's peak).
+# Applying the combined curve after the channels' instead of before moves values by ~0.05.
+CURVE_TOLERANCE = 2e-3
 BASE = {"Scale": 2.0, "Detail": 0.0, "Roughness": 0.5, "Distortion": 0.0}
 
 
@@ -53,6 +59,38 @@ def vector_math_cases(blender):
              "outputs": ["value" if op in ("DOT_PRODUCT", "DISTANCE", "LENGTH") else "vector"]} for op in ops]
 
 
+CURVE_SCALE, CURVE_OFFSET = 0.15, 0.5  # scripts/nodes_in_blender.py maps the points into the curves' range
+
+
+def curve_cases(blender):
+    s_curve = [[0.0, 0.0], [0.4, 0.6], [1.0, 1.0]]
+    rgb = [[[0.0, 0.1], [0.5, 0.3], [1.0, 0.9]], [[0.0, 0.0], [1.0, 0.7]], [[0.0, 0.2], [0.3, 0.8], [1.0, 1.0]],
+           s_curve]  # R, G, B, then the combined curve applied first
+    return [
+        {"node": "rgb_curves", "curves": rgb, "inputs": {"Fac": 0.8}, "outputs": ["color"]},
+        {"node": "float_curve", "curves": [[[0.0, 0.0], [0.25, 0.7], [0.6, 0.2], [1.0, 0.9]]],
+         "inputs": {"Factor": 1.0}, "outputs": ["value"]},
+        # Points inside [0.2, 0.8] only: the table spans that range, clamped beyond it.
+        {"node": "float_curve", "curves": [[[0.2, 0.1], [0.5, 0.8], [0.8, 0.4]]], "extend": "HORIZONTAL",
+         "inputs": {"Factor": 0.7}, "outputs": ["value"], "domain": [0.2, 0.8]},
+    ]
+
+
+def compared_points(case, points):
+    """Where Blender's value is the one Cycles renders. Everywhere but near a curve's ends: beyond an
+    extrapolated curve's range Blender extends it by its end handles, Cycles by its table's last two
+    entries; and Cycles bakes its table from CurveMapping.evaluate, itself Blender's 256-step table over
+    [0, 1], so a curve whose points end inside [0, 1] starts from the value interpolated across its end
+    point (measured: Cycles renders 0.1347 below x = 0.2 for the [0.2, 0.8] curve, the core 0.1340,
+    geometry nodes the end point's 0.1). There the core follows Cycles (core/tests/test_shader_graph.py)."""
+    if case["node"] not in ("rgb_curves", "float_curve"):
+        return np.ones(len(points), bool)
+    mapped = CURVE_SCALE * (points[:, :3] if case["node"] == "rgb_curves" else points[:, 3:]) + CURVE_OFFSET
+    lo, hi = case.get("domain", (0.0, 1.0))
+    step = 2.0 / 256 if "domain" in case else 0.0  # Blender's table steps beside the ends
+    return ((mapped >= lo + step) & (mapped <= hi - step)).all(axis=1)
+
+
 def core_values(nodes, points):
     """The compiled graph at the points: the material reads Object coordinates, and W from the UV's u."""
     scene = core.Scene()
@@ -73,12 +111,12 @@ def points():
 
 
 @pytest.mark.parametrize("blender", sorted(BLENDERS))
-def test_noise_and_vector_math_give_blenders_values(blender, points, tmp_path):
-    cases = noise_cases(blender) + vector_math_cases(blender)
+def test_texture_and_colour_nodes_give_blenders_values(blender, points, tmp_path):
+    cases = noise_cases(blender) + vector_math_cases(blender) + curve_cases(blender)
     spec = tmp_path / "cases.json"
     spec.write_text(json.dumps({"points": points.tolist(), "cases": cases}))
     out = tmp_path / "blender.npz"
-    result = BLENDERS[blender]("noise_in_blender.py", spec, out)
+    result = BLENDERS[blender]("nodes_in_blender.py", spec, out)
     blender_values = np.load(out)
     assert len(result["graphs"]) == sum(len(c["outputs"]) for c in cases)
     failures = []
@@ -88,11 +126,13 @@ def test_noise_and_vector_math_give_blenders_values(blender, points, tmp_path):
         want = blender_values[name]
         got = core_values(nodes, points)
         got = got[:, 0] if want.ndim == 1 else got
-        assert np.isfinite(want).all(), name
+        inside = compared_points(cases[k], points)
+        assert np.isfinite(want).all() and inside.sum() > 100, name
+        got, want = got[inside], want[inside]
         excess = np.abs(got - want) / (1.0 + np.abs(want))
         worst = float(np.abs(got - want).max())
-        if excess.max() > TOLERANCE:
-            failures.append(f"{name} {cases[k]['settings']} {cases[k]['inputs']}: max |diff| {worst:.2e}")
-        if cases[k]["node"] == "noise":  # not a constant: the points do sample the pattern
+        if excess.max() > (CURVE_TOLERANCE if "curves" in cases[k] else TOLERANCE):
+            failures.append(f"{name} {cases[k].get('settings')} {cases[k]['inputs']}: max |diff| {worst:.2e}")
+        if cases[k]["node"] != "vector_math":  # not a constant: the points do sample the pattern
             assert np.ptp(want) > 0.05, name
     assert not failures, "\n".join(failures)

@@ -268,12 +268,13 @@ def _color_ramp(c, node, out):
 
 
 def _curve_table(node, channels):
-    """A curve mapping baked as Cycles bakes it: TABLE_SIZE samples over the x range its curves' end points
-    span, each channel(x) evaluated by Blender's own CurveMapping.evaluate; extrapolated beyond that range
-    if the mapping's Extend is Extrapolated (Cycles' line through the last two samples), else clamped."""
+    """A curve mapping baked as Cycles bakes it (channels: 'rgb', 'xyz' or 'float'): TABLE_SIZE samples
+    over the x range its curves' end points span, each channel(x) evaluated by Blender's own
+    CurveMapping.evaluate; extrapolated beyond that range if the mapping's Extend is Extrapolated
+    (Cycles' line through the last two samples), else clamped."""
     mapping = node.mapping
     mapping.initialize()
-    used = [mapping.curves[i] for i in range(len(mapping.curves))][: 4 if channels == "rgb" else 1]
+    used = [mapping.curves[i] for i in range(len(mapping.curves))][:{"rgb": 4, "xyz": 3, "float": 1}[channels]]
     lo = min(curve.points[0].location[0] for curve in used)
     hi = max(curve.points[-1].location[0] for curve in used)
     if not hi > lo:
@@ -281,17 +282,23 @@ def _curve_table(node, channels):
     table = []
     for i in range(TABLE_SIZE):
         x = lo + i / (TABLE_SIZE - 1) * (hi - lo)
+        if channels == "float":
+            table.extend((mapping.evaluate(mapping.curves[0], x),) * 3)
+            continue
         if channels == "rgb":  # the combined curve (the fourth) first, then each channel's own
             x = mapping.evaluate(mapping.curves[3], x)
-            table.extend(mapping.evaluate(mapping.curves[k], x) for k in range(3))
-        else:
-            table.extend((mapping.evaluate(mapping.curves[0], x),) * 3)
+        table.extend(mapping.evaluate(mapping.curves[k], x) for k in range(3))
     return {"table": table, "domain": (lo, hi), "extrapolate": mapping.extend == "EXTRAPOLATED"}
 
 
 def _rgb_curves(c, node, out):
     fac, colour = c.inputs(node, ("Fac", "VALUE"), ("Color", "RGBA"))
     return c.emit({"op": "curves", "mode": "rgb", "inputs": [fac, colour], **_curve_table(node, "rgb")})
+
+
+def _vector_curves(c, node, out):  # per axis, as RGB Curves per channel without the combined curve
+    fac, vector = c.inputs(node, ("Fac", "VALUE"), ("Vector", "VECTOR"))
+    return c.emit({"op": "curves", "mode": "rgb", "inputs": [fac, vector], **_curve_table(node, "xyz")})
 
 
 def _float_curve(c, node, out):
@@ -375,7 +382,8 @@ NODES = {"TEX_IMAGE": _image, "TEX_COORD": _texture_coordinates, "UVMAP": _uv_ma
          "SEPRGB": _separate, "SEPARATE_COLOR": _separate, "COMBRGB": _combine, "COMBINE_COLOR": _combine,
          "VALTORGB": _color_ramp, "RGBTOBW": _rgb_to_bw, "TEX_CHECKER": _checker, "TEX_NOISE": _noise,
          "VECT_MATH": _vector_math, "CURVE_RGB": _rgb_curves, "CURVE_FLOAT": _float_curve,
-         "SEPXYZ": _separate_xyz, "COMBXYZ": _combine_xyz, "VALUE": _value, "RGB": _rgb_node}
+         "CURVE_VEC": _vector_curves, "SEPXYZ": _separate_xyz, "COMBXYZ": _combine_xyz, "VALUE": _value,
+         "RGB": _rgb_node}
 
 
 def compile_input(socket, want: str, notes, image_ref, linked_source) -> GraphRef | None:

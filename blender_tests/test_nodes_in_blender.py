@@ -68,6 +68,10 @@ def curve_cases(blender):
            s_curve]  # R, G, B, then the combined curve applied first
     return [
         {"node": "rgb_curves", "curves": rgb, "inputs": {"Fac": 0.8}, "outputs": ["color"]},
+        # Vector Curves: per axis over [-1, 1], no combined curve.
+        {"node": "vector_curves", "curves": [[[-1.0, -0.5], [0.0, 0.3], [1.0, 0.8]], [[-1.0, 1.0], [1.0, -1.0]],
+                                             [[-1.0, 0.0], [0.5, 0.9], [1.0, 0.2]]],
+         "inputs": {"Fac": 0.9}, "outputs": ["vector"], "domain": [-1.0, 1.0]},
         {"node": "float_curve", "curves": [[[0.0, 0.0], [0.25, 0.7], [0.6, 0.2], [1.0, 0.9]]],
          "inputs": {"Factor": 1.0}, "outputs": ["value"]},
         # Points inside [0.2, 0.8] only: the table spans that range, clamped beyond it.
@@ -83,9 +87,9 @@ def compared_points(case, points):
     [0, 1], so a curve whose points end inside [0, 1] starts from the value interpolated across its end
     point (measured: Cycles renders 0.1347 below x = 0.2 for the [0.2, 0.8] curve, the core 0.1340,
     geometry nodes the end point's 0.1). There the core follows Cycles (core/tests/test_shader_graph.py)."""
-    if case["node"] not in ("rgb_curves", "float_curve"):
+    if "curves" not in case:
         return np.ones(len(points), bool)
-    mapped = CURVE_SCALE * (points[:, :3] if case["node"] == "rgb_curves" else points[:, 3:]) + CURVE_OFFSET
+    mapped = CURVE_SCALE * (points[:, 3:] if case["node"] == "float_curve" else points[:, :3]) + CURVE_OFFSET
     lo, hi = case.get("domain", (0.0, 1.0))
     step = 2.0 / 256 if "domain" in case else 0.0  # Blender's table steps beside the ends
     return ((mapped >= lo + step) & (mapped <= hi - step)).all(axis=1)

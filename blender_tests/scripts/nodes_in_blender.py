@@ -7,10 +7,10 @@ geometry-node tree that stores the node's outputs as attributes, read back from 
 The material feeds the node the same inputs from Object coordinates (the points) and the UV's u (W),
 so the graph evaluated at (u = w, object = x y z) must give the same values.
 Usage: nodes_in_blender.py CASES_JSON OUT_NPZ, CASES_JSON {"points": (N, 4) x y z w, "cases": [{"node":
-'noise' | 'vector_math' | 'rgb_curves' | 'float_curve', "settings": {...}, "inputs": {socket identifier:
-value}, "curves": [[[x, y], ...] per curve] and "extend" (curve nodes), "outputs": [the outputs to compare: 'fac',
-'color' / 'vector', 'value' (Blender 5.0 disables the one a Vector Math operation lacks)]}]}; writes per
-case "<output>_K" and reports the graphs and the material reader's notes by those names."""
+'noise' | 'vector_math' | 'rgb_curves' | 'vector_curves' | 'float_curve', "settings": {...}, "inputs": {socket
+identifier: value}, "curves": [[[x, y], ...] per curve] and "extend" (curve nodes), "outputs": [the outputs to
+compare: 'fac', 'color' / 'vector', 'value' (Blender 5.0 disables the one a Vector Math operation lacks)]}]};
+writes per case "<output>_K" and reports the graphs and the material reader's notes by those names."""
 import json
 import os
 import sys
@@ -37,7 +37,8 @@ obj = bpy.data.objects.new("points", mesh)
 bpy.context.scene.collection.objects.link(obj)
 
 NODE_TYPES = {"noise": "ShaderNodeTexNoise", "vector_math": "ShaderNodeVectorMath",
-              "rgb_curves": "ShaderNodeRGBCurve", "float_curve": "ShaderNodeFloatCurve"}
+              "rgb_curves": "ShaderNodeRGBCurve", "vector_curves": "ShaderNodeVectorCurve",
+              "float_curve": "ShaderNodeFloatCurve"}
 OUTPUTS = {"fac": "Fac", "color": "Color", "vector": "Vector", "value": "Value"}
 FLOAT_OUTPUTS = ("fac", "value")
 # The curve nodes read the points mapped into their [0, 1] x range: 0.15 * p + 0.5.
@@ -78,13 +79,13 @@ def probe(tree, case, vector, value):
         tree.links.new(value, input_socket(node, "W"))
     elif kind == "vector_math":
         tree.links.new(vector, node.inputs[0])
-    elif kind == "rgb_curves":
+    elif kind in ("rgb_curves", "vector_curves"):
         mapped = tree.nodes.new("ShaderNodeVectorMath")
         mapped.operation = "MULTIPLY_ADD"
         mapped.inputs[1].default_value = (CURVE_SCALE,) * 3
         mapped.inputs[2].default_value = (CURVE_OFFSET,) * 3
         tree.links.new(vector, mapped.inputs[0])
-        tree.links.new(mapped.outputs[0], input_socket(node, "Color"))
+        tree.links.new(mapped.outputs[0], input_socket(node, "Color" if kind == "rgb_curves" else "Vector"))
     else:
         mapped = tree.nodes.new("ShaderNodeMath")
         mapped.operation = "MULTIPLY_ADD"

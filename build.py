@@ -14,6 +14,7 @@ import hashlib
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -211,8 +212,44 @@ def test_sanitized(pytest_args):
                UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1", ADRRS_SANITIZED="1")
     ignores = [f"--ignore={p}" for p in SANITIZE_SKIP]
     with step("running the core's tests on the sanitized build"):
-        run([VENV_PYTHON, "-m", "pytest", "core/tests", *ignores, "-p", "no:cacheprovider", *pytest_args], cwd=ROOT,
-            env=env)
+        run([VENV_PYTHON, "-m", "pytest", "core/tests", *ignores, "-p", "no:cacheprovider", *pytest_args],
+            cwd=ROOT, env=env)
+
+
+class BackgroundSanitizerRun:
+    """`build.py test --sanitize` as a child at the lowest CPU priority (nice 19), its output in a log.
+
+    The Blender suite leaves about a fifth of the two cores idle (Blender starting, scenes exported,
+    images read and written on one thread): the sanitized build and its test run fill that idle time
+    instead of following the suite, and at nice 19 they yield the CPU whenever a test wants it (the
+    scheduler weighs a nice-19 task at 15 against a normal one's 1024), so the suite's timings are its own."""
+
+    def __init__(self, pytest_args):
+        # Beside SANITIZE_DIR, not in it: a rebuild starts by removing that folder.
+        self.log_path = SANITIZE_DIR.parent / "sanitize-test.log"
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        self.log = open(self.log_path, "w")
+        cmd = ["nice", "-n", "19", sys.executable, str(ROOT / "build.py"), "test", "--sanitize",
+               f"--basetemp={SANITIZE_DIR.parent / 'sanitize-pytest'}", *pytest_args]
+        print(f"[build.py] the sanitizer run starts beside the tests at low priority (log: {self.log_path})",
+              flush=True)
+        # Its own process group, so that stopping it stops the pytest it started too.
+        self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, cwd=ROOT,
+                                     start_new_session=True)
+
+    def wait(self):
+        with step("waiting for the sanitizer run"):
+            code = self.proc.wait()
+        self.log.close()
+        print(self.log_path.read_text(errors="replace"), flush=True)
+        if code != 0:
+            raise BuildError(f"the sanitizer run failed with exit code {code} (its output is above)")
+
+    def stop(self):
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+            self.proc.wait()
+        self.log.close()
 
 
 def lint():
@@ -229,15 +266,20 @@ def lint():
 
 
 def test(pytest_args, sanitize=True, full=False):
-    """All tests: lint, the core and Blender suites, then the core's tests again on the sanitized build.
-    Tests marked `full` (the longest sweeps) run only with full=True."""
+    """All tests: lint, the core and Blender suites, and beside them (BackgroundSanitizerRun) the core's
+    tests again on the sanitized build. Tests marked `full` (the longest sweeps) run only with full=True."""
     build()
     lint()
     select = [] if full or "-m" in pytest_args else ["-m", "not full"]
-    with step("running tests (core/tests, blender_tests)" + (", with the full sweeps" if full else "")):
-        run([VENV_PYTHON, "-m", "pytest", "core/tests", "blender_tests", *select, *pytest_args], cwd=ROOT)
-    if sanitize:
-        test_sanitized([a for a in pytest_args if a in ("-q", "-x", "-v")])
+    sanitizer = BackgroundSanitizerRun([a for a in pytest_args if a in ("-q", "-x", "-v")]) if sanitize else None
+    try:
+        with step("running tests (core/tests, blender_tests)" + (", with the full sweeps" if full else "")):
+            run([VENV_PYTHON, "-m", "pytest", "core/tests", "blender_tests", *select, *pytest_args], cwd=ROOT)
+        if sanitizer:
+            sanitizer.wait()
+    finally:
+        if sanitizer:
+            sanitizer.stop()
 
 
 def blender_env(env: dict) -> dict:

@@ -26,11 +26,12 @@ def render(runner, renderer, variant, tmp_path, size, samples, seed, scene="corn
 
 
 # Blender 5.0's run of the same add-on path is in --full (the CI's time): every other Cycles comparison
-# runs the add-on in both Blenders. 1024 samples (18 s in Blender 3.4) against Cycles' 512: measured
-# max |t| 3.39 and the image mean within 0.02%, while the same render 2% brighter fails 98 tiles of 768.
+# runs the add-on in both Blenders. 512 samples against Cycles' 512: measured max |t| 3.06 and the image
+# mean within 0.05%, while the same render 2% brighter fails 51 tiles of 768 (at 1024 samples, twice the
+# time: 3.39, 0.02%, 98 tiles).
 @pytest.mark.parametrize("runner", [pytest.param("bpy5", marks=pytest.mark.full), "blender34"])
 def test_adrrs_engine_matches_cycles_on_the_cornell_box(runner, tmp_path, cycles_cornell):
-    ours = render(runner, "adrrs", "default", tmp_path, CORNELL_SIZE, 1024, 11)
+    ours = render(runner, "adrrs", "default", tmp_path, CORNELL_SIZE, 512, 11)
     assert_matches_cycles(ours, cycles_cornell)
 
 

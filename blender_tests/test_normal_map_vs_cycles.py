@@ -23,6 +23,8 @@ def test_normal_maps_match_cycles(variant, runner, tmp_path):
         return render_for_comparison(runner, "normal_map_vs_cycles.py", renderer, tmp_path / f"{renderer}.exr", 64,
                                      samples, 16, seed, tmp_path, case=variant)
 
+    # Ours at Cycles' 512 samples: max |t| 3.11 / 2.41 (tangent, 5.0 / 3.4), 3.01 (spaces), 3.32 / 3.11
+    # (bump), means within 0.8%; the difference's noise is 1.15x that at 1024, for half the time.
     cycles = render("cycles", 512, 1)
-    ours = render("adrrs", 1024, 9)
+    ours = render("adrrs", 512, 9)
     assert_matches_cycles(ours, cycles)

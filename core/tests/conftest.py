@@ -8,10 +8,10 @@ import pytest
 def pytest_collection_modifyitems(config, items):
     if os.environ.get("ADRRS_SANITIZED") != "1":
         return
-    skip = pytest.mark.skip(reason="statistical comparison: not run on the sanitizer build (see pytest.ini)")
     for item in items:
-        if item.get_closest_marker("statistical"):
-            item.add_marker(skip)
+        for marker in ("statistical", "long_paths"):
+            if item.get_closest_marker(marker):
+                item.add_marker(pytest.mark.skip(reason=f"{marker}: not run on the sanitizer build (see pytest.ini)"))
 
 
 @pytest.fixture

@@ -21,7 +21,7 @@ def test_truncated_sum_without_roulette(albedo, max_depth):
     assert abs(mean - expected) <= 4 * se + 1e-6 * expected, (mean, expected, se)
 
 
-@pytest.mark.parametrize("roulette", ["none", "classic"])
+@pytest.mark.parametrize("roulette", [pytest.param("none", marks=pytest.mark.long_paths), "classic"])
 @pytest.mark.parametrize("albedo", [0.3, 0.8])
 def test_infinite_sum(roulette, albedo):
     # a^65 is below 1e-6 for these albedos: the depth cap is invisible at this precision.

@@ -215,7 +215,7 @@ def test_a_window_width_change_reuses_the_learned_guide():
     assert s2["adrrs"]["training_samples"] == 0
 
 
-@pytest.mark.parametrize("roulette", ["none", "classic", "adrrs"])
+@pytest.mark.parametrize("roulette", [pytest.param("none", marks=pytest.mark.long_paths), "classic", "adrrs"])
 def test_furnace_stays_exact_with_guiding(roulette):
     """The analytic enclosure (scenes/furnace.py: radiance Le / (1 - a) everywhere), guided: 4 standard
     errors of the image mean (pixels are independent estimates; one channel, the furnace is grey, so the

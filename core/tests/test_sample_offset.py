@@ -32,7 +32,7 @@ def merged(parts):
     return sum(image.astype(np.float64) * samples for image, samples in parts) / total
 
 
-@pytest.mark.parametrize("roulette", ["none", "classic"])
+@pytest.mark.parametrize("roulette", [pytest.param("none", marks=pytest.mark.long_paths), "classic"])
 def test_chunks_without_training_are_the_longer_render(roulette):
     whole = render(32, 0, roulette=roulette)
     chunks = merged([(render(16, 0, roulette=roulette), 16), (render(16, 16, roulette=roulette), 16)])

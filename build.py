@@ -14,7 +14,6 @@ import hashlib
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -195,7 +194,7 @@ def build_sanitized() -> Path:
         env = dict(os.environ, PATH=f"{VENV / 'bin'}{os.pathsep}{os.environ.get('PATH', '')}")
         env.setdefault("CMAKE_BUILD_PARALLEL_LEVEL", str(os.cpu_count() or 2))
         run([VENV_PYTHON, "-m", "pip", "wheel", "--quiet", "--no-build-isolation", "--no-deps",
-             "-C", "cmake.define.ADRRS_SANITIZE=ON", "-C", "cmake.build-type=RelWithDebInfo",
+             "-C", "cmake.define.ADRRS_SANITIZE=ON", "-C", "cmake.build-type=Release",
              "-C", f"build-dir={SANITIZE_DIR / 'cmake'}", "-w", SANITIZE_DIR / "dist", CORE], env=env)
         wheel = next((SANITIZE_DIR / "dist").glob("adrrs_core-*.whl"))
         run([VENV_PYTHON, "-m", "pip", "install", "--quiet", "--no-deps", "--target", site_dir, wheel])
@@ -216,42 +215,6 @@ def test_sanitized(pytest_args):
             cwd=ROOT, env=env)
 
 
-class BackgroundSanitizerRun:
-    """`build.py test --sanitize` as a child at the lowest CPU priority (nice 19), its output in a log.
-
-    The Blender suite leaves about a fifth of the two cores idle (Blender starting, scenes exported,
-    images read and written on one thread): the sanitized build and its test run fill that idle time
-    instead of following the suite, and at nice 19 they yield the CPU whenever a test wants it (the
-    scheduler weighs a nice-19 task at 15 against a normal one's 1024), so the suite's timings are its own."""
-
-    def __init__(self, pytest_args):
-        # Beside SANITIZE_DIR, not in it: a rebuild starts by removing that folder.
-        self.log_path = SANITIZE_DIR.parent / "sanitize-test.log"
-        self.log_path.parent.mkdir(parents=True, exist_ok=True)
-        self.log = open(self.log_path, "w")
-        cmd = ["nice", "-n", "19", sys.executable, str(ROOT / "build.py"), "test", "--sanitize",
-               f"--basetemp={SANITIZE_DIR.parent / 'sanitize-pytest'}", *pytest_args]
-        print(f"[build.py] the sanitizer run starts beside the tests at low priority (log: {self.log_path})",
-              flush=True)
-        # Its own process group, so that stopping it stops the pytest it started too.
-        self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, cwd=ROOT,
-                                     start_new_session=True)
-
-    def wait(self):
-        with step("waiting for the sanitizer run"):
-            code = self.proc.wait()
-        self.log.close()
-        print(self.log_path.read_text(errors="replace"), flush=True)
-        if code != 0:
-            raise BuildError(f"the sanitizer run failed with exit code {code} (its output is above)")
-
-    def stop(self):
-        if self.proc.poll() is None:
-            os.killpg(self.proc.pid, signal.SIGKILL)
-            self.proc.wait()
-        self.log.close()
-
-
 def lint():
     """The fast first step of the tests: ruff on all Python (ruff.toml), clang-format on the core's C++
     (.clang-format). A failure names the files; `ruff check --fix .` and `clang-format -i` on the named
@@ -266,20 +229,15 @@ def lint():
 
 
 def test(pytest_args, sanitize=True, full=False):
-    """All tests: lint, the core and Blender suites, and beside them (BackgroundSanitizerRun) the core's
-    tests again on the sanitized build. Tests marked `full` (the longest sweeps) run only with full=True."""
+    """All tests: lint, the core and Blender suites, then the core's tests again on the sanitized build.
+    Tests marked `full` (the longest sweeps) run only with full=True."""
     build()
     lint()
     select = [] if full or "-m" in pytest_args else ["-m", "not full"]
-    sanitizer = BackgroundSanitizerRun([a for a in pytest_args if a in ("-q", "-x", "-v")]) if sanitize else None
-    try:
-        with step("running tests (core/tests, blender_tests)" + (", with the full sweeps" if full else "")):
-            run([VENV_PYTHON, "-m", "pytest", "core/tests", "blender_tests", *select, *pytest_args], cwd=ROOT)
-        if sanitizer:
-            sanitizer.wait()
-    finally:
-        if sanitizer:
-            sanitizer.stop()
+    with step("running tests (core/tests, blender_tests)" + (", with the full sweeps" if full else "")):
+        run([VENV_PYTHON, "-m", "pytest", "core/tests", "blender_tests", *select, *pytest_args], cwd=ROOT)
+    if sanitize:
+        test_sanitized([a for a in pytest_args if a in ("-q", "-x", "-v")])
 
 
 def blender_env(env: dict) -> dict:

@@ -43,7 +43,7 @@ nanobind_add_module(_core NB_STATIC ${ADRRS_STRIP}
 # AddressSanitizer + UndefinedBehaviorSanitizer build for `build.py test --sanitize` (never shipped).
 option(ADRRS_SANITIZE "build with -fsanitize=address,undefined" OFF)
 if(ADRRS_SANITIZE)
-  target_compile_options(_core PRIVATE -Wall -Wextra -O1 -g -fno-omit-frame-pointer
+  target_compile_options(_core PRIVATE -Wall -Wextra -O1 -g1 -fno-omit-frame-pointer
                          -fsanitize=address,undefined -fno-sanitize-recover=undefined)
   target_link_options(_core PRIVATE -fsanitize=address,undefined)
   target_compile_definitions(_core PRIVATE ADRRS_SANITIZE=1)

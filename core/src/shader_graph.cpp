@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include "texture.h"
 
@@ -82,15 +83,20 @@ float checker(Vec3 p) {
     return ((cell(p.x) == cell(p.y)) == bool(cell(p.z))) ? 1.f : 0.f;
 }
 
-// A 256-entry table over [0, 1], read at f (clamped) with linear interpolation or constant steps.
-Color table_lookup(const float* table, float f, bool interpolate) {
+// Where f (clamped to [0, 1], 0 if not finite) falls in a kTableSize-entry table: the entry at or below
+// it and the fraction towards the next (0 at the last).
+std::pair<int, float> table_position(float f) {
     const int n = ShaderGraph::kTableSize;
     f = std::clamp(std::isfinite(f) ? f : 0.f, 0.f, 1.f) * float(n - 1);
     const int i = std::clamp(int(f), 0, n - 1);
-    const float t = f - float(i);
+    return {i, i + 1 < n ? f - float(i) : 0.f};
+}
+
+// A 256-entry RGB table over [0, 1], read at f with linear interpolation or constant steps.
+Color table_lookup(const float* table, float f, bool interpolate) {
+    const auto [i, t] = table_position(f);
     Color c{table[3 * i], table[3 * i + 1], table[3 * i + 2]};
-    if (interpolate && t > 0.f && i + 1 < n)
-        c = c * (1.f - t) + Color{table[3 * i + 3], table[3 * i + 4], table[3 * i + 5]} * t;
+    if (interpolate && t > 0.f) c = c * (1.f - t) + Color{table[3 * i + 3], table[3 * i + 4], table[3 * i + 5]} * t;
     return c;
 }
 
@@ -99,13 +105,10 @@ Color table_lookup(const float* table, float f, bool interpolate) {
 float curve_lookup(const float* table, float f, bool extrapolate, int channel) {
     const int n = ShaderGraph::kTableSize;
     auto at = [&](int i) { return table[3 * i + channel]; };
-    if (!std::isfinite(f)) f = 0.f;
     if (extrapolate && f < 0.f) return at(0) + (at(0) - at(1)) * -f * float(n - 1);
     if (extrapolate && f > 1.f) return at(n - 1) + (at(n - 1) - at(n - 2)) * (f - 1.f) * float(n - 1);
-    f = std::clamp(f, 0.f, 1.f) * float(n - 1);
-    const int i = std::clamp(int(f), 0, n - 1);
-    const float t = f - float(i);
-    return t > 0.f && i + 1 < n ? (1.f - t) * at(i) + t * at(i + 1) : at(i);
+    const auto [i, t] = table_position(f);
+    return t > 0.f ? (1.f - t) * at(i) + t * at(i + 1) : at(i);
 }
 
 int inputs_of(GraphOp op) {

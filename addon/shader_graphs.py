@@ -274,7 +274,7 @@ def _curve_table(node, channels):
     (Cycles' line through the last two samples), else clamped."""
     mapping = node.mapping
     mapping.initialize()
-    used = [mapping.curves[i] for i in range(len(mapping.curves))][:{"rgb": 4, "xyz": 3, "float": 1}[channels]]
+    used = list(mapping.curves)[:{"rgb": 4, "xyz": 3, "float": 1}[channels]]
     lo = min(curve.points[0].location[0] for curve in used)
     hi = max(curve.points[-1].location[0] for curve in used)
     if not hi > lo:
@@ -326,9 +326,8 @@ def _texture_vector(c, node):
 
 def _optional(c, node, key, default):
     """An input Blender 3.x does not have (Lacunarity, Offset, Gain) is its fixed value there."""
-    if any(s.identifier == key for s in node.inputs):
-        return c.socket(_named(node, key), "VALUE")
-    return c.const(default)
+    socket = next((s for s in node.inputs if s.identifier == key), None)
+    return c.socket(socket, "VALUE") if socket is not None else c.const(default)
 
 
 def _noise(c, node, out):
@@ -338,10 +337,10 @@ def _noise(c, node, out):
     vector = _texture_vector(c, node)
     w, scale, detail, roughness = c.inputs(node, ("W", "VALUE"), ("Scale", "VALUE"), ("Detail", "VALUE"),
                                            ("Roughness", "VALUE"))
-    if not any(s.identifier == "Lacunarity" for s in node.inputs):  # 3.x clamps the roughness to [0, 1]
-        roughness = c.emit({"op": "math", "mode": "minimum", "inputs": [roughness, c.const(1.0), roughness]})
     lacunarity, offset, gain = (_optional(c, node, key, default)
                                 for key, default in (("Lacunarity", 2.0), ("Offset", 0.0), ("Gain", 1.0)))
+    if not any(s.identifier == "Lacunarity" for s in node.inputs):  # 3.x clamps the roughness to [0, 1]
+        roughness = c.emit({"op": "math", "mode": "minimum", "inputs": [roughness, c.const(1.0), roughness]})
     distortion = c.socket(_named(node, "Distortion"), "VALUE")
     return c.emit({"op": "noise", "mode": kind, "dimensions": int(node.noise_dimensions[0]),
                    "normalize": bool(getattr(node, "normalize", True)),

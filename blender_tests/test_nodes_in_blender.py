@@ -59,7 +59,7 @@ def vector_math_cases(blender):
              "outputs": ["value" if op in ("DOT_PRODUCT", "DISTANCE", "LENGTH") else "vector"]} for op in ops]
 
 
-CURVE_SCALE, CURVE_OFFSET = 0.15, 0.5  # scripts/nodes_in_blender.py maps the points into the curves' range
+CURVE_SCALE, CURVE_OFFSET = 0.15, 0.5  # the curve nodes read 0.15 * p + 0.5: inside their x range
 
 
 def curve_cases(blender):
@@ -118,7 +118,8 @@ def points():
 def test_texture_and_colour_nodes_give_blenders_values(blender, points, tmp_path):
     cases = noise_cases(blender) + vector_math_cases(blender) + curve_cases(blender)
     spec = tmp_path / "cases.json"
-    spec.write_text(json.dumps({"points": points.tolist(), "cases": cases}))
+    spec.write_text(json.dumps({"points": points.tolist(), "cases": cases,
+                                "curve_mapping": [CURVE_SCALE, CURVE_OFFSET]}))
     out = tmp_path / "blender.npz"
     result = BLENDERS[blender]("nodes_in_blender.py", spec, out)
     blender_values = np.load(out)

@@ -6,11 +6,12 @@ code (Blender keeps the two identical): loose vertices at the given points, a W 
 geometry-node tree that stores the node's outputs as attributes, read back from the evaluated mesh.
 The material feeds the node the same inputs from Object coordinates (the points) and the UV's u (W),
 so the graph evaluated at (u = w, object = x y z) must give the same values.
-Usage: nodes_in_blender.py CASES_JSON OUT_NPZ, CASES_JSON {"points": (N, 4) x y z w, "cases": [{"node":
-'noise' | 'vector_math' | 'rgb_curves' | 'vector_curves' | 'float_curve', "settings": {...}, "inputs": {socket
-identifier: value}, "curves": [[[x, y], ...] per curve] and "extend" (curve nodes), "outputs": [the outputs to
-compare: 'fac', 'color' / 'vector', 'value' (Blender 5.0 disables the one a Vector Math operation lacks)]}]};
-writes per case "<output>_K" and reports the graphs and the material reader's notes by those names."""
+Usage: nodes_in_blender.py CASES_JSON OUT_NPZ, CASES_JSON {"points": (N, 4) x y z w, "curve_mapping": [scale,
+offset] of the points into the curves' x range, "cases": [{"node": 'noise' | 'vector_math' | 'rgb_curves' |
+'vector_curves' | 'float_curve', "settings": {...}, "inputs": {socket identifier: value}, "curves": [[[x, y],
+...] per curve] and "extend" (curve nodes), "outputs": [the outputs to compare: 'fac', 'color' / 'vector',
+'value' (Blender 5.0 disables the one a Vector Math operation lacks)]}]}; writes per case "<output>_K" and
+reports the graphs and the material reader's notes by those names."""
 import json
 import os
 import sys
@@ -41,8 +42,8 @@ NODE_TYPES = {"noise": "ShaderNodeTexNoise", "vector_math": "ShaderNodeVectorMat
               "float_curve": "ShaderNodeFloatCurve"}
 OUTPUTS = {"fac": "Fac", "color": "Color", "vector": "Vector", "value": "Value"}
 FLOAT_OUTPUTS = ("fac", "value")
-# The curve nodes read the points mapped into their [0, 1] x range: 0.15 * p + 0.5.
-CURVE_SCALE, CURVE_OFFSET = 0.15, 0.5
+# The curve nodes read the points mapped into their x range: scale * p + offset (the test's numbers).
+CURVE_SCALE, CURVE_OFFSET = spec["curve_mapping"]
 
 
 def input_socket(node, identifier):

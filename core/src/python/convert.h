@@ -331,8 +331,8 @@ inline const std::pair<const char*, uint8_t> kGraphVectorMaths[] = {
     {"sine", uint8_t(GraphVectorMath::Sine)},
     {"cosine", uint8_t(GraphVectorMath::Cosine)},
     {"tangent", uint8_t(GraphVectorMath::Tangent)}};
-// Outputs by name, for the ops with more than one.
 inline const std::pair<const char*, uint8_t> kGraphCurves[] = {{"rgb", 0}, {"float", 1}};
+// Outputs by name, for the ops with more than one.
 inline const std::pair<const char*, uint8_t> kGraphNoiseOutputs[] = {{"fac", 0}, {"color", 1}};
 inline const std::pair<const char*, uint8_t> kGraphVectorMathOutputs[] = {{"vector", 0}, {"value", 1}};
 

@@ -26,6 +26,9 @@ MAP_RANGES = {"LINEAR": "linear", "STEPPED": "stepped", "SMOOTHSTEP": "smoothste
 MAPPINGS = {"POINT": "point", "TEXTURE": "texture", "VECTOR": "vector", "NORMAL": "normal"}
 NOISE_TYPES = {"FBM": "fbm", "MULTIFRACTAL": "multifractal", "RIDGED_MULTIFRACTAL": "ridged_multifractal",
                "HYBRID_MULTIFRACTAL": "hybrid_multifractal", "HETERO_TERRAIN": "hetero_terrain"}
+VORONOI_FEATURES = {name: name.lower() for name in ("F1", "F2", "SMOOTH_F1", "DISTANCE_TO_EDGE", "N_SPHERE_RADIUS")}
+VORONOI_METRICS = {name: name.lower() for name in ("EUCLIDEAN", "MANHATTAN", "CHEBYCHEV", "MINKOWSKI")}
+VORONOI_OUTPUTS = {"Distance": "distance", "Color": "color", "Position": "position", "W": "w", "Radius": "radius"}
 VECTOR_MATH_OPS = {name: name.lower() for name in (
     "ADD", "SUBTRACT", "MULTIPLY", "DIVIDE", "MULTIPLY_ADD", "CROSS_PRODUCT", "PROJECT", "REFLECT", "REFRACT",
     "FACEFORWARD", "DOT_PRODUCT", "DISTANCE", "LENGTH", "SCALE", "NORMALIZE", "ABSOLUTE", "POWER", "SIGN",
@@ -325,7 +328,8 @@ def _texture_vector(c, node):
 
 
 def _optional(c, node, key, default):
-    """An input Blender 3.x does not have (Lacunarity, Offset, Gain) is its fixed value there."""
+    """An input an older Blender does not have (3.x: Noise's Lacunarity, Offset, Gain and Voronoi's Detail,
+    Roughness, Lacunarity) is its fixed value there."""
     socket = next((s for s in node.inputs if s.identifier == key), None)
     return c.socket(socket, "VALUE") if socket is not None else c.const(default)
 
@@ -346,6 +350,31 @@ def _noise(c, node, out):
                    "normalize": bool(getattr(node, "normalize", True)),
                    "output": "color" if out.identifier == "Color" else "fac",
                    "inputs": [vector, w, scale, detail, roughness, lacunarity, offset, gain, distortion]})
+
+
+def _voronoi_generation():
+    """Whose Voronoi pattern this Blender draws (the core's VoronoiGeneration: 4.0 added octaves, 5.0 changed
+    the cells' hash)."""
+    import bpy
+    return "blender3" if bpy.app.version < (4, 0, 0) else "blender4" if bpy.app.version < (5, 0, 0) else "blender5"
+
+
+def _voronoi(c, node, out):
+    feature, metric = VORONOI_FEATURES.get(node.feature), VORONOI_METRICS.get(node.distance)
+    output = VORONOI_OUTPUTS.get(out.identifier)
+    if feature is None or metric is None or output is None:
+        raise Unsupported(f"'{node.name}': Voronoi {node.feature} / {node.distance} / {out.identifier} "
+                          "is not supported")
+    vector = _texture_vector(c, node)
+    w, scale = c.inputs(node, ("W", "VALUE"), ("Scale", "VALUE"))
+    detail, roughness, lacunarity = (_optional(c, node, key, default)  # 4.0+: the octaves
+                                     for key, default in (("Detail", 0.0), ("Roughness", 0.5), ("Lacunarity", 2.0)))
+    smoothness, exponent, randomness = c.inputs(node, ("Smoothness", "VALUE"), ("Exponent", "VALUE"),
+                                                ("Randomness", "VALUE"))
+    return c.emit({"op": "voronoi", "mode": feature, "metric": metric, "generation": _voronoi_generation(),
+                   "dimensions": int(node.voronoi_dimensions[0]),
+                   "normalize": bool(getattr(node, "normalize", False)), "output": output,
+                   "inputs": [vector, w, scale, detail, roughness, lacunarity, smoothness, exponent, randomness]})
 
 
 def _vector_math(c, node, out):
@@ -380,6 +409,7 @@ NODES = {"TEX_IMAGE": _image, "TEX_COORD": _texture_coordinates, "UVMAP": _uv_ma
          "BRIGHTCONTRAST": _bright_contrast, "HUE_SAT": _hue_saturation, "MAP_RANGE": _map_range,
          "SEPRGB": _separate, "SEPARATE_COLOR": _separate, "COMBRGB": _combine, "COMBINE_COLOR": _combine,
          "VALTORGB": _color_ramp, "RGBTOBW": _rgb_to_bw, "TEX_CHECKER": _checker, "TEX_NOISE": _noise,
+         "TEX_VORONOI": _voronoi,
          "VECT_MATH": _vector_math, "CURVE_RGB": _rgb_curves, "CURVE_FLOAT": _float_curve,
          "CURVE_VEC": _vector_curves, "SEPXYZ": _separate_xyz, "COMBXYZ": _combine_xyz, "VALUE": _value,
          "RGB": _rgb_node}

@@ -1,4 +1,4 @@
-"""Blender's Noise Texture, Vector Math, RGB Curves and Float Curve nodes, through the add-on's graph
+"""Blender's Noise and Voronoi Textures, Vector Math, RGB Curves and Float Curve nodes, through the add-on's graph
 compiler and the core, against Blender's own evaluation of the same nodes (both Blenders;
 scripts/nodes_in_blender.py).
 
@@ -25,6 +25,9 @@ TOLERANCE = 3e-4  # times 1 + |value|
 # of the slope change between two of Blender's steps (largest seen: 4.9e-4, the [0.2, 0.8] curve's peak).
 # Applying the combined curve after the channels' instead of before moves values by ~0.05.
 CURVE_TOLERANCE = 2e-3
+# Voronoi: no offset points and no octave products, so closer (largest seen: 5.4e-7 at a distance near 1);
+# a wrong hash lane, loop order or search start moves values by ~0.01 to 1.
+VORONOI_TOLERANCE = 1e-5
 BASE = {"Scale": 2.0, "Detail": 0.0, "Roughness": 0.5, "Distortion": 0.0}
 
 
@@ -44,6 +47,42 @@ def noise_cases(blender):
         cases.append({"settings": {"noise_dimensions": "2D", "noise_type": "FBM", "normalize": False},
                       "inputs": {**BASE, "Detail": 3.0, "Lacunarity": 2.7}})
     return [{"node": "noise", "outputs": ["fac", "color"], **c} for c in cases]
+
+
+VORONOI_FEATURES = ("F1", "F2", "SMOOTH_F1", "DISTANCE_TO_EDGE", "N_SPHERE_RADIUS")
+VORONOI_BASE = {"Scale": 2.0, "Randomness": 0.85, "Smoothness": 0.6, "Exponent": 0.8}
+
+
+def voronoi_outputs(feature, dims):
+    """The outputs a Voronoi node shows for its feature and dimensions."""
+    if feature == "DISTANCE_TO_EDGE":
+        return ["distance"]
+    if feature == "N_SPHERE_RADIUS":
+        return ["radius"]
+    return ["distance", "color"] + (["position"] if dims != "1D" else []) + (["w"] if dims in ("1D", "4D") else [])
+
+
+def voronoi_cases(blender):
+    def case(dims, feature, metric="EUCLIDEAN", **inputs):
+        return {"node": "voronoi", "settings": {"voronoi_dimensions": dims, "feature": feature, "distance": metric},
+                "inputs": {**VORONOI_BASE, **inputs}, "outputs": voronoi_outputs(feature, dims)}
+    cases = [case(dims, feature) for dims in ("1D", "2D", "3D", "4D") for feature in VORONOI_FEATURES]
+    cases += [case("3D", feature, metric) for metric in ("MANHATTAN", "CHEBYCHEV", "MINKOWSKI")
+              for feature in ("F1", "SMOOTH_F1")]
+    cases += [case("2D", "F2", "MANHATTAN", Randomness=1.0), case("4D", "F2", "MINKOWSKI", Exponent=1.7)]
+    if blender == "bpy5":  # Blender 3's geometry nodes compute 4D F1 Minkowski as Euclidean; Cycles does not
+        cases.append(case("4D", "F1", "MINKOWSKI", Exponent=1.7))
+    # Distances beyond 8 at a third of the points: Blender 3 finds no point that far (its searches start at 8).
+    cases.append(case("3D", "F1", "MINKOWSKI", Exponent=0.3))
+    if blender == "bpy5":  # 4.0+: octaves, normalised or not
+        octaves = {"Detail": 2.5, "Roughness": 0.6, "Lacunarity": 2.2}
+        for feature in ("F1", "F2", "SMOOTH_F1", "DISTANCE_TO_EDGE"):
+            cases.append(case("3D", feature, **octaves))
+            cases[-1]["settings"]["normalize"] = True
+        cases += [case("2D", "F1", "CHEBYCHEV", Detail=1.0, Roughness=0.8, Lacunarity=3.0),
+                  case("1D", "DISTANCE_TO_EDGE", **octaves), case("4D", "SMOOTH_F1", **octaves)]
+        cases[-1]["settings"]["normalize"] = True
+    return cases
 
 
 VECTOR_OPS = ["ADD", "SUBTRACT", "MULTIPLY", "DIVIDE", "MULTIPLY_ADD", "CROSS_PRODUCT", "PROJECT", "REFLECT",
@@ -116,7 +155,7 @@ def points():
 
 @pytest.mark.parametrize("blender", sorted(BLENDERS))
 def test_texture_and_colour_nodes_give_blenders_values(blender, points, tmp_path):
-    cases = noise_cases(blender) + vector_math_cases(blender) + curve_cases(blender)
+    cases = noise_cases(blender) + voronoi_cases(blender) + vector_math_cases(blender) + curve_cases(blender)
     spec = tmp_path / "cases.json"
     spec.write_text(json.dumps({"points": points.tolist(), "cases": cases,
                                 "curve_mapping": [CURVE_SCALE, CURVE_OFFSET]}))
@@ -136,7 +175,9 @@ def test_texture_and_colour_nodes_give_blenders_values(blender, points, tmp_path
         got, want = got[inside], want[inside]
         excess = np.abs(got - want) / (1.0 + np.abs(want))
         worst = float(np.abs(got - want).max())
-        if excess.max() > (CURVE_TOLERANCE if "curves" in cases[k] else TOLERANCE):
+        bound = (CURVE_TOLERANCE if "curves" in cases[k] else VORONOI_TOLERANCE if cases[k]["node"] == "voronoi"
+                 else TOLERANCE)
+        if excess.max() > bound:
             failures.append(f"{name} {cases[k].get('settings')} {cases[k]['inputs']}: max |diff| {worst:.2e}")
         if cases[k]["node"] != "vector_math":  # not a constant: the points do sample the pattern
             assert np.ptp(want) > 0.05, name

@@ -39,6 +39,7 @@ nanobind_add_module(_core NB_STATIC ${ADRRS_STRIP}
   src/render_session.cpp
   src/scene.cpp
   src/noise.cpp
+  src/voronoi.cpp
   src/shader_graph.cpp)
 # AddressSanitizer + UndefinedBehaviorSanitizer build for `build.py test --sanitize` (never shipped).
 option(ADRRS_SANITIZE "build with -fsanitize=address,undefined" OFF)

@@ -22,7 +22,8 @@ Features (materials built with Blender's own nodes, as an artist would):
   Color a Multiply Mix (its factor a Noise) of a Checker (Generated coordinates) with a Hue/Saturation-
   shifted 8-bit image read through a Mapping node and RGB Curves, its Roughness a Map Range of the
   Checker's Fac; the tall block's Diffuse colour a linear Color Ramp of its Object z (Separate Color)
-  plus a 4D Noise of its Object coordinates scaled by a Vector Math; the short block's an Invert of Gamma
+  plus a 4D Noise of its Object coordinates scaled by a Vector Math, plus 0.4 x a Voronoi F1 distance
+  of its Object coordinates; the short block's an Invert of Gamma
   of Bright/Contrast of a Combine Color whose red is a Math Fraction of the Object x times 3 and green a
   3D Noise (Generated, distorted), mixed with a Transparent BSDF by a Checker of its Object coordinates
   (holes); the ceiling light's colour a Color Ramp of its Object x, its Strength a Math node of a Value.
@@ -290,7 +291,14 @@ elif feature == "color_nodes":
         tree.links.new(scaled.outputs["Vector"], noise.inputs["Vector"])
         tree.links.new(noise.outputs["Fac"], offset.inputs[1])
         tree.links.new(split.outputs["Blue"], offset.inputs[0])
-        tree.links.new(offset.outputs[0], ramp.inputs["Fac"])
+        # Plus 0.4 x a Voronoi's F1 distance of the Object coordinates (Multiply Add).
+        cells = node(tree, "ShaderNodeTexVoronoi", Scale=2.5)
+        tree.links.new(coords.outputs["Object"], cells.inputs["Vector"])
+        shifted = tree.nodes.new("ShaderNodeMath")
+        shifted.operation, shifted.inputs[1].default_value = "MULTIPLY_ADD", 0.4
+        tree.links.new(cells.outputs["Distance"], shifted.inputs[0])
+        tree.links.new(offset.outputs[0], shifted.inputs[2])
+        tree.links.new(shifted.outputs[0], ramp.inputs["Fac"])
         tree.links.new(ramp.outputs["Color"], n.inputs["Color"])
         return n
 

@@ -1,5 +1,5 @@
-"""Blender's own values of texture and colour nodes (Noise Texture, Vector Math, RGB Curves, Float Curve),
-and the add-on's shader graphs for the same nodes in a material, for test_nodes_in_blender.py.
+"""Blender's own values of texture and colour nodes (Noise and Voronoi Textures, Vector Math, RGB Curves,
+Float Curve), and the add-on's shader graphs for the same nodes in a material, for test_nodes_in_blender.py.
 
 Shader nodes cannot be evaluated from Python, but the same nodes run in geometry nodes on the same
 code (Blender keeps the two identical): loose vertices at the given points, a W attribute, and a
@@ -7,11 +7,12 @@ geometry-node tree that stores the node's outputs as attributes, read back from 
 The material feeds the node the same inputs from Object coordinates (the points) and the UV's u (W),
 so the graph evaluated at (u = w, object = x y z) must give the same values.
 Usage: nodes_in_blender.py CASES_JSON OUT_NPZ, CASES_JSON {"points": (N, 4) x y z w, "curve_mapping": [scale,
-offset] of the points into the curves' x range, "cases": [{"node": 'noise' | 'vector_math' | 'rgb_curves' |
-'vector_curves' | 'float_curve', "settings": {...}, "inputs": {socket identifier: value}, "curves": [[[x, y],
-...] per curve] and "extend" (curve nodes), "outputs": [the outputs to compare: 'fac', 'color' / 'vector',
-'value' (Blender 5.0 disables the one a Vector Math operation lacks)]}]}; writes per case "<output>_K" and
-reports the graphs and the material reader's notes by those names."""
+offset] of the points into the curves' x range, "cases": [{"node": 'noise' | 'voronoi' | 'vector_math' |
+'rgb_curves' | 'vector_curves' | 'float_curve', "settings": {...}, "inputs": {socket identifier: value},
+"curves": [[[x, y], ...] per curve] and "extend" (curve nodes), "outputs": [the outputs to compare: 'fac',
+'color' / 'vector', 'value' (Blender 5.0 disables the one a Vector Math operation lacks), Voronoi's
+'distance', 'color', 'position', 'w', 'radius']}]}; writes per case "<output>_K" and reports the graphs
+and the material reader's notes by those names."""
 import json
 import os
 import sys
@@ -37,11 +38,12 @@ w_attribute.data.foreach_set("value", np.ascontiguousarray(points[:, 3]))
 obj = bpy.data.objects.new("points", mesh)
 bpy.context.scene.collection.objects.link(obj)
 
-NODE_TYPES = {"noise": "ShaderNodeTexNoise", "vector_math": "ShaderNodeVectorMath",
+NODE_TYPES = {"noise": "ShaderNodeTexNoise", "voronoi": "ShaderNodeTexVoronoi", "vector_math": "ShaderNodeVectorMath",
               "rgb_curves": "ShaderNodeRGBCurve", "vector_curves": "ShaderNodeVectorCurve",
               "float_curve": "ShaderNodeFloatCurve"}
-OUTPUTS = {"fac": "Fac", "color": "Color", "vector": "Vector", "value": "Value"}
-FLOAT_OUTPUTS = ("fac", "value")
+OUTPUTS = {"fac": "Fac", "color": "Color", "vector": "Vector", "value": "Value", "distance": "Distance",
+           "position": "Position", "w": "W", "radius": "Radius"}
+FLOAT_OUTPUTS = ("fac", "value", "distance", "w", "radius")
 # The curve nodes read the points mapped into their x range: scale * p + offset (the test's numbers).
 CURVE_SCALE, CURVE_OFFSET = spec["curve_mapping"]
 
@@ -75,7 +77,7 @@ def probe(tree, case, vector, value):
     node = tree.nodes.new(NODE_TYPES[case["node"]])
     configure(node, case)
     kind = case["node"]
-    if kind == "noise":  # linked whatever the dimensions: a hidden socket's link is ignored, as in Blender
+    if kind in ("noise", "voronoi"):  # linked whatever the dimensions: a hidden socket's link is ignored
         tree.links.new(vector, node.inputs[0])
         tree.links.new(value, input_socket(node, "W"))
     elif kind == "vector_math":
@@ -148,7 +150,7 @@ def evaluate(case):
     node = probe(tree, case, position.outputs[0], w_output)
     geometry = group_in.outputs[0]
     for name in case["outputs"]:
-        geometry = store(tree, geometry, name, output_socket(node, OUTPUTS[name]),
+        geometry = store(tree, geometry, "probe_" + name, output_socket(node, OUTPUTS[name]),  # not "position"
                          "FLOAT" if name in FLOAT_OUTPUTS else "FLOAT_VECTOR")
     tree.links.new(geometry, group_out.inputs[0])
     modifier = obj.modifiers.new("probe", "NODES")
@@ -156,7 +158,7 @@ def evaluate(case):
     evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
     out = {}
     for name in case["outputs"]:
-        attribute = evaluated.attributes[name]
+        attribute = evaluated.attributes["probe_" + name]
         values = np.empty(len(points) * (1 if name in FLOAT_OUTPUTS else 3), np.float32)
         attribute.data.foreach_get("value" if name in FLOAT_OUTPUTS else "vector", values)
         out[name] = values if name in FLOAT_OUTPUTS else values.reshape(-1, 3)

@@ -2,8 +2,8 @@
 // lattice point, summed over octaves in Blender's five fractal modes, with its distortion and its colour
 // output. The values must be Blender's, not merely noise-like: an artist's procedural material is tuned to
 // exactly those patterns. Written from the definitions (Perlin's improved noise with Blender's gradient
-// sets and range scales; Bob Jenkins' public-domain lookup3 hash); core/tests/test_noise.py compares it
-// with Blender's own evaluation of the node at thousands of points.
+// sets and range scales; Bob Jenkins' public-domain lookup3 hash); blender_tests/test_nodes_in_blender.py
+// compares it with Blender's own evaluation of the node.
 #pragma once
 
 #include <cstdint>

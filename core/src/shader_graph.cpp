@@ -140,6 +140,7 @@ int inputs_of(GraphOp op) {
         case GraphOp::MapRange:
             return 6;
         case GraphOp::Noise:
+        case GraphOp::Voronoi:
             return 9;
     }
     return 0;
@@ -370,9 +371,13 @@ ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : no
                 throw std::invalid_argument(where + ": input " + std::to_string(k) + " must be an earlier node, got " +
                                             std::to_string(j));
         }
-        if (n.op == GraphOp::Noise && (n.dimensions < 1 || n.dimensions > 4))
-            throw std::invalid_argument(where + ": noise has 1 to 4 dimensions, got " + std::to_string(n.dimensions));
-        if (n.output > ((n.op == GraphOp::Noise || n.op == GraphOp::VectorMath) ? 1 : 0))
+        if ((n.op == GraphOp::Noise || n.op == GraphOp::Voronoi) && (n.dimensions < 1 || n.dimensions > 4))
+            throw std::invalid_argument(where + ": a texture of 1 to 4 dimensions, got " +
+                                        std::to_string(n.dimensions));
+        const int outputs = n.op == GraphOp::Voronoi                                ? 5
+                            : n.op == GraphOp::Noise || n.op == GraphOp::VectorMath ? 2
+                                                                                    : 1;
+        if (n.output >= outputs)
             throw std::invalid_argument(where + ": output " + std::to_string(n.output) + " does not exist");
         if (n.op == GraphOp::Curves &&
             !(std::isfinite(n.domain[0]) && std::isfinite(n.domain[1]) && n.domain[1] > n.domain[0]))
@@ -523,6 +528,37 @@ Color ShaderGraph::eval(const ShadingPoint& p, const std::vector<Texture>& textu
                 Color colour;
                 const float fac = noise_texture(p4, params, n.output == 1 ? &colour : nullptr);
                 r = n.output == 1 ? colour : grey(fac);
+                break;
+            }
+            case GraphOp::Voronoi: {
+                const Vec3 v = as_vec(in(0));
+                const float p4[4] = {v.x, v.y, v.z, f(1)};
+                VoronoiParams params;
+                params.dimensions = n.dimensions;
+                params.feature = VoronoiFeature(n.mode);
+                params.metric = n.metric;
+                params.generation = n.generation;
+                params.normalize = n.normalize;
+                params.scale = f(2), params.detail = f(3), params.roughness = f(4), params.lacunarity = f(5);
+                params.smoothness = f(6), params.exponent = f(7), params.randomness = f(8);
+                const VoronoiResult t = voronoi_texture(p4, params);
+                switch (GraphVoronoiOutput(n.output)) {
+                    case GraphVoronoiOutput::Distance:
+                        r = grey(t.distance);
+                        break;
+                    case GraphVoronoiOutput::Color:
+                        r = t.color;
+                        break;
+                    case GraphVoronoiOutput::Position:
+                        r = Color(t.position[0], t.position[1], t.position[2]);
+                        break;
+                    case GraphVoronoiOutput::W:
+                        r = grey(t.position[3]);
+                        break;
+                    case GraphVoronoiOutput::Radius:
+                        r = grey(t.radius);
+                        break;
+                }
                 break;
             }
             case GraphOp::VectorMath: {

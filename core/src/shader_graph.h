@@ -14,6 +14,7 @@
 
 #include "math.h"
 #include "noise.h"
+#include "voronoi.h"
 
 namespace adrrs {
 
@@ -52,8 +53,13 @@ enum class GraphOp : uint8_t {
     // the red column); the table spans [domain[0], domain[1]], extrapolated linearly beyond it if
     // `extrapolate`; the result mixed with the input by the factor
     Curves,
+    // in[0] vector, in[1] w, in[2] scale, in[3] detail, in[4] roughness, in[5] lacunarity, in[6] smoothness,
+    // in[7] exponent, in[8] randomness; mode: VoronoiFeature; metric, generation, dimensions, normalize;
+    // output: GraphVoronoiOutput
+    Voronoi,
 };
 
+enum class GraphVoronoiOutput : uint8_t { Distance, Color, Position, W, Radius };
 enum class GraphCoordinates : uint8_t { UV, Generated, Object };
 enum class GraphMapping : uint8_t { Point, Texture, Vector, Normal };
 enum class GraphBlend : uint8_t {
@@ -131,9 +137,11 @@ struct GraphNode {
     uint8_t mode = 0;
     bool clamp = false, clamp_factor = false;
     std::array<int32_t, 9> in{-1, -1, -1, -1, -1, -1, -1, -1, -1};  // earlier nodes' indices; -1: unused
-    uint8_t output = 0;  // which of the node's outputs (Noise, VectorMath)
-    uint8_t dimensions = 3;  // Noise: 1 to 4
-    bool normalize = true;  // Noise (fBM)
+    uint8_t output = 0;  // which of the node's outputs (Noise, VectorMath, Voronoi)
+    uint8_t dimensions = 3;  // Noise, Voronoi: 1 to 4
+    bool normalize = true;  // Noise (fBM), Voronoi
+    VoronoiMetric metric = VoronoiMetric::Euclidean;  // Voronoi
+    VoronoiGeneration generation = VoronoiGeneration::Blender5;  // Voronoi
     int32_t texture = -1;  // Image
     Color value{0.f};  // Constant
     std::vector<float> table;  // Ramp: 256 x RGB over [0, 1]; Curves: 256 x RGB over the domain

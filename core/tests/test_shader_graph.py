@@ -243,7 +243,7 @@ def test_bad_graphs_are_refused_with_the_node_named():
     with pytest.raises(ValueError, match="at least one node"):
         scene.add_graph([])
     nine = [const(1.0)] * 9
-    with pytest.raises(ValueError, match="node 9: noise has 1 to 4 dimensions, got 5"):
+    with pytest.raises(ValueError, match="node 9: a texture of 1 to 4 dimensions, got 5"):
         scene.add_graph(nine + [{"op": "noise", "mode": "fbm", "dimensions": 5, "inputs": list(range(9))}])
     with pytest.raises(ValueError, match="node 9: input 8 must be an earlier node, got -1"):
         scene.add_graph(nine + [{"op": "noise", "mode": "fbm", "inputs": list(range(8))}])
@@ -253,6 +253,14 @@ def test_bad_graphs_are_refused_with_the_node_named():
         scene.add_graph([const(1.0), {"op": "invert", "inputs": [0, 0], "output": "value"}])
     with pytest.raises(ValueError, match="unknown value 'voronoi'"):
         scene.add_graph(nine + [{"op": "noise", "mode": "voronoi", "inputs": list(range(9))}])
+    with pytest.raises(ValueError, match="node 9: a texture of 1 to 4 dimensions, got 0"):
+        scene.add_graph(nine + [{"op": "voronoi", "mode": "f1", "dimensions": 0, "inputs": list(range(9))}])
+    with pytest.raises(ValueError, match="unknown value 'euclidian'"):
+        scene.add_graph(nine + [{"op": "voronoi", "mode": "f1", "metric": "euclidian", "inputs": list(range(9))}])
+    with pytest.raises(ValueError, match="unknown value 'blender6'"):
+        scene.add_graph(nine + [{"op": "voronoi", "mode": "f1", "generation": "blender6", "inputs": list(range(9))}])
+    with pytest.raises(ValueError, match="unknown value 'fac'"):
+        scene.add_graph(nine + [{"op": "voronoi", "mode": "f2", "output": "fac", "inputs": list(range(9))}])
     scene.add_material("surface", closures=[{"type": "diffuse", "color_graph": 3}])
     with pytest.raises(ValueError, match="shader graph 3 but the scene has 0 graphs"):
         scene.commit()
@@ -310,6 +318,85 @@ def test_noise_takes_any_input_without_failing(rng):
                        {"Distortion": 1e6, "Roughness": -1.0}, {"Scale": 1e30}):
             value = graph_values(noise_graph(4, inputs, mode=mode), pts)
             assert np.isfinite(value).all(), (mode, inputs)
+
+
+def voronoi_graph(feature, inputs, dims=3, output="distance", **extra):
+    """A Voronoi node of the Object coordinates and W = u, its other inputs constants (Blender's names)."""
+    values = {"Scale": 1.0, "Detail": 0.0, "Roughness": 0.5, "Lacunarity": 2.0, "Smoothness": 1.0, "Exponent": 0.5,
+              "Randomness": 1.0, **inputs}
+    nodes = [{"op": "coordinates", "mode": "object"}, {"op": "coordinates", "mode": "uv"},
+             {"op": "separate", "mode": "r", "inputs": [1]}]
+    nodes += [const(float(values[k])) for k in ("Scale", "Detail", "Roughness", "Lacunarity", "Smoothness",
+                                                "Exponent", "Randomness")]
+    return nodes + [{"op": "voronoi", "mode": feature, "dimensions": dims, "output": output,
+                     "inputs": [0, 2, 3, 4, 5, 6, 7, 8, 9], **extra}]
+
+
+@pytest.mark.parametrize("generation", ["blender3", "blender4", "blender5"])
+def test_voronoi_of_a_regular_lattice_has_closed_forms(generation, rng):
+    """At Randomness 0 every cell's point is its corner, so the points are the integer lattice and each
+    feature has a closed form in d = q - round(q) (q the scaled point): F1 |d| (Manhattan sum |d_k|,
+    Chebychev max |d_k|), F2 the lattice point one step along the axis of largest |d_k|, Position
+    round(q) / Scale, Distance to Edge 0.5 - max |d_k|, N-Sphere Radius 0.5. The hashes only pick colours
+    there: Blender's own values are blender_tests/test_nodes_in_blender.py's."""
+    pts = np.zeros((400, 8), np.float32)
+    pts[:, 2:5] = rng.uniform(-5, 5, (400, 3))
+    scale = 1.7
+    q = pts[:, 2:5].astype(np.float64) * scale
+    d = np.abs(q - np.round(q))
+    lattice = {"Randomness": 0.0, "Scale": scale}
+
+    def at(feature, output="distance", **extra):
+        values = graph_values(voronoi_graph(feature, lattice, output=output, generation=generation, **extra), pts)
+        return values if output in ("color", "position") else values[:, 0]
+
+    tol = 2e-5 * scale * 5
+    np.testing.assert_allclose(at("f1"), np.linalg.norm(d, axis=1), atol=tol)
+    np.testing.assert_allclose(at("f1", metric="manhattan"), d.sum(axis=1), atol=tol)
+    np.testing.assert_allclose(at("f1", metric="chebychev"), d.max(axis=1), atol=tol)
+    np.testing.assert_allclose(at("f1", "position"), np.round(q) / scale, atol=tol)
+    largest = d.max(axis=1)
+    f2 = np.sqrt((d ** 2).sum(axis=1) - largest ** 2 + (1 - largest) ** 2)
+    np.testing.assert_allclose(at("f2"), f2, atol=tol)
+    np.testing.assert_allclose(at("distance_to_edge"), 0.5 - largest, atol=tol)
+    np.testing.assert_allclose(at("n_sphere_radius", "radius"), 0.5, atol=tol)
+    colour = at("f1", "color")
+    assert colour.min() >= 0.0 and colour.max() <= 1.0 and colour.std(axis=0).min() > 0.2  # a colour per cell
+
+
+def test_voronoi_generations_draw_different_patterns_from_the_same_rule(rng):
+    """Blender 5 hashes the cells differently (2D to 4D), Blender 4 only adds octaves to Blender 3: with
+    one octave, 3 and 4 agree exactly, 5 differs; in 1D all three hash alike."""
+    pts = np.zeros((300, 8), np.float32)
+    pts[:, 0] = rng.uniform(-5, 5, 300)
+    pts[:, 2:5] = rng.uniform(-5, 5, (300, 3))
+    for dims in (1, 2, 3, 4):
+        v = {g: graph_values(voronoi_graph("f1", {}, dims=dims, generation=g), pts)[:, 0]
+             for g in ("blender3", "blender4", "blender5")}
+        np.testing.assert_array_equal(v["blender3"], v["blender4"])
+        assert (np.abs(v["blender5"] - v["blender4"]).max() < 1e-6) == (dims == 1), dims
+    octaves = {"Detail": 2.0}
+    assert np.abs(graph_values(voronoi_graph("f1", octaves, generation="blender4"), pts) -
+                  graph_values(voronoi_graph("f1", octaves, generation="blender3"), pts)).max() > 0.05
+
+
+def test_voronoi_takes_any_input_without_failing(rng):
+    """Values Blender's sliders allow, and beyond: no NaN where Blender has a number, no hang (Detail is
+    clamped to 15 octaves), no undefined behaviour when a cell's coordinates overflow an int (the
+    sanitizer build runs this). Not Lacunarity 0: it divides the octaves by a zero scale, in Blender too,
+    whose result is then NaN (which a BSDF input reads as 0)."""
+    pts = np.zeros((30, 8), np.float32)
+    pts[:, 0] = rng.uniform(-1e7, 1e7, 30)
+    pts[:, 2:5] = rng.uniform(-1e7, 1e7, (30, 3))
+    for generation in ("blender3", "blender5"):
+        for feature in ("f1", "f2", "smooth_f1", "distance_to_edge", "n_sphere_radius"):
+            for inputs in ({"Detail": 1e9, "Roughness": 0.9, "Lacunarity": 9.0}, {"Scale": -2.0, "Randomness": 7.0},
+                           {"Scale": 1e30}, {"Smoothness": -1.0, "Randomness": -1.0},
+                           {"Lacunarity": 0.01, "Detail": 15}):
+                for output in ("distance", "color", "position", "w", "radius"):
+                    value = graph_values(voronoi_graph(feature, inputs, dims=4, output=output, generation=generation,
+                                                       normalize=True), pts)
+                    assert np.isfinite(value).all(), (generation, feature, inputs, output)
 
 
 VECTOR_MATH = {  # numpy statements of Blender's Vector Math (a, b, c vectors, s the Scale)

@@ -245,7 +245,8 @@ inline const std::pair<const char*, GraphOp> kGraphOps[] = {{"constant", GraphOp
                                                             {"checker", GraphOp::Checker},
                                                             {"noise", GraphOp::Noise},
                                                             {"vector_math", GraphOp::VectorMath},
-                                                            {"curves", GraphOp::Curves}};
+                                                            {"curves", GraphOp::Curves},
+                                                            {"voronoi", GraphOp::Voronoi}};
 inline const std::pair<const char*, uint8_t> kGraphCoordinates[] = {{"uv", uint8_t(GraphCoordinates::UV)},
                                                                     {"generated", uint8_t(GraphCoordinates::Generated)},
                                                                     {"object", uint8_t(GraphCoordinates::Object)}};
@@ -332,9 +333,29 @@ inline const std::pair<const char*, uint8_t> kGraphVectorMaths[] = {
     {"cosine", uint8_t(GraphVectorMath::Cosine)},
     {"tangent", uint8_t(GraphVectorMath::Tangent)}};
 inline const std::pair<const char*, uint8_t> kGraphCurves[] = {{"rgb", 0}, {"float", 1}};
+inline const std::pair<const char*, uint8_t> kGraphVoronoiFeatures[] = {
+    {"f1", uint8_t(VoronoiFeature::F1)},
+    {"f2", uint8_t(VoronoiFeature::F2)},
+    {"smooth_f1", uint8_t(VoronoiFeature::SmoothF1)},
+    {"distance_to_edge", uint8_t(VoronoiFeature::DistanceToEdge)},
+    {"n_sphere_radius", uint8_t(VoronoiFeature::NSphereRadius)}};
+inline const std::pair<const char*, VoronoiMetric> kVoronoiMetrics[] = {{"euclidean", VoronoiMetric::Euclidean},
+                                                                        {"manhattan", VoronoiMetric::Manhattan},
+                                                                        {"chebychev", VoronoiMetric::Chebychev},
+                                                                        {"minkowski", VoronoiMetric::Minkowski}};
+inline const std::pair<const char*, VoronoiGeneration> kVoronoiGenerations[] = {
+    {"blender3", VoronoiGeneration::Blender3},
+    {"blender4", VoronoiGeneration::Blender4},
+    {"blender5", VoronoiGeneration::Blender5}};
 // Outputs by name, for the ops with more than one.
 inline const std::pair<const char*, uint8_t> kGraphNoiseOutputs[] = {{"fac", 0}, {"color", 1}};
 inline const std::pair<const char*, uint8_t> kGraphVectorMathOutputs[] = {{"vector", 0}, {"value", 1}};
+inline const std::pair<const char*, uint8_t> kGraphVoronoiOutputs[] = {
+    {"distance", uint8_t(GraphVoronoiOutput::Distance)},
+    {"color", uint8_t(GraphVoronoiOutput::Color)},
+    {"position", uint8_t(GraphVoronoiOutput::Position)},
+    {"w", uint8_t(GraphVoronoiOutput::W)},
+    {"radius", uint8_t(GraphVoronoiOutput::Radius)}};
 
 // A node's mode by name, for the ops that have one (the others take none).
 inline uint8_t read_graph_mode(GraphOp op, const std::string& mode, const std::string& field) {
@@ -364,6 +385,8 @@ inline uint8_t read_graph_mode(GraphOp op, const std::string& mode, const std::s
             return parse_enum(mode, f, kGraphVectorMaths);
         case GraphOp::Curves:
             return parse_enum(mode, f, kGraphCurves);
+        case GraphOp::Voronoi:
+            return parse_enum(mode, f, kGraphVoronoiFeatures);
         default:
             throw nb::value_error((field + ": this op takes no mode").c_str());
     }
@@ -383,6 +406,7 @@ inline std::vector<GraphNode> read_graph(nb::handle nodes) {
         if (!d.contains("op")) throw nb::value_error((where + ": needs an 'op'").c_str());
         GraphNode n;
         n.op = parse_enum(nb::cast<std::string>(d["op"]), (where + ".op").c_str(), kGraphOps);
+        n.normalize = n.op != GraphOp::Voronoi;  // Blender's defaults: Noise normalised, Voronoi not
         for (auto [key_obj, value] : d) {
             const std::string key = nb::cast<std::string>(key_obj), field = where + "." + key;
             try {
@@ -417,6 +441,8 @@ inline std::vector<GraphNode> read_graph(nb::handle nodes) {
                         n.output = parse_enum(name, field.c_str(), kGraphNoiseOutputs);
                     else if (n.op == GraphOp::VectorMath)
                         n.output = parse_enum(name, field.c_str(), kGraphVectorMathOutputs);
+                    else if (n.op == GraphOp::Voronoi)
+                        n.output = parse_enum(name, field.c_str(), kGraphVoronoiOutputs);
                     else
                         throw nb::value_error((field + ": this op has one output").c_str());
                 } else if (key == "dimensions") {
@@ -428,6 +454,10 @@ inline std::vector<GraphNode> read_graph(nb::handle nodes) {
                     n.domain = {std::get<0>(d), std::get<1>(d)};
                 } else if (key == "extrapolate") {
                     n.extrapolate = nb::cast<bool>(value);
+                } else if (key == "metric") {
+                    n.metric = parse_enum(nb::cast<std::string>(value), field.c_str(), kVoronoiMetrics);
+                } else if (key == "generation") {
+                    n.generation = parse_enum(nb::cast<std::string>(value), field.c_str(), kVoronoiGenerations);
                 } else {
                     throw nb::value_error((field + ": unknown node parameter").c_str());
                 }

@@ -160,9 +160,10 @@ class MaterialTable:
                     if closure.roughness_texture_index is None:
                         closure.roughness_texture = None
             if desc.normal is not None:  # an image without pixels: that part of the normal is left out
-                if desc.normal.normal_map is not None:
+                if desc.normal.normal_map is not None and isinstance(desc.normal.normal_map.texture, TextureRef):
                     desc.normal_map_index = self.texture_of(desc.normal.normal_map.texture, desc.notes)
-                if desc.normal.bump is not None:  # Cycles' magenta for a missing image is a constant height too
+                if desc.normal.bump is not None and isinstance(desc.normal.bump.texture, TextureRef):
+                    # Cycles' magenta for a missing image is a constant height too
                     desc.bump_index = self.texture_of(desc.normal.bump.texture, desc.notes)
             if isinstance(desc.alpha_texture, TextureRef):  # no pixels: alpha 1, the closures' full weights
                 desc.alpha_index = self.texture_of(desc.alpha_texture, desc.notes)

@@ -43,8 +43,8 @@ NORMAL_MAP_SPACES = {"TANGENT": "tangent", "OBJECT": "object", "WORLD": "world",
 
 @dataclass
 class NormalMapRef:
-    """A Normal Map node (read through the render UV map), with its image."""
-    texture: TextureRef
+    """A Normal Map node, with its image (read through the render UV map) or the nodes feeding its Color."""
+    texture: TextureRef | GraphRef
     strength: float
     space: str = "tangent"  # a value of NORMAL_MAP_SPACES
 
@@ -55,8 +55,9 @@ class NormalMapRef:
 
 @dataclass
 class BumpRef:
-    """A Bump node, with the image whose luminance is its height (read through the render UV map)."""
-    texture: TextureRef
+    """A Bump node, with the image whose luminance is its height (read through the render UV map) or the
+    nodes feeding its Height."""
+    texture: TextureRef | GraphRef
     strength: float
     distance: float  # negative: the node's Invert
 
@@ -78,7 +79,8 @@ class NormalInput:
 
     @property
     def images(self) -> str:
-        return " and ".join(f"'{r.texture.image.name}'" for r in (self.normal_map, self.bump) if r is not None)
+        return " and ".join(f"'{r.texture.image.name}'" if isinstance(r.texture, TextureRef) else r.texture.label
+                            for r in (self.normal_map, self.bump) if r is not None)
 
 
 @dataclass
@@ -163,24 +165,40 @@ class MaterialDescription:
         """The node graphs its inputs read (GraphRef)."""
         sources = [self.alpha_texture, self.emission_texture]
         sources += [s for c in self.closures for s in (c.color_texture, c.roughness_texture)]
+        if self.normal is not None:
+            sources += [r.texture for r in (self.normal.normal_map, self.normal.bump) if r is not None]
         return [g for g in sources if isinstance(g, GraphRef)]
 
     @property
     def needs_tangents(self) -> bool:
         """Whether the material has a tangent-space normal map (the mesh then needs its UV tangents)."""
-        return self.normal_map_index is not None and self.normal.normal_map.space == "tangent"
+        return self._normal_map_source is not None and self.normal.normal_map.space == "tangent"
+
+    @property
+    def _normal_map_source(self):
+        """The normal map's exported texture index or its graph, None without one."""
+        m = self.normal and self.normal.normal_map
+        return None if m is None else m.texture if isinstance(m.texture, GraphRef) else self.normal_map_index
+
+    @property
+    def _bump_source(self):
+        b = self.normal and self.normal.bump
+        return None if b is None else b.texture if isinstance(b.texture, GraphRef) else self.bump_index
 
     def texture_arguments(self, core_texture_ids, graph_id) -> dict:
         """add_material's material-wide texture arguments (normal map, bump, alpha, emission);
         core_texture_ids maps exported texture indices to the core's, graph_id(GraphRef) gives a graph's."""
         args = {}
-        if self.normal_map_index is not None:
+
+        def source(key, ref):  # a texture or a graph
+            return {f"{key}_graph": graph_id(ref)} if isinstance(ref, GraphRef) else {key: core_texture_ids[ref]}
+        if self._normal_map_source is not None:
             m = self.normal.normal_map
-            args.update(normal_map=core_texture_ids[self.normal_map_index], normal_space=m.space,
+            args.update(source("normal_map", self._normal_map_source), normal_space=m.space,
                         normal_strength=m.strength)
-        if self.bump_index is not None:
+        if self._bump_source is not None:
             b = self.normal.bump
-            args.update(bump=core_texture_ids[self.bump_index], bump_strength=b.strength, bump_distance=b.distance)
+            args.update(source("bump", self._bump_source), bump_strength=b.strength, bump_distance=b.distance)
         if args:
             args["normal_bend_every_lobe"] = self.normal.bend_every_lobe
         for key, source, index in (("alpha", self.alpha_texture, self.alpha_index),
@@ -390,10 +408,8 @@ def _normal_map(source, user, notes) -> NormalMapRef | None:
     if space is None:
         notes.append(f"{unsupported}: the space '{source.space}' is not supported: the surface normal is used")
         return None
-    texture = _texture(source, notes, "Color")
-    if texture is None:
-        if _input(source, "Color").is_linked:
-            notes.append(f"{unsupported}: only an Image Texture on its Color is supported: the surface normal is used")
+    texture = _texture(source, notes, "Color", graphs=True)
+    if texture is None:  # the graph compiler noted why: the Color's unconnected value, flat by default
         return None  # an unlinked Color is Blender's flat (0.5, 0.5, 1): the surface normal
     if source.uv_map:
         notes.append(f"Normal Map '{source.name}': the UV map '{source.uv_map}' is rendered with the render UV map")
@@ -402,15 +418,11 @@ def _normal_map(source, user, notes) -> NormalMapRef | None:
 
 
 def _bump(source, notes) -> BumpRef | None:
-    """A Bump node's own bump, if the core renders it (else noted): an Image Texture on its Height."""
-    height = _input(source, "Height")
-    texture = _texture(source, notes, "Height")
-    if texture is None:
-        driver = _linked_node(height) if height is not None else None
-        if driver is not None and driver.type != "TEX_IMAGE":
-            notes.append(f"Bump '{source.name}': its Height from '{driver.name}' ({driver.bl_idname}) is not "
-                         "supported yet: no bump")
-        return None  # an unlinked Height is a constant: no gradient, no bump
+    """A Bump node's own bump, if the core renders it (else noted): an Image Texture on its Height, or
+    the texture and colour nodes feeding it."""
+    texture = _texture(source, notes, "Height", graphs=True)
+    if texture is None:  # unlinked, or nodes the graph compiler could not express (noted there)
+        return None  # a constant height: no gradient, no bump
     strength = float(_value(source, notes, "Strength", default=1.0))
     distance = float(_value(source, notes, "Distance", default=1.0)) * (-1.0 if source.invert else 1.0)
     filter_width = _input(source, "Filter Width")

@@ -58,7 +58,7 @@ def test_materials_reduce_to_closures_and_emission(blender):
     rough = only("rough_image")
     assert rough["roughness_texture"]["name"] == "roughness_image" and rough["roughness_texture"]["srgb"] is False
     # Its object-space normal map reads the same image (the same texture: one image, one lookup setting).
-    assert m["rough_image"]["normal_map"] == {"space": "object", "strength": 1.0,
+    assert m["rough_image"]["normal_map"] == {"space": "object", "strength": 1.0, "graph": None,
                                               "texture": rough["roughness_texture"]}
     assert m["glossy"]["normal_map"] is None and m["glossy"]["bump"] is None
     # The Bump over a Normal Map: both, Invert as a negative distance.
@@ -66,7 +66,15 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert bumped["normal_map"]["space"] == "tangent" and bumped["normal_map"]["texture"]["name"] == "height_image"
     assert bumped["bump"]["texture"] == bumped["normal_map"]["texture"]
     assert close(bumped["bump"]["strength"], 0.8) and close(bumped["bump"]["distance"], -0.5)
-    assert m["noise_bump"]["bump"] is None
+    # Nodes on a Bump's Height and a Normal Map's Color: shader graphs the core differences / reads.
+    noisy = m["noise_bump"]
+    assert noisy["bump"]["graph"][0] == "coordinates" and noisy["bump"]["graph"][-1] == "noise"
+    assert noisy["bump"]["texture"] is None and noisy["normal_map"]["texture"] is None
+    assert noisy["normal_map"]["graph"][-1] == "mix" and "image:normal_image" in noisy["normal_map"]["graph"]
+    assert {"bump_graph", "normal_map_graph"} <= set(noisy["arguments"]), noisy["arguments"]
+    assert "bump" not in noisy["arguments"] and "normal_map" not in noisy["arguments"]
+    assert "bump" in bumped["arguments"] and "bump_graph" not in bumped["arguments"]
+    assert m["magic_bump"]["bump"] is None and "magic_bump" in m
     # Alpha: an image's Alpha output covers the Principled and uncovers a white Transparent; a constant
     # Alpha weights the two; a Mix by an image's Color weights its first shader by 1 - a, its second by a.
     cutout = m["cutout"]
@@ -92,7 +100,8 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert "'unsupported'" in warnings and "WaxyNode" in warnings
     assert "'glossy'" not in warnings and "'glass'" not in warnings and "'principled_metal'" not in warnings
     assert "MyNormalMap" not in warnings and "'crowded'" in warnings and "left out" in warnings
-    assert "'bumped'" not in warnings and "NoisyBump" in warnings and "no bump" in warnings
+    assert "'bumped'" not in warnings and "'noise_bump'" not in warnings
+    assert "MagicBump" in warnings and "ShaderNodeTexMagic" in warnings
     assert not any(f"'{name}'" in warnings for name in ("cutout", "ghost", "fence", "glowing"))
     assert "Object 'bare': mesh 'm_bare' has no UV map" in warnings and "'o_principled_image'" not in warnings
     # Texture and colour nodes become a shader graph (shader_graphs.py): a Checker of Generated coordinates;

@@ -116,11 +116,23 @@ def materials(tmp):
         tree.links.new(bump.outputs[0], n.inputs["Normal"])
         return n
 
-    def noise_bump(tree):
+    def noise_bump(tree):  # a Noise-driven Bump over a Normal Map whose Color is a MixRGB of an image
         n = diffuse(tree)
         bump = tree.nodes.new("ShaderNodeBump")
-        bump.name = "NoisyBump"
         tree.links.new(tree.nodes.new("ShaderNodeTexNoise").outputs[0], bump.inputs["Height"])
+        mix = tree.nodes.new("ShaderNodeMixRGB")
+        tree.links.new(image_node(tree, image("normal_image")).outputs["Color"], mix.inputs["Color1"])
+        normal_map = tree.nodes.new("ShaderNodeNormalMap")
+        tree.links.new(mix.outputs[0], normal_map.inputs["Color"])
+        tree.links.new(normal_map.outputs[0], bump.inputs["Normal"])
+        tree.links.new(bump.outputs[0], n.inputs["Normal"])
+        return n
+
+    def magic_bump(tree):  # a Bump whose Height is a node the graphs do not have
+        n = diffuse(tree)
+        bump = tree.nodes.new("ShaderNodeBump")
+        bump.name = "MagicBump"
+        tree.links.new(tree.nodes.new("ShaderNodeTexMagic").outputs["Fac"], bump.inputs["Height"])
         tree.links.new(bump.outputs[0], n.inputs["Normal"])
         return n
 
@@ -214,6 +226,7 @@ def materials(tmp):
     for name, build in (("diffuse", diffuse), ("emission", emission), ("mix", mix), ("add", add),
                         ("glossy", glossy), ("unsupported", unsupported), ("glass", glass),
                         ("rough_image", rough_image), ("bumped", bumped), ("noise_bump", noise_bump),
+                        ("magic_bump", magic_bump),
                         ("cutout", cutout), ("ghost", ghost), ("fence", fence), ("glowing", glowing),
                         ("crowded", crowded),
                         ("textured", textured), ("noisy", noisy), ("principled_image", principled_image),
@@ -254,13 +267,15 @@ def materials(tmp):
                                         "roughness_texture": texture(c.roughness_texture_index),
                                         "graph": graph(c.color_texture), "roughness_graph": graph(c.roughness_texture)}
                                        for c in m.closures],
-                          "normal_map": None if m.normal_map_index is None else
+                          "normal_map": None if m.normal is None or m.normal.normal_map is None else
                           {"space": m.normal.normal_map.space, "texture": texture(m.normal_map_index),
-                           "strength": m.normal.normal_map.strength},
+                           "graph": graph(m.normal.normal_map.texture), "strength": m.normal.normal_map.strength},
                           "alpha": texture(m.alpha_index), "emission_texture": texture(m.emission_index),
-                          "bump": None if m.bump_index is None else
-                          {"texture": texture(m.bump_index), "strength": m.normal.bump.strength,
-                           "distance": m.normal.bump.distance}}
+                          "bump": None if m.normal is None or m.normal.bump is None else
+                          {"texture": texture(m.bump_index), "graph": graph(m.normal.bump.texture),
+                           "strength": m.normal.bump.strength, "distance": m.normal.bump.distance},
+                          # what the core's add_material is given for them
+                          "arguments": sorted(m.texture_arguments(range(len(exported.textures)), lambda g: 0))}
                  for m in exported.materials}
     return {"materials": described, "warnings": exported.warnings}
 

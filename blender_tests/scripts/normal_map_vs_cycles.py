@@ -7,7 +7,9 @@ space and in Blender's object space (y and z flipped in the image): a map read i
 without the object's rotation, points the panels' normals up or away. Variant 'bump': Bump nodes, the
 floor a glossy Principled bumped by a height image (Non-Color float) and the sphere's Diffuse + Glossy by
 an inverted Bump at strength 0.7 over the normal map of the same bumps (an 8-bit sRGB height image: the
-gradient through the decoding). Arguments: variant, renderer (cycles | classic | adrrs), output path,
+gradient through the decoding), the map's Color a MixRGB of the image towards flat (a node graph), and the
+short block a Diffuse BSDF bumped by a Noise Texture of its Object coordinates (a procedural height: no
+image, no UVs). Arguments: variant, renderer (cycles | classic | adrrs), output path,
 size, samples, max_depth, seed, tmp."""
 import math
 import os
@@ -58,14 +60,31 @@ def bumped(nodes, links, image, distance, strength=1.0, invert=False, normal=Non
     return bump.outputs["Normal"]
 
 
-def mapped(nodes, links, image, strength, space="TANGENT"):
+def mapped(nodes, links, image, strength, space="TANGENT", flatten=0.0):
+    """A Normal Map of the image; flatten > 0: its Color a Mix of the image towards the flat (0.5, 0.5, 1)."""
     tex = nodes.new("ShaderNodeTexImage")
     tex.image, tex.interpolation = image, "Linear"
     normal_map = nodes.new("ShaderNodeNormalMap")
     normal_map.space = space
     normal_map.inputs["Strength"].default_value = strength
-    links.new(tex.outputs["Color"], normal_map.inputs["Color"])
+    colour = tex.outputs["Color"]
+    if flatten > 0.0:
+        mix = nodes.new("ShaderNodeMixRGB")
+        mix.inputs["Fac"].default_value, mix.inputs["Color2"].default_value = flatten, (0.5, 0.5, 1.0, 1.0)
+        links.new(colour, mix.inputs["Color1"])
+        colour = mix.outputs["Color"]
+    links.new(colour, normal_map.inputs["Color"])
     return normal_map.outputs["Normal"]
+
+
+def noise_bumped(nodes, links, distance):
+    """A Bump whose Height is a Noise Texture of the Object coordinates (procedural: no image, no UVs)."""
+    coords, noise, bump = nodes.new("ShaderNodeTexCoord"), nodes.new("ShaderNodeTexNoise"), nodes.new("ShaderNodeBump")
+    noise.inputs["Scale"].default_value, noise.inputs["Detail"].default_value = 3.0, 1.0
+    bump.inputs["Distance"].default_value = distance
+    links.new(coords.outputs["Object"], noise.inputs["Vector"])
+    links.new(noise.outputs["Fac"], bump.inputs["Height"])
+    return bump.outputs["Normal"]
 
 
 def glossy_principled(name, color, normal_from):
@@ -75,6 +94,16 @@ def glossy_principled(name, color, normal_from):
     principled.inputs["Roughness"].default_value = 0.3
     links.new(normal_from(nodes, links), principled.inputs["Normal"])
     links.new(principled.outputs[0], out_node.inputs["Surface"])
+    return mat
+
+
+def diffuse_bumped(name, color, distance):
+    """A Diffuse BSDF whose Normal is a Bump of a Noise Texture (its brightness follows each tilt)."""
+    mat, nodes, links, out_node = empty_node_material(name)
+    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
+    diffuse.inputs["Color"].default_value = (*color, 1.0)
+    links.new(noise_bumped(nodes, links, distance), diffuse.inputs["Normal"])
+    links.new(diffuse.outputs[0], out_node.inputs["Surface"])
     return mat
 
 
@@ -130,7 +159,8 @@ elif variant == "bump":
     floor.data.materials[0] = glossy_principled("bumpy_floor", (0.6, 0.55, 0.5),
                                                 lambda nodes, links: bumped(nodes, links, heights, 0.2))
     mixed_sphere(lambda nodes, links: bumped(nodes, links, srgb_heights, 0.15, 0.7, True,
-                                             mapped(nodes, links, image, 1.0)))
+                                             mapped(nodes, links, image, 1.0, flatten=0.6)))
+    bpy.data.objects["short_block"].data.materials[0] = diffuse_bumped("noise_bumped", (0.8, 0.75, 0.6), 0.4)
 elif variant == "spaces":
     # The floor's normal is world +z and the planes' object +z, as the bumps' blue channel is.
     flipped = bumps.copy()

@@ -102,7 +102,10 @@ std::shared_ptr<const CompiledScene> Scene::compile() const {
                 throw std::invalid_argument("material '" + m.name + "': " + what + " texture " +
                                             std::to_string(texture) + " but the scene has " +
                                             std::to_string(textures_.size()) + " textures");
-        for (const auto& [what, graph] : {std::pair{"alpha", m.alpha_graph}, {"emission", m.emission_graph}})
+        for (const auto& [what, graph] : {std::pair{"alpha", m.alpha_graph},
+                                          {"emission", m.emission_graph},
+                                          {"normal map", m.normal_map.graph},
+                                          {"bump", m.bump.graph}})
             if (graph < -1 || graph >= int32_t(graphs_.size()))
                 throw std::invalid_argument("material '" + m.name + "': " + what + " graph " + std::to_string(graph) +
                                             " but the scene has " + std::to_string(graphs_.size()) + " graphs");
@@ -190,6 +193,8 @@ CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std:
         }
         uses(m.alpha_graph);
         uses(m.emission_graph);
+        uses(m.normal_map.graph);
+        uses(m.bump.graph);
         graph_use_.push_back(use);
     }
     const std::vector<Mesh>& meshes = geometry_->meshes;
@@ -288,7 +293,8 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
     uv_at(mesh, t, hit.u, hit.v, s.u, s.v);
     s.ns_specular = s.ns_smooth = s.ns;
     const Material& m = *s.material;
-    if (!mesh.corner_uvs.empty() && (m.normal_map.texture >= 0 || m.bump.texture >= 0))
+    if (m.normal_map.graph >= 0 || m.bump.graph >= 0 ||
+        (!mesh.corner_uvs.empty() && (m.normal_map.texture >= 0 || m.bump.texture >= 0)))
         perturb_normal(inst, mesh, hit, b0, ray_dir, flip, s);
     return s;
 }
@@ -299,11 +305,14 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
     const Material& m = *s.material;
     const uint32_t t = hit.triangle;
     Vec3 shading = s.ns;
-    bool tilted = m.normal_map.texture >= 0 && mapped_normal(inst, mesh, t, b0, hit.u, hit.v, flip, s, shading);
-    if (tilted && m.bend_every_lobe && m.bump.texture >= 0)
+    const bool uvs = !mesh.corner_uvs.empty();
+    bool tilted = (m.normal_map.graph >= 0 || (uvs && m.normal_map.texture >= 0)) &&
+                  mapped_normal(hit, inst, mesh, b0, flip, s, shading);
+    if (tilted && m.bend_every_lobe && m.has_bump())
         shading =
             valid_shading_normal(s.ng, -ray_dir, shading, true);  // Cycles 3.x bends the map's output, then the bump's
-    if (m.bump.texture >= 0) {
+    if (m.bump.graph >= 0) tilted |= graph_bump(inst, mesh, hit, m, shading);
+    if (uvs && m.bump.texture >= 0) {
         const uint32_t* index = &mesh.indices[3 * t];
         const Vec3 p0 = inst.to_world.point(mesh.positions[index[0]]),
                    p1 = inst.to_world.point(mesh.positions[index[1]]),
@@ -320,6 +329,36 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
     s.legacy_bump = m.bend_every_lobe;
     s.ns_specular = valid_shading_normal(s.ng, -ray_dir, shading, m.bend_every_lobe);
     s.ns = m.bend_every_lobe ? s.ns_specular : shading;
+}
+
+// Blender's Bump node fed by nodes: its height differenced, as Cycles does, but over a step far below any
+// pixel's footprint (the exact gradient, as for image heights; Cycles 4+ steps a tenth of a pixel): one
+// ten-thousandth of the mesh's size in object space, at least that of the point's distance from the
+// object's origin (float32 keeps the difference of two nearby coordinates to ~1e-3 of that step). The
+// steps run along the triangle's edges in its barycentric coordinates, where the object point, UVs and
+// Generated coordinates all move linearly, so the world tangents are the edges themselves.
+bool CompiledScene::graph_bump(const Instance& inst, const Mesh& mesh, const RayHit& hit, const Material& m,
+                               Vec3& n) const {
+    const ShaderGraph& graph = graphs_[size_t(m.bump.graph)];
+    const uint32_t* index = &mesh.indices[3 * size_t(hit.triangle)];
+    const Vec3 o0 = mesh.positions[index[0]], o1 = mesh.positions[index[1]], o2 = mesh.positions[index[2]];
+    const float b1 = hit.u, b2 = hit.v;
+    const Vec3 at = o0 * (1.f - b1 - b2) + o1 * b1 + o2 * b2;
+    const Vec3 extent = geometry_->texspace_extent[inst.mesh];
+    const float size = std::max({extent.x, extent.y, extent.z, std::fabs(at.x), std::fabs(at.y), std::fabs(at.z)});
+    const float step = 1e-4f * size;
+    const float len1 = length(o1 - o0), len2 = length(o2 - o0);
+    if (!(len1 > 0.f && len2 > 0.f && step > 0.f) || !std::isfinite(step)) return false;
+    const float e1 = step / len1, e2 = step / len2;  // barycentric steps along the two edges
+    auto height = [&](float c1, float c2) {
+        return graph.eval(point_at(hit.instance, hit.triangle, c1, c2, m), textures_).r;
+    };
+    const float h = height(b1, b2);
+    const float h1 = (height(b1 + e1, b2) - h) / e1, h2 = (height(b1, b2 + e2) - h) / e2;
+    if (!std::isfinite(h1) || !std::isfinite(h2)) return false;
+    const Vec3 w0 = inst.to_world.point(o0);
+    return bumped_normal(n, inst.to_world.point(o1) - w0, inst.to_world.point(o2) - w0, h1, h2, m.bump.distance,
+                         m.bump.strength, n);
 }
 
 ShadingPoint CompiledScene::point_at(uint32_t instance, uint32_t t, float b1, float b2, const Material& m) const {
@@ -371,12 +410,16 @@ Color CompiledScene::transparency(const RayHit& hit) const {
     return m.transparency(alpha(m, point_at(hit.instance, hit.triangle, hit.u, hit.v, m)));
 }
 
-bool CompiledScene::mapped_normal(const Instance& inst, const Mesh& mesh, uint32_t t, float b0, float b1, float b2,
-                                  bool flip, const SurfaceHit& s, Vec3& out) const {
+bool CompiledScene::mapped_normal(const RayHit& hit, const Instance& inst, const Mesh& mesh, float b0, bool flip,
+                                  const SurfaceHit& s, Vec3& out) const {
     const NormalMap& map = s.material->normal_map;
     const bool tangent_space = map.space == NormalMapSpace::Tangent;
     if (tangent_space && mesh.corner_tangents.empty()) return false;
-    const Color texel = textures_[size_t(map.texture)].lookup(s.u, s.v);
+    const uint32_t t = hit.triangle;
+    const float b1 = hit.u, b2 = hit.v;
+    const Color texel = map.graph >= 0
+                            ? graphs_[size_t(map.graph)].eval(point_at(hit.instance, t, b1, b2, *s.material), textures_)
+                            : textures_[size_t(map.texture)].lookup(s.u, s.v);
     Vec3 n;
     if (tangent_space) {
         // As Blender's node: in object space, from the unnormalised interpolated normal and tangent.

@@ -39,6 +39,7 @@ enum class NormalMapSpace : uint8_t { Tangent, Object, World, BlenderObject, Ble
 // map's; above 1 exaggerated).
 struct NormalMap {
     int32_t texture = -1;  // index into the scene's textures; -1: no normal map
+    int32_t graph = -1;  // instead: a shader graph's colour is the texel (any coordinates, no UVs needed)
     NormalMapSpace space = NormalMapSpace::Tangent;
     float strength = 1.f;
 };
@@ -47,9 +48,12 @@ struct NormalMap {
 // Bump's Normal): the texture's luminance is a height field h over the surface and the normal N becomes
 // normalize(N - distance grad h), grad h the surface gradient of h (through the triangle's UV
 // parametrisation), blended with N by `strength` in [0, 1]. Cycles takes finite differences of h over the
-// pixel's footprint instead, which for a height field smooth at that scale is the same gradient.
+// pixel's footprint instead, which for a height field smooth at that scale is the same gradient. A shader
+// graph's height (procedural, or an image at other coordinates) is differenced over a step far below a
+// pixel (CompiledScene::graph_bump).
 struct BumpMap {
     int32_t texture = -1;  // index into the scene's textures; -1: no bump
+    int32_t graph = -1;  // instead: a shader graph's first channel is the height (no UVs needed)
     float strength = 1.f;
     float distance = 1.f;  // negative: Blender's Invert
 };
@@ -58,8 +62,9 @@ struct Material {
     std::string name;
     MaterialKind kind = MaterialKind::Surface;
     std::vector<ClosureSpec> closures;  // what it reflects and transmits; empty: black
-    NormalMap normal_map;  // needs the mesh's UVs, and in tangent space its tangents (else the surface normal is used)
-    BumpMap bump;  // needs the mesh's UVs (else no bump)
+    // A texture needs the mesh's UVs, tangent space its tangents (else the surface normal is used).
+    NormalMap normal_map;
+    BumpMap bump;  // a texture needs the mesh's UVs (else no bump)
     // Coverage::Alpha closures' a(u, v): this texture's luminance (the add-on gives an image's alpha); -1: 1.
     int32_t alpha_texture = -1;
     int32_t alpha_graph = -1;  // instead: a shader graph's first channel (the add-on converts to a float)
@@ -72,6 +77,8 @@ struct Material {
     bool emits() const { return !emission.is_black(); }
     bool emission_varies() const { return emission_texture >= 0 || emission_graph >= 0; }
     bool alpha_varies() const { return alpha_texture >= 0 || alpha_graph >= 0; }
+    bool has_normal_map() const { return normal_map.texture >= 0 || normal_map.graph >= 0; }
+    bool has_bump() const { return bump.texture >= 0 || bump.graph >= 0; }
     bool reflects() const {
         for (const ClosureSpec& c : closures)
             if (!c.weight.is_black() && c.type != ClosureType::Transparent &&
@@ -341,11 +348,13 @@ public:
 private:
     // The normal s.material's normal map gives at barycentrics (b0, b1, b2) of triangle t, flipped with the
     // surface; false where the mesh lacks the tangents it needs or the texel is no direction.
-    bool mapped_normal(const Instance& inst, const Mesh& mesh, uint32_t t, float b0, float b1, float b2, bool flip,
+    bool mapped_normal(const RayHit& hit, const Instance& inst, const Mesh& mesh, float b0, bool flip,
                        const SurfaceHit& s, Vec3& out) const;
     // s's shading normals through its material's normal map and bump (surface() for mapped materials).
     void perturb_normal(const Instance& inst, const Mesh& mesh, const RayHit& hit, float b0, Vec3 ray_dir, bool flip,
                         SurfaceHit& s) const;
+    // The normal n bumped by the material's height graph at the hit (false: no gradient there).
+    bool graph_bump(const Instance& inst, const Mesh& mesh, const RayHit& hit, const Material& m, Vec3& n) const;
     float varying_alpha(const Material& m, const ShadingPoint& p) const;
     Color emission_factor(const Material& m, const ShadingPoint& p) const;  // the texture's or graph's colour
     size_t material_slot(const Material& m) const { return size_t(&m - materials_.data()); }

@@ -1,6 +1,8 @@
 """Bump maps (Blender's Bump node): a height ramp shades as the tilted normal its gradient gives, with
 Invert, strength, the object's scale and a normal map under it; the texture's gradient against finite
-differences; degenerate UVs and bad indices."""
+differences; degenerate UVs and bad indices. Heights and normal-map colours from shader graphs (nodes
+between the texture and the Bump or Normal Map): a linear height of the object coordinates, an image
+through a graph against the same image as a bump texture, a constant normal-map colour."""
 import math
 
 import numpy as np
@@ -10,6 +12,7 @@ import adrrs_core as core
 from adrrs_core import _core
 from render_helpers import make_settings
 from test_normal_map import GLOSSY, QUAD, QUAD_TRIS, QUAD_UV, camera, close, frame, render_quad, texel_of, tilted
+from test_shader_graph import const
 
 # The quad's UVs squeezed to [0.25, 0.75]: the bilinear interpolant of a ramp is exactly linear between
 # the first and last texel centres (1/16 and 15/16 for 8 texels), so the height's gradient is constant.
@@ -133,3 +136,86 @@ def test_the_texture_gradient_is_the_interpolants_derivative(srgb, wrap):
     assert checked > 150
     value, d_du, d_dv = _core.testing.texture_gradient(pixels, srgb, wrap, "closest", 0.33, 0.61)
     assert d_du == (0.0, 0.0, 0.0) and d_dv == (0.0, 0.0, 0.0)  # piecewise constant
+
+
+def differenced(a, b):
+    """The same image up to a height graph's finite difference: over a step of 1e-4 of the object's
+    size (2e-4 on the quad) float32 coordinates near 1 round by ~1e-7, a relative gradient error of
+    ~5e-4 and a tilt error of ~0.006 degrees: mean image difference 1.1e-3 measured, where a tilt off
+    by 0.05 degrees gives 9e-3. Bound 4e-3."""
+    return np.abs(a - b).mean() < 4e-3 * a.mean()
+
+
+def linear_height(slope, column="r", coordinates="object"):
+    """A graph whose height is slope x one object (or generated) coordinate."""
+    return [{"op": "coordinates", "mode": coordinates}, {"op": "separate", "mode": column, "inputs": [0]},
+            const(slope), const(0.0), {"op": "math", "mode": "multiply", "inputs": [1, 2, 3]}]
+
+
+@pytest.mark.parametrize("degrees,axis,uvs", [(20, "x", QUAD_UV), (-12, "y", QUAD_UV), (15, "x", None)])
+def test_a_height_graph_shades_as_the_normal_its_gradient_gives(degrees, axis, uvs):
+    """h = tan(a) x (object x or y): N' = normalize(N - grad h) tilts by a away from uphill; the graph's
+    coordinates need no UVs."""
+    slope = math.tan(math.radians(degrees))
+    bumped = render_quad(bump_graph=linear_height(slope, "r" if axis == "x" else "g"), uvs=uvs)
+    direct = render_quad(normal=tilted(-degrees, axis), uvs=uvs)
+    assert np.abs(direct - render_quad(uvs=uvs)).mean() > 0.05 * direct.mean()
+    assert differenced(bumped, direct)
+
+
+def test_a_height_graph_is_differenced_in_the_worlds_units():
+    """The quad stretched twice as wide in x: a height of the object x changes half as fast per world
+    unit (as test_the_gradient_is_the_worlds for a texture); Generated x, (x + 1) / 2 on the quad, half
+    as fast as object x; with Invert and half strength as the texture's bump."""
+    stretch = np.diag([2.0, 1.0, 1.0, 1.0])
+    slope = math.tan(math.radians(20))
+    world = np.array([-slope / 2.0, 0.0, 1.0])
+    world /= np.linalg.norm(world)
+    assert differenced(render_quad(bump_graph=linear_height(slope), matrix=stretch),
+                       render_quad(normal=world * [2.0, 1.0, 1.0], matrix=stretch))
+    assert differenced(render_quad(bump_graph=linear_height(2 * slope, coordinates="generated")),
+                       render_quad(normal=tilted(-20, "x")))
+    assert differenced(render_quad(bump_graph=linear_height(slope), bump_distance=-1.0),
+                       render_quad(normal=tilted(20, "x")))
+    half = np.asarray(tilted(-20, "x")) + np.array([0.0, 0.0, 1.0])
+    assert differenced(render_quad(bump_graph=linear_height(slope), bump_strength=0.5),
+                       render_quad(normal=half / np.linalg.norm(half)))
+
+
+def test_an_image_height_through_a_graph_bumps_as_the_image_itself():
+    """An Image node in a graph (read at the UVs) gives the bump its texture gives directly: finite
+    differences of the bilinear ramp equal its analytic gradient."""
+    height = ramp(step_for(20), "x")
+    image_graph = [{"op": "coordinates", "mode": "uv"}, {"op": "image", "texture": 0, "inputs": [0]},
+                   {"op": "luminance", "inputs": [1]}]
+    direct = render_quad(bump=height, uvs=INNER_UV)
+    assert np.abs(direct - render_quad(uvs=INNER_UV)).mean() > 0.05 * direct.mean()
+    assert differenced(render_quad(bump=height, bump_graph=image_graph, uvs=INNER_UV), direct)
+
+
+def test_a_normal_map_colour_graph_and_a_bump_graph_over_it():
+    """A graph's colour as the normal map's texel (here a constant) shades as that texel in a texture;
+    a height graph over it bumps the mapped normal as a height texture does."""
+    n = np.array(tilted(-15, "y"))
+    colour = [const(tuple(float(x) for x in texel_of(n)))]
+    mapped = render_quad(texel=texel_of(n))
+    assert np.abs(mapped - render_quad()).mean() > 0.05 * mapped.mean()
+    assert close(render_quad(normal_graph=colour), mapped)
+    slope = 8 * step_for(20) / 4  # the ramp's world gradient (dh/du = 8 step, du/dx = 1/4)
+    assert differenced(render_quad(normal_graph=colour, bump_graph=linear_height(slope)),
+                       render_quad(texel=texel_of(n), bump=ramp(step_for(20), "x"), uvs=INNER_UV))
+
+
+def test_a_height_graph_without_a_gradient_or_with_bad_indices():
+    flat = render_quad()
+    assert close(render_quad(bump_graph=[const(0.4)]), flat)
+    scene = core.Scene()
+    with pytest.raises(ValueError, match="not both"):
+        scene.add_material("surface", closures=GLOSSY, bump=0, bump_graph=0)
+    with pytest.raises(ValueError, match="bump_graph"):
+        scene.add_material("surface", closures=GLOSSY, bump_graph=-3)
+    scene.add_material("surface", closures=GLOSSY, bump_graph=2)
+    scene.add_mesh(QUAD, QUAD_TRIS, np.zeros(2, np.uint32))
+    scene.add_instance(0, np.eye(4))
+    with pytest.raises(ValueError, match="bump graph 2"):
+        core.render(scene, camera(8, 8), make_settings(samples=1))

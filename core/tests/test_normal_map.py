@@ -45,22 +45,28 @@ def frame(tangent=(1.0, 0.0, 0.0), sign=1.0):
 
 
 def render_quad(normal=None, texel=None, tangents=None, strength=1.0, samples=32, closures=GLOSSY, space="tangent",
-                matrix=None, uvs=QUAD_UV, bump=None, **bump_args):
+                matrix=None, uvs=QUAD_UV, bump=None, bump_graph=None, normal_graph=None, **bump_args):
     """The quad with corner normals `normal` (a constant, object space) and, with `texel`, a constant
     normal map in `space`, with `bump` (an (H, W, 3) float height image, wrap 'extend') a bump map
     (`bump_args`: add_material's bump_strength, bump_distance, normal_bend_every_lobe); placed by `matrix`
-    (object to world)."""
+    (object to world). bump_graph, normal_graph: shader-graph nodes for the height and the normal map's
+    colour instead (an image node reads texture 0, `bump`); uvs None: a mesh without UVs."""
     scene = core.Scene()
     normal_map = bump_map = -1
     if texel is not None:
         normal_map = scene.add_texture(np.tile(np.asarray(texel, np.float32), (2, 2, 1)), srgb=False)
     if bump is not None:
         bump_map = scene.add_texture(np.asarray(bump, np.float32), srgb=False, wrap="extend")
+    graphs = {}
+    if bump_graph is not None:
+        graphs["bump_graph"], bump_map = scene.add_graph(bump_graph), -1
+    if normal_graph is not None:
+        graphs["normal_map_graph"] = scene.add_graph(normal_graph)
     scene.add_material("surface", closures=closures, normal_map=normal_map, normal_space=space,
-                       normal_strength=strength, bump=bump_map, **bump_args)
+                       normal_strength=strength, bump=bump_map, **graphs, **bump_args)
     scene.add_material("emission", emission=(20.0, 20.0, 20.0))
     normals = None if normal is None else np.tile(np.asarray(normal, np.float32), (2, 3, 1))
-    if tangents is None and texel is not None:
+    if tangents is None and (texel is not None or normal_graph is not None):
         tangents = frame()
     elif tangents is False:  # a mesh without tangents
         tangents = None

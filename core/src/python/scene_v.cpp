@@ -97,7 +97,8 @@ void bind_scene(nb::module_& m) {
                std::tuple<float, float, float> emission, const std::string& name, int32_t albedo_texture,
                nb::handle closures, int32_t normal_map, const std::string& normal_space, float normal_strength,
                bool normal_bend_every_lobe, int32_t bump, float bump_strength, float bump_distance,
-               int32_t alpha_texture, int32_t emission_texture, int32_t alpha_graph, int32_t emission_graph) {
+               int32_t alpha_texture, int32_t emission_texture, int32_t alpha_graph, int32_t emission_graph,
+               int32_t normal_map_graph, int32_t bump_graph) {
                 Material mat;
                 mat.name = name;
                 if (normal_map < -1) throw nb::value_error("normal_map must be a texture index or -1");
@@ -109,7 +110,13 @@ void bind_scene(nb::module_& m) {
                 if (bump < -1) throw nb::value_error("bump must be a texture index or -1");
                 if (!std::isfinite(bump_strength) || !std::isfinite(bump_distance))
                     throw nb::value_error("bump_strength and bump_distance must be finite");
-                mat.bump = {bump, bump_strength, bump_distance};
+                mat.bump = {bump, -1, bump_strength, bump_distance};
+                if (normal_map_graph < -1 || bump_graph < -1)
+                    throw nb::value_error("normal_map_graph and bump_graph must be graph indices or -1");
+                if ((normal_map_graph >= 0 && normal_map >= 0) || (bump_graph >= 0 && bump >= 0))
+                    throw nb::value_error("give a texture or a graph for the normal map (the bump), not both");
+                mat.normal_map.graph = normal_map_graph;
+                mat.bump.graph = bump_graph;
                 if (alpha_texture < -1) throw nb::value_error("alpha_texture must be a texture index or -1");
                 mat.alpha_texture = alpha_texture;
                 if (emission_texture < -1) throw nb::value_error("emission_texture must be a texture index or -1");
@@ -146,6 +153,7 @@ void bind_scene(nb::module_& m) {
             nb::arg("normal_strength") = 1.f, nb::arg("normal_bend_every_lobe") = false, nb::arg("bump") = -1,
             nb::arg("bump_strength") = 1.f, nb::arg("bump_distance") = 1.f, nb::arg("alpha_texture") = -1,
             nb::arg("emission_texture") = -1, nb::arg("alpha_graph") = -1, nb::arg("emission_graph") = -1,
+            nb::arg("normal_map_graph") = -1, nb::arg("bump_graph") = -1,
             "Append a material; returns its index for material_ids. normal_map: a texture (add_texture, linear) "
             "read as a normal map in normal_space ('tangent': on meshes with tangents; 'object', 'world', and "
             "Blender's 'blender_object', 'blender_world' with y and z flipped) on meshes with UVs, blended by "
@@ -157,7 +165,9 @@ void bind_scene(nb::module_& m) {
             "(by a) or 'inverse_alpha' (by 1 - a), for cut-outs. emission_texture: a texture whose colour "
             "multiplies `emission` (on meshes with UVs). alpha_graph, emission_graph: a shader graph (add_graph) "
             "instead of "
-            "the alpha texture (its first channel) or the emission texture. "
+            "the alpha texture (its first channel) or the emission texture; normal_map_graph, bump_graph: "
+            "instead of the normal map's texture (the graph's colour) or the bump's (its first channel: the "
+            "height), at any coordinates. "
             "kind='diffuse': "
             "Lambertian with `albedo` "
             "(times the texture albedo_texture from add_texture, if given). kind='surface' with `closures`: a "

@@ -465,8 +465,11 @@ def _principled(node, notes):
         params = {"metallic": metallic, "ior": ior, "transmission": transmission, "specular_tint": (tint,) * 3,
                   "specular_level": float(_value(node, notes, "Specular", default=0.5)), **microfacet}
         kind = "principled_v1"
-        for what, names in (("clearcoat", ("Clearcoat",)), ("sheen", ("Sheen",)), ("subsurface", ("Subsurface",))):
+        for what, names in (("clearcoat", ("Clearcoat",)), ("subsurface", ("Subsurface",))):
             _nonzero(node, notes, what, *names)
+        sheen = _finite(_value(node, notes, "Sheen", default=0.0))
+        if sheen > 0.0:  # Disney's sheen, as Cycles 3.x adds it over the diffuse part
+            params.update(sheen=sheen, sheen_tint=_finite(_value(node, notes, "Sheen Tint", default=0.5)))
         transmission_roughness = float(_value(node, notes, "Transmission Roughness", default=0.0))
         if transmission > 0.0 and transmission_roughness > 0.0:
             notes.append(f"'{node.name}': Transmission Roughness is not supported: the Roughness is used")

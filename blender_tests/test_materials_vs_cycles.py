@@ -1,7 +1,8 @@
 """BSDFs against Cycles in each Blender, one small scene per feature (blender_tests/scripts/
 materials_vs_cycles.py): glossy metal (Glossy + Principled metal + a glossy/diffuse mix), rough glass
 (Glass + Principled transmission), Principled plastic with an image on its roughness, and smooth mirror +
-glass (delta lobes), Oren-Nayar, emission textures, coats, and texture and colour nodes on colours and a
+glass (delta lobes), Oren-Nayar, emission textures, coats, 3.x's sheen (max |t| 2.6 in 3.4, without the
+sheen 8.2), and texture and colour nodes on colours and a
 roughness, a Mix Shader's factor and a light's colour (color_nodes: max |t| 2.5 in 5.0, 2.5 in 3.4,
 means within 0.6%; with the Voronoi's cells hashed as in the other Blender 7.7 / 7.7, its 4D Noise read
 as 3D 9.1 / 6.7; before the Voronoi was added: with the Mapping's rotation left out 10.9 / 12.7, with
@@ -28,15 +29,16 @@ from blender_helpers import BLENDERS, render_for_comparison, assert_matches_cycl
 # 3.6, 2.9, 4.3, so the shared outlier was Cycles'). At 2048 that tile's t is within +-1 for ours seeds 9-12.
 FEATURES = {"glossy_metal": (256, 512), "rough_glass": (1024, 1024), "plastic": (256, 512), "smooth": (256, 512),
             "coat": (256, 512), "rough_diffuse": (256, 512), "emission_texture": (256, 512),
-            "color_nodes": (256, 512)}
+            "color_nodes": (256, 512), "sheen": (256, 512)}
 NEW_IN_4 = {"coat"}  # Blender 3.x's Principled has a different clearcoat (not rendered yet)
+ONLY_IN_3 = {"sheen"}  # Blender 4+'s sheen is a different model (not rendered yet)
 
 
 # Rough glass at 2048 samples is the suite's longest comparison (about 90 s per Blender): by default it
 # runs in Blender 3.4 (whose Glass and Principled v1 export differs most), in 5.0 with `build.py test --full`.
 CASES = [pytest.param(runner, feature, marks=[pytest.mark.full] if (runner, feature) == ("bpy5", "rough_glass") else [])
          for runner in sorted(BLENDERS) for feature in sorted(FEATURES)
-         if not (feature in NEW_IN_4 and runner == "blender34")]
+         if not (feature in NEW_IN_4 and runner == "blender34") and not (feature in ONLY_IN_3 and runner == "bpy5")]
 
 
 @pytest.mark.parametrize("runner,feature", CASES)

@@ -16,6 +16,8 @@ Features (materials built with Blender's own nodes, as an artist would):
 - emission_texture: the ceiling light's Emission colour an image (2 x 2 float texels, warm to cool,
   Closest) at strength 12, and the tall block a Principled whose Emission Color is that image (strength
   1.5).
+- sheen (Blender 3.x): Principled sheen (Disney's) on a dark violet tall block (sheen 1, tint 0.5), a
+  brown short block (0.6, untinted) and a grey floor (1, fully tinted), seen at grazing angles there.
 - coat (Blender 4+): Principled coats: the tall block red plastic under a full, nearly smooth coat, the
   short block gold under a rougher tinted coat (IOR 1.6), the floor white under a half-weight mirror coat.
 - color_nodes: texture and colour nodes between the inputs and the BSDFs: the floor's Principled Base
@@ -368,6 +370,16 @@ elif feature == "color_nodes":
     lift("short_block")  # seen through its holes, its bottom face would be coplanar with the floor
     assign("short_block", material("holed_block", holed_block))
     assign("light", material("ramp_light", ramp_light))
+elif feature == "sheen":  # Blender 3.x: Disney's sheen over the Principled diffuse (4+'s differs)
+    def sheened(base, sheen, tint):
+        def build(tree):
+            n = principled(base, 0.5)(tree)
+            n.inputs["Sheen"].default_value, n.inputs["Sheen Tint"].default_value = sheen, tint
+            return n
+        return build
+    assign("tall_block", material("velvet", sheened((0.15, 0.05, 0.3), 1.0, 0.5)))
+    assign("short_block", material("satin", sheened((0.5, 0.3, 0.1), 0.6, 0.0)))
+    assign("floor", material("sheened_floor", sheened((0.3, 0.3, 0.3), 1.0, 1.0)))
 elif feature == "coat":
     assign("tall_block", material("coated_plastic", principled((0.7, 0.1, 0.08), 0.5,
                                                                coat=(1.0, 0.05, 1.5, (1.0, 1.0, 1.0)))))

@@ -17,6 +17,12 @@ Color lerp(Color a, Color b, float t) { return a * (1.f - t) + b * t; }
 Color csqrt(Color c) { return {std::sqrt(c.r), std::sqrt(c.g), std::sqrt(c.b)}; }
 Color cmin(Color c, float m) { return {std::min(c.r, m), std::min(c.g, m), std::min(c.b, m)}; }
 
+// Schlick's (1 - u)^5 with u clamped to [0, 1] (Disney's sheen weight).
+float schlick_weight(float u) {
+    const float m = clamp01(1.f - u), m2 = m * m;
+    return m2 * m2 * m;
+}
+
 float f0_of(float eta) {
     const float r = (eta - 1.f) / (eta + 1.f);
     return r * r;
@@ -63,11 +69,11 @@ void validate_closure(const ClosureSpec& c, size_t num_textures, size_t num_grap
     if (!finite_color(c.specular_tint)) fail("specular_tint must be finite and non-negative");
     if (!finite_color(c.coat_tint)) fail("coat_tint must be finite and non-negative");
     for (float x : {c.roughness, c.ior, c.metallic, c.specular_level, c.transmission, c.coat, c.coat_roughness,
-                    c.coat_ior, c.diffuse_roughness})
+                    c.coat_ior, c.diffuse_roughness, c.sheen, c.sheen_tint})
         if (!std::isfinite(x))
             fail(
-                "roughness, ior, metallic, specular_level, transmission, diffuse_roughness and the coat's parameters "
-                "must be finite");
+                "roughness, ior, metallic, specular_level, transmission, diffuse_roughness, the coat's and the sheen's "
+                "parameters must be finite");
     if (!(c.ior > 0.f)) fail("ior must be positive");
     for (int32_t t : {c.color_texture, c.roughness_texture})
         if (t < -1 || (t >= 0 && size_t(t) >= num_textures))
@@ -330,11 +336,26 @@ void Bsdf::expand_principled_v1(const ClosureSpec& c, Color weight, Color base, 
     const Color tint_color = lerp(Color(1.f), hue, tint);
     const float specular = std::max(0.f, c.specular_level);
 
+    const float diffuse_weight = (1.f - metallic) * (1.f - transmission);
     Lobe d;
     d.kind = LobeKind::DisneyDiffuse;
-    d.weight = weight * base * ((1.f - metallic) * (1.f - transmission));
+    d.weight = weight * base * diffuse_weight;
     d.alpha = roughness;
     add(d, Color(1.f));
+
+    if (c.sheen > 0.f && diffuse_weight > 0.f) {
+        // The tint's hue from Rec. 709 luminance (Cycles' scene-linear grey), unlike the specular tint's.
+        const float grey = luminance(base);
+        const Color sheen_hue = grey > 0.f ? base / grey : Color(1.f);
+        Lobe s;
+        s.kind = LobeKind::Sheen;
+        s.weight = weight * lerp(Color(1.f), sheen_hue, c.sheen_tint) * (c.sheen * diffuse_weight);
+        // Its albedo, for picking it and for classic roulette: a fit to the integral of Schlick(wi . h)
+        // cos_i over the hemisphere (0.0003 head-on, 0.085 at grazing; within 0.003 of it everywhere).
+        // Cycles picks by Schlick(mu) mu, which is 0 head-on: light arriving there only by this lobe
+        // would then never be sampled.
+        add(s, Color(0.0003f + 0.085f * std::pow(1.f - clamp01(mu), 2.5f)));
+    }
 
     Lobe l;
     l.kind = LobeKind::Reflection;
@@ -459,6 +480,12 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
             const float shape = (1.f - 0.5f * fv) * (1.f - 0.5f * fl) + rr * (fl + fv + fl * fv * (rr - 1.f));
             return l.weight * (wi.z * kInvPi * shape);
         }
+        case LobeKind::Sheen: {
+            if (transmitted || wi.z <= 0.f) return Color(0.f);
+            pdf = wi.z * kInvPi;
+            const Vec3 h = normalize(wo + wi);
+            return l.weight * (schlick_weight(dot(wi, h)) * wi.z);
+        }
         case LobeKind::Reflection:
         case LobeKind::Glass: {
             if (!transmitted) {
@@ -542,6 +569,7 @@ void Bsdf::colours_by_kind(Color out[kScatterKinds]) const {
             case LobeKind::Diffuse:
             case LobeKind::DisneyDiffuse:
             case LobeKind::OrenNayar:
+            case LobeKind::Sheen:
                 out[int(ScatterKind::Diffuse)] += l.weight;
                 break;
             case LobeKind::Reflection:
@@ -605,6 +633,7 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
         case LobeKind::Diffuse:
         case LobeKind::DisneyDiffuse:
         case LobeKind::OrenNayar:
+        case LobeKind::Sheen:
             wi = sample_cosine_hemisphere(u1, u2);
             break;
         case LobeKind::Reflection:

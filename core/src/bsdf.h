@@ -71,6 +71,10 @@ struct ClosureSpec {
     bool oren_nayar_multiscatter = true;
     float coat_ior = 1.5f;
     Color coat_tint{1.f};
+    // Principled (3.x): Disney's sheen over the diffuse part, f = sheen x tint x Schlick(wi . h) (no 1/pi),
+    // the tint blending white with the base colour's hue by sheen_tint.
+    float sheen = 0.f;
+    float sheen_tint = 0.5f;
     bool energy_compensation = false;  // Multiscatter GGX: add back the energy single scattering loses
     bool separable_shadowing = false;  // G1(wo) G1(wi) instead of the height-correlated G2 (Blender 3.x)
     Coverage coverage = Coverage::None;
@@ -83,7 +87,7 @@ struct ClosureSpec {
     // How many lobes the closure can expand into (a material holds at most Bsdf::kMaxLobes).
     int max_lobes() const {
         return type == ClosureType::Principled     ? (coat > 0.f ? 5 : 4)
-               : type == ClosureType::PrincipledV1 ? 3
+               : type == ClosureType::PrincipledV1 ? (sheen > 0.f ? 4 : 3)
                : type == ClosureType::Transparent  ? 0
                                                    : 1;
     }
@@ -163,9 +167,12 @@ public:
     // DisneyDiffuse: Burley's retro-reflective diffuse (Blender 3.x Principled); `alpha` holds its roughness.
     // OrenNayar: Fujii's Oren-Nayar as Cycles has it, f cos = cos_i (A + B t) plus Portsmouth et al.'s
     // multiple-scattering term; `alpha` holds A, `eta` B and `f0` that term's part fixed by wo.
-    enum class LobeKind : uint8_t { Diffuse, DisneyDiffuse, Reflection, Glass, OrenNayar };
+    // Sheen: Blender 3.x's Principled sheen, f cos = weight x Schlick(wi . h) x cos_i, sampled as cosine;
+    // a diffuse closure in Cycles (its passes and ray visibility).
+    enum class LobeKind : uint8_t { Diffuse, DisneyDiffuse, Reflection, Glass, OrenNayar, Sheen };
     static bool diffuse_kind(LobeKind k) {
-        return k == LobeKind::Diffuse || k == LobeKind::DisneyDiffuse || k == LobeKind::OrenNayar;
+        return k == LobeKind::Diffuse || k == LobeKind::DisneyDiffuse || k == LobeKind::OrenNayar ||
+               k == LobeKind::Sheen;
     }
     // None: F = 1. Dielectric: exact unpolarised Fresnel at eta. Schlick: Blender 4's generalised form,
     // lerp(f0, 1, remap) with remap = (F_dielectric(eta) - F0(eta)) / (1 - F0(eta)), which is the exact

@@ -53,6 +53,8 @@ CASES = {
                        "specular_tint": (0.5, 0.5, 0.5)}],
     "principled_v1_glass": [{"type": "principled_v1", "color": WHITE, "roughness": 0.3, "transmission": 1.0,
                              "ior": 1.45}],
+    "principled_v1_sheen": [{"type": "principled_v1", "color": (0.8, 0.3, 0.2), "roughness": 0.4, "sheen": 1.0,
+                             "sheen_tint": 0.5}],
     "mix_diffuse_glossy_mirror": [
         {"type": "diffuse", "color": WHITE, "weight": (0.4, 0.4, 0.4)},
         {"type": "glossy", "color": WHITE, "roughness": 0.35, "weight": (0.3, 0.3, 0.3)},
@@ -139,7 +141,8 @@ def test_sampling_matches_pdf(name, angle, side):
     assert p >= P_MIN, f"chi-square p = {p:.2e} < {P_MIN:.1e}"
 
 
-@pytest.mark.parametrize("name", list(CASES))
+# Blender 3.x's sheen is added, not layered: test_principled_v1_sheen_is_disneys_formula checks it alone.
+@pytest.mark.parametrize("name", [name for name in CASES if "sheen" not in name])
 @pytest.mark.parametrize("angle", [0.0, 30.0, 60.0, 85.0])
 def test_white_furnace(name, angle):
     """No white BSDF returns more energy than it receives (mean weight <= 1.01). Blender 3.x's Principled
@@ -168,6 +171,47 @@ def test_oren_nayar_multiple_scattering_keeps_a_white_lobes_energy(angle):
     assert abs(mean - 1.0) <= 0.01 + 4 * err, mean
     single, err = albedo(False)
     assert single < 0.95 - 4 * err, single
+
+
+def test_principled_v1_sheen_is_disneys_formula():
+    """Blender 3.x's sheen, f cos = sheen x tint x (1 - wi . h)^5 cos_i (no 1/pi; Cycles 3.x's
+    bsdf_principled_sheen): alone (black base, no specular) against that formula at random directions,
+    its albedo (the mean sample weight) against the formula's integral, and its tint, white blended with
+    the base colour over its Rec. 709 luminance."""
+    rng = np.random.default_rng(3)
+    wi = rng.normal(size=(2000, 3))
+    wi[:, 2] = np.abs(wi[:, 2])
+    wi /= np.linalg.norm(wi, axis=1, keepdims=True)
+    only_sheen = [{"type": "principled_v1", "color": (0.0, 0.0, 0.0), "specular_level": 0.0, "sheen": 0.7,
+                   "sheen_tint": 0.0}]
+
+    def formula(wo, directions):
+        h = directions + np.asarray(wo)
+        h /= np.linalg.norm(h, axis=1, keepdims=True)
+        return 0.7 * (1.0 - np.clip(np.sum(directions * h, axis=1), 0, 1)) ** 5 * directions[:, 2]
+
+    for angle in (0.0, 50.0, 80.0):
+        wo = wo_of(angle)
+        got = _core.testing.bsdf_eval(only_sheen, wo, wi.astype(np.float32), True)
+        np.testing.assert_allclose(got["f"][:, 0], formula(wo, wi), rtol=1e-4, atol=1e-7)
+        np.testing.assert_allclose(got["pdf"], wi[:, 2] / math.pi, rtol=1e-5)
+        # Its albedo: the formula integrated over the hemisphere (midpoint rule) vs the mean sample weight.
+        n = 400
+        t, p = np.meshgrid((np.arange(n) + 0.5) * (math.pi / 2 / n), (np.arange(2 * n) + 0.5) * (math.pi / n),
+                           indexing="ij")
+        grid = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], axis=-1).reshape(-1, 3)
+        albedo = (formula(wo, grid) * np.sin(t).ravel()).sum() * (math.pi / 2 / n) * (math.pi / n)
+        d = samples(only_sheen, wo, True, seed=11)
+        weight = d["weight"][:, 0].astype(np.float64)
+        assert abs(weight.mean() - albedo) < 4 * weight.std() / math.sqrt(N) + 1e-4, (angle, weight.mean(), albedo)
+    base = (0.8, 0.3, 0.2)
+    tinted = [{"type": "principled_v1", "color": base, "specular_level": 0.0, "sheen": 0.7, "sheen_tint": 1.0}]
+    plain = [{**tinted[0], "sheen": 0.0}]
+    wo = wo_of(60.0)
+    sheen = (_core.testing.bsdf_eval(tinted, wo, wi.astype(np.float32), True)["f"] -
+             _core.testing.bsdf_eval(plain, wo, wi.astype(np.float32), True)["f"])
+    hue = np.asarray(base) / (0.2126 * base[0] + 0.7152 * base[1] + 0.0722 * base[2])
+    np.testing.assert_allclose(sheen, formula(wo, wi)[:, None] * hue, rtol=1e-3, atol=1e-6)
 
 
 def test_white_diffuse_and_smooth_glass_are_exact():

@@ -525,6 +525,10 @@ inline ClosureSpec read_closure(nb::handle item, size_t index) {
             c.coat_roughness = number();
         else if (key == "coat_ior")
             c.coat_ior = number();
+        else if (key == "sheen")
+            c.sheen = number();
+        else if (key == "sheen_tint")
+            c.sheen_tint = number();
         else if (key == "roughness")
             c.roughness = number();
         else if (key == "ior")

@@ -21,7 +21,12 @@ MATH_OPS = {"ADD": "add", "SUBTRACT": "subtract", "MULTIPLY": "multiply", "DIVID
             "MULTIPLY_ADD": "multiply_add", "POWER": "power", "LOGARITHM": "logarithm", "SQRT": "sqrt",
             "ABSOLUTE": "absolute", "MINIMUM": "minimum", "MAXIMUM": "maximum", "LESS_THAN": "less_than",
             "GREATER_THAN": "greater_than", "SIGN": "sign", "ROUND": "round", "FLOOR": "floor", "CEIL": "ceil",
-            "FRACT": "fraction", "MODULO": "modulo", "SINE": "sine", "COSINE": "cosine", "SNAP": "snap"}
+            "FRACT": "fraction", "MODULO": "modulo", "SINE": "sine", "COSINE": "cosine", "SNAP": "snap",
+            "INVERSE_SQRT": "inverse_sqrt", "RADIANS": "radians", "DEGREES": "degrees",
+            "FLOORED_MODULO": "floored_modulo", "TRUNC": "trunc", "WRAP": "wrap", "PINGPONG": "pingpong",
+            "TANGENT": "tangent", "SINH": "sinh", "COSH": "cosh", "TANH": "tanh", "ARCSINE": "arcsine",
+            "ARCCOSINE": "arccosine", "ARCTANGENT": "arctangent", "ARCTAN2": "arctan2", "EXPONENT": "exponent",
+            "COMPARE": "compare", "SMOOTH_MIN": "smooth_min", "SMOOTH_MAX": "smooth_max"}
 MAP_RANGES = {"LINEAR": "linear", "STEPPED": "stepped", "SMOOTHSTEP": "smoothstep", "SMOOTHERSTEP": "smootherstep"}
 MAPPINGS = {"POINT": "point", "TEXTURE": "texture", "VECTOR": "vector", "NORMAL": "normal"}
 NOISE_TYPES = {"FBM": "fbm", "MULTIFRACTAL": "multifractal", "RIDGED_MULTIFRACTAL": "ridged_multifractal",
@@ -352,9 +357,9 @@ def _noise(c, node, out):
                    "inputs": [vector, w, scale, detail, roughness, lacunarity, offset, gain, distortion]})
 
 
-def _voronoi_generation():
-    """Whose Voronoi pattern this Blender draws (the core's VoronoiGeneration: 4.0 added octaves, 5.0 changed
-    the cells' hash)."""
+def _blender_generation():
+    """Which Blender's textures to draw (the core's VoronoiGeneration: 4.0 added Voronoi's octaves and
+    unclamped fBM roughness, 5.0 changed Voronoi's cell hash)."""
     import bpy
     return "blender3" if bpy.app.version < (4, 0, 0) else "blender4" if bpy.app.version < (5, 0, 0) else "blender5"
 
@@ -371,10 +376,94 @@ def _voronoi(c, node, out):
                                      for key, default in (("Detail", 0.0), ("Roughness", 0.5), ("Lacunarity", 2.0)))
     smoothness, exponent, randomness = c.inputs(node, ("Smoothness", "VALUE"), ("Exponent", "VALUE"),
                                                 ("Randomness", "VALUE"))
-    return c.emit({"op": "voronoi", "mode": feature, "metric": metric, "generation": _voronoi_generation(),
+    return c.emit({"op": "voronoi", "mode": feature, "metric": metric, "generation": _blender_generation(),
                    "dimensions": int(node.voronoi_dimensions[0]),
                    "normalize": bool(getattr(node, "normalize", False)), "output": output,
                    "inputs": [vector, w, scale, detail, roughness, lacunarity, smoothness, exponent, randomness]})
+
+
+def _maths(c):
+    """Emitters of single Math nodes (Blender's rounding, op by op): m("add", a, b)."""
+    def m(mode, a, b=None, third=None, clamp=False):
+        return c.emit({"op": "math", "mode": mode, "inputs": [a, a if b is None else b, a if third is None else third],
+                       "clamp": clamp})
+    return m
+
+
+TWO_PI = 6.283185307179586  # Cycles' M_2PI_F (rounded to float32 as the core reads it)
+
+
+def _gradient(c, node, out):
+    """The Gradient Texture as Cycles computes it, in Math and Vector Math nodes."""
+    m, k = _maths(c), c.const
+    v = _texture_vector(c, node)
+    x = c.emit({"op": "separate", "mode": "r", "inputs": [v]})
+    y = c.emit({"op": "separate", "mode": "g", "inputs": [v]})
+    kind = node.gradient_type
+    if kind == "LINEAR":
+        f = x
+    elif kind == "QUADRATIC":
+        r = m("maximum", x, k(0.0))
+        f = m("multiply", r, r)
+    elif kind == "EASING":
+        r = m("maximum", x, k(0.0), clamp=True)
+        t = m("multiply", r, r)
+        f = m("subtract", m("multiply", k(3.0), t), m("multiply", m("multiply", k(2.0), t), r))
+    elif kind == "DIAGONAL":
+        f = m("multiply", m("add", x, y), k(0.5))
+    elif kind == "RADIAL":
+        f = m("add", m("divide", m("arctan2", y, x), k(TWO_PI)), k(0.5))
+    elif kind in ("SPHERICAL", "QUADRATIC_SPHERE"):
+        length = c.emit({"op": "vector_math", "mode": "length", "output": "value",
+                         "inputs": [v, v, v, k(1.0)]})
+        r = m("maximum", m("subtract", k(0.999999), length), k(0.0))  # biased: exactly 0 on the unit sphere
+        f = r if kind == "SPHERICAL" else m("multiply", r, r)
+    else:
+        raise Unsupported(f"'{node.name}': gradient type {kind} is not supported")
+    return m("add", f, k(0.0), clamp=True)
+
+
+WAVE_RING_MASKS = {"X": (0.0, 1.0, 1.0), "Y": (1.0, 0.0, 1.0), "Z": (1.0, 1.0, 0.0), "SPHERICAL": (1.0, 1.0, 1.0)}
+
+
+def _wave(c, node, out):
+    """The Wave Texture as Cycles computes it, in Math, Vector Math and Noise nodes: bands or rings of
+    20 x the coordinate (or distance), shifted by the phase and a distorting fBM noise, through the profile."""
+    m, k = _maths(c), c.const
+    v = _texture_vector(c, node)
+    scale, distortion, detail, detail_scale, roughness, phase = c.inputs(
+        node, ("Scale", "VALUE"), ("Distortion", "VALUE"), ("Detail", "VALUE"), ("Detail Scale", "VALUE"),
+        ("Detail Roughness", "VALUE"), ("Phase Offset", "VALUE"))
+
+    def vmath(mode, a, b=None, s=None, output="vector"):
+        return c.emit({"op": "vector_math", "mode": mode, "output": output,
+                       "inputs": [a, a if b is None else b, a, k(1.0) if s is None else s]})
+    p = vmath("scale", v, s=scale)
+    p = vmath("scale", vmath("add", p, k((1e-6,) * 3)), s=k(0.999999))  # Cycles' guard on unit coordinates
+    if node.wave_type == "BANDS":
+        axis = node.bands_direction
+        if axis == "DIAGONAL":
+            parts = [c.emit({"op": "separate", "mode": ch, "inputs": [p]}) for ch in "rgb"]
+            n = m("multiply", m("add", m("add", parts[0], parts[1]), parts[2]), k(10.0))
+        else:
+            n = m("multiply", c.emit({"op": "separate", "mode": "rgb"["XYZ".index(axis)], "inputs": [p]}), k(20.0))
+    else:
+        mask = WAVE_RING_MASKS[node.rings_direction]
+        ring = p if node.rings_direction == "SPHERICAL" else vmath("multiply", p, k(mask))
+        n = m("multiply", vmath("length", ring, output="value"), k(20.0))
+    n = m("add", n, phase)
+    if _blender_generation() == "blender3":  # Blender 3.x's fBM clamps the roughness to [0, 1]
+        roughness = m("minimum", m("maximum", roughness, k(0.0)), k(1.0))
+    fbm = c.emit({"op": "noise", "mode": "fbm", "dimensions": 3, "normalize": True, "output": "fac",
+                  "inputs": [p, k(0.0), detail_scale, detail, roughness, k(2.0), k(0.0), k(1.0), k(0.0)]})
+    n = m("add", n, m("multiply", distortion, m("multiply_add", fbm, k(2.0), k(-1.0))))
+    profile = node.wave_profile
+    if profile == "SIN":
+        return m("multiply_add", m("sine", m("subtract", n, k(TWO_PI / 4))), k(0.5), k(0.5))
+    turns = m("divide", n, k(TWO_PI))
+    if profile == "SAW":
+        return m("fraction", turns)
+    return m("multiply", m("absolute", m("subtract", turns, m("floor", m("add", turns, k(0.5))))), k(2.0))
 
 
 def _vector_math(c, node, out):
@@ -409,7 +498,7 @@ NODES = {"TEX_IMAGE": _image, "TEX_COORD": _texture_coordinates, "UVMAP": _uv_ma
          "BRIGHTCONTRAST": _bright_contrast, "HUE_SAT": _hue_saturation, "MAP_RANGE": _map_range,
          "SEPRGB": _separate, "SEPARATE_COLOR": _separate, "COMBRGB": _combine, "COMBINE_COLOR": _combine,
          "VALTORGB": _color_ramp, "RGBTOBW": _rgb_to_bw, "TEX_CHECKER": _checker, "TEX_NOISE": _noise,
-         "TEX_VORONOI": _voronoi,
+         "TEX_VORONOI": _voronoi, "TEX_GRADIENT": _gradient, "TEX_WAVE": _wave,
          "VECT_MATH": _vector_math, "CURVE_RGB": _rgb_curves, "CURVE_FLOAT": _float_curve,
          "CURVE_VEC": _vector_curves, "SEPXYZ": _separate_xyz, "COMBXYZ": _combine_xyz, "VALUE": _value,
          "RGB": _rgb_node}

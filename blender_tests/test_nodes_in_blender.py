@@ -1,5 +1,5 @@
-"""Blender's Noise and Voronoi Textures, Vector Math, RGB Curves and Float Curve nodes, through the add-on's graph
-compiler and the core, against Blender's own evaluation of the same nodes (both Blenders;
+"""Blender's Noise, Voronoi, Gradient and Wave Textures, Math, Vector Math, RGB Curves and Float Curve nodes,
+through the add-on's graph compiler and the core, against Blender's own evaluation of the same nodes (both Blenders;
 scripts/nodes_in_blender.py).
 
 A procedural material is tuned by eye to one exact pattern, so "noise-like" is not enough: at 300
@@ -85,6 +85,42 @@ def voronoi_cases(blender):
     return cases
 
 
+def gradient_cases(blender):
+    kinds = ("LINEAR", "QUADRATIC", "EASING", "DIAGONAL", "SPHERICAL", "QUADRATIC_SPHERE", "RADIAL")
+    return [{"node": "gradient", "settings": {"gradient_type": kind}, "inputs": {}, "outputs": ["fac", "color"]}
+            for kind in kinds]
+
+
+def wave_cases(blender):
+    base = {"Scale": 0.7, "Distortion": 0.0, "Detail": 2.0, "Detail Scale": 1.0, "Detail Roughness": 0.5,
+            "Phase Offset": 0.3}
+    cases = []
+    for kind, key, directions in (("BANDS", "bands_direction", ("X", "Y", "Z", "DIAGONAL")),
+                                  ("RINGS", "rings_direction", ("X", "Y", "Z", "SPHERICAL"))):
+        for direction, profile in zip(directions, ("SIN", "SAW", "TRI", "SIN")):
+            cases.append({"settings": {"wave_type": kind, key: direction, "wave_profile": profile}, "inputs": base})
+    # Distorted by the fBM noise (3.x clamps its roughness: 1.3 reads as 1 there), fractional detail.
+    cases.append({"settings": {"wave_type": "BANDS", "bands_direction": "X", "wave_profile": "SIN"},
+                  "inputs": {**base, "Distortion": 4.0, "Detail": 2.5, "Detail Scale": 1.5, "Detail Roughness": 1.3}})
+    cases.append({"settings": {"wave_type": "RINGS", "rings_direction": "SPHERICAL", "wave_profile": "TRI"},
+                  "inputs": {**base, "Distortion": 2.0, "Detail": 1.0}})
+    return [{"node": "wave", "outputs": ["fac", "color"], **c} for c in cases]
+
+
+MATH_OPS = ["ADD", "SUBTRACT", "MULTIPLY", "DIVIDE", "MULTIPLY_ADD", "POWER", "LOGARITHM", "SQRT", "INVERSE_SQRT",
+            "ABSOLUTE", "EXPONENT", "MINIMUM", "MAXIMUM", "LESS_THAN", "GREATER_THAN", "SIGN", "COMPARE",
+            "SMOOTH_MIN", "SMOOTH_MAX", "ROUND", "FLOOR", "CEIL", "TRUNC", "FRACT", "MODULO", "WRAP", "SNAP",
+            "PINGPONG", "SINE", "COSINE", "TANGENT", "ARCSINE", "ARCCOSINE", "ARCTANGENT", "ARCTAN2", "SINH", "COSH",
+            "TANH", "RADIANS", "DEGREES"]
+
+
+def math_cases(blender):
+    """Every Math operation of W and two constants (4.0+: Floored Modulo)."""
+    ops = MATH_OPS + (["FLOORED_MODULO"] if blender == "bpy5" else [])
+    return [{"node": "math", "settings": {"operation": op}, "inputs": {"Value_001": 0.7, "Value_002": -0.4},
+             "outputs": ["value"]} for op in ops]
+
+
 VECTOR_OPS = ["ADD", "SUBTRACT", "MULTIPLY", "DIVIDE", "MULTIPLY_ADD", "CROSS_PRODUCT", "PROJECT", "REFLECT",
               "REFRACT", "FACEFORWARD", "DOT_PRODUCT", "DISTANCE", "LENGTH", "SCALE", "NORMALIZE", "ABSOLUTE",
               "MINIMUM", "MAXIMUM", "FLOOR", "CEIL", "FRACTION", "MODULO", "WRAP", "SNAP", "SINE", "COSINE",
@@ -126,6 +162,10 @@ def compared_points(case, points):
     [0, 1], so a curve whose points end inside [0, 1] starts from the value interpolated across its end
     point (measured: Cycles renders 0.1347 below x = 0.2 for the [0.2, 0.8] curve, the core 0.1340,
     geometry nodes the end point's 0.1). There the core follows Cycles (core/tests/test_shader_graph.py)."""
+    if case["node"] == "math":  # W of the far points overflows exp, sinh and cosh (in Blender too)
+        return np.abs(points[:, 3]) < 20.0
+    if case["node"] == "wave":  # far out the phase is ~3000 turns: one float32 step of it moves a triangle 5e-4
+        return np.abs(points[:, :3]).max(axis=1) < 100.0
     if "curves" not in case:
         return np.ones(len(points), bool)
     mapped = CURVE_SCALE * (points[:, 3:] if case["node"] == "float_curve" else points[:, :3]) + CURVE_OFFSET
@@ -155,7 +195,8 @@ def points():
 
 @pytest.mark.parametrize("blender", sorted(BLENDERS))
 def test_texture_and_colour_nodes_give_blenders_values(blender, points, tmp_path):
-    cases = noise_cases(blender) + voronoi_cases(blender) + vector_math_cases(blender) + curve_cases(blender)
+    cases = (noise_cases(blender) + voronoi_cases(blender) + gradient_cases(blender) + wave_cases(blender)
+             + math_cases(blender) + vector_math_cases(blender) + curve_cases(blender))
     spec = tmp_path / "cases.json"
     spec.write_text(json.dumps({"points": points.tolist(), "cases": cases,
                                 "curve_mapping": [CURVE_SCALE, CURVE_OFFSET]}))
@@ -171,14 +212,18 @@ def test_texture_and_colour_nodes_give_blenders_values(blender, points, tmp_path
         got = core_values(nodes, points)
         got = got[:, 0] if want.ndim == 1 else got
         inside = compared_points(cases[k], points)
-        assert np.isfinite(want).all() and inside.sum() > 100, name
         got, want = got[inside], want[inside]
+        assert np.isfinite(want).all() and inside.sum() > 100, name
+        if cases[k]["node"] == "gradient":
+            # Blender 3.4's geometry nodes leave the gradient unclamped; its Cycles clamps it to [0, 1]
+            # (svm_node_tex_gradient), as 5.0's geometry nodes do too.
+            want = np.clip(want, 0.0, 1.0)
         excess = np.abs(got - want) / (1.0 + np.abs(want))
         worst = float(np.abs(got - want).max())
         bound = (CURVE_TOLERANCE if "curves" in cases[k] else VORONOI_TOLERANCE if cases[k]["node"] == "voronoi"
                  else TOLERANCE)
         if excess.max() > bound:
             failures.append(f"{name} {cases[k].get('settings')} {cases[k]['inputs']}: max |diff| {worst:.2e}")
-        if cases[k]["node"] != "vector_math":  # not a constant: the points do sample the pattern
+        if cases[k]["node"] not in ("vector_math", "math"):  # not a constant: the points sample the pattern
             assert np.ptp(want) > 0.05, name
     assert not failures, "\n".join(failures)

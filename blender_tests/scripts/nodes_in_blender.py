@@ -1,5 +1,6 @@
-"""Blender's own values of texture and colour nodes (Noise and Voronoi Textures, Vector Math, RGB Curves,
-Float Curve), and the add-on's shader graphs for the same nodes in a material, for test_nodes_in_blender.py.
+"""Blender's own values of texture and colour nodes (Noise, Voronoi, Gradient and Wave Textures, Math,
+Vector Math, RGB Curves, Float Curve), and the add-on's shader graphs for the same nodes in a material,
+for test_nodes_in_blender.py.
 
 Shader nodes cannot be evaluated from Python, but the same nodes run in geometry nodes on the same
 code (Blender keeps the two identical): loose vertices at the given points, a W attribute, and a
@@ -7,9 +8,10 @@ geometry-node tree that stores the node's outputs as attributes, read back from 
 The material feeds the node the same inputs from Object coordinates (the points) and the UV's u (W),
 so the graph evaluated at (u = w, object = x y z) must give the same values.
 Usage: nodes_in_blender.py CASES_JSON OUT_NPZ, CASES_JSON {"points": (N, 4) x y z w, "curve_mapping": [scale,
-offset] of the points into the curves' x range, "cases": [{"node": 'noise' | 'voronoi' | 'vector_math' |
-'rgb_curves' | 'vector_curves' | 'float_curve', "settings": {...}, "inputs": {socket identifier: value},
-"curves": [[[x, y], ...] per curve] and "extend" (curve nodes), "outputs": [the outputs to compare: 'fac',
+offset] of the points into the curves' x range, "cases": [{"node": 'noise' | 'voronoi' | 'gradient' | 'wave' |
+'math' (its first input W) | 'vector_math' | 'rgb_curves' | 'vector_curves' | 'float_curve', "settings":
+{...}, "inputs": {socket identifier: value}, "curves": [[[x, y], ...] per curve] and "extend" (curve
+nodes), "outputs": [the outputs to compare: 'fac',
 'color' / 'vector', 'value' (Blender 5.0 disables the one a Vector Math operation lacks), Voronoi's
 'distance', 'color', 'position', 'w', 'radius']}]}; writes per case "<output>_K" and reports the graphs
 and the material reader's notes by those names."""
@@ -39,6 +41,7 @@ obj = bpy.data.objects.new("points", mesh)
 bpy.context.scene.collection.objects.link(obj)
 
 NODE_TYPES = {"noise": "ShaderNodeTexNoise", "voronoi": "ShaderNodeTexVoronoi", "vector_math": "ShaderNodeVectorMath",
+              "gradient": "ShaderNodeTexGradient", "wave": "ShaderNodeTexWave", "math": "ShaderNodeMath",
               "rgb_curves": "ShaderNodeRGBCurve", "vector_curves": "ShaderNodeVectorCurve",
               "float_curve": "ShaderNodeFloatCurve"}
 OUTPUTS = {"fac": "Fac", "color": "Color", "vector": "Vector", "value": "Value", "distance": "Distance",
@@ -80,8 +83,10 @@ def probe(tree, case, vector, value):
     if kind in ("noise", "voronoi"):  # linked whatever the dimensions: a hidden socket's link is ignored
         tree.links.new(vector, node.inputs[0])
         tree.links.new(value, input_socket(node, "W"))
-    elif kind == "vector_math":
+    elif kind in ("vector_math", "gradient", "wave"):
         tree.links.new(vector, node.inputs[0])
+    elif kind == "math":
+        tree.links.new(value, node.inputs[0])
     elif kind in ("rgb_curves", "vector_curves"):
         mapped = tree.nodes.new("ShaderNodeVectorMath")
         mapped.operation = "MULTIPLY_ADD"

@@ -1,6 +1,7 @@
 #include "shader_graph.h"
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
@@ -230,6 +231,53 @@ float graph_math(GraphMath op, float a, float b, float c) {
             return std::cos(a);
         case GraphMath::Snap:
             return std::floor(safe_divide(a, b)) * b;
+        case GraphMath::InverseSqrt:
+            return a > 0.f ? 1.f / std::sqrt(a) : 0.f;
+        case GraphMath::Radians:
+            return a * (kPi / 180.f);
+        case GraphMath::Degrees:
+            return a * (180.f / kPi);
+        case GraphMath::FlooredModulo:
+            return b != 0.f ? a - std::floor(a / b) * b : 0.f;
+        case GraphMath::Trunc:
+            return a >= 0.f ? std::floor(a) : std::ceil(a);
+        case GraphMath::Wrap: {  // into [c, b) (b the maximum, c the minimum)
+            const float range = b - c;
+            return range != 0.f ? a - range * std::floor((a - c) / range) : c;
+        }
+        case GraphMath::PingPong: {
+            if (b == 0.f) return 0.f;
+            const float t = (a - b) / (b * 2.f);
+            return std::fabs((t - std::floor(t)) * b * 2.f - b);
+        }
+        case GraphMath::Tangent:
+            return std::tan(a);
+        case GraphMath::Sinh:
+            return std::sinh(a);
+        case GraphMath::Cosh:
+            return std::cosh(a);
+        case GraphMath::Tanh:
+            return std::tanh(a);
+        case GraphMath::Arcsine:
+            return std::asin(std::clamp(a, -1.f, 1.f));
+        case GraphMath::Arccosine:
+            return std::acos(std::clamp(a, -1.f, 1.f));
+        case GraphMath::Arctangent:
+            return std::atan(a);
+        case GraphMath::Arctan2:  // of (a, b) = (y, x); 0 at the origin whatever the zeros' signs
+            return a == 0.f && b == 0.f ? 0.f : std::atan2(a, b);
+        case GraphMath::Exponent:
+            return std::exp(a);
+        case GraphMath::Compare:  // a == b within max(c, float epsilon)
+            return a == b || std::fabs(a - b) <= std::max(c, FLT_EPSILON) ? 1.f : 0.f;
+        case GraphMath::SmoothMin:
+        case GraphMath::SmoothMax: {  // a cubic blend over the width c; the maximum as -min(-a, -b)
+            const float s = op == GraphMath::SmoothMax ? -1.f : 1.f;
+            const float x = s * a, y = s * b;
+            if (c == 0.f) return s * std::min(x, y);
+            const float h = std::max(c - std::fabs(x - y), 0.f) / c;
+            return s * (std::min(x, y) - h * h * h * c * (1.f / 6.f));
+        }
     }
     return 0.f;
 }

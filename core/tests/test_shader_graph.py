@@ -94,6 +94,22 @@ MATHS = {
     "fraction": lambda a, b, c: a - math.floor(a), "modulo": lambda a, b, c: math.fmod(a, b) if b != 0 else 0.0,
     "sine": lambda a, b, c: math.sin(a), "cosine": lambda a, b, c: math.cos(a),
     "snap": lambda a, b, c: math.floor(a / b) * b if b != 0 else 0.0,
+    "inverse_sqrt": lambda a, b, c: 1.0 / math.sqrt(a) if a > 0 else 0.0,
+    "radians": lambda a, b, c: math.radians(a), "degrees": lambda a, b, c: math.degrees(a),
+    "floored_modulo": lambda a, b, c: a - math.floor(a / b) * b if b != 0 else 0.0,
+    "trunc": lambda a, b, c: float(math.trunc(a)),
+    "wrap": lambda a, b, c: a - (b - c) * math.floor((a - c) / (b - c)) if b != c else c,
+    "pingpong": lambda a, b, c: abs(((a - b) / (2 * b)) % 1.0 * 2 * b - b) if b != 0 else 0.0,
+    "tangent": lambda a, b, c: math.tan(a), "sinh": lambda a, b, c: math.sinh(a),
+    "cosh": lambda a, b, c: math.cosh(a), "tanh": lambda a, b, c: math.tanh(a),
+    "arcsine": lambda a, b, c: math.asin(min(max(a, -1.0), 1.0)),
+    "arccosine": lambda a, b, c: math.acos(min(max(a, -1.0), 1.0)),
+    "arctangent": lambda a, b, c: math.atan(a),
+    "arctan2": lambda a, b, c: math.atan2(a, b) if (a, b) != (0.0, 0.0) else 0.0,
+    "exponent": lambda a, b, c: math.exp(a),
+    "compare": lambda a, b, c: float(abs(a - b) <= max(c, 1.1920929e-07)),
+    "smooth_min": lambda a, b, c: min(a, b) - (max(c - abs(a - b), 0) / c) ** 3 * c / 6 if c != 0 else min(a, b),
+    "smooth_max": lambda a, b, c: max(a, b) + (max(c - abs(a - b), 0) / c) ** 3 * c / 6 if c != 0 else max(a, b),
 }
 
 

@@ -16,7 +16,9 @@ MAX_NODES = 128        # the core's ShaderGraph::kMaxNodes
 
 MIX_BLENDS = {"MIX": "mix", "ADD": "add", "MULTIPLY": "multiply", "SUBTRACT": "subtract", "SCREEN": "screen",
               "DIVIDE": "divide", "DIFFERENCE": "difference", "DARKEN": "darken", "LIGHTEN": "lighten",
-              "OVERLAY": "overlay", "EXCLUSION": "exclusion"}
+              "OVERLAY": "overlay", "EXCLUSION": "exclusion", "DODGE": "dodge", "BURN": "burn", "HUE": "hue",
+              "SATURATION": "saturation", "VALUE": "value", "COLOR": "color", "SOFT_LIGHT": "soft_light",
+              "LINEAR_LIGHT": "linear_light"}
 MATH_OPS = {"ADD": "add", "SUBTRACT": "subtract", "MULTIPLY": "multiply", "DIVIDE": "divide",
             "MULTIPLY_ADD": "multiply_add", "POWER": "power", "LOGARITHM": "logarithm", "SQRT": "sqrt",
             "ABSOLUTE": "absolute", "MINIMUM": "minimum", "MAXIMUM": "maximum", "LESS_THAN": "less_than",

@@ -1,4 +1,4 @@
-"""Blender's Noise, Voronoi, Gradient and Wave Textures, Math, Vector Math, RGB Curves and Float Curve nodes,
+"""Blender's Noise, Voronoi, Gradient and Wave Textures, Math, Mix, Vector Math, RGB Curves and Float Curve nodes,
 through the add-on's graph compiler and the core, against Blender's own evaluation of the same nodes (both Blenders;
 scripts/nodes_in_blender.py).
 
@@ -121,6 +121,20 @@ def math_cases(blender):
              "outputs": ["value"]} for op in ops]
 
 
+MIX_BLENDS = ["MIX", "DARKEN", "MULTIPLY", "BURN", "LIGHTEN", "SCREEN", "DODGE", "ADD", "OVERLAY", "SOFT_LIGHT",
+              "LINEAR_LIGHT", "DIFFERENCE", "SUBTRACT", "DIVIDE", "HUE", "SATURATION", "COLOR", "VALUE"]
+
+
+def mix_cases(blender):
+    """Every colour blend of the Mix node: A the points mapped into [0.05, 0.95], B a colour."""
+    # 3.4 has no Exclusion, and its geometry nodes' Lighten is Blender Internal's (fac x B where above A),
+    # not its Cycles' (A mixed with max(A, B)), which the core follows.
+    blends = MIX_BLENDS + ["EXCLUSION"] if blender == "bpy5" else [b for b in MIX_BLENDS if b != "LIGHTEN"]
+    return [{"node": "mix", "settings": {"data_type": "RGBA", "blend_type": blend},
+             "inputs": {"Factor_Float": 0.7, "B_Color": (0.2, 0.7, 0.4, 1.0)}, "outputs": ["result"]}
+            for blend in blends]
+
+
 VECTOR_OPS = ["ADD", "SUBTRACT", "MULTIPLY", "DIVIDE", "MULTIPLY_ADD", "CROSS_PRODUCT", "PROJECT", "REFLECT",
               "REFRACT", "FACEFORWARD", "DOT_PRODUCT", "DISTANCE", "LENGTH", "SCALE", "NORMALIZE", "ABSOLUTE",
               "MINIMUM", "MAXIMUM", "FLOOR", "CEIL", "FRACTION", "MODULO", "WRAP", "SNAP", "SINE", "COSINE",
@@ -166,6 +180,8 @@ def compared_points(case, points):
         return np.abs(points[:, 3]) < 20.0
     if case["node"] == "wave":  # far out the phase is ~3000 turns: one float32 step of it moves a triangle 5e-4
         return np.abs(points[:, :3]).max(axis=1) < 100.0
+    if case["node"] == "mix":  # its A the points mapped as for the curves: those within [0, 1]
+        return (np.abs(CURVE_SCALE * points[:, :3] + CURVE_OFFSET - 0.5) <= 0.5).all(axis=1)
     if "curves" not in case:
         return np.ones(len(points), bool)
     mapped = CURVE_SCALE * (points[:, 3:] if case["node"] == "float_curve" else points[:, :3]) + CURVE_OFFSET
@@ -196,7 +212,7 @@ def points():
 @pytest.mark.parametrize("blender", sorted(BLENDERS))
 def test_texture_and_colour_nodes_give_blenders_values(blender, points, tmp_path):
     cases = (noise_cases(blender) + voronoi_cases(blender) + gradient_cases(blender) + wave_cases(blender)
-             + math_cases(blender) + vector_math_cases(blender) + curve_cases(blender))
+             + math_cases(blender) + mix_cases(blender) + vector_math_cases(blender) + curve_cases(blender))
     spec = tmp_path / "cases.json"
     spec.write_text(json.dumps({"points": points.tolist(), "cases": cases,
                                 "curve_mapping": [CURVE_SCALE, CURVE_OFFSET]}))

@@ -9,11 +9,12 @@ The material feeds the node the same inputs from Object coordinates (the points)
 so the graph evaluated at (u = w, object = x y z) must give the same values.
 Usage: nodes_in_blender.py CASES_JSON OUT_NPZ, CASES_JSON {"points": (N, 4) x y z w, "curve_mapping": [scale,
 offset] of the points into the curves' x range, "cases": [{"node": 'noise' | 'voronoi' | 'gradient' | 'wave' |
-'math' (its first input W) | 'vector_math' | 'rgb_curves' | 'vector_curves' | 'float_curve', "settings":
+'math' (its first input W) | 'mix' (its A the mapped points) | 'vector_math' | 'rgb_curves' |
+'vector_curves' | 'float_curve', "settings":
 {...}, "inputs": {socket identifier: value}, "curves": [[[x, y], ...] per curve] and "extend" (curve
 nodes), "outputs": [the outputs to compare: 'fac',
 'color' / 'vector', 'value' (Blender 5.0 disables the one a Vector Math operation lacks), Voronoi's
-'distance', 'color', 'position', 'w', 'radius']}]}; writes per case "<output>_K" and reports the graphs
+'distance', 'color', 'position', 'w', 'radius', Mix's 'result']}]}; writes per case "<output>_K" and reports the graphs
 and the material reader's notes by those names."""
 import json
 import os
@@ -42,10 +43,11 @@ bpy.context.scene.collection.objects.link(obj)
 
 NODE_TYPES = {"noise": "ShaderNodeTexNoise", "voronoi": "ShaderNodeTexVoronoi", "vector_math": "ShaderNodeVectorMath",
               "gradient": "ShaderNodeTexGradient", "wave": "ShaderNodeTexWave", "math": "ShaderNodeMath",
+              "mix": "ShaderNodeMix",
               "rgb_curves": "ShaderNodeRGBCurve", "vector_curves": "ShaderNodeVectorCurve",
               "float_curve": "ShaderNodeFloatCurve"}
 OUTPUTS = {"fac": "Fac", "color": "Color", "vector": "Vector", "value": "Value", "distance": "Distance",
-           "position": "Position", "w": "W", "radius": "Radius"}
+           "position": "Position", "w": "W", "radius": "Radius", "result": "Result_Color"}
 FLOAT_OUTPUTS = ("fac", "value", "distance", "w", "radius")
 # The curve nodes read the points mapped into their x range: scale * p + offset (the test's numbers).
 CURVE_SCALE, CURVE_OFFSET = spec["curve_mapping"]
@@ -87,13 +89,14 @@ def probe(tree, case, vector, value):
         tree.links.new(vector, node.inputs[0])
     elif kind == "math":
         tree.links.new(value, node.inputs[0])
-    elif kind in ("rgb_curves", "vector_curves"):
+    elif kind in ("rgb_curves", "vector_curves", "mix"):
         mapped = tree.nodes.new("ShaderNodeVectorMath")
         mapped.operation = "MULTIPLY_ADD"
         mapped.inputs[1].default_value = (CURVE_SCALE,) * 3
         mapped.inputs[2].default_value = (CURVE_OFFSET,) * 3
         tree.links.new(vector, mapped.inputs[0])
-        tree.links.new(mapped.outputs[0], input_socket(node, "Color" if kind == "rgb_curves" else "Vector"))
+        target = {"rgb_curves": "Color", "vector_curves": "Vector", "mix": "A_Color"}[kind]
+        tree.links.new(mapped.outputs[0], input_socket(node, target))
     else:
         mapped = tree.nodes.new("ShaderNodeMath")
         mapped.operation = "MULTIPLY_ADD"

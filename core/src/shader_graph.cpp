@@ -318,6 +318,49 @@ Color graph_blend(GraphBlend blend, float t, Color a, Color b) {
             const Color e = lerp(a, a + b - a * b * 2.f, t);
             return {std::max(e.r, 0.f), std::max(e.g, 0.f), std::max(e.b, 0.f)};
         }
+        case GraphBlend::Dodge: {  // a / (1 - t b), saturating at 1; a 0 channel stays 0
+            Color out = a;
+            for (int k = 0; k < 3; ++k) {
+                if (a[k] == 0.f) continue;
+                const float d = 1.f - t * b[k];
+                out[k] = d <= 0.f ? 1.f : std::min(a[k] / d, 1.f);
+            }
+            return out;
+        }
+        case GraphBlend::Burn: {  // 1 - (1 - a) / (1 - t + t b), in [0, 1]
+            Color out = a;
+            for (int k = 0; k < 3; ++k) {
+                const float d = tm + t * b[k];
+                out[k] = d <= 0.f ? 0.f : std::clamp(1.f - (1.f - a[k]) / d, 0.f, 1.f);
+            }
+            return out;
+        }
+        case GraphBlend::Hue:
+        case GraphBlend::Color: {  // a with b's hue (and saturation), where b has one
+            const Color hsv_b = rgb_to_hsv(b);
+            if (hsv_b.g == 0.f) return a;
+            Color hsv = rgb_to_hsv(a);
+            hsv.r = hsv_b.r;
+            if (blend == GraphBlend::Color) hsv.g = hsv_b.g;
+            return lerp(a, hsv_to_rgb(hsv), t);
+        }
+        case GraphBlend::Saturation: {  // a's saturation moved towards b's, where a has one
+            Color hsv = rgb_to_hsv(a);
+            if (hsv.g == 0.f) return a;
+            hsv.g = tm * hsv.g + t * rgb_to_hsv(b).g;
+            return hsv_to_rgb(hsv);
+        }
+        case GraphBlend::Value: {
+            Color hsv = rgb_to_hsv(a);
+            hsv.b = tm * hsv.b + t * rgb_to_hsv(b).b;
+            return hsv_to_rgb(hsv);
+        }
+        case GraphBlend::SoftLight: {
+            const Color one(1.f), screen = one - (one - b) * (one - a);
+            return a * tm + ((one - a) * b * a + a * screen) * t;
+        }
+        case GraphBlend::LinearLight:
+            return a + (b * 2.f + Color(-1.f)) * t;
     }
     return a;
 }

@@ -74,6 +74,14 @@ enum class GraphBlend : uint8_t {
     Lighten,
     Overlay,
     Exclusion,
+    Dodge,
+    Burn,
+    Hue,
+    Saturation,
+    Value,
+    Color,
+    SoftLight,
+    LinearLight,
 };
 enum class GraphMath : uint8_t {
     Add,

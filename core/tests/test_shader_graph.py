@@ -63,7 +63,30 @@ BLENDS = {
     "lighten": lambda t, a, b: (1 - t) * a + t * np.maximum(a, b),
     "overlay": lambda t, a, b: np.where(a < 0.5, a * (1 - t + 2 * t * b), 1 - (1 - t + 2 * t * (1 - b)) * (1 - a)),
     "exclusion": lambda t, a, b: np.maximum((1 - t) * a + t * (a + b - 2 * a * b), 0),
+    "dodge": lambda t, a, b: np.array([x if x == 0 else 1.0 if 1 - t * y <= 0 else min(x / (1 - t * y), 1.0)
+                                       for x, y in zip(a, b)]),
+    "burn": lambda t, a, b: np.array([0.0 if 1 - t + t * y <= 0 else min(max(1 - (1 - x) / (1 - t + t * y), 0.0), 1.0)
+                                      for x, y in zip(a, b)]),
+    "hue": lambda t, a, b: hsv_blend(t, a, b, hue=True),
+    "color": lambda t, a, b: hsv_blend(t, a, b, hue=True, saturation=True),
+    "saturation": lambda t, a, b: a if colorsys.rgb_to_hsv(*a)[1] == 0 else np.array(colorsys.hsv_to_rgb(
+        colorsys.rgb_to_hsv(*a)[0], (1 - t) * colorsys.rgb_to_hsv(*a)[1] + t * colorsys.rgb_to_hsv(*b)[1],
+        colorsys.rgb_to_hsv(*a)[2])),
+    "value": lambda t, a, b: np.array(colorsys.hsv_to_rgb(*colorsys.rgb_to_hsv(*a)[:2],
+                                                          (1 - t) * max(a) + t * max(b))),
+    "soft_light": lambda t, a, b: (1 - t) * a + t * ((1 - a) * b * a + a * (1 - (1 - b) * (1 - a))),
+    "linear_light": lambda t, a, b: a + t * (2 * b - 1),
 }
+
+
+def hsv_blend(t, a, b, hue=False, saturation=False):
+    """Blender's Hue and Color blends: a with b's hue (and saturation) where b has a hue, mixed by t."""
+    hb, sb, _ = colorsys.rgb_to_hsv(*b)
+    if sb == 0:
+        return a
+    h, s, v = colorsys.rgb_to_hsv(*a)
+    target = np.array(colorsys.hsv_to_rgb(hb if hue else h, sb if saturation else s, v))
+    return (1 - t) * a + t * target
 
 
 @pytest.mark.parametrize("blend", sorted(BLENDS))

@@ -264,7 +264,15 @@ inline const std::pair<const char*, uint8_t> kGraphBlends[] = {{"mix", uint8_t(G
                                                                {"darken", uint8_t(GraphBlend::Darken)},
                                                                {"lighten", uint8_t(GraphBlend::Lighten)},
                                                                {"overlay", uint8_t(GraphBlend::Overlay)},
-                                                               {"exclusion", uint8_t(GraphBlend::Exclusion)}};
+                                                               {"exclusion", uint8_t(GraphBlend::Exclusion)},
+                                                               {"dodge", uint8_t(GraphBlend::Dodge)},
+                                                               {"burn", uint8_t(GraphBlend::Burn)},
+                                                               {"hue", uint8_t(GraphBlend::Hue)},
+                                                               {"saturation", uint8_t(GraphBlend::Saturation)},
+                                                               {"value", uint8_t(GraphBlend::Value)},
+                                                               {"color", uint8_t(GraphBlend::Color)},
+                                                               {"soft_light", uint8_t(GraphBlend::SoftLight)},
+                                                               {"linear_light", uint8_t(GraphBlend::LinearLight)}};
 inline const std::pair<const char*, uint8_t> kGraphMaths[] = {{"add", uint8_t(GraphMath::Add)},
                                                               {"subtract", uint8_t(GraphMath::Subtract)},
                                                               {"multiply", uint8_t(GraphMath::Multiply)},

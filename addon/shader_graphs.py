@@ -468,6 +468,25 @@ def _wave(c, node, out):
     return m("multiply", m("absolute", m("subtract", turns, m("floor", m("add", turns, k(0.5))))), k(2.0))
 
 
+def _white_noise(c, node, out):
+    # An unlinked Vector is (0, 0, 0), not the Generated coordinates: Cycles links no default to it.
+    vector, w = c.inputs(node, ("Vector", "VECTOR"), ("W", "VALUE"))
+    return c.emit({"op": "white_noise", "dimensions": int(node.noise_dimensions[0]),
+                   "output": "color" if out.identifier == "Color" else "value", "inputs": [vector, w]})
+
+
+def _brick(c, node, out):
+    vector = _texture_vector(c, node)
+    colours = c.inputs(node, ("Color1", "RGBA"), ("Color2", "RGBA"), ("Mortar", "RGBA"))
+    values = c.inputs(node, ("Scale", "VALUE"), ("Mortar Size", "VALUE"), ("Mortar Smooth", "VALUE"),
+                      ("Bias", "VALUE"), ("Brick Width", "VALUE"), ("Row Height", "VALUE"))
+    return c.emit({"op": "brick", "output": "fac" if out.identifier == "Fac" else "color",
+                   "generation": _blender_generation(),
+                   "offset": float(node.offset), "offset_frequency": int(node.offset_frequency),
+                   "squash": float(node.squash), "squash_frequency": int(node.squash_frequency),
+                   "inputs": [vector, *colours, *values]})
+
+
 def _vector_math(c, node, out):
     op = VECTOR_MATH_OPS.get(node.operation)
     if op is None:
@@ -500,7 +519,8 @@ NODES = {"TEX_IMAGE": _image, "TEX_COORD": _texture_coordinates, "UVMAP": _uv_ma
          "BRIGHTCONTRAST": _bright_contrast, "HUE_SAT": _hue_saturation, "MAP_RANGE": _map_range,
          "SEPRGB": _separate, "SEPARATE_COLOR": _separate, "COMBRGB": _combine, "COMBINE_COLOR": _combine,
          "VALTORGB": _color_ramp, "RGBTOBW": _rgb_to_bw, "TEX_CHECKER": _checker, "TEX_NOISE": _noise,
-         "TEX_VORONOI": _voronoi, "TEX_GRADIENT": _gradient, "TEX_WAVE": _wave,
+         "TEX_VORONOI": _voronoi, "TEX_GRADIENT": _gradient, "TEX_WAVE": _wave, "TEX_WHITE_NOISE": _white_noise,
+         "TEX_BRICK": _brick,
          "VECT_MATH": _vector_math, "CURVE_RGB": _rgb_curves, "CURVE_FLOAT": _float_curve,
          "CURVE_VEC": _vector_curves, "SEPXYZ": _separate_xyz, "COMBXYZ": _combine_xyz, "VALUE": _value,
          "RGB": _rgb_node}

@@ -1,4 +1,5 @@
-"""Blender's Noise, Voronoi, Gradient and Wave Textures, Math, Mix, Vector Math, RGB Curves and Float Curve nodes,
+"""Blender's Noise, Voronoi, Gradient, Wave, White Noise and Brick Textures, Math, Mix, Vector Math, RGB Curves
+and Float Curve nodes,
 through the add-on's graph compiler and the core, against Blender's own evaluation of the same nodes (both Blenders;
 scripts/nodes_in_blender.py).
 
@@ -135,6 +136,26 @@ def mix_cases(blender):
             for blend in blends]
 
 
+def white_noise_cases(blender):
+    return [{"node": "white_noise", "settings": {"noise_dimensions": dims}, "inputs": {},
+             "outputs": ["value", "color"]} for dims in ("1D", "2D", "3D", "4D")]
+
+
+def brick_cases(blender):
+    base = {"Color1": (0.8, 0.2, 0.1, 1.0), "Color2": (0.3, 0.6, 0.9, 1.0), "Mortar": (0.1, 0.1, 0.1, 1.0),
+            "Scale": 1.3, "Mortar Size": 0.05, "Mortar Smooth": 0.0, "Bias": 0.1, "Brick Width": 0.6,
+            "Row Height": 0.3}
+    # A Mortar Smooth below 1 only in 5.0: 3.4's geometry nodes clamp the mortar's smoothstep, its Cycles
+    # does not (core/tests/test_shader_graph.py checks that overshoot).
+    smooth = 0.4 if blender == "bpy5" else 1.0
+    return [{"node": "brick", "settings": settings, "inputs": {**base, **change}, "outputs": ["color", "fac"]}
+            for settings, change in (({}, {}),
+                                     ({"offset": 0.3, "offset_frequency": 3, "squash": 0.6, "squash_frequency": 2},
+                                      {"Mortar Smooth": smooth, "Bias": -0.3}),
+                                     ({"offset_frequency": 1, "squash": 1.5, "squash_frequency": 1},
+                                      {"Mortar Size": 0.1, "Mortar Smooth": 1.0}))]
+
+
 VECTOR_OPS = ["ADD", "SUBTRACT", "MULTIPLY", "DIVIDE", "MULTIPLY_ADD", "CROSS_PRODUCT", "PROJECT", "REFLECT",
               "REFRACT", "FACEFORWARD", "DOT_PRODUCT", "DISTANCE", "LENGTH", "SCALE", "NORMALIZE", "ABSOLUTE",
               "MINIMUM", "MAXIMUM", "FLOOR", "CEIL", "FRACTION", "MODULO", "WRAP", "SNAP", "SINE", "COSINE",
@@ -212,7 +233,8 @@ def points():
 @pytest.mark.parametrize("blender", sorted(BLENDERS))
 def test_texture_and_colour_nodes_give_blenders_values(blender, points, tmp_path):
     cases = (noise_cases(blender) + voronoi_cases(blender) + gradient_cases(blender) + wave_cases(blender)
-             + math_cases(blender) + mix_cases(blender) + vector_math_cases(blender) + curve_cases(blender))
+             + math_cases(blender) + mix_cases(blender) + white_noise_cases(blender) + brick_cases(blender)
+             + vector_math_cases(blender) + curve_cases(blender))
     spec = tmp_path / "cases.json"
     spec.write_text(json.dumps({"points": points.tolist(), "cases": cases,
                                 "curve_mapping": [CURVE_SCALE, CURVE_OFFSET]}))

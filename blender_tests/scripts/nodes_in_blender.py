@@ -9,9 +9,9 @@ The material feeds the node the same inputs from Object coordinates (the points)
 so the graph evaluated at (u = w, object = x y z) must give the same values.
 Usage: nodes_in_blender.py CASES_JSON OUT_NPZ, CASES_JSON {"points": (N, 4) x y z w, "curve_mapping": [scale,
 offset] of the points into the curves' x range, "cases": [{"node": 'noise' | 'voronoi' | 'gradient' | 'wave' |
-'math' (its first input W) | 'mix' (its A the mapped points) | 'vector_math' | 'rgb_curves' |
-'vector_curves' | 'float_curve', "settings":
-{...}, "inputs": {socket identifier: value}, "curves": [[[x, y], ...] per curve] and "extend" (curve
+'math' (its first input W) | 'mix' (its A the mapped points) | 'white_noise' | 'brick' | 'vector_math' |
+'rgb_curves' | 'vector_curves' | 'float_curve', "settings": {...}, "inputs": {socket identifier: value},
+"curves": [[[x, y], ...] per curve] and "extend" (curve
 nodes), "outputs": [the outputs to compare: 'fac',
 'color' / 'vector', 'value' (Blender 5.0 disables the one a Vector Math operation lacks), Voronoi's
 'distance', 'color', 'position', 'w', 'radius', Mix's 'result']}]}; writes per case "<output>_K" and reports the graphs
@@ -43,7 +43,7 @@ bpy.context.scene.collection.objects.link(obj)
 
 NODE_TYPES = {"noise": "ShaderNodeTexNoise", "voronoi": "ShaderNodeTexVoronoi", "vector_math": "ShaderNodeVectorMath",
               "gradient": "ShaderNodeTexGradient", "wave": "ShaderNodeTexWave", "math": "ShaderNodeMath",
-              "mix": "ShaderNodeMix",
+              "mix": "ShaderNodeMix", "white_noise": "ShaderNodeTexWhiteNoise", "brick": "ShaderNodeTexBrick",
               "rgb_curves": "ShaderNodeRGBCurve", "vector_curves": "ShaderNodeVectorCurve",
               "float_curve": "ShaderNodeFloatCurve"}
 OUTPUTS = {"fac": "Fac", "color": "Color", "vector": "Vector", "value": "Value", "distance": "Distance",
@@ -82,10 +82,10 @@ def probe(tree, case, vector, value):
     node = tree.nodes.new(NODE_TYPES[case["node"]])
     configure(node, case)
     kind = case["node"]
-    if kind in ("noise", "voronoi"):  # linked whatever the dimensions: a hidden socket's link is ignored
+    if kind in ("noise", "voronoi", "white_noise"):  # linked whatever the dimensions: a hidden socket's link is ignored
         tree.links.new(vector, node.inputs[0])
         tree.links.new(value, input_socket(node, "W"))
-    elif kind in ("vector_math", "gradient", "wave"):
+    elif kind in ("vector_math", "gradient", "wave", "brick"):
         tree.links.new(vector, node.inputs[0])
     elif kind == "math":
         tree.links.new(value, node.inputs[0])

@@ -235,6 +235,71 @@ float signed_noise(const float* p, int dims) {
     return kNoiseScale[dims] * perlin(q, dims);
 }
 
+float white_noise(const float p[4], int dims, Color* colour) {
+    uint32_t keys[5];
+    const float* coords = dims == 1 ? p + 3 : p;  // 1D: w; 2D: x y; 3D: x y z; 4D: x y z w
+    for (int k = 0; k < dims; ++k) keys[k] = float_bits(coords[k]);
+    const float value = hash_to_unit(lattice_hash(keys, dims));
+    if (colour) {
+        // The colour's other two channels: as Blender, the key with the seeds 1 and 2 appended (1D to 3D)
+        // or, in 4D, the key's lanes permuted (z x w y, w z y x).
+        (*colour)[0] = value;
+        if (dims < 4) {
+            for (int seed = 1; seed <= 2; ++seed) {
+                keys[dims] = float_bits(float(seed));
+                (*colour)[seed] = hash_to_unit(lattice_hash(keys, dims + 1));
+            }
+        } else {
+            const uint32_t x = keys[0], y = keys[1], z = keys[2], w = keys[3];
+            const uint32_t second[4] = {z, x, w, y}, third[4] = {w, z, y, x};
+            (*colour)[1] = hash_to_unit(lattice_hash(second, 4));
+            (*colour)[2] = hash_to_unit(lattice_hash(third, 4));
+        }
+    }
+    return value;
+}
+
+namespace {
+// Blender's brick shade: an integer hash (as Blender Internal had it) to [0, 1).
+float brick_noise(uint32_t n) {
+    n = (n + 1013u) & 0x7fffffffu;
+    n = (n >> 13) ^ n;
+    const uint32_t nn = (n * (n * n * 60493u + 19990303u) + 1376312589u) & 0x7fffffffu;
+    return 0.5f * (float(nn) / 1073741824.f);
+}
+
+int floor_int(float x) {
+    const float f = std::floor(x);
+    return f >= -2147483648.f && f < 2147483648.f ? int(f) : INT32_MIN;  // x86's out-of-range result
+}
+}  // namespace
+
+void brick_texture(Vec3 p, const BrickLayout& b, float& tint, float& mortar) {
+    tint = mortar = 0.f;
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) return;
+    const int row = floor_int(p.y / b.row_height);
+    float width = b.brick_width, offset = 0.f;
+    if (b.offset_frequency != 0 && b.squash_frequency != 0) {
+        // C's remainder, negative rows included (Blender's): every n-th row from row 0 is squashed / offset.
+        width *= (row % b.squash_frequency) != 0 ? 1.f : b.squash;
+        offset = (row % b.offset_frequency) != 0 ? 0.f : width * b.offset;
+    }
+    const int brick = floor_int((p.x + offset) / width);
+    const float x = (p.x + offset) - width * float(brick);
+    const float y = p.y - b.row_height * float(row);
+    tint = std::clamp(brick_noise((uint32_t(row) << 16) + (uint32_t(brick) & 0xFFFFu)) + b.bias, 0.f, 1.f);
+    float edge = std::min(std::min(x, y), std::min(width - x, b.row_height - y));
+    if (edge >= b.mortar_size) {
+        mortar = 0.f;
+    } else if (b.mortar_smooth == 0.f) {
+        mortar = 1.f;
+    } else {
+        edge = 1.f - edge / b.mortar_size;
+        const float t = edge / b.mortar_smooth, tt = t * t;
+        mortar = b.clamp_smooth && t <= 0.f ? 0.f : b.clamp_smooth && t >= 1.f ? 1.f : 3.f * tt - 2.f * tt * t;
+    }
+}
+
 float noise_texture(const float p4[4], const NoiseParams& params, Color* color) {
     NoiseParams n = params;
     n.detail = std::clamp(std::isfinite(n.detail) ? n.detail : 0.f, 0.f, 15.f);

@@ -31,4 +31,21 @@ float signed_noise(const float* p, int dims);
 // output when color is not null.
 float noise_texture(const float p[4], const NoiseParams& params, Color* color);
 
+// Blender's White Noise Texture: lookup3 of the bits of p's first `dims` coordinates (1: w alone; 4: x y z
+// w), as a value in [0, 1] and, when colour is not null, three of them (the same hash seeded 1 and 2).
+float white_noise(const float p[4], int dims, Color* colour);
+
+// Blender's Brick Texture at p (already scaled): rows of bricks, each row's shifted and squashed by the
+// node's Offset and Squash every n rows; tint: the brick's hashed shade (plus bias, in [0, 1]) blending
+// its two colours, mortar: 1 in the mortar, 0 in the brick, smoothed over mortar_smooth.
+struct BrickLayout {
+    float mortar_size = 0.02f, mortar_smooth = 0.f, bias = 0.f, brick_width = 0.5f, row_height = 0.25f;
+    float offset = 0.5f, squash = 1.f;
+    int offset_frequency = 2, squash_frequency = 2;
+    // Blender 4+ clamps the mortar's smoothstep to [0, 1]; Blender 3's Cycles does not, so a Mortar
+    // Smooth below 1 makes the mortar's middle overshoot (to -12.5 at 0.4).
+    bool clamp_smooth = true;
+};
+void brick_texture(Vec3 p, const BrickLayout& layout, float& tint, float& mortar);
+
 }  // namespace adrrs

@@ -143,6 +143,10 @@ int inputs_of(GraphOp op) {
         case GraphOp::Noise:
         case GraphOp::Voronoi:
             return 9;
+        case GraphOp::WhiteNoise:
+            return 2;
+        case GraphOp::Brick:
+            return 10;
     }
     return 0;
 }
@@ -462,12 +466,13 @@ ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : no
                 throw std::invalid_argument(where + ": input " + std::to_string(k) + " must be an earlier node, got " +
                                             std::to_string(j));
         }
-        if ((n.op == GraphOp::Noise || n.op == GraphOp::Voronoi) && (n.dimensions < 1 || n.dimensions > 4))
+        if ((n.op == GraphOp::Noise || n.op == GraphOp::Voronoi || n.op == GraphOp::WhiteNoise) &&
+            (n.dimensions < 1 || n.dimensions > 4))
             throw std::invalid_argument(where + ": a texture of 1 to 4 dimensions, got " +
                                         std::to_string(n.dimensions));
-        const int outputs = n.op == GraphOp::Voronoi                                ? 5
-                            : n.op == GraphOp::Noise || n.op == GraphOp::VectorMath ? 2
-                                                                                    : 1;
+        const bool two_outputs = n.op == GraphOp::Noise || n.op == GraphOp::VectorMath || n.op == GraphOp::WhiteNoise ||
+                                 n.op == GraphOp::Brick;
+        const int outputs = n.op == GraphOp::Voronoi ? 5 : two_outputs ? 2 : 1;
         if (n.output >= outputs)
             throw std::invalid_argument(where + ": output " + std::to_string(n.output) + " does not exist");
         if (n.op == GraphOp::Curves &&
@@ -649,6 +654,29 @@ Color ShaderGraph::eval(const ShadingPoint& p, const std::vector<Texture>& textu
                     case GraphVoronoiOutput::Radius:
                         r = grey(t.radius);
                         break;
+                }
+                break;
+            }
+            case GraphOp::WhiteNoise: {
+                const Vec3 v = as_vec(in(0));
+                const float p4[4] = {v.x, v.y, v.z, f(1)};
+                Color colour;
+                const float value = white_noise(p4, n.dimensions, n.output == 1 ? &colour : nullptr);
+                r = n.output == 1 ? colour : grey(value);
+                break;
+            }
+            case GraphOp::Brick: {
+                BrickLayout layout = n.brick;
+                layout.mortar_size = f(5), layout.mortar_smooth = f(6), layout.bias = f(7);
+                layout.brick_width = f(8), layout.row_height = f(9);
+                layout.clamp_smooth = n.generation != VoronoiGeneration::Blender3;
+                float tint, mortar;
+                brick_texture(as_vec(in(0)) * f(4), layout, tint, mortar);
+                if (n.output == 1) {
+                    r = grey(mortar);
+                } else {
+                    const Color brick = mortar != 1.f ? in(1) * (1.f - tint) + in(2) * tint : in(1);
+                    r = brick * (1.f - mortar) + in(3) * mortar;
                 }
                 break;
             }

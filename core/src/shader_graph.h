@@ -57,6 +57,11 @@ enum class GraphOp : uint8_t {
     // in[7] exponent, in[8] randomness; mode: VoronoiFeature; metric, generation, dimensions, normalize;
     // output: GraphVoronoiOutput
     Voronoi,
+    WhiteNoise,  // in[0] vector, in[1] w; dimensions; output 0: the value, 1: the colour
+    // in[0] vector, in[1] colour 1, in[2] colour 2, in[3] mortar colour, in[4] scale, in[5] mortar size,
+    // in[6] mortar smooth, in[7] bias, in[8] brick width, in[9] row height; brick: the rows' offset and
+    // squash; output 0: the colour, 1: the factor (the mortar)
+    Brick,
 };
 
 enum class GraphVoronoiOutput : uint8_t { Distance, Color, Position, W, Radius };
@@ -163,12 +168,13 @@ struct GraphNode {
     GraphOp op = GraphOp::Constant;
     uint8_t mode = 0;
     bool clamp = false, clamp_factor = false;
-    std::array<int32_t, 9> in{-1, -1, -1, -1, -1, -1, -1, -1, -1};  // earlier nodes' indices; -1: unused
+    std::array<int32_t, 10> in{-1, -1, -1, -1, -1, -1, -1, -1, -1, -1};  // earlier nodes' indices; -1: unused
     uint8_t output = 0;  // which of the node's outputs (Noise, VectorMath, Voronoi)
     uint8_t dimensions = 3;  // Noise, Voronoi: 1 to 4
     bool normalize = true;  // Noise (fBM), Voronoi
     VoronoiMetric metric = VoronoiMetric::Euclidean;  // Voronoi
-    VoronoiGeneration generation = VoronoiGeneration::Blender5;  // Voronoi
+    VoronoiGeneration generation = VoronoiGeneration::Blender5;  // Voronoi, Brick (whose Blender's rules)
+    BrickLayout brick;  // Brick: offset, squash and their frequencies (its other fields come from in[])
     int32_t texture = -1;  // Image
     Color value{0.f};  // Constant
     std::vector<float> table;  // Ramp: 256 x RGB over [0, 1]; Curves: 256 x RGB over the domain

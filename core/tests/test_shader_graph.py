@@ -286,8 +286,8 @@ def test_bad_graphs_are_refused_with_the_node_named():
         scene.add_graph(nine + [{"op": "noise", "mode": "fbm", "dimensions": 5, "inputs": list(range(9))}])
     with pytest.raises(ValueError, match="node 9: input 8 must be an earlier node, got -1"):
         scene.add_graph(nine + [{"op": "noise", "mode": "fbm", "inputs": list(range(8))}])
-    with pytest.raises(ValueError, match="at most 9 inputs"):
-        scene.add_graph(nine + [{"op": "noise", "mode": "fbm", "inputs": list(range(10))}])
+    with pytest.raises(ValueError, match="at most 10 inputs"):
+        scene.add_graph(nine + [{"op": "noise", "mode": "fbm", "inputs": list(range(11))}])
     with pytest.raises(ValueError, match="this op has one output"):
         scene.add_graph([const(1.0), {"op": "invert", "inputs": [0, 0], "output": "value"}])
     with pytest.raises(ValueError, match="unknown value 'voronoi'"):
@@ -436,6 +436,55 @@ def test_voronoi_takes_any_input_without_failing(rng):
                     value = graph_values(voronoi_graph(feature, inputs, dims=4, output=output, generation=generation,
                                                        normalize=True), pts)
                     assert np.isfinite(value).all(), (generation, feature, inputs, output)
+
+
+def test_white_noise_hashes_exactly_its_dimensions_coordinates(rng):
+    """A value in [0, 1] per point, depending on exactly its dimensions' coordinates (bit for bit: the
+    next float changes it), the colour's first channel the value. Blender's own values:
+    blender_tests/test_nodes_in_blender.py."""
+    pts = np.zeros((300, 8), np.float32)
+    pts[:, 0] = rng.uniform(-4, 4, 300)
+    pts[:, 2:5] = rng.uniform(-4, 4, (300, 3))
+    for dims, used in ((1, [0]), (2, [2, 3]), (3, [2, 3, 4]), (4, [2, 3, 4, 0])):
+        nodes = [{"op": "coordinates", "mode": "object"}, {"op": "coordinates", "mode": "uv"},
+                 {"op": "separate", "mode": "r", "inputs": [1]},
+                 {"op": "white_noise", "dimensions": dims, "output": "value", "inputs": [0, 2]}]
+        value = graph_values(nodes, pts)[:, 0]
+        assert value.min() >= 0.0 and value.max() <= 1.0 and 0.4 < value.mean() < 0.6
+        colour = graph_values(nodes[:-1] + [{**nodes[-1], "output": "color"}], pts)
+        np.testing.assert_array_equal(colour[:, 0], value)
+        for column in (0, 2, 3, 4):
+            moved = pts.copy()
+            moved[:, column] = np.nextafter(moved[:, column], np.float32(np.inf))
+            assert (np.abs(graph_values(nodes, moved)[:, 0] - value).max() > 0.01) == (column in used), (dims, column)
+
+
+def brick_graph(**extra):
+    """A Brick Texture of the object coordinates: bricks 0.5 x 0.25, mortar 0.05 (Blender's defaults but the
+    mortar), Color1 red, Color2 blue, the mortar black."""
+    inputs = [{"op": "coordinates", "mode": "object"}, const((1.0, 0.0, 0.0)), const((0.0, 0.0, 1.0)),
+              const((0.0, 0.0, 0.0)), const(1.0), const(0.05), const(extra.pop("smooth", 0.0)), const(0.0),
+              const(0.5), const(0.25)]
+    return inputs + [{"op": "brick", "inputs": list(range(10)), **extra}]
+
+
+def test_brick_rows_mortar_and_blender_3s_smoothstep():
+    """Row 0 is offset by half a brick (Offset 0.5 every 2nd row), row 1 not; the mortar is 1 within
+    0.05 of a brick's edge, 0 inside; Blender 3's unclamped smoothstep overshoots where Mortar Smooth < 1
+    (at the mortar line, 1 - 0 / 0.05 = 1 over 0.4: 3 x 2.5^2 - 2 x 2.5^3 = -12.5), Blender 5's clamps."""
+    pts = np.zeros((4, 8), np.float32)
+    pts[:, 2:4] = [[0.1, 0.125], [0.26, 0.125], [0.3, 0.375], [0.5, 0.375]]  # x, y
+    fac = graph_values(brick_graph(output="fac"), pts)[:, 0]
+    # Row 0 (offset 0.25): x + 0.25 = 0.35 inside, 0.51 beside the joint at 0.5; row 1: 0.3 inside, 0.5 on it.
+    np.testing.assert_array_equal(fac, [0.0, 1.0, 0.0, 1.0])
+    colour = graph_values(brick_graph(output="color"), pts)
+    assert np.all(colour[[1, 3]] == 0.0) and np.all(colour[[0, 2], 1] == 0.0)  # mortar black; bricks red to blue
+    np.testing.assert_allclose(colour[[0, 2]].sum(axis=1), 1.0, rtol=1e-6)
+    line = np.zeros((1, 8), np.float32)
+    line[0, 2:4] = [0.5, 0.375]  # on a vertical joint of row 1
+    for generation, want in (("blender3", -12.5), ("blender5", 1.0)):
+        got = graph_values(brick_graph(output="fac", smooth=0.4, generation=generation), line)[0, 0]
+        assert got == pytest.approx(want, abs=1e-4), generation
 
 
 VECTOR_MATH = {  # numpy statements of Blender's Vector Math (a, b, c vectors, s the Scale)

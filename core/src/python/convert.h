@@ -246,7 +246,9 @@ inline const std::pair<const char*, GraphOp> kGraphOps[] = {{"constant", GraphOp
                                                             {"noise", GraphOp::Noise},
                                                             {"vector_math", GraphOp::VectorMath},
                                                             {"curves", GraphOp::Curves},
-                                                            {"voronoi", GraphOp::Voronoi}};
+                                                            {"voronoi", GraphOp::Voronoi},
+                                                            {"white_noise", GraphOp::WhiteNoise},
+                                                            {"brick", GraphOp::Brick}};
 inline const std::pair<const char*, uint8_t> kGraphCoordinates[] = {{"uv", uint8_t(GraphCoordinates::UV)},
                                                                     {"generated", uint8_t(GraphCoordinates::Generated)},
                                                                     {"object", uint8_t(GraphCoordinates::Object)}};
@@ -377,6 +379,8 @@ inline const std::pair<const char*, VoronoiGeneration> kVoronoiGenerations[] = {
 // Outputs by name, for the ops with more than one.
 inline const std::pair<const char*, uint8_t> kGraphNoiseOutputs[] = {{"fac", 0}, {"color", 1}};
 inline const std::pair<const char*, uint8_t> kGraphVectorMathOutputs[] = {{"vector", 0}, {"value", 1}};
+inline const std::pair<const char*, uint8_t> kGraphWhiteNoiseOutputs[] = {{"value", 0}, {"color", 1}};
+inline const std::pair<const char*, uint8_t> kGraphBrickOutputs[] = {{"color", 0}, {"fac", 1}};
 inline const std::pair<const char*, uint8_t> kGraphVoronoiOutputs[] = {
     {"distance", uint8_t(GraphVoronoiOutput::Distance)},
     {"color", uint8_t(GraphVoronoiOutput::Color)},
@@ -470,6 +474,10 @@ inline std::vector<GraphNode> read_graph(nb::handle nodes) {
                         n.output = parse_enum(name, field.c_str(), kGraphVectorMathOutputs);
                     else if (n.op == GraphOp::Voronoi)
                         n.output = parse_enum(name, field.c_str(), kGraphVoronoiOutputs);
+                    else if (n.op == GraphOp::WhiteNoise)
+                        n.output = parse_enum(name, field.c_str(), kGraphWhiteNoiseOutputs);
+                    else if (n.op == GraphOp::Brick)
+                        n.output = parse_enum(name, field.c_str(), kGraphBrickOutputs);
                     else
                         throw nb::value_error((field + ": this op has one output").c_str());
                 } else if (key == "dimensions") {
@@ -483,6 +491,13 @@ inline std::vector<GraphNode> read_graph(nb::handle nodes) {
                     n.extrapolate = nb::cast<bool>(value);
                 } else if (key == "metric") {
                     n.metric = parse_enum(nb::cast<std::string>(value), field.c_str(), kVoronoiMetrics);
+                } else if (key == "offset" || key == "squash") {
+                    const float x = nb::cast<float>(value);
+                    if (!std::isfinite(x)) throw nb::value_error((field + ": must be finite").c_str());
+                    (key == "offset" ? n.brick.offset : n.brick.squash) = x;
+                } else if (key == "offset_frequency" || key == "squash_frequency") {
+                    (key == "offset_frequency" ? n.brick.offset_frequency : n.brick.squash_frequency) =
+                        nb::cast<int>(value);
                 } else if (key == "generation") {
                     n.generation = parse_enum(nb::cast<std::string>(value), field.c_str(), kVoronoiGenerations);
                 } else {

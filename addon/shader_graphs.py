@@ -487,6 +487,13 @@ def _brick(c, node, out):
                    "inputs": [vector, *colours, *values]})
 
 
+def _magic(c, node, out):
+    vector = _texture_vector(c, node)
+    scale, distortion = c.inputs(node, ("Scale", "VALUE"), ("Distortion", "VALUE"))
+    return c.emit({"op": "magic", "mode": int(node.turbulence_depth),
+                   "output": "fac" if out.identifier == "Fac" else "color", "inputs": [vector, scale, distortion]})
+
+
 def _vector_math(c, node, out):
     op = VECTOR_MATH_OPS.get(node.operation)
     if op is None:
@@ -520,7 +527,7 @@ NODES = {"TEX_IMAGE": _image, "TEX_COORD": _texture_coordinates, "UVMAP": _uv_ma
          "SEPRGB": _separate, "SEPARATE_COLOR": _separate, "COMBRGB": _combine, "COMBINE_COLOR": _combine,
          "VALTORGB": _color_ramp, "RGBTOBW": _rgb_to_bw, "TEX_CHECKER": _checker, "TEX_NOISE": _noise,
          "TEX_VORONOI": _voronoi, "TEX_GRADIENT": _gradient, "TEX_WAVE": _wave, "TEX_WHITE_NOISE": _white_noise,
-         "TEX_BRICK": _brick,
+         "TEX_BRICK": _brick, "TEX_MAGIC": _magic,
          "VECT_MATH": _vector_math, "CURVE_RGB": _rgb_curves, "CURVE_FLOAT": _float_curve,
          "CURVE_VEC": _vector_curves, "SEPXYZ": _separate_xyz, "COMBXYZ": _combine_xyz, "VALUE": _value,
          "RGB": _rgb_node}

@@ -1,7 +1,6 @@
-"""Blender's Noise, Voronoi, Gradient, Wave, White Noise and Brick Textures, Math, Mix, Vector Math, RGB Curves
-and Float Curve nodes,
-through the add-on's graph compiler and the core, against Blender's own evaluation of the same nodes (both Blenders;
-scripts/nodes_in_blender.py).
+"""Blender's Noise, Voronoi, Gradient, Wave, White Noise, Brick and Magic Textures, Math, Mix, Vector Math,
+RGB Curves and Float Curve nodes, through the add-on's graph compiler and the core, against Blender's own
+evaluation of the same nodes (both Blenders; scripts/nodes_in_blender.py).
 
 A procedural material is tuned by eye to one exact pattern, so "noise-like" is not enough: at 300
 random points the core must give Blender's values. These are deterministic functions, so the tolerance
@@ -156,6 +155,13 @@ def brick_cases(blender):
                                       {"Mortar Size": 0.1, "Mortar Smooth": 1.0}))]
 
 
+def magic_cases(blender):
+    # (Not a deep fold at a strong distortion: at depth 10 and 2.5 each fold multiplies a float32 rounding
+    # difference by up to 2.5, 1e4 in all, and Blender's values then differ from any float32 evaluation's.)
+    return [{"node": "magic", "settings": {"turbulence_depth": depth}, "inputs": {"Scale": 1.5, "Distortion": d},
+             "outputs": ["color", "fac"]} for depth, d in ((0, 1.0), (2, 1.7), (5, 2.0), (10, 1.0), (0, 0.0))]
+
+
 VECTOR_OPS = ["ADD", "SUBTRACT", "MULTIPLY", "DIVIDE", "MULTIPLY_ADD", "CROSS_PRODUCT", "PROJECT", "REFLECT",
               "REFRACT", "FACEFORWARD", "DOT_PRODUCT", "DISTANCE", "LENGTH", "SCALE", "NORMALIZE", "ABSOLUTE",
               "MINIMUM", "MAXIMUM", "FLOOR", "CEIL", "FRACTION", "MODULO", "WRAP", "SNAP", "SINE", "COSINE",
@@ -201,6 +207,10 @@ def compared_points(case, points):
         return np.abs(points[:, 3]) < 20.0
     if case["node"] == "wave":  # far out the phase is ~3000 turns: one float32 step of it moves a triangle 5e-4
         return np.abs(points[:, :3]).max(axis=1) < 100.0
+    if case["node"] == "magic":
+        # Beyond 2 pi Cycles folds each coordinate with fmodf (the core does too); Blender's geometry nodes
+        # fold them otherwise (flipping signs at the far points): compared where no fold happens.
+        return np.abs(points[:, :3]).max(axis=1) < 2 * np.pi
     if case["node"] == "mix":  # its A the points mapped as for the curves: those within [0, 1]
         return (np.abs(CURVE_SCALE * points[:, :3] + CURVE_OFFSET - 0.5) <= 0.5).all(axis=1)
     if "curves" not in case:
@@ -234,7 +244,7 @@ def points():
 def test_texture_and_colour_nodes_give_blenders_values(blender, points, tmp_path):
     cases = (noise_cases(blender) + voronoi_cases(blender) + gradient_cases(blender) + wave_cases(blender)
              + math_cases(blender) + mix_cases(blender) + white_noise_cases(blender) + brick_cases(blender)
-             + vector_math_cases(blender) + curve_cases(blender))
+             + magic_cases(blender) + vector_math_cases(blender) + curve_cases(blender))
     spec = tmp_path / "cases.json"
     spec.write_text(json.dumps({"points": points.tolist(), "cases": cases,
                                 "curve_mapping": [CURVE_SCALE, CURVE_OFFSET]}))

@@ -9,8 +9,9 @@ The material feeds the node the same inputs from Object coordinates (the points)
 so the graph evaluated at (u = w, object = x y z) must give the same values.
 Usage: nodes_in_blender.py CASES_JSON OUT_NPZ, CASES_JSON {"points": (N, 4) x y z w, "curve_mapping": [scale,
 offset] of the points into the curves' x range, "cases": [{"node": 'noise' | 'voronoi' | 'gradient' | 'wave' |
-'math' (its first input W) | 'mix' (its A the mapped points) | 'white_noise' | 'brick' | 'vector_math' |
-'rgb_curves' | 'vector_curves' | 'float_curve', "settings": {...}, "inputs": {socket identifier: value},
+'math' (its first input W) | 'mix' (its A the mapped points) | 'white_noise' | 'brick' | 'magic' |
+'vector_math' | 'rgb_curves' | 'vector_curves' | 'float_curve', "settings": {...}, "inputs": {socket
+identifier: value},
 "curves": [[[x, y], ...] per curve] and "extend" (curve
 nodes), "outputs": [the outputs to compare: 'fac',
 'color' / 'vector', 'value' (Blender 5.0 disables the one a Vector Math operation lacks), Voronoi's
@@ -44,6 +45,7 @@ bpy.context.scene.collection.objects.link(obj)
 NODE_TYPES = {"noise": "ShaderNodeTexNoise", "voronoi": "ShaderNodeTexVoronoi", "vector_math": "ShaderNodeVectorMath",
               "gradient": "ShaderNodeTexGradient", "wave": "ShaderNodeTexWave", "math": "ShaderNodeMath",
               "mix": "ShaderNodeMix", "white_noise": "ShaderNodeTexWhiteNoise", "brick": "ShaderNodeTexBrick",
+              "magic": "ShaderNodeTexMagic",
               "rgb_curves": "ShaderNodeRGBCurve", "vector_curves": "ShaderNodeVectorCurve",
               "float_curve": "ShaderNodeFloatCurve"}
 OUTPUTS = {"fac": "Fac", "color": "Color", "vector": "Vector", "value": "Value", "distance": "Distance",
@@ -85,7 +87,7 @@ def probe(tree, case, vector, value):
     if kind in ("noise", "voronoi", "white_noise"):  # linked whatever the dimensions: a hidden socket's link is ignored
         tree.links.new(vector, node.inputs[0])
         tree.links.new(value, input_socket(node, "W"))
-    elif kind in ("vector_math", "gradient", "wave", "brick"):
+    elif kind in ("vector_math", "gradient", "wave", "brick", "magic"):
         tree.links.new(vector, node.inputs[0])
     elif kind == "math":
         tree.links.new(value, node.inputs[0])

@@ -300,6 +300,54 @@ void brick_texture(Vec3 p, const BrickLayout& b, float& tint, float& mortar) {
     }
 }
 
+Color magic_texture(Vec3 p, float scale, int depth, float distortion) {
+    constexpr float kTwoPi = 6.28318530717958647692f;
+    // Blender folds each coordinate into (-2 pi, 2 pi) first (against precision loss and Inf).
+    const float px = std::fmod(p.x, kTwoPi), py = std::fmod(p.y, kTwoPi), pz = std::fmod(p.z, kTwoPi);
+    float x = std::sin((px + py + pz) * 5.f * scale);
+    float y = std::cos((-px + py - pz) * 5.f * scale);
+    float z = -std::cos((-px - py + pz) * 5.f * scale);
+    const float d = distortion;
+    if (depth > 0) {
+        x *= d, y *= d, z *= d;
+        y = -std::cos(x - y + z) * d;
+    }
+    // The folds of depths 2 to 10, in Blender's order (each one's result times the distortion).
+    for (int level = 2; level <= std::min(depth, 10); ++level) {
+        switch (level) {
+            case 2:
+                x = std::cos(x - y - z) * d;
+                break;
+            case 3:
+                z = std::sin(-x - y - z) * d;
+                break;
+            case 4:
+                x = -std::cos(-x + y - z) * d;
+                break;
+            case 5:
+                y = -std::sin(-x + y + z) * d;
+                break;
+            case 6:
+                y = -std::cos(-x + y + z) * d;
+                break;
+            case 7:
+                x = std::cos(x + y + z) * d;
+                break;
+            case 8:
+                z = std::sin(x + y - z) * d;
+                break;
+            case 9:
+                x = -std::cos(-x - y + z) * d;
+                break;
+            default:
+                y = -std::sin(x - y + z) * d;
+                break;
+        }
+    }
+    if (d != 0.f) x /= 2.f * d, y /= 2.f * d, z /= 2.f * d;
+    return {0.5f - x, 0.5f - y, 0.5f - z};
+}
+
 float noise_texture(const float p4[4], const NoiseParams& params, Color* color) {
     NoiseParams n = params;
     n.detail = std::clamp(std::isfinite(n.detail) ? n.detail : 0.f, 0.f, 15.f);

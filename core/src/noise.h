@@ -48,4 +48,8 @@ struct BrickLayout {
 };
 void brick_texture(Vec3 p, const BrickLayout& layout, float& tint, float& mortar);
 
+// Blender's Magic Texture at p (unscaled): sines and cosines of the coordinates' sums, folded into each
+// other `depth` times (0 to 10) and scaled by the distortion; the Fac output is the colour's average.
+Color magic_texture(Vec3 p, float scale, int depth, float distortion);
+
 }  // namespace adrrs

@@ -145,6 +145,8 @@ int inputs_of(GraphOp op) {
             return 9;
         case GraphOp::WhiteNoise:
             return 2;
+        case GraphOp::Magic:
+            return 3;
         case GraphOp::Brick:
             return 10;
     }
@@ -471,7 +473,7 @@ ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : no
             throw std::invalid_argument(where + ": a texture of 1 to 4 dimensions, got " +
                                         std::to_string(n.dimensions));
         const bool two_outputs = n.op == GraphOp::Noise || n.op == GraphOp::VectorMath || n.op == GraphOp::WhiteNoise ||
-                                 n.op == GraphOp::Brick;
+                                 n.op == GraphOp::Brick || n.op == GraphOp::Magic;
         const int outputs = n.op == GraphOp::Voronoi ? 5 : two_outputs ? 2 : 1;
         if (n.output >= outputs)
             throw std::invalid_argument(where + ": output " + std::to_string(n.output) + " does not exist");
@@ -678,6 +680,11 @@ Color ShaderGraph::eval(const ShadingPoint& p, const std::vector<Texture>& textu
                     const Color brick = mortar != 1.f ? in(1) * (1.f - tint) + in(2) * tint : in(1);
                     r = brick * (1.f - mortar) + in(3) * mortar;
                 }
+                break;
+            }
+            case GraphOp::Magic: {
+                const Color c = magic_texture(as_vec(in(0)), f(1), n.mode, f(2));
+                r = n.output == 1 ? grey((c.r + c.g + c.b) * (1.f / 3.f)) : c;
                 break;
             }
             case GraphOp::VectorMath: {

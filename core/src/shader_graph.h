@@ -62,6 +62,7 @@ enum class GraphOp : uint8_t {
     // in[6] mortar smooth, in[7] bias, in[8] brick width, in[9] row height; brick: the rows' offset and
     // squash; output 0: the colour, 1: the factor (the mortar)
     Brick,
+    Magic,  // in[0] vector, in[1] scale, in[2] distortion; mode: the depth (0 to 10); output 0: colour, 1: factor
 };
 
 enum class GraphVoronoiOutput : uint8_t { Distance, Color, Position, W, Radius };

@@ -248,7 +248,8 @@ inline const std::pair<const char*, GraphOp> kGraphOps[] = {{"constant", GraphOp
                                                             {"curves", GraphOp::Curves},
                                                             {"voronoi", GraphOp::Voronoi},
                                                             {"white_noise", GraphOp::WhiteNoise},
-                                                            {"brick", GraphOp::Brick}};
+                                                            {"brick", GraphOp::Brick},
+                                                            {"magic", GraphOp::Magic}};
 inline const std::pair<const char*, uint8_t> kGraphCoordinates[] = {{"uv", uint8_t(GraphCoordinates::UV)},
                                                                     {"generated", uint8_t(GraphCoordinates::Generated)},
                                                                     {"object", uint8_t(GraphCoordinates::Object)}};
@@ -442,6 +443,8 @@ inline std::vector<GraphNode> read_graph(nb::handle nodes) {
             const std::string key = nb::cast<std::string>(key_obj), field = where + "." + key;
             try {
                 if (key == "op") {
+                } else if (key == "mode" && n.op == GraphOp::Magic) {
+                    n.mode = uint8_t(std::clamp(nb::cast<int>(value), 0, 10));  // the depth
                 } else if (key == "mode") {
                     n.mode = read_graph_mode(n.op, nb::cast<std::string>(value), field);
                 } else if (key == "inputs") {
@@ -476,7 +479,7 @@ inline std::vector<GraphNode> read_graph(nb::handle nodes) {
                         n.output = parse_enum(name, field.c_str(), kGraphVoronoiOutputs);
                     else if (n.op == GraphOp::WhiteNoise)
                         n.output = parse_enum(name, field.c_str(), kGraphWhiteNoiseOutputs);
-                    else if (n.op == GraphOp::Brick)
+                    else if (n.op == GraphOp::Brick || n.op == GraphOp::Magic)
                         n.output = parse_enum(name, field.c_str(), kGraphBrickOutputs);
                     else
                         throw nb::value_error((field + ": this op has one output").c_str());

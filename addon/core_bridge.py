@@ -16,7 +16,7 @@ def build_core_scene(core, exported):
             raise ValueError(f"Object '{mesh.name}': {error}") from error
     for n, (mesh_index, matrix) in enumerate(exported.instances):
         try:
-            visibility = exported.instance_visibility[n] if n < len(exported.instance_visibility) else {}
+            visibility = exported.instance_arguments[n] if n < len(exported.instance_arguments) else {}
             scene.add_instance(mesh_ids[mesh_index], matrix, **visibility)
         except (ValueError, TypeError) as error:
             name = exported.instance_names[n] if n < len(exported.instance_names) else exported.meshes[mesh_index].name

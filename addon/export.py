@@ -102,7 +102,8 @@ class ExportedScene:
     meshes: list = field(default_factory=list)      # ExportedMesh
     instances: list = field(default_factory=list)   # (mesh index, float64 (4, 4) object to world)
     instance_names: list = field(default_factory=list)  # the object each instance places (for messages)
-    instance_visibility: list = field(default_factory=list)  # per instance: add_instance's flags
+    # per instance: add_instance's keyword arguments (visibility flags, what Object Info reads)
+    instance_arguments: list = field(default_factory=list)
     skipped: list = field(default_factory=list)     # what was left out because it cannot show (not an error)
     lamps: list = field(default_factory=list)       # lights.ExportedLamp
     textures: list = field(default_factory=list)    # ExportedTexture
@@ -338,13 +339,45 @@ def export_meshes(depsgraph, exported: ExportedScene, materials: MaterialTable, 
                 continue
             exported.instances.append((shared[key], matrix))
             exported.instance_names.append(obj.name)
-            exported.instance_visibility.append(_visibility(obj, exported.warnings, materials))
+            exported.instance_arguments.append({**_visibility(obj, exported.warnings, materials),
+                                                **_object_info(instance, obj)})
     if memory is not None:
         memory.meshes = kept  # forget objects that are gone
 
 
 _LOBE_VISIBILITY = (("visible_diffuse", "diffuse"), ("visible_glossy", "glossy"),
                     ("visible_transmission", "transmission"))
+
+
+def _object_info(instance, obj) -> dict:
+    """What an Object Info node reads of an instance: its random id (Cycles' Random is it over 2^32), the
+    object's Color and Pass Index. An instance's id is Blender's; an object's own is Cycles' hash of its
+    name (Blender gives real objects none)."""
+    color = tuple(_finite_float(c) for c in obj.color)
+    random_id = int(instance.random_id) if instance.is_instance else object_random_id(obj.name)
+    return {"random_id": random_id & 0xFFFFFFFF, "color": color, "pass_index": int(obj.pass_index)}
+
+
+def object_random_id(name: str) -> int:
+    """Cycles' random id of a non-instanced object: lookup3's hash of (hash_string(name), 0), where
+    hash_string folds the name's bytes (as C chars: signed) into i * 37 + c."""
+    mask = 0xFFFFFFFF
+    i = 0
+    for byte in name.encode("utf-8"):
+        i = (i * 37 + (byte if byte < 128 else byte - 256)) & mask
+    state = {"a": (0xDEADBEEF + (2 << 2) + 13 + i) & mask, "b": (0xDEADBEEF + (2 << 2) + 13) & mask,
+             "c": (0xDEADBEEF + (2 << 2) + 13) & mask}  # the keys (i, 0) added to a and b
+    # lookup3's final mix: x ^= y; x -= rotate(y, k)
+    for x, y, k in (("c", "b", 14), ("a", "c", 11), ("b", "a", 25), ("c", "b", 16), ("a", "c", 4), ("b", "a", 14),
+                    ("c", "b", 24)):
+        y_value = state[y]
+        state[x] = ((state[x] ^ y_value) - (((y_value << k) | (y_value >> (32 - k))) & mask)) & mask
+    return state["c"]
+
+
+def _finite_float(x) -> float:
+    x = float(x)
+    return x if math.isfinite(x) else 0.0
 
 
 def _visibility(obj, warnings, materials) -> dict:

@@ -126,7 +126,7 @@ def scene_signature(exported) -> tuple:
     materials = tuple((m.kind, m.emission, tuple(frozen(c.core_dict(list(range(len(exported.textures)))))
                                                  for c in m.closures)) for m in exported.materials)
     instances = (tuple((index, matrix.tobytes()) for index, matrix in exported.instances),
-                 frozen(exported.instance_visibility))
+                 frozen(exported.instance_arguments))
     meshes = tuple((id(m.positions), id(m.triangles), m.material_ids.tobytes() if len(m.material_ids) < 4096
                     else id(m.material_ids), id(m.normals), id(m.uvs)) for m in exported.meshes)
     textures = tuple((t.name, id(t.pixels), t.srgb, t.wrap, t.filter, tuple((n, id(p), srgb) for n, p, srgb in t.tiles))

@@ -494,6 +494,17 @@ def _magic(c, node, out):
                    "output": "fac" if out.identifier == "Fac" else "color", "inputs": [vector, scale, distortion]})
 
 
+OBJECT_INFO_OUTPUTS = {"Location": "location", "Color": "color", "Alpha": "alpha", "Object Index": "index",
+                       "Random": "random"}
+
+
+def _object_info(c, node, out):
+    mode = OBJECT_INFO_OUTPUTS.get(out.identifier)
+    if mode is None:
+        raise Unsupported(f"'{node.name}': Object Info's {out.name} output is not supported")
+    return c.emit({"op": "object_info", "mode": mode})
+
+
 def _vector_math(c, node, out):
     op = VECTOR_MATH_OPS.get(node.operation)
     if op is None:
@@ -527,7 +538,7 @@ NODES = {"TEX_IMAGE": _image, "TEX_COORD": _texture_coordinates, "UVMAP": _uv_ma
          "SEPRGB": _separate, "SEPARATE_COLOR": _separate, "COMBRGB": _combine, "COMBINE_COLOR": _combine,
          "VALTORGB": _color_ramp, "RGBTOBW": _rgb_to_bw, "TEX_CHECKER": _checker, "TEX_NOISE": _noise,
          "TEX_VORONOI": _voronoi, "TEX_GRADIENT": _gradient, "TEX_WAVE": _wave, "TEX_WHITE_NOISE": _white_noise,
-         "TEX_BRICK": _brick, "TEX_MAGIC": _magic,
+         "TEX_BRICK": _brick, "TEX_MAGIC": _magic, "OBJECT_INFO": _object_info,
          "VECT_MATH": _vector_math, "CURVE_RGB": _rgb_curves, "CURVE_FLOAT": _float_curve,
          "CURVE_VEC": _vector_curves, "SEPXYZ": _separate_xyz, "COMBXYZ": _combine_xyz, "VALUE": _value,
          "RGB": _rgb_node}

@@ -74,7 +74,7 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert {"bump_graph", "normal_map_graph"} <= set(noisy["arguments"]), noisy["arguments"]
     assert "bump" not in noisy["arguments"] and "normal_map" not in noisy["arguments"]
     assert "bump" in bumped["arguments"] and "bump_graph" not in bumped["arguments"]
-    assert m["magic_bump"]["bump"] is None and "magic_bump" in m
+    assert m["attribute_bump"]["bump"] is None and "attribute_bump" in m
     # Alpha: an image's Alpha output covers the Principled and uncovers a white Transparent; a constant
     # Alpha weights the two; a Mix by an image's Color weights its first shader by 1 - a, its second by a.
     cutout = m["cutout"]
@@ -101,14 +101,14 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert "'glossy'" not in warnings and "'glass'" not in warnings and "'principled_metal'" not in warnings
     assert "MyNormalMap" not in warnings and "'crowded'" in warnings and "left out" in warnings
     assert "'bumped'" not in warnings and "'noise_bump'" not in warnings
-    assert "MagicBump" in warnings and "ShaderNodeTexMagic" in warnings
+    assert "AttributeBump" in warnings and "ShaderNodeAttribute" in warnings
     assert not any(f"'{name}'" in warnings for name in ("cutout", "ghost", "fence", "glowing"))
     assert "Object 'bare': mesh 'm_bare' has no UV map" in warnings and "'o_principled_image'" not in warnings
     # Texture and colour nodes become a shader graph (shader_graphs.py): a Checker of Generated coordinates;
     # a node it does not know leaves the colour's own value, named in the warning.
     assert "'textured'" not in warnings and only("textured")["graph"] == [
         "coordinates", "constant", "constant", "constant", "checker"]
-    assert "'noisy'" in warnings and "MyNoise" in warnings and only("noisy")["graph"] is None
+    assert "'noisy'" in warnings and "MyAttribute" in warnings and only("noisy")["graph"] is None
     assert close(only("noisy")["color"], [0.1, 0.2, 0.3])
     assert sum("'unsupported'" in w for w in r["warnings"]) == 1  # one warning per material
     # Image textures: Principled base colour, Diffuse colour (through a Mapping node, noted), mixed.
@@ -138,6 +138,14 @@ def test_instances_modifiers_and_visibility(blender):
     assert export["instances"] == base["instances"] + 3 + 2 + 1
     assert export["triangles"] == 24 + 6 * 16 * 2 + 1
     assert scene["instances"] == export["instances"] and r["error"] is None
+    # Object Info: the collection's instances keep Blender's random ids (three different ones); a real
+    # object gets Cycles' hash of its name ('Cube' hashes to 1344934367, as Cycles renders 0.3131 for it),
+    # its Color and Pass Index.
+    assert r["cube_ids"] == r["blender_cube_ids"] and len(set(r["cube_ids"])) == 3, r["cube_ids"]
+    dup_a, dup_b = r["info"]["dup_a"], r["info"]["dup_b"]
+    assert dup_a["random_id"] == r["dup_a_hash"] != dup_b["random_id"] and r["cube_hash"] == 1344934367
+    assert dup_a["color"] == pytest.approx((0.2, 0.4, 0.6, 0.8)) and dup_a["pass_index"] == 7
+    assert dup_b["color"] == pytest.approx((1.0, 1.0, 1.0, 1.0)) and dup_b["pass_index"] == 0
 
 
 def test_smooth_normals_and_uvs(blender):

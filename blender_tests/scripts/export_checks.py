@@ -128,11 +128,11 @@ def materials(tmp):
         tree.links.new(bump.outputs[0], n.inputs["Normal"])
         return n
 
-    def magic_bump(tree):  # a Bump whose Height is a node the graphs do not have
+    def attribute_bump(tree):  # a Bump whose Height is a node the graphs do not have
         n = diffuse(tree)
         bump = tree.nodes.new("ShaderNodeBump")
-        bump.name = "MagicBump"
-        tree.links.new(tree.nodes.new("ShaderNodeTexMagic").outputs["Fac"], bump.inputs["Height"])
+        bump.name = "AttributeBump"
+        tree.links.new(tree.nodes.new("ShaderNodeAttribute").outputs["Fac"], bump.inputs["Height"])
         tree.links.new(bump.outputs[0], n.inputs["Normal"])
         return n
 
@@ -178,8 +178,8 @@ def materials(tmp):
 
     def noisy(tree):  # a node the graph compiler does not know: the colour's own value, warned
         n = diffuse(tree)
-        noise = tree.nodes.new("ShaderNodeTexMagic")
-        noise.name = "MyNoise"
+        noise = tree.nodes.new("ShaderNodeAttribute")
+        noise.name = "MyAttribute"
         tree.links.new(noise.outputs["Color"], n.inputs["Color"])
         return n
 
@@ -226,7 +226,7 @@ def materials(tmp):
     for name, build in (("diffuse", diffuse), ("emission", emission), ("mix", mix), ("add", add),
                         ("glossy", glossy), ("unsupported", unsupported), ("glass", glass),
                         ("rough_image", rough_image), ("bumped", bumped), ("noise_bump", noise_bump),
-                        ("magic_bump", magic_bump),
+                        ("attribute_bump", attribute_bump),
                         ("cutout", cutout), ("ghost", ghost), ("fence", fence), ("glowing", glowing),
                         ("crowded", crowded),
                         ("textured", textured), ("noisy", noisy), ("principled_image", principled_image),
@@ -310,13 +310,28 @@ def instances(tmp):
         scene.collection.objects.link(obj)
     bpy.data.objects["hidden"].hide_render = True
     bpy.data.objects["holdout"].is_holdout = True
+    bpy.data.objects["dup_a"].color = (0.2, 0.4, 0.6, 0.8)
+    bpy.data.objects["dup_a"].pass_index = 7
     scene.adrrs.samples = 1
+    # What Object Info reads per instance: Blender's random id for the instances, Cycles' name hash otherwise.
+    exported = _export(scene)
+    from importlib import import_module
+    export = import_module(engine_module().__name__.rsplit(".", 1)[0] + ".export")
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    instanced = sorted(int(i.random_id) & 0xFFFFFFFF for i in depsgraph.object_instances
+                       if i.is_instance and i.object.name == "cube")
+    info = {name: {k: v for k, v in args.items() if k in ("random_id", "color", "pass_index")}
+            for name, args in zip(exported.instance_names, exported.instance_arguments)}
+    cube_ids = sorted(args["random_id"] for name, args in zip(exported.instance_names, exported.instance_arguments)
+                      if name == "cube")
     last, error, _ = render(scene)
     base_scene = cornell()
     base_scene.adrrs.samples = 1
     base, _, _ = render(base_scene)
     return {"error": error, "export": last["stats"]["export"], "scene": last["stats"]["scene"],
-            "base_export": base["stats"]["export"]}
+            "base_export": base["stats"]["export"], "info": {k: info[k] for k in ("dup_a", "dup_b")},
+            "cube_ids": cube_ids, "blender_cube_ids": instanced,
+            "dup_a_hash": export.object_random_id("dup_a"), "cube_hash": export.object_random_id("Cube")}
 
 
 @check

@@ -25,10 +25,11 @@ Features (materials built with Blender's own nodes, as an artist would):
   shifted 8-bit image read through a Mapping node and RGB Curves, its Roughness a Map Range of the
   Checker's Fac; the tall block's Diffuse colour a linear Color Ramp of its Object z (Separate Color)
   plus a 4D Noise of its Object coordinates scaled by a Vector Math, plus 0.4 x a Voronoi F1 distance
-  of its Object coordinates; the short block's an Invert of Gamma
-  of Bright/Contrast of a Combine Color whose red is a Math Fraction of the Object x times 3 and green a
-  3D Noise (Generated, distorted), mixed with a Transparent BSDF by a Checker of its Object coordinates
-  (holes); the ceiling light's colour a Color Ramp of its Object x, its Strength a Math node of a Value.
+  of its Object coordinates, times its object's Color (Object Info); the short block's an Invert of Gamma
+  of Bright/Contrast of a Combine Color whose red is a Math Fraction of the Object x times 3, green a
+  3D Noise (Generated, distorted) and blue its Object Info Random, mixed with a Transparent BSDF by a
+  Checker of its Object coordinates (holes); the ceiling light's colour a Color Ramp of its Object x,
+  its Strength a Math node of a Value.
 In Blender 4+ the microfacet nodes use Multiscatter GGX (the default there: energy compensation), in 3.x GGX
 (3.x's Multiscatter is a random walk we do not reproduce).
 """
@@ -301,7 +302,11 @@ elif feature == "color_nodes":
         tree.links.new(cells.outputs["Distance"], shifted.inputs[0])
         tree.links.new(offset.outputs[0], shifted.inputs[2])
         tree.links.new(shifted.outputs[0], ramp.inputs["Fac"])
-        tree.links.new(ramp.outputs["Color"], n.inputs["Color"])
+        # The ramp's colour times the object's Color (Object Info).
+        tinted, a, b = mix_colour(tree, "MULTIPLY", 1.0)
+        tree.links.new(ramp.outputs["Color"], a)
+        tree.links.new(tree.nodes.new("ShaderNodeObjectInfo").outputs["Color"], b)
+        tree.links.new(next(o for o in tinted.outputs if o.identifier == "Result_Color"), n.inputs["Color"])
         return n
 
     def toned_block(tree):
@@ -315,7 +320,9 @@ elif feature == "color_nodes":
         fraction = tree.nodes.new("ShaderNodeMath")
         fraction.operation = "FRACT"
         tree.links.new(times.outputs[0], fraction.inputs[0])
-        combine = node(tree, "ShaderNodeCombineColor", Blue=0.2)
+        combine = node(tree, "ShaderNodeCombineColor")
+        # Blue: the object's Object Info Random (its random id over 2^32, from its name).
+        tree.links.new(tree.nodes.new("ShaderNodeObjectInfo").outputs["Random"], combine.inputs["Blue"])
         tree.links.new(fraction.outputs[0], combine.inputs["Red"])
         # Green: a 3D noise of the Generated coordinates (its unlinked Vector), distorted.
         noise = node(tree, "ShaderNodeTexNoise", Scale=4.0, Detail=3.0, Roughness=0.6, Distortion=0.5)
@@ -367,6 +374,7 @@ elif feature == "color_nodes":
     floor_uvs(bpy.data.objects["floor"])
     assign("floor", material("node_floor", floor_nodes))
     assign("tall_block", material("ramp_block", ramp_block))
+    bpy.data.objects["tall_block"].color = (1.0, 0.75, 0.55, 1.0)
     lift("short_block")  # seen through its holes, its bottom face would be coplanar with the floor
     assign("short_block", material("holed_block", holed_block))
     assign("light", material("ramp_light", ramp_light))

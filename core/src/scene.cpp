@@ -14,7 +14,7 @@ uint32_t Scene::add_mesh(Mesh mesh) {
     return uint32_t(meshes_.size() - 1);
 }
 
-uint32_t Scene::add_instance(uint32_t mesh, const Transform& to_world, uint8_t flags) {
+uint32_t Scene::add_instance(uint32_t mesh, const Transform& to_world, uint8_t flags, ObjectInfo info) {
     if (mesh >= meshes_.size())
         throw std::invalid_argument("add_instance: mesh " + std::to_string(mesh) + " does not exist (the scene has " +
                                     std::to_string(meshes_.size()) + " meshes)");
@@ -25,7 +25,8 @@ uint32_t Scene::add_instance(uint32_t mesh, const Transform& to_world, uint8_t f
     if (flags & ~uint8_t(kInstanceHoldout | kInstanceCameraHidden | kInstanceShadowHidden | kInstanceDiffuseHidden |
                          kInstanceGlossyHidden | kInstanceTransmissionHidden))
         throw std::invalid_argument("add_instance: unknown flags " + std::to_string(flags));
-    instances_.push_back({mesh, to_world, to_world.normal_matrix(), flags});
+    info.location = to_world.point(Vec3(0.f, 0.f, 0.f));
+    instances_.push_back({mesh, to_world, to_world.normal_matrix(), flags, info});
     compiled_.reset();
     geometry_.reset();
     return uint32_t(instances_.size() - 1);
@@ -371,6 +372,7 @@ ShadingPoint CompiledScene::point_at(uint32_t instance, uint32_t t, float b1, fl
     const uint32_t* index = &mesh.indices[3 * size_t(t)];
     p.object =
         mesh.positions[index[0]] * (1.f - b1 - b2) + mesh.positions[index[1]] * b1 + mesh.positions[index[2]] * b2;
+    p.object_info = &geometry_->instances[instance].info;
     const Vec3 offset = p.object - geometry_->texspace_min[mesh_index], extent = geometry_->texspace_extent[mesh_index];
     p.generated = {offset.x / extent.x, offset.y / extent.y, offset.z / extent.z};
     return p;

@@ -141,6 +141,7 @@ struct Instance {
     Transform to_world;
     Transform normal_to_world;
     uint8_t flags = 0;  // InstanceFlags
+    ObjectInfo info;  // what its materials' Object Info nodes read
 };
 
 // An emissive triangle in world space, sampled for next-event estimation.
@@ -207,7 +208,7 @@ struct SceneGeometry {
 class Scene {
 public:
     uint32_t add_mesh(Mesh mesh);
-    uint32_t add_instance(uint32_t mesh, const Transform& to_world, uint8_t flags = 0);
+    uint32_t add_instance(uint32_t mesh, const Transform& to_world, uint8_t flags = 0, ObjectInfo info = {});
     uint32_t add_material(Material material);
     uint32_t add_lamp(Lamp lamp);  // validates it (std::invalid_argument)
     uint32_t add_texture(Texture texture);

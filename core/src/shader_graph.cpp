@@ -147,6 +147,8 @@ int inputs_of(GraphOp op) {
             return 2;
         case GraphOp::Magic:
             return 3;
+        case GraphOp::ObjectInfo:
+            return 0;
         case GraphOp::Brick:
             return 10;
     }
@@ -489,7 +491,8 @@ ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : no
                                         std::to_string(table) + " expected");
         for (float x : n.table)
             if (!std::isfinite(x)) throw std::invalid_argument(where + ": its table holds a non-finite value");
-        if (n.op == GraphOp::Coordinates && n.mode != uint8_t(GraphCoordinates::UV)) needs_positions_ = true;
+        if ((n.op == GraphOp::Coordinates && n.mode != uint8_t(GraphCoordinates::UV)) || n.op == GraphOp::ObjectInfo)
+            needs_positions_ = true;  // (the object's info comes with the positions)
     }
 }
 
@@ -679,6 +682,28 @@ Color ShaderGraph::eval(const ShadingPoint& p, const std::vector<Texture>& textu
                 } else {
                     const Color brick = mortar != 1.f ? in(1) * (1.f - tint) + in(2) * tint : in(1);
                     r = brick * (1.f - mortar) + in(3) * mortar;
+                }
+                break;
+            }
+            case GraphOp::ObjectInfo: {
+                static const ObjectInfo neutral;
+                const ObjectInfo& o = p.object_info ? *p.object_info : neutral;
+                switch (GraphObjectInfo(n.mode)) {
+                    case GraphObjectInfo::Location:
+                        r = Color(o.location.x, o.location.y, o.location.z);
+                        break;
+                    case GraphObjectInfo::Color:
+                        r = o.color;
+                        break;
+                    case GraphObjectInfo::Alpha:
+                        r = grey(o.alpha);
+                        break;
+                    case GraphObjectInfo::Index:
+                        r = grey(o.pass_index);
+                        break;
+                    case GraphObjectInfo::Random:
+                        r = grey(o.random);
+                        break;
                 }
                 break;
             }

@@ -20,11 +20,21 @@ namespace adrrs {
 
 class Texture;
 
+// What Blender's Object Info node reads of the object a point is on (per instance).
+struct ObjectInfo {
+    float random = 0.f;  // Cycles' random number: the instance's random id / 2^32, in [0, 1]
+    Color color{1.f};  // the object's Color property
+    float alpha = 1.f;  // its alpha
+    float pass_index = 0.f;  // its Pass Index
+    Vec3 location;  // its origin in world space
+};
+
 // Where a graph is evaluated: the texture coordinates and the point in object space and in the
-// mesh's texture space (Blender's Generated: its bounding box mapped to [0, 1]^3).
+// mesh's texture space (Blender's Generated: its bounding box mapped to [0, 1]^3), and its object's info.
 struct ShadingPoint {
     float u = 0.f, v = 0.f;
     Vec3 object, generated;
+    const ObjectInfo* object_info = nullptr;  // null: a neutral object (random 0, white, index 0, at the origin)
 };
 
 enum class GraphOp : uint8_t {
@@ -63,8 +73,10 @@ enum class GraphOp : uint8_t {
     // squash; output 0: the colour, 1: the factor (the mortar)
     Brick,
     Magic,  // in[0] vector, in[1] scale, in[2] distortion; mode: the depth (0 to 10); output 0: colour, 1: factor
+    ObjectInfo,  // mode: GraphObjectInfo (the hit object's location, colour, alpha, pass index or random)
 };
 
+enum class GraphObjectInfo : uint8_t { Location, Color, Alpha, Index, Random };
 enum class GraphVoronoiOutput : uint8_t { Distance, Color, Position, W, Radius };
 enum class GraphCoordinates : uint8_t { UV, Generated, Object };
 enum class GraphMapping : uint8_t { Point, Texture, Vector, Normal };

@@ -249,7 +249,8 @@ inline const std::pair<const char*, GraphOp> kGraphOps[] = {{"constant", GraphOp
                                                             {"voronoi", GraphOp::Voronoi},
                                                             {"white_noise", GraphOp::WhiteNoise},
                                                             {"brick", GraphOp::Brick},
-                                                            {"magic", GraphOp::Magic}};
+                                                            {"magic", GraphOp::Magic},
+                                                            {"object_info", GraphOp::ObjectInfo}};
 inline const std::pair<const char*, uint8_t> kGraphCoordinates[] = {{"uv", uint8_t(GraphCoordinates::UV)},
                                                                     {"generated", uint8_t(GraphCoordinates::Generated)},
                                                                     {"object", uint8_t(GraphCoordinates::Object)}};
@@ -369,6 +370,11 @@ inline const std::pair<const char*, uint8_t> kGraphVoronoiFeatures[] = {
     {"smooth_f1", uint8_t(VoronoiFeature::SmoothF1)},
     {"distance_to_edge", uint8_t(VoronoiFeature::DistanceToEdge)},
     {"n_sphere_radius", uint8_t(VoronoiFeature::NSphereRadius)}};
+inline const std::pair<const char*, uint8_t> kGraphObjectInfos[] = {{"location", uint8_t(GraphObjectInfo::Location)},
+                                                                    {"color", uint8_t(GraphObjectInfo::Color)},
+                                                                    {"alpha", uint8_t(GraphObjectInfo::Alpha)},
+                                                                    {"index", uint8_t(GraphObjectInfo::Index)},
+                                                                    {"random", uint8_t(GraphObjectInfo::Random)}};
 inline const std::pair<const char*, VoronoiMetric> kVoronoiMetrics[] = {{"euclidean", VoronoiMetric::Euclidean},
                                                                         {"manhattan", VoronoiMetric::Manhattan},
                                                                         {"chebychev", VoronoiMetric::Chebychev},
@@ -419,6 +425,8 @@ inline uint8_t read_graph_mode(GraphOp op, const std::string& mode, const std::s
             return parse_enum(mode, f, kGraphCurves);
         case GraphOp::Voronoi:
             return parse_enum(mode, f, kGraphVoronoiFeatures);
+        case GraphOp::ObjectInfo:
+            return parse_enum(mode, f, kGraphObjectInfos);
         default:
             throw nb::value_error((field + ": this op takes no mode").c_str());
     }

@@ -77,20 +77,31 @@ void bind_scene(nb::module_& m) {
         .def(
             "add_instance",
             [](Scene& s, uint32_t mesh, nb::handle transform, bool holdout, bool camera, bool shadow, bool diffuse,
-               bool glossy, bool transmission) {
+               bool glossy, bool transmission, uint32_t random_id, std::tuple<float, float, float, float> color,
+               int32_t pass_index) {
                 const uint8_t flags = (holdout ? kInstanceHoldout : 0) | (camera ? 0 : kInstanceCameraHidden) |
                                       (shadow ? 0 : kInstanceShadowHidden) | (diffuse ? 0 : kInstanceDiffuseHidden) |
                                       (glossy ? 0 : kInstanceGlossyHidden) |
                                       (transmission ? 0 : kInstanceTransmissionHidden);
-                return s.add_instance(mesh, read_matrix(transform, "transform"), flags);
+                ObjectInfo info;
+                info.random = float(random_id) * (1.f / 4294967296.f);  // as Cycles: float(id) / float(2^32 - 1)
+                const auto [r, g, b, a] = color;
+                if (!std::isfinite(r) || !std::isfinite(g) || !std::isfinite(b) || !std::isfinite(a))
+                    throw nb::value_error("add_instance: color must be finite");
+                info.color = Color(r, g, b);
+                info.alpha = a;
+                info.pass_index = float(pass_index);
+                return s.add_instance(mesh, read_matrix(transform, "transform"), flags, info);
             },
             nb::arg("mesh"), nb::arg("transform"), nb::arg("holdout") = false, nb::arg("camera") = true,
             nb::arg("shadow") = true, nb::arg("diffuse") = true, nb::arg("glossy") = true,
-            nb::arg("transmission") = true,
+            nb::arg("transmission") = true, nb::arg("random_id") = 0u,
+            nb::arg("color") = std::make_tuple(1.f, 1.f, 1.f, 1.f), nb::arg("pass_index") = 0,
             "Place mesh `mesh` with a 4x4 object-to-world matrix; returns its id. holdout: camera rays that hit "
             "it leave the pixel black with alpha 0; camera/shadow False: those rays pass through it; "
             "diffuse/glossy/transmission False: rays scattered by a diffuse lobe, a glossy reflection or a "
-            "refraction pass through it (for instances that emit nothing).")
+            "refraction pass through it (for instances that emit nothing). random_id, color (RGBA), pass_index: "
+            "what Object Info nodes read (Blender's DepsgraphObjectInstance.random_id, Object.color, pass_index).")
         .def(
             "add_material",
             [](Scene& s, const std::string& kind, std::tuple<float, float, float> albedo,

@@ -11,7 +11,8 @@ import pytest
 import adrrs_core as core
 from adrrs_core import _core
 from render_helpers import make_settings
-from test_normal_map import GLOSSY, QUAD, QUAD_TRIS, QUAD_UV, camera, close, frame, render_quad, texel_of, tilted
+from test_normal_map import (GLOSSY, QUAD, QUAD_TRIS, QUAD_UV, assert_render_refuses, camera, close, frame, render_quad,
+                             texel_of, tilted)
 from test_shader_graph import const
 
 # The quad's UVs squeezed to [0.25, 0.75]: the bilinear interpolant of a ramp is exactly linear between
@@ -214,8 +215,4 @@ def test_a_height_graph_without_a_gradient_or_with_bad_indices():
         scene.add_material("surface", closures=GLOSSY, bump=0, bump_graph=0)
     with pytest.raises(ValueError, match="bump_graph"):
         scene.add_material("surface", closures=GLOSSY, bump_graph=-3)
-    scene.add_material("surface", closures=GLOSSY, bump_graph=2)
-    scene.add_mesh(QUAD, QUAD_TRIS, np.zeros(2, np.uint32))
-    scene.add_instance(0, np.eye(4))
-    with pytest.raises(ValueError, match="bump graph 2"):
-        core.render(scene, camera(8, 8), make_settings(samples=1))
+    assert_render_refuses("bump graph 2", bump_graph=2)

@@ -78,6 +78,17 @@ def render_quad(normal=None, texel=None, tangents=None, strength=1.0, samples=32
     return image[..., :3].astype(np.float64)
 
 
+def assert_render_refuses(match, **material):
+    """A quad whose material refers to what the scene lacks (add_material accepts the index; the render,
+    which compiles the scene, refuses it with a ValueError matching `match`)."""
+    scene = core.Scene()
+    scene.add_material("surface", closures=GLOSSY, **material)
+    scene.add_mesh(QUAD, QUAD_TRIS, np.zeros(2, np.uint32))
+    scene.add_instance(0, np.eye(4))
+    with pytest.raises(ValueError, match=match):
+        core.render(scene, camera(8, 8), make_settings(samples=1))
+
+
 def texel_of(n):
     n = np.asarray(n, np.float64) / np.linalg.norm(n)
     return tuple((n + 1.0) / 2.0)
@@ -167,11 +178,7 @@ def test_a_map_without_tangents_or_uvs_is_the_surface_normal():
         scene.add_mesh(QUAD, QUAD_TRIS, np.zeros(2, np.uint32), tangents=frame())
     with pytest.raises(ValueError, match="normal_map"):
         scene.add_material("surface", closures=GLOSSY, normal_map=-2)
-    scene.add_material("surface", closures=GLOSSY, normal_map=3)
-    scene.add_mesh(QUAD, QUAD_TRIS, np.zeros(2, np.uint32))
-    scene.add_instance(0, np.eye(4))
-    with pytest.raises(ValueError, match="normal map texture 3"):
-        core.render(scene, camera(8, 8), make_settings(samples=1))
+    assert_render_refuses("normal map texture 3", normal_map=3)
 
 
 @pytest.mark.parametrize("seed", range(4))

@@ -123,8 +123,14 @@ def scene_signature(exported) -> tuple:
             return (value.shape, value.dtype.str, value.tobytes()) if value.size <= 64 else ("array", id(value))
         return value
 
-    materials = tuple((m.kind, m.emission, tuple(frozen(c.core_dict(list(range(len(exported.textures)))))
-                                                 for c in m.closures)) for m in exported.materials)
+    # Every closure and material-wide input by value, node graphs included (by their nodes: an edit inside a
+    # graph, or of a normal map's strength, is a shading change like any other).
+    texture_ids = list(range(len(exported.textures)))
+
+    def graph_key(graph):
+        return graph.key
+    materials = tuple((m.kind, m.emission, tuple(frozen(c.core_dict(texture_ids, graph_key)) for c in m.closures),
+                       frozen(m.texture_arguments(texture_ids, graph_key))) for m in exported.materials)
     instances = (tuple((index, matrix.tobytes()) for index, matrix in exported.instances),
                  frozen(exported.instance_arguments))
     meshes = tuple((id(m.positions), id(m.triangles), m.material_ids.tobytes() if len(m.material_ids) < 4096

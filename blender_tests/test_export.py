@@ -198,7 +198,11 @@ def test_rerenders_reuse_what_did_not_change(blender):
     renders exactly (bit for bit) what a fresh render of the edited scene renders, except when it reuses
     training (only the window width changed): then its image is another unbiased estimate (mean within 5%
     at 16 spp on 24x24, a loose bound on noise; core/tests/test_reuse.py tests the unbiasedness)."""
-    r = {name: step for name, step in blender("reuse").items() if isinstance(step, dict)}
+    result = blender("reuse")
+    # The signature sees a value inside a node graph and a normal map's strength (it once held neither: a
+    # viewport kept its scene unchanged after such an edit), and nothing where nothing changed.
+    assert result["signature_sees"] == {"none": False, "graph_value": True, "map_strength": True}
+    r = {name: step for name, step in result.items() if isinstance(step, dict) and name != "signature_sees"}
     joined = {name: " | ".join(step["skipped"]) for name, step in r.items()}
     for step in r.values():
         assert step["fresh_skipped"] == [] or all("export" not in s and "BVH" not in s for s in step["fresh_skipped"])
@@ -228,3 +232,8 @@ def test_rerenders_reuse_what_did_not_change(blender):
     # The map shows: 98% of the pixels changed (measured); a stale floor without tangents would leave the
     # map out and render the image before the edit bit for bit (the same seed), 0% changed.
     assert nm["changed_pixels"] > 0.2
+    # Edits inside node graphs and of a normal map's strength are shading edits too: each renders what a
+    # fresh scene renders and shows (a scene kept as "unchanged" would render the image before the edit).
+    for name in ("noise", "noise_scale", "normal_strength"):
+        assert r[name]["identical_to_fresh"] and r[name]["changed_pixels"] > 0.01, (name, r[name])
+        assert "BVH: the scene is unchanged" not in joined[name], joined[name]

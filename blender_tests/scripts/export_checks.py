@@ -510,6 +510,20 @@ def reuse(tmp):
         tree.links.new(tex.outputs["Color"], normal_map.inputs["Color"])
         tree.links.new(normal_map.outputs["Normal"], tree.nodes["Diffuse BSDF"].inputs["Normal"])
 
+    def add_noise():  # a Noise Texture on the red wall's colour: a shader graph
+        tree = bpy.data.objects["left"].material_slots[0].material.node_tree
+        noise = tree.nodes.new("ShaderNodeTexNoise")
+        noise.name = "wall_noise"
+        tree.links.new(noise.outputs["Color"], tree.nodes["Diffuse BSDF"].inputs["Color"])
+
+    def rescale_noise():  # only a value inside that graph
+        tree = bpy.data.objects["left"].material_slots[0].material.node_tree
+        tree.nodes["wall_noise"].inputs["Scale"].default_value = 1.5
+
+    def weaken_normal_map():  # only a material-wide texture argument (the map's strength)
+        tree = bpy.data.objects["floor"].material_slots[0].material.node_tree
+        next(n for n in tree.nodes if n.type == "NORMAL_MAP").inputs["Strength"].default_value = 0.3
+
     from _textured import set_floor_uvs
     set_floor_uvs(bpy.data.objects["floor"], 1.0)
 
@@ -520,6 +534,27 @@ def reuse(tmp):
     step("edited", edit_mesh)
     step("material", recolour)
     step("normal_map", add_normal_map)
+    step("noise", add_noise)
+    step("noise_scale", rescale_noise)
+    step("normal_strength", weaken_normal_map)
+    # The signature that decides "unchanged" (reuse.scene_signature's materials part) sees such edits itself
+    # (the viewport keeps its scene, unrestarted, when the signature is equal).
+    from importlib import import_module
+    reuse_module = import_module(engine_module().__name__.rsplit(".", 1)[0] + ".reuse")
+
+    def materials_signature():
+        return reuse_module.scene_signature(_export(scene))[0]
+    tree = bpy.data.objects["left"].material_slots[0].material.node_tree
+    floor_tree = bpy.data.objects["floor"].material_slots[0].material.node_tree
+    edits = {"none": lambda: None,
+             "graph_value": lambda: setattr(tree.nodes["wall_noise"].inputs["Detail"], "default_value", 5.0),
+             "map_strength": lambda: setattr(next(n for n in floor_tree.nodes if n.type == "NORMAL_MAP")
+                                             .inputs["Strength"], "default_value", 0.6)}
+    out["signature_sees"] = {}
+    for name, edit in edits.items():
+        before = materials_signature()
+        edit()
+        out["signature_sees"][name] = materials_signature() != before
     return out
 
 

@@ -16,6 +16,7 @@ Each case is a closure list (add_material's dicts) seen from a few directions, a
 from __future__ import annotations
 
 import math
+import os
 import zlib
 
 import numpy as np
@@ -65,7 +66,10 @@ CASES = {
         {"type": "glass", "color": WHITE, "roughness": 0.0, "weight": (0.5, 0.5, 0.5)},
     ],
 }
-ANGLES = [0.0, 45.0, 80.0]
+# The sanitizer build re-runs these for memory errors and undefined behaviour, not for the statistics the
+# main run already checked: there one angle per closure drives every sampling and evaluation path (the
+# sweep was a quarter of that stage).
+ANGLES = [45.0] if os.environ.get("ADRRS_SANITIZED") else [0.0, 45.0, 80.0]
 SIDES = {"front": True, "back": False}
 # Glass is tested from both sides (entering and leaving the medium); everything else from the front.
 PARAMS = [(name, angle, side) for name in CASES for angle in ANGLES

@@ -235,28 +235,31 @@ float signed_noise(const float* p, int dims) {
     return kNoiseScale[dims] * perlin(q, dims);
 }
 
-float white_noise(const float p[4], int dims, Color* colour) {
-    uint32_t keys[5];
-    const float* coords = dims == 1 ? p + 3 : p;  // 1D: w; 2D: x y; 3D: x y z; 4D: x y z w
-    for (int k = 0; k < dims; ++k) keys[k] = float_bits(coords[k]);
-    const float value = hash_to_unit(lattice_hash(keys, dims));
-    if (colour) {
-        // The colour's other two channels: as Blender, the key with the seeds 1 and 2 appended (1D to 3D)
-        // or, in 4D, the key's lanes permuted (z x w y, w z y x).
-        (*colour)[0] = value;
-        if (dims < 4) {
-            for (int seed = 1; seed <= 2; ++seed) {
-                keys[dims] = float_bits(float(seed));
-                (*colour)[seed] = hash_to_unit(lattice_hash(keys, dims + 1));
-            }
-        } else {
-            const uint32_t x = keys[0], y = keys[1], z = keys[2], w = keys[3];
-            const uint32_t second[4] = {z, x, w, y}, third[4] = {w, z, y, x};
-            (*colour)[1] = hash_to_unit(lattice_hash(second, 4));
-            (*colour)[2] = hash_to_unit(lattice_hash(third, 4));
-        }
+float hash_floats(const float* keys, int n) {
+    uint32_t bits[4];
+    for (int k = 0; k < n; ++k) bits[k] = float_bits(keys[k]);
+    return hash_to_unit(lattice_hash(bits, n));
+}
+
+Color hash_floats_to_colour(const float* f, int dims) {
+    if (dims == 4) {
+        const float second[4] = {f[2], f[0], f[3], f[1]}, third[4] = {f[3], f[2], f[1], f[0]};
+        return {hash_floats(f, 4), hash_floats(second, 4), hash_floats(third, 4)};
     }
-    return value;
+    float keys[4] = {f[0], dims > 1 ? f[1] : 0.f, dims > 2 ? f[2] : 0.f, 0.f};
+    Color out;
+    out[0] = hash_floats(keys, dims);
+    for (int seed = 1; seed <= 2; ++seed) {
+        keys[dims] = float(seed);
+        out[seed] = hash_floats(keys, dims + 1);
+    }
+    return out;
+}
+
+float white_noise(const float p[4], int dims, Color* colour) {
+    const float* coords = dims == 1 ? p + 3 : p;  // 1D: w; 2D: x y; 3D: x y z; 4D: x y z w
+    if (colour) *colour = hash_floats_to_colour(coords, dims);
+    return colour ? (*colour)[0] : hash_floats(coords, dims);
 }
 
 namespace {
@@ -268,10 +271,7 @@ float brick_noise(uint32_t n) {
     return 0.5f * (float(nn) / 1073741824.f);
 }
 
-int floor_int(float x) {
-    const float f = std::floor(x);
-    return f >= -2147483648.f && f < 2147483648.f ? int(f) : INT32_MIN;  // x86's out-of-range result
-}
+int floor_int(float x) { return truncate_to_int(std::floor(x)); }
 }  // namespace
 
 void brick_texture(Vec3 p, const BrickLayout& b, float& tint, float& mortar) {

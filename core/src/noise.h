@@ -31,6 +31,16 @@ float signed_noise(const float* p, int dims);
 // output when color is not null.
 float noise_texture(const float p[4], const NoiseParams& params, Color* color);
 
+// Blender's hash_float_to_float .. hash_float4_to_float: lookup3 of 1 to 4 floats' bits, in [0, 1].
+float hash_floats(const float* keys, int n);
+// Blender's hash_float_to_float3 .. hash_float4_to_float3 of f's first `dims` floats: the hash of f, then
+// of f with the seed 1 and 2 appended (1D to 3D) or, in 4D, of its lanes permuted (z x w y, w z y x).
+Color hash_floats_to_colour(const float* f, int dims);
+
+// A float as an int32 the way x86's conversion truncates it, out of range (and NaN) INT32_MIN, without
+// C++'s undefined behaviour there (Blender's lattice cells and brick numbers convert so).
+inline int32_t truncate_to_int(float f) { return f >= -2147483648.f && f < 2147483648.f ? int32_t(f) : INT32_MIN; }
+
 // Blender's White Noise Texture: lookup3 of the bits of p's first `dims` coordinates (1: w alone; 4: x y z
 // w), as a value in [0, 1] and, when colour is not null, three of them (the same hash seeded 1 and 2).
 float white_noise(const float p[4], int dims, Color* colour);

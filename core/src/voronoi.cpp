@@ -4,7 +4,6 @@
 #include <array>
 #include <cfloat>
 #include <cmath>
-#include <cstring>
 
 #include "noise.h"
 
@@ -22,18 +21,9 @@ struct Cell {
     std::array<int32_t, D> i;
 };
 
-// A float cell coordinate as an int, as x86's conversion gives it: out of range (and NaN) is INT32_MIN,
-// never undefined behaviour.
-int32_t to_cell(float f) { return f >= -2147483648.f && f < 2147483648.f ? int32_t(f) : INT32_MIN; }
-
 int32_t wrap_add(int32_t a, int32_t b) { return int32_t(uint32_t(a) + uint32_t(b)); }
 
-float unit_lookup3(std::initializer_list<float> keys) {
-    uint32_t bits[4];
-    int n = 0;
-    for (float k : keys) std::memcpy(&bits[n++], &k, sizeof(float));
-    return float(lattice_hash(bits, n)) * (1.f / 4294967296.f);
-}
+float unit_lookup3(std::initializer_list<float> keys) { return hash_floats(keys.begin(), int(keys.size())); }
 
 // PCG 2D to 4D (Jarzynski and Olano 2020) on signed lanes, Blender's variant: wrapping arithmetic, an
 // arithmetic shift, the sign bit cleared at the end.
@@ -105,18 +95,7 @@ Color cell_colour(const Cell<D>& c, VoronoiGeneration g) {
         }
         return {unit_pcg(h[0]), unit_pcg(h[1]), unit_pcg(h[2])};
     }
-    const Vec<D>& f = c.f;
-    if constexpr (D == 1) {
-        return {unit_lookup3({f[0]}), unit_lookup3({f[0], 1.f}), unit_lookup3({f[0], 2.f})};
-    } else if constexpr (D == 2) {
-        return {unit_lookup3({f[0], f[1]}), unit_lookup3({f[0], f[1], 1.f}), unit_lookup3({f[0], f[1], 2.f})};
-    } else if constexpr (D == 3) {
-        return {unit_lookup3({f[0], f[1], f[2]}), unit_lookup3({f[0], f[1], f[2], 1.f}),
-                unit_lookup3({f[0], f[1], f[2], 2.f})};
-    } else {
-        return {unit_lookup3({f[0], f[1], f[2], f[3]}), unit_lookup3({f[2], f[0], f[3], f[1]}),
-                unit_lookup3({f[3], f[2], f[1], f[0]})};
-    }
+    return hash_floats_to_colour(c.f.data(), D);  // the same colour hash as White Noise's
 }
 
 template <int D>
@@ -188,7 +167,7 @@ struct Local {
         for (size_t k = 0; k < size_t(D); ++k) {
             cell_f[k] = std::floor(coord[k]);
             local[k] = coord[k] - cell_f[k];
-            cell_i[k] = to_cell(cell_f[k]);
+            cell_i[k] = truncate_to_int(cell_f[k]);
         }
     }
     // The neighbour at `offset` cells away.

@@ -96,6 +96,9 @@ class Closure:
     roughness_texture: TextureRef | GraphRef | None = None
     params: dict = field(default_factory=dict)   # ior, metallic, specular_level, specular_tint, ...
     normal: NormalInput | None = None  # its Normal input (the material keeps one: MaterialDescription)
+    # Anisotropic (params has an anisotropy_ratio): where its Tangent input points, add_material's tangent
+    # (the material keeps one: MaterialDescription); None: isotropic.
+    tangent: str | None = None
     # Under a Mix Shader whose Fac is an image (or a Principled BSDF's textured Alpha): the weight times
     # a(u, v) ("alpha") or 1 - a ("inverse_alpha"), a the image's luminance or alpha (the material keeps one).
     coverage: str = "none"
@@ -152,13 +155,15 @@ class MaterialDescription:
     # An image whose colour multiplies `emission` (an Image Texture on an Emission colour).
     emission_texture: TextureRef | GraphRef | None = None  # or the nodes feeding that colour
     emission_index: int | None = None
+    tangent: str | None = None  # its anisotropic closures' tangent (add_material's); None: none is anisotropic
 
     @property
     def textured(self) -> bool:
         """Whether any closure reads a texture (the mesh then needs its UVs)."""
         indices = [self.normal_map_index, self.bump_index, self.alpha_index, self.emission_index]
         indices += [i for c in self.closures for i in (c.color_texture_index, c.roughness_texture_index)]
-        return any(i is not None for i in indices) or any(g.uses_uv for g in self.graphs)
+        return (any(i is not None for i in indices) or any(g.uses_uv for g in self.graphs)
+                or self.tangent == "uv_map")  # the UV map's tangents come with its UVs
 
     @property
     def graphs(self) -> list:
@@ -171,8 +176,10 @@ class MaterialDescription:
 
     @property
     def needs_tangents(self) -> bool:
-        """Whether the material has a tangent-space normal map (the mesh then needs its UV tangents)."""
-        return self._normal_map_source is not None and self.normal.normal_map.space == "tangent"
+        """Whether the material has a tangent-space normal map or anisotropy along the UV map (the mesh then
+        needs its UV tangents)."""
+        return self.tangent == "uv_map" or (self._normal_map_source is not None and
+                                           self.normal.normal_map.space == "tangent")
 
     @property
     def _normal_map_source(self):
@@ -207,6 +214,8 @@ class MaterialDescription:
                 args[f"{key}_graph"] = graph_id(source)
             elif index is not None:
                 args[f"{key}_texture"] = core_texture_ids[index]
+        if self.tangent is not None:
+            args["tangent"] = self.tangent
         return args
 
     @property
@@ -476,11 +485,10 @@ def _principled(node, notes):
         emission_name = "Emission"
         emission = _rgb(_value(node, notes, emission_name, default=(0.0, 0.0, 0.0, 1.0), textured_ok=True))
         strength = float(_value(node, notes, "Emission Strength", default=1.0, textured_ok=True))
-    anisotropic = _value(node, notes, "Anisotropic", default=0.0)
-    if anisotropic and float(anisotropic) != 0.0:
-        notes.append(f"'{node.name}': anisotropy is not supported yet: rendered isotropic")
+    anisotropy, tangent = _principled_anisotropy(node, notes)
+    params.update(anisotropy)
     closure = Closure(kind, color=color, color_texture=color_texture, roughness=roughness,
-                      roughness_texture=roughness_texture, params=params, normal=normal)
+                      roughness_texture=roughness_texture, params=params, normal=normal, tangent=tangent)
     glow = _textured_emission(node, notes, emission_name, "Emission Strength", strength)
     if glow is not None:
         closures, _ = _with_alpha(node, notes, [closure, glow], (0.0, 0.0, 0.0))
@@ -502,6 +510,56 @@ def _textured_emission(node, notes, name, strength_name, strength):
     if texture is None or strength == 0.0:
         return None
     return Closure("emission", color=(strength,) * 3, color_texture=texture)
+
+
+def _glossy_anisotropy(node, notes):
+    """(closure params, tangent) of a Glossy BSDF's Anisotropy (4+; 3.x's Anisotropic BSDF), as Cycles
+    has it: anisotropy a in [-0.99, 0.99] stretches alpha_x = alpha (1 - a), alpha_y = alpha / (1 - a), a
+    negative one alpha_x = alpha / (1 + a), alpha_y = alpha (1 + a); ({}, None) when isotropic."""
+    a = max(-0.99, min(0.99, _finite(_value(node, notes, "Anisotropy", default=0.0))))
+    if abs(a) <= 1e-4:  # Cycles 4+ renders these isotropic; for 3.x the ratio would be 1 anyway
+        return {}, None
+    return _anisotropic(node, notes, 1.0 - a if a >= 0.0 else 1.0 / (1.0 + a), "Rotation")
+
+
+def _principled_anisotropy(node, notes):
+    """(closure params, tangent) of a Principled BSDF's Anisotropic (both models): aspect = sqrt(1 - 0.9
+    a), alpha_x = alpha / aspect, alpha_y = alpha x aspect; ({}, None) when isotropic."""
+    a = max(0.0, min(1.0, _finite(_value(node, notes, "Anisotropic", default=0.0))))
+    if a <= 0.0:
+        return {}, None
+    return _anisotropic(node, notes, 1.0 / (1.0 - 0.9 * a) ** 0.5, "Anisotropic Rotation")
+
+
+def _anisotropic(node, notes, ratio, rotation_name):
+    rotation = _finite(_value(node, notes, rotation_name, default=0.0))
+    return {"anisotropy_ratio": ratio, "anisotropic_rotation": rotation}, _tangent(node, notes)
+
+
+# A Tangent node's radial axes by add_material's tangent names.
+RADIAL_TANGENTS = {"X": "radial_x", "Y": "radial_y", "Z": "radial_z"}
+
+
+def _tangent(node, notes) -> str:
+    """add_material's tangent for a BSDF's Tangent input: unconnected, Blender's default (Radial Z, the
+    Geometry node's Tangent); a Tangent node's radial axis or UV map."""
+    socket = _input(node, "Tangent")
+    feed = None if socket is None else _source(socket)
+    if feed is None:
+        return "radial_z"
+    source = feed[0]
+    if source.type == "TANGENT":
+        if source.direction_type == "UV_MAP":
+            if source.uv_map:
+                notes.append(f"Tangent '{source.name}': the UV map '{source.uv_map}' is rendered with the render UV "
+                             "map")
+            return "uv_map"
+        return RADIAL_TANGENTS.get(source.axis, "radial_z")
+    if source.type == "NEW_GEOMETRY" and feed[1].identifier == "Tangent":
+        return "radial_z"
+    notes.append(f"'{node.name}': its Tangent input ('{source.name}', {source.bl_idname}) is not supported: the "
+                 "default radial tangent is used")
+    return "radial_z"
 
 
 def _oren_nayar(node, notes, name) -> dict:
@@ -561,13 +619,12 @@ def _bsdf(node, notes):
         color, texture = _color_input(node, notes, "Color")
         roughness, roughness_texture = _roughness_input(node, notes)
         microfacet, forced = _distribution(node, notes)
-        anisotropy = _value(node, notes, "Anisotropy", default=0.0)
-        if anisotropy and float(anisotropy) != 0.0:
-            notes.append(f"'{node.name}': anisotropy is not supported yet: rendered isotropic")
         if forced is not None:
             roughness, roughness_texture = forced, None
+        anisotropy, tangent = _glossy_anisotropy(node, notes)
         return [Closure("glossy", color=color, color_texture=texture, roughness=roughness,
-                        roughness_texture=roughness_texture, params=microfacet, normal=normal)], black
+                        roughness_texture=roughness_texture, params={**microfacet, **anisotropy}, normal=normal,
+                        tangent=tangent)], black
     if t == "BSDF_GLASS":
         normal = _normal_input(node, notes)
         color, texture = _color_input(node, notes, "Color")
@@ -700,6 +757,7 @@ def describe_material(material) -> MaterialDescription:
     desc.closures = _within_budget([c for c in closures if max(c.weight) > 0.0], desc.notes)
     desc.emission = _clean(emission)
     desc.normal = _shared_normal(desc.closures, desc.notes)
+    desc.tangent = _shared_tangent(desc.closures, desc.notes)
     desc.alpha_texture = _shared_alpha(desc.closures, desc.notes)
     return desc
 
@@ -731,6 +789,14 @@ def _shared_alpha(closures, notes) -> TextureRef | GraphRef | None:
             notes.append(f"{first.label} and {c.alpha_texture.label} both mix its shaders: only the first does")
             c.coverage, c.alpha_texture = "none", None
     return first
+
+
+def _shared_tangent(closures, notes) -> str | None:
+    """The material's one tangent: its anisotropic BSDFs' when they agree, else the first one's (noted)."""
+    tangents = [c.tangent for c in closures if c.tangent is not None]
+    if len(set(tangents)) > 1:
+        notes.append(f"its anisotropic BSDFs have different tangents: {tangents[0]} aligns them all")
+    return tangents[0] if tangents else None
 
 
 def _shared_normal(closures, notes) -> NormalInput | None:

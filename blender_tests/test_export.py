@@ -111,6 +111,16 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert "'noisy'" in warnings and "MyAttribute" in warnings and only("noisy")["graph"] is None
     assert close(only("noisy")["color"], [0.1, 0.2, 0.3])
     assert sum("'unsupported'" in w for w in r["warnings"]) == 1  # one warning per material
+    # Anisotropy as the core's ratio and rotation (Glossy's negative anisotropy: alpha_x = alpha / (1 + a)),
+    # Principled's aspect sqrt(1 - 0.9 a); their tangents, a UV map's needing the mesh's tangents.
+    brushed, odd = only("brushed"), only("brushed_odd")
+    assert close(brushed["params"]["anisotropy_ratio"], 2.0) and close(brushed["params"]["anisotropic_rotation"], 0.2)
+    assert m["brushed"]["tangent"] == "uv_map" and m["brushed"]["needs_tangents"]
+    assert "'OtherUVs' is rendered with the render UV map" in warnings
+    assert close(odd["params"]["anisotropy_ratio"], 1 / (1 - 0.45) ** 0.5)
+    assert m["brushed_odd"]["tangent"] == "radial_z" and not m["brushed_odd"]["needs_tangents"]
+    assert "OddTangent" in warnings and "default radial tangent" in warnings
+    assert m["glossy"]["tangent"] is None and "anisotropy_ratio" not in only("glossy")["params"]
     # Image textures: Principled base colour, Diffuse colour (through a Mapping node, noted), mixed.
     tex = only("principled_image")["texture"]
     assert tex == {"name": "base_image", "shape": [2, 4, 3], "dtype": "uint8", "srgb": True, "wrap": "repeat",

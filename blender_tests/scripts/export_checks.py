@@ -183,6 +183,22 @@ def materials(tmp):
         tree.links.new(noise.outputs["Color"], n.inputs["Color"])
         return n
 
+    def brushed(tree):  # anisotropy -0.5 along a Tangent node's UV map (naming another map: warned)
+        n = tree.nodes.new("ShaderNodeBsdfGlossy" if bpy.app.version >= (4, 0) else "ShaderNodeBsdfAnisotropic")
+        n.inputs["Anisotropy"].default_value, n.inputs["Rotation"].default_value = -0.5, 0.2
+        t = tree.nodes.new("ShaderNodeTangent")
+        t.direction_type, t.uv_map = "UV_MAP", "OtherUVs"
+        tree.links.new(t.outputs["Tangent"], n.inputs["Tangent"])
+        return n
+
+    def brushed_odd(tree):  # Principled Anisotropic 0.5 along a node the tangent cannot be: warned, radial Z
+        n = tree.nodes.new("ShaderNodeBsdfPrincipled")
+        n.inputs["Anisotropic"].default_value = 0.5
+        xyz = tree.nodes.new("ShaderNodeCombineXYZ")
+        xyz.name = "OddTangent"
+        tree.links.new(xyz.outputs[0], n.inputs["Tangent"])
+        return n
+
     def image(name, width=4, height=2):
         img = bpy.data.images.new(name, width, height)
         img.pixels.foreach_set(np.full(width * height * 4, 0.5, np.float32))
@@ -231,7 +247,7 @@ def materials(tmp):
                         ("crowded", crowded),
                         ("textured", textured), ("noisy", noisy), ("principled_image", principled_image),
                         ("mapped_image", mapped_image), ("missing_image", missing_image),
-                        ("mixed_image", mixed_image)):
+                        ("mixed_image", mixed_image), ("brushed", brushed), ("brushed_odd", brushed_odd)):
         mats[name] = node_material(name, build)
     for i, (name, mat) in enumerate(mats.items()):
         mesh = bpy.data.meshes.new(f"m_{name}")
@@ -271,6 +287,7 @@ def materials(tmp):
                           {"space": m.normal.normal_map.space, "texture": texture(m.normal_map_index),
                            "graph": graph(m.normal.normal_map.texture), "strength": m.normal.normal_map.strength},
                           "alpha": texture(m.alpha_index), "emission_texture": texture(m.emission_index),
+                          "tangent": m.tangent, "needs_tangents": m.needs_tangents,
                           "bump": None if m.normal is None or m.normal.bump is None else
                           {"texture": texture(m.bump_index), "graph": graph(m.normal.bump.texture),
                            "strength": m.normal.bump.strength, "distance": m.normal.bump.distance},

@@ -18,6 +18,10 @@ Features (materials built with Blender's own nodes, as an artist would):
   1.5).
 - sheen (Blender 3.x): Principled sheen (Disney's) on a dark violet tall block (sheen 1, tint 0.5), a
   brown short block (0.6, untinted) and a grey floor (1, fully tinted), seen at grazing angles there.
+- anisotropic: anisotropic GGX along three tangents: the tall block a gold Glossy (3.x: Anisotropic)
+  BSDF, anisotropy 0.8 turned by 0.1, along Blender's default radial-Z tangent; the short block a
+  Principled copper, Anisotropic 0.9 turned a quarter, along a Tangent node's radial X; the floor a
+  Principled part-metal, Anisotropic 1, along a Tangent node's UV map.
 - coat (Blender 4+): Principled coats: the tall block red plastic under a full, nearly smooth coat, the
   short block gold under a rougher tinted coat (IOR 1.6), the floor white under a half-weight mirror coat.
 - color_nodes: texture and colour nodes between the inputs and the BSDFs: the floor's Principled Base
@@ -388,6 +392,33 @@ elif feature == "sheen":  # Blender 3.x: Disney's sheen over the Principled diff
     assign("tall_block", material("velvet", sheened((0.15, 0.05, 0.3), 1.0, 0.5)))
     assign("short_block", material("satin", sheened((0.5, 0.3, 0.1), 0.6, 0.0)))
     assign("floor", material("sheened_floor", sheened((0.3, 0.3, 0.3), 1.0, 1.0)))
+elif feature == "anisotropic":
+    def tangent_node(tree, user, **settings):
+        t = tree.nodes.new("ShaderNodeTangent")
+        for name, value in settings.items():
+            setattr(t, name, value)
+        tree.links.new(t.outputs["Tangent"], user.inputs["Tangent"])
+
+    def brushed_gold(tree):  # 3.x's Anisotropic BSDF became 4.0's Glossy BSDF with an Anisotropy
+        n = microfacet("ShaderNodeBsdfGlossy" if MULTI else "ShaderNodeBsdfAnisotropic", (1.0, 0.77, 0.34), 0.45,
+                       Anisotropy=0.8, Rotation=0.1)(tree)
+        return n  # its Tangent unconnected: Blender's default, radial about Z
+
+    def brushed_copper(tree):
+        n = principled((0.95, 0.64, 0.54), 0.5, metallic=1.0)(tree)
+        n.inputs["Anisotropic"].default_value, n.inputs["Anisotropic Rotation"].default_value = 0.9, 0.25
+        tangent_node(tree, n, direction_type="RADIAL", axis="X")
+        return n
+
+    def brushed_floor(tree):  # stretched across the floor along its UV map's u
+        n = principled((0.725, 0.71, 0.68), 0.35, metallic=0.6)(tree)
+        n.inputs["Anisotropic"].default_value = 1.0
+        tangent_node(tree, n, direction_type="UV_MAP")
+        return n
+    assign("tall_block", material("brushed_gold", brushed_gold))
+    assign("short_block", material("brushed_copper", brushed_copper))
+    floor_uvs(bpy.data.objects["floor"])
+    assign("floor", material("brushed_floor", brushed_floor))
 elif feature == "coat":
     assign("tall_block", material("coated_plastic", principled((0.7, 0.1, 0.08), 0.5,
                                                                coat=(1.0, 0.05, 1.5, (1.0, 1.0, 1.0)))))

@@ -69,12 +69,14 @@ void validate_closure(const ClosureSpec& c, size_t num_textures, size_t num_grap
     if (!finite_color(c.specular_tint)) fail("specular_tint must be finite and non-negative");
     if (!finite_color(c.coat_tint)) fail("coat_tint must be finite and non-negative");
     for (float x : {c.roughness, c.ior, c.metallic, c.specular_level, c.transmission, c.coat, c.coat_roughness,
-                    c.coat_ior, c.diffuse_roughness, c.sheen, c.sheen_tint})
+                    c.coat_ior, c.diffuse_roughness, c.sheen, c.sheen_tint, c.anisotropic_rotation})
         if (!std::isfinite(x))
             fail(
-                "roughness, ior, metallic, specular_level, transmission, diffuse_roughness, the coat's and the sheen's "
-                "parameters must be finite");
+                "roughness, ior, metallic, specular_level, transmission, diffuse_roughness, anisotropic_rotation, the "
+                "coat's and the sheen's parameters must be finite");
     if (!(c.ior > 0.f)) fail("ior must be positive");
+    // Blender's extremes: Glossy's anisotropy 0.99 gives 0.01 (or 100), Principled's 1 gives 1 / sqrt(0.1).
+    if (!(c.anisotropy_ratio >= 1e-3f && c.anisotropy_ratio <= 1e3f)) fail("anisotropy_ratio must be in [0.001, 1000]");
     for (int32_t t : {c.color_texture, c.roughness_texture})
         if (t < -1 || (t >= 0 && size_t(t) >= num_textures))
             fail("uses texture " + std::to_string(t) + " but the scene has " + std::to_string(num_textures) +
@@ -91,7 +93,10 @@ bool same(Vec3 a, Vec3 b) { return a.x == b.x && a.y == b.y && a.z == b.z; }
 
 Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>& textures, float u, float v,
            const ShadingNormals& normals, Vec3 ng, Vec3 wo_world, bool front, float alpha, const GraphInputs* graphs)
-    : frame_(normals.diffuse), ng_local_(frame_.to_local(ng)), wo_(frame_.to_local(wo_world)) {
+    : frame_(normals.diffuse),
+      ng_local_(frame_.to_local(ng)),
+      wo_(frame_.to_local(wo_world)),
+      tangent_(normals.tangent) {
     two_frames_ = !same(normals.specular, normals.diffuse);
     mapped_ = two_frames_ || !same(normals.smooth, normals.diffuse);
     if (mapped_) {
@@ -112,6 +117,8 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
         const Color weight = c.weight_at(alpha);
         if (weight.is_black() || c.type == ClosureType::Transparent) continue;
         separable_ = c.separable_shadowing;
+        anisotropy_ratio_ = c.anisotropy_ratio;
+        anisotropic_rotation_ = c.anisotropic_rotation;
         Color base = c.color;
         if (c.color_texture >= 0) base *= textures[size_t(c.color_texture)].lookup(u, v);
         float roughness = c.roughness;
@@ -135,6 +142,7 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
             case ClosureType::Glossy:  // F = 1: the colour is the reflectance
                 l.kind = LobeKind::Reflection;
                 l.weight = weight * base;
+                make_anisotropic(l);
                 if (compensate)
                     l.weight *= multiscatter_factor(ggx_albedo(roughness, mu), ggx_average_albedo(roughness), base);
                 add(l, Color(1.f));
@@ -167,6 +175,7 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
 void Bsdf::add(const Lobe& lobe, Color albedo) {
     if (n_ == kMaxLobes || lobe.weight.is_black()) return;
     Lobe l = lobe;
+    if (!l.anisotropic) l.alpha_y = l.alpha;
     l.separable = separable_;
     l.specular_frame = two_frames_ && (l.kind == LobeKind::Reflection || l.kind == LobeKind::Glass);
     l.sample_weight = std::fabs(l.weight.mean()) * albedo.mean();
@@ -176,6 +185,23 @@ void Bsdf::add(const Lobe& lobe, Color albedo) {
     new (&lobes()[n_++]) Lobe(l);
     if (!l.delta) ++non_delta_;
     albedo_ += l.weight * albedo;
+}
+
+// As Cycles: the tangent projected onto the lobe's plane and turned about its normal; since alpha_x alpha_y
+// keeps alpha^2, delta lobes, energy compensation and the layering (which read alpha) stay as they are.
+void Bsdf::make_anisotropic(Lobe& l) const {
+    if (anisotropy_ratio_ == 1.f || l.delta) return;
+    const Frame& frame = two_frames_ ? mapped().specular_frame : frame_;  // a reflection lobe's frame (add())
+    const Vec3 t = frame.to_local(tangent_);
+    const float len = std::sqrt(t.x * t.x + t.y * t.y);
+    if (!(len > 1e-12f) || !std::isfinite(len)) return;  // no tangent here: isotropic
+    const float angle = 2.f * kPi * anisotropic_rotation_;
+    const float c = t.x / len, s = t.y / len, cr = std::cos(angle), sr = std::sin(angle);
+    l.tangent_cos = c * cr - s * sr;
+    l.tangent_sin = c * sr + s * cr;
+    l.alpha_y = l.alpha / anisotropy_ratio_;
+    l.alpha *= anisotropy_ratio_;
+    l.anisotropic = true;
 }
 
 // Blender 4's Principled BSDF (without sheen, subsurface): a coat over a metal lobe blended by
@@ -202,6 +228,7 @@ void Bsdf::expand_principled(const ClosureSpec& c, Color weight, Color base, flo
         l.f82 = cmin(c.specular_tint, 1.f);
         l.alpha = alpha;
         l.delta = delta;
+        make_anisotropic(l);
         if (compensate) {
             // Average of the F82 Fresnel over the hemisphere, in closed form.
             const Color b = fresnel_f82(1.f / 7.f, l.f0, Color(1.f)) * (7.f / std::pow(6.f / 7.f, 6.f));
@@ -247,6 +274,7 @@ void Bsdf::expand_principled(const ClosureSpec& c, Color weight, Color base, flo
         l.weight = w;
         l.alpha = alpha;
         l.delta = delta;
+        make_anisotropic(l);
         const float s = delta ? schlick_remap(mu, eta_spec) : ggx_schlick_remap_mean(roughness, mu, eta_spec);
         const Color reflectance = lerp(l.f0, Color(1.f), s);
         Color darkening(1.f);
@@ -366,6 +394,7 @@ void Bsdf::expand_principled_v1(const ClosureSpec& c, Color weight, Color base, 
     l.weight = weight * (1.f - final_transmission);
     l.alpha = alpha;
     l.delta = delta;
+    make_anisotropic(l);
     if (c.energy_compensation && !delta)
         l.weight *= multiscatter_factor(ggx_albedo(roughness, mu), ggx_average_albedo(roughness), l.f0);
     add(l, fresnel(l, mu));
@@ -419,8 +448,19 @@ GlassSplit glass_split(const Bsdf::Lobe& l, float cos_h) {
 }  // namespace
 
 namespace {
-float shadowing(const Bsdf::Lobe& l, float cos_o, float cos_i) {
-    return l.separable ? ggx_G1(cos_o, l.alpha) * ggx_G1(cos_i, l.alpha) : ggx_G2(cos_o, cos_i, l.alpha);
+// wo and wi in the lobe's tangent frame (into_tangent).
+float shadowing(const Bsdf::Lobe& l, Vec3 wo, Vec3 wi) {
+    const float lo = ggx_lambda(wo, l.alpha, l.alpha_y), li = ggx_lambda(wi, l.alpha, l.alpha_y);
+    return l.separable ? 1.f / ((1.f + lo) * (1.f + li)) : 1.f / (1.f + lo + li);
+}
+// A lobe-frame direction in an anisotropic lobe's tangent frame (x along its tangent), and back.
+Vec3 into_tangent(const Bsdf::Lobe& l, Vec3 w) {
+    if (!l.anisotropic) return w;
+    return {l.tangent_cos * w.x + l.tangent_sin * w.y, l.tangent_cos * w.y - l.tangent_sin * w.x, w.z};
+}
+Vec3 from_tangent(const Bsdf::Lobe& l, Vec3 w) {
+    if (!l.anisotropic) return w;
+    return {l.tangent_cos * w.x - l.tangent_sin * w.y, l.tangent_sin * w.x + l.tangent_cos * w.y, w.z};
 }
 }  // namespace
 
@@ -490,6 +530,8 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
         case LobeKind::Glass: {
             if (!transmitted) {
                 if (wi.z <= 0.f) return Color(0.f);
+                wo = into_tangent(l, wo);
+                wi = into_tangent(l, wi);
                 const Vec3 h = normalize(wo + wi);
                 const float oh = dot(wo, h);
                 if (!(oh > 0.f)) return Color(0.f);
@@ -500,8 +542,8 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
                     r = g.r;
                     p_branch = g.p_reflect;
                 }
-                pdf = p_branch * ggx_visible_D(wo, h, l.alpha) / (4.f * oh);
-                return l.weight * r * (ggx_D(h.z, l.alpha) * shadowing(l, wo.z, wi.z) / (4.f * wo.z));
+                pdf = p_branch * ggx_visible_D(wo, h, l.alpha, l.alpha_y) / (4.f * oh);
+                return l.weight * r * (ggx_D(h, l.alpha, l.alpha_y) * shadowing(l, wo, wi) / (4.f * wo.z));
             }
             if (l.kind != LobeKind::Glass || wi.z >= 0.f) return Color(0.f);
             Vec3 h = wo + wi * l.eta;
@@ -514,9 +556,9 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
             const float denom = ih + oh / l.eta;
             const GlassSplit g = glass_split(l, oh);
             const float jacobian = -ih / (denom * denom);  // d(omega_h) / d(omega_i)
-            pdf = (1.f - g.p_reflect) * ggx_visible_D(wo, h, l.alpha) * jacobian;
+            pdf = (1.f - g.p_reflect) * ggx_visible_D(wo, h, l.alpha) * jacobian;  // glass is isotropic
             // As Blender: no 1/eta^2 radiance compression (it cancels for closed objects anyway).
-            const float value = ggx_D(h.z, l.alpha) * shadowing(l, wo.z, wi.z) * oh * jacobian / wo.z;
+            const float value = ggx_D(h, l.alpha, l.alpha) * shadowing(l, wo, wi) * oh * jacobian / wo.z;
             return l.weight * g.t * value;
         }
     }
@@ -636,9 +678,11 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
         case LobeKind::Sheen:
             wi = sample_cosine_hemisphere(u1, u2);
             break;
-        case LobeKind::Reflection:
-            wi = reflect(wo, ggx_sample_visible_normal(wo, l.alpha, u1, u2));
+        case LobeKind::Reflection: {
+            const Vec3 w = into_tangent(l, wo);
+            wi = from_tangent(l, reflect(w, ggx_sample_visible_normal(w, l.alpha, l.alpha_y, u1, u2)));
             break;
+        }
         case LobeKind::Glass: {
             const Vec3 m = ggx_sample_visible_normal(wo, l.alpha, u1, u2);
             const GlassSplit g = glass_split(l, dot(wo, m));

@@ -71,6 +71,12 @@ struct ClosureSpec {
     bool oren_nayar_multiscatter = true;
     float coat_ior = 1.5f;
     Color coat_tint{1.f};
+    // Anisotropic GGX for the closure's reflection lobes (Glossy; Principled's metal and specular, not its
+    // coat or glass): alpha_x = alpha x ratio along the surface tangent (ShadingNormals::tangent) turned
+    // about the normal by 2 pi x rotation, alpha_y = alpha / ratio across it. 1: isotropic. The add-on
+    // turns each Blender node's Anisotropy into the ratio (the product alpha_x alpha_y stays alpha^2).
+    float anisotropy_ratio = 1.f;
+    float anisotropic_rotation = 0.f;
     // Principled (3.x): Disney's sheen over the diffuse part, f = sheen x tint x Schlick(wi . h) (no 1/pi),
     // the tint blending white with the base colour's hue by sheen_tint.
     float sheen = 0.f;
@@ -121,6 +127,7 @@ struct BsdfSample {
 struct ShadingNormals {
     Vec3 diffuse, specular, smooth;
     bool legacy = false;  // Blender 3.x's bump shadowing
+    Vec3 tangent;  // what anisotropic closures align with (world; zero: none, they render isotropic)
 };
 
 class Bsdf {
@@ -186,7 +193,12 @@ public:
         Color transmit_tint{1.f};  // glass: what refraction is multiplied by (after 1 - Fresnel)
         Color f0{0.f}, f82{1.f};  // Schlick / F82 parameters
         float eta = 1.5f;  // index beyond the surface / index on wo's side
-        float alpha = 0.f;
+        float alpha = 0.f;  // GGX: alpha_x, along the lobe's tangent
+        // Anisotropic GGX: alpha_y, across it, and the tangent (cos, sin of its angle from the frame's x
+        // axis). Others: add() sets alpha_y = alpha and the frame's own axes.
+        float alpha_y = 0.f;
+        float tangent_cos = 1.f, tangent_sin = 0.f;
+        bool anisotropic = false;
         float sample_weight = 0.f;
         bool delta = false;
         bool separable = false;  // shadowing G1(wo) G1(wi) (Blender 3.x) instead of height-correlated G2
@@ -197,6 +209,8 @@ public:
 
 private:
     void add(const Lobe& lobe, Color albedo);
+    // Makes a reflection lobe of the closure being expanded anisotropic (if it is and the point has a tangent).
+    void make_anisotropic(Lobe& l) const;
     void expand_principled(const ClosureSpec& c, Color weight, Color base, float roughness, float cos_o, bool front);
     Color add_coat(const ClosureSpec& c, Color weight, float cos_o);  // returns the weight left below it
     // A Lambertian lobe, or Oren-Nayar with the closure's diffuse_roughness (wo_z: wo's cosine).
@@ -238,6 +252,8 @@ private:
     float total_sample_weight_ = 0.f;
     Color albedo_{0.f};
     bool separable_ = false;  // of the closure being expanded
+    float anisotropy_ratio_ = 1.f, anisotropic_rotation_ = 0.f;  // of the closure being expanded
+    Vec3 tangent_;  // ShadingNormals::tangent, while the closures expand
 };
 
 // Tables integrated once (on first use) from this file's own lobes, for Multiscatter GGX energy

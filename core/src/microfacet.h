@@ -1,5 +1,6 @@
-// GGX (Trowbridge-Reitz) microfacet distribution, isotropic, in a local frame with the normal at +z, and
-// the Fresnel terms the lobes in bsdf.h use.
+// GGX (Trowbridge-Reitz) microfacet distribution in a local frame with the normal at +z, and the Fresnel
+// terms the lobes in bsdf.h use. Isotropic with one alpha; anisotropic with alpha_x along the frame's x
+// axis and alpha_y along y (the lobe's tangent frame: bsdf.h rotates into it).
 //
 // Shadowing is Smith's height-correlated G2 = 1 / (1 + Lambda(wo) + Lambda(wi)); sampling draws visible
 // normals (Heitz 2018, "Sampling the GGX Distribution of Visible Normals"), so the reflection weight is
@@ -33,18 +34,41 @@ inline float ggx_G2(float cos_o, float cos_i, float alpha) {
     return 1.f / (1.f + ggx_lambda(cos_o, alpha) + ggx_lambda(cos_i, alpha));
 }
 
+// Anisotropic: D(m) = 1 / (pi ax ay ((mx/ax)^2 + (my/ay)^2 + mz^2)^2), and Lambda with the projected
+// roughness alpha(w)^2 tan^2 = ((ax wx)^2 + (ay wy)^2) / wz^2. With ax = ay they are the isotropic forms.
+inline float ggx_D(Vec3 m, float ax, float ay) {
+    if (m.z <= 0.f) return 0.f;
+    const float x = m.x / ax, y = m.y / ay;
+    const float d = x * x + y * y + m.z * m.z;
+    return 1.f / (kPi * ax * ay * d * d);
+}
+
+inline float ggx_lambda(Vec3 w, float ax, float ay) {
+    const float c2 = w.z * w.z;
+    if (!(c2 > 0.f)) return kInfinity;
+    const float x = ax * w.x, y = ay * w.y;
+    return 0.5f * (std::sqrt(1.f + (x * x + y * y) / c2) - 1.f);
+}
+
+inline float ggx_G1(Vec3 w, float ax, float ay) { return 1.f / (1.f + ggx_lambda(w, ax, ay)); }
+
 // Density of visible normals m seen from wo (wo.z > 0): G1(wo) max(0, wo.m) D(m) / wo.z.
 inline float ggx_visible_D(Vec3 wo, Vec3 m, float alpha) {
     const float om = dot(wo, m);
     if (om <= 0.f || wo.z <= 0.f) return 0.f;
     return ggx_G1(wo.z, alpha) * om * ggx_D(m.z, alpha) / wo.z;
 }
+inline float ggx_visible_D(Vec3 wo, Vec3 m, float ax, float ay) {
+    const float om = dot(wo, m);
+    if (om <= 0.f || wo.z <= 0.f) return 0.f;
+    return ggx_G1(wo, ax, ay) * om * ggx_D(m, ax, ay) / wo.z;
+}
 
 // A visible normal for wo (wo.z > 0) from two uniform numbers: stretch wo into the alpha = 1 configuration,
 // pick a point on the projected hemisphere (a disk whose far half is squashed by the view angle), lift it
 // onto the hemisphere, and unstretch.
-inline Vec3 ggx_sample_visible_normal(Vec3 wo, float alpha, float u1, float u2) {
-    const Vec3 v = normalize(Vec3(alpha * wo.x, alpha * wo.y, wo.z));
+inline Vec3 ggx_sample_visible_normal(Vec3 wo, float ax, float ay, float u1, float u2) {
+    const Vec3 v = normalize(Vec3(ax * wo.x, ay * wo.y, wo.z));
     const float len2 = v.x * v.x + v.y * v.y;
     const Vec3 t1 = len2 > 0.f ? Vec3(-v.y, v.x, 0.f) / std::sqrt(len2) : Vec3(1.f, 0.f, 0.f);
     const Vec3 t2 = cross(v, t1);
@@ -53,7 +77,10 @@ inline Vec3 ggx_sample_visible_normal(Vec3 wo, float alpha, float u1, float u2) 
     const float s = 0.5f * (1.f + v.z);
     const float p2 = (1.f - s) * std::sqrt(std::max(0.f, 1.f - p1 * p1)) + s * r * std::sin(phi);
     const Vec3 h = t1 * p1 + t2 * p2 + v * std::sqrt(std::max(0.f, 1.f - p1 * p1 - p2 * p2));
-    return normalize(Vec3(alpha * h.x, alpha * h.y, std::max(1e-7f, h.z)));
+    return normalize(Vec3(ax * h.x, ay * h.y, std::max(1e-7f, h.z)));
+}
+inline Vec3 ggx_sample_visible_normal(Vec3 wo, float alpha, float u1, float u2) {
+    return ggx_sample_visible_normal(wo, alpha, alpha, u1, u2);
 }
 
 // Unpolarised Fresnel reflectance of a dielectric boundary; cos_i > 0 on the incident side, eta = index on

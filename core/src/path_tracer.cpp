@@ -382,8 +382,8 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     const bool graphs = scene_.uses_graphs(m);
     if (graphs) graph_inputs = {&scene_.graphs(), &scene_.textures(), point};
     const Bsdf bsdf(scatters ? m.closures : kNothing, scene_.textures(), s.u, s.v,
-                    ShadingNormals{s.ns, s.ns_specular, s.ns_smooth, s.legacy_bump}, s.ng, -v.dir, s.front, alpha,
-                    graphs ? &graph_inputs : nullptr);
+                    ShadingNormals{s.ns, s.ns_specular, s.ns_smooth, s.legacy_bump, s.tangent}, s.ng, -v.dir, s.front,
+                    alpha, graphs ? &graph_inputs : nullptr);
     if (primary && !bsdf.empty()) adj.primary->albedo = clamp_unit(bsdf.albedo_estimate());
 
     // ---- Transparency: the path goes on through or scatters, in proportion to what each carries ----

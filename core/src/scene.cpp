@@ -183,6 +183,7 @@ CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std:
     for (const Material& m : materials_) {
         if (m.reflects()) reflective_ = true;
         transparent_materials_.push_back(m.transparent());
+        anisotropic_materials_.push_back(m.anisotropic());
         if (m.transparent()) transparent_ = true;
         uint8_t use = 0;
         auto uses = [&](int32_t g) {
@@ -297,7 +298,38 @@ SurfaceHit CompiledScene::surface(const RayHit& hit, Vec3 ray_dir) const {
     if (m.normal_map.graph >= 0 || m.bump.graph >= 0 ||
         (!mesh.corner_uvs.empty() && (m.normal_map.texture >= 0 || m.bump.texture >= 0)))
         perturb_normal(inst, mesh, hit, b0, ray_dir, flip, s);
+    if (anisotropic_materials_[material_slot(m)]) s.tangent = surface_tangent(inst, mesh, hit, b0, m, s.ns_smooth);
     return s;
+}
+
+Vec3 CompiledScene::generated(uint32_t mesh_index, Vec3 object) const {
+    const Vec3 offset = object - geometry_->texspace_min[mesh_index], extent = geometry_->texspace_extent[mesh_index];
+    return {offset.x / extent.x, offset.y / extent.y, offset.z / extent.z};
+}
+
+Vec3 CompiledScene::surface_tangent(const Instance& inst, const Mesh& mesh, const RayHit& hit, float b0,
+                                    const Material& m, Vec3 n) const {
+    const uint32_t t = hit.triangle;
+    Vec3 tangent;
+    if (m.tangent == TangentSource::UVMap) {
+        if (mesh.corner_tangents.empty()) return {};
+        const float* tc = &mesh.corner_tangents[12 * size_t(t)];
+        tangent =
+            Vec3(tc[0], tc[1], tc[2]) * b0 + Vec3(tc[4], tc[5], tc[6]) * hit.u + Vec3(tc[8], tc[9], tc[10]) * hit.v;
+    } else {
+        const uint32_t* index = &mesh.indices[3 * size_t(t)];
+        const Vec3 object =
+            mesh.positions[index[0]] * b0 + mesh.positions[index[1]] * hit.u + mesh.positions[index[2]] * hit.v;
+        const Vec3 g = generated(inst.mesh, object) - Vec3(0.5f, 0.5f, 0.5f);
+        tangent = m.tangent == TangentSource::RadialX   ? Vec3(0.f, -g.z, g.y)
+                  : m.tangent == TangentSource::RadialY ? Vec3(-g.z, 0.f, g.x)
+                                                        : Vec3(-g.y, g.x, 0.f);
+    }
+    // Transformed as a normal and reduced to its part in the shading plane, as Cycles does.
+    const Vec3 across = cross(inst.normal_to_world.vector(tangent), n);
+    const float len = length(across);
+    if (!(len > 0.f) || !std::isfinite(len)) return {};
+    return cross(n, across / len);
 }
 
 // Out of line: most hits have no map, and keeping this apart keeps surface()'s registers for them.
@@ -373,8 +405,7 @@ ShadingPoint CompiledScene::point_at(uint32_t instance, uint32_t t, float b1, fl
     p.object =
         mesh.positions[index[0]] * (1.f - b1 - b2) + mesh.positions[index[1]] * b1 + mesh.positions[index[2]] * b2;
     p.object_info = &geometry_->instances[instance].info;
-    const Vec3 offset = p.object - geometry_->texspace_min[mesh_index], extent = geometry_->texspace_extent[mesh_index];
-    p.generated = {offset.x / extent.x, offset.y / extent.y, offset.z / extent.z};
+    p.generated = generated(mesh_index, p.object);
     return p;
 }
 

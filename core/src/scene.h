@@ -33,6 +33,11 @@ enum class MaterialKind : uint8_t {
 // in world space; the Blender variants flip its y and z first (the convention of Blender's own bakes).
 enum class NormalMapSpace : uint8_t { Tangent, Object, World, BlenderObject, BlenderWorld };
 
+// Where a material's anisotropic closures take their tangent, as Blender's Tangent node (unconnected
+// Tangent inputs read Radial Z): around an axis through the Generated coordinates' centre (0.5, 0.5, 0.5),
+// or the UV map's tangent (the mesh's corner tangents; without them the closures render isotropic).
+enum class TangentSource : uint8_t { RadialX, RadialY, RadialZ, UVMap };
+
 // Blender's Normal Map node on a material's Normal inputs: in tangent space the texel t gives the shading
 // normal normalize((2t - 1) . (T, B, N)) in the mesh's UV tangent frame (B = sign N x T), in the other
 // spaces 2t - 1 is the normal itself; blended with the surface normal by `strength` (0: none, 1: the
@@ -71,6 +76,7 @@ struct Material {
     // Where a map or bump tilts the normal, Cycles 3.x bends it for every closure (choosing its bend as 3.x
     // did, normal_map.h), 4+ for glossy and glass ones alone (the add-on sets this for a 3.x Blender).
     bool bend_every_lobe = false;
+    TangentSource tangent = TangentSource::RadialZ;  // for closures with an anisotropy_ratio other than 1
     Color emission{0.f};  // emitted radiance (W sr^-1 m^-2 in scene units), both sides of the surface
     int32_t emission_texture = -1;  // multiplies `emission` by its colour at the hit (needs UVs; -1: none)
     int32_t emission_graph = -1;  // instead: a shader graph's colour multiplies it (-1: none)
@@ -102,6 +108,11 @@ struct Material {
         for (const ClosureSpec& c : closures)
             if (c.type == ClosureType::Transparent) t += c.weight_at(alpha) * c.color;
         return t;
+    }
+    bool anisotropic() const {
+        for (const ClosureSpec& c : closures)
+            if (c.anisotropy_ratio != 1.f) return true;
+        return false;
     }
     size_t max_lobes() const {
         size_t n = 0;
@@ -164,6 +175,7 @@ struct SurfaceHit {
     // direction leaves the surface (normal_map.h; Cycles 4+ bends it for those lobes alone).
     Vec3 ns_specular;
     Vec3 ns_smooth;  // the interpolated surface normal a normal map tilted (ns without a map)
+    Vec3 tangent;  // for anisotropic materials: Material::tangent in ns_smooth's plane (unit, or zero)
     bool legacy_bump = false;  // Blender 3.x's normal-map conventions (Material::bend_every_lobe)
     float area = 0.f;
     float ray_epsilon = 0.f;  // origin offset for rays leaving this point (ray_offset.h)
@@ -352,6 +364,12 @@ private:
     bool mapped_normal(const RayHit& hit, const Instance& inst, const Mesh& mesh, float b0, bool flip,
                        const SurfaceHit& s, Vec3& out) const;
     // s's shading normals through its material's normal map and bump (surface() for mapped materials).
+    // Material m's tangent at the hit, as Cycles' Tangent node: its part in the plane of n, normalised (zero
+    // where it has none).
+    Vec3 surface_tangent(const Instance& inst, const Mesh& mesh, const RayHit& hit, float b0, const Material& m,
+                         Vec3 n) const;
+    // Generated coordinates of an object-space point of mesh `mesh_index` (its texture space maps to [0, 1]^3).
+    Vec3 generated(uint32_t mesh_index, Vec3 object) const;
     void perturb_normal(const Instance& inst, const Mesh& mesh, const RayHit& hit, float b0, Vec3 ray_dir, bool flip,
                         SurfaceHit& s) const;
     // The normal n bumped by the material's height graph at the hit (false: no gradient there).
@@ -377,6 +395,7 @@ private:
     bool reflective_ = false;
     bool transparent_ = false;
     std::vector<uint8_t> transparent_materials_;  // per material: Material::transparent()
+    std::vector<uint8_t> anisotropic_materials_;  // per material: Material::anisotropic()
     std::vector<ShaderGraph> graphs_;
     std::vector<uint8_t> graph_use_;  // per material: 0 no graph, 1 graphs of UVs only, 2 graphs of positions
 };

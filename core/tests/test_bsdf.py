@@ -56,6 +56,14 @@ CASES = {
                              "ior": 1.45}],
     "principled_v1_sheen": [{"type": "principled_v1", "color": (0.8, 0.3, 0.2), "roughness": 0.4, "sheen": 1.0,
                              "sheen_tint": 0.5}],
+    # Anisotropic GGX (alpha_x = alpha x ratio along the tangent, alpha_y = alpha / ratio), each with a
+    # tangent off the frame's axes (TANGENTS), a turned one and one out of the surface's plane.
+    "glossy_anisotropic": [{"type": "glossy", "color": WHITE, "roughness": 0.4, "anisotropy_ratio": 0.4}],
+    "principled_anisotropic_metal": [{"type": "principled", "color": (0.9, 0.6, 0.3), "roughness": 0.5,
+                                      "metallic": 1.0, "anisotropy_ratio": 1 / math.sqrt(0.1),
+                                      "anisotropic_rotation": 0.125}],
+    "principled_v1_anisotropic": [{"type": "principled_v1", "color": (0.8, 0.3, 0.2), "roughness": 0.4,
+                                   "anisotropy_ratio": 2.0, "separable_shadowing": True}],
     "mix_diffuse_glossy_mirror": [
         {"type": "diffuse", "color": WHITE, "weight": (0.4, 0.4, 0.4)},
         {"type": "glossy", "color": WHITE, "roughness": 0.35, "weight": (0.3, 0.3, 0.3)},
@@ -66,6 +74,8 @@ CASES = {
         {"type": "glass", "color": WHITE, "roughness": 0.0, "weight": (0.5, 0.5, 0.5)},
     ],
 }
+TANGENTS = {"glossy_anisotropic": (0.6, 0.8, 0.0), "principled_anisotropic_metal": (1.0, 0.0, 0.3),
+            "principled_v1_anisotropic": (-0.3, 1.0, 0.0)}
 # The sanitizer build re-runs these for memory errors and undefined behaviour, not for the statistics the
 # main run already checked: there one angle per closure drives every sampling and evaluation path (the
 # sweep was a quarter of that stage).
@@ -82,9 +92,9 @@ def wo_of(angle):
     return (math.sin(t), 0.0, math.cos(t))
 
 
-def samples(closures, wo, front, seed):
+def samples(closures, wo, front, seed, tangent=(1.0, 0.0, 0.0)):
     u = np.random.default_rng(seed).random((N, 3), dtype=np.float32)
-    return _core.testing.bsdf_samples(closures, wo, u, front)
+    return _core.testing.bsdf_samples(closures, wo, u, front, tangent)
 
 
 def bin_index(wi):
@@ -95,7 +105,7 @@ def bin_index(wi):
     return i * PHI_BINS + j
 
 
-def pdf_integrals(closures, wo, front):
+def pdf_integrals(closures, wo, front, tangent=(1.0, 0.0, 0.0)):
     """Integral of pdf() over each (theta, phi) bin by a SUB x SUB midpoint rule (d omega = sin dtheta dphi)."""
     nt, nphi = THETA_BINS * SUB, PHI_BINS * SUB
     theta = (np.arange(nt) + 0.5) * (math.pi / nt)
@@ -103,7 +113,7 @@ def pdf_integrals(closures, wo, front):
     t, p = np.meshgrid(theta, phi, indexing="ij")
     s = np.sin(t)
     wi = np.stack([s * np.cos(p), s * np.sin(p), np.cos(t)], axis=-1).reshape(-1, 3).astype(np.float32)
-    pdf = _core.testing.bsdf_eval(closures, wo, wi, front)["pdf"].astype(np.float64).reshape(nt, nphi)
+    pdf = _core.testing.bsdf_eval(closures, wo, wi, front, tangent)["pdf"].astype(np.float64).reshape(nt, nphi)
     cell = s * (math.pi / nt) * (2 * math.pi / nphi)
     return (pdf * cell).reshape(THETA_BINS, SUB, PHI_BINS, SUB).sum(axis=(1, 3)).ravel()
 
@@ -111,10 +121,11 @@ def pdf_integrals(closures, wo, front):
 @pytest.mark.parametrize("name,angle,side", PARAMS)
 def test_sampling_matches_pdf(name, angle, side):
     closures, wo, front = CASES[name], wo_of(angle), SIDES[side]
+    tangent = TANGENTS.get(name, (1.0, 0.0, 0.0))
     # A fixed seed per case. (It was hash() of the case, which Python salts per process: every run drew new
     # seeds, and one sanitizer run met p = 2.7e-6 on glass_0.7 at 80 degrees from behind; over 3000 seeds
     # that case gives p < 1e-3 six times and p < 1e-4 once, a tail 2-3x the nominal one, not a bias.)
-    d = samples(closures, wo, front, seed=zlib.crc32(f"{name}/{angle}/{side}".encode()) & 0xFFFF)
+    d = samples(closures, wo, front, seed=zlib.crc32(f"{name}/{angle}/{side}".encode()) & 0xFFFF, tangent=tangent)
     valid = d["weight"].max(axis=1) > 0
     smooth = valid & (d["delta"] == 0)
     # Hard failure: a non-delta sample whose density the BSDF claims is zero (or disagrees with sample()).
@@ -125,7 +136,7 @@ def test_sampling_matches_pdf(name, angle, side):
     ratio = d["f_eval"][smooth] / d["pdf_eval"][smooth, None]
     np.testing.assert_allclose(d["weight"][smooth], ratio, rtol=2e-4, atol=1e-7)
 
-    expected = pdf_integrals(closures, wo, front)
+    expected = pdf_integrals(closures, wo, front, tangent)
     mass = expected.sum()
     share = smooth.mean()
     sigma = math.sqrt(max(mass * (1 - mass), 1e-12) / N)
@@ -146,7 +157,13 @@ def test_sampling_matches_pdf(name, angle, side):
 
 
 # Blender 3.x's sheen is added, not layered: test_principled_v1_sheen_is_disneys_formula checks it alone.
-@pytest.mark.parametrize("name", [name for name in CASES if "sheen" not in name])
+# So is its specular: anisotropic, the view across the tangent meets alpha / 2 and reflects more at grazing
+# angles (1.08 at 85 degrees, 1.03 isotropic) over the same undimmed diffuse; glossy_anisotropic is the
+# anisotropic lobe's furnace.
+FURNACE_CASES = [name for name in CASES if "sheen" not in name and name != "principled_v1_anisotropic"]
+
+
+@pytest.mark.parametrize("name", FURNACE_CASES)
 @pytest.mark.parametrize("angle", [0.0, 30.0, 60.0, 85.0])
 def test_white_furnace(name, angle):
     """No white BSDF returns more energy than it receives (mean weight <= 1.01). Blender 3.x's Principled
@@ -154,7 +171,7 @@ def test_white_furnace(name, angle):
     design (1.015 at 85 degrees here): matched, not fixed, and bounded at 1.03."""
     bound = 1.03 if name.startswith("principled_v1") else 1.01
     for front in ([True, False] if "glass" in name else [True]):
-        d = samples(CASES[name], wo_of(angle), front, seed=7)
+        d = samples(CASES[name], wo_of(angle), front, seed=7, tangent=TANGENTS.get(name, (1.0, 0.0, 0.0)))
         weight = d["weight"][:, 0].astype(np.float64)
         mean, err = weight.mean(), weight.std() / math.sqrt(N)
         assert mean <= bound + 3 * err, f"albedo {mean:.4f} ± {err:.4f} > {bound} ({'front' if front else 'back'})"
@@ -218,6 +235,52 @@ def test_principled_v1_sheen_is_disneys_formula():
     np.testing.assert_allclose(sheen, formula(wo, wi)[:, None] * hue, rtol=1e-3, atol=1e-6)
 
 
+def test_anisotropic_ggx_is_the_formula():
+    """A white anisotropic Glossy (F = 1) against anisotropic GGX written out here: f cos = D(h) G2 / (4
+    cos_o) and pdf = G1(wo) D(h) / (4 cos_o) (visible normals), in the frame whose x axis is the tangent
+    projected onto the surface and turned counter-clockwise about the normal by 2 pi x rotation (Cycles'
+    rotate_around_axis), with alpha_x = alpha x ratio along it. Float rounding only."""
+    rng = np.random.default_rng(5)
+    wi = rng.normal(size=(3000, 3))
+    wi[:, 2] = np.abs(wi[:, 2]) + 0.05
+    wi /= np.linalg.norm(wi, axis=1, keepdims=True)
+    roughness, ratio, rotation = 0.5, 0.35, 0.1
+    closure = [{"type": "glossy", "color": WHITE, "roughness": roughness, "anisotropy_ratio": ratio,
+                "anisotropic_rotation": rotation}]
+    tangent = (0.6, 0.8, 0.5)  # out of the surface's plane: only its (0.6, 0.8) part counts
+    angle = math.atan2(0.8, 0.6) + 2 * math.pi * rotation
+    x, y = np.array([math.cos(angle), math.sin(angle), 0.0]), np.array([-math.sin(angle), math.cos(angle), 0.0])
+    ax, ay = roughness ** 2 * ratio, roughness ** 2 / ratio
+
+    def local(w):
+        return np.stack([w @ x, w @ y, w[..., 2]], axis=-1)
+
+    def lam(w):
+        return 0.5 * (np.sqrt(1 + ((ax * w[..., 0]) ** 2 + (ay * w[..., 1]) ** 2) / w[..., 2] ** 2) - 1)
+
+    for theta, phi in ((30.0, 0.0), (70.0, 2.0), (85.0, 4.0)):
+        t, p = math.radians(theta), phi
+        wo = np.array([math.sin(t) * math.cos(p), math.sin(t) * math.sin(p), math.cos(t)])
+        h = wi + wo
+        h /= np.linalg.norm(h, axis=1, keepdims=True)
+        hl, ol, il = local(h), local(wo), local(wi)
+        d = 1 / (math.pi * ax * ay * ((hl[:, 0] / ax) ** 2 + (hl[:, 1] / ay) ** 2 + hl[:, 2] ** 2) ** 2)
+        f = d / (1 + lam(ol) + lam(il)) / (4 * wo[2])
+        pdf = d / (1 + lam(ol)) / (4 * wo[2])
+        got = _core.testing.bsdf_eval(closure, tuple(wo), wi.astype(np.float32), True, tangent)
+        np.testing.assert_allclose(got["f"][:, 0], f, rtol=2e-4, atol=1e-6)
+        np.testing.assert_allclose(got["pdf"], pdf, rtol=2e-4, atol=1e-6)
+        # The same lobe described the other way round: alpha_x and alpha_y swapped, the tangent a quarter turn on.
+        swapped = [{**closure[0], "anisotropy_ratio": 1 / ratio, "anisotropic_rotation": rotation + 0.25}]
+        other = _core.testing.bsdf_eval(swapped, tuple(wo), wi.astype(np.float32), True, tangent)
+        np.testing.assert_allclose(other["f"], got["f"], rtol=2e-4, atol=1e-6)
+    # Without a tangent (a zero vector, or one along the normal) the closure is isotropic.
+    iso = _core.testing.bsdf_eval([{**closure[0], "anisotropy_ratio": 1.0}], wo_of(40), wi.astype(np.float32))
+    for none in ((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)):
+        got = _core.testing.bsdf_eval(closure, wo_of(40), wi.astype(np.float32), True, none)
+        np.testing.assert_allclose(got["f"], iso["f"], rtol=1e-6)
+
+
 def test_white_diffuse_and_smooth_glass_are_exact():
     """Closed forms: Lambertian albedo 1; smooth glass at normal incidence reflects with probability
     F = ((n-1)/(n+1))^2 and refracts otherwise, each with weight 1 (R/F and T/(1-F))."""
@@ -266,6 +329,8 @@ def test_mirror_reflects_exactly():
     ({"type": "glass", "ior": 0.0}, "ior must be positive"),
     ({"type": "glossy", "roughness": float("nan")}, "must be finite"),
     ({"type": "diffuse", "color": (1, -1, 1)}, "finite and non-negative"),
+    ({"type": "glossy", "anisotropy_ratio": 0.0}, "anisotropy_ratio must be in"),
+    ({"type": "glossy", "anisotropic_rotation": float("inf")}, "must be finite"),
 ])
 def test_bad_closures_are_clear_errors(bad, match):
     scene = _core.Scene()

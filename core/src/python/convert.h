@@ -217,6 +217,10 @@ inline const std::pair<const char*, NormalMapSpace> kNormalMapSpaces[] = {
     {"world", NormalMapSpace::World},
     {"blender_object", NormalMapSpace::BlenderObject},
     {"blender_world", NormalMapSpace::BlenderWorld}};
+inline const std::pair<const char*, TangentSource> kTangentSources[] = {{"radial_x", TangentSource::RadialX},
+                                                                        {"radial_y", TangentSource::RadialY},
+                                                                        {"radial_z", TangentSource::RadialZ},
+                                                                        {"uv_map", TangentSource::UVMap}};
 inline const std::pair<const char*, ClosureType> kClosureTypes[] = {{"diffuse", ClosureType::Diffuse},
                                                                     {"glossy", ClosureType::Glossy},
                                                                     {"glass", ClosureType::Glass},
@@ -582,6 +586,10 @@ inline ClosureSpec read_closure(nb::handle item, size_t index) {
             c.sheen = number();
         else if (key == "sheen_tint")
             c.sheen_tint = number();
+        else if (key == "anisotropy_ratio")
+            c.anisotropy_ratio = number();
+        else if (key == "anisotropic_rotation")
+            c.anisotropic_rotation = number();
         else if (key == "roughness")
             c.roughness = number();
         else if (key == "ior")

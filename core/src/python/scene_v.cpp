@@ -109,9 +109,10 @@ void bind_scene(nb::module_& m) {
                nb::handle closures, int32_t normal_map, const std::string& normal_space, float normal_strength,
                bool normal_bend_every_lobe, int32_t bump, float bump_strength, float bump_distance,
                int32_t alpha_texture, int32_t emission_texture, int32_t alpha_graph, int32_t emission_graph,
-               int32_t normal_map_graph, int32_t bump_graph) {
+               int32_t normal_map_graph, int32_t bump_graph, const std::string& tangent) {
                 Material mat;
                 mat.name = name;
+                mat.tangent = parse_enum(tangent, "tangent", kTangentSources);
                 if (normal_map < -1) throw nb::value_error("normal_map must be a texture index or -1");
                 if (!std::isfinite(normal_strength)) throw nb::value_error("normal_strength must be finite");
                 mat.normal_map.texture = normal_map;
@@ -164,7 +165,7 @@ void bind_scene(nb::module_& m) {
             nb::arg("normal_strength") = 1.f, nb::arg("normal_bend_every_lobe") = false, nb::arg("bump") = -1,
             nb::arg("bump_strength") = 1.f, nb::arg("bump_distance") = 1.f, nb::arg("alpha_texture") = -1,
             nb::arg("emission_texture") = -1, nb::arg("alpha_graph") = -1, nb::arg("emission_graph") = -1,
-            nb::arg("normal_map_graph") = -1, nb::arg("bump_graph") = -1,
+            nb::arg("normal_map_graph") = -1, nb::arg("bump_graph") = -1, nb::arg("tangent") = "radial_z",
             "Append a material; returns its index for material_ids. normal_map: a texture (add_texture, linear) "
             "read as a normal map in normal_space ('tangent': on meshes with tangents; 'object', 'world', and "
             "Blender's 'blender_object', 'blender_world' with y and z flipped) on meshes with UVs, blended by "
@@ -178,7 +179,9 @@ void bind_scene(nb::module_& m) {
             "instead of "
             "the alpha texture (its first channel) or the emission texture; normal_map_graph, bump_graph: "
             "instead of the normal map's texture (the graph's colour) or the bump's (its first channel: the "
-            "height), at any coordinates. "
+            "height), at any coordinates. tangent: what closures with an anisotropy_ratio align with, as "
+            "Blender's Tangent node: 'radial_x', 'radial_y', 'radial_z' (around that axis of the Generated "
+            "coordinates; Blender's default) or 'uv_map' (the mesh's tangents: add_mesh(tangents=...)). "
             "kind='diffuse': "
             "Lambertian with `albedo` "
             "(times the texture albedo_texture from add_texture, if given). kind='surface' with `closures`: a "

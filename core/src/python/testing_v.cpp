@@ -14,14 +14,18 @@ namespace adrrs::python {
 
 namespace {
 // The test hooks' BSDF: closures (add_material's dicts, no textures) at a surface with normal +z seen from wo.
-Bsdf test_bsdf(nb::handle closures, std::tuple<float, float, float> wo, bool front) {
+Bsdf test_bsdf(nb::handle closures, std::tuple<float, float, float> wo, bool front,
+               std::tuple<float, float, float> tangent) {
     std::vector<ClosureSpec> specs;
     size_t n = 0;
     for (nb::handle item : closures) specs.push_back(read_closure(item, n++));
     for (const ClosureSpec& c : specs) validate_closure(c, 0, 0);
     const std::vector<Texture> no_textures;
     const Vec3 w(std::get<0>(wo), std::get<1>(wo), std::get<2>(wo));
-    return Bsdf(specs, no_textures, 0.f, 0.f, {0.f, 0.f, 1.f}, {0.f, 0.f, 1.f}, normalize(w), front);
+    const Vec3 z(0.f, 0.f, 1.f);
+    ShadingNormals normals{z, z, z};
+    normals.tangent = Vec3(std::get<0>(tangent), std::get<1>(tangent), std::get<2>(tangent));
+    return Bsdf(specs, no_textures, 0.f, 0.f, normals, z, normalize(w), front);
 }
 }  // namespace
 
@@ -233,8 +237,9 @@ void bind_testing(nb::module_& m) {
         "Test hook: environment map samples for uniform pairs u: dir, radiance, pdf, and pdf() evaluated at dir.");
     m.def(
         "bsdf_samples",
-        [](nb::handle closures, std::tuple<float, float, float> wo, nb::handle u, bool front) {
-            const Bsdf bsdf = test_bsdf(closures, wo, front);
+        [](nb::handle closures, std::tuple<float, float, float> wo, nb::handle u, bool front,
+           std::tuple<float, float, float> tangent) {
+            const Bsdf bsdf = test_bsdf(closures, wo, front, tangent);
             const auto us = read_array<float>(u, "u", {-1, 3}, "a float32 array of shape (K, 3)");
             const size_t k = us.size() / 3;
             std::vector<float> wi(3 * k), weight(3 * k), pdf(k), pdf_eval(k), f_eval(3 * k);
@@ -262,13 +267,15 @@ void bind_testing(nb::module_& m) {
             return r;
         },
         nb::arg("closures"), nb::arg("wo"), nb::arg("u"), nb::arg("front") = true,
-        "Test hook: a BSDF of `closures` (add_material's dicts, no textures) at a surface with normal +z seen "
-        "from wo; samples for uniform triples u: wi, weight (f cos / pdf), pdf, delta, transmitted, and eval() at wi "
-        "(f_eval = f cos, pdf_eval).");
+        nb::arg("tangent") = std::make_tuple(1.f, 0.f, 0.f),
+        "Test hook: a BSDF of `closures` (add_material's dicts, no textures) at a surface with normal +z and "
+        "tangent `tangent` (what anisotropic closures align with) seen from wo; samples for uniform triples u: wi, "
+        "weight (f cos / pdf), pdf, delta, transmitted, and eval() at wi (f_eval = f cos, pdf_eval).");
     m.def(
         "bsdf_eval",
-        [](nb::handle closures, std::tuple<float, float, float> wo, nb::handle wi, bool front) {
-            const Bsdf bsdf = test_bsdf(closures, wo, front);
+        [](nb::handle closures, std::tuple<float, float, float> wo, nb::handle wi, bool front,
+           std::tuple<float, float, float> tangent) {
+            const Bsdf bsdf = test_bsdf(closures, wo, front, tangent);
             const auto ws = read_array<float>(wi, "wi", {-1, 3}, "a float32 array of shape (K, 3)");
             const size_t k = ws.size() / 3;
             std::vector<float> f(3 * k), pdf(k);
@@ -282,6 +289,7 @@ void bind_testing(nb::module_& m) {
             return r;
         },
         nb::arg("closures"), nb::arg("wo"), nb::arg("wi"), nb::arg("front") = true,
+        nb::arg("tangent") = std::make_tuple(1.f, 0.f, 0.f),
         "Test hook: eval() of a BSDF (as bsdf_samples) for directions wi: f cos and the mixture pdf.");
     m.def(
         "weight_window_decision",

@@ -12,6 +12,9 @@ in Blender 3.4 and 5.0 (4.x is assumed to follow 5.0). With P = colour x Power (
 - area: one-sided (local -Z), radiance P / (pi A) in 4.x+ (P / pi without Normalize), P / (4 A) in 3.x;
   the object's scale scales the shape; Spread as Cycles (at least 1 degree in 3.x).
 Cycles hides lamps from camera rays by default; so does the core (a lamp seen by the camera is noted).
+The colour is also multiplied by the lamp's Temperature colour (Blender 4.5+: Blender's own
+temperature_color, which Cycles reads) and by its nodes' Emission Color x Strength when they are the same
+over the whole lamp (a Blackbody, an RGB, Math...; images, coordinates and Light Falloff are noted).
 """
 from __future__ import annotations
 
@@ -19,6 +22,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from .materials import _active_output, _image_ref, _source
+from .shader_graphs import compile_product
 
 
 @dataclass
@@ -34,11 +40,49 @@ class ExportedLamp:
         return False
 
 
-def _colour(light, new_conventions: bool) -> np.ndarray:
+def _colour(light, new_conventions: bool, notes: list) -> np.ndarray:
     c = np.array(light.color[:3], dtype=np.float64) * float(light.energy)
     if new_conventions:
         c *= 2.0 ** float(getattr(light, "exposure", 0.0))
+    if getattr(light, "use_temperature", False):
+        c *= np.array(light.temperature_color[:3], dtype=np.float64)
+    c *= _node_factor(light, notes)
     return np.where(np.isfinite(c), c, 0.0)  # a negative strength subtracts light, as in Cycles
+
+
+# Graph ops whose value differs over a lamp: Cycles evaluates them at each point it samples on the lamp.
+VARYING_OPS = ("image", "coordinates", "object_info")
+
+
+def _node_factor(light, notes) -> np.ndarray:
+    """What a lamp's nodes (its emission shader in Cycles) multiply its colour by: the Emission node's
+    Color x Strength on the active Light Output; nothing connected there emits nothing, as in Cycles."""
+    ones = np.ones(3)
+    tree = light.node_tree if getattr(light, "use_nodes", False) else None
+    if tree is None:
+        return ones
+    output = _active_output(tree, "OUTPUT_LIGHT")
+    feed = None if output is None else _source(output.inputs["Surface"])
+    if feed is None:
+        notes.append("its nodes have no Light Output with a Surface: it emits nothing (as in Cycles)")
+        return np.zeros(3)
+    node = feed[0]
+    if node.type != "EMISSION":
+        notes.append(f"its nodes end in '{node.name}' ({node.bl_idname}), not an Emission: its plain colour is used")
+        return ones
+    color, strength = node.inputs["Color"], node.inputs["Strength"]
+    if not color.is_linked and not strength.is_linked:
+        return np.array(color.default_value[:3], dtype=np.float64) * float(strength.default_value)
+    graph = compile_product(color, strength, notes, lambda n, channel: _image_ref(n, notes, channel), _source)
+    if graph is None:  # noted by the compiler: the unconnected values
+        return np.array(color.default_value[:3], dtype=np.float64) * float(strength.default_value)
+    varying = [n["op"] for n in graph.nodes if n["op"] in VARYING_OPS]
+    if varying:
+        notes.append(f"its Emission '{node.name}' varies over the lamp ({', '.join(sorted(set(varying)))}): not "
+                     "supported yet, its unconnected Color and Strength are used")
+        return np.array(color.default_value[:3], dtype=np.float64) * float(strength.default_value)
+    from .core_loader import core
+    return np.array(core().constant_graph_value(graph.core_nodes({})), dtype=np.float64)
 
 
 def _rgb(v) -> tuple:
@@ -55,9 +99,7 @@ def describe_lamp(obj, matrix: np.ndarray, blender_version: tuple, notes: list) 
         return None  # portals guide sampling, they emit nothing
     if getattr(obj, "visible_camera", False):
         notes.append("visible to the camera: the lamp itself is not drawn, its light is")
-    if getattr(light, "use_temperature", False):
-        notes.append("colour temperature is not supported yet: the plain colour is used")
-    strength = _colour(light, new)
+    strength = _colour(light, new, notes)
     normalize = bool(getattr(light, "normalize", True)) if new else True
     m3 = matrix[:3, :3]
     position = _rgb(matrix[:3, 3])

@@ -224,6 +224,10 @@ def _gamma(c, node, out):
     return c.emit({"op": "gamma", "inputs": c.inputs(node, ("Color", "RGBA"), ("Gamma", "VALUE"))})
 
 
+def _blackbody(c, node, out):
+    return c.emit({"op": "blackbody", "inputs": c.inputs(node, ("Temperature", "VALUE"))})
+
+
 def _bright_contrast(c, node, out):
     return c.emit({"op": "bright_contrast",
                    "inputs": c.inputs(node, ("Color", "RGBA"), ("Bright", "VALUE"), ("Contrast", "VALUE"))})
@@ -541,7 +545,7 @@ NODES = {"TEX_IMAGE": _image, "TEX_COORD": _texture_coordinates, "UVMAP": _uv_ma
          "TEX_BRICK": _brick, "TEX_MAGIC": _magic, "OBJECT_INFO": _object_info,
          "VECT_MATH": _vector_math, "CURVE_RGB": _rgb_curves, "CURVE_FLOAT": _float_curve,
          "CURVE_VEC": _vector_curves, "SEPXYZ": _separate_xyz, "COMBXYZ": _combine_xyz, "VALUE": _value,
-         "RGB": _rgb_node}
+         "RGB": _rgb_node, "BLACKBODY": _blackbody}
 
 
 def compile_input(socket, want: str, notes, image_ref, linked_source) -> GraphRef | None:

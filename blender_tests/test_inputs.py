@@ -40,7 +40,9 @@ def test_zero_and_nan_ior_render_as_cycles_clamps_them(inputs):
 def test_odd_lamps_warn_by_name_and_never_fail(inputs):
     r = inputs("lamps")
     expected = {"sun_nan_angle": "angle is not a number", "sun_zero_scale": "scaled to zero",
-                "spot_zero_scale": "scaled to zero", "area_zero_size": "has no area"}
+                "spot_zero_scale": "scaled to zero", "area_zero_size": "has no area",
+                "point_noise_nodes": "varies over the lamp (coordinates)", "point_falloff": "ShaderNodeLightFalloff",
+                "point_no_output": "it emits nothing"}
     for name, words in expected.items():
         assert rendered(r[name]), (name, r[name])
         assert any(w.startswith("Light 'lamp_") and words in w for w in r[name]["warnings"]), (name, r[name])

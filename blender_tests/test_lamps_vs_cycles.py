@@ -4,7 +4,9 @@ spot with blend, a sun with an angle through the open ceiling, a scaled rectangl
 rendered by the ADRRS engine and by Cycles with the reference settings. The *_mirror cases add a perfect
 mirror and a sharp glossy block: lamps seen in the mirror (BSDF rays hit them) and glossy highlights
 (BSDF hits and light samples weighted by MIS); left to light sampling alone, the mirror shows no lamp.
-A negative point lamp beside an area lamp subtracts light, as Cycles does.
+A negative point lamp beside an area lamp subtracts light, as Cycles does. A point lamp whose nodes give
+it a Blackbody colour beside an area lamp with a colour Temperature (5.0; white in 3.4): max |t| 2.3 in
+5.0, 3.7 in 3.4; without the lamp's nodes 55 / 51, without the Temperature 52 (5.0).
 
 Statistic as in test_addon_vs_cycles.py: per 8x8 tile and channel, mean per-pixel difference over its
 standard error, |t| <= 5 over 192 tiles x channels (a false alarm for a correct pair well under 1%), and
@@ -17,8 +19,8 @@ from blender_helpers import BLENDERS, assert_matches_cycles
 # No spot_mirror: its 5 cm radius makes the mirror's caustic a firefly field in both renderers (the image
 # mean is then noise at these sample counts); the spot's hit code is the point lamp's (core/tests/test_lamps.py).
 CASES = ["point", "point_sharp", "spot", "sun", "area", "area_disk_spread", "point_mirror", "sun_mirror",
-         "area_mirror", "area_and_negative_point"]
-LAMPS = {"area_and_negative_point": 2}
+         "area_mirror", "area_and_negative_point", "blackbody"]
+LAMPS = {"area_and_negative_point": 2, "blackbody": 2}
 SIZE, MAX_DEPTH = 64, 16
 
 

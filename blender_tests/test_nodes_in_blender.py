@@ -196,6 +196,12 @@ def curve_cases(blender):
     ]
 
 
+def blackbody_cases(blender):
+    """Blackbody from below 800 K to beyond 12000 K (3.4's geometry nodes have no Blackbody; its Cycles
+    has the same fit as 5.0's, and test_lamps_vs_cycles.py renders it there)."""
+    return [{"node": "blackbody", "outputs": ["color"]}] if blender == "bpy5" else []
+
+
 def compared_points(case, points):
     """Where Blender's value is the one Cycles renders. Everywhere but near a curve's ends: beyond an
     extrapolated curve's range Blender extends it by its end handles, Cycles by its table's last two
@@ -244,7 +250,7 @@ def points():
 def test_texture_and_colour_nodes_give_blenders_values(blender, points, tmp_path):
     cases = (noise_cases(blender) + voronoi_cases(blender) + gradient_cases(blender) + wave_cases(blender)
              + math_cases(blender) + mix_cases(blender) + white_noise_cases(blender) + brick_cases(blender)
-             + magic_cases(blender) + vector_math_cases(blender) + curve_cases(blender))
+             + magic_cases(blender) + vector_math_cases(blender) + curve_cases(blender) + blackbody_cases(blender))
     spec = tmp_path / "cases.json"
     spec.write_text(json.dumps({"points": points.tolist(), "cases": cases,
                                 "curve_mapping": [CURVE_SCALE, CURVE_OFFSET]}))

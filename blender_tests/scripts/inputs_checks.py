@@ -117,14 +117,31 @@ def lamps(tmp):
         obj.location = (0.0, -0.5, 1.5)
         scene.collection.objects.link(obj)
         for key, value in settings.items():
+            if key == "nodes":  # a builder of the lamp's node tree
+                data.use_nodes = True
+                value(data.node_tree)
+                continue
             target = obj if key in ("scale",) else data
             setattr(target, key, value)
         return scene
 
+    def noise_colour(tree):  # differs over the lamp (a gobo): warned, the plain colour
+        noise = tree.nodes.new("ShaderNodeTexNoise")
+        tree.links.new(noise.outputs["Color"], next(n for n in tree.nodes if n.type == "EMISSION").inputs["Color"])
+
+    def falloff(tree):  # Light Falloff: not a graph node yet, warned
+        node = tree.nodes.new("ShaderNodeLightFalloff")
+        tree.links.new(node.outputs["Linear"], next(n for n in tree.nodes if n.type == "EMISSION").inputs["Strength"])
+
+    def no_output(tree):  # nothing on the Light Output: emits nothing (Cycles too), warned
+        tree.nodes.remove(next(n for n in tree.nodes if n.type == "OUTPUT_LIGHT"))
+
     cases = {"sun_nan_angle": ("SUN", {"angle": float("nan")}), "sun_zero_scale": ("SUN", {"scale": (0, 0, 0)}),
              "spot_zero_scale": ("SPOT", {"scale": (0, 1, 1)}), "point_negative": ("POINT", {"energy": -100.0}),
              "area_zero_size": ("AREA", {"size": 0.0}),
-             "point_inf_radius": ("POINT", {"shadow_soft_size": float("inf")})}
+             "point_inf_radius": ("POINT", {"shadow_soft_size": float("inf")}),
+             "point_noise_nodes": ("POINT", {"nodes": noise_colour}), "point_falloff": ("POINT", {"nodes": falloff}),
+             "point_no_output": ("POINT", {"nodes": no_output})}
     for name, (kind, settings) in cases.items():
         last, error, _ = render(lamp(kind, **settings))
         out[name] = outcome(last, error)

@@ -36,7 +36,23 @@ CASES = {
 GROUPS = {
     "area_and_negative_point": [CASES["area"], ("POINT", (0.3, 0.3, 0.9), (0, 0, 0), (1, 1, 1),
                                                 {"energy": -12.0, "shadow_soft_size": 0.1})],
+    # A point lamp whose nodes give it a 2700 K Blackbody colour at Emission Strength 1.5, and an area lamp
+    # at a Temperature of 4500 K (Blender 4.5+; a plain white one before).
+    "blackbody": [("POINT", (-0.3, 0.2, 1.3), (0, 0, 0), (1, 1, 1), {"energy": 20.0, "shadow_soft_size": 0.1}),
+                  ("AREA", (0.2, 0.0, 1.95), (0, 0, 0), (1, 1, 1),
+                   {"energy": 30.0, "shape": "SQUARE", "size": 0.4, "use_temperature": True, "temperature": 4500.0})],
 }
+
+
+def blackbody_nodes(light, kelvin, strength):
+    light.use_nodes = True
+    tree = light.node_tree
+    emission = next(n for n in tree.nodes if n.type == "EMISSION")
+    blackbody = tree.nodes.new("ShaderNodeBlackbody")
+    blackbody.inputs["Temperature"].default_value = kelvin
+    tree.links.new(blackbody.outputs["Color"], emission.inputs["Color"])
+    emission.inputs["Strength"].default_value = strength
+
 
 renderer, case, out, size, samples, max_depth, seed = _bootstrap.script_args()
 mirror = case.endswith("_mirror")
@@ -67,7 +83,10 @@ if case == "sun":  # let the sun in
 for n, (kind, location, rotation, scale, settings) in enumerate(GROUPS.get(case, [CASES.get(case)])):
     data = bpy.data.lights.new(f"{case}_{n}", kind)
     for key, value in settings.items():
-        setattr(data, key, value)
+        if hasattr(data, key) or key not in ("use_temperature", "temperature"):  # (Blender 4.5+)
+            setattr(data, key, value)
+    if case == "blackbody" and kind == "POINT":
+        blackbody_nodes(data, 2700.0, 1.5)
     lamp = bpy.data.objects.new(f"{case}_{n}", data)
     lamp.location, lamp.rotation_euler, lamp.scale = location, rotation, scale
     scene.collection.objects.link(lamp)

@@ -10,8 +10,8 @@ so the graph evaluated at (u = w, object = x y z) must give the same values.
 Usage: nodes_in_blender.py CASES_JSON OUT_NPZ, CASES_JSON {"points": (N, 4) x y z w, "curve_mapping": [scale,
 offset] of the points into the curves' x range, "cases": [{"node": 'noise' | 'voronoi' | 'gradient' | 'wave' |
 'math' (its first input W) | 'mix' (its A the mapped points) | 'white_noise' | 'brick' | 'magic' |
-'vector_math' | 'rgb_curves' | 'vector_curves' | 'float_curve', "settings": {...}, "inputs": {socket
-identifier: value},
+'vector_math' | 'rgb_curves' | 'vector_curves' | 'float_curve' | 'blackbody' (its temperature 2500 W + 7000),
+"settings": {...}, "inputs": {socket identifier: value},
 "curves": [[[x, y], ...] per curve] and "extend" (curve
 nodes), "outputs": [the outputs to compare: 'fac',
 'color' / 'vector', 'value' (Blender 5.0 disables the one a Vector Math operation lacks), Voronoi's
@@ -47,7 +47,7 @@ NODE_TYPES = {"noise": "ShaderNodeTexNoise", "voronoi": "ShaderNodeTexVoronoi", 
               "mix": "ShaderNodeMix", "white_noise": "ShaderNodeTexWhiteNoise", "brick": "ShaderNodeTexBrick",
               "magic": "ShaderNodeTexMagic",
               "rgb_curves": "ShaderNodeRGBCurve", "vector_curves": "ShaderNodeVectorCurve",
-              "float_curve": "ShaderNodeFloatCurve"}
+              "float_curve": "ShaderNodeFloatCurve", "blackbody": "ShaderNodeBlackbody"}
 OUTPUTS = {"fac": "Fac", "color": "Color", "vector": "Vector", "value": "Value", "distance": "Distance",
            "position": "Position", "w": "W", "radius": "Radius", "result": "Result_Color"}
 FLOAT_OUTPUTS = ("fac", "value", "distance", "w", "radius")
@@ -91,6 +91,12 @@ def probe(tree, case, vector, value):
         tree.links.new(vector, node.inputs[0])
     elif kind == "math":
         tree.links.new(value, node.inputs[0])
+    elif kind == "blackbody":  # W as temperatures 2500 W + 7000 K: below 800 K to beyond 12000 K
+        kelvin = tree.nodes.new("ShaderNodeMath")
+        kelvin.operation = "MULTIPLY_ADD"
+        kelvin.inputs[1].default_value, kelvin.inputs[2].default_value = 2500.0, 7000.0
+        tree.links.new(value, kelvin.inputs[0])
+        tree.links.new(kelvin.outputs[0], input_socket(node, "Temperature"))
     elif kind in ("rgb_curves", "vector_curves", "mix"):
         mapped = tree.nodes.new("ShaderNodeVectorMath")
         mapped.operation = "MULTIPLY_ADD"

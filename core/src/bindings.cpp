@@ -27,6 +27,22 @@ NB_MODULE(_core, m) {
     m.def(
         "closure_lobes", [](nb::handle closure) { return read_closure(closure, 0).max_lobes(); }, nb::arg("closure"),
         "The lobes one closure dict (add_material's) expands into, its parameters included (a coat adds one).");
+    m.def(
+        "constant_graph_value",
+        [](nb::handle nodes) {
+            try {
+                const ShaderGraph graph(read_graph(nodes), 0);
+                if (!graph.constant())
+                    throw std::invalid_argument("the graph reads coordinates, an image or the object: not a constant");
+                const Color c = graph.eval(ShadingPoint{}, {});
+                return std::make_tuple(c.r, c.g, c.b);
+            } catch (const std::invalid_argument& e) {
+                throw nb::value_error(e.what());
+            }
+        },
+        nb::arg("nodes"),
+        "The value of a shader graph (add_graph's nodes) that reads no coordinates, image or object: what a "
+        "Blender lamp's Emission nodes multiply its colour by (a lamp has no surface for them to vary over).");
     {
         nb::dict passes;  // data pass name -> channels (RenderSettings.data_passes, RenderSession.data_pass)
         for (int p = 0; p < kDataPassCount; ++p) passes[kDataPassNames[p]] = kDataPassChannels[p];

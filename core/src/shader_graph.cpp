@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "blackbody.h"
 #include "texture.h"
 
 namespace adrrs {
@@ -118,6 +119,7 @@ int inputs_of(GraphOp op) {
         case GraphOp::Coordinates:
             return 0;
         case GraphOp::Image:
+        case GraphOp::Blackbody:
         case GraphOp::Luminance:
         case GraphOp::Average:
         case GraphOp::Separate:
@@ -493,6 +495,7 @@ ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : no
             if (!std::isfinite(x)) throw std::invalid_argument(where + ": its table holds a non-finite value");
         if ((n.op == GraphOp::Coordinates && n.mode != uint8_t(GraphCoordinates::UV)) || n.op == GraphOp::ObjectInfo)
             needs_positions_ = true;  // (the object's info comes with the positions)
+        if (n.op == GraphOp::Coordinates || n.op == GraphOp::Image || n.op == GraphOp::ObjectInfo) constant_ = false;
     }
 }
 
@@ -705,6 +708,11 @@ Color ShaderGraph::eval(const ShadingPoint& p, const std::vector<Texture>& textu
                         r = grey(o.random);
                         break;
                 }
+                break;
+            }
+            case GraphOp::Blackbody: {
+                const Color c = blackbody_rec709(f(0));
+                r = {std::max(c.r, 0.f), std::max(c.g, 0.f), std::max(c.b, 0.f)};
                 break;
             }
             case GraphOp::Magic: {

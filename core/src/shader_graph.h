@@ -74,6 +74,7 @@ enum class GraphOp : uint8_t {
     Brick,
     Magic,  // in[0] vector, in[1] scale, in[2] distortion; mode: the depth (0 to 10); output 0: colour, 1: factor
     ObjectInfo,  // mode: GraphObjectInfo (the hit object's location, colour, alpha, pass index or random)
+    Blackbody,  // in[0] temperature (kelvin) -> colour (blackbody.h, negative channels clamped to 0)
 };
 
 enum class GraphObjectInfo : uint8_t { Location, Color, Alpha, Index, Random };
@@ -207,11 +208,14 @@ public:
     Color eval(const ShadingPoint& p, const std::vector<Texture>& textures) const;
     // Coordinates other than UV are read: the tracer computes the object-space point for these only.
     bool needs_positions() const { return needs_positions_; }
+    // Reads no coordinates, image or object: the same value everywhere (what a lamp's nodes may be).
+    bool constant() const { return constant_; }
     size_t size() const { return nodes_.size(); }
 
 private:
     std::vector<GraphNode> nodes_;
     bool needs_positions_ = false;
+    bool constant_ = true;
 };
 
 // Single-node formulas, exposed for the tests (each as Blender defines it).

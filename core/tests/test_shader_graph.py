@@ -605,3 +605,19 @@ def test_a_roughness_graph_changes_a_glossy_surface():
     scene.set_background((1.0, 1.0, 1.0))
     scene.add_material("surface", closures=[{"type": "glossy", "roughness": 0.05, "color": (0.9, 0.9, 0.9)}])
     assert not np.array_equal(core.render(scene, camera, settings)[0], direct)
+
+
+def test_a_constant_graph_has_one_value_and_others_are_refused():
+    """constant_graph_value (a lamp's nodes): a Blackbody of 6500 K x 2 through a Multiply mix; a graph
+    reading coordinates or an object is refused with a clear error, not evaluated somewhere arbitrary."""
+    blackbody = [{"op": "constant", "value": 6500.0}, {"op": "blackbody", "inputs": [0]}]
+    one = core.constant_graph_value(blackbody)
+    # Cycles' fit at 6500 K (its seventh range): r = a / T + b T + c with its constants.
+    assert one[0] == pytest.approx(3.78717450e+03 / 6500 + 9.35907826e-06 * 6500 + 3.99075871e-01, rel=1e-6)
+    doubled = core.constant_graph_value(blackbody + [{"op": "constant", "value": 1.0},
+                                                     {"op": "constant", "value": 2.0},
+                                                     {"op": "mix", "mode": "multiply", "inputs": [2, 1, 3]}])
+    assert doubled == pytest.approx(tuple(2 * c for c in one), rel=1e-6)
+    for varying in ([{"op": "coordinates", "mode": "generated"}], [{"op": "object_info", "mode": "random"}]):
+        with pytest.raises(ValueError, match="not a constant"):
+            core.constant_graph_value(varying)

@@ -26,11 +26,12 @@ if sys.version_info[:2] != (3, 11):
         "run it with Python 3.11 (Blender 3.4-5.0 and bpy 5.0 use 3.11)")
 
 from ._core import (CLOSURE_LOBES, DATA_PASSES, MAX_LOBES, Camera, RenderSession, RenderSettings, Scene,  # noqa: E402
-                    closure_lobes, session_counts)
+                    closure_lobes, constant_graph_value, session_counts)
 from . import _core  # noqa: E402
 
 __all__ = ["Camera", "RenderSession", "RenderSettings", "Scene", "render", "embree_library_path",
-           "session_counts", "closure_lobes", "MAX_LOBES", "CLOSURE_LOBES", "DATA_PASSES", "EMBREE_DESCRIPTION"]
+           "session_counts", "closure_lobes", "constant_graph_value", "MAX_LOBES", "CLOSURE_LOBES", "DATA_PASSES",
+           "EMBREE_DESCRIPTION"]
 
 
 def embree_library_path() -> str:

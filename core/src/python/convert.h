@@ -254,7 +254,8 @@ inline const std::pair<const char*, GraphOp> kGraphOps[] = {{"constant", GraphOp
                                                             {"white_noise", GraphOp::WhiteNoise},
                                                             {"brick", GraphOp::Brick},
                                                             {"magic", GraphOp::Magic},
-                                                            {"object_info", GraphOp::ObjectInfo}};
+                                                            {"object_info", GraphOp::ObjectInfo},
+                                                            {"blackbody", GraphOp::Blackbody}};
 inline const std::pair<const char*, uint8_t> kGraphCoordinates[] = {{"uv", uint8_t(GraphCoordinates::UV)},
                                                                     {"generated", uint8_t(GraphCoordinates::Generated)},
                                                                     {"object", uint8_t(GraphCoordinates::Object)}};

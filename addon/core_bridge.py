@@ -11,7 +11,8 @@ def build_core_scene(core, exported):
     for mesh in exported.meshes:
         try:
             mesh_ids.append(scene.add_mesh(mesh.positions, mesh.triangles, mesh.material_ids, normals=mesh.normals,
-                                           uvs=mesh.uvs, name=mesh.name, tangents=mesh.tangents))
+                                           uvs=mesh.uvs, name=mesh.name, tangents=mesh.tangents,
+                                           attributes=mesh.attributes))
         except (ValueError, TypeError) as error:
             raise ValueError(f"Object '{mesh.name}': {error}") from error
     for n, (mesh_index, matrix) in enumerate(exported.instances):

@@ -37,6 +37,8 @@ class ExportedMesh:
     uvs: np.ndarray | None         # float32 (M, 3, 2) per triangle corner; None: no UV map
     # float32 (M, 3, 4) per triangle corner: the UV map's tangent and bitangent sign; None: not needed
     tangents: np.ndarray | None = None
+    # name -> float32 (M, 3, C) per triangle corner: the attributes its materials' nodes read; None: none
+    attributes: dict | None = None
     used_materials: np.ndarray | None = None  # the distinct material_ids (None: not computed yet)
 
     def materials_used(self) -> np.ndarray:
@@ -218,10 +220,11 @@ def _foreach(collection, attribute: str, count: int, dtype, width: int = 1) -> n
 
 
 def mesh_arrays(mesh, name: str, with_uvs: bool = True, with_tangents: bool = False,
-                notes: list | None = None) -> ExportedMesh:
+                notes: list | None = None, attributes=frozenset()) -> ExportedMesh:
     """Triangulated arrays of a Blender mesh, with its material slot indices as material_ids (mapped to
     the render's material table by CachedMesh.placed). UVs only `with_uvs` (a material of the mesh
-    samples a texture): otherwise nothing would read them; tangents only `with_tangents` (a normal map)."""
+    samples a texture): otherwise nothing would read them; tangents only `with_tangents` (a normal map);
+    the named `attributes` its materials' nodes read."""
     mesh.calc_loop_triangles()
     tris = mesh.loop_triangles
     m = len(tris)
@@ -251,7 +254,64 @@ def mesh_arrays(mesh, name: str, with_uvs: bool = True, with_tangents: bool = Fa
         uvs = corner_uv[loops].reshape(-1, 3, 2)
         if with_tangents:
             tangents = _corner_tangents(mesh, uv_layer, loops, notes if notes is not None else [])
-    return ExportedMesh(name, positions, triangles, material_ids, normals, uvs, tangents)
+    corner_attributes = (_corner_attributes(mesh, attributes, tris, m, notes if notes is not None else [])
+                         if attributes and m else None)
+    return ExportedMesh(name, positions, triangles, material_ids, normals, uvs, tangents, corner_attributes)
+
+
+# Generic attribute types by (the data's field, components); colours are read in scene linear (byte colours
+# decoded from sRGB by Blender), as Cycles reads them.
+ATTRIBUTE_FIELDS = {"FLOAT": ("value", 1), "INT": ("value", 1), "BOOLEAN": ("value", 1), "FLOAT2": ("vector", 2),
+                    "FLOAT_VECTOR": ("vector", 3), "FLOAT_COLOR": ("color", 4), "BYTE_COLOR": ("color", 4)}
+
+
+def _attribute_values(mesh, name, notes):
+    """(values (K, C) float32, domain) of a mesh's UV map, colour or generic attribute by name ("": the
+    render colour attribute); None (noted) if it has none of that name or of a kind Cycles reads."""
+    layer = mesh.uv_layers.get(name) if name else None
+    if layer is not None:
+        return _foreach(layer.data, "uv", len(mesh.loops), np.float32, 2).reshape(-1, 2), "CORNER"
+    colours = getattr(mesh, "color_attributes", None)
+    if not name:
+        index = getattr(colours, "render_color_index", -1) if colours is not None else -1
+        if index < 0 or index >= len(colours):
+            notes.append(f"mesh '{mesh.name}' has no colour attribute for its Color Attribute nodes: they read 0")
+            return None
+        attribute = colours[index]
+    else:
+        attribute = mesh.attributes.get(name)
+    if attribute is None:
+        notes.append(f"mesh '{mesh.name}' has no attribute '{name}': its Attribute nodes read 0 (as in Cycles)")
+        return None
+    kind = ATTRIBUTE_FIELDS.get(attribute.data_type)
+    if kind is None or attribute.domain not in ("POINT", "CORNER", "FACE"):
+        notes.append(f"mesh '{mesh.name}': attribute '{attribute.name}' ({attribute.data_type} on "
+                     f"{attribute.domain}) is not supported: it reads 0")
+        return None
+    field, components = kind
+    count = len(attribute.data)
+    raw = _foreach(attribute.data, field, count, np.float32 if attribute.data_type not in ("INT", "BOOLEAN")
+                   else (np.int32 if attribute.data_type == "INT" else bool), components)
+    return raw.astype(np.float32).reshape(count, components), attribute.domain
+
+
+def _corner_attributes(mesh, names, tris, m, notes) -> dict | None:
+    """name -> float32 (M, 3, C) per triangle corner of the attributes `names` the mesh has."""
+    index = {"POINT": _foreach(tris, "vertices", m, np.int32, 3).reshape(-1, 3),
+             "CORNER": _foreach(tris, "loops", m, np.int32, 3).reshape(-1, 3),
+             "FACE": np.repeat(_foreach(tris, "polygon_index", m, np.int32)[:, None], 3, axis=1)}
+    out = {}
+    for name in sorted(names):
+        found = _attribute_values(mesh, name, notes)
+        if found is None:
+            continue
+        values, domain = found
+        corners = values[index[domain]]
+        if not np.isfinite(corners).all():
+            notes.append(f"mesh '{mesh.name}': attribute '{name}' has values that are not finite: read as 0")
+            corners = np.where(np.isfinite(corners), corners, 0.0).astype(np.float32)
+        out[name] = np.ascontiguousarray(corners, dtype=np.float32)
+    return out or None
 
 
 def _corner_tangents(mesh, uv_layer, loops, notes) -> np.ndarray | None:
@@ -416,9 +476,10 @@ def _stable_key(obj, slot_names, corner_data):
 
 
 def _corner_data(materials: MaterialTable, ids) -> tuple:
-    """(UVs, UV tangents): what per-corner data the object's materials (their ids) read."""
+    """(UVs, UV tangents, attribute names): what per-corner data the object's materials (their ids) read."""
     described = [materials.exported.materials[i] for i in ids]
-    return any(d.textured for d in described), any(d.needs_tangents for d in described)
+    return (any(d.textured for d in described), any(d.needs_tangents for d in described),
+            frozenset(name for d in described for name in d.attributes))
 
 
 def _changed(key, obj, changes) -> bool:
@@ -451,9 +512,10 @@ def _export_object_mesh(obj, materials: MaterialTable, exported: ExportedScene, 
             return None
         try:
             ids = [materials.id_of(m) for m in _slot_materials(obj, mesh)]
-            textured, tangents = _corner_data(materials, ids)
+            textured, tangents, attributes = _corner_data(materials, ids)
             notes = []
-            arrays = mesh_arrays(mesh, obj.name, with_uvs=textured, with_tangents=tangents, notes=notes)
+            arrays = mesh_arrays(mesh, obj.name, with_uvs=textured, with_tangents=tangents, notes=notes,
+                                 attributes=attributes)
             exported.warnings.extend(f"Object '{obj.name}': {note}" for note in notes)
         finally:
             if temporary:

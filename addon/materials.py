@@ -175,6 +175,11 @@ class MaterialDescription:
         return [g for g in sources if isinstance(g, GraphRef)]
 
     @property
+    def attributes(self) -> frozenset:
+        """The mesh attributes its graphs read (the mesh then exports them; "": its render colour)."""
+        return frozenset(name for g in self.graphs for name in g.attributes)
+
+    @property
     def needs_tangents(self) -> bool:
         """Whether the material has a tangent-space normal map or anisotropy along the UV map (the mesh then
         needs its UV tangents)."""
@@ -325,8 +330,9 @@ def _plain_image(source) -> bool:
     if vector is None or not vector.is_linked:
         return True
     feed = _source(vector)
-    # A UV Map node reads the render UV map here whichever map it names (README: approximated).
-    return feed is not None and ((feed[0].type == "UVMAP" and not getattr(feed[0], "from_instancer", False))
+    # (A UV Map node naming a map reads it as a mesh attribute, through a graph.)
+    return feed is not None and ((feed[0].type == "UVMAP" and not getattr(feed[0], "from_instancer", False)
+                                  and not feed[0].uv_map)
                                  or (feed[0].type == "TEX_COORD" and feed[1].identifier == "UV"))
 
 

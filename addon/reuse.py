@@ -78,14 +78,19 @@ class RenderMemory:
 
 
 def same_arrays(a, b) -> bool:
-    """Two export.ExportedMesh with the same triangulated geometry, normals, UVs, tangents and slot indices
-    (bit for bit)."""
+    """Two export.ExportedMesh with the same triangulated geometry, normals, UVs, tangents, attributes and
+    slot indices (bit for bit)."""
     def same(x, y):
         if x is None or y is None:
             return x is None and y is None
         return x.shape == y.shape and x.dtype == y.dtype and np.array_equal(x, y)
+
+    def same_attributes(x, y):
+        x, y = x or {}, y or {}
+        return x.keys() == y.keys() and all(same(x[k], y[k]) for k in x)
     return all(same(getattr(a, f), getattr(b, f)) for f in ("positions", "triangles", "material_ids", "normals",
-                                                              "uvs", "tangents"))
+                                                              "uvs", "tangents")) and \
+        same_attributes(a.attributes, b.attributes)
 
 
 @dataclass

@@ -52,6 +52,9 @@ class GraphRef:
     the export replaces by its texture index (`texture`)."""
     nodes: list = field(default_factory=list)
     uses_uv: bool = False   # some node reads the UV map (the mesh then needs its UVs)
+    # The mesh attributes its Attribute, Color Attribute and named UV Map nodes read (the mesh then
+    # exports them): names, "" for the mesh's render colour attribute.
+    attributes: set = field(default_factory=set)
 
     label = "nodes"  # for the artist's notes (a TextureRef names its image)
 
@@ -167,8 +170,42 @@ def _texture_coordinates(c, node, out):
 def _uv_map(c, node, out):
     if getattr(node, "from_instancer", False):
         raise Unsupported(f"'{node.name}': UVs from the instancer are not supported")
-    c.graph.uses_uv = True  # the render UV map, whichever map the node names (as for plain images)
+    if node.uv_map:  # that map, read as the mesh attribute of its name: (u, v, 0)
+        return _read_attribute(c, node.uv_map, "color")
+    c.graph.uses_uv = True  # no map named: the render UV map
     return c.emit({"op": "coordinates", "mode": "uv"})
+
+
+# Attribute and Color Attribute outputs by the attribute op's (Vector reads what Color does).
+ATTRIBUTE_OUTPUTS = {"Color": "color", "Vector": "color", "Fac": "float", "Alpha": "alpha"}
+
+
+# Names Cycles resolves to its own built-in attributes (Attribute::standard_name), not to a mesh attribute
+# of that name: "heat" is a volume's heat, "uv" the render UV map, "generated" the Generated coordinates.
+CYCLES_STANDARD_ATTRIBUTES = frozenset((
+    "N", "uv", "generated", "generated_transform", "tangent", "tangent_sign", "undisplaced_tangent",
+    "undisplaced_tangent_sign", "vertex_color", "undeformed", "undisplaced", "undisplaced_N", "motion_P",
+    "motion_N", "particle", "curve_intercept", "curve_length", "curve_random", "point_random", "ptex_face_id",
+    "ptex_uv", "density", "color", "flame", "heat", "temperature", "velocity", "velocity_x", "velocity_y",
+    "velocity_z", "pointiness", "random_per_island", "shadow_transparency"))
+
+
+def _read_attribute(c, name, output):
+    if name in CYCLES_STANDARD_ATTRIBUTES:
+        raise Unsupported(f"'{name}' is one of Cycles' built-in attribute names (it reads its own data, not the "
+                          "mesh attribute): not supported")
+    c.graph.attributes.add(name)
+    return c.emit({"op": "attribute", "name": name, "output": output})
+
+
+def _attribute(c, node, out):  # the Attribute node: a mesh attribute by name (Geometry type)
+    if node.attribute_type != "GEOMETRY":
+        raise Unsupported(f"'{node.name}': {node.attribute_type.title()} attributes are not supported")
+    return _read_attribute(c, node.attribute_name, ATTRIBUTE_OUTPUTS[out.identifier])
+
+
+def _color_attribute(c, node, out):  # the Color Attribute node; no name: the mesh's render colour attribute
+    return _read_attribute(c, node.layer_name, ATTRIBUTE_OUTPUTS[out.identifier])
 
 
 def _mapping(c, node, out):
@@ -545,7 +582,7 @@ NODES = {"TEX_IMAGE": _image, "TEX_COORD": _texture_coordinates, "UVMAP": _uv_ma
          "TEX_BRICK": _brick, "TEX_MAGIC": _magic, "OBJECT_INFO": _object_info,
          "VECT_MATH": _vector_math, "CURVE_RGB": _rgb_curves, "CURVE_FLOAT": _float_curve,
          "CURVE_VEC": _vector_curves, "SEPXYZ": _separate_xyz, "COMBXYZ": _combine_xyz, "VALUE": _value,
-         "RGB": _rgb_node, "BLACKBODY": _blackbody}
+         "RGB": _rgb_node, "BLACKBODY": _blackbody, "ATTRIBUTE": _attribute, "VERTEX_COLOR": _color_attribute}
 
 
 def compile_input(socket, want: str, notes, image_ref, linked_source) -> GraphRef | None:

@@ -101,7 +101,7 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert "'glossy'" not in warnings and "'glass'" not in warnings and "'principled_metal'" not in warnings
     assert "MyNormalMap" not in warnings and "'crowded'" in warnings and "left out" in warnings
     assert "'bumped'" not in warnings and "'noise_bump'" not in warnings
-    assert "AttributeBump" in warnings and "ShaderNodeAttribute" in warnings
+    assert "AttributeBump" in warnings and "ShaderNodeTexIES" in warnings
     assert not any(f"'{name}'" in warnings for name in ("cutout", "ghost", "fence", "glowing"))
     assert "Object 'bare': mesh 'm_bare' has no UV map" in warnings and "'o_principled_image'" not in warnings
     # Texture and colour nodes become a shader graph (shader_graphs.py): a Checker of Generated coordinates;
@@ -121,6 +121,10 @@ def test_materials_reduce_to_closures_and_emission(blender):
     assert m["brushed_odd"]["tangent"] == "radial_z" and not m["brushed_odd"]["needs_tangents"]
     assert "OddTangent" in warnings and "default radial tangent" in warnings
     assert m["glossy"]["tangent"] is None and "anisotropy_ratio" not in only("glossy")["params"]
+    # Mesh attributes: one the mesh lacks reads 0 (warned with the mesh), an object's is not supported.
+    assert only("attribute_missing")["graph"] == ["attribute"]
+    assert "mesh 'm_attribute_missing' has no attribute 'nonexistent'" in warnings
+    assert only("attribute_object")["graph"] is None and "Object attributes are not supported" in warnings
     # Image textures: Principled base colour, Diffuse colour (through a Mapping node, noted), mixed.
     tex = only("principled_image")["texture"]
     assert tex == {"name": "base_image", "shape": [2, 4, 3], "dtype": "uint8", "srgb": True, "wrap": "repeat",

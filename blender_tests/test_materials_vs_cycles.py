@@ -4,7 +4,9 @@ materials_vs_cycles.py): glossy metal (Glossy + Principled metal + a glossy/diff
 glass (delta lobes), Oren-Nayar, emission textures, coats, 3.x's sheen (max |t| 2.6 in 3.4, without the
 sheen 8.2), anisotropy along three kinds of tangent (max |t| 2.6 in 5.0, 2.4 in 3.4; rendered isotropic
 23.9 / 25.9, the rotation's sign flipped 15.9 / 15.8, the Tangent nodes read as the default 8.8 / 8.7),
-and texture and colour nodes on colours and a
+mesh attributes (Color Attribute, a face attribute, a second UV map: max |t| 3.0 in 5.0, 2.6 in 3.4; the
+face attribute read from the first face 15.4, byte colours read as sRGB 27.3, the second UV map read as
+the render one 7.3), and texture and colour nodes on colours and a
 roughness, a Mix Shader's factor and a light's colour (color_nodes: max |t| 2.7 in 5.0, 2.6 in 3.4,
 means within 0.6%; with the Voronoi's cells hashed as in the other Blender 7.7 / 7.7, objects' Object
 Info Random taken as Blender's random id (0) 7.0 / 7.7, without the object's Color 29.7 / 28.4, its 4D
@@ -32,7 +34,7 @@ from blender_helpers import BLENDERS, render_for_comparison, assert_matches_cycl
 # 3.6, 2.9, 4.3, so the shared outlier was Cycles'). At 2048 that tile's t is within +-1 for ours seeds 9-12.
 FEATURES = {"glossy_metal": (256, 512), "rough_glass": (1024, 1024), "plastic": (256, 512), "smooth": (256, 512),
             "coat": (256, 512), "rough_diffuse": (256, 512), "emission_texture": (256, 512),
-            "color_nodes": (256, 512), "sheen": (256, 512), "anisotropic": (256, 512)}
+            "color_nodes": (256, 512), "sheen": (256, 512), "anisotropic": (256, 512), "attributes": (256, 512)}
 NEW_IN_4 = {"coat"}  # Blender 3.x's Principled has a different clearcoat (not rendered yet)
 ONLY_IN_3 = {"sheen"}  # Blender 4+'s sheen is a different model (not rendered yet)
 

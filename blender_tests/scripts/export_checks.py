@@ -132,7 +132,7 @@ def materials(tmp):
         n = diffuse(tree)
         bump = tree.nodes.new("ShaderNodeBump")
         bump.name = "AttributeBump"
-        tree.links.new(tree.nodes.new("ShaderNodeAttribute").outputs["Fac"], bump.inputs["Height"])
+        tree.links.new(tree.nodes.new("ShaderNodeTexIES").outputs["Fac"], bump.inputs["Height"])
         tree.links.new(bump.outputs[0], n.inputs["Normal"])
         return n
 
@@ -178,7 +178,7 @@ def materials(tmp):
 
     def noisy(tree):  # a node the graph compiler does not know: the colour's own value, warned
         n = diffuse(tree)
-        noise = tree.nodes.new("ShaderNodeAttribute")
+        noise = tree.nodes.new("ShaderNodeTexSky")
         noise.name = "MyAttribute"
         tree.links.new(noise.outputs["Color"], n.inputs["Color"])
         return n
@@ -198,6 +198,20 @@ def materials(tmp):
         xyz.name = "OddTangent"
         tree.links.new(xyz.outputs[0], n.inputs["Tangent"])
         return n
+
+    def attribute_missing(tree):  # an Attribute the mesh lacks: reads 0, warned per mesh
+        d = tree.nodes.new("ShaderNodeBsdfDiffuse")
+        a = tree.nodes.new("ShaderNodeAttribute")
+        a.attribute_name = "nonexistent"
+        tree.links.new(a.outputs["Color"], d.inputs["Color"])
+        return d
+
+    def attribute_object(tree):  # an object's attribute: not supported, warned, the unconnected colour
+        d = tree.nodes.new("ShaderNodeBsdfDiffuse")
+        a = tree.nodes.new("ShaderNodeAttribute")
+        a.attribute_type, a.attribute_name = "OBJECT", "color"
+        tree.links.new(a.outputs["Color"], d.inputs["Color"])
+        return d
 
     def image(name, width=4, height=2):
         img = bpy.data.images.new(name, width, height)
@@ -247,7 +261,8 @@ def materials(tmp):
                         ("crowded", crowded),
                         ("textured", textured), ("noisy", noisy), ("principled_image", principled_image),
                         ("mapped_image", mapped_image), ("missing_image", missing_image),
-                        ("mixed_image", mixed_image), ("brushed", brushed), ("brushed_odd", brushed_odd)):
+                        ("mixed_image", mixed_image), ("brushed", brushed), ("brushed_odd", brushed_odd),
+                        ("attribute_missing", attribute_missing), ("attribute_object", attribute_object)):
         mats[name] = node_material(name, build)
     for i, (name, mat) in enumerate(mats.items()):
         mesh = bpy.data.meshes.new(f"m_{name}")

@@ -22,6 +22,10 @@ Features (materials built with Blender's own nodes, as an artist would):
   BSDF, anisotropy 0.8 turned by 0.1, along Blender's default radial-Z tangent; the short block a
   Principled copper, Anisotropic 0.9 turned a quarter, along a Tangent node's radial X; the floor a
   Principled part-metal, Anisotropic 1, along a Tangent node's UV map.
+- attributes: mesh attributes through the nodes that read them: the tall block's Diffuse colour its
+  Color Attribute (a byte colour painted on its points by position, its render colour attribute), the
+  short block's Principled Base Color a Color Ramp of an Attribute node's Fac (a float on its faces), the
+  floor's Diffuse colour an image read through a UV Map node naming its second UV map.
 - coat (Blender 4+): Principled coats: the tall block red plastic under a full, nearly smooth coat, the
   short block gold under a rougher tinted coat (IOR 1.6), the floor white under a half-weight mirror coat.
 - color_nodes: texture and colour nodes between the inputs and the BSDFs: the floor's Principled Base
@@ -419,6 +423,60 @@ elif feature == "anisotropic":
     assign("short_block", material("brushed_copper", brushed_copper))
     floor_uvs(bpy.data.objects["floor"])
     assign("floor", material("brushed_floor", brushed_floor))
+elif feature == "attributes":
+    def painted(obj_name):  # a byte colour attribute on the points, by position; made the render colour
+        mesh = bpy.data.objects[obj_name].data
+        colours = mesh.color_attributes.new("Paint", "BYTE_COLOR", "POINT")
+        for vertex, value in zip(mesh.vertices, colours.data):
+            x, y, z = vertex.co
+            value.color = (0.2 + 0.6 * (x % 1.0), 0.3 + 0.5 * (y % 1.0), 0.15 + 0.3 * min(z, 1.0), 1.0)
+        mesh.color_attributes.render_color_index = list(mesh.color_attributes).index(colours)
+
+    def heated(obj_name):  # a float attribute on the faces
+        mesh = bpy.data.objects[obj_name].data
+        heat = mesh.attributes.new("warmth", "FLOAT", "FACE")  # ("heat": Cycles' volume attribute)
+        for face, value in zip(mesh.polygons, heat.data):
+            value.value = (face.index % 4) / 3.0
+
+    def painted_block(tree):  # Diffuse coloured by the Color Attribute node (the render colour attribute)
+        d = diffuse((0.8, 0.8, 0.8))(tree)
+        tree.links.new(tree.nodes.new("ShaderNodeVertexColor").outputs["Color"], d.inputs["Color"])
+        return d
+
+    def heated_block(tree):  # Principled: Base Color a Color Ramp of the Attribute node's Fac ("warmth")
+        n = principled((0.8, 0.8, 0.8), 0.4)(tree)
+        attribute = tree.nodes.new("ShaderNodeAttribute")
+        attribute.attribute_name = "warmth"
+        ramp = tree.nodes.new("ShaderNodeValToRGB")
+        ramp.color_ramp.elements[0].color = (0.05, 0.1, 0.6, 1.0)
+        ramp.color_ramp.elements[1].color = (0.9, 0.3, 0.05, 1.0)
+        tree.links.new(attribute.outputs["Fac"], ramp.inputs["Fac"])
+        tree.links.new(ramp.outputs["Color"], n.inputs["Base Color"])
+        return n
+
+    def detail_floor(tree):  # a Diffuse whose colour is an image read through a second UV map
+        d = diffuse((0.8, 0.8, 0.8))(tree)
+        uv = tree.nodes.new("ShaderNodeUVMap")
+        uv.uv_map = "Detail"
+        tex = tree.nodes.new("ShaderNodeTexImage")
+        tex.image, tex.interpolation = checker_roughness(), "Closest"
+        tree.links.new(uv.outputs["UV"], tex.inputs["Vector"])
+        tree.links.new(tex.outputs["Color"], d.inputs["Color"])
+        return d
+    for name in ("tall_block", "short_block", "floor"):
+        assign(name, bpy.data.materials.new("placeholder"))  # each its own mesh before painting
+    painted("tall_block")
+    heated("short_block")
+    floor = bpy.data.objects["floor"]
+    floor_uvs(floor)  # the render UV map, which the image must not read
+    detail = floor.data.uv_layers.new(name="Detail")
+    for loop in floor.data.loops:
+        co = floor.data.vertices[loop.vertex_index].co
+        # the render map shifted by one check: the image's checks inverted where the render map would be read
+        detail.data[loop.index].uv = ((co.x + 1) / 2 + 0.25, (co.y + 1) / 2)
+    assign("tall_block", material("painted", painted_block))
+    assign("short_block", material("heated", heated_block))
+    assign("floor", material("detail_floor", detail_floor))
 elif feature == "coat":
     assign("tall_block", material("coated_plastic", principled((0.7, 0.1, 0.08), 0.5,
                                                                coat=(1.0, 0.05, 1.5, (1.0, 1.0, 1.0)))))

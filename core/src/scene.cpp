@@ -405,6 +405,7 @@ ShadingPoint CompiledScene::point_at(uint32_t instance, uint32_t t, float b1, fl
     p.object =
         mesh.positions[index[0]] * (1.f - b1 - b2) + mesh.positions[index[1]] * b1 + mesh.positions[index[2]] * b2;
     p.object_info = &geometry_->instances[instance].info;
+    p.attributes = {&mesh.attributes, t, b1, b2};
     p.generated = generated(mesh_index, p.object);
     return p;
 }

@@ -131,6 +131,7 @@ struct Mesh {
     // Per corner the UV map's tangent (object space) and the bitangent's sign, 12 per triangle, or empty
     // (kept for normal maps).
     std::vector<float> corner_tangents;
+    std::vector<MeshAttribute> attributes;  // what shader graphs' Attribute nodes read, by name
     size_t num_triangles() const { return material_ids.size(); }
 };
 

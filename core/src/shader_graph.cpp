@@ -150,6 +150,7 @@ int inputs_of(GraphOp op) {
         case GraphOp::Magic:
             return 3;
         case GraphOp::ObjectInfo:
+        case GraphOp::Attribute:
             return 0;
         case GraphOp::Brick:
             return 10;
@@ -478,7 +479,7 @@ ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : no
                                         std::to_string(n.dimensions));
         const bool two_outputs = n.op == GraphOp::Noise || n.op == GraphOp::VectorMath || n.op == GraphOp::WhiteNoise ||
                                  n.op == GraphOp::Brick || n.op == GraphOp::Magic;
-        const int outputs = n.op == GraphOp::Voronoi ? 5 : two_outputs ? 2 : 1;
+        const int outputs = n.op == GraphOp::Voronoi ? 5 : n.op == GraphOp::Attribute ? 3 : two_outputs ? 2 : 1;
         if (n.output >= outputs)
             throw std::invalid_argument(where + ": output " + std::to_string(n.output) + " does not exist");
         if (n.op == GraphOp::Curves &&
@@ -493,9 +494,12 @@ ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : no
                                         std::to_string(table) + " expected");
         for (float x : n.table)
             if (!std::isfinite(x)) throw std::invalid_argument(where + ": its table holds a non-finite value");
-        if ((n.op == GraphOp::Coordinates && n.mode != uint8_t(GraphCoordinates::UV)) || n.op == GraphOp::ObjectInfo)
-            needs_positions_ = true;  // (the object's info comes with the positions)
-        if (n.op == GraphOp::Coordinates || n.op == GraphOp::Image || n.op == GraphOp::ObjectInfo) constant_ = false;
+        if ((n.op == GraphOp::Coordinates && n.mode != uint8_t(GraphCoordinates::UV)) || n.op == GraphOp::ObjectInfo ||
+            n.op == GraphOp::Attribute)
+            needs_positions_ = true;  // (the object's info and attributes come with the positions)
+        if (n.op == GraphOp::Coordinates || n.op == GraphOp::Image || n.op == GraphOp::ObjectInfo ||
+            n.op == GraphOp::Attribute)
+            constant_ = false;
     }
 }
 
@@ -710,6 +714,9 @@ Color ShaderGraph::eval(const ShadingPoint& p, const std::vector<Texture>& textu
                 }
                 break;
             }
+            case GraphOp::Attribute:
+                r = p.attributes.read(n.name, AttributeOutput(n.output));
+                break;
             case GraphOp::Blackbody: {
                 const Color c = blackbody_rec709(f(0));
                 r = {std::max(c.r, 0.f), std::max(c.g, 0.f), std::max(c.b, 0.f)};

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "math.h"
+#include "mesh_attribute.h"
 #include "noise.h"
 #include "voronoi.h"
 
@@ -35,6 +36,7 @@ struct ShadingPoint {
     float u = 0.f, v = 0.f;
     Vec3 object, generated;
     const ObjectInfo* object_info = nullptr;  // null: a neutral object (random 0, white, index 0, at the origin)
+    SurfaceAttributes attributes;  // the mesh's named attributes there (none: they read as missing)
 };
 
 enum class GraphOp : uint8_t {
@@ -75,6 +77,7 @@ enum class GraphOp : uint8_t {
     Magic,  // in[0] vector, in[1] scale, in[2] distortion; mode: the depth (0 to 10); output 0: colour, 1: factor
     ObjectInfo,  // mode: GraphObjectInfo (the hit object's location, colour, alpha, pass index or random)
     Blackbody,  // in[0] temperature (kelvin) -> colour (blackbody.h, negative channels clamped to 0)
+    Attribute,  // the mesh's attribute `name` (mesh_attribute.h); output: AttributeOutput
 };
 
 enum class GraphObjectInfo : uint8_t { Location, Color, Alpha, Index, Random };
@@ -194,6 +197,7 @@ struct GraphNode {
     std::vector<float> table;  // Ramp: 256 x RGB over [0, 1]; Curves: 256 x RGB over the domain
     std::array<float, 2> domain{0.f, 1.f};  // Curves
     bool extrapolate = false;  // Curves
+    std::string name;  // Attribute
 };
 
 class ShaderGraph {

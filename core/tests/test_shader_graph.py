@@ -547,8 +547,9 @@ def test_curves_read_their_table_over_its_domain_and_extend_it_as_cycles_does():
                                                          "table": rgb.ravel().tolist()}])
 
 
-def quad_scene(closure, graph_nodes):
-    """A unit quad (UVs 0..1) facing a camera looking straight down, under a uniform white world."""
+def quad_scene(closure, graph_nodes, attributes=None):
+    """A unit quad (UVs 0..1) facing a camera looking straight down, under a uniform white world;
+    attributes: add_mesh's, for its two triangles."""
     scene = core.Scene()
     scene.set_background((1.0, 1.0, 1.0))
     graph = scene.add_graph(graph_nodes)
@@ -556,7 +557,7 @@ def quad_scene(closure, graph_nodes):
     positions = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
     triangles = np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
     uvs = np.array([[[0, 0], [1, 0], [1, 1]], [[0, 0], [1, 1], [0, 1]]], np.float32)
-    mesh = scene.add_mesh(positions, triangles, np.full(2, material, np.uint32), uvs=uvs)
+    mesh = scene.add_mesh(positions, triangles, np.full(2, material, np.uint32), uvs=uvs, attributes=attributes)
     scene.add_instance(mesh, np.eye(4))
     camera = core.Camera()
     camera.projection = "orthographic"
@@ -583,6 +584,47 @@ def test_a_colour_graph_reaches_the_render():
     # cells' parities differ: the top left quarter (x cell 0, y cell 1). Image rows go top (y = +1) down.
     quarters = image.reshape(2, 4, 2, 4).mean(axis=(1, 3))
     np.testing.assert_allclose(quarters, [[0.8, 0.2], [0.2, 0.8]], atol=1e-5)
+
+
+@pytest.mark.parametrize("name,output,first,second", [
+    ("paint", "color", (0.3, 0.6, 0.9), (0.7, 0.2, 0.5)),
+    ("paint", "float", (0.6,) * 3, ((0.7 + 0.2 + 0.5) / 3,) * 3),
+    ("paint", "alpha", (0.25,) * 3, (0.75,) * 3),
+    ("uv2", "float", (0.4,) * 3, (0.9,) * 3),  # a UV map's u
+    ("uv2", "color", (0.4, 0.1, 0.0), (0.9, 0.8, 0.0)),
+    ("weight", "color", (0.35,) * 3, (0.05,) * 3),  # one float: grey
+    ("missing", "color", (0.0,) * 3, (0.0,) * 3),  # as in Cycles: 0, and alpha 1
+    ("missing", "alpha", (1.0,) * 3, (1.0,) * 3),
+])
+def test_an_attribute_node_reads_the_mesh_attribute_as_cycles_does(name, output, first, second):
+    """The albedo furnace of the colour graph test with the colour an 'attribute' node of the mesh's named
+    per-corner data, constant over each triangle (the first covers the quad's upper left): a colour with
+    alpha, a UV map, one float, and a name the mesh lacks. Float output: a colour's or vector's mean, a
+    UV map's u, as Cycles' Attribute node."""
+    def per_triangle(a, b):
+        return np.array([[a] * 3, [b] * 3], np.float32)
+    attributes = {"paint": per_triangle((0.3, 0.6, 0.9, 0.25), (0.7, 0.2, 0.5, 0.75)),
+                  "uv2": per_triangle((0.4, 0.1), (0.9, 0.8)), "weight": per_triangle((0.35,), (0.05,))}
+    scene, camera = quad_scene({"type": "diffuse"}, [{"op": "attribute", "name": name, "output": output}],
+                               attributes)
+    settings = core.RenderSettings()
+    settings.samples, settings.max_depth, settings.seed = 4, 1, 1
+    image = core.render(scene, camera, settings)[0][..., :3]
+    # Triangle 0 is (-1,-1) (1,-1) (1,1): below the diagonal y = x, i.e. the image's lower right (rows top down).
+    rows, cols = np.mgrid[0:8, 0:8]
+    lower_right, upper_left = cols > 7 - rows, cols < 7 - rows
+    np.testing.assert_allclose(image[lower_right], np.broadcast_to(first, image[lower_right].shape), atol=1e-5)
+    np.testing.assert_allclose(image[upper_left], np.broadcast_to(second, image[upper_left].shape), atol=1e-5)
+
+
+def test_attributes_of_the_wrong_shape_are_clear_errors():
+    positions = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
+    for bad, match in (({"c": np.zeros((1, 3, 5), np.float32)}, "1 to 4 components"),
+                       ({"c": np.zeros((2, 3, 4), np.float32)}, "shape"),
+                       ({"c": np.full((1, 3, 1), np.nan, np.float32)}, "finite")):
+        with pytest.raises(ValueError, match=match):
+            core.Scene().add_mesh(positions, np.array([[0, 1, 2]], np.uint32), np.zeros(1, np.uint32),
+                                  attributes=bad)
 
 
 def test_a_roughness_graph_changes_a_glossy_surface():

@@ -255,7 +255,8 @@ inline const std::pair<const char*, GraphOp> kGraphOps[] = {{"constant", GraphOp
                                                             {"brick", GraphOp::Brick},
                                                             {"magic", GraphOp::Magic},
                                                             {"object_info", GraphOp::ObjectInfo},
-                                                            {"blackbody", GraphOp::Blackbody}};
+                                                            {"blackbody", GraphOp::Blackbody},
+                                                            {"attribute", GraphOp::Attribute}};
 inline const std::pair<const char*, uint8_t> kGraphCoordinates[] = {{"uv", uint8_t(GraphCoordinates::UV)},
                                                                     {"generated", uint8_t(GraphCoordinates::Generated)},
                                                                     {"object", uint8_t(GraphCoordinates::Object)}};
@@ -392,6 +393,9 @@ inline const std::pair<const char*, VoronoiGeneration> kVoronoiGenerations[] = {
 inline const std::pair<const char*, uint8_t> kGraphNoiseOutputs[] = {{"fac", 0}, {"color", 1}};
 inline const std::pair<const char*, uint8_t> kGraphVectorMathOutputs[] = {{"vector", 0}, {"value", 1}};
 inline const std::pair<const char*, uint8_t> kGraphWhiteNoiseOutputs[] = {{"value", 0}, {"color", 1}};
+inline const std::pair<const char*, uint8_t> kGraphAttributeOutputs[] = {{"color", uint8_t(AttributeOutput::Color)},
+                                                                         {"float", uint8_t(AttributeOutput::Float)},
+                                                                         {"alpha", uint8_t(AttributeOutput::Alpha)}};
 inline const std::pair<const char*, uint8_t> kGraphBrickOutputs[] = {{"color", 0}, {"fac", 1}};
 inline const std::pair<const char*, uint8_t> kGraphVoronoiOutputs[] = {
     {"distance", uint8_t(GraphVoronoiOutput::Distance)},
@@ -494,6 +498,8 @@ inline std::vector<GraphNode> read_graph(nb::handle nodes) {
                         n.output = parse_enum(name, field.c_str(), kGraphWhiteNoiseOutputs);
                     else if (n.op == GraphOp::Brick || n.op == GraphOp::Magic)
                         n.output = parse_enum(name, field.c_str(), kGraphBrickOutputs);
+                    else if (n.op == GraphOp::Attribute)
+                        n.output = parse_enum(name, field.c_str(), kGraphAttributeOutputs);
                     else
                         throw nb::value_error((field + ": this op has one output").c_str());
                 } else if (key == "dimensions") {
@@ -514,6 +520,8 @@ inline std::vector<GraphNode> read_graph(nb::handle nodes) {
                 } else if (key == "offset_frequency" || key == "squash_frequency") {
                     (key == "offset_frequency" ? n.brick.offset_frequency : n.brick.squash_frequency) =
                         nb::cast<int>(value);
+                } else if (key == "name") {
+                    n.name = nb::cast<std::string>(value);
                 } else if (key == "generation") {
                     n.generation = parse_enum(nb::cast<std::string>(value), field.c_str(), kVoronoiGenerations);
                 } else {

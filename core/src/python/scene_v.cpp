@@ -29,7 +29,7 @@ void bind_scene(nb::module_& m) {
         .def(
             "add_mesh",
             [](Scene& s, nb::handle positions, nb::handle triangles, nb::handle material_ids, nb::handle normals,
-               nb::handle uvs, const std::string& name, nb::handle tangents) {
+               nb::handle uvs, const std::string& name, nb::handle tangents, nb::handle attributes) {
                 Mesh mesh;
                 mesh.name = name;
                 auto pos = read_array<float>(positions, "positions", {-1, 3}, "a float32 array of shape (N, 3)");
@@ -68,12 +68,35 @@ void bind_scene(nb::module_& m) {
                         "a float32 array of shape (M, 3, 4) (per triangle corner: tangent xyz, bitangent sign)");
                     require_finite(mesh.corner_tangents, 12, "tangents");
                 }
+                if (!attributes.is_none()) {
+                    if (!nb::isinstance<nb::dict>(attributes))
+                        throw nb::type_error("attributes: must be a dict of name -> float32 array (M, 3, C)");
+                    for (auto [key, value] : nb::borrow<nb::dict>(attributes)) {
+                        MeshAttribute a;
+                        a.name = nb::cast<std::string>(key);
+                        const std::string what = "attributes['" + a.name + "']";
+                        const auto data = read_array<float>(value, what.c_str(), {int64_t(num_tris), 3, -1},
+                                                            "a float32 array of shape (M, 3, C), C from 1 to 4");
+                        a.components = num_tris > 0 ? int(data.size() / (3 * num_tris)) : 4;
+                        if (a.components < 1 || a.components > 4)
+                            throw nb::value_error((what + ": 1 to 4 components per corner").c_str());
+                        require_finite(data, size_t(a.components), what.c_str());
+                        a.corners.assign(12 * num_tris, 0.f);
+                        for (size_t c = 0; c < 3 * num_tris; ++c)
+                            for (int k = 0; k < a.components; ++k)
+                                a.corners[4 * c + size_t(k)] = data[size_t(a.components) * c + size_t(k)];
+                        mesh.attributes.push_back(std::move(a));
+                    }
+                }
                 return s.add_mesh(std::move(mesh));
             },
             nb::arg("positions"), nb::arg("triangles"), nb::arg("material_ids"), nb::arg("normals") = nb::none(),
             nb::arg("uvs") = nb::none(), nb::arg("name") = "", nb::arg("tangents") = nb::none(),
+            nb::arg("attributes") = nb::none(),
             "Add a mesh in object space; returns its id. It is not visible until instanced. tangents: the UV "
-            "map's tangent frame per corner (Blender's MeshLoop.tangent and bitangent_sign), for normal maps.")
+            "map's tangent frame per corner (Blender's MeshLoop.tangent and bitangent_sign), for normal maps. "
+            "attributes: {name: float32 (M, 3, C)} per corner, C 1 to 4 (a value, a UV map, a vector, a colour "
+            "with alpha), what shader graphs' 'attribute' nodes read by name.")
         .def(
             "add_instance",
             [](Scene& s, uint32_t mesh, nb::handle transform, bool holdout, bool camera, bool shadow, bool diffuse,

@@ -54,6 +54,10 @@ def test_ears_matches_cycles(cycles):
     assert np.abs(t).max() <= 5.0, f"max |t| {np.abs(t).max():.2f}; tiles over 5: {(np.abs(t) > 5).sum()}"
 
 
+# In --full too (the CI's time): by default the same Cycles reference checks the core through the add-on
+# (test_addon_vs_cycles.py) and Mitsuba (test_mitsuba_peer.py), and classic agrees with none and ADRRS in
+# the mean (core/tests/test_adrrs.py).
+@pytest.mark.full
 def test_cornell_box_matches_cycles(cycles):
     ours = render_core(CLASSIC_SAMPLES, 3)
 

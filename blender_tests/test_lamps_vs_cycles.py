@@ -38,8 +38,11 @@ def render(runner, renderer, case, tmp_path, samples, seed):
 # which differ between the Blenders, are checked in both by the other cases.
 FULL_IN_BPY5 = {"point_mirror", "sun_mirror", "area_mirror", "point_sharp", "area_disk_spread",
                 "area_and_negative_point"}
-LAMP_CASES = [pytest.param(case, runner, marks=[pytest.mark.full] if runner == "bpy5" and case in FULL_IN_BPY5
-                           else []) for case in CASES for runner in sorted(BLENDERS)]
+# The lamp nodes are the same add-on code in either Blender; only 5.0 also has the Temperature.
+FULL_IN_BLENDER34 = {"blackbody"}
+LAMP_CASES = [pytest.param(case, runner, marks=[pytest.mark.full] if (runner == "bpy5" and case in FULL_IN_BPY5) or
+                           (runner == "blender34" and case in FULL_IN_BLENDER34) else [])
+              for case in CASES for runner in sorted(BLENDERS)]
 
 
 @pytest.mark.parametrize("case,runner", LAMP_CASES)

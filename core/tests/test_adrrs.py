@@ -54,10 +54,10 @@ def assert_agrees(scene_name, candidate, label):
         assert worst <= 4.0, f"{label} vs {mode} on {scene_name}: max |t| = {worst:.2f}"
 
 
-# The two rooms, the slowest scene (10-20 s a case), keeps the diagonal of widths x resolutions in the
-# default run; the other six of its cases run with --full (the CI's 30 minutes).
-WINDOW_CASES = [pytest.param(s, r, w, marks=[pytest.mark.full] if s == "two_rooms" and (w, r) not in
-                             ((1.5, 1), (5.0, 16), (50.0, 128)) else [])
+# The two rooms, the slowest scene (10-25 s a case), keeps its middle case (width 5, resolution 16) in the
+# default run, the Cornell boxes every width x resolution; its other eight run with --full (the CI's 30
+# minutes).
+WINDOW_CASES = [pytest.param(s, r, w, marks=[pytest.mark.full] if s == "two_rooms" and (w, r) != (5.0, 16) else [])
                 for s in sorted(SCENES) for r in (1, 16, 128) for w in (1.5, 5.0, 50.0)]
 
 

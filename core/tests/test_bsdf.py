@@ -25,7 +25,9 @@ import pytest
 from adrrs_core import _core
 from adrrs_core.metrics import chi_square_p_value
 
-N = 200_000
+# The sanitizer build (memory errors and undefined behaviour, not statistics) draws a tenth: every sampling
+# and evaluation path still runs, and the tests' tolerances follow from N (a fifth of the stage's time).
+N = 20_000 if os.environ.get("ADRRS_SANITIZED") else 200_000
 THETA_BINS, PHI_BINS, SUB = 24, 48, 32
 
 WHITE = (1.0, 1.0, 1.0)

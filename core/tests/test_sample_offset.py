@@ -62,10 +62,10 @@ MODES = {"adrrs": dict(roulette="adrrs"), "ears": dict(roulette="ears"),
          "classic+guiding": dict(roulette="classic", guiding=True)}
 
 
-# With guiding (a guide trained per chunk) in --full (the CI's time): 9-10 s each; the chunks' training
-# is the same code with and without it, and guiding's own mean is checked in test_guiding.py.
+# ADRRS by default, the others in --full (the CI's time): 9-15 s each; the chunks' training is the same
+# code for every mode, and guiding's own mean is checked in test_guiding.py, EARS's in test_ears.py.
 @pytest.mark.statistical
-@pytest.mark.parametrize("mode", [pytest.param(m, marks=[pytest.mark.full] if "guiding" in m else [])
+@pytest.mark.parametrize("mode", [pytest.param(m, marks=[pytest.mark.full] if m != "adrrs" else [])
                                   for m in sorted(MODES)])
 def test_chunks_that_train_agree_with_one_render_in_the_mean(mode):
     settings = MODES[mode]

@@ -94,8 +94,8 @@ def wo_of(angle):
     return (math.sin(t), 0.0, math.cos(t))
 
 
-def samples(closures, wo, front, seed, tangent=(1.0, 0.0, 0.0)):
-    u = np.random.default_rng(seed).random((N, 3), dtype=np.float32)
+def samples(closures, wo, front, seed, tangent=(1.0, 0.0, 0.0), n=None):
+    u = np.random.default_rng(seed).random((n or N, 3), dtype=np.float32)
     return _core.testing.bsdf_samples(closures, wo, u, front, tangent)
 
 
@@ -184,12 +184,13 @@ def test_white_furnace(name, angle):
 def test_oren_nayar_multiple_scattering_keeps_a_white_lobes_energy(angle):
     # Portsmouth et al.'s term gives back what single scattering loses (to within its fit: a white lobe
     # reflects 1 within 1%), where the single-scattering model alone at roughness 1 loses over 5%. The
-    # tolerance adds 4 standard errors of the mean weight.
+    # tolerance adds 4 standard errors of the mean weight (200 000 samples on every build: the margin
+    # needs them).
     def albedo(multiscatter):
         d = samples([{"type": "diffuse", "color": WHITE, "diffuse_roughness": 1.0,
-                      "oren_nayar_multiscatter": multiscatter}], wo_of(angle), True, seed=11)
+                      "oren_nayar_multiscatter": multiscatter}], wo_of(angle), True, seed=11, n=200_000)
         w = d["weight"][:, 0].astype(np.float64)
-        return w.mean(), w.std() / math.sqrt(N)
+        return w.mean(), w.std() / math.sqrt(len(w))
     mean, err = albedo(True)
     assert abs(mean - 1.0) <= 0.01 + 4 * err, mean
     single, err = albedo(False)

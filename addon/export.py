@@ -259,10 +259,11 @@ def mesh_arrays(mesh, name: str, with_uvs: bool = True, with_tangents: bool = Fa
     return ExportedMesh(name, positions, triangles, material_ids, normals, uvs, tangents, corner_attributes)
 
 
-# Generic attribute types by (the data's field, components); colours are read in scene linear (byte colours
-# decoded from sRGB by Blender), as Cycles reads them.
-ATTRIBUTE_FIELDS = {"FLOAT": ("value", 1), "INT": ("value", 1), "BOOLEAN": ("value", 1), "FLOAT2": ("vector", 2),
-                    "FLOAT_VECTOR": ("vector", 3), "FLOAT_COLOR": ("color", 4), "BYTE_COLOR": ("color", 4)}
+# Generic attribute types by (the data's field, components, its dtype); colours are read in scene linear
+# (byte colours decoded from sRGB by Blender), as Cycles reads them.
+ATTRIBUTE_FIELDS = {"FLOAT": ("value", 1, np.float32), "INT": ("value", 1, np.int32), "BOOLEAN": ("value", 1, bool),
+                    "FLOAT2": ("vector", 2, np.float32), "FLOAT_VECTOR": ("vector", 3, np.float32),
+                    "FLOAT_COLOR": ("color", 4, np.float32), "BYTE_COLOR": ("color", 4, np.float32)}
 
 
 def _attribute_values(mesh, name, notes):
@@ -288,10 +289,9 @@ def _attribute_values(mesh, name, notes):
         notes.append(f"mesh '{mesh.name}': attribute '{attribute.name}' ({attribute.data_type} on "
                      f"{attribute.domain}) is not supported: it reads 0")
         return None
-    field, components = kind
+    field, components, dtype = kind
     count = len(attribute.data)
-    raw = _foreach(attribute.data, field, count, np.float32 if attribute.data_type not in ("INT", "BOOLEAN")
-                   else (np.int32 if attribute.data_type == "INT" else bool), components)
+    raw = _foreach(attribute.data, field, count, dtype, components)
     return raw.astype(np.float32).reshape(count, components), attribute.domain
 
 

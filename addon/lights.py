@@ -50,8 +50,15 @@ def _colour(light, new_conventions: bool, notes: list) -> np.ndarray:
     return np.where(np.isfinite(c), c, 0.0)  # a negative strength subtracts light, as in Cycles
 
 
-# Graph ops whose value differs over a lamp: Cycles evaluates them at each point it samples on the lamp.
-VARYING_OPS = ("image", "coordinates", "object_info")
+# Graph ops whose value differs over a lamp (Cycles evaluates them at each point it samples on it), to name
+# them in the warning when the core refuses the graph.
+VARYING_OPS = ("image", "coordinates", "object_info", "attribute")
+
+
+class _NoTextures:
+    """core_nodes' texture ids for a lamp's graph: none exported (the core refuses an image node there)."""
+    def __getitem__(self, index):
+        return -1
 
 
 def _node_factor(light, notes) -> np.ndarray:
@@ -71,18 +78,20 @@ def _node_factor(light, notes) -> np.ndarray:
         notes.append(f"its nodes end in '{node.name}' ({node.bl_idname}), not an Emission: its plain colour is used")
         return ones
     color, strength = node.inputs["Color"], node.inputs["Strength"]
+    unconnected = np.array(color.default_value[:3], dtype=np.float64) * float(strength.default_value)
     if not color.is_linked and not strength.is_linked:
-        return np.array(color.default_value[:3], dtype=np.float64) * float(strength.default_value)
+        return unconnected
     graph = compile_product(color, strength, notes, lambda n, channel: _image_ref(n, notes, channel), _source)
     if graph is None:  # noted by the compiler: the unconnected values
-        return np.array(color.default_value[:3], dtype=np.float64) * float(strength.default_value)
-    varying = [n["op"] for n in graph.nodes if n["op"] in VARYING_OPS]
-    if varying:
-        notes.append(f"its Emission '{node.name}' varies over the lamp ({', '.join(sorted(set(varying)))}): not "
-                     "supported yet, its unconnected Color and Strength are used")
-        return np.array(color.default_value[:3], dtype=np.float64) * float(strength.default_value)
+        return unconnected
     from .core_loader import core
-    return np.array(core().constant_graph_value(graph.core_nodes({})), dtype=np.float64)
+    try:  # the core decides which graphs are one value everywhere
+        return np.array(core().constant_graph_value(graph.core_nodes(_NoTextures())), dtype=np.float64)
+    except ValueError:
+        varying = sorted({n["op"] for n in graph.nodes if n["op"] in VARYING_OPS})
+        notes.append(f"its Emission '{node.name}' varies over the lamp ({', '.join(varying) or 'its nodes'}): not "
+                     "supported yet, its unconnected Color and Strength are used")
+        return unconnected
 
 
 def _rgb(v) -> tuple:

@@ -42,7 +42,8 @@ def test_odd_lamps_warn_by_name_and_never_fail(inputs):
     expected = {"sun_nan_angle": "angle is not a number", "sun_zero_scale": "scaled to zero",
                 "spot_zero_scale": "scaled to zero", "area_zero_size": "has no area",
                 "point_noise_nodes": "varies over the lamp (coordinates)", "point_falloff": "ShaderNodeLightFalloff",
-                "point_no_output": "it emits nothing"}
+                "point_no_output": "it emits nothing", "point_attribute_nodes": "varies over the lamp (attribute)",
+                "point_image_nodes": "varies over the lamp (coordinates, image)"}
     for name, words in expected.items():
         assert rendered(r[name]), (name, r[name])
         assert any(w.startswith("Light 'lamp_") and words in w for w in r[name]["warnings"]), (name, r[name])

@@ -133,6 +133,16 @@ def lamps(tmp):
         node = tree.nodes.new("ShaderNodeLightFalloff")
         tree.links.new(node.outputs["Linear"], next(n for n in tree.nodes if n.type == "EMISSION").inputs["Strength"])
 
+    def attribute_strength(tree):  # a mesh attribute on a lamp: varies over it, warned
+        node = tree.nodes.new("ShaderNodeAttribute")
+        node.attribute_name = "warmth"
+        tree.links.new(node.outputs["Fac"], next(n for n in tree.nodes if n.type == "EMISSION").inputs["Strength"])
+
+    def image_colour(tree):  # a gobo: an image on the lamp's colour, warned
+        node = tree.nodes.new("ShaderNodeTexImage")
+        node.image = bpy.data.images.new("gobo", 4, 4)
+        tree.links.new(node.outputs["Color"], next(n for n in tree.nodes if n.type == "EMISSION").inputs["Color"])
+
     def no_output(tree):  # nothing on the Light Output: emits nothing (Cycles too), warned
         tree.nodes.remove(next(n for n in tree.nodes if n.type == "OUTPUT_LIGHT"))
 
@@ -141,7 +151,9 @@ def lamps(tmp):
              "area_zero_size": ("AREA", {"size": 0.0}),
              "point_inf_radius": ("POINT", {"shadow_soft_size": float("inf")}),
              "point_noise_nodes": ("POINT", {"nodes": noise_colour}), "point_falloff": ("POINT", {"nodes": falloff}),
-             "point_no_output": ("POINT", {"nodes": no_output})}
+             "point_no_output": ("POINT", {"nodes": no_output}),
+             "point_attribute_nodes": ("POINT", {"nodes": attribute_strength}),
+             "point_image_nodes": ("POINT", {"nodes": image_colour})}
     for name, (kind, settings) in cases.items():
         last, error, _ = render(lamp(kind, **settings))
         out[name] = outcome(last, error)

@@ -137,7 +137,7 @@ def setup():
 
 def core_sources():
     return [p for p in CORE.rglob("*") if p.is_file() and "build" not in p.relative_to(CORE).parts
-            and "__pycache__" not in p.parts and p.suffix in {".cpp", ".h", ".py", ".txt", ".toml"}
+            and "__pycache__" not in p.parts and p.suffix in {".cpp", ".h", ".inc", ".py", ".txt", ".toml"}
             and "tests" not in p.relative_to(CORE).parts and "benchmarks" not in p.relative_to(CORE).parts]
 
 

@@ -86,7 +86,7 @@ class NormalInput:
 @dataclass
 class Closure:
     """One BSDF node with its Mix/Add weight, in the core's terms (add_material's closure dicts)."""
-    type: str  # "diffuse" | "glossy" | "glass" | "principled" | "principled_v1" | "transparent"
+    type: str  # "diffuse" | "glossy" | "glass" | "principled" | "principled_v1" | "sheen" | "transparent"
     weight: tuple = (1.0, 1.0, 1.0)
     color: tuple = DEFAULT_ALBEDO
     # An Image Texture at the UV map (TextureRef), or the texture and colour nodes feeding the input
@@ -467,8 +467,8 @@ def _principled(node, notes):
         params = {"metallic": metallic, "ior": ior, "transmission": transmission, "specular_tint": tint,
                   "specular_level": float(_value(node, notes, "Specular IOR Level", default=0.5)), **microfacet}
         kind = "principled"
-        for what, names in (("sheen", ("Sheen Weight",)), ("subsurface", ("Subsurface Weight",))):
-            _nonzero(node, notes, what, *names)
+        _nonzero(node, notes, "subsurface", "Subsurface Weight")
+        params.update(_microfiber_sheen(node, notes))
         emission_name = "Emission Color"
         emission = _rgb(_value(node, notes, emission_name, default=(1.0, 1.0, 1.0, 1.0), textured_ok=True))
         strength = float(_value(node, notes, "Emission Strength", default=0.0, textured_ok=True))
@@ -593,6 +593,16 @@ def _coat(node, notes, emission_strength) -> dict:
             "coat_tint": _rgb(_value(node, notes, "Coat Tint", default=(1.0, 1.0, 1.0, 1.0)))}
 
 
+def _microfiber_sheen(node, notes) -> dict:
+    """A Blender 4+ Principled BSDF's sheen layer as the core's closure parameters ({} without one)."""
+    weight = max(0.0, _finite(_value(node, notes, "Sheen Weight", default=0.0)))
+    if weight <= 0.0:
+        return {}
+    roughness = min(1.0, max(0.0, _finite(_value(node, notes, "Sheen Roughness", default=0.5))))
+    tint = tuple(max(0.0, x) for x in _rgb(_value(node, notes, "Sheen Tint", default=(1.0, 1.0, 1.0, 1.0))))
+    return {"sheen": weight, "sheen_roughness": roughness, "sheen_color": tint}
+
+
 def _with_alpha(node, notes, closures, emission):
     """A Principled BSDF's Alpha, as Cycles has it: the BSDF (and its emission) mixed with a white
     Transparent BSDF by alpha, constant or an image's (its Alpha output, or its Color's luminance)."""
@@ -644,6 +654,14 @@ def _bsdf(node, notes):
                         normal=normal)], black
     if t == "BSDF_PRINCIPLED":
         return _principled(node, notes)
+    if t == "BSDF_SHEEN":  # Blender 4+
+        normal = _normal_input(node, notes)
+        color, texture = _color_input(node, notes, "Color")
+        roughness, roughness_texture = _roughness_input(node, notes)
+        if getattr(node, "distribution", "MICROFIBER") != "MICROFIBER":
+            notes.append(f"'{node.name}': the Ashikhmin sheen is not supported yet: rendered as Microfiber")
+        return [Closure("sheen", color=color, color_texture=texture, roughness=roughness,
+                        roughness_texture=roughness_texture, normal=normal)], black
     if t == "BSDF_TRANSPARENT":
         return [Closure("transparent", color=_rgb(_value(node, notes, "Color", default=(1.0, 1.0, 1.0, 1.0))))], black
     if t == "EMISSION":
@@ -756,9 +774,9 @@ def describe_material(material) -> MaterialDescription:
     closures, emission = _closures(_linked_node(output.inputs["Surface"]), desc.notes)
     closures, emission = _split_textured_emission(desc, closures, emission)
     for c in closures:
-        if c.type in ("diffuse", "glossy", "glass", "transparent") and any(x > 1.0 for x in c.color):
+        if c.type in ("diffuse", "glossy", "glass", "sheen", "transparent") and any(x > 1.0 for x in c.color):
             desc.notes.append(f"a {c.type} colour above 1 reflects more light than it receives: clamped to 1")
-        if c.type in ("diffuse", "glossy", "glass", "transparent"):
+        if c.type in ("diffuse", "glossy", "glass", "sheen", "transparent"):
             c.color = _clean(c.color, 1.0)
     desc.closures = _within_budget([c for c in closures if max(c.weight) > 0.0], desc.notes)
     desc.emission = _clean(emission)

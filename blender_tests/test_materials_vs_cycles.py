@@ -2,7 +2,7 @@
 materials_vs_cycles.py): glossy metal (Glossy + Principled metal + a glossy/diffuse mix), rough glass
 (Glass + Principled transmission), Principled plastic with an image on its roughness, and smooth mirror +
 glass (delta lobes), Oren-Nayar, emission textures, coats, 3.x's sheen (max |t| 2.6 in 3.4, without the
-sheen 8.2), anisotropy along three kinds of tangent (max |t| 2.6 in 5.0, 2.4 in 3.4; rendered isotropic
+sheen 8.2), 4+'s microfiber sheen (2.3 in 5.0; without it 34.7, without its layering 6.4), anisotropy along three kinds of tangent (max |t| 2.6 in 5.0, 2.4 in 3.4; rendered isotropic
 23.9 / 25.9, the rotation's sign flipped 15.9 / 15.8, the Tangent nodes read as the default 8.8 / 8.7),
 mesh attributes (Color Attribute, a face attribute, a second UV map: max |t| 3.0 in 5.0, 2.6 in 3.4; the
 face attribute read from the first face 15.4, byte colours read as sRGB 27.3, the second UV map read as
@@ -36,14 +36,13 @@ FEATURES = {"glossy_metal": (256, 512), "rough_glass": (1024, 1024), "plastic": 
             "coat": (256, 512), "rough_diffuse": (256, 512), "emission_texture": (256, 512),
             "color_nodes": (256, 512), "sheen": (256, 512), "anisotropic": (256, 512), "attributes": (256, 512)}
 NEW_IN_4 = {"coat"}  # Blender 3.x's Principled has a different clearcoat (not rendered yet)
-ONLY_IN_3 = {"sheen"}  # Blender 4+'s sheen is a different model (not rendered yet)
 
 
 # Rough glass at 2048 samples is the suite's longest comparison (about 90 s per Blender): by default it
 # runs in Blender 3.4 (whose Glass and Principled v1 export differs most), in 5.0 with `build.py test --full`.
 CASES = [pytest.param(runner, feature, marks=[pytest.mark.full] if (runner, feature) == ("bpy5", "rough_glass") else [])
          for runner in sorted(BLENDERS) for feature in sorted(FEATURES)
-         if not (feature in NEW_IN_4 and runner == "blender34") and not (feature in ONLY_IN_3 and runner == "bpy5")]
+         if not (feature in NEW_IN_4 and runner == "blender34")]
 
 
 @pytest.mark.parametrize("runner,feature", CASES)

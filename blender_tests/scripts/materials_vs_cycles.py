@@ -16,8 +16,11 @@ Features (materials built with Blender's own nodes, as an artist would):
 - emission_texture: the ceiling light's Emission colour an image (2 x 2 float texels, warm to cool,
   Closest) at strength 12, and the tall block a Principled whose Emission Color is that image (strength
   1.5).
-- sheen (Blender 3.x): Principled sheen (Disney's) on a dark violet tall block (sheen 1, tint 0.5), a
+- sheen: Blender 3.x: Principled sheen (Disney's) on a dark violet tall block (sheen 1, tint 0.5), a
   brown short block (0.6, untinted) and a grey floor (1, fully tinted), seen at grazing angles there.
+  Blender 4+: the microfiber sheen on the dark violet tall block (Sheen Weight 1, roughness 0.5), a
+  Sheen BSDF (roughness 0.3) mixed half and half with a brown Diffuse on the short block, and a bluish
+  low-roughness sheen (0.2) over a grey Principled with a thin coat on the floor.
 - anisotropic: anisotropic GGX along three tangents: the tall block a gold Glossy (3.x: Anisotropic)
   BSDF, anisotropy 0.8 turned by 0.1, along Blender's default radial-Z tangent; the short block a
   Principled copper, Anisotropic 0.9 turned a quarter, along a Tangent node's radial X; the floor a
@@ -386,7 +389,7 @@ elif feature == "color_nodes":
     lift("short_block")  # seen through its holes, its bottom face would be coplanar with the floor
     assign("short_block", material("holed_block", holed_block))
     assign("light", material("ramp_light", ramp_light))
-elif feature == "sheen":  # Blender 3.x: Disney's sheen over the Principled diffuse (4+'s differs)
+elif feature == "sheen" and not MULTI:  # Blender 3.x: Disney's sheen over the Principled diffuse
     def sheened(base, sheen, tint):
         def build(tree):
             n = principled(base, 0.5)(tree)
@@ -396,6 +399,26 @@ elif feature == "sheen":  # Blender 3.x: Disney's sheen over the Principled diff
     assign("tall_block", material("velvet", sheened((0.15, 0.05, 0.3), 1.0, 0.5)))
     assign("short_block", material("satin", sheened((0.5, 0.3, 0.1), 0.6, 0.0)))
     assign("floor", material("sheened_floor", sheened((0.3, 0.3, 0.3), 1.0, 1.0)))
+elif feature == "sheen":  # Blender 4+: the microfiber sheen, Principled's top layer and the Sheen BSDF
+    def sheened(base, weight, roughness, tint, coat=0.0):
+        def build(tree):
+            n = principled(base, 0.5)(tree)
+            n.inputs["Sheen Weight"].default_value = weight
+            n.inputs["Sheen Roughness"].default_value = roughness
+            n.inputs["Sheen Tint"].default_value = (*tint, 1.0)
+            n.inputs["Coat Weight"].default_value = coat
+            return n
+        return build
+
+    def cloth(tree):  # a Sheen BSDF (Microfiber) mixed half and half with a Diffuse BSDF
+        sheen = tree.nodes.new("ShaderNodeBsdfSheen")
+        sheen.distribution = "MICROFIBER"
+        sheen.inputs["Color"].default_value = (0.9, 0.8, 0.6, 1.0)
+        sheen.inputs["Roughness"].default_value = 0.3
+        return mix(diffuse((0.5, 0.3, 0.1)), lambda t: sheen, 0.5)(tree)
+    assign("tall_block", material("velvet", sheened((0.15, 0.05, 0.3), 1.0, 0.5, (1.0, 1.0, 1.0))))
+    assign("short_block", material("cloth", cloth))
+    assign("floor", material("sheened_floor", sheened((0.3, 0.3, 0.3), 1.0, 0.2, (0.6, 0.8, 1.0), coat=0.3)))
 elif feature == "anisotropic":
     def tangent_node(tree, user, **settings):
         t = tree.nodes.new("ShaderNodeTangent")

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "microfacet.h"
+#include "microfiber_sheen.h"
 #include "sampling.h"
 #include "texture.h"
 
@@ -68,8 +69,9 @@ void validate_closure(const ClosureSpec& c, size_t num_textures, size_t num_grap
     if (!finite_color(c.color)) fail("color must be finite and non-negative");
     if (!finite_color(c.specular_tint)) fail("specular_tint must be finite and non-negative");
     if (!finite_color(c.coat_tint)) fail("coat_tint must be finite and non-negative");
+    if (!finite_color(c.sheen_color)) fail("sheen_color must be finite and non-negative");
     for (float x : {c.roughness, c.ior, c.metallic, c.specular_level, c.transmission, c.coat, c.coat_roughness,
-                    c.coat_ior, c.diffuse_roughness, c.sheen, c.sheen_tint, c.anisotropic_rotation})
+                    c.coat_ior, c.diffuse_roughness, c.sheen, c.sheen_tint, c.sheen_roughness, c.anisotropic_rotation})
         if (!std::isfinite(x))
             fail(
                 "roughness, ior, metallic, specular_level, transmission, diffuse_roughness, anisotropic_rotation, the "
@@ -165,6 +167,9 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
             case ClosureType::PrincipledV1:
                 expand_principled_v1(c, weight, base, roughness, mu, front);
                 break;
+            case ClosureType::Sheen:
+                add_microfiber_sheen(weight * base, roughness);
+                break;
             case ClosureType::Transparent:  // skipped above
                 break;
         }
@@ -204,7 +209,7 @@ void Bsdf::make_anisotropic(Lobe& l) const {
     l.anisotropic = true;
 }
 
-// Blender 4's Principled BSDF (without sheen, subsurface): a coat over a metal lobe blended by
+// Blender 4's Principled BSDF (without subsurface): a sheen over a coat over a metal lobe blended by
 // `metallic`, then glass blended by `transmission`, then a dielectric specular layer over a Lambertian
 // base. Each layer passes on what it does not reflect: weight x (1 - max over RGB of the layer's
 // reflectance estimate at mu).
@@ -216,6 +221,11 @@ void Bsdf::expand_principled(const ClosureSpec& c, Color weight, Color base, flo
     const Color clamped_base = cmin(base, 1.f);
     const float ior = std::max(c.ior, 1e-5f);
     Color w = weight;
+    if (c.sheen > 0.f) {
+        const Color tint = c.sheen_color * std::max(c.sheen, 0.f);
+        const float albedo = add_microfiber_sheen(w * tint, c.sheen_roughness);
+        w = w * clamp01(1.f - (tint * albedo).max_component());
+    }
     if (c.coat > 0.f) w = add_coat(c, w, mu);
     if (w.is_black()) return;
 
@@ -290,6 +300,23 @@ void Bsdf::expand_principled(const ClosureSpec& c, Color weight, Color base, flo
         diffuse_weight = w * clamp01(1.f - k.max_component());
     }
     add_diffuse(c, diffuse_weight, base, wo_.z);
+}
+
+float Bsdf::add_microfiber_sheen(Color tint, float roughness) {
+    const MicrofiberSheenLtc ltc = microfiber_sheen_ltc(wo_.z, roughness);
+    if (!ltc.reflects()) return 0.f;
+    Lobe l;
+    l.kind = LobeKind::Microfiber;
+    l.weight = tint * ltc.albedo;
+    l.alpha = ltc.a;
+    l.eta = ltc.b;
+    const float len = std::sqrt(wo_.x * wo_.x + wo_.y * wo_.y);
+    if (len > 1e-7f) {  // seen head-on any tangent will do: the lobe is then symmetric
+        l.tangent_cos = wo_.x / len;
+        l.tangent_sin = wo_.y / len;
+    }
+    add(l, Color(1.f));
+    return ltc.albedo;
 }
 
 void Bsdf::add_diffuse(const ClosureSpec& c, Color weight, Color base, float wo_z) {
@@ -462,6 +489,17 @@ Vec3 from_tangent(const Bsdf::Lobe& l, Vec3 w) {
     if (!l.anisotropic) return w;
     return {l.tangent_cos * w.x - l.tangent_sin * w.y, l.tangent_sin * w.x + l.tangent_cos * w.y, w.z};
 }
+// A microfiber lobe's frame, whose x axis is wo's tangent direction (tangent_cos, tangent_sin), and back.
+Vec3 into_view_frame(const Bsdf::Lobe& l, Vec3 w) {
+    return {l.tangent_cos * w.x + l.tangent_sin * w.y, l.tangent_cos * w.y - l.tangent_sin * w.x, w.z};
+}
+Vec3 from_view_frame(const Bsdf::Lobe& l, Vec3 w) {
+    return {l.tangent_cos * w.x - l.tangent_sin * w.y, l.tangent_sin * w.x + l.tangent_cos * w.y, w.z};
+}
+// Lobes that take light with wo below their normal (see eval_lobe).
+bool view_independent_support(Bsdf::LobeKind k) {
+    return k == Bsdf::LobeKind::Diffuse || k == Bsdf::LobeKind::OrenNayar || k == Bsdf::LobeKind::Microfiber;
+}
 }  // namespace
 
 float Bsdf::bump_shadowing(const Lobe& l, Vec3 wi) const {
@@ -493,10 +531,10 @@ float Bsdf::bump_shadowing(const Lobe& l, Vec3 wi) const {
 
 Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const {
     pdf = 0.f;
-    // A Lambertian or Oren-Nayar lobe does not need wo in its hemisphere (as in Cycles): a shading normal
-    // turned away from the view (a normal map's, a smooth mesh's at its silhouette) still receives light.
-    // The others need wo there.
-    if (wo.z <= 0.f && l.kind != LobeKind::Diffuse && l.kind != LobeKind::OrenNayar) return Color(0.f);
+    // A Lambertian, Oren-Nayar or microfiber lobe does not need wo in its hemisphere (as in Cycles): a
+    // shading normal turned away from the view (a normal map's, a smooth mesh's at its silhouette) still
+    // receives light. The others need wo there.
+    if (wo.z <= 0.f && !view_independent_support(l.kind)) return Color(0.f);
     switch (l.kind) {
         case LobeKind::Diffuse:
             if (transmitted || wi.z <= 0.f) return Color(0.f);
@@ -525,6 +563,11 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
             pdf = wi.z * kInvPi;
             const Vec3 h = normalize(wo + wi);
             return l.weight * (schlick_weight(dot(wi, h)) * wi.z);
+        }
+        case LobeKind::Microfiber: {
+            if (transmitted || wi.z <= 0.f) return Color(0.f);
+            pdf = microfiber_sheen_density(into_view_frame(l, wi), l.alpha, l.eta);
+            return l.weight * pdf;
         }
         case LobeKind::Reflection:
         case LobeKind::Glass: {
@@ -612,6 +655,7 @@ void Bsdf::colours_by_kind(Color out[kScatterKinds]) const {
             case LobeKind::DisneyDiffuse:
             case LobeKind::OrenNayar:
             case LobeKind::Sheen:
+            case LobeKind::Microfiber:
                 out[int(ScatterKind::Diffuse)] += l.weight;
                 break;
             case LobeKind::Reflection:
@@ -644,7 +688,7 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
     const float pick_probability = l.sample_weight / total_sample_weight_;
     const float u_rest = std::clamp(target / l.sample_weight, 0.f, 0.99999994f);
     const Vec3 wo = wo_of(l);
-    if (wo.z <= 0.f && l.kind != LobeKind::Diffuse && l.kind != LobeKind::OrenNayar) return out;
+    if (wo.z <= 0.f && !view_independent_support(l.kind)) return out;
     const Frame& frame = frame_of(l);
 
     Vec3 wi;
@@ -677,6 +721,9 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
         case LobeKind::OrenNayar:
         case LobeKind::Sheen:
             wi = sample_cosine_hemisphere(u1, u2);
+            break;
+        case LobeKind::Microfiber:
+            wi = from_view_frame(l, microfiber_sheen_sample(l.alpha, l.eta, u1, u2));
             break;
         case LobeKind::Reflection: {
             const Vec3 w = into_tangent(l, wo);

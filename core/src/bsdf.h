@@ -37,6 +37,7 @@ enum class ClosureType : uint8_t {
     PrincipledV1,  // Blender 2.8-3.x's Principled BSDF: Disney diffuse plus an added Schlick specular;
                    // `specular_level` holds its "Specular" (F0 = 0.08 x specular), `specular_tint.r` its tint
     Transparent,  // Blender's Transparent BSDF: light goes straight on through, tinted by weight x color (no lobe)
+    Sheen,  // Blender 4+'s Sheen BSDF (Microfiber): color x the fibre layer's reflection (microfiber_sheen.h)
 };
 
 // How a closure's weight varies over the surface: as given, or times the material's alpha a(u, v) (its
@@ -79,8 +80,12 @@ struct ClosureSpec {
     float anisotropic_rotation = 0.f;
     // Principled (3.x): Disney's sheen over the diffuse part, f = sheen x tint x Schlick(wi . h) (no 1/pi),
     // the tint blending white with the base colour's hue by sheen_tint.
+    // Principled (4+): `sheen` weighs a microfiber layer on top of everything (the coat too), coloured by
+    // sheen_color, as rough as sheen_roughness; what it reflects is taken from the layers below.
     float sheen = 0.f;
     float sheen_tint = 0.5f;
+    float sheen_roughness = 0.5f;
+    Color sheen_color{1.f};
     bool energy_compensation = false;  // Multiscatter GGX: add back the energy single scattering loses
     bool separable_shadowing = false;  // G1(wo) G1(wi) instead of the height-correlated G2 (Blender 3.x)
     Coverage coverage = Coverage::None;
@@ -92,7 +97,7 @@ struct ClosureSpec {
 
     // How many lobes the closure can expand into (a material holds at most Bsdf::kMaxLobes).
     int max_lobes() const {
-        return type == ClosureType::Principled     ? (coat > 0.f ? 5 : 4)
+        return type == ClosureType::Principled     ? 4 + (coat > 0.f) + (sheen > 0.f)
                : type == ClosureType::PrincipledV1 ? (sheen > 0.f ? 4 : 3)
                : type == ClosureType::Transparent  ? 0
                                                    : 1;
@@ -176,10 +181,13 @@ public:
     // multiple-scattering term; `alpha` holds A, `eta` B and `f0` that term's part fixed by wo.
     // Sheen: Blender 3.x's Principled sheen, f cos = weight x Schlick(wi . h) x cos_i, sampled as cosine;
     // a diffuse closure in Cycles (its passes and ray visibility).
-    enum class LobeKind : uint8_t { Diffuse, DisneyDiffuse, Reflection, Glass, OrenNayar, Sheen };
+    // Microfiber: Blender 4+'s sheen, f cos = weight x D(wi) with the LTC density D (microfiber_sheen.h),
+    // `alpha` and `eta` holding its A and B, tangent_cos/sin wo's tangent direction; weight includes the
+    // layer's albedo R. Diffuse in Cycles too.
+    enum class LobeKind : uint8_t { Diffuse, DisneyDiffuse, Reflection, Glass, OrenNayar, Sheen, Microfiber };
     static bool diffuse_kind(LobeKind k) {
         return k == LobeKind::Diffuse || k == LobeKind::DisneyDiffuse || k == LobeKind::OrenNayar ||
-               k == LobeKind::Sheen;
+               k == LobeKind::Sheen || k == LobeKind::Microfiber;
     }
     // None: F = 1. Dielectric: exact unpolarised Fresnel at eta. Schlick: Blender 4's generalised form,
     // lerp(f0, 1, remap) with remap = (F_dielectric(eta) - F0(eta)) / (1 - F0(eta)), which is the exact
@@ -213,6 +221,9 @@ private:
     void make_anisotropic(Lobe& l) const;
     void expand_principled(const ClosureSpec& c, Color weight, Color base, float roughness, float cos_o, bool front);
     Color add_coat(const ClosureSpec& c, Color weight, float cos_o);  // returns the weight left below it
+    // A microfiber sheen lobe of `tint` x the layer's albedo (in the diffuse frame); returns the albedo
+    // (zero where the layer reflects nothing), of which the layers below lose tint's share.
+    float add_microfiber_sheen(Color tint, float roughness);
     // A Lambertian lobe, or Oren-Nayar with the closure's diffuse_roughness (wo_z: wo's cosine).
     void add_diffuse(const ClosureSpec& c, Color weight, Color base, float wo_z);
     void expand_principled_v1(const ClosureSpec& c, Color weight, Color base, float roughness, float cos_o, bool front);

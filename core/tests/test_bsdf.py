@@ -58,6 +58,12 @@ CASES = {
                              "ior": 1.45}],
     "principled_v1_sheen": [{"type": "principled_v1", "color": (0.8, 0.3, 0.2), "roughness": 0.4, "sheen": 1.0,
                              "sheen_tint": 0.5}],
+    # Blender 4+'s microfiber sheen (an LTC per view angle and roughness), alone and over a Principled.
+    "sheen_microfiber_0.5": [{"type": "sheen", "color": WHITE, "roughness": 0.5}],
+    "sheen_microfiber_0.15": [{"type": "sheen", "color": (0.9, 0.7, 0.5), "roughness": 0.15}],
+    "principled_sheen": [{"type": "principled", "color": (0.8, 0.3, 0.2), "roughness": 0.4, "sheen": 1.0,
+                          "sheen_roughness": 0.3, "sheen_color": (0.9, 0.8, 1.0), "coat": 0.5,
+                          "coat_roughness": 0.25}],
     # Anisotropic GGX (alpha_x = alpha x ratio along the tangent, alpha_y = alpha / ratio), each with a
     # tangent off the frame's axes (TANGENTS), a turned one and one out of the surface's plane.
     "glossy_anisotropic": [{"type": "glossy", "color": WHITE, "roughness": 0.4, "anisotropy_ratio": 0.4}],
@@ -158,11 +164,12 @@ def test_sampling_matches_pdf(name, angle, side):
     assert p >= P_MIN, f"chi-square p = {p:.2e} < {P_MIN:.1e}"
 
 
-# Blender 3.x's sheen is added, not layered: test_principled_v1_sheen_is_disneys_formula checks it alone.
+# Blender 3.x's sheen is added, not layered: test_principled_v1_sheen_is_disneys_formula checks it alone
+# (4+'s microfiber sheen is layered, and in the furnace).
 # So is its specular: anisotropic, the view across the tangent meets alpha / 2 and reflects more at grazing
 # angles (1.08 at 85 degrees, 1.03 isotropic) over the same undimmed diffuse; glossy_anisotropic is the
 # anisotropic lobe's furnace.
-FURNACE_CASES = [name for name in CASES if "sheen" not in name and name != "principled_v1_anisotropic"]
+FURNACE_CASES = [name for name in CASES if name not in ("principled_v1_sheen", "principled_v1_anisotropic")]
 
 
 @pytest.mark.parametrize("name", FURNACE_CASES)

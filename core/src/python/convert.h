@@ -226,7 +226,8 @@ inline const std::pair<const char*, ClosureType> kClosureTypes[] = {{"diffuse", 
                                                                     {"glass", ClosureType::Glass},
                                                                     {"principled", ClosureType::Principled},
                                                                     {"principled_v1", ClosureType::PrincipledV1},
-                                                                    {"transparent", ClosureType::Transparent}};
+                                                                    {"transparent", ClosureType::Transparent},
+                                                                    {"sheen", ClosureType::Sheen}};
 inline const std::pair<const char*, Coverage> kCoverages[] = {
     {"none", Coverage::None}, {"alpha", Coverage::Alpha}, {"inverse_alpha", Coverage::InverseAlpha}};
 
@@ -595,6 +596,10 @@ inline ClosureSpec read_closure(nb::handle item, size_t index) {
             c.sheen = number();
         else if (key == "sheen_tint")
             c.sheen_tint = number();
+        else if (key == "sheen_roughness")
+            c.sheen_roughness = number();
+        else if (key == "sheen_color")
+            c.sheen_color = color();
         else if (key == "anisotropy_ratio")
             c.anisotropy_ratio = number();
         else if (key == "anisotropic_rotation")

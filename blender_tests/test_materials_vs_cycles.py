@@ -2,7 +2,8 @@
 materials_vs_cycles.py): glossy metal (Glossy + Principled metal + a glossy/diffuse mix), rough glass
 (Glass + Principled transmission), Principled plastic with an image on its roughness, and smooth mirror +
 glass (delta lobes), Oren-Nayar, emission textures, coats, 3.x's sheen (max |t| 2.6 in 3.4, without the
-sheen 8.2), 4+'s microfiber sheen (2.3 in 5.0; without it 34.7, without its layering 6.4), anisotropy along three kinds of tangent (max |t| 2.6 in 5.0, 2.4 in 3.4; rendered isotropic
+sheen 8.2), 4+'s microfiber sheen (2.3 in 5.0; without it 34.7, without its layering 6.4), anisotropy
+along three kinds of tangent (max |t| 2.6 in 5.0, 2.4 in 3.4; rendered isotropic
 23.9 / 25.9, the rotation's sign flipped 15.9 / 15.8, the Tangent nodes read as the default 8.8 / 8.7),
 mesh attributes (Color Attribute, a face attribute, a second UV map: max |t| 3.0 in 5.0, 2.6 in 3.4; the
 face attribute read from the first face 15.4, byte colours read as sRGB 27.3, the second UV map read as

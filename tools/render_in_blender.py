@@ -88,7 +88,7 @@ def parse(argv):
 
 
 def load_scene(name: str):
-    """Open a .blend, or build a scene script's scene (module with build() -> SceneSpec)."""
+    """Open a .blend, or build a scene script's scene (its build() -> SceneSpec, or its build_in_blender())."""
     from tools.blender_scene import build_in_blender
 
     if name.endswith(".blend"):
@@ -106,8 +106,11 @@ def load_scene(name: str):
     if module_name not in SCENES:
         raise SystemExit(f"render: '{name}' is neither a .blend file nor a scene script in scenes/ "
                          f"(scene scripts: {', '.join(SCENES)})")
-    build = importlib.import_module(f"scenes.{module_name}").build
-    return build_in_blender(build()), module_name
+    from scenes import built_in_blender
+    module = importlib.import_module(f"scenes.{module_name}")
+    if built_in_blender(module):
+        return module.build_in_blender(), module_name
+    return build_in_blender(module.build()), module_name
 
 
 def apply_settings(scene, args):

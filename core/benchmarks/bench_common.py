@@ -4,6 +4,7 @@ references (one long classic and one long adrrs render; their mean is the refere
 estimates its own error), cached under scene, size, time, depth and the engine's source digest."""
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -13,12 +14,13 @@ from pathlib import Path
 
 import adrrs_core as core
 from adrrs_core.image_io import read_exr, write_exr
-from scenes import cornell_box, glossy_cornell, two_rooms
+from mitsuba_peer import unsupported
+from scenes import built_in_blender, cornell_box, glossy_cornell, production, two_rooms
 from scenes.spec import to_core
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENES = {"two_rooms": (two_rooms, 128, 96), "cornell_box": (cornell_box, 128, 128),
-          "glossy_cornell": (glossy_cornell, 128, 128)}
+          "glossy_cornell": (glossy_cornell, 128, 128), "production": (production, 144, 96)}
 MAX_DEPTH = 64
 CYCLES_SCRIPT = ROOT / "blender_tests" / "scripts" / "cycles_reference.py"
 MITSUBA_SCRIPT = Path(__file__).resolve().parent / "mitsuba_peer.py"
@@ -29,10 +31,44 @@ def engine_digest() -> str:
     return stamp.read_text()[:16] if stamp.exists() else "unknown"
 
 
+@functools.lru_cache(maxsize=None)
+def _exported(scene_name):
+    """(core Scene, Camera) of a scene of Blender nodes: built in this process's bpy module and exported
+    by the add-on, as F12 would (once per process: the benchmarks render it many times)."""
+    import tempfile
+    from importlib import import_module
+
+    import bpy
+
+    from tools.blender_addon import enable_addon
+    module, w, h = SCENES[scene_name]
+    enable_addon(prefer_installed=False)
+    export, bridge = (import_module(f"adrrs.{name}") for name in ("export", "core_bridge"))
+    with tempfile.TemporaryDirectory() as images:
+        module.build_in_blender(w, h, folder=images)
+        exported = export.export_scene(bpy.context.evaluated_depsgraph_get())
+    if exported.warnings:
+        raise RuntimeError(f"{scene_name}: the export warned: {exported.warnings}")
+    return bridge.build_core_scene(core, exported), bridge.build_core_camera(core, exported.camera)
+
+
+def core_scene(scene_name):
+    """(core Scene, Camera) of a benchmark scene."""
+    module, w, h = SCENES[scene_name]
+    return _exported(scene_name) if built_in_blender(module) else to_core(module.build(w, h))
+
+
+def mitsuba_unsupported(scene_name) -> str | None:
+    """Why the Mitsuba peer cannot render a benchmark scene exactly, or None."""
+    module, _, _ = SCENES[scene_name]
+    if built_in_blender(module):
+        return "a scene of Blender nodes (images, normal maps, coat, sheen, cut-outs): the peer builds scene specs only"
+    return unsupported(module.build())
+
+
 def render_core(scene_name, roulette, seconds, seed, **extra):
     """(image, stats) of the core rendering a benchmark scene for `seconds` (training included)."""
-    module, w, h = SCENES[scene_name]
-    scene, camera = to_core(module.build(w, h))
+    scene, camera = core_scene(scene_name)
     settings = core.RenderSettings()
     settings.samples, settings.time_limit, settings.seed = 1 << 24, seconds, seed
     settings.roulette, settings.max_depth = roulette, MAX_DEPTH

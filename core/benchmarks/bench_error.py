@@ -33,8 +33,8 @@ from tqdm import tqdm
 
 import adrrs_core as core
 from adrrs_core.metrics import rel_mse
-from bench_common import ROOT, SCENES, engine_digest, reference, render_core, render_cycles, render_mitsuba
-from mitsuba_peer import unsupported
+from bench_common import (ROOT, SCENES, engine_digest, mitsuba_unsupported, reference, render_core, render_cycles,
+                          render_mitsuba)
 
 # A "+guiding" suffix adds path guiding to a roulette mode; "+adjoint" then also feeds the guide's
 # radiance estimate to ADRRS's window (guiding_adjoint; only on request, it is off by default).
@@ -103,7 +103,7 @@ def main(argv=None) -> int:
             ref, ref_error = reference(scene_name, ref_time, args.out, log=tqdm.write)
             methods, skipped = {}, {}
             for mode in args.modes:
-                if mode == "mitsuba" and (reason := unsupported(SCENES[scene_name][0].build())):
+                if mode == "mitsuba" and (reason := mitsuba_unsupported(scene_name)):
                     skipped[mode] = reason
                     tqdm.write(f"[{scene_name}] no Mitsuba row: {reason}")
                     bar.update(len(budgets) * seeds)

@@ -59,7 +59,8 @@ def test_up_to_date_setup_is_skipped():
 
 def test_scenes_lists_every_scene_builder():
     """scenes/ holds scene builders only (tools live in tools/): each module but spec is in SCENES and
-    builds a SceneSpec."""
+    builds a SceneSpec, or builds its scene inside Blender (its build_in_blender runs in the Blender tests:
+    test_production_vs_cycles.py)."""
     import importlib
 
     import scenes
@@ -67,4 +68,8 @@ def test_scenes_lists_every_scene_builder():
     modules = sorted(p.stem for p in (ROOT / "scenes").glob("*.py") if p.stem not in ("__init__", "spec"))
     assert modules == sorted(scenes.SCENES)
     for name in scenes.SCENES:
-        assert isinstance(importlib.import_module(f"scenes.{name}").build(), SceneSpec), name
+        module = importlib.import_module(f"scenes.{name}")
+        if scenes.built_in_blender(module):
+            assert not hasattr(module, "build"), name
+        else:
+            assert isinstance(module.build(), SceneSpec), name

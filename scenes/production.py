@@ -243,6 +243,8 @@ def build_in_blender(width: int = WIDTH, height: int = HEIGHT, folder: str | Non
     import bpy
     from mathutils import Matrix
 
+    from tools.blender_scene import set_frame_and_world
+
     scene = scene or bpy.context.scene
     for obj in list(scene.objects):
         bpy.data.objects.remove(obj, do_unlink=True)
@@ -297,13 +299,5 @@ def build_in_blender(width: int = WIDTH, height: int = HEIGHT, folder: str | Non
     scene.collection.objects.link(cam)
     scene.camera = cam
 
-    scene.render.resolution_x, scene.render.resolution_y = int(width), int(height)
-    scene.render.resolution_percentage = 100
-    scene.render.pixel_aspect_x = scene.render.pixel_aspect_y = 1.0
-    world = scene.world or bpy.data.worlds.new("world")
-    scene.world = world
-    if world.node_tree is None:
-        world.use_nodes = True
-    background = world.node_tree.nodes.get("Background") or world.node_tree.nodes.new("ShaderNodeBackground")
-    background.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+    set_frame_and_world(scene, width, height, (0.0, 0.0, 0.0))
     return scene

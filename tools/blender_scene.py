@@ -146,18 +146,22 @@ def build_in_blender(spec, scene=None):
     scene.collection.objects.link(cam)
     scene.camera = cam
 
-    scene.render.resolution_x, scene.render.resolution_y = c.width, c.height
+    set_frame_and_world(scene, c.width, c.height, spec.background)
+    return scene
+
+
+def set_frame_and_world(scene, width: int, height: int, background_colour):
+    """The render size at 100% with square pixels, and a world of one background colour (strength 1)."""
+    scene.render.resolution_x, scene.render.resolution_y = int(width), int(height)
     scene.render.resolution_percentage = 100
     scene.render.pixel_aspect_x = scene.render.pixel_aspect_y = 1.0
-
     world = scene.world or bpy.data.worlds.new("world")
     scene.world = world
     if world.node_tree is None:
         world.use_nodes = True
     background = world.node_tree.nodes.get("Background") or world.node_tree.nodes.new("ShaderNodeBackground")
-    background.inputs["Color"].default_value = (*spec.background, 1.0)
+    background.inputs["Color"].default_value = (*background_colour, 1.0)
     background.inputs["Strength"].default_value = 1.0
-    return scene
 
 
 def configure_cycles_reference(scene, samples: int, max_depth: int, seed: int = 0):

@@ -94,7 +94,11 @@ Color Texture::texel(int64_t x, int64_t y) const {
             y = std::min(std::max<int64_t>(y, 0), h - 1);
             break;
     }
-    const size_t i = channels_ * (size_t(y) * width_ + size_t(x));
+    return stored(size_t(x), size_t(y));
+}
+
+Color Texture::stored(size_t x, size_t y) const {
+    const size_t i = channels_ * (y * width_ + x);
     constexpr float k = 1.f / 255.f;
     if (channels_ == 1) return Color(bytes_.empty() ? floats_[i] : bytes_[i] * k);
     if (!bytes_.empty()) return {bytes_[i] * k, bytes_[i + 1] * k, bytes_[i + 2] * k};
@@ -162,7 +166,30 @@ Color Texture::filtered(float u, float v, Color* d_du, Color* d_dv) const {
     const float x0 = std::floor(fx), y0 = std::floor(fy);
     const float tx = fx - x0, ty = fy - y0;
     const int64_t ix = int64_t(x0), iy = int64_t(y0);
-    const Color c00 = texel(ix, iy), c10 = texel(ix + 1, iy), c01 = texel(ix, iy + 1), c11 = texel(ix + 1, iy + 1);
+    Color c00, c10, c01, c11;
+    // After the range reduction above a bilinear footprint's corners lie within one texel of the image
+    // (ix in [-1, w - 1]): Repeat and Equirect wrap them by one step and Extend clamps them, instead of a
+    // division per texel (8 per lookup were 5% of a textured scene's render). Clip and the rest: texel().
+    const int64_t w = width_, h = height_;
+    const bool wrap_x = wrap_ == TextureWrap::Repeat || wrap_ == TextureWrap::Equirect;
+    const bool wrap_y = wrap_ == TextureWrap::Repeat;
+    if (wrap_ != TextureWrap::Clip && ix >= -1 && ix < w && iy >= -1 && iy < h) {
+        auto neighbours = [](int64_t i, int64_t n, bool wrap, size_t& lo, size_t& hi) {
+            if (wrap) {
+                lo = size_t(i < 0 ? i + n : i);
+                hi = size_t(i + 1 >= n ? i + 1 - n : i + 1);
+            } else {
+                lo = size_t(std::max<int64_t>(i, 0));
+                hi = size_t(std::min<int64_t>(i + 1, n - 1));
+            }
+        };
+        size_t x_lo, x_hi, y_lo, y_hi;
+        neighbours(ix, w, wrap_x, x_lo, x_hi);
+        neighbours(iy, h, wrap_y, y_lo, y_hi);
+        c00 = stored(x_lo, y_lo), c10 = stored(x_hi, y_lo), c01 = stored(x_lo, y_hi), c11 = stored(x_hi, y_hi);
+    } else {
+        c00 = texel(ix, iy), c10 = texel(ix + 1, iy), c01 = texel(ix, iy + 1), c11 = texel(ix + 1, iy + 1);
+    }
     if (d_du) {
         *d_du = ((c10 - c00) * (1.f - ty) + (c11 - c01) * ty) * float(width_);
         *d_dv = ((c01 - c00) * (1.f - tx) + (c11 - c10) * tx) * float(height_);

@@ -47,6 +47,7 @@ private:
     Color filtered(float u, float v, Color* d_du = nullptr, Color* d_dv = nullptr) const;  // before sRGB decoding
     const Texture* tile_at(float& u, float& v) const;  // the UDIM tile holding (u, v), made tile-local; or null
     Color texel(int64_t x, int64_t y) const;  // wrapped; black outside for Clip
+    Color stored(size_t x, size_t y) const;  // the texel at an index already in range
 
     uint32_t width_ = 0, height_ = 0, channels_ = 3;
     TextureWrap wrap_ = TextureWrap::Repeat;

@@ -480,24 +480,19 @@ float shadowing(const Bsdf::Lobe& l, Vec3 wo, Vec3 wi) {
     const float lo = ggx_lambda(wo, l.alpha, l.alpha_y), li = ggx_lambda(wi, l.alpha, l.alpha_y);
     return l.separable ? 1.f / ((1.f + lo) * (1.f + li)) : 1.f / (1.f + lo + li);
 }
-// A lobe-frame direction in an anisotropic lobe's tangent frame (x along its tangent), and back.
-Vec3 into_tangent(const Bsdf::Lobe& l, Vec3 w) {
-    if (!l.anisotropic) return w;
+// A lobe-frame direction in the frame turned about z to the lobe's x axis (tangent_cos, tangent_sin: an
+// anisotropic lobe's tangent, a microfiber lobe's view direction), and back.
+Vec3 into_lobe_axis(const Bsdf::Lobe& l, Vec3 w) {
     return {l.tangent_cos * w.x + l.tangent_sin * w.y, l.tangent_cos * w.y - l.tangent_sin * w.x, w.z};
 }
-Vec3 from_tangent(const Bsdf::Lobe& l, Vec3 w) {
-    if (!l.anisotropic) return w;
+Vec3 from_lobe_axis(const Bsdf::Lobe& l, Vec3 w) {
     return {l.tangent_cos * w.x - l.tangent_sin * w.y, l.tangent_sin * w.x + l.tangent_cos * w.y, w.z};
 }
-// A microfiber lobe's frame, whose x axis is wo's tangent direction (tangent_cos, tangent_sin), and back.
-Vec3 into_view_frame(const Bsdf::Lobe& l, Vec3 w) {
-    return {l.tangent_cos * w.x + l.tangent_sin * w.y, l.tangent_cos * w.y - l.tangent_sin * w.x, w.z};
-}
-Vec3 from_view_frame(const Bsdf::Lobe& l, Vec3 w) {
-    return {l.tangent_cos * w.x - l.tangent_sin * w.y, l.tangent_sin * w.x + l.tangent_cos * w.y, w.z};
-}
-// Lobes that take light with wo below their normal (see eval_lobe).
-bool view_independent_support(Bsdf::LobeKind k) {
+// An anisotropic lobe's tangent frame (the lobe's own frame when isotropic).
+Vec3 into_tangent(const Bsdf::Lobe& l, Vec3 w) { return l.anisotropic ? into_lobe_axis(l, w) : w; }
+Vec3 from_tangent(const Bsdf::Lobe& l, Vec3 w) { return l.anisotropic ? from_lobe_axis(l, w) : w; }
+// Lobes that take light while wo is below their normal (see eval_lobe).
+bool accepts_wo_below(Bsdf::LobeKind k) {
     return k == Bsdf::LobeKind::Diffuse || k == Bsdf::LobeKind::OrenNayar || k == Bsdf::LobeKind::Microfiber;
 }
 }  // namespace
@@ -534,7 +529,7 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
     // A Lambertian, Oren-Nayar or microfiber lobe does not need wo in its hemisphere (as in Cycles): a
     // shading normal turned away from the view (a normal map's, a smooth mesh's at its silhouette) still
     // receives light. The others need wo there.
-    if (wo.z <= 0.f && !view_independent_support(l.kind)) return Color(0.f);
+    if (wo.z <= 0.f && !accepts_wo_below(l.kind)) return Color(0.f);
     switch (l.kind) {
         case LobeKind::Diffuse:
             if (transmitted || wi.z <= 0.f) return Color(0.f);
@@ -566,7 +561,7 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
         }
         case LobeKind::Microfiber: {
             if (transmitted || wi.z <= 0.f) return Color(0.f);
-            pdf = microfiber_sheen_density(into_view_frame(l, wi), l.alpha, l.eta);
+            pdf = microfiber_sheen_density(into_lobe_axis(l, wi), l.alpha, l.eta);
             return l.weight * pdf;
         }
         case LobeKind::Reflection:
@@ -688,7 +683,7 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
     const float pick_probability = l.sample_weight / total_sample_weight_;
     const float u_rest = std::clamp(target / l.sample_weight, 0.f, 0.99999994f);
     const Vec3 wo = wo_of(l);
-    if (wo.z <= 0.f && !view_independent_support(l.kind)) return out;
+    if (wo.z <= 0.f && !accepts_wo_below(l.kind)) return out;
     const Frame& frame = frame_of(l);
 
     Vec3 wi;
@@ -723,7 +718,7 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
             wi = sample_cosine_hemisphere(u1, u2);
             break;
         case LobeKind::Microfiber:
-            wi = from_view_frame(l, microfiber_sheen_sample(l.alpha, l.eta, u1, u2));
+            wi = from_lobe_axis(l, microfiber_sheen_sample(l.alpha, l.eta, u1, u2));
             break;
         case LobeKind::Reflection: {
             const Vec3 w = into_tangent(l, wo);

@@ -86,7 +86,7 @@ class NormalInput:
 @dataclass
 class Closure:
     """One BSDF node with its Mix/Add weight, in the core's terms (add_material's closure dicts)."""
-    type: str  # "diffuse" | "glossy" | "glass" | "principled" | "principled_v1" | "sheen" | "transparent"
+    type: str  # "diffuse" | "glossy" | "glass" | "principled" | "principled_v1" | "sheen" | "velvet" | "transparent"
     weight: tuple = (1.0, 1.0, 1.0)
     color: tuple = DEFAULT_ALBEDO
     # An Image Texture at the UV map (TextureRef), or the texture and colour nodes feeding the input
@@ -654,13 +654,12 @@ def _bsdf(node, notes):
                         normal=normal)], black
     if t == "BSDF_PRINCIPLED":
         return _principled(node, notes)
-    if t == "BSDF_SHEEN":  # Blender 4+
+    if t in ("BSDF_SHEEN", "BSDF_VELVET"):  # 4+'s Sheen BSDF; 3.x's Velvet BSDF (Ashikhmin's, its Sigma)
         normal = _normal_input(node, notes)
         color, texture = _color_input(node, notes, "Color")
-        roughness, roughness_texture = _roughness_input(node, notes)
-        if getattr(node, "distribution", "MICROFIBER") != "MICROFIBER":
-            notes.append(f"'{node.name}': the Ashikhmin sheen is not supported yet: rendered as Microfiber")
-        return [Closure("sheen", color=color, color_texture=texture, roughness=roughness,
+        velvet = t == "BSDF_VELVET" or getattr(node, "distribution", "MICROFIBER") == "ASHIKHMIN"
+        roughness, roughness_texture = _roughness_input(node, notes, "Sigma" if t == "BSDF_VELVET" else "Roughness")
+        return [Closure("velvet" if velvet else "sheen", color=color, color_texture=texture, roughness=roughness,
                         roughness_texture=roughness_texture, normal=normal)], black
     if t == "BSDF_TRANSPARENT":
         return [Closure("transparent", color=_rgb(_value(node, notes, "Color", default=(1.0, 1.0, 1.0, 1.0))))], black
@@ -774,9 +773,9 @@ def describe_material(material) -> MaterialDescription:
     closures, emission = _closures(_linked_node(output.inputs["Surface"]), desc.notes)
     closures, emission = _split_textured_emission(desc, closures, emission)
     for c in closures:
-        if c.type in ("diffuse", "glossy", "glass", "sheen", "transparent") and any(x > 1.0 for x in c.color):
+        if c.type in ("diffuse", "glossy", "glass", "sheen", "velvet", "transparent") and any(x > 1.0 for x in c.color):
             desc.notes.append(f"a {c.type} colour above 1 reflects more light than it receives: clamped to 1")
-        if c.type in ("diffuse", "glossy", "glass", "sheen", "transparent"):
+        if c.type in ("diffuse", "glossy", "glass", "sheen", "velvet", "transparent"):
             c.color = _clean(c.color, 1.0)
     desc.closures = _within_budget([c for c in closures if max(c.weight) > 0.0], desc.notes)
     desc.emission = _clean(emission)

@@ -1,8 +1,9 @@
 """BSDFs against Cycles in each Blender, one small scene per feature (blender_tests/scripts/
 materials_vs_cycles.py): glossy metal (Glossy + Principled metal + a glossy/diffuse mix), rough glass
 (Glass + Principled transmission), Principled plastic with an image on its roughness, and smooth mirror +
-glass (delta lobes), Oren-Nayar, emission textures, coats, 3.x's sheen (max |t| 2.6 in 3.4, without the
-sheen 8.2), 4+'s microfiber sheen (2.3 in 5.0; without it 34.7, without its layering 6.4), anisotropy
+glass (delta lobes), Oren-Nayar, emission textures, coats, 3.x's sheen and Velvet BSDF (max |t| 2.2 in
+3.4, without the sheen 8.1, the velvet as a Diffuse 42.2), 4+'s microfiber sheen and Ashikhmin's (2.3 in
+5.0; without the Principled sheen 35.5, without its layering 6.2, the velvet as a Diffuse 27.1), anisotropy
 along three kinds of tangent (max |t| 2.6 in 5.0, 2.4 in 3.4; rendered isotropic
 23.9 / 25.9, the rotation's sign flipped 15.9 / 15.8, the Tangent nodes read as the default 8.8 / 8.7),
 mesh attributes (Color Attribute, a face attribute, a second UV map: max |t| 3.0 in 5.0, 2.6 in 3.4; the

@@ -16,11 +16,12 @@ Features (materials built with Blender's own nodes, as an artist would):
 - emission_texture: the ceiling light's Emission colour an image (2 x 2 float texels, warm to cool,
   Closest) at strength 12, and the tall block a Principled whose Emission Color is that image (strength
   1.5).
-- sheen: Blender 3.x: Principled sheen (Disney's) on a dark violet tall block (sheen 1, tint 0.5), a
-  brown short block (0.6, untinted) and a grey floor (1, fully tinted), seen at grazing angles there.
-  Blender 4+: the microfiber sheen on the dark violet tall block (Sheen Weight 1, roughness 0.5), a
-  Sheen BSDF (roughness 0.3) mixed half and half with a brown Diffuse on the short block, and a bluish
-  low-roughness sheen (0.2) over a grey Principled with a thin coat on the floor.
+- sheen: Blender 3.x: Principled sheen (Disney's) on a dark violet tall block (sheen 1, tint 0.5) and a
+  grey floor (1, fully tinted), seen at grazing angles there; the short block a Velvet BSDF (Sigma 0.4)
+  mixed half and half with a brown Diffuse. Blender 4+: the microfiber sheen on the dark violet tall
+  block (Sheen Weight 1, roughness 0.5); on the short block a brown Diffuse (0.4) mixed with Sheen BSDFs,
+  Microfiber (roughness 0.3, 0.35) and Ashikhmin (0.4, 0.25); a bluish low-roughness sheen (0.2) over a
+  grey Principled with a thin coat on the floor.
 - anisotropic: anisotropic GGX along three tangents: the tall block a gold Glossy (3.x: Anisotropic)
   BSDF, anisotropy 0.8 turned by 0.1, along Blender's default radial-Z tangent; the short block a
   Principled copper, Anisotropic 0.9 turned a quarter, along a Tangent node's radial X; the floor a
@@ -396,8 +397,13 @@ elif feature == "sheen" and not MULTI:  # Blender 3.x: Disney's sheen over the P
             n.inputs["Sheen"].default_value, n.inputs["Sheen Tint"].default_value = sheen, tint
             return n
         return build
+    def velvet_cloth(tree):  # a Velvet BSDF (Ashikhmin's) mixed half and half with a Diffuse BSDF
+        velvet = tree.nodes.new("ShaderNodeBsdfVelvet")
+        velvet.inputs["Color"].default_value = (0.9, 0.8, 0.6, 1.0)
+        velvet.inputs["Sigma"].default_value = 0.4
+        return mix(diffuse((0.5, 0.3, 0.1)), lambda t: velvet, 0.5)(tree)
     assign("tall_block", material("velvet", sheened((0.15, 0.05, 0.3), 1.0, 0.5)))
-    assign("short_block", material("satin", sheened((0.5, 0.3, 0.1), 0.6, 0.0)))
+    assign("short_block", material("velvet_cloth", velvet_cloth))
     assign("floor", material("sheened_floor", sheened((0.3, 0.3, 0.3), 1.0, 1.0)))
 elif feature == "sheen":  # Blender 4+: the microfiber sheen, Principled's top layer and the Sheen BSDF
     def sheened(base, weight, roughness, tint, coat=0.0):
@@ -410,12 +416,18 @@ elif feature == "sheen":  # Blender 4+: the microfiber sheen, Principled's top l
             return n
         return build
 
-    def cloth(tree):  # a Sheen BSDF (Microfiber) mixed half and half with a Diffuse BSDF
-        sheen = tree.nodes.new("ShaderNodeBsdfSheen")
-        sheen.distribution = "MICROFIBER"
-        sheen.inputs["Color"].default_value = (0.9, 0.8, 0.6, 1.0)
-        sheen.inputs["Roughness"].default_value = 0.3
-        return mix(diffuse((0.5, 0.3, 0.1)), lambda t: sheen, 0.5)(tree)
+    def sheen_bsdf(distribution, roughness):
+        def build(tree):
+            sheen = tree.nodes.new("ShaderNodeBsdfSheen")
+            sheen.distribution = distribution
+            sheen.inputs["Color"].default_value = (0.9, 0.8, 0.6, 1.0)
+            sheen.inputs["Roughness"].default_value = roughness
+            return sheen
+        return build
+
+    def cloth(tree):  # Sheen BSDFs (Microfiber, Ashikhmin) mixed with a Diffuse BSDF: 0.35, 0.25, 0.4
+        fibres = mix(diffuse((0.5, 0.3, 0.1)), sheen_bsdf("MICROFIBER", 0.3), 0.35 / 0.75)
+        return mix(fibres, sheen_bsdf("ASHIKHMIN", 0.4), 0.25)(tree)
     assign("tall_block", material("velvet", sheened((0.15, 0.05, 0.3), 1.0, 0.5, (1.0, 1.0, 1.0))))
     assign("short_block", material("cloth", cloth))
     assign("floor", material("sheened_floor", sheened((0.3, 0.3, 0.3), 1.0, 0.2, (0.6, 0.8, 1.0), coat=0.3)))

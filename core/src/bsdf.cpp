@@ -170,6 +170,14 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
             case ClosureType::Sheen:
                 add_microfiber_sheen(weight * base, roughness);
                 break;
+            case ClosureType::Velvet: {
+                Lobe v;
+                v.kind = LobeKind::Velvet;
+                v.weight = weight * base;
+                v.alpha = std::max(roughness, 0.01f);
+                add(v, Color(1.f));  // its albedo is not known here: picked by its weight
+                break;
+            }
             case ClosureType::Transparent:  // skipped above
                 break;
         }
@@ -559,6 +567,18 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
             const Vec3 h = normalize(wo + wi);
             return l.weight * (schlick_weight(dot(wi, h)) * wi.z);
         }
+        case LobeKind::Velvet: {
+            if (transmitted || wi.z <= 0.f) return Color(0.f);
+            const Vec3 h = normalize(wo + wi);
+            const float cos_h = h.z, cos_oh = std::fabs(dot(wo, h));
+            if (!(std::fabs(cos_h) < 1.f - 1e-5f && cos_oh > 1e-5f)) return Color(0.f);
+            pdf = 0.5f * kInvPi;
+            const float ratio = std::max(cos_h / cos_oh, 1e-5f);
+            const float g = std::min(1.f, 2.f * ratio * std::min(wo.z, wi.z));
+            const float sin2 = 1.f - cos_h * cos_h, inv_s2 = 1.f / (l.alpha * l.alpha);
+            const float d = std::exp(-(cos_h * cos_h / sin2) * inv_s2) * inv_s2 * kInvPi / (sin2 * sin2);
+            return l.weight * (0.25f * d * g / wo.z);
+        }
         case LobeKind::Microfiber: {
             if (transmitted || wi.z <= 0.f) return Color(0.f);
             pdf = microfiber_sheen_density(into_lobe_axis(l, wi), l.alpha, l.eta);
@@ -651,6 +671,7 @@ void Bsdf::colours_by_kind(Color out[kScatterKinds]) const {
             case LobeKind::OrenNayar:
             case LobeKind::Sheen:
             case LobeKind::Microfiber:
+            case LobeKind::Velvet:
                 out[int(ScatterKind::Diffuse)] += l.weight;
                 break;
             case LobeKind::Reflection:
@@ -720,6 +741,11 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
         case LobeKind::Microfiber:
             wi = from_lobe_axis(l, microfiber_sheen_sample(l.alpha, l.eta, u1, u2));
             break;
+        case LobeKind::Velvet: {  // uniform over the hemisphere
+            const float r = std::sqrt(std::max(0.f, 1.f - u1 * u1)), phi = 2.f * kPi * u2;
+            wi = Vec3(r * std::cos(phi), r * std::sin(phi), u1);
+            break;
+        }
         case LobeKind::Reflection: {
             const Vec3 w = into_tangent(l, wo);
             wi = from_tangent(l, reflect(w, ggx_sample_visible_normal(w, l.alpha, l.alpha_y, u1, u2)));

@@ -245,6 +245,42 @@ def test_principled_v1_sheen_is_disneys_formula():
     np.testing.assert_allclose(sheen, formula(wo, wi)[:, None] * hue, rtol=1e-3, atol=1e-6)
 
 
+def test_velvet_is_ashikhmins_formula():
+    """Blender's Velvet BSDF (3.x) and the Sheen BSDF's Ashikhmin (4+), as Cycles has it: f cos_i = D G /
+    (4 cos_o), D = exp(-cot^2(h) / s^2) / (pi s^2 sin^4(h)), G = min(1, 2 cos_h min(cos_i, cos_o) / (wo . h)),
+    s = max(roughness, 0.01); pdf uniform over the hemisphere (1 / 2 pi)."""
+    rng = np.random.default_rng(4)
+    wi = rng.normal(size=(2000, 3))
+    wi[:, 2] = np.abs(wi[:, 2])
+    wi /= np.linalg.norm(wi, axis=1, keepdims=True)
+    for angle, s in ((0.0, 0.5), (45.0, 0.2), (80.0, 1.0), (30.0, 0.003)):
+        wo = np.asarray(wo_of(angle))
+        got = _core.testing.bsdf_eval([{"type": "velvet", "color": (0.5, 0.5, 0.5), "roughness": s}], tuple(wo),
+                                      wi.astype(np.float32), True)
+        h = wi + wo
+        h /= np.linalg.norm(h, axis=1, keepdims=True)
+        sigma2 = max(s, 0.01) ** 2
+        sin2 = 1.0 - h[:, 2] ** 2
+        d = np.exp(-(h[:, 2] ** 2 / sin2) / sigma2) / (math.pi * sigma2 * sin2 ** 2)
+        g = np.minimum(1.0, 2.0 * h[:, 2] / (h @ wo) * np.minimum(wi[:, 2], wo[2]))
+        np.testing.assert_allclose(got["f"][:, 0], 0.5 * 0.25 * d * g / wo[2], rtol=2e-3, atol=1e-7)
+        np.testing.assert_allclose(got["pdf"], 0.5 / math.pi, rtol=1e-6)
+    # Its sampler: uniform over the hemisphere (z = u1, as Cycles draws it; the chi-square harness does
+    # not fit a BSDF that is exactly 0 over much of its pdf's support), each weight f / pdf, and white
+    # velvet reflects less than it receives.
+    u = np.random.default_rng(6).random((N, 3), dtype=np.float32)
+    white = [{"type": "velvet", "color": WHITE, "roughness": 0.4}]
+    for angle in (0.0, 60.0, 85.0):
+        d = _core.testing.bsdf_samples(white, wo_of(angle), u, True, (1.0, 0.0, 0.0))
+        valid = d["weight"][:, 0] > 0
+        assert valid.mean() > 0.5
+        np.testing.assert_allclose(d["wi"][valid, 2], u[valid, 1], atol=1e-6)
+        np.testing.assert_allclose(d["pdf"][valid], 0.5 / math.pi, rtol=1e-6)
+        np.testing.assert_allclose(d["weight"][valid], d["f_eval"][valid] / d["pdf_eval"][valid, None], rtol=2e-4)
+        weight = d["weight"][:, 0].astype(np.float64)
+        assert weight.mean() <= 1.0 + 3 * weight.std() / math.sqrt(N), (angle, weight.mean())
+
+
 def test_anisotropic_ggx_is_the_formula():
     """A white anisotropic Glossy (F = 1) against anisotropic GGX written out here: f cos = D(h) G2 / (4
     cos_o) and pdf = G1(wo) D(h) / (4 cos_o) (visible normals), in the frame whose x axis is the tangent
@@ -333,7 +369,7 @@ def test_mirror_reflects_exactly():
 
 
 @pytest.mark.parametrize("bad,match", [
-    ({"type": "velvet"}, "unknown value 'velvet'"),
+    ({"type": "toon"}, "unknown value 'toon'"),
     ({"color": (1, 1, 1)}, "needs a 'type'"),
     ({"type": "glossy", "roughnes": 0.2}, "unknown closure parameter"),
     ({"type": "glass", "ior": 0.0}, "ior must be positive"),

@@ -227,7 +227,8 @@ inline const std::pair<const char*, ClosureType> kClosureTypes[] = {{"diffuse", 
                                                                     {"principled", ClosureType::Principled},
                                                                     {"principled_v1", ClosureType::PrincipledV1},
                                                                     {"transparent", ClosureType::Transparent},
-                                                                    {"sheen", ClosureType::Sheen}};
+                                                                    {"sheen", ClosureType::Sheen},
+                                                                    {"velvet", ClosureType::Velvet}};
 inline const std::pair<const char*, Coverage> kCoverages[] = {
     {"none", Coverage::None}, {"alpha", Coverage::Alpha}, {"inverse_alpha", Coverage::InverseAlpha}};
 

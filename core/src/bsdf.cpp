@@ -1,7 +1,10 @@
 #include "bsdf.h"
 
 #include <array>
+#include <atomic>
 #include <stdexcept>
+#include <system_error>
+#include <thread>
 
 #include "microfacet.h"
 #include "microfiber_sheen.h"
@@ -847,14 +850,34 @@ struct Table {
     }
 };
 
+// The tables are built on first use while a render waits (on one core the Principled ones took 0.6 s,
+// Multiscatter glass 1.4 s): the big ones spread their rows over the cores. Each entry depends on its own
+// coordinates only, so the values are the same on any number of threads.
 template <typename Fn>
 Table build(std::array<int, 3> dims, Fn fn) {
     Table t;
     t.dims = dims;
     t.values.resize(size_t(dims[0]) * dims[1] * dims[2]);
-    for (int k = 0; k < dims[2]; ++k)
-        for (int j = 0; j < dims[1]; ++j)
+    const int rows = dims[1] * dims[2];
+    std::atomic<int> next{0};
+    auto work = [&] {
+        for (int row; (row = next.fetch_add(1)) < rows;) {
+            const int j = row % dims[1], k = row / dims[1];
             for (int i = 0; i < dims[0]; ++i) t.values[(size_t(k) * dims[1] + j) * dims[0] + i] = clamp01(fn(i, j, k));
+        }
+    };
+    const unsigned workers =
+        t.values.size() >= 1024 ? std::min(std::thread::hardware_concurrency(), unsigned(rows)) : 1u;
+    std::vector<std::thread> helpers;
+    for (unsigned w = 1; w < workers; ++w) {
+        try {
+            helpers.emplace_back(work);
+        } catch (const std::system_error&) {  // no more threads: this one does the rest
+            break;
+        }
+    }
+    work();
+    for (std::thread& h : helpers) h.join();
     return t;
 }
 

@@ -756,6 +756,10 @@ def _clean(rgb, upper=None):
     return tuple(out)
 
 
+# Closure types whose colour is a reflectance (at most 1).
+REFLECTANCE_COLOURED = ("diffuse", "glossy", "glass", "sheen", "velvet", "transparent")
+
+
 def describe_material(material) -> MaterialDescription:
     """What the core renders for a Blender material (None: the default grey)."""
     if material is None:
@@ -773,9 +777,9 @@ def describe_material(material) -> MaterialDescription:
     closures, emission = _closures(_linked_node(output.inputs["Surface"]), desc.notes)
     closures, emission = _split_textured_emission(desc, closures, emission)
     for c in closures:
-        if c.type in ("diffuse", "glossy", "glass", "sheen", "velvet", "transparent") and any(x > 1.0 for x in c.color):
-            desc.notes.append(f"a {c.type} colour above 1 reflects more light than it receives: clamped to 1")
-        if c.type in ("diffuse", "glossy", "glass", "sheen", "velvet", "transparent"):
+        if c.type in REFLECTANCE_COLOURED:
+            if any(x > 1.0 for x in c.color):
+                desc.notes.append(f"a {c.type} colour above 1 reflects more light than it receives: clamped to 1")
             c.color = _clean(c.color, 1.0)
     desc.closures = _within_budget([c for c in closures if max(c.weight) > 0.0], desc.notes)
     desc.emission = _clean(emission)

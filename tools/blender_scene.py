@@ -164,6 +164,15 @@ def set_frame_and_world(scene, width: int, height: int, background_colour):
     background.inputs["Strength"].default_value = 1.0
 
 
+def build_scene_module(module, width=None, height=None, folder=None):
+    """The bpy scene of a scenes/ module: its SceneSpec built here, or its own build_in_blender (images
+    into `folder`); its default size unless width and height are given."""
+    size = (int(width), int(height)) if width is not None else ()
+    if hasattr(module, "build_in_blender"):  # scenes.built_in_blender
+        return module.build_in_blender(*size, folder=folder)
+    return build_in_blender(module.build(*size))
+
+
 def configure_cycles_reference(scene, samples: int, max_depth: int, seed: int = 0):
     """Cycles as an unbiased reference: our max_depth counts scatterings, Cycles' max bounces one fewer.
     Film > Transparent stays as the scene has it (both renderers honour it)."""

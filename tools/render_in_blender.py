@@ -89,7 +89,7 @@ def parse(argv):
 
 def load_scene(name: str):
     """Open a .blend, or build a scene script's scene (its build() -> SceneSpec, or its build_in_blender())."""
-    from tools.blender_scene import build_in_blender
+    from tools.blender_scene import build_scene_module
 
     if name.endswith(".blend"):
         path = Path(name).resolve()
@@ -106,11 +106,7 @@ def load_scene(name: str):
     if module_name not in SCENES:
         raise SystemExit(f"render: '{name}' is neither a .blend file nor a scene script in scenes/ "
                          f"(scene scripts: {', '.join(SCENES)})")
-    from scenes import built_in_blender
-    module = importlib.import_module(f"scenes.{module_name}")
-    if built_in_blender(module):
-        return module.build_in_blender(), module_name
-    return build_in_blender(module.build()), module_name
+    return build_scene_module(importlib.import_module(f"scenes.{module_name}")), module_name
 
 
 def apply_settings(scene, args):

@@ -14,18 +14,13 @@ import _bootstrap  # noqa: E402
 _bootstrap.add_core_to_path()
 import bpy  # noqa: E402
 
-from scenes import built_in_blender  # noqa: E402
-from tools.blender_scene import build_in_blender, configure_cycles_reference, render_to_exr  # noqa: E402
+from tools.blender_scene import build_scene_module, configure_cycles_reference, render_to_exr  # noqa: E402
 
 args = _bootstrap.script_args()
 name, out, width, height, samples, max_depth, seed = args[:7]
 time_limit = float(args[7]) if len(args) > 7 else 0.0
-module = importlib.import_module(f"scenes.{name}")
 images = tempfile.TemporaryDirectory(prefix="adrrs_scene_")  # a node scene's images, removed at exit
-if built_in_blender(module):
-    scene = module.build_in_blender(int(width), int(height), folder=images.name)
-else:
-    scene = build_in_blender(module.build(int(width), int(height)))
+scene = build_scene_module(importlib.import_module(f"scenes.{name}"), width, height, folder=images.name)
 configure_cycles_reference(scene, int(samples) or (1 << 24), int(max_depth), int(seed))
 if time_limit > 0:
     scene.cycles.time_limit = time_limit

@@ -173,11 +173,18 @@ def build_scene_module(module, width=None, height=None, folder=None):
     return build_in_blender(module.build(*size))
 
 
-def configure_cycles_reference(scene, samples: int, max_depth: int, seed: int = 0):
+def configure_cycles_reference(scene, samples: int, max_depth: int, seed: int = 0, light_tree: bool = False):
     """Cycles as an unbiased reference: our max_depth counts scatterings, Cycles' max bounces one fewer.
-    Film > Transparent stays as the scene has it (both renderers honour it)."""
+    Film > Transparent stays as the scene has it (both renderers honour it).
+
+    light_tree: Cycles 3.5+'s light tree, on by default for artists. Which light a sample picks changes
+    only the noise, not the expected image, and the test scenes have one to three lights: without the
+    tree Cycles 5.0 renders a 64 x 64 Cornell box at 256 samples in 2.7 s instead of 4.1 s. The
+    benchmarks' equal-time Cycles keeps it on (Cycles as an artist runs it)."""
     scene.render.engine = "CYCLES"
     cy = scene.cycles
+    if hasattr(cy, "use_light_tree"):  # not in 3.4
+        cy.use_light_tree = light_tree
     cy.device = "CPU"
     cy.samples = samples
     cy.seed = seed

@@ -21,7 +21,9 @@ name, out, width, height, samples, max_depth, seed = args[:7]
 time_limit = float(args[7]) if len(args) > 7 else 0.0
 images = tempfile.TemporaryDirectory(prefix="adrrs_scene_")  # a node scene's images, removed at exit
 scene = build_scene_module(importlib.import_module(f"scenes.{name}"), width, height, folder=images.name)
-configure_cycles_reference(scene, int(samples) or (1 << 24), int(max_depth), int(seed))
+# An equal-time benchmark render is Cycles as an artist runs it (light tree on); a reference the
+# fastest unbiased way.
+configure_cycles_reference(scene, int(samples) or (1 << 24), int(max_depth), int(seed), light_tree=time_limit > 0)
 if time_limit > 0:
     scene.cycles.time_limit = time_limit
     scene.render.threads_mode = "AUTO"

@@ -98,8 +98,9 @@ class ADRRSRenderSettings(bpy.types.PropertyGroup):
         name="Max Split", default=8.0, min=1.0, max=1000.0, soft_max=64.0,
         description="Most copies one path vertex may split into")
     min_survival: FloatProperty(
-        name="Min Survival", default=0.05, min=0.0001, max=1.0, subtype="FACTOR",
-        description="Lowest survival probability roulette may give a path (bounds the weight of survivors)")
+        name="Min Survival", default=0.0, min=0.0, max=1.0, subtype="FACTOR",
+        description="Lowest survival probability roulette may give a path (bounds the weight of survivors); "
+                    "0: each mode's own (0.05 for ADRRS, 0.25 for EARS)")
     max_tree_copies: IntProperty(
         name="Max Copies per Sample", default=1000, min=0, max=1000000,
         description="Most extra paths one camera sample may split into; beyond it paths stop splitting")

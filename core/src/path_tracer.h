@@ -167,8 +167,8 @@ public:
         : scene_(scene),
           settings_(settings),
           recorder_(recorder),
-          window_{settings.window_width, settings.min_survival, settings.max_split},
-          efficiency_{settings.min_survival, settings.max_split} {}
+          window_{settings.window_width, settings.survival_floor(), settings.max_split},
+          efficiency_{settings.survival_floor(), settings.max_split} {}
 
     PathSample trace(const CameraRay& ray, Rng& rng, PathCounters& counters, SampleContext& adjoint) const;
     // What a camera ray hits first (the data passes' centre ray): position and normal, no shading.

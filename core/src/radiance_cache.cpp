@@ -124,6 +124,12 @@ void RadianceCache::freeze() {
                 const double rel_err = std::sqrt(var / n) / mean_y;
                 f.reliable = std::isfinite(rel_err) && rel_err <= settings_.max_relative_error && f.mean.is_finite();
             }
+            // EARS's second moment is no more trustworthy than the mean of the same samples: a cell whose
+            // mean is still uncertain (a few rare bright paths among many dark ones) underestimates its
+            // second moment more often than not, and EARS would roulette there. It defers to a coarser
+            // level that pooled more (10 s, floor 0.25: glossy box 4.6 -> 5.8 efficiency, Cornell box 91
+            // -> 97, two rooms 1.04 -> 0.95, within its seeds' spread).
+            f.efficiency.reliable = f.efficiency.reliable && f.reliable;
         }
     }
     // Kept, not recounted: progress displays ask for it several times a second, under the session's lock.

@@ -67,7 +67,7 @@ inline bool trains_cache(RouletteMode m) { return m == RouletteMode::Adrrs || m 
     X(float, cache_max_megabytes, 256.f, training) /* memory cap (finer levels stop growing beyond it) */      \
     X(float, cache_max_relative_error, 0.3f, training) /* relative standard error above which not used */      \
     X(float, training_fraction, 0.15f, training) /* share of samples spent training (they stay in image) */    \
-    X(float, min_survival, 0.05f, window) /* roulette never keeps a path with lower probability */             \
+    X(float, min_survival, 0.f, window) /* roulette keeps a path at least this likely; 0: survival_floor() */  \
     X(float, max_split, 8.f, window) /* split cap per vertex (8 beat 20 in bench adrrs) */                     \
     X(uint32_t, max_tree_copies, 1000, window) /* extra copies per camera sample; then no splitting */         \
     X(uint32_t, pixel_estimate_radius, 1, training) /* box filter radius (pixels) of the pixel estimate I */   \
@@ -107,6 +107,19 @@ struct RenderSettings {
         return same;
     }
 
+    // The survival probability the learned decisions never go below: min_survival, or with 0 the mode's
+    // own. ADRRS's window aims each survivor at the pixel value and needs deep roulette where the cache
+    // sees little light (two rooms, 10 s: floor 0.05 efficiency 0.97, 0.25 gave 0.52). EARS's factor
+    // trusts the second moments it learned, which heavy-tailed light (caustics through the glossy box's
+    // glass) underestimates in most cells: a floor of 0.25 bounds what a survivor carries to 4x, and at
+    // 0.25 instead of 0.05 EARS went 3.1 -> 4.6 on the glossy box, 0.77 -> 1.04 on the two rooms, 89 ->
+    // 91 on the Cornell box (bench_common scenes, 10 s, 2-3 seeds; docs/DESIGN.md, "EARS").
+    static constexpr float kAdrrsSurvivalFloor = 0.05f, kEarsSurvivalFloor = 0.25f;
+    float survival_floor() const {
+        if (min_survival > 0.f) return min_survival;
+        return roulette == RouletteMode::Ears ? kEarsSurvivalFloor : kAdrrsSurvivalFloor;
+    }
+
     uint32_t training_samples() const {
         if (!trains_cache(roulette) && !guiding) return 0;
         const double t = std::round(double(training_fraction) * samples);
@@ -140,7 +153,7 @@ struct RenderSettings {
             fail("cache_max_megabytes must be in [0.01, 65536]");
         if (!(cache_max_relative_error > 0.f)) fail("cache_max_relative_error must be positive");
         if (!(training_fraction > 0.f && training_fraction <= 1.f)) fail("training_fraction must be in (0, 1]");
-        if (!(min_survival > 0.f && min_survival <= 1.f)) fail("min_survival must be in (0, 1]");
+        if (!(min_survival >= 0.f && min_survival <= 1.f)) fail("min_survival must be in [0, 1] (0: automatic)");
         if (!(max_split >= 1.f && max_split <= 1000.f)) fail("max_split must be in [1, 1000]");
         if (max_tree_copies > 1000000) fail("max_tree_copies above 1000000");
         if (pixel_estimate_radius > 16) fail("pixel_estimate_radius above 16");

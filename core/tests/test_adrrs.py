@@ -120,7 +120,7 @@ def test_poisoned_cache_is_unbiased_and_finite(scene_name, poison, scale):
     elif scale > 1:
         assert a["split_events"] > 0 and a["max_split_factor"] <= DEFAULTS.max_split
     else:
-        assert a["window_kills"] > 0 and a["min_survival_probability"] >= DEFAULTS.min_survival - 1e-7
+        assert a["window_kills"] > 0 and a["min_survival_probability"] >= DEFAULTS.survival_floor - 1e-7
     assert_agrees(scene_name, candidate, f"adrrs with a cache poisoned by {poison} x{scale}")
 
 
@@ -157,7 +157,7 @@ def test_window_splits_towards_light_and_roulettes_towards_dark():
     for stats in (dim, bright):
         a = stats["adrrs"]
         assert a["max_survival_probability"] < 1.0  # roulette only below the window
-        assert a["min_survival_probability"] >= DEFAULTS.min_survival - 1e-7
+        assert a["min_survival_probability"] >= DEFAULTS.survival_floor - 1e-7
         assert a["max_split_factor"] <= DEFAULTS.max_split
         assert a["largest_tree"] <= DEFAULTS.max_tree_copies + 1
 

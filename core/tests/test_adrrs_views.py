@@ -61,7 +61,7 @@ def test_the_unlit_room_splits_and_kills_more(roulette):
     assert views["adrrs_fallbacks"].mean() < 0.01
     # Survival and split factors are probabilities and factors within the caps.
     settings = core.RenderSettings()
-    assert views["adrrs_survival"].min() >= settings.min_survival and views["adrrs_survival"].max() <= 1.0
+    assert views["adrrs_survival"].min() >= settings.survival_floor and views["adrrs_survival"].max() <= 1.0
     assert views["adrrs_split_factor"].min() >= 1.0
     assert views["adrrs_split_factor"].max() <= settings.max_split
 

@@ -153,7 +153,46 @@ def test_training_learns_the_image_and_decisions_follow():
     assert a["ears_image_factor"] == pytest.approx(np.sqrt(a["image_cost"] / a["image_relative_variance"]),
                                                    rel=1e-6)
     assert a["decisions"] > 0 and a["split_events"] > 0 and a["window_roulettes"] > 0
-    assert a["max_split_factor"] <= DEFAULTS.max_split and a["min_survival_probability"] >= DEFAULTS.min_survival
+    floor = make_settings(roulette="ears").survival_floor
+    assert a["max_split_factor"] <= DEFAULTS.max_split and a["min_survival_probability"] >= floor - 1e-7
+
+
+def test_the_survival_floor_is_each_modes_own_unless_set():
+    """min_survival 0 (the default) means the mode's own floor: 0.05 for adrrs, 0.25 for ears
+    (render_settings.h says why); any other value is used as it is, and a render keeps to it."""
+    assert DEFAULTS.min_survival == 0
+    assert make_settings(roulette="adrrs").survival_floor == pytest.approx(0.05)
+    assert make_settings(roulette="ears").survival_floor == pytest.approx(0.25)
+    assert make_settings(roulette="ears", min_survival=0.01).survival_floor == pytest.approx(0.01)
+    _, stats = render_spec(two_rooms.build(32, 24), samples=16, roulette="ears", max_depth=MAX_DEPTH, seed=3)
+    a = stats["adrrs"]
+    assert a["survival_cap_hits"] > 0 and a["min_survival_probability"] == pytest.approx(0.25)
+    with pytest.raises(ValueError, match="min_survival"):
+        render_spec(cornell_box.build(4, 4), samples=1, min_survival=-0.1)
+
+
+def test_a_cell_whose_mean_is_uncertain_takes_its_efficiency_from_a_coarser_level():
+    """EARS's second moment is used only where the same samples' mean is reliable (relative standard
+    error <= cache_max_relative_error, as ADRRS's): a cell where 4 samples in 200 carry all its light
+    defers to the coarser level, which pooled its neighbour's calm samples too. A calm cell answers itself."""
+    rng = np.random.default_rng(4)
+    n, cost = 200, 2.0
+    # Resolution 4 over [0, 1]^3: cells 0.25 wide; the next level is one cell over everything.
+    calm_points = np.column_stack([rng.uniform(0.05, 0.2, n), rng.uniform(0.05, 0.2, n), np.full(n, 0.1)])
+    spiky_points = calm_points + [0.5, 0.0, 0.0]
+    calm_values = rng.uniform(0.9, 1.1, n)
+    spiky_values = np.zeros(n)
+    spiky_values[::50] = 25.0  # mean 0.5, relative standard error 0.49
+    points = np.vstack([calm_points, spiky_points]).astype(np.float32)
+    values = np.repeat(np.concatenate([calm_values, spiky_values])[:, None], 3, axis=1).astype(np.float32)
+    costs = np.full(2 * n, cost, np.float32)
+    queries = np.array([[0.1, 0.1, 0.1], [0.6, 0.1, 0.1]], np.float32)
+    r = testing.radiance_cache_lookup(points, values, costs, queries, extent=1.0, resolution=4)
+    assert list(r["efficiency_reliable"]) == [1, 1] and list(r["reliable"]) == [1, 1]
+    assert list(r["efficiency_level"]) == [0, 1] and list(r["level"]) == [0, 1]
+    v = values[:, 0].astype(np.float64)
+    np.testing.assert_allclose(r["moment_per_cost"][0], np.mean(v[:n] ** 2) / cost, rtol=1e-4)
+    np.testing.assert_allclose(r["moment_per_cost"][1], np.mean(v ** 2) / cost, rtol=1e-4)  # the pooled cell's
 
 
 def test_an_image_too_small_to_measure_gives_classic_roulette():

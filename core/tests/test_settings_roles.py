@@ -29,8 +29,18 @@ CHANGED = {"samples": 12, "seed": 9, "sample_offset": 64, "max_depth": 7, "max_t
 
 
 def settings_fields():
+    """The settable fields: read-only properties (survival_floor) are derived from them."""
     s = core.RenderSettings()
-    return sorted(n for n in dir(s) if not n.startswith("_") and not callable(getattr(s, n)))
+    names = []
+    for n in dir(s):
+        if n.startswith("_") or callable(getattr(s, n)):
+            continue
+        try:
+            setattr(s, n, getattr(s, n))
+        except AttributeError:
+            continue
+        names.append(n)
+    return sorted(names)
 
 
 def test_every_setting_has_a_changed_value_here():

@@ -113,7 +113,12 @@ void bind_camera_and_settings(nb::module_& m) {
         .def_rw("cache_max_megabytes", &RenderSettings::cache_max_megabytes)
         .def_rw("cache_max_relative_error", &RenderSettings::cache_max_relative_error)
         .def_rw("training_fraction", &RenderSettings::training_fraction)
-        .def_rw("min_survival", &RenderSettings::min_survival)
+        .def_rw("min_survival", &RenderSettings::min_survival,
+                "Lowest survival probability of the learned modes' roulette; 0 (default): the mode's own, "
+                "survival_floor.")
+        .def_prop_ro("survival_floor", &RenderSettings::survival_floor,
+                     "The survival probability adrrs / ears decisions never go below: min_survival, or with 0 "
+                     "0.05 for adrrs and 0.25 for ears.")
         .def_rw("max_split", &RenderSettings::max_split)
         .def_rw("max_tree_copies", &RenderSettings::max_tree_copies)
         .def_rw("pixel_estimate_radius", &RenderSettings::pixel_estimate_radius)

@@ -7,6 +7,7 @@
 #include "../guiding_field.h"
 #include "../image_statistics.h"
 #include "../normal_map.h"
+#include "../radiance_cache.h"
 #include "../texture.h"
 #include "../weight_window.h"
 
@@ -324,6 +325,63 @@ void bind_testing(nb::module_& m) {
         nb::arg("image_factor"), nb::arg("min_survival"), nb::arg("max_split"),
         "Test hook: EARS's splitting factor (kind, q, capped) from a path weight, the pixel estimate, a cell's "
         "second moment and variance per unit cost and the image factor.");
+    m.def(
+        "radiance_cache_lookup",
+        [](nb::handle points, nb::handle values, nb::handle costs, nb::handle queries, float extent,
+           uint32_t resolution, uint32_t min_samples, float max_relative_error) {
+            const auto p = read_array<float>(points, "points", {-1, 3}, "a float32 array of shape (N, 3)");
+            const auto v = read_array<float>(values, "values", {-1, 3}, "a float32 array of shape (N, 3)");
+            const auto c = read_array<float>(costs, "costs", {-1}, "a float32 array of shape (N,)");
+            const auto q = read_array<float>(queries, "queries", {-1, 3}, "a float32 array of shape (K, 3)");
+            if (p.size() != v.size() || v.size() != 3 * c.size()) throw nb::value_error("arrays differ in length");
+            if (!(extent > 0.f) || resolution < 1) throw nb::value_error("extent and resolution must be positive");
+            Bounds bounds;
+            bounds.extend(Vec3(0.f, 0.f, 0.f));
+            bounds.extend(Vec3(extent, extent, extent));
+            CacheSettings settings;
+            settings.resolution = resolution;
+            settings.min_samples = min_samples;
+            settings.max_relative_error = max_relative_error;
+            RadianceCache cache(bounds, settings);
+            // Every record and query on a floor facing up, seen from straight above (one directional bin).
+            const Vec3 up(0.f, 0.f, 1.f);
+            auto at = [&](const std::vector<float>& a, size_t i) {
+                return cache.point(Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]), up, up);
+            };
+            std::vector<CacheRecord> records(c.size());
+            for (size_t i = 0; i < c.size(); ++i)
+                records[i] = {at(p, i), Color(v[3 * i], v[3 * i + 1], v[3 * i + 2]), c[i]};
+            cache.add(records);
+            cache.freeze();
+            const size_t k = q.size() / 3;
+            std::vector<float> mean(3 * k), moment(3 * k);
+            std::vector<uint8_t> reliable(k), efficiency_reliable(k);
+            std::vector<int32_t> level(k), efficiency_level(k);
+            for (size_t i = 0; i < k; ++i) {
+                const RadianceCache::Estimate e = cache.lookup(at(q, i));
+                for (int ch = 0; ch < 3; ++ch) {
+                    mean[3 * i + ch] = e.mean[ch];
+                    moment[3 * i + ch] = e.efficiency.moment_per_cost[ch];
+                }
+                reliable[i] = e.reliable;
+                level[i] = e.level;
+                efficiency_reliable[i] = e.efficiency.reliable;
+                efficiency_level[i] = e.efficiency.level;
+            }
+            nb::dict r;
+            r["mean"] = to_numpy(std::move(mean), {k, 3});
+            r["reliable"] = to_numpy(std::move(reliable), {k});
+            r["level"] = to_numpy(std::move(level), {k});
+            r["moment_per_cost"] = to_numpy(std::move(moment), {k, 3});
+            r["efficiency_reliable"] = to_numpy(std::move(efficiency_reliable), {k});
+            r["efficiency_level"] = to_numpy(std::move(efficiency_level), {k});
+            return r;
+        },
+        nb::arg("points"), nb::arg("values"), nb::arg("costs"), nb::arg("queries"), nb::arg("extent"),
+        nb::arg("resolution"), nb::arg("min_samples") = 16, nb::arg("max_relative_error") = 0.3f,
+        "Test hook: a radiance cache over the cube [0, extent]^3 trained on records (point, RGB value, cost) "
+        "on an upward floor, then looked up at `queries`: the ADRRS mean and EARS's efficiency, each with the "
+        "level (0 finest) that answered and whether it is reliable.");
     m.def(
         "image_statistics",
         [](nb::handle pixels, nb::handle values, nb::handle costs, nb::handle estimate) {

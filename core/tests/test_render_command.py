@@ -69,6 +69,9 @@ def test_render_with_ears_and_path_guiding(tmp_path):
     assert settings["guiding"] is True and settings["roulette"] == "ears"
     assert result["stats"]["guided_samples"] > 0 and result["stats"]["guiding"]["leaves"] >= 1
     assert result["stats"]["adrrs"]["decisions"] > 0 and result["stats"]["adrrs"]["ears_image_factor"] > 0
+    # The add-on's Min Survival left at 0 (automatic): EARS's own floor, not ADRRS's 0.05.
+    assert settings["min_survival"] == 0.0
+    assert result["stats"]["adrrs"]["min_survival_probability"] >= 0.25 - 1e-6
 
 
 def test_render_in_a_blender_binary_gives_the_same_image(tmp_path):

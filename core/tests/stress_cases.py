@@ -282,7 +282,9 @@ def lights_that_cannot_contribute(size):
 def adrrs_extremes(size):
     """In adrrs and ears modes: max depth 1000 in a furnace of albedo 0.99 (analytic value, within 4
     standard errors), 1 sample per pixel; and 0 samples refused clearly."""
-    spp = 32 if size == "fast" else 256
+    # Fast: 8 samples (0.7 s on 2 cores, what test_stress.py bounds it by). At 32 it took 3.8-4.8 s, EARS
+    # splitting in the furnace, within 2x of that bound; 8 still decides and splits in both modes.
+    spp = 8 if size == "fast" else 256
     expected = furnace.expected_radiance(0.99, max_depth=1000)
     out = {}
     for roulette in LEARNED_MODES:

@@ -61,6 +61,7 @@ struct RenderStats {
     bool cancelled = false, time_limit_reached = false;
     // ADRRS
     uint32_t training_samples = 0;  // samples per pixel spent training
+    uint32_t pixel_estimate_samples = 0;  // samples per pixel the pixel estimate I in use was built from
     uint32_t passes_done = 0;  // complete passes over the image
     uint32_t training_passes = 0;  // passes that train (planned; the actual count once training ended)
     bool training = false;  // a training pass is running
@@ -137,7 +138,9 @@ private:
     void render_pass(uint32_t first_sample, uint32_t end_sample, bool training);
     void render_tiles(uint32_t first_sample, uint32_t end_sample, bool training, std::atomic<uint32_t>& next_tile,
                       PathCounters& counters);
-    void finish_training_pass();
+    void finish_training_pass(uint32_t samples);
+    // After a pass that did not train: I rebuilt from the whole image (pixel_estimate_refresh).
+    void refresh_pixel_estimate(uint32_t samples);
     void finish_guiding_pass();
     // Adaptive sampling, between passes: which pixels still sample; false when none does.
     bool update_active_pixels();
@@ -165,6 +168,7 @@ private:
     std::string prior_note_, shortened_;
     std::shared_ptr<const TrainedAdjoint> trained_;  // guarded by mutex_
     PixelEstimate pixel_estimate_;
+    uint32_t pixel_estimate_samples_ = 0;  // samples per pixel pixel_estimate_ was built from
     ImageStatistics image_;  // ears: the latest training pass's (its sums written by workers, per pixel)
     // Training records per tile, merged into the cache in tile order as soon as every earlier tile is
     // merged (memory stays at a few tiles' records, and the order is thread-count independent).

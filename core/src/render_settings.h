@@ -72,6 +72,9 @@ inline bool trains_cache(RouletteMode m) { return m == RouletteMode::Adrrs || m 
     X(uint32_t, max_tree_copies, 1000, window) /* extra copies per camera sample; then no splitting */         \
     X(uint32_t, pixel_estimate_radius, 1, training) /* box filter radius (pixels) of the pixel estimate I */   \
     X(float, pixel_estimate_floor, 0.05f, training) /* I + floor * image mean: no endless splits on black */   \
+    /* After training, I is rebuilt from the whole image so far each time its samples per pixel have  */       \
+    /* grown by this factor since I was last built (0: I stays the training passes' own).             */       \
+    X(float, pixel_estimate_refresh, 2.f, window)                                                              \
     /* Training ends after its first pass when less than this share of the light that pass found came  */      \
     /* after more than one bounce: with direct light dominating, the decisions have little to win.     */      \
     X(float, min_indirect_share, 0.05f, training)                                                              \
@@ -159,6 +162,8 @@ struct RenderSettings {
         if (pixel_estimate_radius > 16) fail("pixel_estimate_radius above 16");
         if (!(pixel_estimate_floor >= 0.f && pixel_estimate_floor <= 100.f))
             fail("pixel_estimate_floor must be in [0, 100]");
+        if (!(pixel_estimate_refresh == 0.f || (pixel_estimate_refresh >= 1.f && pixel_estimate_refresh <= 1e6f)))
+            fail("pixel_estimate_refresh must be 0 (never) or in [1, 1e6]");
         if (!(cache_poison_scale >= 0.f)) fail("cache_poison_scale must be >= 0");
         if (!(min_indirect_share >= 0.f && min_indirect_share <= 1.f)) fail("min_indirect_share must be in [0, 1]");
         if (!(guiding_fraction > 0.f && guiding_fraction < 1.f)) fail("guiding_fraction must be in (0, 1)");

@@ -78,6 +78,16 @@ def test_directional_bins_stay_unbiased():
     assert_agrees("cornell_box", candidate, "adrrs with 16 directional bins")
 
 
+@pytest.mark.statistical
+@pytest.mark.parametrize("roulette", ["adrrs", "ears"])
+def test_rebuilding_the_pixel_estimate_every_pass_keeps_the_mean(roulette):
+    """I rebuilt from the image after every pass (pixel_estimate_refresh = 1, the most rebuilds): each
+    pass decides with what earlier passes rendered, never with the paths it decides on."""
+    candidate, stats = tiles("cornell_box", roulette=roulette, pixel_estimate_refresh=1.0)
+    assert stats["adrrs"]["decisions"] > 0 and stats["adrrs"]["pixel_estimate_samples"] == 32
+    assert_agrees("cornell_box", candidate, f"{roulette} with I rebuilt every pass")
+
+
 def test_delta_vertices_take_classic_roulette_and_the_rest_decide():
     """Smooth glass has only delta lobes: the cache cannot say where one exact direction leads, so those
     vertices fall back to classic roulette (counted); glossy and diffuse vertices still decide."""

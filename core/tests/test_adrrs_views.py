@@ -49,8 +49,9 @@ def test_the_unlit_room_splits_and_kills_more(roulette):
     assert difference_in_errors(lit, unlit) > 4.0, (lit.mean(), unlit.mean())
     lit, unlit = regions(views["adrrs_tree_size"])
     assert difference_in_errors(unlit, lit) > 4.0, (lit.mean(), unlit.mean())
-    # The cache knows the lit room is the bright one. I is the training image smoothed, plus a floor of
-    # pixel_estimate_floor x its mean (pixel_estimate.cpp): the same in expectation as the final image.
+    # The cache knows the lit room is the bright one. I is the image so far smoothed (rebuilt as the
+    # samples double), plus a floor of pixel_estimate_floor x its mean (pixel_estimate.cpp): the same in
+    # expectation as the final image.
     lit, unlit = regions(s.data_pass("adrrs_adjoint").mean(axis=2))
     assert lit.mean() > 5 * unlit.mean()
     image = s.image()[..., :3].mean(axis=2)

@@ -11,7 +11,7 @@ from scenes.spec import to_core
 
 MAY_DIFFER = {"window_width", "min_survival", "max_split", "max_tree_copies", "threads", "record_rays",
               "guiding_adjoint", "data_passes", "adaptive_threshold", "adaptive_min_samples", "mist_start",
-              "mist_depth", "mist_falloff"}
+              "mist_depth", "mist_falloff", "pixel_estimate_refresh"}
 # A value different from the default for each setting (valid, so the session can start).
 CHANGED = {"samples": 12, "seed": 9, "sample_offset": 64, "max_depth": 7, "max_transparent_bounces": 3,
            "roulette": "classic", "rr_min_depth": 2,
@@ -20,6 +20,7 @@ CHANGED = {"samples": 12, "seed": 9, "sample_offset": 64, "max_depth": 7, "max_t
            "cache_resolution": 9, "cache_directions": 4,
            "cache_min_samples": 8, "cache_max_megabytes": 64.0, "cache_max_relative_error": 0.5,
            "training_fraction": 0.5, "pixel_estimate_radius": 2, "pixel_estimate_floor": 0.1,
+           "pixel_estimate_refresh": 0.0,
            "min_indirect_share": 0.5, "cache_poison": "scale", "cache_poison_scale": 3.0,
            "window_width": 9.0, "min_survival": 0.1, "max_split": 4.0, "max_tree_copies": 10, "threads": 1,
            "record_rays": 10, "data_passes": ["depth"], "mist_start": 1.0, "mist_depth": 2.0, "mist_falloff": 1.0,

@@ -123,6 +123,7 @@ void bind_camera_and_settings(nb::module_& m) {
         .def_rw("max_tree_copies", &RenderSettings::max_tree_copies)
         .def_rw("pixel_estimate_radius", &RenderSettings::pixel_estimate_radius)
         .def_rw("pixel_estimate_floor", &RenderSettings::pixel_estimate_floor)
+        .def_rw("pixel_estimate_refresh", &RenderSettings::pixel_estimate_refresh)
         .def_rw("min_indirect_share", &RenderSettings::min_indirect_share)
         .def_rw("cache_poison_scale", &RenderSettings::cache_poison_scale)
         .def_rw("guiding", &RenderSettings::guiding,

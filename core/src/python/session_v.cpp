@@ -114,6 +114,7 @@ void bind_session(nb::module_& m) {
                  a["training_samples"] = st.training_samples;
                  a["training_seconds"] = st.training_seconds;
                  a["training_passes"] = st.training_passes;
+                 a["pixel_estimate_samples"] = st.pixel_estimate_samples;
                  a["cache_cells"] = st.cache_cells;
                  a["cache_bytes"] = st.cache_bytes;
                  a["cache_reliable_share"] = st.cache_reliable_share;

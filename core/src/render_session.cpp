@@ -397,7 +397,7 @@ void RenderSession::finish_training_pass(uint32_t samples) {
     cache_->freeze();
     if (settings_.cache_poison != CachePoison::None)
         cache_->poison(settings_.cache_poison, settings_.cache_poison_scale);
-    pixel_estimate_ = PixelEstimate(film_, int(settings_.pixel_estimate_radius), settings_.pixel_estimate_floor);
+    pixel_estimate_ = pixel_estimate_from_film();
     pixel_estimate_samples_ = samples;
     // EARS: the pass's variance per sample against the estimate rebuilt with it (image_statistics.h);
     // the latest pass's, as it rendered under the decisions the next pass refines.
@@ -409,6 +409,10 @@ void RenderSession::finish_training_pass(uint32_t samples) {
     cache_ready_ = true;
 }
 
+PixelEstimate RenderSession::pixel_estimate_from_film() const {
+    return PixelEstimate(film_, int(settings_.pixel_estimate_radius), settings_.pixel_estimate_floor);
+}
+
 // The training passes' I holds a few samples per pixel; the render's later passes would decide against
 // that noise for the rest of the render. Rebuilt from every sample so far (doubling by default, so a
 // render rebuilds it a handful of times), I stays unbiased to decide with: a pass's decisions read only
@@ -417,10 +421,8 @@ void RenderSession::finish_training_pass(uint32_t samples) {
 // rooms, 109.5 -> 109.7 on the Cornell box; EARS 8.9 -> 8.9, 1.16 -> 1.21, 114 -> 118.
 void RenderSession::refresh_pixel_estimate(uint32_t samples) {
     const float factor = settings_.pixel_estimate_refresh;
-    if (!cache_ready_ || !pixel_estimate_.valid() || factor <= 0.f ||
-        double(samples) < double(factor) * double(pixel_estimate_samples_))
-        return;
-    PixelEstimate fresh(film_, int(settings_.pixel_estimate_radius), settings_.pixel_estimate_floor);
+    if (!cache_ready_ || factor <= 0.f || double(samples) < double(factor) * double(pixel_estimate_samples_)) return;
+    PixelEstimate fresh = pixel_estimate_from_film();
     std::lock_guard<std::mutex> lock(cache_mutex_);  // the data pass reads I while the render runs
     pixel_estimate_ = std::move(fresh);
     pixel_estimate_samples_ = samples;

@@ -141,6 +141,7 @@ private:
     void finish_training_pass(uint32_t samples);
     // After a pass that did not train: I rebuilt from the whole image (pixel_estimate_refresh).
     void refresh_pixel_estimate(uint32_t samples);
+    PixelEstimate pixel_estimate_from_film() const;  // I from the image so far (training and rebuilds alike)
     void finish_guiding_pass();
     // Adaptive sampling, between passes: which pixels still sample; false when none does.
     bool update_active_pixels();

@@ -239,7 +239,7 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
         return classic();
     }
 
-    const RadianceCache::Estimate est = adj.cache->lookup(*where);
+    const RadianceCache::Estimate est = ears ? adj.cache->lookup(*where) : adj.cache->lookup_mean(*where);
     WindowDecision d;
     if (ears) {
         // Unreliable cells (too few samples, no light seen) fall back to classic roulette: what the

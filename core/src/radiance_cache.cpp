@@ -109,10 +109,11 @@ void RadianceCache::add(const std::vector<CacheRecord>& records) {
 
 void RadianceCache::freeze() {
     for (Level& level : levels_) {
-        level.own.resize(level.entries.size());
+        // Each entry's own estimate first; the resolution below replaces what is not reliable.
+        level.resolved.resize(level.entries.size());
         for (size_t i = 0; i < level.entries.size(); ++i) {
             const Entry& e = level.entries[i];
-            Estimate& f = level.own[i];
+            Estimate& f = level.resolved[i];
             const double n = double(e.count);
             f.mean = Color(float(e.sum[0] / n), float(e.sum[1] / n), float(e.sum[2] / n));
             f.level = uint8_t(&level - levels_.data());
@@ -138,45 +139,55 @@ void RadianceCache::freeze() {
     // Reliable for what the records train: EARS records measure a cost, ADRRS records do not.
     bool costs = false;
     for (const Entry& e : finest.entries) costs = costs || e.sum_cost > 0.f;
-    for (const Estimate& f : finest.own) reliable += costs ? f.efficiency.reliable : f.reliable;
-    reliable_share_ = finest.own.empty() ? 0.0 : double(reliable) / double(finest.own.size());
+    for (const Estimate& f : finest.resolved) reliable += costs ? f.efficiency.reliable : f.reliable;
+    reliable_share_ = finest.resolved.empty() ? 0.0 : double(reliable) / double(finest.resolved.size());
     for (Level& level : levels_) {
         size_t capacity = 16;
         while (capacity < 2 * level.index.size()) capacity *= 2;
-        level.flat_keys.assign(capacity, kEmptyKey);
-        level.flat_values.assign(capacity, 0);
-        level.flat_mask = capacity - 1;
+        level.slots.assign(capacity, Slot{kEmptyKey, Color(0.f), 0, false, 0});
+        level.slot_mask = capacity - 1;
         for (const auto& [k, i] : level.index) {
-            uint64_t slot = hash_key(k) & level.flat_mask;
-            while (level.flat_keys[slot] != kEmptyKey) slot = (slot + 1) & level.flat_mask;
-            level.flat_keys[slot] = k;
-            level.flat_values[slot] = i;
+            uint64_t slot = hash_key(k) & level.slot_mask;
+            while (level.slots[slot].key != kEmptyKey) slot = (slot + 1) & level.slot_mask;
+            level.slots[slot].key = k;
+            level.slots[slot].entry = i;
         }
     }
     // Resolve each entry to the finest reliable level at or above it, coarsest first.
     for (size_t l = levels_.size(); l-- > 0;) {
         Level& level = levels_[l];
-        level.resolved = level.own;
         if (l + 1 == levels_.size()) continue;
         const Level& parent = levels_[l + 1];
         for (const auto& [k, i] : level.index) {
-            if (level.own[i].reliable && level.own[i].efficiency.reliable) continue;
+            Estimate& out = level.resolved[i];  // the entry's own estimate until here
+            if (out.reliable && out.efficiency.reliable) continue;
             // Any point of the cell maps to the same parent cell (parent cells are 4x larger, aligned).
             CachePoint q;
             for (int a = 0; a < 3; ++a)
                 q.p[a] = origin_[a] + (float((k >> (kAxisBits * a)) & kAxisMask) + 0.5f) / level.inv_cell_size;
             q.orientation = uint32_t((k >> kOrientationShift) & 7u);
             q.direction = uint32_t(k >> kDirectionShift);
-            const uint32_t* p = find(parent, key(parent, q));
+            const Slot* p = find(parent, key(parent, q));
             if (!p) continue;
             // Each part (ADRRS's mean, EARS's efficiency) from the finest level where it is reliable.
-            const Estimate& above = parent.resolved[*p];
-            const Estimate& own = level.own[i];
-            Estimate& out = level.resolved[i];
-            out = own.reliable ? own : above;
-            out.efficiency = own.efficiency.reliable ? own.efficiency : above.efficiency;
+            const Estimate& above = parent.resolved[p->entry];
+            const Efficiency own_efficiency = out.efficiency;
+            if (!out.reliable) out = above;
+            out.efficiency = own_efficiency.reliable ? own_efficiency : above.efficiency;
         }
     }
+    fill_slots();
+}
+
+void RadianceCache::fill_slots() {
+    for (Level& level : levels_)
+        for (Slot& slot : level.slots) {
+            if (slot.key == kEmptyKey) continue;
+            const Estimate& e = level.resolved[slot.entry];
+            slot.mean = e.mean;
+            slot.reliable = e.reliable;
+            slot.level = e.level;
+        }
 }
 
 RadianceCache::Efficiency RadianceCache::efficiency(const Entry& e, uint8_t level) const {
@@ -196,44 +207,56 @@ RadianceCache::Efficiency RadianceCache::efficiency(const Entry& e, uint8_t leve
     return f;
 }
 
-const uint32_t* RadianceCache::find(const Level& level, uint64_t k) {
-    if (level.flat_keys.empty()) return nullptr;
-    for (uint64_t slot = hash_key(k) & level.flat_mask;; slot = (slot + 1) & level.flat_mask) {
-        const uint64_t stored = level.flat_keys[slot];
-        if (stored == k) return &level.flat_values[slot];
-        if (stored == kEmptyKey) return nullptr;
+const RadianceCache::Slot* RadianceCache::find(const Level& level, uint64_t k) {
+    if (level.slots.empty()) return nullptr;
+    for (uint64_t i = hash_key(k) & level.slot_mask;; i = (i + 1) & level.slot_mask) {
+        const Slot& slot = level.slots[i];
+        if (slot.key == k) return &slot;
+        if (slot.key == kEmptyKey) return nullptr;
     }
 }
 
 RadianceCache::Estimate RadianceCache::lookup(const CachePoint& q) const {
     for (const Level& level : levels_)
-        if (const uint32_t* i = find(level, key(level, q))) return level.resolved[*i];  // finest reliable
+        if (const Slot* slot = find(level, key(level, q))) return level.resolved[slot->entry];  // finest reliable
     return {};
+}
+
+RadianceCache::Estimate RadianceCache::lookup_mean(const CachePoint& q) const {
+    Estimate e;
+    for (const Level& level : levels_)
+        if (const Slot* slot = find(level, key(level, q))) {
+            e.mean = slot->mean;
+            e.reliable = slot->reliable;
+            e.level = slot->level;
+            break;
+        }
+    return e;
 }
 
 void RadianceCache::poison(CachePoison mode, float scale) {
     for (Level& level : levels_)
-        for (std::vector<Estimate>* table : {&level.own, &level.resolved})
-            for (Estimate& f : *table) {
-                switch (mode) {
-                    case CachePoison::None:
-                        break;
-                    case CachePoison::Zero:
-                        f.mean = f.efficiency.moment_per_cost = f.efficiency.variance_per_cost = Color(0.f);
-                        break;
-                    case CachePoison::Scale:
-                        f.mean = f.mean * scale;
-                        f.efficiency.moment_per_cost = f.efficiency.moment_per_cost * (scale * scale);
-                        f.efficiency.variance_per_cost = f.efficiency.variance_per_cost * (scale * scale);
-                        break;
-                    case CachePoison::NaN:
-                        f.mean = f.efficiency.moment_per_cost = f.efficiency.variance_per_cost = Color(std::nanf(""));
-                        break;
-                    case CachePoison::Inf:
-                        f.mean = f.efficiency.moment_per_cost = f.efficiency.variance_per_cost = Color(kInfinity);
-                        break;
-                }
+        for (Estimate& f : level.resolved) {
+            switch (mode) {
+                case CachePoison::None:
+                    break;
+                case CachePoison::Zero:
+                    f.mean = f.efficiency.moment_per_cost = f.efficiency.variance_per_cost = Color(0.f);
+                    break;
+                case CachePoison::Scale:
+                    f.mean = f.mean * scale;
+                    f.efficiency.moment_per_cost = f.efficiency.moment_per_cost * (scale * scale);
+                    f.efficiency.variance_per_cost = f.efficiency.variance_per_cost * (scale * scale);
+                    break;
+                case CachePoison::NaN:
+                    f.mean = f.efficiency.moment_per_cost = f.efficiency.variance_per_cost = Color(std::nanf(""));
+                    break;
+                case CachePoison::Inf:
+                    f.mean = f.efficiency.moment_per_cost = f.efficiency.variance_per_cost = Color(kInfinity);
+                    break;
             }
+        }
+    fill_slots();
 }
 
 size_t RadianceCache::cells() const {
@@ -247,9 +270,8 @@ size_t RadianceCache::bytes() const {
     const size_t node = sizeof(uint64_t) + sizeof(uint32_t) + sizeof(void*) + 4;
     size_t b = 0;
     for (const Level& level : levels_)
-        b += level.entries.size() * sizeof(Entry) + (level.own.size() + level.resolved.size()) * sizeof(Estimate) +
-             level.index.bucket_count() * sizeof(void*) + level.index.size() * node +
-             level.flat_keys.size() * (sizeof(uint64_t) + sizeof(uint32_t));
+        b += level.entries.size() * sizeof(Entry) + level.resolved.size() * sizeof(Estimate) +
+             level.index.bucket_count() * sizeof(void*) + level.index.size() * node + level.slots.size() * sizeof(Slot);
     return b;
 }
 

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import adrrs_core as core
+from adrrs_core._core import testing
 from adrrs_core.metrics import tile_means, welch_t
 from render_helpers import make_settings, mean_and_standard_error, render_spec
 from scenes import cornell_box, furnace, glossy_cornell, two_rooms
@@ -278,3 +279,22 @@ def test_training_is_skipped_when_no_vertex_can_decide():
     # A scene that needs the work still gets it.
     _, needed = core.render(scene, camera, make_settings(samples=16, roulette="adrrs", max_depth=4, seed=3))
     assert needed["skipped"] == [] and needed["adrrs"]["training_samples"] > 0
+
+
+def test_the_mean_only_lookup_agrees_with_the_full_one():
+    """ADRRS decisions read the cache through `lookup_mean`, which keeps its answer in the hash slot next
+    to the key; EARS reads the full estimate. Both must give the same mean, reliability and answering level
+    everywhere: reliable fine cells, a sparse cell that defers to the coarser level, and points no record
+    reached."""
+    rng = np.random.default_rng(11)
+    dense = rng.uniform(0.0, 0.5, (3000, 3))  # 8 cells of 0.25 (resolution 4), ~375 records each
+    sparse = rng.uniform(0.0, 0.25, (10, 3)) + [0.5, 0.0, 0.0]  # one cell, fewer than min_samples
+    points = np.vstack([dense, sparse]).astype(np.float32)
+    n = len(points)
+    values = (rng.exponential(1.0, (n, 3)) * (rng.uniform(size=(n, 1)) < 0.5)).astype(np.float32)
+    queries = np.vstack([rng.uniform(0.0, 1.0, (2000, 3)), sparse]).astype(np.float32)
+    r = testing.radiance_cache_lookup(points, values, np.ones(n, np.float32), queries, extent=1.0, resolution=4)
+    assert r["mean_only_agrees"].all()
+    # Not vacuous: fine cells answered for themselves, and the coarse level for the rest.
+    assert set(r["level"]) == {0, 1} and r["reliable"].all()
+    assert (r["level"][-len(sparse):] == 1).all()

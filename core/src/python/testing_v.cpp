@@ -357,8 +357,13 @@ void bind_testing(nb::module_& m) {
             std::vector<float> mean(3 * k), moment(3 * k);
             std::vector<uint8_t> reliable(k), efficiency_reliable(k);
             std::vector<int32_t> level(k), efficiency_level(k);
+            // ADRRS's lookup, which reads the slot alone, must agree with the full one in what it returns.
+            std::vector<uint8_t> mean_only_agrees(k);
             for (size_t i = 0; i < k; ++i) {
                 const RadianceCache::Estimate e = cache.lookup(at(q, i));
+                const RadianceCache::Estimate m = cache.lookup_mean(at(q, i));
+                mean_only_agrees[i] = m.mean.r == e.mean.r && m.mean.g == e.mean.g && m.mean.b == e.mean.b &&
+                                      m.reliable == e.reliable && m.level == e.level && !m.efficiency.reliable;
                 for (int ch = 0; ch < 3; ++ch) {
                     mean[3 * i + ch] = e.mean[ch];
                     moment[3 * i + ch] = e.efficiency.moment_per_cost[ch];
@@ -375,13 +380,16 @@ void bind_testing(nb::module_& m) {
             r["moment_per_cost"] = to_numpy(std::move(moment), {k, 3});
             r["efficiency_reliable"] = to_numpy(std::move(efficiency_reliable), {k});
             r["efficiency_level"] = to_numpy(std::move(efficiency_level), {k});
+            r["mean_only_agrees"] = to_numpy(std::move(mean_only_agrees), {k});
             return r;
         },
         nb::arg("points"), nb::arg("values"), nb::arg("costs"), nb::arg("queries"), nb::arg("extent"),
         nb::arg("resolution"), nb::arg("min_samples") = 16, nb::arg("max_relative_error") = 0.3f,
         "Test hook: a radiance cache over the cube [0, extent]^3 trained on records (point, RGB value, cost) "
         "on an upward floor, then looked up at `queries`: the ADRRS mean and EARS's efficiency, each with the "
-        "level (0 finest) that answered and whether it is reliable.");
+        "level (0 finest) that answered and whether it is reliable; `mean_only_agrees`: ADRRS's lookup (the mean "
+        "alone) "
+        "gave the same mean, reliability and level.");
     m.def(
         "image_statistics",
         [](nb::handle pixels, nb::handle values, nb::handle costs, nb::handle estimate) {

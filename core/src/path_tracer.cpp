@@ -470,8 +470,9 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
     CachePoint where;
     const bool learned = trains_cache(settings_.roulette);
     const bool ears = settings_.roulette == RouletteMode::Ears;
-    // Needed for a decision (past the primary hit) or for a training record.
-    if (learned && (v.depth > 0 || adj.records)) where = adj.cache->point(s.p, s.ng, -v.dir);
+    // Needed for a decision (past the primary hit) or for a training record; all-delta vertices have
+    // neither (they take classic roulette and are not recorded).
+    if (learned && (v.depth > 0 || adj.records) && !bsdf.all_delta()) where = adj.cache->point(s.p, s.ng, -v.dir);
     uint32_t copies = 1;
     // The guide at the previous vertex saw light arriving from here: what of it is not s's own emission
     // is what s reflects.

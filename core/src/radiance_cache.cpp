@@ -21,7 +21,8 @@ inline uint64_t hash_key(uint64_t z) {
 }
 }  // namespace
 
-RadianceCache::RadianceCache(const Bounds& b, const CacheSettings& settings) : settings_(settings) {
+RadianceCache::RadianceCache(const Bounds& b, const CacheSettings& settings)
+    : settings_(settings), direction_res_(uint32_t(std::lround(std::sqrt(double(settings.directional_bins))))) {
     if (settings.resolution < 1 || settings.resolution > 65536)
         throw std::invalid_argument("settings: cache_resolution must be in [1, 65536]");
     Bounds bounds = b;
@@ -48,9 +49,9 @@ CachePoint RadianceCache::point(Vec3 p, Vec3 ng, Vec3 towards_previous) const {
     const float ax = std::fabs(ng.x), ay = std::fabs(ng.y), az = std::fabs(ng.z);
     const int axis = (ax >= ay && ax >= az) ? 0 : (ay >= az ? 1 : 2);
     q.orientation = uint32_t(axis * 2 + (ng[axis] < 0.f ? 1 : 0));
-    if (settings_.directional_bins > 1) {
+    if (direction_res_ > 1) {
         // Octahedral map of the unit direction to [-1,1]^2, then a K x K grid.
-        const uint32_t res = uint32_t(std::lround(std::sqrt(double(settings_.directional_bins))));
+        const uint32_t res = direction_res_;
         const Vec3 d = towards_previous;
         const float l1 = std::fabs(d.x) + std::fabs(d.y) + std::fabs(d.z);
         float u = l1 > 0.f ? d.x / l1 : 0.f, v = l1 > 0.f ? d.y / l1 : 0.f;

@@ -143,6 +143,7 @@ private:
     void fill_slots();  // the slots' copies of the resolved estimates
 
     CacheSettings settings_;
+    uint32_t direction_res_;  // K of the K x K directional bins (point() runs at every decision)
     Vec3 origin_;
     std::vector<Level> levels_;
     size_t dropped_ = 0;

@@ -387,9 +387,8 @@ void bind_testing(nb::module_& m) {
         nb::arg("resolution"), nb::arg("min_samples") = 16, nb::arg("max_relative_error") = 0.3f,
         "Test hook: a radiance cache over the cube [0, extent]^3 trained on records (point, RGB value, cost) "
         "on an upward floor, then looked up at `queries`: the ADRRS mean and EARS's efficiency, each with the "
-        "level (0 finest) that answered and whether it is reliable; `mean_only_agrees`: ADRRS's lookup (the mean "
-        "alone) "
-        "gave the same mean, reliability and level.");
+        "level (0 finest) that answered and whether it is reliable; `mean_only_agrees`: ADRRS's lookup (the "
+        "mean alone) gave the same mean, reliability and level.");
     m.def(
         "image_statistics",
         [](nb::handle pixels, nb::handle values, nb::handle costs, nb::handle estimate) {

@@ -5,9 +5,10 @@
 namespace adrrs {
 
 namespace {
-// Packed key: x, y, z cell (17 bits each: resolution <= 65536 needs at most 65537 cells per axis),
-// orientation (3 bits), directional bin (10 bits: at most 1024 bins).
-constexpr int kAxisBits = 17;
+// Packed key: x, y, z cell (16 bits each: resolution <= 65536; the extra cell a grid keeps for points
+// on its upper faces is merged into the last one at the top resolution), orientation (3 bits),
+// directional bin (13 bits: at most 1024 bins plus the diffuse vertices' shared one).
+constexpr int kAxisBits = 16;
 constexpr uint32_t kAxisCells = 1u << kAxisBits;
 constexpr uint64_t kAxisMask = kAxisCells - 1;
 constexpr int kOrientationShift = 3 * kAxisBits;
@@ -43,13 +44,15 @@ RadianceCache::RadianceCache(const Bounds& b, const CacheSettings& settings)
     }
 }
 
-CachePoint RadianceCache::point(Vec3 p, Vec3 ng, Vec3 towards_previous) const {
+CachePoint RadianceCache::point(Vec3 p, Vec3 ng, Vec3 towards_previous, bool directional) const {
     CachePoint q;
     q.p = p;
     const float ax = std::fabs(ng.x), ay = std::fabs(ng.y), az = std::fabs(ng.z);
     const int axis = (ax >= ay && ax >= az) ? 0 : (ay >= az ? 1 : 2);
     q.orientation = uint32_t(axis * 2 + (ng[axis] < 0.f ? 1 : 0));
-    if (direction_res_ > 1) {
+    if (direction_res_ > 1 && !directional) {
+        q.direction = direction_res_ * direction_res_;
+    } else if (direction_res_ > 1) {
         // Octahedral map of the unit direction to [-1,1]^2, then a K x K grid.
         const uint32_t res = direction_res_;
         const Vec3 d = towards_previous;

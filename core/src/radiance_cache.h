@@ -4,7 +4,9 @@
 // resolution) wide, so memory follows the surfaces paths actually visit, not the bounding volume. Each
 // cell is further split by the orientation of the surface normal (its dominant axis and sign), which keeps
 // the two sides of a thin wall apart, and optionally by the direction towards the previous vertex
-// (octahedral bins) for non-diffuse surfaces; a diffuse-only scene uses one directional bin.
+// (K x K octahedral bins). Only vertices whose reflection depends on where they are seen from (a
+// non-diffuse material) are binned by direction; diffuse ones share one extra bin per cell, K*K, which
+// learns from all their records instead of 1/K^2 of them. A diffuse-only scene uses one bin (K = 1).
 //
 // What is learned: L_r(y, w), the radiance the path's continuation from y brought back towards the
 // previous vertex, measured after y's own emission and next-event estimate were added (so it is exactly
@@ -41,7 +43,7 @@ struct Bounds {
 struct CachePoint {
     Vec3 p;
     uint32_t orientation = 0;  // dominant axis of the geometric normal (0..2) * 2 + sign
-    uint32_t direction = 0;  // octahedral bin of the direction towards the previous vertex
+    uint32_t direction = 0;  // octahedral bin of the direction towards the previous vertex (K*K: any)
 };
 
 struct CacheRecord {
@@ -68,7 +70,8 @@ class RadianceCache {
 public:
     RadianceCache(const Bounds& scene_bounds, const CacheSettings& settings);
 
-    CachePoint point(Vec3 p, Vec3 ng, Vec3 towards_previous) const;
+    // directional: the surface's reflection depends on the outgoing direction (false: the shared bin).
+    CachePoint point(Vec3 p, Vec3 ng, Vec3 towards_previous, bool directional) const;
 
     // Adds training samples (single-threaded per level; the session merges per-tile buffers in tile
     // order so the result does not depend on the thread count).

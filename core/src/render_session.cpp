@@ -566,7 +566,8 @@ void RenderSession::cached_adjoint(float* out, int channels) const {
             RayHit hit;
             if (!scene_->accel().intersect(ray.origin, ray.dir, ray.tnear, ray.tfar, hit)) continue;
             const SurfaceHit s = scene_->surface(hit, ray.dir);
-            const RadianceCache::Estimate e = lookup_->lookup(lookup_->point(s.p, s.ng, -ray.dir));
+            const RadianceCache::Estimate e =
+                lookup_->lookup(lookup_->point(s.p, s.ng, -ray.dir, !s.material->diffuse_only()));
             float* px = out + channels * (size_t(y) * w + x);
             px[0] = e.mean.r;
             px[1] = e.mean.g;

@@ -73,10 +73,12 @@ def test_unbiased_for_any_window_and_resolution(scene_name, resolution, width):
 
 @pytest.mark.statistical
 def test_directional_bins_stay_unbiased():
-    candidate, stats = tiles("cornell_box", roulette="adrrs", cache_directions=16)
-    _, one_bin = tiles("cornell_box", seeds=1, roulette="adrrs")
+    """The glossy box (its glossy and plastic surfaces binned by direction, its diffuse walls sharing one
+    bin) with 64 bins; the other glossy-box cases here have the automatic 16."""
+    candidate, stats = tiles("glossy_cornell", roulette="adrrs", cache_directions=64)
+    _, one_bin = tiles("glossy_cornell", seeds=1, roulette="adrrs", cache_directions=1)
     assert stats["adrrs"]["cache_cells"] > one_bin["adrrs"]["cache_cells"]
-    assert_agrees("cornell_box", candidate, "adrrs with 16 directional bins")
+    assert_agrees("glossy_cornell", candidate, "adrrs with 64 directional bins")
 
 
 @pytest.mark.statistical
@@ -298,3 +300,52 @@ def test_the_mean_only_lookup_agrees_with_the_full_one():
     # Not vacuous: fine cells answered for themselves, and the coarse level for the rest.
     assert set(r["level"]) == {0, 1} and r["reliable"].all()
     assert (r["level"][-len(sparse):] == 1).all()
+
+
+def test_diffuse_vertices_share_one_bin_and_directional_ones_keep_theirs():
+    """With K x K directional bins a diffuse surface's records, whatever direction they were seen from,
+    land in the cell's one shared bin (its reflection does not depend on that direction), so the cell
+    learns from all of them; a directional surface's records stay in their own bins, apart from the
+    diffuse ones in the same cell."""
+    rng = np.random.default_rng(5)
+    n = 48  # one finest cell; of the bins the upper hemisphere maps to, none gets min_samples = 16
+    points = rng.uniform(0.0, 0.25, (n, 3)).astype(np.float32)
+    towards = rng.normal(size=(n, 3))
+    towards[:, 2] = np.abs(towards[:, 2])  # above the floor
+    towards = (towards / np.linalg.norm(towards, axis=1, keepdims=True)).astype(np.float32)
+    ones = np.ones((n, 3), np.float32)
+    query = points[:20]
+    common = dict(extent=1.0, resolution=4, directional_bins=16, directions=towards, query_directions=towards[:20])
+
+    def lookup(values, directional, query_directional):
+        return testing.radiance_cache_lookup(points, values, np.ones(n, np.float32), query, **common,
+                                             directional=directional, query_directional=query_directional)
+    diffuse = lookup(ones, np.zeros(n, np.float32), np.zeros(20, np.float32))
+    assert (diffuse["level"] == 0).all() and diffuse["reliable"].all()  # all 48 records in one bin
+    binned = lookup(ones, np.ones(n, np.float32), np.ones(20, np.float32))
+    assert not binned["reliable"].any()  # bins of ~10 records: no level is reliable for them
+    # Both kinds in one cell, different values: each query reads its own kind's bin.
+    mixed_points = np.vstack([points, points])
+    mixed = testing.radiance_cache_lookup(
+        mixed_points, np.vstack([ones, 3.0 * ones]), np.ones(2 * n, np.float32), np.vstack([query, query]),
+        extent=1.0, resolution=4, directional_bins=16, directions=np.vstack([towards, towards]),
+        query_directions=np.vstack([towards[:20], towards[:20]]),
+        directional=np.concatenate([np.zeros(n), np.ones(n)]).astype(np.float32),
+        query_directional=np.concatenate([np.zeros(20), np.ones(20)]).astype(np.float32))
+    assert np.allclose(mixed["mean"][:20], 1.0) and (mixed["level"][:20] == 0).all()
+    assert not np.allclose(mixed["mean"][20:], 1.0)  # the directional queries never read the diffuse bin
+    with pytest.raises(ValueError, match="directional_bins"):
+        testing.radiance_cache_lookup(points, ones, np.ones(n, np.float32), query, extent=1.0, resolution=4,
+                                      directional_bins=15)
+
+
+def test_a_diffuse_scene_renders_the_same_with_any_number_of_bins():
+    """Every vertex of the Cornell box is diffuse, so with 16 directional bins all its records share each
+    cell's one bin: the cache, its decisions and so the image are those of one bin, bit for bit."""
+    spec = cornell_box.build(24, 24)
+    one, one_stats = render_spec(spec, samples=16, seed=3, roulette="adrrs", max_depth=MAX_DEPTH, cache_directions=1)
+    many, many_stats = render_spec(spec, samples=16, seed=3, roulette="adrrs", max_depth=MAX_DEPTH,
+                                   cache_directions=16)
+    assert one_stats["adrrs"]["decisions"] > 0
+    assert one_stats["adrrs"]["cache_cells"] == many_stats["adrrs"]["cache_cells"]
+    assert np.array_equal(one, many)

@@ -328,13 +328,32 @@ void bind_testing(nb::module_& m) {
     m.def(
         "radiance_cache_lookup",
         [](nb::handle points, nb::handle values, nb::handle costs, nb::handle queries, float extent,
-           uint32_t resolution, uint32_t min_samples, float max_relative_error) {
+           uint32_t resolution, uint32_t min_samples, float max_relative_error, uint32_t directional_bins,
+           nb::handle directions, nb::handle query_directions, nb::handle directional, nb::handle query_directional) {
             const auto p = read_array<float>(points, "points", {-1, 3}, "a float32 array of shape (N, 3)");
             const auto v = read_array<float>(values, "values", {-1, 3}, "a float32 array of shape (N, 3)");
             const auto c = read_array<float>(costs, "costs", {-1}, "a float32 array of shape (N,)");
             const auto q = read_array<float>(queries, "queries", {-1, 3}, "a float32 array of shape (K, 3)");
             if (p.size() != v.size() || v.size() != 3 * c.size()) throw nb::value_error("arrays differ in length");
             if (!(extent > 0.f) || resolution < 1) throw nb::value_error("extent and resolution must be positive");
+            const uint32_t k_bins = uint32_t(std::lround(std::sqrt(double(directional_bins))));
+            if (directional_bins < 1 || directional_bins > 1024 || k_bins * k_bins != directional_bins)
+                throw nb::value_error("directional_bins must be a square K*K in [1, 1024]");
+            // Optional per-point directions towards the previous vertex and directional flags; by default
+            // straight up, directional.
+            auto optional = [](nb::handle a, const char* name, size_t n, size_t width) {
+                std::vector<float> out;
+                if (a.is_none()) return out;
+                out = width == 3 ? read_array<float>(a, name, {-1, 3}, "a float32 array of shape (N, 3)")
+                                 : read_array<float>(a, name, {-1}, "a float32 array of shape (N,)");
+                if (out.size() != n * width) throw nb::value_error((std::string(name) + " differs in length").c_str());
+                return out;
+            };
+            const size_t n_records = c.size(), n_queries = q.size() / 3;
+            const auto dir = optional(directions, "directions", n_records, 3);
+            const auto query_dir = optional(query_directions, "query_directions", n_queries, 3);
+            const auto flag = optional(directional, "directional", n_records, 1);
+            const auto query_flag = optional(query_directional, "query_directional", n_queries, 1);
             Bounds bounds;
             bounds.extend(Vec3(0.f, 0.f, 0.f));
             bounds.extend(Vec3(extent, extent, extent));
@@ -342,15 +361,19 @@ void bind_testing(nb::module_& m) {
             settings.resolution = resolution;
             settings.min_samples = min_samples;
             settings.max_relative_error = max_relative_error;
+            settings.directional_bins = directional_bins;
             RadianceCache cache(bounds, settings);
-            // Every record and query on a floor facing up, seen from straight above (one directional bin).
+            // Every record and query on a floor facing up.
             const Vec3 up(0.f, 0.f, 1.f);
-            auto at = [&](const std::vector<float>& a, size_t i) {
-                return cache.point(Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]), up, up);
+            auto at = [&](const std::vector<float>& a, const std::vector<float>& dirs, const std::vector<float>& flags,
+                          size_t i) {
+                const Vec3 towards = dirs.empty() ? up : normalize(Vec3(dirs[3 * i], dirs[3 * i + 1], dirs[3 * i + 2]));
+                return cache.point(Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]), up, towards,
+                                   flags.empty() || flags[i] != 0.f);
             };
             std::vector<CacheRecord> records(c.size());
             for (size_t i = 0; i < c.size(); ++i)
-                records[i] = {at(p, i), Color(v[3 * i], v[3 * i + 1], v[3 * i + 2]), c[i]};
+                records[i] = {at(p, dir, flag, i), Color(v[3 * i], v[3 * i + 1], v[3 * i + 2]), c[i]};
             cache.add(records);
             cache.freeze();
             const size_t k = q.size() / 3;
@@ -360,8 +383,8 @@ void bind_testing(nb::module_& m) {
             // ADRRS's lookup, which reads the slot alone, must agree with the full one in what it returns.
             std::vector<uint8_t> mean_only_agrees(k);
             for (size_t i = 0; i < k; ++i) {
-                const RadianceCache::Estimate e = cache.lookup(at(q, i));
-                const RadianceCache::Estimate m = cache.lookup_mean(at(q, i));
+                const RadianceCache::Estimate e = cache.lookup(at(q, query_dir, query_flag, i));
+                const RadianceCache::Estimate m = cache.lookup_mean(at(q, query_dir, query_flag, i));
                 mean_only_agrees[i] = m.mean.r == e.mean.r && m.mean.g == e.mean.g && m.mean.b == e.mean.b &&
                                       m.reliable == e.reliable && m.level == e.level && !m.efficiency.reliable;
                 for (int ch = 0; ch < 3; ++ch) {
@@ -385,10 +408,14 @@ void bind_testing(nb::module_& m) {
         },
         nb::arg("points"), nb::arg("values"), nb::arg("costs"), nb::arg("queries"), nb::arg("extent"),
         nb::arg("resolution"), nb::arg("min_samples") = 16, nb::arg("max_relative_error") = 0.3f,
+        nb::arg("directional_bins") = 1, nb::arg("directions") = nb::none(), nb::arg("query_directions") = nb::none(),
+        nb::arg("directional") = nb::none(), nb::arg("query_directional") = nb::none(),
         "Test hook: a radiance cache over the cube [0, extent]^3 trained on records (point, RGB value, cost) "
         "on an upward floor, then looked up at `queries`: the ADRRS mean and EARS's efficiency, each with the "
         "level (0 finest) that answered and whether it is reliable; `mean_only_agrees`: ADRRS's lookup (the "
-        "mean alone) gave the same mean, reliability and level.");
+        "mean alone) gave the same mean, reliability and level. Optional: `directional_bins` (K*K), per record "
+        "and query the direction towards the previous vertex (default up) and whether the surface is "
+        "directional (non-zero, the default) or diffuse (0: the cell's shared bin).");
     m.def(
         "image_statistics",
         [](nb::handle pixels, nb::handle values, nb::handle costs, nb::handle estimate) {

@@ -473,7 +473,7 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
     // Needed for a decision (past the primary hit) or for a training record; all-delta vertices have
     // neither (they take classic roulette and are not recorded).
     if (learned && (v.depth > 0 || adj.records) && !bsdf.all_delta())
-        where = adj.cache->point(s.p, s.ng, -v.dir, !m.diffuse_only());
+        where = adj.cache->point(s.p, s.ng, -v.dir, !scene_.is_diffuse(m));
     uint32_t copies = 1;
     // The guide at the previous vertex saw light arriving from here: what of it is not s's own emission
     // is what s reflects.

@@ -26,6 +26,9 @@ RadianceCache::RadianceCache(const Bounds& b, const CacheSettings& settings)
     : settings_(settings), direction_res_(uint32_t(std::lround(std::sqrt(double(settings.directional_bins))))) {
     if (settings.resolution < 1 || settings.resolution > 65536)
         throw std::invalid_argument("settings: cache_resolution must be in [1, 65536]");
+    if (settings.directional_bins < 1 || settings.directional_bins > 1024 ||
+        direction_res_ * direction_res_ != settings.directional_bins)
+        throw std::invalid_argument("settings: directional_bins must be a square K*K in [1, 1024]");
     Bounds bounds = b;
     if (bounds.empty()) bounds.extend({0.f, 0.f, 0.f});
     const Vec3 extent = bounds.hi - bounds.lo;

@@ -567,7 +567,7 @@ void RenderSession::cached_adjoint(float* out, int channels) const {
             if (!scene_->accel().intersect(ray.origin, ray.dir, ray.tnear, ray.tfar, hit)) continue;
             const SurfaceHit s = scene_->surface(hit, ray.dir);
             const RadianceCache::Estimate e =
-                lookup_->lookup(lookup_->point(s.p, s.ng, -ray.dir, !s.material->diffuse_only()));
+                lookup_->lookup(lookup_->point(s.p, s.ng, -ray.dir, !scene_->is_diffuse(*s.material)));
             float* px = out + channels * (size_t(y) * w + x);
             px[0] = e.mean.r;
             px[1] = e.mean.g;

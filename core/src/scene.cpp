@@ -178,8 +178,10 @@ CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std:
       textures_(std::move(textures)),
       graphs_(std::move(graphs)) {
     counts_ = geometry_->counts;
-    for (const Material& m : materials_)
+    for (const Material& m : materials_) {
+        diffuse_materials_.push_back(m.diffuse_only());
         if (!m.diffuse_only()) diffuse_only_ = false;
+    }
     for (const Material& m : materials_) {
         if (m.reflects()) reflective_ = true;
         transparent_materials_.push_back(m.transparent());

@@ -307,6 +307,9 @@ public:
     bool transparent() const { return transparent_; }
     // Whether material m (one of this scene's) has Transparent closures: Material::transparent(), looked up.
     bool is_transparent(const Material& m) const { return transparent_ && transparent_materials_[material_slot(m)]; }
+    // Whether material m reflects the same whichever way it is seen from: Material::diffuse_only(), looked
+    // up (the radiance cache asks at every vertex).
+    bool is_diffuse(const Material& m) const { return diffuse_only_ || diffuse_materials_[material_slot(m)]; }
     // Material m's alpha at p (Coverage; 1 without an alpha texture or graph).
     float alpha(const Material& m, const ShadingPoint& p) const { return m.alpha_varies() ? varying_alpha(m, p) : 1.f; }
     // What of the light along a ray gets through the surface it hit (0: opaque), as a shadow ray sees it.
@@ -396,6 +399,7 @@ private:
     bool reflective_ = false;
     bool transparent_ = false;
     std::vector<uint8_t> transparent_materials_;  // per material: Material::transparent()
+    std::vector<uint8_t> diffuse_materials_;  // per material: Material::diffuse_only()
     std::vector<uint8_t> anisotropic_materials_;  // per material: Material::anisotropic()
     std::vector<ShaderGraph> graphs_;
     std::vector<uint8_t> graph_use_;  // per material: 0 no graph, 1 graphs of UVs only, 2 graphs of positions

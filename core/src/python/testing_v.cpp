@@ -336,9 +336,6 @@ void bind_testing(nb::module_& m) {
             const auto q = read_array<float>(queries, "queries", {-1, 3}, "a float32 array of shape (K, 3)");
             if (p.size() != v.size() || v.size() != 3 * c.size()) throw nb::value_error("arrays differ in length");
             if (!(extent > 0.f) || resolution < 1) throw nb::value_error("extent and resolution must be positive");
-            const uint32_t k_bins = uint32_t(std::lround(std::sqrt(double(directional_bins))));
-            if (directional_bins < 1 || directional_bins > 1024 || k_bins * k_bins != directional_bins)
-                throw nb::value_error("directional_bins must be a square K*K in [1, 1024]");
             // Optional per-point directions towards the previous vertex and directional flags; by default
             // straight up, directional.
             auto optional = [](nb::handle a, const char* name, size_t n, size_t width) {

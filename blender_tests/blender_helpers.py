@@ -222,11 +222,15 @@ def render_for_comparison(blender: str, script: str, renderer: str, out, *args, 
 
 class VirtualDisplay:
     """A virtual X server (Xvfb) for Blender with a window; `with VirtualDisplay() as display:` gives its
-    DISPLAY string. Xvfb picks a free display number itself (-displayfd)."""
+    DISPLAY string. Xvfb picks a free display number itself (-displayfd). With screen_dir, Xvfb keeps
+    its screen as an XWD image in screen_dir/Xvfb_screen0 (`screen_file`): what is on screen, readable
+    without asking the program that drew it."""
 
-    def __init__(self, width=1600, height=1000):
+    def __init__(self, width=1600, height=1000, screen_dir=None):
         self.size = f"{width}x{height}x24"
         self.proc = None
+        self.screen_dir = screen_dir
+        self.screen_file = None if screen_dir is None else os.path.join(screen_dir, "Xvfb_screen0")
 
     def __enter__(self) -> str:
         exe = shutil.which("Xvfb")
@@ -236,8 +240,9 @@ class VirtualDisplay:
                 pytest.fail(message + "; CI must install it")
             pytest.skip(message)
         read_end, write_end = os.pipe()
+        extra = [] if self.screen_dir is None else ["-fbdir", str(self.screen_dir)]
         self.proc = subprocess.Popen([exe, "-displayfd", str(write_end), "-screen", "0", self.size, "-nolisten",
-                                      "tcp", "-noreset"], pass_fds=(write_end,), stdout=subprocess.DEVNULL,
+                                      "tcp", "-noreset", *extra], pass_fds=(write_end,), stdout=subprocess.DEVNULL,
                                      stderr=subprocess.DEVNULL)
         os.close(write_end)
         with os.fdopen(read_end) as pipe:

@@ -38,8 +38,9 @@ def run_gui_session(out_dir: Path, tmp: Path) -> tuple:
     blend = tmp / "cornell.blend"
     run_blender_binary("save_scene.py", "cornell_box", blend, 256, 256, 1)
     out_dir.mkdir(parents=True, exist_ok=True)
-    with VirtualDisplay() as display:
-        env = dict(env, DISPLAY=display)
+    xserver = VirtualDisplay(screen_dir=tmp)  # the session reads the Render window off its screen
+    with xserver as display:
+        env = dict(env, DISPLAY=display, ADRRS_XVFB_SCREEN=xserver.screen_file)
         proc = subprocess.run([exe, str(blend), "--python", str(SCRIPTS / "gui_session.py"), "--", str(out_dir)],
                               capture_output=True, text=True, env=env, timeout=600, cwd=tmp)
     lines = [line for line in proc.stdout.splitlines() if line.startswith("ADRRS_RESULT ")]
@@ -167,8 +168,11 @@ def test_f12_refines_in_the_render_window_and_esc_keeps_the_image(gui):
     assert result["render_window"], "F12 opened no render window"
     f12 = result["f12"]
     assert result["f12_running_before_esc"]
-    # Two different images while rendering: the Render Result refines (mean absolute 8-bit difference).
-    assert all(d > 0.05 for d in f12["frames_differ"]), f12
+    assert result["busy_thread_loops"] > 0  # the other Python thread ran all through (it must not crash)
+    # The middle of the Render window as the X server shows it (mean absolute 8-bit differences): two
+    # different images while rendering, the Render Result refining (its noise changes: 3-7 measured 2.5 s
+    # apart, where a window whose image stayed black, only its text changing, reads 0).
+    assert all(d > 0.5 for d in f12["frames_differ"]), f12
     # Esc reaches the engine when Blender's main thread reads the X event (it is busy redrawing under
     # software OpenGL: tenths of a second on a fast machine, seconds on a slow one - measured 4.2 s on
     # this shared machine on a day its rays per second were half the usual); from there the core stops
@@ -177,8 +181,8 @@ def test_f12_refines_in_the_render_window_and_esc_keeps_the_image(gui):
     assert f12["break_seen_to_finished"] is not None and f12["break_seen_to_finished"] < 1.0, f12
     assert not result["f12_running_after_esc"] and result["esc_to_stop_seconds"] < 6.0, result["esc_to_stop_seconds"]
     assert f12["cancelled"] is True and f12["spp"] >= 1 and f12["display_updates"] >= 2, f12
-    assert f12["image_mean"] > 0.05 and f12["kept_mean"] > 10
-    assert f12["kept_vs_last"] < 5.0  # the image stays on screen after Esc
+    assert f12["image_mean"] > 0.05 and f12["kept_mean"] > 30  # the Cornell box, not a black window
+    assert f12["kept_vs_last"] < 5.0  # the image stays on screen after Esc (a black window: about 100)
     assert errors_in(stderr.get("f12", []) + stderr.get("esc", [])) == []
 
 

@@ -63,6 +63,51 @@ def screenshot(name, window=None, area=None):
     return load_png(path)
 
 
+# Blender 3.4 (on Python 3.11) corrupts the interpreter when an operator runs under a context override
+# while another Python thread holds the GIL: bpy.ops releases the GIL for the operator, whose context
+# lookups then ask "is Python active?" of the GIL holder's thread state and read the override's dict
+# without the lock. An F12 render runs the engine's Python on the render thread (for about 1% of the
+# render: polls and image copies), so this session's override screenshots of the Render window crashed
+# it one run in about ten; with a thread that holds the GIL all the time, every run. While F12 renders,
+# this session therefore calls no operator: F12 is a key press, and the Render window is read from the
+# virtual X server's screen (what the artist would see), outside Blender.
+def x_window_pixels(name, window_title):
+    """The top-level X window titled window_title as the X server shows it, from Xvfb's screen file
+    ($ADRRS_XVFB_SCREEN, an XWD image Xvfb keeps current); saved as OUT/name.png. RGB 0..255, rows top
+    to bottom, as screenshot()."""
+    import struct
+    import subprocess
+    window = subprocess.run(["xdotool", "search", "--name", window_title], capture_output=True, text=True,
+                            check=True).stdout.split()[-1]
+    geometry = dict(line.split("=") for line in subprocess.run(
+        ["xdotool", "getwindowgeometry", "--shell", window], capture_output=True, text=True,
+        check=True).stdout.split())
+    x, y, w, h = (int(geometry[k]) for k in ("X", "Y", "WIDTH", "HEIGHT"))
+    with open(os.environ["ADRRS_XVFB_SCREEN"], "rb") as f:
+        data = f.read()
+    header = struct.unpack(">25I", data[:100])  # XWD: 25 big-endian words, then name and colour map
+    header_size, depth, width, height, byte_order = header[0], header[3], header[4], header[5], header[7]
+    bits_per_pixel, bytes_per_line, colours = header[11], header[12], header[19]
+    if depth != 24 or bits_per_pixel != 32 or byte_order != 0:
+        raise RuntimeError(f"unexpected Xvfb screen format (depth {depth}, {bits_per_pixel} bits, order {byte_order})")
+    start = header_size + 12 * colours
+    screen = np.frombuffer(data, np.uint8, height * bytes_per_line, start).reshape(height, bytes_per_line)
+    bgrx = screen[:, :4 * width].reshape(height, width, 4)[max(0, y):y + h, max(0, x):x + w]
+    rgb = bgrx[..., 2::-1].astype(np.float64)
+    save_png(os.path.join(OUT, f"{name}.png"), rgb)
+    return rgb
+
+
+def save_png(path, rgb):
+    h, w = rgb.shape[:2]
+    image = bpy.data.images.new("adrrs_capture", w, h)
+    rgba = np.concatenate([rgb[::-1] / 255.0, np.ones((h, w, 1))], axis=2).astype(np.float32)
+    image.pixels.foreach_set(rgba.ravel())
+    image.filepath_raw, image.file_format = path, "PNG"
+    image.save()
+    bpy.data.images.remove(image)
+
+
 def load_png(path):
     image = bpy.data.images.load(path)
     w, h = image.size
@@ -262,16 +307,29 @@ def steps():
     scene.adrrs.samples = 1 << 16  # far more than the seconds this step waits
     scene.adrrs.time_limit = 0.0
     window = main_window()
-    with bpy.context.temp_override(window=window, area=view, region=next(r for r in view.regions
-                                                                          if r.type == "WINDOW")):
-        bpy.ops.render.render("INVOKE_DEFAULT")
-    yield 0.5
+    # Another add-on's Python thread, busy all through the render: Blender must not crash (an operator
+    # under an override in this step crashed it in every run with this thread; see x_window_pixels).
+    busy = {"run": True, "loops": 0}
+
+    def busy_thread():
+        while busy["run"]:
+            {str(i): [i] for i in range(1000)}
+            busy["loops"] += 1
+    import threading
+    threading.Thread(target=busy_thread, daemon=True).start()
+    yield REDRAW_SECONDS
+    # The key an artist presses, over the 3D view (no operator call while it renders: see x_window_pixels).
+    press_key(os.path.basename(bpy.data.filepath), "F12", at=(view.x + view.width // 2,
+                                                              window.height - view.y - view.height // 2))
+    t0 = time.monotonic()
+    while len(bpy.context.window_manager.windows) < 2 and time.monotonic() - t0 < 10.0:
+        yield 0.1
     render_window = next((w for w in bpy.context.window_manager.windows if w != window), window)
     RESULT["render_window"] = render_window != window
     shots = []
     for k in range(3):
         yield 2.5
-        shots.append(screenshot(f"render_window_{k}", window=render_window))
+        shots.append(x_window_pixels(f"render_window_{k}", "Blender Render"))
     RESULT["f12_running_before_esc"] = bpy.app.is_job_running("RENDER")
     step("esc")
     pressed = time.monotonic()
@@ -281,8 +339,15 @@ def steps():
     RESULT["esc_to_stop_seconds"] = time.monotonic() - pressed
     RESULT["f12_running_after_esc"] = bpy.app.is_job_running("RENDER")
     yield REDRAW_SECONDS
-    kept = screenshot("render_window_after_esc", window=render_window)
+    kept = x_window_pixels("render_window_after_esc", "Blender Render")
+    busy["run"] = False
+    RESULT["busy_thread_loops"] = busy["loops"]
     last = addon.engine.last_render
+
+    def image_part(rgb):  # the window's middle: inside the Render Result, away from the header and text
+        h, w = rgb.shape[:2]
+        return rgb[h // 4:3 * h // 4, w // 4:3 * w // 4]
+    shots, kept = [image_part(shot) for shot in shots], image_part(kept)
     RESULT["f12"] = {
         "frames_differ": [float(np.abs(shots[k + 1] - shots[k]).mean()) for k in range(len(shots) - 1)],
         "kept_vs_last": float(np.abs(kept - shots[-1]).mean()),
@@ -296,7 +361,8 @@ def steps():
         "break_seen_to_finished": None if last is None or last["break_seen_at"] is None
         else last["finished_at"] - last["break_seen_at"],
     }
-    screenshot("window_after_render")
+    if not bpy.app.is_job_running("RENDER"):  # the render thread is done with Python: operators are safe
+        screenshot("window_after_render")
 
     # ---- 4. Nothing keeps running: loading a file, disabling the add-on ----------------------------
     step("viewport then open file")
@@ -337,11 +403,16 @@ def until_running(core, seconds=10.0):
         yield 0.1
 
 
-def press_key(window_title, key):
-    """A real key press on the X server, in the newest top-level window titled window_title."""
+def press_key(window_title, key, at=None):
+    """A real key press on the X server, in the newest top-level window titled window_title; with `at`
+    (x, y from the window's top left) the pointer moves there first (Blender sends keys to the area
+    under the pointer)."""
     import subprocess
     ids = subprocess.run(["xdotool", "search", "--name", window_title], capture_output=True, text=True,
                          check=True).stdout.split()
+    if at is not None:
+        subprocess.run(["xdotool", "mousemove", "--window", ids[-1], str(at[0]), str(at[1])], check=True,
+                       timeout=10)
     subprocess.run(["xdotool", "windowfocus", "--sync", ids[-1], "key", key], check=True, timeout=10)
 
 

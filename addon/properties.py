@@ -63,7 +63,7 @@ class ADRRSRenderSettings(bpy.types.PropertyGroup):
         description="How paths are ended early (roulette) or multiplied (splitting); all modes give the same "
                     "image on average, they differ in noise per second")
     cache_resolution: IntProperty(
-        name="Cache Resolution", default=32, min=1, max=65536, soft_max=512,
+        name="Cache Resolution", default=16, min=1, max=65536, soft_max=512,
         description="Radiance cache cells along the longest side of the scene's bounding box. Finer caches "
                     "resolve light better but need more training samples")
     window_width: FloatProperty(

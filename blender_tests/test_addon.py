@@ -35,7 +35,7 @@ def test_engine_is_registered_used_and_writes_the_combined_pass(blender):
     assert {"DATA_PT_camera", "DATA_PT_lens", "DATA_PT_light"} <= set(panels["data"])
     assert not any(p.startswith("CYCLES_") for ps in panels.values() for p in ps)
     assert r["defaults"] == {"samples": 128, "time_limit": 0.0, "max_depth": 16, "rr_mode": "ADRRS",
-                             "cache_resolution": 32, "window_width": 5.0,
+                             "cache_resolution": 16, "window_width": 5.0,
                              "training_budget": pytest.approx(0.15), "seed": 0}
 
 

@@ -119,7 +119,9 @@ def denoising(tmp):
     """F12 with Denoise on, into a multilayer EXR; then with the denoiser's library made missing."""
     enable_addon(prefer_installed=False)
     exr_file = sys.modules["adrrs"].exr_file
-    scene = cornell(32, 32, 256)
+    # 64 x 64: on 32 x 32 the denoiser has too little image around each pixel (its relMSE against the
+    # reference only 0.50 of the noisy image's, against 0.16 here, either Blender).
+    scene = cornell(64, 64, 256)
     reference = render(scene)[0]["image"][..., :3]
     scene.adrrs.samples = 16
     plain, plain_error, _ = render(scene)

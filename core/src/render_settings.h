@@ -61,7 +61,7 @@ inline bool trains_cache(RouletteMode m) { return m == RouletteMode::Adrrs || m 
     X(uint32_t, adaptive_min_samples, 0, window)                                                               \
     /* ---- ADRRS and EARS (roulette = adrrs | ears; the window only in adrrs) ---- */                         \
     X(float, window_width, 5.f, window) /* s: the window spans [2I/(1+s), 2sI/(1+s)] */                        \
-    X(uint32_t, cache_resolution, 32, training) /* cache cells along the longest axis of the bounds */         \
+    X(uint32_t, cache_resolution, 16, training) /* cache cells along the longest axis of the bounds */         \
     X(uint32_t, cache_directions, 0, training) /* directional bins (K*K); 0 = auto (1: diffuse only, ears) */  \
     X(uint32_t, cache_min_samples, 16, training) /* samples before a cache entry may be used */                \
     X(float, cache_max_megabytes, 256.f, training) /* memory cap (finer levels stop growing beyond it) */      \

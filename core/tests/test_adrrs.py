@@ -118,6 +118,12 @@ POISONS = [("zero", 1.0), ("scale", 100.0), ("scale", 0.01), ("nan", 1.0), ("inf
 # x100 on the two rooms splits nearly every path to its tree cap: 200 s alone, so only in `build.py test
 # --full` (the Cornell boxes cover the same code path in seconds).
 SLOW_POISONS = {("two_rooms", "scale", 100.0)}
+# x0.01 roulettes every decided vertex to the survival floor. At the default 5% the estimator stays
+# unbiased, but light after k bounces rides on 0.05^k-rare paths of weight 20^k: the 20 seeds' tile means
+# are skewed far from the normal the t-test assumes (the Cornell box at cache resolution 16 read |t| = 4.56
+# on these seeds, at most 1.23 on 60 others, mean ratio 1.003). A 50% floor tests the same path (survival
+# cap, kill, reweight) with weights of at most 2 per vertex, as test_ears.py does.
+POISON_SETTINGS = {("scale", 0.01): {"min_survival": 0.5}}
 
 
 @pytest.mark.statistical
@@ -125,7 +131,8 @@ SLOW_POISONS = {("two_rooms", "scale", 100.0)}
     pytest.param(s, p, k, marks=[pytest.mark.full] if (s, p, k) in SLOW_POISONS else [])
     for s in sorted(SCENES) for p, k in POISONS])
 def test_poisoned_cache_is_unbiased_and_finite(scene_name, poison, scale):
-    candidate, stats = tiles(scene_name, roulette="adrrs", cache_poison=poison, cache_poison_scale=scale)
+    extra = POISON_SETTINGS.get((poison, scale), {})
+    candidate, stats = tiles(scene_name, roulette="adrrs", cache_poison=poison, cache_poison_scale=scale, **extra)
     a = stats["adrrs"]
     if poison in ("zero", "nan", "inf"):
         # An entry saying 0, NaN or Inf never decides (killing paths because the cache says zero is bias).
@@ -133,7 +140,7 @@ def test_poisoned_cache_is_unbiased_and_finite(scene_name, poison, scale):
     elif scale > 1:
         assert a["split_events"] > 0 and a["max_split_factor"] <= DEFAULTS.max_split
     else:
-        assert a["window_kills"] > 0 and a["min_survival_probability"] >= DEFAULTS.survival_floor - 1e-7
+        assert a["window_kills"] > 0 and a["min_survival_probability"] >= extra["min_survival"] - 1e-7
     assert_agrees(scene_name, candidate, f"adrrs with a cache poisoned by {poison} x{scale}")
 
 

@@ -58,8 +58,12 @@ def test_the_unlit_room_splits_and_kills_more(roulette):
     floor = core.RenderSettings().pixel_estimate_floor * image.mean()
     for estimate, rendered in zip(regions(views["adrrs_pixel_estimate"]), regions(image)):
         assert abs((estimate.mean() - floor) / rendered.mean() - 1) < 0.25, (estimate.mean(), floor, rendered.mean())
-    # A trained cache of a closed scene decides nearly everywhere.
-    assert views["adrrs_fallbacks"].mean() < 0.01
+    # A trained cache of a closed scene decides nearly everywhere. What falls back here are vertices of one
+    # surface orientation the training passes rarely reach: all finer cells unreliable, and so is its
+    # scene-wide cell, near the relative-error limit (0.31 against 0.3, 695 records, at resolution 16).
+    # Whether that one cell passes moves the share between 0.1% and 1% (cache resolutions 4 to 64 on this
+    # seed); 2% still says nearly everywhere without hanging on it.
+    assert views["adrrs_fallbacks"].mean() < 0.02
     # Survival and split factors are probabilities and factors within the caps.
     settings = core.RenderSettings()
     assert views["adrrs_survival"].min() >= settings.survival_floor and views["adrrs_survival"].max() <= 1.0

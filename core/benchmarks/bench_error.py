@@ -101,17 +101,20 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp, tqdm(total=total, unit="render", desc="bench error") as bar:
         for scene_name in args.scenes:
             ref, ref_error = reference(scene_name, ref_time, args.out, log=tqdm.write)
-            methods, skipped = {}, {}
+            skipped = {}
             for mode in args.modes:
                 if mode == "mitsuba" and (reason := mitsuba_unsupported(scene_name)):
                     skipped[mode] = reason
                     tqdm.write(f"[{scene_name}] no Mitsuba row: {reason}")
                     bar.update(len(budgets) * seeds)
-                    continue
-                points = []
-                for budget in budgets:
-                    runs = []
-                    for seed in range(seeds):
+            modes = [m for m in args.modes if m not in skipped]
+            # Interleaved: each seed renders every mode before the next seed starts, so a shared machine's
+            # speed drifting over the run (1.4x within half an hour, measured) shifts all modes alike
+            # instead of whichever mode ran in the slow minutes.
+            runs = {(mode, budget): [] for mode in modes for budget in budgets}
+            for budget in budgets:
+                for seed in range(seeds):
+                    for mode in modes:
                         if mode == "cycles":
                             image, seconds = render_cycles(scene_name, budget, seed + 1, Path(tmp))
                             spp = None
@@ -127,14 +130,18 @@ def main(argv=None) -> int:
                                "rel_mse_drop_0.1%": rel_mse(image, ref, drop_worst=0.001),
                                "mare": mean_abs_rel_error(image, ref), "seconds": seconds, "spp": spp}
                         run["efficiency"] = 1.0 / (run["rel_mse"] * seconds)
-                        runs.append(run)
+                        runs[mode, budget].append(run)
                         rows.append({"scene": scene_name, "method": mode, "budget": budget, "seed": seed, **run})
                         bar.update(1)
                         bar.set_postfix_str(f"{scene_name} {mode} {budget:g}s relMSE {run['rel_mse']:.4g}")
+            methods = {}
+            for mode in modes:
+                points = []
+                for budget in budgets:
                     point = {"budget": budget}
                     for key in ("rel_mse", "rel_mse_drop_0.1%", "mare", "seconds", "efficiency"):
-                        point[key] = summarize([r[key] for r in runs])
-                    spps = [r["spp"] for r in runs if r["spp"] is not None]
+                        point[key] = summarize([r[key] for r in runs[mode, budget]])
+                    spps = [r["spp"] for r in runs[mode, budget] if r["spp"] is not None]
                     point["spp"] = summarize(spps) if spps else None
                     points.append(point)
                 methods[mode] = points

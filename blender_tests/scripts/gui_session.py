@@ -326,6 +326,7 @@ def steps():
         yield 0.1
     render_window = next((w for w in bpy.context.window_manager.windows if w != window), window)
     RESULT["render_window"] = render_window != window
+    pointer_to_screen_corner()  # the Render window opens under the pointer: out of its pictures
     shots = []
     for k in range(3):
         yield 2.5
@@ -414,6 +415,13 @@ def press_key(window_title, key, at=None):
         subprocess.run(["xdotool", "mousemove", "--window", ids[-1], str(at[0]), str(at[1])], check=True,
                        timeout=10)
     subprocess.run(["xdotool", "windowfocus", "--sync", ids[-1], "key", key], check=True, timeout=10)
+
+
+def pointer_to_screen_corner():
+    import subprocess
+    width, height = subprocess.run(["xdotool", "getdisplaygeometry"], capture_output=True, text=True,
+                                   check=True).stdout.split()
+    subprocess.run(["xdotool", "mousemove", str(int(width) - 1), str(int(height) - 1)], check=True, timeout=10)
 
 
 def region_box(area):

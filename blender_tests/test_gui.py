@@ -169,9 +169,10 @@ def test_f12_refines_in_the_render_window_and_esc_keeps_the_image(gui):
     f12 = result["f12"]
     assert result["f12_running_before_esc"]
     assert result["busy_thread_loops"] > 0  # the other Python thread ran all through (it must not crash)
-    # The middle of the Render window as the X server shows it (mean absolute 8-bit differences): two
-    # different images while rendering, the Render Result refining (its noise changes: 3-7 measured 2.5 s
-    # apart, where a window whose image stayed black, only its text changing, reads 0).
+    # The middle of the Render window as the X server shows it (mean absolute 8-bit differences): while
+    # rendering it shows a new picture twice (the session waits for each, at most 20 s), and each is the
+    # Render Result refined, its noise changed (2.4-9.9 measured; a window whose image stayed black, only
+    # its text changing, reads 0).
     assert all(d > 0.5 for d in f12["frames_differ"]), f12
     # Esc reaches the engine when Blender's main thread reads the X event (it is busy redrawing under
     # software OpenGL: tenths of a second on a fast machine, seconds on a slow one - measured 4.2 s on
@@ -182,7 +183,9 @@ def test_f12_refines_in_the_render_window_and_esc_keeps_the_image(gui):
     assert not result["f12_running_after_esc"] and result["esc_to_stop_seconds"] < 6.0, result["esc_to_stop_seconds"]
     assert f12["cancelled"] is True and f12["spp"] >= 1 and f12["display_updates"] >= 2, f12
     assert f12["image_mean"] > 0.05 and f12["kept_mean"] > 30  # the Cornell box, not a black window
-    assert f12["kept_vs_last"] < 5.0  # the image stays on screen after Esc (a black window: about 100)
+    # The image stays on screen after Esc: the last picture, or the pass completed after it (a refinement
+    # differs by 2.4-9.9, as above; a black window by about 100).
+    assert f12["kept_vs_last"] < 20.0
     assert errors_in(stderr.get("f12", []) + stderr.get("esc", [])) == []
 
 

@@ -98,6 +98,12 @@ def x_window_pixels(name, window_title):
     return rgb
 
 
+def image_part(rgb):
+    """The middle of a Render window picture: inside the Render Result, away from the header and text."""
+    h, w = rgb.shape[:2]
+    return rgb[h // 4:3 * h // 4, w // 4:3 * w // 4]
+
+
 def save_png(path, rgb):
     h, w = rgb.shape[:2]
     image = bpy.data.images.new("adrrs_capture", w, h)
@@ -327,10 +333,19 @@ def steps():
     render_window = next((w for w in bpy.context.window_manager.windows if w != window), window)
     RESULT["render_window"] = render_window != window
     pointer_to_screen_corner()  # the Render window opens under the pointer: out of its pictures
-    shots = []
-    for k in range(3):
-        yield 2.5
-        shots.append(x_window_pixels(f"render_window_{k}", "Blender Render"))
+    yield 2.5
+    shots, waits = [x_window_pixels("render_window_0", "Blender Render")], []
+    for k in (1, 2):
+        # The Render Result shows each pass once every pixel has it, and passes double up to 16 samples:
+        # seconds apart on a slow machine. Wait for the next picture (at most 20 s).
+        t0 = time.monotonic()
+        while True:
+            yield 1.0
+            shot = x_window_pixels(f"render_window_{k}", "Blender Render")
+            if np.any(image_part(shot) != image_part(shots[-1])) or time.monotonic() - t0 > 20.0:
+                break
+        shots.append(shot)
+        waits.append(time.monotonic() - t0)
     RESULT["f12_running_before_esc"] = bpy.app.is_job_running("RENDER")
     step("esc")
     pressed = time.monotonic()
@@ -344,13 +359,10 @@ def steps():
     busy["run"] = False
     RESULT["busy_thread_loops"] = busy["loops"]
     last = addon.engine.last_render
-
-    def image_part(rgb):  # the window's middle: inside the Render Result, away from the header and text
-        h, w = rgb.shape[:2]
-        return rgb[h // 4:3 * h // 4, w // 4:3 * w // 4]
     shots, kept = [image_part(shot) for shot in shots], image_part(kept)
     RESULT["f12"] = {
         "frames_differ": [float(np.abs(shots[k + 1] - shots[k]).mean()) for k in range(len(shots) - 1)],
+        "seconds_to_next_picture": waits,
         "kept_vs_last": float(np.abs(kept - shots[-1]).mean()),
         "kept_mean": float(kept.mean()),
         "cancelled": None if last is None else last["cancelled"],

@@ -12,7 +12,10 @@ go to stdout as one 'ADRRS_RESULT <json>' line, and Blender quits (exit code 1 i
 """
 import json
 import os
+import struct
+import subprocess
 import sys
+import threading
 import time
 import traceback
 
@@ -75,13 +78,7 @@ def x_window_pixels(name, window_title):
     """The top-level X window titled window_title as the X server shows it, from Xvfb's screen file
     ($ADRRS_XVFB_SCREEN, an XWD image Xvfb keeps current); saved as OUT/name.png. RGB 0..255, rows top
     to bottom, as screenshot()."""
-    import struct
-    import subprocess
-    window = subprocess.run(["xdotool", "search", "--name", window_title], capture_output=True, text=True,
-                            check=True).stdout.split()[-1]
-    geometry = dict(line.split("=") for line in subprocess.run(
-        ["xdotool", "getwindowgeometry", "--shell", window], capture_output=True, text=True,
-        check=True).stdout.split())
+    geometry = dict(line.split("=") for line in xdotool("getwindowgeometry", "--shell", x_window(window_title)).split())
     x, y, w, h = (int(geometry[k]) for k in ("X", "Y", "WIDTH", "HEIGHT"))
     with open(os.environ["ADRRS_XVFB_SCREEN"], "rb") as f:
         data = f.read()
@@ -321,7 +318,6 @@ def steps():
         while busy["run"]:
             {str(i): [i] for i in range(1000)}
             busy["loops"] += 1
-    import threading
     threading.Thread(target=busy_thread, daemon=True).start()
     yield REDRAW_SECONDS
     # The key an artist presses, over the 3D view (no operator call while it renders: see x_window_pixels).
@@ -416,24 +412,29 @@ def until_running(core, seconds=10.0):
         yield 0.1
 
 
+def xdotool(*args):
+    """Runs xdotool on this session's X server; its output."""
+    return subprocess.run(["xdotool", *args], capture_output=True, text=True, check=True, timeout=10).stdout
+
+
+def x_window(title):
+    """The newest top-level X window whose title matches `title`."""
+    return xdotool("search", "--name", title).split()[-1]
+
+
 def press_key(window_title, key, at=None):
     """A real key press on the X server, in the newest top-level window titled window_title; with `at`
     (x, y from the window's top left) the pointer moves there first (Blender sends keys to the area
     under the pointer)."""
-    import subprocess
-    ids = subprocess.run(["xdotool", "search", "--name", window_title], capture_output=True, text=True,
-                         check=True).stdout.split()
+    window = x_window(window_title)
     if at is not None:
-        subprocess.run(["xdotool", "mousemove", "--window", ids[-1], str(at[0]), str(at[1])], check=True,
-                       timeout=10)
-    subprocess.run(["xdotool", "windowfocus", "--sync", ids[-1], "key", key], check=True, timeout=10)
+        xdotool("mousemove", "--window", window, str(at[0]), str(at[1]))
+    xdotool("windowfocus", "--sync", window, "key", key)
 
 
 def pointer_to_screen_corner():
-    import subprocess
-    width, height = subprocess.run(["xdotool", "getdisplaygeometry"], capture_output=True, text=True,
-                                   check=True).stdout.split()
-    subprocess.run(["xdotool", "mousemove", str(int(width) - 1), str(int(height) - 1)], check=True, timeout=10)
+    width, height = xdotool("getdisplaygeometry").split()
+    xdotool("mousemove", str(int(width) - 1), str(int(height) - 1))
 
 
 def region_box(area):

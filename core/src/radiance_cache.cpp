@@ -53,24 +53,25 @@ CachePoint RadianceCache::point(Vec3 p, Vec3 ng, Vec3 towards_previous, bool dir
     const float ax = std::fabs(ng.x), ay = std::fabs(ng.y), az = std::fabs(ng.z);
     const int axis = (ax >= ay && ax >= az) ? 0 : (ay >= az ? 1 : 2);
     q.orientation = uint32_t(axis * 2 + (ng[axis] < 0.f ? 1 : 0));
-    if (direction_res_ > 1 && !directional) {
-        q.direction = direction_res_ * direction_res_;
-    } else if (direction_res_ > 1) {
-        // Octahedral map of the unit direction to [-1,1]^2, then a K x K grid.
-        const uint32_t res = direction_res_;
-        const Vec3 d = towards_previous;
-        const float l1 = std::fabs(d.x) + std::fabs(d.y) + std::fabs(d.z);
-        float u = l1 > 0.f ? d.x / l1 : 0.f, v = l1 > 0.f ? d.y / l1 : 0.f;
-        if (d.z < 0.f) {
-            const float uu = (1.f - std::fabs(v)) * std::copysign(1.f, u);
-            const float vv = (1.f - std::fabs(u)) * std::copysign(1.f, v);
-            u = uu;
-            v = vv;
-        }
-        const uint32_t iu = std::min(res - 1, uint32_t(std::max(0.f, (u * 0.5f + 0.5f) * float(res))));
-        const uint32_t iv = std::min(res - 1, uint32_t(std::max(0.f, (v * 0.5f + 0.5f) * float(res))));
-        q.direction = iv * res + iu;
+    const uint32_t res = direction_res_;
+    if (res == 1) return q;
+    if (!directional) {
+        q.direction = res * res;  // the cell's shared bin
+        return q;
     }
+    // Octahedral map of the unit direction to [-1,1]^2, then a K x K grid.
+    const Vec3 d = towards_previous;
+    const float l1 = std::fabs(d.x) + std::fabs(d.y) + std::fabs(d.z);
+    float u = l1 > 0.f ? d.x / l1 : 0.f, v = l1 > 0.f ? d.y / l1 : 0.f;
+    if (d.z < 0.f) {
+        const float uu = (1.f - std::fabs(v)) * std::copysign(1.f, u);
+        const float vv = (1.f - std::fabs(u)) * std::copysign(1.f, v);
+        u = uu;
+        v = vv;
+    }
+    const uint32_t iu = std::min(res - 1, uint32_t(std::max(0.f, (u * 0.5f + 0.5f) * float(res))));
+    const uint32_t iv = std::min(res - 1, uint32_t(std::max(0.f, (v * 0.5f + 0.5f) * float(res))));
+    q.direction = iv * res + iu;
     return q;
 }
 

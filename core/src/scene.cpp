@@ -181,8 +181,6 @@ CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std:
     for (const Material& m : materials_) {
         diffuse_materials_.push_back(m.diffuse_only());
         if (!m.diffuse_only()) diffuse_only_ = false;
-    }
-    for (const Material& m : materials_) {
         if (m.reflects()) reflective_ = true;
         transparent_materials_.push_back(m.transparent());
         anisotropic_materials_.push_back(m.anisotropic());

@@ -82,16 +82,15 @@ void DirectionalTree::record(Vec3 dir, float energy) {
     }
 }
 
-Vec3 DirectionalTree::sample(Rng& rng, float& pdf) const {
+Vec3 GuideDistribution::sample(Rng& rng, float& pdf) const {
     float u0 = 0.f, v0 = 0.f, size = 1.f;
     float density = 1.f;  // over the unit square, as pdf() multiplies it up
     uint32_t node = 0;
     for (;;) {
-        const Node& n = nodes_[node];
-        // The usable() caller guarantees energy at the root, and a child's quadrants hold what its parent
-        // quadrant holds; a quadrant with no probability is never picked.
-        float p[4];
-        for (int i = 0; i < 4; ++i) p[i] = probability(n, i);
+        const DirectionalNode& n = nodes_[node];
+        // A usable tree has energy at the root, and a child's quadrants hold what its parent quadrant
+        // holds; a quadrant with no probability is never picked.
+        const float* p = n.energy;  // frozen: the quadrants' probabilities
         float x = rng.uniform() * (p[0] + p[1] + p[2] + p[3]);
         int q = 3;
         for (int i = 0; i < 4; ++i) {
@@ -113,16 +112,16 @@ Vec3 DirectionalTree::sample(Rng& rng, float& pdf) const {
     return square_to_direction(u0 + size * rng.uniform(), v0 + size * rng.uniform());
 }
 
-float DirectionalTree::pdf(Vec3 dir) const {
-    if (!usable()) return 0.f;
+float GuideDistribution::pdf(Vec3 dir) const {
+    if (!nodes_) return 0.f;
     float u, v;
     direction_to_square(dir, u, v);
     float density = 1.f;  // over the unit square
     uint32_t node = 0;
     for (;;) {
-        const Node& n = nodes_[node];
+        const DirectionalNode& n = nodes_[node];
         const int q = quadrant(u, v);
-        const float p = probability(n, q);
+        const float p = n.energy[q];
         if (!(p > 0.f)) return 0.f;
         density *= 4.f * p;
         if (n.child[q] == 0) break;
@@ -188,6 +187,7 @@ GuidingField::GuidingField(const Bounds& scene_bounds, const GuidingSettings& se
         shortcut_scale_[a] = float(shortcut_dims_[a]) / extent[a];
     }
     build_shortcut();
+    pack();
 }
 
 void GuidingField::build_shortcut() {
@@ -237,9 +237,26 @@ uint32_t GuidingField::leaf_at(Vec3 p) const {
     }
 }
 
-const DirectionalTree* GuidingField::sampling_at(Vec3 p, uint8_t side) const {
-    const DirectionalTree& t = leaves_[leaf_at(p)].sampling[side % kSides];
-    return t.usable() ? &t : nullptr;
+GuideDistribution GuidingField::sampling_at(Vec3 p, uint8_t side) const {
+    const PackedSide& s = packed_sides_[size_t(leaf_at(p)) * kSides + side % kSides];
+    return s.first_node == kUnusable ? GuideDistribution()
+                                     : GuideDistribution(&packed_nodes_[s.first_node], s.fraction, s.mean_energy);
+}
+
+void GuidingField::pack() {
+    packed_sides_.assign(leaves_.size() * kSides, PackedSide{});
+    packed_nodes_.clear();
+    for (size_t l = 0; l < leaves_.size(); ++l)
+        for (int s = 0; s < kSides; ++s) {
+            const GuideDistribution d = leaves_[l].sampling[s].distribution();
+            if (!d) continue;
+            const std::vector<DirectionalNode>& nodes = leaves_[l].sampling[s].frozen_nodes();
+            PackedSide& out = packed_sides_[l * kSides + s];
+            out.first_node = uint32_t(packed_nodes_.size());
+            out.fraction = d.fraction();
+            out.mean_energy = d.mean_energy();
+            packed_nodes_.insert(packed_nodes_.end(), nodes.begin(), nodes.end());
+        }
 }
 
 size_t GuidingField::Leaf::bytes() const {
@@ -308,6 +325,7 @@ void GuidingField::end_pass() {
         split(uint32_t(i), levels, used);
     }
     if (cuts_.size() != count) build_shortcut();
+    pack();
 }
 
 // Splits leaf node `node` at the midpoint of its longest side, `levels` times down; every new leaf
@@ -352,7 +370,8 @@ double GuidingField::mean_fraction(size_t& sides) const {
 }
 
 size_t GuidingField::bytes() const {
-    size_t n = cuts_.size() * (sizeof(Cut) + sizeof(Region)) + shortcut_.size() * sizeof(uint32_t);
+    size_t n = cuts_.size() * (sizeof(Cut) + sizeof(Region)) + shortcut_.size() * sizeof(uint32_t) +
+               packed_sides_.size() * sizeof(PackedSide) + packed_nodes_.size() * sizeof(DirectionalNode);
     for (const Leaf& l : leaves_) n += l.bytes();
     return n;
 }

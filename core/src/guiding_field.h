@@ -70,6 +70,36 @@ inline float side_cosine(Vec3 dir, uint8_t side) { return std::fabs(dir[(side >>
 Vec3 square_to_direction(float u, float v);
 void direction_to_square(Vec3 d, float& u, float& v);
 
+// A node of a directional quadtree: its four quadrants' energies (or, once frozen, their probabilities)
+// and their children.
+struct DirectionalNode {
+    float energy[4] = {0.f, 0.f, 0.f, 0.f};  // quadrants: 0 = (low u, low v), 1 = (high u, low v), 2, 3
+    uint32_t child[4] = {0, 0, 0, 0};  // 0: the quadrant is a leaf (node 0 is the root, never a child)
+};
+
+// A frozen directional distribution as the tracer reads it: a view of nodes stored elsewhere (in the
+// field's packed array, where a leaf's six sides lie together: a lookup then reaches its distribution
+// through one index instead of a chain of pointers). Empty where nothing usable was learned.
+class GuideDistribution {
+public:
+    GuideDistribution() = default;
+    GuideDistribution(const DirectionalNode* nodes, float fraction, float mean_energy)
+        : nodes_(nodes), fraction_(fraction), mean_energy_(mean_energy) {}
+    explicit operator bool() const { return nodes_ != nullptr; }
+    // Draws a direction with density pdf() (solid angle), which it also returns (found on the way down,
+    // without mapping the direction back).
+    Vec3 sample(Rng& rng, float& pdf) const;
+    float pdf(Vec3 dir) const;
+    // DirectionalTree::fraction() and mean_energy() of the tree this views.
+    float fraction() const { return fraction_; }
+    float mean_energy() const { return mean_energy_; }
+
+private:
+    const DirectionalNode* nodes_ = nullptr;
+    float fraction_ = -1.f;
+    float mean_energy_ = 0.f;
+};
+
 class DirectionalTree {
 public:
     DirectionalTree();  // one node: the four quadrants of the square, no energy
@@ -78,10 +108,11 @@ public:
     // Turns each node's energies into its quadrants' probabilities (what sampling and pdf() then read
     // without a sum and a division per level); total() keeps the energy.
     void freeze();
-    // Draws a direction with density pdf() (solid angle), which it also returns (found on the way down,
-    // without mapping the direction back). Only when usable().
-    Vec3 sample(Rng& rng, float& pdf) const;
-    float pdf(Vec3 dir) const;
+    // What sampling reads: a view of this tree's nodes, empty unless frozen and usable().
+    GuideDistribution distribution() const {
+        return frozen_ && usable() ? GuideDistribution(nodes_.data(), fraction_, mean_energy()) : GuideDistribution();
+    }
+    const std::vector<DirectionalNode>& frozen_nodes() const { return nodes_; }
     bool usable() const { return total() > 0.f; }
     float total() const { return frozen_ ? total_ : node_sum(nodes_[0]); }
     uint64_t records() const { return records_; }
@@ -100,19 +131,10 @@ public:
     uint32_t depth() const;
 
 private:
-    struct Node {
-        float energy[4] = {0.f, 0.f, 0.f, 0.f};  // quadrants: 0 = (low u, low v), 1 = (high u, low v), 2, 3
-        uint32_t child[4] = {0, 0, 0, 0};  // 0: the quadrant is a leaf (node 0 is the root, never a child)
-    };
+    using Node = DirectionalNode;
     void refine_into(DirectionalTree& out, uint32_t out_node, uint32_t node, float share, float total, float threshold,
                      uint32_t depth, uint32_t max_depth) const;
     static float node_sum(const Node& n) { return n.energy[0] + n.energy[1] + n.energy[2] + n.energy[3]; }
-    // A node's quadrant probability: its energy share, or (frozen) the stored probability.
-    float probability(const Node& n, int q) const {
-        if (frozen_) return n.energy[q];
-        const float sum = node_sum(n);
-        return sum > 0.f ? n.energy[q] / sum : 0.f;
-    }
     std::vector<Node> nodes_;
     uint64_t records_ = 0;
     bool frozen_ = false;
@@ -134,9 +156,9 @@ class GuidingField {
 public:
     GuidingField(const Bounds& scene_bounds, const GuidingSettings& settings);
 
-    // The sampling tree at p for a surface facing `side` (guiding_side), or null where nothing usable
-    // has been learned.
-    const DirectionalTree* sampling_at(Vec3 p, uint8_t side) const;
+    // The sampling distribution at p for a surface facing `side` (guiding_side), empty where nothing
+    // usable has been learned.
+    GuideDistribution sampling_at(Vec3 p, uint8_t side) const;
     // Adds records to the collecting trees (single-threaded; the session merges per-tile buffers in tile
     // order, so the result does not depend on the thread count).
     void add(const std::vector<GuidingRecord>& records);
@@ -185,6 +207,20 @@ private:
     uint32_t leaf_at(Vec3 p) const;
     void split(uint32_t node, uint32_t levels, size_t& used);
     void build_shortcut();
+    void pack();
+
+    // The sampling trees as lookups read them, rebuilt whenever they change (pack()): per leaf and side
+    // (leaf * kSides + side) where its nodes start in packed_nodes_ (kUnusable: nothing learned) and
+    // what GuideDistribution carries. A lookup through the leaves' own trees chased a pointer per level
+    // of Leaf, tree and node array: guided renders spent a third longer per ray.
+    static constexpr uint32_t kUnusable = ~0u;
+    struct PackedSide {
+        uint32_t first_node = kUnusable;
+        float fraction = -1.f;
+        float mean_energy = 0.f;
+    };
+    std::vector<PackedSide> packed_sides_;
+    std::vector<DirectionalNode> packed_nodes_;
 
     GuidingSettings settings_;
     std::vector<Cut> cuts_;

@@ -447,11 +447,11 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
         density.guide = adj.guide->sampling_at(s.p, side);
         density.mirrored = settings_.guiding_poison;
         if (density.guide) {
-            const float learned = density.guide->fraction();
+            const float learned = density.guide.fraction();
             density.fraction = learned >= 0.f ? learned : settings_.guiding_fraction;
             // A region that learned to sample the BSDF alone skips the guide's lookups, except while
             // learning: its records still need the guide's density to weigh the fractions again.
-            if (density.fraction == 0.f && !learns_guiding) density.guide = nullptr;
+            if (density.fraction == 0.f && !learns_guiding) density.guide = GuideDistribution();
         }
         if (density.guide) ++c.guided_vertices;
     }

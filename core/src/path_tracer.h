@@ -115,25 +115,25 @@ private:
 // one-sample mixture fraction * guide + (1 - fraction) * BSDF. Light sampling's MIS weights use the same
 // density, so the two strategies' weights still sum to one. Never zero where the BSDF is not.
 struct ScatterDensity {
-    const DirectionalTree* guide = nullptr;
+    GuideDistribution guide;
     float fraction = 0.f;
     bool mirrored = false;  // test hook (guiding_poison): the guide's distribution turned inside out
     uint8_t side = 0;  // guiding_side() of the surface
     // The one-sample mixture of a guide density and the BSDF's.
     float mixture(float guide_pdf, float bsdf_pdf) const { return fraction * guide_pdf + (1.f - fraction) * bsdf_pdf; }
     // The guide's own density at wi (0 without a guide).
-    float guide_pdf(Vec3 wi) const { return guide ? guide->pdf(mirrored ? -wi : wi) : 0.f; }
+    float guide_pdf(Vec3 wi) const { return guide ? guide.pdf(mirrored ? -wi : wi) : 0.f; }
     // The density at wi, given the BSDF's there.
     float operator()(Vec3 wi, float bsdf_pdf) const { return guide ? mixture(guide_pdf(wi), bsdf_pdf) : bsdf_pdf; }
     // The guide's estimate of the radiance arriving from wi, where it has density guide_pdf (mean RGB;
     // negative: no estimate). The guide learned radiance times side_cosine: divided out, but never by
     // less than 0.05 (grazing directions, where both are near zero, would be noise over noise).
     float incident(float guide_pdf, Vec3 wi) const {
-        return guide ? guide_pdf * guide->mean_energy() / std::max(0.05f, side_cosine(wi, side)) : -1.f;
+        return guide ? guide_pdf * guide.mean_energy() / std::max(0.05f, side_cosine(wi, side)) : -1.f;
     }
     // A direction from the guide, and the guide's density there.
     Vec3 sample_guide(Rng& rng, float& guide_pdf) const {
-        const Vec3 w = guide->sample(rng, guide_pdf);
+        const Vec3 w = guide.sample(rng, guide_pdf);
         return mirrored ? -w : w;
     }
 };

@@ -257,17 +257,22 @@ def test_each_region_learns_how_much_to_trust_its_guide():
     the furnace the light is the same from everywhere, cosine-weighted BSDF sampling is already ideal
     and the guide only adds noise: the regions learn to leave it (mean 0.004 when this was written);
     behind the two rooms' gap they keep it (0.26). Deterministic renders: the bounds have margins of
-    several times the seed-to-seed spread (0.2 - 0.27 in the two rooms, under 0.01 in the furnace)."""
+    several times the seed-to-seed spread (0.2 - 0.27 in the two rooms, under 0.01 in the furnace).
+    The tracer draws with what was learned: the share of guided directions follows the fractions (0.03
+    in the furnace, 0.33 in the two rooms when this was written; 0.49 in both when the lookups ignored
+    the learned fractions and drew with the default 0.5)."""
     def learned(spec):
         scene, camera = to_core(spec, 48, 48)
         _, stats = core.render(scene, camera, make_settings(samples=64, seed=1, roulette="none", max_depth=16,
                                                             guiding=True))
         g = stats["guiding"]
         assert g["learned_fractions"] > 100, g
-        return g["mean_fraction"]
+        return g["mean_fraction"], g["guided_share"]
 
-    assert learned(furnace.build(albedo=0.8)) < 0.05
-    assert learned(two_rooms.build()) > 0.15
+    fraction, share = learned(furnace.build(albedo=0.8))
+    assert fraction < 0.05 and share < 0.1
+    fraction, share = learned(two_rooms.build())
+    assert fraction > 0.15 and 0.15 < share < 0.45
 
 
 def test_the_guides_learning_time_and_share_are_reported():

@@ -76,12 +76,13 @@ void bind_testing(nb::module_& m) {
             }
             std::vector<float> out(3 * size_t(samples)), sample_pdf(samples), pdf_out(q.size() / 3);
             Rng rng(seed, 7);
-            for (uint32_t i = 0; tree.usable() && i < samples; ++i) {
-                const Vec3 w = tree.sample(rng, sample_pdf[i]);
+            const GuideDistribution distribution = tree.distribution();
+            for (uint32_t i = 0; distribution && i < samples; ++i) {
+                const Vec3 w = distribution.sample(rng, sample_pdf[i]);
                 out[3 * i] = w.x, out[3 * i + 1] = w.y, out[3 * i + 2] = w.z;
             }
             for (size_t i = 0; i < pdf_out.size(); ++i)
-                pdf_out[i] = tree.pdf(Vec3(q[3 * i], q[3 * i + 1], q[3 * i + 2]));
+                pdf_out[i] = distribution.pdf(Vec3(q[3 * i], q[3 * i + 1], q[3 * i + 2]));
             nb::dict r;
             r["samples"] = to_numpy(std::move(out), {size_t(samples), 3});
             r["sample_pdf"] = to_numpy(std::move(sample_pdf), {size_t(samples)});

@@ -231,7 +231,8 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
     // coarser than what a pixel sees directly). EARS could split there (its authors do); measured
     // (`bench error`-style, 10 s, 2 seeds) it lost on every bench scene: Cornell box 152 vs 172,
     // two rooms 1.22 vs 1.44, glossy box 4.7 vs 7.9 efficiency, with the shared camera ray's saving
-    // outweighed by splitting on cache cells that see the whole pixel footprint at once.
+    // outweighed by splitting on cache cells that see the whole pixel footprint at once. Measured again
+    // with cache resolution 16 (3 seeds, interleaved): 226 vs 287, 2.28 vs 2.52, 13.3 vs 16.0.
     if (depth == 0) return 1.f;
     if (!adj.decide) return classic();
     if (bsdf.all_delta()) {

@@ -211,8 +211,8 @@ private:
 
     // The sampling trees as lookups read them, rebuilt whenever they change (pack()): per leaf and side
     // (leaf * kSides + side) where its nodes start in packed_nodes_ (kUnusable: nothing learned) and
-    // what GuideDistribution carries. A lookup through the leaves' own trees chased a pointer per level
-    // of Leaf, tree and node array: guided renders spent a third longer per ray.
+    // what GuideDistribution carries. A lookup through the leaves' own trees went from the Leaf to the
+    // tree object to its node vector: 5-9% of a guided render at equal samples (two rooms, 2 threads).
     static constexpr uint32_t kUnusable = ~0u;
     struct PackedSide {
         uint32_t first_node = kUnusable;

@@ -289,10 +289,12 @@ void GuidingField::add(const std::vector<GuidingRecord>& records) {
 void GuidingField::end_pass() {
     const size_t count = cuts_.size();
     size_t used = bytes();
+    bool rebuilt = false;  // sampling trees (and leaves) change only when a leaf rebuilds
     for (size_t i = 0; i < count; ++i) {
         if (cuts_[i].first_child) continue;
         Leaf& leaf = leaves_[cuts_[i].leaf];
         if (leaf.pass_records < std::max<uint64_t>(settings_.min_records, 2 * leaf.built_from)) continue;
+        rebuilt = true;
         for (int s = 0; s < kSides; ++s) {
             // The fraction with the least estimated second moment, once enough guided records say so
             // (else the one learned before, if any, stays).
@@ -325,7 +327,7 @@ void GuidingField::end_pass() {
         split(uint32_t(i), levels, used);
     }
     if (cuts_.size() != count) build_shortcut();
-    pack();
+    if (rebuilt) pack();
 }
 
 // Splits leaf node `node` at the midpoint of its longest side, `levels` times down; every new leaf

@@ -68,10 +68,14 @@ void DirectionalTree::freeze() {
 }
 
 void DirectionalTree::record(Vec3 dir, float energy) {
+    float u = 0.f, v = 0.f;
+    if (energy > 0.f) direction_to_square(dir, u, v);  // zeros only count
+    record_at_square(u, v, energy);
+}
+
+void DirectionalTree::record_at_square(float u, float v, float energy) {
     ++records_;
     if (frozen_ || !(energy > 0.f) || !std::isfinite(energy)) return;
-    float u, v;
-    direction_to_square(dir, u, v);
     uint32_t node = 0;
     for (;;) {
         const int q = quadrant(u, v);
@@ -116,6 +120,11 @@ float GuideDistribution::pdf(Vec3 dir) const {
     if (!nodes_) return 0.f;
     float u, v;
     direction_to_square(dir, u, v);
+    return pdf_at_square(u, v);
+}
+
+float GuideDistribution::pdf_at_square(float u, float v) const {
+    if (!nodes_) return 0.f;
     float density = 1.f;  // over the unit square
     uint32_t node = 0;
     for (;;) {
@@ -220,7 +229,7 @@ void GuidingField::build_shortcut() {
             }
 }
 
-uint32_t GuidingField::leaf_at(Vec3 p) const {
+uint32_t GuidingField::leaf_of(Vec3 p) const {
     const float coords[3] = {p.x, p.y, p.z};
     const Bounds& root = regions_[0].box;
     uint32_t cell[3];
@@ -237,8 +246,8 @@ uint32_t GuidingField::leaf_at(Vec3 p) const {
     }
 }
 
-GuideDistribution GuidingField::sampling_at(Vec3 p, uint8_t side) const {
-    const PackedSide& s = packed_sides_[size_t(leaf_at(p)) * kSides + side % kSides];
+GuideDistribution GuidingField::sampling_in(uint32_t leaf, uint8_t side) const {
+    const PackedSide& s = packed_sides_[size_t(leaf) * kSides + side % kSides];
     return s.first_node == kUnusable ? GuideDistribution()
                                      : GuideDistribution(&packed_nodes_[s.first_node], s.fraction, s.mean_energy);
 }
@@ -267,12 +276,10 @@ size_t GuidingField::Leaf::bytes() const {
 
 void GuidingField::add(const std::vector<GuidingRecord>& records) {
     for (const GuidingRecord& r : records) {
-        Leaf& leaf = leaves_[leaf_at(r.p)];
+        Leaf& leaf = leaves_.at(r.leaf);
         ++leaf.pass_records;
         ++records_;
-        // A negative lamp's light matters as much as a positive one's: its size is what guiding follows.
-        const float energy = r.pdf > 0.f ? std::fabs(r.radiance) * side_cosine(r.dir, r.side) / r.pdf : 0.f;
-        leaf.collecting[r.side % kSides].record(r.dir, energy);
+        leaf.collecting[r.side % kSides].record_at_square(r.u, r.v, r.energy);
         if (r.guide_pdf > 0.f || r.bsdf_pdf > 0.f) {
             MixMoments& m = leaf.mix[r.side % kSides];
             ++m.records;

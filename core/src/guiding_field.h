@@ -28,13 +28,15 @@
 
 namespace adrrs {
 
-// What one scattering taught: at p, radiance of (mean RGB) `radiance` arrived from unit direction `dir`,
-// drawn with solid-angle density `pdf` (the splat weight radiance / pdf estimates the integral).
+// What one scattering taught, in the form the field adds it (GuidingField::add, serial: what the tracer
+// can work out on its own thread it does there): radiance arrived at a point of spatial leaf `leaf`
+// (GuidingField::leaf_of, unchanged until end_pass) from the direction whose square coordinates
+// (direction_to_square) are (u, v), and splats `energy` there: its |radiance| x side_cosine over the
+// solid-angle density it was drawn with, an estimate of that integral.
 struct GuidingRecord {
-    Vec3 p;
-    Vec3 dir;
-    float radiance = 0.f;
-    float pdf = 0.f;
+    uint32_t leaf = 0;
+    float u = 0.f, v = 0.f;
+    float energy = 0.f;
     uint8_t side = 0;  // guiding_side() of the surface there
     // Where the direction was drawn from a guide mixture: the sample's squared contribution
     // (f cos x radiance, mean RGB) over pdf, and the guide's and the BSDF's own densities there - what
@@ -90,6 +92,8 @@ public:
     // without mapping the direction back).
     Vec3 sample(Rng& rng, float& pdf) const;
     float pdf(Vec3 dir) const;
+    // pdf() of the direction with square coordinates (u, v) (direction_to_square).
+    float pdf_at_square(float u, float v) const;
     // DirectionalTree::fraction() and mean_energy() of the tree this views.
     float fraction() const { return fraction_; }
     float mean_energy() const { return mean_energy_; }
@@ -105,6 +109,7 @@ public:
     DirectionalTree();  // one node: the four quadrants of the square, no energy
 
     void record(Vec3 dir, float energy);  // not after freeze()
+    void record_at_square(float u, float v, float energy);  // record() of the direction at (u, v)
     // Turns each node's energies into its quadrants' probabilities (what sampling and pdf() then read
     // without a sum and a division per level); total() keeps the energy.
     void freeze();
@@ -158,7 +163,10 @@ public:
 
     // The sampling distribution at p for a surface facing `side` (guiding_side), empty where nothing
     // usable has been learned.
-    GuideDistribution sampling_at(Vec3 p, uint8_t side) const;
+    GuideDistribution sampling_at(Vec3 p, uint8_t side) const { return sampling_in(leaf_of(p), side); }
+    // The spatial leaf holding p (what records name), and the sampling distribution of one of its sides.
+    uint32_t leaf_of(Vec3 p) const;
+    GuideDistribution sampling_in(uint32_t leaf, uint8_t side) const;
     // Adds records to the collecting trees (single-threaded; the session merges per-tile buffers in tile
     // order, so the result does not depend on the thread count).
     void add(const std::vector<GuidingRecord>& records);
@@ -204,7 +212,6 @@ private:
         uint32_t generation = 0;  // rebuilds so far
         size_t bytes() const;
     };
-    uint32_t leaf_at(Vec3 p) const;
     void split(uint32_t node, uint32_t levels, size_t& used);
     void build_shortcut();
     void pack();

@@ -443,9 +443,11 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
     const bool learns_guiding = adj.guide_records && bsdf.no_delta();
     const uint8_t side = adj.guide || adj.guide_records ? guiding_side(s.ng) : 0;  // only guiding needs it
     ScatterDensity density;
+    uint32_t leaf = 0;  // of s.p in the guide that is looked up
     if (adj.guide && bsdf.no_delta()) {
         density.side = side;
-        density.guide = adj.guide->sampling_at(s.p, side);
+        leaf = adj.guide->leaf_of(s.p);
+        density.guide = adj.guide->sampling_in(leaf, side);
         density.mirrored = settings_.guiding_poison;
         if (density.guide) {
             const float learned = density.guide.fraction();
@@ -456,6 +458,9 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
         }
         if (density.guide) ++c.guided_vertices;
     }
+    // Where records go: the looked-up guide's leaf when it is the learning one (it is, from the second
+    // learning pass on).
+    if (learns_guiding && adj.guide != adj.guide_learner) leaf = adj.guide_learner->leaf_of(s.p);
 
     // ---- Emitter sampling (delta lobes cannot be reached by it) ----
     if (scene_.has_lights() && bsdf.has_non_delta()) {
@@ -492,6 +497,8 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
         ++c.scattered;
         BsdfSample bs;
         float pdf_guide = 0.f, pdf_bsdf = 0.f;  // the two densities the mixture combines (with a guide)
+        float square_u = 0.f, square_v = 0.f;  // bs.wi's square coordinates, once known
+        bool on_square = false;
         bool sends = true;
         if (density.guide && rng.uniform() < density.fraction) {
             // A direction from the guide; its weight is f cos over the mixture density.
@@ -510,7 +517,9 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
             sends = bs.valid();  // not below the surface, or a lobe that sends nothing there
             if (sends && density.guide) {  // the same direction under the mixture density
                 pdf_bsdf = bs.pdf;
-                pdf_guide = density.guide_pdf(bs.wi);
+                direction_to_square(bs.wi, square_u, square_v);
+                on_square = true;
+                pdf_guide = density.guide_pdf(bs.wi, square_u, square_v);
                 const float pdf = density.mixture(pdf_guide, bs.pdf);
                 bs.weight = bs.weight * (bs.pdf / pdf);
                 bs.pdf = pdf;
@@ -546,7 +555,15 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
         }
         if (records_copies) adj.records->push_back({where, bs.weight * incident, float(c.rays - rays_before)});
         if (learns_guiding) {
-            GuidingRecord r{s.p, bs.wi, incident.mean(), bs.pdf, side};
+            GuidingRecord r;
+            r.leaf = leaf;
+            r.side = side;
+            // A negative lamp's light matters as much as a positive one's: its size is what guiding
+            // follows. The splat is what the leaf's collecting tree adds.
+            r.energy = bs.pdf > 0.f ? std::fabs(incident.mean()) * side_cosine(bs.wi, side) / bs.pdf : 0.f;
+            if (r.energy > 0.f && !on_square) direction_to_square(bs.wi, square_u, square_v);
+            r.u = square_u;
+            r.v = square_v;
             if (density.guide) {
                 // f cos x radiance is the sample's contribution times its density; squared, over the
                 // density it was drawn with.

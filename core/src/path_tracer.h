@@ -123,6 +123,10 @@ struct ScatterDensity {
     float mixture(float guide_pdf, float bsdf_pdf) const { return fraction * guide_pdf + (1.f - fraction) * bsdf_pdf; }
     // The guide's own density at wi (0 without a guide).
     float guide_pdf(Vec3 wi) const { return guide ? guide.pdf(mirrored ? -wi : wi) : 0.f; }
+    // The same, given wi's square coordinates (u, v) (direction_to_square: what a record also needs).
+    float guide_pdf(Vec3 wi, float u, float v) const {
+        return !guide ? 0.f : mirrored ? guide.pdf(-wi) : guide.pdf_at_square(u, v);
+    }
     // The density at wi, given the BSDF's there.
     float operator()(Vec3 wi, float bsdf_pdf) const { return guide ? mixture(guide_pdf(wi), bsdf_pdf) : bsdf_pdf; }
     // The guide's estimate of the radiance arriving from wi, where it has density guide_pdf (mean RGB;
@@ -148,6 +152,7 @@ struct SampleContext {
     std::vector<CacheRecord>* records = nullptr;
     const GuidingField* guide = nullptr;  // path guiding: where directions are sampled from (null: BSDF only)
     std::vector<GuidingRecord>* guide_records = nullptr;  // training passes: incident radiance samples
+    const GuidingField* guide_learner = nullptr;  // with guide_records: the field they go to (its leaves)
     uint32_t tree_paths = 1;  // paths in this camera sample's tree so far
     float escaped = 0.f;  // set by the tracer: the camera ray's weight that reached the background (alpha)
     bool holdout = false;  // set by the tracer: the camera ray hit a holdout instance

@@ -502,6 +502,7 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
     for (uint32_t tile = next_tile.fetch_add(1); tile < tiles; tile = next_tile.fetch_add(1)) {
         ctx.records = (training && cache_) ? &tile_records_[tile] : nullptr;
         ctx.guide_records = (guiding_ && guide_learning_) ? &tile_guide_records_[tile] : nullptr;
+        ctx.guide_learner = guiding_.get();
         const uint32_t x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
         const uint32_t x1 = std::min(w, x0 + kTileSize), y1 = std::min(h, y0 + kTileSize);
         for (uint32_t y = y0; y < y1; ++y) {

@@ -1,6 +1,7 @@
 #include "render_session.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <stdexcept>
 #include <vector>
@@ -249,9 +250,15 @@ void RenderSession::run() {
             settings_.time_limit > 0.0 ? settings_.training_fraction * settings_.time_limit : 0.0;
         bool training = budget > 0;
         training_.store(training);
+        // The guide learns from the first guiding_learn_fraction of the samples (rounded, at least one): a
+        // pass that would cross that sample ends there (doubling passes would otherwise learn for up to
+        // twice as many).
+        const uint32_t learning_end = uint32_t(
+            std::max<long>(1, std::lround(double(settings_.guiding_learn_fraction) * double(settings_.samples))));
         uint32_t first = 0, pass = 1;
         while (first < settings_.samples && !should_stop()) {
-            const uint32_t end = pass_end(first, pass, training, budget, settings_.samples);
+            uint32_t end = pass_end(first, pass, training, budget, settings_.samples);
+            if (guiding_ && guide_learning_ && first < learning_end) end = std::min(end, learning_end);
             render_pass(first, end, training);
             if (should_stop()) break;
             completed_spp_.store(end);
@@ -263,9 +270,8 @@ void RenderSession::run() {
                 // improves enough to pay for more.
                 const double elapsed =
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
-                if (end >= settings_.guiding_learn_fraction * settings_.samples ||
-                    (settings_.time_limit > 0.0 &&
-                     elapsed >= settings_.guiding_learn_fraction * settings_.time_limit)) {
+                if (end >= learning_end || (settings_.time_limit > 0.0 &&
+                                            elapsed >= settings_.guiding_learn_fraction * settings_.time_limit)) {
                     guide_learning_ = false;
                     std::lock_guard<std::mutex> lock(mutex_);
                     guide_learning_seconds_ = elapsed;

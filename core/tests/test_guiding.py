@@ -275,6 +275,20 @@ def test_each_region_learns_how_much_to_trust_its_guide():
     assert fraction > 0.15 and 0.15 < share < 0.45
 
 
+@pytest.mark.parametrize("samples, fraction, learned", [(40, 0.5, 20), (96, 0.5, 48), (10, 0.3, 3)])
+def test_the_guide_learns_for_its_share_of_the_samples(samples, fraction, learned):
+    # Doubling passes would cross the share (40 spp: passes end at 1, 2, 4, 6 (training), 14, 30): the
+    # pass that crosses it is cut there.
+    scene, camera = to_core(two_rooms.build(), 16, 16)
+    settings = make_settings(samples=samples, seed=4, roulette="adrrs", guiding=True, guiding_learn_fraction=fraction)
+    session = core.RenderSession(scene, camera, settings)
+    session.start()
+    session.wait()
+    stats = session.stats()
+    assert stats["guiding"]["learning_samples"] == learned
+    assert stats["samples_per_pixel"] == samples
+
+
 def test_the_guides_learning_time_and_share_are_reported():
     scene, camera = to_core(two_rooms.build(), 32, 32)
     settings = make_settings(samples=32, seed=4, roulette="adrrs", guiding=True, guiding_learn_fraction=0.5)
@@ -283,8 +297,8 @@ def test_the_guides_learning_time_and_share_are_reported():
     session.wait()
     stats = session.stats()
     g = stats["guiding"]
-    # Learning ends after the pass that reaches half the samples (passes of 1, 1, 2, 4, 8, 16 spp).
-    assert 16 <= g["learning_samples"] < 32 and 0 < g["learning_seconds"] <= stats["seconds"]
+    # Learning ends with the pass that reaches half the samples (passes of 1, 1, 2, 4, 8, 16 spp).
+    assert g["learning_samples"] == 16 and 0 < g["learning_seconds"] <= stats["seconds"]
     assert g["guided_share"] == pytest.approx(stats["guided_samples"] / stats["scattered_directions"])
     assert 0.0 < g["guided_share"] < 0.9
     again = core.RenderSession(scene, camera, make_settings(samples=32, seed=4, roulette="adrrs", guiding=True,

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <stdexcept>
 #include <vector>
 
@@ -28,25 +29,35 @@ CacheSettings cache_settings(const RenderSettings& s, const CompiledScene& scene
     return c;
 }
 
-// The pass schedule: 1, 1, 2, 4, ... max_pass_samples per pass; a training pass ends exactly on the
-// training budget. Shared by the render loop and the planned pass count the progress display shows.
-uint32_t pass_end(uint32_t first, uint32_t size, bool training, uint32_t budget, uint32_t samples) {
+// The pass schedule: 1, 1, 2, 4, ... max_pass_samples per pass, and a pass that would cross a sample
+// where the render changes between passes ends there: the training budget (training_end) and the end of
+// the guide's learning (learning_end; 0: none). Shared by the render loop and the planned pass count the
+// progress display shows.
+uint32_t pass_end(uint32_t first, uint32_t size, uint32_t samples, uint32_t training_end, uint32_t learning_end) {
     uint32_t end = std::min(samples, first + size);
-    return training ? std::min(end, budget) : end;
+    for (const uint32_t boundary : {training_end, learning_end})
+        if (first < boundary) end = std::min(end, boundary);
+    return end;
 }
 
 uint32_t next_pass_size(uint32_t end, uint32_t size, uint32_t max_size) {
     return end > 1 ? std::min(max_size, size * 2) : size;
 }
 
-uint32_t count_training_passes(uint32_t budget, uint32_t samples, uint32_t max_size) {
+uint32_t count_training_passes(uint32_t budget, uint32_t learning_end, uint32_t samples, uint32_t max_size) {
     uint32_t passes = 0;
     for (uint32_t first = 0, size = 1; first < budget; ++passes) {
-        first = pass_end(first, size, true, budget, samples);
+        first = pass_end(first, size, samples, budget, learning_end);
         size = next_pass_size(first, size, max_size);
     }
     return passes;
 }
+
+// The sample the guide learns up to: the first guiding_learn_fraction of them (rounded, at least one).
+uint32_t guide_learning_end(const RenderSettings& s) {
+    return uint32_t(std::max<long>(1, std::lround(double(s.guiding_learn_fraction) * double(s.samples))));
+}
+
 // ADRRS decides at vertices past the primary hit. When no path can reach one (max_depth <= 1: the
 // primary hit's continuation ends at the next surface; or nothing reflects), training the cache is pure
 // cost: render with classic roulette instead (the same expected image) and say why.
@@ -148,8 +159,8 @@ RenderSession::~RenderSession() {
 void RenderSession::start() {
     if (started_.exchange(true)) throw std::runtime_error("this render session was already started");
     thread_count_ = settings_.threads ? settings_.threads : std::max(1u, std::thread::hardware_concurrency());
-    training_passes_ =
-        count_training_passes(settings_.training_samples(), settings_.samples, settings_.max_pass_samples);
+    training_passes_ = count_training_passes(settings_.training_samples(), guiding_ ? guide_learning_end(settings_) : 0,
+                                             settings_.samples, settings_.max_pass_samples);
     start_time_ = std::chrono::steady_clock::now();
     deadline_ = settings_.time_limit > 0.0
                     ? start_time_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -250,15 +261,13 @@ void RenderSession::run() {
             settings_.time_limit > 0.0 ? settings_.training_fraction * settings_.time_limit : 0.0;
         bool training = budget > 0;
         training_.store(training);
-        // The guide learns from the first guiding_learn_fraction of the samples (rounded, at least one): a
-        // pass that would cross that sample ends there (doubling passes would otherwise learn for up to
-        // twice as many).
-        const uint32_t learning_end = uint32_t(
-            std::max<long>(1, std::lround(double(settings_.guiding_learn_fraction) * double(settings_.samples))));
+        // The pass that would cross the guide's learning end stops there (doubling passes would
+        // otherwise learn for up to twice the share).
+        const uint32_t learning_end = guide_learning_end(settings_);
         uint32_t first = 0, pass = 1;
         while (first < settings_.samples && !should_stop()) {
-            uint32_t end = pass_end(first, pass, training, budget, settings_.samples);
-            if (guiding_ && guide_learning_ && first < learning_end) end = std::min(end, learning_end);
+            const uint32_t end = pass_end(first, pass, settings_.samples, training ? budget : 0,
+                                          guiding_ && guide_learning_ ? learning_end : 0);
             render_pass(first, end, training);
             if (should_stop()) break;
             completed_spp_.store(end);

@@ -289,6 +289,22 @@ def test_the_guide_learns_for_its_share_of_the_samples(samples, fraction, learne
     assert stats["samples_per_pixel"] == samples
 
 
+def test_the_planned_training_passes_count_the_pass_the_guide_cuts():
+    # The guide learns for 10 of 100 samples, training takes 30: the pass from 8 to 16 is cut at 10, so
+    # training takes one pass more than the doubling schedule alone (the progress display shows
+    # "Training k/n" with the planned n; after training it reports the passes that trained).
+    scene, camera = to_core(two_rooms.build(), 64, 64)
+    settings = make_settings(samples=100, seed=4, roulette="adrrs", guiding=True, guiding_learn_fraction=0.1,
+                             training_fraction=0.3)
+    session = core.RenderSession(scene, camera, settings)
+    session.start()
+    planned = session.stats()["adrrs"]["training_passes"]  # before training ends (the first pass alone is slower)
+    session.wait()
+    stats = session.stats()
+    assert stats["guiding"]["learning_samples"] == 10 and stats["adrrs"]["training_samples"] == 30
+    assert planned == stats["adrrs"]["training_passes"] == 7  # ends 1, 2, 4, 8, 10, 26, 30
+
+
 def test_the_guides_learning_time_and_share_are_reported():
     scene, camera = to_core(two_rooms.build(), 32, 32)
     settings = make_settings(samples=32, seed=4, roulette="adrrs", guiding=True, guiding_learn_fraction=0.5)

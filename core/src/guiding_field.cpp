@@ -46,13 +46,23 @@ void direction_to_square(Vec3 d, float& u, float& v) {
 }
 
 namespace {
-// Quadrant of (u, v) in a node's square, and (u, v) rescaled into that quadrant.
-int quadrant(float& u, float& v) {
-    const int qu = u >= 0.5f, qv = v >= 0.5f;
-    u = std::min(2.f * u - float(qu), 0.99999994f);
-    v = std::min(2.f * v - float(qv), 0.99999994f);
-    return qu + 2 * qv;
-}
+// A point of the square as the quadrants a walk down the quadtree takes: bit 23 - k of each coordinate
+// is the quadrant's side at level k. What halving and rescaling (u, v) at every level gives, exactly (a
+// float u in [0, 1) times 2^24 is exact, and so is its integer part), but without the chain of float
+// operations from one level to the next that a walk used to wait on.
+struct SquarePath {
+    uint32_t u, v;
+    SquarePath(float fu, float fv) : u(fixed(fu)), v(fixed(fv)) {}
+    // The quadrant at `level` (0: the root's): 0 = (low u, low v), 1 = (high u, low v), 2, 3. Past 24
+    // levels the point is at its cell's low corner, as rescaling floats would leave it.
+    int quadrant(uint32_t level) const {
+        if (level > 23) return 0;
+        const uint32_t shift = 23 - level;
+        return int((u >> shift) & 1u) + 2 * int((v >> shift) & 1u);
+    }
+    // Below 0 or NaN: 0; from 1 up: just under 1 (the walk clamped its coordinates the same way).
+    static uint32_t fixed(float f) { return f > 0.f ? uint32_t(std::min(f, 0.99999994f) * 16777216.f) : 0u; }
+};
 }  // namespace
 
 DirectionalTree::DirectionalTree() : nodes_(1) {}
@@ -76,9 +86,10 @@ void DirectionalTree::record(Vec3 dir, float energy) {
 void DirectionalTree::record_at_square(float u, float v, float energy) {
     ++records_;
     if (frozen_ || !(energy > 0.f) || !std::isfinite(energy)) return;
+    const SquarePath path(u, v);
     uint32_t node = 0;
-    for (;;) {
-        const int q = quadrant(u, v);
+    for (uint32_t level = 0;; ++level) {
+        const int q = path.quadrant(level);
         nodes_[node].energy[q] += energy;
         const uint32_t c = nodes_[node].child[q];
         if (c == 0) return;
@@ -126,10 +137,11 @@ float GuideDistribution::pdf(Vec3 dir) const {
 float GuideDistribution::pdf_at_square(float u, float v) const {
     if (!nodes_) return 0.f;
     float density = 1.f;  // over the unit square
+    const SquarePath path(u, v);
     uint32_t node = 0;
-    for (;;) {
+    for (uint32_t level = 0;; ++level) {
         const DirectionalNode& n = nodes_[node];
-        const int q = quadrant(u, v);
+        const int q = path.quadrant(level);
         const float p = n.energy[q];
         if (!(p > 0.f)) return 0.f;
         density *= 4.f * p;

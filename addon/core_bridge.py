@@ -78,6 +78,7 @@ def build_core_camera(core, c):
     camera.shift_x, camera.shift_y = c.shift_x, c.shift_y
     camera.clip_start, camera.clip_end = c.clip_start, c.clip_end
     camera.width, camera.height = c.width, c.height
+    camera.pixel_aspect = c.pixel_aspect
     camera.border = c.border
     if c.lens is not None:
         for name, value in vars(c.lens).items():

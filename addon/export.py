@@ -96,6 +96,7 @@ class ExportedCamera:
     height: int
     border: tuple                  # (x0, y0, x1, y1) raster, y down, exclusive; (0, 0, 0, 0): full frame
     lens: ExportedLens | None = None  # depth of field; None: a pinhole
+    pixel_aspect: float = 1.0      # a pixel's height over its width (Blender's pixel aspect Y / X)
 
 
 @dataclass
@@ -606,8 +607,6 @@ def export_camera(scene, camera_object, exported: ExportedScene) -> ExportedCame
     width, height = render_size(render)
     if cam.type == "PANO":
         raise ExportError(f"camera '{camera_object.name}' is panoramic, which ADRRS does not render yet")
-    if abs(render.pixel_aspect_x - render.pixel_aspect_y) > 1e-6:
-        exported.warnings.append("non-square pixel aspect is not supported yet: rendered with square pixels")
     matrix = _matrix(camera_object.matrix_world)
     for axis in range(3):  # Blender ignores the camera object's scale
         length = np.linalg.norm(matrix[:3, axis])
@@ -622,7 +621,8 @@ def export_camera(scene, camera_object, exported: ExportedScene) -> ExportedCame
         ortho_scale=float(cam.ortho_scale), sensor_fit=fit,
         shift_x=float(cam.shift_x), shift_y=float(cam.shift_y),
         clip_start=float(cam.clip_start), clip_end=float(cam.clip_end),
-        width=width, height=height, border=_border(render, width, height), lens=export_lens(camera_object))
+        width=width, height=height, border=_border(render, width, height), lens=export_lens(camera_object),
+        pixel_aspect=float(render.pixel_aspect_y) / float(render.pixel_aspect_x))
 
 
 # ---- Everything ---------------------------------------------------------------------------------------

@@ -194,6 +194,7 @@ def test_camera_export(blender):
     # Border x 0.25-0.75, y 0-0.5 (y up) of 20 x 15, truncated like Blender: rows 8-15 from the top.
     assert r["border"] == [5, 8, 15, 15]
     assert r["matrix_column_norms"] == pytest.approx([1.0, 1.0, 1.0])
+    assert r["pixel_aspect"] == pytest.approx(1.5) and r["warnings"] == []  # pixel aspect Y / X
 
 
 def test_depth_of_field_export(blender):

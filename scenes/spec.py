@@ -64,6 +64,7 @@ class CameraSpec:
     width: int = 256
     height: int = 256
     lens: LensSpec | None = None   # None: a pinhole
+    pixel_aspect: float = 1.0      # a pixel's height over its width (Blender's pixel aspect Y / X)
 
 
 @dataclass
@@ -149,6 +150,7 @@ def to_core(spec: SceneSpec, width: int | None = None, height: int | None = None
     camera.clip_start, camera.clip_end = c.clip_start, c.clip_end
     camera.width = width or c.width
     camera.height = height or c.height
+    camera.pixel_aspect = c.pixel_aspect
     if c.lens is not None:
         for name, value in vars(c.lens).items():
             setattr(camera, name, value)

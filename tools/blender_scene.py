@@ -147,6 +147,9 @@ def build_in_blender(spec, scene=None):
     scene.camera = cam
 
     set_frame_and_world(scene, c.width, c.height, spec.background)
+    # Blender keeps both pixel aspects at 1 or above: the larger side of the pixel is the one above 1.
+    scene.render.pixel_aspect_x = max(1.0, 1.0 / c.pixel_aspect)
+    scene.render.pixel_aspect_y = max(1.0, c.pixel_aspect)
     return scene
 
 

@@ -4,7 +4,8 @@ width, height, samples, max_depth, seed.
 
 Camera variants exercise the export's camera mapping against Cycles' own: 'default' (the scene's camera),
 'vertical_shift' (portrait frame, vertical sensor fit, lens shift, 50 % resolution), 'ortho_border'
-(orthographic, horizontal fit, a cropped render region)."""
+(orthographic, horizontal fit, a cropped render region), 'pixel_aspect' (pixels wider than high, on a
+portrait grid, with a lens shift)."""
 import importlib
 import os
 import sys
@@ -35,6 +36,13 @@ def apply_variant(scene, variant):
         scene.render.use_crop_to_border = True
         scene.render.border_min_x, scene.render.border_max_x = 0.15, 0.8
         scene.render.border_min_y, scene.render.border_max_y = 0.3, 0.95
+    elif variant == "pixel_aspect":
+        # Pixels twice as wide as high on a grid higher than wide: the frame (in square units) is wider
+        # than high, so Auto fits the sensor horizontally, where the pixel grid alone would fit it
+        # vertically; the shift is in units of that span.
+        scene.render.resolution_y = scene.render.resolution_x * 3 // 2
+        scene.render.pixel_aspect_x, scene.render.pixel_aspect_y = 2.0, 1.0
+        cam.shift_x = 0.1
     elif variant != "default":
         raise SystemExit(f"unknown camera variant {variant}")
 

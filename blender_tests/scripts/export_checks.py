@@ -605,11 +605,14 @@ def camera(tmp):
     scene.render.use_border = True
     scene.render.border_min_x, scene.render.border_max_x = 0.25, 0.75
     scene.render.border_min_y, scene.render.border_max_y = 0.0, 0.5
-    c = _export(scene).camera
+    scene.render.pixel_aspect_x, scene.render.pixel_aspect_y = 1.0, 1.5
+    exported = _export(scene)
+    c = exported.camera
     expected_fov = 2 * math.atan(20.0 / 2 / 30.0)
     return {"fov": c.fov, "expected_fov": expected_fov, "fit": c.sensor_fit, "shift": [c.shift_x, c.shift_y],
             "clip": [c.clip_start, c.clip_end], "size": [c.width, c.height], "border": list(c.border),
-            "matrix_column_norms": np.linalg.norm(c.matrix[:3, :3], axis=0).tolist(), "projection": c.projection}
+            "matrix_column_norms": np.linalg.norm(c.matrix[:3, :3], axis=0).tolist(), "projection": c.projection,
+            "pixel_aspect": c.pixel_aspect, "warnings": exported.warnings}
 
 
 @check

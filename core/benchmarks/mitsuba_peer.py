@@ -126,8 +126,9 @@ def _front_bsdf(m):
 def unsupported(spec) -> str | None:
     """Why Mitsuba cannot render `spec` as the core does, or None (no Mitsuba needed to tell)."""
     cam = spec.camera
-    if cam.projection != "perspective" or cam.shift_x or cam.shift_y or cam.sensor_fit != "auto":
-        return "only an unshifted perspective camera with automatic sensor fit"
+    if (cam.projection != "perspective" or cam.shift_x or cam.shift_y or cam.sensor_fit != "auto"
+            or cam.pixel_aspect != 1.0):
+        return "only an unshifted perspective camera with automatic sensor fit and square pixels"
     try:
         for m in spec.materials:
             _material_bsdf(m)

@@ -15,6 +15,8 @@ void Camera::validate() {
     if (projection == Projection::Orthographic && !(ortho_scale > 0.f && std::isfinite(ortho_scale)))
         fail("ortho_scale must be positive, got " + std::to_string(ortho_scale));
     if (!std::isfinite(shift_x) || !std::isfinite(shift_y)) fail("shift must be finite");
+    if (!(pixel_aspect > 0.f && std::isfinite(pixel_aspect)))
+        fail("pixel_aspect must be positive, got " + std::to_string(pixel_aspect));
     if (!(clip_start >= 0.f) || !(clip_end > clip_start))
         fail("clipping needs 0 <= clip_start < clip_end, got " + std::to_string(clip_start) + ", " +
              std::to_string(clip_end));
@@ -47,8 +49,12 @@ void Camera::validate() {
     back_ = normalize(z);
     origin_ = {camera_to_world.m[0][3], camera_to_world.m[1][3], camera_to_world.m[2][3]};
 
-    const float aspect = float(width) / float(height);
-    const bool horizontal = sensor_fit == SensorFit::Horizontal || (sensor_fit == SensorFit::Auto && width >= height);
+    // Blender's viewplane: the frame is width wide and height * pixel_aspect high, and Auto fits the
+    // sensor to the wider of the two.
+    const float frame_height = float(height) * pixel_aspect;
+    const float aspect = float(width) / frame_height;
+    const bool horizontal =
+        sensor_fit == SensorFit::Horizontal || (sensor_fit == SensorFit::Auto && float(width) >= frame_height);
     const float span = projection == Projection::Perspective ? 2.f * std::tan(0.5f * fov) : ortho_scale;
     span_x_ = horizontal ? span : span * aspect;
     span_y_ = horizontal ? span / aspect : span;

@@ -28,6 +28,9 @@ struct Camera {
     float shift_x = 0.f, shift_y = 0.f;
     float clip_start = 0.1f, clip_end = 1000.f;
     uint32_t width = 640, height = 480;
+    // A pixel's height over its width (Blender's pixel aspect Y / X): the frame spans width x
+    // (height * pixel_aspect) in square units, which is what the sensor fit and the spans follow.
+    float pixel_aspect = 1.f;
     // Depth of field: a thin lens of this radius (scene units; 0: a pinhole) in the camera's plane,
     // sharp at focus_distance along the view axis (Blender's f-stop: radius = focal length / (2 f-stop)
     // for perspective, 1 / (2 f-stop) for orthographic cameras). The aperture's shape: aperture.h; its
@@ -53,8 +56,8 @@ struct Camera {
                clip_start == o.clip_start && clip_end == o.clip_end && aperture_radius == o.aperture_radius &&
                focus_distance == o.focus_distance && aperture_blades == o.aperture_blades &&
                aperture_rotation == o.aperture_rotation && aperture_ratio == o.aperture_ratio && width == o.width &&
-               height == o.height && border_x0 == o.border_x0 && border_y0 == o.border_y0 && border_x1 == o.border_x1 &&
-               border_y1 == o.border_y1;
+               height == o.height && pixel_aspect == o.pixel_aspect && border_x0 == o.border_x0 &&
+               border_y0 == o.border_y0 && border_x1 == o.border_x1 && border_y1 == o.border_y1;
     }
     uint32_t image_width() const { return border_x1 - border_x0; }
     uint32_t image_height() const { return border_y1 - border_y0; }

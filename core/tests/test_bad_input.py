@@ -106,6 +106,9 @@ def test_bad_materials(kwargs, message):
     ("clip_end", 0.05, "clipping needs"),
     ("border", (10, 10, 5, 20), "border must be a non-empty pixel rectangle"),
     ("border", (0, 0, 700, 20), "border must be a non-empty pixel rectangle"),
+    ("pixel_aspect", 0.0, "pixel_aspect must be positive"),
+    ("pixel_aspect", math.nan, "pixel_aspect must be positive"),
+    ("pixel_aspect", math.inf, "pixel_aspect must be positive"),
 ])
 def test_bad_camera(field, value, message):
     s = scene_with_material()

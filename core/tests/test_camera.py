@@ -50,6 +50,31 @@ def test_field_of_view_and_sensor_fit(width, height, fit):
     assert abs((c * ys).sum() / c.sum() - height / 2) < 0.05
 
 
+# Non-square pixels (Blender's pixel aspect): the frame spans width x (height * aspect) in square units,
+# and Auto fits the sensor to the wider side of that frame, not of the pixel grid. The last two cases
+# are the ones where the two rules disagree (a grid wider than high whose frame is higher, and back).
+@pytest.mark.parametrize("width,height,aspect,fit,horizontal", [(64, 32, 2.0, "auto", True),
+                                                                (64, 48, 2.0, "auto", False),
+                                                                (48, 64, 0.5, "auto", True),
+                                                                (64, 48, 0.5, "vertical", False)])
+def test_non_square_pixels(width, height, aspect, fit, horizontal):
+    fov = 2 * math.atan(2.0 / 4.0)
+    spec = square_scene(CameraSpec(np.eye(4), fov=fov, sensor_fit=fit, width=width, height=height,
+                                   pixel_aspect=aspect, shift_x=0.0625))
+    image, _ = render_spec(spec, samples=64, seed=3)
+    frame_w, frame_h = width, height * aspect  # in square units
+    span = 4.0  # scene units across the fit axis at the square's distance
+    units_x = span if horizontal else span * frame_w / frame_h
+    units_y = span * frame_h / frame_w if horizontal else span
+    expected = (2 * width / units_x) * (2 * height / units_y)
+    c = coverage(image)
+    assert abs(c.sum() - expected) < 0.01 * expected, (c.sum(), expected)
+    # The shift is in units of the fit span: 1/16 of it moves the square left by span / 16 scene units.
+    ys, xs = np.mgrid[0:height, 0:width] + 0.5
+    assert abs((c * xs).sum() / c.sum() - (width / 2 - span / 16 * width / units_x)) < 0.05
+    assert abs((c * ys).sum() / c.sum() - height / 2) < 0.05
+
+
 def test_shift_moves_the_image_by_the_fit_span():
     fov = 2 * math.atan(2.0 / 4.0)
     spec = square_scene(CameraSpec(np.eye(4), fov=fov, shift_x=0.125, shift_y=-0.0625, width=64, height=64))

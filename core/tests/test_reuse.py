@@ -42,7 +42,8 @@ def test_training_is_reused_when_only_the_window_changes():
 
 
 @pytest.mark.parametrize("change,reason", [
-    ("camera", "camera"), ("resolution", "camera"), ("cache_resolution", "settings"), ("samples", "settings"),
+    ("camera", "camera"), ("resolution", "camera"), ("pixel_aspect", "camera"), ("cache_resolution", "settings"),
+    ("samples", "settings"),
     ("seed", "settings"), ("scene", "scene changed")])
 def test_training_is_not_reused_when_anything_else_changes(change, reason):
     scene, camera = to_core(cornell_box.build(), 24, 24)
@@ -53,6 +54,8 @@ def test_training_is_not_reused_when_anything_else_changes(change, reason):
         camera.matrix = look_at((0.1, -3.9, 1.0), (0.0, 0.0, 1.0))
     elif change == "resolution":
         camera.width = 20
+    elif change == "pixel_aspect":
+        camera.pixel_aspect = 1.5
     elif change == "cache_resolution":
         settings["cache_resolution"] = 8
     elif change == "samples":

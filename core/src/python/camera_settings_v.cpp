@@ -37,6 +37,8 @@ void bind_camera_and_settings(nb::module_& m) {
                 "Anamorphic bokeh: the aperture's horizontal extent is divided by this.")
         .def_rw("width", &Camera::width)
         .def_rw("height", &Camera::height)
+        .def_rw("pixel_aspect", &Camera::pixel_aspect,
+                "A pixel's height over its width (Blender's pixel aspect Y / X; 1: square pixels).")
         .def_prop_rw(
             "border",
             [](const Camera& c) { return std::make_tuple(c.border_x0, c.border_y0, c.border_x1, c.border_y1); },

@@ -79,6 +79,8 @@ def build_core_camera(core, c):
     camera.clip_start, camera.clip_end = c.clip_start, c.clip_end
     camera.width, camera.height = c.width, c.height
     camera.pixel_aspect = c.pixel_aspect
+    for name, value in (c.panorama or {}).items():
+        setattr(camera, name, value)
     camera.border = c.border
     if c.lens is not None:
         for name, value in vars(c.lens).items():

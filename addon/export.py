@@ -97,6 +97,7 @@ class ExportedCamera:
     border: tuple                  # (x0, y0, x1, y1) raster, y down, exclusive; (0, 0, 0, 0): full frame
     lens: ExportedLens | None = None  # depth of field; None: a pinhole
     pixel_aspect: float = 1.0      # a pixel's height over its width (Blender's pixel aspect Y / X)
+    panorama: dict | None = None   # projection "panoramic": the core Camera's panorama fields by name
 
 
 @dataclass
@@ -599,14 +600,45 @@ def export_lens(camera_object) -> ExportedLens | None:
                         aperture_rotation=float(dof.aperture_rotation), aperture_ratio=float(dof.aperture_ratio))
 
 
+# Blender's panorama types the core maps (Cycles' mappings); Blender 5's Central Cylindrical is not one yet.
+PANORAMA_TYPES = ("EQUIRECTANGULAR", "FISHEYE_EQUIDISTANT", "FISHEYE_EQUISOLID", "FISHEYE_LENS_POLYNOMIAL",
+                  "MIRRORBALL", "EQUIANGULAR_CUBEMAP_FACE")
+
+
+def export_panorama(camera_object, width: int, height: int, render) -> dict:
+    """A panoramic camera's settings as core Camera fields. Blender 4+ keeps them on the camera, 3.x in
+    its Cycles settings (camera.data.cycles)."""
+    cam = camera_object.data
+    source = cam if hasattr(cam, "panorama_type") else getattr(cam, "cycles", None)
+    if source is None:
+        raise ExportError(f"camera '{camera_object.name}' is panoramic, but this Blender keeps the panorama's "
+                          "settings in the Cycles add-on, which is not enabled")
+    kind = source.panorama_type
+    if kind not in PANORAMA_TYPES:
+        raise ExportError(f"camera '{camera_object.name}': the panorama type {kind} is not rendered by ADRRS yet "
+                          f"(it renders {', '.join(t.replace('_', ' ').title() for t in PANORAMA_TYPES)})")
+    # The frame in millimetres for the fisheyes that read it: the sensor across the fit axis (Auto: the
+    # width, along the frame's wider side), the other side in proportion (as Cycles sizes it).
+    x_ratio, y_ratio = width * float(render.pixel_aspect_x), height * float(render.pixel_aspect_y)
+    fit = cam.sensor_fit
+    horizontal = fit == "HORIZONTAL" or (fit == "AUTO" and x_ratio > y_ratio)
+    size = float(cam.sensor_height if fit == "VERTICAL" else cam.sensor_width)
+    sensor = (size, size * y_ratio / x_ratio) if horizontal else (size * x_ratio / y_ratio, size)
+    return {"panorama_type": kind.lower(),
+            "longitude_min": float(source.longitude_min), "longitude_max": float(source.longitude_max),
+            "latitude_min": float(source.latitude_min), "latitude_max": float(source.latitude_max),
+            "fisheye_fov": float(source.fisheye_fov), "fisheye_lens": float(source.fisheye_lens),
+            "sensor_width": sensor[0], "sensor_height": sensor[1],
+            "fisheye_polynomial": tuple(float(getattr(source, f"fisheye_polynomial_k{i}")) for i in range(5))}
+
+
 def export_camera(scene, camera_object, exported: ExportedScene) -> ExportedCamera:
     if camera_object is None or camera_object.type != "CAMERA":
         raise ExportError("the scene has no active camera: add one and make it active (Scene properties > Camera)")
     cam = camera_object.data
     render = scene.render
     width, height = render_size(render)
-    if cam.type == "PANO":
-        raise ExportError(f"camera '{camera_object.name}' is panoramic, which ADRRS does not render yet")
+    panorama = export_panorama(camera_object, width, height, render) if cam.type == "PANO" else None
     matrix = _matrix(camera_object.matrix_world)
     for axis in range(3):  # Blender ignores the camera object's scale
         length = np.linalg.norm(matrix[:3, axis])
@@ -616,13 +648,13 @@ def export_camera(scene, camera_object, exported: ExportedScene) -> ExportedCame
     fit = cam.sensor_fit.lower()
     return ExportedCamera(
         matrix=matrix,
-        projection="orthographic" if cam.type == "ORTHO" else "perspective",
+        projection="panoramic" if panorama else "orthographic" if cam.type == "ORTHO" else "perspective",
         fov=float(cam.angle_y if fit == "vertical" else cam.angle_x),
         ortho_scale=float(cam.ortho_scale), sensor_fit=fit,
         shift_x=float(cam.shift_x), shift_y=float(cam.shift_y),
         clip_start=float(cam.clip_start), clip_end=float(cam.clip_end),
         width=width, height=height, border=_border(render, width, height), lens=export_lens(camera_object),
-        pixel_aspect=float(render.pixel_aspect_y) / float(render.pixel_aspect_x))
+        pixel_aspect=float(render.pixel_aspect_y) / float(render.pixel_aspect_x), panorama=panorama)
 
 
 # ---- Everything ---------------------------------------------------------------------------------------

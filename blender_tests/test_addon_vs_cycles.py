@@ -37,10 +37,17 @@ def test_adrrs_engine_matches_cycles_on_the_cornell_box(runner, tmp_path, cycles
 
 # Camera mappings: portrait frame with vertical sensor fit, lens shift and 50 % resolution; orthographic
 # with a cropped render region; non-square pixels whose frame fits the sensor the other way than the
-# pixel grid would. Smaller images, fewer samples: a wrong mapping moves edges by pixels.
+# pixel grid would; every panoramic camera type the core maps, in both Blenders (3.4 keeps their settings
+# in Cycles' camera settings). Smaller images, fewer samples: a wrong mapping moves edges by pixels.
 @pytest.mark.parametrize("variant,runner,renderer", [("vertical_shift", "bpy5", "classic"),
                                                      ("ortho_border", "blender34", "adrrs"),
-                                                     ("pixel_aspect", "blender34", "classic")])
+                                                     ("pixel_aspect", "blender34", "classic"),
+                                                     ("equirectangular", "blender34", "classic"),
+                                                     ("fisheye", "bpy5", "adrrs"),
+                                                     ("fisheye_equidistant", "blender34", "classic"),
+                                                     ("lens_polynomial", "bpy5", "classic"),
+                                                     ("mirrorball", "blender34", "classic"),
+                                                     ("cubemap_face", "bpy5", "classic")])
 def test_camera_mappings_match_cycles(variant, runner, renderer, tmp_path):
     cycles = render("bpy5", "cycles", variant, tmp_path, 64, 512, 1)
     ours = render(runner, renderer, variant, tmp_path, 64, 1024, 5)

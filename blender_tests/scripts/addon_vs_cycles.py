@@ -5,7 +5,9 @@ width, height, samples, max_depth, seed.
 Camera variants exercise the export's camera mapping against Cycles' own: 'default' (the scene's camera),
 'vertical_shift' (portrait frame, vertical sensor fit, lens shift, 50 % resolution), 'ortho_border'
 (orthographic, horizontal fit, a cropped render region), 'pixel_aspect' (pixels wider than high, on a
-portrait grid, with a lens shift)."""
+portrait grid, with a lens shift), and the panoramic cameras of PANORAMAS ('equirectangular': a shifted
+window of longitudes and latitudes; 'fisheye': an equisolid fisheye on a landscape frame, its circle cut by
+the frame's top and bottom; the other fisheyes, the mirror ball and a cubemap face)."""
 import importlib
 import os
 import sys
@@ -17,6 +19,11 @@ _bootstrap.add_core_to_path()
 
 from _compare import render_and_report  # noqa: E402
 from tools.blender_scene import build_in_blender  # noqa: E402
+
+
+PANORAMAS = {"equirectangular": "EQUIRECTANGULAR", "fisheye": "FISHEYE_EQUISOLID",
+             "fisheye_equidistant": "FISHEYE_EQUIDISTANT", "lens_polynomial": "FISHEYE_LENS_POLYNOMIAL",
+             "mirrorball": "MIRRORBALL", "cubemap_face": "EQUIANGULAR_CUBEMAP_FACE"}
 
 
 def apply_variant(scene, variant):
@@ -43,6 +50,30 @@ def apply_variant(scene, variant):
         scene.render.resolution_y = scene.render.resolution_x * 3 // 2
         scene.render.pixel_aspect_x, scene.render.pixel_aspect_y = 2.0, 1.0
         cam.shift_x = 0.1
+    elif variant in PANORAMAS:
+        # Panoramic cameras: Blender 4+ keeps their settings on the camera, 3.x in its Cycles settings.
+        cam.type = "PANO"
+        pano = cam if hasattr(cam, "panorama_type") else cam.cycles
+        pano.panorama_type = PANORAMAS[variant]
+        if variant == "equirectangular":  # a window of the sphere around the box, and shifted
+            pano.longitude_min, pano.longitude_max = -1.1, 0.9
+            pano.latitude_min, pano.latitude_max = -0.6, 0.8
+            cam.shift_y = 0.05
+        elif variant == "fisheye":  # its circle cut by the frame's top and bottom
+            pano.fisheye_lens, pano.fisheye_fov = 12.0, 2.6
+            cam.sensor_width = 30.0
+            scene.render.resolution_y = scene.render.resolution_x * 3 // 4
+        elif variant == "fisheye_equidistant":
+            pano.fisheye_fov = 2.2
+            cam.shift_x = 0.06
+        elif variant == "lens_polynomial":
+            pano.fisheye_fov = 2.4
+            pano.fisheye_polynomial_k0, pano.fisheye_polynomial_k1 = 0.0, -0.06
+            pano.fisheye_polynomial_k2, pano.fisheye_polynomial_k3, pano.fisheye_polynomial_k4 = 0.0, -1e-5, 0.0
+            cam.sensor_width = 36.0
+        elif variant == "mirrorball":  # the whole sphere in the frame leaves the box a few pixels: a larger frame
+            r = scene.render
+            r.resolution_x, r.resolution_y = 2 * r.resolution_x, 2 * r.resolution_y
     elif variant != "default":
         raise SystemExit(f"unknown camera variant {variant}")
 

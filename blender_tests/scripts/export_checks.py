@@ -616,6 +616,41 @@ def camera(tmp):
 
 
 @check
+def panorama(tmp):
+    """Panoramic cameras: what each panorama type exports (Blender 4+ keeps the settings on the camera, 3.x
+    in its Cycles settings), and the error for a type the core does not map."""
+    from importlib import import_module
+    enable_addon(prefer_installed=False)
+    export = import_module(engine_module().__name__.rsplit(".", 1)[0] + ".export")
+    scene = cornell(40, 30)
+    cam = scene.camera.data
+    cam.type = "PANO"
+    pano = cam if hasattr(cam, "panorama_type") else cam.cycles
+    pano.longitude_min, pano.latitude_max = -1.25, 0.75
+    pano.fisheye_lens, pano.fisheye_fov = 8.0, 3.0
+    pano.fisheye_polynomial_k1 = -0.02
+    cam.sensor_width = 30.0
+    out = {"types": {}}
+    for kind in export.PANORAMA_TYPES:
+        pano.panorama_type = kind
+        cam.update_tag()  # 3.x: the Cycles settings are ID properties, which do not tag the camera themselves
+        c = _export(scene).camera
+        out["types"][kind] = {"projection": c.projection, **c.panorama}
+    types = [item.identifier for item in pano.bl_rna.properties["panorama_type"].enum_items]
+    out["unmapped"] = [t for t in types if t not in export.PANORAMA_TYPES]
+    out["errors"] = {}
+    for kind in out["unmapped"]:
+        pano.panorama_type = kind
+        cam.update_tag()
+        try:
+            _export(scene)
+            out["errors"][kind] = None
+        except export.ExportError as error:
+            out["errors"][kind] = str(error)
+    return out
+
+
+@check
 def depth_of_field(tmp):
     """Camera > Depth of Field as the core's lens: each case's exported lens (None when off)."""
     enable_addon(prefer_installed=False)

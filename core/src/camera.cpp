@@ -15,6 +15,20 @@ void Camera::validate() {
     if (projection == Projection::Orthographic && !(ortho_scale > 0.f && std::isfinite(ortho_scale)))
         fail("ortho_scale must be positive, got " + std::to_string(ortho_scale));
     if (!std::isfinite(shift_x) || !std::isfinite(shift_y)) fail("shift must be finite");
+    if (projection == Projection::Panoramic) {
+        const float angles[] = {longitude_min, longitude_max, latitude_min, latitude_max};
+        for (float a : angles)
+            if (!std::isfinite(a)) fail("panorama longitudes and latitudes must be finite");
+        if (!(fisheye_fov > 0.f && std::isfinite(fisheye_fov)))  // Blender allows up to 10 pi
+            fail("fisheye_fov must be positive, got " + std::to_string(fisheye_fov));
+        if (!(fisheye_lens > 0.f && std::isfinite(fisheye_lens)))
+            fail("fisheye_lens must be positive, got " + std::to_string(fisheye_lens));
+        if (!(sensor_width > 0.f && std::isfinite(sensor_width)) ||
+            !(sensor_height > 0.f && std::isfinite(sensor_height)))
+            fail("the panorama's sensor must have a positive width and height");
+        for (float k : fisheye_polynomial)
+            if (!std::isfinite(k)) fail("fisheye polynomial coefficients must be finite");
+    }
     if (!(pixel_aspect > 0.f && std::isfinite(pixel_aspect)))
         fail("pixel_aspect must be positive, got " + std::to_string(pixel_aspect));
     if (!(clip_start >= 0.f) || !(clip_end > clip_start))
@@ -61,7 +75,83 @@ void Camera::validate() {
     shift_span_ = span;
 }
 
+bool Camera::panorama_direction(float u, float v, Vec3& local) const {
+    // A fisheye's direction at polar angle theta from the view axis, towards (du, dv) on the frame.
+    auto fisheye = [&](float du, float dv, float r, float theta) {
+        const float s = std::sin(theta), c = r > 0.f ? 1.f / r : 0.f;
+        local = Vec3(du * c * s, dv * c * s, std::cos(theta));
+        return true;
+    };
+    switch (panorama) {
+        case PanoramaType::Equirectangular: {
+            const float lon = longitude_min + (longitude_max - longitude_min) * u;
+            const float lat = latitude_min + (latitude_max - latitude_min) * v;
+            local = Vec3(std::cos(lat) * std::sin(lon), std::sin(lat), std::cos(lat) * std::cos(lon));
+            return true;
+        }
+        case PanoramaType::FisheyeEquidistant: {  // the circle spans the frame's unit square
+            const float du = 2.f * u - 1.f, dv = 2.f * v - 1.f, r = std::sqrt(du * du + dv * dv);
+            return r <= 1.f && fisheye(du, dv, r, 0.5f * r * fisheye_fov);
+        }
+        case PanoramaType::FisheyeEquisolid: {
+            const float du = (u - 0.5f) * sensor_width, dv = (v - 0.5f) * sensor_height;
+            const float r = std::sqrt(du * du + dv * dv);
+            if (r > 2.f * fisheye_lens * std::sin(0.25f * fisheye_fov)) return false;
+            return fisheye(du, dv, r, 2.f * std::asin(std::min(1.f, r / (2.f * fisheye_lens))));
+        }
+        case PanoramaType::FisheyeLensPolynomial: {
+            const float du = (u - 0.5f) * sensor_width, dv = (v - 0.5f) * sensor_height;
+            const float r = std::sqrt(du * du + dv * dv);
+            const float* k = fisheye_polynomial;
+            const float theta = -(k[0] + r * (k[1] + r * (k[2] + r * (k[3] + r * k[4]))));
+            return std::fabs(theta) <= 0.5f * fisheye_fov && fisheye(du, dv, r, theta);
+        }
+        case PanoramaType::MirrorBall: {  // the view reflected off a ball filling the frame's unit square
+            const float x = 2.f * u - 1.f, z = 2.f * v - 1.f;
+            if (x * x + z * z > 1.f) return false;
+            const float s = std::sqrt(std::max(0.f, 1.f - x * x - z * z));  // the ball's normal towards the view
+            local = Vec3(2.f * s * x, 2.f * s * z, 2.f * s * s - 1.f);
+            return true;
+        }
+        case PanoramaType::EquiangularCubemapFace:
+            local = normalize(Vec3(std::tan((u - 0.5f) * 0.5f * kPi), std::tan((v - 0.5f) * 0.5f * kPi), 1.f));
+            return true;
+    }
+    return false;
+}
+
+CameraRay Camera::panoramic_ray(float x, float y, float lens_u, float lens_v) const {
+    // Cycles' panoramic frame: the unit square (v up), moved by the shift, whatever the image's shape.
+    const float u = x / float(width) + shift_x, v = 1.f - y / float(height) + shift_y;
+    CameraRay ray;
+    Vec3 local;
+    if (!panorama_direction(u, v, local) || !is_finite(local)) {
+        ray.valid = false;
+        ray.origin = origin_;
+        ray.dir = -back_;
+        return ray;
+    }
+    Vec3 origin = origin_, d = normalize(right_ * local.x + up_ * local.y - back_ * local.z);
+    if (aperture_radius > 0.f) {
+        // The lens lies across the ray, its first axis as near the view axis as it can be (Cycles'
+        // choice; the mirror ball's camera looks along its own first axis, the camera's right).
+        const Vec3 axis = panorama == PanoramaType::MirrorBall ? right_ : -back_;
+        const Vec3 lens_x = normalize(axis - d * dot(axis, d));
+        const Vec3 lens_y = panorama == PanoramaType::MirrorBall ? cross(lens_x, d) : cross(d, lens_x);
+        const AperturePoint a = sample_aperture(aperture_blades, aperture_rotation, lens_u, lens_v);
+        const Vec3 focus = origin + d * focus_distance;
+        origin = origin + lens_x * (a.x * aperture_radius / aperture_ratio) + lens_y * (a.y * aperture_radius);
+        d = normalize(focus - origin);
+    }
+    ray.origin = origin;
+    ray.dir = d;
+    ray.tnear = clip_start;  // along the ray, as Cycles clips panoramas
+    ray.tfar = clip_end;
+    return ray;
+}
+
 CameraRay Camera::generate_ray(float x, float y, float lens_u, float lens_v) const {
+    if (projection == Projection::Panoramic) return panoramic_ray(x, y, lens_u, lens_v);
     const float sx = (x / float(width) - 0.5f) * span_x_ + shift_x * shift_span_;
     const float sy = (0.5f - y / float(height)) * span_y_ + shift_y * shift_span_;
     // The pinhole ray: from the camera's centre (perspective) or from its plane (orthographic), with a

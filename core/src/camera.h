@@ -11,12 +11,22 @@
 
 namespace adrrs {
 
-enum class Projection : uint8_t { Perspective, Orthographic };
+enum class Projection : uint8_t { Perspective, Orthographic, Panoramic };
+// Blender's panoramic camera types (Camera > Panorama Type), mapped as Cycles maps them.
+enum class PanoramaType : uint8_t {
+    Equirectangular,
+    FisheyeEquidistant,
+    FisheyeEquisolid,
+    FisheyeLensPolynomial,
+    MirrorBall,
+    EquiangularCubemapFace
+};
 enum class SensorFit : uint8_t { Auto, Horizontal, Vertical };
 
 struct CameraRay {
     Vec3 origin, dir;  // dir is unit length
     float tnear = 0.f, tfar = kInfinity;
+    bool valid = true;  // false: no ray (outside a fisheye's circle or a mirror ball): the sample is black
 };
 
 struct Camera {
@@ -31,6 +41,16 @@ struct Camera {
     // A pixel's height over its width (Blender's pixel aspect Y / X): the frame spans width x
     // (height * pixel_aspect) in square units, which is what the sensor fit and the spans follow.
     float pixel_aspect = 1.f;
+    // Panoramic cameras: the frame, as the unit square (u right, v up) moved by the shift, mapped to
+    // directions. Clipping is along each ray (a sphere, not planes), Z depth the distance; depth of field
+    // focuses on the sphere of radius focus_distance.
+    PanoramaType panorama = PanoramaType::FisheyeEquisolid;
+    float longitude_min = -kPi, longitude_max = kPi;  // equirectangular, radians across the frame
+    float latitude_min = -0.5f * kPi, latitude_max = 0.5f * kPi;
+    float fisheye_fov = kPi;  // radians: the widest angle a fisheye sees (equidistant: the circle's)
+    float fisheye_lens = 10.5f;  // equisolid: focal length, mm
+    float sensor_width = 36.f, sensor_height = 24.f;  // equisolid and lens polynomial: the frame in mm
+    float fisheye_polynomial[5] = {0.f, 0.f, 0.f, 0.f, 0.f};  // lens polynomial: angle(r mm) = -sum k_i r^i
     // Depth of field: a thin lens of this radius (scene units; 0: a pinhole) in the camera's plane,
     // sharp at focus_distance along the view axis (Blender's f-stop: radius = focal length / (2 f-stop)
     // for perspective, 1 / (2 f-stop) for orthographic cameras). The aperture's shape: aperture.h; its
@@ -57,7 +77,15 @@ struct Camera {
                focus_distance == o.focus_distance && aperture_blades == o.aperture_blades &&
                aperture_rotation == o.aperture_rotation && aperture_ratio == o.aperture_ratio && width == o.width &&
                height == o.height && pixel_aspect == o.pixel_aspect && border_x0 == o.border_x0 &&
-               border_y0 == o.border_y0 && border_x1 == o.border_x1 && border_y1 == o.border_y1;
+               border_y0 == o.border_y0 && border_x1 == o.border_x1 && border_y1 == o.border_y1 &&
+               (projection != Projection::Panoramic || same_panorama(o));
+    }
+    bool same_panorama(const Camera& o) const {
+        for (int i = 0; i < 5; ++i)
+            if (fisheye_polynomial[i] != o.fisheye_polynomial[i]) return false;
+        return panorama == o.panorama && longitude_min == o.longitude_min && longitude_max == o.longitude_max &&
+               latitude_min == o.latitude_min && latitude_max == o.latitude_max && fisheye_fov == o.fisheye_fov &&
+               fisheye_lens == o.fisheye_lens && sensor_width == o.sensor_width && sensor_height == o.sensor_height;
     }
     uint32_t image_width() const { return border_x1 - border_x0; }
     uint32_t image_height() const { return border_y1 - border_y0; }
@@ -69,8 +97,10 @@ struct Camera {
     // depth of field every lens point is the centre.
     CameraRay generate_ray(float x, float y, float lens_u, float lens_v) const;
     bool has_depth_of_field() const { return aperture_radius > 0.f; }
-    // Distance of a point in front of the camera along its view axis (Cycles' Z depth).
-    float view_depth(Vec3 p) const { return -dot(p - origin_, back_); }
+    // Cycles' Z depth: a point's distance along the view axis (a panoramic camera's: from the camera).
+    float view_depth(Vec3 p) const {
+        return projection == Projection::Panoramic ? length(p - origin_) : -dot(p - origin_, back_);
+    }
     // Distance of a point from the camera as Cycles' mist measures it: from the camera's position, or
     // along the view axis for an orthographic camera (whose rays do not start at one point).
     float distance(Vec3 p) const {
@@ -80,6 +110,10 @@ struct Camera {
     Vec3 to_camera_forward(Vec3 d) const { return Vec3(dot(d, right_), dot(d, up_), -dot(d, back_)); }
 
 private:
+    // A panoramic camera's direction at frame coordinates (u, v) (unit square, v up), in the camera's
+    // (right, up, forward) components; false where the panorama has none.
+    bool panorama_direction(float u, float v, Vec3& local) const;
+    CameraRay panoramic_ray(float x, float y, float lens_u, float lens_v) const;
     Vec3 right_, up_, back_, origin_;
     float span_x_ = 1.f, span_y_ = 1.f, shift_span_ = 1.f;
 };

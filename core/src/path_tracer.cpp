@@ -584,6 +584,7 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
 
 PrimaryHit PathTracer::first_surface(const CameraRay& ray, PathCounters& c) const {
     PrimaryHit out;
+    if (!ray.valid) return out;
     RayHit hit;
     float tnear = ray.tnear;
     for (uint32_t passed = 0;; ++passed) {
@@ -608,6 +609,11 @@ PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters
     if (adj.primary) *adj.primary = PrimaryHit{};  // a sample may write none (scattering on a faint surface)
     adj.holdout = false;
     PathSample out;
+    if (!camera_ray.valid) {  // the frame outside a fisheye's circle: opaque black, as Cycles leaves it
+        if (adj.light) *adj.light = LightSplit{};
+        out.alpha = 1.f;
+        return out;
+    }
     Vertex v;
     v.origin = camera_ray.origin;
     v.dir = camera_ray.dir;

@@ -580,7 +580,7 @@ void RenderSession::cached_adjoint(float* out, int channels) const {
             const CameraRay ray =
                 camera_.generate_ray(float(camera_.border_x0 + x) + 0.5f, float(camera_.border_y0 + y) + 0.5f);
             RayHit hit;
-            if (!scene_->accel().intersect(ray.origin, ray.dir, ray.tnear, ray.tfar, hit)) continue;
+            if (!ray.valid || !scene_->accel().intersect(ray.origin, ray.dir, ray.tnear, ray.tfar, hit)) continue;
             const SurfaceHit s = scene_->surface(hit, ray.dir);
             const RadianceCache::Estimate e =
                 lookup_->lookup(lookup_->point(s.p, s.ng, -ray.dir, !scene_->is_diffuse(*s.material)));

@@ -5,8 +5,9 @@ import math
 import numpy as np
 import pytest
 
+import adrrs_core as core
 from render_helpers import render_spec
-from scenes.spec import CameraSpec, MaterialSpec, ObjectSpec, SceneSpec, quad
+from scenes.spec import CameraSpec, MaterialSpec, ObjectSpec, SceneSpec, quad, to_core
 
 LE = 2.0
 
@@ -122,3 +123,140 @@ def test_transparent_background_alpha_is_coverage():
     assert (image[:7, :, :3] == 0).all()
     opaque, _ = render_spec(spec, samples=16)
     assert (opaque[..., 3] == 1).all() and (opaque[:7, :, :3] == 0.5).all()
+
+
+# ---- Panoramic cameras: the frame's unit square (u right, v up, moved by the shift) mapped to
+# directions as Cycles maps them; camera at the origin looking down -Z, +Y up, +X right. -------------
+
+def panoramic(kind, width=64, height=32, **fields):
+    camera = core.Camera()
+    camera.projection, camera.panorama_type = "panoramic", kind
+    camera.width, camera.height = width, height
+    for name, value in fields.items():
+        setattr(camera, name, value)
+    return camera
+
+
+def rays_at(camera, uv):
+    """The rays at frame coordinates (u, v) (v up), through the pinhole."""
+    uv = np.asarray(uv, np.float32)
+    raster = np.stack([uv[:, 0] * camera.width, (1 - uv[:, 1]) * camera.height,
+                       np.full(len(uv), 0.5), np.full(len(uv), 0.5)], axis=1).astype(np.float32)
+    return core._core.testing.camera_rays(camera, raster)
+
+
+def angle_from_view_axis(d):
+    return np.degrees(np.arccos(np.clip(-d[:, 2], -1, 1)))
+
+
+def test_equirectangular_maps_longitude_across_and_latitude_up():
+    camera = panoramic("equirectangular", longitude_min=-math.pi, longitude_max=math.pi,
+                       latitude_min=-math.pi / 2, latitude_max=math.pi / 2)
+    uv = [(0.5, 0.5), (0.75, 0.5), (0.25, 0.5), (0.5, 1.0), (0.5, 0.0), (0.0, 0.5), (0.625, 0.75)]
+    _, d, _, valid = rays_at(camera, uv)
+    assert valid.all()
+    lat, lon = math.radians(45), math.radians(45)
+    expected = [(0, 0, -1), (1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1),
+                (math.cos(lat) * math.sin(lon), math.sin(lat), -math.cos(lat) * math.cos(lon))]
+    assert np.allclose(d, expected, atol=1e-5)
+    # A narrower range spans the frame: the right edge is longitude_max, the top latitude_max.
+    narrow = panoramic("equirectangular", longitude_min=-0.5, longitude_max=1.0, latitude_min=-0.2, latitude_max=0.4)
+    _, d, _, _ = rays_at(narrow, [(1.0, 0.5), (0.5, 1.0)])
+    assert math.atan2(d[0, 0], -d[0, 2]) == pytest.approx(1.0, abs=1e-5)
+    assert math.asin(d[1, 1]) == pytest.approx(0.4, abs=1e-5)
+
+
+def test_fisheye_equidistant_angle_grows_with_the_radius():
+    camera = panoramic("fisheye_equidistant", width=48, height=48, fisheye_fov=math.radians(180))
+    r = np.array([0.0, 0.25, 0.5, 0.9])
+    uv = np.stack([0.5 + 0.5 * r, np.full(4, 0.5)], axis=1)  # right of the centre
+    _, d, _, valid = rays_at(camera, uv)
+    assert valid.all() and np.allclose(angle_from_view_axis(d), 90 * r, atol=1e-3)
+    assert (d[1:, 0] > 0).all() and np.allclose(d[:, 1], 0, atol=1e-6)  # towards the right
+    _, d, _, valid = rays_at(camera, [(0.5, 0.5 + 0.5 * 0.5)])  # above the centre: up
+    assert d[0, 1] > 0 and angle_from_view_axis(d)[0] == pytest.approx(45, abs=1e-3)
+    _, _, _, valid = rays_at(camera, [(0.95, 0.95), (0.02, 0.5), (0.98, 0.5)])  # outside, inside, inside
+    assert valid.tolist() == [0, 1, 1]
+
+
+def test_fisheye_equisolid_follows_its_lens():
+    lens, fov = 10.5, math.radians(180)
+    camera = panoramic("fisheye_equisolid", width=48, height=32, fisheye_lens=lens, fisheye_fov=fov,
+                       sensor_width=36.0, sensor_height=24.0)
+    r_mm = np.array([0.0, 3.0, 8.0, 14.0])
+    uv = np.stack([0.5 + r_mm / 36.0, np.full(4, 0.5)], axis=1)
+    _, d, _, valid = rays_at(camera, uv)
+    assert valid.all()
+    assert np.allclose(angle_from_view_axis(d), np.degrees(2 * np.arcsin(r_mm / (2 * lens))), atol=1e-3)
+    # Beyond the radius the field of view reaches (2 f sin(fov / 4) = 14.85 mm): no ray.
+    _, _, _, valid = rays_at(camera, [(0.5 + 15.5 / 36.0, 0.5)])
+    assert valid.tolist() == [0]
+
+
+def test_fisheye_lens_polynomial():
+    k = (0.0, -0.05, 0.0, 0.0, 0.0)  # angle = 0.05 rad per mm
+    camera = panoramic("fisheye_lens_polynomial", width=36, height=24, fisheye_polynomial=k,
+                       fisheye_fov=math.radians(90), sensor_width=36.0, sensor_height=24.0)
+    _, d, _, valid = rays_at(camera, [(0.5 + 10 / 36.0, 0.5), (0.5, 0.5 + 6 / 24.0), (0.5 + 17 / 36.0, 0.5)])
+    assert valid.tolist() == [1, 1, 0]  # 17 mm is 0.85 rad, beyond half the field of view (0.785)
+    assert angle_from_view_axis(d[:2]) == pytest.approx([math.degrees(0.5), math.degrees(0.3)], abs=1e-3)
+    assert d[1, 1] > 0
+
+
+def test_mirror_ball_sees_behind_at_its_rim():
+    camera = panoramic("mirrorball", width=32, height=32)
+    _, d, _, valid = rays_at(camera, [(0.5, 0.5), (0.5 + 0.5 * math.sin(math.radians(22.5)), 0.5),
+                                      (0.5, 0.5 + 0.5 * math.sqrt(0.5)), (0.95, 0.95)])
+    assert valid.tolist() == [1, 1, 1, 0]
+    # A ball's normal at angle a from the view reflects the view by 2a: 45 degrees right, 90 up.
+    assert angle_from_view_axis(d[:3]) == pytest.approx([0, 45, 90], abs=1e-3)
+    assert d[1, 0] > 0 and d[2, 1] > 0.999
+
+
+def test_cubemap_face_spans_ninety_degrees():
+    camera = panoramic("equiangular_cubemap_face", width=32, height=32)
+    _, d, _, valid = rays_at(camera, [(0.5, 0.5), (1.0, 0.5), (0.5, 0.0), (0.75, 0.5)])
+    assert valid.all()
+    assert angle_from_view_axis(d) == pytest.approx([0, 45, 45, 22.5], abs=1e-3)
+    assert d[1, 0] > 0 and d[2, 1] < 0
+
+
+def test_panoramic_shift_clipping_and_depth_of_field():
+    camera = panoramic("equirectangular", shift_x=0.25, clip_start=0.5, clip_end=20.0)
+    o, d, t, valid = rays_at(camera, [(0.5, 0.5)])
+    assert np.allclose(d, [(1, 0, 0)], atol=1e-5)  # shifted a quarter of the frame: longitude 90 degrees
+    assert np.allclose(o, 0) and t[0].tolist() == pytest.approx([0.5, 20.0])  # clipped along the ray
+    # Depth of field: every ray through the lens meets the pinhole ray at the focus distance.
+    camera.aperture_radius, camera.focus_distance = 0.2, 3.0
+    lens = np.random.default_rng(1).random((64, 2)).astype(np.float32)
+    raster = np.concatenate([np.tile([[48.0, 12.0]], (64, 1)), lens], axis=1).astype(np.float32)
+    o, d, _, _ = core._core.testing.camera_rays(camera, raster)
+    _, pinhole, _, _ = core._core.testing.camera_rays(camera, np.array([[48.0, 12.0, 0.5, 0.5]], np.float32))
+    focus = pinhole[0] * 3.0
+    to_focus = focus - o
+    along = np.einsum("ij,ij->i", to_focus, d)
+    assert np.allclose(o + d * along[:, None], focus, atol=1e-4)
+    assert np.linalg.norm(o, axis=1).max() <= 0.2 + 1e-6 and np.linalg.norm(o, axis=1).max() > 0.1
+    assert np.allclose(o @ pinhole[0], 0, atol=1e-5)  # the lens lies across the ray
+
+
+def test_outside_a_fisheye_is_opaque_black():
+    spec = square_scene(CameraSpec(np.eye(4), width=32, height=32), half=40.0, z=-4.0)
+    scene, _ = to_core(spec)
+    camera = panoramic("fisheye_equidistant", width=32, height=32, fisheye_fov=math.radians(90))
+    settings = core.RenderSettings()
+    settings.samples, settings.transparent_background = 16, True
+    image, _ = core.render(scene, camera, settings)
+    ys, xs = np.mgrid[0:32, 0:32] + 0.5
+    r = np.hypot(xs / 16 - 1, ys / 16 - 1)
+    inside, outside = r < 0.9, r > 1.1
+    assert np.allclose(image[inside, :3], LE) and np.allclose(image[inside, 3], 1.0)
+    assert np.all(image[outside, :3] == 0) and np.allclose(image[outside, 3], 1.0)
+
+
+@pytest.mark.parametrize("field,value", [("fisheye_fov", 0.0), ("fisheye_lens", -1.0), ("sensor_width", 0.0),
+                                         ("latitude_max", math.inf)])
+def test_bad_panorama_settings_are_named(field, value):
+    camera = panoramic("fisheye_equisolid", **{field: value})
+    with pytest.raises(ValueError, match=field.split("_")[0]):
+        core._core.testing.camera_rays(camera, np.zeros((1, 4), np.float32))

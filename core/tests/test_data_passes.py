@@ -148,3 +148,22 @@ def test_bad_pass_names_are_clear_errors():
     with pytest.raises(ValueError, match="unknown pass 'albedo'"):
         session.data_pass("albedo")
     assert make_settings(data_passes=["normal", "depth"]).data_passes == ["depth", "normal"]
+
+
+def test_a_panoramic_cameras_depth_is_the_distance():
+    # Cycles' Z for a panorama: the distance from the camera, not along its view axis. An equirectangular
+    # camera sees the square (z = -3, half-size 1) around the frame's centre; its hit point sits at
+    # distance |p|, while its depth along the axis would stay 3.
+    scene, camera = square_scene()
+    camera.projection, camera.panorama_type = "panoramic", "equirectangular"
+    session = core.RenderSession(scene, camera, make_settings(samples=8, seed=3, max_depth=4,
+                                                              data_passes=["depth", "position"]))
+    session.start()
+    session.wait()
+    depth = session.data_pass("depth")[..., 0]
+    position = session.data_pass("position")
+    hit = depth < 1e9
+    assert hit.sum() > 4 and hit[SIZE // 2, SIZE // 2]
+    distance = np.linalg.norm(position, axis=-1)
+    np.testing.assert_allclose(depth[hit], distance[hit], rtol=1e-4)
+    assert (np.abs(position[hit][:, 2]) < distance[hit] - 1e-3).any()  # off the axis: distance, not 3

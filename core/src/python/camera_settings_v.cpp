@@ -9,6 +9,8 @@ void bind_camera_and_settings(nb::module_& m) {
     nb::class_<Camera> camera(m, "Camera");
     def_enum(camera, "projection", &Camera::projection, kProjections);
     def_enum(camera, "sensor_fit", &Camera::sensor_fit, kSensorFits);
+    def_enum(camera, "panorama_type", &Camera::panorama, kPanoramaTypes,
+             "With projection 'panoramic': how the frame maps to directions (Blender's Panorama Type).");
     camera.def(nb::init<>())
         .def_prop_rw(
             "matrix",
@@ -37,6 +39,25 @@ void bind_camera_and_settings(nb::module_& m) {
                 "Anamorphic bokeh: the aperture's horizontal extent is divided by this.")
         .def_rw("width", &Camera::width)
         .def_rw("height", &Camera::height)
+        .def_rw("longitude_min", &Camera::longitude_min, "Equirectangular: radians at the frame's left edge.")
+        .def_rw("longitude_max", &Camera::longitude_max)
+        .def_rw("latitude_min", &Camera::latitude_min, "Equirectangular: radians at the frame's bottom edge.")
+        .def_rw("latitude_max", &Camera::latitude_max)
+        .def_rw("fisheye_fov", &Camera::fisheye_fov, "Fisheye: the widest angle it sees, radians.")
+        .def_rw("fisheye_lens", &Camera::fisheye_lens, "Equisolid fisheye: focal length in mm.")
+        .def_rw("sensor_width", &Camera::sensor_width, "Equisolid and lens-polynomial fisheyes: frame width, mm.")
+        .def_rw("sensor_height", &Camera::sensor_height)
+        .def_prop_rw(
+            "fisheye_polynomial",
+            [](const Camera& c) {
+                const float* k = c.fisheye_polynomial;
+                return std::make_tuple(k[0], k[1], k[2], k[3], k[4]);
+            },
+            [](Camera& c, std::tuple<float, float, float, float, float> k) {
+                std::tie(c.fisheye_polynomial[0], c.fisheye_polynomial[1], c.fisheye_polynomial[2],
+                         c.fisheye_polynomial[3], c.fisheye_polynomial[4]) = k;
+            },
+            "Lens-polynomial fisheye: k0..k4, the angle from the view axis at r mm off centre being -sum k_i r^i.")
         .def_rw("pixel_aspect", &Camera::pixel_aspect,
                 "A pixel's height over its width (Blender's pixel aspect Y / X; 1: square pixels).")
         .def_prop_rw(

@@ -195,7 +195,15 @@ void def_enum(nb::class_<C>& cls, const char* name, E C::*field, const std::pair
 }
 
 inline const std::pair<const char*, Projection> kProjections[] = {{"perspective", Projection::Perspective},
-                                                                  {"orthographic", Projection::Orthographic}};
+                                                                  {"orthographic", Projection::Orthographic},
+                                                                  {"panoramic", Projection::Panoramic}};
+inline const std::pair<const char*, PanoramaType> kPanoramaTypes[] = {
+    {"equirectangular", PanoramaType::Equirectangular},
+    {"fisheye_equidistant", PanoramaType::FisheyeEquidistant},
+    {"fisheye_equisolid", PanoramaType::FisheyeEquisolid},
+    {"fisheye_lens_polynomial", PanoramaType::FisheyeLensPolynomial},
+    {"mirrorball", PanoramaType::MirrorBall},
+    {"equiangular_cubemap_face", PanoramaType::EquiangularCubemapFace}};
 inline const std::pair<const char*, SensorFit> kSensorFits[] = {
     {"auto", SensorFit::Auto}, {"horizontal", SensorFit::Horizontal}, {"vertical", SensorFit::Vertical}};
 inline const std::pair<const char*, RouletteMode> kRoulette[] = {{"none", RouletteMode::None},

@@ -32,6 +32,24 @@ Bsdf test_bsdf(nb::handle closures, std::tuple<float, float, float> wo, bool fro
 
 void bind_testing(nb::module_& m) {
     m.def(
+        "camera_rays",
+        [](Camera camera, nb::handle raster) {
+            const auto p = read_array<float>(raster, "raster", {-1, 4}, "a float32 array of shape (N, 4)");
+            camera.validate();
+            const size_t n = p.size() / 4;
+            std::vector<float> origins(3 * n), dirs(3 * n), range(2 * n), valid(n);
+            for (size_t i = 0; i < n; ++i) {
+                const CameraRay r = camera.generate_ray(p[4 * i], p[4 * i + 1], p[4 * i + 2], p[4 * i + 3]);
+                for (int a = 0; a < 3; ++a) origins[3 * i + a] = r.origin[a], dirs[3 * i + a] = r.dir[a];
+                range[2 * i] = r.tnear, range[2 * i + 1] = r.tfar, valid[i] = r.valid ? 1.f : 0.f;
+            }
+            return nb::make_tuple(to_numpy(std::move(origins), {n, 3}), to_numpy(std::move(dirs), {n, 3}),
+                                  to_numpy(std::move(range), {n, 2}), to_numpy(std::move(valid), {n}));
+        },
+        nb::arg("camera"), nb::arg("raster"),
+        "Test hook: the camera's rays through raster points (x, y, lens u, lens v) per row: origins, unit "
+        "directions, (tnear, tfar) and whether each ray exists (1) or not (0).");
+    m.def(
         "eval_graph",
         [](const Scene& s, uint32_t graph, nb::handle points) {
             const auto p = read_array<float>(points, "points", {-1, 8}, "a float32 array of shape (N, 8)");

@@ -66,3 +66,11 @@ def test_depth_of_field_matches_cycles(runner, tmp_path):
     cycles = render("bpy5", "cycles", "default", tmp_path, 96, 1024, 1, scene="bokeh", height=64)
     ours = render(runner, "classic", "default", tmp_path, 96, 1024, 5, scene="bokeh", height=64)
     assert_matches_cycles(ours, cycles, mean_tolerance=0.03)
+
+
+# The same lens on an equirectangular camera: focused on a sphere, with the aperture across each ray as
+# Cycles lays it (turned triangle, anamorphic ratio: a lens basis the other way round flips every bokeh).
+def test_panoramic_depth_of_field_matches_cycles(tmp_path):
+    cycles = render("bpy5", "cycles", "equirectangular_bokeh", tmp_path, 96, 1024, 1, scene="bokeh", height=64)
+    ours = render("blender34", "classic", "equirectangular_bokeh", tmp_path, 96, 1024, 5, scene="bokeh", height=64)
+    assert_matches_cycles(ours, cycles, mean_tolerance=0.03)

@@ -21,9 +21,10 @@ from _compare import render_and_report  # noqa: E402
 from tools.blender_scene import build_in_blender  # noqa: E402
 
 
-PANORAMAS = {"equirectangular": "EQUIRECTANGULAR", "fisheye": "FISHEYE_EQUISOLID",
-             "fisheye_equidistant": "FISHEYE_EQUIDISTANT", "lens_polynomial": "FISHEYE_LENS_POLYNOMIAL",
-             "mirrorball": "MIRRORBALL", "cubemap_face": "EQUIANGULAR_CUBEMAP_FACE"}
+PANORAMAS = {"equirectangular": "EQUIRECTANGULAR", "equirectangular_bokeh": "EQUIRECTANGULAR",
+             "fisheye": "FISHEYE_EQUISOLID", "fisheye_equidistant": "FISHEYE_EQUIDISTANT",
+             "lens_polynomial": "FISHEYE_LENS_POLYNOMIAL", "mirrorball": "MIRRORBALL",
+             "cubemap_face": "EQUIANGULAR_CUBEMAP_FACE"}
 
 
 def apply_variant(scene, variant):
@@ -55,10 +56,13 @@ def apply_variant(scene, variant):
         cam.type = "PANO"
         pano = cam if hasattr(cam, "panorama_type") else cam.cycles
         pano.panorama_type = PANORAMAS[variant]
-        if variant == "equirectangular":  # a window of the sphere around the box, and shifted
+        if variant == "equirectangular":  # a window of the sphere around the box, shifted
             pano.longitude_min, pano.longitude_max = -1.1, 0.9
             pano.latitude_min, pano.latitude_max = -0.6, 0.8
             cam.shift_y = 0.05
+        elif variant == "equirectangular_bokeh":  # scenes/bokeh.py's lens on a window around its squares
+            pano.longitude_min, pano.longitude_max = -0.55, 0.55
+            pano.latitude_min, pano.latitude_max = -0.4, 0.4
         elif variant == "fisheye":  # its circle cut by the frame's top and bottom
             pano.fisheye_lens, pano.fisheye_fov = 12.0, 2.6
             cam.sensor_width = 30.0

@@ -600,9 +600,9 @@ def export_lens(camera_object) -> ExportedLens | None:
                         aperture_rotation=float(dof.aperture_rotation), aperture_ratio=float(dof.aperture_ratio))
 
 
-# Blender's panorama types the core maps (Cycles' mappings); Blender 5's Central Cylindrical is not one yet.
+# Blender's panorama types the core maps (Cycles' mappings; Central Cylindrical is Blender 4.5+'s).
 PANORAMA_TYPES = ("EQUIRECTANGULAR", "FISHEYE_EQUIDISTANT", "FISHEYE_EQUISOLID", "FISHEYE_LENS_POLYNOMIAL",
-                  "MIRRORBALL", "EQUIANGULAR_CUBEMAP_FACE")
+                  "MIRRORBALL", "EQUIANGULAR_CUBEMAP_FACE", "CENTRAL_CYLINDRICAL")
 
 
 def export_panorama(camera_object, width: int, height: int, render) -> dict:
@@ -624,12 +624,19 @@ def export_panorama(camera_object, width: int, height: int, render) -> dict:
     horizontal = fit == "HORIZONTAL" or (fit == "AUTO" and x_ratio > y_ratio)
     size = float(cam.sensor_height if fit == "VERTICAL" else cam.sensor_width)
     sensor = (size, size * y_ratio / x_ratio) if horizontal else (size * x_ratio / y_ratio, size)
-    return {"panorama_type": kind.lower(),
-            "longitude_min": float(source.longitude_min), "longitude_max": float(source.longitude_max),
-            "latitude_min": float(source.latitude_min), "latitude_max": float(source.latitude_max),
-            "fisheye_fov": float(source.fisheye_fov), "fisheye_lens": float(source.fisheye_lens),
-            "sensor_width": sensor[0], "sensor_height": sensor[1],
-            "fisheye_polynomial": tuple(float(getattr(source, f"fisheye_polynomial_k{i}")) for i in range(5))}
+    out = {"panorama_type": kind.lower(),
+           "longitude_min": float(source.longitude_min), "longitude_max": float(source.longitude_max),
+           "latitude_min": float(source.latitude_min), "latitude_max": float(source.latitude_max),
+           "fisheye_fov": float(source.fisheye_fov), "fisheye_lens": float(source.fisheye_lens),
+           "sensor_width": sensor[0], "sensor_height": sensor[1],
+           "fisheye_polynomial": tuple(float(getattr(source, f"fisheye_polynomial_k{i}")) for i in range(5))}
+    if kind == "CENTRAL_CYLINDRICAL":  # its longitudes are its own; its heights are over the cylinder's radius
+        radius = float(cam.central_cylindrical_radius)
+        out.update(longitude_min=float(cam.central_cylindrical_range_u_min),
+                   longitude_max=float(cam.central_cylindrical_range_u_max),
+                   cylinder_height_min=float(cam.central_cylindrical_range_v_min) / radius,
+                   cylinder_height_max=float(cam.central_cylindrical_range_v_max) / radius)
+    return out
 
 
 def export_camera(scene, camera_object, exported: ExportedScene) -> ExportedCamera:

@@ -33,7 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import core_bridge, core_loader, reuse
-from .export import ExportedCamera, ExportedLens, ExportError, export_lens, export_scene
+from .export import (ExportedCamera, ExportedLens, ExportError, export_lens, export_panorama, export_scene,
+                     render_size)
 from .properties import LEARNED_RR_MODES, core_settings_values
 
 FIRST_LEVEL_PIXELS = 16384   # the coarse first image: about 128 x 128 pixels, milliseconds to render
@@ -53,6 +54,12 @@ class ViewSpec:
     perspective: bool
     border: tuple = (0, 0, 0, 0)  # region pixels (x0, y0, x1, y1), y down, exclusive; zeros: whole region
     lens: ExportedLens | None = None  # looking through the scene camera: its depth of field (as Cycles)
+    # Looking through a panoramic camera: its fields (export_panorama's, as sorted items), the camera
+    # frame in region pixels (x0, y0, x1, y1), y up, which Cycles maps the panorama onto, and the camera's
+    # (shift_x, shift_y, clip_start, clip_end).
+    panorama: tuple = ()
+    frame: tuple = ()
+    panorama_view: tuple = ()
 
 
 def _rows(matrix) -> tuple:
@@ -93,10 +100,24 @@ def view_camera(view: ViewSpec, divisor: int = 1) -> ExportedCamera:
         border = (x0 // divisor, y0 // divisor, min(width, -(-x1 // divisor)), min(height, -(-y1 // divisor)))
         if border == (0, 0, width, height):
             border = (0, 0, 0, 0)
+    if view.panorama:  # the camera's panorama on its frame, as Cycles draws it there (its clipping too)
+        return ExportedCamera(matrix=to_world, projection="panoramic", fov=float(fov), ortho_scale=1.0,
+                              sensor_fit="horizontal", shift_x=view.panorama_view[0],
+                              shift_y=view.panorama_view[1], clip_start=view.panorama_view[2],
+                              clip_end=view.panorama_view[3], width=width, height=height,
+                              border=border, lens=view.lens,
+                              panorama=dict(view.panorama, panorama_frame=panorama_frame(view)))
     return ExportedCamera(matrix=to_world, projection="perspective" if view.perspective else "orthographic",
                           fov=float(fov), ortho_scale=float(ortho_scale), sensor_fit="horizontal",
                           shift_x=float(shift_x), shift_y=float(shift_y), clip_start=float(max(near, 0.0)),
                           clip_end=float(far), width=width, height=height, border=border, lens=view.lens)
+
+
+def panorama_frame(view: ViewSpec) -> tuple:
+    """The region's left, bottom, right and top edges in the camera frame's unit square."""
+    x0, y0, x1, y1 = view.frame
+    fw, fh = max(x1 - x0, 1e-6), max(y1 - y0, 1e-6)
+    return (-x0 / fw, -y0 / fh, (view.width - x0) / fw, (view.height - y0) / fh)
 
 
 def view_spec(region, region_3d, space, scene) -> ViewSpec:
@@ -107,9 +128,16 @@ def view_spec(region, region_3d, space, scene) -> ViewSpec:
     width, height = int(region.width), int(region.height)
     border = (0, 0, 0, 0)
     lens = None
+    panorama, frame, panorama_view = (), (), ()
     if region_3d.view_perspective == "CAMERA" and scene.camera is not None:
         if scene.camera.type == "CAMERA":
             lens = export_lens(scene.camera)
+            if scene.camera.data.type == "PANO":
+                panorama = tuple(sorted(export_panorama(scene.camera, *render_size(scene.render),
+                                                        scene.render).items()))
+                frame = camera_frame(region, region_3d, scene)
+                cam = scene.camera.data
+                panorama_view = (float(cam.shift_x), float(cam.shift_y), float(cam.clip_start), float(cam.clip_end))
         if scene.render.use_border:
             x0, y0, x1, y1 = camera_frame(region, region_3d, scene)
             r = scene.render
@@ -119,7 +147,7 @@ def view_spec(region, region_3d, space, scene) -> ViewSpec:
         border = _pixel_rect(width * space.render_border_min_x, height * space.render_border_min_y,
                              width * space.render_border_max_x, height * space.render_border_max_y, width, height)
     return ViewSpec(_rows(region_3d.view_matrix), _rows(region_3d.window_matrix), width, height,
-                    bool(region_3d.is_perspective), border, lens)
+                    bool(region_3d.is_perspective), border, lens, panorama, frame, panorama_view)
 
 
 def camera_frame(region, region_3d, scene) -> tuple:

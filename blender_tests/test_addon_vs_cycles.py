@@ -47,7 +47,8 @@ def test_adrrs_engine_matches_cycles_on_the_cornell_box(runner, tmp_path, cycles
                                                      ("fisheye_equidistant", "blender34", "classic"),
                                                      ("lens_polynomial", "bpy5", "classic"),
                                                      ("mirrorball", "blender34", "classic"),
-                                                     ("cubemap_face", "bpy5", "classic")])
+                                                     ("cubemap_face", "bpy5", "classic"),
+                                                     ("central_cylindrical", "bpy5", "classic")])
 def test_camera_mappings_match_cycles(variant, runner, renderer, tmp_path):
     cycles = render("bpy5", "cycles", variant, tmp_path, 64, 512, 1)
     ours = render(runner, renderer, variant, tmp_path, 64, 1024, 5)

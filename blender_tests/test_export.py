@@ -199,8 +199,7 @@ def test_camera_export(blender):
 
 def test_panoramic_camera_export(blender):
     r = blender("panorama")
-    assert sorted(r["types"]) == sorted(["EQUIRECTANGULAR", "FISHEYE_EQUIDISTANT", "FISHEYE_EQUISOLID",
-                                         "FISHEYE_LENS_POLYNOMIAL", "MIRRORBALL", "EQUIANGULAR_CUBEMAP_FACE"])
+    assert sorted(r["types"]) == sorted(r["blender_types"])  # every type this Blender offers is mapped
     for kind, c in r["types"].items():
         assert c["projection"] == "panoramic" and c["panorama_type"] == kind.lower()
         assert c["longitude_min"] == pytest.approx(-1.25) and c["latitude_max"] == pytest.approx(0.75)
@@ -208,9 +207,10 @@ def test_panoramic_camera_export(blender):
         assert c["fisheye_polynomial"][1] == pytest.approx(-0.02)
         # 40 x 30, Auto fit: the 30 mm sensor across the width, the height in proportion.
         assert c["sensor_width"] == pytest.approx(30.0) and c["sensor_height"] == pytest.approx(22.5)
-    # Blender 5's Central Cylindrical (3.4 has no such type): a clear error naming what renders.
-    for kind, message in r["errors"].items():
-        assert message is not None and kind in message and "Equirectangular" in message
+    if "CENTRAL_CYLINDRICAL" in r["types"]:  # Blender 4.5+: its heights over the cylinder's radius (2)
+        c = r["types"]["CENTRAL_CYLINDRICAL"]
+        assert c["longitude_max"] == pytest.approx(1.0)
+        assert [c["cylinder_height_min"], c["cylinder_height_max"]] == pytest.approx([-0.25, 0.75])
 
 
 def test_depth_of_field_export(blender):

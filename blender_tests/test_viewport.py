@@ -28,6 +28,16 @@ def test_camera_view_traces_the_rays_f12_traces(viewport):
         assert case["mean_f12"] > 0.01
 
 
+def test_looking_through_a_panoramic_camera_draws_its_panorama_on_the_frame(viewport):
+    """As Cycles: the panorama mapped onto the camera frame, whatever the region around it. Inside the
+    frame the region's rays are F12's (up to the float error of the frame's corners, projected)."""
+    r = viewport("panorama_view")
+    assert r["projection"] == "panoramic" and r["size"] == [96, 64]
+    assert r["frame"] == pytest.approx([24, 16, 72, 48], abs=1e-3)
+    assert r["valid_agree"] > 0.99 and r["valid_share"] > 0.5
+    assert r["max_dir_diff"] < 1e-4 and r["clip"] == pytest.approx([0.3, 0.3])
+
+
 def test_viewport_refines_from_coarse_levels_to_its_samples_with_adrrs(viewport):
     r = viewport("progressive")
     assert r["error"] is None

@@ -24,7 +24,7 @@ from tools.blender_scene import build_in_blender  # noqa: E402
 PANORAMAS = {"equirectangular": "EQUIRECTANGULAR", "equirectangular_bokeh": "EQUIRECTANGULAR",
              "fisheye": "FISHEYE_EQUISOLID", "fisheye_equidistant": "FISHEYE_EQUIDISTANT",
              "lens_polynomial": "FISHEYE_LENS_POLYNOMIAL", "mirrorball": "MIRRORBALL",
-             "cubemap_face": "EQUIANGULAR_CUBEMAP_FACE"}
+             "cubemap_face": "EQUIANGULAR_CUBEMAP_FACE", "central_cylindrical": "CENTRAL_CYLINDRICAL"}
 
 
 def apply_variant(scene, variant):
@@ -75,6 +75,10 @@ def apply_variant(scene, variant):
             pano.fisheye_polynomial_k0, pano.fisheye_polynomial_k1 = 0.0, -0.06
             pano.fisheye_polynomial_k2, pano.fisheye_polynomial_k3, pano.fisheye_polynomial_k4 = 0.0, -1e-5, 0.0
             cam.sensor_width = 36.0
+        elif variant == "central_cylindrical":  # Blender 4.5+
+            cam.central_cylindrical_range_u_min, cam.central_cylindrical_range_u_max = -0.9, 0.7
+            cam.central_cylindrical_range_v_min, cam.central_cylindrical_range_v_max = -0.4, 0.9
+            cam.central_cylindrical_radius = 1.3
         elif variant == "mirrorball":  # the whole sphere in the frame leaves the box a few pixels: a larger frame
             r = scene.render
             r.resolution_x, r.resolution_y = 2 * r.resolution_x, 2 * r.resolution_y

@@ -630,23 +630,18 @@ def panorama(tmp):
     pano.fisheye_lens, pano.fisheye_fov = 8.0, 3.0
     pano.fisheye_polynomial_k1 = -0.02
     cam.sensor_width = 30.0
+    if hasattr(cam, "central_cylindrical_radius"):  # Blender 4.5+
+        cam.central_cylindrical_range_u_min, cam.central_cylindrical_range_u_max = -1.25, 1.0
+        cam.central_cylindrical_range_v_min, cam.central_cylindrical_range_v_max = -0.5, 1.5
+        cam.central_cylindrical_radius = 2.0
     out = {"types": {}}
-    for kind in export.PANORAMA_TYPES:
+    types = [item.identifier for item in pano.bl_rna.properties["panorama_type"].enum_items]
+    for kind in (t for t in export.PANORAMA_TYPES if t in types):
         pano.panorama_type = kind
         cam.update_tag()  # 3.x: the Cycles settings are ID properties, which do not tag the camera themselves
         c = _export(scene).camera
         out["types"][kind] = {"projection": c.projection, **c.panorama}
-    types = [item.identifier for item in pano.bl_rna.properties["panorama_type"].enum_items]
-    out["unmapped"] = [t for t in types if t not in export.PANORAMA_TYPES]
-    out["errors"] = {}
-    for kind in out["unmapped"]:
-        pano.panorama_type = kind
-        cam.update_tag()
-        try:
-            _export(scene)
-            out["errors"][kind] = None
-        except export.ExportError as error:
-            out["errors"][kind] = str(error)
+    out["blender_types"] = [item.identifier for item in pano.bl_rna.properties["panorama_type"].enum_items]
     return out
 
 

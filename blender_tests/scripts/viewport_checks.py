@@ -125,6 +125,47 @@ def camera_border(tmp):
 
 
 @check
+def panorama_view(tmp):
+    """Looking through a panoramic camera: the viewport maps the panorama onto the camera frame, as Cycles
+    does. A stand-in region twice the frame's size (the camera's projection halved, so the frame sits in
+    its middle at the render's pixel size): its rays inside the frame against F12's."""
+    from types import SimpleNamespace
+    from mathutils import Matrix
+    a = addon()
+    core = a.core_loader.core()
+    scene = build_in_blender(cornell_box.build(48, 32))
+    scene.render.engine = "ADRRS"
+    cam = scene.camera.data
+    cam.type = "PANO"
+    pano = cam if hasattr(cam, "panorama_type") else cam.cycles
+    pano.panorama_type = "FISHEYE_EQUISOLID"
+    cam.shift_x, cam.clip_start = 0.05, 0.3
+    cam.update_tag()
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    depsgraph.update()
+    f12 = a.export.export_scene(depsgraph).camera
+    view = camera_view(scene, depsgraph, a.viewport)
+    window = Matrix(((0.5, 0, 0, 0), (0, 0.5, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1))) @ Matrix(view.window_matrix)
+    view_matrix = Matrix(view.view_matrix)
+    region = SimpleNamespace(width=2 * view.width, height=2 * view.height)
+    region_3d = SimpleNamespace(view_matrix=view_matrix, window_matrix=window, perspective_matrix=window @ view_matrix,
+                                is_perspective=True, view_perspective="CAMERA")
+    spec = a.viewport.view_spec(region, region_3d, SimpleNamespace(), scene)
+    mapped = a.viewport.view_camera(spec)
+    ys, xs = np.mgrid[0:view.height, 0:view.width] + 0.5
+    inner = np.stack([xs.ravel(), ys.ravel(), np.full(xs.size, 0.5), np.full(xs.size, 0.5)], 1).astype(np.float32)
+    outer = inner + np.array([view.width / 2, view.height / 2, 0, 0], np.float32)
+    rays = core._core.testing.camera_rays
+    _, d_f12, t_f12, v_f12 = rays(a.core_bridge.build_core_camera(core, f12), inner)
+    _, d_view, t_view, v_view = rays(a.core_bridge.build_core_camera(core, mapped), outer)
+    both = (v_f12 > 0) & (v_view > 0)
+    return {"projection": mapped.projection, "frame": list(spec.frame), "size": [mapped.width, mapped.height],
+            "valid_agree": float((v_f12 == v_view).mean()), "valid_share": float(both.mean()),
+            "max_dir_diff": float(np.abs(d_f12[both] - d_view[both]).max()),
+            "clip": [float(t_view[both][:, 0].min()), float(t_f12[both][:, 0].min())]}
+
+
+@check
 def gpu_api(tmp):
     """viewport_draw.py imports here and finds every GPU call it makes (there is no window to draw in)."""
     a = addon()

@@ -19,6 +19,10 @@ void Camera::validate() {
         const float angles[] = {longitude_min, longitude_max, latitude_min, latitude_max};
         for (float a : angles)
             if (!std::isfinite(a)) fail("panorama longitudes and latitudes must be finite");
+        if (!std::isfinite(cylinder_height_min) || !std::isfinite(cylinder_height_max))
+            fail("the central cylinder's heights must be finite");
+        for (float f : panorama_frame)
+            if (!std::isfinite(f)) fail("panorama_frame must be finite");
         if (!(fisheye_fov > 0.f && std::isfinite(fisheye_fov)))  // Blender allows up to 10 pi
             fail("fisheye_fov must be positive, got " + std::to_string(fisheye_fov));
         if (!(fisheye_lens > 0.f && std::isfinite(fisheye_lens)))
@@ -116,13 +120,21 @@ bool Camera::panorama_direction(float u, float v, Vec3& local) const {
         case PanoramaType::EquiangularCubemapFace:
             local = normalize(Vec3(std::tan((u - 0.5f) * 0.5f * kPi), std::tan((v - 0.5f) * 0.5f * kPi), 1.f));
             return true;
+        case PanoramaType::CentralCylindrical: {  // a cylinder around the up axis, seen from its centre
+            const float lon = longitude_min + (longitude_max - longitude_min) * u;
+            const float h = cylinder_height_min + (cylinder_height_max - cylinder_height_min) * v;
+            local = normalize(Vec3(std::sin(lon), h, std::cos(lon)));
+            return true;
+        }
     }
     return false;
 }
 
 CameraRay Camera::panoramic_ray(float x, float y, float lens_u, float lens_v) const {
     // Cycles' panoramic frame: the unit square (v up), moved by the shift, whatever the image's shape.
-    const float u = x / float(width) + shift_x, v = 1.f - y / float(height) + shift_y;
+    const float* f = panorama_frame;
+    const float u = f[0] + (f[2] - f[0]) * (x / float(width)) + shift_x;
+    const float v = f[1] + (f[3] - f[1]) * (1.f - y / float(height)) + shift_y;
     CameraRay ray;
     Vec3 local;
     if (!panorama_direction(u, v, local) || !is_finite(local)) {

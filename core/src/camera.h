@@ -19,7 +19,8 @@ enum class PanoramaType : uint8_t {
     FisheyeEquisolid,
     FisheyeLensPolynomial,
     MirrorBall,
-    EquiangularCubemapFace
+    EquiangularCubemapFace,
+    CentralCylindrical
 };
 enum class SensorFit : uint8_t { Auto, Horizontal, Vertical };
 
@@ -45,8 +46,13 @@ struct Camera {
     // directions. Clipping is along each ray (a sphere, not planes), Z depth the distance; depth of field
     // focuses on the sphere of radius focus_distance.
     PanoramaType panorama = PanoramaType::FisheyeEquisolid;
-    float longitude_min = -kPi, longitude_max = kPi;  // equirectangular, radians across the frame
-    float latitude_min = -0.5f * kPi, latitude_max = 0.5f * kPi;
+    // Where the frame's left, bottom, right and top edges lie in its unit square: (0, 0, 1, 1) for a
+    // render; the viewport looking through the camera maps its region's edges (Cycles' viewplane there).
+    float panorama_frame[4] = {0.f, 0.f, 1.f, 1.f};
+    // Equirectangular and central cylindrical: the longitudes (radians) at the frame's left and right.
+    float longitude_min = -kPi, longitude_max = kPi;
+    float latitude_min = -0.5f * kPi, latitude_max = 0.5f * kPi;  // equirectangular: bottom and top
+    float cylinder_height_min = -1.f, cylinder_height_max = 1.f;  // central cylindrical: over its radius
     float fisheye_fov = kPi;  // radians: the widest angle a fisheye sees (equidistant: the circle's)
     float fisheye_lens = 10.5f;  // equisolid: focal length, mm
     float sensor_width = 36.f, sensor_height = 24.f;  // equisolid and lens polynomial: the frame in mm
@@ -83,9 +89,12 @@ struct Camera {
     bool same_panorama(const Camera& o) const {
         for (int i = 0; i < 5; ++i)
             if (fisheye_polynomial[i] != o.fisheye_polynomial[i]) return false;
+        for (int i = 0; i < 4; ++i)
+            if (panorama_frame[i] != o.panorama_frame[i]) return false;
         return panorama == o.panorama && longitude_min == o.longitude_min && longitude_max == o.longitude_max &&
                latitude_min == o.latitude_min && latitude_max == o.latitude_max && fisheye_fov == o.fisheye_fov &&
-               fisheye_lens == o.fisheye_lens && sensor_width == o.sensor_width && sensor_height == o.sensor_height;
+               fisheye_lens == o.fisheye_lens && sensor_width == o.sensor_width && sensor_height == o.sensor_height &&
+               cylinder_height_min == o.cylinder_height_min && cylinder_height_max == o.cylinder_height_max;
     }
     uint32_t image_width() const { return border_x1 - border_x0; }
     uint32_t image_height() const { return border_y1 - border_y0; }

@@ -221,6 +221,32 @@ def test_cubemap_face_spans_ninety_degrees():
     assert d[1, 0] > 0 and d[2, 1] < 0
 
 
+def test_central_cylindrical_maps_longitude_across_and_height_up():
+    camera = panoramic("central_cylindrical", longitude_min=-1.0, longitude_max=2.0, cylinder_height_min=-0.5,
+                       cylinder_height_max=1.5)
+    _, d, _, valid = rays_at(camera, [(0.5, 0.25), (0.0, 1.0), (1.0, 0.0)])
+    assert valid.all()
+    for (u, v), got in zip([(0.5, 0.25), (0.0, 1.0), (1.0, 0.0)], d):
+        lon, h = -1.0 + 3.0 * u, -0.5 + 2.0 * v
+        want = np.array([math.sin(lon), h, -math.cos(lon)])
+        assert np.allclose(got, want / np.linalg.norm(want), atol=1e-5)
+
+
+def test_panorama_frame_places_the_frame_inside_the_image():
+    # The viewport looking through a panoramic camera maps its region's edges into the camera frame: a
+    # region twice the frame's size, the frame in its middle, holds the render's rays there.
+    render = panoramic("fisheye_equisolid", width=24, height=16, sensor_width=30.0, sensor_height=20.0)
+    region = panoramic("fisheye_equisolid", width=48, height=32, sensor_width=30.0, sensor_height=20.0,
+                       panorama_frame=(-0.5, -0.5, 1.5, 1.5))
+    ys, xs = np.mgrid[0:16, 0:24] + 0.5
+    inner = np.stack([xs.ravel(), ys.ravel(), np.full(xs.size, 0.5), np.full(xs.size, 0.5)], 1).astype(np.float32)
+    outer = inner + np.array([12.0, 8.0, 0.0, 0.0], np.float32)
+    _, d_render, _, v_render = core._core.testing.camera_rays(render, inner)
+    _, d_region, _, v_region = core._core.testing.camera_rays(region, outer)
+    assert np.array_equal(v_render, v_region)
+    assert np.allclose(d_render[v_render > 0], d_region[v_region > 0], atol=1e-5)
+
+
 def test_panoramic_shift_clipping_and_depth_of_field():
     camera = panoramic("equirectangular", shift_x=0.25, clip_start=0.5, clip_end=20.0)
     o, d, t, valid = rays_at(camera, [(0.5, 0.5)])

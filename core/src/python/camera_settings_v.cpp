@@ -39,10 +39,25 @@ void bind_camera_and_settings(nb::module_& m) {
                 "Anamorphic bokeh: the aperture's horizontal extent is divided by this.")
         .def_rw("width", &Camera::width)
         .def_rw("height", &Camera::height)
-        .def_rw("longitude_min", &Camera::longitude_min, "Equirectangular: radians at the frame's left edge.")
+        .def_prop_rw(
+            "panorama_frame",
+            [](const Camera& c) {
+                const float* f = c.panorama_frame;
+                return std::make_tuple(f[0], f[1], f[2], f[3]);
+            },
+            [](Camera& c, std::tuple<float, float, float, float> f) {
+                std::tie(c.panorama_frame[0], c.panorama_frame[1], c.panorama_frame[2], c.panorama_frame[3]) = f;
+            },
+            "Panoramas: where the image's left, bottom, right and top edges lie in the frame's unit square "
+            "((0, 0, 1, 1) for a render; the viewport through the camera maps its region).")
+        .def_rw("longitude_min", &Camera::longitude_min,
+                "Equirectangular and central cylindrical: radians at the frame's left edge.")
         .def_rw("longitude_max", &Camera::longitude_max)
         .def_rw("latitude_min", &Camera::latitude_min, "Equirectangular: radians at the frame's bottom edge.")
         .def_rw("latitude_max", &Camera::latitude_max)
+        .def_rw("cylinder_height_min", &Camera::cylinder_height_min,
+                "Central cylindrical: the height at the frame's bottom over the cylinder's radius.")
+        .def_rw("cylinder_height_max", &Camera::cylinder_height_max)
         .def_rw("fisheye_fov", &Camera::fisheye_fov, "Fisheye: the widest angle it sees, radians.")
         .def_rw("fisheye_lens", &Camera::fisheye_lens, "Equisolid fisheye: focal length in mm.")
         .def_rw("sensor_width", &Camera::sensor_width, "Equisolid and lens-polynomial fisheyes: frame width, mm.")

@@ -203,7 +203,8 @@ inline const std::pair<const char*, PanoramaType> kPanoramaTypes[] = {
     {"fisheye_equisolid", PanoramaType::FisheyeEquisolid},
     {"fisheye_lens_polynomial", PanoramaType::FisheyeLensPolynomial},
     {"mirrorball", PanoramaType::MirrorBall},
-    {"equiangular_cubemap_face", PanoramaType::EquiangularCubemapFace}};
+    {"equiangular_cubemap_face", PanoramaType::EquiangularCubemapFace},
+    {"central_cylindrical", PanoramaType::CentralCylindrical}};
 inline const std::pair<const char*, SensorFit> kSensorFits[] = {
     {"auto", SensorFit::Auto}, {"horizontal", SensorFit::Horizontal}, {"vertical", SensorFit::Vertical}};
 inline const std::pair<const char*, RouletteMode> kRoulette[] = {{"none", RouletteMode::None},

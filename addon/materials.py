@@ -23,7 +23,7 @@ MIN_IOR = 1e-5                    # Cycles clamps every IOR socket to at least t
 class TextureRef:
     """An Image Texture node feeding a colour or a value: the image and how it is sampled."""
     image: object                 # bpy.types.Image
-    interpolation: str            # "linear" | "closest"
+    interpolation: str            # "linear" | "closest" | "cubic"
     extension: str                # "repeat" | "extend" | "clip"
     channel: str = "color"        # "alpha": the node's Alpha output (the image's alpha, one channel)
 
@@ -302,8 +302,9 @@ def _value(node, notes, *names, default=None, textured_ok=False):
     return socket.default_value
 
 
-INTERPOLATIONS = {"Linear": "linear", "Closest": "closest"}
-EXTENSIONS = {"REPEAT": "repeat", "EXTEND": "extend", "CLIP": "clip"}
+# Cycles renders Smart as Cubic on the CPU; Mirror is Blender 3.5+'s.
+INTERPOLATIONS = {"Linear": "linear", "Closest": "closest", "Cubic": "cubic", "Smart": "cubic"}
+EXTENSIONS = {"REPEAT": "repeat", "EXTEND": "extend", "CLIP": "clip", "MIRROR": "mirror"}
 
 
 def _image_ref(source, notes, channel="color"):

@@ -6,7 +6,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .materials import INTERPOLATIONS, _active_output, _clean, _linked_node, _rgb, _scale, _value
+from .materials import _active_output, _clean, _linked_node, _rgb, _scale, _value
+
+# An Environment Texture's interpolations the core renders as Cycles does (its Cubic and Smart are
+# not compared against Cycles yet: rendered Linear, with a note).
+INTERPOLATIONS = {"Linear": "linear", "Closest": "closest"}
 
 
 @dataclass

@@ -17,3 +17,18 @@ def test_textured_cornell_box_matches_cycles(runner, tmp_path):
     cycles = render("cycles", 256, 1)
     ours = render("adrrs", 512, 9)
     assert_matches_cycles(ours, cycles)
+
+
+# Cubic and Smart interpolation, which Cycles renders with the cubic B-spline on the CPU, Mirror (Blender
+# 3.5+) and Clip extension (scripts/textures_vs_cycles.py's "cubic" case: which Blender gets which). The
+# back wall's 6 x 4 texels are large on screen, where bilinear differs from the spline: Cubic and Smart
+# rendered as Linear fail 3.4's case (max |t| 10.8); Mirror rendered as Repeat fails 5.0's (8.2).
+@pytest.mark.parametrize("runner", sorted(BLENDERS))
+def test_cubic_and_mirrored_textures_match_cycles(runner, tmp_path):
+    def render(renderer, samples, seed):
+        return render_for_comparison(runner, "textures_vs_cycles.py", renderer, tmp_path / f"{renderer}.exr", 64,
+                                     samples, 16, seed, tmp_path, case="cubic")
+
+    cycles = render("cycles", 256, 1)
+    ours = render("adrrs", 512, 9)
+    assert_matches_cycles(ours, cycles)

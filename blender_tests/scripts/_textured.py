@@ -52,8 +52,9 @@ def textured_material(name, image, interpolation, extension, with_uv_node):
     return mat
 
 
-def texture_cornell_box(tmp):
-    """Put the two textures on the built Cornell box's floor and back wall (images saved into tmp)."""
+def texture_cornell_box(tmp, floor_filter=("Linear", "REPEAT"), back_filter=("Closest", "EXTEND")):
+    """Put the two textures on the built Cornell box's floor and back wall (images saved into tmp), with
+    these (interpolation, extension) pairs."""
     rng = np.random.default_rng(3)
     pixels8 = np.concatenate([rng.integers(20, 235, size=(16, 16, 3)) / 255.0, np.ones((16, 16, 1))], axis=2)
     floor_image = save_image("floor_tex", 16, 16, pixels8, False, tmp)
@@ -67,5 +68,5 @@ def texture_cornell_box(tmp):
     for loop in mesh.loops:
         co = mesh.vertices[loop.vertex_index].co
         layer.data[loop.index].uv = (-0.2 + 1.4 * (co.x + 1) / 2, -0.1 + 1.2 * co.z / 2)
-    floor.data.materials[0] = textured_material("floor_mat", floor_image, "Linear", "REPEAT", False)
-    back.data.materials[0] = textured_material("back_mat", back_image, "Closest", "EXTEND", True)
+    floor.data.materials[0] = textured_material("floor_mat", floor_image, *floor_filter, False)
+    back.data.materials[0] = textured_material("back_mat", back_image, *back_filter, True)

@@ -1,6 +1,7 @@
 """The Cornell box with image textures (_textured.py), rendered by ADRRS (the add-on) or by Cycles in this
 Blender, to an EXR written by Blender. Arguments: renderer (cycles | classic | adrrs), output path, size,
-samples, max_depth, seed, tmp."""
+samples, max_depth, seed, tmp; optionally first the case "cubic" (Cubic and Smart interpolation, Mirror and Clip
+extension)."""
 import os
 import sys
 
@@ -14,7 +15,21 @@ from _compare import render_and_report  # noqa: E402
 from _textured import texture_cornell_box  # noqa: E402
 from tools.blender_scene import build_in_blender  # noqa: E402
 
-renderer, out, size, samples, max_depth, seed, tmp = _bootstrap.script_args()
+args = _bootstrap.script_args()
+# An optional first argument names the filtering case: "cubic". Blender 3.4: the floor (8-bit) Cubic,
+# Repeat, the back wall (float) Smart, Clip. Blender 5.0 (which has Mirror): the floor Smart, Mirror, the
+# back wall Closest, Clip - Cycles 5.0 filters float images sharper than any spline (README: a known
+# difference), so its float wall keeps Closest.
+case = args.pop(0) if args and args[0] == "cubic" else "default"
+renderer, out, size, samples, max_depth, seed, tmp = args
 scene = build_in_blender(cornell_box.build(int(size), int(size)))
-texture_cornell_box(tmp)
+if case == "cubic":
+    import bpy
+    mirror = "MIRROR" in {i.identifier for i in bpy.types.ShaderNodeTexImage.bl_rna.properties["extension"].enum_items}
+    if mirror:
+        texture_cornell_box(tmp, floor_filter=("Smart", "MIRROR"), back_filter=("Closest", "CLIP"))
+    else:
+        texture_cornell_box(tmp, floor_filter=("Cubic", "REPEAT"), back_filter=("Smart", "CLIP"))
+else:
+    texture_cornell_box(tmp)
 render_and_report(scene, renderer, out, samples, max_depth, seed)

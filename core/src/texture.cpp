@@ -89,6 +89,15 @@ Color Texture::texel(int64_t x, int64_t y) const {
         case TextureWrap::Clip:
             if (x < 0 || y < 0 || x >= w || y >= h) return Color(0.f);
             break;
+        case TextureWrap::Mirror: {  // every other copy flipped: ... 1 0 | 0 1 ... w-1 | w-1 ...
+            auto mirror = [](int64_t i, int64_t n) {
+                const int64_t m = ((i % (2 * n)) + 2 * n) % (2 * n);
+                return m < n ? m : 2 * n - 1 - m;
+            };
+            x = mirror(x, w);
+            y = mirror(y, h);
+            break;
+        }
         case TextureWrap::Equirect:
             x = ((x % w) + w) % w;
             y = std::min(std::max<int64_t>(y, 0), h - 1);
@@ -153,6 +162,9 @@ Color Texture::filtered(float u, float v, Color* d_du, Color* d_dv) const {
     if (wrap_ == TextureWrap::Repeat) {
         u -= std::floor(u);
         v -= std::floor(v);
+    } else if (wrap_ == TextureWrap::Mirror) {  // periodic over two copies
+        u -= 2.f * std::floor(0.5f * u);
+        v -= 2.f * std::floor(0.5f * v);
     } else if (wrap_ == TextureWrap::Equirect) {
         u -= std::floor(u);
         v = std::min(std::max(v, -1.f), 2.f);
@@ -162,6 +174,7 @@ Color Texture::filtered(float u, float v, Color* d_du, Color* d_dv) const {
     }
     const float x = u * float(width_), y = v * float(height_);
     if (filter_ == TextureFilter::Closest) return texel(int64_t(std::floor(x)), int64_t(std::floor(y)));
+    if (filter_ == TextureFilter::Cubic) return cubic(x, y, d_du, d_dv);
     const float fx = x - 0.5f, fy = y - 0.5f;
     const float x0 = std::floor(fx), y0 = std::floor(fy);
     const float tx = fx - x0, ty = fy - y0;
@@ -173,7 +186,7 @@ Color Texture::filtered(float u, float v, Color* d_du, Color* d_dv) const {
     const int64_t w = width_, h = height_;
     const bool wrap_x = wrap_ == TextureWrap::Repeat || wrap_ == TextureWrap::Equirect;
     const bool wrap_y = wrap_ == TextureWrap::Repeat;
-    if (wrap_ != TextureWrap::Clip && ix >= -1 && ix < w && iy >= -1 && iy < h) {
+    if (wrap_ != TextureWrap::Clip && wrap_ != TextureWrap::Mirror && ix >= -1 && ix < w && iy >= -1 && iy < h) {
         auto neighbours = [](int64_t i, int64_t n, bool wrap, size_t& lo, size_t& hi) {
             if (wrap) {
                 lo = size_t(i < 0 ? i + n : i);
@@ -195,6 +208,48 @@ Color Texture::filtered(float u, float v, Color* d_du, Color* d_dv) const {
         *d_dv = ((c01 - c00) * (1.f - tx) + (c11 - c10) * tx) * float(height_);
     }
     return c00 * ((1.f - tx) * (1.f - ty)) + c10 * (tx * (1.f - ty)) + c01 * ((1.f - tx) * ty) + c11 * (tx * ty);
+}
+
+namespace {
+// The uniform cubic B-spline's weights for the four texels around a point t of the way from texel 1 to
+// texel 2 (they sum to one and never go negative: no ringing), and their derivatives along t.
+void bspline_weights(float t, float w[4], float dw[4]) {
+    const float s = 1.f - t, t2 = t * t;
+    w[0] = s * s * s / 6.f;
+    w[1] = (3.f * t2 * t - 6.f * t2 + 4.f) / 6.f;
+    w[2] = (-3.f * t2 * t + 3.f * t2 + 3.f * t + 1.f) / 6.f;
+    w[3] = t2 * t / 6.f;
+    dw[0] = -0.5f * s * s;
+    dw[1] = 1.5f * t2 - 2.f * t;
+    dw[2] = -1.5f * t2 + t + 0.5f;
+    dw[3] = 0.5f * t2;
+}
+}  // namespace
+
+Color Texture::cubic(float x, float y, Color* d_du, Color* d_dv) const {
+    const float fx = x - 0.5f, fy = y - 0.5f;
+    const float x0 = std::floor(fx), y0 = std::floor(fy);
+    float wx[4], wy[4], dwx[4], dwy[4];
+    bspline_weights(fx - x0, wx, dwx);
+    bspline_weights(fy - y0, wy, dwy);
+    const int64_t ix = int64_t(x0) - 1, iy = int64_t(y0) - 1;
+    Color sum(0.f), sum_dx(0.f), sum_dy(0.f);
+    for (int j = 0; j < 4; ++j) {
+        Color row(0.f), row_dx(0.f);
+        for (int i = 0; i < 4; ++i) {
+            const Color c = texel(ix + i, iy + j);
+            row += c * wx[i];
+            row_dx += c * dwx[i];
+        }
+        sum += row * wy[j];
+        sum_dx += row_dx * wy[j];
+        sum_dy += row * dwy[j];
+    }
+    if (d_du) {
+        *d_du = sum_dx * float(width_);
+        *d_dv = sum_dy * float(height_);
+    }
+    return sum;
 }
 
 }  // namespace adrrs

@@ -1,6 +1,6 @@
 // Image textures: RGB (or single-channel: an image's alpha, read as grey) texels looked up at a surface's UV
 // coordinates, as Blender's Image Texture node does (texel centres at (i + 0.5) / width, v = 0 at the bottom row,
-// Linear = bilinear, Closest).
+// Linear = bilinear, Closest, Cubic = the cubic B-spline).
 //
 // 8-bit images keep their bytes (a 4K texture is 48 MiB, not 200). Like Cycles (which keeps sRGB byte
 // images "compressed as sRGB"), sRGB bytes are filtered as encoded values and the result decoded with
@@ -20,8 +20,10 @@
 namespace adrrs {
 
 // Blender's extension modes, and Equirect for environment maps (repeat across u, extend along v).
-enum class TextureWrap : uint8_t { Repeat, Extend, Clip, Equirect };
-enum class TextureFilter : uint8_t { Linear, Closest };
+enum class TextureWrap : uint8_t { Repeat, Extend, Clip, Mirror, Equirect };
+// Blender's interpolations; Cubic is the uniform cubic B-spline over 4 x 4 texels (Cycles' Cubic, and its
+// Smart on the CPU).
+enum class TextureFilter : uint8_t { Linear, Closest, Cubic };
 
 class Texture {
 public:
@@ -45,6 +47,7 @@ public:
 
 private:
     Color filtered(float u, float v, Color* d_du = nullptr, Color* d_dv = nullptr) const;  // before sRGB decoding
+    Color cubic(float x, float y, Color* d_du, Color* d_dv) const;  // at texel coordinates (x, y)
     const Texture* tile_at(float& u, float& v) const;  // the UDIM tile holding (u, v), made tile-local; or null
     Color texel(int64_t x, int64_t y) const;  // wrapped; black outside for Clip
     Color stored(size_t x, size_t y) const;  // the texel at an index already in range

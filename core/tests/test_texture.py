@@ -55,6 +55,9 @@ def reference(texels, uv_range, wrap, filter, k=32, decode=None):
         if wrap == "repeat":
             ix, iy = ix % tw, iy % th
             return texels[iy, ix]
+        if wrap == "mirror":  # every other copy flipped, the edge texel twice at each seam
+            mx, my = ix % (2 * tw), iy % (2 * th)
+            return texels[np.where(my < th, my, 2 * th - 1 - my), np.where(mx < tw, mx, 2 * tw - 1 - mx)]
         if wrap == "extend":
             return texels[np.clip(iy, 0, th - 1), np.clip(ix, 0, tw - 1)]
         inside = (ix >= 0) & (ix < tw) & (iy >= 0) & (iy < th)
@@ -65,6 +68,17 @@ def reference(texels, uv_range, wrap, filter, k=32, decode=None):
     x, y = u * tw, v * th
     if filter == "closest":
         value = fetch(np.floor(x).astype(int), np.floor(y).astype(int))
+    elif filter == "cubic":  # the uniform cubic B-spline over the 4 x 4 texels around the point
+        fx, fy = x - 0.5, y - 0.5
+        x0, y0 = np.floor(fx), np.floor(fy)
+        tx, ty = fx - x0, fy - y0
+
+        def weights(t):
+            return [(1 - t) ** 3 / 6, (3 * t ** 3 - 6 * t ** 2 + 4) / 6, (-3 * t ** 3 + 3 * t ** 2 + 3 * t + 1) / 6,
+                    t ** 3 / 6]
+        wx, wy = weights(tx), weights(ty)
+        ix, iy = x0.astype(int) - 1, y0.astype(int) - 1
+        value = sum(fetch(ix + i, iy + j) * (wx[i] * wy[j])[..., None] for i in range(4) for j in range(4))
     else:
         fx, fy = x - 0.5, y - 0.5
         x0, y0 = np.floor(fx), np.floor(fy)
@@ -113,6 +127,34 @@ def test_bilinear_and_wrap_modes(rng, wrap):
     check(image, texels.astype(np.float64), (-0.6, 1.7), wrap, "linear")
 
 
+def test_mirror_extension(rng):
+    texels = rng.random((5, 7, 3), dtype=np.float32)
+    image = render_textured(texels, uv_range=(-1.3, 2.2), wrap="mirror")
+    check(image, texels.astype(np.float64), (-1.3, 2.2), "mirror", "linear")
+    closest = render_textured(texels, uv_range=(-1.3, 2.2), wrap="mirror", filter="closest")
+    check(closest, texels.astype(np.float64), (-1.3, 2.2), "mirror", "closest")
+
+
+@pytest.mark.parametrize("wrap", ["repeat", "extend", "clip", "mirror"])
+def test_cubic_is_the_b_spline(rng, wrap):
+    texels = rng.random((5, 7, 3), dtype=np.float32) * 2.0
+    image = render_textured(texels, uv_range=(-0.6, 1.7), wrap=wrap, filter="cubic")
+    check(image, texels.astype(np.float64), (-0.6, 1.7), wrap, "cubic")
+    # Not bilinear: the spline smooths (its weights never reach 1 on a texel centre).
+    bilinear, _ = reference(texels.astype(np.float64), (-0.6, 1.7), wrap, "linear")
+    assert np.abs(image - bilinear).max() > 0.05
+
+
+def test_cubic_gradient_is_the_splines_derivative(rng):
+    texels = rng.random((5, 7, 3), dtype=np.float32)
+    def at(u, v):
+        return [np.array(x) for x in core._core.testing.texture_gradient(texels, False, "repeat", "cubic", u, v)]
+    u, v, h = 0.37, 0.61, 1e-3
+    _, du, dv = at(u, v)
+    assert np.allclose(du, (at(u + h, v)[0] - at(u - h, v)[0]) / (2 * h), rtol=1e-2, atol=1e-3)
+    assert np.allclose(dv, (at(u, v + h)[0] - at(u, v - h)[0]) / (2 * h), rtol=1e-2, atol=1e-3)
+
+
 def test_srgb_bytes_are_filtered_encoded_then_decoded(bytes_texture):
     image = render_textured(bytes_texture, uv_range=(0.1, 2.3))
     check(image, bytes_texture / 255.0, (0.1, 2.3), "repeat", "linear", decode=lambda c: srgb_decode(c * 255.0))
@@ -135,8 +177,10 @@ def test_bad_textures_are_clear_errors():
         scene.add_texture(np.zeros((4, 4), np.uint8))
     with pytest.raises(ValueError, match="uint8 or float32"):
         scene.add_texture(np.zeros((4, 4, 3), np.float64))
-    with pytest.raises(ValueError, match="wrap: unknown value 'mirror'"):
-        scene.add_texture(np.zeros((4, 4, 3), np.uint8), wrap="mirror")
+    with pytest.raises(ValueError, match="wrap: unknown value 'wobble'"):
+        scene.add_texture(np.zeros((4, 4, 3), np.uint8), wrap="wobble")
+    with pytest.raises(ValueError, match="filter: unknown value 'sinc'"):
+        scene.add_texture(np.zeros((4, 4, 3), np.uint8), filter="sinc")
     scene.add_material("diffuse", albedo_texture=3)
     with pytest.raises(ValueError, match="uses texture 3 but the scene has 0 textures"):
         scene.commit()

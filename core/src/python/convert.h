@@ -667,13 +667,15 @@ inline nb::dict counts_dict(const SceneCounts& c) {
 }
 
 // Blender's Image Texture extension modes (Equirect is the environment's own).
-inline const std::pair<const char*, TextureWrap> kTextureWraps[] = {
-    {"repeat", TextureWrap::Repeat}, {"extend", TextureWrap::Extend}, {"clip", TextureWrap::Clip}};
+inline const std::pair<const char*, TextureWrap> kTextureWraps[] = {{"repeat", TextureWrap::Repeat},
+                                                                    {"extend", TextureWrap::Extend},
+                                                                    {"clip", TextureWrap::Clip},
+                                                                    {"mirror", TextureWrap::Mirror}};
 
 // An (H, W, 3) uint8 or float32 image as a Texture (rows bottom to top, Blender's order).
 inline Texture read_texture(nb::handle pixels, bool srgb, TextureWrap wrap, const std::string& filter) {
-    static const std::pair<const char*, TextureFilter> filters[] = {{"linear", TextureFilter::Linear},
-                                                                    {"closest", TextureFilter::Closest}};
+    static const std::pair<const char*, TextureFilter> filters[] = {
+        {"linear", TextureFilter::Linear}, {"closest", TextureFilter::Closest}, {"cubic", TextureFilter::Cubic}};
     const TextureFilter f = parse_enum(filter, "filter", filters);
     const AnyArray a = as_array(pixels, "pixels");
     if (a.ndim() != 3 || (a.shape(2) != 3 && a.shape(2) != 1) || a.shape(0) == 0 || a.shape(1) == 0)

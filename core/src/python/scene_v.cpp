@@ -225,7 +225,8 @@ void bind_scene(nb::module_& m) {
             },
             nb::arg("pixels"), nb::arg("srgb") = true, nb::arg("wrap") = "repeat", nb::arg("filter") = "linear",
             "Add an image texture (rows bottom to top, as Blender stores them): uint8 texels are decoded with the "
-            "sRGB transfer function when srgb (else as linear), float32 texels are linear. Returns its index.")
+            "sRGB transfer function when srgb (else as linear), float32 texels are linear. wrap: repeat, extend, "
+            "clip or mirror; filter: linear, closest or cubic (the cubic B-spline). Returns its index.")
         .def(
             "add_graph",
             [](Scene& s, nb::handle nodes) {

@@ -232,6 +232,7 @@ def materials(tmp):
     def mapped_image(tree):
         n = diffuse(tree)
         tex = image_node(tree, image("mapped_image"), "Cubic", "CLIP")
+        tex.projection = "BOX"  # not rendered yet: noted
         mapping = tree.nodes.new("ShaderNodeMapping")
         mapping.name = "MyMapping"
         tree.links.new(mapping.outputs[0], tex.inputs["Vector"])

@@ -148,7 +148,9 @@ CameraRay Camera::panoramic_ray(float x, float y, float lens_u, float lens_v) co
         // The lens lies across the ray, its first axis as near the view axis as it can be (Cycles'
         // choice; the mirror ball's camera looks along its own first axis, the camera's right).
         const Vec3 axis = panorama == PanoramaType::MirrorBall ? right_ : -back_;
-        const Vec3 lens_x = normalize(axis - d * dot(axis, d));
+        Vec3 across = axis - d * dot(axis, d);
+        if (!(dot(across, across) > 1e-12f)) across = up_ - d * dot(up_, d);  // a ray along that axis itself
+        const Vec3 lens_x = normalize(across);
         const Vec3 lens_y = panorama == PanoramaType::MirrorBall ? cross(lens_x, d) : cross(d, lens_x);
         const AperturePoint a = sample_aperture(aperture_blades, aperture_rotation, lens_u, lens_v);
         const Vec3 focus = origin + d * focus_distance;

@@ -264,6 +264,11 @@ def test_panoramic_shift_clipping_and_depth_of_field():
     assert np.allclose(o + d * along[:, None], focus, atol=1e-4)
     assert np.linalg.norm(o, axis=1).max() <= 0.2 + 1e-6 and np.linalg.norm(o, axis=1).max() > 0.1
     assert np.allclose(o @ pinhole[0], 0, atol=1e-5)  # the lens lies across the ray
+    # A ray straight along the view axis (where the lens's first axis is undefined) still gets a lens.
+    camera.shift_x = 0.0
+    centre = np.array([[32.0, 16.0, 0.3, 0.7]], np.float32)
+    o, d, _, valid = core._core.testing.camera_rays(camera, centre)
+    assert valid[0] == 1 and np.isfinite(o).all() and np.isfinite(d).all() and np.linalg.norm(o) > 0.01
 
 
 def test_outside_a_fisheye_is_opaque_black():

@@ -289,19 +289,21 @@ def _map_range(c, node, out):
                    "clamp": bool(node.clamp)})
 
 
+SEPARATE_CHANNELS = {"RGB": ("r", "g", "b"), "HSV": ("h", "s", "v"), "HSL": ("hsl_h", "hsl_s", "hsl_l")}
+
+
 def _separate(c, node, out):
     mode = getattr(node, "mode", "RGB")  # Separate Color (3.3+); the legacy Separate RGB has none
-    if mode not in ("RGB", "HSV"):
+    if mode not in SEPARATE_CHANNELS:
         raise Unsupported(f"'{node.name}': {mode} mode is not supported")
-    channel = [o.identifier for o in node.outputs].index(out.identifier)  # R, G, B (or H, S, V) in order
+    channel = [o.identifier for o in node.outputs].index(out.identifier)  # R, G, B (or H, S, V / L) in order
     colour = c.socket(node.inputs[0], "RGBA")
-    channel = "rgbhsv"[channel + (3 if mode == "HSV" else 0)]
-    return c.emit({"op": "separate", "mode": channel, "inputs": [colour]})
+    return c.emit({"op": "separate", "mode": SEPARATE_CHANNELS[mode][channel], "inputs": [colour]})
 
 
 def _combine(c, node, out):
     mode = getattr(node, "mode", "RGB")
-    if mode not in ("RGB", "HSV"):
+    if mode not in SEPARATE_CHANNELS:
         raise Unsupported(f"'{node.name}': {mode} mode is not supported")
     ins = [c.socket(node.inputs[i], "VALUE") for i in range(3)]
     return c.emit({"op": "combine", "mode": mode.lower(), "inputs": ins})

@@ -333,6 +333,7 @@ elif feature == "color_nodes":
         fraction.operation = "FRACT"
         tree.links.new(times.outputs[0], fraction.inputs[0])
         combine = node(tree, "ShaderNodeCombineColor")
+        combine.mode = "HSL"  # hue from the fraction, saturation the noise, lightness the Random
         # Blue: the object's Object Info Random (its random id over 2^32, from its name).
         tree.links.new(tree.nodes.new("ShaderNodeObjectInfo").outputs["Random"], combine.inputs["Blue"])
         tree.links.new(fraction.outputs[0], combine.inputs["Red"])

@@ -174,6 +174,30 @@ Color rgb_to_hsv(Color rgb) {
     return {h, s, cmax};
 }
 
+// Blender's HSL (Separate / Combine Color in HSL mode): lightness the mean of the largest and smallest
+// channel (at most 1), saturation the spread over what that lightness allows.
+Color rgb_to_hsl(Color rgb) {
+    const float cmax = std::max({rgb.r, rgb.g, rgb.b}), cmin = std::min({rgb.r, rgb.g, rgb.b});
+    const float l = std::min(1.f, 0.5f * (cmax + cmin));
+    if (cmax == cmin) return {0.f, 0.f, l};
+    const float delta = cmax - cmin;
+    const float s = l > 0.5f ? delta / (2.f - cmax - cmin) : delta / (cmax + cmin);
+    float h = rgb.r == cmax   ? (rgb.g - rgb.b) / delta + (rgb.g < rgb.b ? 6.f : 0.f)
+              : rgb.g == cmax ? (rgb.b - rgb.r) / delta + 2.f
+                              : (rgb.r - rgb.g) / delta + 4.f;
+    return {h / 6.f, s, l};
+}
+
+Color hsl_to_rgb(Color hsl) {
+    const float h = hsl.r, s = hsl.g, l = hsl.b;
+    // Each channel's position on the hue circle (a clamped triangle wave), scaled by the chroma.
+    const float r = std::clamp(std::fabs(6.f * h - 3.f) - 1.f, 0.f, 1.f);
+    const float g = std::clamp(2.f - std::fabs(6.f * h - 2.f), 0.f, 1.f);
+    const float b = std::clamp(2.f - std::fabs(6.f * h - 4.f), 0.f, 1.f);
+    const float chroma = (1.f - std::fabs(2.f * l - 1.f)) * s;
+    return {(r - 0.5f) * chroma + l, (g - 0.5f) * chroma + l, (b - 0.5f) * chroma + l};
+}
+
 Color hsv_to_rgb(Color hsv) {
     const float h = hsv.r, s = hsv.g, v = hsv.b;
     if (s == 0.f) return Color(v);
@@ -588,14 +612,14 @@ Color ShaderGraph::eval(const ShadingPoint& p, const std::vector<Texture>& textu
                 r = grey(result);
                 break;
             }
-            case GraphOp::Separate: {
-                const Color c = n.mode < 3 ? in(0) : rgb_to_hsv(in(0));
+            case GraphOp::Separate: {  // modes 0-2: r, g, b; 3-5: HSV's h, s, v; 6-8: HSL's h, s, l
+                const Color c = n.mode < 3 ? in(0) : n.mode < 6 ? rgb_to_hsv(in(0)) : rgb_to_hsl(in(0));
                 r = grey(c[n.mode % 3]);
                 break;
             }
-            case GraphOp::Combine: {
+            case GraphOp::Combine: {  // modes: rgb, hsv, hsl
                 const Color c{f(0), f(1), f(2)};
-                r = n.mode == 0 ? c : hsv_to_rgb(c);
+                r = n.mode == 0 ? c : n.mode == 1 ? hsv_to_rgb(c) : hsl_to_rgb(c);
                 break;
             }
             case GraphOp::Luminance:

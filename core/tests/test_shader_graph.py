@@ -51,6 +51,22 @@ def test_hsv_round_trip_and_hue_saturation_match_colorsys(colours):
         np.testing.assert_allclose(back[0], c, atol=2e-5)
 
 
+def test_hsl_separates_and_combines_as_colorsys_hls(colours):
+    # Python's colorsys.rgb_to_hls is the same definition (its tuple in the order h, l, s).
+    for c in colours[:, :3].clip(0, 1):
+        h, lightness, s = colorsys.rgb_to_hls(*c)
+        for mode, want in (("hsl_h", h), ("hsl_s", s), ("hsl_l", lightness)):
+            got = graph_values([const(tuple(c)), {"op": "separate", "mode": mode, "inputs": [0]}])[0, 0]
+            assert got == pytest.approx(want, abs=2e-5), (mode, c)
+        back = graph_values([const(h), const(s), const(lightness),
+                             {"op": "combine", "mode": "hsl", "inputs": [0, 1, 2]}])
+        np.testing.assert_allclose(back[0], c, atol=2e-5)
+    # Past white the lightness stops at 1 (Blender's), and a grey has no hue or saturation.
+    assert graph_values([const((1.5, 1.2, 0.9)), {"op": "separate", "mode": "hsl_l", "inputs": [0]}])[0, 0] == 1.0
+    grey = graph_values([const((0.4, 0.4, 0.4)), {"op": "separate", "mode": "hsl_s", "inputs": [0]}])[0, 0]
+    assert grey == 0.0
+
+
 BLENDS = {
     "mix": lambda t, a, b: (1 - t) * a + t * b,
     "add": lambda t, a, b: a + t * b,

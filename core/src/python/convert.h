@@ -339,9 +339,9 @@ inline const std::pair<const char*, uint8_t> kGraphRanges[] = {{"linear", uint8_
                                                                {"stepped", uint8_t(GraphRange::Stepped)},
                                                                {"smoothstep", uint8_t(GraphRange::SmoothStep)},
                                                                {"smootherstep", uint8_t(GraphRange::SmootherStep)}};
-inline const std::pair<const char*, uint8_t> kGraphChannels[] = {{"r", 0}, {"g", 1}, {"b", 2},
-                                                                 {"h", 3}, {"s", 4}, {"v", 5}};
-inline const std::pair<const char*, uint8_t> kGraphCombines[] = {{"rgb", 0}, {"hsv", 1}};
+inline const std::pair<const char*, uint8_t> kGraphChannels[] = {
+    {"r", 0}, {"g", 1}, {"b", 2}, {"h", 3}, {"s", 4}, {"v", 5}, {"hsl_h", 6}, {"hsl_s", 7}, {"hsl_l", 8}};
+inline const std::pair<const char*, uint8_t> kGraphCombines[] = {{"rgb", 0}, {"hsv", 1}, {"hsl", 2}};
 inline const std::pair<const char*, uint8_t> kGraphRamps[] = {{"linear", 0}, {"constant", 1}};
 inline const std::pair<const char*, uint8_t> kGraphCheckers[] = {{"color", 0}, {"fac", 1}};
 inline const std::pair<const char*, uint8_t> kGraphNoises[] = {

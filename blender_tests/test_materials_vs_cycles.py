@@ -12,7 +12,8 @@ the render one 7.3), and texture and colour nodes on colours and a
 roughness, a Mix Shader's factor and a light's colour (color_nodes: max |t| 2.7 in 5.0, 2.6 in 3.4,
 means within 0.6%; with the Voronoi's cells hashed as in the other Blender 7.7 / 7.7, objects' Object
 Info Random taken as Blender's random id (0) 7.0 / 7.7, without the object's Color 29.7 / 28.4, its 4D
-Noise read as 3D 9.1 / 6.7, its Combine Color's HSL mode read as HSV 7.8 / 8.4; before the Voronoi was added: with the Mapping's rotation left out 10.9 / 12.7, with
+Noise read as 3D 9.1 / 6.7, its Combine Color's HSL mode read as HSV 7.8 / 8.4; before the Voronoi was
+added: with the Mapping's rotation left out 10.9 / 12.7, with
 Hue/Saturation replaced by a Gamma 14.1 / 15.0, its Noise without distortion 5.9 / 6.1, the RGB
 Curves' combined curve left out 14.5 / 17.0; before
 sockets were matched by identifier, 5.0's Checker "Factor" output read as its colour gave 8.9). The

@@ -10,7 +10,8 @@ mesh attributes (Color Attribute, a face attribute, a second UV map: max |t| 3.0
 face attribute read from the first face 15.4, byte colours read as sRGB 27.3, the second UV map read as
 the render one 7.3), and texture and colour nodes on colours and a
 roughness, a Mix Shader's factor and a light's colour (color_nodes: max |t| 2.7 in 5.0, 2.6 in 3.4,
-means within 0.6%, measured before its Combine Color became HSL, which passes too; with the Voronoi's cells hashed as in the other Blender 7.7 / 7.7, objects' Object
+means within 0.6%, measured before its Combine Color became HSL, which passes
+too; with the Voronoi's cells hashed as in the other Blender 7.7 / 7.7, objects' Object
 Info Random taken as Blender's random id (0) 7.0 / 7.7, without the object's Color 29.7 / 28.4, its 4D
 Noise read as 3D 9.1 / 6.7, its Combine Color's HSL mode read as HSV 7.8 / 8.4; before the Voronoi was
 added: with the Mapping's rotation left out 10.9 / 12.7, with

@@ -24,7 +24,7 @@ class TextureRef:
     """An Image Texture node feeding a colour or a value: the image and how it is sampled."""
     image: object                 # bpy.types.Image
     interpolation: str            # "linear" | "closest" | "cubic"
-    extension: str                # "repeat" | "extend" | "clip"
+    extension: str                # "repeat" | "extend" | "clip" | "mirror"
     channel: str = "color"        # "alpha": the node's Alpha output (the image's alpha, one channel)
 
     @property

@@ -130,16 +130,17 @@ def view_spec(region, region_3d, space, scene) -> ViewSpec:
     lens = None
     panorama, frame, panorama_view = (), (), ()
     if region_3d.view_perspective == "CAMERA" and scene.camera is not None:
+        panoramic = scene.camera.type == "CAMERA" and scene.camera.data.type == "PANO"
+        if panoramic or scene.render.use_border:
+            frame = camera_frame(region, region_3d, scene)
         if scene.camera.type == "CAMERA":
             lens = export_lens(scene.camera)
-            if scene.camera.data.type == "PANO":
-                panorama = tuple(sorted(export_panorama(scene.camera, *render_size(scene.render),
-                                                        scene.render).items()))
-                frame = camera_frame(region, region_3d, scene)
-                cam = scene.camera.data
-                panorama_view = (float(cam.shift_x), float(cam.shift_y), float(cam.clip_start), float(cam.clip_end))
+        if panoramic:
+            panorama = tuple(sorted(export_panorama(scene.camera, *render_size(scene.render), scene.render).items()))
+            cam = scene.camera.data
+            panorama_view = (float(cam.shift_x), float(cam.shift_y), float(cam.clip_start), float(cam.clip_end))
         if scene.render.use_border:
-            x0, y0, x1, y1 = camera_frame(region, region_3d, scene)
+            x0, y0, x1, y1 = frame
             r = scene.render
             border = _pixel_rect(x0 + (x1 - x0) * r.border_min_x, y0 + (y1 - y0) * r.border_min_y,
                                  x0 + (x1 - x0) * r.border_max_x, y0 + (y1 - y0) * r.border_max_y, width, height)
@@ -147,7 +148,7 @@ def view_spec(region, region_3d, space, scene) -> ViewSpec:
         border = _pixel_rect(width * space.render_border_min_x, height * space.render_border_min_y,
                              width * space.render_border_max_x, height * space.render_border_max_y, width, height)
     return ViewSpec(_rows(region_3d.view_matrix), _rows(region_3d.window_matrix), width, height,
-                    bool(region_3d.is_perspective), border, lens, panorama, frame, panorama_view)
+                    bool(region_3d.is_perspective), border, lens, panorama, frame if panorama else (), panorama_view)
 
 
 def camera_frame(region, region_3d, scene) -> tuple:

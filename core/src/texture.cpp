@@ -75,35 +75,28 @@ size_t Texture::bytes() const {
     return n;
 }
 
-Color Texture::texel(int64_t x, int64_t y) const {
-    const int64_t w = width_, h = height_;
+int64_t Texture::wrap_index(int64_t i, bool along_v) const {
+    const int64_t n = along_v ? height_ : width_;
     switch (wrap_) {
         case TextureWrap::Repeat:
-            x = ((x % w) + w) % w;
-            y = ((y % h) + h) % h;
-            break;
+            return ((i % n) + n) % n;
         case TextureWrap::Extend:
-            x = std::min(std::max<int64_t>(x, 0), w - 1);
-            y = std::min(std::max<int64_t>(y, 0), h - 1);
-            break;
+            return std::min(std::max<int64_t>(i, 0), n - 1);
         case TextureWrap::Clip:
-            if (x < 0 || y < 0 || x >= w || y >= h) return Color(0.f);
-            break;
-        case TextureWrap::Mirror: {  // every other copy flipped: ... 1 0 | 0 1 ... w-1 | w-1 ...
-            auto mirror = [](int64_t i, int64_t n) {
-                const int64_t m = ((i % (2 * n)) + 2 * n) % (2 * n);
-                return m < n ? m : 2 * n - 1 - m;
-            };
-            x = mirror(x, w);
-            y = mirror(y, h);
-            break;
+            return i < 0 || i >= n ? -1 : i;
+        case TextureWrap::Mirror: {  // every other copy flipped: ... 1 0 | 0 1 ... n-1 | n-1 ...
+            const int64_t m = ((i % (2 * n)) + 2 * n) % (2 * n);
+            return m < n ? m : 2 * n - 1 - m;
         }
-        case TextureWrap::Equirect:
-            x = ((x % w) + w) % w;
-            y = std::min(std::max<int64_t>(y, 0), h - 1);
-            break;
+        case TextureWrap::Equirect:  // around in u, clamped at the poles in v
+            return along_v ? std::min(std::max<int64_t>(i, 0), n - 1) : ((i % n) + n) % n;
     }
-    return stored(size_t(x), size_t(y));
+    return -1;
+}
+
+Color Texture::texel(int64_t x, int64_t y) const {
+    const int64_t wx = wrap_index(x, false), wy = wrap_index(y, true);
+    return wx < 0 || wy < 0 ? Color(0.f) : stored(size_t(wx), size_t(wy));
 }
 
 Color Texture::stored(size_t x, size_t y) const {
@@ -232,12 +225,17 @@ Color Texture::cubic(float x, float y, Color* d_du, Color* d_dv) const {
     float wx[4], wy[4], dwx[4], dwy[4];
     bspline_weights(fx - x0, wx, dwx);
     bspline_weights(fy - y0, wy, dwy);
+    // Each of the 4 columns and rows wrapped once (not once per texel: 16 texels, two divisions each).
     const int64_t ix = int64_t(x0) - 1, iy = int64_t(y0) - 1;
+    int64_t cols[4], rows[4];
+    for (int k = 0; k < 4; ++k) cols[k] = wrap_index(ix + k, false), rows[k] = wrap_index(iy + k, true);
     Color sum(0.f), sum_dx(0.f), sum_dy(0.f);
     for (int j = 0; j < 4; ++j) {
+        if (rows[j] < 0) continue;  // Clip: a row outside is black
         Color row(0.f), row_dx(0.f);
         for (int i = 0; i < 4; ++i) {
-            const Color c = texel(ix + i, iy + j);
+            if (cols[i] < 0) continue;
+            const Color c = stored(size_t(cols[i]), size_t(rows[j]));
             row += c * wx[i];
             row_dx += c * dwx[i];
         }

@@ -50,6 +50,7 @@ private:
     Color cubic(float x, float y, Color* d_du, Color* d_dv) const;  // at texel coordinates (x, y)
     const Texture* tile_at(float& u, float& v) const;  // the UDIM tile holding (u, v), made tile-local; or null
     Color texel(int64_t x, int64_t y) const;  // wrapped; black outside for Clip
+    int64_t wrap_index(int64_t i, bool along_v) const;  // a texel index in range by the wrap mode; -1: clipped
     Color stored(size_t x, size_t y) const;  // the texel at an index already in range
 
     uint32_t width_ = 0, height_ = 0, channels_ = 3;

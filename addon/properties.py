@@ -19,6 +19,12 @@ RR_MODES = (
 # The modes that train a radiance cache in the first samples (the cache settings apply to them).
 LEARNED_RR_MODES = ("ADRRS", "EARS")
 
+SAMPLE_PATTERNS = (
+    ("INDEPENDENT", "Independent", "Every random number independent of the others"),
+    ("SOBOL", "Sobol", "Each pixel's own scrambled Sobol sequence (as Cycles' Sobol-Burley): its samples cover the "
+     "pixel, the lens and the first two bounces' light and directions evenly, so edges, depth of field and "
+     "direct light are less noisy at the same samples"),
+)
 PIXEL_FILTERS = (
     ("BOX", "Box", "Each sample counts for the pixel it falls in (what Cycles' Box filter does)"),
     ("BLACKMAN_HARRIS", "Blackman-Harris", "Smooth filter spanning neighbouring pixels (Cycles' default)"),
@@ -87,6 +93,9 @@ class ADRRSRenderSettings(bpy.types.PropertyGroup):
         description="Number of samples to skip when starting the render (as Cycles' Sample Offset): workers of "
                     "a render farm rendering one frame with offsets 0, n, 2n, ... draw different samples, and "
                     "`build.py merge` averages their images into one")
+    sample_pattern: EnumProperty(
+        name="Pattern", items=SAMPLE_PATTERNS, default="INDEPENDENT",
+        description="Where each sample's random numbers come from; both give the same image on average")
     pixel_filter: EnumProperty(
         name="Pixel Filter", items=PIXEL_FILTERS, default="BOX",
         description="Reconstruction filter of the film")
@@ -138,6 +147,7 @@ def core_settings_values(props, render) -> dict:
         "guiding": bool(props.use_guiding),
         "seed": int(props.seed),
         "sample_offset": int(props.sample_offset),
+        "sample_pattern": props.sample_pattern.lower(),
         "pixel_filter": props.pixel_filter.lower(),
         "filter_width": float(props.filter_width) if props.pixel_filter != "BOX" else 1.0,
         "max_split": float(props.max_split),

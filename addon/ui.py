@@ -51,6 +51,7 @@ class ADRRS_PT_sampling(ADRRSPanel, bpy.types.Panel):
         col = layout.column()
         col.prop(props, "time_limit")
         col.prop(props, "seed")
+        col.prop(props, "sample_pattern")
         col.prop(props, "sample_offset")
         col.prop(props, "max_depth")
         col.prop(props, "max_transparent_bounces", text="Transparent")  # as Cycles' Max Bounces panel

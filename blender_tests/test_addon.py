@@ -48,6 +48,7 @@ def test_settings_survive_save_and_load(blender):
     assert s["roulette"] == "classic" and s["max_depth"] == 9 and s["cache_resolution"] == 123
     assert s["window_width"] == 2.5 and s["seed"] == 42 and s["pixel_filter"] == "blackman_harris"
     assert s["max_split"] == 4.0 and s["max_tree_copies"] == 50
+    assert s["sample_pattern"] == "sobol"
     assert s["guiding"] is True and r["guided_samples"] > 0  # classic roulette with path guiding
     assert s["adaptive_threshold"] == pytest.approx(0.05) and s["adaptive_min_samples"] == 8
 

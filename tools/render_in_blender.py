@@ -76,6 +76,8 @@ def parse(argv):
                              "beside them as the EXR's 'Noisy Image' layer and <out>_noisy.png)")
     parser.add_argument("--max-depth", type=int)
     parser.add_argument("--seed", type=int)
+    parser.add_argument("--pattern", choices=("independent", "sobol"),
+                        help="sample pattern (Render > Sampling > Pattern)")
     parser.add_argument("--sample-offset", type=int,
                         help="first sample index (farm chunks of a frame: 0, n, 2n...; `build.py merge` joins them)")
     parser.add_argument("--threads", type=int, help="render threads (0: all cores)")
@@ -128,6 +130,8 @@ def apply_settings(scene, args):
         props.max_depth = args.max_depth
     if args.seed is not None:
         props.seed = args.seed
+    if args.pattern is not None:
+        props.sample_pattern = args.pattern.upper()
     if args.sample_offset is not None:
         props.sample_offset = args.sample_offset
     if args.threads is not None:

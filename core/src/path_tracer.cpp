@@ -1,6 +1,7 @@
 #include "path_tracer.h"
 
 #include <algorithm>
+#include <optional>
 
 #include "ray_offset.h"
 #include "sampling.h"
@@ -82,10 +83,11 @@ Vec3 leave(const SurfaceHit& s, Vec3 wi) {
 }  // namespace
 
 Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, uint32_t passed,
-                             Rng& rng, PathCounters& c, Vec3& wi) const {
+                             Sampler& sampler, PathCounters& c, Vec3& wi) const {
     float pmf = 0.f;
-    const float u_pick = rng.uniform();
-    const float u1 = rng.uniform(), u2 = rng.uniform();
+    const float u_pick = sampler.uniform();
+    float u1, u2;
+    sampler.vertex(VertexPair::LightPoint, u1, u2);
     const size_t pick = scene_.light_distribution().sample(u_pick, pmf);
     if (!(pmf > 0.f)) return Color(0.f);
     if (pick == scene_.environment_light()) return environment_event(s, bsdf, density, pmf, u1, u2, passed, c, wi);
@@ -202,7 +204,7 @@ void PathTracer::split_first_bounce(const Bsdf& bsdf, Vec3 wi, bool delta, bool 
 // mirror, smooth glass) skips the learned decision: the cache's bins cannot resolve where one exact
 // direction leads, so classic().
 float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where, float guide_reflected, Color weight,
-                                      uint32_t depth, Rng& rng, PathCounters& c, SampleContext& adj,
+                                      uint32_t depth, Sampler& sampler, PathCounters& c, SampleContext& adj,
                                       uint32_t& copies) const {
     const Color albedo = bsdf.albedo_estimate();  // roughly the mean f cos / pdf of a sample
     copies = 1;
@@ -210,7 +212,7 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
     auto classic = [&]() -> float {
         if (!classic_eligible) return 1.f;
         const float q = std::min(1.f, (weight * albedo).max_component());
-        if (!(rng.uniform() < q)) {
+        if (!(sampler.uniform() < q)) {
             copies = 0;
             ++c.rouletted;
         }
@@ -282,7 +284,7 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
             return 1.f;
         }
         if (d.capped) ++c.split_cap_hits;
-        copies = uint32_t(std::floor(d.factor + rng.uniform()));
+        copies = uint32_t(std::floor(d.factor + sampler.uniform()));
         c.max_split_factor = std::max(c.max_split_factor, d.factor);
         if (copies > 1) {
             ++c.split_events;
@@ -298,7 +300,7 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
         ++c.window_roulettes;
         c.min_survival_probability = std::min(c.min_survival_probability, d.factor);
         c.max_survival_probability = std::max(c.max_survival_probability, d.factor);
-        if (!(rng.uniform() < d.factor)) {
+        if (!(sampler.uniform() < d.factor)) {
             copies = 0;
             ++c.rouletted;
             ++c.window_kills;
@@ -312,7 +314,7 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
 
 // ---- One path segment and everything after it ------------------------------------------------------
 // Returns the radiance arriving along v.dir (not multiplied by v.weight).
-Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleContext& adj) const {
+Color PathTracer::radiance(const Vertex& v, Sampler& sampler, PathCounters& c, SampleContext& adj) const {
     RayHit hit;
     const bool found = intersect(v.origin, v.dir, v.tnear, v.tfar, hit, c, v.hidden_by);
     // Lamps are invisible to camera rays (as in Cycles by default) and seen by every later ray.
@@ -347,6 +349,7 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
         if (adj.primary) *adj.primary = PrimaryHit{};  // Cycles writes no data passes for it either
         return Color(0.f);
     }
+    sampler.begin_vertex(v.depth);
     const SurfaceHit s = scene_.surface(hit, v.dir);
     const Material& m = *s.material;
     const ShadingPoint point = scene_.shading_point(hit, s);
@@ -392,15 +395,15 @@ Color PathTracer::radiance(const Vertex& v, Rng& rng, PathCounters& c, SampleCon
     if (transparent) {
         const float t = through.mean(), opaque = bsdf.empty() ? 0.f : bsdf.albedo_estimate().mean();
         const float p_pass = t > 0.f ? t / (t + std::max(opaque, 0.f)) : 0.f;
-        if (p_pass >= 1.f || (p_pass > 0.f && rng.uniform() < p_pass))
-            return out + pass_through(v, hit.t, through / p_pass, mostly_opaque, rng, c, adj);
+        if (p_pass >= 1.f || (p_pass > 0.f && sampler.uniform() < p_pass))
+            return out + pass_through(v, hit.t, through / p_pass, mostly_opaque, sampler, c, adj);
         scale = 1.f / (1.f - p_pass);
     }
     if (bsdf.empty()) return out;
-    return out + scatter(v, s, bsdf, scale, rng, c, adj);
+    return out + scatter(v, s, bsdf, scale, sampler, c, adj);
 }
 
-Color PathTracer::pass_through(const Vertex& v, float hit_t, Color through, bool opaque_alpha, Rng& rng,
+Color PathTracer::pass_through(const Vertex& v, float hit_t, Color through, bool opaque_alpha, Sampler& sampler,
                                PathCounters& c, SampleContext& adj) const {
     ++c.transparent_passes;
     Vertex next = v;  // the same ray, beyond this surface: nothing drifts
@@ -411,10 +414,10 @@ Color PathTracer::pass_through(const Vertex& v, float hit_t, Color through, bool
     next.primary_done = v.primary_done || (v.depth == 0 && opaque_alpha);
     // The light passes hold what arrives per unit weight: what lies behind adds in, times `through`.
     LightSplit* const split = v.depth <= 1 ? adj.light : nullptr;
-    if (!split) return through * radiance(next, rng, c, adj);
+    if (!split) return through * radiance(next, sampler, c, adj);
     const LightSplit before = *split;
     *split = LightSplit{};
-    const Color incident = radiance(next, rng, c, adj);
+    const Color incident = radiance(next, sampler, c, adj);
     LightSplit behind = *split;
     *split = before;
     if (v.depth == 1) {
@@ -431,7 +434,7 @@ Color PathTracer::pass_through(const Vertex& v, float hit_t, Color through, bool
     return through * incident;
 }
 
-Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf, float scale, Rng& rng,
+Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf, float scale, Sampler& sampler,
                           PathCounters& c, SampleContext& adj) const {
     const Material& m = *s.material;
     const Color weight = v.weight * scale;  // the path's weight, given that it scatters here
@@ -465,7 +468,7 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
     // ---- Emitter sampling (delta lobes cannot be reached by it) ----
     if (scene_.has_lights() && bsdf.has_non_delta()) {
         Vec3 light_dir;
-        const Color direct = next_event(s, bsdf, density, v.transparent_bounces, rng, c, light_dir) * scale;
+        const Color direct = next_event(s, bsdf, density, v.transparent_bounces, sampler, c, light_dir) * scale;
         const double e = double((v.weight * direct).mean());
         if (std::isfinite(e)) (v.depth == 0 ? c.direct_light : c.indirect_light) += e;
         out += direct;
@@ -484,26 +487,30 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
     // The guide at the previous vertex saw light arriving from here: what of it is not s's own emission
     // is what s reflects.
     const float guide_reflected = v.guide_incident > 0.f ? std::max(0.f, v.guide_incident - m.emission.mean()) : -1.f;
-    const float q =
-        continuation_factor(bsdf, learned ? &where : nullptr, guide_reflected, weight, v.depth, rng, c, adj, copies);
+    const float q = continuation_factor(bsdf, learned ? &where : nullptr, guide_reflected, weight, v.depth, sampler, c,
+                                        adj, copies);
     const float q_scaled = q / scale;  // what each copy's f cos / pdf is divided by
     // EARS learns per copy: its contribution and the rays it cast (a copy that sends nothing counts as
     // a zero that cost nothing). All-delta vertices never ask the cache, so they do not train it.
     const bool records_copies = ears && adj.records && !bsdf.all_delta();
 
     Color continuation(0.f);
+    std::optional<Sampler::Independent> later_copy;  // only the first copy follows the sequence
     for (uint32_t i = 0; i < copies; ++i) {
-        const float u_lobe = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform();
+        if (i == 1) later_copy.emplace(sampler);
+        const float u_lobe = sampler.uniform();
+        float u1, u2;
+        sampler.vertex(VertexPair::BsdfDirection, u1, u2);
         ++c.scattered;
         BsdfSample bs;
         float pdf_guide = 0.f, pdf_bsdf = 0.f;  // the two densities the mixture combines (with a guide)
         float square_u = 0.f, square_v = 0.f;  // bs.wi's square coordinates, once known
         bool on_square = false;
         bool sends = true;
-        if (density.guide && rng.uniform() < density.fraction) {
+        if (density.guide && sampler.uniform() < density.fraction) {
             // A direction from the guide; its weight is f cos over the mixture density.
             ++c.guided_samples;
-            bs.wi = density.sample_guide(rng, pdf_guide);
+            bs.wi = density.sample_guide(sampler.rng(), pdf_guide);
             const Color f = bsdf.eval(bs.wi, pdf_bsdf);
             bs.pdf = density.mixture(pdf_guide, pdf_bsdf);
             sends = !f.is_black() && bs.pdf > 0.f;  // not where the BSDF sends nothing
@@ -545,7 +552,7 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
                                         : kInstanceGlossyHidden;
         const uint64_t rays_before = c.rays;
         if (split) split->second_emitted = Color(0.f);
-        const Color incident = radiance(next, rng, c, adj);
+        const Color incident = radiance(next, sampler, c, adj);
         continuation += bs.weight * incident;
         if (split) {
             // The second vertex's own emission came after one bounce, the rest of it after more.
@@ -602,7 +609,7 @@ PrimaryHit PathTracer::first_surface(const CameraRay& ray, PathCounters& c) cons
     }
 }
 
-PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters& c, SampleContext& adj) const {
+PathSample PathTracer::trace(const CameraRay& camera_ray, Sampler& sampler, PathCounters& c, SampleContext& adj) const {
     ++c.paths;
     adj.tree_paths = 1;
     adj.escaped = 0.f;
@@ -620,7 +627,7 @@ PathSample PathTracer::trace(const CameraRay& camera_ray, Rng& rng, PathCounters
     v.tnear = camera_ray.tnear;
     v.tfar = camera_ray.tfar;
     if (adj.light) *adj.light = LightSplit{};
-    const Color L = radiance(v, rng, c, adj);
+    const Color L = radiance(v, sampler, c, adj);
     // Cycles' alpha: what of the camera ray's weight did not reach the background (through transparency).
     out.alpha = adj.holdout ? 0.f : settings_.transparent_background ? 1.f - adj.escaped : 1.f;
     if (!L.is_finite()) {

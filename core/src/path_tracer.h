@@ -20,7 +20,7 @@
 #include "guiding_field.h"
 #include "radiance_cache.h"
 #include "render_settings.h"
-#include "rng.h"
+#include "sample_sequence.h"
 #include "scene.h"
 #include "weight_window.h"
 
@@ -175,24 +175,25 @@ public:
           window_{settings.window_width, settings.survival_floor(), settings.max_split},
           efficiency_{settings.survival_floor(), settings.max_split} {}
 
-    PathSample trace(const CameraRay& ray, Rng& rng, PathCounters& counters, SampleContext& adjoint) const;
+    PathSample trace(const CameraRay& ray, Sampler& sampler, PathCounters& counters, SampleContext& adjoint) const;
     // What a camera ray hits first (the data passes' centre ray): position and normal, no shading.
     PrimaryHit first_surface(const CameraRay& ray, PathCounters& counters) const;
 
 private:
     struct Vertex;  // the state a path carries to its next vertex
-    Color radiance(const Vertex& from, Rng& rng, PathCounters& c, SampleContext& adj) const;
+    Color radiance(const Vertex& from, Sampler& sampler, PathCounters& c, SampleContext& adj) const;
     // The light s reflects back along v.dir through `bsdf` (next-event estimation and the continuation),
     // for a path that chose to scatter there with probability 1 / scale (else passed through).
-    Color scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf, float scale, Rng& rng, PathCounters& c,
-                  SampleContext& adj) const;
+    Color scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf, float scale, Sampler& sampler,
+                  PathCounters& c, SampleContext& adj) const;
     // The path going on straight through a transparent surface it hit at hit_t, weighted by `through`
     // (the transparency over the probability of passing); `opaque_alpha`: the surface counts as the
     // camera ray's first hit for the data passes (its alpha is at least one half, as Cycles decides).
-    Color pass_through(const Vertex& v, float hit_t, Color through, bool opaque_alpha, Rng& rng, PathCounters& c,
-                       SampleContext& adj) const;
+    Color pass_through(const Vertex& v, float hit_t, Color through, bool opaque_alpha, Sampler& sampler,
+                       PathCounters& c, SampleContext& adj) const;
     float continuation_factor(const Bsdf& bsdf, const CachePoint* where, float guide_reflected, Color weight,
-                              uint32_t depth, Rng& rng, PathCounters& c, SampleContext& adj, uint32_t& copies) const;
+                              uint32_t depth, Sampler& sampler, PathCounters& c, SampleContext& adj,
+                              uint32_t& copies) const;
     // Instances with flag `hidden_by` (kInstanceCameraHidden for camera rays, the lobe's flag for
     // scattered rays) are passed through; emitting surfaces never are for scattered rays (the kinds of
     // ray they hide from would still meet their light through light sampling).
@@ -204,8 +205,8 @@ private:
     Color transmittance(Vec3 o, Vec3 d, float tnear, float tfar, uint32_t passed, PathCounters& c) const;
     // wi: the direction towards the light point it sampled (light passes split its value by it); passed:
     // the transparent surfaces the path went through (transmittance).
-    Color next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, uint32_t passed, Rng& rng,
-                     PathCounters& c, Vec3& wi) const;
+    Color next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, uint32_t passed,
+                     Sampler& sampler, PathCounters& c, Vec3& wi) const;
     Color environment_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, float pmf, float u1,
                             float u2, uint32_t passed, PathCounters& c, Vec3& wi) const;
     Color lamps_along(const Vertex& v, float tmax) const;

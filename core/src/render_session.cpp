@@ -539,16 +539,18 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
                 if (pixel_estimate_.valid())
                     ctx.pixel = ears ? relative_error_scale(pixel_estimate_.at(x, y)) : pixel_estimate_.at(x, y);
                 for (uint32_t s = first_sample; s < end_sample; ++s) {
-                    Rng rng = Rng::for_sample(settings_.seed, pixel, uint64_t(s) + sample_offset_);
-                    const float jx = filter_.sample(rng.uniform()), jy = filter_.sample(rng.uniform());
+                    Sampler sampler(settings_.sample_pattern, settings_.seed, pixel, uint64_t(s) + sample_offset_);
+                    float jx, jy, lens_u = 0.5f, lens_v = 0.5f;
+                    sampler.camera(CameraPair::Pixel, jx, jy);
+                    jx = filter_.sample(jx);
+                    jy = filter_.sample(jy);
                     // The lens's two numbers only with depth of field: pinhole images keep their numbers.
-                    const bool lens = camera_.has_depth_of_field();
-                    const float lens_u = lens ? rng.uniform() : 0.5f, lens_v = lens ? rng.uniform() : 0.5f;
+                    if (camera_.has_depth_of_field()) sampler.camera(CameraPair::Lens, lens_u, lens_v);
                     const CameraRay ray =
                         camera_.generate_ray(float(fx) + 0.5f + jx, float(fy) + 0.5f + jy, lens_u, lens_v);
                     const uint64_t rays_before = counters.rays;
                     decisions = DecisionTally{};
-                    const PathSample ps = tracer_.trace(ray, rng, counters, ctx);
+                    const PathSample ps = tracer_.trace(ray, sampler, counters, ctx);
                     film_.add(x, y, ps.radiance, ps.alpha);
                     if (ctx.primary)
                         data_film_.add(x, y, primary, camera_.to_camera_forward(primary.normal),

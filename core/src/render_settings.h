@@ -10,6 +10,7 @@
 #include "data_passes.h"
 #include "film.h"
 #include "radiance_cache.h"
+#include "sample_sequence.h"
 
 namespace adrrs {
 
@@ -41,6 +42,7 @@ inline bool trains_cache(RouletteMode m) { return m == RouletteMode::Adrrs || m 
     X(RouletteMode, roulette, RouletteMode::Classic, training)                                                 \
     X(uint32_t, rr_min_depth, 3, training) /* scatterings before classic roulette may end a path */            \
     X(PixelFilter, filter, PixelFilter::Box, training)                                                         \
+    X(SamplePattern, sample_pattern, SamplePattern::Independent, training) /* sample_sequence.h */             \
     X(float, filter_width, 1.f, training) /* pixels; Box ignores it (Python: 1.5 for B-H) */                   \
     X(bool, transparent_background, false, training) /* background contributes nothing; alpha = coverage */    \
     X(uint64_t, record_rays, 0, run) /* benchmark hook: keep the first N rays the tracer casts */              \

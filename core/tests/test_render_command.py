@@ -56,7 +56,7 @@ def test_render_in_the_bpy_module(tmp_path):
 
 
 def test_render_with_ears_and_path_guiding(tmp_path):
-    result = run_render(tmp_path, "--rr", "ears", "--guiding", "on", "--denoise", "off",
+    result = run_render(tmp_path, "--rr", "ears", "--guiding", "on", "--denoise", "off", "--pattern", "sobol",
                         "--passes", "adrrs_split_factor,adrrs_tree_size")
     check_outputs(result, "5.")
     # The ADRRS views asked for: EARS split somewhere, and no tree is smaller than its camera path.
@@ -66,7 +66,7 @@ def test_render_with_ears_and_path_guiding(tmp_path):
     assert channels["ADRRS Tree Size.X"].pixels.min() >= 1.0
     assert not result["denoised"] and not Path(result["output"]).with_name("two_rooms_noisy.png").exists()
     settings = json.loads(read_exr_header(result["output"])["adrrs_settings"])
-    assert settings["guiding"] is True and settings["roulette"] == "ears"
+    assert settings["guiding"] is True and settings["roulette"] == "ears" and settings["sample_pattern"] == "sobol"
     assert result["stats"]["guided_samples"] > 0 and result["stats"]["guiding"]["leaves"] >= 1
     assert result["stats"]["adrrs"]["decisions"] > 0 and result["stats"]["adrrs"]["ears_image_factor"] > 0
     # The add-on's Min Survival left at 0 (automatic): EARS's own floor, not ADRRS's 0.05.

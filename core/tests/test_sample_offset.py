@@ -32,13 +32,15 @@ def merged(parts):
     return sum(image.astype(np.float64) * samples for image, samples in parts) / total
 
 
-@pytest.mark.parametrize("roulette", [pytest.param("none", marks=pytest.mark.long_paths), "classic"])
-def test_chunks_without_training_are_the_longer_render(roulette):
-    whole = render(32, 0, roulette=roulette)
-    chunks = merged([(render(16, 0, roulette=roulette), 16), (render(16, 16, roulette=roulette), 16)])
-    np.testing.assert_allclose(chunks, whole, rtol=1e-4, atol=1e-6)
+@pytest.mark.parametrize("roulette, pattern", [pytest.param("none", "independent", marks=pytest.mark.long_paths),
+                                               ("classic", "independent"), ("classic", "sobol")])
+def test_chunks_without_training_are_the_longer_render(roulette, pattern):
+    """With the Sobol pattern too: a chunk's samples are its own indices of each pixel's sequence."""
+    whole = render(32, 0, roulette=roulette, sample_pattern=pattern)
+    first, second = (render(16, offset, roulette=roulette, sample_pattern=pattern) for offset in (0, 16))
+    np.testing.assert_allclose(merged([(first, 16), (second, 16)]), whole, rtol=1e-4, atol=1e-6)
     # ... which it could not be if the second chunk repeated the first one's random numbers.
-    assert np.abs(render(16, 16, roulette=roulette) - render(16, 0, roulette=roulette)).max() > 0.05
+    assert np.abs(second - first).max() > 0.05
 
 
 def test_a_chunk_is_bit_identical_when_rendered_again():

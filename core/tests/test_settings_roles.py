@@ -15,7 +15,8 @@ MAY_DIFFER = {"window_width", "min_survival", "max_split", "max_tree_copies", "t
 # A value different from the default for each setting (valid, so the session can start).
 CHANGED = {"samples": 12, "seed": 9, "sample_offset": 64, "max_depth": 7, "max_transparent_bounces": 3,
            "roulette": "classic", "rr_min_depth": 2,
-           "pixel_filter": "blackman_harris", "filter_width": 2.0, "transparent_background": True,
+           "pixel_filter": "blackman_harris", "sample_pattern": "sobol", "filter_width": 2.0,
+           "transparent_background": True,
            "time_limit": 100.0, "max_pass_samples": 4, "adaptive_threshold": 0.05, "adaptive_min_samples": 8,
            "cache_resolution": 9, "cache_directions": 4,
            "cache_min_samples": 8, "cache_max_megabytes": 64.0, "cache_max_relative_error": 0.5,

@@ -88,6 +88,9 @@ void bind_camera_and_settings(nb::module_& m) {
     nb::class_<RenderSettings> settings(m, "RenderSettings");
     def_enum(settings, "roulette", &RenderSettings::roulette, kRoulette);
     def_enum(settings, "pixel_filter", &RenderSettings::filter, kFilters);
+    def_enum(settings, "sample_pattern", &RenderSettings::sample_pattern, kSamplePatterns,
+             "Where a camera sample's numbers come from: independent (PCG32) or sobol (each pixel's own "
+             "Owen-scrambled Sobol sequence: less noise at the same samples where the first bounces decide).");
     def_enum(settings, "cache_poison", &RenderSettings::cache_poison, kPoison,
              "Test hook: corrupt the radiance cache after each training pass (none, zero, scale, nan, inf).");
     settings.def(nb::init<>())

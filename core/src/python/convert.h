@@ -218,6 +218,8 @@ inline const std::pair<const char*, CachePoison> kPoison[] = {{"none", CachePois
                                                               {"inf", CachePoison::Inf}};
 inline const std::pair<const char*, PixelFilter> kFilters[] = {{"box", PixelFilter::Box},
                                                                {"blackman_harris", PixelFilter::BlackmanHarris}};
+inline const std::pair<const char*, SamplePattern> kSamplePatterns[] = {{"independent", SamplePattern::Independent},
+                                                                        {"sobol", SamplePattern::Sobol}};
 inline const std::pair<const char*, MaterialKind> kMaterialKinds[] = {
     {"diffuse", MaterialKind::Surface}, {"surface", MaterialKind::Surface}, {"emission", MaterialKind::Emission}};
 inline const std::pair<const char*, NormalMapSpace> kNormalMapSpaces[] = {

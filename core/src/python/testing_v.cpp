@@ -8,6 +8,7 @@
 #include "../image_statistics.h"
 #include "../normal_map.h"
 #include "../radiance_cache.h"
+#include "../sample_sequence.h"
 #include "../texture.h"
 #include "../weight_window.h"
 
@@ -161,6 +162,31 @@ void bind_testing(nb::module_& m) {
         nb::arg("blades"), nb::arg("rotation"), nb::arg("u"),
         "Test hook: points on the unit aperture (disc for blades < 3, else the turned regular polygon) for "
         "uniform numbers u in [0, 1)^2.");
+    m.def(
+        "sample_sequence",
+        [](const std::string& pattern, uint64_t seed, uint64_t pixel, uint64_t first, uint32_t count,
+           uint32_t vertices) {
+            if (count > (1u << 24) || vertices > 64) throw nb::value_error("sample_sequence: too many numbers");
+            const SamplePattern p = parse_enum(pattern, "pattern", kSamplePatterns);
+            const size_t dims = 2 * (kCameraPairs + size_t(vertices) * kVertexPairs);
+            std::vector<float> out(size_t(count) * dims);
+            for (uint32_t i = 0; i < count; ++i) {
+                Sampler sampler(p, seed, pixel, first + i);
+                float* row = out.data() + size_t(i) * dims;
+                for (uint32_t c = 0; c < kCameraPairs; ++c) sampler.camera(CameraPair(c), row[2 * c], row[2 * c + 1]);
+                for (uint32_t v = 0; v < vertices; ++v) {
+                    sampler.begin_vertex(v);
+                    float* block = row + 2 * (kCameraPairs + size_t(v) * kVertexPairs);
+                    for (uint32_t k = 0; k < kVertexPairs; ++k)
+                        sampler.vertex(VertexPair(k), block[2 * k], block[2 * k + 1]);
+                }
+            }
+            return to_numpy(std::move(out), {size_t(count), dims});
+        },
+        nb::arg("pattern"), nb::arg("seed"), nb::arg("pixel"), nb::arg("first"), nb::arg("count"), nb::arg("vertices"),
+        "Test hook: the 2-D numbers camera samples first .. first + count - 1 of a pixel draw, one row per "
+        "sample: the camera's pairs (pixel, lens), then each vertex's (light point, BSDF direction), as a path "
+        "of that many vertices reads them.");
     m.def(
         "sample_pixel_filter",
         [](const std::string& filter, float width, nb::handle u) {

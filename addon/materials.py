@@ -86,7 +86,8 @@ class NormalInput:
 @dataclass
 class Closure:
     """One BSDF node with its Mix/Add weight, in the core's terms (add_material's closure dicts)."""
-    type: str  # "diffuse" | "glossy" | "glass" | "principled" | "principled_v1" | "sheen" | "velvet" | "transparent"
+    type: str  # "diffuse" | "glossy" | "glass" | "principled" | "principled_v1" | "sheen" | "velvet" | "translucent"
+    #            | "transparent"
     weight: tuple = (1.0, 1.0, 1.0)
     color: tuple = DEFAULT_ALBEDO
     # An Image Texture at the UV map (TextureRef), or the texture and colour nodes feeding the input
@@ -631,6 +632,10 @@ def _bsdf(node, notes):
         color, texture = _color_input(node, notes, "Color")
         return [Closure("diffuse", color=color, color_texture=texture, normal=normal,
                         params=_oren_nayar(node, notes, "Roughness"))], black
+    if t == "BSDF_TRANSLUCENT":  # Lambertian transmission
+        normal = _normal_input(node, notes)
+        color, texture = _color_input(node, notes, "Color")
+        return [Closure("translucent", color=color, color_texture=texture, normal=normal)], black
     if t == "BSDF_GLOSSY" or t == "BSDF_ANISOTROPIC":
         normal = _normal_input(node, notes)
         color, texture = _color_input(node, notes, "Color")
@@ -758,7 +763,7 @@ def _clean(rgb, upper=None):
 
 
 # Closure types whose colour is a reflectance (at most 1).
-REFLECTANCE_COLOURED = ("diffuse", "glossy", "glass", "sheen", "velvet", "transparent")
+REFLECTANCE_COLOURED = ("diffuse", "glossy", "glass", "sheen", "velvet", "translucent", "transparent")
 
 
 def describe_material(material) -> MaterialDescription:

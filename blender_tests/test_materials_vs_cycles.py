@@ -8,7 +8,8 @@ along three kinds of tangent (max |t| 2.6 in 5.0, 2.4 in 3.4; rendered isotropic
 23.9 / 25.9, the rotation's sign flipped 15.9 / 15.8, the Tangent nodes read as the default 8.8 / 8.7),
 mesh attributes (Color Attribute, a face attribute, a second UV map: max |t| 3.0 in 5.0, 2.6 in 3.4; the
 face attribute read from the first face 15.4, byte colours read as sRGB 27.3, the second UV map read as
-the render one 7.3), and texture and colour nodes on colours and a
+the render one 7.3), the Translucent BSDF on two lifted blocks (max |t| 2.5 in 3.4, 2.3 in 5.0, means
+within 0.6%; rendered as a Diffuse BSDF 38.3 / 39.9), and texture and colour nodes on colours and a
 roughness, a Mix Shader's factor and a light's colour (color_nodes: max |t| 2.7 in 5.0, 2.6 in 3.4,
 means within 0.6%, measured before its Combine Color became HSL, which passes
 too; with the Voronoi's cells hashed as in the other Blender 7.7 / 7.7, objects' Object
@@ -38,7 +39,8 @@ from blender_helpers import BLENDERS, render_for_comparison, assert_matches_cycl
 # 3.6, 2.9, 4.3, so the shared outlier was Cycles'). At 2048 that tile's t is within +-1 for ours seeds 9-12.
 FEATURES = {"glossy_metal": (256, 512), "rough_glass": (1024, 1024), "plastic": (256, 512), "smooth": (256, 512),
             "coat": (256, 512), "rough_diffuse": (256, 512), "emission_texture": (256, 512),
-            "color_nodes": (256, 512), "sheen": (256, 512), "anisotropic": (256, 512), "attributes": (256, 512)}
+            "color_nodes": (256, 512), "sheen": (256, 512), "anisotropic": (256, 512), "attributes": (256, 512),
+            "translucent": (256, 512)}
 NEW_IN_4 = {"coat"}  # Blender 3.x's Principled has a different clearcoat (not rendered yet)
 
 

@@ -79,7 +79,7 @@ def materials(tmp):
         return n
 
     def unsupported(tree):
-        n = tree.nodes.new("ShaderNodeBsdfTranslucent")
+        n = tree.nodes.new("ShaderNodeBsdfHair")  # (Translucent was this until it was rendered)
         n.name = "WaxyNode"
         return n
 

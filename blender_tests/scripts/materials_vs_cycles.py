@@ -129,6 +129,14 @@ def diffuse(color, roughness=0.0):
     return build
 
 
+def translucent(color):
+    def build(tree):
+        n = tree.nodes.new("ShaderNodeBsdfTranslucent")
+        n.inputs["Color"].default_value = (*color, 1.0)
+        return n
+    return build
+
+
 def rough_principled(base, roughness, diffuse_roughness):
     def build(tree):
         n = principled(base, roughness)(tree)
@@ -179,6 +187,14 @@ if feature == "glossy_metal":
     assign("short_block", material("copper", principled((0.95, 0.64, 0.54), 0.25, metallic=1.0,
                                                         tint=(0.9, 0.7, 0.6))))
     assign("floor", material("glossy_floor", mix(diffuse((0.725, 0.71, 0.68)), glossy((0.9, 0.9, 0.9), 0.6), 0.5)))
+elif feature == "translucent":
+    # Light through closed blocks: the short one only transmits (it glows from the inside on its far
+    # faces), the tall one reflects and transmits half each.
+    # Lifted as glass is (`lift`): light through a bottom face would otherwise meet the coplanar floor.
+    lift("short_block")
+    lift("tall_block")
+    assign("short_block", material("lampshade", translucent((0.3, 0.8, 0.35))))
+    assign("tall_block", material("paper", mix(diffuse((0.8, 0.75, 0.7)), translucent((0.9, 0.6, 0.3)), 0.5)))
 elif feature == "rough_diffuse":
     assign("tall_block", material("rough_white", diffuse((0.8, 0.8, 0.8), 1.0)))
     assign("short_block", material("rough_red", diffuse((0.7, 0.15, 0.1), 0.5)))

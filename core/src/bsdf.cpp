@@ -181,6 +181,13 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
                 add(v, Color(1.f));  // its albedo is not known here: picked by its weight
                 break;
             }
+            case ClosureType::Translucent: {
+                Lobe t;
+                t.kind = LobeKind::Translucent;
+                t.weight = weight * base;
+                add(t, Color(1.f));
+                break;
+            }
             case ClosureType::Transparent:  // skipped above
                 break;
         }
@@ -504,7 +511,8 @@ Vec3 into_tangent(const Bsdf::Lobe& l, Vec3 w) { return l.anisotropic ? into_lob
 Vec3 from_tangent(const Bsdf::Lobe& l, Vec3 w) { return l.anisotropic ? from_lobe_axis(l, w) : w; }
 // Lobes that take light while wo is below their normal (see eval_lobe).
 bool accepts_wo_below(Bsdf::LobeKind k) {
-    return k == Bsdf::LobeKind::Diffuse || k == Bsdf::LobeKind::OrenNayar || k == Bsdf::LobeKind::Microfiber;
+    return k == Bsdf::LobeKind::Diffuse || k == Bsdf::LobeKind::OrenNayar || k == Bsdf::LobeKind::Microfiber ||
+           k == Bsdf::LobeKind::Translucent;
 }
 }  // namespace
 
@@ -546,6 +554,10 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
             if (transmitted || wi.z <= 0.f) return Color(0.f);
             pdf = wi.z * kInvPi;
             return l.weight * (wi.z * kInvPi);
+        case LobeKind::Translucent:
+            if (!transmitted || wi.z >= 0.f) return Color(0.f);
+            pdf = -wi.z * kInvPi;
+            return l.weight * (-wi.z * kInvPi);
         case LobeKind::OrenNayar: {
             if (transmitted || wi.z <= 0.f) return Color(0.f);
             pdf = wi.z * kInvPi;
@@ -675,6 +687,7 @@ void Bsdf::colours_by_kind(Color out[kScatterKinds]) const {
             case LobeKind::Sheen:
             case LobeKind::Microfiber:
             case LobeKind::Velvet:
+            case LobeKind::Translucent:
                 out[int(ScatterKind::Diffuse)] += l.weight;
                 break;
             case LobeKind::Reflection:
@@ -743,6 +756,10 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
             break;
         case LobeKind::Microfiber:
             wi = from_lobe_axis(l, microfiber_sheen_sample(l.alpha, l.eta, u1, u2));
+            break;
+        case LobeKind::Translucent:
+            wi = sample_cosine_hemisphere(u1, u2);
+            wi.z = -wi.z;
             break;
         case LobeKind::Velvet: {  // uniform over the hemisphere
             const float r = std::sqrt(std::max(0.f, 1.f - u1 * u1)), phi = 2.f * kPi * u2;

@@ -39,6 +39,7 @@ enum class ClosureType : uint8_t {
     Transparent,  // Blender's Transparent BSDF: light goes straight on through, tinted by weight x color (no lobe)
     Sheen,  // Blender 4+'s Sheen BSDF (Microfiber): color x the fibre layer's reflection (microfiber_sheen.h)
     Velvet,  // Blender 3.x's Velvet BSDF and 4+'s Sheen BSDF (Ashikhmin): Ashikhmin's velvet, roughness its sigma
+    Translucent,  // Blender's Translucent BSDF: Lambertian transmission, color / pi on the far side of the normal
 };
 
 // How a closure's weight varies over the surface: as given, or times the material's alpha a(u, v) (its
@@ -188,10 +189,22 @@ public:
     // Velvet: Ashikhmin's velvet as Cycles has it, f cos_i = D G / (4 cos_o) with D = exp(-cot^2 h / s^2) /
     // (pi s^2 sin^4 h) and G = min(1, 2 cos_h |cos_i|, 2 cos_h |cos_o|) over cos(wo . h), s (at least 0.01) in
     // `alpha`; sampled uniformly over the hemisphere, as in Cycles. Diffuse in Cycles.
-    enum class LobeKind : uint8_t { Diffuse, DisneyDiffuse, Reflection, Glass, OrenNayar, Sheen, Microfiber, Velvet };
+    // Translucent: Lambertian transmission, f cos = weight x |cos_i| / pi for wi below the normal (and on the
+    // geometric surface's far side), sampled as cosine there; diffuse in Cycles (its passes and visibility).
+    enum class LobeKind : uint8_t {
+        Diffuse,
+        DisneyDiffuse,
+        Reflection,
+        Glass,
+        OrenNayar,
+        Sheen,
+        Microfiber,
+        Velvet,
+        Translucent
+    };
     static bool diffuse_kind(LobeKind k) {
         return k == LobeKind::Diffuse || k == LobeKind::DisneyDiffuse || k == LobeKind::OrenNayar ||
-               k == LobeKind::Sheen || k == LobeKind::Microfiber || k == LobeKind::Velvet;
+               k == LobeKind::Sheen || k == LobeKind::Microfiber || k == LobeKind::Velvet || k == LobeKind::Translucent;
     }
     // None: F = 1. Dielectric: exact unpolarised Fresnel at eta. Schlick: Blender 4's generalised form,
     // lerp(f0, 1, remap) with remap = (F_dielectric(eta) - F0(eta)) / (1 - F0(eta)), which is the exact

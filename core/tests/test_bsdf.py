@@ -77,6 +77,12 @@ CASES = {
         {"type": "glossy", "color": WHITE, "roughness": 0.35, "weight": (0.3, 0.3, 0.3)},
         {"type": "glossy", "color": WHITE, "roughness": 0.0, "weight": (0.3, 0.3, 0.3)},
     ],
+    # Lambertian transmission (Blender's Translucent BSDF), alone and beside the reflection it usually has.
+    "translucent": [{"type": "translucent", "color": (0.7, 0.5, 0.3)}],
+    "mix_diffuse_translucent": [
+        {"type": "diffuse", "color": WHITE, "weight": (0.6, 0.6, 0.6)},
+        {"type": "translucent", "color": WHITE, "weight": (0.4, 0.4, 0.4)},
+    ],
     "mix_diffuse_smooth_glass": [
         {"type": "diffuse", "color": WHITE, "weight": (0.5, 0.5, 0.5)},
         {"type": "glass", "color": WHITE, "roughness": 0.0, "weight": (0.5, 0.5, 0.5)},
@@ -243,6 +249,26 @@ def test_principled_v1_sheen_is_disneys_formula():
              _core.testing.bsdf_eval(plain, wo, wi.astype(np.float32), True)["f"])
     hue = np.asarray(base) / (0.2126 * base[0] + 0.7152 * base[1] + 0.0722 * base[2])
     np.testing.assert_allclose(sheen, formula(wo, wi)[:, None] * hue, rtol=1e-3, atol=1e-6)
+
+
+def test_translucent_is_lambertian_transmission():
+    """Blender's Translucent BSDF, as Cycles has it: f cos = color |cos_i| / pi for wi below the normal and
+    nothing above, pdf |cos_i| / pi there, seen from either side of the normal; white transmits all of it."""
+    rng = np.random.default_rng(5)
+    wi = rng.normal(size=(2000, 3))
+    wi /= np.linalg.norm(wi, axis=1, keepdims=True)
+    below = wi[:, 2] < 0
+    colour = (0.7, 0.5, 0.3)
+    for angle in (0.0, 50.0, 85.0):
+        got = _core.testing.bsdf_eval([{"type": "translucent", "color": colour}], wo_of(angle), wi.astype(np.float32),
+                                      True)
+        expected = np.where(below, -wi[:, 2] / math.pi, 0.0)
+        np.testing.assert_allclose(got["f"], expected[:, None] * np.asarray(colour), rtol=1e-5, atol=1e-7)
+        np.testing.assert_allclose(got["pdf"], expected, rtol=1e-5, atol=1e-7)
+    u = np.random.default_rng(8).random((N, 3), dtype=np.float32)
+    d = _core.testing.bsdf_samples([{"type": "translucent", "color": WHITE}], wo_of(30.0), u, True, (1.0, 0.0, 0.0))
+    assert (d["weight"][:, 0] > 0).all() and (d["wi"][:, 2] < 0).all()
+    np.testing.assert_allclose(d["weight"], 1.0, rtol=1e-5)
 
 
 def test_velvet_is_ashikhmins_formula():

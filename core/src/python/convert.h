@@ -239,7 +239,8 @@ inline const std::pair<const char*, ClosureType> kClosureTypes[] = {{"diffuse", 
                                                                     {"principled_v1", ClosureType::PrincipledV1},
                                                                     {"transparent", ClosureType::Transparent},
                                                                     {"sheen", ClosureType::Sheen},
-                                                                    {"velvet", ClosureType::Velvet}};
+                                                                    {"velvet", ClosureType::Velvet},
+                                                                    {"translucent", ClosureType::Translucent}};
 inline const std::pair<const char*, Coverage> kCoverages[] = {
     {"none", Coverage::None}, {"alpha", Coverage::Alpha}, {"inverse_alpha", Coverage::InverseAlpha}};
 

@@ -321,13 +321,14 @@ def _image_ref(source, notes, channel="color"):
     if extension is None:
         notes.append(f"Image Texture '{source.name}': {source.extension} extension is rendered as Repeat")
         extension = "repeat"
-    if getattr(source, "projection", "FLAT") != "FLAT":
-        notes.append(f"Image Texture '{source.name}': {source.projection} projection is rendered as Flat")
     return TextureRef(source.image, interpolation, extension, channel)
 
 
 def _plain_image(source) -> bool:
-    """An Image Texture read at the UV map (its Vector unlinked, or a UV Map / Texture Coordinate UV)."""
+    """An Image Texture read flat at the UV map (its Vector unlinked, or a UV Map / Texture Coordinate UV);
+    Box, Sphere and Tube projections go through a graph (shader_graphs.py)."""
+    if getattr(source, "projection", "FLAT") != "FLAT":
+        return False
     vector = source.inputs.get("Vector")
     if vector is None or not vector.is_linked:
         return True
@@ -352,7 +353,9 @@ def _texture(node, notes, *names, alpha_ok=False, graphs=False):
     plain = source.type == "TEX_IMAGE" and _plain_image(source)
     if source.type == "TEX_IMAGE" and (plain or not graphs):
         if not plain:
-            notes.append(f"Image Texture '{source.name}': its coordinates are not supported here: the UV map is used")
+            projection = getattr(source, "projection", "FLAT")
+            what = f"its {projection} projection" if projection != "FLAT" else "its coordinates"
+            notes.append(f"Image Texture '{source.name}': {what} is not supported here: it is read flat at the UV map")
         alpha = output.identifier == "Alpha"
         if alpha and not alpha_ok:
             notes.append(f"Image Texture '{source.name}': its Alpha output is read as its Color")

@@ -143,6 +143,9 @@ def _enabled(node, want_type):
     return [s for s in node.inputs if s.type == want_type and getattr(s, "enabled", True)]
 
 
+IMAGE_PROJECTIONS = {"FLAT": "flat", "BOX": "box", "SPHERE": "sphere", "TUBE": "tube"}
+
+
 def _image(c, node, out):
     channel = "alpha" if out.identifier == "Alpha" else "color"
     ref = c.image_ref(node, channel)
@@ -154,7 +157,14 @@ def _image(c, node, out):
     else:
         coords = c.emit({"op": "coordinates", "mode": "uv"})
         c.graph.uses_uv = True
-    return c.emit({"op": "image", "inputs": [coords], "image": ref, "texture_index": None})
+    projection = getattr(node, "projection", "FLAT")
+    if projection not in IMAGE_PROJECTIONS:
+        raise Unsupported(f"Image Texture '{node.name}': {projection} projection")
+    image = {"op": "image", "mode": IMAGE_PROJECTIONS[projection], "inputs": [coords], "image": ref,
+             "texture_index": None}
+    if projection == "BOX":
+        image["blend"] = min(1.0, max(0.0, float(node.projection_blend)))
+    return c.emit(image)
 
 
 def _texture_coordinates(c, node, out):

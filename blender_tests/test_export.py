@@ -131,12 +131,11 @@ def test_materials_reduce_to_closures_and_emission(blender):
                    "filter": "linear"}
     assert only("principled_image")["color"] == [1.0, 1.0, 1.0]
     # Through a Mapping node (its Vector unlinked: (0, 0, 0), as in Cycles): a graph reading the image at the
-    # mapped point (Cubic as Cycles renders it, its Box projection as Flat, noted).
+    # mapped point (Cubic as Cycles renders it, its Box projection as Box).
     mapped = only("mapped_image")
     assert mapped["texture"] is None and mapped["graph"] == [
-        "constant", "constant", "constant", "constant", "mapping", "image:mapped_image"]
-    assert "MyMapping" not in warnings and "Cubic interpolation" not in warnings
-    assert "BOX projection is rendered as Flat" in warnings
+        "constant", "constant", "constant", "constant", "mapping", "image:mapped_image:box"]
+    assert "MyMapping" not in warnings and "Cubic interpolation" not in warnings and "projection" not in warnings
     assert only("missing_image")["texture"] is None and "has no image" in warnings
     mixed = only("mixed_image")
     assert mixed["texture"]["name"] == "mixed_image" and close(mixed["weight"], [0.5] * 3)

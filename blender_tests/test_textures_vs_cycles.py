@@ -32,3 +32,18 @@ def test_cubic_and_mirrored_textures_match_cycles(runner, tmp_path):
     cycles = render("cycles", 256, 1)
     ours = render("adrrs", 512, 9)
     assert_matches_cycles(ours, cycles)
+
+
+# Box, Sphere and Tube projection (scripts/_textured.py's project_cornell_box): Box on a turned block and
+# on a smooth turned sphere with a wide blend, Sphere on the short block and Tube on the floor. Measured
+# max |t| 2.6 in 5.0, 3.3 in 3.4; every projection rendered as Flat 10.0 / 10.0. The blend left out moves
+# the tile means little (5.2 in 5.0): test_shader_graph.py checks the box weights themselves.
+@pytest.mark.parametrize("runner", sorted(BLENDERS))
+def test_projected_textures_match_cycles(runner, tmp_path):
+    def render(renderer, samples, seed):
+        return render_for_comparison(runner, "textures_vs_cycles.py", renderer, tmp_path / f"{renderer}.exr", 64,
+                                     samples, 16, seed, tmp_path, case="projection")
+
+    cycles = render("cycles", 256, 1)
+    ours = render("adrrs", 512, 9)
+    assert_matches_cycles(ours, cycles)

@@ -70,3 +70,52 @@ def texture_cornell_box(tmp, floor_filter=("Linear", "REPEAT"), back_filter=("Cl
         layer.data[loop.index].uv = (-0.2 + 1.4 * (co.x + 1) / 2, -0.1 + 1.2 * co.z / 2)
     floor.data.materials[0] = textured_material("floor_mat", floor_image, *floor_filter, False)
     back.data.materials[0] = textured_material("back_mat", back_image, *back_filter, True)
+
+
+def projected_material(name, image, projection, coordinates, blend=0.0, scale=1.0):
+    """A Diffuse BSDF coloured by an image (Closest, Repeat) under a projection, read at a Texture
+    Coordinate output times `scale` (a Mapping node)."""
+    mat, nodes, links, out_node = empty_node_material(name)
+    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
+    diffuse.inputs["Roughness"].default_value = 0.0
+    tex = nodes.new("ShaderNodeTexImage")
+    tex.image, tex.interpolation, tex.extension = image, "Closest", "REPEAT"
+    tex.projection, tex.projection_blend = projection, blend
+    coords = nodes.new("ShaderNodeTexCoord")
+    if scale == 1.0:
+        links.new(coords.outputs[coordinates], tex.inputs["Vector"])
+    else:
+        mapping = nodes.new("ShaderNodeMapping")
+        mapping.inputs["Scale"].default_value = (scale, scale, scale)
+        links.new(coords.outputs[coordinates], mapping.inputs["Vector"])
+        links.new(mapping.outputs["Vector"], tex.inputs["Vector"])
+    links.new(tex.outputs["Color"], diffuse.inputs["Color"])
+    links.new(diffuse.outputs[0], out_node.inputs["Surface"])
+    return mat
+
+
+def project_cornell_box(tmp):
+    """Box, Sphere and Tube projections on the built Cornell box: the turned tall block Box (Object
+    coordinates, its faces each one image), a large smooth turned sphere in front Box with a wide blend
+    (every blending region of the normal, over texels a few pixels wide), the short block Sphere and the
+    floor Tube (Generated). The image
+    is 7 x 5 texels, so that no coordinate these surfaces hold everywhere (0.5 on the flat floor's Generated
+    z) falls on a texel edge, where rounding would decide the texel."""
+    rng = np.random.default_rng(5)
+    # Each channel dark or bright: the blend's mixtures differ from either texel.
+    pixels = np.concatenate([rng.choice([0.04, 0.9], size=(5, 7, 3)), np.ones((5, 7, 1))], axis=2)
+    image = save_image("projected_tex", 7, 5, pixels, False, tmp)
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=4, radius=0.42, location=(0.05, -0.45, 0.45),
+                                          rotation=(0.3, 0.0, 0.6))
+    sphere = bpy.context.active_object
+    sphere.name = "ball"
+    for polygon in sphere.data.polygons:
+        polygon.use_smooth = True
+    sphere.data.materials.append(projected_material("ball_mat", image, "BOX", "Object", 0.6))
+    for name in ("tall_block", "short_block"):
+        block = bpy.data.objects[name]
+        block.data = block.data.copy()  # the blocks share one mesh
+    bpy.data.objects["tall_block"].data.materials[0] = projected_material("box_mat", image, "BOX", "Object")
+    bpy.data.objects["short_block"].data.materials[0] = projected_material("sphere_mat", image, "SPHERE",
+                                                                           "Generated")
+    bpy.data.objects["floor"].data.materials[0] = projected_material("tube_mat", image, "TUBE", "Generated")

@@ -232,7 +232,8 @@ def materials(tmp):
     def mapped_image(tree):
         n = diffuse(tree)
         tex = image_node(tree, image("mapped_image"), "Cubic", "CLIP")
-        tex.projection = "BOX"  # not rendered yet: noted
+        tex.projection = "BOX"
+        tex.projection_blend = 0.25
         mapping = tree.nodes.new("ShaderNodeMapping")
         mapping.name = "MyMapping"
         tree.links.new(mapping.outputs[0], tex.inputs["Vector"])
@@ -289,7 +290,9 @@ def materials(tmp):
     def graph(source):  # a GraphRef's ops, images by name
         if not hasattr(source, "nodes"):
             return None
-        return [n["op"] if n["op"] != "image" else f"image:{n['image'].image.name}" for n in source.nodes]
+        return [n["op"] if n["op"] != "image" else
+                f"image:{n['image'].image.name}" + (f":{n['mode']}" if n.get("mode", "flat") != "flat" else "")
+                for n in source.nodes]
 
     described = {m.name: {"kind": m.kind, "emission": list(m.emission),
                           "closures": [{"type": c.type, "weight": list(c.weight), "color": list(c.color),

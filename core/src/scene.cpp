@@ -394,7 +394,8 @@ bool CompiledScene::graph_bump(const Instance& inst, const Mesh& mesh, const Ray
                          m.bump.strength, n);
 }
 
-ShadingPoint CompiledScene::point_at(uint32_t instance, uint32_t t, float b1, float b2, const Material& m) const {
+ShadingPoint CompiledScene::point_at(uint32_t instance, uint32_t t, float b1, float b2, const Material& m,
+                                     Vec3 facing) const {
     const uint32_t mesh_index = geometry_->instances[instance].mesh;
     const Mesh& mesh = geometry_->meshes[mesh_index];
     ShadingPoint p;
@@ -407,6 +408,18 @@ ShadingPoint CompiledScene::point_at(uint32_t instance, uint32_t t, float b1, fl
     p.object_info = &geometry_->instances[instance].info;
     p.attributes = {&mesh.attributes, t, b1, b2};
     p.generated = generated(mesh_index, p.object);
+    // The smooth normal where the mesh has one, else the winding normal, in object space.
+    const Vec3 normal = mesh.corner_normals.empty() ? cross(mesh.positions[index[1]] - mesh.positions[index[0]],
+                                                            mesh.positions[index[2]] - mesh.positions[index[0]])
+                                                    : mesh.corner_normals[3 * size_t(t)] * (1.f - b1 - b2) +
+                                                          mesh.corner_normals[3 * size_t(t) + 1] * b1 +
+                                                          mesh.corner_normals[3 * size_t(t) + 2] * b2;
+    const float len = length(normal);
+    if (len > 0.f && std::isfinite(len)) {
+        p.object_normal = normal / len;
+        if (dot(geometry_->instances[instance].normal_to_world.vector(p.object_normal), facing) < 0.f)
+            p.object_normal = -p.object_normal;
+    }
     return p;
 }
 

@@ -290,10 +290,13 @@ public:
     // and Generated.
     ShadingPoint shading_point(const RayHit& hit, const SurfaceHit& s) const {
         if (graph_use_[material_slot(*s.material)] < 2) return ShadingPoint{s.u, s.v, {}, {}};
-        return point_at(hit.instance, hit.triangle, hit.u, hit.v, *s.material);
+        return point_at(hit.instance, hit.triangle, hit.u, hit.v, *s.material, s.ng);
     }
-    // The same at barycentrics (b1, b2) of triangle t of an instance, for its material m.
-    ShadingPoint point_at(uint32_t instance, uint32_t t, float b1, float b2, const Material& m) const;
+    // The same at barycentrics (b1, b2) of triangle t of an instance, for its material m; the object-space
+    // normal is turned to the side of the world direction `facing` (the hit's geometric normal, which
+    // faces the ray).
+    ShadingPoint point_at(uint32_t instance, uint32_t t, float b1, float b2, const Material& m,
+                          Vec3 facing = Vec3(0.f, 0.f, 0.f)) const;
     // Over all lights: emissive triangles first (indices into emitters()), then lamps (index - emitters),
     // then the environment map.
     const Distribution1D& light_distribution() const { return light_dist_; }

@@ -54,6 +54,78 @@ Vec3 unrotate_euler(Vec3 v, Vec3 euler) {
 }
 
 Vec3 as_vec(Color c) { return {c.r, c.g, c.b}; }
+
+// Blender's sphere and tube maps of a point about the origin (u around +z from -y, v up), each (0, 0)
+// where it is undefined.
+void sphere_map(Vec3 co, float& u, float& v) {
+    const float len = std::sqrt(dot(co, co));
+    u = v = 0.f;
+    if (!(len > 0.f)) return;
+    if (co.x != 0.f || co.y != 0.f) u = 0.5f * (1.f - std::atan2(co.x, co.y) * kInvPi);
+    v = 1.f - std::acos(std::clamp(co.z / len, -1.f, 1.f)) * kInvPi;
+}
+void tube_map(Vec3 co, float& u, float& v) {
+    const float len = std::sqrt(co.x * co.x + co.y * co.y);
+    u = v = 0.f;
+    if (!(len > 0.f)) return;
+    u = 0.5f * (1.f - std::atan2(co.x / len, co.y / len) * kInvPi);
+    v = 0.5f * (co.z + 1.f);
+}
+
+// Box projection's weights of the x, y and z images for an object-space normal: each axis's own image
+// near it, two blended across an edge band and all three near a corner, the bands `blend` wide (the
+// regions of Cycles' box mapping, in the triangle of the normal's |components| / their sum).
+Vec3 box_weights(Vec3 normal, float blend) {
+    Vec3 n(std::fabs(normal.x), std::fabs(normal.y), std::fabs(normal.z));
+    const float sum = n.x + n.y + n.z;
+    if (!(sum > 0.f)) return {1.f, 0.f, 0.f};
+    n = n / sum;
+    const float limit = 0.5f * (1.f + blend);
+    if (n.x > limit * (n.x + n.y) && n.x > limit * (n.x + n.z)) return {1.f, 0.f, 0.f};
+    if (n.y > limit * (n.x + n.y) && n.y > limit * (n.y + n.z)) return {0.f, 1.f, 0.f};
+    if (n.z > limit * (n.x + n.z) && n.z > limit * (n.y + n.z)) return {0.f, 0.f, 1.f};
+    if (!(blend > 0.f)) return {1.f, 0.f, 0.f};  // (no band: only the exact ties reach here)
+    auto edge = [&](float a, float b) { return std::clamp((a / (a + b) - 0.5f * (1.f - blend)) / blend, 0.f, 1.f); };
+    const float rest = 1.f - limit;
+    if (n.z < rest * (n.x + n.y)) {
+        const float w = edge(n.x, n.y);
+        return {w, 1.f - w, 0.f};
+    }
+    if (n.x < rest * (n.y + n.z)) {
+        const float w = edge(n.y, n.z);
+        return {0.f, w, 1.f - w};
+    }
+    if (n.y < rest * (n.x + n.z)) {
+        const float w = edge(n.x, n.z);
+        return {w, 0.f, 1.f - w};
+    }
+    auto corner = [&](float a) { return ((2.f - limit) * a + (limit - 1.f)) / (2.f * limit - 1.f); };
+    return {corner(n.x), corner(n.y), corner(n.z)};
+}
+
+Color projected_image(ImageProjection projection, float blend, const Texture& image, Vec3 co, Vec3 normal) {
+    float u = co.x, v = co.y;
+    switch (projection) {
+        case ImageProjection::Flat:
+            break;
+        case ImageProjection::Sphere:
+            sphere_map(co * 2.f - Vec3(1.f, 1.f, 1.f), u, v);
+            break;
+        case ImageProjection::Tube:
+            tube_map(co * 2.f - Vec3(1.f, 1.f, 1.f), u, v);
+            break;
+        case ImageProjection::Box: {
+            // Each face's image is laid so that none shows mirrored from outside (Blender's orientation).
+            const Vec3 w = box_weights(normal, blend);
+            Color r(0.f);
+            if (w.x > 0.f) r += image.lookup(normal.x < 0.f ? 1.f - co.y : co.y, co.z) * w.x;
+            if (w.y > 0.f) r += image.lookup(normal.y > 0.f ? 1.f - co.x : co.x, co.z) * w.y;
+            if (w.z > 0.f) r += image.lookup(normal.z > 0.f ? 1.f - co.y : co.y, co.x) * w.z;
+            return r;
+        }
+    }
+    return image.lookup(u, v);
+}
 Vec3 mul(Vec3 a, Vec3 b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
 Color as_color(Vec3 v) { return {v.x, v.y, v.z}; }
 Color grey(float f) { return {f, f, f}; }
@@ -518,8 +590,10 @@ ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : no
                                         std::to_string(table) + " expected");
         for (float x : n.table)
             if (!std::isfinite(x)) throw std::invalid_argument(where + ": its table holds a non-finite value");
+        if (n.op == GraphOp::Image && !(n.blend >= 0.f && n.blend <= 1.f))
+            throw std::invalid_argument(where + ": an image's box blend must be in [0, 1]");
         if ((n.op == GraphOp::Coordinates && n.mode != uint8_t(GraphCoordinates::UV)) || n.op == GraphOp::ObjectInfo ||
-            n.op == GraphOp::Attribute)
+            n.op == GraphOp::Attribute || (n.op == GraphOp::Image && n.mode == uint8_t(ImageProjection::Box)))
             needs_positions_ = true;  // (the object's info and attributes come with the positions)
         if (n.op == GraphOp::Coordinates || n.op == GraphOp::Image || n.op == GraphOp::ObjectInfo ||
             n.op == GraphOp::Attribute)
@@ -544,7 +618,8 @@ Color ShaderGraph::eval(const ShadingPoint& p, const std::vector<Texture>& textu
                                                                      : as_color(p.object);
                 break;
             case GraphOp::Image:
-                r = textures[size_t(n.texture)].lookup(in(0).r, in(0).g);
+                r = projected_image(ImageProjection(n.mode), n.blend, textures[size_t(n.texture)], as_vec(in(0)),
+                                    p.object_normal);
                 break;
             case GraphOp::Mapping:
                 r = as_color(mapping(GraphMapping(n.mode), as_vec(in(0)), as_vec(in(1)), as_vec(in(2)), as_vec(in(3))));

@@ -35,6 +35,9 @@ struct ObjectInfo {
 struct ShadingPoint {
     float u = 0.f, v = 0.f;
     Vec3 object, generated;
+    // The shading normal in object space, on the side the ray came from (Cycles' N there): what Box
+    // projection weighs its three images by. Only where a graph reads positions.
+    Vec3 object_normal;
     const ObjectInfo* object_info = nullptr;  // null: a neutral object (random 0, white, index 0, at the origin)
     SurfaceAttributes attributes;  // the mesh's named attributes there (none: they read as missing)
 };
@@ -42,7 +45,7 @@ struct ShadingPoint {
 enum class GraphOp : uint8_t {
     Constant,  // value
     Coordinates,  // mode: GraphCoordinates
-    Image,  // texture at in[0]'s (x, y) (a texture-coordinate node's output)
+    Image,  // texture at in[0]'s (x, y) (a texture-coordinate node's output); mode: ImageProjection
     Mapping,  // in[0] vector; in[1] location, in[2] rotation (XYZ Euler, radians), in[3] scale; mode: GraphMapping
     Mix,  // in[0] factor, in[1] A, in[2] B; mode: GraphBlend; clamp_factor, clamp (result to [0, 1])
     Math,  // in[0..2]; mode: GraphMath; clamp
@@ -83,6 +86,10 @@ enum class GraphOp : uint8_t {
 enum class GraphObjectInfo : uint8_t { Location, Color, Alpha, Index, Random };
 enum class GraphVoronoiOutput : uint8_t { Distance, Color, Position, W, Radius };
 enum class GraphCoordinates : uint8_t { UV, Generated, Object };
+// How an Image Texture node maps its vector to the image (Blender's Projection): Flat reads (x, y); Box
+// blends three flat images across the object-space normal, `blend` wide; Sphere and Tube wrap the vector,
+// taken over [0, 1]^3 about its centre, around the origin.
+enum class ImageProjection : uint8_t { Flat, Box, Sphere, Tube };
 enum class GraphMapping : uint8_t { Point, Texture, Vector, Normal };
 enum class GraphBlend : uint8_t {
     Mix,
@@ -193,6 +200,7 @@ struct GraphNode {
     VoronoiGeneration generation = VoronoiGeneration::Blender5;  // Voronoi, Brick (whose Blender's rules)
     BrickLayout brick;  // Brick: offset, squash and their frequencies (its other fields come from in[])
     int32_t texture = -1;  // Image
+    float blend = 0.f;  // Image with Box projection: Blender's Blend, in [0, 1]
     Color value{0.f};  // Constant
     std::vector<float> table;  // Ramp: 256 x RGB over [0, 1]; Curves: 256 x RGB over the domain
     std::array<float, 2> domain{0.f, 1.f};  // Curves

@@ -679,3 +679,107 @@ def test_a_constant_graph_has_one_value_and_others_are_refused():
     for varying in ([{"op": "coordinates", "mode": "generated"}], [{"op": "object_info", "mode": "random"}]):
         with pytest.raises(ValueError, match="not a constant"):
             core.constant_graph_value(varying)
+
+
+# ---- Image Texture projections ----------------------------------------------------------------------
+
+def projected(projection, co, normal=None, blend=0.0, texels=None):
+    """An image node under `projection` read at object coordinates co (N, 3) with object-space normals
+    (N, 3); the image is Closest, Repeat, its texels (H, W, 3) as given."""
+    scene = core.Scene()
+    texture = scene.add_texture(np.asarray(texels, np.float32), srgb=False, filter="closest", wrap="repeat")
+    graph = scene.add_graph([{"op": "coordinates", "mode": "object"},
+                             {"op": "image", "mode": projection, "inputs": [0], "texture": texture, "blend": blend}])
+    scene.add_material("diffuse")
+    co = np.asarray(co, np.float32)
+    points = np.zeros((len(co), 11), np.float32)
+    points[:, 2:5] = co
+    if normal is not None:
+        points[:, 8:11] = normal
+    return _core.testing.eval_graph(scene, graph, points)
+
+
+# Three texels, red, green and blue, read at co = (0.5, 0.1, 0.5) under normals with positive components:
+# Blender's box projection reads the x image at (co.y, co.z) = red, the y image at (1 - co.x, co.z) =
+# green and the z image at (1 - co.y, co.x) = blue, so the colour is the three weights themselves.
+RGB_TEXELS = [[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]]
+WEIGHT_POINT = (0.5, 0.1, 0.5)
+
+
+def box_weights(normals, blend):
+    normals = np.asarray(normals, np.float64)
+    return projected("box", np.tile(WEIGHT_POINT, (len(normals), 1)), normals, blend, RGB_TEXELS)
+
+
+def test_box_weights_are_a_partition_that_follows_the_normal(rng):
+    n = np.abs(rng.normal(size=(4000, 3))) + 1e-3
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    for blend in (0.0, 0.2, 0.6, 1.0):
+        w = box_weights(n, blend)
+        assert (w >= -1e-6).all()
+        np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-5)
+        # The largest weight is the image of the normal's largest component (where the two largest differ).
+        clear = np.sort(n, axis=1)[:, -1] > np.sort(n, axis=1)[:, -2] * 1.01
+        assert (w[clear].argmax(axis=1) == n[clear].argmax(axis=1)).all()
+    # No blend: one image per point; a blend spreads over two or three images near edges and corners.
+    assert np.isin(box_weights(n, 0.0), [0.0, 1.0]).all()
+    np.testing.assert_allclose(box_weights([[1, 1, 1]], 0.5), [[1 / 3] * 3], atol=1e-5)
+    np.testing.assert_allclose(box_weights([[1, 1, 0]], 0.5), [[0.5, 0.5, 0.0]], atol=1e-5)
+    # Near an axis the blend leaves that image alone: |n| / sum = (0.83, 0.08, 0.08) is past 0.8 of each pair.
+    np.testing.assert_allclose(box_weights([[1, 0.1, 0.1]], 0.6), [[1, 0, 0]], atol=1e-6)
+
+
+def test_box_weights_change_continuously_with_a_blend():
+    """Along arcs of normals through the three blending kinds of region the weights have no jumps: the
+    largest step between neighbours 1e-3 apart is a small multiple of it (a wrong region formula jumps)."""
+    t = np.linspace(0.0, 1.0, 1001)[:, None]
+    arcs = [np.array([1, 0.05, 0]) * (1 - t) + np.array([0.05, 1, 0]) * t,  # across the x/y edge
+            np.array([1, 0.2, 0.1]) * (1 - t) + np.array([0.3, 0.4, 1]) * t,  # through the corner region
+            np.array([1, 1, 1]) * (1 - t) + np.array([0.02, 0.02, 1]) * t]
+    for arc in arcs:
+        w = box_weights(arc / np.linalg.norm(arc, axis=1, keepdims=True), 0.5)
+        assert np.abs(np.diff(w, axis=0)).max() < 0.02
+
+
+def test_box_faces_are_laid_unmirrored():
+    """Each side's image as Blender lays it: at co = (0.5, 0.1, 0.5) the x image reads u = co.y (red)
+    facing +x and 1 - co.y (blue) facing -x, the z image 1 - co.y (blue) facing +z and co.y (red) facing
+    -z; at co = (0.1, 0.5, 0.5) the y image reads 1 - co.x (blue) facing +y and co.x (red) facing -y."""
+    axes = np.array([[1, 0, 0], [-1, 0, 0], [0, 0, 1], [0, 0, -1]], np.float32)
+    got = projected("box", np.tile(WEIGHT_POINT, (4, 1)), axes, 0.0, RGB_TEXELS)
+    np.testing.assert_array_equal(got, [[1, 0, 0], [0, 0, 1], [0, 0, 1], [1, 0, 0]])
+    got = projected("box", [(0.1, 0.5, 0.5), (0.1, 0.5, 0.5)], [[0, 1, 0], [0, -1, 0]], 0.0, RGB_TEXELS)
+    np.testing.assert_array_equal(got, [[0, 0, 1], [1, 0, 0]])
+
+
+@pytest.mark.parametrize("projection", ["sphere", "tube"])
+def test_sphere_and_tube_maps_are_blenders(projection, rng):
+    """Texels that encode their own column and row (64 x 32), read at random points of [0, 1]^3: the texel
+    is the one Blender's map names (about the cube's centre; u from atan2(x, y), v from the polar angle
+    or the height), away from texel edges."""
+    w, h = 64, 32
+    iy, ix = np.mgrid[0:h, 0:w]
+    texels = np.stack([(ix + 0.5) / w, (iy + 0.5) / h, np.zeros((h, w))], axis=-1)
+    co = rng.uniform(0.0, 1.0, size=(3000, 3))
+    c = co * 2 - 1
+    u = 0.5 * (1 - np.arctan2(c[:, 0], c[:, 1]) / math.pi)
+    if projection == "sphere":
+        v = 1 - np.arccos(c[:, 2] / np.linalg.norm(c, axis=1)) / math.pi
+    else:
+        v = 0.5 * (c[:, 2] + 1)
+    got = projected(projection, co, texels=texels)
+    away = (np.abs(u * w - np.round(u * w)) > 1e-3) & (np.abs(v * h - np.round(v * h)) > 1e-3)
+    np.testing.assert_allclose(got[away, 0], (np.floor(u[away] * w) + 0.5) / w, atol=1e-5)
+    np.testing.assert_allclose(got[away, 1], (np.floor(v[away] * h) + 0.5) / h, atol=1e-5)
+    assert away.mean() > 0.9
+
+
+def test_image_projection_and_blend_are_validated():
+    scene = core.Scene()
+    texture = scene.add_texture(np.ones((1, 1, 3), np.float32), srgb=False)
+    with pytest.raises(ValueError, match="mode"):
+        scene.add_graph([{"op": "coordinates", "mode": "object"},
+                         {"op": "image", "mode": "cylinder", "inputs": [0], "texture": texture}])
+    with pytest.raises(ValueError, match="blend"):
+        scene.add_graph([{"op": "coordinates", "mode": "object"},
+                         {"op": "image", "mode": "box", "inputs": [0], "texture": texture, "blend": 1.5}])

@@ -274,6 +274,10 @@ inline const std::pair<const char*, GraphOp> kGraphOps[] = {{"constant", GraphOp
 inline const std::pair<const char*, uint8_t> kGraphCoordinates[] = {{"uv", uint8_t(GraphCoordinates::UV)},
                                                                     {"generated", uint8_t(GraphCoordinates::Generated)},
                                                                     {"object", uint8_t(GraphCoordinates::Object)}};
+inline const std::pair<const char*, uint8_t> kImageProjections[] = {{"flat", uint8_t(ImageProjection::Flat)},
+                                                                    {"box", uint8_t(ImageProjection::Box)},
+                                                                    {"sphere", uint8_t(ImageProjection::Sphere)},
+                                                                    {"tube", uint8_t(ImageProjection::Tube)}};
 inline const std::pair<const char*, uint8_t> kGraphMappings[] = {{"point", uint8_t(GraphMapping::Point)},
                                                                  {"texture", uint8_t(GraphMapping::Texture)},
                                                                  {"vector", uint8_t(GraphMapping::Vector)},
@@ -424,6 +428,8 @@ inline uint8_t read_graph_mode(GraphOp op, const std::string& mode, const std::s
     switch (op) {
         case GraphOp::Coordinates:
             return parse_enum(mode, f, kGraphCoordinates);
+        case GraphOp::Image:
+            return parse_enum(mode, f, kImageProjections);
         case GraphOp::Mapping:
             return parse_enum(mode, f, kGraphMappings);
         case GraphOp::Mix:
@@ -456,7 +462,8 @@ inline uint8_t read_graph_mode(GraphOp op, const std::string& mode, const std::s
 }
 
 // A shader graph from a list of dicts {"op": ..., "mode": ..., "inputs": [earlier node indices], "value":
-// (r, g, b) or a number, "texture": id, "table": 768 numbers, "clamp": bool, "clamp_factor": bool}.
+// (r, g, b) or a number, "texture": id, "blend": box projection's, "table": 768 numbers, "clamp": bool,
+// "clamp_factor": bool}.
 inline std::vector<GraphNode> read_graph(nb::handle nodes) {
     if (!nb::isinstance<nb::sequence>(nodes) || nb::isinstance<nb::str>(nodes))
         throw nb::type_error("nodes must be a list of dicts");
@@ -494,6 +501,8 @@ inline std::vector<GraphNode> read_graph(nb::handle nodes) {
                         throw nb::value_error((field + ": must be finite").c_str());
                 } else if (key == "texture") {
                     n.texture = nb::cast<int32_t>(value);
+                } else if (key == "blend") {
+                    n.blend = nb::cast<float>(value);
                 } else if (key == "table") {
                     n.table = nb::cast<std::vector<float>>(value);
                 } else if (key == "clamp") {

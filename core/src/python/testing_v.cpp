@@ -53,22 +53,31 @@ void bind_testing(nb::module_& m) {
     m.def(
         "eval_graph",
         [](const Scene& s, uint32_t graph, nb::handle points) {
-            const auto p = read_array<float>(points, "points", {-1, 8}, "a float32 array of shape (N, 8)");
+            bool normals = false;
+            if (nb::hasattr(points, "shape")) {
+                const nb::object shape = nb::getattr(points, "shape");
+                normals = nb::len(shape) == 2 && nb::cast<int64_t>(shape[1]) == 11;
+            }
+            const size_t width = normals ? 11 : 8;
+            const auto p =
+                read_array<float>(points, "points", {-1, int64_t(width)}, "a float32 array of shape (N, 8) or (N, 11)");
             auto c = s.compile();
             if (graph >= c->graphs().size()) throw nb::value_error("no such graph");
-            const size_t n = p.size() / 8;
+            const size_t n = p.size() / width;
             std::vector<float> out(3 * n);
             for (size_t i = 0; i < n; ++i) {
-                const float* q = &p[8 * i];
+                const float* q = &p[width * i];
                 ShadingPoint sp;
                 sp.u = q[0], sp.v = q[1], sp.object = {q[2], q[3], q[4]}, sp.generated = {q[5], q[6], q[7]};
+                if (normals) sp.object_normal = {q[8], q[9], q[10]};
                 const Color r = c->graphs()[graph].eval(sp, c->textures());
                 out[3 * i] = r.r, out[3 * i + 1] = r.g, out[3 * i + 2] = r.b;
             }
             return to_numpy(std::move(out), {n, 3});
         },
         nb::arg("scene"), nb::arg("graph"), nb::arg("points"),
-        "A shader graph's value at points (u, v, object xyz, generated xyz) per row; (N, 3).");
+        "A shader graph's value at points (u, v, object xyz, generated xyz[, object-space normal xyz]) per "
+        "row; (N, 3).");
     m.def(
         "guiding_tree",
         [](nb::handle dirs, nb::handle energies, uint32_t refinements, float threshold, uint32_t max_depth,

@@ -384,14 +384,16 @@ def _blender_3x() -> bool:
     return bpy.app.version[0] < 4
 
 
-def _distribution(node, notes, allowed=("GGX", "MULTI_GGX", "SHARP")):
+def _distribution(node, notes, allowed=("GGX", "MULTI_GGX", "SHARP", "BECKMANN")):
     """(microfacet params, forced roughness or None) for a node's distribution. Blender 4+ compensates
     Multiscatter GGX's lost energy with tables (as the core does); 3.x traces a random walk instead, which
-    the same compensation approximates. 3.x's GGX shadowing is the separable G1 G1."""
+    the same compensation approximates. 3.x's shadowing is the separable G1 G1 (GGX and Beckmann)."""
     d = getattr(node, "distribution", "GGX")
     if d not in allowed:
         notes.append(f"'{node.name}': the {d} distribution is rendered as GGX")
     params = {"energy_compensation": d == "MULTI_GGX"}
+    if d == "BECKMANN":
+        params["beckmann"] = True
     if _blender_3x():
         params["separable_shadowing"] = True
     return params, (0.0 if d == "SHARP" else None)

@@ -9,7 +9,9 @@ along three kinds of tangent (max |t| 2.6 in 5.0, 2.4 in 3.4; rendered isotropic
 mesh attributes (Color Attribute, a face attribute, a second UV map: max |t| 3.0 in 5.0, 2.6 in 3.4; the
 face attribute read from the first face 15.4, byte colours read as sRGB 27.3, the second UV map read as
 the render one 7.3), the Translucent BSDF on two lifted blocks (max |t| 2.5 in 3.4, 2.3 in 5.0, means
-within 0.6%; rendered as a Diffuse BSDF 38.3 / 39.9), and texture and colour nodes on colours and a
+within 0.6%; rendered as a Diffuse BSDF 38.3 / 39.9), Beckmann's distribution on Glossy BSDFs (max |t|
+2.6 in 3.4, 2.8 in 5.0; rendered as GGX 34.3 / 21.6; anisotropic in 5.0 only, see the script), and
+texture and colour nodes on colours and a
 roughness, a Mix Shader's factor and a light's colour (color_nodes: max |t| 2.7 in 5.0, 2.6 in 3.4,
 means within 0.6%, measured before its Combine Color became HSL, which passes
 too; with the Voronoi's cells hashed as in the other Blender 7.7 / 7.7, objects' Object
@@ -40,7 +42,7 @@ from blender_helpers import BLENDERS, render_for_comparison, assert_matches_cycl
 FEATURES = {"glossy_metal": (256, 512), "rough_glass": (1024, 1024), "plastic": (256, 512), "smooth": (256, 512),
             "coat": (256, 512), "rough_diffuse": (256, 512), "emission_texture": (256, 512),
             "color_nodes": (256, 512), "sheen": (256, 512), "anisotropic": (256, 512), "attributes": (256, 512),
-            "translucent": (256, 512)}
+            "translucent": (256, 512), "beckmann": (256, 512)}
 NEW_IN_4 = {"coat"}  # Blender 3.x's Principled has a different clearcoat (not rendered yet)
 
 

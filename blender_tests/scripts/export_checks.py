@@ -85,7 +85,7 @@ def materials(tmp):
 
     def glass(tree):
         n = tree.nodes.new("ShaderNodeBsdfGlass")
-        n.distribution = "GGX"  # 3.4's default is Beckmann (rendered as GGX, noted)
+        n.distribution = "GGX"  # (3.4's default is Beckmann)
         n.inputs["IOR"].default_value = 1.33
         n.inputs["Roughness"].default_value = 0.1
         return n

@@ -65,11 +65,11 @@ MULTI = bpy.app.version[0] >= 4
 DISTRIBUTION = "MULTI_GGX" if MULTI else "GGX"
 
 
-def microfacet(node_type, color, roughness, **inputs):
-    """A Glossy or Glass BSDF node builder with the distribution of this Blender's test."""
+def microfacet(node_type, color, roughness, distribution=None, **inputs):
+    """A Glossy or Glass BSDF node builder with the distribution of this Blender's test (or the one given)."""
     def build(tree):
         n = tree.nodes.new(node_type)
-        n.distribution = DISTRIBUTION
+        n.distribution = distribution or DISTRIBUTION
         n.inputs["Color"].default_value = (*color, 1.0)
         n.inputs["Roughness"].default_value = roughness
         for name, value in inputs.items():
@@ -535,6 +535,20 @@ elif feature == "coat":
     assign("short_block", material("coated_gold", principled((1.0, 0.77, 0.34), 0.4, metallic=1.0,
                                                              coat=(0.6, 0.2, 1.6, (0.8, 0.5, 0.3)))))
     assign("floor", material("coated_floor", principled((0.725, 0.71, 0.68), 0.6, coat=(0.5, 0.0, 1.5, (1.0,) * 3))))
+elif feature == "beckmann":
+    # Beckmann's distribution on a Glossy (the tall block), an anisotropic one in 4+ (the short block; 3.x's
+    # Anisotropic BSDF there is isotropic: Cycles 3.x draws anisotropic Beckmann normals with alpha_x on both
+    # axes yet weighs them by the anisotropic density, so its BSDF-sampled light is not that BSDF's; 4+
+    # samples it properly) and a glossy layer over the floor's diffuse.
+    assign("tall_block", material("beckmann_gold", microfacet("ShaderNodeBsdfGlossy", (1.0, 0.77, 0.34), 0.35,
+                                                              "BECKMANN")))
+    aniso = ("ShaderNodeBsdfGlossy", {"Anisotropy": 0.7}) if MULTI else ("ShaderNodeBsdfAnisotropic",
+                                                                          {"Anisotropy": 0.0})
+    assign("short_block", material("beckmann_brushed", microfacet(aniso[0], (0.9, 0.9, 0.95), 0.4, "BECKMANN",
+                                                                  **aniso[1])))
+    assign("floor", material("beckmann_floor", mix(diffuse((0.725, 0.71, 0.68)),
+                                                   microfacet("ShaderNodeBsdfGlossy", (0.9, 0.9, 0.9), 0.5,
+                                                              "BECKMANN"), 0.5)))
 elif feature == "rough_glass":
     lift("short_block")
     lift("tall_block")

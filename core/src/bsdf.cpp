@@ -140,6 +140,7 @@ Bsdf::Bsdf(const std::vector<ClosureSpec>& closures, const std::vector<Texture>&
         Lobe l;
         l.alpha = alpha;
         l.delta = delta;
+        l.beckmann = c.beckmann && (c.type == ClosureType::Glossy || c.type == ClosureType::Glass);
         switch (c.type) {
             case ClosureType::Diffuse:
                 add_diffuse(c, weight, base, wo_.z);
@@ -493,9 +494,17 @@ GlassSplit glass_split(const Bsdf::Lobe& l, float cos_h) {
 }  // namespace
 
 namespace {
+// A reflection or glass lobe's microfacet density at h (the lobe's tangent frame).
+float microfacet_D(const Bsdf::Lobe& l, Vec3 h) {
+    return l.beckmann ? beckmann_D(h, l.alpha, l.alpha_y) : ggx_D(h, l.alpha, l.alpha_y);
+}
+// The density over microfacet normals a Beckmann lobe samples h with (beckmann_sample_normal): D cos.
+// (GGX lobes sample visible normals, ggx_visible_D.)
+float beckmann_normal_density(const Bsdf::Lobe& l, Vec3 h) { return beckmann_D(h, l.alpha, l.alpha_y) * h.z; }
 // wo and wi in the lobe's tangent frame (into_tangent).
 float shadowing(const Bsdf::Lobe& l, Vec3 wo, Vec3 wi) {
-    const float lo = ggx_lambda(wo, l.alpha, l.alpha_y), li = ggx_lambda(wi, l.alpha, l.alpha_y);
+    const float lo = l.beckmann ? beckmann_lambda(wo, l.alpha, l.alpha_y) : ggx_lambda(wo, l.alpha, l.alpha_y);
+    const float li = l.beckmann ? beckmann_lambda(wi, l.alpha, l.alpha_y) : ggx_lambda(wi, l.alpha, l.alpha_y);
     return l.separable ? 1.f / ((1.f + lo) * (1.f + li)) : 1.f / (1.f + lo + li);
 }
 // A lobe-frame direction in the frame turned about z to the lobe's x axis (tangent_cos, tangent_sin: an
@@ -615,8 +624,10 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
                     r = g.r;
                     p_branch = g.p_reflect;
                 }
-                pdf = p_branch * ggx_visible_D(wo, h, l.alpha, l.alpha_y) / (4.f * oh);
-                return l.weight * r * (ggx_D(h, l.alpha, l.alpha_y) * shadowing(l, wo, wi) / (4.f * wo.z));
+                const float density =
+                    l.beckmann ? beckmann_normal_density(l, h) : ggx_visible_D(wo, h, l.alpha, l.alpha_y);
+                pdf = p_branch * density / (4.f * oh);
+                return l.weight * r * (microfacet_D(l, h) * shadowing(l, wo, wi) / (4.f * wo.z));
             }
             if (l.kind != LobeKind::Glass || wi.z >= 0.f) return Color(0.f);
             Vec3 h = wo + wi * l.eta;
@@ -629,9 +640,10 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
             const float denom = ih + oh / l.eta;
             const GlassSplit g = glass_split(l, oh);
             const float jacobian = -ih / (denom * denom);  // d(omega_h) / d(omega_i)
-            pdf = (1.f - g.p_reflect) * ggx_visible_D(wo, h, l.alpha) * jacobian;  // glass is isotropic
+            const float density = l.beckmann ? beckmann_normal_density(l, h) : ggx_visible_D(wo, h, l.alpha);
+            pdf = (1.f - g.p_reflect) * density * jacobian;  // glass is isotropic
             // As Blender: no 1/eta^2 radiance compression (it cancels for closed objects anyway).
-            const float value = ggx_D(h, l.alpha, l.alpha) * shadowing(l, wo, wi) * oh * jacobian / wo.z;
+            const float value = microfacet_D(l, h) * shadowing(l, wo, wi) * oh * jacobian / wo.z;
             return l.weight * g.t * value;
         }
     }
@@ -768,11 +780,14 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
         }
         case LobeKind::Reflection: {
             const Vec3 w = into_tangent(l, wo);
-            wi = from_tangent(l, reflect(w, ggx_sample_visible_normal(w, l.alpha, l.alpha_y, u1, u2)));
+            const Vec3 m = l.beckmann ? beckmann_sample_normal(l.alpha, l.alpha_y, u1, u2)
+                                      : ggx_sample_visible_normal(w, l.alpha, l.alpha_y, u1, u2);
+            wi = from_tangent(l, reflect(w, m));
             break;
         }
         case LobeKind::Glass: {
-            const Vec3 m = ggx_sample_visible_normal(wo, l.alpha, u1, u2);
+            const Vec3 m = l.beckmann ? beckmann_sample_normal(l.alpha, l.alpha, u1, u2)
+                                      : ggx_sample_visible_normal(wo, l.alpha, u1, u2);
             const GlassSplit g = glass_split(l, dot(wo, m));
             const bool reflected = u_rest < g.p_reflect || !refract(wo, m, l.eta, wi);
             if (reflected) wi = reflect(wo, m);

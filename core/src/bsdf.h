@@ -90,6 +90,7 @@ struct ClosureSpec {
     Color sheen_color{1.f};
     bool energy_compensation = false;  // Multiscatter GGX: add back the energy single scattering loses
     bool separable_shadowing = false;  // G1(wo) G1(wi) instead of the height-correlated G2 (Blender 3.x)
+    bool beckmann = false;  // Glossy, Glass: Beckmann's distribution instead of GGX (microfacet.h)
     Coverage coverage = Coverage::None;
 
     // The weight at a point where the material's alpha is `alpha`.
@@ -227,6 +228,7 @@ public:
         float sample_weight = 0.f;
         bool delta = false;
         bool separable = false;  // shadowing G1(wo) G1(wi) (Blender 3.x) instead of height-correlated G2
+        bool beckmann = false;  // D and Lambda are Beckmann's (sampling stays GGX's)
         bool specular_frame = false;  // in the frame of ns_specular (glossy and glass lobes, when it differs)
     };
     // Reflectance at a microfacet seen under cos_h: Fresnel times the reflection tint.

@@ -52,6 +52,31 @@ inline float ggx_lambda(Vec3 w, float ax, float ay) {
 
 inline float ggx_G1(Vec3 w, float ax, float ay) { return 1.f / (1.f + ggx_lambda(w, ax, ay)); }
 
+// Beckmann's distribution (Blender's Beckmann, Glossy and Glass BSDFs), anisotropic as GGX above:
+// D(m) = exp(-((mx/ax)^2 + (my/ay)^2) / mz^2) / (pi ax ay mz^4). Its Smith Lambda has no closed form; this
+// is Walter et al. 2007's rational fit in a = 1 / (alpha tan), 0 from a = 1.6 on (Cycles' too). Lobes with
+// it sample D(m) cos(theta_m) (beckmann_sample_normal), not visible normals.
+inline float beckmann_D(Vec3 m, float ax, float ay) {
+    if (m.z <= 0.f) return 0.f;
+    const float x = m.x / ax, y = m.y / ay, z2 = m.z * m.z;
+    return std::exp(-(x * x + y * y) / z2) / (kPi * ax * ay * z2 * z2);
+}
+inline float beckmann_lambda(Vec3 w, float ax, float ay) {
+    const float z2 = w.z * w.z;
+    if (!(z2 > 0.f)) return kInfinity;
+    const float alpha2_tan2 = ((ax * w.x) * (ax * w.x) + (ay * w.y) * (ay * w.y)) / z2;
+    if (alpha2_tan2 < 0.39f) return 0.f;  // a >= 1.6 (and exactly 0 head-on)
+    const float a = 1.f / std::sqrt(alpha2_tan2);
+    return ((0.396f * a - 1.259f) * a + 1.f) / ((2.181f * a + 3.535f) * a);
+}
+
+// A normal with density D(m) cos(theta_m): Beckmann's slopes (-mx / mz, -my / mz) are Gaussian with
+// variances ax^2 / 2 and ay^2 / 2, drawn here by Box-Muller's radius and angle.
+inline Vec3 beckmann_sample_normal(float ax, float ay, float u1, float u2) {
+    const float r = std::sqrt(-std::log(1.f - u1)), phi = 2.f * kPi * u2;
+    return normalize(Vec3(-ax * r * std::cos(phi), -ay * r * std::sin(phi), 1.f));
+}
+
 // Density of visible normals m seen from wo (wo.z > 0): G1(wo) max(0, wo.m) D(m) / wo.z.
 inline float ggx_visible_D(Vec3 wo, Vec3 m, float alpha) {
     const float om = dot(wo, m);

@@ -77,6 +77,11 @@ CASES = {
         {"type": "glossy", "color": WHITE, "roughness": 0.35, "weight": (0.3, 0.3, 0.3)},
         {"type": "glossy", "color": WHITE, "roughness": 0.0, "weight": (0.3, 0.3, 0.3)},
     ],
+    # Beckmann's distribution (normals sampled by D cos), reflection, anisotropic and glass.
+    "glossy_beckmann_0.4": [{"type": "glossy", "color": WHITE, "roughness": 0.4, "beckmann": True}],
+    "glossy_beckmann_anisotropic": [{"type": "glossy", "color": WHITE, "roughness": 0.5, "anisotropy_ratio": 0.5,
+                                     "beckmann": True}],
+    "glass_beckmann_0.4": [{"type": "glass", "color": WHITE, "roughness": 0.4, "ior": 1.5, "beckmann": True}],
     # Lambertian transmission (Blender's Translucent BSDF), alone and beside the reflection it usually has.
     "translucent": [{"type": "translucent", "color": (0.7, 0.5, 0.3)}],
     "mix_diffuse_translucent": [
@@ -89,6 +94,7 @@ CASES = {
     ],
 }
 TANGENTS = {"glossy_anisotropic": (0.6, 0.8, 0.0), "principled_anisotropic_metal": (1.0, 0.0, 0.3),
+            "glossy_beckmann_anisotropic": (0.3, 1.0, 0.0),
             "principled_v1_anisotropic": (-0.3, 1.0, 0.0)}
 # The sanitizer build re-runs these for memory errors and undefined behaviour, not for the statistics the
 # main run already checked: there one angle per closure drives every sampling and evaluation path (the
@@ -305,6 +311,37 @@ def test_velvet_is_ashikhmins_formula():
         np.testing.assert_allclose(d["weight"][valid], d["f_eval"][valid] / d["pdf_eval"][valid, None], rtol=2e-4)
         weight = d["weight"][:, 0].astype(np.float64)
         assert weight.mean() <= 1.0 + 3 * weight.std() / math.sqrt(N), (angle, weight.mean())
+
+
+@pytest.mark.parametrize("separable", [False, True])
+def test_beckmann_is_the_formula(separable):
+    """A white Beckmann Glossy (F = 1) against Beckmann written out here: D(h) = exp(-tan^2 / alpha^2) / (pi
+    alpha^2 cos^4), Lambda from Walter et al.'s rational fit in a = 1 / (alpha tan) (0 from a = 1.6 on),
+    shadowing height-correlated (4+) or separable (3.x); the pdf D(h) cos(h) / (4 wo.h), what the lobe
+    samples (normals by D cos). Float rounding only."""
+    rng = np.random.default_rng(7)
+    wi = rng.normal(size=(3000, 3))
+    wi[:, 2] = np.abs(wi[:, 2]) + 0.05
+    wi /= np.linalg.norm(wi, axis=1, keepdims=True)
+    roughness = 0.45
+    alpha = roughness ** 2
+    closure = [{"type": "glossy", "color": WHITE, "roughness": roughness, "beckmann": True,
+                "separable_shadowing": separable}]
+
+    def lam(w):
+        a = 1.0 / (alpha * np.sqrt(1.0 - w[..., 2] ** 2) / w[..., 2] + 1e-30)
+        return np.where(a >= 1.6, 0.0, ((0.396 * a - 1.259) * a + 1.0) / ((2.181 * a + 3.535) * a))
+
+    for theta in (20.0, 60.0, 84.0):
+        wo = np.array(wo_of(theta))
+        h = wi + wo
+        h /= np.linalg.norm(h, axis=1, keepdims=True)
+        tan2 = (1.0 - h[:, 2] ** 2) / h[:, 2] ** 2
+        d = np.exp(-tan2 / alpha ** 2) / (math.pi * alpha ** 2 * h[:, 2] ** 4)
+        g = 1 / ((1 + lam(wo)) * (1 + lam(wi))) if separable else 1 / (1 + lam(wo) + lam(wi))
+        got = _core.testing.bsdf_eval(closure, tuple(wo), wi.astype(np.float32), True)
+        np.testing.assert_allclose(got["f"][:, 0], d * g / (4 * wo[2]), rtol=2e-4, atol=1e-6)
+        np.testing.assert_allclose(got["pdf"], d * h[:, 2] / (4 * (h @ wo)), rtol=2e-4, atol=1e-6)
 
 
 def test_anisotropic_ggx_is_the_formula():

@@ -648,6 +648,8 @@ inline ClosureSpec read_closure(nb::handle item, size_t index) {
             c.energy_compensation = nb::cast<bool>(value);
         else if (key == "separable_shadowing")
             c.separable_shadowing = nb::cast<bool>(value);
+        else if (key == "beckmann")
+            c.beckmann = nb::cast<bool>(value);
         else if (key == "coverage")
             c.coverage = parse_enum(nb::cast<std::string>(value), field.c_str(), kCoverages);
         else

@@ -8,9 +8,9 @@ from dataclasses import dataclass
 
 from .materials import _active_output, _clean, _linked_node, _rgb, _scale, _value
 
-# An Environment Texture's interpolations the core renders as Cycles does (its Cubic and Smart are
-# not compared against Cycles yet: rendered Linear, with a note).
-INTERPOLATIONS = {"Linear": "linear", "Closest": "closest"}
+# An Environment Texture's interpolations (Smart is Cubic on the CPU, as for Image Textures). Cubic is
+# Blender 3.4's Cycles' B-spline; 5.0's Cycles filters float maps sharper (README, a known difference).
+INTERPOLATIONS = {"Linear": "linear", "Closest": "closest", "Cubic": "cubic", "Smart": "cubic"}
 
 
 @dataclass

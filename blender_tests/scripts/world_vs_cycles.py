@@ -1,7 +1,8 @@
 """The Cornell box's floor and blocks (no walls) under an HDRI world: an equirectangular float image with a
 sky gradient, a coloured horizon band and a small bright sun, on an Environment Texture rotated by a
 Mapping node; the camera sees the world directly too. Rendered by ADRRS (the add-on) or by Cycles in this
-Blender. Arguments: renderer (cycles | classic | adrrs), output path, size, samples, max_depth, seed, tmp."""
+Blender. Arguments: optionally "cubic" (Cubic interpolation), renderer (cycles | classic | adrrs), output
+path, size, samples, max_depth, seed, tmp."""
 import math
 import os
 import sys
@@ -17,7 +18,10 @@ from scenes import cornell_box  # noqa: E402
 from _compare import render_and_report  # noqa: E402
 from tools.blender_scene import build_in_blender  # noqa: E402
 
-renderer, out, size, samples, max_depth, seed, tmp = _bootstrap.script_args()
+args = _bootstrap.script_args()
+# An optional first argument "cubic": the Environment Texture's Cubic interpolation instead of Closest.
+case = args.pop(0) if args and args[0] == "cubic" else "default"
+renderer, out, size, samples, max_depth, seed, tmp = args
 scene = build_in_blender(cornell_box.build(int(size), int(size)))
 for name in ("ceiling", "back", "left", "right", "light"):
     bpy.data.objects.remove(bpy.data.objects[name], do_unlink=True)
@@ -49,7 +53,7 @@ env = tree.nodes.new("ShaderNodeTexEnvironment")
 env.image = hdri
 # Closest: Cycles 5.0's Linear filtering of environment maps is sharper than bilinear (measured: a 2 x 2
 # texel sun keeps ~2/3 of the energy bilinear gives it), while Closest matches texel for texel.
-env.interpolation = "Closest"
+env.interpolation = "Cubic" if case == "cubic" else "Closest"
 mapping = tree.nodes.new("ShaderNodeMapping")
 mapping.inputs["Rotation"].default_value = (math.radians(10.0), 0.0, math.radians(40.0))
 coords = tree.nodes.new("ShaderNodeTexCoord")

@@ -307,6 +307,34 @@ def adrrs_extremes(size):
 
 
 @case
+def sobol_extremes(size):
+    """The Sobol sample pattern at its edges: the furnace at max depth 1000 in every roulette mode (the
+    analytic value within 4 standard errors of the pixels, which are independent randomisations of the
+    sequence), and sample indices across 2^32, where a chunk draws numbers of its own rather than the
+    first chunk's again."""
+    spp = 8 if size == "fast" else 256
+    expected = furnace.expected_radiance(0.99, max_depth=1000)
+    out = {}
+    for roulette in ("classic",) + tuple(LEARNED_MODES):
+        image, stats = core.render(*to_core(furnace.build(0.99, width=16, height=16)),
+                                   make_settings(samples=spp, roulette=roulette, max_depth=1000, seed=4,
+                                                 sample_pattern="sobol"))
+        finite(image, stats)
+        v = image[..., :3].astype(np.float64).ravel()
+        mean, se = v.mean(), v.std() / math.sqrt(v.size)
+        assert abs(mean - expected) <= 4 * se + 1e-6 * expected, (roulette, mean, expected, se)
+        out[roulette] = {"furnace_mean": mean, "furnace_se": se}
+    chunks = []
+    for offset in (0, 2 ** 32 - 2):
+        image, stats = core.render(*to_core(cornell_box.build(16, 16)),
+                                   make_settings(samples=4, sample_offset=offset, seed=1, sample_pattern="sobol"))
+        finite(image, stats)
+        chunks.append(image)
+    assert not np.array_equal(chunks[0], chunks[1])
+    return {**out, "furnace_expected": expected}
+
+
+@case
 def image_sizes(size):
     """1 x 1 and (long) 4096 x 4096 frames: finite, and the big one's peak memory reported and bounded
     (2.5 GiB: the film keeps 4 doubles per pixel, 0.5 GiB at 4096^2, plus the float image handed back)."""

@@ -12,7 +12,7 @@ import pytest
 from stress_cases import CASES
 
 # Seconds measured for each fast case (pytest --durations, this machine, idle); the rest take < 0.05 s.
-MEASURED = {"adrrs_extremes": 0.7, "image_sizes": 0.15, "scale": 0.15}
+MEASURED = {"adrrs_extremes": 0.7, "sobol_extremes": 0.45, "image_sizes": 0.15, "scale": 0.15}
 SLOWDOWN = 60.0 if os.environ.get("ADRRS_SANITIZED") else 10.0
 
 

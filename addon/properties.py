@@ -93,6 +93,7 @@ class ADRRSRenderSettings(bpy.types.PropertyGroup):
         description="Number of samples to skip when starting the render (as Cycles' Sample Offset): workers of "
                     "a render farm rendering one frame with offsets 0, n, 2n, ... draw different samples, and "
                     "`build.py merge` averages their images into one")
+    # Independent by default until the Blender comparisons pass under Sobol too (README, "Sample patterns").
     sample_pattern: EnumProperty(
         name="Pattern", items=SAMPLE_PATTERNS, default="INDEPENDENT",
         description="Where each sample's random numbers come from; both give the same image on average")

@@ -68,7 +68,7 @@ def engine(tmp):
             "defaults": {k: getattr(bpy.types.Scene.bl_rna.properties["adrrs"].fixed_type.properties[k], "default",
                                     None)
                          for k in ("samples", "time_limit", "max_depth", "rr_mode", "cache_resolution",
-                                   "window_width", "training_budget", "seed")}}
+                                   "window_width", "training_budget", "seed", "sample_pattern")}}
 
 
 @check

@@ -37,9 +37,10 @@ from bench_common import (ROOT, SCENES, engine_digest, mitsuba_unsupported, refe
                           render_mitsuba)
 
 # A "+guiding" suffix adds path guiding to a roulette mode; "+adjoint" then also feeds the guide's
-# radiance estimate to ADRRS's window (guiding_adjoint; only on request, it is off by default).
+# radiance estimate to ADRRS's window (guiding_adjoint; only on request, it is off by default); "+sobol"
+# draws with the Sobol sample pattern (sample_pattern; on request, as it is not the default).
 MODES = ("none", "classic", "adrrs", "ears", "classic+guiding", "adrrs+guiding", "cycles", "mitsuba")
-ON_REQUEST = ("adrrs+guiding+adjoint", "ears+guiding")
+ON_REQUEST = ("adrrs+guiding+adjoint", "ears+guiding", "classic+sobol", "adrrs+sobol", "adrrs+guiding+sobol")
 PEERS = ("cycles", "mitsuba")
 
 
@@ -124,7 +125,9 @@ def main(argv=None) -> int:
                             roulette, *extras = mode.split("+")
                             image, stats = render_core(scene_name, roulette, budget, seed,
                                                        guiding="guiding" in extras,
-                                                       guiding_adjoint="adjoint" in extras)
+                                                       guiding_adjoint="adjoint" in extras,
+                                                       sample_pattern="sobol" if "sobol" in extras else
+                                                       "independent")
                             seconds, spp = stats["seconds"], stats["samples_per_pixel"]
                         run = {"rel_mse": rel_mse(image, ref),
                                "rel_mse_drop_0.1%": rel_mse(image, ref, drop_worst=0.001),
@@ -149,7 +152,8 @@ def main(argv=None) -> int:
             last = {m: p[-1]["efficiency"]["mean"] for m, p in methods.items()}
             ratios = {}
             peers = [p for p in PEERS if p in last]
-            for best in ("adrrs", "ears", "adrrs+guiding", "ears+guiding", "adrrs+guiding+adjoint"):
+            for best in ("adrrs", "ears", "adrrs+guiding", "ears+guiding", "adrrs+guiding+adjoint", "adrrs+sobol",
+                         "adrrs+guiding+sobol"):
                 for other in ("cycles", "mitsuba", "classic", "none", "adrrs", "classic+guiding", "adrrs+guiding"):
                     if best in last and other in last and other != best:
                         ratios[f"{best}_over_{other}"] = last[best] / last[other]

@@ -215,7 +215,8 @@ void bind_scene(nb::module_& m) {
             "'color': rgb, "
             "'roughness', 'ior', 'metallic', 'specular_level', 'specular_tint': rgb, 'transmission', 'coat', "
             "'coat_roughness', 'coat_ior', 'coat_tint': rgb, 'sheen', 'sheen_roughness', 'sheen_color': rgb, "
-            "'color_texture', 'roughness_texture', 'energy_compensation', 'separable_shadowing', 'beckmann', 'coverage'} "
+            "'color_texture', 'roughness_texture', 'energy_compensation', 'separable_shadowing', 'beckmann', "
+            "'coverage'} "
             "('transparent': Blender's Transparent BSDF, weight x color going straight through; Blender's shader "
             "nodes; Mix/Add "
             "folded into the weights). kind='emission': emits only.")

@@ -160,3 +160,27 @@ def test_sobol_renders_are_the_same_on_any_thread_count(roulette):
                                                        sample_pattern="sobol"))[0] for t in (1, 2, 3)]
     assert np.array_equal(images[0], images[1]) and np.array_equal(images[0], images[2])
 
+
+
+@pytest.mark.statistical
+def test_patterns_agree_on_the_diffuse_colour_pass():
+    """The Diffuse Color pass (a mean over each pixel's samples of the first hit's albedo) has the same
+    expectation under both patterns: image means over 40 seeds each, per channel within 4 standard errors of
+    the difference (measured 0.8 of one in red). Sobol's positions are stratified, so its image mean varies
+    7x less from seed to seed."""
+    scene, camera = to_core(cornell_box.build(64, 64), 64, 64)
+
+    def means(pattern):
+        out = []
+        for seed in range(40):
+            session = core.RenderSession(scene, camera, make_settings(samples=64, seed=seed, sample_pattern=pattern,
+                                                                      data_passes=["diffuse_color"]))
+            session.start()
+            session.wait()
+            out.append(session.data_pass("diffuse_color").astype(np.float64).mean(axis=(0, 1)))
+        return np.array(out)
+
+    sobol, independent = means("sobol"), means("independent")
+    se = np.sqrt(sobol.var(axis=0, ddof=1) / len(sobol) + independent.var(axis=0, ddof=1) / len(independent))
+    difference = sobol.mean(axis=0) - independent.mean(axis=0)
+    assert (np.abs(difference) <= 4 * se).all(), (difference, se)

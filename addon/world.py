@@ -6,11 +6,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .materials import _active_output, _clean, _linked_node, _rgb, _scale, _value
-
-# An Environment Texture's interpolations (Smart is Cubic on the CPU, as for Image Textures). Cubic is
-# Blender 3.4's Cycles' B-spline; 5.0's Cycles filters float maps sharper (README, a known difference).
-INTERPOLATIONS = {"Linear": "linear", "Closest": "closest", "Cubic": "cubic", "Smart": "cubic"}
+# An Environment Texture's interpolations are an Image Texture's (INTERPOLATIONS). Cubic is Blender 3.4's
+# Cycles' B-spline; 5.0's Cycles filters float maps sharper (README, a known difference).
+from .materials import INTERPOLATIONS, _active_output, _clean, _linked_node, _rgb, _scale, _value
 
 
 @dataclass

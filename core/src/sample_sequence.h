@@ -105,7 +105,7 @@ inline void pair_point(uint32_t reversed_index, uint32_t seed, uint32_t pair, fl
 // depth reads the same dimensions in every sample and no dimension is read twice along a path.
 // One-dimensional choices (which light, which lobe, roulette, transparency) and deeper vertices draw
 // independent numbers: a pair costs about three independent pairs, and measured (docs/DESIGN.md,
-// "Sample patterns") the rest bought ~7% less error for ~12% more time on the Cornell box.
+// "Sample patterns") the rest bought ~7% less error for 13-15% more time on the Cornell box.
 enum class CameraPair : uint32_t { Pixel = 0, Lens = 1 };
 enum class VertexPair : uint32_t { LightPoint = 0, BsdfDirection = 1 };
 constexpr uint32_t kCameraPairs = 2, kVertexPairs = 2, kSequenceVertices = 2;

@@ -187,7 +187,9 @@ CompiledScene::CompiledScene(std::shared_ptr<const SceneGeometry> geometry, std:
         if (m.transparent()) transparent_ = true;
         uint8_t use = 0;
         auto uses = [&](int32_t g) {
-            if (g >= 0) use = std::max<uint8_t>(use, graphs_[size_t(g)].needs_positions() ? 2 : 1);
+            if (g < 0) return;
+            const ShaderGraph& graph = graphs_[size_t(g)];
+            use = std::max<uint8_t>(use, graph.needs_object_normal() ? 3 : graph.needs_positions() ? 2 : 1);
         };
         for (const ClosureSpec& c : m.closures) {
             uses(c.color_graph);
@@ -408,6 +410,7 @@ ShadingPoint CompiledScene::point_at(uint32_t instance, uint32_t t, float b1, fl
     p.object_info = &geometry_->instances[instance].info;
     p.attributes = {&mesh.attributes, t, b1, b2};
     p.generated = generated(mesh_index, p.object);
+    if (graph_use_[material_slot(m)] < 3) return p;
     // The smooth normal where the mesh has one, else the winding normal, in object space.
     const Vec3 normal = mesh.corner_normals.empty() ? cross(mesh.positions[index[1]] - mesh.positions[index[0]],
                                                             mesh.positions[index[2]] - mesh.positions[index[0]])

@@ -405,7 +405,9 @@ private:
     std::vector<uint8_t> diffuse_materials_;  // per material: Material::diffuse_only()
     std::vector<uint8_t> anisotropic_materials_;  // per material: Material::anisotropic()
     std::vector<ShaderGraph> graphs_;
-    std::vector<uint8_t> graph_use_;  // per material: 0 no graph, 1 graphs of UVs only, 2 graphs of positions
+    // Per material: 0 no graph, 1 graphs of UVs only, 2 graphs of positions, 3 also of the object-space
+    // normal (Box projection).
+    std::vector<uint8_t> graph_use_;
 };
 
 }  // namespace adrrs

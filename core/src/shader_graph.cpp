@@ -595,6 +595,7 @@ ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : no
         if ((n.op == GraphOp::Coordinates && n.mode != uint8_t(GraphCoordinates::UV)) || n.op == GraphOp::ObjectInfo ||
             n.op == GraphOp::Attribute || (n.op == GraphOp::Image && n.mode == uint8_t(ImageProjection::Box)))
             needs_positions_ = true;  // (the object's info and attributes come with the positions)
+        if (n.op == GraphOp::Image && n.mode == uint8_t(ImageProjection::Box)) needs_object_normal_ = true;
         if (n.op == GraphOp::Coordinates || n.op == GraphOp::Image || n.op == GraphOp::ObjectInfo ||
             n.op == GraphOp::Attribute)
             constant_ = false;

@@ -220,6 +220,8 @@ public:
     Color eval(const ShadingPoint& p, const std::vector<Texture>& textures) const;
     // Coordinates other than UV are read: the tracer computes the object-space point for these only.
     bool needs_positions() const { return needs_positions_; }
+    // A Box-projected image weighs its images by the object-space normal: computed for these only.
+    bool needs_object_normal() const { return needs_object_normal_; }
     // Reads no coordinates, image or object: the same value everywhere (what a lamp's nodes may be).
     bool constant() const { return constant_; }
     size_t size() const { return nodes_.size(); }
@@ -227,6 +229,7 @@ public:
 private:
     std::vector<GraphNode> nodes_;
     bool needs_positions_ = false;
+    bool needs_object_normal_ = false;
     bool constant_ = true;
 };
 

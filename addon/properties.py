@@ -93,9 +93,9 @@ class ADRRSRenderSettings(bpy.types.PropertyGroup):
         description="Number of samples to skip when starting the render (as Cycles' Sample Offset): workers of "
                     "a render farm rendering one frame with offsets 0, n, 2n, ... draw different samples, and "
                     "`build.py merge` averages their images into one")
-    # Independent by default until the Blender comparisons pass under Sobol too (README, "Sample patterns").
+    # Sobol by default: with ADRRS it was more efficient on every bench scene (README, "Sample patterns").
     sample_pattern: EnumProperty(
-        name="Pattern", items=SAMPLE_PATTERNS, default="INDEPENDENT",
+        name="Pattern", items=SAMPLE_PATTERNS, default="SOBOL",
         description="Where each sample's random numbers come from; both give the same image on average")
     pixel_filter: EnumProperty(
         name="Pixel Filter", items=PIXEL_FILTERS, default="BOX",

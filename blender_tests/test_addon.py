@@ -36,7 +36,7 @@ def test_engine_is_registered_used_and_writes_the_combined_pass(blender):
     assert not any(p.startswith("CYCLES_") for ps in panels.values() for p in ps)
     assert r["defaults"] == {"samples": 128, "time_limit": 0.0, "max_depth": 16, "rr_mode": "ADRRS",
                              "cache_resolution": 16, "window_width": 5.0,
-                             "training_budget": pytest.approx(0.15), "seed": 0, "sample_pattern": "INDEPENDENT"}
+                             "training_budget": pytest.approx(0.15), "seed": 0, "sample_pattern": "SOBOL"}
 
 
 def test_settings_survive_save_and_load(blender):
@@ -48,7 +48,7 @@ def test_settings_survive_save_and_load(blender):
     assert s["roulette"] == "classic" and s["max_depth"] == 9 and s["cache_resolution"] == 123
     assert s["window_width"] == 2.5 and s["seed"] == 42 and s["pixel_filter"] == "blackman_harris"
     assert s["max_split"] == 4.0 and s["max_tree_copies"] == 50
-    assert s["sample_pattern"] == "sobol"  # (not the add-on's default)
+    assert s["sample_pattern"] == "independent"  # (not the add-on's default)
     assert s["guiding"] is True and r["guided_samples"] > 0  # classic roulette with path guiding
     assert s["adaptive_threshold"] == pytest.approx(0.05) and s["adaptive_min_samples"] == 8
 

@@ -7,7 +7,7 @@ Blender uses (3.4: DiffDir, ..., Emit, Env; 5.0: Diffuse Direct, ..., Emission, 
   rounding of the file's 32-bit floats).
 - Light: each kind's Color x Direct and Color x Indirect (the light itself, whatever either renderer
   calls colour) per 8x8 tile within |t| <= 5 of Cycles' (blender_helpers.tile_t: the per-pixel
-  difference over its standard error), and the means within 5%.
+  difference over its standard error), and the image means within 5 standard errors of their difference.
 - Colors: Diffuse Color in both, and Glossy/Transmission Color in 3.4, are the shader's colour weights
   as in Cycles: equal per pixel for 3/4 of the pixels (edges mix two surfaces at random). Blender 4+'s
   Cycles weights its Glossy Color by the lobe's Fresnel albedo; ours keeps 3.4's colour weights (the
@@ -56,8 +56,12 @@ def test_light_passes_match_cycles(blender, scene, tmp_path):
                                                                                         ("cycles", cycles))}
             t = tile_t((light["ours"] - light["cycles"]).astype(np.float64), reference=light["cycles"])
             assert np.abs(t).max() <= 5.0, (kind, part, np.abs(t).max())
-            if light["cycles"].mean() > 1e-3:
-                assert abs(light["ours"].mean() / light["cycles"].mean() - 1) < 0.05, (kind, part)
+            # The image means: within 5 standard errors of their difference, the pixels as independent
+            # estimates. (A fixed 5% was 1.2 of those on the glossy box's Glossy Indirect, whose image
+            # mean varies by 2% between seeds: two Cycles seeds differed by 4.6% there.)
+            pixel = (light["ours"] - light["cycles"]).astype(np.float64).sum(axis=2).ravel()
+            assert abs(pixel.mean()) <= 5 * pixel.std(ddof=1) / np.sqrt(pixel.size) + 1e-7, \
+                (kind, part, light["ours"].mean(), light["cycles"].mean())
         if kind == "Diffuse" or blender == "blender34":
             diff = np.abs(ours[kinds[kind, "Color"]] - cycles[kinds[kind, "Color"]]).max(axis=2)
             assert np.mean(diff < 1e-4) >= 0.75, (kind, np.percentile(diff, [50, 75, 90]))

@@ -37,4 +37,11 @@ def test_views_come_out_of_blender(blender, tmp_path):
     assert separation(lit, unlit) > 4.0, (lit.mean(), unlit.mean())
     lit, unlit = lit_and_unlit(passes["ADRRS Adjoint"].mean(axis=2))
     assert lit.mean() > 5 * unlit.mean()
-    assert passes["ADRRS Tree Size"].min() >= 1.0 and passes["ADRRS Fallbacks"].max() < 0.05
+    assert passes["ADRRS Tree Size"].min() >= 1.0
+    # Fallbacks are rare in this well-trained scene, but a pixel's share is a ratio of small counts (one
+    # fallback in 12 decisions is 0.083), so the image's share is bounded, not the worst pixel's. Over
+    # seeds 5-10 and both sample patterns the mean share was 0.0016-0.010, the 99th percentile
+    # 0.018-0.065 and the worst pixel 0.033-0.117 (a bound of 0.05 on that passed seed 5 by luck).
+    fallbacks = passes["ADRRS Fallbacks"][..., 0]
+    assert 0.0 <= fallbacks.min() and fallbacks.mean() < 0.02 and np.percentile(fallbacks, 99) < 0.15, \
+        (fallbacks.mean(), np.percentile(fallbacks, 99), fallbacks.max())

@@ -160,7 +160,7 @@ def roundtrip(tmp):
     values = {"samples": 77, "time_limit": 12.5, "max_depth": 9, "rr_mode": "CLASSIC", "cache_resolution": 123,
               "window_width": 2.5, "training_budget": 0.3, "seed": 42, "max_split": 4.0, "min_survival": 0.1,
               "max_tree_copies": 50, "pixel_filter": "BLACKMAN_HARRIS", "filter_width": 2.0,
-              "sample_pattern": "SOBOL", "cache_max_megabytes": 64.0, "use_guiding": True,
+              "sample_pattern": "INDEPENDENT", "cache_max_megabytes": 64.0, "use_guiding": True,
               "use_adaptive_sampling": True,
               "adaptive_threshold": 0.05, "adaptive_min_samples": 8}
     for k, v in values.items():

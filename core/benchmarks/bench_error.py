@@ -38,9 +38,9 @@ from bench_common import (ROOT, SCENES, engine_digest, mitsuba_unsupported, refe
 
 # A "+guiding" suffix adds path guiding to a roulette mode; "+adjoint" then also feeds the guide's
 # radiance estimate to ADRRS's window (guiding_adjoint; only on request, it is off by default); "+sobol"
-# draws with the Sobol sample pattern (sample_pattern; on request, as it is not the default).
-MODES = ("none", "classic", "adrrs", "ears", "classic+guiding", "adrrs+guiding", "cycles", "mitsuba")
-ON_REQUEST = ("adrrs+guiding+adjoint", "ears+guiding", "classic+sobol", "adrrs+sobol", "adrrs+guiding+sobol")
+# draws with the Sobol sample pattern (sample_pattern). adrrs+sobol is what the add-on renders by default.
+MODES = ("none", "classic", "adrrs", "adrrs+sobol", "ears", "classic+guiding", "adrrs+guiding", "cycles", "mitsuba")
+ON_REQUEST = ("adrrs+guiding+adjoint", "ears+guiding", "classic+sobol", "adrrs+guiding+sobol")
 PEERS = ("cycles", "mitsuba")
 
 

@@ -97,25 +97,33 @@ void DirectionalTree::record_at_square(float u, float v, float energy) {
     }
 }
 
-Vec3 GuideDistribution::sample(Rng& rng, float& pdf) const {
+namespace {
+// Where x in [0, 1) lands when [0, 1) is cut at `cut` into a low part of probability `low` and a high
+// part of `high`: which part (a part without probability is never taken, whatever rounding does), and
+// x rescaled to [0, 1) within it.
+bool take_high(float& x, float low, float high) {
+    const float total = low + high;
+    const bool high_side = !(low > 0.f) || (high > 0.f && x * total >= low);
+    x = high_side ? (x * total - low) / high : x * total / low;
+    x = std::clamp(x, 0.f, 0.99999994f);
+    return high_side;
+}
+}  // namespace
+
+Vec3 GuideDistribution::sample(float u, float v, float& pdf) const {
+    u = std::clamp(u, 0.f, 0.99999994f);
+    v = std::clamp(v, 0.f, 0.99999994f);
     float u0 = 0.f, v0 = 0.f, size = 1.f;
     float density = 1.f;  // over the unit square, as pdf() multiplies it up
     uint32_t node = 0;
     for (;;) {
         const DirectionalNode& n = nodes_[node];
-        // A usable tree has energy at the root, and a child's quadrants hold what its parent quadrant
-        // holds; a quadrant with no probability is never picked.
+        // A usable tree has probability at the root, and a child's quadrants hold what its parent quadrant
+        // holds, so the half and then the quadrant taken have probability (quadrants: 0 = (low u, low v),
+        // 1 = (high u, low v), 2, 3). v picks the half, u the quadrant within it.
         const float* p = n.energy;  // frozen: the quadrants' probabilities
-        float x = rng.uniform() * (p[0] + p[1] + p[2] + p[3]);
-        int q = 3;
-        for (int i = 0; i < 4; ++i) {
-            if (p[i] > 0.f && x < p[i]) {
-                q = i;
-                break;
-            }
-            x -= p[i];
-        }
-        while (q > 0 && !(p[q] > 0.f)) --q;  // rounding at the end of the range
+        const int high_v = take_high(v, p[0] + p[1], p[2] + p[3]) ? 2 : 0;
+        const int q = high_v + (take_high(u, p[high_v], p[high_v + 1]) ? 1 : 0);
         density *= 4.f * p[q];
         size *= 0.5f;
         u0 += size * float(q & 1);
@@ -124,7 +132,7 @@ Vec3 GuideDistribution::sample(Rng& rng, float& pdf) const {
         node = n.child[q];
     }
     pdf = density * (1.f / (4.f * kPi));
-    return square_to_direction(u0 + size * rng.uniform(), v0 + size * rng.uniform());
+    return square_to_direction(u0 + size * u, v0 + size * v);
 }
 
 float GuideDistribution::pdf(Vec3 dir) const {

@@ -7,8 +7,8 @@
 // learns from, as those double; Mueller et al. 2017's rule, in our own form).
 // Directional part, per leaf: a quadtree over the unit square that the sphere of directions maps to with
 // an equal-area cylindrical map (u = (cos theta + 1) / 2, v = phi / 2 pi), so a square region's share of
-// the sphere is its area. Each node holds the energy recorded in its four quadrants; sampling descends
-// by energy and draws uniformly in the leaf reached, so pdf(direction) = (leaf energy / total energy) /
+// the sphere is its area. Each node holds the energy recorded in its four quadrants; sampling warps a
+// point of the square down by energy (GuideDistribution::sample), so pdf(direction) = (leaf energy / total energy) /
 // (leaf area * 4 pi).
 //
 // Each leaf keeps, per side a surface faces (guiding_side), two quadtrees: `sampling` (frozen during a pass: what the
@@ -88,9 +88,11 @@ public:
     GuideDistribution(const DirectionalNode* nodes, float fraction, float mean_energy)
         : nodes_(nodes), fraction_(fraction), mean_energy_(mean_energy) {}
     explicit operator bool() const { return nodes_ != nullptr; }
-    // Draws a direction with density pdf() (solid angle), which it also returns (found on the way down,
-    // without mapping the direction back).
-    Vec3 sample(Rng& rng, float& pdf) const;
+    // The direction with density pdf() (solid angle) that the point (u, v) of the unit square warps to,
+    // and its pdf (found on the way down, without mapping the direction back). Each level splits the
+    // point's cell between its quadrants in proportion to their probabilities and rescales the point
+    // into the one it lands in, so well-spread points (a Sobol pair) stay spread over the quadrants.
+    Vec3 sample(float u, float v, float& pdf) const;
     float pdf(Vec3 dir) const;
     // pdf() of the direction with square coordinates (u, v) (direction_to_square).
     float pdf_at_square(float u, float v) const;

@@ -510,7 +510,7 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
         if (density.guide && sampler.uniform() < density.fraction) {
             // A direction from the guide; its weight is f cos over the mixture density.
             ++c.guided_samples;
-            bs.wi = density.sample_guide(sampler.rng(), pdf_guide);
+            bs.wi = density.sample_guide(u1, u2, pdf_guide);  // the copy's direction pair, either way
             const Color f = bsdf.eval(bs.wi, pdf_bsdf);
             bs.pdf = density.mixture(pdf_guide, pdf_bsdf);
             sends = !f.is_black() && bs.pdf > 0.f;  // not where the BSDF sends nothing

@@ -135,9 +135,9 @@ struct ScatterDensity {
     float incident(float guide_pdf, Vec3 wi) const {
         return guide ? guide_pdf * guide.mean_energy() / std::max(0.05f, side_cosine(wi, side)) : -1.f;
     }
-    // A direction from the guide, and the guide's density there.
-    Vec3 sample_guide(Rng& rng, float& guide_pdf) const {
-        const Vec3 w = guide.sample(rng, guide_pdf);
+    // A direction from the guide for the point (u, v) of the square, and the guide's density there.
+    Vec3 sample_guide(float u, float v, float& guide_pdf) const {
+        const Vec3 w = guide.sample(u, v, guide_pdf);
         return mirrored ? -w : w;
     }
 };

@@ -37,13 +37,17 @@ def to_square(d):
     return u, np.mod(v, 1.0)
 
 
-def learned_tree(field, n=40000, samples=0, refinements=4, query=None, seed=11):
-    """A tree learned from n records of `field` at random directions (the same records for a seed)."""
+def tree_records(field, n=40000, seed=11):
+    """n records of `field` at random directions (the same records for a seed)."""
     dirs = np.random.default_rng(seed).normal(size=(n, 3))
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
-    energies = field(dirs).astype(np.float32)
+    return dirs.astype(np.float32), field(dirs).astype(np.float32)
+
+
+def learned_tree(field, n=40000, samples=0, refinements=4, query=None, seed=11):
+    """A tree learned from n records of `field` (tree_records), its samples and its pdf at `query`."""
     query = grid_directions() if query is None else np.asarray(query, np.float32)
-    return core._core.testing.guiding_tree(dirs.astype(np.float32), energies, refinements=refinements,
+    return core._core.testing.guiding_tree(*tree_records(field, n, seed), refinements=refinements,
                                            max_depth=9, samples=samples, seed=5, query=query)
 
 
@@ -102,6 +106,30 @@ def test_tree_samples_follow_its_pdf(field):
     if field is light_from_above:
         axis = np.array([0.3, 0.2, 0.93]) / np.linalg.norm([0.3, 0.2, 0.93])
         assert (r["samples"] @ axis > math.cos(math.radians(30))).mean() > 0.6
+
+
+def test_stratified_points_stay_stratified_through_the_tree():
+    """The tracer hands sample() its direction pair, a Sobol pair under the Sobol pattern: a warp that
+    cuts each cell in proportion to its quadrants keeps 2^16 such points spread as the pdf wants. Their
+    chi-square statistic over the 32 x 32 bins expecting at least 5 points (420 of them here) is far
+    below its expectation, the bins' count (standard deviation ~29): measured 12 against 398 for
+    independent points through the same tree. (Both follow the pdf: the test above.)"""
+    n = 1 << 16
+    statistic = {}
+    for stratified in (False, True):
+        r = core._core.testing.guiding_tree(*tree_records(two_lights), refinements=4, max_depth=9, samples=n,
+                                            seed=5, query=grid_directions(), stratified=stratified)
+        pdf = r["pdf"].reshape(GRID, GRID)
+        mass = pdf.reshape(BINS, GRID // BINS, BINS, GRID // BINS).sum(axis=(1, 3)) * 4 * math.pi / GRID ** 2
+        u, v = to_square(r["samples"])
+        counts, _, _ = np.histogram2d(u, v, bins=BINS, range=[[0, 1], [0, 1]])
+        assert counts[mass == 0].sum() == 0
+        keep = mass * n >= 5
+        expected = mass[keep] * n
+        statistic[stratified] = (((counts[keep] - expected) ** 2 / expected).sum(), keep.sum())
+    (independent, bins), (stratified, _) = statistic[False], statistic[True]
+    assert independent > 0.7 * bins, statistic
+    assert stratified < 0.1 * bins, statistic
 
 
 def test_an_empty_tree_is_not_used():

@@ -81,7 +81,7 @@ void bind_testing(nb::module_& m) {
     m.def(
         "guiding_tree",
         [](nb::handle dirs, nb::handle energies, uint32_t refinements, float threshold, uint32_t max_depth,
-           uint32_t samples, uint64_t seed, nb::handle query) {
+           uint32_t samples, uint64_t seed, nb::handle query, bool stratified) {
             const auto d = read_array<float>(dirs, "dirs", {-1, 3}, "a float32 array of shape (N, 3)");
             const auto e = read_array<float>(energies, "energies", {-1}, "a float32 array of shape (N,)");
             const auto q = read_array<float>(query, "query", {-1, 3}, "a float32 array of shape (K, 3)");
@@ -106,7 +106,14 @@ void bind_testing(nb::module_& m) {
             Rng rng(seed, 7);
             const GuideDistribution distribution = tree.distribution();
             for (uint32_t i = 0; distribution && i < samples; ++i) {
-                const Vec3 w = distribution.sample(rng, sample_pdf[i]);
+                float u, v;
+                if (stratified) {  // the render's Sobol pairs: the first 2^m points are a (0, m, 2)-net
+                    sobol::pair_point(sobol::reverse_bits(i), uint32_t(seed), 0, u, v);
+                } else {
+                    u = rng.uniform();
+                    v = rng.uniform();
+                }
+                const Vec3 w = distribution.sample(u, v, sample_pdf[i]);
                 out[3 * i] = w.x, out[3 * i + 1] = w.y, out[3 * i + 2] = w.z;
             }
             for (size_t i = 0; i < pdf_out.size(); ++i)
@@ -122,8 +129,10 @@ void bind_testing(nb::module_& m) {
         },
         nb::arg("dirs"), nb::arg("energies"), nb::arg("refinements") = 3, nb::arg("threshold") = 0.01f,
         nb::arg("max_depth") = 12, nb::arg("samples") = 0, nb::arg("seed") = 1, nb::arg("query") = nb::none(),
+        nb::arg("stratified") = false,
         "Test hook: a guiding DirectionalTree learned from (direction, energy) records and refined: `samples` "
-        "directions drawn from it and its solid-angle pdf at the `query` directions.");
+        "directions drawn from it (from independent points of the square, or `stratified`: the render's "
+        "Sobol pairs) and its solid-angle pdf at the `query` directions.");
     m.def(
         "guiding_square",
         [](nb::handle dirs) {

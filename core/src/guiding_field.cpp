@@ -98,9 +98,11 @@ void DirectionalTree::record_at_square(float u, float v, float energy) {
 }
 
 namespace {
-// Where x in [0, 1) lands when [0, 1) is cut at `cut` into a low part of probability `low` and a high
-// part of `high`: which part (a part without probability is never taken, whatever rounding does), and
-// x rescaled to [0, 1) within it.
+// Where x in [0, 1) lands when [0, 1) is cut in proportion into a low part of probability `low` and a
+// high part of `high`: which part (a part without probability is never taken, whatever rounding does),
+// and x rescaled to [0, 1) within it. Rescaling stretches x's rounding by the inverse of the part's
+// share, so a point keeps about 24 + log2(P) bits within a leaf quadrant of probability P: only the
+// rarely drawn quadrants are placed coarsely.
 bool take_high(float& x, float low, float high) {
     const float total = low + high;
     const bool high_side = !(low > 0.f) || (high > 0.f && x * total >= low);

@@ -24,7 +24,6 @@
 
 #include "math.h"
 #include "radiance_cache.h"  // Bounds
-#include "rng.h"
 
 namespace adrrs {
 

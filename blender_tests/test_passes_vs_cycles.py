@@ -2,9 +2,9 @@
 on its floor and back wall (scripts/_textured.py), with Z, Mist, Normal, Position, Denoising Data and Diffuse
 Color on, rendered by Cycles and by the ADRRS add-on into multilayer EXR files Blender writes.
 
-Depth and Position are the pixel centre's hit in both (Cycles' first sample is the centre), so they agree
-to float rounding per pixel. Cycles' first sample is the centre in every seed (its 1-sample renders are
-identical across seeds), so its N-sample mean of any pass leans towards the centre's value by 1/N: at 16
+Depth and Position are the pixel centre's hit in both, so they agree to float rounding per pixel.
+Cycles' first sample is the centre in every seed (its 1-sample renders are identical across seeds), so
+its N-sample mean of any pass leans towards the centre's value by 1/N: at 16
 samples its Diffuse Color image mean was 0.5903 (6 seeds) against 0.5890 at 1024 samples, and ours 0.5890
 at both. The averaged passes are therefore compared with Cycles' N - 1 random samples, (N x its N-sample
 image - its 1-sample image) / (N - 1), which estimate the pixel's integral as ours do (without it a

@@ -220,6 +220,16 @@ def render_for_comparison(blender: str, script: str, renderer: str, out, *args, 
     return read_exr(out)
 
 
+def compare_with_cycles(blender: str, script: str, tmp_path, case=None, cycles_samples=256):
+    """A 64 x 64 scene script's case (max depth 16) by Cycles (seed 1) and by ours at 512 samples (seed 9),
+    through assert_matches_cycles."""
+    def render(renderer, samples, seed):
+        return render_for_comparison(blender, script, renderer, tmp_path / f"{renderer}.exr", 64, samples, 16, seed,
+                                     tmp_path, case=case)
+
+    assert_matches_cycles(render("adrrs", 512, 9), render("cycles", cycles_samples, 1))
+
+
 class VirtualDisplay:
     """A virtual X server (Xvfb) for Blender with a window; `with VirtualDisplay() as display:` gives its
     DISPLAY string. Xvfb picks a free display number itself (-displayfd). With screen_dir, Xvfb keeps

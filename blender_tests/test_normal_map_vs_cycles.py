@@ -8,7 +8,7 @@ all moves the floor's highlights and the sphere's shading by whole tiles. Statis
 comparisons (per 8x8 tile |t| <= 5, image means within 1%)."""
 import pytest
 
-from blender_helpers import render_for_comparison, assert_matches_cycles
+from blender_helpers import compare_with_cycles
 
 
 
@@ -20,12 +20,6 @@ CASES = [("tangent", "bpy5"), ("tangent", "blender34"), ("spaces", "bpy5"),
 
 @pytest.mark.parametrize("variant,runner", CASES)
 def test_normal_maps_match_cycles(variant, runner, tmp_path):
-    def render(renderer, samples, seed):
-        return render_for_comparison(runner, "normal_map_vs_cycles.py", renderer, tmp_path / f"{renderer}.exr", 64,
-                                     samples, 16, seed, tmp_path, case=variant)
-
     # Ours at Cycles' 512 samples: max |t| 3.11 / 2.41 (tangent, 5.0 / 3.4), 3.01 (spaces), 2.69 / 3.30
     # (bump), means within 0.8%; the difference's noise is 1.15x that at 1024, for half the time.
-    cycles = render("cycles", 512, 1)
-    ours = render("adrrs", 512, 9)
-    assert_matches_cycles(ours, cycles)
+    compare_with_cycles(runner, "normal_map_vs_cycles.py", tmp_path, variant, cycles_samples=512)

@@ -4,22 +4,13 @@ node, UVs past the image's edge), rendered by the ADRRS engine and by Cycles wit
 Statistic as in test_lamps_vs_cycles.py: per 8x8 tile and channel |t| <= 5, image means within 1%."""
 import pytest
 
-from blender_helpers import BLENDERS, render_for_comparison, assert_matches_cycles
+from blender_helpers import BLENDERS, compare_with_cycles
 
-
-
-def compare_with_cycles(runner, tmp_path, case=None):
-    """Cycles at 256 samples (seed 1) against ours at 512 (seed 9) for a case of textures_vs_cycles.py."""
-    def render(renderer, samples, seed):
-        return render_for_comparison(runner, "textures_vs_cycles.py", renderer, tmp_path / f"{renderer}.exr", 64,
-                                     samples, 16, seed, tmp_path, case=case)
-
-    assert_matches_cycles(render("adrrs", 512, 9), render("cycles", 256, 1))
 
 
 @pytest.mark.parametrize("runner", sorted(BLENDERS))
 def test_textured_cornell_box_matches_cycles(runner, tmp_path):
-    compare_with_cycles(runner, tmp_path)
+    compare_with_cycles(runner, "textures_vs_cycles.py", tmp_path)
 
 
 # Cubic and Smart interpolation, which Cycles renders with the cubic B-spline on the CPU, Mirror (Blender
@@ -28,7 +19,7 @@ def test_textured_cornell_box_matches_cycles(runner, tmp_path):
 # rendered as Linear fail 3.4's case (max |t| 10.8); Mirror rendered as Repeat fails 5.0's (8.2).
 @pytest.mark.parametrize("runner", sorted(BLENDERS))
 def test_cubic_and_mirrored_textures_match_cycles(runner, tmp_path):
-    compare_with_cycles(runner, tmp_path, "cubic")
+    compare_with_cycles(runner, "textures_vs_cycles.py", tmp_path, "cubic")
 
 
 # Box, Sphere and Tube projection (scripts/_textured.py's project_cornell_box): Box on a turned block and
@@ -37,4 +28,4 @@ def test_cubic_and_mirrored_textures_match_cycles(runner, tmp_path):
 # the tile means little (5.2 in 5.0): test_shader_graph.py checks the box weights themselves.
 @pytest.mark.parametrize("runner", sorted(BLENDERS))
 def test_projected_textures_match_cycles(runner, tmp_path):
-    compare_with_cycles(runner, tmp_path, "projection")
+    compare_with_cycles(runner, "textures_vs_cycles.py", tmp_path, "projection")

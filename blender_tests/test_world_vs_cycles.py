@@ -4,29 +4,16 @@ and blocks and is seen directly by the camera. Statistic as in test_lamps_vs_cyc
 channel |t| <= 5 (noise-free background tiles compare to float rounding), image means within 1%."""
 import pytest
 
-from blender_helpers import BLENDERS, render_for_comparison, assert_matches_cycles
-
+from blender_helpers import BLENDERS, compare_with_cycles
 
 
 @pytest.mark.parametrize("runner", sorted(BLENDERS))
 def test_hdri_world_matches_cycles(runner, tmp_path):
-    def render(renderer, samples, seed):
-        return render_for_comparison(runner, "world_vs_cycles.py", renderer, tmp_path / f"{renderer}.exr", 64,
-                                     samples, 16, seed, tmp_path)
-
-    cycles = render("cycles", 256, 1)
-    ours = render("adrrs", 512, 9)
-    assert_matches_cycles(ours, cycles)
+    compare_with_cycles(runner, "world_vs_cycles.py", tmp_path)
 
 
 # The Environment Texture's Cubic interpolation (the B-spline, as Cycles 3.4 filters float maps; Cycles 5.0
 # filters them sharper, README's known difference, so this runs in 3.4): max |t| 2.7, mean ratio 1.0000;
 # rendered as Linear 13.8.
 def test_cubic_hdri_world_matches_cycles_34(tmp_path):
-    def render(renderer, samples, seed):
-        return render_for_comparison("blender34", "world_vs_cycles.py", renderer, tmp_path / f"{renderer}.exr", 64,
-                                     samples, 16, seed, tmp_path, case="cubic")
-
-    cycles = render("cycles", 256, 1)
-    ours = render("adrrs", 512, 9)
-    assert_matches_cycles(ours, cycles)
+    compare_with_cycles("blender34", "world_vs_cycles.py", tmp_path, "cubic")

@@ -501,10 +501,13 @@ float microfacet_D(const Bsdf::Lobe& l, Vec3 h) {
 // The density over microfacet normals a Beckmann lobe samples h with (beckmann_sample_normal): D cos.
 // (GGX lobes sample visible normals, ggx_visible_D.)
 float beckmann_normal_density(const Bsdf::Lobe& l, Vec3 h) { return beckmann_D(h, l.alpha, l.alpha_y) * h.z; }
+// Smith's Lambda of the lobe's distribution for w (the lobe's tangent frame).
+float microfacet_lambda(const Bsdf::Lobe& l, Vec3 w) {
+    return l.beckmann ? beckmann_lambda(w, l.alpha, l.alpha_y) : ggx_lambda(w, l.alpha, l.alpha_y);
+}
 // wo and wi in the lobe's tangent frame (into_tangent).
 float shadowing(const Bsdf::Lobe& l, Vec3 wo, Vec3 wi) {
-    const float lo = l.beckmann ? beckmann_lambda(wo, l.alpha, l.alpha_y) : ggx_lambda(wo, l.alpha, l.alpha_y);
-    const float li = l.beckmann ? beckmann_lambda(wi, l.alpha, l.alpha_y) : ggx_lambda(wi, l.alpha, l.alpha_y);
+    const float lo = microfacet_lambda(l, wo), li = microfacet_lambda(l, wi);
     return l.separable ? 1.f / ((1.f + lo) * (1.f + li)) : 1.f / (1.f + lo + li);
 }
 // A lobe-frame direction in the frame turned about z to the lobe's x axis (tangent_cos, tangent_sin: an

@@ -228,7 +228,7 @@ public:
         float sample_weight = 0.f;
         bool delta = false;
         bool separable = false;  // shadowing G1(wo) G1(wi) (Blender 3.x) instead of height-correlated G2
-        bool beckmann = false;  // D and Lambda are Beckmann's (sampling stays GGX's)
+        bool beckmann = false;  // D, Lambda and the sampled normals are Beckmann's (microfacet.h)
         bool specular_frame = false;  // in the frame of ns_specular (glossy and glass lobes, when it differs)
     };
     // Reflectance at a microfacet seen under cos_h: Fresnel times the reflection tint.

@@ -592,10 +592,11 @@ ShaderGraph::ShaderGraph(std::vector<GraphNode> nodes, size_t num_textures) : no
             if (!std::isfinite(x)) throw std::invalid_argument(where + ": its table holds a non-finite value");
         if (n.op == GraphOp::Image && !(n.blend >= 0.f && n.blend <= 1.f))
             throw std::invalid_argument(where + ": an image's box blend must be in [0, 1]");
+        const bool box_image = n.op == GraphOp::Image && n.mode == uint8_t(ImageProjection::Box);
         if ((n.op == GraphOp::Coordinates && n.mode != uint8_t(GraphCoordinates::UV)) || n.op == GraphOp::ObjectInfo ||
-            n.op == GraphOp::Attribute || (n.op == GraphOp::Image && n.mode == uint8_t(ImageProjection::Box)))
+            n.op == GraphOp::Attribute || box_image)
             needs_positions_ = true;  // (the object's info and attributes come with the positions)
-        if (n.op == GraphOp::Image && n.mode == uint8_t(ImageProjection::Box)) needs_object_normal_ = true;
+        if (box_image) needs_object_normal_ = true;
         if (n.op == GraphOp::Coordinates || n.op == GraphOp::Image || n.op == GraphOp::ObjectInfo ||
             n.op == GraphOp::Attribute)
             constant_ = false;

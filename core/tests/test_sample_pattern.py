@@ -161,7 +161,6 @@ def test_sobol_renders_are_the_same_on_any_thread_count(roulette):
     assert np.array_equal(images[0], images[1]) and np.array_equal(images[0], images[2])
 
 
-
 @pytest.mark.statistical
 def test_patterns_agree_on_the_diffuse_colour_pass():
     """The Diffuse Color pass (a mean over each pixel's samples of the first hit's albedo) has the same

@@ -29,6 +29,7 @@ SETUP_STAMP = VENV / ".adrrs-setup"
 BUILD_STAMP = VENV / ".adrrs-build"
 CORE = ROOT / "core"
 BENCHMARKS = {"error": CORE / "benchmarks" / "bench_error.py", "rays": CORE / "benchmarks" / "bench_rays.py",
+              "instructions": CORE / "benchmarks" / "bench_instructions.py",
               "adrrs": CORE / "benchmarks" / "bench_adrrs.py",
               "adaptive": CORE / "benchmarks" / "bench_adaptive.py",
               "export": ROOT / "blender_tests" / "benchmarks" / "bench_export.py",
@@ -521,8 +522,9 @@ def main(argv=None) -> int:
     p_bench = sub.add_parser("bench", help="run the benchmarks (not part of the tests)")
     p_bench.add_argument("name", nargs="?", default="all", choices=["all", *BENCHMARKS],
                          help="error: run time against error (none/classic/adrrs/Cycles, bench/); rays: tracer vs "
-                              "raw Embree throughput; adrrs: classic vs adrrs at one budget; adaptive: with and "
-                              "without adaptive sampling; export: add-on export "
+                              "raw Embree throughput; instructions: instructions per camera sample under "
+                              "callgrind (core, Embree; exact where timings are noisy); adrrs: classic vs adrrs at "
+                              "one budget; adaptive: with and without adaptive sampling; export: add-on export "
                               "time of a 1M-triangle scene; rerender: F12 to first pixel of re-renders; viewport: "
                               "Rendered-shading latency after view and material changes (Blender 3.4, a window)")
     p_bench.add_argument("extra", nargs=argparse.REMAINDER, help="options for the benchmark script")

@@ -66,6 +66,23 @@ def mitsuba_unsupported(scene_name) -> str | None:
     return unsupported(module.build())
 
 
+# A core mode is a roulette mode with "+" suffixes: "+guiding" adds path guiding, "+adjoint" then also
+# feeds the guide's radiance estimate to ADRRS's window (guiding_adjoint), "+sobol" draws with the Sobol
+# sample pattern. adrrs+sobol is what the add-on renders by default.
+ROULETTES = ("none", "classic", "adrrs", "ears")
+MODE_SUFFIXES = ("guiding", "adjoint", "sobol")
+
+
+def mode_settings(mode: str):
+    """(roulette, the other RenderSettings fields) of a core mode such as "adrrs+guiding+sobol"."""
+    roulette, *extras = mode.split("+")
+    if roulette not in ROULETTES or any(x not in MODE_SUFFIXES for x in extras):
+        raise ValueError(f"unknown core mode {mode!r}: a roulette mode {ROULETTES} with suffixes "
+                         f"{tuple('+' + x for x in MODE_SUFFIXES)}")
+    return roulette, {"guiding": "guiding" in extras, "guiding_adjoint": "adjoint" in extras,
+                      "sample_pattern": "sobol" if "sobol" in extras else "independent"}
+
+
 def render_core(scene_name, roulette, seconds, seed, **extra):
     """(image, stats) of the core rendering a benchmark scene for `seconds` (training included)."""
     scene, camera = core_scene(scene_name)

@@ -33,12 +33,11 @@ from tqdm import tqdm
 
 import adrrs_core as core
 from adrrs_core.metrics import rel_mse
-from bench_common import (ROOT, SCENES, engine_digest, mitsuba_unsupported, reference, render_core, render_cycles,
-                          render_mitsuba)
+from bench_common import (ROOT, SCENES, engine_digest, mitsuba_unsupported, mode_settings, reference, render_core,
+                          render_cycles, render_mitsuba)
 
-# A "+guiding" suffix adds path guiding to a roulette mode; "+adjoint" then also feeds the guide's
-# radiance estimate to ADRRS's window (guiding_adjoint; only on request, it is off by default); "+sobol"
-# draws with the Sobol sample pattern (sample_pattern). adrrs+sobol is what the add-on renders by default.
+# Core modes as bench_common.mode_settings reads them; the guide-fed adjoint only on request (it is off by
+# default in the core too).
 MODES = ("none", "classic", "adrrs", "adrrs+sobol", "ears", "classic+guiding", "adrrs+guiding", "cycles", "mitsuba")
 ON_REQUEST = ("adrrs+guiding+adjoint", "ears+guiding", "classic+sobol", "adrrs+guiding+sobol")
 PEERS = ("cycles", "mitsuba")
@@ -122,12 +121,8 @@ def main(argv=None) -> int:
                         elif mode == "mitsuba":
                             image, seconds, spp = render_mitsuba(scene_name, budget, seed + 1, Path(tmp))
                         else:
-                            roulette, *extras = mode.split("+")
-                            image, stats = render_core(scene_name, roulette, budget, seed,
-                                                       guiding="guiding" in extras,
-                                                       guiding_adjoint="adjoint" in extras,
-                                                       sample_pattern="sobol" if "sobol" in extras else
-                                                       "independent")
+                            roulette, extra = mode_settings(mode)
+                            image, stats = render_core(scene_name, roulette, budget, seed, **extra)
                             seconds, spp = stats["seconds"], stats["samples_per_pixel"]
                         run = {"rel_mse": rel_mse(image, ref),
                                "rel_mse_drop_0.1%": rel_mse(image, ref, drop_worst=0.001),

@@ -555,6 +555,16 @@ float Bsdf::bump_shadowing(const Lobe& l, Vec3 wi) const {
     return 2.f / (1.f + std::sqrt(1.f + alpha2 * tan2_i));
 }
 
+// The Lambertian lobe's f cos and density: inline where the commonest lobe would otherwise pay eval_lobe's
+// call (its many cases keep many registers: ~60 instructions of the ~300 an eval() cost).
+namespace {
+inline Color lambert(const Bsdf::Lobe& l, Vec3 wi, bool transmitted, float& pdf) {
+    if (transmitted || wi.z <= 0.f) return Color(0.f);
+    pdf = wi.z * kInvPi;
+    return l.weight * (wi.z * kInvPi);
+}
+}  // namespace
+
 Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const {
     pdf = 0.f;
     // A Lambertian, Oren-Nayar or microfiber lobe does not need wo in its hemisphere (as in Cycles): a
@@ -563,9 +573,7 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
     if (wo.z <= 0.f && !accepts_wo_below(l.kind)) return Color(0.f);
     switch (l.kind) {
         case LobeKind::Diffuse:
-            if (transmitted || wi.z <= 0.f) return Color(0.f);
-            pdf = wi.z * kInvPi;
-            return l.weight * (wi.z * kInvPi);
+            return lambert(l, wi, transmitted, pdf);
         case LobeKind::Translucent:
             if (!transmitted || wi.z >= 0.f) return Color(0.f);
             pdf = -wi.z * kInvPi;
@@ -665,7 +673,8 @@ Color Bsdf::eval(Vec3 wi_world, float& pdf) const {
         if (l.delta) continue;
         float p = 0.f;
         const Vec3 w = l.specular_frame ? wi_specular : wi;
-        const Color fl = eval_lobe(l, wo_of(l), w, transmitted, p);
+        const Color fl =
+            l.kind == LobeKind::Diffuse ? lambert(l, w, transmitted, p) : eval_lobe(l, wo_of(l), w, transmitted, p);
         f += mapped_ ? fl * bump_shadowing(l, w) : fl;
         pdf += p * (l.sample_weight / total_sample_weight_);
     }
@@ -800,11 +809,21 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
             break;
         }
     }
+    const Vec3 wi_world = frame.to_world(wi);
+    const bool transmitted = dot(wi, ng_of(l)) < 0.f;
     float pdf = 0.f;
-    const Color f = eval(frame.to_world(wi), pdf);
+    Color f;
+    if (n_ == 1) {
+        // One lobe (most surfaces): its density is the mixture's, and wi is already in its frame, where
+        // eval() would first have to map it back to.
+        f = l.kind == LobeKind::Diffuse ? lambert(l, wi, transmitted, pdf) : eval_lobe(l, wo, wi, transmitted, pdf);
+        if (mapped_) f = f * bump_shadowing(l, wi);
+    } else {
+        f = eval(wi_world, pdf);
+    }
     if (!(pdf > 0.f) || f.is_black()) return out;
-    out.wi = frame.to_world(wi);
-    out.transmitted = dot(wi, ng_of(l)) < 0.f;
+    out.wi = wi_world;
+    out.transmitted = transmitted;
     out.diffuse = diffuse_kind(l.kind);
     out.pdf = pdf;
     out.weight = f / pdf;

@@ -35,11 +35,17 @@ float beyond(float t) { return t + std::max(1e-6f * t, 1e-30f); }
 constexpr float kPassAlphaThreshold = 0.5f;
 }  // namespace
 
-bool PathTracer::intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c,
-                           uint8_t hidden_by) const {
+// The common case inline (no instance hidden from this ray): the call itself was ~30 of the ~600
+// instructions a vertex's own shading code costs.
+[[gnu::always_inline]] inline bool PathTracer::intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit,
+                                                         PathCounters& c, uint8_t hidden_by) const {
     ++c.rays;
     if (recorder_) recorder_->record(o, d, tnear, tfar, false);
     if (!(scene_.any_instance_flags() & hidden_by)) return scene_.accel().intersect(o, d, tnear, tfar, hit);
+    return intersect_passing(o, d, tnear, tfar, hit, hidden_by);
+}
+
+bool PathTracer::intersect_passing(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, uint8_t hidden_by) const {
     const bool emitters_stay = hidden_by != kInstanceCameraHidden;
     for (int i = 0; i < kMaxPassThrough; ++i) {
         hit = RayHit();
@@ -51,12 +57,18 @@ bool PathTracer::intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit,
     return false;
 }
 
-Color PathTracer::transmittance(Vec3 o, Vec3 d, float tnear, float tfar, uint32_t passed, PathCounters& c) const {
+[[gnu::always_inline]] inline Color PathTracer::transmittance(Vec3 o, Vec3 d, float tnear, float tfar, uint32_t passed,
+                                                              PathCounters& c) const {
     ++c.rays;
     ++c.shadow_rays;
     if (recorder_) recorder_->record(o, d, tnear, tfar, true);
     const bool hidden = scene_.any_instance_flags() & kInstanceShadowHidden;
     if (!hidden && !scene_.transparent()) return scene_.accel().occluded(o, d, tnear, tfar) ? Color(0.f) : Color(1.f);
+    return transmittance_through(o, d, tnear, tfar, passed, c);
+}
+
+Color PathTracer::transmittance_through(Vec3 o, Vec3 d, float tnear, float tfar, uint32_t passed,
+                                        PathCounters& c) const {
     Color through(1.f);
     uint32_t transparent_hits = passed;
     for (int i = 0; i < kMaxPassThrough; ++i) {
@@ -382,12 +394,12 @@ Color PathTracer::radiance(const Vertex& v, Sampler& sampler, PathCounters& c, S
     const bool scatters = v.depth < settings_.max_depth && m.reflects();
     if (!scatters && !transparent) return out;
     static const std::vector<ClosureSpec> kNothing;
-    GraphInputs graph_inputs;  // only for materials whose closures read shader graphs
-    const bool graphs = scene_.uses_graphs(m);
-    if (graphs) graph_inputs = {&scene_.graphs(), &scene_.textures(), point};
+    // Only for materials whose closures read shader graphs (built only then: a ShadingPoint is ~100 bytes).
+    std::optional<GraphInputs> graph_inputs;
+    if (scene_.uses_graphs(m)) graph_inputs.emplace(GraphInputs{&scene_.graphs(), &scene_.textures(), point});
     const Bsdf bsdf(scatters ? m.closures : kNothing, scene_.textures(), s.u, s.v,
                     ShadingNormals{s.ns, s.ns_specular, s.ns_smooth, s.legacy_bump, s.tangent}, s.ng, -v.dir, s.front,
-                    alpha, graphs ? &graph_inputs : nullptr);
+                    alpha, graph_inputs ? &*graph_inputs : nullptr);
     if (primary && !bsdf.empty()) adj.primary->albedo = clamp_unit(bsdf.albedo_estimate());
 
     // ---- Transparency: the path goes on through or scatters, in proportion to what each carries ----

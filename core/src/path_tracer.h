@@ -198,11 +198,13 @@ private:
     // scattered rays) are passed through; emitting surfaces never are for scattered rays (the kinds of
     // ray they hide from would still meet their light through light sampling).
     bool intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, PathCounters& c, uint8_t hidden_by) const;
+    bool intersect_passing(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit, uint8_t hidden_by) const;
     // What of the light along a shadow ray arrives: 0 behind an opaque surface, else the product of the
     // transparent surfaces' transparency it passes (Cycles' transparent shadows; blocked after
     // max_transparent_bounces of them); shadow-hidden instances are passed through.
     // `passed`: transparent surfaces the path went through before (the cap counts the path's, as Cycles).
     Color transmittance(Vec3 o, Vec3 d, float tnear, float tfar, uint32_t passed, PathCounters& c) const;
+    Color transmittance_through(Vec3 o, Vec3 d, float tnear, float tfar, uint32_t passed, PathCounters& c) const;
     // wi: the direction towards the light point it sampled (light passes split its value by it); passed:
     // the transparent surfaces the path went through (transmittance).
     Color next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, uint32_t passed,

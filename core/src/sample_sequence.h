@@ -56,10 +56,11 @@ inline uint32_t hash32(uint32_t x) {
 }
 
 // Sobol's second dimension (primitive polynomial x + 1, all initial direction numbers 1: its generator
-// matrix is Pascal's triangle mod 2), one table per byte of the index.
-struct SecondDimension {
+// matrix is Pascal's triangle mod 2), bit-reversed (what the Owen scramble starts with; reversal is linear
+// over xor, so the tables hold reversed columns), one table per byte of the index.
+struct SecondDimensionReversed {
     uint32_t byte_columns[4][256];
-    SecondDimension() {
+    SecondDimensionReversed() {
         uint32_t direction[32];
         uint32_t m = 1;  // m_k = 2 m_{k-1} xor m_{k-1}: 1, 3, 5, 15, 17, 51, ...
         for (int k = 0; k < 32; ++k) {
@@ -71,7 +72,7 @@ struct SecondDimension {
                 uint32_t r = 0;
                 for (int j = 0; j < 8; ++j)
                     if ((x >> j) & 1u) r ^= direction[8 * b + j];
-                byte_columns[b][x] = r;
+                byte_columns[b][x] = reverse_bits(r);
             }
     }
     uint32_t operator()(uint32_t i) const {
@@ -80,8 +81,8 @@ struct SecondDimension {
     }
 };
 
-inline uint32_t second_dimension(uint32_t i) {
-    static const SecondDimension table;
+inline uint32_t second_dimension_reversed(uint32_t i) {
+    static const SecondDimensionReversed table;
     return table(i);
 }
 
@@ -94,7 +95,8 @@ inline void pair_point(uint32_t reversed_index, uint32_t seed, uint32_t pair, fl
     const uint32_t shuffled = reverse_bits(laine_karras(reversed_index, pair_seed));
     // The first dimension is the bit-reversed index, so its scramble needs no reversal of its own.
     a = to_unit(reverse_bits(laine_karras(shuffled, pair_seed * 0x2c1b3c6du + 1u)));
-    b = to_unit(owen_scramble(second_dimension(shuffled), pair_seed * 0x297a2d39u + 0x68e31da4u));
+    // The Owen scramble of the second dimension, which the reversed table lets start without a reversal.
+    b = to_unit(reverse_bits(laine_karras(second_dimension_reversed(shuffled), pair_seed * 0x297a2d39u + 0x68e31da4u)));
 }
 
 }  // namespace sobol

@@ -35,8 +35,8 @@ float beyond(float t) { return t + std::max(1e-6f * t, 1e-30f); }
 constexpr float kPassAlphaThreshold = 0.5f;
 }  // namespace
 
-// The common case inline (no instance hidden from this ray): the call itself was ~30 of the ~600
-// instructions a vertex's own shading code costs.
+// The common case inline (no instance hidden from this ray): out of line, the call alone cost ~20
+// instructions a ray (bench instructions).
 [[gnu::always_inline]] inline bool PathTracer::intersect(Vec3 o, Vec3 d, float tnear, float tfar, RayHit& hit,
                                                          PathCounters& c, uint8_t hidden_by) const {
     ++c.rays;

@@ -661,6 +661,11 @@ Color Bsdf::eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& 
     return Color(0.f);
 }
 
+[[gnu::always_inline]] inline Color Bsdf::eval_lobe_inline(const Lobe& l, Vec3 wi, bool transmitted, float& pdf) const {
+    return l.kind == LobeKind::Diffuse ? lambert(l, wi, transmitted, pdf)
+                                       : eval_lobe(l, wo_of(l), wi, transmitted, pdf);
+}
+
 Color Bsdf::eval(Vec3 wi_world, float& pdf) const {
     pdf = 0.f;
     if (non_delta_ == 0) return Color(0.f);
@@ -673,8 +678,7 @@ Color Bsdf::eval(Vec3 wi_world, float& pdf) const {
         if (l.delta) continue;
         float p = 0.f;
         const Vec3 w = l.specular_frame ? wi_specular : wi;
-        const Color fl =
-            l.kind == LobeKind::Diffuse ? lambert(l, w, transmitted, p) : eval_lobe(l, wo_of(l), w, transmitted, p);
+        const Color fl = eval_lobe_inline(l, w, transmitted, p);
         f += mapped_ ? fl * bump_shadowing(l, w) : fl;
         pdf += p * (l.sample_weight / total_sample_weight_);
     }
@@ -816,7 +820,7 @@ BsdfSample Bsdf::sample(float u_lobe, float u1, float u2) const {
     if (n_ == 1) {
         // One lobe (most surfaces): its density is the mixture's, and wi is already in its frame, where
         // eval() would first have to map it back to.
-        f = l.kind == LobeKind::Diffuse ? lambert(l, wi, transmitted, pdf) : eval_lobe(l, wo, wi, transmitted, pdf);
+        f = eval_lobe_inline(l, wi, transmitted, pdf);
         if (mapped_) f = f * bump_shadowing(l, wi);
     } else {
         f = eval(wi_world, pdf);

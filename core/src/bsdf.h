@@ -247,6 +247,9 @@ private:
     void add_diffuse(const ClosureSpec& c, Color weight, Color base, float wo_z);
     void expand_principled_v1(const ClosureSpec& c, Color weight, Color base, float roughness, float cos_o, bool front);
     Color eval_lobe(const Lobe& l, Vec3 wo, Vec3 wi, bool transmitted, float& pdf) const;
+    // eval_lobe at wo_of(l), with the Lambertian lobe, the commonest, evaluated inline (what eval() and
+    // sample() call).
+    Color eval_lobe_inline(const Lobe& l, Vec3 wi, bool transmitted, float& pdf) const;
 
     // Each lobe's frame, geometric normal and wo in it: the shading frame, or the specular one.
     const Frame& frame_of(const Lobe& l) const { return l.specular_frame ? mapped().specular_frame : frame_; }

@@ -96,16 +96,32 @@ Vec3 leave(const SurfaceHit& s, Vec3 wi) {
 
 Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, uint32_t passed,
                              Sampler& sampler, PathCounters& c, Vec3& wi) const {
+    const LightSample l = sample_light(s, bsdf, sampler);
+    wi = l.wi;
+    if (!l.traced) return Color(0.f);
+    const Color through = transmittance(l.origin, l.dir, 0.f, l.tfar, passed, c);
+    if (through.is_black()) return Color(0.f);
+    return arrived(l, through, density);
+}
+
+// The MIS weight only for light that arrives: with guiding it costs a tree walk.
+[[gnu::always_inline]] inline Color PathTracer::arrived(const LightSample& l, Color through,
+                                                        const ScatterDensity& density) const {
+    return l.unweighted * through * (l.mis ? power_heuristic(l.pdf_light, density(l.wi, l.pdf_bsdf)) : 1.f);
+}
+
+[[gnu::always_inline]] inline PathTracer::LightSample PathTracer::sample_light(const SurfaceHit& s, const Bsdf& bsdf,
+                                                                               Sampler& sampler) const {
+    LightSample out;
     float pmf = 0.f;
     const float u_pick = sampler.uniform();
     float u1, u2;
     sampler.vertex(VertexPair::LightPoint, u1, u2);
     const size_t pick = scene_.light_distribution().sample(u_pick, pmf);
-    if (!(pmf > 0.f)) return Color(0.f);
-    if (pick == scene_.environment_light()) return environment_event(s, bsdf, density, pmf, u1, u2, passed, c, wi);
+    if (!(pmf > 0.f)) return out;
+    if (pick == scene_.environment_light()) return environment_sample(s, bsdf, pmf, u1, u2);
     if (pick >= scene_.emitters().size())
-        return lamp_event(s, bsdf, density, scene_.lamps()[pick - scene_.emitters().size()], pmf, u1, u2, passed, c,
-                          wi);
+        return lamp_sample(s, bsdf, scene_.lamps()[pick - scene_.emitters().size()], pmf, u1, u2);
     const Emitter& e = scene_.emitters()[pick];
     float b1, b2;
     sample_uniform_triangle(u1, u2, b1, b2);
@@ -113,67 +129,70 @@ Color PathTracer::next_event(const SurfaceHit& s, const Bsdf& bsdf, const Scatte
 
     const Vec3 to_light = pl - s.p;
     const float dist2 = dot(to_light, to_light);
-    if (!(dist2 > 0.f)) return Color(0.f);
-    wi = to_light / std::sqrt(dist2);
+    if (!(dist2 > 0.f)) return out;
+    const Vec3 wi = to_light / std::sqrt(dist2);
+    out.wi = wi;
     const float cos_light = std::fabs(dot(e.normal, wi));
-    if (cos_light <= 0.f) return Color(0.f);
-    float pdf_bsdf = 0.f;
-    const Color f = bsdf.eval(wi, pdf_bsdf);
-    if (f.is_black()) return Color(0.f);
-    const float pdf_light = scene_.light_pdf(e.radiance, dist2, cos_light);
+    if (cos_light <= 0.f) return out;
+    const Color f = bsdf.eval(wi, out.pdf_bsdf);
+    if (f.is_black()) return out;
+    out.pdf_light = scene_.light_pdf(e.radiance, dist2, cos_light);
     Color le = e.radiance;
     if (e.textured) {  // the texture or graph here; e.radiance only weighed the pick
         const Material& mat = scene_.material(scene_.mesh_of(e.instance).material_ids[e.triangle]);
         le = scene_.emitted(mat, scene_.point_at(e.instance, e.triangle, b1, b2, mat));
     }
-    const Color unweighted = f * le * (1.f / pdf_light);
-    if (unweighted.is_black()) return Color(0.f);
+    out.unweighted = f * le * (1.f / out.pdf_light);
+    if (out.unweighted.is_black()) return out;
 
     // Offset both ends off their surfaces; the segment [origin, target] then excludes both triangles.
-    const Vec3 origin = leave(s, wi);
+    out.origin = leave(s, wi);
     const Vec3 target = offset_ray_origin(pl, dot(e.normal, wi) < 0.f ? e.normal : -e.normal, e.ray_epsilon);
-    const Color through = transmittance(origin, target - origin, 0.f, 1.f, passed, c);
-    if (through.is_black()) return Color(0.f);
-    // The MIS weight only for light that arrives: with guiding it costs a tree walk.
-    return unweighted * through * power_heuristic(pdf_light, density(wi, pdf_bsdf));
+    out.dir = target - out.origin;
+    out.tfar = 1.f;
+    out.traced = true;
+    return out;
 }
 
 // Lamps with a size are also hit by BSDF rays (lamps_along): MIS between the two; delta lamps (and the
 // inside of a sphere lamp, which BSDF rays do not see) are NEE's alone.
-Color PathTracer::lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, const Lamp& lamp,
-                             float pmf, float u1, float u2, uint32_t passed, PathCounters& c, Vec3& wi) const {
+PathTracer::LightSample PathTracer::lamp_sample(const SurfaceHit& s, const Bsdf& bsdf, const Lamp& lamp, float pmf,
+                                                float u1, float u2) const {
+    LightSample out;
     const LampSample ls = sample_lamp(lamp, s.p, s.ns, u1, u2);
-    if (!ls.valid()) return Color(0.f);
-    wi = ls.wi;
-    float pdf_bsdf = 0.f;
-    const Color f = bsdf.eval(ls.wi, pdf_bsdf);
-    const Color unweighted = f * ls.value * (1.f / pmf);
-    if (unweighted.is_zero()) return Color(0.f);
+    if (!ls.valid()) return out;
+    out.wi = ls.wi;
+    const Color f = bsdf.eval(ls.wi, out.pdf_bsdf);
+    out.unweighted = f * ls.value * (1.f / pmf);
+    if (out.unweighted.is_zero()) return out;  // not is_black: a negative lamp's light counts
     // The lamp point is not on any surface: the shadow ray may run all the way to it.
-    const Vec3 origin = leave(s, ls.wi);
-    const float tfar = std::isfinite(ls.distance) ? length(s.p + ls.wi * ls.distance - origin) : kInfinity;
-    const Color through = transmittance(origin, ls.wi, 0.f, tfar, passed, c);
-    if (through.is_black()) return Color(0.f);
-    const bool hittable = lamp_has_area(lamp) && std::isfinite(ls.pdf) &&
-                          !(lamp.kind == LampKind::Point && lamp.sphere && length(lamp.position - s.p) <= lamp.radius);
-    return unweighted * through * (hittable ? power_heuristic(pmf * ls.pdf, density(ls.wi, pdf_bsdf)) : 1.f);
+    out.origin = leave(s, ls.wi);
+    out.dir = ls.wi;
+    out.tfar = std::isfinite(ls.distance) ? length(s.p + ls.wi * ls.distance - out.origin) : kInfinity;
+    out.mis = lamp_has_area(lamp) && std::isfinite(ls.pdf) &&
+              !(lamp.kind == LampKind::Point && lamp.sphere && length(lamp.position - s.p) <= lamp.radius);
+    out.pdf_light = pmf * ls.pdf;
+    out.traced = true;
+    return out;
 }
 
 // The environment map is sampled by next-event estimation and reached by BSDF rays: MIS between them.
-Color PathTracer::environment_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, float pmf,
-                                    float u1, float u2, uint32_t passed, PathCounters& c, Vec3& wi) const {
+PathTracer::LightSample PathTracer::environment_sample(const SurfaceHit& s, const Bsdf& bsdf, float pmf, float u1,
+                                                       float u2) const {
+    LightSample out;
     Color li;
     float pdf_env = 0.f;
-    if (!scene_.environment()->sample(u1, u2, wi, li, pdf_env)) return Color(0.f);
-    if (li.is_black()) return Color(0.f);
-    float pdf_bsdf = 0.f;
-    const Color f = bsdf.eval(wi, pdf_bsdf);
-    const float pdf_light = pmf * pdf_env;
-    const Color unweighted = f * li * (1.f / pdf_light);
-    if (unweighted.is_black()) return Color(0.f);
-    const Color through = transmittance(leave(s, wi), wi, 0.f, kInfinity, passed, c);
-    if (through.is_black()) return Color(0.f);
-    return unweighted * through * power_heuristic(pdf_light, density(wi, pdf_bsdf));
+    if (!scene_.environment()->sample(u1, u2, out.wi, li, pdf_env)) return out;
+    if (li.is_black()) return out;
+    const Color f = bsdf.eval(out.wi, out.pdf_bsdf);
+    out.pdf_light = pmf * pdf_env;
+    out.unweighted = f * li * (1.f / out.pdf_light);
+    if (out.unweighted.is_black()) return out;
+    out.origin = leave(s, out.wi);
+    out.dir = out.wi;
+    out.tfar = kInfinity;
+    out.traced = true;
+    return out;
 }
 
 // Radiance from the lamps a BSDF ray meets before `tmax` (lamps are transparent: the ray goes on).
@@ -324,27 +343,34 @@ float PathTracer::continuation_factor(const Bsdf& bsdf, const CachePoint* where,
     return 1.f;
 }
 
-// ---- One path segment and everything after it ------------------------------------------------------
-// Returns the radiance arriving along v.dir (not multiplied by v.weight).
-Color PathTracer::radiance(const Vertex& v, Sampler& sampler, PathCounters& c, SampleContext& adj) const {
-    RayHit hit;
-    const bool found = intersect(v.origin, v.dir, v.tnear, v.tfar, hit, c, v.hidden_by);
-    // Lamps are invisible to camera rays (as in Cycles by default) and seen by every later ray.
-    const Color lamps =
-        (v.depth > 0 && !scene_.hittable_lamps().empty()) ? lamps_along(v, found ? hit.t : kInfinity) : Color(0.f);
-    // Light this ray brings (weighted by the path) counts as direct when the ray left the primary hit.
-    auto tally = [&](Color light) {
-        if (v.depth == 0) return;
-        const double e = double((v.weight * light).mean());
-        if (!std::isfinite(e)) return;
-        (v.depth == 1 ? c.direct_light : c.indirect_light) += e;
-    };
+// ---- What a ray brings, and what its path can do where it ends --------------------------------------
+// Lamps are invisible to camera rays (as in Cycles by default) and seen by every later ray.
+[[gnu::always_inline]] inline Color PathTracer::lamps_before(const Vertex& v, bool found, const RayHit& hit) const {
+    return (v.depth > 0 && !scene_.hittable_lamps().empty()) ? lamps_along(v, found ? hit.t : kInfinity) : Color(0.f);
+}
+
+// Light a ray brings (weighted by the path) counts as direct when the ray left the primary hit.
+[[gnu::always_inline]] inline void PathTracer::tally(const Vertex& v, Color light, PathCounters& c) {
+    if (v.depth == 0) return;
+    const double e = double((v.weight * light).mean());
+    if (!std::isfinite(e)) return;
+    (v.depth == 1 ? c.direct_light : c.indirect_light) += e;
+}
+
+// A ray that meets no surface to shade: it missed (the background and the lamps it passed) or hit a
+// holdout. True with the light it brings (not yet times v.weight); false: it reached a surface.
+[[gnu::always_inline]] inline bool PathTracer::ends_without_surface(const Vertex& v, bool found, const RayHit& hit,
+                                                                    Color lamps, PathCounters& c, SampleContext& adj,
+                                                                    Color& light) const {
     if (!found) {
         const bool primary = v.depth == 0 && adj.primary && !v.primary_done;
         if (primary) *adj.primary = PrimaryHit{};
         if (v.depth == 0 && adj.light) adj.light->environment = scene_.world(v.dir);  // also when transparent
         if (v.depth == 0) adj.escaped += v.weight.mean();
-        if (v.depth == 0 && settings_.transparent_background) return Color(0.f);
+        if (v.depth == 0 && settings_.transparent_background) {
+            light = Color(0.f);
+            return true;
+        }
         // A constant background is reached by BSDF sampling only (cosine sampling is already ideal for it
         // on diffuse surfaces), so its MIS weight is 1; an environment map is also sampled by NEE.
         const EnvironmentMap* env = scene_.environment();
@@ -353,26 +379,36 @@ Color PathTracer::radiance(const Vertex& v, Sampler& sampler, PathCounters& c, S
             le = le * power_heuristic(v.bsdf_pdf, scene_.environment_pick() * env->pdf(v.dir));
         if (primary) adj.primary->albedo = clamp_unit(le);
         if (v.depth == 1 && adj.light) adj.light->second_emitted = le + lamps;
-        tally(le + lamps);
-        return le + lamps;
+        tally(v, le + lamps, c);
+        light = le + lamps;
+        return true;
     }
     if (v.depth == 0 && (scene_.instance_flags(hit.instance) & kInstanceHoldout)) {
         adj.holdout = true;  // a hole in the image: black and transparent, as Cycles' holdout
         if (adj.primary) *adj.primary = PrimaryHit{};  // Cycles writes no data passes for it either
-        return Color(0.f);
+        light = Color(0.f);
+        return true;
     }
+    return false;
+}
+
+// At the surface s the ray hit: its emission (MIS-weighted), the data passes and light passes' share,
+// and whether the path goes on from it.
+[[gnu::always_inline]] inline PathTracer::Arrival PathTracer::arrive(const Vertex& v, const RayHit& hit,
+                                                                     const SurfaceHit& s, const ShadingPoint& point,
+                                                                     Color lamps, Sampler& sampler, PathCounters& c,
+                                                                     SampleContext& adj) const {
+    Arrival a;
     sampler.begin_vertex(v.depth);
-    const SurfaceHit s = scene_.surface(hit, v.dir);
     const Material& m = *s.material;
-    const ShadingPoint point = scene_.shading_point(hit, s);
-    const float alpha = scene_.alpha(m, point);
-    const Color through = scene_.is_transparent(m) ? m.transparency(alpha) : Color(0.f);
+    a.alpha = scene_.alpha(m, point);
+    a.through = scene_.is_transparent(m) ? m.transparency(a.alpha) : Color(0.f);
     // The data passes are the first surface at least half opaque (Cycles' pass alpha threshold): a
     // sample that scatters on a more transparent one writes none, as in Cycles.
-    const bool mostly_opaque = through.mean() <= kPassAlphaThreshold;
-    const bool primary = v.depth == 0 && adj.primary && !v.primary_done && mostly_opaque;
+    a.mostly_opaque = a.through.mean() <= kPassAlphaThreshold;
+    a.primary = v.depth == 0 && adj.primary && !v.primary_done && a.mostly_opaque;
     const Color emitted = m.emits() ? scene_.emitted(m, point) : Color(0.f);
-    if (primary) *adj.primary = PrimaryHit{true, s.p, s.ns, emitted, hit.instance, scene_.material_index(hit)};
+    if (a.primary) *adj.primary = PrimaryHit{true, s.p, s.ns, emitted, hit.instance, scene_.material_index(hit)};
     Color out = lamps;
 
     // ---- Emission ----
@@ -386,44 +422,86 @@ Color PathTracer::radiance(const Vertex& v, Sampler& sampler, PathCounters& c, S
         out += emitted * w;
     }
     if (adj.light && v.depth <= 1) (v.depth == 0 ? adj.light->emission : adj.light->second_emitted) = out;
-    tally(out);
+    tally(v, out, c);
+    a.light = out;
     // Cycles ends a path at the surface after its last allowed transparent pass (at least one), emission
     // aside: what it would have reflected or let through is lost.
-    if (v.transparent_bounces >= std::max(settings_.max_transparent_bounces, 1u)) return out;
-    const bool transparent = !through.is_black();
-    const bool scatters = v.depth < settings_.max_depth && m.reflects();
-    if (!scatters && !transparent) return out;
-    static const std::vector<ClosureSpec> kNothing;
-    // Only for materials whose closures read shader graphs (built only then: a ShadingPoint is ~100 bytes).
-    std::optional<GraphInputs> graph_inputs;
-    if (scene_.uses_graphs(m)) graph_inputs.emplace(GraphInputs{&scene_.graphs(), &scene_.textures(), point});
-    const Bsdf bsdf(scatters ? m.closures : kNothing, scene_.textures(), s.u, s.v,
-                    ShadingNormals{s.ns, s.ns_specular, s.ns_smooth, s.legacy_bump, s.tangent}, s.ng, -v.dir, s.front,
-                    alpha, graph_inputs ? &*graph_inputs : nullptr);
-    if (primary && !bsdf.empty()) adj.primary->albedo = clamp_unit(bsdf.albedo_estimate());
-
-    // ---- Transparency: the path goes on through or scatters, in proportion to what each carries ----
-    float scale = 1.f;
-    if (transparent) {
-        const float t = through.mean(), opaque = bsdf.empty() ? 0.f : bsdf.albedo_estimate().mean();
-        const float p_pass = t > 0.f ? t / (t + std::max(opaque, 0.f)) : 0.f;
-        if (p_pass >= 1.f || (p_pass > 0.f && sampler.uniform() < p_pass))
-            return out + pass_through(v, hit.t, through / p_pass, mostly_opaque, sampler, c, adj);
-        scale = 1.f / (1.f - p_pass);
-    }
-    if (bsdf.empty()) return out;
-    return out + scatter(v, s, bsdf, scale, sampler, c, adj);
+    if (v.transparent_bounces >= std::max(settings_.max_transparent_bounces, 1u)) return a;
+    a.scatters = v.depth < settings_.max_depth && m.reflects();
+    a.goes_on = a.scatters || !a.through.is_black();
+    return a;
 }
 
-Color PathTracer::pass_through(const Vertex& v, float hit_t, Color through, bool opaque_alpha, Sampler& sampler,
-                               PathCounters& c, SampleContext& adj) const {
-    ++c.transparent_passes;
+// The BSDF the path scatters with at a surface it goes on from (empty when it only passes through).
+[[gnu::always_inline]] inline Bsdf PathTracer::surface_bsdf(const Vertex& v, const SurfaceHit& s,
+                                                            const ShadingPoint& point, const Arrival& a,
+                                                            std::optional<GraphInputs>& graph_inputs,
+                                                            SampleContext& adj) const {
+    static const std::vector<ClosureSpec> kNothing;
+    const Material& m = *s.material;
+    // Only for materials whose closures read shader graphs (built only then: a ShadingPoint is ~100 bytes).
+    if (scene_.uses_graphs(m)) graph_inputs.emplace(GraphInputs{&scene_.graphs(), &scene_.textures(), point});
+    Bsdf bsdf(a.scatters ? m.closures : kNothing, scene_.textures(), s.u, s.v,
+              ShadingNormals{s.ns, s.ns_specular, s.ns_smooth, s.legacy_bump, s.tangent}, s.ng, -v.dir, s.front,
+              a.alpha, graph_inputs ? &*graph_inputs : nullptr);
+    if (a.primary && !bsdf.empty()) adj.primary->albedo = clamp_unit(bsdf.albedo_estimate());
+    return bsdf;
+}
+
+// ---- Transparency: the path goes on through or scatters, in proportion to what each carries ----
+// True: it passes, carrying `through` (the transparency over the probability of passing); false: it
+// scatters, its weight times `scale` (1 over the probability of scattering).
+[[gnu::always_inline]] inline bool PathTracer::passes(const Arrival& a, const Bsdf& bsdf, Sampler& sampler,
+                                                      Color& through, float& scale) const {
+    scale = 1.f;
+    if (a.through.is_black()) return false;
+    const float t = a.through.mean(), opaque = bsdf.empty() ? 0.f : bsdf.albedo_estimate().mean();
+    const float p_pass = t > 0.f ? t / (t + std::max(opaque, 0.f)) : 0.f;
+    if (p_pass >= 1.f || (p_pass > 0.f && sampler.uniform() < p_pass)) {
+        through = a.through / p_pass;
+        return true;
+    }
+    scale = 1.f / (1.f - p_pass);
+    return false;
+}
+
+// ---- One path segment and everything after it ------------------------------------------------------
+// Returns the radiance arriving along v.dir (not multiplied by v.weight).
+Color PathTracer::radiance(const Vertex& v, Sampler& sampler, PathCounters& c, SampleContext& adj) const {
+    RayHit hit;
+    const bool found = intersect(v.origin, v.dir, v.tnear, v.tfar, hit, c, v.hidden_by);
+    const Color lamps = lamps_before(v, found, hit);
+    Color light;
+    if (ends_without_surface(v, found, hit, lamps, c, adj, light)) return light;
+    const SurfaceHit s = scene_.surface(hit, v.dir);
+    const ShadingPoint point = scene_.shading_point(hit, s);
+    const Arrival a = arrive(v, hit, s, point, lamps, sampler, c, adj);
+    if (!a.goes_on) return a.light;
+    std::optional<GraphInputs> graph_inputs;
+    const Bsdf bsdf = surface_bsdf(v, s, point, a, graph_inputs, adj);
+    Color through;
+    float scale;
+    if (passes(a, bsdf, sampler, through, scale))
+        return a.light + pass_through(v, hit.t, through, a.mostly_opaque, sampler, c, adj);
+    if (bsdf.empty()) return a.light;
+    return a.light + scatter(v, s, bsdf, scale, sampler, c, adj);
+}
+
+[[gnu::always_inline]] inline PathTracer::Vertex PathTracer::passed_on(const Vertex& v, float hit_t, Color through,
+                                                                       bool opaque_alpha) {
     Vertex next = v;  // the same ray, beyond this surface: nothing drifts
     next.tnear = beyond(hit_t);
     next.lamps_from = hit_t;
     next.weight = v.weight * through;
     ++next.transparent_bounces;
     next.primary_done = v.primary_done || (v.depth == 0 && opaque_alpha);
+    return next;
+}
+
+Color PathTracer::pass_through(const Vertex& v, float hit_t, Color through, bool opaque_alpha, Sampler& sampler,
+                               PathCounters& c, SampleContext& adj) const {
+    ++c.transparent_passes;
+    const Vertex next = passed_on(v, hit_t, through, opaque_alpha);
     // The light passes hold what arrives per unit weight: what lies behind adds in, times `through`.
     LightSplit* const split = v.depth <= 1 ? adj.light : nullptr;
     if (!split) return through * radiance(next, sampler, c, adj);
@@ -446,33 +524,116 @@ Color PathTracer::pass_through(const Vertex& v, float hit_t, Color through, bool
     return through * incident;
 }
 
+// Path guiding at vertices whose every lobe has a density (a delta lobe has none to mix with). `leaf`:
+// of s.p in the guide that is looked up.
+[[gnu::always_inline]] inline ScatterDensity PathTracer::guide_density(const SurfaceHit& s, const Bsdf& bsdf,
+                                                                       bool learns_guiding, uint8_t side,
+                                                                       PathCounters& c, const SampleContext& adj,
+                                                                       uint32_t& leaf) const {
+    ScatterDensity density;
+    if (!adj.guide || !bsdf.no_delta()) return density;
+    density.side = side;
+    leaf = adj.guide->leaf_of(s.p);
+    density.guide = adj.guide->sampling_in(leaf, side);
+    density.mirrored = settings_.guiding_poison;
+    if (density.guide) {
+        const float learned = density.guide.fraction();
+        density.fraction = learned >= 0.f ? learned : settings_.guiding_fraction;
+        // A region that learned to sample the BSDF alone skips the guide's lookups, except while
+        // learning: its records still need the guide's density to weigh the fractions again.
+        if (density.fraction == 0.f && !learns_guiding) density.guide = GuideDistribution();
+    }
+    if (density.guide) ++c.guided_vertices;
+    return density;
+}
+
+// A continuation direction: from the guide with probability density.fraction, else from the BSDF, weighted
+// by f cos over the mixture density. False: it sends nothing (below the surface, or a lobe that sends
+// nothing there).
+[[gnu::always_inline]] inline bool PathTracer::draw_direction(const SurfaceHit& s, const Bsdf& bsdf,
+                                                              const ScatterDensity& density, Sampler& sampler,
+                                                              PathCounters& c, Direction& d) const {
+    const float u_lobe = sampler.uniform();
+    float u1, u2;
+    sampler.vertex(VertexPair::BsdfDirection, u1, u2);
+    ++c.scattered;
+    BsdfSample& bs = d.bs;
+    if (density.guide && sampler.uniform() < density.fraction) {
+        // A direction from the guide; its weight is f cos over the mixture density.
+        ++c.guided_samples;
+        bs.wi = density.sample_guide(u1, u2, d.pdf_guide);  // the copy's direction pair, either way
+        const Color f = bsdf.eval(bs.wi, d.pdf_bsdf);
+        bs.pdf = density.mixture(d.pdf_guide, d.pdf_bsdf);
+        if (f.is_black() || !(bs.pdf > 0.f)) return false;  // not where the BSDF sends nothing
+        bs.weight = f / bs.pdf;
+        bs.transmitted = dot(bs.wi, s.ng) < 0.f;
+        bs.diffuse = bsdf.has_diffuse();
+        return true;
+    }
+    bs = bsdf.sample(u_lobe, u1, u2);
+    if (!bs.valid()) return false;
+    if (density.guide) {  // the same direction under the mixture density
+        d.pdf_bsdf = bs.pdf;
+        direction_to_square(bs.wi, d.square_u, d.square_v);
+        d.on_square = true;
+        d.pdf_guide = density.guide_pdf(bs.wi, d.square_u, d.square_v);
+        const float pdf = density.mixture(d.pdf_guide, bs.pdf);
+        bs.weight = bs.weight * (bs.pdf / pdf);
+        bs.pdf = pdf;
+    }
+    return true;
+}
+
+// The ray a copy continues along from s in direction d, its weight divided by q_scaled.
+[[gnu::always_inline]] inline PathTracer::Vertex PathTracer::continued(const Vertex& v, const SurfaceHit& s,
+                                                                       const Direction& d,
+                                                                       const ScatterDensity& density,
+                                                                       float q_scaled) const {
+    const BsdfSample& bs = d.bs;
+    Vertex next;
+    next.origin = offset_ray_origin(s.p, bs.transmitted ? -s.ng : s.ng, s.ray_epsilon);
+    next.dir = bs.wi;
+    next.depth = v.depth + 1;
+    next.weight = v.weight * bs.weight / q_scaled;
+    next.bsdf_pdf = bs.pdf;
+    next.specular = bs.delta;
+    next.prev_p = s.p;
+    next.transparent_bounces = v.transparent_bounces;  // a path's count, as Cycles keeps it
+    if (settings_.roulette == RouletteMode::Adrrs && settings_.guiding_adjoint)
+        next.guide_incident = density.incident(d.pdf_guide, bs.wi);
+    next.hidden_by = bs.transmitted ? kInstanceTransmissionHidden
+                     : bs.diffuse   ? kInstanceDiffuseHidden
+                                    : kInstanceGlossyHidden;
+    return next;
+}
+
+// The cache point a decision or a training record at s needs (adrrs and ears modes; all-delta vertices
+// have neither: they take classic roulette and are not recorded).
+[[gnu::always_inline]] inline CachePoint PathTracer::cache_point(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf,
+                                                                 const SampleContext& adj) const {
+    CachePoint where;
+    if (trains_cache(settings_.roulette) && (v.depth > 0 || adj.records) && !bsdf.all_delta())
+        where = adj.cache->point(s.p, s.ng, -v.dir, !scene_.is_diffuse(*s.material));
+    return where;
+}
+
+// The guide at the previous vertex saw light arriving from s: what of it is not s's own emission is what
+// s reflects (< 0: no estimate).
+[[gnu::always_inline]] inline float PathTracer::guide_reflected(const Vertex& v, const SurfaceHit& s) {
+    return v.guide_incident > 0.f ? std::max(0.f, v.guide_incident - s.material->emission.mean()) : -1.f;
+}
+
 Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf, float scale, Sampler& sampler,
                           PathCounters& c, SampleContext& adj) const {
-    const Material& m = *s.material;
     const Color weight = v.weight * scale;  // the path's weight, given that it scatters here
     Color out(0.f);
     LightSplit* const split = v.depth == 0 ? adj.light : nullptr;  // light passes split at the first hit
     if (split) bsdf.colours_by_kind(split->colour);
 
-    // Path guiding at vertices whose every lobe has a density (a delta lobe has none to mix with).
     const bool learns_guiding = adj.guide_records && bsdf.no_delta();
     const uint8_t side = adj.guide || adj.guide_records ? guiding_side(s.ng) : 0;  // only guiding needs it
-    ScatterDensity density;
-    uint32_t leaf = 0;  // of s.p in the guide that is looked up
-    if (adj.guide && bsdf.no_delta()) {
-        density.side = side;
-        leaf = adj.guide->leaf_of(s.p);
-        density.guide = adj.guide->sampling_in(leaf, side);
-        density.mirrored = settings_.guiding_poison;
-        if (density.guide) {
-            const float learned = density.guide.fraction();
-            density.fraction = learned >= 0.f ? learned : settings_.guiding_fraction;
-            // A region that learned to sample the BSDF alone skips the guide's lookups, except while
-            // learning: its records still need the guide's density to weigh the fractions again.
-            if (density.fraction == 0.f && !learns_guiding) density.guide = GuideDistribution();
-        }
-        if (density.guide) ++c.guided_vertices;
-    }
+    uint32_t leaf = 0;
+    const ScatterDensity density = guide_density(s, bsdf, learns_guiding, side, c, adj, leaf);
     // Where records go: the looked-up guide's leaf when it is the learning one (it is, from the second
     // learning pass on).
     if (learns_guiding && adj.guide != adj.guide_learner) leaf = adj.guide_learner->leaf_of(s.p);
@@ -488,19 +649,12 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
     }
 
     // ---- Continuation: roulette / splitting, then one BSDF sample per copy ----
-    CachePoint where;
+    const CachePoint where = cache_point(v, s, bsdf, adj);
     const bool learned = trains_cache(settings_.roulette);
     const bool ears = settings_.roulette == RouletteMode::Ears;
-    // Needed for a decision (past the primary hit) or for a training record; all-delta vertices have
-    // neither (they take classic roulette and are not recorded).
-    if (learned && (v.depth > 0 || adj.records) && !bsdf.all_delta())
-        where = adj.cache->point(s.p, s.ng, -v.dir, !scene_.is_diffuse(m));
     uint32_t copies = 1;
-    // The guide at the previous vertex saw light arriving from here: what of it is not s's own emission
-    // is what s reflects.
-    const float guide_reflected = v.guide_incident > 0.f ? std::max(0.f, v.guide_incident - m.emission.mean()) : -1.f;
-    const float q = continuation_factor(bsdf, learned ? &where : nullptr, guide_reflected, weight, v.depth, sampler, c,
-                                        adj, copies);
+    const float q = continuation_factor(bsdf, learned ? &where : nullptr, guide_reflected(v, s), weight, v.depth,
+                                        sampler, c, adj, copies);
     const float q_scaled = q / scale;  // what each copy's f cos / pdf is divided by
     // EARS learns per copy: its contribution and the rays it cast (a copy that sends nothing counts as
     // a zero that cost nothing). All-delta vertices never ask the cache, so they do not train it.
@@ -510,58 +664,13 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
     std::optional<Sampler::Independent> later_copy;  // only the first copy follows the sequence
     for (uint32_t i = 0; i < copies; ++i) {
         if (i == 1) later_copy.emplace(sampler);
-        const float u_lobe = sampler.uniform();
-        float u1, u2;
-        sampler.vertex(VertexPair::BsdfDirection, u1, u2);
-        ++c.scattered;
-        BsdfSample bs;
-        float pdf_guide = 0.f, pdf_bsdf = 0.f;  // the two densities the mixture combines (with a guide)
-        float square_u = 0.f, square_v = 0.f;  // bs.wi's square coordinates, once known
-        bool on_square = false;
-        bool sends = true;
-        if (density.guide && sampler.uniform() < density.fraction) {
-            // A direction from the guide; its weight is f cos over the mixture density.
-            ++c.guided_samples;
-            bs.wi = density.sample_guide(u1, u2, pdf_guide);  // the copy's direction pair, either way
-            const Color f = bsdf.eval(bs.wi, pdf_bsdf);
-            bs.pdf = density.mixture(pdf_guide, pdf_bsdf);
-            sends = !f.is_black() && bs.pdf > 0.f;  // not where the BSDF sends nothing
-            if (sends) {
-                bs.weight = f / bs.pdf;
-                bs.transmitted = dot(bs.wi, s.ng) < 0.f;
-                bs.diffuse = bsdf.has_diffuse();
-            }
-        } else {
-            bs = bsdf.sample(u_lobe, u1, u2);
-            sends = bs.valid();  // not below the surface, or a lobe that sends nothing there
-            if (sends && density.guide) {  // the same direction under the mixture density
-                pdf_bsdf = bs.pdf;
-                direction_to_square(bs.wi, square_u, square_v);
-                on_square = true;
-                pdf_guide = density.guide_pdf(bs.wi, square_u, square_v);
-                const float pdf = density.mixture(pdf_guide, bs.pdf);
-                bs.weight = bs.weight * (bs.pdf / pdf);
-                bs.pdf = pdf;
-            }
-        }
-        if (!sends) {
+        Direction d;
+        if (!draw_direction(s, bsdf, density, sampler, c, d)) {
             if (records_copies) adj.records->push_back({where, Color(0.f), 0.f});
             continue;
         }
-        Vertex next;
-        next.origin = offset_ray_origin(s.p, bs.transmitted ? -s.ng : s.ng, s.ray_epsilon);
-        next.dir = bs.wi;
-        next.depth = v.depth + 1;
-        next.weight = v.weight * bs.weight / q_scaled;
-        next.bsdf_pdf = bs.pdf;
-        next.specular = bs.delta;
-        next.prev_p = s.p;
-        next.transparent_bounces = v.transparent_bounces;  // a path's count, as Cycles keeps it
-        if (settings_.roulette == RouletteMode::Adrrs && settings_.guiding_adjoint)
-            next.guide_incident = density.incident(pdf_guide, bs.wi);
-        next.hidden_by = bs.transmitted ? kInstanceTransmissionHidden
-                         : bs.diffuse   ? kInstanceDiffuseHidden
-                                        : kInstanceGlossyHidden;
+        const BsdfSample& bs = d.bs;
+        const Vertex next = continued(v, s, d, density, q_scaled);
         const uint64_t rays_before = c.rays;
         if (split) split->second_emitted = Color(0.f);
         const Color incident = radiance(next, sampler, c, adj);
@@ -580,7 +689,8 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
             // A negative lamp's light matters as much as a positive one's: its size is what guiding
             // follows. The splat is what the leaf's collecting tree adds.
             r.energy = bs.pdf > 0.f ? std::fabs(incident.mean()) * side_cosine(bs.wi, side) / bs.pdf : 0.f;
-            if (r.energy > 0.f && !on_square) direction_to_square(bs.wi, square_u, square_v);
+            float square_u = d.square_u, square_v = d.square_v;
+            if (r.energy > 0.f && !d.on_square) direction_to_square(bs.wi, square_u, square_v);
             r.u = square_u;
             r.v = square_v;
             if (density.guide) {
@@ -588,8 +698,8 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
                 // density it was drawn with.
                 const float contribution = std::fabs(bs.weight.mean() * incident.mean()) * bs.pdf;
                 r.moment = contribution * contribution / bs.pdf;
-                r.guide_pdf = pdf_guide;
-                r.bsdf_pdf = pdf_bsdf;
+                r.guide_pdf = d.pdf_guide;
+                r.bsdf_pdf = d.pdf_bsdf;
             }
             adj.guide_records->push_back(r);
         }

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <atomic>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "camera.h"
@@ -182,6 +183,42 @@ public:
 private:
     struct Vertex;  // the state a path carries to its next vertex
     Color radiance(const Vertex& from, Sampler& sampler, PathCounters& c, SampleContext& adj) const;
+    // What a ray found (path_tracer.cpp, arrive): the light it brings and whether the path goes on from
+    // the surface it hit.
+    struct Arrival {
+        Color light{0.f};  // not yet times the ray's weight
+        bool goes_on = false;  // false: the path ends with this light
+        float alpha = 1.f;
+        Color through{0.f};  // the surface's transparency
+        bool mostly_opaque = true;  // at most half transparent: the data passes' surface
+        bool primary = false;  // the data passes are taken here
+        bool scatters = false;  // it reflects and the path may still scatter
+    };
+    Color lamps_before(const Vertex& v, bool found, const RayHit& hit) const;
+    static void tally(const Vertex& v, Color light, PathCounters& c);
+    bool ends_without_surface(const Vertex& v, bool found, const RayHit& hit, Color lamps, PathCounters& c,
+                              SampleContext& adj, Color& light) const;
+    Arrival arrive(const Vertex& v, const RayHit& hit, const SurfaceHit& s, const ShadingPoint& point, Color lamps,
+                   Sampler& sampler, PathCounters& c, SampleContext& adj) const;
+    Bsdf surface_bsdf(const Vertex& v, const SurfaceHit& s, const ShadingPoint& point, const Arrival& a,
+                      std::optional<GraphInputs>& graph_inputs, SampleContext& adj) const;
+    bool passes(const Arrival& a, const Bsdf& bsdf, Sampler& sampler, Color& through, float& scale) const;
+    static Vertex passed_on(const Vertex& v, float hit_t, Color through, bool opaque_alpha);
+    // A continuation direction and the two densities its mixture weight came from.
+    struct Direction {
+        BsdfSample bs;
+        float pdf_guide = 0.f, pdf_bsdf = 0.f;
+        float square_u = 0.f, square_v = 0.f;  // bs.wi on the guide's square, if on_square
+        bool on_square = false;
+    };
+    ScatterDensity guide_density(const SurfaceHit& s, const Bsdf& bsdf, bool learns_guiding, uint8_t side,
+                                 PathCounters& c, const SampleContext& adj, uint32_t& leaf) const;
+    bool draw_direction(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, Sampler& sampler,
+                        PathCounters& c, Direction& d) const;
+    Vertex continued(const Vertex& v, const SurfaceHit& s, const Direction& d, const ScatterDensity& density,
+                     float q_scaled) const;
+    CachePoint cache_point(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf, const SampleContext& adj) const;
+    static float guide_reflected(const Vertex& v, const SurfaceHit& s);
     // The light s reflects back along v.dir through `bsdf` (next-event estimation and the continuation),
     // for a path that chose to scatter there with probability 1 / scale (else passed through).
     Color scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf, float scale, Sampler& sampler,
@@ -209,8 +246,22 @@ private:
     // the transparent surfaces the path went through (transmittance).
     Color next_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, uint32_t passed,
                      Sampler& sampler, PathCounters& c, Vec3& wi) const;
-    Color environment_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, float pmf, float u1,
-                            float u2, uint32_t passed, PathCounters& c, Vec3& wi) const;
+    // Next-event estimation in two halves, so a batch can trace its shadow rays together: the light point
+    // and what it would bring, then (arrived) that times the shadow ray's transmittance and the MIS weight.
+    struct LightSample {
+        bool traced = false;  // false: nothing to trace (no light point, or it brings nothing)
+        Color unweighted{0.f};  // f * Le / pdf, without the MIS weight
+        Vec3 origin, dir;  // the shadow ray, t in (0, tfar)
+        float tfar = 0.f;
+        Vec3 wi;  // towards the light point
+        float pdf_light = 0.f, pdf_bsdf = 0.f;
+        bool mis = true;  // false: BSDF rays cannot meet this light (delta lamps), weight 1
+    };
+    LightSample sample_light(const SurfaceHit& s, const Bsdf& bsdf, Sampler& sampler) const;
+    LightSample environment_sample(const SurfaceHit& s, const Bsdf& bsdf, float pmf, float u1, float u2) const;
+    LightSample lamp_sample(const SurfaceHit& s, const Bsdf& bsdf, const Lamp& lamp, float pmf, float u1,
+                            float u2) const;
+    Color arrived(const LightSample& l, Color through, const ScatterDensity& density) const;
     Color lamps_along(const Vertex& v, float tmax) const;
     Color lamp_event(const SurfaceHit& s, const Bsdf& bsdf, const ScatterDensity& density, const Lamp& lamp, float pmf,
                      float u1, float u2, uint32_t passed, PathCounters& c, Vec3& wi) const;

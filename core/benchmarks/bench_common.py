@@ -70,7 +70,8 @@ def mitsuba_unsupported(scene_name) -> str | None:
 # feeds the guide's radiance estimate to ADRRS's window (guiding_adjoint), "+sobol" draws with the Sobol
 # sample pattern. adrrs+sobol is what the add-on renders by default.
 ROULETTES = ("none", "classic", "adrrs", "ears")
-MODE_SUFFIXES = ("guiding", "adjoint", "sobol")
+# "+depthfirst": the depth-first tracer for every pass (RenderSettings.batched off), to measure against.
+MODE_SUFFIXES = ("guiding", "adjoint", "sobol", "depthfirst")
 
 
 def mode_settings(mode: str):
@@ -80,7 +81,8 @@ def mode_settings(mode: str):
         raise ValueError(f"unknown core mode {mode!r}: a roulette mode {ROULETTES} with suffixes "
                          f"{tuple('+' + x for x in MODE_SUFFIXES)}")
     return roulette, {"guiding": "guiding" in extras, "guiding_adjoint": "adjoint" in extras,
-                      "sample_pattern": "sobol" if "sobol" in extras else "independent"}
+                      "sample_pattern": "sobol" if "sobol" in extras else "independent",
+                      "batched": "depthfirst" not in extras}
 
 
 def render_core(scene_name, roulette, seconds, seed, **extra):

@@ -39,7 +39,8 @@ from bench_common import (ROOT, SCENES, engine_digest, mitsuba_unsupported, mode
 # Core modes as bench_common.mode_settings reads them; the guide-fed adjoint only on request (it is off by
 # default in the core too).
 MODES = ("none", "classic", "adrrs", "adrrs+sobol", "ears", "classic+guiding", "adrrs+guiding", "cycles", "mitsuba")
-ON_REQUEST = ("adrrs+guiding+adjoint", "ears+guiding", "classic+sobol", "adrrs+guiding+sobol")
+ON_REQUEST = ("adrrs+guiding+adjoint", "ears+guiding", "classic+sobol", "adrrs+guiding+sobol", "classic+depthfirst",
+              "adrrs+sobol+depthfirst")
 PEERS = ("cycles", "mitsuba")
 
 

@@ -661,11 +661,13 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
     const bool records_copies = ears && adj.records && !bsdf.all_delta();
 
     Color continuation(0.f);
-    std::optional<Sampler::Independent> later_copy;  // only the first copy follows the sequence
+    const uint64_t split_key = copies > 1 ? sampler.split_key() : 0;
+    std::optional<Sampler> later;  // a copy after the first: its own stream (Sampler::later_copy)
     for (uint32_t i = 0; i < copies; ++i) {
-        if (i == 1) later_copy.emplace(sampler);
+        if (i > 0) later.emplace(sampler.later_copy(split_key, i));
+        Sampler& draws = i == 0 ? sampler : *later;
         Direction d;
-        if (!draw_direction(s, bsdf, density, sampler, c, d)) {
+        if (!draw_direction(s, bsdf, density, draws, c, d)) {
             if (records_copies) adj.records->push_back({where, Color(0.f), 0.f});
             continue;
         }
@@ -673,7 +675,7 @@ Color PathTracer::scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf
         const Vertex next = continued(v, s, d, density, q_scaled);
         const uint64_t rays_before = c.rays;
         if (split) split->second_emitted = Color(0.f);
-        const Color incident = radiance(next, sampler, c, adj);
+        const Color incident = radiance(next, draws, c, adj);
         continuation += bs.weight * incident;
         if (split) {
             // The second vertex's own emission came after one bounce, the rest of it after more.
@@ -760,6 +762,189 @@ PathSample PathTracer::trace(const CameraRay& camera_ray, Sampler& sampler, Path
     }
     out.radiance = L;
     return out;
+}
+
+// ---- Breadth first: a batch of camera samples, one vertex per step ----------------------------------
+struct PathTracer::InFlight {
+    Vertex v;
+    Sampler sampler;
+    uint32_t sample;  // index in the batch
+};
+
+struct PathTracer::PendingLight {
+    LightSample light;
+    ScatterDensity density;  // the vertex's, for the MIS weight once the light arrives
+    Color weight;  // the path weight times the scattering scale: what the light's value is multiplied by
+    uint32_t sample;
+    uint32_t passed;  // transparent surfaces the path went through
+    bool primary;  // the light leaves the primary hit: direct light in the statistics
+};
+
+void PathTracer::shade_in_batch(const InFlight& p, const RayHit& hit, bool found, PathCounters& c, SampleContext& adj,
+                                Color& radiance, std::vector<InFlight>& next, std::vector<PendingLight>& lights) const {
+    const Vertex& v = p.v;
+    Sampler sampler = p.sampler;
+    const Color lamps = lamps_before(v, found, hit);
+    Color light;
+    if (ends_without_surface(v, found, hit, lamps, c, adj, light)) {
+        radiance += v.weight * light;
+        return;
+    }
+    const SurfaceHit s = scene_.surface(hit, v.dir);
+    const ShadingPoint point = scene_.shading_point(hit, s);
+    const Arrival a = arrive(v, hit, s, point, lamps, sampler, c, adj);
+    radiance += v.weight * a.light;
+    if (!a.goes_on) return;
+    std::optional<GraphInputs> graph_inputs;
+    const Bsdf bsdf = surface_bsdf(v, s, point, a, graph_inputs, adj);
+    Color through;
+    float scale;
+    if (passes(a, bsdf, sampler, through, scale)) {
+        ++c.transparent_passes;
+        next.push_back({passed_on(v, hit.t, through, a.mostly_opaque), sampler, p.sample});
+        return;
+    }
+    if (bsdf.empty()) return;
+
+    // As scatter(), with nothing recorded on the way back.
+    const uint8_t side = adj.guide ? guiding_side(s.ng) : 0;
+    uint32_t leaf = 0;
+    const ScatterDensity density = guide_density(s, bsdf, false, side, c, adj, leaf);
+    if (scene_.has_lights() && bsdf.has_non_delta()) {
+        const LightSample l = sample_light(s, bsdf, sampler);
+        if (l.traced) lights.push_back({l, density, v.weight * scale, p.sample, v.transparent_bounces, v.depth == 0});
+    }
+    const CachePoint where = cache_point(v, s, bsdf, adj);
+    uint32_t copies = 1;
+    const float q = continuation_factor(bsdf, trains_cache(settings_.roulette) ? &where : nullptr,
+                                        guide_reflected(v, s), v.weight * scale, v.depth, sampler, c, adj, copies);
+    const float q_scaled = q / scale;
+    const uint64_t split_key = copies > 1 ? sampler.split_key() : 0;
+    for (uint32_t i = 0; i < copies; ++i) {
+        Sampler later = i == 0 ? sampler : sampler.later_copy(split_key, i);
+        Sampler& draws = i == 0 ? sampler : later;
+        Direction d;
+        if (!draw_direction(s, bsdf, density, draws, c, d)) continue;
+        next.push_back({continued(v, s, d, density, q_scaled), draws, p.sample});
+    }
+}
+
+void PathTracer::trace_batch(BatchSample* samples, size_t count, PathCounters& c, const SampleContext& shared,
+                             BatchResult* out) const {
+    constexpr int kWidth = Accelerator::kPacketWidth;
+    std::vector<SampleContext> context(count, shared);
+    std::vector<Color> radiance(count, Color(0.f));
+    std::vector<InFlight> paths, next;
+    std::vector<PendingLight> lights;
+    paths.reserve(count);
+    for (size_t k = 0; k < count; ++k) {
+        ++c.paths;
+        out[k] = BatchResult{};
+        SampleContext& adj = context[k];
+        adj.pixel = samples[k].pixel;
+        adj.tree_paths = 1;
+        adj.escaped = 0.f;
+        adj.holdout = false;
+        adj.primary = shared.primary ? &out[k].primary : nullptr;
+        adj.decisions = shared.decisions ? &out[k].decisions : nullptr;
+        const CameraRay& ray = samples[k].ray;
+        if (!ray.valid) continue;  // the frame outside a fisheye's circle: opaque black (below)
+        Vertex v;
+        v.origin = ray.origin;
+        v.dir = ray.dir;
+        v.tnear = ray.tnear;
+        v.tfar = ray.tfar;
+        paths.push_back({v, samples[k].sampler, uint32_t(k)});
+    }
+
+    const Accelerator& accel = scene_.accel();
+    const bool packets = scene_.any_instance_flags() == 0;  // no instance hidden from any kind of ray
+    const bool shadow_packets = !(scene_.any_instance_flags() & kInstanceShadowHidden) && !scene_.transparent();
+    std::vector<RayHit> hits;
+    std::vector<uint8_t> found;
+    while (!paths.empty()) {
+        // ---- Every path's next ray ----
+        const size_t n = paths.size();
+        hits.assign(n, RayHit());
+        found.assign(n, 0);
+        if (packets) {
+            Accelerator::Query q[kWidth];
+            bool f[kWidth];
+            for (size_t i = 0; i < n; i += kWidth) {
+                const int lanes = int(std::min<size_t>(kWidth, n - i));
+                for (int j = 0; j < lanes; ++j) {
+                    const Vertex& v = paths[i + j].v;
+                    q[j] = {v.origin, v.dir, v.tnear, v.tfar};
+                    if (recorder_) recorder_->record(v.origin, v.dir, v.tnear, v.tfar, false);
+                }
+                accel.intersect_packet(q, lanes, &hits[i], f);
+                for (int j = 0; j < lanes; ++j) found[i + j] = f[j];
+            }
+            c.rays += n;
+        } else {
+            for (size_t i = 0; i < n; ++i) {
+                const Vertex& v = paths[i].v;
+                found[i] = intersect(v.origin, v.dir, v.tnear, v.tfar, hits[i], c, v.hidden_by);
+            }
+        }
+        // ---- Shading: light that arrived, light samples and the continuations for the next step ----
+        next.clear();
+        lights.clear();
+        for (size_t i = 0; i < n; ++i) {
+            const uint32_t k = paths[i].sample;
+            shade_in_batch(paths[i], hits[i], found[i] != 0, c, context[k], radiance[k], next, lights);
+        }
+        // ---- The light samples' shadow rays ----
+        const size_t m = lights.size();
+        for (size_t i = 0; i < m;) {
+            const int lanes = shadow_packets ? int(std::min<size_t>(kWidth, m - i)) : 1;
+            Color through[kWidth];
+            if (shadow_packets) {
+                Accelerator::Query q[kWidth];
+                bool blocked[kWidth];
+                for (int j = 0; j < lanes; ++j) {
+                    const LightSample& l = lights[i + j].light;
+                    q[j] = {l.origin, l.dir, 0.f, l.tfar};
+                    if (recorder_) recorder_->record(l.origin, l.dir, 0.f, l.tfar, true);
+                }
+                accel.occluded_packet(q, lanes, blocked);
+                for (int j = 0; j < lanes; ++j) through[j] = blocked[j] ? Color(0.f) : Color(1.f);
+                c.rays += lanes;
+                c.shadow_rays += lanes;
+            } else {
+                const PendingLight& p = lights[i];
+                through[0] = transmittance(p.light.origin, p.light.dir, 0.f, p.light.tfar, p.passed, c);
+            }
+            for (int j = 0; j < lanes; ++j) {
+                const PendingLight& p = lights[i + j];
+                const Color direct = through[j].is_black() ? Color(0.f) : arrived(p.light, through[j], p.density);
+                const Color weighted = p.weight * direct;
+                const double e = double(weighted.mean());
+                if (std::isfinite(e)) (p.primary ? c.direct_light : c.indirect_light) += e;
+                radiance[p.sample] += weighted;
+            }
+            i += size_t(lanes);
+        }
+        std::swap(paths, next);
+    }
+
+    for (size_t k = 0; k < count; ++k) {
+        const SampleContext& adj = context[k];
+        BatchResult& r = out[k];
+        r.tree_paths = adj.tree_paths;
+        PathSample& ps = r.sample;
+        if (!samples[k].ray.valid) {
+            ps.alpha = 1.f;
+            continue;
+        }
+        // Cycles' alpha: what of the camera ray's weight did not reach the background (through transparency).
+        ps.alpha = adj.holdout ? 0.f : settings_.transparent_background ? 1.f - adj.escaped : 1.f;
+        if (!radiance[k].is_finite()) {
+            ++c.nonfinite_samples;
+            continue;
+        }
+        ps.radiance = radiance[k];
+    }
 }
 
 }  // namespace adrrs

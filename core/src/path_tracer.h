@@ -167,6 +167,22 @@ struct PathSample {
     float alpha = 0.f;
 };
 
+// One camera sample for PathTracer::trace_batch: its ray, the numbers it draws and its pixel's I (or
+// EARS's relative error scale).
+struct BatchSample {
+    CameraRay ray;
+    Sampler sampler;
+    float pixel = std::numeric_limits<float>::quiet_NaN();
+};
+
+// What trace_batch gives back per sample: trace()'s result and the per-sample SampleContext fields.
+struct BatchResult {
+    PathSample sample;
+    PrimaryHit primary;  // when the SampleContext asked for it
+    DecisionTally decisions;  // likewise
+    uint32_t tree_paths = 1;
+};
+
 class PathTracer {
 public:
     PathTracer(const CompiledScene& scene, const RenderSettings& settings, RayRecorder* recorder)
@@ -177,6 +193,16 @@ public:
           efficiency_{settings.survival_floor(), settings.max_split} {}
 
     PathSample trace(const CameraRay& ray, Sampler& sampler, PathCounters& counters, SampleContext& adjoint) const;
+    // The same estimator for many camera samples at once, breadth first: every path of the batch takes
+    // one vertex per step, so each step's rays and shadow rays go to Embree in packets. Each path (and
+    // each split copy: Sampler::later_copy) draws the numbers it would draw in trace(), so both cast the
+    // same rays and their images differ by float rounding. Only for passes that record nothing on a
+    // path's way back (batchable): `adj` gives the shared fields, its per-sample ones (pixel, primary,
+    // decisions) come from the samples and go to `out`.
+    void trace_batch(BatchSample* samples, size_t count, PathCounters& counters, const SampleContext& adj,
+                     BatchResult* out) const;
+    // No training records, guide records or light passes: what trace_batch cannot give.
+    static bool batchable(const SampleContext& adj) { return !adj.records && !adj.guide_records && !adj.light; }
     // What a camera ray hits first (the data passes' centre ray): position and normal, no shading.
     PrimaryHit first_surface(const CameraRay& ray, PathCounters& counters) const;
 
@@ -219,6 +245,12 @@ private:
                      float q_scaled) const;
     CachePoint cache_point(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf, const SampleContext& adj) const;
     static float guide_reflected(const Vertex& v, const SurfaceHit& s);
+    struct InFlight;  // trace_batch: a path waiting for its next ray's hit
+    struct PendingLight;  // trace_batch: a light sample waiting for its shadow ray
+    // trace_batch's vertex: what radiance() and scatter() do, with the continuations and the light
+    // sample pushed for the next step instead of followed.
+    void shade_in_batch(const InFlight& p, const RayHit& hit, bool found, PathCounters& c, SampleContext& adj,
+                        Color& radiance, std::vector<InFlight>& next, std::vector<PendingLight>& lights) const;
     // The light s reflects back along v.dir through `bsdf` (next-event estimation and the continuation),
     // for a path that chose to scatter there with probability 1 / scale (else passed through).
     Color scatter(const Vertex& v, const SurfaceHit& s, const Bsdf& bsdf, float scale, Sampler& sampler,

@@ -14,6 +14,9 @@ namespace adrrs {
 
 namespace {
 constexpr uint32_t kTileSize = 16;
+// Camera samples trace_batch takes at once: enough to fill packets for several bounces, few enough that
+// the paths in flight stay in the core's caches.
+constexpr size_t kBatchSamples = 512;
 
 CacheSettings cache_settings(const RenderSettings& s, const CompiledScene& scene) {
     CacheSettings c;
@@ -493,6 +496,30 @@ void RenderSession::render_pass(uint32_t first_sample, uint32_t end_sample, bool
         if (!e.empty()) throw std::runtime_error(e);
 }
 
+// A camera sample's ray and its numbers (the camera's drawn first).
+CameraRay RenderSession::camera_sample(uint32_t fx, uint32_t fy, Sampler& sampler) const {
+    float jx, jy, lens_u = 0.5f, lens_v = 0.5f;
+    sampler.camera(CameraPair::Pixel, jx, jy);
+    jx = filter_.sample(jx);
+    jy = filter_.sample(jy);
+    // The lens's two numbers only with depth of field: pinhole images keep their numbers.
+    if (camera_.has_depth_of_field()) sampler.camera(CameraPair::Lens, lens_u, lens_v);
+    return camera_.generate_ray(float(fx) + 0.5f + jx, float(fy) + 0.5f + jy, lens_u, lens_v);
+}
+
+// What one finished camera sample adds to the image and the data passes.
+void RenderSession::add_sample(uint32_t x, uint32_t y, uint32_t s, const PathSample& ps, const PrimaryHit* primary,
+                               const DecisionTally* decisions, uint32_t tree_paths) {
+    film_.add(x, y, ps.radiance, ps.alpha);
+    if (primary) {
+        const MistFactor mist{settings_.mist_start, settings_.mist_depth, settings_.mist_falloff};
+        data_film_.add(x, y, *primary, camera_.to_camera_forward(primary->normal),
+                       mist(primary->hit, camera_.distance(primary->position)));
+    }
+    if (decisions) data_film_.add(x, y, *decisions, tree_paths);
+    if (film_.has_half_buffer() && s % 2 == 0) film_.add_half(x, y, ps.radiance);
+}
+
 void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, bool training,
                                  std::atomic<uint32_t>& next_tile, PathCounters& counters) {
     const uint32_t w = film_.width(), h = film_.height();
@@ -509,15 +536,21 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
     ctx.guide = guide_ready_ ? guide_lookup_.get() : nullptr;
     PrimaryHit primary;
     if (data_film_.wants_primary()) ctx.primary = &primary;
-    const MistFactor mist{settings_.mist_start, settings_.mist_depth, settings_.mist_falloff};
     DecisionTally decisions;
     if (data_film_.wants_decisions()) ctx.decisions = &decisions;
     LightSplit light;
     if (data_film_.wants_light()) ctx.light = &light;
+    std::vector<BatchSample> batch;
+    std::vector<BatchResult> results;
+    std::vector<uint32_t> batch_pixel;  // x + y * w of each batch sample
+    uint64_t pending_done = 0, pending_taken = 0;  // pixel samples of rows not yet added to the counters
     for (uint32_t tile = next_tile.fetch_add(1); tile < tiles; tile = next_tile.fetch_add(1)) {
         ctx.records = (training && cache_) ? &tile_records_[tile] : nullptr;
         ctx.guide_records = (guiding_ && guide_learning_) ? &tile_guide_records_[tile] : nullptr;
         ctx.guide_learner = guiding_.get();
+        // Breadth first where nothing is recorded on the way back (EARS's image statistics count each
+        // sample's rays: those passes train, too).
+        const bool batched = settings_.batched && PathTracer::batchable(ctx) && !image_.collecting();
         const uint32_t x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
         const uint32_t x1 = std::min(w, x0 + kTileSize), y1 = std::min(h, y0 + kTileSize);
         for (uint32_t y = y0; y < y1; ++y) {
@@ -540,31 +573,45 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
                     ctx.pixel = ears ? relative_error_scale(pixel_estimate_.at(x, y)) : pixel_estimate_.at(x, y);
                 for (uint32_t s = first_sample; s < end_sample; ++s) {
                     Sampler sampler(settings_.sample_pattern, settings_.seed, pixel, uint64_t(s) + sample_offset_);
-                    float jx, jy, lens_u = 0.5f, lens_v = 0.5f;
-                    sampler.camera(CameraPair::Pixel, jx, jy);
-                    jx = filter_.sample(jx);
-                    jy = filter_.sample(jy);
-                    // The lens's two numbers only with depth of field: pinhole images keep their numbers.
-                    if (camera_.has_depth_of_field()) sampler.camera(CameraPair::Lens, lens_u, lens_v);
-                    const CameraRay ray =
-                        camera_.generate_ray(float(fx) + 0.5f + jx, float(fy) + 0.5f + jy, lens_u, lens_v);
+                    const CameraRay ray = camera_sample(fx, fy, sampler);
+                    if (batched) {
+                        batch.push_back({ray, sampler, ctx.pixel});
+                        batch_pixel.push_back(y * w + x);
+                        continue;
+                    }
                     const uint64_t rays_before = counters.rays;
                     decisions = DecisionTally{};
                     const PathSample ps = tracer_.trace(ray, sampler, counters, ctx);
-                    film_.add(x, y, ps.radiance, ps.alpha);
-                    if (ctx.primary)
-                        data_film_.add(x, y, primary, camera_.to_camera_forward(primary.normal),
-                                       mist(primary.hit, camera_.distance(primary.position)));
-                    if (ctx.decisions) data_film_.add(x, y, decisions, ctx.tree_paths);
+                    add_sample(x, y, s, ps, ctx.primary, ctx.decisions, ctx.tree_paths);
                     if (ctx.light) data_film_.add(x, y, light);
-                    if (film_.has_half_buffer() && s % 2 == 0) film_.add_half(x, y, ps.radiance);
                     if (image_.collecting())
                         image_.add(size_t(y) * w + x, double(ps.radiance.mean()), double(counters.rays - rays_before));
                 }
             }
-            // Per row, not per pixel: a shared counter touched every few rays costs cache-line traffic.
-            done_pixel_samples_.fetch_add(uint64_t(x1 - x0) * (end_sample - first_sample), std::memory_order_relaxed);
-            taken_pixel_samples_.fetch_add(uint64_t(sampled) * (end_sample - first_sample), std::memory_order_relaxed);
+            // A tile's batch is its rows' samples, traced once they fill a batch or the tile ends: the same
+            // batches on any thread count.
+            if (batched && (batch.size() >= kBatchSamples || y + 1 == y1)) {
+                results.resize(batch.size());
+                tracer_.trace_batch(batch.data(), batch.size(), counters, ctx, results.data());
+                for (size_t i = 0; i < batch.size(); ++i) {
+                    const BatchResult& r = results[i];
+                    const uint32_t bx = batch_pixel[i] % w, by = batch_pixel[i] / w;
+                    const uint32_t s = first_sample + uint32_t(i % (end_sample - first_sample));
+                    add_sample(bx, by, s, r.sample, ctx.primary ? &r.primary : nullptr,
+                               ctx.decisions ? &r.decisions : nullptr, r.tree_paths);
+                }
+                batch.clear();
+                batch_pixel.clear();
+            }
+            // Per row, not per pixel: a shared counter touched every few rays costs cache-line traffic. A
+            // batch counts once it is traced (a cancel drops the rows still waiting in it).
+            pending_done += uint64_t(x1 - x0) * (end_sample - first_sample);
+            pending_taken += uint64_t(sampled) * (end_sample - first_sample);
+            if (!batched || batch.empty()) {
+                done_pixel_samples_.fetch_add(pending_done, std::memory_order_relaxed);
+                taken_pixel_samples_.fetch_add(pending_taken, std::memory_order_relaxed);
+                pending_done = pending_taken = 0;
+            }
         }
         if (ctx.records || ctx.guide_records) tile_finished(tile);
     }

@@ -136,6 +136,9 @@ private:
     void cached_adjoint(float* out, int channels) const;  // cache_image, with RGB only for channels == 3
     void run();
     void render_pass(uint32_t first_sample, uint32_t end_sample, bool training);
+    CameraRay camera_sample(uint32_t fx, uint32_t fy, Sampler& sampler) const;
+    void add_sample(uint32_t x, uint32_t y, uint32_t s, const PathSample& ps, const PrimaryHit* primary,
+                    const DecisionTally* decisions, uint32_t tree_paths);
     void render_tiles(uint32_t first_sample, uint32_t end_sample, bool training, std::atomic<uint32_t>& next_tile,
                       PathCounters& counters);
     void finish_training_pass(uint32_t samples);

@@ -135,19 +135,18 @@ public:
     }
     void vertex(VertexPair p, float& a, float& b) { pair(block_ + uint32_t(p), a, b); }
 
-    // While alive, every number comes from the independent stream (the copies of a split after the
-    // first: they would otherwise read the first copy's dimensions and repeat its path).
-    class Independent {
-    public:
-        explicit Independent(Sampler& s) : s_(s), was_(s.sequence_) { s.sequence_ = false; }
-        ~Independent() { s_.sequence_ = was_; }
-        Independent(const Independent&) = delete;
-        Independent& operator=(const Independent&) = delete;
-
-    private:
-        Sampler& s_;
-        bool was_;
-    };
+    // Split copies: every copy after a vertex's first draws independent numbers from a stream of its own,
+    // keyed by one number the vertex draws (split_key) and the copy's index, so its numbers do not depend
+    // on the order the copies are traced in (depth first, or side by side in PathTracer::trace_batch).
+    // The first copy goes on with this sampler and the sequence.
+    uint64_t split_key() { return (uint64_t(rng_.next_u32()) << 32) | rng_.next_u32(); }
+    Sampler later_copy(uint64_t key, uint32_t copy) const {
+        Sampler s = *this;
+        s.sequence_ = false;
+        const uint64_t k = mix64(key + copy);
+        s.rng_ = Rng(k, mix64(k));
+        return s;
+    }
 
 private:
     static constexpr uint32_t kSequencePairs = kCameraPairs + kSequenceVertices * kVertexPairs;

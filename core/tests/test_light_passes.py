@@ -142,16 +142,23 @@ def test_smooth_glass_splits_into_reflection_and_refraction():
     assert not p["diffuse_color"].any() and not p["diffuse_direct"].any()
 
 
-def test_asking_for_light_passes_leaves_the_image_alone():
+@pytest.mark.parametrize("batched", [False, True])
+def test_asking_for_light_passes_leaves_the_image_alone(batched):
+    """Light passes need what each continuation brings back, so their passes trace depth first: the same
+    rays as the breadth-first tracer (test_batched.py), the image the same to float rounding; bit for bit
+    when the render traces depth first anyway."""
     scene, camera = SCENES["glossy_cornell"]()
     images = []
     for passes in ([], LIGHT):
         session = core.RenderSession(scene, camera, make_settings(samples=8, seed=2, roulette="adrrs",
-                                                                  data_passes=passes))
+                                                                  data_passes=passes, batched=batched))
         session.start()
         session.wait()
         images.append(session.image())
-    assert np.array_equal(*images)
+    if not batched:
+        assert np.array_equal(*images)
+    else:
+        np.testing.assert_allclose(images[1], images[0], rtol=1e-5, atol=1e-7)
 
 
 def test_a_direct_pass_alone_keeps_its_colour_to_divide_by():

@@ -9,7 +9,7 @@ from render_helpers import make_settings
 from scenes import cornell_box
 from scenes.spec import to_core
 
-MAY_DIFFER = {"window_width", "min_survival", "max_split", "max_tree_copies", "threads", "record_rays",
+MAY_DIFFER = {"window_width", "min_survival", "max_split", "max_tree_copies", "threads", "record_rays", "batched",
               "guiding_adjoint", "data_passes", "adaptive_threshold", "adaptive_min_samples", "mist_start",
               "mist_depth", "mist_falloff", "pixel_estimate_refresh"}
 # A value different from the default for each setting (valid, so the session can start).
@@ -24,7 +24,8 @@ CHANGED = {"samples": 12, "seed": 9, "sample_offset": 64, "max_depth": 7, "max_t
            "pixel_estimate_refresh": 0.0,
            "min_indirect_share": 0.5, "cache_poison": "scale", "cache_poison_scale": 3.0,
            "window_width": 9.0, "min_survival": 0.1, "max_split": 4.0, "max_tree_copies": 10, "threads": 1,
-           "record_rays": 10, "data_passes": ["depth"], "mist_start": 1.0, "mist_depth": 2.0, "mist_falloff": 1.0,
+           "record_rays": 10, "batched": False, "data_passes": ["depth"], "mist_start": 1.0, "mist_depth": 2.0,
+           "mist_falloff": 1.0,
            "guiding": True, "guiding_fraction": 0.3,
            "guiding_learn_fraction": 0.25,
            "guiding_poison": True, "guiding_adjoint": True}

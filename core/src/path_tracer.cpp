@@ -858,35 +858,40 @@ void PathTracer::trace_batch(BatchSample* samples, size_t count, PathCounters& c
     }
 
     const Accelerator& accel = scene_.accel();
-    const bool packets = scene_.any_instance_flags() == 0;  // no instance hidden from any kind of ray
     const bool shadow_packets = !(scene_.any_instance_flags() & kInstanceShadowHidden) && !scene_.transparent();
     std::vector<RayHit> hits;
     std::vector<uint8_t> found;
     while (!paths.empty()) {
-        // ---- Every path's next ray ----
+        // ---- Every path's next ray: in packets, but one at a time where an instance hides from it ----
         const size_t n = paths.size();
         hits.assign(n, RayHit());
         found.assign(n, 0);
-        if (packets) {
-            Accelerator::Query q[kWidth];
+        Accelerator::Query q[kWidth];
+        size_t lane_path[kWidth];
+        int lanes = 0;
+        auto trace_lanes = [&] {
+            RayHit h[kWidth];
             bool f[kWidth];
-            for (size_t i = 0; i < n; i += kWidth) {
-                const int lanes = int(std::min<size_t>(kWidth, n - i));
-                for (int j = 0; j < lanes; ++j) {
-                    const Vertex& v = paths[i + j].v;
-                    q[j] = {v.origin, v.dir, v.tnear, v.tfar};
-                    if (recorder_) recorder_->record(v.origin, v.dir, v.tnear, v.tfar, false);
-                }
-                accel.intersect_packet(q, lanes, &hits[i], f);
-                for (int j = 0; j < lanes; ++j) found[i + j] = f[j];
+            accel.intersect_packet(q, lanes, h, f);
+            for (int j = 0; j < lanes; ++j) {
+                hits[lane_path[j]] = h[j];
+                found[lane_path[j]] = f[j];
             }
-            c.rays += n;
-        } else {
-            for (size_t i = 0; i < n; ++i) {
-                const Vertex& v = paths[i].v;
+            c.rays += uint64_t(lanes);
+            lanes = 0;
+        };
+        for (size_t i = 0; i < n; ++i) {
+            const Vertex& v = paths[i].v;
+            if (scene_.any_instance_flags() & v.hidden_by) {
                 found[i] = intersect(v.origin, v.dir, v.tnear, v.tfar, hits[i], c, v.hidden_by);
+                continue;
             }
+            if (recorder_) recorder_->record(v.origin, v.dir, v.tnear, v.tfar, false);
+            q[lanes] = {v.origin, v.dir, v.tnear, v.tfar};
+            lane_path[lanes++] = i;
+            if (lanes == kWidth) trace_lanes();
         }
+        if (lanes > 0) trace_lanes();
         // ---- Shading: light that arrived, light samples and the continuations for the next step ----
         next.clear();
         lights.clear();
@@ -897,25 +902,25 @@ void PathTracer::trace_batch(BatchSample* samples, size_t count, PathCounters& c
         // ---- The light samples' shadow rays ----
         const size_t m = lights.size();
         for (size_t i = 0; i < m;) {
-            const int lanes = shadow_packets ? int(std::min<size_t>(kWidth, m - i)) : 1;
+            const int group = shadow_packets ? int(std::min<size_t>(kWidth, m - i)) : 1;
             Color through[kWidth];
             if (shadow_packets) {
-                Accelerator::Query q[kWidth];
+                Accelerator::Query shadow[kWidth];
                 bool blocked[kWidth];
-                for (int j = 0; j < lanes; ++j) {
+                for (int j = 0; j < group; ++j) {
                     const LightSample& l = lights[i + j].light;
-                    q[j] = {l.origin, l.dir, 0.f, l.tfar};
+                    shadow[j] = {l.origin, l.dir, 0.f, l.tfar};
                     if (recorder_) recorder_->record(l.origin, l.dir, 0.f, l.tfar, true);
                 }
-                accel.occluded_packet(q, lanes, blocked);
-                for (int j = 0; j < lanes; ++j) through[j] = blocked[j] ? Color(0.f) : Color(1.f);
-                c.rays += lanes;
-                c.shadow_rays += lanes;
+                accel.occluded_packet(shadow, group, blocked);
+                for (int j = 0; j < group; ++j) through[j] = blocked[j] ? Color(0.f) : Color(1.f);
+                c.rays += uint64_t(group);
+                c.shadow_rays += uint64_t(group);
             } else {
                 const PendingLight& p = lights[i];
                 through[0] = transmittance(p.light.origin, p.light.dir, 0.f, p.light.tfar, p.passed, c);
             }
-            for (int j = 0; j < lanes; ++j) {
+            for (int j = 0; j < group; ++j) {
                 const PendingLight& p = lights[i + j];
                 const Color direct = through[j].is_black() ? Color(0.f) : arrived(p.light, through[j], p.density);
                 const Color weighted = p.weight * direct;
@@ -923,7 +928,7 @@ void PathTracer::trace_batch(BatchSample* samples, size_t count, PathCounters& c
                 if (std::isfinite(e)) (p.primary ? c.direct_light : c.indirect_light) += e;
                 radiance[p.sample] += weighted;
             }
-            i += size_t(lanes);
+            i += size_t(group);
         }
         std::swap(paths, next);
     }

@@ -544,6 +544,26 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
     std::vector<BatchResult> results;
     std::vector<uint32_t> batch_pixel;  // x + y * w of each batch sample
     uint64_t pending_done = 0, pending_taken = 0;  // pixel samples of rows not yet added to the counters
+    auto count_rows = [&] {
+        done_pixel_samples_.fetch_add(pending_done, std::memory_order_relaxed);
+        taken_pixel_samples_.fetch_add(pending_taken, std::memory_order_relaxed);
+        pending_done = pending_taken = 0;
+    };
+    // The waiting samples, whole pixels of one tile in order: the same batches on any thread count.
+    auto trace_waiting = [&] {
+        if (batch.empty()) return;
+        results.resize(batch.size());
+        tracer_.trace_batch(batch.data(), batch.size(), counters, ctx, results.data());
+        const uint32_t per_pixel = end_sample - first_sample;
+        for (size_t i = 0; i < batch.size(); ++i) {
+            const BatchResult& r = results[i];
+            const uint32_t bx = batch_pixel[i] % w, by = batch_pixel[i] / w;
+            add_sample(bx, by, first_sample + uint32_t(i % per_pixel), r.sample, ctx.primary ? &r.primary : nullptr,
+                       ctx.decisions ? &r.decisions : nullptr, r.tree_paths);
+        }
+        batch.clear();
+        batch_pixel.clear();
+    };
     for (uint32_t tile = next_tile.fetch_add(1); tile < tiles; tile = next_tile.fetch_add(1)) {
         ctx.records = (training && cache_) ? &tile_records_[tile] : nullptr;
         ctx.guide_records = (guiding_ && guide_learning_) ? &tile_guide_records_[tile] : nullptr;
@@ -587,31 +607,14 @@ void RenderSession::render_tiles(uint32_t first_sample, uint32_t end_sample, boo
                     if (image_.collecting())
                         image_.add(size_t(y) * w + x, double(ps.radiance.mean()), double(counters.rays - rays_before));
                 }
+                if (batch.size() >= kBatchSamples) trace_waiting();
             }
-            // A tile's batch is its rows' samples, traced once they fill a batch or the tile ends: the same
-            // batches on any thread count.
-            if (batched && (batch.size() >= kBatchSamples || y + 1 == y1)) {
-                results.resize(batch.size());
-                tracer_.trace_batch(batch.data(), batch.size(), counters, ctx, results.data());
-                for (size_t i = 0; i < batch.size(); ++i) {
-                    const BatchResult& r = results[i];
-                    const uint32_t bx = batch_pixel[i] % w, by = batch_pixel[i] / w;
-                    const uint32_t s = first_sample + uint32_t(i % (end_sample - first_sample));
-                    add_sample(bx, by, s, r.sample, ctx.primary ? &r.primary : nullptr,
-                               ctx.decisions ? &r.decisions : nullptr, r.tree_paths);
-                }
-                batch.clear();
-                batch_pixel.clear();
-            }
-            // Per row, not per pixel: a shared counter touched every few rays costs cache-line traffic. A
-            // batch counts once it is traced (a cancel drops the rows still waiting in it).
+            // Per row, not per pixel: a shared counter touched every few rays costs cache-line traffic. Rows
+            // count once their samples are traced (a cancel drops those still waiting).
             pending_done += uint64_t(x1 - x0) * (end_sample - first_sample);
             pending_taken += uint64_t(sampled) * (end_sample - first_sample);
-            if (!batched || batch.empty()) {
-                done_pixel_samples_.fetch_add(pending_done, std::memory_order_relaxed);
-                taken_pixel_samples_.fetch_add(pending_taken, std::memory_order_relaxed);
-                pending_done = pending_taken = 0;
-            }
+            if (y + 1 == y1) trace_waiting();
+            if (batch.empty()) count_rows();
         }
         if (ctx.records || ctx.guide_records) tile_finished(tile);
     }

@@ -4,9 +4,10 @@
 // none, classic (throughput-based), ADRRS (weight window on the cached adjoint, with splitting) or EARS
 // (the efficiency-optimal splitting factor from the cache's second moments and costs).
 //
-// The tracer is recursive so that splitting is natural (each copy recurses on its own) and so that each
+// trace() is recursive so that splitting is natural (each copy recurses on its own) and so that each
 // vertex knows, on the way back, what its continuation brought back: the training passes record exactly
-// that value in the radiance cache.
+// that value in the radiance cache. Passes that record nothing use trace_batch(), the same vertex
+// pieces breadth first over many samples, with rays in packets.
 #pragma once
 
 #include <algorithm>

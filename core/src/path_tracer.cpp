@@ -821,8 +821,7 @@ void PathTracer::shade_in_batch(const InFlight& p, const RayHit& hit, bool found
     const float q_scaled = q / scale;
     const uint64_t split_key = copies > 1 ? sampler.split_key() : 0;
     for (uint32_t i = 0; i < copies; ++i) {
-        Sampler later = i == 0 ? sampler : sampler.later_copy(split_key, i);
-        Sampler& draws = i == 0 ? sampler : later;
+        Sampler draws = i == 0 ? sampler : sampler.later_copy(split_key, i);
         Direction d;
         if (!draw_direction(s, bsdf, density, draws, c, d)) continue;
         next.push_back({continued(v, s, d, density, q_scaled), draws, p.sample});
@@ -864,8 +863,8 @@ void PathTracer::trace_batch(BatchSample* samples, size_t count, PathCounters& c
     while (!paths.empty()) {
         // ---- Every path's next ray: in packets, but one at a time where an instance hides from it ----
         const size_t n = paths.size();
-        hits.assign(n, RayHit());
-        found.assign(n, 0);
+        hits.resize(n);  // every entry is written below (a miss's hit is never read)
+        found.resize(n);
         Accelerator::Query q[kWidth];
         size_t lane_path[kWidth];
         int lanes = 0;

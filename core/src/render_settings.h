@@ -46,8 +46,8 @@ inline bool trains_cache(RouletteMode m) { return m == RouletteMode::Adrrs || m 
     X(float, filter_width, 1.f, training) /* pixels; Box ignores it (Python: 1.5 for B-H) */                   \
     X(bool, transparent_background, false, training) /* background contributes nothing; alpha = coverage */    \
     X(uint64_t, record_rays, 0, run) /* benchmark hook: keep the first N rays the tracer casts */              \
-    /* Passes that record nothing on a path's way back (after training) trace a tile's samples breadth */      \
-    /* first, rays in packets (PathTracer::trace_batch); false: depth first, one sample at a time.      */     \
+    /* Passes that record nothing on a path's way back (all in none and classic, after training in the */      \
+    /* learned modes) go breadth first, rays in packets (PathTracer::trace_batch); false: depth first.  */     \
     X(bool, batched, true, window)                                                                             \
     X(uint32_t, data_passes, 0, run) /* bits of DataPass (data_passes.h): stored beside the image */           \
     /* The mist pass, as the world's Mist Pass settings define it (Blender's defaults): distance from the */   \

@@ -135,8 +135,9 @@ void bind_camera_and_settings(nb::module_& m) {
         .def_rw("transparent_background", &RenderSettings::transparent_background)
         .def_rw("record_rays", &RenderSettings::record_rays)
         .def_rw("batched", &RenderSettings::batched,
-                "Passes that record nothing on a path's way back (after training) trace a tile's samples "
-                "breadth first, their rays in packets; False: depth first, one sample at a time.")
+                "Passes that record nothing on a path's way back (every pass of none and classic, those after "
+                "training in adrrs and ears) trace a tile's samples breadth first, their rays in packets; the "
+                "same rays as depth first. False: depth first, one sample at a time.")
         .def_rw("time_limit", &RenderSettings::time_limit, "Seconds; 0 = no limit.")
         .def_rw("mist_start", &RenderSettings::mist_start, "Mist pass: distance from the camera where it starts.")
         .def_rw("mist_depth", &RenderSettings::mist_depth, "Mist pass: distance over which it rises from 0 to 1.")
